@@ -1,0 +1,1 @@
+//! help-domains: the worlds HELP agents learn in.

@@ -1,0 +1,2 @@
+//! helplab: the command line.
+fn main() {}

@@ -1,0 +1,349 @@
+//! The apprenticeship-learning protocol: Algorithm 1 of the thesis (section 3.2.1).
+//!
+//! For each new start state the agent acts for at most `horizon` steps; then the teacher may
+//! give a trace from the same start, which the agent learns from. Only the agent's own steps
+//! count towards `steps_to_optimal`; a trace is valid (Definition 1) when the teacher's value
+//! from `s0` beats, by more than epsilon, the value of the policy the agent held when the
+//! episode began. Autonomous learning is the same loop with [`crate::NoTeacher`].
+
+use crate::{Agent, Environment, Episode, Evaluator, MdpError, Rng, Teacher};
+
+/// The protocol's limits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ProtocolConfig {
+    /// H: the most steps an episode may take.
+    pub horizon: usize,
+    /// The agent's step budget: the run stops when it is spent (mid-episode if need be).
+    pub max_agent_steps: usize,
+    /// The most episodes to run.
+    pub max_episodes: usize,
+}
+
+impl ProtocolConfig {
+    fn check(&self) -> Result<(), MdpError> {
+        for (name, value) in
+            [("horizon", self.horizon), ("max_agent_steps", self.max_agent_steps), ("max_episodes", self.max_episodes)]
+        {
+            if value == 0 {
+                return Err(MdpError::BadParameter { name, value: "0".into(), expected: "at least 1" });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What happened in one episode, and where the agent stood after it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpisodeRecord {
+    /// Episode number, from 1.
+    pub episode: usize,
+    /// The agent's own steps so far, this episode included.
+    pub agent_steps: usize,
+    /// Traces received so far, this episode's included.
+    pub traces: usize,
+    /// Valid traces received so far.
+    pub valid_traces: usize,
+    /// The episode's start state.
+    pub start: usize,
+    /// Steps in this episode.
+    pub length: usize,
+    /// The episode's undiscounted return.
+    pub total_reward: f64,
+    /// Whether the episode ended in a terminal state (not cut by the horizon or the budget).
+    pub ended: bool,
+    /// Whether a trace followed this episode.
+    pub trace_given: bool,
+    /// Whether that trace was valid.
+    pub trace_valid: bool,
+    /// Fraction of the evaluation set where the greedy policy is now epsilon-optimal.
+    pub fraction_optimal: f64,
+    /// Whether the greedy policy is now optimal on the whole evaluation set.
+    pub optimal: bool,
+}
+
+/// The result of a whole run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProtocolOutcome {
+    /// The agent's own steps.
+    pub agent_steps: usize,
+    /// Steps in the teacher's traces (not counted as the agent's).
+    pub teacher_steps: usize,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Traces given.
+    pub traces: usize,
+    /// Traces that were valid by Definition 1.
+    pub valid_traces: usize,
+    /// The agent steps after which the greedy policy was optimal and stayed so to the end of the
+    /// run; `None` if it was not optimal at the end.
+    pub steps_to_optimal: Option<usize>,
+    /// Traces received by that point.
+    pub traces_to_optimal: Option<usize>,
+    /// Episodes run by that point.
+    pub episodes_to_optimal: Option<usize>,
+    /// Whether the greedy policy was optimal before any step (then steps_to_optimal is 0).
+    pub optimal_at_start: bool,
+    /// One record per episode.
+    pub records: Vec<EpisodeRecord>,
+}
+
+/// Runs Algorithm 1 until the step budget or the episode limit is reached.
+///
+/// The evaluator judges the agent's greedy policy after every episode (and once before the
+/// first) and checks that every trace step is a transition the true dynamics can produce.
+pub fn run(
+    env: &dyn Environment,
+    agent: &mut dyn Agent,
+    teacher: &mut dyn Teacher,
+    evaluator: &Evaluator,
+    config: &ProtocolConfig,
+    rng: &mut Rng,
+) -> Result<ProtocolOutcome, MdpError> {
+    config.check()?;
+    let gamma = evaluator.gamma().get();
+    let first = evaluator.judge(&agent.greedy_policy())?;
+    let mut outcome = ProtocolOutcome {
+        agent_steps: 0,
+        teacher_steps: 0,
+        episodes: 0,
+        traces: 0,
+        valid_traces: 0,
+        steps_to_optimal: first.optimal.then_some(0),
+        traces_to_optimal: first.optimal.then_some(0),
+        episodes_to_optimal: first.optimal.then_some(0),
+        optimal_at_start: first.optimal,
+        records: Vec::new(),
+    };
+    while outcome.agent_steps < config.max_agent_steps && outcome.episodes < config.max_episodes {
+        let start = env.reset(rng);
+        let policy_at_start = agent.greedy_policy();
+        let mut episode = Episode::new(start);
+        let mut state = start;
+        while episode.len() < config.horizon && outcome.agent_steps < config.max_agent_steps {
+            let action = agent.act(state, rng);
+            env.check(state, action)?;
+            let transition = env.step(state, action, rng);
+            agent.observe(&transition);
+            episode.transitions.push(transition);
+            outcome.agent_steps += 1;
+            state = transition.next_state;
+            if transition.terminal {
+                break;
+            }
+        }
+        agent.end_episode();
+        outcome.episodes += 1;
+
+        let mut trace_given = false;
+        let mut trace_valid = false;
+        if let Some(trace) = teacher.review(&episode, env, rng) {
+            if trace.start != start {
+                return Err(MdpError::BadParameter {
+                    name: "trace start",
+                    value: trace.start.to_string(),
+                    expected: "a trace from the episode's own start state",
+                });
+            }
+            trace.check_chain()?;
+            for transition in &trace.transitions {
+                evaluator.check_transition(transition)?;
+            }
+            let teacher_value = teacher.policy_value(start).unwrap_or_else(|| trace.discounted_return(gamma));
+            let agent_value = evaluator.policy_values(&policy_at_start)?[start];
+            trace_given = true;
+            trace_valid = teacher_value - evaluator.epsilon() > agent_value;
+            outcome.traces += 1;
+            outcome.valid_traces += usize::from(trace_valid);
+            outcome.teacher_steps += trace.len();
+            agent.learn_from_trace(&trace);
+        }
+
+        let report = evaluator.judge(&agent.greedy_policy())?;
+        if !report.optimal {
+            outcome.steps_to_optimal = None;
+            outcome.traces_to_optimal = None;
+            outcome.episodes_to_optimal = None;
+        } else if outcome.steps_to_optimal.is_none() {
+            outcome.steps_to_optimal = Some(outcome.agent_steps);
+            outcome.traces_to_optimal = Some(outcome.traces);
+            outcome.episodes_to_optimal = Some(outcome.episodes);
+        }
+        outcome.records.push(EpisodeRecord {
+            episode: outcome.episodes,
+            agent_steps: outcome.agent_steps,
+            traces: outcome.traces,
+            valid_traces: outcome.valid_traces,
+            start,
+            length: episode.len(),
+            total_reward: episode.total_reward(),
+            ended: episode.ended(),
+            trace_given,
+            trace_valid,
+            fraction_optimal: report.fraction_optimal,
+            optimal: report.optimal,
+        });
+    }
+    Ok(outcome)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{
+        rng_from_seed, Discount, EvaluationSet, NoTeacher, Policy, TabularEnvironment, TabularMdp, TabularMdpBuilder,
+        Trace, Transition,
+    };
+
+    /// A corridor 0 - 1 - 2 - 3 with the goal reached by moving right from 3 (+10, terminal).
+    /// Action 0 = right (-1), action 1 = left (-1, walls at 0).
+    fn corridor() -> TabularMdp {
+        let mut b = TabularMdpBuilder::new(4, 2);
+        for s in 0..4 {
+            if s == 3 {
+                b.outcome(s, 0, 1.0, 3, 10.0, true).unwrap();
+            } else {
+                b.outcome(s, 0, 1.0, s + 1, -1.0, false).unwrap();
+            }
+            b.outcome(s, 1, 1.0, s.saturating_sub(1), -1.0, false).unwrap();
+        }
+        b.start(0, 1.0);
+        b.build().unwrap()
+    }
+
+    /// Goes left until it has seen a trace; then copies the trace's actions state by state.
+    struct Copycat {
+        learned: Vec<Option<usize>>,
+        observed: usize,
+    }
+
+    impl Agent for Copycat {
+        fn act(&mut self, state: usize, _rng: &mut Rng) -> usize {
+            self.learned[state].unwrap_or(1)
+        }
+        fn observe(&mut self, _t: &Transition) {
+            self.observed += 1;
+        }
+        fn learn_from_trace(&mut self, trace: &Trace) {
+            for t in &trace.transitions {
+                self.learned[t.state] = Some(t.action);
+            }
+        }
+        fn greedy_policy(&self) -> Policy {
+            Policy::new(self.learned.iter().map(|a| a.unwrap_or(1)).collect())
+        }
+    }
+
+    /// Gives `scripted` traces: each one runs "always right" from the start, in the environment.
+    struct Scripted {
+        remaining: usize,
+        invent: bool,
+    }
+
+    impl Teacher for Scripted {
+        fn review(&mut self, episode: &Episode, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
+            if self.remaining == 0 {
+                return None;
+            }
+            self.remaining -= 1;
+            let mut trace = Episode::new(episode.start);
+            let mut s = episode.start;
+            loop {
+                let mut t = env.step(s, 0, rng);
+                if self.invent {
+                    t.reward = 100.0;
+                }
+                trace.transitions.push(t);
+                s = t.next_state;
+                if t.terminal {
+                    return Some(trace);
+                }
+            }
+        }
+    }
+
+    fn evaluator() -> Evaluator {
+        Evaluator::new(corridor(), Discount::new(1.0).unwrap(), EvaluationSet::StartStates, 1e-6).unwrap()
+    }
+
+    fn config() -> ProtocolConfig {
+        ProtocolConfig { horizon: 5, max_agent_steps: 1000, max_episodes: 6 }
+    }
+
+    #[test]
+    fn one_trace_teaches_the_copycat_and_is_counted_valid() {
+        let env = TabularEnvironment::new(corridor());
+        let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
+        let mut teacher = Scripted { remaining: 1, invent: false };
+        let mut rng = rng_from_seed(1);
+        let out = run(&env, &mut agent, &mut teacher, &evaluator(), &config(), &mut rng).unwrap();
+        // Episode 1: 5 steps left (cut by the horizon), then a 4-step trace.
+        // Episodes 2..6: 4 steps each to the goal.
+        assert_eq!(out.episodes, 6);
+        assert_eq!(out.agent_steps, 5 + 5 * 4);
+        assert_eq!(out.teacher_steps, 4);
+        assert_eq!(out.traces, 1);
+        assert_eq!(out.valid_traces, 1);
+        assert_eq!(out.steps_to_optimal, Some(5));
+        assert_eq!(out.traces_to_optimal, Some(1));
+        assert_eq!(out.episodes_to_optimal, Some(1));
+        assert_eq!(agent.observed, out.agent_steps);
+        assert!(!out.records[0].ended && out.records[1].ended);
+        assert_eq!(out.records[1].total_reward, 7.0);
+    }
+
+    #[test]
+    fn a_trace_no_better_than_the_agent_is_not_valid() {
+        let env = TabularEnvironment::new(corridor());
+        // The agent already knows the way; the teacher insists anyway.
+        let mut agent = Copycat { learned: vec![Some(0); 4], observed: 0 };
+        let mut teacher = Scripted { remaining: 3, invent: false };
+        let mut rng = rng_from_seed(1);
+        let out = run(&env, &mut agent, &mut teacher, &evaluator(), &config(), &mut rng).unwrap();
+        assert_eq!(out.traces, 3);
+        assert_eq!(out.valid_traces, 0);
+        assert!(out.optimal_at_start);
+        assert_eq!(out.steps_to_optimal, Some(0));
+    }
+
+    #[test]
+    fn without_a_teacher_the_copycat_never_learns() {
+        let env = TabularEnvironment::new(corridor());
+        let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
+        let mut rng = rng_from_seed(1);
+        let out = run(&env, &mut agent, &mut NoTeacher, &evaluator(), &config(), &mut rng).unwrap();
+        assert_eq!(out.traces, 0);
+        assert_eq!(out.steps_to_optimal, None);
+        assert_eq!(out.agent_steps, 6 * 5);
+        assert!(out.records.iter().all(|r| r.fraction_optimal == 0.0));
+    }
+
+    #[test]
+    fn the_step_budget_cuts_the_run() {
+        let env = TabularEnvironment::new(corridor());
+        let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
+        let mut rng = rng_from_seed(1);
+        let cfg = ProtocolConfig { horizon: 5, max_agent_steps: 7, max_episodes: 100 };
+        let out = run(&env, &mut agent, &mut NoTeacher, &evaluator(), &cfg, &mut rng).unwrap();
+        assert_eq!(out.agent_steps, 7);
+        assert_eq!(out.episodes, 2);
+    }
+
+    #[test]
+    fn an_invented_trace_is_an_error() {
+        let env = TabularEnvironment::new(corridor());
+        let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
+        let mut teacher = Scripted { remaining: 1, invent: true };
+        let mut rng = rng_from_seed(1);
+        let err = run(&env, &mut agent, &mut teacher, &evaluator(), &config(), &mut rng).unwrap_err();
+        assert!(err.to_string().contains("dynamics"), "{err}");
+    }
+
+    #[test]
+    fn zero_horizon_is_refused() {
+        let env = TabularEnvironment::new(corridor());
+        let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
+        let mut rng = rng_from_seed(1);
+        let cfg = ProtocolConfig { horizon: 0, ..config() };
+        assert!(run(&env, &mut agent, &mut NoTeacher, &evaluator(), &cfg, &mut rng).is_err());
+    }
+}

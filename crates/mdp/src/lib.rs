@@ -1,0 +1,35 @@
+//! help-mdp: the vocabulary every HELP case study shares.
+//!
+//! A checked [`TabularMdp`], exact planning ([`value_iteration`], [`evaluate_policy`]),
+//! the [`Environment`] an agent acts in, the [`Transition`]s, [`Episode`]s and [`Trace`]s
+//! it produces, the [`Agent`] and [`Teacher`] traits, the [`Evaluator`] that decides
+//! whether a policy is optimal (DESIGN section 5), and the apprenticeship protocol loop
+//! of the thesis's Algorithm 1 ([`apprenticeship`]). Domains (`help-domains`) and
+//! learners (`help-rl`) depend only on this crate, never on each other.
+
+mod agent;
+pub mod apprenticeship;
+mod environment;
+mod error;
+mod evaluation;
+mod object_view;
+mod policy;
+mod solve;
+mod tabular;
+
+pub use agent::{Agent, NoTeacher, Teacher};
+pub use environment::{Environment, Episode, Rng, TabularEnvironment, Trace, Transition};
+pub use error::MdpError;
+pub use evaluation::{EvaluationSet, Evaluator, PolicyReport};
+pub use object_view::ObjectView;
+pub use policy::{evaluate_policy, Policy};
+pub use solve::{greedy_policy, q_values, value_iteration, Discount, ValueIterationConfig, Values};
+pub use tabular::{Outcome, TabularMdp, TabularMdpBuilder};
+
+/// Creates the seeded random number generator every HELP component uses.
+///
+/// There is no global RNG: a run is reproducible from the seed it was given.
+pub fn rng_from_seed(seed: u64) -> Rng {
+    use rand::SeedableRng;
+    Rng::seed_from_u64(seed)
+}
