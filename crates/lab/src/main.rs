@@ -1,2 +1,45 @@
-//! helplab: the command line.
-fn main() {}
+//! helplab: the HELP laboratory's command line (DESIGN section 6).
+//!
+//! A thin binary in ripgrep's manner: `cli` says what the user typed, `commands` does it with the
+//! library crates, `runner`, `report` and `plot` run and present experiments. Errors print one
+//! line on stderr; bad input exits with status 2, other failures with 1.
+
+mod bad_input;
+mod cli;
+mod commands;
+mod config;
+mod domains;
+mod files;
+mod plot;
+mod registry;
+mod report;
+mod runner;
+mod stats;
+mod studies;
+
+use clap::Parser;
+use cli::{Cli, Command};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::List => commands::list(),
+        Command::Show { name } => commands::show(name),
+        Command::Run(args) => commands::run(args),
+        Command::Reproduce(args) => commands::reproduce(args),
+        Command::Solve { domain, gamma, json } => commands::solve(domain, *gamma, *json),
+        Command::ExportMdp { domain, out } => commands::export_mdp(domain, out.as_deref()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            if bad_input::is_bad_input(&error) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}

@@ -83,6 +83,8 @@ pub struct ProtocolOutcome {
     pub episodes_to_optimal: Option<usize>,
     /// Whether the greedy policy was optimal before any step (then steps_to_optimal is 0).
     pub optimal_at_start: bool,
+    /// Fraction of the evaluation set where the greedy policy was epsilon-optimal before any step.
+    pub initial_fraction_optimal: f64,
     /// One record per episode.
     pub records: Vec<EpisodeRecord>,
 }
@@ -112,6 +114,7 @@ pub fn run(
         traces_to_optimal: first.optimal.then_some(0),
         episodes_to_optimal: first.optimal.then_some(0),
         optimal_at_start: first.optimal,
+        initial_fraction_optimal: first.fraction_optimal,
         records: Vec::new(),
     };
     while outcome.agent_steps < config.max_agent_steps && outcome.episodes < config.max_episodes {

@@ -1,0 +1,101 @@
+//! The command line of DESIGN section 6, as clap definitions (first stage: what the user typed).
+//!
+//! `main` turns these into runtime objects and dispatches to `commands`.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// helplab: run HELP's experiments, reproduce the thesis, solve and export its domains.
+#[derive(Debug, Parser)]
+#[command(name = "helplab", version, about, long_about = None)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// List the built-in experiments, one line each.
+    List,
+    /// Print a built-in experiment's TOML, to copy and edit.
+    Show {
+        /// The experiment's name.
+        name: String,
+    },
+    /// Run one experiment (a built-in name or a TOML file).
+    Run(RunArgs),
+    /// Run every built-in experiment and write report.md, figures/ and results/.
+    Reproduce(ReproduceArgs),
+    /// Solve a domain's true MDP exactly.
+    Solve {
+        /// The domain (see `helplab solve --help` for the names).
+        domain: String,
+        /// Discount factor (default: the domain's own).
+        #[arg(long)]
+        gamma: Option<f64>,
+        /// Print one JSON document.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write a domain's tabular MDP as JSON.
+    ExportMdp {
+        /// The domain.
+        domain: String,
+        /// Output file (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+/// Options of `helplab run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// A built-in experiment's name, or a path to a TOML file.
+    pub experiment: String,
+    /// Number of seeds (overrides the file).
+    #[arg(long)]
+    pub seeds: Option<usize>,
+    /// First seed (overrides the file).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Output folder for results/ and figures/.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Print the run summary as one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bar, no summary table.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Use the experiment's small `[quick]` settings.
+    #[arg(long)]
+    pub quick: bool,
+    /// Override a value of the file, e.g. --set protocol.max_agent_steps=5000 or --set arms.rmax.agent.m=2.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+/// Options of `helplab reproduce`.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Output folder: report.md, figures/*.svg, results/*.json.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Seeds per experiment (overrides each file).
+    #[arg(long)]
+    pub seeds: Option<usize>,
+    /// Small settings for every experiment (a smoke run in about a minute).
+    #[arg(long)]
+    pub quick: bool,
+    /// Worker threads (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}

@@ -1,0 +1,346 @@
+//! Experiment files: the TOML schema, `--set key=value` overrides, `--quick` overrides, and
+//! every range check, done before anything runs or is written.
+//!
+//! A file is read into a `toml::Value`, overridden, then deserialised into [`ExperimentConfig`]
+//! with unknown keys refused; [`ExperimentConfig::check`] validates values, and the study
+//! modules build agents from the [`AgentConfig`]s (which runs the learners' own checks).
+
+use crate::bad_input::bad_input;
+use serde::{Deserialize, Serialize};
+
+/// One experiment, as written in `experiments/NAME.toml`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// The name `helplab run NAME` uses (lowercase, dashes).
+    pub name: String,
+    /// A title for the report.
+    pub title: String,
+    /// One line for `helplab list`.
+    pub description: String,
+    /// Markdown printed under the experiment's table in the report.
+    #[serde(default)]
+    pub notes: String,
+    /// Which study runs it.
+    pub kind: StudyKind,
+    /// Number of seeds.
+    pub seeds: usize,
+    /// The first seed; seed i is `seed + i`.
+    #[serde(default)]
+    pub seed: u64,
+    /// The domain (apprenticeship studies).
+    pub domain: Option<DomainConfig>,
+    /// The protocol's limits (apprenticeship studies).
+    pub protocol: Option<ProtocolSection>,
+    /// The arms compared.
+    #[serde(default)]
+    pub arms: Vec<ArmConfig>,
+    /// Overrides applied by `--quick`, as `"dotted.key" = value`. They are applied to the raw
+    /// TOML before deserialisation, so nothing reads this field; it exists so the key is allowed.
+    #[allow(dead_code)]
+    #[serde(default, skip_serializing)]
+    pub quick: toml::Table,
+}
+
+/// The kinds of study the runner knows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StudyKind {
+    /// Agents learning an MDP through the protocol of Algorithm 1 (with or without a teacher).
+    Apprenticeship,
+}
+
+/// Which domain, and its discount.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainConfig {
+    /// A domain name of `helplab solve` (e.g. `taxi`, `taxi10`).
+    pub name: String,
+    /// The discount factor used for planning and for evaluation.
+    pub gamma: f64,
+}
+
+/// The protocol's limits and the evaluation accuracy.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProtocolSection {
+    /// H, the most steps in an episode.
+    pub horizon: usize,
+    /// The agent's step budget.
+    pub max_agent_steps: usize,
+    /// The most episodes.
+    pub max_episodes: usize,
+    /// Accuracy epsilon of the optimality check (V^pi >= V* - epsilon).
+    pub epsilon: f64,
+    /// Points on the learning-curve grid.
+    #[serde(default = "default_curve_points")]
+    pub curve_points: usize,
+}
+
+fn default_curve_points() -> usize {
+    80
+}
+
+/// One arm: a named agent (and, later, teacher) configuration.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmConfig {
+    /// The arm's name in tables and figures.
+    pub name: String,
+    /// The learner.
+    pub agent: AgentConfig,
+    /// A published steps-to-optimal figure to set beside ours, if any.
+    pub published_steps_to_optimal: Option<f64>,
+    /// Where that figure comes from.
+    pub published_source: Option<String>,
+}
+
+/// A learner and its hyperparameters.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum AgentConfig {
+    /// Tabular epsilon-greedy Q-learning.
+    QLearning {
+        /// Learning rate in (0, 1].
+        alpha: f64,
+        /// Exploration probability in [0, 1].
+        epsilon: f64,
+        /// Initial Q-value (a high value is the optimistic start).
+        #[serde(default)]
+        q_init: f64,
+    },
+    /// Flat R-Max.
+    Rmax {
+        /// Visits after which a pair is known.
+        m: usize,
+        /// The largest reward, so unknown pairs are worth rmax / (1 - gamma).
+        rmax: f64,
+    },
+}
+
+impl ExperimentConfig {
+    /// Parses a TOML document, applies `--quick` overrides (if `quick`) and then `--set` overrides.
+    pub fn parse(source: &str, origin: &str, quick: bool, sets: &[String]) -> anyhow::Result<Self> {
+        let mut value: toml::Value =
+            toml::from_str(source).map_err(|e| bad_input(format!("{origin} is not valid TOML: {}", one_line(&e))))?;
+        if quick {
+            let overrides = value.get("quick").and_then(|q| q.as_table()).cloned().unwrap_or_default();
+            for (key, replacement) in overrides {
+                set_path(&mut value, &key, replacement).map_err(|e| bad_input(format!("{origin}: [quick] {e}")))?;
+            }
+        }
+        for assignment in sets {
+            let (key, raw) = assignment
+                .split_once('=')
+                .ok_or_else(|| bad_input(format!("--set {assignment:?} has no '=': write --set key=value")))?;
+            set_path(&mut value, key.trim(), parse_literal(raw.trim()))
+                .map_err(|e| bad_input(format!("--set {assignment}: {e}")))?;
+        }
+        let config: Self = value
+            .try_into()
+            .map_err(|e: toml::de::Error| bad_input(format!("{origin}: {}", one_line(&e))))?;
+        config.check()?;
+        Ok(config)
+    }
+
+    /// Checks every value's range; the message names the key and what is allowed.
+    pub fn check(&self) -> anyhow::Result<()> {
+        let name = &self.name;
+        if self.seeds == 0 {
+            return Err(bad_input(format!("{name}: seeds = 0: use at least 1 seed")));
+        }
+        match self.kind {
+            StudyKind::Apprenticeship => {
+                let domain = self.domain.as_ref().ok_or_else(|| bad_input(format!("{name}: missing [domain]")))?;
+                if !(0.0..=1.0).contains(&domain.gamma) {
+                    return Err(bad_input(format!(
+                        "{name}: domain.gamma = {} is not a discount factor: use a value in [0, 1]",
+                        domain.gamma
+                    )));
+                }
+                let protocol =
+                    self.protocol.as_ref().ok_or_else(|| bad_input(format!("{name}: missing [protocol]")))?;
+                for (key, value) in [
+                    ("horizon", protocol.horizon),
+                    ("max_agent_steps", protocol.max_agent_steps),
+                    ("max_episodes", protocol.max_episodes),
+                ] {
+                    if value == 0 {
+                        return Err(bad_input(format!("{name}: protocol.{key} = 0: use at least 1")));
+                    }
+                }
+                if protocol.curve_points < 2 {
+                    return Err(bad_input(format!("{name}: protocol.curve_points must be at least 2")));
+                }
+                if !(protocol.epsilon.is_finite() && protocol.epsilon >= 0.0) {
+                    return Err(bad_input(format!(
+                        "{name}: protocol.epsilon = {} is invalid: use a finite number >= 0",
+                        protocol.epsilon
+                    )));
+                }
+                if self.arms.is_empty() {
+                    return Err(bad_input(format!("{name}: no [[arms]]: add at least one arm")));
+                }
+                for arm in &self.arms {
+                    check_agent(name, &arm.name, &arm.agent)?;
+                }
+            }
+        }
+        let mut names: Vec<&str> = self.arms.iter().map(|a| a.name.as_str()).collect();
+        names.sort_unstable();
+        if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+            return Err(bad_input(format!("{name}: two arms are named {:?}: give each a different name", w[0])));
+        }
+        Ok(())
+    }
+}
+
+fn check_agent(experiment: &str, arm: &str, agent: &AgentConfig) -> anyhow::Result<()> {
+    let problem = match *agent {
+        AgentConfig::QLearning { alpha, epsilon, q_init } => {
+            if !(alpha > 0.0 && alpha <= 1.0) {
+                Some(format!("agent.alpha = {alpha}: use a learning rate in (0, 1]"))
+            } else if !(0.0..=1.0).contains(&epsilon) {
+                Some(format!("agent.epsilon = {epsilon}: use an exploration probability in [0, 1]"))
+            } else if !q_init.is_finite() {
+                Some(format!("agent.q_init = {q_init}: use a finite number"))
+            } else {
+                None
+            }
+        }
+        AgentConfig::Rmax { m, rmax } => {
+            if m == 0 {
+                Some("agent.m = 0: a pair needs at least 1 visit to become known".to_string())
+            } else if !(rmax.is_finite() && rmax > 0.0) {
+                Some(format!("agent.rmax = {rmax}: use the largest reward, a positive number"))
+            } else {
+                None
+            }
+        }
+    };
+    match problem {
+        Some(p) => Err(bad_input(format!("{experiment}: arm {arm:?}: {p}"))),
+        None => Ok(()),
+    }
+}
+
+/// A TOML error's message on one line.
+fn one_line(error: &dyn std::fmt::Display) -> String {
+    error.to_string().split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Reads a `--set` value as a TOML literal (number, boolean, string, array), or else as a string.
+fn parse_literal(raw: &str) -> toml::Value {
+    toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()))
+}
+
+/// Sets a dotted key; inside an array of tables a path element selects the table whose `name`
+/// equals it (or the element at that index).
+fn set_path(root: &mut toml::Value, path: &str, replacement: toml::Value) -> Result<(), String> {
+    let parts: Vec<&str> = path.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(format!("{path:?} is not a dotted key such as protocol.horizon"));
+    }
+    let mut node = root;
+    for (i, part) in parts.iter().enumerate() {
+        let last = i + 1 == parts.len();
+        node = match node {
+            toml::Value::Table(table) => {
+                if last {
+                    table.insert((*part).to_string(), replacement);
+                    return Ok(());
+                }
+                table
+                    .entry((*part).to_string())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            }
+            toml::Value::Array(items) => {
+                let position = items
+                    .iter()
+                    .position(|item| item.get("name").and_then(|n| n.as_str()) == Some(part))
+                    .or_else(|| part.parse::<usize>().ok().filter(|&k| k < items.len()))
+                    .ok_or_else(|| format!("no element named {part:?} in {}", parts[..i].join(".")))?;
+                if last {
+                    items[position] = replacement;
+                    return Ok(());
+                }
+                &mut items[position]
+            }
+            _ => return Err(format!("{} is not a table", parts[..i].join("."))),
+        };
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bad_input::is_bad_input;
+
+    const EXAMPLE: &str = r#"
+name = "t"
+title = "T"
+description = "d"
+kind = "apprenticeship"
+seeds = 3
+[domain]
+name = "taxi"
+gamma = 0.95
+[protocol]
+horizon = 100
+max_agent_steps = 1000
+max_episodes = 100
+epsilon = 0.01
+[[arms]]
+name = "q"
+agent = { type = "q-learning", alpha = 0.1, epsilon = 0.1 }
+[[arms]]
+name = "r"
+agent = { type = "rmax", m = 1, rmax = 20.0 }
+[quick]
+seeds = 1
+"protocol.max_agent_steps" = 10
+"#;
+
+    #[test]
+    fn overrides_apply_in_order_quick_then_set() {
+        let c = ExperimentConfig::parse(EXAMPLE, "t.toml", true, &["seeds=2".into(), "arms.r.agent.m=5".into()])
+            .unwrap();
+        assert_eq!(c.seeds, 2);
+        assert_eq!(c.protocol.as_ref().unwrap().max_agent_steps, 10);
+        assert!(matches!(c.arms[1].agent, AgentConfig::Rmax { m: 5, .. }));
+        let c = ExperimentConfig::parse(EXAMPLE, "t.toml", false, &["arms.0.agent.alpha=0.5".into()]).unwrap();
+        assert!(matches!(c.arms[0].agent, AgentConfig::QLearning { alpha, .. } if alpha == 0.5));
+    }
+
+    fn error_of(sets: &[&str]) -> String {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let err = ExperimentConfig::parse(EXAMPLE, "t.toml", false, &sets).unwrap_err();
+        assert!(is_bad_input(&err));
+        err.to_string()
+    }
+
+    #[test]
+    fn out_of_range_values_are_bad_input_naming_the_key() {
+        assert!(error_of(&["domain.gamma=1.5"]).contains("domain.gamma = 1.5"));
+        assert!(error_of(&["seeds=0"]).contains("seeds = 0"));
+        assert!(error_of(&["arms.q.agent.epsilon=-0.1"]).contains("agent.epsilon = -0.1"));
+        assert!(error_of(&["protocol.epsilon=-1"]).contains("protocol.epsilon"));
+        assert!(error_of(&["arms.r.agent.m=0"]).contains("agent.m = 0"));
+        assert!(error_of(&["protocol.horizon=0"]).contains("protocol.horizon = 0"));
+    }
+
+    #[test]
+    fn malformed_and_unknown_input_is_bad_input() {
+        assert!(error_of(&["noequals"]).contains("no '='"));
+        assert!(error_of(&["arms.zz.agent.m=1"]).contains("no element named"));
+        assert!(error_of(&["protocol.horizont=3"]).contains("unknown field"));
+        let err = ExperimentConfig::parse("name = ", "bad.toml", false, &[]).unwrap_err();
+        assert!(is_bad_input(&err) && err.to_string().contains("bad.toml is not valid TOML"));
+        let dup = EXAMPLE.replace("name = \"r\"", "name = \"q\"");
+        assert!(ExperimentConfig::parse(&dup, "t", false, &[]).unwrap_err().to_string().contains("two arms"));
+    }
+}

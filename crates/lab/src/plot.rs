@@ -1,0 +1,187 @@
+//! SVG figures drawn with plotters: learning curves (median line, quartile band per arm) and
+//! per-arm bar charts with published anchors.
+//!
+//! Figures are rendered into a string and written atomically by the caller, so an interrupted
+//! run never leaves half a figure.
+
+use crate::runner::{CurveBand, CurveSpec};
+use anyhow::anyhow;
+use plotters::prelude::*;
+
+/// Colours for successive arms (colour-blind safe, Okabe and Ito).
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(240, 228, 66),
+    RGBColor(0, 0, 0),
+];
+
+/// The colour of the `i`-th arm.
+pub fn arm_colour(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// Draws one learning curve per arm: the median as a line, the p25-p75 band shaded.
+pub fn learning_curves(spec: &CurveSpec, arms: &[(String, &CurveBand)]) -> anyhow::Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (860, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_error)?;
+        let finite = |v: &f64| v.is_finite();
+        let x_max = spec.grid.iter().copied().filter(finite).fold(1.0, f64::max);
+        let all_y = arms.iter().flat_map(|(_, b)| b.p25.iter().chain(&b.p75).chain(&b.median)).copied().filter(finite);
+        let (y_min, y_max) = all_y.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        let (y_min, y_max) = if y_min.is_finite() { pad(y_min, y_max) } else { (0.0, 1.0) };
+        let mut builder = ChartBuilder::on(&root);
+        builder.caption(&spec.title, ("sans-serif", 20)).margin(12).x_label_area_size(45).y_label_area_size(65);
+        let mut chart = builder.build_cartesian_2d(0.0..x_max, y_min..y_max).map_err(plot_error)?;
+        chart.configure_mesh().x_desc(&spec.x_label).y_desc(&spec.y_label).draw().map_err(plot_error)?;
+        draw_bands(&mut chart, spec, arms)?;
+        root.present().map_err(plot_error)?;
+    }
+    Ok(svg)
+}
+
+fn draw_bands<'a, X>(
+    chart: &mut ChartContext<'a, SVGBackend<'a>, Cartesian2d<X, plotters::coord::types::RangedCoordf64>>,
+    spec: &CurveSpec,
+    arms: &[(String, &CurveBand)],
+) -> anyhow::Result<()>
+where
+    X: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    for (i, (name, band)) in arms.iter().enumerate() {
+        let colour = arm_colour(i);
+        let points = |values: &[f64]| -> Vec<(f64, f64)> {
+            spec.grid.iter().zip(values).filter(|(x, y)| x.is_finite() && y.is_finite()).map(|(x, y)| (*x, *y)).collect()
+        };
+        let mut outline = points(&band.p75);
+        let mut lower = points(&band.p25);
+        lower.reverse();
+        outline.extend(lower);
+        if outline.len() >= 3 {
+            chart.draw_series(std::iter::once(Polygon::new(outline, colour.mix(0.18)))).map_err(plot_error)?;
+        }
+        chart
+            .draw_series(LineSeries::new(points(&band.median), colour.stroke_width(2)))
+            .map_err(plot_error)?
+            .label(name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_error)?;
+    Ok(())
+}
+
+/// One bar per arm at its median with a p25-p75 whisker, on a log y axis, and a black diamond
+/// where a published figure exists.
+pub fn bars_with_anchors(
+    title: &str,
+    y_label: &str,
+    bars: &[(String, f64, f64, f64, Option<f64>)],
+) -> anyhow::Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (860, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_error)?;
+        let values = bars.iter().flat_map(|(_, m, lo, hi, anchor)| [*m, *lo, *hi, anchor.unwrap_or(*m)]);
+        let positive: Vec<f64> = values.filter(|v| v.is_finite() && *v > 0.0).collect();
+        let y_max = positive.iter().copied().fold(10.0, f64::max) * 2.0;
+        let y_min = positive.iter().copied().fold(y_max, f64::min) / 2.0;
+        let n = bars.len();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(75)
+            .build_cartesian_2d(-0.5..(n as f64 - 0.5), (y_min..y_max).log_scale())
+            .map_err(plot_error)?;
+        let names: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(n)
+            .x_label_formatter(&|x| {
+                let i = x.round();
+                if (x - i).abs() < 1e-6 && i >= 0.0 {
+                    names.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc(y_label)
+            .draw()
+            .map_err(plot_error)?;
+        for (i, (_, median, p25, p75, anchor)) in bars.iter().enumerate() {
+            let x = i as f64;
+            let colour = arm_colour(i);
+            chart
+                .draw_series(std::iter::once(Rectangle::new([(x - 0.3, y_min), (x + 0.3, *median)], colour.filled())))
+                .map_err(plot_error)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(vec![(x, *p25), (x, *p75)], BLACK.stroke_width(2))))
+                .map_err(plot_error)?;
+            if let Some(anchor) = anchor {
+                chart
+                    .draw_series(std::iter::once(TriangleMarker::new((x, *anchor), 7, BLACK.filled())))
+                    .map_err(plot_error)?;
+            }
+        }
+        root.present().map_err(plot_error)?;
+    }
+    Ok(svg)
+}
+
+fn pad(lo: f64, hi: f64) -> (f64, f64) {
+    if (hi - lo).abs() < 1e-12 {
+        return (lo - 1.0, hi + 1.0);
+    }
+    let margin = 0.05 * (hi - lo);
+    (lo - margin, hi + margin)
+}
+
+fn plot_error<E: std::fmt::Debug>(error: E) -> anyhow::Error {
+    anyhow!("cannot draw the figure: {error:?}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn curves_svg_names_every_arm_and_has_a_band() {
+        let spec = CurveSpec {
+            name: "c".into(),
+            title: "Learning".into(),
+            x_label: "steps".into(),
+            y_label: "fraction".into(),
+            grid: vec![1.0, 10.0, 100.0],
+        };
+        let band = CurveBand { median: vec![0.1, 0.5, 1.0], p25: vec![0.0, 0.4, 0.9], p75: vec![0.2, 0.6, 1.0] };
+        let svg = learning_curves(&spec, &[("alpha".into(), &band), ("beta".into(), &band)]).unwrap();
+        assert!(svg.contains("<svg"));
+        assert!(svg.contains("alpha") && svg.contains("beta") && svg.contains("Learning"));
+        assert!(svg.contains("<polygon"), "no band drawn");
+    }
+
+    #[test]
+    fn bars_svg_draws_anchor_markers() {
+        let svg = bars_with_anchors(
+            "Steps",
+            "steps",
+            &[("a".into(), 100.0, 80.0, 120.0, Some(50.0)), ("b".into(), 1000.0, 900.0, 1100.0, None)],
+        )
+        .unwrap();
+        assert!(svg.contains("Steps"));
+        assert!(svg.matches("<polygon").count() >= 1, "anchor triangle missing");
+    }
+}

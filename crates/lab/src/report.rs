@@ -1,0 +1,175 @@
+//! The report: `report.md` with one section per experiment (tables and linked SVG figures), and
+//! the figures themselves.
+//!
+//! Everything is derived from [`RunSummary`]s; the published anchors come from the experiment
+//! files, so the report sets our numbers beside the literature's without hard-coding either.
+
+use crate::files::write_atomic;
+use crate::plot;
+use crate::runner::RunSummary;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Draws every figure of one run into `out/figures/` and returns `(caption, relative path)` pairs.
+pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(String, String)>> {
+    let mut figures = Vec::new();
+    for spec in &summary.curve_specs {
+        let Some(per_arm) = summary.curves.get(&spec.name) else { continue };
+        let arms: Vec<(String, &crate::runner::CurveBand)> =
+            summary.arm_order.iter().filter_map(|a| per_arm.get(a).map(|b| (a.clone(), b))).collect();
+        let svg = plot::learning_curves(spec, &arms)?;
+        let relative = format!("figures/{}-{}.svg", summary.experiment, spec.name);
+        write_atomic(&out.join(&relative), svg.as_bytes())?;
+        figures.push((format!("{} (median over seeds, band p25-p75)", spec.title), relative));
+    }
+    let bars: Vec<(String, f64, f64, f64, Option<f64>)> = summary
+        .arm_order
+        .iter()
+        .filter_map(|name| {
+            let s = summary.arms.get(name)?.metrics.get("steps_to_optimal")?;
+            let anchor = summary.config.arms.iter().find(|a| &a.name == name).and_then(|a| a.published_steps_to_optimal);
+            Some((name.clone(), s.median, s.p25, s.p75, anchor))
+        })
+        .collect();
+    if !bars.is_empty() {
+        let title = format!("{}: steps to an optimal policy (triangle: published)", summary.experiment);
+        let svg = plot::bars_with_anchors(&title, "agent steps (log scale)", &bars)?;
+        let relative = format!("figures/{}-steps_to_optimal.svg", summary.experiment);
+        write_atomic(&out.join(&relative), svg.as_bytes())?;
+        figures.push(("Steps to an optimal policy: median bar, p25-p75 whisker, published value as a triangle".into(), relative));
+    }
+    Ok(figures)
+}
+
+/// Formats a number for a table: integers without decimals, others with 3 significant digits.
+pub fn number(value: f64) -> String {
+    if !value.is_finite() {
+        return value.to_string();
+    }
+    if (value - value.round()).abs() < 1e-9 && value.abs() < 1e15 {
+        return thousands(value.round() as i64);
+    }
+    if value.abs() >= 100.0 {
+        thousands(value.round() as i64)
+    } else if value.abs() >= 1.0 {
+        format!("{value:.2}")
+    } else {
+        format!("{value:.3}")
+    }
+}
+
+fn thousands(n: i64) -> String {
+    let digits = n.unsigned_abs().to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    if n < 0 {
+        format!("-{out}")
+    } else {
+        out
+    }
+}
+
+/// The markdown section of one experiment.
+pub fn section(summary: &RunSummary, figures: &[(String, String)]) -> String {
+    let mut md = String::new();
+    let c = &summary.config;
+    let _ = writeln!(md, "## {}: {}\n", summary.experiment, c.title);
+    let _ = writeln!(md, "{}\n", c.description);
+    let _ = writeln!(
+        md,
+        "{} seeds per arm (first seed {}), {:.1} s wall clock. Command: `helplab run {}`.\n",
+        summary.seeds, c.seed, summary.elapsed_seconds, summary.experiment
+    );
+    let has_steps = summary.arms.values().any(|a| a.metrics.contains_key("steps_to_optimal"));
+    if has_steps {
+        let budget = c.protocol.as_ref().map_or(0, |p| p.max_agent_steps);
+        let _ = writeln!(md, "| arm | steps to optimal: median [p25, p75] | reached / seeds | published | ours / published |");
+        let _ = writeln!(md, "| --- | --- | --- | --- | --- |");
+        for name in &summary.arm_order {
+            let Some(arm) = summary.arms.get(name) else { continue };
+            let Some(s) = arm.metrics.get("steps_to_optimal") else { continue };
+            let config_arm = c.arms.iter().find(|a| &a.name == name);
+            let published = config_arm.and_then(|a| a.published_steps_to_optimal);
+            let ratio = published.map_or("".into(), |p| format!("{:.2}", s.median / p));
+            let _ = writeln!(
+                md,
+                "| {name} | {} [{}, {}] | {} / {} | {} | {ratio} |",
+                number(s.median),
+                number(s.p25),
+                number(s.p75),
+                arm.n_reached,
+                s.n,
+                published.map_or("".into(), number),
+            );
+        }
+        let _ = writeln!(
+            md,
+            "\nA seed that did not reach an optimal policy within the budget of {} agent steps counts as the budget.\n",
+            number(budget as f64)
+        );
+    }
+    let mut keys: Vec<&String> = summary.arms.values().flat_map(|a| a.metrics.keys()).collect();
+    keys.sort();
+    keys.dedup();
+    let _ = writeln!(md, "All metrics (median over seeds):\n");
+    let _ = writeln!(md, "| arm | {} |", keys.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(" | "));
+    let _ = writeln!(md, "| --- |{}", " --- |".repeat(keys.len()));
+    for name in &summary.arm_order {
+        let Some(arm) = summary.arms.get(name) else { continue };
+        let cells: Vec<String> = keys.iter().map(|k| arm.metrics.get(*k).map_or("".into(), |s| number(s.median))).collect();
+        let _ = writeln!(md, "| {name} | {} |", cells.join(" | "));
+    }
+    let _ = writeln!(md);
+    for (caption, path) in figures {
+        let _ = writeln!(md, "![{caption}]({path})\n\n*{caption}*\n");
+    }
+    if !c.notes.trim().is_empty() {
+        let _ = writeln!(md, "{}\n", c.notes.trim());
+    }
+    let _ = writeln!(md, "Raw numbers: [results/{0}.json](results/{0}.json).\n", summary.experiment);
+    md
+}
+
+/// The whole report.
+pub fn document(sections: &[String], quick: bool, total_seconds: f64) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# HELP: reproduced experiments\n");
+    let _ = writeln!(
+        md,
+        "Written by `helplab reproduce{}` in {:.0} s. Every number below was measured in that run; \
+         published figures are quoted from the papers named beside them.\n",
+        if quick { " --quick" } else { "" },
+        total_seconds
+    );
+    if quick {
+        let _ = writeln!(
+            md,
+            "> **Quick mode**: fewer seeds and smaller budgets than the full experiments, so arms that need \
+             many steps may not reach their goal here. Run `helplab reproduce` for the full numbers.\n"
+        );
+    }
+    for s in sections {
+        md.push_str(s);
+    }
+    md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_readable() {
+        assert_eq!(number(106859.0), "106,859");
+        assert_eq!(number(-1234.0), "-1,234");
+        assert_eq!(number(0.25), "0.250");
+        assert_eq!(number(12.345), "12.35");
+        assert_eq!(number(529.0), "529");
+        assert_eq!(number(5094.4), "5,094");
+    }
+}

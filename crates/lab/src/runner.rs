@@ -1,0 +1,283 @@
+//! The experiment runner: every (arm, seed) job in parallel with rayon, a progress bar on a
+//! terminal, and the aggregation of DESIGN section 5 into a [`RunSummary`].
+//!
+//! A study (see `studies`) says how to run one seed of one arm; the runner knows nothing of
+//! domains or learners. Results are plain data for `report` and the JSON outputs.
+
+use crate::config::ExperimentConfig;
+use crate::stats::Summary;
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// What one seed of one arm measured.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct SeedResult {
+    /// The seed it ran with.
+    pub seed: u64,
+    /// Scalar metrics, e.g. `steps_to_optimal`.
+    pub metrics: BTreeMap<String, f64>,
+    /// Whether the arm reached its goal (e.g. an optimal policy) within its budget.
+    pub reached: bool,
+    /// Each curve's values on its grid (see [`CurveSpec`]).
+    pub curves: BTreeMap<String, Vec<f64>>,
+}
+
+/// A learning curve every seed reports on the same grid of x values.
+#[derive(Debug, Clone, Serialize)]
+pub struct CurveSpec {
+    /// Key in [`SeedResult::curves`].
+    pub name: String,
+    /// Figure title.
+    pub title: String,
+    /// X axis label.
+    pub x_label: String,
+    /// Y axis label.
+    pub y_label: String,
+    /// The x values.
+    pub grid: Vec<f64>,
+}
+
+/// How to run one experiment's jobs; implemented per kind of study.
+pub trait Study: Sync {
+    /// The arms' names, in order.
+    fn arm_names(&self) -> Vec<String>;
+    /// Runs one seed of one arm.
+    fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult>;
+    /// The curves each seed reports.
+    fn curves(&self) -> Vec<CurveSpec>;
+}
+
+/// One arm's summary: per-metric statistics and how many seeds reached the goal.
+#[derive(Debug, Clone, Serialize)]
+pub struct ArmSummary {
+    /// Per metric, its distribution over seeds.
+    #[serde(flatten)]
+    pub metrics: BTreeMap<String, Summary>,
+    /// Seeds that reached the goal.
+    pub n_reached: usize,
+}
+
+/// A curve's median and quartile band across seeds.
+#[derive(Debug, Clone, Serialize)]
+pub struct CurveBand {
+    /// Median at each grid point.
+    pub median: Vec<f64>,
+    /// 25th percentile at each grid point.
+    pub p25: Vec<f64>,
+    /// 75th percentile at each grid point.
+    pub p75: Vec<f64>,
+}
+
+/// Everything a run produced: the summary of DESIGN section 6 plus per-seed data and curves.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    /// The experiment's name.
+    pub experiment: String,
+    /// Seeds per arm.
+    pub seeds: usize,
+    /// The configuration that ran (after overrides).
+    pub config: ExperimentConfig,
+    /// Per arm, its metric summaries (ordered by the config's arm order in `arm_order`).
+    pub arms: BTreeMap<String, ArmSummary>,
+    /// The arms in the configuration's order.
+    pub arm_order: Vec<String>,
+    /// Every seed's raw result, per arm.
+    pub per_seed: BTreeMap<String, Vec<SeedResult>>,
+    /// The curves' grids and labels.
+    pub curve_specs: Vec<CurveSpec>,
+    /// Per curve, per arm, the band across seeds.
+    pub curves: BTreeMap<String, BTreeMap<String, CurveBand>>,
+    /// Wall-clock seconds the run took.
+    pub elapsed_seconds: f64,
+}
+
+/// How to run: threads and whether to show progress.
+#[derive(Debug, Clone, Copy)]
+pub struct RunOptions {
+    /// Worker threads (0 = one per core).
+    pub threads: usize,
+    /// Show a progress bar (only honoured on a terminal).
+    pub progress: bool,
+}
+
+/// Runs every arm for every seed of `config` and aggregates.
+pub fn run(config: &ExperimentConfig, study: &dyn Study, options: RunOptions) -> anyhow::Result<RunSummary> {
+    let started = Instant::now();
+    let arm_names = study.arm_names();
+    let jobs: Vec<(usize, u64)> = (0..arm_names.len())
+        .flat_map(|arm| (0..config.seeds as u64).map(move |i| (arm, config.seed + i)))
+        .collect();
+    let bar = progress_bar(&config.name, jobs.len() as u64, options.progress);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().context("cannot start threads")?;
+    let results: Vec<anyhow::Result<SeedResult>> = pool.install(|| {
+        jobs.par_iter()
+            .map(|&(arm, seed)| {
+                let result = study
+                    .run_seed(arm, seed)
+                    .with_context(|| format!("{}: arm {:?}, seed {seed}", config.name, arm_names[arm]));
+                bar.inc(1);
+                result
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+
+    let mut per_seed: BTreeMap<String, Vec<SeedResult>> = BTreeMap::new();
+    for (&(arm, _), result) in jobs.iter().zip(results) {
+        per_seed.entry(arm_names[arm].clone()).or_default().push(result?);
+    }
+    let curve_specs = study.curves();
+    let mut arms = BTreeMap::new();
+    let mut curves: BTreeMap<String, BTreeMap<String, CurveBand>> = BTreeMap::new();
+    for name in &arm_names {
+        let seeds = &per_seed[name];
+        arms.insert(name.clone(), summarise_arm(seeds));
+        for spec in &curve_specs {
+            curves.entry(spec.name.clone()).or_default().insert(name.clone(), band(seeds, spec));
+        }
+    }
+    Ok(RunSummary {
+        experiment: config.name.clone(),
+        seeds: config.seeds,
+        config: config.clone(),
+        arms,
+        arm_order: arm_names,
+        per_seed,
+        curve_specs,
+        curves,
+        elapsed_seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+fn summarise_arm(seeds: &[SeedResult]) -> ArmSummary {
+    let mut keys: Vec<&String> = seeds.iter().flat_map(|s| s.metrics.keys()).collect();
+    keys.sort();
+    keys.dedup();
+    let metrics = keys
+        .into_iter()
+        .filter_map(|key| {
+            let values: Vec<f64> = seeds.iter().filter_map(|s| s.metrics.get(key).copied()).collect();
+            Summary::of(&values).map(|summary| (key.clone(), summary))
+        })
+        .collect();
+    ArmSummary { metrics, n_reached: seeds.iter().filter(|s| s.reached).count() }
+}
+
+fn band(seeds: &[SeedResult], spec: &CurveSpec) -> CurveBand {
+    let mut out = CurveBand { median: Vec::new(), p25: Vec::new(), p75: Vec::new() };
+    for i in 0..spec.grid.len() {
+        let mut column: Vec<f64> =
+            seeds.iter().filter_map(|s| s.curves.get(&spec.name).and_then(|c| c.get(i)).copied()).collect();
+        column.retain(|v| v.is_finite());
+        column.sort_by(f64::total_cmp);
+        if column.is_empty() {
+            out.median.push(f64::NAN);
+            out.p25.push(f64::NAN);
+            out.p75.push(f64::NAN);
+            continue;
+        }
+        out.median.push(crate::stats::quantile(&column, 0.5));
+        out.p25.push(crate::stats::quantile(&column, 0.25));
+        out.p75.push(crate::stats::quantile(&column, 0.75));
+    }
+    out
+}
+
+/// A progress bar on stderr when asked for and stderr is a terminal; hidden otherwise.
+pub fn progress_bar(name: &str, total: u64, show: bool) -> ProgressBar {
+    use std::io::IsTerminal;
+    if !show || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(total);
+    let style = ProgressStyle::with_template("{msg:24} [{bar:30}] {pos}/{len} runs  {elapsed_precise} (eta {eta})")
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    bar.set_style(style);
+    bar.set_message(name.to_string());
+    bar
+}
+
+/// Resamples a step function given as `(x, y)` points (x increasing) onto `grid`: the value at
+/// a grid point is the y of the last point at or before it, or `initial` before the first.
+pub fn step_function_on_grid(points: &[(f64, f64)], initial: f64, grid: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(grid.len());
+    let mut next = 0;
+    let mut current = initial;
+    for &x in grid {
+        while next < points.len() && points[next].0 <= x {
+            current = points[next].1;
+            next += 1;
+        }
+        out.push(current);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_function_holds_last_value() {
+        let points = [(1.0, 0.5), (3.0, 1.0)];
+        assert_eq!(step_function_on_grid(&points, 0.0, &[0.0, 1.0, 2.0, 3.0, 9.0]), vec![0.0, 0.5, 0.5, 1.0, 1.0]);
+    }
+
+    struct Fake;
+    impl Study for Fake {
+        fn arm_names(&self) -> Vec<String> {
+            vec!["a".into(), "b".into()]
+        }
+        fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult> {
+            let mut r = SeedResult { seed, reached: seed % 2 == 0, ..Default::default() };
+            r.metrics.insert("x".into(), (arm as f64) * 100.0 + seed as f64);
+            r.curves.insert("c".into(), vec![seed as f64, 2.0 * seed as f64]);
+            Ok(r)
+        }
+        fn curves(&self) -> Vec<CurveSpec> {
+            vec![CurveSpec {
+                name: "c".into(),
+                title: String::new(),
+                x_label: String::new(),
+                y_label: String::new(),
+                grid: vec![0.0, 1.0],
+            }]
+        }
+    }
+
+    #[test]
+    fn aggregates_per_arm_over_seeds() {
+        let source = r#"
+name = "fake"
+title = "F"
+description = "d"
+kind = "apprenticeship"
+seeds = 4
+seed = 10
+[domain]
+name = "taxi"
+gamma = 0.9
+[protocol]
+horizon = 1
+max_agent_steps = 1
+max_episodes = 1
+epsilon = 0.0
+[[arms]]
+name = "a"
+agent = { type = "rmax", m = 1, rmax = 1.0 }
+"#;
+        let config = ExperimentConfig::parse(source, "fake", false, &[]).unwrap();
+        let summary = run(&config, &Fake, RunOptions { threads: 2, progress: false }).unwrap();
+        let a = &summary.arms["a"];
+        assert_eq!(a.n_reached, 2);
+        assert_eq!(a.metrics["x"].median, 11.5);
+        assert_eq!(summary.arms["b"].metrics["x"].min, 110.0);
+        assert_eq!(summary.per_seed["a"].iter().map(|s| s.seed).collect::<Vec<_>>(), vec![10, 11, 12, 13]);
+        assert_eq!(summary.curves["c"]["a"].median, vec![11.5, 23.0]);
+    }
+}

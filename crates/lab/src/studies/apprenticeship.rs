@@ -1,0 +1,124 @@
+//! The apprenticeship study: arms of agents (and, with the apprenticeship case study, teachers)
+//! run through Algorithm 1 on a domain, measured with the one `steps_to_optimal` definition.
+//!
+//! Autonomous learning (`taxi-autonomous`) is this study with no teacher. Agents are built from
+//! [`AgentConfig`]s here; the learners' own parameter checks run once in [`ApprenticeshipStudy::new`].
+
+use crate::bad_input::bad_input;
+use crate::config::{AgentConfig, ExperimentConfig};
+use crate::domains::{self, Domain};
+use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
+use help_mdp::apprenticeship::{self, ProtocolConfig};
+use help_mdp::{rng_from_seed, Agent, Discount, EvaluationSet, Evaluator, NoTeacher};
+use help_rl::{QLearning, QLearningParams, RMax, RMaxParams};
+
+/// An experiment of kind `apprenticeship`, ready to run seeds.
+pub struct ApprenticeshipStudy {
+    config: ExperimentConfig,
+    domain: Domain,
+    gamma: f64,
+    evaluator: Evaluator,
+    protocol: ProtocolConfig,
+    grid: Vec<f64>,
+}
+
+impl ApprenticeshipStudy {
+    /// Builds the domain, solves it, and checks that every arm's agent can be built.
+    pub fn new(config: &ExperimentConfig) -> anyhow::Result<Self> {
+        let (domain_config, protocol) = match (&config.domain, &config.protocol) {
+            (Some(d), Some(p)) => (d, p),
+            _ => return Err(bad_input(format!("{}: an apprenticeship study needs [domain] and [protocol]", config.name))),
+        };
+        let domain = domains::build(&domain_config.name)?;
+        let gamma = domain_config.gamma;
+        let discount = Discount::new(gamma).map_err(|e| bad_input(format!("{}: {e}", config.name)))?;
+        let evaluator = Evaluator::new(domain.mdp.clone(), discount, EvaluationSet::StartStates, protocol.epsilon)?;
+        let study = Self {
+            config: config.clone(),
+            gamma,
+            evaluator,
+            protocol: ProtocolConfig {
+                horizon: protocol.horizon,
+                max_agent_steps: protocol.max_agent_steps,
+                max_episodes: protocol.max_episodes,
+            },
+            grid: linear_grid(protocol.max_agent_steps as f64, protocol.curve_points),
+            domain,
+        };
+        for arm in &config.arms {
+            study.make_agent(&arm.agent).map_err(|e| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name)))?;
+        }
+        Ok(study)
+    }
+
+    fn make_agent(&self, agent: &AgentConfig) -> Result<Box<dyn Agent>, help_rl::RlError> {
+        let (n_states, n_actions) = (self.domain.mdp.n_states(), self.domain.mdp.n_actions());
+        Ok(match *agent {
+            AgentConfig::QLearning { alpha, epsilon, q_init } => {
+                let params =
+                    QLearningParams::new(n_states, n_actions, self.gamma).alpha(alpha).epsilon(epsilon).q_init(q_init);
+                Box::new(QLearning::new(params.check()?))
+            }
+            AgentConfig::Rmax { m, rmax } => {
+                let params = RMaxParams::new(n_states, n_actions, self.gamma, rmax).m(m);
+                Box::new(RMax::new(params.check()?))
+            }
+        })
+    }
+}
+
+/// `points` evenly spaced values from 0 to `max`.
+pub fn linear_grid(max: f64, points: usize) -> Vec<f64> {
+    (0..points).map(|i| max * i as f64 / (points - 1) as f64).collect()
+}
+
+impl Study for ApprenticeshipStudy {
+    fn arm_names(&self) -> Vec<String> {
+        self.config.arms.iter().map(|a| a.name.clone()).collect()
+    }
+
+    fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult> {
+        let mut agent = self.make_agent(&self.config.arms[arm].agent)?;
+        let mut rng = rng_from_seed(seed);
+        let outcome = apprenticeship::run(
+            self.domain.env.as_ref(),
+            agent.as_mut(),
+            &mut NoTeacher,
+            &self.evaluator,
+            &self.protocol,
+            &mut rng,
+        )?;
+        let budget = self.protocol.max_agent_steps as f64;
+        let mut result = SeedResult { seed, reached: outcome.steps_to_optimal.is_some(), ..Default::default() };
+        let metrics = [
+            ("steps_to_optimal", outcome.steps_to_optimal.map_or(budget, |s| s as f64)),
+            ("episodes_to_optimal", outcome.episodes_to_optimal.map_or(outcome.episodes as f64, |e| e as f64)),
+            ("traces", outcome.traces as f64),
+            ("valid_traces", outcome.valid_traces as f64),
+            ("teacher_steps", outcome.teacher_steps as f64),
+            ("agent_steps", outcome.agent_steps as f64),
+            ("episodes", outcome.episodes as f64),
+            ("final_fraction_optimal", outcome.records.last().map_or(outcome.initial_fraction_optimal, |r| r.fraction_optimal)),
+        ];
+        for (key, value) in metrics {
+            result.metrics.insert(key.to_string(), value);
+        }
+        let points: Vec<(f64, f64)> =
+            outcome.records.iter().map(|r| (r.agent_steps as f64, r.fraction_optimal)).collect();
+        result.curves.insert(
+            "fraction_optimal".into(),
+            step_function_on_grid(&points, outcome.initial_fraction_optimal, &self.grid),
+        );
+        Ok(result)
+    }
+
+    fn curves(&self) -> Vec<CurveSpec> {
+        vec![CurveSpec {
+            name: "fraction_optimal".into(),
+            title: format!("{}: greedy policy quality", self.config.title),
+            x_label: "agent steps".into(),
+            y_label: "fraction of start states with an optimal action path".into(),
+            grid: self.grid.clone(),
+        }]
+    }
+}

@@ -1,0 +1,1010 @@
+//! Gaussian mixture models with full covariances, fitted by expectation-maximisation.
+//! This is the generalisation step of thesis section 2.1.3.2 (equations 2.1 and 2.2, after
+//! Calinon & Billard 2008): `kmeans` gives the start, `bic` chooses K, `gmr` conditions the result.
+//!
+//! ## The algorithm
+//!
+//! * **Start**: k-means++ then Lloyd on the data (`n_init` restarts, each with its own
+//!   k-means seed, keeping the mixture with the highest final mean log-likelihood), or
+//!   parameters handed in ([`GmmValidParams::fit_from`]).
+//! * **E-step**, in log space: `ln p(x, k) = ln w_k - D/2 ln 2pi - 1/2 ln|S_k| - 1/2 |L_k^-1 (x - mu_k)|^2`
+//!   with `L_k` the Cholesky factor of `S_k`, precomputed once per iteration; responsibilities
+//!   by log-sum-exp.
+//! * **M-step**: `N_k = sum r_ik (+ 10 eps)`, `w_k = N_k / N`, `mu_k = sum r_ik x_i / N_k`,
+//!   `S_k = sum r_ik (x_i - mu_k)(x_i - mu_k)^T / N_k + reg_covar I`. The statistics are
+//!   accumulated around the previous means in the same pass as the E-step, which keeps
+//!   them accurate and reads the data once per iteration.
+//! * **Stop** when the mean log-likelihood changes by less than `tol`, or after `max_iter`
+//!   iterations (then `converged` is false).
+//!
+//! `reg_covar` is added to the diagonal of every covariance, in the M-step and in the
+//! k-means start: it keeps components of nearly collinear data invertible.
+
+use nalgebra::{DMatrix, DVector};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use thiserror::Error;
+
+use crate::kmeans::{KMeansError, KMeansParams};
+use crate::linalg;
+use crate::samples::Samples;
+
+const LN_2PI: f64 = 1.837_877_066_409_345_5;
+
+/// Why a Gaussian mixture could not be built, fitted or used.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum GmmError {
+    /// `n_components` was 0.
+    #[error("n_components must be at least 1: ask for one component or more")]
+    ZeroComponents,
+    /// More components than samples.
+    #[error("n_components ({n_components}) is larger than the number of samples ({n_samples}): try fewer components or more data")]
+    TooManyComponents {
+        /// Components asked for.
+        n_components: usize,
+        /// Samples given.
+        n_samples: usize,
+    },
+    /// `reg_covar` negative or not finite.
+    #[error("reg_covar must be finite and >= 0, got {0}: 1e-6 is the usual choice")]
+    InvalidRegCovar(f64),
+    /// `tol` negative or not finite.
+    #[error("tol must be finite and >= 0, got {0}: 1e-3 is the usual choice (0 runs exactly max_iter iterations)")]
+    InvalidTolerance(f64),
+    /// `max_iter` was 0.
+    #[error("max_iter must be at least 1: 100 is the usual choice")]
+    ZeroMaxIter,
+    /// `n_init` was 0.
+    #[error("n_init must be at least 1: use 1 restart, or more to escape poor local optima")]
+    ZeroInit,
+    /// Data or a query with the wrong number of columns.
+    #[error("the model has {expected} dimensions but the data has {got}: give samples with {expected} columns")]
+    DimensionMismatch {
+        /// Dimensions of the model.
+        expected: usize,
+        /// Dimensions given.
+        got: usize,
+    },
+    /// A covariance became singular during EM.
+    #[error("component {component} has an ill-defined empirical covariance (it collapsed onto too few or collinear samples): try fewer components, or increase reg_covar")]
+    IllDefinedCovariance {
+        /// The component that collapsed.
+        component: usize,
+    },
+    /// A covariance handed in is not symmetric positive definite.
+    #[error("covariance {component} is not symmetric positive definite: give a valid covariance (add a small value to its diagonal)")]
+    NotPositiveDefinite {
+        /// The bad component.
+        component: usize,
+    },
+    /// Weights handed in are negative, not finite or do not sum to 1.
+    #[error("mixture weights must be positive, finite and sum to 1 (got sum {sum}): normalise the weights")]
+    InvalidWeights {
+        /// Their sum.
+        sum: f64,
+    },
+    /// Weights, means and covariances of different counts or shapes.
+    #[error("{what}: give one weight, one mean of D values and one D x D covariance per component")]
+    InconsistentShapes {
+        /// What did not match.
+        what: String,
+    },
+    /// A mean or covariance value that is NaN or infinite.
+    #[error("a mean or covariance value is not finite: check the model parameters")]
+    NotFinite,
+    /// The k-means start failed.
+    #[error("k-means initialisation failed: {0}")]
+    KMeans(#[from] KMeansError),
+}
+
+/// Hyperparameters of a Gaussian mixture fit; check them with [`GmmParams::check`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GmmParams {
+    /// Number of components K (required, >= 1).
+    pub n_components: usize,
+    /// Largest number of EM iterations (default 100).
+    pub max_iter: usize,
+    /// Stop when the mean log-likelihood changes by less than this (default 1e-3; 0 runs
+    /// exactly `max_iter` iterations).
+    pub tol: f64,
+    /// Added to the diagonal of every covariance (default 1e-6).
+    pub reg_covar: f64,
+    /// Number of k-means-initialised restarts; the best is kept (default 1).
+    pub n_init: usize,
+}
+
+impl GmmParams {
+    /// Parameters for `n_components` components with the documented defaults.
+    pub fn new(n_components: usize) -> Self {
+        Self { n_components, max_iter: 100, tol: 1e-3, reg_covar: 1e-6, n_init: 1 }
+    }
+
+    /// Sets `max_iter`.
+    pub fn max_iter(mut self, max_iter: usize) -> Self {
+        self.max_iter = max_iter;
+        self
+    }
+
+    /// Sets `tol`.
+    pub fn tol(mut self, tol: f64) -> Self {
+        self.tol = tol;
+        self
+    }
+
+    /// Sets `reg_covar`.
+    pub fn reg_covar(mut self, reg_covar: f64) -> Self {
+        self.reg_covar = reg_covar;
+        self
+    }
+
+    /// Sets `n_init`.
+    pub fn n_init(mut self, n_init: usize) -> Self {
+        self.n_init = n_init;
+        self
+    }
+
+    /// Checks every rule, once, before fitting.
+    pub fn check(&self) -> Result<GmmValidParams, GmmError> {
+        if self.n_components == 0 {
+            return Err(GmmError::ZeroComponents);
+        }
+        if !(self.reg_covar.is_finite() && self.reg_covar >= 0.0) {
+            return Err(GmmError::InvalidRegCovar(self.reg_covar));
+        }
+        if !(self.tol.is_finite() && self.tol >= 0.0) {
+            return Err(GmmError::InvalidTolerance(self.tol));
+        }
+        if self.max_iter == 0 {
+            return Err(GmmError::ZeroMaxIter);
+        }
+        if self.n_init == 0 {
+            return Err(GmmError::ZeroInit);
+        }
+        Ok(GmmValidParams(self.clone()))
+    }
+}
+
+/// Checked Gaussian mixture parameters: the only way to fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GmmValidParams(GmmParams);
+
+/// How a fit went.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitInfo {
+    /// Mean log-likelihood per sample of the final parameters on the training data.
+    pub log_likelihood: f64,
+    /// EM iterations run.
+    pub n_iter: usize,
+    /// Whether the change of mean log-likelihood fell below `tol` before `max_iter`.
+    pub converged: bool,
+    /// Number of training samples.
+    pub n_samples: usize,
+}
+
+/// Per-component quantities derived from the parameters, in flat buffers for the hot loop.
+#[derive(Debug, Clone, PartialEq)]
+struct Derived {
+    /// Means, `k x d`.
+    means: Vec<f64>,
+    /// Cholesky factors `L_k`, `k x d x d` lower.
+    chol: Vec<f64>,
+    /// Inverse Cholesky factors `L_k^-1`, `k x d x d` lower.
+    prec_chol: Vec<f64>,
+    /// `ln w_k - d/2 ln 2pi - 1/2 ln |S_k|`.
+    log_norm: Vec<f64>,
+}
+
+impl Derived {
+    /// Builds the factors; `Err(component)` if a covariance is not positive definite.
+    fn new(weights: &[f64], means: &[f64], covs: &[f64], d: usize) -> Result<Self, usize> {
+        let k = weights.len();
+        let mut chol = vec![0.0; k * d * d];
+        let mut prec_chol = vec![0.0; k * d * d];
+        let mut log_norm = vec![0.0; k];
+        for c in 0..k {
+            let l = &mut chol[c * d * d..(c + 1) * d * d];
+            if !linalg::cholesky(&covs[c * d * d..(c + 1) * d * d], d, l) {
+                return Err(c);
+            }
+            linalg::invert_lower(l, d, &mut prec_chol[c * d * d..(c + 1) * d * d]);
+            let log_det = linalg::log_det_from_cholesky(l, d);
+            log_norm[c] = weights[c].ln() - 0.5 * (d as f64 * LN_2PI + log_det);
+            if !log_norm[c].is_finite() {
+                return Err(c);
+            }
+        }
+        Ok(Self { means: means.to_vec(), chol, prec_chol, log_norm })
+    }
+}
+
+/// A Gaussian mixture with full covariances: `p(x) = sum_k w_k N(x | mu_k, S_k)`.
+///
+/// **Invariant:** weights positive and summing to 1; every covariance symmetric positive
+/// definite; the derived Cholesky factors match the parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaussianMixture {
+    n_dims: usize,
+    weights: Vec<f64>,
+    /// Row-major covariances, `k x d x d`.
+    covs: Vec<f64>,
+    derived: Derived,
+    fit: Option<FitInfo>,
+}
+
+/// The model JSON of DESIGN section 6 (`helplab gmm fit --out MODEL.json`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GmmRecord {
+    /// Mixture weights.
+    pub weights: Vec<f64>,
+    /// One mean per component.
+    pub means: Vec<Vec<f64>>,
+    /// One covariance per component, as rows.
+    pub covariances: Vec<Vec<Vec<f64>>>,
+    /// Mean log-likelihood per training sample (null for a model that was not fitted).
+    pub log_likelihood: Option<f64>,
+    /// BIC on the training samples, `N` = number of samples (null if not fitted).
+    pub bic: Option<f64>,
+    /// EM iterations run (0 if not fitted).
+    pub n_iter: usize,
+    /// Whether EM converged (false if not fitted).
+    pub converged: bool,
+}
+
+impl GaussianMixture {
+    /// Builds a mixture from its parameters, checking them (weights may be off from 1 by
+    /// at most 1e-6 and are then renormalised).
+    pub fn new(weights: Vec<f64>, means: Vec<DVector<f64>>, covariances: Vec<DMatrix<f64>>) -> Result<Self, GmmError> {
+        let k = weights.len();
+        if k == 0 {
+            return Err(GmmError::ZeroComponents);
+        }
+        if means.len() != k || covariances.len() != k {
+            return Err(GmmError::InconsistentShapes {
+                what: format!("{} weights, {} means and {} covariances", k, means.len(), covariances.len()),
+            });
+        }
+        let d = means[0].len();
+        if d == 0 {
+            return Err(GmmError::InconsistentShapes { what: "means have no values".into() });
+        }
+        let mut flat_means = Vec::with_capacity(k * d);
+        let mut covs = Vec::with_capacity(k * d * d);
+        for (c, (m, s)) in means.iter().zip(&covariances).enumerate() {
+            if m.len() != d || s.nrows() != d || s.ncols() != d {
+                return Err(GmmError::InconsistentShapes {
+                    what: format!(
+                        "component {c} has a mean of {} values and a {}x{} covariance where {d} was expected",
+                        m.len(),
+                        s.nrows(),
+                        s.ncols()
+                    ),
+                });
+            }
+            flat_means.extend(m.iter().copied());
+            for i in 0..d {
+                for j in 0..d {
+                    covs.push(s[(i, j)]);
+                }
+            }
+        }
+        Self::from_flat(d, weights, flat_means, covs)
+    }
+
+    /// Builds a mixture from flat row-major buffers (`k`, `k x d`, `k x d x d`).
+    pub(crate) fn from_flat(
+        d: usize,
+        mut weights: Vec<f64>,
+        means: Vec<f64>,
+        covs: Vec<f64>,
+    ) -> Result<Self, GmmError> {
+        let k = weights.len();
+        if means.iter().chain(&covs).any(|v| !v.is_finite()) {
+            return Err(GmmError::NotFinite);
+        }
+        let sum: f64 = weights.iter().sum();
+        if weights.iter().any(|w| !(w.is_finite() && *w > 0.0)) || (sum - 1.0).abs() > 1e-6 {
+            return Err(GmmError::InvalidWeights { sum });
+        }
+        weights.iter_mut().for_each(|w| *w /= sum);
+        for c in 0..k {
+            let s = &covs[c * d * d..(c + 1) * d * d];
+            for i in 0..d {
+                for j in 0..i {
+                    let (a, b) = (s[i * d + j], s[j * d + i]);
+                    if (a - b).abs() > 1e-9 * (1.0 + a.abs().max(b.abs())) {
+                        return Err(GmmError::NotPositiveDefinite { component: c });
+                    }
+                }
+            }
+        }
+        let derived = Derived::new(&weights, &means, &covs, d)
+            .map_err(|component| GmmError::NotPositiveDefinite { component })?;
+        Ok(Self { n_dims: d, weights, covs, derived, fit: None })
+    }
+
+    /// The hard-assignment M-step: one component per label value, as the k-means start uses.
+    /// `reg_covar` is added to each covariance diagonal; an empty label gets the overall
+    /// mean, a tiny weight and `reg_covar I`.
+    pub fn from_labels(
+        samples: &Samples,
+        labels: &[usize],
+        n_components: usize,
+        reg_covar: f64,
+    ) -> Result<Self, GmmError> {
+        let d = samples.n_dims();
+        let n = samples.n_samples();
+        if labels.len() != n {
+            return Err(GmmError::InconsistentShapes { what: format!("{} labels for {} samples", labels.len(), n) });
+        }
+        if let Some(&bad) = labels.iter().find(|&&l| l >= n_components) {
+            return Err(GmmError::InconsistentShapes { what: format!("label {bad} for {n_components} components") });
+        }
+        let k = n_components;
+        let overall = samples.column_means();
+        let mut counts = vec![0.0; k];
+        let mut means = vec![0.0; k * d];
+        for (x, &l) in samples.rows().zip(labels) {
+            counts[l] += 1.0;
+            for (m, v) in means[l * d..(l + 1) * d].iter_mut().zip(x) {
+                *m += v;
+            }
+        }
+        for c in 0..k {
+            for j in 0..d {
+                means[c * d + j] = if counts[c] > 0.0 { means[c * d + j] / counts[c] } else { overall[j] };
+            }
+        }
+        let mut covs = vec![0.0; k * d * d];
+        for (x, &l) in samples.rows().zip(labels) {
+            let m = &means[l * d..(l + 1) * d];
+            let s = &mut covs[l * d * d..(l + 1) * d * d];
+            for i in 0..d {
+                let di = x[i] - m[i];
+                for j in 0..=i {
+                    s[i * d + j] += di * (x[j] - m[j]);
+                }
+            }
+        }
+        let eps10 = 10.0 * f64::EPSILON;
+        let mut weights = vec![0.0; k];
+        for c in 0..k {
+            let nk = counts[c] + eps10;
+            weights[c] = nk / n as f64;
+            let s = &mut covs[c * d * d..(c + 1) * d * d];
+            for i in 0..d {
+                for j in 0..=i {
+                    let v = s[i * d + j] / nk;
+                    s[i * d + j] = v;
+                    s[j * d + i] = v;
+                }
+                s[i * d + i] += reg_covar;
+            }
+        }
+        let sum: f64 = weights.iter().sum();
+        weights.iter_mut().for_each(|w| *w /= sum);
+        let derived = Derived::new(&weights, &means, &covs, d)
+            .map_err(|component| GmmError::IllDefinedCovariance { component })?;
+        Ok(Self { n_dims: d, weights, covs, derived, fit: None })
+    }
+
+    /// Rebuilds a model from its JSON record.
+    pub fn from_record(record: &GmmRecord) -> Result<Self, GmmError> {
+        let means = record.means.iter().map(|m| DVector::from_row_slice(m)).collect();
+        let mut covs = Vec::with_capacity(record.covariances.len());
+        for (c, rows) in record.covariances.iter().enumerate() {
+            let d = rows.len();
+            if rows.iter().any(|r| r.len() != d) {
+                return Err(GmmError::InconsistentShapes { what: format!("covariance {c} is not square") });
+            }
+            covs.push(DMatrix::from_fn(d, d, |i, j| rows[i][j]));
+        }
+        let mut model = Self::new(record.weights.clone(), means, covs)?;
+        if let Some(ll) = record.log_likelihood {
+            model.fit =
+                Some(FitInfo { log_likelihood: ll, n_iter: record.n_iter, converged: record.converged, n_samples: 0 });
+        }
+        Ok(model)
+    }
+
+    /// The JSON record of DESIGN section 6; BIC uses the number of training samples.
+    pub fn to_record(&self) -> GmmRecord {
+        let d = self.n_dims;
+        GmmRecord {
+            weights: self.weights.clone(),
+            means: self.derived.means.chunks_exact(d).map(|m| m.to_vec()).collect(),
+            covariances: self
+                .covs
+                .chunks_exact(d * d)
+                .map(|s| s.chunks_exact(d).map(|r| r.to_vec()).collect())
+                .collect(),
+            log_likelihood: self.fit.map(|f| f.log_likelihood),
+            bic: self
+                .fit
+                .filter(|f| f.n_samples > 0)
+                .map(|f| crate::bic::bic(f.log_likelihood, f.n_samples as f64, self.n_components(), d)),
+            n_iter: self.fit.map_or(0, |f| f.n_iter),
+            converged: self.fit.is_some_and(|f| f.converged),
+        }
+    }
+
+    /// Number of components K.
+    pub fn n_components(&self) -> usize {
+        self.weights.len()
+    }
+
+    /// Number of dimensions D.
+    pub fn n_dims(&self) -> usize {
+        self.n_dims
+    }
+
+    /// Mixture weights.
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Mean of component `k` as a slice.
+    pub fn mean(&self, k: usize) -> &[f64] {
+        &self.derived.means[k * self.n_dims..(k + 1) * self.n_dims]
+    }
+
+    /// Covariance of component `k`, row-major `d x d`.
+    pub fn covariance_slice(&self, k: usize) -> &[f64] {
+        let dd = self.n_dims * self.n_dims;
+        &self.covs[k * dd..(k + 1) * dd]
+    }
+
+    /// Means as vectors.
+    pub fn means(&self) -> Vec<DVector<f64>> {
+        (0..self.n_components()).map(|k| DVector::from_row_slice(self.mean(k))).collect()
+    }
+
+    /// Covariances as matrices.
+    pub fn covariances(&self) -> Vec<DMatrix<f64>> {
+        let d = self.n_dims;
+        (0..self.n_components()).map(|k| DMatrix::from_row_slice(d, d, self.covariance_slice(k))).collect()
+    }
+
+    /// How the fit went; `None` for a model built from parameters.
+    pub fn fit_info(&self) -> Option<FitInfo> {
+        self.fit
+    }
+
+    fn check_dims(&self, samples: &Samples) -> Result<(), GmmError> {
+        if samples.n_dims() != self.n_dims {
+            return Err(GmmError::DimensionMismatch { expected: self.n_dims, got: samples.n_dims() });
+        }
+        Ok(())
+    }
+
+    /// `ln p(x, k)` for every component of one sample, written into `out` (length K).
+    fn joint_log_prob(&self, x: &[f64], out: &mut [f64]) {
+        let d = self.n_dims;
+        for (c, o) in out.iter_mut().enumerate() {
+            let mu = &self.derived.means[c * d..(c + 1) * d];
+            let p = &self.derived.prec_chol[c * d * d..(c + 1) * d * d];
+            let mut maha = 0.0;
+            for i in 0..d {
+                let mut y = 0.0;
+                for j in 0..=i {
+                    y += p[i * d + j] * (x[j] - mu[j]);
+                }
+                maha += y * y;
+            }
+            *o = self.derived.log_norm[c] - 0.5 * maha;
+        }
+    }
+
+    /// `ln p(x)` of every sample.
+    pub fn score_samples(&self, samples: &Samples) -> Result<Vec<f64>, GmmError> {
+        self.check_dims(samples)?;
+        let mut lp = vec![0.0; self.n_components()];
+        Ok(samples
+            .rows()
+            .map(|x| {
+                self.joint_log_prob(x, &mut lp);
+                log_sum_exp(&lp)
+            })
+            .collect())
+    }
+
+    /// Mean log-likelihood per sample.
+    pub fn log_likelihood(&self, samples: &Samples) -> Result<f64, GmmError> {
+        self.check_dims(samples)?;
+        let mut stats = Stats::new(self.n_components(), self.n_dims);
+        let sum = em_pass::<false>(self.n_dims, self.n_components(), samples.as_slice(), &self.derived, &mut stats);
+        Ok(sum / samples.n_samples() as f64)
+    }
+
+    /// Responsibilities `p(k | x)`, one row per sample, each row summing to 1.
+    pub fn predict_proba(&self, samples: &Samples) -> Result<DMatrix<f64>, GmmError> {
+        self.check_dims(samples)?;
+        let k = self.n_components();
+        let mut out = DMatrix::zeros(samples.n_samples(), k);
+        let mut lp = vec![0.0; k];
+        for (i, x) in samples.rows().enumerate() {
+            self.joint_log_prob(x, &mut lp);
+            let lse = log_sum_exp(&lp);
+            for c in 0..k {
+                out[(i, c)] = (lp[c] - lse).exp();
+            }
+        }
+        Ok(out)
+    }
+
+    /// Most responsible component of every sample.
+    pub fn predict(&self, samples: &Samples) -> Result<Vec<usize>, GmmError> {
+        self.check_dims(samples)?;
+        let mut lp = vec![0.0; self.n_components()];
+        Ok(samples
+            .rows()
+            .map(|x| {
+                self.joint_log_prob(x, &mut lp);
+                (0..lp.len()).max_by(|&a, &b| lp[a].total_cmp(&lp[b])).unwrap_or(0)
+            })
+            .collect())
+    }
+
+    /// Draws `n` samples (`n >= 1`; 0 is treated as 1): a component by weight, then `mu + L z`.
+    pub fn sample(&self, n: usize, rng: &mut impl Rng) -> Samples {
+        let d = self.n_dims;
+        let n = n.max(1);
+        let mut values = Vec::with_capacity(n * d);
+        let mut z = vec![0.0; d];
+        for _ in 0..n {
+            let u: f64 = rng.gen();
+            let mut acc = 0.0;
+            let mut comp = self.n_components() - 1;
+            for (c, w) in self.weights.iter().enumerate() {
+                acc += w;
+                if u < acc {
+                    comp = c;
+                    break;
+                }
+            }
+            z.iter_mut().for_each(|v| *v = StandardNormal.sample(rng));
+            let l = &self.derived.chol[comp * d * d..(comp + 1) * d * d];
+            let mu = self.mean(comp);
+            for i in 0..d {
+                let mut v = mu[i];
+                for j in 0..=i {
+                    v += l[i * d + j] * z[j];
+                }
+                values.push(v);
+            }
+        }
+        Samples::new(d, values).expect("samples of a valid mixture are finite")
+    }
+
+    /// One EM iteration from this model on `samples`: returns the updated model and the
+    /// mean log-likelihood of *this* model (the value the stopping rule compares).
+    pub fn em_step(&self, samples: &Samples, reg_covar: f64) -> Result<(GaussianMixture, f64), GmmError> {
+        self.check_dims(samples)?;
+        if !(reg_covar.is_finite() && reg_covar >= 0.0) {
+            return Err(GmmError::InvalidRegCovar(reg_covar));
+        }
+        let mut stats = Stats::new(self.n_components(), self.n_dims);
+        let ll = em_pass::<true>(self.n_dims, self.n_components(), samples.as_slice(), &self.derived, &mut stats);
+        let next = self.m_step(&stats, samples.n_samples(), reg_covar)?;
+        Ok((next, ll / samples.n_samples() as f64))
+    }
+
+    fn m_step(&self, stats: &Stats, n: usize, reg_covar: f64) -> Result<GaussianMixture, GmmError> {
+        let k = self.n_components();
+        let d = self.n_dims;
+        let eps10 = 10.0 * f64::EPSILON;
+        let mut weights = vec![0.0; k];
+        let mut means = vec![0.0; k * d];
+        let mut covs = vec![0.0; k * d * d];
+        let mut shift = vec![0.0; d];
+        for c in 0..k {
+            let nk = stats.nk[c] + eps10;
+            weights[c] = nk / n as f64;
+            for j in 0..d {
+                shift[j] = stats.s1[c * d + j] / nk;
+                means[c * d + j] = self.derived.means[c * d + j] + shift[j];
+            }
+            let s2 = &stats.s2[c * d * d..(c + 1) * d * d];
+            let s = &mut covs[c * d * d..(c + 1) * d * d];
+            for i in 0..d {
+                for j in 0..=i {
+                    let v = s2[i * d + j] / nk - shift[i] * shift[j];
+                    s[i * d + j] = v;
+                    s[j * d + i] = v;
+                }
+                s[i * d + i] += reg_covar;
+            }
+        }
+        let sum: f64 = weights.iter().sum();
+        weights.iter_mut().for_each(|w| *w /= sum);
+        if means.iter().chain(&covs).any(|v| !v.is_finite()) {
+            return Err(GmmError::NotFinite);
+        }
+        let derived = Derived::new(&weights, &means, &covs, d)
+            .map_err(|component| GmmError::IllDefinedCovariance { component })?;
+        Ok(GaussianMixture { n_dims: d, weights, covs, derived, fit: None })
+    }
+}
+
+/// `ln sum exp(v)`, stable.
+pub(crate) fn log_sum_exp(v: &[f64]) -> f64 {
+    let m = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if m == f64::NEG_INFINITY {
+        return m;
+    }
+    m + v.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
+}
+
+/// Sufficient statistics of one E-step, accumulated around the current means.
+struct Stats {
+    nk: Vec<f64>,
+    s1: Vec<f64>,
+    /// Lower triangles of `sum r (x - mu)(x - mu)^T`.
+    s2: Vec<f64>,
+    lp: Vec<f64>,
+    diffs: Vec<f64>,
+}
+
+impl Stats {
+    fn new(k: usize, d: usize) -> Self {
+        Self {
+            nk: vec![0.0; k],
+            s1: vec![0.0; k * d],
+            s2: vec![0.0; k * d * d],
+            lp: vec![0.0; k],
+            diffs: vec![0.0; k * d],
+        }
+    }
+}
+
+/// One pass over the data: E-step and (if `ACC`) the M-step statistics; returns the summed
+/// log-likelihood. Dispatches to a copy specialised for small `d` so the inner loops unroll.
+fn em_pass<const ACC: bool>(d: usize, k: usize, data: &[f64], derived: &Derived, stats: &mut Stats) -> f64 {
+    match d {
+        1 => em_pass_fixed::<1, ACC>(k, data, derived, stats),
+        2 => em_pass_fixed::<2, ACC>(k, data, derived, stats),
+        3 => em_pass_fixed::<3, ACC>(k, data, derived, stats),
+        4 => em_pass_fixed::<4, ACC>(k, data, derived, stats),
+        5 => em_pass_fixed::<5, ACC>(k, data, derived, stats),
+        6 => em_pass_fixed::<6, ACC>(k, data, derived, stats),
+        7 => em_pass_fixed::<7, ACC>(k, data, derived, stats),
+        8 => em_pass_fixed::<8, ACC>(k, data, derived, stats),
+        _ => em_pass_impl::<ACC>(d, k, data, derived, stats),
+    }
+}
+
+fn em_pass_fixed<const D: usize, const ACC: bool>(k: usize, data: &[f64], derived: &Derived, stats: &mut Stats) -> f64 {
+    em_pass_impl::<ACC>(D, k, data, derived, stats)
+}
+
+#[inline(always)]
+fn em_pass_impl<const ACC: bool>(d: usize, k: usize, data: &[f64], derived: &Derived, stats: &mut Stats) -> f64 {
+    let Stats { nk, s1, s2, lp, diffs } = stats;
+    let means = &derived.means[..k * d];
+    let prec = &derived.prec_chol[..k * d * d];
+    let log_norm = &derived.log_norm[..k];
+    let lp = &mut lp[..k];
+    let diffs = &mut diffs[..k * d];
+    let mut total = 0.0;
+    for x in data.chunks_exact(d) {
+        let mut max_lp = f64::NEG_INFINITY;
+        for c in 0..k {
+            let mu = &means[c * d..c * d + d];
+            let p = &prec[c * d * d..c * d * d + d * d];
+            let diff = &mut diffs[c * d..c * d + d];
+            for j in 0..d {
+                diff[j] = x[j] - mu[j];
+            }
+            let mut maha = 0.0;
+            for i in 0..d {
+                let row = &p[i * d..i * d + d];
+                let mut y = 0.0;
+                for j in 0..=i {
+                    y += row[j] * diff[j];
+                }
+                maha += y * y;
+            }
+            let v = log_norm[c] - 0.5 * maha;
+            lp[c] = v;
+            if v > max_lp {
+                max_lp = v;
+            }
+        }
+        let mut sum = 0.0;
+        for v in lp.iter_mut() {
+            *v = (*v - max_lp).exp();
+            sum += *v;
+        }
+        total += max_lp + sum.ln();
+        if ACC {
+            let inv = 1.0 / sum;
+            for c in 0..k {
+                let r = lp[c] * inv;
+                nk[c] += r;
+                let diff = &diffs[c * d..c * d + d];
+                let s1c = &mut s1[c * d..c * d + d];
+                let s2c = &mut s2[c * d * d..c * d * d + d * d];
+                for i in 0..d {
+                    let rd = r * diff[i];
+                    s1c[i] += rd;
+                    for j in 0..=i {
+                        s2c[i * d + j] += rd * diff[j];
+                    }
+                }
+            }
+        }
+    }
+    total
+}
+
+impl GmmValidParams {
+    /// The checked parameters.
+    pub fn params(&self) -> &GmmParams {
+        &self.0
+    }
+
+    fn check_data(&self, samples: &Samples) -> Result<(), GmmError> {
+        if self.0.n_components > samples.n_samples() {
+            return Err(GmmError::TooManyComponents {
+                n_components: self.0.n_components,
+                n_samples: samples.n_samples(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Fits with `n_init` k-means++ starts (seeds drawn from `rng`), keeping the best.
+    pub fn fit(&self, samples: &Samples, rng: &mut impl Rng) -> Result<GaussianMixture, GmmError> {
+        self.check_data(samples)?;
+        let kmeans = KMeansParams::new(self.0.n_components).check()?;
+        let mut best: Option<GaussianMixture> = None;
+        let mut last_err = None;
+        for _ in 0..self.0.n_init {
+            let mut init_rng: ChaCha8Rng = rand::SeedableRng::seed_from_u64(rng.gen());
+            let partition = kmeans.fit(samples, &mut init_rng)?;
+            let result =
+                GaussianMixture::from_labels(samples, &partition.labels, self.0.n_components, self.0.reg_covar)
+                    .and_then(|init| self.fit_from(samples, &init));
+            match result {
+                Ok(model) => {
+                    let better = best.as_ref().is_none_or(|b| {
+                        model.fit.map_or(f64::NEG_INFINITY, |f| f.log_likelihood)
+                            > b.fit.map_or(f64::NEG_INFINITY, |f| f.log_likelihood)
+                    });
+                    if better {
+                        best = Some(model);
+                    }
+                }
+                Err(e) => last_err = Some(e),
+            }
+        }
+        match best {
+            Some(b) => Ok(b),
+            None => Err(last_err.unwrap_or(GmmError::ZeroInit)),
+        }
+    }
+
+    /// Runs EM from the given initial mixture (its weights, means and covariances are used
+    /// as they are; `reg_covar` applies from the first M-step on).
+    pub fn fit_from(&self, samples: &Samples, init: &GaussianMixture) -> Result<GaussianMixture, GmmError> {
+        if init.n_dims != samples.n_dims() {
+            return Err(GmmError::DimensionMismatch { expected: init.n_dims, got: samples.n_dims() });
+        }
+        self.check_data(samples)?;
+        let n = samples.n_samples();
+        let mut model = init.clone();
+        let mut stats = Stats::new(model.n_components(), model.n_dims);
+        let mut previous = f64::NEG_INFINITY;
+        let mut converged = false;
+        let mut n_iter = 0;
+        for _ in 0..self.0.max_iter {
+            n_iter += 1;
+            stats.nk.iter_mut().for_each(|v| *v = 0.0);
+            stats.s1.iter_mut().for_each(|v| *v = 0.0);
+            stats.s2.iter_mut().for_each(|v| *v = 0.0);
+            let ll =
+                em_pass::<true>(model.n_dims, model.n_components(), samples.as_slice(), &model.derived, &mut stats)
+                    / n as f64;
+            if !ll.is_finite() {
+                return Err(GmmError::NotFinite);
+            }
+            model = model.m_step(&stats, n, self.0.reg_covar)?;
+            if (ll - previous).abs() < self.0.tol {
+                converged = true;
+                break;
+            }
+            previous = ll;
+        }
+        let log_likelihood = model.log_likelihood(samples)?;
+        model.fit = Some(FitInfo { log_likelihood, n_iter, converged, n_samples: n });
+        Ok(model)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use rand::SeedableRng;
+
+    fn two_blobs(n: usize, seed: u64) -> Samples {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut values = Vec::new();
+        for i in 0..n {
+            let (cx, cy) = if i % 3 == 0 { (5.0, 5.0) } else { (-2.0, 0.0) };
+            let a: f64 = StandardNormal.sample(&mut rng);
+            let b: f64 = StandardNormal.sample(&mut rng);
+            values.push(cx + a);
+            values.push(cy + 0.5 * a + 0.3 * b);
+        }
+        Samples::new(2, values).unwrap()
+    }
+
+    #[test]
+    fn invalid_n_components() {
+        // K = 0 is refused before fitting.
+        assert_eq!(GmmParams::new(0).check(), Err(GmmError::ZeroComponents));
+    }
+
+    #[test]
+    fn invalid_reg_covar() {
+        // A negative reg_covar is refused.
+        assert!(matches!(GmmParams::new(2).reg_covar(-1e-3).check(), Err(GmmError::InvalidRegCovar(_))));
+    }
+
+    #[test]
+    fn invalid_tol() {
+        // A NaN tolerance is refused.
+        assert!(matches!(GmmParams::new(2).tol(f64::NAN).check(), Err(GmmError::InvalidTolerance(_))));
+    }
+
+    #[test]
+    fn invalid_max_iter_and_n_init() {
+        // Zero iterations or zero restarts are refused.
+        assert_eq!(GmmParams::new(2).max_iter(0).check(), Err(GmmError::ZeroMaxIter));
+        assert_eq!(GmmParams::new(2).n_init(0).check(), Err(GmmError::ZeroInit));
+    }
+
+    #[test]
+    fn more_components_than_samples() {
+        // K larger than N is a clear error, not a panic.
+        let s = Samples::from_rows(&[[0.0], [1.0]]).unwrap();
+        let err = GmmParams::new(3).check().unwrap().fit(&s, &mut ChaCha8Rng::seed_from_u64(0)).unwrap_err();
+        assert!(matches!(err, GmmError::TooManyComponents { .. }));
+    }
+
+    #[test]
+    fn collapsed_component_says_what_to_try() {
+        // Duplicated points with reg_covar = 0 give a singular covariance: the error names it.
+        let s = Samples::from_rows(&[[1.0, 1.0], [1.0, 1.0], [2.0, 2.0], [3.0, 3.0]]).unwrap();
+        let err =
+            GmmParams::new(2).reg_covar(0.0).check().unwrap().fit(&s, &mut ChaCha8Rng::seed_from_u64(0)).unwrap_err();
+        assert!(err.to_string().contains("reg_covar"), "{err}");
+    }
+
+    #[test]
+    fn wrong_dimension_query_is_an_error() {
+        // Scoring 3-D data with a 2-D model is an error.
+        let model =
+            GmmParams::new(2).check().unwrap().fit(&two_blobs(90, 1), &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+        let bad = Samples::from_rows(&[[0.0, 0.0, 0.0]]).unwrap();
+        assert!(matches!(model.score_samples(&bad), Err(GmmError::DimensionMismatch { expected: 2, got: 3 })));
+    }
+
+    #[test]
+    fn recovers_two_blobs() {
+        // Two well-separated blobs with weights 1/3 and 2/3: EM recovers means and weights.
+        let s = two_blobs(3000, 2);
+        let model = GmmParams::new(2).n_init(2).check().unwrap().fit(&s, &mut ChaCha8Rng::seed_from_u64(3)).unwrap();
+        let big = if model.weights()[0] > 0.5 { 0 } else { 1 };
+        assert!((model.weights()[big] - 2.0 / 3.0).abs() < 0.03);
+        assert!((model.mean(big)[0] + 2.0).abs() < 0.1);
+        assert!((model.mean(1 - big)[0] - 5.0).abs() < 0.15);
+        let info = model.fit_info().unwrap();
+        assert!(info.converged);
+    }
+
+    #[test]
+    fn single_gaussian_is_the_sample_moments() {
+        // With K = 1 one EM step gives the sample mean and biased covariance (+ reg_covar).
+        let s = two_blobs(500, 4);
+        let model =
+            GmmParams::new(1).reg_covar(0.0).check().unwrap().fit(&s, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
+        let means = s.column_means();
+        let vars = s.column_variances();
+        assert!((model.mean(0)[0] - means[0]).abs() < 1e-9);
+        assert!((model.covariance_slice(0)[0] - vars[0]).abs() < 1e-9);
+        assert!((model.covariance_slice(0)[3] - vars[1]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn record_round_trip() {
+        // A model written to its JSON record and read back predicts the same densities.
+        let s = two_blobs(300, 5);
+        let model = GmmParams::new(2).check().unwrap().fit(&s, &mut ChaCha8Rng::seed_from_u64(5)).unwrap();
+        let json = serde_json::to_string(&model.to_record()).unwrap();
+        let back = GaussianMixture::from_record(&serde_json::from_str(&json).unwrap()).unwrap();
+        let a = model.score_samples(&s).unwrap();
+        let b = back.score_samples(&s).unwrap();
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() < 1e-9);
+        }
+        assert!(model.to_record().bic.unwrap().is_finite());
+    }
+
+    #[test]
+    fn bad_parameters_are_refused() {
+        // Negative weights or an indefinite covariance cannot make a model.
+        let m = vec![DVector::from_vec(vec![0.0])];
+        assert!(matches!(
+            GaussianMixture::new(vec![-1.0], m.clone(), vec![DMatrix::from_element(1, 1, 1.0)]),
+            Err(GmmError::InvalidWeights { .. })
+        ));
+        assert!(matches!(
+            GaussianMixture::new(vec![1.0], m, vec![DMatrix::from_element(1, 1, -1.0)]),
+            Err(GmmError::NotPositiveDefinite { component: 0 })
+        ));
+    }
+
+    #[test]
+    fn sampling_reproduces_the_moments() {
+        // Samples drawn from a single Gaussian have its mean and covariance.
+        let model = GaussianMixture::new(
+            vec![1.0],
+            vec![DVector::from_vec(vec![1.0, -2.0])],
+            vec![DMatrix::from_row_slice(2, 2, &[2.0, 0.6, 0.6, 1.0])],
+        )
+        .unwrap();
+        let s = model.sample(20_000, &mut ChaCha8Rng::seed_from_u64(9));
+        let m = s.column_means();
+        let v = s.column_variances();
+        assert!((m[0] - 1.0).abs() < 0.05 && (m[1] + 2.0).abs() < 0.05);
+        assert!((v[0] - 2.0).abs() < 0.08 && (v[1] - 1.0).abs() < 0.05);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        #[test]
+        fn responsibilities_sum_to_one(seed in 0u64..500, k in 1usize..5) {
+            // Every row of predict_proba is a probability distribution.
+            let s = two_blobs(120, seed);
+            let model = GmmParams::new(k).check().unwrap().fit(&s, &mut ChaCha8Rng::seed_from_u64(seed)).unwrap();
+            let r = model.predict_proba(&s).unwrap();
+            for row in r.row_iter() {
+                prop_assert!((row.sum() - 1.0).abs() < 1e-9);
+                prop_assert!(row.iter().all(|v| *v >= 0.0));
+            }
+        }
+
+        #[test]
+        fn em_never_decreases_log_likelihood(seed in 0u64..500, k in 1usize..5) {
+            // Each EM step must not lower the mean log-likelihood (up to rounding and the
+            // small reg_covar term).
+            let s = two_blobs(150, seed);
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let partition = KMeansParams::new(k).check().unwrap().fit(&s, &mut rng).unwrap();
+            let mut model = GaussianMixture::from_labels(&s, &partition.labels, k, 1e-9).unwrap();
+            let mut previous = f64::NEG_INFINITY;
+            for _ in 0..15 {
+                let (next, ll) = model.em_step(&s, 1e-9).unwrap();
+                prop_assert!(ll >= previous - 1e-7, "{} < {}", ll, previous);
+                previous = ll;
+                model = next;
+            }
+        }
+
+        #[test]
+        fn log_likelihood_is_mean_of_scores(seed in 0u64..500) {
+            // The mean log-likelihood equals the mean of score_samples, and the fused EM
+            // pass computes the same value as the slow per-sample path.
+            let s = two_blobs(80, seed);
+            let model = GmmParams::new(2).max_iter(3).check().unwrap().fit(&s, &mut ChaCha8Rng::seed_from_u64(seed)).unwrap();
+            let scores = model.score_samples(&s).unwrap();
+            let mean = scores.iter().sum::<f64>() / scores.len() as f64;
+            prop_assert!((mean - model.log_likelihood(&s).unwrap()).abs() < 1e-9);
+            let (_, ll) = model.em_step(&s, 1e-6).unwrap();
+            prop_assert!((ll - mean).abs() < 1e-9);
+        }
+    }
+}
