@@ -8,6 +8,7 @@ use crate::cli::{ReproduceArgs, RunArgs};
 use crate::config::ExperimentConfig;
 use crate::files::write_atomic;
 use crate::runner::{self, RunOptions, RunSummary};
+use crate::format::number;
 use crate::{domains, registry, report, studies};
 use help_mdp::{greedy_policy, value_iteration, Discount, ValueIterationConfig};
 use serde_json::json;
@@ -87,7 +88,7 @@ fn print_table(summary: &RunSummary) {
         let cells: Vec<String> = arm
             .metrics
             .iter()
-            .map(|(k, s)| format!("{k}={} [{}, {}]", report::number(s.median), report::number(s.p25), report::number(s.p75)))
+            .map(|(k, s)| format!("{k}={} [{}, {}]", number(s.median), number(s.p25), number(s.p75)))
             .collect();
         println!("  {name}: reached {}/{}; {}", arm.n_reached, summary.seeds, cells.join("; "));
     }

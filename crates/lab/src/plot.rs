@@ -4,6 +4,7 @@
 //! Figures are rendered into a string and written atomically by the caller, so an interrupted
 //! run never leaves half a figure.
 
+use crate::format::number;
 use crate::runner::{CurveBand, CurveSpec};
 use anyhow::anyhow;
 use plotters::prelude::*;
@@ -39,7 +40,14 @@ pub fn learning_curves(spec: &CurveSpec, arms: &[(String, &CurveBand)]) -> anyho
         let mut builder = ChartBuilder::on(&root);
         builder.caption(&spec.title, ("sans-serif", 20)).margin(12).x_label_area_size(45).y_label_area_size(65);
         let mut chart = builder.build_cartesian_2d(0.0..x_max, y_min..y_max).map_err(plot_error)?;
-        chart.configure_mesh().x_desc(&spec.x_label).y_desc(&spec.y_label).draw().map_err(plot_error)?;
+        chart
+            .configure_mesh()
+            .x_desc(&spec.x_label)
+            .y_desc(&spec.y_label)
+            .x_label_formatter(&|x| number(*x))
+            .y_label_formatter(&|y| number(*y))
+            .draw()
+            .map_err(plot_error)?;
         draw_bands(&mut chart, spec, arms)?;
         root.present().map_err(plot_error)?;
     }
@@ -119,6 +127,7 @@ pub fn bars_with_anchors(
                 }
             })
             .y_desc(y_label)
+            .y_label_formatter(&|y| number(*y))
             .draw()
             .map_err(plot_error)?;
         for (i, (_, median, p25, p75, anchor)) in bars.iter().enumerate() {
