@@ -13,7 +13,7 @@
 //! `bench/taxi/compare_gymnasium.sh`, which drives `examples/taxi_speed.rs`.
 //! Run with `cargo bench -p helplab --bench taxi` (add `-- --quick` for a fast pass).
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{black_box, criterion_main, Criterion, Throughput};
 use help_domains::taxi::{Taxi, TaxiMap};
 use help_mdp::apprenticeship::{self, ProtocolConfig};
 use help_mdp::{
@@ -98,10 +98,8 @@ fn rmax_run_taxi(c: &mut Criterion) {
     let gamma = Discount::new(GAMMA).expect("0.95 is a valid discount");
     let evaluator =
         Evaluator::new(taxi.tabular_mdp(), gamma, EvaluationSet::StartStates, 1e-6).expect("Taxi can be solved");
-    let params = RMaxParams::new(taxi.n_states(), taxi.n_actions(), GAMMA, 20.0)
-        .m(1)
-        .check()
-        .expect("valid R-Max parameters");
+    let params =
+        RMaxParams::new(taxi.n_states(), taxi.n_actions(), GAMMA, 20.0).m(1).check().expect("valid R-Max parameters");
     let config = ProtocolConfig { horizon: HORIZON, max_agent_steps: RMAX_STEPS, max_episodes: usize::MAX };
     let mut group = c.benchmark_group("rmax_run_taxi");
     group.sample_size(10);
@@ -117,5 +115,12 @@ fn rmax_run_taxi(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, taxi_step, value_iteration_taxi, rmax_run_taxi);
+/// The three benchmarks in one group (what `criterion_group!` would generate, documented).
+fn benches() {
+    let mut c = Criterion::default().configure_from_args();
+    taxi_step(&mut c);
+    value_iteration_taxi(&mut c);
+    rmax_run_taxi(&mut c);
+}
+
 criterion_main!(benches);

@@ -7,8 +7,8 @@ use crate::bad_input::bad_input;
 use crate::cli::{ReproduceArgs, RunArgs};
 use crate::config::ExperimentConfig;
 use crate::files::write_atomic;
-use crate::runner::{self, RunOptions, RunSummary};
 use crate::format::number;
+use crate::runner::{self, RunOptions, RunSummary, Study};
 use crate::{domains, registry, report, studies};
 use help_mdp::{greedy_policy, value_iteration, Discount, ValueIterationConfig};
 use serde_json::json;
@@ -52,10 +52,12 @@ fn load(experiment: &str, quick: bool, sets: &[String]) -> anyhow::Result<Experi
 }
 
 /// Writes a run's results file and figures into `out`; returns the figures' captions and paths.
-fn write_run(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(String, String)>> {
+fn write_run(summary: &RunSummary, study: &dyn Study, out: &Path) -> anyhow::Result<Vec<(String, String)>> {
     let json = serde_json::to_vec_pretty(summary)?;
     write_atomic(&out.join(format!("results/{}.json", summary.experiment)), &json)?;
-    report::write_figures(summary, out)
+    let mut figures = report::write_figures(summary, out)?;
+    figures.extend(study.extra_figures(summary, out)?);
+    Ok(figures)
 }
 
 /// `helplab run`.
@@ -71,7 +73,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let study = studies::build(&config)?;
     let options = RunOptions { threads: args.threads, progress: !(args.quiet || args.json) };
     let summary = runner::run(&config, study.as_ref(), options)?;
-    write_run(&summary, &args.out)?;
+    write_run(&summary, study.as_ref(), &args.out)?;
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
     } else if !args.quiet {
@@ -112,8 +114,8 @@ pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
             eprintln!("running {} ({} seeds)", config.name, config.seeds);
         }
         let summary = runner::run(config, study.as_ref(), options)?;
-        let figures = write_run(&summary, &args.out)?;
-        sections.push(report::section(&summary, &figures));
+        let figures = write_run(&summary, study.as_ref(), &args.out)?;
+        sections.push(report::section(&summary, &figures, &study.findings(&summary)));
         // The report is rewritten after every experiment, so an interrupted run keeps what finished.
         let document = report::document(&sections, args.quick, started.elapsed().as_secs_f64());
         write_atomic(&args.out.join("report.md"), document.as_bytes())?;

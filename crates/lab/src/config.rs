@@ -136,9 +136,8 @@ impl ExperimentConfig {
             set_path(&mut value, key.trim(), parse_literal(raw.trim()))
                 .map_err(|e| bad_input(format!("--set {assignment}: {e}")))?;
         }
-        let config: Self = value
-            .try_into()
-            .map_err(|e: toml::de::Error| bad_input(format!("{origin}: {}", one_line(&e))))?;
+        let config: Self =
+            value.try_into().map_err(|e: toml::de::Error| bad_input(format!("{origin}: {}", one_line(&e))))?;
         config.check()?;
         Ok(config)
     }
@@ -253,9 +252,7 @@ fn set_path(root: &mut toml::Value, path: &str, replacement: toml::Value) -> Res
                     table.insert((*part).to_string(), replacement);
                     return Ok(());
                 }
-                table
-                    .entry((*part).to_string())
-                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                table.entry((*part).to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()))
             }
             toml::Value::Array(items) => {
                 let position = items
@@ -307,8 +304,8 @@ seeds = 1
 
     #[test]
     fn overrides_apply_in_order_quick_then_set() {
-        let c = ExperimentConfig::parse(EXAMPLE, "t.toml", true, &["seeds=2".into(), "arms.r.agent.m=5".into()])
-            .unwrap();
+        let c =
+            ExperimentConfig::parse(EXAMPLE, "t.toml", true, &["seeds=2".into(), "arms.r.agent.m=5".into()]).unwrap();
         assert_eq!(c.seeds, 2);
         assert_eq!(c.protocol.as_ref().unwrap().max_agent_steps, 10);
         assert!(matches!(c.arms[1].agent, AgentConfig::Rmax { m: 5, .. }));

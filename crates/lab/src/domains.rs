@@ -39,7 +39,14 @@ pub fn build(name: &str) -> anyhow::Result<Domain> {
             let mdp = taxi.tabular_mdp();
             let action_names = (0..taxi.n_actions()).map(|a| taxi.action_name(a)).collect();
             let state_labels = (0..taxi.n_states()).map(|s| taxi.state_label(s)).collect::<Result<_, _>>()?;
-            Ok(Domain { name: name.to_string(), env: Box::new(taxi), mdp, default_gamma: 0.95, action_names, state_labels })
+            Ok(Domain {
+                name: name.to_string(),
+                env: Box::new(taxi),
+                mdp,
+                default_gamma: 0.95,
+                action_names,
+                state_labels,
+            })
         }
         _ => {
             let names: Vec<&str> = DOMAINS.iter().map(|(n, _)| *n).collect();

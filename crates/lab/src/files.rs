@@ -36,7 +36,8 @@ mod tests {
         write_atomic(&target, b"{\"x\": 1}").unwrap();
         write_atomic(&target, b"{\"x\": 2}").unwrap();
         assert_eq!(std::fs::read_to_string(&target).unwrap(), "{\"x\": 2}");
-        let names: Vec<_> = std::fs::read_dir(target.parent().unwrap()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let names: Vec<_> =
+            std::fs::read_dir(target.parent().unwrap()).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(names.len(), 1, "{names:?}");
     }
 }

@@ -34,7 +34,6 @@ pub fn thousands(n: i64) -> String {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

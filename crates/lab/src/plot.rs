@@ -65,7 +65,12 @@ where
     for (i, (name, band)) in arms.iter().enumerate() {
         let colour = arm_colour(i);
         let points = |values: &[f64]| -> Vec<(f64, f64)> {
-            spec.grid.iter().zip(values).filter(|(x, y)| x.is_finite() && y.is_finite()).map(|(x, y)| (*x, *y)).collect()
+            spec.grid
+                .iter()
+                .zip(values)
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .map(|(x, y)| (*x, *y))
+                .collect()
         };
         let mut outline = points(&band.p75);
         let mut lower = points(&band.p25);

@@ -28,7 +28,8 @@ pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(St
         .iter()
         .filter_map(|name| {
             let s = summary.arms.get(name)?.metrics.get("steps_to_optimal")?;
-            let anchor = summary.config.arms.iter().find(|a| &a.name == name).and_then(|a| a.published_steps_to_optimal);
+            let anchor =
+                summary.config.arms.iter().find(|a| &a.name == name).and_then(|a| a.published_steps_to_optimal);
             Some((name.clone(), s.median, s.p25, s.p75, anchor))
         })
         .collect();
@@ -37,13 +38,16 @@ pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(St
         let svg = plot::bars_with_anchors(&title, "agent steps (log scale)", &bars)?;
         let relative = format!("figures/{}-steps_to_optimal.svg", summary.experiment);
         write_atomic(&out.join(&relative), svg.as_bytes())?;
-        figures.push(("Steps to an optimal policy: median bar, p25-p75 whisker, published value as a triangle".into(), relative));
+        figures.push((
+            "Steps to an optimal policy: median bar, p25-p75 whisker, published value as a triangle".into(),
+            relative,
+        ));
     }
     Ok(figures)
 }
 
 /// The markdown section of one experiment.
-pub fn section(summary: &RunSummary, figures: &[(String, String)]) -> String {
+pub fn section(summary: &RunSummary, figures: &[(String, String)], findings: &str) -> String {
     let mut md = String::new();
     let c = &summary.config;
     let _ = writeln!(md, "## {}: {}\n", summary.experiment, c.title);
@@ -56,7 +60,10 @@ pub fn section(summary: &RunSummary, figures: &[(String, String)]) -> String {
     let has_steps = summary.arms.values().any(|a| a.metrics.contains_key("steps_to_optimal"));
     if has_steps {
         let budget = c.protocol.as_ref().map_or(0, |p| p.max_agent_steps);
-        let _ = writeln!(md, "| arm | steps to optimal: median [p25, p75] | reached / seeds | published | ours / published |");
+        let _ = writeln!(
+            md,
+            "| arm | steps to optimal: median [p25, p75] | reached / seeds | published | ours / published |"
+        );
         let _ = writeln!(md, "| --- | --- | --- | --- | --- |");
         for name in &summary.arm_order {
             let Some(arm) = summary.arms.get(name) else { continue };
@@ -89,12 +96,16 @@ pub fn section(summary: &RunSummary, figures: &[(String, String)]) -> String {
     let _ = writeln!(md, "| --- |{}", " --- |".repeat(keys.len()));
     for name in &summary.arm_order {
         let Some(arm) = summary.arms.get(name) else { continue };
-        let cells: Vec<String> = keys.iter().map(|k| arm.metrics.get(*k).map_or("".into(), |s| number(s.median))).collect();
+        let cells: Vec<String> =
+            keys.iter().map(|k| arm.metrics.get(*k).map_or("".into(), |s| number(s.median))).collect();
         let _ = writeln!(md, "| {name} | {} |", cells.join(" | "));
     }
     let _ = writeln!(md);
     for (caption, path) in figures {
         let _ = writeln!(md, "![{caption}]({path})\n\n*{caption}*\n");
+    }
+    if !findings.trim().is_empty() {
+        let _ = writeln!(md, "{}\n", findings.trim());
     }
     if !c.notes.trim().is_empty() {
         let _ = writeln!(md, "{}\n", c.notes.trim());
@@ -126,4 +137,3 @@ pub fn document(sections: &[String], quick: bool, total_seconds: f64) -> String 
     }
     md
 }
-

@@ -49,6 +49,18 @@ pub trait Study: Sync {
     fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult>;
     /// The curves each seed reports.
     fn curves(&self) -> Vec<CurveSpec>;
+    /// Figures particular to this study (beyond the learning curves), drawn from the summary
+    /// into `out` and returned as `(caption, path relative to out)`; most studies have none.
+    fn extra_figures(&self, summary: &RunSummary, out: &std::path::Path) -> anyhow::Result<Vec<(String, String)>> {
+        let _ = (summary, out);
+        Ok(Vec::new())
+    }
+    /// Markdown stating the study's findings from the summary (e.g. which thesis claims hold);
+    /// most studies let the tables speak.
+    fn findings(&self, summary: &RunSummary) -> String {
+        let _ = summary;
+        String::new()
+    }
 }
 
 /// One arm's summary: per-metric statistics and how many seeds reached the goal.
@@ -108,9 +120,8 @@ pub struct RunOptions {
 pub fn run(config: &ExperimentConfig, study: &dyn Study, options: RunOptions) -> anyhow::Result<RunSummary> {
     let started = Instant::now();
     let arm_names = study.arm_names();
-    let jobs: Vec<(usize, u64)> = (0..arm_names.len())
-        .flat_map(|arm| (0..config.seeds as u64).map(move |i| (arm, config.seed + i)))
-        .collect();
+    let jobs: Vec<(usize, u64)> =
+        (0..arm_names.len()).flat_map(|arm| (0..config.seeds as u64).map(move |i| (arm, config.seed + i))).collect();
     let bar = progress_bar(&config.name, jobs.len() as u64, options.progress);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().context("cannot start threads")?;
     let results: Vec<anyhow::Result<SeedResult>> = pool.install(|| {

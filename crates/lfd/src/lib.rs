@@ -11,6 +11,7 @@ pub mod gmm;
 pub mod gmr;
 pub mod kmeans;
 mod linalg;
+pub mod task;
 pub mod samples;
 
 pub use bic::{select_k, EffectiveSamples, KSelection};
@@ -19,3 +20,4 @@ pub use gmr::{Gmr, GmrError, GmrOutput};
 pub use kmeans::{KMeans, KMeansError, KMeansParams};
 pub use samples::{Samples, SamplesError};
 pub use demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstration, Demonstrations};
+pub use task::{Components, LearnParams, MotionLimits, ObjectPositions, ReproduceParams, Reproduction, TaskError, TaskModel, TaskModelRecord};

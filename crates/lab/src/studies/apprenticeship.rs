@@ -27,7 +27,12 @@ impl ApprenticeshipStudy {
     pub fn new(config: &ExperimentConfig) -> anyhow::Result<Self> {
         let (domain_config, protocol) = match (&config.domain, &config.protocol) {
             (Some(d), Some(p)) => (d, p),
-            _ => return Err(bad_input(format!("{}: an apprenticeship study needs [domain] and [protocol]", config.name))),
+            _ => {
+                return Err(bad_input(format!(
+                    "{}: an apprenticeship study needs [domain] and [protocol]",
+                    config.name
+                )))
+            }
         };
         let domain = domains::build(&domain_config.name)?;
         let gamma = domain_config.gamma;
@@ -98,7 +103,10 @@ impl Study for ApprenticeshipStudy {
             ("teacher_steps", outcome.teacher_steps as f64),
             ("agent_steps", outcome.agent_steps as f64),
             ("episodes", outcome.episodes as f64),
-            ("final_fraction_optimal", outcome.records.last().map_or(outcome.initial_fraction_optimal, |r| r.fraction_optimal)),
+            (
+                "final_fraction_optimal",
+                outcome.records.last().map_or(outcome.initial_fraction_optimal, |r| r.fraction_optimal),
+            ),
         ];
         for (key, value) in metrics {
             result.metrics.insert(key.to_string(), value);

@@ -1,0 +1,819 @@
+//! The task model of thesis section 2.1.3: constraints relative to each object, one GMM per
+//! object frame, GMR per frame, product-of-Gaussians fusion, and reproduction that reads the
+//! objects' positions at every step (DESIGN section 8). It builds on `demo` (aligned
+//! demonstrations), `gmm`/`bic` (learning) and `gmr` (queries); `tasks` and `experiments`
+//! drive it, and `helplab lfd learn|reproduce` wraps [`TaskModel::learn`] and [`TaskModel::reproduce`].
+//!
+//! * **Constraints**: for object n, `c_n(s) = x(s) - o_n(s)` on normalised time `s`.
+//! * **Learning**: per frame, a mixture on `(s, c_n)`, initialised by splitting time into K
+//!   equal slices (time-based start, as Calinon 2007 does: on raw `(s, c)` data k-means would
+//!   split by position, not by phase of the gesture) and refined by EM; K fixed or chosen by
+//!   BIC with the per-demonstration effective sample count of `bic`.
+//! * **Fusion**: frame n predicts `o_n + m_n(s)` with covariance `S_n(s)`; the target is the
+//!   product `S = (sum S_n^-1)^-1`, `x* = S sum S_n^-1 (o_n + m_n(s))`.
+//! * **Reproduction**: the thesis's equation (2.3) moves by `x*_{j+1} - x_j` each step; here
+//!   that step is followed through a critically damped tracker whose speed, acceleration and
+//!   jerk are bounded, so the path has no sharp turns (thesis limitation 3). After the last
+//!   time step the tracker settles on the final target (objects still read every step).
+
+use thiserror::Error;
+
+use crate::bic::{bic, EffectiveSamples};
+use crate::demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstrations};
+use crate::gmm::{GaussianMixture, GmmError, GmmParams, GmmRecord};
+use crate::gmr::{Gmr, GmrError, GmrOutput};
+use crate::linalg;
+use crate::samples::Samples;
+
+/// Why a task model could not be learned, loaded or reproduced.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum TaskError {
+    /// Bad demonstrations or alignment.
+    #[error(transparent)]
+    Demo(#[from] DemoError),
+    /// A frame's mixture failed.
+    #[error("object frame {frame:?}: {source}")]
+    Gmm {
+        /// The object whose frame failed.
+        frame: String,
+        /// Why.
+        source: GmmError,
+    },
+    /// A frame's regression failed.
+    #[error("object frame {frame:?}: {source}")]
+    Gmr {
+        /// The object whose frame failed.
+        frame: String,
+        /// Why.
+        source: GmrError,
+    },
+    /// Demonstrations without objects.
+    #[error("the demonstrations have no objects: add object columns (<object>_x,<object>_y) so constraints can be learned relative to them")]
+    NoObjects,
+    /// An object the model never saw.
+    #[error("object {name:?} was not in the demonstrations; the model knows {known:?}")]
+    UnknownObject {
+        /// The name given.
+        name: String,
+        /// The names the model knows.
+        known: Vec<String>,
+    },
+    /// An object of the model left without a position.
+    #[error("no position given for object {0:?}: give every object the model knows")]
+    MissingObject(String),
+    /// A position or query of the wrong dimension.
+    #[error("{what} has {got} values but the model works in {expected} dimensions")]
+    WrongDimension {
+        /// What was wrong.
+        what: String,
+        /// Dimensions of the model.
+        expected: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// A value that is NaN or infinite.
+    #[error("{0} is not finite: give finite positions")]
+    NotFinite(String),
+    /// A bad learning or reproduction setting.
+    #[error("{0}")]
+    Setting(String),
+    /// An unreadable model file.
+    #[error("the model JSON is unreadable: {0}")]
+    Json(String),
+}
+
+/// How many components each frame's mixture has.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Components {
+    /// Exactly this many.
+    Fixed(usize),
+    /// The K in `min..=max` with the smallest BIC under the per-demonstration effective count.
+    Bic {
+        /// Smallest K tried.
+        min: usize,
+        /// Largest K tried.
+        max: usize,
+        /// Independent points each demonstration counts as (default 8).
+        points_per_demonstration: usize,
+    },
+}
+
+/// Settings of [`TaskModel::learn`]; check with [`LearnParams::check`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LearnParams {
+    /// Temporal alignment (default: resample to 100 points).
+    pub alignment: Alignment,
+    /// Components per frame (default: BIC over 2..=6).
+    pub components: Components,
+    /// EM settings (its `n_components` is ignored; defaults: 200 iterations, tol 1e-5, reg_covar 1e-6).
+    pub gmm: GmmParams,
+}
+
+impl Default for LearnParams {
+    fn default() -> Self {
+        Self {
+            alignment: Alignment::Resample { n_points: 100 },
+            components: Components::Bic { min: 2, max: 6, points_per_demonstration: 8 },
+            gmm: GmmParams::new(1).max_iter(200).tol(1e-5).reg_covar(1e-6),
+        }
+    }
+}
+
+/// Checked learning settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidLearnParams(LearnParams);
+
+impl LearnParams {
+    /// Checks every rule before learning.
+    pub fn check(&self) -> Result<ValidLearnParams, TaskError> {
+        if self.alignment.n_points() < 2 {
+            return Err(TaskError::Setting("alignment n_points must be at least 2 (100 is typical)".into()));
+        }
+        match self.components {
+            Components::Fixed(0) => return Err(TaskError::Setting("components must be at least 1".into())),
+            Components::Bic { min, max, points_per_demonstration } => {
+                if min == 0 || max < min {
+                    return Err(TaskError::Setting(format!("BIC range {min}..={max} is empty or starts at 0: use e.g. 2..=6")));
+                }
+                if points_per_demonstration == 0 {
+                    return Err(TaskError::Setting("points_per_demonstration must be at least 1 (8 is typical)".into()));
+                }
+            }
+            Components::Fixed(_) => {}
+        }
+        self.gmm.check().map_err(|source| TaskError::Gmm { frame: "(settings)".into(), source })?;
+        Ok(ValidLearnParams(self.clone()))
+    }
+}
+
+/// One object frame: its mixture on `(s, c_n)` and the regression on `s`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// The object this frame is relative to.
+    pub object: String,
+    /// The mixture on `(s, c_n)`.
+    pub gmm: GaussianMixture,
+    /// The regression `c_n | s`.
+    pub gmr: Gmr,
+    /// `(K, BIC)` of every K tried when K was chosen by BIC (empty if fixed).
+    pub bic_scores: Vec<(usize, f64)>,
+}
+
+/// The JSON form of a task model (`helplab lfd learn --out MODEL.json`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TaskModelRecord {
+    /// Position dimensions.
+    pub dims: usize,
+    /// Object names, in the order of `frames`.
+    pub objects: Vec<String>,
+    /// Typical path length of a demonstration (scales the default motion limits).
+    pub motion_scale: f64,
+    /// Number of demonstrations learned from.
+    pub n_demonstrations: usize,
+    /// Per object frame, the mixture on `(s, c)` with `s` first.
+    pub frames: Vec<GmmRecord>,
+}
+
+/// A learned task: one mixture per object frame plus what reproduction needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskModel {
+    dims: usize,
+    frames: Vec<Frame>,
+    motion_scale: f64,
+    n_demonstrations: usize,
+}
+
+/// Positions of every object of a model, checked against it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectPositions {
+    dims: usize,
+    /// `n_objects x dims`, in the model's object order.
+    values: Vec<f64>,
+}
+
+impl ObjectPositions {
+    /// Position of object `index` (model order).
+    pub fn get(&self, index: usize) -> &[f64] {
+        &self.values[index * self.dims..(index + 1) * self.dims]
+    }
+
+    /// The flat buffer, `n_objects x dims`.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.values
+    }
+}
+
+/// Bounds on the reproduced motion, in workspace units per unit of normalised time
+/// (the nominal reproduction lasts 1 time unit).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MotionLimits {
+    /// Largest speed.
+    pub max_speed: f64,
+    /// Largest acceleration.
+    pub max_acceleration: f64,
+    /// Largest jerk.
+    pub max_jerk: f64,
+}
+
+/// Settings of a reproduction; start from [`ReproduceParams::for_model`].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ReproduceParams {
+    /// Time steps over normalised time `[0, 1]` (default 200).
+    pub n_steps: usize,
+    /// Bounds on speed, acceleration and jerk.
+    pub limits: MotionLimits,
+    /// Natural frequency of the tracker in rad per time unit (default 60): higher follows
+    /// the target more tightly.
+    pub stiffness: f64,
+    /// Largest number of extra steps after `s = 1` to settle on the final target (default 100).
+    pub max_settle_steps: usize,
+    /// Settling ends when the distance to the final target is below this (default 0.2% of
+    /// the motion scale) and the speed is below 10x this per time unit.
+    pub settle_tolerance: f64,
+}
+
+impl ReproduceParams {
+    /// Defaults scaled to the model's demonstrations: with `L` the typical demonstrated path
+    /// length, speed <= 6 L, acceleration <= 150 L, jerk <= 6000 L per time unit^k.
+    pub fn for_model(model: &TaskModel) -> Self {
+        let l = model.motion_scale;
+        Self {
+            n_steps: 200,
+            limits: MotionLimits { max_speed: 6.0 * l, max_acceleration: 150.0 * l, max_jerk: 6000.0 * l },
+            stiffness: 60.0,
+            max_settle_steps: 100,
+            settle_tolerance: 0.002 * l,
+        }
+    }
+
+    fn check(&self) -> Result<(), TaskError> {
+        let MotionLimits { max_speed, max_acceleration, max_jerk } = self.limits;
+        for (name, v) in [
+            ("max_speed", max_speed),
+            ("max_acceleration", max_acceleration),
+            ("max_jerk", max_jerk),
+            ("stiffness", self.stiffness),
+            ("settle_tolerance", self.settle_tolerance),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(TaskError::Setting(format!("{name} must be finite and positive, got {v}")));
+            }
+        }
+        if self.n_steps < 2 {
+            return Err(TaskError::Setting("n_steps must be at least 2 (200 is typical)".into()));
+        }
+        Ok(())
+    }
+}
+
+/// A reproduced trajectory with the targets and object positions it followed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Reproduction {
+    /// Position dimensions.
+    pub dims: usize,
+    /// Object names.
+    pub objects: Vec<String>,
+    /// Normalised time of each step (beyond 1 while settling).
+    pub times: Vec<f64>,
+    /// Positions, one per step.
+    pub positions: Vec<Vec<f64>>,
+    /// Fused targets `x*`, one per step.
+    pub targets: Vec<Vec<f64>>,
+    /// Fused target covariances (row-major), one per step.
+    pub target_covariances: Vec<Vec<f64>>,
+    /// Object positions read at each step (`n_objects x dims`, flat).
+    pub object_positions: Vec<Vec<f64>>,
+    /// Whether the tracker settled on the final target within `max_settle_steps`.
+    pub settled: bool,
+}
+
+impl Reproduction {
+    /// CSV: `step,t,x,y[,z],target_x,target_y[,target_z][,<object>_x,...]`.
+    pub fn to_csv_string(&self) -> String {
+        let axes = &["x", "y", "z"][..self.dims];
+        let mut out = String::from("step,t");
+        for a in axes {
+            out.push_str(&format!(",{a}"));
+        }
+        for a in axes {
+            out.push_str(&format!(",target_{a}"));
+        }
+        for o in &self.objects {
+            for a in axes {
+                out.push_str(&format!(",{o}_{a}"));
+            }
+        }
+        out.push('\n');
+        for j in 0..self.times.len() {
+            out.push_str(&format!("{j},{}", self.times[j]));
+            for v in self.positions[j].iter().chain(&self.targets[j]).chain(&self.object_positions[j]) {
+                out.push_str(&format!(",{v}"));
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
+/// Builds a frame's `(s, c)` samples from aligned demonstrations.
+fn frame_samples(aligned: &AlignedDemonstrations, object: usize) -> Samples {
+    let dims = aligned.dims;
+    let n_obj = aligned.object_names.len();
+    let mut values = Vec::with_capacity(aligned.positions.len() * aligned.n_points() * (dims + 1));
+    for (pos, obj) in aligned.positions.iter().zip(&aligned.objects) {
+        for (j, &s) in aligned.times.iter().enumerate() {
+            values.push(s);
+            for c in 0..dims {
+                values.push(pos[j * dims + c] - obj[(j * n_obj + object) * dims + c]);
+            }
+        }
+    }
+    Samples::new(dims + 1, values).expect("aligned demonstrations are finite")
+}
+
+/// Fits one frame's mixture with K components from a time-sliced start.
+fn fit_time_based(samples: &Samples, k: usize, gmm: &GmmParams) -> Result<GaussianMixture, GmmError> {
+    let labels: Vec<usize> = samples.rows().map(|r| ((r[0] * k as f64).floor() as usize).min(k - 1)).collect();
+    let params = GmmParams { n_components: k, ..gmm.clone() }.check()?;
+    let init = GaussianMixture::from_labels(samples, &labels, k, gmm.reg_covar)?;
+    params.fit_from(samples, &init)
+}
+
+fn path_length(positions: &[f64], dims: usize) -> f64 {
+    positions
+        .chunks_exact(dims)
+        .zip(positions.chunks_exact(dims).skip(1))
+        .map(|(a, b)| a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum::<f64>().sqrt())
+        .sum()
+}
+
+impl TaskModel {
+    /// Learns a task model from demonstrations (thesis section 2.1.3).
+    pub fn learn(demos: &Demonstrations, params: &ValidLearnParams) -> Result<TaskModel, TaskError> {
+        let params = &params.0;
+        if demos.object_names().is_empty() {
+            return Err(TaskError::NoObjects);
+        }
+        let aligned = align(demos, params.alignment)?;
+        let mut lengths: Vec<f64> = aligned.positions.iter().map(|p| path_length(p, aligned.dims)).collect();
+        lengths.sort_by(f64::total_cmp);
+        let motion_scale = lengths[lengths.len() / 2].max(1e-9);
+        let mut frames = Vec::new();
+        for (o, name) in aligned.object_names.iter().enumerate() {
+            let samples = frame_samples(&aligned, o);
+            let wrap = |source| TaskError::Gmm { frame: name.clone(), source };
+            let (gmm, bic_scores) = match params.components {
+                Components::Fixed(k) => (fit_time_based(&samples, k, &params.gmm).map_err(wrap)?, vec![]),
+                Components::Bic { min, max, points_per_demonstration } => {
+                    let rule = EffectiveSamples::PerDemonstration { n_demonstrations: demos.len(), points_per_demonstration };
+                    let n_eff = rule.count(samples.n_samples());
+                    let mut best: Option<(f64, GaussianMixture)> = None;
+                    let mut scores = Vec::new();
+                    let mut first_err = None;
+                    for k in min..=max.min(samples.n_samples()) {
+                        match fit_time_based(&samples, k, &params.gmm) {
+                            Ok(m) => {
+                                let ll = m.fit_info().map_or(f64::NEG_INFINITY, |f| f.log_likelihood);
+                                let score = bic(ll, n_eff, k, samples.n_dims());
+                                scores.push((k, score));
+                                if best.as_ref().is_none_or(|(b, _)| score < *b) {
+                                    best = Some((score, m));
+                                }
+                            }
+                            Err(e) => {
+                                first_err.get_or_insert(e);
+                            }
+                        }
+                    }
+                    match best {
+                        Some((_, m)) => (m, scores),
+                        None => return Err(wrap(first_err.unwrap_or(GmmError::ZeroComponents))),
+                    }
+                }
+            };
+            let gmr = Gmr::new(&gmm, &[0]).map_err(|source| TaskError::Gmr { frame: name.clone(), source })?;
+            frames.push(Frame { object: name.clone(), gmm, gmr, bic_scores });
+        }
+        Ok(TaskModel { dims: aligned.dims, frames, motion_scale, n_demonstrations: demos.len() })
+    }
+
+    /// Position dimensions.
+    pub fn dims(&self) -> usize {
+        self.dims
+    }
+
+    /// The object frames.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+
+    /// Object names, in frame order.
+    pub fn object_names(&self) -> Vec<String> {
+        self.frames.iter().map(|f| f.object.clone()).collect()
+    }
+
+    /// Typical demonstrated path length.
+    pub fn motion_scale(&self) -> f64 {
+        self.motion_scale
+    }
+
+    /// The JSON record.
+    pub fn to_record(&self) -> TaskModelRecord {
+        TaskModelRecord {
+            dims: self.dims,
+            objects: self.object_names(),
+            motion_scale: self.motion_scale,
+            n_demonstrations: self.n_demonstrations,
+            frames: self.frames.iter().map(|f| f.gmm.to_record()).collect(),
+        }
+    }
+
+    /// Rebuilds a model from its record, checking it.
+    pub fn from_record(record: &TaskModelRecord) -> Result<TaskModel, TaskError> {
+        if !(2..=3).contains(&record.dims) {
+            return Err(TaskError::Setting(format!("dims is {}: use 2 or 3", record.dims)));
+        }
+        if record.objects.is_empty() || record.objects.len() != record.frames.len() {
+            return Err(TaskError::Setting("the model needs one frame per object and at least one object".into()));
+        }
+        if !(record.motion_scale.is_finite() && record.motion_scale > 0.0) {
+            return Err(TaskError::Setting("motion_scale must be finite and positive".into()));
+        }
+        let mut frames = Vec::new();
+        for (name, rec) in record.objects.iter().zip(&record.frames) {
+            let gmm = GaussianMixture::from_record(rec).map_err(|source| TaskError::Gmm { frame: name.clone(), source })?;
+            if gmm.n_dims() != record.dims + 1 {
+                return Err(TaskError::WrongDimension { what: format!("frame {name:?}"), expected: record.dims + 1, got: gmm.n_dims() });
+            }
+            let gmr = Gmr::new(&gmm, &[0]).map_err(|source| TaskError::Gmr { frame: name.clone(), source })?;
+            frames.push(Frame { object: name.clone(), gmm, gmr, bic_scores: vec![] });
+        }
+        Ok(TaskModel { dims: record.dims, frames, motion_scale: record.motion_scale, n_demonstrations: record.n_demonstrations })
+    }
+
+    /// The model as JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(&self.to_record()).expect("model serialises")
+    }
+
+    /// Reads a model from JSON.
+    pub fn from_json(text: &str) -> Result<TaskModel, TaskError> {
+        let record: TaskModelRecord = serde_json::from_str(text).map_err(|e| TaskError::Json(e.to_string()))?;
+        Self::from_record(&record)
+    }
+
+    /// Checks named object positions against the model: every known object once, no unknown
+    /// object, the right dimension, finite values.
+    pub fn object_positions(&self, named: &[(&str, &[f64])]) -> Result<ObjectPositions, TaskError> {
+        let names = self.object_names();
+        let mut values = vec![f64::NAN; names.len() * self.dims];
+        let mut seen = vec![false; names.len()];
+        for (name, pos) in named {
+            let idx = names.iter().position(|n| n == name).ok_or_else(|| TaskError::UnknownObject { name: name.to_string(), known: names.clone() })?;
+            if pos.len() != self.dims {
+                return Err(TaskError::WrongDimension { what: format!("the position of {name:?}"), expected: self.dims, got: pos.len() });
+            }
+            if pos.iter().any(|v| !v.is_finite()) {
+                return Err(TaskError::NotFinite(format!("the position of {name:?}")));
+            }
+            values[idx * self.dims..(idx + 1) * self.dims].copy_from_slice(pos);
+            seen[idx] = true;
+        }
+        if let Some(missing) = seen.iter().position(|s| !s) {
+            return Err(TaskError::MissingObject(names[missing].clone()));
+        }
+        Ok(ObjectPositions { dims: self.dims, values })
+    }
+
+    /// Builds object positions from a flat buffer in model order (`n_objects x dims`).
+    pub fn object_positions_flat(&self, values: &[f64]) -> Result<ObjectPositions, TaskError> {
+        let expected = self.frames.len() * self.dims;
+        if values.len() != expected {
+            return Err(TaskError::WrongDimension { what: "the object buffer".into(), expected, got: values.len() });
+        }
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(TaskError::NotFinite("an object position".into()));
+        }
+        Ok(ObjectPositions { dims: self.dims, values: values.to_vec() })
+    }
+
+    /// Fused target at normalised time `s` for the given objects: writes `x*` and its
+    /// covariance (row-major) into `target` and `covariance`. `outputs` holds one GMR buffer
+    /// per frame (from [`TaskModel::new_buffers`]).
+    pub fn fused_target(&self, s: f64, objects: &ObjectPositions, outputs: &mut [GmrOutput], target: &mut [f64], covariance: &mut [f64]) -> Result<(), TaskError> {
+        let d = self.dims;
+        if objects.dims != d || objects.values.len() != self.frames.len() * d {
+            return Err(TaskError::WrongDimension { what: "the object positions".into(), expected: d, got: objects.dims });
+        }
+        if target.len() != d || covariance.len() != d * d || outputs.len() != self.frames.len() {
+            return Err(TaskError::WrongDimension { what: "an output buffer".into(), expected: d, got: target.len() });
+        }
+        let mut precision = [0.0; 9];
+        let mut weighted = [0.0; 3];
+        let mut l = [0.0; 9];
+        let mut inv_l = [0.0; 9];
+        let mut inv = [0.0; 9];
+        for (n, (frame, out)) in self.frames.iter().zip(outputs.iter_mut()).enumerate() {
+            frame.gmr.predict_into(&[s], out).map_err(|source| TaskError::Gmr { frame: frame.object.clone(), source })?;
+            if !linalg::cholesky(&out.covariance, d, &mut l) {
+                return Err(TaskError::Gmr { frame: frame.object.clone(), source: GmrError::SingularInputBlock(0) });
+            }
+            linalg::invert_lower(&l, d, &mut inv_l);
+            linalg::inverse_from_inv_cholesky(&inv_l, d, &mut inv);
+            let o = objects.get(n);
+            for i in 0..d {
+                for j in 0..d {
+                    precision[i * d + j] += inv[i * d + j];
+                    weighted[i] += inv[i * d + j] * (o[j] + out.mean[j]);
+                }
+            }
+        }
+        if !linalg::cholesky(&precision[..d * d], d, &mut l) {
+            return Err(TaskError::Setting("the fused precision is singular: refit with a larger reg_covar".into()));
+        }
+        linalg::invert_lower(&l, d, &mut inv_l);
+        linalg::inverse_from_inv_cholesky(&inv_l, d, &mut inv);
+        for i in 0..d {
+            target[i] = (0..d).map(|j| inv[i * d + j] * weighted[j]).sum();
+            for j in 0..d {
+                covariance[i * d + j] = inv[i * d + j];
+            }
+        }
+        Ok(())
+    }
+
+    /// One GMR output buffer per frame, for [`TaskModel::fused_target`].
+    pub fn new_buffers(&self) -> Vec<GmrOutput> {
+        self.frames.iter().map(|f| f.gmr.new_output()).collect()
+    }
+
+    /// Reproduces the task from `start` with objects fixed where `objects` puts them.
+    pub fn reproduce(&self, params: &ReproduceParams, start: &[f64], objects: &ObjectPositions) -> Result<Reproduction, TaskError> {
+        self.reproduce_with(params, start, &mut |_| objects.clone())
+    }
+
+    /// Reproduces the task from `start`, asking `objects(step)` for the objects' positions at
+    /// every step (steps `0..n_steps`, then the settling steps), so an object moved during
+    /// the run changes the rest of the path.
+    pub fn reproduce_with(&self, params: &ReproduceParams, start: &[f64], objects: &mut dyn FnMut(usize) -> ObjectPositions) -> Result<Reproduction, TaskError> {
+        params.check()?;
+        let d = self.dims;
+        if start.len() != d {
+            return Err(TaskError::WrongDimension { what: "the start position".into(), expected: d, got: start.len() });
+        }
+        if start.iter().any(|v| !v.is_finite()) {
+            return Err(TaskError::NotFinite("the start position".into()));
+        }
+        let dt = 1.0 / (params.n_steps - 1) as f64;
+        let omega = params.stiffness;
+        let (kp, kd) = (omega * omega, 2.0 * omega);
+        let lim = params.limits;
+        let mut buffers = self.new_buffers();
+        let mut x = [0.0; 3];
+        x[..d].copy_from_slice(start);
+        let mut v = [0.0; 3];
+        let mut a = [0.0; 3];
+        let mut target = vec![0.0; d];
+        let mut cov = vec![0.0; d * d];
+        let mut previous_target: Option<Vec<f64>> = None;
+        let mut rep = Reproduction {
+            dims: d,
+            objects: self.object_names(),
+            times: vec![],
+            positions: vec![],
+            targets: vec![],
+            target_covariances: vec![],
+            object_positions: vec![],
+            settled: false,
+        };
+        let total = params.n_steps + params.max_settle_steps;
+        for step in 0..total {
+            let settling = step >= params.n_steps;
+            let s = (step as f64 * dt).min(1.0);
+            let objs = objects(step);
+            if objs.values.len() != self.frames.len() * d {
+                return Err(TaskError::WrongDimension { what: "the object positions".into(), expected: self.frames.len() * d, got: objs.values.len() });
+            }
+            self.fused_target(s, &objs, &mut buffers, &mut target, &mut cov)?;
+            // Record the state at this step, then move towards the target.
+            rep.times.push(step as f64 * dt);
+            rep.positions.push(x[..d].to_vec());
+            rep.targets.push(target.clone());
+            rep.target_covariances.push(cov.clone());
+            rep.object_positions.push(objs.values.clone());
+            if settling {
+                let dist = (0..d).map(|i| (target[i] - x[i]).powi(2)).sum::<f64>().sqrt();
+                let speed = (0..d).map(|i| v[i] * v[i]).sum::<f64>().sqrt();
+                if dist < params.settle_tolerance && speed < 10.0 * params.settle_tolerance {
+                    rep.settled = true;
+                    break;
+                }
+            }
+            if step + 1 == total {
+                break;
+            }
+            let mut target_velocity = [0.0; 3];
+            if let (Some(prev), false) = (&previous_target, settling) {
+                for i in 0..d {
+                    target_velocity[i] = (target[i] - prev[i]) / dt;
+                }
+            }
+            clamp_norm(&mut target_velocity[..d], lim.max_speed);
+            previous_target = Some(target.clone());
+            let mut jerk = [0.0; 3];
+            for i in 0..d {
+                let desired = kp * (target[i] - x[i]) + kd * (target_velocity[i] - v[i]);
+                jerk[i] = (desired - a[i]) / dt;
+            }
+            clamp_norm(&mut jerk[..d], lim.max_jerk);
+            for i in 0..d {
+                a[i] += jerk[i] * dt;
+            }
+            clamp_norm(&mut a[..d], lim.max_acceleration);
+            for i in 0..d {
+                v[i] += a[i] * dt;
+            }
+            clamp_norm(&mut v[..d], lim.max_speed);
+            for i in 0..d {
+                x[i] += v[i] * dt;
+            }
+        }
+        Ok(rep)
+    }
+
+    /// The regression of frame `frame` at `n` evenly spaced times in `[0, 1]`: per time the
+    /// mean constraint `c_n(s)` and its covariance (row-major), for plots.
+    pub fn frame_regression(&self, frame: usize, n: usize) -> Result<Vec<(f64, Vec<f64>, Vec<f64>)>, TaskError> {
+        let f = self.frames.get(frame).ok_or_else(|| TaskError::Setting(format!("no frame {frame}: the model has {}", self.frames.len())))?;
+        let mut out = f.gmr.new_output();
+        let n = n.max(2);
+        (0..n)
+            .map(|j| {
+                let s = j as f64 / (n - 1) as f64;
+                f.gmr.predict_into(&[s], &mut out).map_err(|source| TaskError::Gmr { frame: f.object.clone(), source })?;
+                Ok((s, out.mean.clone(), out.covariance.clone()))
+            })
+            .collect()
+    }
+}
+
+fn clamp_norm(v: &mut [f64], max: f64) {
+    let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if norm > max {
+        let scale = max / norm;
+        v.iter_mut().for_each(|x| *x *= scale);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::demo::Demonstration;
+
+    /// Straight-line demonstrations from a start to an object "goal", with a start object.
+    fn line_demos() -> Demonstrations {
+        let mut demos = Vec::new();
+        for (i, (sx, sy, gx, gy)) in [(0.0, 0.0, 50.0, 10.0), (5.0, 8.0, 58.0, 20.0), (-4.0, -5.0, 45.0, 15.0), (3.0, 3.0, 52.0, 4.0)].iter().enumerate() {
+            let n = 60;
+            let mut times = vec![];
+            let mut pos = vec![];
+            let mut obj = vec![];
+            for j in 0..n {
+                let s = j as f64 / (n - 1) as f64;
+                // A person holds still briefly at the start and at the end.
+                let u = ((s - 0.15) / 0.7).clamp(0.0, 1.0);
+                let e = 10.0 * u.powi(3) - 15.0 * u.powi(4) + 6.0 * u.powi(5);
+                times.push(s);
+                pos.extend([sx + e * (gx - sx) + 0.05 * (j as f64).sin(), sy + e * (gy - sy)]);
+                obj.extend([*sx, *sy, *gx, *gy]);
+            }
+            demos.push(Demonstration { id: i.to_string(), times, positions: pos, objects: obj });
+        }
+        Demonstrations::new(2, vec!["start".into(), "goal".into()], demos).unwrap()
+    }
+
+    fn model() -> TaskModel {
+        let p = LearnParams::default().check().unwrap();
+        TaskModel::learn(&line_demos(), &p).unwrap()
+    }
+
+    #[test]
+    fn reaches_a_new_goal() {
+        // A model of reaching must end at a goal placed where no demonstration put it.
+        let m = model();
+        let objs = m.object_positions(&[("start", &[10.0, 10.0]), ("goal", &[60.0, 0.0])]).unwrap();
+        let rep = m.reproduce(&ReproduceParams::for_model(&m), &[10.0, 10.0], &objs).unwrap();
+        let end = rep.positions.last().unwrap();
+        assert!(((end[0] - 60.0).powi(2) + end[1].powi(2)).sqrt() < 1.0, "{end:?}");
+        assert!(rep.settled);
+    }
+
+    #[test]
+    fn unknown_missing_and_wrong_dimension_objects_are_errors() {
+        // Reproduction needs exactly the model's objects in its dimension.
+        let m = model();
+        assert!(matches!(m.object_positions(&[("cup", &[0.0, 0.0])]), Err(TaskError::UnknownObject { .. })));
+        assert!(matches!(m.object_positions(&[("start", &[0.0, 0.0])]), Err(TaskError::MissingObject(_))));
+        assert!(matches!(m.object_positions(&[("start", &[0.0, 0.0, 1.0])]), Err(TaskError::WrongDimension { .. })));
+        let objs = m.object_positions(&[("start", &[0.0, 0.0]), ("goal", &[1.0, 1.0])]).unwrap();
+        assert!(matches!(m.reproduce(&ReproduceParams::for_model(&m), &[0.0], &objs), Err(TaskError::WrongDimension { .. })));
+    }
+
+    #[test]
+    fn motion_respects_the_limits() {
+        // Speed and acceleration along the path never exceed the configured bounds.
+        let m = model();
+        let p = ReproduceParams::for_model(&m);
+        let objs = m.object_positions(&[("start", &[0.0, 0.0]), ("goal", &[90.0, 90.0])]).unwrap();
+        let rep = m.reproduce(&p, &[-30.0, 50.0], &objs).unwrap();
+        let dt = 1.0 / (p.n_steps - 1) as f64;
+        let speeds: Vec<[f64; 2]> = rep.positions.windows(2).map(|w| [(w[1][0] - w[0][0]) / dt, (w[1][1] - w[0][1]) / dt]).collect();
+        for s in &speeds {
+            assert!(s[0].hypot(s[1]) <= p.limits.max_speed * (1.0 + 1e-9));
+        }
+        for w in speeds.windows(2) {
+            let acc = ((w[1][0] - w[0][0]) / dt).hypot((w[1][1] - w[0][1]) / dt);
+            assert!(acc <= p.limits.max_acceleration * (1.0 + 1e-6), "{acc}");
+        }
+    }
+
+    #[test]
+    fn moving_the_goal_midway_changes_the_rest_of_the_path() {
+        // Objects are read at every step: a goal moved at step 100 must be where the path ends.
+        let m = model();
+        let p = ReproduceParams::for_model(&m);
+        let a = m.object_positions(&[("start", &[0.0, 0.0]), ("goal", &[50.0, 0.0])]).unwrap();
+        let b = m.object_positions(&[("start", &[0.0, 0.0]), ("goal", &[50.0, 40.0])]).unwrap();
+        let rep = m.reproduce_with(&p, &[0.0, 0.0], &mut |step| if step < 100 { a.clone() } else { b.clone() }).unwrap();
+        let end = rep.positions.last().unwrap();
+        assert!((end[1] - 40.0).abs() < 1.0, "{end:?}");
+    }
+
+    #[test]
+    fn fused_product_of_identical_frames_halves_the_covariance() {
+        // Two frames with identical predictions: the product has half the covariance and
+        // the same mean.
+        let demos = line_demos();
+        let mut twin = Vec::new();
+        for d in demos.demos() {
+            let mut objs = Vec::new();
+            for j in 0..d.times.len() {
+                objs.extend_from_slice(&d.objects[j * 4 + 2..j * 4 + 4]);
+                objs.extend_from_slice(&d.objects[j * 4 + 2..j * 4 + 4]);
+            }
+            twin.push(Demonstration { objects: objs, ..d.clone() });
+        }
+        let twin = Demonstrations::new(2, vec!["a".into(), "b".into()], twin).unwrap();
+        let single_demos: Vec<Demonstration> = demos
+            .demos()
+            .iter()
+            .map(|d| Demonstration { objects: d.objects.chunks(4).flat_map(|c| c[2..4].to_vec()).collect(), ..d.clone() })
+            .collect();
+        let single = Demonstrations::new(2, vec!["a".into()], single_demos).unwrap();
+        let p = LearnParams { components: Components::Fixed(3), ..LearnParams::default() }.check().unwrap();
+        let m2 = TaskModel::learn(&twin, &p).unwrap();
+        let m1 = TaskModel::learn(&single, &p).unwrap();
+        let o2 = m2.object_positions(&[("a", &[5.0, 5.0]), ("b", &[5.0, 5.0])]).unwrap();
+        let o1 = m1.object_positions(&[("a", &[5.0, 5.0])]).unwrap();
+        let (mut t1, mut c1, mut t2, mut c2) = (vec![0.0; 2], vec![0.0; 4], vec![0.0; 2], vec![0.0; 4]);
+        m1.fused_target(0.4, &o1, &mut m1.new_buffers(), &mut t1, &mut c1).unwrap();
+        m2.fused_target(0.4, &o2, &mut m2.new_buffers(), &mut t2, &mut c2).unwrap();
+        for i in 0..2 {
+            assert!((t1[i] - t2[i]).abs() < 1e-6);
+        }
+        for i in 0..4 {
+            assert!((c2[i] - 0.5 * c1[i]).abs() < 1e-6 * c1[0].abs().max(1.0));
+        }
+    }
+
+    #[test]
+    fn json_round_trip_reproduces_the_same_path() {
+        // A model written to JSON and read back reproduces the same trajectory.
+        let m = model();
+        let back = TaskModel::from_json(&m.to_json()).unwrap();
+        let objs = m.object_positions(&[("start", &[0.0, 0.0]), ("goal", &[30.0, 30.0])]).unwrap();
+        let p = ReproduceParams::for_model(&m);
+        let a = m.reproduce(&p, &[0.0, 0.0], &objs).unwrap();
+        let b = back.reproduce(&p, &[0.0, 0.0], &objs).unwrap();
+        for (x, y) in a.positions.iter().zip(&b.positions) {
+            assert!((x[0] - y[0]).abs() < 1e-6 && (x[1] - y[1]).abs() < 1e-6);
+        }
+        assert!(TaskModel::from_json("{").is_err());
+    }
+
+    #[test]
+    fn invalid_learn_settings() {
+        // An empty BIC range or zero components is refused before learning.
+        let bad = LearnParams { components: Components::Bic { min: 4, max: 2, points_per_demonstration: 8 }, ..LearnParams::default() };
+        assert!(bad.check().is_err());
+        let bad = LearnParams { components: Components::Fixed(0), ..LearnParams::default() };
+        assert!(bad.check().is_err());
+    }
+
+    #[test]
+    fn demonstrations_without_objects_are_refused() {
+        // Without objects there is no frame to learn constraints in.
+        let d = Demonstrations::new(2, vec![], vec![Demonstration { id: "a".into(), times: vec![0.0, 1.0], positions: vec![0.0; 4], objects: vec![] }]).unwrap();
+        assert_eq!(TaskModel::learn(&d, &LearnParams::default().check().unwrap()), Err(TaskError::NoObjects));
+    }
+}

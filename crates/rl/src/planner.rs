@@ -1,0 +1,431 @@
+//! Planning on a partly known tabular model with optimistic unknowns: the value-iteration step
+//! of R-Max (thesis Algorithm 3), kept incremental so a replan costs microseconds.
+//!
+//! The planner holds, per (state, action) pair, either a model (expected reward and non-terminal
+//! successor distribution, compiled from the [`Outcome`]s a model learner such as
+//! [`crate::TabularModel`] predicts) or nothing, and then Q(s, a) = Rmax/(1-gamma), the value
+//! of moving to the fictitious absorbing state. `rmax` glues it to the model learner.
+
+use crate::greedy::argmax_lowest;
+use crate::RlError;
+use help_mdp::{Discount, Outcome, Policy};
+use std::collections::VecDeque;
+
+/// Tolerance on the total probability of the outcomes handed to [`OptimisticPlanner::set_known`].
+const PROBABILITY_TOLERANCE: f64 = 1e-9;
+
+/// A known pair's model, compiled for backups.
+#[derive(Debug, Clone, PartialEq)]
+struct CompiledPair {
+    /// Expected immediate reward.
+    reward: f64,
+    /// `(next_state, probability)` of the non-terminal outcomes (terminal ones add no future).
+    successors: Vec<(usize, f64)>,
+}
+
+/// Asynchronous value iteration on a model whose unknown pairs are worth Rmax/(1-gamma).
+///
+/// ## The algorithm
+/// Q(s, a) = Rmax/(1-gamma) for an unknown pair; for a known one
+/// Q(s, a) = R(s, a) + gamma * sum_{s'} P(s' | s, a) V(s'), where terminal outcomes contribute
+/// their reward and no future; V(s) = max_a Q(s, a). This is the Bellman optimality equation of
+/// the thesis's model with a fictitious state S_o (see [`crate::TabularModel::optimistic_mdp`]).
+///
+/// It starts from the exact solution of the all-unknown model (every value Rmax/(1-gamma)).
+/// When a pair's model changes, the planner warm-starts from the previous values and backs up
+/// only the states that can be affected: a FIFO work list seeded with the pair's state; a state
+/// whose value has moved by more than `tolerance` since its predecessors were last told puts
+/// them (the states with a known pair leading to it) on the list. This is Gauss-Seidel value
+/// iteration restricted to the states whose values change (as in prioritized sweeping, Moore and
+/// Atkeson 1993); with gamma < 1 it converges, and every Bellman residual ends below about
+/// `tolerance`, so values are within about tolerance/(1-gamma) of the model's exact solution.
+#[derive(Debug, Clone)]
+pub struct OptimisticPlanner {
+    n_states: usize,
+    n_actions: usize,
+    gamma: f64,
+    optimistic_value: f64,
+    tolerance: f64,
+    pairs: Vec<Option<CompiledPair>>,
+    predecessors: Vec<Vec<usize>>,
+    values: Vec<f64>,
+    q: Vec<f64>,
+    pending: Vec<f64>,
+    queue: VecDeque<usize>,
+    queued: Vec<bool>,
+    n_known: usize,
+    n_state_backups: u64,
+}
+
+impl OptimisticPlanner {
+    /// A planner for `n_states` x `n_actions` with every pair unknown (so every value is
+    /// `optimistic_value`, normally [`crate::optimistic_value`]`(rmax, gamma)`).
+    ///
+    /// # Errors
+    /// A size of 0, gamma = 1 (the optimistic value would be infinite and value iteration need
+    /// not converge), a non-finite `optimistic_value`, or a `tolerance` that is not positive or
+    /// is below 1e-12 times the optimistic value (floating point could not reach it).
+    pub fn new(
+        n_states: usize,
+        n_actions: usize,
+        gamma: Discount,
+        optimistic_value: f64,
+        tolerance: f64,
+    ) -> Result<Self, RlError> {
+        crate::greedy::check_sizes(n_states, n_actions)?;
+        check_planning_gamma(gamma.get())?;
+        if !optimistic_value.is_finite() {
+            return Err(RlError::BadParameter {
+                name: "optimistic_value",
+                value: optimistic_value.to_string(),
+                expected: "a finite number: Rmax/(1-gamma) with a finite Rmax and gamma < 1",
+            });
+        }
+        check_tolerance(tolerance, optimistic_value)?;
+        let n_pairs = n_states * n_actions;
+        Ok(Self {
+            n_states,
+            n_actions,
+            gamma: gamma.get(),
+            optimistic_value,
+            tolerance,
+            pairs: vec![None; n_pairs],
+            predecessors: vec![Vec::new(); n_states],
+            values: vec![optimistic_value; n_states],
+            q: vec![optimistic_value; n_pairs],
+            pending: vec![0.0; n_states],
+            queue: VecDeque::new(),
+            queued: vec![false; n_states],
+            n_known: 0,
+            n_state_backups: 0,
+        })
+    }
+
+    /// Gives a pair a model (replacing any earlier one) and replans. Returns the number of state
+    /// backups the replan took.
+    ///
+    /// # Errors
+    /// An index out of range, or outcomes that are not a distribution with finite rewards; the
+    /// planner is then unchanged.
+    pub fn set_known(&mut self, state: usize, action: usize, outcomes: &[Outcome]) -> Result<u64, RlError> {
+        let pair = self.checked_pair(state, action)?;
+        let compiled = self.compile(state, action, outcomes)?;
+        for &(next_state, _) in &compiled.successors {
+            let list = &mut self.predecessors[next_state];
+            if !list.contains(&state) {
+                list.push(state);
+            }
+        }
+        if self.pairs[pair].is_none() {
+            self.n_known += 1;
+        }
+        self.pairs[pair] = Some(compiled);
+        Ok(self.replan_from(state))
+    }
+
+    /// Makes a pair unknown again (worth Rmax/(1-gamma)) and replans; returns the state backups.
+    ///
+    /// # Errors
+    /// An index out of range.
+    pub fn set_unknown(&mut self, state: usize, action: usize) -> Result<u64, RlError> {
+        let pair = self.checked_pair(state, action)?;
+        if self.pairs[pair].take().is_none() {
+            return Ok(0);
+        }
+        self.n_known -= 1;
+        Ok(self.replan_from(state))
+    }
+
+    /// Whether a pair has a model. Panics if an index is out of range.
+    pub fn is_known(&self, state: usize, action: usize) -> bool {
+        self.pairs[self.pair(state, action)].is_some()
+    }
+
+    /// How many pairs have a model.
+    pub fn n_known(&self) -> usize {
+        self.n_known
+    }
+
+    /// V(s) for every state.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// The Q-table, laid out `state * n_actions + action`.
+    pub fn q_table(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// The Q-values of one state's actions. Panics if `state` is out of range.
+    pub fn q_row(&self, state: usize) -> &[f64] {
+        &self.q[state * self.n_actions..(state + 1) * self.n_actions]
+    }
+
+    /// Q(state, action). Panics if an index is out of range.
+    pub fn q(&self, state: usize, action: usize) -> f64 {
+        self.q[self.pair(state, action)]
+    }
+
+    /// The greedy action in `state`, lowest index on ties. Panics if `state` is out of range.
+    pub fn greedy_action(&self, state: usize) -> usize {
+        argmax_lowest(self.q_row(state))
+    }
+
+    /// The greedy policy over every state.
+    pub fn greedy_policy(&self) -> Policy {
+        Policy::new((0..self.n_states).map(|s| self.greedy_action(s)).collect())
+    }
+
+    /// The value of an unknown pair, Rmax/(1-gamma).
+    pub fn optimistic_value(&self) -> f64 {
+        self.optimistic_value
+    }
+
+    /// The discount.
+    pub fn gamma(&self) -> f64 {
+        self.gamma
+    }
+
+    /// The convergence tolerance.
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+
+    /// State backups done over the planner's life (a measure of planning work).
+    pub fn n_state_backups(&self) -> u64 {
+        self.n_state_backups
+    }
+
+    fn compile(&self, state: usize, action: usize, outcomes: &[Outcome]) -> Result<CompiledPair, RlError> {
+        let bad = |problem: String| RlError::BadOutcomes { state, action, problem };
+        if outcomes.is_empty() {
+            return Err(bad("are empty".into()));
+        }
+        let mut total = 0.0;
+        let mut reward = 0.0;
+        let mut successors: Vec<(usize, f64)> = Vec::new();
+        for o in outcomes {
+            if !(0.0..=1.0).contains(&o.probability) {
+                return Err(bad(format!("include probability {}", o.probability)));
+            }
+            if o.next_state >= self.n_states {
+                return Err(RlError::StateOutOfRange { state: o.next_state, n_states: self.n_states });
+            }
+            if !o.reward.is_finite() {
+                return Err(RlError::NonFiniteReward { state, action, reward: o.reward });
+            }
+            total += o.probability;
+            reward += o.probability * o.reward;
+            if !o.terminal && o.probability > 0.0 {
+                match successors.iter_mut().find(|(s, _)| *s == o.next_state) {
+                    Some((_, p)) => *p += o.probability,
+                    None => successors.push((o.next_state, o.probability)),
+                }
+            }
+        }
+        if (total - 1.0).abs() > PROBABILITY_TOLERANCE {
+            return Err(bad(format!("have probabilities summing to {total}")));
+        }
+        Ok(CompiledPair { reward, successors })
+    }
+
+    /// Runs the work list from `state` until no value moves by more than the tolerance.
+    fn replan_from(&mut self, state: usize) -> u64 {
+        let before = self.n_state_backups;
+        self.push(state);
+        while let Some(s) = self.queue.pop_front() {
+            self.queued[s] = false;
+            let new_value = self.backup_state(s);
+            self.pending[s] += (new_value - self.values[s]).abs();
+            self.values[s] = new_value;
+            if self.pending[s] > self.tolerance {
+                self.pending[s] = 0.0;
+                for i in 0..self.predecessors[s].len() {
+                    let p = self.predecessors[s][i];
+                    self.push(p);
+                }
+            }
+        }
+        self.n_state_backups - before
+    }
+
+    /// Recomputes `state`'s Q-row from the current values and returns its new value.
+    fn backup_state(&mut self, state: usize) -> f64 {
+        self.n_state_backups += 1;
+        let mut best = f64::NEG_INFINITY;
+        for action in 0..self.n_actions {
+            let pair = state * self.n_actions + action;
+            let q = match &self.pairs[pair] {
+                None => self.optimistic_value,
+                Some(model) => {
+                    model.reward + self.gamma * model.successors.iter().map(|&(s, p)| p * self.values[s]).sum::<f64>()
+                }
+            };
+            self.q[pair] = q;
+            best = best.max(q);
+        }
+        best
+    }
+
+    fn push(&mut self, state: usize) {
+        if !self.queued[state] {
+            self.queued[state] = true;
+            self.queue.push_back(state);
+        }
+    }
+
+    fn pair(&self, state: usize, action: usize) -> usize {
+        assert!(state < self.n_states && action < self.n_actions, "pair ({state}, {action}) is out of range");
+        state * self.n_actions + action
+    }
+
+    fn checked_pair(&self, state: usize, action: usize) -> Result<usize, RlError> {
+        if state >= self.n_states {
+            return Err(RlError::StateOutOfRange { state, n_states: self.n_states });
+        }
+        if action >= self.n_actions {
+            return Err(RlError::ActionOutOfRange { action, n_actions: self.n_actions });
+        }
+        Ok(state * self.n_actions + action)
+    }
+}
+
+/// An error unless `gamma < 1` (R-Max's planning needs a finite optimistic value).
+pub(crate) fn check_planning_gamma(gamma: f64) -> Result<(), RlError> {
+    if !(0.0..1.0).contains(&gamma) {
+        return Err(RlError::BadParameter {
+            name: "gamma",
+            value: gamma.to_string(),
+            expected:
+                "a discount in [0, 1) for R-Max: unknown pairs are worth Rmax/(1-gamma), infinite at 1; use e.g. 0.95",
+        });
+    }
+    Ok(())
+}
+
+/// An error unless `tolerance` is positive, finite and reachable in floating point.
+pub(crate) fn check_tolerance(tolerance: f64, optimistic_value: f64) -> Result<(), RlError> {
+    if !(tolerance.is_finite() && tolerance > 0.0 && tolerance >= 1e-12 * optimistic_value.abs()) {
+        return Err(RlError::BadParameter {
+            name: "tolerance",
+            value: tolerance.to_string(),
+            expected: "a positive finite number no smaller than 1e-12 * Rmax/(1-gamma), such as 1e-6",
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{optimistic_value, TabularModel};
+    use help_mdp::{value_iteration, Transition, ValueIterationConfig};
+    use proptest::prelude::*;
+
+    fn planner(n_states: usize, n_actions: usize, gamma: f64, rmax: f64) -> OptimisticPlanner {
+        let gamma_d = Discount::new(gamma).unwrap();
+        OptimisticPlanner::new(n_states, n_actions, gamma_d, optimistic_value(rmax, gamma).unwrap(), 1e-9).unwrap()
+    }
+
+    fn det(next_state: usize, reward: f64, terminal: bool) -> Vec<Outcome> {
+        vec![Outcome { probability: 1.0, next_state, reward, terminal }]
+    }
+
+    #[test]
+    fn an_unknown_pair_is_worth_rmax_over_one_minus_gamma_not_rmax() {
+        let mut p = planner(3, 2, 0.95, 20.0);
+        assert!(p.q_table().iter().all(|&q| (q - 400.0).abs() < 1e-9));
+        assert!(p.values().iter().all(|&v| (v - 400.0).abs() < 1e-9));
+        p.set_known(0, 0, &det(1, -1.0, false)).unwrap();
+        // Q(0,0) = -1 + 0.95 * V(1) = -1 + 0.95 * 400; the unknown Q(0,1) stays 400, so it is preferred.
+        assert!((p.q(0, 0) - (-1.0 + 0.95 * 400.0)).abs() < 1e-9);
+        assert_eq!(p.q(0, 1), p.optimistic_value());
+        assert!((p.optimistic_value() - 400.0).abs() < 1e-9);
+        assert_eq!(p.greedy_action(0), 1);
+        assert_eq!(p.greedy_action(2), 0);
+    }
+
+    #[test]
+    fn terminal_outcomes_add_no_future_value() {
+        let mut p = planner(2, 1, 0.9, 10.0);
+        p.set_known(0, 0, &det(1, 5.0, true)).unwrap();
+        assert!((p.q(0, 0) - 5.0).abs() < 1e-12);
+        let half = [
+            Outcome { probability: 0.5, next_state: 1, reward: 2.0, terminal: true },
+            Outcome { probability: 0.5, next_state: 1, reward: 4.0, terminal: false },
+        ];
+        p.set_known(0, 0, &half).unwrap();
+        assert!((p.q(0, 0) - (3.0 + 0.9 * 0.5 * 100.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn forgetting_a_pair_restores_optimism() {
+        let mut p = planner(2, 1, 0.9, 1.0);
+        p.set_known(0, 0, &det(0, 0.0, false)).unwrap();
+        assert!(p.values()[0].abs() < 1e-6);
+        assert_eq!(p.n_known(), 1);
+        p.set_unknown(0, 0).unwrap();
+        assert_eq!(p.values()[0], p.optimistic_value());
+        assert_eq!(p.n_known(), 0);
+        assert_eq!(p.set_unknown(0, 0).unwrap(), 0);
+    }
+
+    #[test]
+    fn bad_models_are_refused() {
+        let mut p = planner(2, 2, 0.9, 1.0);
+        let before = p.q_table().to_vec();
+        assert!(matches!(p.set_known(0, 0, &[]), Err(RlError::BadOutcomes { .. })));
+        let short = [Outcome { probability: 0.4, next_state: 1, reward: 0.0, terminal: false }];
+        assert!(matches!(p.set_known(0, 0, &short), Err(RlError::BadOutcomes { .. })));
+        assert!(matches!(p.set_known(0, 0, &det(2, 0.0, false)), Err(RlError::StateOutOfRange { .. })));
+        assert!(matches!(p.set_known(0, 0, &det(1, f64::NAN, false)), Err(RlError::NonFiniteReward { .. })));
+        assert!(matches!(p.set_known(0, 2, &det(1, 0.0, false)), Err(RlError::ActionOutOfRange { .. })));
+        assert_eq!(p.q_table(), &before[..]);
+        assert_eq!(p.n_known(), 0);
+    }
+
+    #[test]
+    fn planning_needs_gamma_below_one_and_a_reachable_tolerance() {
+        let one = Discount::new(1.0).unwrap();
+        assert!(matches!(
+            OptimisticPlanner::new(2, 2, one, 1.0, 1e-6),
+            Err(RlError::BadParameter { name: "gamma", .. })
+        ));
+        let g = Discount::new(0.9).unwrap();
+        for tol in [0.0, -1.0, f64::NAN, 1e-20] {
+            assert!(matches!(
+                OptimisticPlanner::new(2, 2, g, 10.0, tol),
+                Err(RlError::BadParameter { name: "tolerance", .. })
+            ));
+        }
+        assert!(OptimisticPlanner::new(2, 2, g, f64::INFINITY, 1e-6).is_err());
+    }
+
+    proptest! {
+        /// The incremental planner agrees with exact value iteration on the explicit optimistic
+        /// MDP (thesis Algorithm 3's S + 1 states), whatever order pairs become known in.
+        #[test]
+        fn incremental_planning_matches_value_iteration_on_the_optimistic_mdp(
+            steps in prop::collection::vec((0usize..6, 0usize..3, -2.0f64..1.0, 0usize..6, prop::bool::weighted(0.1)), 1..120),
+            m in 1usize..3,
+            gamma in 0.0f64..0.97,
+        ) {
+            let rmax = 1.0;
+            let mut model = TabularModel::new(6, 3, m).unwrap();
+            let mut p = OptimisticPlanner::new(6, 3, Discount::new(gamma).unwrap(), rmax / (1.0 - gamma), 1e-10).unwrap();
+            for &(s, a, r, s2, terminal) in &steps {
+                let t = Transition { state: s, action: a, reward: r, next_state: s2, terminal };
+                if model.record(&t).unwrap() == crate::Recorded::BecameKnown {
+                    p.set_known(s, a, &model.empirical_outcomes(s, a)).unwrap();
+                }
+            }
+            let mdp = model.optimistic_mdp(rmax).unwrap();
+            let exact = value_iteration(&mdp, &ValueIterationConfig::new(Discount::new(gamma).unwrap())).unwrap();
+            let bound = 1e-10 / (1.0 - gamma) * 10.0 + 1e-9;
+            for s in 0..6 {
+                prop_assert!((p.values()[s] - exact.values[s]).abs() < bound, "state {}: {} vs {}", s, p.values()[s], exact.values[s]);
+            }
+            prop_assert!((exact.values[6] - rmax / (1.0 - gamma)).abs() < 1e-6);
+        }
+    }
+}
