@@ -8,9 +8,12 @@
 //!     of sweeps (no early stop), so numpy can do exactly the same work. `help_mdp::value_iteration`
 //!     cannot be asked for that: on Taxi it reaches residual 0 within a few dozen sweeps and
 //!     stops. So this file runs its own loop doing exactly help-mdp's Jacobi backup
-//!     (`max_a sum_o p (r + [not terminal] gamma V[s'])` over `TabularMdp::outcomes`) and checks
-//!     that it reaches the values `value_iteration` computes; it also reports
-//!     `value_iteration`'s own time to convergence as a cross-check.
+//!     (`max_a sum_o p (r + [not terminal] gamma V[s'])`) over the MDP's own outcome slices,
+//!     borrowed once per pair from `TabularMdp::outcomes` before the clock starts
+//!     (`vi_seconds_per_sweep`, the headline number), checks that it reaches the values
+//!     `value_iteration` computes, and also reports the same loop calling `TabularMdp::outcomes`
+//!     inside it (`vi_accessor_seconds_per_sweep`; that accessor is not inlined across crates)
+//!     and `value_iteration`'s own time to convergence (`library_vi_seconds_per_sweep`).
 //!
 //! It writes the Taxi table to the path given as its first argument, in the schema of
 //! `helplab export-mdp` (`{"n_states","n_actions","transitions":[[s,a,[[p,s2,r,terminal],..]],..],..}`),
@@ -24,7 +27,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 use help_domains::taxi::{Taxi, TaxiMap};
-use help_mdp::{rng_from_seed, value_iteration, Discount, Environment, TabularMdp, ValueIterationConfig};
+use help_mdp::{rng_from_seed, value_iteration, Discount, Environment, Outcome, TabularMdp, ValueIterationConfig};
 use serde_json::json;
 
 /// Taxi-v3's time limit: an episode is cut (and the walk resets) after this many steps.
@@ -110,25 +113,48 @@ fn random_walk(taxi: &Taxi, actions: &[u8], steps: usize, seed: u64) -> Walk {
     Walk { seconds, episodes: black_box(episodes), total_reward: black_box(total_reward) }
 }
 
+/// The one-step lookahead of help-mdp's `backup`: `sum_o p (r + [not terminal] gamma V[s'])`.
+#[inline]
+fn backup(outcomes: &[Outcome], values: &[f64], gamma: f64) -> f64 {
+    outcomes
+        .iter()
+        .map(|o| {
+            let future = if o.terminal { 0.0 } else { gamma * values[o.next_state] };
+            o.probability * (o.reward + future)
+        })
+        .sum()
+}
+
 /// Exactly `sweeps` synchronous Bellman optimality sweeps from V = 0 (help-mdp's backup, no
-/// early stop); returns the values.
-fn fixed_sweeps(mdp: &TabularMdp, gamma: f64, sweeps: usize) -> Vec<f64> {
-    let n_states = mdp.n_states();
+/// early stop) over the MDP's own outcome lists, borrowed once per pair before the clock starts
+/// (`pairs[s * n_actions + a] = mdp.outcomes(s, a)`); returns the values.
+fn fixed_sweeps(pairs: &[&[Outcome]], n_states: usize, n_actions: usize, gamma: f64, sweeps: usize) -> Vec<f64> {
     let mut values = vec![0.0; n_states];
     let mut next = vec![0.0; n_states];
+    for _ in 0..sweeps {
+        for (slot, row) in next.iter_mut().zip(pairs.chunks_exact(n_actions)) {
+            let mut best = f64::NEG_INFINITY;
+            for outcomes in row {
+                best = best.max(backup(outcomes, &values, gamma));
+            }
+            *slot = best;
+        }
+        std::mem::swap(&mut values, &mut next);
+        black_box(&values);
+    }
+    values
+}
+
+/// The same sweeps calling `TabularMdp::outcomes` for every pair inside the loop (a call across
+/// the crate boundary each time, which the compiler does not inline).
+fn fixed_sweeps_accessor(mdp: &TabularMdp, gamma: f64, sweeps: usize) -> Vec<f64> {
+    let mut values = vec![0.0; mdp.n_states()];
+    let mut next = vec![0.0; mdp.n_states()];
     for _ in 0..sweeps {
         for (state, slot) in next.iter_mut().enumerate() {
             let mut best = f64::NEG_INFINITY;
             for action in 0..mdp.n_actions() {
-                let q: f64 = mdp
-                    .outcomes(state, action)
-                    .iter()
-                    .map(|o| {
-                        let future = if o.terminal { 0.0 } else { gamma * values[o.next_state] };
-                        o.probability * (o.reward + future)
-                    })
-                    .sum();
-                best = best.max(q);
+                best = best.max(backup(mdp.outcomes(state, action), &values, gamma));
             }
             *slot = best;
         }
@@ -178,12 +204,24 @@ fn main() -> anyhow::Result<()> {
     let best_walk = walks.iter().map(|w| w.seconds).fold(f64::INFINITY, f64::min);
 
     // (b) fixed-sweep value iteration, best of `reps`.
+    let (n_states, n_actions) = (mdp.n_states(), mdp.n_actions());
+    let pairs: Vec<&[Outcome]> =
+        (0..n_states * n_actions).map(|pair| mdp.outcomes(pair / n_actions, pair % n_actions)).collect();
     let mut values = Vec::new();
     let mut best_vi = f64::INFINITY;
     for _ in 0..args.reps {
         let started = Instant::now();
-        values = fixed_sweeps(black_box(&mdp), args.gamma, args.sweeps);
+        values = fixed_sweeps(black_box(&pairs), n_states, n_actions, args.gamma, args.sweeps);
         best_vi = best_vi.min(started.elapsed().as_secs_f64());
+    }
+    let mut best_accessor = f64::INFINITY;
+    for _ in 0..args.reps {
+        let started = Instant::now();
+        let accessor_values = fixed_sweeps_accessor(black_box(&mdp), args.gamma, args.sweeps);
+        best_accessor = best_accessor.min(started.elapsed().as_secs_f64());
+        if accessor_values != values {
+            bail!("the two fixed-sweep loops disagree; this is a bug in taxi_speed");
+        }
     }
     // Cross-check against the library's value iteration (to its default tolerance 1e-10).
     let mut best_lib = f64::INFINITY;
@@ -210,9 +248,11 @@ fn main() -> anyhow::Result<()> {
         "total_reward": walks[0].total_reward,
         "vi_seconds_per_sweep": best_vi / args.sweeps as f64,
         "vi_sweeps": args.sweeps,
-        "vi_method": "own loop of help-mdp's Jacobi backup over TabularMdp::outcomes, fixed sweeps",
+        "vi_method": "help-mdp's Jacobi backup over the MDP's outcome slices, fixed sweeps, no early stop",
+        "vi_accessor_seconds_per_sweep": best_accessor / args.sweeps as f64,
         "v_start_mean": v_start_mean,
         "library_vi_seconds": best_lib,
+        "library_vi_seconds_per_sweep": best_lib / solution.sweeps as f64,
         "library_vi_sweeps": solution.sweeps,
         "library_vi_max_diff": max_diff,
         "reps": args.reps,

@@ -128,7 +128,7 @@ pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
 
 /// `helplab solve`.
 pub fn solve(domain_name: &str, gamma: Option<f64>, as_json: bool) -> anyhow::Result<()> {
-    let domain = domains::build(domain_name)?;
+    let domain = domains::build(domain_name, &toml::Table::new())?;
     let gamma = gamma.unwrap_or(domain.default_gamma);
     let discount = Discount::new(gamma).map_err(|e| bad_input(e.to_string()))?;
     let solution = value_iteration(&domain.mdp, &ValueIterationConfig::new(discount))?;
@@ -172,7 +172,7 @@ pub fn solve(domain_name: &str, gamma: Option<f64>, as_json: bool) -> anyhow::Re
 
 /// `helplab export-mdp`.
 pub fn export_mdp(domain_name: &str, out: Option<&Path>) -> anyhow::Result<()> {
-    let domain = domains::build(domain_name)?;
+    let domain = domains::build(domain_name, &toml::Table::new())?;
     let mdp = &domain.mdp;
     let mut transitions = Vec::with_capacity(mdp.n_states() * mdp.n_actions());
     for s in 0..mdp.n_states() {

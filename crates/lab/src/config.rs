@@ -35,6 +35,8 @@ pub struct ExperimentConfig {
     /// The arms compared.
     #[serde(default)]
     pub arms: Vec<ArmConfig>,
+    /// The x axis label of scaling figures (arms with `group` and `x`).
+    pub scaling_x_label: Option<String>,
     /// Overrides applied by `--quick`, as `"dotted.key" = value`. They are applied to the raw
     /// TOML before deserialisation, so nothing reads this field; it exists so the key is allowed.
     #[allow(dead_code)]
@@ -50,14 +52,16 @@ pub enum StudyKind {
     Apprenticeship,
 }
 
-/// Which domain, and its discount.
+/// Which domain, its discount, and its own parameters (e.g. `n = 8` for the lock).
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct DomainConfig {
     /// A domain name of `helplab solve` (e.g. `taxi`, `taxi10`).
     pub name: String,
     /// The discount factor used for planning and for evaluation.
     pub gamma: f64,
+    /// The domain's own parameters; `domains::build` refuses the ones it does not know.
+    #[serde(flatten)]
+    pub params: toml::Table,
 }
 
 /// The protocol's limits and the evaluation accuracy.
@@ -93,6 +97,31 @@ pub struct ArmConfig {
     pub published_steps_to_optimal: Option<f64>,
     /// Where that figure comes from.
     pub published_source: Option<String>,
+    /// The teacher that reviews this arm's episodes (none by default: autonomous learning).
+    #[serde(default)]
+    pub teacher: TeacherConfig,
+    /// A domain for this arm instead of the experiment's (for scaling experiments).
+    pub domain: Option<DomainConfig>,
+    /// For scaling figures: the line this arm belongs to (e.g. "MBP-Agent") ...
+    pub group: Option<String>,
+    /// ... and its position on the x axis (e.g. the number of tumblers).
+    pub x: Option<f64>,
+}
+
+/// Who reviews the agent's episodes and gives traces (thesis section 3.2.1).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum TeacherConfig {
+    /// No teacher: autonomous learning.
+    #[default]
+    None,
+    /// The optimal teacher: follows pi* of the true MDP.
+    Optimal,
+    /// A noisy teacher: pi* with a uniformly random action with probability `p`.
+    Noisy {
+        /// Probability of a random action, in [0, 1].
+        p: f64,
+    },
 }
 
 /// A learner and its hyperparameters.
@@ -182,6 +211,28 @@ impl ExperimentConfig {
                 }
                 for arm in &self.arms {
                     check_agent(name, &arm.name, &arm.agent)?;
+                    if let TeacherConfig::Noisy { p } = arm.teacher {
+                        if !(0.0..=1.0).contains(&p) {
+                            return Err(bad_input(format!(
+                                "{name}: arm {:?}: teacher.p = {p}: use a probability in [0, 1]",
+                                arm.name
+                            )));
+                        }
+                    }
+                    if let Some(domain) = &arm.domain {
+                        if !(0.0..=1.0).contains(&domain.gamma) {
+                            return Err(bad_input(format!(
+                                "{name}: arm {:?}: domain.gamma = {} is not a discount factor: use a value in [0, 1]",
+                                arm.name, domain.gamma
+                            )));
+                        }
+                    }
+                    if arm.group.is_some() != arm.x.is_some() {
+                        return Err(bad_input(format!(
+                            "{name}: arm {:?}: give both group and x (for the scaling figure) or neither",
+                            arm.name
+                        )));
+                    }
                 }
             }
         }

@@ -30,10 +30,11 @@ pub struct Domain {
     pub state_labels: Vec<String>,
 }
 
-/// Builds the domain called `name`, or says which names exist.
-pub fn build(name: &str) -> anyhow::Result<Domain> {
+/// Builds the domain called `name` with its parameters, or says which names and parameters exist.
+pub fn build(name: &str, params: &toml::Table) -> anyhow::Result<Domain> {
     match name {
         "taxi" | "taxi10" => {
+            refuse_params(name, params, &[])?;
             let map = if name == "taxi" { TaxiMap::classic() } else { TaxiMap::large() };
             let taxi = Taxi::new(map);
             let mdp = taxi.tabular_mdp();
@@ -52,5 +53,19 @@ pub fn build(name: &str) -> anyhow::Result<Domain> {
             let names: Vec<&str> = DOMAINS.iter().map(|(n, _)| *n).collect();
             Err(bad_input(format!("unknown domain {name:?}: use one of {}", names.join(", "))))
         }
+    }
+}
+
+/// An error naming the first parameter of `params` that is not in `known`.
+fn refuse_params(domain: &str, params: &toml::Table, known: &[&str]) -> anyhow::Result<()> {
+    match params.keys().find(|k| !known.contains(&k.as_str())) {
+        None => Ok(()),
+        Some(key) if known.is_empty() => {
+            Err(bad_input(format!("domain {domain:?} takes no parameter, but {key:?} was given: remove it")))
+        }
+        Some(key) => Err(bad_input(format!(
+            "domain {domain:?} has no parameter {key:?}: its parameters are {}",
+            known.join(", ")
+        ))),
     }
 }

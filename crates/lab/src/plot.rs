@@ -155,6 +155,70 @@ pub fn bars_with_anchors(
     Ok(svg)
 }
 
+/// One line per group through `(x, median)` points with p25-p75 whiskers, on a log y axis
+/// (scaling experiments: steps or traces against the lock's n, the taxi's size, the noise p).
+pub fn scaling_lines(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    groups: &[(String, Vec<(f64, f64, f64, f64)>)],
+) -> anyhow::Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (860, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_error)?;
+        let points = || groups.iter().flat_map(|(_, p)| p.iter());
+        let x_min = points().map(|p| p.0).fold(f64::INFINITY, f64::min);
+        let x_max = points().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+        let (x_min, x_max) = if x_min.is_finite() { pad(x_min, x_max) } else { (0.0, 1.0) };
+        let positive: Vec<f64> =
+            points().flat_map(|p| [p.1, p.2, p.3]).filter(|v| v.is_finite() && *v > 0.0).collect();
+        let y_max = positive.iter().copied().fold(1.0, f64::max) * 2.0;
+        let y_min = positive.iter().copied().fold(y_max, f64::min) / 2.0;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(75)
+            .build_cartesian_2d(x_min..x_max, (y_min..y_max).log_scale())
+            .map_err(plot_error)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .x_label_formatter(&|x| number(*x))
+            .y_label_formatter(&|y| number(*y))
+            .draw()
+            .map_err(plot_error)?;
+        for (i, (name, group)) in groups.iter().enumerate() {
+            let colour = arm_colour(i);
+            let line: Vec<(f64, f64)> = group.iter().filter(|p| p.1 > 0.0).map(|p| (p.0, p.1)).collect();
+            chart
+                .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))
+                .map_err(plot_error)?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+            chart.draw_series(line.iter().map(|&p| Circle::new(p, 4, colour.filled()))).map_err(plot_error)?;
+            for &(x, _, p25, p75) in group {
+                if p25 > 0.0 && p75 > 0.0 {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(vec![(x, p25), (x, p75)], colour.stroke_width(1))))
+                        .map_err(plot_error)?;
+                }
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(plot_error)?;
+        root.present().map_err(plot_error)?;
+    }
+    Ok(svg)
+}
+
 fn pad(lo: f64, hi: f64) -> (f64, f64) {
     if (hi - lo).abs() < 1e-12 {
         return (lo - 1.0, hi + 1.0);
@@ -185,6 +249,17 @@ mod tests {
         assert!(svg.contains("<svg"));
         assert!(svg.contains("alpha") && svg.contains("beta") && svg.contains("Learning"));
         assert!(svg.contains("<polygon"), "no band drawn");
+    }
+
+    #[test]
+    fn scaling_svg_has_a_line_and_point_per_group() {
+        let groups = vec![
+            ("auto".to_string(), vec![(2.0, 10.0, 8.0, 12.0), (4.0, 100.0, 90.0, 110.0)]),
+            ("mbp".to_string(), vec![(2.0, 2.0, 2.0, 2.0), (4.0, 4.0, 3.0, 4.0)]),
+        ];
+        let svg = scaling_lines("Scaling", "n", "steps", &groups).unwrap();
+        assert!(svg.contains("auto") && svg.contains("mbp"));
+        assert_eq!(svg.matches("<circle").count(), 4);
     }
 
     #[test]

@@ -11,6 +11,9 @@ use crate::runner::RunSummary;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// The metrics drawn against an arm's x in scaling experiments, when present.
+const SCALING_METRICS: &[&str] = &["steps_to_optimal", "traces", "valid_traces", "interactions"];
+
 /// Draws every figure of one run into `out/figures/` and returns `(caption, relative path)` pairs.
 pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(String, String)>> {
     let mut figures = Vec::new();
@@ -22,6 +25,33 @@ pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(St
         let relative = format!("figures/{}-{}.svg", summary.experiment, spec.name);
         write_atomic(&out.join(&relative), svg.as_bytes())?;
         figures.push((format!("{} (median over seeds, band p25-p75)", spec.title), relative));
+    }
+    let scaled: Vec<&crate::config::ArmConfig> = summary.config.arms.iter().filter(|a| a.group.is_some()).collect();
+    if !scaled.is_empty() {
+        let mut metric_names: Vec<&String> = summary.arms.values().flat_map(|a| a.metrics.keys()).collect();
+        metric_names.sort();
+        metric_names.dedup();
+        for metric in SCALING_METRICS.iter().filter(|m| metric_names.iter().any(|n| n == *m)) {
+            let mut groups: Vec<(String, Vec<(f64, f64, f64, f64)>)> = Vec::new();
+            for arm in &scaled {
+                let (Some(group), Some(x)) = (&arm.group, arm.x) else { continue };
+                let Some(s) = summary.arms.get(&arm.name).and_then(|a| a.metrics.get(*metric)) else { continue };
+                let point = (x, s.median, s.p25, s.p75);
+                match groups.iter_mut().find(|(g, _)| g == group) {
+                    Some((_, points)) => points.push(point),
+                    None => groups.push((group.clone(), vec![point])),
+                }
+            }
+            for (_, points) in &mut groups {
+                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            }
+            let x_label = summary.config.scaling_x_label.as_deref().unwrap_or("x");
+            let title = format!("{}: {metric} (median, p25-p75)", summary.experiment);
+            let svg = plot::scaling_lines(&title, x_label, &format!("{metric} (log scale)"), &groups)?;
+            let relative = format!("figures/{}-scaling-{metric}.svg", summary.experiment);
+            write_atomic(&out.join(&relative), svg.as_bytes())?;
+            figures.push((format!("{metric} against {x_label}"), relative));
+        }
     }
     let bars: Vec<(String, f64, f64, f64, Option<f64>)> = summary
         .arm_order

@@ -59,7 +59,8 @@ fn solve_taxi_json_is_one_document_with_optimal_values() {
     let policy = doc["policy"].as_array().unwrap();
     assert_eq!((values.len(), policy.len()), (500, 500));
     // Taxi at R(0,0) with the passenger in the taxi and destination R: drop off now, +20.
-    let state = ((0 * 5 + 0) * 5 + 4) * 4 + 0;
+    // ((row * 5 + col) * 5 + passenger) * 4 + destination with row = col = 0, passenger 4, destination 0.
+    let state = 4 * 4;
     assert!((values[state].as_f64().unwrap() - 20.0).abs() < 1e-9);
     assert_eq!(policy[state], 5);
     assert!(stderr(&output).is_empty());

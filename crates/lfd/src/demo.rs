@@ -107,7 +107,9 @@ impl Demonstrations {
         }
         for (name_idx, name) in object_names.iter().enumerate() {
             if name.is_empty() || object_names[..name_idx].contains(name) {
-                return Err(DemoError::Setting(format!("object name {name:?} is empty or repeated: give each object a distinct name")));
+                return Err(DemoError::Setting(format!(
+                    "object name {name:?} is empty or repeated: give each object a distinct name"
+                )));
             }
         }
         let n_obj = object_names.len();
@@ -124,7 +126,10 @@ impl Demonstrations {
                 return Err(bad("contains a value that is not finite".into()));
             }
             if let Some(j) = d.times.windows(2).position(|w| w[1] <= w[0]) {
-                return Err(bad(format!("time does not increase at sample {}: times must be strictly increasing", j + 1)));
+                return Err(bad(format!(
+                    "time does not increase at sample {}: times must be strictly increasing",
+                    j + 1
+                )));
             }
         }
         Ok(Self { dims, object_names, demos })
@@ -162,7 +167,8 @@ impl Demonstrations {
 
     /// Parses the CSV format from any reader.
     pub fn from_csv_reader<R: std::io::Read>(reader: R) -> Result<Self, DemoError> {
-        let mut rdr = csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_reader(reader);
+        let mut rdr =
+            csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_reader(reader);
         let mut records = rdr.records();
         let header = match records.next() {
             None => return Err(at(1, 1, "the file is empty: it needs a header row `demo,t,x,y[,z][,<object>_x,...]`")),
@@ -180,10 +186,18 @@ impl Demonstrations {
                 continue;
             }
             if record.len() < width {
-                return Err(at(line, record.len() + 1, &format!("missing column: the header has {width} columns, this row {}", record.len())));
+                return Err(at(
+                    line,
+                    record.len() + 1,
+                    &format!("missing column: the header has {width} columns, this row {}", record.len()),
+                ));
             }
             if record.len() > width {
-                return Err(at(line, width + 1, &format!("extra column: the header has {width} columns, this row {}", record.len())));
+                return Err(at(
+                    line,
+                    width + 1,
+                    &format!("extra column: the header has {width} columns, this row {}", record.len()),
+                ));
             }
             let id = record.get(0).unwrap_or_default().to_string();
             if id.is_empty() {
@@ -194,7 +208,11 @@ impl Demonstrations {
                 let text = record.get(col).unwrap_or_default();
                 let v: f64 = text.parse().map_err(|_| at(line, col + 1, &format!("{text:?} is not a number")))?;
                 if !v.is_finite() {
-                    return Err(at(line, col + 1, &format!("{text} is not finite: every value must be a finite number")));
+                    return Err(at(
+                        line,
+                        col + 1,
+                        &format!("{text} is not finite: every value must be a finite number"),
+                    ));
                 }
                 values.push(v);
             }
@@ -219,7 +237,14 @@ impl Demonstrations {
         for id in order {
             let (first_line, demo) = by_id.remove(&id).expect("id was inserted");
             if demo.times.len() < 2 {
-                return Err(at(first_line, 1, &format!("demonstration {id:?} has only {} sample: each demonstration needs at least 2", demo.times.len())));
+                return Err(at(
+                    first_line,
+                    1,
+                    &format!(
+                        "demonstration {id:?} has only {} sample: each demonstration needs at least 2",
+                        demo.times.len()
+                    ),
+                ));
             }
             demos.push(demo);
         }
@@ -228,8 +253,11 @@ impl Demonstrations {
 
     /// Parses the JSON format of the module documentation.
     pub fn from_json_str(text: &str) -> Result<Self, DemoError> {
-        let doc: JsonDemos = serde_json::from_str(text)
-            .map_err(|e| DemoError::At { line: e.line(), column: e.column(), problem: e.to_string() })?;
+        let doc: JsonDemos = serde_json::from_str(text).map_err(|e| DemoError::At {
+            line: e.line(),
+            column: e.column(),
+            problem: e.to_string(),
+        })?;
         let dims = doc.dims;
         if !(2..=3).contains(&dims) {
             return Err(DemoError::InJson { path: "dims".into(), problem: format!("{dims} dimensions: use 2 or 3") });
@@ -253,7 +281,10 @@ impl Demonstrations {
                 }
                 if let Some(&last) = demo.times.last() {
                     if s.t <= last {
-                        return Err(DemoError::InJson { path: format!("{path}.t"), problem: "time does not increase: sort the samples by time".into() });
+                        return Err(DemoError::InJson {
+                            path: format!("{path}.t"),
+                            problem: "time does not increase: sort the samples by time".into(),
+                        });
                     }
                 }
                 demo.times.push(s.t);
@@ -360,8 +391,19 @@ fn parse_header(header: &csv::StringRecord) -> Result<(usize, Vec<String>), Demo
     let expect = |col: usize, name: &str| -> Result<(), DemoError> {
         match fields.get(col) {
             Some(f) if f.eq_ignore_ascii_case(name) => Ok(()),
-            Some(f) => Err(at(1, col + 1, &format!("header column {} is {f:?}, expected {name:?}: the header is demo,t,x,y[,z][,<object>_x,...]", col + 1))),
-            None => Err(at(1, col + 1, &format!("missing header column {name:?}: the header is demo,t,x,y[,z][,<object>_x,...]"))),
+            Some(f) => Err(at(
+                1,
+                col + 1,
+                &format!(
+                    "header column {} is {f:?}, expected {name:?}: the header is demo,t,x,y[,z][,<object>_x,...]",
+                    col + 1
+                ),
+            )),
+            None => Err(at(
+                1,
+                col + 1,
+                &format!("missing header column {name:?}: the header is demo,t,x,y[,z][,<object>_x,...]"),
+            )),
         }
     };
     expect(0, "demo")?;
@@ -372,7 +414,14 @@ fn parse_header(header: &csv::StringRecord) -> Result<(usize, Vec<String>), Demo
     let axes = ["x", "y", "z"];
     let rest = &fields[2 + dims..];
     if rest.len() % dims != 0 {
-        return Err(at(1, fields.len() + 1, &format!("object columns come in groups of {dims} (<object>_x,<object>_y{}): a column is missing", if dims == 3 { ",<object>_z" } else { "" })));
+        return Err(at(
+            1,
+            fields.len() + 1,
+            &format!(
+                "object columns come in groups of {dims} (<object>_x,<object>_y{}): a column is missing",
+                if dims == 3 { ",<object>_z" } else { "" }
+            ),
+        ));
     }
     let mut names = Vec::new();
     for (g, group) in rest.chunks(dims).enumerate() {
@@ -384,7 +433,14 @@ fn parse_header(header: &csv::StringRecord) -> Result<(usize, Vec<String>), Demo
         for (a, f) in group.iter().enumerate() {
             let want = format!("{name}_{}", axes[a]);
             if *f != want {
-                return Err(at(1, first_col + a + 1, &format!("column {f:?} should be {want:?}: give each object's columns together, in x,y{} order", if dims == 3 { ",z" } else { "" })));
+                return Err(at(
+                    1,
+                    first_col + a + 1,
+                    &format!(
+                        "column {f:?} should be {want:?}: give each object's columns together, in x,y{} order",
+                        if dims == 3 { ",z" } else { "" }
+                    ),
+                ));
             }
         }
         if names.iter().any(|n: &String| n == name) {
@@ -498,7 +554,8 @@ fn progress_profile(positions: &[f64], dims: usize) -> Vec<f64> {
     let mut total = 0.0;
     progress.push(0.0);
     for j in 1..n {
-        total += (0..dims).map(|c| (positions[j * dims + c] - positions[(j - 1) * dims + c]).powi(2)).sum::<f64>().sqrt();
+        total +=
+            (0..dims).map(|c| (positions[j * dims + c] - positions[(j - 1) * dims + c]).powi(2)).sum::<f64>().sqrt();
         progress.push(total);
     }
     if total > 0.0 {
@@ -543,7 +600,9 @@ fn dtw_path(reference: &[f64], other: &[f64]) -> Vec<(usize, usize)> {
 pub fn align(demos: &Demonstrations, alignment: Alignment) -> Result<AlignedDemonstrations, DemoError> {
     let n_points = alignment.n_points();
     if n_points < 2 {
-        return Err(DemoError::Setting(format!("n_points is {n_points}: aligned demonstrations need at least 2 points (100 is typical)")));
+        return Err(DemoError::Setting(format!(
+            "n_points is {n_points}: aligned demonstrations need at least 2 points (100 is typical)"
+        )));
     }
     let dims = demos.dims();
     let obj_width = demos.object_names().len() * dims;
@@ -655,7 +714,10 @@ mod tests {
     #[test]
     fn json_errors_name_the_place() {
         // A syntax error has a line; a 3-value position in 2-D names its path.
-        assert!(matches!(Demonstrations::from_json_str("{\"dims\": 2,\n \"demonstrations\": [}"), Err(DemoError::At { line: 2, .. })));
+        assert!(matches!(
+            Demonstrations::from_json_str("{\"dims\": 2,\n \"demonstrations\": [}"),
+            Err(DemoError::At { line: 2, .. })
+        ));
         let bad = r#"{"dims":2,"demonstrations":[{"id":"a","samples":[{"t":0,"position":[0,0]},{"t":1,"position":[0,0,1]}]}]}"#;
         match Demonstrations::from_json_str(bad) {
             Err(DemoError::InJson { path, .. }) => assert_eq!(path, "demonstrations[0].samples[1].position"),
@@ -682,7 +744,13 @@ mod tests {
             let positions = times
                 .iter()
                 .flat_map(|&t| {
-                    let x = if t < pause { t } else if t < pause + 0.3 { pause } else { t - 0.3 };
+                    let x = if t < pause {
+                        t
+                    } else if t < pause + 0.3 {
+                        pause
+                    } else {
+                        t - 0.3
+                    };
                     [x * 10.0, 0.0]
                 })
                 .collect();

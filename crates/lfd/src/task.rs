@@ -103,18 +103,32 @@ pub enum Components {
 pub struct LearnParams {
     /// Temporal alignment (default: resample to 100 points).
     pub alignment: Alignment,
-    /// Components per frame (default: BIC over 2..=6).
+    /// Components per frame (default: 8; `Components::Bic` chooses by BIC instead).
     pub components: Components,
     /// EM settings (its `n_components` is ignored; defaults: 200 iterations, tol 1e-5, reg_covar 1e-6).
     pub gmm: GmmParams,
+    /// Rest padding (default 0.1): a demonstration starts and ends at rest, so each aligned
+    /// demonstration is extended by holding its first sample over `s in [-pad, 0)` and its
+    /// last over `(1, 1 + pad]`, at the same sample spacing. Without it the start and end
+    /// of the task lie in the tail of the components that hold them, and GMR there mixes
+    /// in components of other phases, blurring exactly the constraints that are tightest.
+    pub rest_padding: f64,
+    /// k-means++ starts tried besides the time-sliced one, per K (default 0: on the mouse
+    /// task extra starts raise the likelihood but blur the grasp constraint).
+    pub kmeans_starts: usize,
+    /// Seed of those k-means starts (default 0): learning is deterministic given it.
+    pub seed: u64,
 }
 
 impl Default for LearnParams {
     fn default() -> Self {
         Self {
             alignment: Alignment::Resample { n_points: 100 },
-            components: Components::Bic { min: 2, max: 6, points_per_demonstration: 8 },
+            components: Components::Fixed(8),
             gmm: GmmParams::new(1).max_iter(200).tol(1e-5).reg_covar(1e-6),
+            rest_padding: 0.1,
+            kmeans_starts: 0,
+            seed: 0,
         }
     }
 }
@@ -133,18 +147,28 @@ impl LearnParams {
             Components::Fixed(0) => return Err(TaskError::Setting("components must be at least 1".into())),
             Components::Bic { min, max, points_per_demonstration } => {
                 if min == 0 || max < min {
-                    return Err(TaskError::Setting(format!("BIC range {min}..={max} is empty or starts at 0: use e.g. 2..=6")));
+                    return Err(TaskError::Setting(format!(
+                        "BIC range {min}..={max} is empty or starts at 0: use e.g. 2..=6"
+                    )));
                 }
                 if points_per_demonstration == 0 {
-                    return Err(TaskError::Setting("points_per_demonstration must be at least 1 (8 is typical)".into()));
+                    return Err(TaskError::Setting(
+                        "points_per_demonstration must be at least 1 (8 is typical)".into(),
+                    ));
                 }
             }
             Components::Fixed(_) => {}
+        }
+        if !(self.rest_padding.is_finite() && (0.0..=0.5).contains(&self.rest_padding)) {
+            return Err(TaskError::Setting(format!("rest_padding must be in [0, 0.5], got {}", self.rest_padding)));
         }
         self.gmm.check().map_err(|source| TaskError::Gmm { frame: "(settings)".into(), source })?;
         Ok(ValidLearnParams(self.clone()))
     }
 }
+
+/// A point of a frame's regression curve: normalised time, mean constraint, covariance (row-major).
+pub type RegressionPoint = (f64, Vec<f64>, Vec<f64>);
 
 /// One object frame: its mixture on `(s, c_n)` and the regression on `s`.
 #[derive(Debug, Clone, PartialEq)]
@@ -315,28 +339,86 @@ impl Reproduction {
     }
 }
 
-/// Builds a frame's `(s, c)` samples from aligned demonstrations.
-fn frame_samples(aligned: &AlignedDemonstrations, object: usize) -> Samples {
+/// Builds a frame's `(s, c)` samples from aligned demonstrations, with `pad` of rest
+/// padding on both ends.
+fn frame_samples(aligned: &AlignedDemonstrations, object: usize, pad: f64) -> Samples {
     let dims = aligned.dims;
     let n_obj = aligned.object_names.len();
-    let mut values = Vec::with_capacity(aligned.positions.len() * aligned.n_points() * (dims + 1));
+    let n = aligned.n_points();
+    let step = 1.0 / (n - 1) as f64;
+    let n_pad = (pad / step).round() as usize;
+    let mut values = Vec::with_capacity(aligned.positions.len() * (n + 2 * n_pad) * (dims + 1));
+    let mut push = |s: f64, pos: &[f64], obj: &[f64], j: usize| {
+        values.push(s);
+        for c in 0..dims {
+            values.push(pos[j * dims + c] - obj[(j * n_obj + object) * dims + c]);
+        }
+    };
     for (pos, obj) in aligned.positions.iter().zip(&aligned.objects) {
+        for p in (1..=n_pad).rev() {
+            push(-(p as f64) * step, pos, obj, 0);
+        }
         for (j, &s) in aligned.times.iter().enumerate() {
-            values.push(s);
-            for c in 0..dims {
-                values.push(pos[j * dims + c] - obj[(j * n_obj + object) * dims + c]);
-            }
+            push(s, pos, obj, j);
+        }
+        for p in 1..=n_pad {
+            push(1.0 + p as f64 * step, pos, obj, n - 1);
         }
     }
     Samples::new(dims + 1, values).expect("aligned demonstrations are finite")
 }
 
-/// Fits one frame's mixture with K components from a time-sliced start.
-fn fit_time_based(samples: &Samples, k: usize, gmm: &GmmParams) -> Result<GaussianMixture, GmmError> {
-    let labels: Vec<usize> = samples.rows().map(|r| ((r[0] * k as f64).floor() as usize).min(k - 1)).collect();
+/// Fits one frame's mixture with K components: EM from a time-sliced start over `[lo, hi]`
+/// and from `n_starts` k-means++ partitions of the standardised data (seeded by
+/// `seed`), keeping the highest mean log-likelihood. The dense clusters a pause leaves
+/// (at a grasp, at the end) are what k-means on standardised data isolates best.
+fn fit_frame(
+    samples: &Samples,
+    k: usize,
+    gmm: &GmmParams,
+    lo: f64,
+    hi: f64,
+    n_starts: usize,
+    seed: u64,
+) -> Result<GaussianMixture, GmmError> {
     let params = GmmParams { n_components: k, ..gmm.clone() }.check()?;
-    let init = GaussianMixture::from_labels(samples, &labels, k, gmm.reg_covar)?;
-    params.fit_from(samples, &init)
+    let mut partitions: Vec<Vec<usize>> = vec![samples
+        .rows()
+        .map(|r| (((r[0] - lo) / (hi - lo) * k as f64).floor().max(0.0) as usize).min(k - 1))
+        .collect()];
+    if n_starts > 0 {
+        let means = samples.column_means();
+        let sds: Vec<f64> = samples.column_variances().iter().map(|v| v.sqrt().max(1e-12)).collect();
+        let standard: Vec<f64> = samples
+            .rows()
+            .flat_map(|r| r.iter().zip(&means).zip(&sds).map(|((v, m), s)| (v - m) / s).collect::<Vec<_>>())
+            .collect();
+        let standard = Samples::new(samples.n_dims(), standard).expect("finite");
+        let kmeans = crate::kmeans::KMeansParams::new(k).check()?;
+        let mut rng: rand_chacha::ChaCha8Rng =
+            rand::SeedableRng::seed_from_u64(seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        for _ in 0..n_starts {
+            partitions.push(kmeans.fit(&standard, &mut rng)?.labels);
+        }
+    }
+    let mut best: Option<GaussianMixture> = None;
+    let mut first_err = None;
+    for labels in partitions {
+        let fitted = GaussianMixture::from_labels(samples, &labels, k, gmm.reg_covar)
+            .and_then(|init| params.fit_from(samples, &init));
+        match fitted {
+            Ok(m) => {
+                let ll = m.fit_info().map_or(f64::NEG_INFINITY, |f| f.log_likelihood);
+                if best.as_ref().is_none_or(|b| ll > b.fit_info().map_or(f64::NEG_INFINITY, |f| f.log_likelihood)) {
+                    best = Some(m);
+                }
+            }
+            Err(e) => {
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    best.ok_or_else(|| first_err.unwrap_or(GmmError::ZeroInit))
 }
 
 fn path_length(positions: &[f64], dims: usize) -> f64 {
@@ -360,18 +442,23 @@ impl TaskModel {
         let motion_scale = lengths[lengths.len() / 2].max(1e-9);
         let mut frames = Vec::new();
         for (o, name) in aligned.object_names.iter().enumerate() {
-            let samples = frame_samples(&aligned, o);
+            let samples = frame_samples(&aligned, o, params.rest_padding);
+            let (lo, hi) = (-params.rest_padding, 1.0 + params.rest_padding);
             let wrap = |source| TaskError::Gmm { frame: name.clone(), source };
             let (gmm, bic_scores) = match params.components {
-                Components::Fixed(k) => (fit_time_based(&samples, k, &params.gmm).map_err(wrap)?, vec![]),
+                Components::Fixed(k) => (
+                    fit_frame(&samples, k, &params.gmm, lo, hi, params.kmeans_starts, params.seed).map_err(wrap)?,
+                    vec![],
+                ),
                 Components::Bic { min, max, points_per_demonstration } => {
-                    let rule = EffectiveSamples::PerDemonstration { n_demonstrations: demos.len(), points_per_demonstration };
+                    let rule =
+                        EffectiveSamples::PerDemonstration { n_demonstrations: demos.len(), points_per_demonstration };
                     let n_eff = rule.count(samples.n_samples());
                     let mut best: Option<(f64, GaussianMixture)> = None;
                     let mut scores = Vec::new();
                     let mut first_err = None;
                     for k in min..=max.min(samples.n_samples()) {
-                        match fit_time_based(&samples, k, &params.gmm) {
+                        match fit_frame(&samples, k, &params.gmm, lo, hi, params.kmeans_starts, params.seed) {
                             Ok(m) => {
                                 let ll = m.fit_info().map_or(f64::NEG_INFINITY, |f| f.log_likelihood);
                                 let score = bic(ll, n_eff, k, samples.n_dims());
@@ -441,14 +528,24 @@ impl TaskModel {
         }
         let mut frames = Vec::new();
         for (name, rec) in record.objects.iter().zip(&record.frames) {
-            let gmm = GaussianMixture::from_record(rec).map_err(|source| TaskError::Gmm { frame: name.clone(), source })?;
+            let gmm =
+                GaussianMixture::from_record(rec).map_err(|source| TaskError::Gmm { frame: name.clone(), source })?;
             if gmm.n_dims() != record.dims + 1 {
-                return Err(TaskError::WrongDimension { what: format!("frame {name:?}"), expected: record.dims + 1, got: gmm.n_dims() });
+                return Err(TaskError::WrongDimension {
+                    what: format!("frame {name:?}"),
+                    expected: record.dims + 1,
+                    got: gmm.n_dims(),
+                });
             }
             let gmr = Gmr::new(&gmm, &[0]).map_err(|source| TaskError::Gmr { frame: name.clone(), source })?;
             frames.push(Frame { object: name.clone(), gmm, gmr, bic_scores: vec![] });
         }
-        Ok(TaskModel { dims: record.dims, frames, motion_scale: record.motion_scale, n_demonstrations: record.n_demonstrations })
+        Ok(TaskModel {
+            dims: record.dims,
+            frames,
+            motion_scale: record.motion_scale,
+            n_demonstrations: record.n_demonstrations,
+        })
     }
 
     /// The model as JSON.
@@ -469,9 +566,16 @@ impl TaskModel {
         let mut values = vec![f64::NAN; names.len() * self.dims];
         let mut seen = vec![false; names.len()];
         for (name, pos) in named {
-            let idx = names.iter().position(|n| n == name).ok_or_else(|| TaskError::UnknownObject { name: name.to_string(), known: names.clone() })?;
+            let idx = names
+                .iter()
+                .position(|n| n == name)
+                .ok_or_else(|| TaskError::UnknownObject { name: name.to_string(), known: names.clone() })?;
             if pos.len() != self.dims {
-                return Err(TaskError::WrongDimension { what: format!("the position of {name:?}"), expected: self.dims, got: pos.len() });
+                return Err(TaskError::WrongDimension {
+                    what: format!("the position of {name:?}"),
+                    expected: self.dims,
+                    got: pos.len(),
+                });
             }
             if pos.iter().any(|v| !v.is_finite()) {
                 return Err(TaskError::NotFinite(format!("the position of {name:?}")));
@@ -500,10 +604,21 @@ impl TaskModel {
     /// Fused target at normalised time `s` for the given objects: writes `x*` and its
     /// covariance (row-major) into `target` and `covariance`. `outputs` holds one GMR buffer
     /// per frame (from [`TaskModel::new_buffers`]).
-    pub fn fused_target(&self, s: f64, objects: &ObjectPositions, outputs: &mut [GmrOutput], target: &mut [f64], covariance: &mut [f64]) -> Result<(), TaskError> {
+    pub fn fused_target(
+        &self,
+        s: f64,
+        objects: &ObjectPositions,
+        outputs: &mut [GmrOutput],
+        target: &mut [f64],
+        covariance: &mut [f64],
+    ) -> Result<(), TaskError> {
         let d = self.dims;
         if objects.dims != d || objects.values.len() != self.frames.len() * d {
-            return Err(TaskError::WrongDimension { what: "the object positions".into(), expected: d, got: objects.dims });
+            return Err(TaskError::WrongDimension {
+                what: "the object positions".into(),
+                expected: d,
+                got: objects.dims,
+            });
         }
         if target.len() != d || covariance.len() != d * d || outputs.len() != self.frames.len() {
             return Err(TaskError::WrongDimension { what: "an output buffer".into(), expected: d, got: target.len() });
@@ -514,7 +629,10 @@ impl TaskModel {
         let mut inv_l = [0.0; 9];
         let mut inv = [0.0; 9];
         for (n, (frame, out)) in self.frames.iter().zip(outputs.iter_mut()).enumerate() {
-            frame.gmr.predict_into(&[s], out).map_err(|source| TaskError::Gmr { frame: frame.object.clone(), source })?;
+            frame
+                .gmr
+                .predict_into(&[s], out)
+                .map_err(|source| TaskError::Gmr { frame: frame.object.clone(), source })?;
             if !linalg::cholesky(&out.covariance, d, &mut l) {
                 return Err(TaskError::Gmr { frame: frame.object.clone(), source: GmrError::SingularInputBlock(0) });
             }
@@ -548,14 +666,24 @@ impl TaskModel {
     }
 
     /// Reproduces the task from `start` with objects fixed where `objects` puts them.
-    pub fn reproduce(&self, params: &ReproduceParams, start: &[f64], objects: &ObjectPositions) -> Result<Reproduction, TaskError> {
+    pub fn reproduce(
+        &self,
+        params: &ReproduceParams,
+        start: &[f64],
+        objects: &ObjectPositions,
+    ) -> Result<Reproduction, TaskError> {
         self.reproduce_with(params, start, &mut |_| objects.clone())
     }
 
     /// Reproduces the task from `start`, asking `objects(step)` for the objects' positions at
     /// every step (steps `0..n_steps`, then the settling steps), so an object moved during
     /// the run changes the rest of the path.
-    pub fn reproduce_with(&self, params: &ReproduceParams, start: &[f64], objects: &mut dyn FnMut(usize) -> ObjectPositions) -> Result<Reproduction, TaskError> {
+    pub fn reproduce_with(
+        &self,
+        params: &ReproduceParams,
+        start: &[f64],
+        objects: &mut dyn FnMut(usize) -> ObjectPositions,
+    ) -> Result<Reproduction, TaskError> {
         params.check()?;
         let d = self.dims;
         if start.len() != d {
@@ -592,7 +720,11 @@ impl TaskModel {
             let s = (step as f64 * dt).min(1.0);
             let objs = objects(step);
             if objs.values.len() != self.frames.len() * d {
-                return Err(TaskError::WrongDimension { what: "the object positions".into(), expected: self.frames.len() * d, got: objs.values.len() });
+                return Err(TaskError::WrongDimension {
+                    what: "the object positions".into(),
+                    expected: self.frames.len() * d,
+                    got: objs.values.len(),
+                });
             }
             self.fused_target(s, &objs, &mut buffers, &mut target, &mut cov)?;
             // Record the state at this step, then move towards the target.
@@ -643,14 +775,19 @@ impl TaskModel {
 
     /// The regression of frame `frame` at `n` evenly spaced times in `[0, 1]`: per time the
     /// mean constraint `c_n(s)` and its covariance (row-major), for plots.
-    pub fn frame_regression(&self, frame: usize, n: usize) -> Result<Vec<(f64, Vec<f64>, Vec<f64>)>, TaskError> {
-        let f = self.frames.get(frame).ok_or_else(|| TaskError::Setting(format!("no frame {frame}: the model has {}", self.frames.len())))?;
+    pub fn frame_regression(&self, frame: usize, n: usize) -> Result<Vec<RegressionPoint>, TaskError> {
+        let f = self
+            .frames
+            .get(frame)
+            .ok_or_else(|| TaskError::Setting(format!("no frame {frame}: the model has {}", self.frames.len())))?;
         let mut out = f.gmr.new_output();
         let n = n.max(2);
         (0..n)
             .map(|j| {
                 let s = j as f64 / (n - 1) as f64;
-                f.gmr.predict_into(&[s], &mut out).map_err(|source| TaskError::Gmr { frame: f.object.clone(), source })?;
+                f.gmr
+                    .predict_into(&[s], &mut out)
+                    .map_err(|source| TaskError::Gmr { frame: f.object.clone(), source })?;
                 Ok((s, out.mean.clone(), out.covariance.clone()))
             })
             .collect()
@@ -673,7 +810,11 @@ mod tests {
     /// Straight-line demonstrations from a start to an object "goal", with a start object.
     fn line_demos() -> Demonstrations {
         let mut demos = Vec::new();
-        for (i, (sx, sy, gx, gy)) in [(0.0, 0.0, 50.0, 10.0), (5.0, 8.0, 58.0, 20.0), (-4.0, -5.0, 45.0, 15.0), (3.0, 3.0, 52.0, 4.0)].iter().enumerate() {
+        for (i, (sx, sy, gx, gy)) in
+            [(0.0, 0.0, 50.0, 10.0), (5.0, 8.0, 58.0, 20.0), (-4.0, -5.0, 45.0, 15.0), (3.0, 3.0, 52.0, 4.0)]
+                .iter()
+                .enumerate()
+        {
             let n = 60;
             let mut times = vec![];
             let mut pos = vec![];
@@ -716,7 +857,10 @@ mod tests {
         assert!(matches!(m.object_positions(&[("start", &[0.0, 0.0])]), Err(TaskError::MissingObject(_))));
         assert!(matches!(m.object_positions(&[("start", &[0.0, 0.0, 1.0])]), Err(TaskError::WrongDimension { .. })));
         let objs = m.object_positions(&[("start", &[0.0, 0.0]), ("goal", &[1.0, 1.0])]).unwrap();
-        assert!(matches!(m.reproduce(&ReproduceParams::for_model(&m), &[0.0], &objs), Err(TaskError::WrongDimension { .. })));
+        assert!(matches!(
+            m.reproduce(&ReproduceParams::for_model(&m), &[0.0], &objs),
+            Err(TaskError::WrongDimension { .. })
+        ));
     }
 
     #[test]
@@ -727,7 +871,8 @@ mod tests {
         let objs = m.object_positions(&[("start", &[0.0, 0.0]), ("goal", &[90.0, 90.0])]).unwrap();
         let rep = m.reproduce(&p, &[-30.0, 50.0], &objs).unwrap();
         let dt = 1.0 / (p.n_steps - 1) as f64;
-        let speeds: Vec<[f64; 2]> = rep.positions.windows(2).map(|w| [(w[1][0] - w[0][0]) / dt, (w[1][1] - w[0][1]) / dt]).collect();
+        let speeds: Vec<[f64; 2]> =
+            rep.positions.windows(2).map(|w| [(w[1][0] - w[0][0]) / dt, (w[1][1] - w[0][1]) / dt]).collect();
         for s in &speeds {
             assert!(s[0].hypot(s[1]) <= p.limits.max_speed * (1.0 + 1e-9));
         }
@@ -744,7 +889,8 @@ mod tests {
         let p = ReproduceParams::for_model(&m);
         let a = m.object_positions(&[("start", &[0.0, 0.0]), ("goal", &[50.0, 0.0])]).unwrap();
         let b = m.object_positions(&[("start", &[0.0, 0.0]), ("goal", &[50.0, 40.0])]).unwrap();
-        let rep = m.reproduce_with(&p, &[0.0, 0.0], &mut |step| if step < 100 { a.clone() } else { b.clone() }).unwrap();
+        let rep =
+            m.reproduce_with(&p, &[0.0, 0.0], &mut |step| if step < 100 { a.clone() } else { b.clone() }).unwrap();
         let end = rep.positions.last().unwrap();
         assert!((end[1] - 40.0).abs() < 1.0, "{end:?}");
     }
@@ -767,7 +913,10 @@ mod tests {
         let single_demos: Vec<Demonstration> = demos
             .demos()
             .iter()
-            .map(|d| Demonstration { objects: d.objects.chunks(4).flat_map(|c| c[2..4].to_vec()).collect(), ..d.clone() })
+            .map(|d| Demonstration {
+                objects: d.objects.chunks(4).flat_map(|c| c[2..4].to_vec()).collect(),
+                ..d.clone()
+            })
             .collect();
         let single = Demonstrations::new(2, vec!["a".into()], single_demos).unwrap();
         let p = LearnParams { components: Components::Fixed(3), ..LearnParams::default() }.check().unwrap();
@@ -804,7 +953,10 @@ mod tests {
     #[test]
     fn invalid_learn_settings() {
         // An empty BIC range or zero components is refused before learning.
-        let bad = LearnParams { components: Components::Bic { min: 4, max: 2, points_per_demonstration: 8 }, ..LearnParams::default() };
+        let bad = LearnParams {
+            components: Components::Bic { min: 4, max: 2, points_per_demonstration: 8 },
+            ..LearnParams::default()
+        };
         assert!(bad.check().is_err());
         let bad = LearnParams { components: Components::Fixed(0), ..LearnParams::default() };
         assert!(bad.check().is_err());
@@ -813,7 +965,12 @@ mod tests {
     #[test]
     fn demonstrations_without_objects_are_refused() {
         // Without objects there is no frame to learn constraints in.
-        let d = Demonstrations::new(2, vec![], vec![Demonstration { id: "a".into(), times: vec![0.0, 1.0], positions: vec![0.0; 4], objects: vec![] }]).unwrap();
+        let d = Demonstrations::new(
+            2,
+            vec![],
+            vec![Demonstration { id: "a".into(), times: vec![0.0, 1.0], positions: vec![0.0; 4], objects: vec![] }],
+        )
+        .unwrap();
         assert_eq!(TaskModel::learn(&d, &LearnParams::default().check().unwrap()), Err(TaskError::NoObjects));
     }
 }

@@ -23,7 +23,9 @@ pub use error::MdpError;
 pub use evaluation::{EvaluationSet, Evaluator, PolicyReport};
 pub use object_view::ObjectView;
 pub use policy::{evaluate_policy, Policy};
-pub use solve::{argmax_lowest, greedy_policy, q_values, value_iteration, Discount, ValueIterationConfig, Values, TIE_TOLERANCE};
+pub use solve::{
+    argmax_lowest, greedy_policy, q_values, value_iteration, Discount, ValueIterationConfig, Values, TIE_TOLERANCE,
+};
 pub use tabular::{Outcome, TabularMdp, TabularMdpBuilder};
 
 /// Creates the seeded random number generator every HELP component uses.

@@ -97,6 +97,7 @@ impl TabularMdp {
 
     /// The outcomes of taking `action` in `state`. Indices must be in range (checked by debug assertion;
     /// use [`TabularMdp::checked_outcomes`] for untrusted indices).
+    #[inline]
     pub fn outcomes(&self, state: usize, action: usize) -> &[Outcome] {
         debug_assert!(state < self.n_states && action < self.n_actions);
         let pair = state * self.n_actions + action;

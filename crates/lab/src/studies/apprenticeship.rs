@@ -5,68 +5,100 @@
 //! [`AgentConfig`]s here; the learners' own parameter checks run once in [`ApprenticeshipStudy::new`].
 
 use crate::bad_input::bad_input;
-use crate::config::{AgentConfig, ExperimentConfig};
+use crate::config::{AgentConfig, ExperimentConfig, TeacherConfig};
 use crate::domains::{self, Domain};
 use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
 use help_mdp::apprenticeship::{self, ProtocolConfig};
-use help_mdp::{rng_from_seed, Agent, Discount, EvaluationSet, Evaluator, NoTeacher};
+use help_mdp::{rng_from_seed, Agent, Discount, EvaluationSet, Evaluator, NoTeacher, Teacher};
+use std::sync::Arc;
 use help_rl::{QLearning, QLearningParams, RMax, RMaxParams};
+
+/// What one arm runs on: its domain and the evaluator of that domain's true MDP.
+struct ArmWorld {
+    domain: Arc<Domain>,
+    gamma: f64,
+    evaluator: Arc<Evaluator>,
+}
 
 /// An experiment of kind `apprenticeship`, ready to run seeds.
 pub struct ApprenticeshipStudy {
     config: ExperimentConfig,
-    domain: Domain,
-    gamma: f64,
-    evaluator: Evaluator,
+    worlds: Vec<ArmWorld>,
     protocol: ProtocolConfig,
     grid: Vec<f64>,
 }
 
 impl ApprenticeshipStudy {
-    /// Builds the domain, solves it, and checks that every arm's agent can be built.
+    /// Builds every arm's domain, solves each distinct one once, and checks that every arm's
+    /// agent and teacher can be built.
     pub fn new(config: &ExperimentConfig) -> anyhow::Result<Self> {
-        let (domain_config, protocol) = match (&config.domain, &config.protocol) {
+        let (default_domain, protocol) = match (&config.domain, &config.protocol) {
             (Some(d), Some(p)) => (d, p),
-            _ => {
-                return Err(bad_input(format!(
-                    "{}: an apprenticeship study needs [domain] and [protocol]",
-                    config.name
-                )))
-            }
+            _ => return Err(bad_input(format!("{}: an apprenticeship study needs [domain] and [protocol]", config.name))),
         };
-        let domain = domains::build(&domain_config.name)?;
-        let gamma = domain_config.gamma;
-        let discount = Discount::new(gamma).map_err(|e| bad_input(format!("{}: {e}", config.name)))?;
-        let evaluator = Evaluator::new(domain.mdp.clone(), discount, EvaluationSet::StartStates, protocol.epsilon)?;
+        let mut solved: Vec<(String, Arc<Domain>, f64, Arc<Evaluator>)> = Vec::new();
+        let mut worlds = Vec::with_capacity(config.arms.len());
+        for arm in &config.arms {
+            let domain_config = arm.domain.as_ref().unwrap_or(default_domain);
+            let key = format!("{}|{}|{}", domain_config.name, domain_config.gamma, toml::Value::Table(domain_config.params.clone()));
+            let world = match solved.iter().find(|(k, ..)| *k == key) {
+                Some((_, domain, gamma, evaluator)) => {
+                    ArmWorld { domain: domain.clone(), gamma: *gamma, evaluator: evaluator.clone() }
+                }
+                None => {
+                    let domain = Arc::new(domains::build(&domain_config.name, &domain_config.params)?);
+                    let gamma = domain_config.gamma;
+                    let discount = Discount::new(gamma).map_err(|e| bad_input(format!("{}: {e}", config.name)))?;
+                    let evaluator = Arc::new(Evaluator::new(
+                        domain.mdp.clone(),
+                        discount,
+                        EvaluationSet::StartStates,
+                        protocol.epsilon,
+                    )?);
+                    solved.push((key, domain.clone(), gamma, evaluator.clone()));
+                    ArmWorld { domain, gamma, evaluator }
+                }
+            };
+            worlds.push(world);
+        }
         let study = Self {
             config: config.clone(),
-            gamma,
-            evaluator,
+            worlds,
             protocol: ProtocolConfig {
                 horizon: protocol.horizon,
                 max_agent_steps: protocol.max_agent_steps,
                 max_episodes: protocol.max_episodes,
             },
             grid: linear_grid(protocol.max_agent_steps as f64, protocol.curve_points),
-            domain,
         };
-        for arm in &config.arms {
-            study.make_agent(&arm.agent).map_err(|e| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name)))?;
+        for (i, arm) in config.arms.iter().enumerate() {
+            study.make_agent(i).map_err(|e| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name)))?;
+            study.make_teacher(i).map_err(|e| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name)))?;
         }
         Ok(study)
     }
 
-    fn make_agent(&self, agent: &AgentConfig) -> Result<Box<dyn Agent>, help_rl::RlError> {
-        let (n_states, n_actions) = (self.domain.mdp.n_states(), self.domain.mdp.n_actions());
-        Ok(match *agent {
+    fn make_agent(&self, arm: usize) -> anyhow::Result<Box<dyn Agent>> {
+        let world = &self.worlds[arm];
+        let (n_states, n_actions) = (world.domain.mdp.n_states(), world.domain.mdp.n_actions());
+        let gamma = world.gamma;
+        Ok(match self.config.arms[arm].agent {
             AgentConfig::QLearning { alpha, epsilon, q_init } => {
-                let params =
-                    QLearningParams::new(n_states, n_actions, self.gamma).alpha(alpha).epsilon(epsilon).q_init(q_init);
+                let params = QLearningParams::new(n_states, n_actions, gamma).alpha(alpha).epsilon(epsilon).q_init(q_init);
                 Box::new(QLearning::new(params.check()?))
             }
             AgentConfig::Rmax { m, rmax } => {
-                let params = RMaxParams::new(n_states, n_actions, self.gamma, rmax).m(m);
+                let params = RMaxParams::new(n_states, n_actions, gamma, rmax).m(m);
                 Box::new(RMax::new(params.check()?))
+            }
+        })
+    }
+
+    fn make_teacher(&self, arm: usize) -> anyhow::Result<Box<dyn Teacher>> {
+        Ok(match self.config.arms[arm].teacher {
+            TeacherConfig::None => Box::new(NoTeacher),
+            TeacherConfig::Optimal | TeacherConfig::Noisy { .. } => {
+                return Err(bad_input("simulated teachers are not wired in yet"));
             }
         })
     }
@@ -83,13 +115,15 @@ impl Study for ApprenticeshipStudy {
     }
 
     fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult> {
-        let mut agent = self.make_agent(&self.config.arms[arm].agent)?;
+        let world = &self.worlds[arm];
+        let mut agent = self.make_agent(arm)?;
+        let mut teacher = self.make_teacher(arm)?;
         let mut rng = rng_from_seed(seed);
         let outcome = apprenticeship::run(
-            self.domain.env.as_ref(),
+            world.domain.env.as_ref(),
             agent.as_mut(),
-            &mut NoTeacher,
-            &self.evaluator,
+            teacher.as_mut(),
+            &world.evaluator,
             &self.protocol,
             &mut rng,
         )?;
