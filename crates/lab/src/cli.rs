@@ -39,6 +39,12 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Gaussian mixture models on your own data.
+    #[command(subcommand)]
+    Gmm(GmmCommand),
+    /// Learning by demonstration: learn a task model, reproduce it for new object positions.
+    #[command(subcommand)]
+    Lfd(LfdCommand),
     /// Write a domain's tabular MDP as JSON.
     ExportMdp {
         /// The domain.
@@ -98,4 +104,65 @@ pub struct ReproduceArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// `helplab gmm ...`.
+#[derive(Debug, Subcommand)]
+pub enum GmmCommand {
+    /// Fit a GMM (full covariances, k-means++ then EM) to a CSV of numeric columns with a header.
+    Fit {
+        /// The data: one sample a row, numeric columns only, a header row.
+        data: PathBuf,
+        /// Number of components, or `auto` to choose 1..10 by BIC.
+        #[arg(long)]
+        k: crate::commands::lfd::ComponentChoice,
+        /// EM iterations at most.
+        #[arg(long, default_value_t = 200)]
+        max_iter: usize,
+        /// Stop when the mean log-likelihood changes by less than this.
+        #[arg(long, default_value_t = 1e-4)]
+        tol: f64,
+        /// EM restarts; the best log-likelihood is kept.
+        #[arg(long, default_value_t = 3)]
+        restarts: usize,
+        /// Added to every covariance's diagonal (keeps components from collapsing).
+        #[arg(long, default_value_t = 1e-6)]
+        reg_covar: f64,
+        /// Seed of the initialisation.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Write the model JSON here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the model as one JSON document on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// `helplab lfd ...`.
+#[derive(Debug, Subcommand)]
+pub enum LfdCommand {
+    /// Learn a task model from demonstrations (CSV, or JSON by extension).
+    Learn {
+        /// The demonstrations.
+        demos: PathBuf,
+        /// Where to write the model.
+        #[arg(long, default_value = "task-model.json")]
+        out: PathBuf,
+    },
+    /// Reproduce a learned task for objects at new positions; writes the trajectory as CSV.
+    Reproduce {
+        /// The model written by `lfd learn`.
+        model: PathBuf,
+        /// An object's position, NAME=x,y[,z]; give every object the model knows.
+        #[arg(long = "object", value_name = "NAME=x,y[,z]")]
+        objects: Vec<String>,
+        /// Start position x,y[,z] (default: where the demonstrations started relative to the objects).
+        #[arg(long)]
+        start: Option<String>,
+        /// Write the trajectory here (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }

@@ -35,6 +35,8 @@ pub struct ExperimentConfig {
     /// The arms compared.
     #[serde(default)]
     pub arms: Vec<ArmConfig>,
+    /// The demonstration study's settings.
+    pub demonstration: Option<crate::studies::demonstration::DemonstrationSection>,
     /// The x axis label of scaling figures (arms with `group` and `x`).
     pub scaling_x_label: Option<String>,
     /// Overrides applied by `--quick`, as `"dotted.key" = value`. They are applied to the raw
@@ -50,6 +52,8 @@ pub struct ExperimentConfig {
 pub enum StudyKind {
     /// Agents learning an MDP through the protocol of Algorithm 1 (with or without a teacher).
     Apprenticeship,
+    /// Learning by demonstration with GMM/GMR (help-lfd's experiments).
+    Demonstration,
 }
 
 /// Which domain, its discount, and its own parameters (e.g. `n = 8` for the lock).
@@ -233,6 +237,11 @@ impl ExperimentConfig {
                             arm.name
                         )));
                     }
+                }
+            }
+            StudyKind::Demonstration => {
+                if self.demonstration.is_none() {
+                    return Err(bad_input(format!("{name}: missing [demonstration]")));
                 }
             }
         }

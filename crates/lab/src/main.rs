@@ -19,7 +19,7 @@ mod stats;
 mod studies;
 
 use clap::Parser;
-use cli::{Cli, Command};
+use cli::{Cli, Command, GmmCommand, LfdCommand};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -31,6 +31,21 @@ fn main() -> ExitCode {
         Command::Reproduce(args) => commands::reproduce(args),
         Command::Solve { domain, gamma, json } => commands::solve(domain, *gamma, *json),
         Command::ExportMdp { domain, out } => commands::export_mdp(domain, out.as_deref()),
+        Command::Gmm(GmmCommand::Fit { data, k, max_iter, tol, restarts, reg_covar, seed, out, json }) => {
+            let options = commands::lfd::GmmFitOptions {
+                k: *k,
+                max_iter: *max_iter,
+                tol: *tol,
+                restarts: *restarts,
+                reg_covar: *reg_covar,
+                seed: *seed,
+            };
+            commands::lfd::gmm_fit(data, &options, out.as_deref(), *json)
+        }
+        Command::Lfd(LfdCommand::Learn { demos, out }) => commands::lfd::lfd_learn(demos, out),
+        Command::Lfd(LfdCommand::Reproduce { model, objects, start, out }) => {
+            commands::lfd::lfd_reproduce(model, objects, start.as_deref(), out.as_deref())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

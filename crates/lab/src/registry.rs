@@ -19,7 +19,8 @@ macro_rules! built_in {
 }
 
 /// Every built-in experiment, in the order `reproduce` runs them.
-pub const BUILT_IN: &[BuiltIn] = built_in!["taxi-autonomous"];
+pub const BUILT_IN: &[BuiltIn] =
+    built_in!["taxi-autonomous", "mouse-task", "mouse-perturbation", "obstacle-avoidance", "gmm-components"];
 
 /// The built-in experiment called `name`.
 pub fn find(name: &str) -> Option<&'static BuiltIn> {

@@ -6,6 +6,7 @@
 //! runs one seed of one arm on request.
 
 pub mod apprenticeship;
+pub mod demonstration;
 
 use crate::config::{ExperimentConfig, StudyKind};
 use crate::runner::Study;
@@ -14,5 +15,6 @@ use crate::runner::Study;
 pub fn build(config: &ExperimentConfig) -> anyhow::Result<Box<dyn Study>> {
     match config.kind {
         StudyKind::Apprenticeship => Ok(Box::new(apprenticeship::ApprenticeshipStudy::new(config)?)),
+        StudyKind::Demonstration => Ok(Box::new(demonstration::DemonstrationStudy::new(config)?)),
     }
 }

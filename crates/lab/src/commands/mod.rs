@@ -3,6 +3,8 @@
 //!
 //! `main` maps their errors to exit statuses.
 
+pub mod lfd;
+
 use crate::bad_input::bad_input;
 use crate::cli::{ReproduceArgs, RunArgs};
 use crate::config::ExperimentConfig;

@@ -4,6 +4,8 @@
 //! Figures are rendered into a string and written atomically by the caller, so an interrupted
 //! run never leaves half a figure.
 
+pub mod demonstration;
+
 use crate::format::number;
 use crate::runner::{CurveBand, CurveSpec};
 use anyhow::anyhow;
@@ -219,7 +221,8 @@ pub fn scaling_lines(
     Ok(svg)
 }
 
-fn pad(lo: f64, hi: f64) -> (f64, f64) {
+/// Widens `[lo, hi]` by 5% on each side (or by 1 when it is a single value).
+pub(crate) fn pad(lo: f64, hi: f64) -> (f64, f64) {
     if (hi - lo).abs() < 1e-12 {
         return (lo - 1.0, hi + 1.0);
     }
@@ -227,7 +230,8 @@ fn pad(lo: f64, hi: f64) -> (f64, f64) {
     (lo - margin, hi + margin)
 }
 
-fn plot_error<E: std::fmt::Debug>(error: E) -> anyhow::Error {
+/// Turns a plotters error into an anyhow error.
+pub(crate) fn plot_error<E: std::fmt::Debug>(error: E) -> anyhow::Error {
     anyhow!("cannot draw the figure: {error:?}")
 }
 

@@ -1,0 +1,236 @@
+//! `helplab gmm fit`, `helplab lfd learn` and `helplab lfd reproduce`: help-lfd's GMM and task
+//! model on the user's own files (DESIGN section 6).
+//!
+//! Reading and writing files happens here; the numerics are help-lfd's. Bad files are refused
+//! with the line and column help-lfd reports, as bad input (exit status 2).
+
+use crate::bad_input::bad_input;
+use crate::files::write_atomic;
+use help_lfd::{
+    select_k, Demonstrations, EffectiveSamples, GmmParams, LearnParams, ReproduceParams, Samples, TaskModel,
+};
+use rand::SeedableRng;
+use std::path::Path;
+
+/// How many components `gmm fit` uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ComponentChoice {
+    /// A fixed K.
+    Fixed(usize),
+    /// K from 1 to `max` by BIC.
+    Auto {
+        /// The largest K tried.
+        max: usize,
+    },
+}
+
+impl std::str::FromStr for ComponentChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s == "auto" {
+            return Ok(Self::Auto { max: 10 });
+        }
+        match s.parse::<usize>() {
+            Ok(0) => Err("K = 0: use at least 1 component, or auto".into()),
+            Ok(k) => Ok(Self::Fixed(k)),
+            Err(_) => Err(format!("{s:?} is neither a number of components nor auto")),
+        }
+    }
+}
+
+/// Settings of `gmm fit`.
+#[derive(Debug, Clone)]
+pub struct GmmFitOptions {
+    /// Number of components.
+    pub k: ComponentChoice,
+    /// EM iterations at most.
+    pub max_iter: usize,
+    /// Stop when the mean log-likelihood changes by less than this.
+    pub tol: f64,
+    /// EM restarts from different k-means++ seeds; the best is kept.
+    pub restarts: usize,
+    /// Added to every covariance's diagonal.
+    pub reg_covar: f64,
+    /// Seed of the k-means++ initialisation.
+    pub seed: u64,
+}
+
+/// Reads a CSV of numeric columns with a header row, reporting the line and column of a bad value.
+fn read_numeric_csv(path: &Path) -> anyhow::Result<Samples> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad_input(format!("cannot read {}: {e}; check the path", path.display())))?;
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let (_, header) = lines.next().ok_or_else(|| bad_input(format!("{} is empty: give a header row and samples", path.display())))?;
+    let n_columns = header.split(',').count();
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for (index, line) in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        if cells.len() != n_columns {
+            return Err(bad_input(format!(
+                "{}:{}: {} columns where the header has {n_columns}",
+                path.display(),
+                index + 1,
+                cells.len()
+            )));
+        }
+        let mut row = Vec::with_capacity(n_columns);
+        for (column, cell) in cells.iter().enumerate() {
+            let value: f64 = cell.trim().parse().map_err(|_| {
+                bad_input(format!("{}:{}:{}: {:?} is not a number", path.display(), index + 1, column + 1, cell.trim()))
+            })?;
+            if !value.is_finite() {
+                return Err(bad_input(format!(
+                    "{}:{}:{}: {value} is not a finite number: remove or repair it",
+                    path.display(),
+                    index + 1,
+                    column + 1
+                )));
+            }
+            row.push(value);
+        }
+        rows.push(row);
+    }
+    if rows.is_empty() {
+        return Err(bad_input(format!("{} has a header but no samples", path.display())));
+    }
+    Samples::from_rows(&rows).map_err(|e| bad_input(format!("{}: {e}", path.display())))
+}
+
+/// `helplab gmm fit`.
+pub fn gmm_fit(data: &Path, options: &GmmFitOptions, out: Option<&Path>, as_json: bool) -> anyhow::Result<()> {
+    let samples = read_numeric_csv(data)?;
+    let template = GmmParams::new(match options.k {
+        ComponentChoice::Fixed(k) => k,
+        ComponentChoice::Auto { .. } => 1,
+    })
+    .max_iter(options.max_iter)
+    .tol(options.tol)
+    .reg_covar(options.reg_covar)
+    .n_init(options.restarts);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(options.seed);
+    let (model, scores) = match options.k {
+        ComponentChoice::Fixed(_) => {
+            let valid = template.check().map_err(|e| bad_input(e.to_string()))?;
+            (valid.fit(&samples, &mut rng).map_err(|e| bad_input(e.to_string()))?, Vec::new())
+        }
+        ComponentChoice::Auto { max } => {
+            template.check().map_err(|e| bad_input(e.to_string()))?;
+            let max = max.min(samples.n_samples());
+            let selection = select_k(&samples, 1..=max, &template, EffectiveSamples::All, &mut rng)
+                .map_err(|e| bad_input(e.to_string()))?;
+            (selection.model, selection.scores)
+        }
+    };
+    let record = model.to_record();
+    let text = serde_json::to_string_pretty(&record)?;
+    if let Some(path) = out {
+        write_atomic(path, text.as_bytes())?;
+    }
+    if as_json {
+        println!("{}", serde_json::to_string(&record)?);
+    } else {
+        println!(
+            "{} components on {} samples x {} dimensions: mean log-likelihood {:.6}, BIC {:.3}, {} iterations{}",
+            record.weights.len(),
+            samples.n_samples(),
+            samples.n_dims(),
+            record.log_likelihood.unwrap_or(f64::NAN),
+            record.bic.unwrap_or(f64::NAN),
+            record.n_iter,
+            if record.converged { "" } else { " (not converged: raise --max-iter or --tol)" }
+        );
+        for (k, bic) in scores {
+            println!("  K = {k}: BIC {bic:.3}");
+        }
+        if let Some(path) = out {
+            eprintln!("wrote {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+/// Reads demonstrations from CSV or (by extension) JSON.
+fn read_demonstrations(path: &Path) -> anyhow::Result<Demonstrations> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad_input(format!("cannot read {}: {e}; check the path", path.display())))?;
+    let parsed = if path.extension().is_some_and(|e| e == "json") {
+        Demonstrations::from_json_str(&text)
+    } else {
+        Demonstrations::from_csv_str(&text)
+    };
+    parsed.map_err(|e| bad_input(format!("{}: {e}", path.display())))
+}
+
+/// `helplab lfd learn`.
+pub fn lfd_learn(demos_path: &Path, out: &Path) -> anyhow::Result<()> {
+    let demos = read_demonstrations(demos_path)?;
+    let params = LearnParams::default().check().map_err(|e| bad_input(e.to_string()))?;
+    let model = TaskModel::learn(&demos, &params).map_err(|e| bad_input(e.to_string()))?;
+    write_atomic(out, model.to_json().as_bytes())?;
+    eprintln!(
+        "learned a task model of {} demonstrations, {} dimensions, frames {}: wrote {}",
+        demos.len(),
+        demos.dims(),
+        model.object_names().join(", "),
+        out.display()
+    );
+    Ok(())
+}
+
+/// Parses `x,y[,z]`.
+pub fn parse_point(text: &str) -> Result<Vec<f64>, String> {
+    let values: Result<Vec<f64>, _> = text.split(',').map(|v| v.trim().parse::<f64>()).collect();
+    match values {
+        Ok(v) if (2..=3).contains(&v.len()) && v.iter().all(|x| x.is_finite()) => Ok(v),
+        _ => Err(format!("{text:?} is not a point: write x,y or x,y,z with finite numbers")),
+    }
+}
+
+/// `helplab lfd reproduce`.
+pub fn lfd_reproduce(
+    model_path: &Path,
+    objects: &[String],
+    start: Option<&str>,
+    out: Option<&Path>,
+) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(model_path)
+        .map_err(|e| bad_input(format!("cannot read {}: {e}; check the path", model_path.display())))?;
+    let model = TaskModel::from_json(&text).map_err(|e| bad_input(format!("{}: {e}", model_path.display())))?;
+    let mut named: Vec<(String, Vec<f64>)> = Vec::new();
+    for spec in objects {
+        let (name, point) = spec
+            .split_once('=')
+            .ok_or_else(|| bad_input(format!("--object {spec:?}: write NAME=x,y[,z]")))?;
+        named.push((name.to_string(), parse_point(point).map_err(|e| bad_input(format!("--object {name}: {e}")))?));
+    }
+    let refs: Vec<(&str, &[f64])> = named.iter().map(|(n, p)| (n.as_str(), p.as_slice())).collect();
+    let positions = model.object_positions(&refs).map_err(|e| bad_input(e.to_string()))?;
+    let start = match start {
+        Some(text) => {
+            let point = parse_point(text).map_err(|e| bad_input(format!("--start: {e}")))?;
+            if point.len() != model.dims() {
+                return Err(bad_input(format!("--start has {} values but the model is {}-dimensional", point.len(), model.dims())));
+            }
+            point
+        }
+        None => {
+            // Where the demonstrations started, relative to these objects: the fused target at t = 0.
+            let mut buffers = model.new_buffers();
+            let mut target = vec![0.0; model.dims()];
+            let mut covariance = vec![0.0; model.dims() * model.dims()];
+            model.fused_target(0.0, &positions, &mut buffers, &mut target, &mut covariance)?;
+            target
+        }
+    };
+    let reproduction =
+        model.reproduce(&ReproduceParams::for_model(&model), &start, &positions).map_err(|e| bad_input(e.to_string()))?;
+    let csv = reproduction.to_csv_string();
+    match out {
+        Some(path) => {
+            write_atomic(path, csv.as_bytes())?;
+            eprintln!("wrote {} steps to {}", reproduction.positions.len(), path.display());
+        }
+        None => print!("{csv}"),
+    }
+    Ok(())
+}

@@ -1,0 +1,341 @@
+//! The demonstration study (thesis chapter 2): help-lfd's experiments run once per seed, each
+//! split into arms (numbers of demonstrations, perturbation scenarios, obstacle heights, numbers
+//! of components), with the trajectory and mixture figures the thesis shows.
+//!
+//! A seed's whole experiment runs once (the first arm to ask computes it, the others reuse it),
+//! because help-lfd computes all arms of a seed from the same demonstrations.
+
+use crate::bad_input::bad_input;
+use crate::config::ExperimentConfig;
+use crate::plot::demonstration::{self as lfd_plot, Scene};
+use crate::runner::{CurveSpec, RunSummary, SeedResult, Study};
+use help_lfd::experiments::{
+    self, DemoPlot, FramePlot, GmmComponentsParams, MousePerturbationParams, MouseTaskParams, ObstacleParams,
+    RunPlot,
+};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// The `[demonstration]` section of an experiment file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DemonstrationSection {
+    /// Which help-lfd experiment: mouse-task, mouse-perturbation, obstacle-avoidance, gmm-components.
+    pub experiment: String,
+    /// Success rate a seed must reach to count as reached (default 0.95).
+    #[serde(default = "default_target")]
+    pub target_success_rate: f64,
+    /// Values laid over the experiment's default parameters (help-lfd's `*Params`).
+    #[serde(default)]
+    pub params: toml::Table,
+}
+
+fn default_target() -> f64 {
+    0.95
+}
+
+/// The experiment, with its parameters.
+#[derive(Debug, Clone)]
+enum Experiment {
+    MouseTask(MouseTaskParams),
+    Perturbation(MousePerturbationParams),
+    Obstacle(ObstacleParams),
+    Components(GmmComponentsParams),
+}
+
+/// One arm's share of a seed's run.
+#[derive(Debug, Clone)]
+struct ArmOutcome {
+    metrics: BTreeMap<String, f64>,
+    success_rate: f64,
+    scene: Scene,
+}
+
+type SeedCell = Arc<OnceLock<Result<Vec<ArmOutcome>, String>>>;
+
+/// An experiment of kind `demonstration`.
+pub struct DemonstrationStudy {
+    experiment: Experiment,
+    arm_names: Vec<String>,
+    target: f64,
+    first_seed: u64,
+    name: String,
+    cache: Mutex<HashMap<u64, SeedCell>>,
+}
+
+/// Lays `overrides` over the serialised defaults and reads the result back, refusing unknown keys.
+fn overlay<T: Serialize + for<'de> Deserialize<'de>>(defaults: &T, overrides: &toml::Table, origin: &str) -> anyhow::Result<T> {
+    let mut value = serde_json::to_value(defaults)?;
+    let object = value.as_object_mut().ok_or_else(|| anyhow::anyhow!("parameters are not a table"))?;
+    for (key, v) in overrides {
+        if !object.contains_key(key) {
+            let known: Vec<&String> = object.keys().collect();
+            return Err(bad_input(format!(
+                "{origin}: unknown parameter {key:?}; the parameters are {}",
+                known.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(", ")
+            )));
+        }
+        object.insert(key.clone(), serde_json::to_value(v)?);
+    }
+    serde_json::from_value(value).map_err(|e| bad_input(format!("{origin}: {e}")))
+}
+
+impl DemonstrationStudy {
+    /// Reads the section, checks the parameters and names the arms.
+    pub fn new(config: &ExperimentConfig) -> anyhow::Result<Self> {
+        let section = config
+            .demonstration
+            .as_ref()
+            .ok_or_else(|| bad_input(format!("{}: a demonstration study needs a [demonstration] section", config.name)))?;
+        if !(0.0..=1.0).contains(&section.target_success_rate) {
+            return Err(bad_input(format!(
+                "{}: demonstration.target_success_rate = {}: use a fraction in [0, 1]",
+                config.name, section.target_success_rate
+            )));
+        }
+        let origin = format!("{}: demonstration.params", config.name);
+        let (experiment, arm_names) = match section.experiment.as_str() {
+            "mouse-task" => {
+                let p: MouseTaskParams = overlay(&MouseTaskParams::default(), &section.params, &origin)?;
+                check_count(&origin, "n_tests", p.n_tests)?;
+                if p.demonstration_counts.is_empty() || p.demonstration_counts.contains(&0) {
+                    return Err(bad_input(format!("{origin}: demonstration_counts needs counts of at least 1")));
+                }
+                let names = p.demonstration_counts.iter().map(|n| format!("{n} demonstrations")).collect();
+                (Experiment::MouseTask(p), names)
+            }
+            "mouse-perturbation" => {
+                let p: MousePerturbationParams = overlay(&MousePerturbationParams::default(), &section.params, &origin)?;
+                check_count(&origin, "n_tests", p.n_tests)?;
+                check_count(&origin, "n_demonstrations", p.n_demonstrations)?;
+                let names = vec!["file-moved-midway".to_string(), "bin-moved-last-step".to_string()];
+                (Experiment::Perturbation(p), names)
+            }
+            "obstacle-avoidance" => {
+                let p: ObstacleParams = overlay(&ObstacleParams::default(), &section.params, &origin)?;
+                check_count(&origin, "runs_per_height", p.runs_per_height)?;
+                check_count(&origin, "n_demonstrations", p.n_demonstrations)?;
+                if p.test_heights.is_empty() {
+                    return Err(bad_input(format!("{origin}: test_heights is empty: give at least one height")));
+                }
+                let names = p.test_heights.iter().map(|h| format!("height {h}")).collect();
+                (Experiment::Obstacle(p), names)
+            }
+            "gmm-components" => {
+                let p: GmmComponentsParams = overlay(&GmmComponentsParams::default(), &section.params, &origin)?;
+                check_count(&origin, "n_tests", p.n_tests)?;
+                if p.compared.contains(&0) {
+                    return Err(bad_input(format!("{origin}: compared has K = 0: use at least 1 component")));
+                }
+                let mut names: Vec<String> = p.compared.iter().map(|k| format!("K={k}")).collect();
+                names.push("BIC".into());
+                (Experiment::Components(p), names)
+            }
+            other => {
+                return Err(bad_input(format!(
+                    "{}: demonstration.experiment = {other:?}: use mouse-task, mouse-perturbation, obstacle-avoidance or gmm-components",
+                    config.name
+                )))
+            }
+        };
+        Ok(Self {
+            experiment,
+            arm_names,
+            target: section.target_success_rate,
+            first_seed: config.seed,
+            name: config.name.clone(),
+            cache: Mutex::new(HashMap::new()),
+        })
+    }
+
+    fn seed_outcomes(&self, seed: u64) -> anyhow::Result<Vec<ArmOutcome>> {
+        let cell = {
+            let mut cache = self.cache.lock().map_err(|_| anyhow::anyhow!("a worker thread panicked"))?;
+            cache.entry(seed).or_default().clone()
+        };
+        let result = cell.get_or_init(|| self.compute(seed).map_err(|e| format!("{e:#}")));
+        result.clone().map_err(|e| anyhow::anyhow!(e))
+    }
+
+    fn compute(&self, seed: u64) -> anyhow::Result<Vec<ArmOutcome>> {
+        let outcomes = match &self.experiment {
+            Experiment::MouseTask(p) => {
+                let result = experiments::mouse_task(&MouseTaskParams { seed, ..p.clone() })?;
+                result
+                    .arms
+                    .iter()
+                    .map(|arm| {
+                        let mut scene = scene_of(&arm.demonstrations, &arm.runs, &["File", "Bin"]);
+                        scene.frames = arm.frames.clone();
+                        outcome(&arm.file_distance, &arm.bin_distance, arm.success_rate, scene)
+                    })
+                    .collect()
+            }
+            Experiment::Perturbation(p) => {
+                let result = experiments::mouse_perturbation(&MousePerturbationParams { seed, ..p.clone() })?;
+                let mut outcomes = Vec::new();
+                for (scenario, expected) in result.scenarios.iter().zip(&self.arm_names) {
+                    if &scenario.name != expected {
+                        anyhow::bail!("help-lfd named a scenario {:?} where {expected:?} was expected", scenario.name);
+                    }
+                    let scene = scene_of(&result.demonstrations, std::slice::from_ref(&scenario.example), &["File", "Bin"]);
+                    outcomes.push(outcome(&scenario.file_distance, &scenario.bin_distance, scenario.success_rate, scene));
+                }
+                outcomes
+            }
+            Experiment::Obstacle(p) => {
+                let result = experiments::obstacle_avoidance(&ObstacleParams { seed, ..p.clone() })?;
+                result
+                    .heights
+                    .iter()
+                    .map(|h| {
+                        let mut metrics = BTreeMap::new();
+                        metrics.insert("clearance_min".into(), min(&h.clearance));
+                        metrics.insert("clearance_mean".into(), mean(&h.clearance));
+                        metrics.insert("goal_distance_mean".into(), mean(&h.goal_distance));
+                        metrics.insert("success_rate".into(), h.success_rate);
+                        let mut scene =
+                            scene_of(&result.demonstrations, std::slice::from_ref(&h.example), &["start", "top", "goal"]);
+                        scene.walls = h.example.objects_initial.get(1).map(|top| vec![(top[0], top[1])]).unwrap_or_default();
+                        scene.frames = result.frames.clone();
+                        ArmOutcome { metrics, success_rate: h.success_rate, scene }
+                    })
+                    .collect()
+            }
+            Experiment::Components(p) => {
+                let result = experiments::gmm_components(&GmmComponentsParams { seed, ..p.clone() })?;
+                result
+                    .arms
+                    .iter()
+                    .map(|arm| {
+                        let mut metrics = BTreeMap::new();
+                        metrics.insert("success_rate".into(), arm.success_rate);
+                        metrics.insert("file_distance_mean".into(), arm.mean_file_distance);
+                        metrics.insert("bin_distance_mean".into(), arm.mean_bin_distance);
+                        if arm.label == "BIC" {
+                            for (i, k) in result.bic_choice.iter().enumerate() {
+                                metrics.insert(format!("bic_k_frame{i}"), *k as f64);
+                            }
+                        }
+                        let mut scene = scene_of(&result.demonstrations, &[], &["File", "Bin"]);
+                        scene.frames = arm.frames.clone();
+                        ArmOutcome { metrics, success_rate: arm.success_rate, scene }
+                    })
+                    .collect()
+            }
+        };
+        let outcomes: Vec<ArmOutcome> = outcomes;
+        if outcomes.len() != self.arm_names.len() {
+            anyhow::bail!("help-lfd returned {} arms where {} were expected", outcomes.len(), self.arm_names.len());
+        }
+        Ok(outcomes)
+    }
+}
+
+fn check_count(origin: &str, key: &str, value: usize) -> anyhow::Result<()> {
+    if value == 0 {
+        return Err(bad_input(format!("{origin}: {key} = 0: use at least 1")));
+    }
+    Ok(())
+}
+
+fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len().max(1) as f64
+}
+
+fn min(values: &[f64]) -> f64 {
+    values.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+fn max(values: &[f64]) -> f64 {
+    values.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn outcome(file: &[f64], bin: &[f64], success_rate: f64, scene: Scene) -> ArmOutcome {
+    let mut metrics = BTreeMap::new();
+    metrics.insert("success_rate".into(), success_rate);
+    metrics.insert("file_distance_mean".into(), mean(file));
+    metrics.insert("file_distance_max".into(), max(file));
+    metrics.insert("bin_distance_mean".into(), mean(bin));
+    metrics.insert("bin_distance_max".into(), max(bin));
+    ArmOutcome { metrics, success_rate, scene }
+}
+
+fn point(p: &[f64]) -> (f64, f64) {
+    (p.first().copied().unwrap_or(0.0), p.get(1).copied().unwrap_or(0.0))
+}
+
+fn scene_of(demos: &DemoPlot, runs: &[RunPlot], labels: &[&str]) -> Scene {
+    let demonstrations = demos.paths.iter().map(|path| path.iter().map(|p| point(p)).collect()).collect();
+    let reproductions = runs.iter().map(|r| r.path.iter().map(|p| point(p)).collect()).collect();
+    let mut objects = Vec::new();
+    for run in runs {
+        for (i, (initial, last)) in run.objects_initial.iter().zip(&run.objects_final).enumerate() {
+            let label = labels.get(i).copied().unwrap_or("object");
+            objects.push((label.to_string(), point(initial)));
+            if initial != last {
+                objects.push((format!("{label} (moved)"), point(last)));
+            }
+        }
+    }
+    if runs.is_empty() {
+        for demo_objects in demos.objects.iter().take(1) {
+            for (i, o) in demo_objects.iter().enumerate() {
+                objects.push((labels.get(i).copied().unwrap_or("object").to_string(), point(o)));
+            }
+        }
+    }
+    Scene { demonstrations, reproductions, objects, walls: Vec::new(), frames: Vec::<FramePlot>::new() }
+}
+
+impl Study for DemonstrationStudy {
+    fn arm_names(&self) -> Vec<String> {
+        self.arm_names.clone()
+    }
+
+    fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult> {
+        let outcomes = self.seed_outcomes(seed)?;
+        let mine = &outcomes[arm];
+        Ok(SeedResult {
+            seed,
+            metrics: mine.metrics.clone(),
+            reached: mine.success_rate >= self.target,
+            curves: BTreeMap::new(),
+        })
+    }
+
+    fn curves(&self) -> Vec<CurveSpec> {
+        Vec::new()
+    }
+
+    fn extra_figures(&self, summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(String, String)>> {
+        let outcomes = self.seed_outcomes(self.first_seed)?;
+        let mut figures = Vec::new();
+        for (arm, outcome) in self.arm_names.iter().zip(&outcomes) {
+            let slug: String = arm.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '-' }).collect();
+            if !outcome.scene.reproductions.is_empty() || outcome.scene.frames.is_empty() {
+                let title = format!("{}: {arm} (seed {})", self.name, self.first_seed);
+                let svg = lfd_plot::trajectories(&title, &outcome.scene)?;
+                let relative = format!("figures/{}-{slug}-paths.svg", summary.experiment);
+                crate::files::write_atomic(&out.join(&relative), svg.as_bytes())?;
+                figures.push((
+                    format!("{arm}: demonstrations dashed, reproductions red, objects +"),
+                    relative,
+                ));
+            }
+            for (i, frame) in outcome.scene.frames.iter().enumerate() {
+                let title = format!("{}: {arm}, frame of {} (seed {})", self.name, frame.object, self.first_seed);
+                let svg = lfd_plot::mixture(&title, frame)?;
+                let relative = format!("figures/{}-{slug}-frame{i}.svg", summary.experiment);
+                crate::files::write_atomic(&out.join(&relative), svg.as_bytes())?;
+                figures.push((
+                    format!("{arm}, constraints relative to {}: GMM components (2 sd ellipses) and the GMR mean with its 2 sd band", frame.object),
+                    relative,
+                ));
+            }
+        }
+        Ok(figures)
+    }
+}
