@@ -23,7 +23,23 @@ use cli::{Cli, Command, GmmCommand, LfdCommand};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(error) => {
+            use clap::error::ErrorKind;
+            if matches!(
+                error.kind(),
+                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
+                error.exit();
+            }
+            // One line, as every other error: clap's first line, and where to look for more.
+            let rendered = error.to_string();
+            let first = rendered.lines().next().unwrap_or("error: bad arguments");
+            eprintln!("{first} (helplab --help shows the usage)");
+            return ExitCode::from(2);
+        }
+    };
     let result = match &cli.command {
         Command::List => commands::list(),
         Command::Show { name } => commands::show(name),

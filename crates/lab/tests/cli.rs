@@ -140,3 +140,98 @@ fn list_and_show_cover_the_built_in_experiments() {
     assert!(stdout(&output).is_empty(), "--quiet prints nothing");
     assert!(dir.path().join("o/results/taxi-autonomous.json").is_file());
 }
+
+/// Two well-separated 2D clusters, deterministic.
+fn two_clusters_csv() -> String {
+    let mut csv = String::from("a,b\n");
+    for i in 0..200 {
+        let jitter = ((i * 37) % 17) as f64 / 17.0 - 0.5;
+        let jitter2 = ((i * 53) % 13) as f64 / 13.0 - 0.5;
+        let (cx, cy) = if i % 2 == 0 { (0.0, 0.0) } else { (10.0, 10.0) };
+        csv.push_str(&format!("{},{}\n", cx + jitter, cy + jitter2));
+    }
+    csv
+}
+
+#[test]
+fn gmm_fit_writes_the_model_json_and_auto_picks_two_clusters() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("data.csv"), two_clusters_csv()).unwrap();
+    let output = helplab(dir.path(), &["gmm", "fit", "data.csv", "--k", "2", "--json", "--out", "m.json"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let doc: Value = serde_json::from_str(&stdout(&output)).unwrap();
+    for key in ["weights", "means", "covariances", "log_likelihood", "bic", "n_iter", "converged"] {
+        assert!(doc.get(key).is_some(), "model JSON lacks {key}");
+    }
+    let mut means: Vec<f64> = doc["means"].as_array().unwrap().iter().map(|m| m[0].as_f64().unwrap()).collect();
+    means.sort_by(f64::total_cmp);
+    assert!((means[0] - 0.0).abs() < 0.2 && (means[1] - 10.0).abs() < 0.2, "{means:?}");
+    assert!(dir.path().join("m.json").is_file());
+    let auto = helplab(dir.path(), &["gmm", "fit", "data.csv", "--k", "auto", "--json"]);
+    assert!(auto.status.success(), "{}", stderr(&auto));
+    let doc: Value = serde_json::from_str(&stdout(&auto)).unwrap();
+    assert_eq!(doc["weights"].as_array().unwrap().len(), 2, "BIC should pick 2 components for 2 clusters");
+}
+
+#[test]
+fn gmm_fit_refuses_bad_data_with_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bad.toml"), "a,b\n1,2\n3,NaN\n").unwrap();
+    assert_bad_input(dir.path(), &["gmm", "fit", "bad.toml", "--k", "1"], "bad.toml:3:2");
+    assert_bad_input(dir.path(), &["gmm", "fit", "bad.toml", "--k", "0"], "K = 0");
+}
+
+/// Four demonstrations of start -> file -> bin as straight strokes, in the CSV format of help-lfd.
+fn demonstrations_csv() -> String {
+    let mut csv = String::from("demo,t,x,y,file_x,file_y,bin_x,bin_y\n");
+    let configs = [
+        ([10.0, 10.0], [40.0, 60.0], [80.0, 20.0]),
+        ([20.0, 80.0], [50.0, 30.0], [85.0, 70.0]),
+        ([80.0, 80.0], [30.0, 40.0], [15.0, 85.0]),
+        ([60.0, 10.0], [70.0, 70.0], [20.0, 30.0]),
+    ];
+    for (d, (start, file, bin)) in configs.iter().enumerate() {
+        for i in 0..=100 {
+            let s = i as f64 / 100.0;
+            let (from, to, u) = if s < 0.5 { (start, file, s / 0.5) } else { (file, bin, (s - 0.5) / 0.5) };
+            let smooth = u * u * (3.0 - 2.0 * u);
+            let x = from[0] + (to[0] - from[0]) * smooth;
+            let y = from[1] + (to[1] - from[1]) * smooth;
+            csv.push_str(&format!("{d},{s},{x},{y},{},{},{},{}\n", file[0], file[1], bin[0], bin[1]));
+        }
+    }
+    csv
+}
+
+#[test]
+fn lfd_learn_then_reproduce_ends_at_the_new_bin() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("demos.csv"), demonstrations_csv()).unwrap();
+    let learn = helplab(dir.path(), &["lfd", "learn", "demos.csv", "--out", "model.json"]);
+    assert!(learn.status.success(), "{}", stderr(&learn));
+    let reproduce = helplab(
+        dir.path(),
+        &["lfd", "reproduce", "model.json", "--object", "file=30,70", "--object", "bin=70,30", "--start", "20,20"],
+    );
+    assert!(reproduce.status.success(), "{}", stderr(&reproduce));
+    let csv = stdout(&reproduce);
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let (xi, yi) = (header.iter().position(|h| *h == "x").unwrap(), header.iter().position(|h| *h == "y").unwrap());
+    let last: Vec<f64> = csv.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let distance = ((last[xi] - 70.0).powi(2) + (last[yi] - 30.0).powi(2)).sqrt();
+    assert!(distance < 2.0, "the reproduction ends {distance} from the bin");
+    let unknown = helplab(dir.path(), &["lfd", "reproduce", "model.json", "--object", "cup=1,2", "--object", "bin=1,1"]);
+    assert_eq!(unknown.status.code(), Some(2), "an object the model never saw is bad input");
+}
+
+#[test]
+fn lfd_learn_refuses_a_bad_file_with_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut csv = demonstrations_csv();
+    csv = csv.replacen("0,0.01,", "0,0.01,NaN_", 1);
+    std::fs::write(dir.path().join("bad.toml"), csv).unwrap();
+    let output = helplab(dir.path(), &["lfd", "learn", "bad.toml", "--out", "model.json"]);
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(stderr(&output).contains("line 3"), "{}", stderr(&output));
+    assert!(!dir.path().join("model.json").exists());
+}

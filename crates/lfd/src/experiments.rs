@@ -1,12 +1,15 @@
 //! The thesis's chapter 2 experiments as pure functions: a params struct (with its seed) in,
 //! a result struct out, holding the per-run metrics and everything a plot needs
 //! (demonstrations, reproduced paths, objects, GMM ellipses, the GMR mean and band).
-//! `helplab` runs these, writes the JSON and draws the figures; they use `tasks`, `task` and `bic`.
+//! `helplab` runs these, writes the JSON and draws the figures; they use `tasks`, `nao`
+//! (with `kinematics`), `task` and `bic`.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::demo::Demonstrations;
+use crate::kinematics::IkParams;
+use crate::nao::{self, ErrorStats, Kinesthetic};
 use crate::task::{Components, LearnParams, ReproduceParams, TaskError, TaskModel};
 use crate::tasks::{mouse, obstacle, HumanMotion};
 
@@ -501,6 +504,266 @@ pub fn gmm_components(params: &GmmComponentsParams) -> Result<GmmComponentsResul
     Ok(GmmComponentsResult { demonstrations: demo_plot(&demos), arms, bic_choice })
 }
 
+/// One reproduction on the Nao: the Cartesian path the model produced and the hand path
+/// the arm followed when it was played back by inverse kinematics.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct NaoRunPlot {
+    /// The Cartesian reproduction (red) and the objects (+).
+    pub reproduction: RunPlot,
+    /// Hand positions reached by the arm (forward kinematics of the IK angles), in mm.
+    pub hand_path: Vec<Vec<f64>>,
+    /// Arm angles per point (radians, RShoulderPitch, RShoulderRoll, RElbowYaw, RElbowRoll, RWristYaw).
+    pub joint_path: Vec<Vec<f64>>,
+    /// IK tracking error per point, in mm.
+    pub tracking_error: Vec<f64>,
+}
+
+fn nao_run_plot(rep: &crate::task::Reproduction, playback: &crate::kinematics::Playback) -> NaoRunPlot {
+    NaoRunPlot {
+        reproduction: run_plot(rep),
+        hand_path: playback.positions.iter().map(|p| p.to_vec()).collect(),
+        joint_path: playback.angles.iter().map(|q| q.to_vec()).collect(),
+        tracking_error: playback.errors.clone(),
+    }
+}
+
+/// Settings of `nao-reach` (figures 2.16 and 2.17).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NaoReachParams {
+    /// Seed of demonstrations and test configurations.
+    pub seed: u64,
+    /// Kinesthetic demonstrations (default 20, as in the thesis).
+    pub n_demonstrations: usize,
+    /// New configurations tested (default 20).
+    pub n_tests: usize,
+    /// Runs kept for the plot (default 3).
+    pub n_plotted: usize,
+    /// Learning settings.
+    pub learn: LearnParams,
+    /// How the demonstrations are recorded.
+    pub kinesthetic: Kinesthetic,
+    /// Inverse kinematics of the playback (default: [`IkParams::default`], wrist free as on the H25).
+    pub ik: IkParams,
+}
+
+impl Default for NaoReachParams {
+    fn default() -> Self {
+        Self {
+            seed: 5,
+            n_demonstrations: 20,
+            n_tests: 20,
+            n_plotted: 3,
+            learn: LearnParams::default(),
+            kinesthetic: Kinesthetic::default(),
+            ik: IkParams::default(),
+        }
+    }
+}
+
+/// Results of `nao-reach`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct NaoReachResult {
+    /// Per test: closest approach of the arm's hand to the object, in mm.
+    pub object_distance: Vec<f64>,
+    /// Per test: final distance of the arm's hand to the target, in mm.
+    pub target_distance: Vec<f64>,
+    /// Per test: the hand came within `nao::reach::SUCCESS_RADIUS` of the object, then ended within it of the target.
+    pub success: Vec<bool>,
+    /// Fraction of successes (judged on the played-back hand path).
+    pub success_rate: f64,
+    /// Fraction of successes of the Cartesian reproductions before playback.
+    pub cartesian_success_rate: f64,
+    /// IK tracking error over every point of every test, in mm.
+    pub ik_error: ErrorStats,
+    /// The demonstrations (hand paths from the recordings).
+    pub demonstrations: DemoPlot,
+    /// Object positions of the demonstrations (figure 2.16's +).
+    pub training_objects: Vec<Vec<f64>>,
+    /// Object positions of the tests (figure 2.16's *, with `success`).
+    pub test_objects: Vec<Vec<f64>>,
+    /// The first few runs.
+    pub runs: Vec<NaoRunPlot>,
+    /// Each frame's mixture and regression.
+    pub frames: Vec<FramePlot>,
+}
+
+/// `nao-reach`: 20 kinesthetic demonstrations of reach-and-carry on the right arm, then
+/// reproductions for new object and target positions, played back by inverse kinematics.
+pub fn nao_reach(params: &NaoReachParams) -> Result<NaoReachResult, TaskError> {
+    let learn = params.learn.check()?;
+    let ik = params.ik.check()?;
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    let (demos, configs) = nao::reach::demonstrations(params.n_demonstrations, &params.kinesthetic, &mut rng)?;
+    let model = TaskModel::learn(&demos, &learn)?;
+    let rp = ReproduceParams::for_model(&model);
+    let start = nao::reach::start();
+    let mut result = NaoReachResult {
+        object_distance: vec![],
+        target_distance: vec![],
+        success: vec![],
+        success_rate: 0.0,
+        cartesian_success_rate: 0.0,
+        ik_error: ErrorStats::of(&[]),
+        demonstrations: demo_plot(&demos),
+        training_objects: configs.iter().map(|c| c.object.to_vec()).collect(),
+        test_objects: vec![],
+        runs: vec![],
+        frames: frame_plots(&model)?,
+    };
+    let (mut errors, mut cartesian_ok) = (Vec::new(), 0);
+    for t in 0..params.n_tests {
+        let c = nao::reach::random_config(&mut rng);
+        let objs = model.object_positions(&[("object", &c.object), ("target", &c.target)])?;
+        let rep = model.reproduce(&rp, &start, &objs)?;
+        let cartesian: Vec<[f64; 3]> = rep.positions.iter().map(|p| [p[0], p[1], p[2]]).collect();
+        cartesian_ok += usize::from(nao::reach::evaluate(&cartesian, &c).success);
+        let playback = nao::play_back(&rep.positions, &ik)?;
+        let out = nao::reach::evaluate(&playback.positions, &c);
+        errors.extend_from_slice(&playback.errors);
+        result.object_distance.push(out.object_distance);
+        result.target_distance.push(out.target_distance);
+        result.success.push(out.success);
+        result.test_objects.push(c.object.to_vec());
+        if t < params.n_plotted {
+            result.runs.push(nao_run_plot(&rep, &playback));
+        }
+    }
+    let n = params.n_tests.max(1) as f64;
+    result.success_rate = result.success.iter().filter(|s| **s).count() as f64 / n;
+    result.cartesian_success_rate = cartesian_ok as f64 / n;
+    result.ik_error = ErrorStats::of(&errors);
+    Ok(result)
+}
+
+/// Settings of `nao-obstacle` (figure 2.18).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NaoObstacleParams {
+    /// Seed.
+    pub seed: u64,
+    /// Kinesthetic demonstrations (default 6, cycling through the training heights, as in the thesis).
+    pub n_demonstrations: usize,
+    /// Training heights in mm (default 50, 80, 120, 150).
+    pub training_heights: Vec<f64>,
+    /// Untrained test heights in mm (default 100, the thesis's test, and 65 and 135).
+    pub test_heights: Vec<f64>,
+    /// Runs per test height (default 10).
+    pub runs_per_height: usize,
+    /// Learning settings.
+    pub learn: LearnParams,
+    /// How the demonstrations are recorded.
+    pub kinesthetic: Kinesthetic,
+    /// Inverse kinematics of the playback.
+    pub ik: IkParams,
+}
+
+impl Default for NaoObstacleParams {
+    fn default() -> Self {
+        Self {
+            seed: 6,
+            n_demonstrations: 6,
+            training_heights: nao::obstacle::TRAINING_HEIGHTS.to_vec(),
+            test_heights: vec![100.0, 65.0, 135.0],
+            runs_per_height: 10,
+            learn: LearnParams::default(),
+            kinesthetic: Kinesthetic::default(),
+            ik: IkParams::default(),
+        }
+    }
+}
+
+/// Runs of `nao-obstacle` at one test height.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct NaoHeightResult {
+    /// Box height, in mm.
+    pub height: f64,
+    /// Per run: clearance of the arm's hand path (smallest signed distance to the box, mm; negative = collision).
+    pub clearance: Vec<f64>,
+    /// Per run: clearance of the Cartesian reproduction before playback, in mm.
+    pub cartesian_clearance: Vec<f64>,
+    /// Per run: final distance of the hand to the goal, in mm.
+    pub goal_distance: Vec<f64>,
+    /// Per run: cleared the box and ended within `nao::obstacle::GOAL_RADIUS` of the goal.
+    pub success: Vec<bool>,
+    /// Fraction of successes.
+    pub success_rate: f64,
+    /// IK tracking error over every point of every run at this height, in mm.
+    pub ik_error: ErrorStats,
+    /// The first run, for the figure.
+    pub example: NaoRunPlot,
+}
+
+/// Results of `nao-obstacle`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct NaoObstacleResult {
+    /// The demonstrations.
+    pub demonstrations: DemoPlot,
+    /// One entry per test height.
+    pub heights: Vec<NaoHeightResult>,
+    /// Each frame's mixture and regression.
+    pub frames: Vec<FramePlot>,
+}
+
+/// `nao-obstacle`: train the arm over boxes of 5, 8, 12 and 15 cm, test over other heights.
+pub fn nao_obstacle(params: &NaoObstacleParams) -> Result<NaoObstacleResult, TaskError> {
+    if params.training_heights.is_empty() {
+        return Err(TaskError::Setting("training_heights is empty: give at least one height".into()));
+    }
+    if let Some(h) = params.training_heights.iter().chain(&params.test_heights).find(|h| !(h.is_finite() && **h > 0.0))
+    {
+        return Err(TaskError::Setting(format!("box height {h} must be finite and positive (in mm)")));
+    }
+    let learn = params.learn.check()?;
+    let ik = params.ik.check()?;
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    let (demos, _) = nao::obstacle::demonstrations(
+        params.n_demonstrations,
+        &params.training_heights,
+        &params.kinesthetic,
+        &mut rng,
+    )?;
+    let model = TaskModel::learn(&demos, &learn)?;
+    let rp = ReproduceParams::for_model(&model);
+    let mut heights = Vec::new();
+    for &h in &params.test_heights {
+        let mut hr = NaoHeightResult {
+            height: h,
+            clearance: vec![],
+            cartesian_clearance: vec![],
+            goal_distance: vec![],
+            success: vec![],
+            success_rate: 0.0,
+            ik_error: ErrorStats::of(&[]),
+            example: NaoRunPlot {
+                reproduction: RunPlot { path: vec![], objects_initial: vec![], objects_final: vec![] },
+                hand_path: vec![],
+                joint_path: vec![],
+                tracking_error: vec![],
+            },
+        };
+        let mut errors = Vec::new();
+        for r in 0..params.runs_per_height {
+            let c = nao::obstacle::random_config(h, &mut rng);
+            let objs = model.object_positions(&[("start", &c.start), ("top", &c.top()), ("goal", &c.goal)])?;
+            let rep = model.reproduce(&rp, &c.start, &objs)?;
+            let cartesian: Vec<[f64; 3]> = rep.positions.iter().map(|p| [p[0], p[1], p[2]]).collect();
+            hr.cartesian_clearance.push(nao::obstacle::evaluate(&cartesian, &c).clearance);
+            let playback = nao::play_back(&rep.positions, &ik)?;
+            let out = nao::obstacle::evaluate(&playback.positions, &c);
+            errors.extend_from_slice(&playback.errors);
+            hr.clearance.push(out.clearance);
+            hr.goal_distance.push(out.goal_distance);
+            hr.success.push(out.success);
+            if r == 0 {
+                hr.example = nao_run_plot(&rep, &playback);
+            }
+        }
+        hr.success_rate = hr.success.iter().filter(|s| **s).count() as f64 / params.runs_per_height.max(1) as f64;
+        hr.ik_error = ErrorStats::of(&errors);
+        heights.push(hr);
+    }
+    Ok(NaoObstacleResult { demonstrations: demo_plot(&demos), heights, frames: frame_plots(&model)? })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -537,6 +800,27 @@ mod tests {
         for h in &r.heights {
             assert!(h.clearance.iter().all(|c| *c > 0.0), "{}: {:?}", h.height, h.clearance);
         }
+    }
+
+    #[test]
+    fn nao_reach_runs_and_fills_the_plot_data() {
+        // A small run: every test is scored on the played-back hand path, with its IK error.
+        let p = NaoReachParams { n_demonstrations: 8, n_tests: 3, n_plotted: 1, ..NaoReachParams::default() };
+        let r = nao_reach(&p).unwrap();
+        assert_eq!(r.success.len(), 3);
+        assert_eq!(r.runs.len(), 1);
+        assert_eq!(r.runs[0].hand_path.len(), r.runs[0].reproduction.path.len());
+        assert!(r.ik_error.max.is_finite() && r.ik_error.max >= r.ik_error.mean);
+        assert_eq!(r.training_objects.len(), 8);
+    }
+
+    #[test]
+    fn nao_obstacle_rejects_bad_heights() {
+        // No training height, or a negative one, is refused with a message.
+        let p = NaoObstacleParams { training_heights: vec![], ..NaoObstacleParams::default() };
+        assert!(nao_obstacle(&p).is_err());
+        let p = NaoObstacleParams { test_heights: vec![-3.0], ..NaoObstacleParams::default() };
+        assert!(nao_obstacle(&p).is_err());
     }
 
     #[test]

@@ -14,6 +14,7 @@ pub mod gmr;
 pub mod kinematics;
 pub mod kmeans;
 mod linalg;
+pub mod nao;
 pub mod samples;
 pub mod task;
 pub mod tasks;

@@ -80,6 +80,9 @@ pub enum TaskError {
     /// An unreadable model file.
     #[error("the model JSON is unreadable: {0}")]
     Json(String),
+    /// Recording or playing back on the Nao arm failed.
+    #[error(transparent)]
+    Kinematics(#[from] crate::kinematics::KinematicsError),
 }
 
 /// How many components each frame's mixture has.

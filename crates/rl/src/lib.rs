@@ -6,6 +6,12 @@
 //!   pieces: the [`TabularModel`] (counts, known after `m` visits, empirical outcomes) and the
 //!   [`OptimisticPlanner`] (incremental value iteration with unknown pairs worth
 //!   Rmax/(1-gamma)).
+//! - The apprenticeship study (thesis chapter 3; Walsh, Subramanian, Littman and Diuk 2010):
+//!   the KWIK, mistake-bound and MBP learner traits and the adaptors of Proposition 1
+//!   ([`online`]), conjunction learners ([`conjunction`]), KWIK tables ([`kwik_tabular`]),
+//!   DOORmax and its MBP counterpart over an OO-MDP view ([`doormax`]), the lock's conjunction
+//!   model ([`lock_model`]), stochastic effects for the robot taxi ([`stochastic_effects`]), and
+//!   the agent that plans on any of them ([`model_agent`]: [`DoormaxAgent`], [`MbpAgent`]).
 //!
 //! Every learner implements [`help_mdp::Agent`] and is built from checked hyperparameters
 //! (`XParams::new(required...).option(value).check()?`). This crate depends only on help-mdp:
@@ -14,14 +20,38 @@
 
 mod error;
 mod greedy;
+pub mod instructed;
 mod model;
 mod planner;
 mod q_learning;
 mod rmax;
 
+// The apprenticeship case study (thesis chapter 3): online learners, OO-MDP model learners, agents.
+pub mod conjunction;
+pub mod doormax;
+pub mod kwik_tabular;
+pub mod lock_model;
+pub mod model_agent;
+pub mod online;
+pub mod oo_table;
+pub mod stochastic_effects;
+#[cfg(test)]
+mod test_worlds;
+
+pub use conjunction::{Conjunction, KwikConjunctions, MbConjunction};
+pub use doormax::{
+    Condition, Doormax, DoormaxAgent, DoormaxParams, EffectType, MbpConditions, RewardLearning, ValidDoormaxParams,
+};
 pub use error::RlError;
 pub use greedy::{argmax_lowest, optimistic_value, TIE_TOLERANCE};
+pub use instructed::{InstructedQLearning, InstructedRMax, InstructionOptions};
+pub use kwik_tabular::{KwikTabular, Sample};
+pub use lock_model::{ConjunctionLockModel, LockDynamics};
 pub use model::{ObservedOutcome, Recorded, TabularModel};
+pub use model_agent::{BoxedModel, MbpAgent, MbpParams, ModelAgent, ModelChange, ModelLearner, ValidMbpParams};
+pub use online::{KwikLearner, KwikToMbp, MbToMbp, MbpLearner, MistakeBoundLearner};
+pub use oo_table::{ConditionRewards, OoTable, TermRewards};
 pub use planner::OptimisticPlanner;
 pub use q_learning::{QLearning, QLearningParams, ValidQLearningParams};
 pub use rmax::{RMax, RMaxParams, ValidRMaxParams};
+pub use stochastic_effects::StochasticEffects;

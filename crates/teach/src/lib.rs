@@ -4,3 +4,9 @@
 //! A simulated teacher implements the same `help_mdp::Teacher` (or `Instructor`) trait a human
 //! session does, so learners cannot tell them apart. Simulations know the true MDP's optimal
 //! values and may be noisy, tired, late or on a budget.
+
+pub mod teacher;
+
+pub use teacher::{
+    evaluate_mixed_policy, EvaluationLimits, PolicyTeacher, SimulatedTeacher, TeacherConfig, TeacherError, TraceRule,
+};

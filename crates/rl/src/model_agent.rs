@@ -1,0 +1,368 @@
+//! The model-based agent every apprenticeship learner here is: a [`ModelLearner`] (transitions
+//! and rewards, KWIK or MBP) feeding help-rl's incremental [`OptimisticPlanner`], acting greedily.
+//!
+//! With a KWIK model whose unknown pairs stay unknown in the planner (worth Rmax/(1-gamma)) it
+//! is an optimistic, autonomous explorer in the style of R-Max (the DOORmax agent); with an MBP
+//! model, which predicts every pair, it is the MBP-Agent of thesis Algorithm 2 (Walsh,
+//! Subramanian, Littman and Diuk 2010). The constructors for the case study's agents are in
+//! `doormax`, `lock_model` and `stochastic_effects`.
+
+use crate::greedy::check_sizes;
+use crate::planner::check_tolerance;
+use crate::{OptimisticPlanner, RlError};
+use help_mdp::{Agent, Discount, Outcome, Policy, Rng, Transition};
+
+/// Which predictions a learning step may have changed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[must_use]
+pub enum ModelChange {
+    /// None.
+    Unchanged,
+    /// Those of one action, in any state (a condition-effect learner generalises over states).
+    Action(usize),
+    /// Those of one (state, action) pair.
+    Pair(usize, usize),
+    /// Possibly all.
+    All,
+}
+
+/// A learner of a domain's transitions and rewards that an agent can plan with.
+///
+/// A KWIK model may say "I don't know" (return `false` from [`ModelLearner::predict`]); an MBP
+/// model never does (thesis Definition 3). Implementations: `Doormax`, `ConjunctionLockModel`,
+/// `StochasticEffects`.
+pub trait ModelLearner {
+    /// Number of states.
+    fn n_states(&self) -> usize;
+
+    /// Number of actions.
+    fn n_actions(&self) -> usize;
+
+    /// Learns from one transition (the agent's own or a trace's) and says which predictions may
+    /// have changed.
+    ///
+    /// # Errors
+    /// An index out of range or a non-finite reward; the model is then unchanged.
+    fn learn(&mut self, transition: &Transition) -> Result<ModelChange, RlError>;
+
+    /// Writes the predicted outcomes of `action` in `state` into `outcomes` (cleared first) and
+    /// returns `true`, or returns `false` for "I don't know". The outcomes form a distribution
+    /// over states `0..n_states` with finite rewards. Indices must be in range.
+    fn predict(&self, state: usize, action: usize, outcomes: &mut Vec<Outcome>) -> bool;
+}
+
+impl<M: ModelLearner + ?Sized> ModelLearner for Box<M> {
+    fn n_states(&self) -> usize {
+        (**self).n_states()
+    }
+    fn n_actions(&self) -> usize {
+        (**self).n_actions()
+    }
+    fn learn(&mut self, transition: &Transition) -> Result<ModelChange, RlError> {
+        (**self).learn(transition)
+    }
+    fn predict(&self, state: usize, action: usize, outcomes: &mut Vec<Outcome>) -> bool {
+        (**self).predict(state, action, outcomes)
+    }
+}
+
+/// A model learner that can be sent to another thread (the runner's seeds run in parallel).
+pub type BoxedModel = Box<dyn ModelLearner + Send + Sync>;
+
+/// Plans with its current model and acts greedily; re-plans only when the model's predictions
+/// change, and then only for the pairs whose prediction changed (the planner's incremental
+/// value iteration, warm-started).
+///
+/// ## The algorithm (thesis Algorithm 2 with an MBP model; R-Max-style with a KWIK model)
+/// Each pair's prediction is handed to the planner: a prediction becomes that pair's model
+/// (`set_known`), "I don't know" leaves the pair worth Rmax/(1-gamma) (`set_unknown`). After
+/// every observed transition, own or from a trace ([`Agent::learn_from_trace`] learns from
+/// every transition of a trace, as Algorithm 2 does), the model learns; the predictions it may
+/// have changed are recomputed and those that did change are passed on. The agent takes the
+/// greedy action, lowest index on ties; `act` uses no randomness.
+#[derive(Debug, Clone)]
+pub struct ModelAgent<M> {
+    model: M,
+    planner: OptimisticPlanner,
+    cache: Vec<Option<Vec<Outcome>>>,
+    scratch: Vec<Outcome>,
+    n_replans: usize,
+    n_pair_updates: usize,
+}
+
+impl<M: ModelLearner> ModelAgent<M> {
+    /// An agent planning with `model`, discount `gamma` (< 1), unknown pairs worth
+    /// `optimistic_value` (Rmax/(1-gamma) for an explorer; irrelevant for an MBP model) and
+    /// the planner's `tolerance`.
+    ///
+    /// # Errors
+    /// A model of size 0, gamma = 1, a non-finite `optimistic_value` or a bad tolerance.
+    pub fn with_model(model: M, gamma: Discount, optimistic_value: f64, tolerance: f64) -> Result<Self, RlError> {
+        let (n_states, n_actions) = (model.n_states(), model.n_actions());
+        check_sizes(n_states, n_actions)?;
+        check_tolerance(tolerance, optimistic_value)?;
+        let planner = OptimisticPlanner::new(n_states, n_actions, gamma, optimistic_value, tolerance)?;
+        let mut agent = Self {
+            model,
+            planner,
+            cache: vec![None; n_states * n_actions],
+            scratch: Vec::new(),
+            n_replans: 0,
+            n_pair_updates: 0,
+        };
+        agent.refresh(ModelChange::All)?;
+        agent.n_replans = 0;
+        Ok(agent)
+    }
+
+    /// Learns from one transition and re-plans if the model's predictions changed; returns
+    /// whether it re-planned.
+    ///
+    /// # Errors
+    /// An index out of range or a non-finite reward; the agent is then unchanged.
+    pub fn try_observe(&mut self, transition: &Transition) -> Result<bool, RlError> {
+        let (n_states, n_actions) = (self.model.n_states(), self.model.n_actions());
+        for state in [transition.state, transition.next_state] {
+            if state >= n_states {
+                return Err(RlError::StateOutOfRange { state, n_states });
+            }
+        }
+        if transition.action >= n_actions {
+            return Err(RlError::ActionOutOfRange { action: transition.action, n_actions });
+        }
+        if !transition.reward.is_finite() {
+            return Err(RlError::NonFiniteReward {
+                state: transition.state,
+                action: transition.action,
+                reward: transition.reward,
+            });
+        }
+        let change = self.model.learn(transition)?;
+        self.refresh(change)
+    }
+
+    fn refresh(&mut self, change: ModelChange) -> Result<bool, RlError> {
+        let (n_states, n_actions) = (self.model.n_states(), self.model.n_actions());
+        let mut any = false;
+        match change {
+            ModelChange::Unchanged => {}
+            ModelChange::Pair(s, a) => any |= self.refresh_pair(s, a)?,
+            ModelChange::Action(a) => {
+                for s in 0..n_states {
+                    any |= self.refresh_pair(s, a)?;
+                }
+            }
+            ModelChange::All => {
+                for s in 0..n_states {
+                    for a in 0..n_actions {
+                        any |= self.refresh_pair(s, a)?;
+                    }
+                }
+            }
+        }
+        self.n_replans += usize::from(any);
+        Ok(any)
+    }
+
+    fn refresh_pair(&mut self, state: usize, action: usize) -> Result<bool, RlError> {
+        let known = self.model.predict(state, action, &mut self.scratch);
+        let pair = state * self.model.n_actions() + action;
+        let unchanged = match &self.cache[pair] {
+            None => !known,
+            Some(old) => known && *old == self.scratch,
+        };
+        if unchanged {
+            return Ok(false);
+        }
+        if known {
+            self.planner.set_known(state, action, &self.scratch)?;
+            self.cache[pair] = Some(self.scratch.clone());
+        } else {
+            self.planner.set_unknown(state, action)?;
+            self.cache[pair] = None;
+        }
+        self.n_pair_updates += 1;
+        Ok(true)
+    }
+
+    /// The model learner.
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
+    /// The planner and its values.
+    pub fn planner(&self) -> &OptimisticPlanner {
+        &self.planner
+    }
+
+    /// Learning steps after which the agent re-planned (its model's predictions changed).
+    pub fn n_replans(&self) -> usize {
+        self.n_replans
+    }
+
+    /// Pair models handed to the planner over the agent's life.
+    pub fn n_pair_updates(&self) -> usize {
+        self.n_pair_updates
+    }
+
+    /// The prediction the planner holds for a pair (`None`: unknown). Panics if out of range.
+    pub fn prediction(&self, state: usize, action: usize) -> Option<&[Outcome]> {
+        self.cache[state * self.model.n_actions() + action].as_deref()
+    }
+
+    /// Q(state, action). Panics if an index is out of range.
+    pub fn q(&self, state: usize, action: usize) -> f64 {
+        self.planner.q(state, action)
+    }
+
+    /// The greedy action in `state`, lowest index on ties. Panics if `state` is out of range.
+    pub fn greedy_action(&self, state: usize) -> usize {
+        self.planner.greedy_action(state)
+    }
+}
+
+impl<M: ModelLearner> Agent for ModelAgent<M> {
+    fn act(&mut self, state: usize, _rng: &mut Rng) -> usize {
+        self.greedy_action(state)
+    }
+
+    /// # Panics
+    /// If the transition's indices are out of range or its reward is not finite (use
+    /// [`ModelAgent::try_observe`] to handle such input as an error).
+    fn observe(&mut self, transition: &Transition) {
+        if let Err(error) = self.try_observe(transition) {
+            panic!("the model-based agent cannot learn from {transition:?}: {error}");
+        }
+    }
+
+    fn greedy_policy(&self) -> Policy {
+        self.planner.greedy_policy()
+    }
+}
+
+/// The MBP-Agent of thesis Algorithm 2 with any MBP model (boxed, so the Taxi, lock and robot
+/// versions are one type). Constructors: [`MbpAgent::doormax`], [`MbpAgent::conjunction_lock`],
+/// [`MbpAgent::stochastic_effects`], or [`ModelAgent::with_model`] for another model.
+pub type MbpAgent = ModelAgent<BoxedModel>;
+
+/// Checked hyperparameters of the MBP-Agent; made by [`MbpParams::check`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidMbpParams {
+    pub(crate) gamma: f64,
+    pub(crate) default_reward: f64,
+    pub(crate) k: usize,
+    pub(crate) generalize_rewards: bool,
+    pub(crate) conditions: crate::doormax::MbpConditions,
+    pub(crate) tolerance: f64,
+}
+
+impl ValidMbpParams {
+    /// The discount, in [0, 1).
+    pub fn gamma(&self) -> Discount {
+        Discount::new(self.gamma).expect("checked by MbpParams::check")
+    }
+    /// The reward predicted where none has been observed (pessimistic: the domain's smallest).
+    pub fn default_reward(&self) -> f64 {
+        self.default_reward
+    }
+    /// DOORmax's bound on effect hypotheses per (action, attribute, effect type).
+    pub fn k(&self) -> usize {
+        self.k
+    }
+    /// Whether the DOORmax model learns rewards as generalised conditions.
+    pub fn generalize_rewards(&self) -> bool {
+        self.generalize_rewards
+    }
+    /// How the DOORmax model forms conditions.
+    pub fn condition_learning(&self) -> crate::doormax::MbpConditions {
+        self.conditions
+    }
+    /// How the DOORmax model learns rewards.
+    pub fn reward_learning(&self) -> crate::doormax::RewardLearning {
+        if self.generalize_rewards {
+            crate::doormax::RewardLearning::Conditions
+        } else {
+            crate::doormax::RewardLearning::Table { m: 1 }
+        }
+    }
+    /// The planner's tolerance.
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+}
+
+/// Hyperparameters of the MBP-Agent, unchecked until [`MbpParams::check`].
+///
+/// Required: the discount (< 1) and the default reward, predicted for (terms, action) pairs
+/// never observed; pessimism asks for the smallest reward of the domain (-10 in Taxi, the step
+/// cost -1 for the lock). Defaults: `k = 3` and `generalize_rewards = true` (used by the
+/// DOORmax model: rewards as conditions over the terms, see `ConditionRewards`; false gives the
+/// (terms, action) table), `tolerance = 1e-6`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MbpParams(ValidMbpParams);
+
+impl MbpParams {
+    /// Parameters with discount `gamma` and pessimistic `default_reward`.
+    pub fn new(gamma: f64, default_reward: f64) -> Self {
+        Self(ValidMbpParams {
+            gamma,
+            default_reward,
+            k: 3,
+            generalize_rewards: true,
+            conditions: crate::doormax::MbpConditions::MostGeneral,
+            tolerance: 1e-6,
+        })
+    }
+
+    /// Sets DOORmax's bound on effect hypotheses (>= 1; default 3).
+    pub fn k(mut self, k: usize) -> Self {
+        self.0.k = k;
+        self
+    }
+
+    /// How the DOORmax model forms conditions (default [`crate::doormax::MbpConditions::MostGeneral`]).
+    pub fn conditions(mut self, conditions: crate::doormax::MbpConditions) -> Self {
+        self.0.conditions = conditions;
+        self
+    }
+
+    /// Whether the DOORmax model generalises rewards over term conditions (default true).
+    pub fn generalize_rewards(mut self, generalize: bool) -> Self {
+        self.0.generalize_rewards = generalize;
+        self
+    }
+
+    /// Sets the planner's tolerance (positive; default 1e-6).
+    pub fn tolerance(mut self, tolerance: f64) -> Self {
+        self.0.tolerance = tolerance;
+        self
+    }
+
+    /// Checks: gamma in [0, 1), a finite default reward, k >= 1, a positive reachable tolerance.
+    pub fn check(&self) -> Result<ValidMbpParams, RlError> {
+        let p = &self.0;
+        crate::planner::check_planning_gamma(p.gamma)?;
+        if !p.default_reward.is_finite() {
+            return Err(RlError::BadParameter {
+                name: "default_reward",
+                value: p.default_reward.to_string(),
+                expected: "a finite reward, pessimistic: the smallest reward of the domain (-10 for Taxi)",
+            });
+        }
+        check_k(p.k)?;
+        check_tolerance(p.tolerance, p.default_reward.abs() / (1.0 - p.gamma))?;
+        Ok(p.clone())
+    }
+}
+
+pub(crate) fn check_k(k: usize) -> Result<(), RlError> {
+    if k == 0 {
+        return Err(RlError::BadParameter {
+            name: "k",
+            value: "0".into(),
+            expected:
+                "at least 1 effect hypothesis per action, attribute and effect type (DOORmax); 3 is plenty for Taxi",
+        });
+    }
+    Ok(())
+}

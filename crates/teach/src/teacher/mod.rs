@@ -1,0 +1,204 @@
+//! The simulated teacher of the apprenticeship protocol (thesis section 3.2.1), and a scripted
+//! policy teacher for tests.
+//!
+//! [`SimulatedTeacher`] knows the true [`TabularMdp`]. Its policy piT is the optimal one by
+//! default (value iteration, greedy with the lowest action index winning ties), or a fixed
+//! policy given to it; either can be made noisy: with probability `p` it takes an action drawn
+//! uniformly from all actions, when it demonstrates and in its values alike. After each episode
+//! it looks for a step with `Q^piT(s_t, a_t) < Q^piT(s_t, piT(s_t)) - epsilon` (the thesis's test
+//! of value; for a noisy teacher Q is the mixed policy's and `piT(s_t)` its base action) and, if
+//! there is one, runs piT in the environment from the episode's start `s0` for at most
+//! `horizon` steps or until the episode ends: the trace obeys the dynamics because
+//! [`Environment::step`] made it. [`PolicyTeacher`] demonstrates a given policy on a simple rule,
+//! without a model. Neighbours: `evaluation` (values of the noisy policy), `error`.
+
+mod error;
+mod evaluation;
+mod scripted;
+#[cfg(test)]
+mod tests;
+
+pub use error::TeacherError;
+pub use evaluation::{evaluate_mixed_policy, EvaluationLimits};
+pub use scripted::{PolicyTeacher, TraceRule};
+
+use evaluation::{check_policy, q_value};
+use help_mdp::{
+    greedy_policy, value_iteration, Discount, Environment, Episode, Policy, Rng, TabularMdp, Teacher, Trace,
+    ValueIterationConfig, TIE_TOLERANCE,
+};
+use rand::Rng as _;
+
+/// How a [`SimulatedTeacher`] judges and demonstrates. `gamma`, `epsilon` and `horizon` are
+/// required ([`TeacherConfig::new`]); the rest have defaults. Checked when the teacher is built.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TeacherConfig {
+    /// The discount of the teacher's values (use the protocol's).
+    pub gamma: Discount,
+    /// The accuracy epsilon of the test of value: a step is a mistake when its Q-value is more
+    /// than `epsilon` below the teacher's own action's (>= 0). Differences below
+    /// [`help_mdp::TIE_TOLERANCE`] are ties, never mistakes.
+    pub epsilon: f64,
+    /// The most steps of a trace (usually the protocol's horizon H; >= 1).
+    pub horizon: usize,
+    /// The probability `p` in [0, 1] of a uniformly random action instead of piT's (default 0).
+    pub noise: f64,
+    /// Limits of the iterative evaluation of a noisy policy (default 1e-12, 1,000,000 sweeps).
+    pub evaluation: EvaluationLimits,
+}
+
+impl TeacherConfig {
+    /// A noiseless teacher with these required values.
+    pub fn new(gamma: Discount, epsilon: f64, horizon: usize) -> Self {
+        Self { gamma, epsilon, horizon, noise: 0.0, evaluation: EvaluationLimits::default() }
+    }
+
+    /// The same teacher, taking a uniformly random action with probability `noise`.
+    pub fn with_noise(mut self, noise: f64) -> Self {
+        self.noise = noise;
+        self
+    }
+
+    /// Every rule, one error each.
+    pub fn check(&self) -> Result<(), TeacherError> {
+        if !(self.epsilon.is_finite() && self.epsilon >= 0.0) {
+            return Err(TeacherError::BadEpsilon(self.epsilon));
+        }
+        if !(0.0..=1.0).contains(&self.noise) {
+            return Err(TeacherError::BadNoise(self.noise));
+        }
+        if self.horizon == 0 {
+            return Err(TeacherError::ZeroHorizon);
+        }
+        self.evaluation.check()
+    }
+}
+
+/// A simulated teacher that knows the true MDP (see the module doc).
+#[derive(Debug, Clone)]
+pub struct SimulatedTeacher {
+    n_states: usize,
+    n_actions: usize,
+    policy: Policy,
+    config: TeacherConfig,
+    /// V^piT(s).
+    values: Vec<f64>,
+    /// Q^piT(s, a) at `s * n_actions + a`.
+    q: Vec<f64>,
+    episodes_reviewed: usize,
+    traces_given: usize,
+}
+
+impl SimulatedTeacher {
+    /// The optimal teacher of `mdp` (noisy if `config.noise > 0`): piT is greedy in V*, found by
+    /// value iteration, with the lowest action index winning ties.
+    pub fn new(mdp: &TabularMdp, config: &TeacherConfig) -> Result<Self, TeacherError> {
+        config.check()?;
+        let optimal = value_iteration(mdp, &ValueIterationConfig::new(config.gamma))?;
+        let policy = greedy_policy(mdp, &optimal.values, config.gamma)?;
+        Self::with_policy(mdp, policy, config)
+    }
+
+    /// A teacher following the fixed (maybe suboptimal) `policy` (noisy if `config.noise > 0`);
+    /// it judges the agent by the Q-values of that policy, not by Q*.
+    pub fn with_policy(mdp: &TabularMdp, policy: Policy, config: &TeacherConfig) -> Result<Self, TeacherError> {
+        config.check()?;
+        check_policy(mdp, &policy)?;
+        let values = evaluate_mixed_policy(mdp, &policy, config.noise, config.gamma, &config.evaluation)?;
+        let (n_states, n_actions) = (mdp.n_states(), mdp.n_actions());
+        let gamma = config.gamma.get();
+        let mut q = Vec::with_capacity(n_states * n_actions);
+        for state in 0..n_states {
+            for action in 0..n_actions {
+                q.push(q_value(mdp, &values, gamma, state, action));
+            }
+        }
+        Ok(Self { n_states, n_actions, policy, config: *config, values, q, episodes_reviewed: 0, traces_given: 0 })
+    }
+
+    /// The teacher's base policy piT (without its noise).
+    pub fn policy(&self) -> &Policy {
+        &self.policy
+    }
+
+    /// The configuration it was built with.
+    pub fn config(&self) -> &TeacherConfig {
+        &self.config
+    }
+
+    /// V^piT(s) for every state (of the noisy policy if it is noisy).
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Q^piT(state, action), or `None` if an index is out of range.
+    pub fn q_value(&self, state: usize, action: usize) -> Option<f64> {
+        (state < self.n_states && action < self.n_actions).then(|| self.q[state * self.n_actions + action])
+    }
+
+    /// How many episodes it has reviewed.
+    pub fn episodes_reviewed(&self) -> usize {
+        self.episodes_reviewed
+    }
+
+    /// How many traces it has given.
+    pub fn traces_given(&self) -> usize {
+        self.traces_given
+    }
+
+    /// The first step of `episode` whose action the teacher judges a mistake:
+    /// `Q^piT(s_t, a_t) < Q^piT(s_t, piT(s_t)) - epsilon` (beyond the tie tolerance). Steps with
+    /// out-of-range indices cannot be judged and are skipped.
+    pub fn first_mistake(&self, episode: &Episode) -> Option<usize> {
+        let slack = self.config.epsilon + TIE_TOLERANCE;
+        episode.transitions.iter().position(|t| {
+            if t.state >= self.n_states || t.action >= self.n_actions {
+                return false;
+            }
+            let row = t.state * self.n_actions;
+            let own = self.q[row + self.policy.action(t.state)];
+            self.q[row + t.action] < own - slack
+        })
+    }
+
+    /// Runs piT (with its noise) in `env` from `start` for at most `horizon` steps or until the
+    /// episode ends. The noiseless teacher draws nothing from `rng` itself (the environment may).
+    /// `start` must be a state of the MDP and `env` must have its sizes.
+    pub fn demonstrate(&self, start: usize, env: &dyn Environment, rng: &mut Rng) -> Trace {
+        let mut trace = Episode::new(start);
+        let mut state = start;
+        for _ in 0..self.config.horizon {
+            let action = if self.config.noise > 0.0 && rng.gen::<f64>() < self.config.noise {
+                rng.gen_range(0..self.n_actions)
+            } else {
+                self.policy.action(state)
+            };
+            let transition = env.step(state, action, rng);
+            trace.transitions.push(transition);
+            if transition.terminal {
+                break;
+            }
+            state = transition.next_state;
+        }
+        trace
+    }
+}
+
+impl Teacher for SimulatedTeacher {
+    /// A trace from the episode's start when [`SimulatedTeacher::first_mistake`] finds a mistake.
+    /// `None` as well when `env` does not have the MDP's sizes or the start is out of range (the
+    /// trait cannot report errors; the protocol would reject such a trace anyway).
+    fn review(&mut self, episode: &Episode, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
+        self.episodes_reviewed += 1;
+        if env.n_states() != self.n_states || env.n_actions() != self.n_actions || episode.start >= self.n_states {
+            return None;
+        }
+        self.first_mistake(episode)?;
+        self.traces_given += 1;
+        Some(self.demonstrate(episode.start, env, rng))
+    }
+
+    fn policy_value(&self, state: usize) -> Option<f64> {
+        self.values.get(state).copied()
+    }
+}

@@ -1,0 +1,261 @@
+//! Tests of the simulated and scripted teachers on Gymnasium's 5x5 Taxi (help-domains is a
+//! dev-dependency): when a trace is given, what it contains, and the noisy teacher's values
+//! against a Monte-Carlo estimate.
+
+use super::*;
+use help_domains::taxi::{Taxi, TaxiAction};
+use help_mdp::{rng_from_seed, value_iteration, EvaluationSet, Evaluator, Transition, ValueIterationConfig};
+
+fn gamma_one() -> Discount {
+    Discount::new(1.0).unwrap()
+}
+
+fn optimal_teacher(taxi: &Taxi) -> SimulatedTeacher {
+    SimulatedTeacher::new(&taxi.tabular_mdp(), &TeacherConfig::new(gamma_one(), 1e-6, 200)).unwrap()
+}
+
+/// Runs `actions` first, then `policy`, from `start` until the episode ends (at most 200 steps).
+fn episode(taxi: &Taxi, start: usize, actions: &[usize], policy: &Policy) -> Episode {
+    let mut rng = rng_from_seed(0);
+    let mut e = Episode::new(start);
+    let mut s = start;
+    for i in 0..200 {
+        let a = actions.get(i).copied().unwrap_or_else(|| policy.action(s));
+        let t: Transition = taxi.step(s, a, &mut rng);
+        e.transitions.push(t);
+        if t.terminal {
+            break;
+        }
+        s = t.next_state;
+    }
+    e
+}
+
+/// A start state whose taxi is not on the passenger's stand (so pickup there is illegal).
+fn start_away_from_passenger(taxi: &Taxi) -> usize {
+    use help_mdp::ObjectView;
+    *taxi.start_states().iter().find(|&&s| taxi.terms(s) & help_domains::taxi::ON_PASSENGER == 0).unwrap()
+}
+
+#[test]
+fn an_optimal_episode_gets_no_trace() {
+    let taxi = Taxi::classic();
+    let mut teacher = optimal_teacher(&taxi);
+    let policy = teacher.policy().clone();
+    let mut rng = rng_from_seed(1);
+    for &start in taxi.start_states().iter().step_by(7) {
+        let e = episode(&taxi, start, &[], &policy);
+        assert!(e.ended());
+        assert_eq!(teacher.first_mistake(&e), None);
+        assert!(teacher.review(&e, &taxi, &mut rng).is_none());
+    }
+    assert_eq!(teacher.traces_given(), 0);
+    assert!(teacher.episodes_reviewed() > 0);
+}
+
+#[test]
+fn an_equally_good_action_is_not_a_mistake() {
+    // From a start where two moves are optimal, the teacher takes the lower-index one; the other is no mistake.
+    let taxi = Taxi::classic();
+    let teacher = optimal_teacher(&taxi);
+    let mut found = false;
+    for &s in taxi.start_states() {
+        let own = teacher.q_value(s, teacher.policy().action(s)).unwrap();
+        if let Some(other) = (0..6).find(|&a| a != teacher.policy().action(s) && teacher.q_value(s, a) == Some(own)) {
+            let e = episode(&taxi, s, &[other], teacher.policy());
+            assert_eq!(teacher.first_mistake(&e), None);
+            found = true;
+            break;
+        }
+    }
+    assert!(found, "some taxi start state has two optimal actions");
+}
+
+#[test]
+fn one_suboptimal_step_gets_an_optimal_trace_from_the_same_start() {
+    let taxi = Taxi::classic();
+    let mdp = taxi.tabular_mdp();
+    let v_star = value_iteration(&mdp, &ValueIterationConfig::new(gamma_one())).unwrap().values;
+    let mut teacher = optimal_teacher(&taxi);
+    let policy = teacher.policy().clone();
+    let start = start_away_from_passenger(&taxi);
+    // An illegal pickup (-10) first, then optimal actions.
+    let e = episode(&taxi, start, &[TaxiAction::Pickup.index()], &policy);
+    assert_eq!(teacher.first_mistake(&e), Some(0));
+    let mut rng = rng_from_seed(2);
+    let trace = teacher.review(&e, &taxi, &mut rng).expect("a mistake earns a trace");
+    assert_eq!(trace.start, start);
+    assert!(trace.ended());
+    assert_eq!(trace.total_reward(), v_star[start]);
+    assert_eq!(teacher.policy_value(start), Some(v_star[start]));
+    assert_eq!(teacher.traces_given(), 1);
+    // Every step is a transition the true dynamics can produce, and the steps chain.
+    trace.check_chain().unwrap();
+    let evaluator = Evaluator::new(mdp, gamma_one(), EvaluationSet::StartStates, 1e-6).unwrap();
+    for t in &trace.transitions {
+        evaluator.check_transition(t).unwrap();
+    }
+}
+
+#[test]
+fn a_late_mistake_is_found_and_the_trace_still_starts_at_s0() {
+    let taxi = Taxi::classic();
+    let mut teacher = optimal_teacher(&taxi);
+    let policy = teacher.policy().clone();
+    let start = start_away_from_passenger(&taxi);
+    // Two optimal steps, then a dropoff without the passenger (-10).
+    let mut rng = rng_from_seed(0);
+    let first = policy.action(start);
+    let s1 = taxi.step(start, first, &mut rng).next_state;
+    let second = policy.action(s1);
+    let e = episode(&taxi, start, &[first, second, TaxiAction::Dropoff.index()], &policy);
+    assert_eq!(teacher.first_mistake(&e), Some(2));
+    let trace = teacher.review(&e, &taxi, &mut rng).unwrap();
+    assert_eq!(trace.start, start);
+}
+
+#[test]
+fn the_horizon_cuts_the_trace() {
+    let taxi = Taxi::classic();
+    let mut teacher = SimulatedTeacher::new(&taxi.tabular_mdp(), &TeacherConfig::new(gamma_one(), 0.0, 3)).unwrap();
+    let start = start_away_from_passenger(&taxi);
+    let e = episode(&taxi, start, &[TaxiAction::Pickup.index()], &teacher.policy().clone());
+    let trace = teacher.review(&e, &taxi, &mut rng_from_seed(0)).unwrap();
+    assert_eq!(trace.len(), 3);
+    assert!(!trace.ended());
+}
+
+#[test]
+fn a_fixed_teacher_judges_by_its_own_q_values() {
+    let taxi = Taxi::classic();
+    let mdp = taxi.tabular_mdp();
+    let optimal = optimal_teacher(&taxi);
+    // The optimal policy, except that it tries an illegal dropoff first in one start state:
+    // suboptimal, yet an episode following it is no mistake by its own values.
+    let start = start_away_from_passenger(&taxi);
+    let mut actions = optimal.policy().actions().to_vec();
+    actions[start] = TaxiAction::Dropoff.index();
+    // Dropoff changes nothing there, so this policy loops forever from `start`: use gamma < 1.
+    let config = TeacherConfig::new(Discount::new(0.9).unwrap(), 1e-6, 50);
+    let mut fixed = SimulatedTeacher::with_policy(&mdp, Policy::new(actions.clone()), &config).unwrap();
+    let e = episode(&taxi, start, &[actions[start]; 3], &Policy::new(actions));
+    assert_eq!(fixed.first_mistake(&e), None);
+    assert!(fixed.review(&e, &taxi, &mut rng_from_seed(0)).is_none());
+    assert!(fixed.values()[start] < optimal.values()[start]);
+    // By the optimal teacher's values the same episode is a mistake.
+    assert_eq!(optimal.first_mistake(&e), Some(0));
+}
+
+#[test]
+fn the_noisy_teachers_value_is_below_the_optimal_one_and_matches_monte_carlo() {
+    let taxi = Taxi::classic();
+    let mdp = taxi.tabular_mdp();
+    let optimal = optimal_teacher(&taxi);
+    let config = TeacherConfig::new(gamma_one(), 1e-6, 100_000).with_noise(0.2);
+    let noisy = SimulatedTeacher::new(&mdp, &config).unwrap();
+    assert_eq!(noisy.policy(), optimal.policy());
+    for &s in taxi.start_states() {
+        assert!(noisy.values()[s] < optimal.values()[s] - 0.1, "state {s}");
+    }
+    let mut rng = rng_from_seed(3);
+    for &start in &taxi.start_states()[..3] {
+        let n = 4000;
+        let returns: Vec<f64> = (0..n)
+            .map(|_| {
+                let trace = noisy.demonstrate(start, &taxi, &mut rng);
+                assert!(trace.ended());
+                trace.total_reward()
+            })
+            .collect();
+        let mean = returns.iter().sum::<f64>() / n as f64;
+        let var = returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        let standard_error = (var / n as f64).sqrt();
+        let exact = noisy.policy_value(start).unwrap();
+        assert!(
+            (mean - exact).abs() < 4.0 * standard_error,
+            "state {start}: MC {mean} +- {standard_error}, exact {exact}"
+        );
+    }
+}
+
+#[test]
+fn a_noisy_teacher_uses_the_mixed_q_values() {
+    let taxi = Taxi::classic();
+    let config = TeacherConfig::new(gamma_one(), 1e-6, 200).with_noise(0.3);
+    let noisy = SimulatedTeacher::new(&taxi.tabular_mdp(), &config).unwrap();
+    let s = taxi.start_states()[0];
+    let n_actions = 6;
+    // V = 0.7 Q(s, pi(s)) + 0.3 mean_a Q(s, a).
+    let mean: f64 = (0..n_actions).map(|a| noisy.q_value(s, a).unwrap()).sum::<f64>() / n_actions as f64;
+    let expected = 0.7 * noisy.q_value(s, noisy.policy().action(s)).unwrap() + 0.3 * mean;
+    assert!((noisy.values()[s] - expected).abs() < 1e-8);
+    assert_eq!(noisy.q_value(500, 0), None);
+    assert_eq!(noisy.q_value(0, 6), None);
+}
+
+#[test]
+fn bad_parameters_are_errors() {
+    let mdp = Taxi::classic().tabular_mdp();
+    let base = TeacherConfig::new(gamma_one(), 1e-6, 100);
+    for p in [-0.1, 1.5, f64::NAN] {
+        assert!(matches!(SimulatedTeacher::new(&mdp, &base.with_noise(p)), Err(TeacherError::BadNoise(_))));
+    }
+    assert!(matches!(
+        SimulatedTeacher::new(&mdp, &TeacherConfig { epsilon: -1.0, ..base }),
+        Err(TeacherError::BadEpsilon(_))
+    ));
+    assert!(matches!(
+        SimulatedTeacher::new(&mdp, &TeacherConfig { epsilon: f64::INFINITY, ..base }),
+        Err(TeacherError::BadEpsilon(_))
+    ));
+    assert_eq!(
+        SimulatedTeacher::new(&mdp, &TeacherConfig { horizon: 0, ..base }).unwrap_err(),
+        TeacherError::ZeroHorizon
+    );
+    assert!(matches!(
+        SimulatedTeacher::with_policy(&mdp, Policy::new(vec![0; 3]), &base),
+        Err(TeacherError::PolicySize { got: 3, expected: 500 })
+    ));
+    assert!(matches!(
+        SimulatedTeacher::with_policy(&mdp, Policy::new(vec![9; 500]), &base),
+        Err(TeacherError::PolicyAction { state: 0, action: 9, n_actions: 6 })
+    ));
+    let message = TeacherError::BadNoise(1.5).to_string();
+    assert!(message.contains("[0, 1]"), "{message}");
+    assert!(PolicyTeacher::new(Policy::new(vec![0; 500]), 0).is_err());
+}
+
+#[test]
+fn a_mismatched_environment_gets_no_trace() {
+    let taxi = Taxi::classic();
+    let large = Taxi::large();
+    let mut teacher = optimal_teacher(&taxi);
+    let start = large.start_states()[0];
+    let e = Episode { start, transitions: vec![large.step(start, 4, &mut rng_from_seed(0))] };
+    assert!(teacher.review(&e, &large, &mut rng_from_seed(0)).is_none());
+}
+
+#[test]
+fn the_policy_teacher_follows_its_rule_and_budget() {
+    let taxi = Taxi::classic();
+    let policy = optimal_teacher(&taxi).policy().clone();
+    let start = start_away_from_passenger(&taxi);
+    let ended = episode(&taxi, start, &[], &policy);
+    let cut = Episode { start, transitions: ended.transitions[..1].to_vec() };
+    let mut rng = rng_from_seed(0);
+
+    let mut always = PolicyTeacher::new(policy.clone(), 100).unwrap().with_max_traces(2);
+    let trace = always.review(&ended, &taxi, &mut rng).unwrap();
+    assert_eq!(trace.transitions, ended.transitions);
+    assert!(always.review(&ended, &taxi, &mut rng).is_some());
+    assert!(always.review(&ended, &taxi, &mut rng).is_none(), "budget of 2 spent");
+    assert_eq!(always.traces_given(), 2);
+    assert_eq!(always.policy_value(start), None);
+
+    let mut unless = PolicyTeacher::new(policy, 100).unwrap().with_rule(TraceRule::UnlessEnded);
+    assert!(unless.review(&ended, &taxi, &mut rng).is_none());
+    assert!(unless.review(&cut, &taxi, &mut rng).is_some());
+
+    let mut wrong_size = PolicyTeacher::new(Policy::new(vec![0; 3]), 10).unwrap();
+    assert!(wrong_size.review(&ended, &taxi, &mut rng).is_none());
+}
