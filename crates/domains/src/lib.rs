@@ -9,6 +9,9 @@
 //! - [`taxi`]: Dietterich's Taxi with exactly Gymnasium Taxi-v3's dynamics, on the 5x5 map or
 //!   the 10x10 one with 8 stands, with the OO-MDP view of Diuk, Cohen and Littman (2008).
 
+pub mod combination_lock;
+pub mod highway;
+pub mod robot_taxi;
 pub mod taxi;
 
 pub use taxi::{Passenger, Taxi, TaxiAction, TaxiError, TaxiMap, TaxiState};

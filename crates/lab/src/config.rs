@@ -149,6 +149,59 @@ pub enum AgentConfig {
         /// The largest reward, so unknown pairs are worth rmax / (1 - gamma).
         rmax: f64,
     },
+    /// DOORmax (Diuk, Cohen and Littman 2008): optimistic condition-effect learning on the OO view.
+    Doormax {
+        /// The largest reward, so unpredictable transitions are worth rmax / (1 - gamma).
+        rmax: f64,
+        /// At most this many effect hypotheses per action, attribute and effect type (default 3).
+        #[serde(default = "default_k")]
+        k: usize,
+    },
+    /// The MBP-Agent (Algorithm 2) with DOORmax's hypotheses, pessimistic where unseen.
+    MbpDoormax {
+        /// The reward predicted where none was seen (e.g. -1 in Taxi).
+        default_reward: f64,
+    },
+    /// The MBP-Agent on a combination lock: the unlock condition is a mistake-bound conjunction.
+    MbpLock {
+        /// Whether the tumbler flips are given (`given`) or learned tabularly (`learned`).
+        flips: LockFlips,
+        /// The reward predicted where none was seen.
+        default_reward: f64,
+    },
+    /// The MBP-Agent on the robot taxi: given conditions, learned stochastic effects.
+    MbpRobot {
+        /// `walls-given` (6 conditions) or `walls-learned` (54).
+        setting: RobotSetting,
+        /// Samples after which a condition's effect distribution is trusted.
+        m: usize,
+        /// The reward predicted where none was seen.
+        default_reward: f64,
+    },
+}
+
+fn default_k() -> usize {
+    3
+}
+
+/// How the lock's MBP-Agent knows the tumbler flips.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LockFlips {
+    /// Read from the lock's own MDP.
+    Given,
+    /// Learned per (state, action).
+    Learned,
+}
+
+/// The robot taxi's two learning settings (thesis section 3.4.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RobotSetting {
+    /// The walls' effects are given.
+    WallsGiven,
+    /// The walls' effects are learned.
+    WallsLearned,
 }
 
 impl ExperimentConfig {
@@ -263,6 +316,27 @@ fn check_agent(experiment: &str, arm: &str, agent: &AgentConfig) -> anyhow::Resu
                 Some(format!("agent.epsilon = {epsilon}: use an exploration probability in [0, 1]"))
             } else if !q_init.is_finite() {
                 Some(format!("agent.q_init = {q_init}: use a finite number"))
+            } else {
+                None
+            }
+        }
+        AgentConfig::Doormax { rmax, k } => {
+            if !(rmax.is_finite() && rmax > 0.0) {
+                Some(format!("agent.rmax = {rmax}: use the largest reward, a positive number"))
+            } else if k == 0 {
+                Some("agent.k = 0: allow at least 1 effect hypothesis".to_string())
+            } else {
+                None
+            }
+        }
+        AgentConfig::MbpDoormax { default_reward } | AgentConfig::MbpLock { default_reward, .. } => {
+            (!default_reward.is_finite()).then(|| format!("agent.default_reward = {default_reward}: use a finite number"))
+        }
+        AgentConfig::MbpRobot { m, default_reward, .. } => {
+            if m == 0 {
+                Some("agent.m = 0: a condition needs at least 1 sample".to_string())
+            } else if !default_reward.is_finite() {
+                Some(format!("agent.default_reward = {default_reward}: use a finite number"))
             } else {
                 None
             }

@@ -1,25 +1,47 @@
 //! The domains helplab can name on the command line (`solve`, `export-mdp`, experiment files),
-//! each built from help-domains with its tabular MDP, labels and default discount.
+//! each built from help-domains with its tabular MDP, labels, default discount and, where the
+//! learners need it, its object-oriented view.
 //!
 //! Adding a domain means adding one arm to [`build`]; everything else (solve, export, the
 //! apprenticeship study) works from the [`Domain`] it returns.
 
 use crate::bad_input::bad_input;
+use help_domains::combination_lock::{CombinationLock, LockConfig};
+use help_domains::robot_taxi::RobotTaxi;
 use help_domains::taxi::{Taxi, TaxiMap};
-use help_mdp::{Environment, TabularMdp};
+use help_mdp::{Environment, ObjectView, TabularMdp};
+use std::sync::Arc;
 
 /// The names [`build`] accepts, with a one-line description each.
 pub const DOMAINS: &[(&str, &str)] = &[
     ("taxi", "5x5 Taxi (Dietterich 2000), Gymnasium Taxi-v3 dynamics, 500 states, 6 actions"),
     ("taxi10", "10x10 Taxi with 8 stands (Dietterich 2000), same dynamics"),
+    ("lock", "combination lock: n binary tumblers (param n, default 6), the first k matter (param k, default n)"),
+    ("robot-taxi", "the robot taxi of thesis section 3.4.2: a noisy robot on a 40 x 40 inch table, 6000 states"),
 ];
+
+/// What a learner may need to know about a domain beyond its MDP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Extra {
+    /// Nothing.
+    None,
+    /// A combination lock, with the index of its unlock action.
+    Lock {
+        /// The unlock action.
+        unlock_action: usize,
+    },
+    /// The robot taxi (its condition sets are in help-domains).
+    RobotTaxi,
+}
 
 /// A domain ready to use: its environment, its true MDP and what to call things.
 pub struct Domain {
     /// The name it was built from.
     pub name: String,
     /// The environment agents act in.
-    pub env: Box<dyn Environment + Send + Sync>,
+    pub env: Arc<dyn Environment + Send + Sync>,
+    /// The object-oriented view, for DOORmax and the MBP learners.
+    pub view: Option<Arc<dyn ObjectView + Send + Sync>>,
     /// The true MDP (for exact solution and evaluation).
     pub mdp: TabularMdp,
     /// The discount used when none is given.
@@ -28,6 +50,21 @@ pub struct Domain {
     pub action_names: Vec<String>,
     /// One label per state.
     pub state_labels: Vec<String>,
+    /// Domain-specific facts some learners use.
+    pub extra: Extra,
+}
+
+fn names<E: Environment>(env: &E) -> Vec<String> {
+    (0..env.n_actions()).map(|a| env.action_name(a)).collect()
+}
+
+/// Reads an integer parameter with a default.
+fn usize_param(domain: &str, params: &toml::Table, key: &str, default: usize) -> anyhow::Result<usize> {
+    match params.get(key) {
+        None => Ok(default),
+        Some(toml::Value::Integer(v)) if *v >= 0 => Ok(*v as usize),
+        Some(other) => Err(bad_input(format!("domain {domain:?}: {key} = {other} must be a whole number >= 0"))),
+    }
 }
 
 /// Builds the domain called `name` with its parameters, or says which names and parameters exist.
@@ -36,17 +73,51 @@ pub fn build(name: &str, params: &toml::Table) -> anyhow::Result<Domain> {
         "taxi" | "taxi10" => {
             refuse_params(name, params, &[])?;
             let map = if name == "taxi" { TaxiMap::classic() } else { TaxiMap::large() };
-            let taxi = Taxi::new(map);
-            let mdp = taxi.tabular_mdp();
-            let action_names = (0..taxi.n_actions()).map(|a| taxi.action_name(a)).collect();
+            let taxi = Arc::new(Taxi::new(map));
             let state_labels = (0..taxi.n_states()).map(|s| taxi.state_label(s)).collect::<Result<_, _>>()?;
             Ok(Domain {
                 name: name.to_string(),
-                env: Box::new(taxi),
-                mdp,
-                default_gamma: 0.95,
-                action_names,
+                mdp: taxi.tabular_mdp(),
+                action_names: names(taxi.as_ref()),
                 state_labels,
+                env: taxi.clone(),
+                view: Some(taxi),
+                default_gamma: 0.95,
+                extra: Extra::None,
+            })
+        }
+        "lock" => {
+            refuse_params(name, params, &["n", "k"])?;
+            let n = usize_param(name, params, "n", 6)?;
+            let k = usize_param(name, params, "k", n)?;
+            let config = LockConfig::all_ones(n, k).map_err(|e| bad_input(format!("domain lock: {e}")))?;
+            let lock = Arc::new(CombinationLock::new(&config).map_err(|e| bad_input(format!("domain lock: {e}")))?);
+            let mdp = lock.tabular_mdp().map_err(|e| bad_input(format!("domain lock: {e}")))?;
+            let state_labels = (0..lock.n_states()).map(|s| lock.state_label(s)).collect::<Result<_, _>>()?;
+            Ok(Domain {
+                name: format!("lock(n={n}, k={k})"),
+                mdp,
+                action_names: names(lock.as_ref()),
+                state_labels,
+                extra: Extra::Lock { unlock_action: lock.unlock_action() },
+                env: lock.clone(),
+                view: Some(lock),
+                default_gamma: 0.95,
+            })
+        }
+        "robot-taxi" => {
+            refuse_params(name, params, &[])?;
+            let robot = Arc::new(RobotTaxi::default());
+            let state_labels = (0..robot.n_states()).map(|s| robot.state_label(s)).collect::<Result<_, _>>()?;
+            Ok(Domain {
+                name: name.to_string(),
+                mdp: robot.tabular_mdp(),
+                action_names: names(robot.as_ref()),
+                state_labels,
+                env: robot.clone(),
+                view: Some(robot),
+                default_gamma: 0.95,
+                extra: Extra::RobotTaxi,
             })
         }
         _ => {

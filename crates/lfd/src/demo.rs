@@ -493,13 +493,30 @@ pub enum Alignment {
         /// Samples per aligned demonstration (>= 2).
         n_points: usize,
     },
+    /// Landmark registration (piecewise-linear time warping, as in functional data
+    /// analysis, Ramsay & Silverman 2005, ch. 7), then resampling. A demonstration's
+    /// landmark for an object is the moment it is closest to it: the middle of the samples
+    /// within 1% of the demonstration's path length of the closest distance, so a pause at
+    /// a grasp counts by its middle. Landmarks of an object are used when they lie strictly
+    /// inside every demonstration (not at its first or last 2%) and in the same order as
+    /// the other objects' in every demonstration; each demonstration's time is then warped
+    /// piecewise linearly so its landmarks fall on their mean normalised times. The moments
+    /// a task's constraints are tight (grasping the File, passing over the obstacle) then
+    /// line up across demonstrations, so each frame's mixture is tight there. Without a
+    /// usable landmark this is plain resampling.
+    Landmarks {
+        /// Samples per aligned demonstration (>= 2).
+        n_points: usize,
+    },
 }
 
 impl Alignment {
     /// Samples per aligned demonstration.
     pub fn n_points(&self) -> usize {
         match *self {
-            Alignment::Resample { n_points } | Alignment::Dtw { n_points } => n_points,
+            Alignment::Resample { n_points } | Alignment::Dtw { n_points } | Alignment::Landmarks { n_points } => {
+                n_points
+            }
         }
     }
 }
@@ -596,6 +613,95 @@ fn dtw_path(reference: &[f64], other: &[f64]) -> Vec<(usize, usize)> {
     path
 }
 
+/// Normalised time of a demonstration's closest approach to object `object` (see
+/// [`Alignment::Landmarks`]).
+fn landmark(demo: &Demonstration, dims: usize, n_objects: usize, object: usize) -> f64 {
+    let n = demo.times.len();
+    let (t0, t1) = (demo.times[0], demo.times[n - 1]);
+    let distances: Vec<f64> = (0..n)
+        .map(|i| {
+            let p = &demo.positions[i * dims..(i + 1) * dims];
+            let o = &demo.objects[(i * n_objects + object) * dims..(i * n_objects + object + 1) * dims];
+            p.iter().zip(o).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt()
+        })
+        .collect();
+    let length = progress_length(&demo.positions, dims);
+    let (arg_min, min) =
+        distances.iter().copied().enumerate().fold((0, f64::INFINITY), |b, (i, d)| if d < b.1 { (i, d) } else { b });
+    let tolerance = min + 0.01 * length;
+    let (mut lo, mut hi) = (arg_min, arg_min);
+    while lo > 0 && distances[lo - 1] <= tolerance {
+        lo -= 1;
+    }
+    while hi + 1 < n && distances[hi + 1] <= tolerance {
+        hi += 1;
+    }
+    ((demo.times[lo] + demo.times[hi]) / 2.0 - t0) / (t1 - t0)
+}
+
+fn progress_length(positions: &[f64], dims: usize) -> f64 {
+    positions
+        .chunks_exact(dims)
+        .zip(positions.chunks_exact(dims).skip(1))
+        .map(|(a, b)| a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum::<f64>().sqrt())
+        .sum()
+}
+
+/// Per demonstration, its normalised sample times warped so its usable landmarks fall on
+/// their mean times ([`Alignment::Landmarks`]).
+fn landmark_times(demos: &Demonstrations) -> Vec<Vec<f64>> {
+    let dims = demos.dims();
+    let n_obj = demos.object_names().len();
+    let normalised: Vec<Vec<f64>> = demos
+        .demos()
+        .iter()
+        .map(|d| {
+            let (t0, t1) = (d.times[0], d.times[d.times.len() - 1]);
+            d.times.iter().map(|t| (t - t0) / (t1 - t0)).collect()
+        })
+        .collect();
+    // Landmarks strictly inside every demonstration, by mean time.
+    let mut usable: Vec<(f64, Vec<f64>)> = (0..n_obj)
+        .map(|o| demos.demos().iter().map(|d| landmark(d, dims, n_obj, o)).collect::<Vec<f64>>())
+        .filter(|l| l.iter().all(|t| (0.02..=0.98).contains(t)))
+        .map(|l| (l.iter().sum::<f64>() / l.len() as f64, l))
+        .collect();
+    usable.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Keep a landmark only if it comes at least 2% after the previous kept one in every demonstration.
+    let mut kept: Vec<(f64, Vec<f64>)> = Vec::new();
+    for (mean, l) in usable {
+        let ok = match kept.last() {
+            None => true,
+            Some((m, prev)) => mean > m + 0.02 && l.iter().zip(prev).all(|(a, b)| *a > b + 0.02),
+        };
+        if ok && l.iter().all(|t| *t < 0.98) && mean < 0.98 {
+            kept.push((mean, l));
+        }
+    }
+    normalised
+        .iter()
+        .enumerate()
+        .map(|(d, times)| {
+            let mut from = vec![0.0];
+            let mut to = vec![0.0];
+            for (mean, l) in &kept {
+                from.push(l[d]);
+                to.push(*mean);
+            }
+            from.push(1.0);
+            to.push(1.0);
+            times
+                .iter()
+                .map(|&t| {
+                    let k = (1..from.len()).find(|&k| t <= from[k]).unwrap_or(from.len() - 1);
+                    let a = ((t - from[k - 1]) / (from[k] - from[k - 1])).clamp(0.0, 1.0);
+                    to[k - 1] + a * (to[k] - to[k - 1])
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// Aligns demonstrations to a common length on normalised time.
 pub fn align(demos: &Demonstrations, alignment: Alignment) -> Result<AlignedDemonstrations, DemoError> {
     let n_points = alignment.n_points();
@@ -606,12 +712,17 @@ pub fn align(demos: &Demonstrations, alignment: Alignment) -> Result<AlignedDemo
     }
     let dims = demos.dims();
     let obj_width = demos.object_names().len() * dims;
+    let times: Vec<Vec<f64>> = match alignment {
+        Alignment::Landmarks { .. } if obj_width > 0 => landmark_times(demos),
+        _ => demos.demos().iter().map(|d| d.times.clone()).collect(),
+    };
     let mut positions: Vec<Vec<f64>> =
-        demos.demos().iter().map(|d| resample_rows(&d.times, &d.positions, dims, n_points)).collect();
+        demos.demos().iter().zip(&times).map(|(d, t)| resample_rows(t, &d.positions, dims, n_points)).collect();
     let mut objects: Vec<Vec<f64>> = demos
         .demos()
         .iter()
-        .map(|d| if obj_width == 0 { Vec::new() } else { resample_rows(&d.times, &d.objects, obj_width, n_points) })
+        .zip(&times)
+        .map(|(d, t)| if obj_width == 0 { Vec::new() } else { resample_rows(t, &d.objects, obj_width, n_points) })
         .collect();
     if let Alignment::Dtw { .. } = alignment {
         let reference = progress_profile(&positions[0], dims);
@@ -703,6 +814,38 @@ mod tests {
         // In 3-D an object needs _x,_y,_z; a lone file_x,file_y is a header error.
         assert_eq!(err_at("demo,t,x,y,z,file_x,file_y\n"), (1, 8));
         assert_eq!(err_at("demo,t,x,y,file_x,bin_y\n1,0,0,0,0,0\n"), (1, 6));
+    }
+
+    #[test]
+    fn landmarks_line_up_the_closest_approach() {
+        // Two demos pass the object at 30% and 60% of their time; after landmark
+        // alignment both are closest to it at the mean time, 45%.
+        let demo = |id: &str, at: f64| {
+            let n = 201;
+            let times: Vec<f64> = (0..n).map(|j| j as f64 / (n - 1) as f64).collect();
+            // x goes 0 -> 10 at constant speed until `at`, then on to 20; y dips to 0 at `at`.
+            let positions = times
+                .iter()
+                .flat_map(|&t| {
+                    let x = if t <= at { 10.0 * t / at } else { 10.0 + 10.0 * (t - at) / (1.0 - at) };
+                    [x, (x - 10.0).abs()]
+                })
+                .collect();
+            let objects = times.iter().flat_map(|_| [10.0, 0.0]).collect();
+            Demonstration { id: id.into(), times, positions, objects }
+        };
+        let d = Demonstrations::new(2, vec!["o".into()], vec![demo("a", 0.3), demo("b", 0.6)]).unwrap();
+        let a = align(&d, Alignment::Landmarks { n_points: 101 }).unwrap();
+        for p in &a.positions {
+            let closest = (0..101)
+                .min_by(|&i, &j| {
+                    let di = (p[2 * i] - 10.0).hypot(p[2 * i + 1]);
+                    let dj = (p[2 * j] - 10.0).hypot(p[2 * j + 1]);
+                    di.total_cmp(&dj)
+                })
+                .unwrap();
+            assert!((closest as i64 - 45).abs() <= 1, "{closest}");
+        }
     }
 
     #[test]

@@ -7,7 +7,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::demo::Demonstrations;
+use crate::demo::{Alignment, Demonstrations};
 use crate::kinematics::IkParams;
 use crate::nao::{self, ErrorStats, Kinesthetic};
 use crate::task::{Components, LearnParams, ReproduceParams, TaskError, TaskModel};
@@ -322,7 +322,8 @@ pub struct ObstacleParams {
     pub test_heights: Vec<f64>,
     /// Runs per test height (default 10).
     pub runs_per_height: usize,
-    /// Learning settings (default: [`LearnParams::default`]).
+    /// Learning settings (default: [`LearnParams::default`] with landmark alignment, which
+    /// lines up the moment each demonstration passes over the wall).
     pub learn: LearnParams,
 }
 
@@ -334,7 +335,7 @@ impl Default for ObstacleParams {
             training_heights: obstacle::TRAINING_HEIGHTS.to_vec(),
             test_heights: vec![3.0, 6.5, 10.0, 13.5, 18.0],
             runs_per_height: 10,
-            learn: LearnParams::default(),
+            learn: LearnParams { alignment: Alignment::Landmarks { n_points: 100 }, ..LearnParams::default() },
         }
     }
 }
@@ -648,7 +649,8 @@ pub struct NaoObstacleParams {
     pub test_heights: Vec<f64>,
     /// Runs per test height (default 10).
     pub runs_per_height: usize,
-    /// Learning settings.
+    /// Learning settings (default: [`LearnParams::default`]; landmark alignment, which helps
+    /// the 2D task, made this one collide on every seed tried).
     pub learn: LearnParams,
     /// How the demonstrations are recorded.
     pub kinesthetic: Kinesthetic,
@@ -781,21 +783,28 @@ mod tests {
 
     #[test]
     fn perturbed_runs_follow_the_moved_objects() {
-        // With the Bin moved at the last step the path still ends at the moved Bin in most
-        // runs, and a File moved midway is still reached in most runs (the target,
-        // every perturbed run succeeding, is not met: see the experiment's success rates).
+        // With 4 demonstrations, at least 70% of the runs fully succeed (File reached where it
+        // is, then the Bin where it is at the end) when the File jumps midway and when the
+        // Bin jumps at the last step. The target, every perturbed run succeeding, is
+        // not met: this batch reaches 80% in both scenarios.
         let p = MousePerturbationParams { n_tests: 10, ..MousePerturbationParams::default() };
         let r = mouse_perturbation(&p).unwrap();
-        let bin = &r.scenarios[1];
-        assert!(bin.bin_distance.iter().filter(|d| **d <= 2.0).count() >= 6, "{:?}", bin.bin_distance);
-        let file = &r.scenarios[0];
-        assert!(file.file_distance.iter().filter(|d| **d <= 2.0).count() >= 6, "{:?}", file.file_distance);
+        for sc in &r.scenarios {
+            assert!(
+                sc.success_rate >= 0.7,
+                "{}: {} ({:?}, {:?})",
+                sc.name,
+                sc.success_rate,
+                sc.file_distance,
+                sc.bin_distance
+            );
+        }
     }
 
     #[test]
     fn obstacle_paths_clear_untrained_heights() {
-        // Every run at the untrained heights 6.5 and 10 clears the wall.
-        let p = ObstacleParams { test_heights: vec![6.5, 10.0], runs_per_height: 3, ..ObstacleParams::default() };
+        // Every run at the untrained heights 6.5, 10 and 13.5 clears the wall.
+        let p = ObstacleParams { test_heights: vec![6.5, 10.0, 13.5], runs_per_height: 5, ..ObstacleParams::default() };
         let r = obstacle_avoidance(&p).unwrap();
         for h in &r.heights {
             assert!(h.clearance.iter().all(|c| *c > 0.0), "{}: {:?}", h.height, h.clearance);
@@ -812,6 +821,17 @@ mod tests {
         assert_eq!(r.runs[0].hand_path.len(), r.runs[0].reproduction.path.len());
         assert!(r.ik_error.max.is_finite() && r.ik_error.max >= r.ik_error.mean);
         assert_eq!(r.training_objects.len(), 8);
+    }
+
+    #[test]
+    fn nao_obstacle_clears_the_untrained_10_cm_box() {
+        // The thesis's experiment 5: trained on 5, 8, 12 and 15 cm, every run over 10 cm
+        // clears the box with the arm's hand and ends at the goal.
+        let p = NaoObstacleParams { test_heights: vec![100.0], runs_per_height: 4, ..NaoObstacleParams::default() };
+        let r = nao_obstacle(&p).unwrap();
+        let h = &r.heights[0];
+        assert!(h.success.iter().all(|s| *s), "{:?} {:?}", h.clearance, h.goal_distance);
+        assert!(h.ik_error.max < 1.0, "{:?}", h.ik_error);
     }
 
     #[test]

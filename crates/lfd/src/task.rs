@@ -12,9 +12,13 @@
 //! * **Fusion**: frame n predicts `o_n + m_n(s)` with covariance `S_n(s)`; the target is the
 //!   product `S = (sum S_n^-1)^-1`, `x* = S sum S_n^-1 (o_n + m_n(s))`.
 //! * **Reproduction**: the thesis's equation (2.3) moves by `x*_{j+1} - x_j` each step; here
-//!   that step is followed through a critically damped tracker whose speed, acceleration and
-//!   jerk are bounded, so the path has no sharp turns (thesis limitation 3). After the last
-//!   time step the tracker settles on the final target (objects still read every step).
+//!   that step is followed through a cascaded tracker (position error to a velocity command
+//!   with the target's velocity fed forward, velocity error to an acceleration command, then
+//!   a bounded jerk) whose speed, acceleration and jerk are bounded, so the path has no sharp
+//!   turns (thesis limitation 3); saturating the outer loops first means a limit that is hit
+//!   (a moved object to catch up with) slows the approach instead of making it overshoot and
+//!   oscillate. After the last time step the tracker settles on the final target (objects
+//!   still read every step).
 
 use thiserror::Error;
 
@@ -249,8 +253,8 @@ pub struct ReproduceParams {
     pub n_steps: usize,
     /// Bounds on speed, acceleration and jerk.
     pub limits: MotionLimits,
-    /// Natural frequency of the tracker in rad per time unit (default 60): higher follows
-    /// the target more tightly.
+    /// Bandwidth of the tracker in rad per time unit (default 60): the velocity loop has
+    /// this gain, the position loop a quarter of it; higher follows the target more tightly.
     pub stiffness: f64,
     /// Largest number of extra steps after `s = 1` to settle on the final target (default 100).
     pub max_settle_steps: usize,
@@ -697,7 +701,7 @@ impl TaskModel {
         }
         let dt = 1.0 / (params.n_steps - 1) as f64;
         let omega = params.stiffness;
-        let (kp, kd) = (omega * omega, 2.0 * omega);
+        let (kx, kv) = (omega / 4.0, omega);
         let lim = params.limits;
         let mut buffers = self.new_buffers();
         let mut x = [0.0; 3];
@@ -755,10 +759,25 @@ impl TaskModel {
             }
             clamp_norm(&mut target_velocity[..d], lim.max_speed);
             previous_target = Some(target.clone());
+            // Cascade: the position error sets a velocity command (with the target's own
+            // velocity fed forward), clamped to the speed limit; the velocity error sets an
+            // acceleration command, clamped; the jerk is what changes the acceleration
+            // towards it, clamped. Saturating the outer loops first keeps the tracker from
+            // overshooting when a limit is hit (a PD on position with a saturated
+            // acceleration winds up and oscillates).
+            let mut velocity_command = [0.0; 3];
+            for i in 0..d {
+                velocity_command[i] = target_velocity[i] + kx * (target[i] - x[i]);
+            }
+            clamp_norm(&mut velocity_command[..d], lim.max_speed);
+            let mut acceleration_command = [0.0; 3];
+            for i in 0..d {
+                acceleration_command[i] = kv * (velocity_command[i] - v[i]);
+            }
+            clamp_norm(&mut acceleration_command[..d], lim.max_acceleration);
             let mut jerk = [0.0; 3];
             for i in 0..d {
-                let desired = kp * (target[i] - x[i]) + kd * (target_velocity[i] - v[i]);
-                jerk[i] = (desired - a[i]) / dt;
+                jerk[i] = (acceleration_command[i] - a[i]) / dt;
             }
             clamp_norm(&mut jerk[..d], lim.max_jerk);
             for i in 0..d {

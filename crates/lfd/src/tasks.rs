@@ -398,8 +398,8 @@ mod tests {
 
     #[test]
     fn four_demonstrations_solve_new_mouse_configurations() {
-        // The target is 95% with 4 demonstrations; this batch of 20 new
-        // configurations must reach at least 85% (the full experiment reports the rate).
+        // The target: with 4 demonstrations at least 95% of new configurations
+        // succeed (this batch of 20; the full experiment reports the rate over 100).
         let mut rng = ChaCha8Rng::seed_from_u64(42);
         let (demos, _) = mouse::demonstrations(4, &HumanMotion::default(), &mut rng);
         let model = TaskModel::learn(&demos, &LearnParams::default().check().unwrap()).unwrap();
@@ -414,7 +414,7 @@ mod tests {
                 successes += 1;
             }
         }
-        assert!(successes * 100 >= 85 * trials, "{successes}/{trials}");
+        assert!(successes * 100 >= 95 * trials, "{successes}/{trials}");
     }
 
     #[test]

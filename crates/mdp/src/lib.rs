@@ -3,15 +3,20 @@
 //! A checked [`TabularMdp`], exact planning ([`value_iteration`], [`evaluate_policy`]),
 //! the [`Environment`] an agent acts in, the [`Transition`]s, [`Episode`]s and [`Trace`]s
 //! it produces, the [`Agent`] and [`Teacher`] traits, the [`Evaluator`] that decides
-//! whether a policy is optimal (DESIGN section 5), and the apprenticeship protocol loop
-//! of the thesis's Algorithm 1 ([`apprenticeship`]). Domains (`help-domains`) and
-//! learners (`help-rl`) depend only on this crate, never on each other.
+//! whether a policy is optimal (DESIGN section 5), the apprenticeship protocol loop
+//! of the thesis's Algorithm 1 ([`apprenticeship`]), and the paused-world instruction loop of
+//! chapter 4 ([`instruction`], with the [`Instructor`] and [`InstructedLearner`] traits and the
+//! [`FeatureView`] that carries a human reward over to states with the same features).
+//! Domains (`help-domains`) and learners (`help-rl`) depend only on this crate, never on each
+//! other.
 
 mod agent;
 pub mod apprenticeship;
 mod environment;
 mod error;
 mod evaluation;
+mod feature_view;
+pub mod instruction;
 mod object_view;
 mod policy;
 mod solve;
@@ -21,6 +26,11 @@ pub use agent::{Agent, NoTeacher, Teacher};
 pub use environment::{Environment, Episode, Rng, TabularEnvironment, Trace, Transition};
 pub use error::MdpError;
 pub use evaluation::{EvaluationSet, Evaluator, PolicyReport};
+pub use feature_view::{FeatureTable, FeatureView};
+pub use instruction::{
+    ClusterId, InstructedLearner, InstructedStep, InstructionView, Instructor, Intervention, InterventionKind,
+    NoInstructor,
+};
 pub use object_view::ObjectView;
 pub use policy::{evaluate_policy, Policy};
 pub use solve::{

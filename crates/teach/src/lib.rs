@@ -5,8 +5,13 @@
 //! session does, so learners cannot tell them apart. Simulations know the true MDP's optimal
 //! values and may be noisy, tired, late or on a budget.
 
+pub mod instructor;
 pub mod teacher;
 
+pub use instructor::{
+    AssociativeInstructor, AssociativeParams, DirectiveInstructor, DirectiveParams, HumanLike, InstructorError,
+    MotivationalInstructor, MotivationalParams, OptimalQ, Timing,
+};
 pub use teacher::{
     evaluate_mixed_policy, EvaluationLimits, PolicyTeacher, SimulatedTeacher, TeacherConfig, TeacherError, TraceRule,
 };

@@ -5,11 +5,14 @@
 //! [`AgentConfig`]s here; the learners' own parameter checks run once in [`ApprenticeshipStudy::new`].
 
 use crate::bad_input::bad_input;
-use crate::config::{AgentConfig, ExperimentConfig, TeacherConfig};
-use crate::domains::{self, Domain};
+use crate::config::{AgentConfig, ExperimentConfig, LockFlips, RobotSetting, TeacherConfig};
+use crate::domains::{self, Domain, Extra};
+use help_domains::robot_taxi::RobotTaxiSetting;
+use help_rl::{DoormaxAgent, DoormaxParams, LockDynamics, MbpAgent, MbpParams};
+use help_teach::SimulatedTeacher;
 use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
 use help_mdp::apprenticeship::{self, ProtocolConfig};
-use help_mdp::{rng_from_seed, Agent, Discount, EvaluationSet, Evaluator, NoTeacher, Teacher};
+use help_mdp::{rng_from_seed, Agent, Discount, EvaluationSet, Evaluator, NoTeacher, ObjectView, Teacher};
 use std::sync::Arc;
 use help_rl::{QLearning, QLearningParams, RMax, RMaxParams};
 
@@ -91,16 +94,60 @@ impl ApprenticeshipStudy {
                 let params = RMaxParams::new(n_states, n_actions, gamma, rmax).m(m);
                 Box::new(RMax::new(params.check()?))
             }
+            AgentConfig::Doormax { rmax, k } => {
+                let params = DoormaxParams::new(gamma, rmax).k(k).check()?;
+                Box::new(DoormaxAgent::new(view(world)?, n_states, n_actions, &params)?)
+            }
+            AgentConfig::MbpDoormax { default_reward } => {
+                let params = MbpParams::new(gamma, default_reward).check()?;
+                Box::new(MbpAgent::doormax(view(world)?, n_states, n_actions, &params)?)
+            }
+            AgentConfig::MbpLock { flips, default_reward } => {
+                let Extra::Lock { unlock_action } = world.domain.extra else {
+                    anyhow::bail!("agent mbp-lock needs the lock domain, not {}", world.domain.name);
+                };
+                let dynamics = match flips {
+                    LockFlips::Given => LockDynamics::Given(world.domain.mdp.clone()),
+                    LockFlips::Learned => LockDynamics::Learned,
+                };
+                let params = MbpParams::new(gamma, default_reward).check()?;
+                Box::new(MbpAgent::conjunction_lock(view(world)?, n_states, n_actions, unlock_action, dynamics, &params)?)
+            }
+            AgentConfig::MbpRobot { setting, m, default_reward } => {
+                if world.domain.extra != Extra::RobotTaxi {
+                    anyhow::bail!("agent mbp-robot needs the robot-taxi domain, not {}", world.domain.name);
+                }
+                let setting = match setting {
+                    RobotSetting::WallsGiven => RobotTaxiSetting::WallsGiven,
+                    RobotSetting::WallsLearned => RobotTaxiSetting::WallsLearned,
+                };
+                let masks: Vec<u64> =
+                    (0..n_actions).map(|a| setting.conditions(a).iter().fold(0, |mask, c| mask | c.mask)).collect();
+                let params = MbpParams::new(gamma, default_reward).check()?;
+                Box::new(MbpAgent::stochastic_effects(view(world)?, n_states, n_actions, &masks, m, &params)?)
+            }
         })
     }
 
     fn make_teacher(&self, arm: usize) -> anyhow::Result<Box<dyn Teacher>> {
-        Ok(match self.config.arms[arm].teacher {
-            TeacherConfig::None => Box::new(NoTeacher),
-            TeacherConfig::Optimal | TeacherConfig::Noisy { .. } => {
-                return Err(bad_input("simulated teachers are not wired in yet"));
-            }
-        })
+        let world = &self.worlds[arm];
+        let noise = match self.config.arms[arm].teacher {
+            TeacherConfig::None => return Ok(Box::new(NoTeacher)),
+            TeacherConfig::Optimal => 0.0,
+            TeacherConfig::Noisy { p } => p,
+        };
+        let config = help_teach::TeacherConfig::new(world.evaluator.gamma(), world.evaluator.epsilon(), self.protocol.horizon)
+            .with_noise(noise);
+        config.check()?;
+        Ok(Box::new(SimulatedTeacher::new(&world.domain.mdp, &config)?))
+    }
+}
+
+/// The domain's object view, which DOORmax and the MBP learners read.
+fn view(world: &ArmWorld) -> anyhow::Result<&dyn ObjectView> {
+    match &world.domain.view {
+        Some(view) => Ok(view.as_ref()),
+        None => anyhow::bail!("domain {} has no object-oriented view for this agent", world.domain.name),
     }
 }
 

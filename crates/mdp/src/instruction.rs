@@ -1,0 +1,606 @@
+//! The instruction protocol of thesis chapter 4: while the world is paused an instructor may
+//! give a reward (motivational), an action (directive) or a cluster label (associative), and
+//! the learner takes it into account before the world moves on.
+//!
+//! This module holds the vocabulary ([`Intervention`], [`InstructionView`], the [`Instructor`]
+//! and [`InstructedLearner`] traits) and the loop, [`run`], which counts steps, collisions and
+//! interactions by kind and measures `steps_to_optimal` with the one definition of DESIGN
+//! section 5 (the same as [`crate::apprenticeship`]). Simulated instructors live in help-teach,
+//! the learners in help-rl; a person in the studio is just another [`Instructor`].
+//!
+//! # One step of the loop
+//! 1. The learner proposes an action for the current state ([`InstructedLearner::propose`]).
+//! 2. The world pauses: unless the interaction budget is spent, the instructor sees an
+//!    [`InstructionView`] (the state, the proposed action, the previous transition) and may
+//!    intervene. A [`Intervention::Reward`] is the human's judgement of the *previous*
+//!    transition (the action just taken; an instructor who judges early or late still attaches
+//!    its reward there); [`Intervention::Action`] replaces the proposed action;
+//!    [`Intervention::Cluster`] makes that cluster the active one (continuous clustering, thesis
+//!    section 4.3.3: every following state joins it until another is named).
+//! 3. The previous transition is handed to the learner ([`InstructedLearner::learn`]) with the
+//!    reward it should learn from: the human's if one was given, else the environment's
+//!    ([`RewardSource::Environment`]) or the default human reward of 0
+//!    ([`RewardSource::Instructor`], the motivational setting: "for all states where the human
+//!    does not provide reinforcement, the agent receives a default reward of 0").
+//! 4. If a cluster is active the current state is linked to it ([`InstructedLearner::link`]).
+//! 5. The chosen action is executed; the step and a collision (if the configured test says so)
+//!    are counted.
+//!
+//! When an episode ends (a terminal step, the horizon, or the end of the budget) the world
+//! pauses once more so the instructor can judge the last step (only a reward is taken then).
+//! The learner's greedy policy is judged exactly by the [`Evaluator`] every `check_every` steps
+//! (and before the first step and after the last).
+
+use crate::{Environment, Evaluator, MdpError, Policy, Rng, Transition};
+use std::fmt;
+use std::sync::Arc;
+
+/// The label of an associative instructor's cluster, below [`InstructionConfig::max_clusters`].
+pub type ClusterId = usize;
+
+/// One input of an instructor while the world is paused.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Intervention {
+    /// Motivational: a scalar judgement of the previous transition (negative punishes, positive
+    /// praises). Must be finite.
+    Reward(f64),
+    /// Directive: the action to take now instead of the proposed one.
+    Action(usize),
+    /// Associative: the cluster the current state, and every following one until another cluster
+    /// is named, belongs to.
+    Cluster(ClusterId),
+}
+
+impl Intervention {
+    /// Which kind of input this is.
+    pub fn kind(&self) -> InterventionKind {
+        match self {
+            Intervention::Reward(_) => InterventionKind::Reward,
+            Intervention::Action(_) => InterventionKind::Action,
+            Intervention::Cluster(_) => InterventionKind::Cluster,
+        }
+    }
+}
+
+/// The three kinds of human input of chapter 4.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum InterventionKind {
+    /// Motivational rewards.
+    Reward,
+    /// Directive actions.
+    Action,
+    /// Associative cluster labels.
+    Cluster,
+}
+
+/// What the instructor sees while the world is paused.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InstructionView {
+    /// The current state.
+    pub state: usize,
+    /// The action the learner is about to take (what a directive instructor may override).
+    pub proposed_action: usize,
+    /// The transition that led here in this episode (its reward is the environment's), `None`
+    /// at the start of an episode. A motivational reward is attached to it.
+    pub previous: Option<Transition>,
+    /// The learner's steps so far (this one not included).
+    pub step: usize,
+    /// Steps so far in this episode.
+    pub episode_step: usize,
+    /// Interactions so far, all kinds.
+    pub interactions: usize,
+    /// The cluster new states currently join, if one has been named this episode.
+    pub active_cluster: Option<ClusterId>,
+}
+
+/// An instructor of the paused-world protocol (thesis section 4.2.3): simulated in help-teach,
+/// or a person through the studio.
+pub trait Instructor {
+    /// Looks at the paused world and maybe intervenes.
+    fn intervene(&mut self, view: &InstructionView, rng: &mut Rng) -> Option<Intervention>;
+
+    /// Called when an episode ends, so an instructor can forget what it remembered of it.
+    fn end_episode(&mut self) {}
+}
+
+/// The absent instructor of autonomous learning: it never intervenes.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoInstructor;
+
+impl Instructor for NoInstructor {
+    fn intervene(&mut self, _view: &InstructionView, _rng: &mut Rng) -> Option<Intervention> {
+        None
+    }
+}
+
+/// One step of experience as the loop hands it to the learner.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InstructedStep {
+    /// The transition of the action actually taken; its `reward` is the one to learn from
+    /// (the human's, the environment's or the default; see [`RewardSource`]).
+    pub transition: Transition,
+    /// The human's reward for this step, if one was given (also in `transition.reward`).
+    pub human_reward: Option<f64>,
+    /// Whether the instructor was asked about this step's reward (the budget was not spent), so
+    /// that silence means "nothing to say".
+    pub instructor_asked: bool,
+    /// The action the learner had proposed.
+    pub proposed_action: usize,
+    /// Whether a directive instructor replaced it (`transition.action` is the instructor's).
+    pub overridden: bool,
+}
+
+/// A learner the instruction loop can drive. The loop validates everything it passes on
+/// (indices in range, finite rewards, cluster ids below the configured maximum), so these methods
+/// cannot fail.
+pub trait InstructedLearner {
+    /// The action the learner would take in `state` (it may explore).
+    fn propose(&mut self, state: usize, rng: &mut Rng) -> usize;
+
+    /// Learns from one step (see [`InstructedStep`]).
+    fn learn(&mut self, step: &InstructedStep);
+
+    /// Links `state` to `cluster`; `named` is true when the instructor named the cluster in this
+    /// very state, false when the state joined the active cluster (continuous clustering).
+    fn link(&mut self, state: usize, cluster: ClusterId, named: bool);
+
+    /// Called when an episode ends (after the last `learn`).
+    fn end_episode(&mut self) {}
+
+    /// The policy the learner would follow without exploring, one action per state.
+    fn greedy_policy(&self) -> Policy;
+}
+
+/// Where the reward a learner learns from comes from when the instructor gives none.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RewardSource {
+    /// The environment's reward (directive and associative instruction). A human reward, when
+    /// given, still replaces it for that step.
+    #[default]
+    Environment,
+    /// The instructor is the reward function (motivational instruction, thesis eq. 4.3): the
+    /// environment's reward is hidden and a step without a human reward is worth
+    /// [`InstructionConfig::default_human_reward`].
+    Instructor,
+}
+
+/// A test that says whether a transition was a collision (domain-provided, e.g. the highway's
+/// `is_collision`), so help-mdp stays domain-agnostic.
+pub type CollisionTest = Arc<dyn Fn(&Transition) -> bool + Send + Sync>;
+
+/// The instruction loop's settings. Build with [`InstructionConfig::new`] and adjust fields.
+#[derive(Clone)]
+pub struct InstructionConfig {
+    /// The learner's step budget (required, >= 1).
+    pub max_steps: usize,
+    /// Steps per episode before the environment is reset (default `usize::MAX`: one continuing
+    /// drive; terminal transitions also end an episode).
+    pub horizon: usize,
+    /// Judge the greedy policy every this many steps (default 100, >= 1).
+    pub check_every: usize,
+    /// After this many interactions the instructor is no longer asked (default `None`: no
+    /// limit). `Some(0)` is refused: use [`NoInstructor`] for autonomous learning.
+    pub interaction_budget: Option<usize>,
+    /// Where the reward comes from (default [`RewardSource::Environment`]).
+    pub reward_source: RewardSource,
+    /// The reward of a step without a human reward under [`RewardSource::Instructor`]
+    /// (default 0, finite).
+    pub default_human_reward: f64,
+    /// Cluster ids must be below this (default 16, >= 1).
+    pub max_clusters: usize,
+    /// Stop once the greedy policy has been optimal at every check for this many steps
+    /// (default `None`: run the whole budget). `steps_to_optimal` keeps its meaning: optimal
+    /// from then to the end of the (shortened) run.
+    pub stop_after_optimal_for: Option<usize>,
+    /// Counts collisions (default `None`: none are counted).
+    pub is_collision: Option<CollisionTest>,
+}
+
+impl fmt::Debug for InstructionConfig {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("InstructionConfig")
+            .field("max_steps", &self.max_steps)
+            .field("horizon", &self.horizon)
+            .field("check_every", &self.check_every)
+            .field("interaction_budget", &self.interaction_budget)
+            .field("reward_source", &self.reward_source)
+            .field("default_human_reward", &self.default_human_reward)
+            .field("max_clusters", &self.max_clusters)
+            .field("stop_after_optimal_for", &self.stop_after_optimal_for)
+            .field("is_collision", &self.is_collision.as_ref().map(|_| "fn"))
+            .finish()
+    }
+}
+
+impl InstructionConfig {
+    /// A budget of `max_steps` steps, everything else at its default.
+    pub fn new(max_steps: usize) -> Self {
+        Self {
+            max_steps,
+            horizon: usize::MAX,
+            check_every: 100,
+            interaction_budget: None,
+            reward_source: RewardSource::Environment,
+            default_human_reward: 0.0,
+            max_clusters: 16,
+            stop_after_optimal_for: None,
+            is_collision: None,
+        }
+    }
+
+    /// Checks every rule: max_steps, horizon, check_every and max_clusters >= 1, a budget of at
+    /// least 1 if any, a finite default reward.
+    pub fn check(&self) -> Result<(), MdpError> {
+        for (name, value) in [
+            ("max_steps", self.max_steps),
+            ("horizon", self.horizon),
+            ("check_every", self.check_every),
+            ("max_clusters", self.max_clusters),
+        ] {
+            if value == 0 {
+                return Err(MdpError::BadParameter { name, value: "0".into(), expected: "at least 1" });
+            }
+        }
+        if self.interaction_budget == Some(0) {
+            return Err(MdpError::BadParameter {
+                name: "interaction_budget",
+                value: "0".into(),
+                expected: "at least 1, or none for no limit; use NoInstructor to learn without an instructor",
+            });
+        }
+        if !self.default_human_reward.is_finite() {
+            return Err(MdpError::BadParameter {
+                name: "default_human_reward",
+                value: self.default_human_reward.to_string(),
+                expected: "a finite number, normally 0",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Interactions counted by kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct InteractionCounts {
+    /// Motivational rewards.
+    pub rewards: usize,
+    /// Directive actions.
+    pub actions: usize,
+    /// Associative cluster labels.
+    pub clusters: usize,
+}
+
+impl InteractionCounts {
+    /// All interactions.
+    pub fn total(&self) -> usize {
+        self.rewards + self.actions + self.clusters
+    }
+
+    fn add(&mut self, kind: InterventionKind) {
+        match kind {
+            InterventionKind::Reward => self.rewards += 1,
+            InterventionKind::Action => self.actions += 1,
+            InterventionKind::Cluster => self.clusters += 1,
+        }
+    }
+}
+
+/// Where the run stood at one check of the greedy policy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CheckRecord {
+    /// Steps so far.
+    pub step: usize,
+    /// Collisions so far.
+    pub collisions: usize,
+    /// Interactions so far, all kinds.
+    pub interactions: usize,
+    /// Fraction of the evaluation set where the greedy policy is epsilon-optimal.
+    pub fraction_optimal: f64,
+    /// Whether it is optimal on the whole set.
+    pub optimal: bool,
+}
+
+/// The result of a whole run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InstructionOutcome {
+    /// The learner's steps.
+    pub steps: usize,
+    /// Episodes started.
+    pub episodes: usize,
+    /// Collisions (0 without a collision test).
+    pub collisions: usize,
+    /// Interactions by kind.
+    pub interactions: InteractionCounts,
+    /// Steps at which the instructor was asked.
+    pub pauses: usize,
+    /// Steps whose action a directive instructor changed (an `Action` equal to the proposed one
+    /// counts as an interaction but not as an override).
+    pub overrides: usize,
+    /// Rewards given when there was no previous transition to attach them to (counted as
+    /// interactions, otherwise ignored).
+    pub unattached_rewards: usize,
+    /// The step at which the interaction budget ran out, if it did.
+    pub budget_spent_at: Option<usize>,
+    /// The steps after which the greedy policy was optimal at every check to the end of the run;
+    /// `None` if it was not optimal at the end.
+    pub steps_to_optimal: Option<usize>,
+    /// Collisions by that point.
+    pub collisions_to_optimal: Option<usize>,
+    /// Interactions by that point.
+    pub interactions_to_optimal: Option<InteractionCounts>,
+    /// Whether the greedy policy was optimal before any step.
+    pub optimal_at_start: bool,
+    /// Fraction of the evaluation set where the greedy policy was epsilon-optimal before any step.
+    pub initial_fraction_optimal: f64,
+    /// The same after the last step.
+    pub final_fraction_optimal: f64,
+    /// One record per check (the one before the first step included).
+    pub records: Vec<CheckRecord>,
+}
+
+/// The step taken but not yet handed to the learner (it waits for the instructor's judgement).
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    transition: Transition,
+    proposed_action: usize,
+    overridden: bool,
+}
+
+/// Judges policies, skipping the evaluation when the policy has not changed since the last one.
+struct Judge<'a> {
+    evaluator: &'a Evaluator,
+    last: Option<(Policy, bool, f64)>,
+}
+
+impl Judge<'_> {
+    fn judge(&mut self, policy: Policy) -> Result<(bool, f64), MdpError> {
+        if let Some((last, optimal, fraction)) = &self.last {
+            if *last == policy {
+                return Ok((*optimal, *fraction));
+            }
+        }
+        let report = self.evaluator.judge(&policy)?;
+        self.last = Some((policy, report.optimal, report.fraction_optimal));
+        Ok((report.optimal, report.fraction_optimal))
+    }
+}
+
+/// Runs the paused-world instruction loop (module doc) until the step budget is spent.
+///
+/// # Errors
+/// A bad configuration; a proposed or instructed action out of range; a non-finite human reward;
+/// a cluster id `>= max_clusters`; a greedy policy of the wrong size.
+pub fn run(
+    env: &dyn Environment,
+    learner: &mut dyn InstructedLearner,
+    instructor: &mut dyn Instructor,
+    evaluator: &Evaluator,
+    config: &InstructionConfig,
+    rng: &mut Rng,
+) -> Result<InstructionOutcome, MdpError> {
+    config.check()?;
+    let mut judge = Judge { evaluator, last: None };
+    let (optimal, fraction) = judge.judge(learner.greedy_policy())?;
+    let mut out = InstructionOutcome {
+        steps: 0,
+        episodes: 1,
+        collisions: 0,
+        interactions: InteractionCounts::default(),
+        pauses: 0,
+        overrides: 0,
+        unattached_rewards: 0,
+        budget_spent_at: None,
+        steps_to_optimal: optimal.then_some(0),
+        collisions_to_optimal: optimal.then_some(0),
+        interactions_to_optimal: optimal.then_some(InteractionCounts::default()),
+        optimal_at_start: optimal,
+        initial_fraction_optimal: fraction,
+        final_fraction_optimal: fraction,
+        records: vec![CheckRecord { step: 0, collisions: 0, interactions: 0, fraction_optimal: fraction, optimal }],
+    };
+    let mut state = env.reset(rng);
+    let mut episode_step = 0usize;
+    let mut pending: Option<Pending> = None;
+    let mut active_cluster: Option<ClusterId> = None;
+    while out.steps < config.max_steps {
+        let proposed = learner.propose(state, rng);
+        env.check(state, proposed)?;
+        let budget_left = config.interaction_budget.is_none_or(|b| out.interactions.total() < b);
+        let mut intervention = None;
+        if budget_left {
+            out.pauses += 1;
+            let view = InstructionView {
+                state,
+                proposed_action: proposed,
+                previous: pending.map(|p| p.transition),
+                step: out.steps,
+                episode_step,
+                interactions: out.interactions.total(),
+                active_cluster,
+            };
+            intervention = instructor.intervene(&view, rng);
+        }
+        let mut action = proposed;
+        let mut human_reward = None;
+        let mut named = false;
+        if let Some(given) = intervention {
+            match given {
+                Intervention::Reward(r) => {
+                    if !r.is_finite() {
+                        return Err(MdpError::BadParameter {
+                            name: "human reward",
+                            value: r.to_string(),
+                            expected: "a finite number: check the instructor's input",
+                        });
+                    }
+                    if pending.is_some() {
+                        human_reward = Some(r);
+                    } else {
+                        out.unattached_rewards += 1;
+                    }
+                }
+                Intervention::Action(a) => {
+                    env.check(state, a)?;
+                    action = a;
+                }
+                Intervention::Cluster(c) => {
+                    if c >= config.max_clusters {
+                        return Err(MdpError::BadParameter {
+                            name: "cluster id",
+                            value: c.to_string(),
+                            expected:
+                                "an id below max_clusters: raise InstructionConfig::max_clusters or name fewer clusters",
+                        });
+                    }
+                    active_cluster = Some(c);
+                    named = true;
+                }
+            }
+            out.interactions.add(given.kind());
+            if config.interaction_budget == Some(out.interactions.total()) {
+                out.budget_spent_at = Some(out.steps);
+            }
+        }
+        if let Some(p) = pending.take() {
+            learner.learn(&to_step(p, human_reward, budget_left, config));
+        }
+        if let Some(c) = active_cluster {
+            learner.link(state, c, named);
+        }
+        let transition = env.step(state, action, rng);
+        out.steps += 1;
+        episode_step += 1;
+        if action != proposed {
+            out.overrides += 1;
+        }
+        if config.is_collision.as_ref().is_some_and(|f| f(&transition)) {
+            out.collisions += 1;
+        }
+        pending = Some(Pending { transition, proposed_action: proposed, overridden: action != proposed });
+        state = transition.next_state;
+        let episode_over = transition.terminal || episode_step >= config.horizon;
+        let run_over = out.steps >= config.max_steps;
+        if episode_over || run_over {
+            if let Some(p) = pending.take() {
+                let (human_reward, asked) = final_pause(
+                    env,
+                    learner,
+                    instructor,
+                    config,
+                    &mut out,
+                    p,
+                    state,
+                    episode_step,
+                    active_cluster,
+                    rng,
+                )?;
+                learner.learn(&to_step(p, human_reward, asked, config));
+            }
+            learner.end_episode();
+            instructor.end_episode();
+        }
+        if out.steps % config.check_every == 0 || run_over {
+            let (optimal, fraction) = judge.judge(learner.greedy_policy())?;
+            record(&mut out, optimal, fraction);
+            if let (Some(hold), Some(reached)) = (config.stop_after_optimal_for, out.steps_to_optimal) {
+                if out.steps - reached >= hold {
+                    if let Some(p) = pending.take() {
+                        learner.learn(&to_step(p, None, false, config));
+                    }
+                    break;
+                }
+            }
+        }
+        if episode_over && !run_over {
+            state = env.reset(rng);
+            episode_step = 0;
+            active_cluster = None;
+            out.episodes += 1;
+        }
+    }
+    Ok(out)
+}
+
+/// The pause after an episode's last step: the instructor may still judge it (only a reward is
+/// taken; an action or cluster has nothing to act on and is neither applied nor counted).
+#[allow(clippy::too_many_arguments)]
+fn final_pause(
+    env: &dyn Environment,
+    learner: &mut dyn InstructedLearner,
+    instructor: &mut dyn Instructor,
+    config: &InstructionConfig,
+    out: &mut InstructionOutcome,
+    pending: Pending,
+    state: usize,
+    episode_step: usize,
+    active_cluster: Option<ClusterId>,
+    rng: &mut Rng,
+) -> Result<(Option<f64>, bool), MdpError> {
+    let budget_left = config.interaction_budget.is_none_or(|b| out.interactions.total() < b);
+    if !budget_left {
+        return Ok((None, false));
+    }
+    let proposed = learner.propose(state, rng);
+    env.check(state, proposed)?;
+    out.pauses += 1;
+    let view = InstructionView {
+        state,
+        proposed_action: proposed,
+        previous: Some(pending.transition),
+        step: out.steps,
+        episode_step,
+        interactions: out.interactions.total(),
+        active_cluster,
+    };
+    let Some(Intervention::Reward(r)) = instructor.intervene(&view, rng) else { return Ok((None, true)) };
+    if !r.is_finite() {
+        return Err(MdpError::BadParameter {
+            name: "human reward",
+            value: r.to_string(),
+            expected: "a finite number: check the instructor's input",
+        });
+    }
+    out.interactions.add(InterventionKind::Reward);
+    if config.interaction_budget == Some(out.interactions.total()) {
+        out.budget_spent_at = Some(out.steps);
+    }
+    Ok((Some(r), true))
+}
+
+fn to_step(p: Pending, human_reward: Option<f64>, asked: bool, config: &InstructionConfig) -> InstructedStep {
+    let reward = match (human_reward, config.reward_source) {
+        (Some(r), _) => r,
+        (None, RewardSource::Environment) => p.transition.reward,
+        (None, RewardSource::Instructor) => config.default_human_reward,
+    };
+    InstructedStep {
+        transition: Transition { reward, ..p.transition },
+        human_reward,
+        instructor_asked: asked,
+        proposed_action: p.proposed_action,
+        overridden: p.overridden,
+    }
+}
+
+fn record(out: &mut InstructionOutcome, optimal: bool, fraction: f64) {
+    if !optimal {
+        out.steps_to_optimal = None;
+        out.collisions_to_optimal = None;
+        out.interactions_to_optimal = None;
+    } else if out.steps_to_optimal.is_none() {
+        out.steps_to_optimal = Some(out.steps);
+        out.collisions_to_optimal = Some(out.collisions);
+        out.interactions_to_optimal = Some(out.interactions);
+    }
+    out.final_fraction_optimal = fraction;
+    out.records.push(CheckRecord {
+        step: out.steps,
+        collisions: out.collisions,
+        interactions: out.interactions.total(),
+        fraction_optimal: fraction,
+        optimal,
+    });
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,241 @@
+//! Tests of the instruction loop with a scripted learner and scripted instructors on a tiny
+//! corridor: what each kind of intervention does, what is counted, and the budget.
+
+use super::*;
+use crate::{rng_from_seed, Discount, EvaluationSet, TabularEnvironment, TabularMdp, TabularMdpBuilder};
+
+/// States 0..4 in a ring: action 0 moves right (-1, or -10 from state 3 = a "collision"),
+/// action 1 stays (0). Optimal: stay everywhere. Start in 0.
+fn ring() -> TabularMdp {
+    let mut b = TabularMdpBuilder::new(4, 2);
+    for s in 0..4 {
+        let reward = if s == 3 { -10.0 } else { -1.0 };
+        b.outcome(s, 0, 1.0, (s + 1) % 4, reward, false).unwrap();
+        b.outcome(s, 1, 1.0, s, 0.0, false).unwrap();
+    }
+    b.start(0, 1.0);
+    b.build().unwrap()
+}
+
+fn evaluator() -> Evaluator {
+    Evaluator::new(ring(), Discount::new(0.9).unwrap(), EvaluationSet::AllStates, 1e-6).unwrap()
+}
+
+/// Always proposes action 0; its greedy policy is "stay" in the states it was told to stay in.
+#[derive(Default)]
+struct Recorder {
+    learned: Vec<InstructedStep>,
+    links: Vec<(usize, ClusterId, bool)>,
+    stay: Vec<bool>,
+    episodes: usize,
+}
+
+impl InstructedLearner for Recorder {
+    fn propose(&mut self, _state: usize, _rng: &mut Rng) -> usize {
+        0
+    }
+    fn learn(&mut self, step: &InstructedStep) {
+        if step.transition.action == 1 {
+            self.stay[step.transition.state] = true;
+        }
+        self.learned.push(*step);
+    }
+    fn link(&mut self, state: usize, cluster: ClusterId, named: bool) {
+        self.links.push((state, cluster, named));
+    }
+    fn end_episode(&mut self) {
+        self.episodes += 1;
+    }
+    fn greedy_policy(&self) -> Policy {
+        Policy::new(self.stay.iter().map(|&s| usize::from(s)).collect())
+    }
+}
+
+fn recorder() -> Recorder {
+    Recorder { stay: vec![false; 4], ..Recorder::default() }
+}
+
+/// Gives the scripted intervention at each step (by step number), nothing after the script.
+struct Script(Vec<Option<Intervention>>, Vec<InstructionView>);
+
+impl Instructor for Script {
+    fn intervene(&mut self, view: &InstructionView, _rng: &mut Rng) -> Option<Intervention> {
+        self.1.push(*view);
+        self.0.get(view.step).copied().flatten()
+    }
+}
+
+fn run_with(script: Vec<Option<Intervention>>, config: &InstructionConfig) -> (InstructionOutcome, Recorder, Script) {
+    let env = TabularEnvironment::new(ring());
+    let mut learner = recorder();
+    let mut instructor = Script(script, Vec::new());
+    let out = run(&env, &mut learner, &mut instructor, &evaluator(), config, &mut rng_from_seed(1)).unwrap();
+    (out, learner, instructor)
+}
+
+#[test]
+fn a_reward_replaces_the_previous_steps_reward() {
+    let script = vec![None, Some(Intervention::Reward(-5.0)), None];
+    let mut config = InstructionConfig::new(3);
+    let (out, learner, _) = run_with(script.clone(), &config);
+    assert_eq!(out.interactions, InteractionCounts { rewards: 1, actions: 0, clusters: 0 });
+    let rewards: Vec<f64> = learner.learned.iter().map(|s| s.transition.reward).collect();
+    assert_eq!(rewards, vec![-5.0, -1.0, -1.0], "the judgement lands on step 0, the others keep the environment's");
+    assert_eq!(learner.learned[0].human_reward, Some(-5.0));
+    // Motivational: the environment's reward is hidden, silence is worth the default.
+    config.reward_source = RewardSource::Instructor;
+    config.default_human_reward = 0.5;
+    let (_, learner, _) = run_with(script, &config);
+    let rewards: Vec<f64> = learner.learned.iter().map(|s| s.transition.reward).collect();
+    assert_eq!(rewards, vec![-5.0, 0.5, 0.5]);
+}
+
+#[test]
+fn the_instructor_sees_the_proposal_and_the_previous_transition() {
+    let (_, _, instructor) = run_with(vec![], &InstructionConfig::new(2));
+    let views = &instructor.1;
+    assert_eq!(views.len(), 3, "two steps and the pause after the last");
+    assert_eq!(views[2].previous.unwrap().state, 1);
+    assert_eq!((views[0].state, views[0].proposed_action, views[0].previous), (0, 0, None));
+    let previous = views[1].previous.unwrap();
+    assert_eq!((previous.state, previous.action, previous.next_state, previous.reward), (0, 0, 1, -1.0));
+    assert_eq!((views[1].state, views[1].step, views[1].episode_step), (1, 1, 1));
+}
+
+#[test]
+fn the_last_step_of_an_episode_is_judged_too() {
+    // Step 1 is the last; the pause after it (view.step = 2) judges it.
+    let (out, learner, _) = run_with(vec![None, None, Some(Intervention::Reward(-3.0))], &InstructionConfig::new(2));
+    assert_eq!(learner.learned[1].human_reward, Some(-3.0));
+    assert_eq!(out.interactions.rewards, 1);
+    // An action there has nothing to act on: ignored, not counted.
+    let (out, _, _) = run_with(vec![None, None, Some(Intervention::Action(1))], &InstructionConfig::new(2));
+    assert_eq!(out.interactions.total(), 0);
+}
+
+#[test]
+fn a_reward_with_nothing_to_judge_is_counted_but_ignored() {
+    let (out, learner, _) = run_with(vec![Some(Intervention::Reward(1.0))], &InstructionConfig::new(1));
+    assert_eq!(out.unattached_rewards, 1);
+    assert_eq!(out.interactions.rewards, 1);
+    assert_eq!(learner.learned[0].human_reward, None);
+}
+
+#[test]
+fn a_directive_action_is_executed_and_learned_from() {
+    let mut config = InstructionConfig::new(4);
+    config.check_every = 1;
+    let script =
+        vec![Some(Intervention::Action(1)), Some(Intervention::Action(1)), None, Some(Intervention::Action(0))];
+    let (out, learner, _) = run_with(script, &config);
+    assert_eq!(out.interactions.actions, 3);
+    assert_eq!(out.overrides, 2, "the last one agreed with the proposal");
+    assert!(learner.learned[0].overridden && learner.learned[0].transition.action == 1);
+    assert_eq!(learner.learned[0].transition.next_state, 0, "stayed");
+    assert_eq!(learner.learned[0].proposed_action, 0);
+    assert!(!learner.learned[2].overridden);
+}
+
+#[test]
+fn a_named_cluster_takes_every_following_state() {
+    let script = vec![None, Some(Intervention::Cluster(2)), None, None, Some(Intervention::Cluster(0))];
+    let (out, learner, _) = run_with(script, &InstructionConfig::new(6));
+    assert_eq!(out.interactions.clusters, 2);
+    // States visited: 0, 1, 2, 3, 0, 1 (always moving right).
+    assert_eq!(learner.links, vec![(1, 2, true), (2, 2, false), (3, 2, false), (0, 0, true), (1, 0, false)]);
+}
+
+#[test]
+fn an_unknown_cluster_a_bad_reward_or_action_is_an_error() {
+    let env = TabularEnvironment::new(ring());
+    let config = InstructionConfig::new(3);
+    for bad in [Intervention::Cluster(16), Intervention::Reward(f64::NAN), Intervention::Action(2)] {
+        let mut instructor = Script(vec![None, Some(bad)], Vec::new());
+        let err =
+            run(&env, &mut recorder(), &mut instructor, &evaluator(), &config, &mut rng_from_seed(1)).unwrap_err();
+        assert!(matches!(err, MdpError::BadParameter { .. } | MdpError::ActionOutOfRange { .. }), "{err}");
+    }
+}
+
+#[test]
+fn the_budget_stops_the_questions() {
+    let mut config = InstructionConfig::new(10);
+    config.interaction_budget = Some(2);
+    let script = vec![Some(Intervention::Action(1)); 10];
+    let (out, _, instructor) = run_with(script, &config);
+    assert_eq!(out.interactions.total(), 2);
+    assert_eq!(out.pauses, 2);
+    assert_eq!(instructor.1.len(), 2);
+    assert_eq!(out.budget_spent_at, Some(1));
+    config.interaction_budget = Some(0);
+    let env = TabularEnvironment::new(ring());
+    assert!(run(&env, &mut recorder(), &mut NoInstructor, &evaluator(), &config, &mut rng_from_seed(1)).is_err());
+}
+
+#[test]
+fn bad_configs_are_refused() {
+    let env = TabularEnvironment::new(ring());
+    let mut config = InstructionConfig::new(0);
+    assert!(run(&env, &mut recorder(), &mut NoInstructor, &evaluator(), &config, &mut rng_from_seed(1)).is_err());
+    config = InstructionConfig::new(5);
+    config.check_every = 0;
+    assert!(run(&env, &mut recorder(), &mut NoInstructor, &evaluator(), &config, &mut rng_from_seed(1)).is_err());
+    config = InstructionConfig::new(5);
+    config.default_human_reward = f64::INFINITY;
+    assert!(run(&env, &mut recorder(), &mut NoInstructor, &evaluator(), &config, &mut rng_from_seed(1)).is_err());
+}
+
+#[test]
+fn collisions_and_steps_to_optimal_are_counted_as_configured() {
+    // Moving right until told to stay: steps 0..3 move 0->1->2->3->0 (the last is a collision),
+    // then the instructor makes the learner stay once in every state.
+    let mut config = InstructionConfig::new(12);
+    config.check_every = 2;
+    config.is_collision = Some(Arc::new(|t: &Transition| t.reward <= -10.0));
+    let mut script = vec![None; 4];
+    script.extend([Some(Intervention::Action(1)), None]); // stay in 0, then move to 1
+    script.extend([Some(Intervention::Action(1)), None]); // stay in 1, then move to 2
+    script.extend([Some(Intervention::Action(1)), None]); // stay in 2, then move to 3
+    script.extend([Some(Intervention::Action(1)), None]); // stay in 3, then move to 0 (collision)
+    let (out, learner, _) = run_with(script, &config);
+    assert_eq!(learner.greedy_policy().actions(), &[1, 1, 1, 1]);
+    assert_eq!(out.collisions, 2);
+    // The stay in 3 (step 10) is learned at step 11's pause, so only the last check (step 12)
+    // sees a policy that stays everywhere.
+    assert_eq!(out.steps_to_optimal, Some(12));
+    assert_eq!(out.collisions_to_optimal, Some(2));
+    assert_eq!(out.interactions_to_optimal.unwrap().actions, 4);
+    assert_eq!(out.records.len(), 1 + 6);
+    assert!(!out.optimal_at_start);
+    assert_eq!(out.final_fraction_optimal, 1.0);
+}
+
+#[test]
+fn the_horizon_resets_the_world_and_the_active_cluster() {
+    let mut config = InstructionConfig::new(5);
+    config.horizon = 2;
+    let (out, learner, instructor) = run_with(vec![Some(Intervention::Cluster(1))], &config);
+    assert_eq!(out.episodes, 3);
+    assert_eq!(learner.episodes, 3);
+    assert_eq!(learner.links, vec![(0, 1, true), (1, 1, false)]);
+    // Pauses: steps 0, 1, the end of episode 1, then step 2 starts episode 2.
+    assert_eq!(instructor.1[2].previous.unwrap().state, 1);
+    assert_eq!(instructor.1[3].episode_step, 0);
+    assert_eq!(instructor.1[3].previous, None);
+    assert_eq!(instructor.1[3].active_cluster, None);
+    assert_eq!(learner.learned.len(), 5);
+}
+
+#[test]
+fn stopping_early_keeps_the_definition() {
+    let mut config = InstructionConfig::new(1000);
+    config.check_every = 1;
+    config.stop_after_optimal_for = Some(3);
+    let env = TabularEnvironment::new(ring());
+    let mut learner = recorder();
+    learner.stay = vec![true; 4];
+    let out = run(&env, &mut learner, &mut NoInstructor, &evaluator(), &config, &mut rng_from_seed(1)).unwrap();
+    assert!(out.optimal_at_start);
+    assert_eq!(out.steps_to_optimal, Some(0));
+    assert_eq!(out.steps, 3);
+}

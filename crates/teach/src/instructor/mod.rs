@@ -1,0 +1,440 @@
+//! Simulated instructors of the instruction protocol (thesis chapter 4): motivational (rewards),
+//! directive (actions) and associative (cluster labels), each judging by the optimal Q* of the
+//! true MDP, and each with a human-like variant (attention, early or late rewards, fatigue, a
+//! budget).
+//!
+//! They implement [`help_mdp::Instructor`], the trait a person in the studio also implements, so
+//! learners (help-rl) cannot tell them apart; the loop that asks them is
+//! `help_mdp::instruction::run`. Their neighbour `teacher` holds the apprenticeship teachers.
+//!
+//! # Judging an action
+//! An action `a` in state `s` is *bad* when `Q*(s, a) < V*(s) - epsilon`; the optimal action is
+//! the best one, lowest index on ties. The instructors compute Q* once ([`OptimalQ`]) from the
+//! same MDP (and so the same reward) the evaluator uses.
+//!
+//! # Human-like behaviour ([`HumanLike`], off by default)
+//! - `attention`: the probability the instructor looks at a given pause at all;
+//! - `timing` (motivational only): [`Timing::Early`] judges the action *about to be taken* and its
+//!   reward lands on the step just taken (people rewarded before the action, section 4.3.1.2);
+//!   [`Timing::Late`] judges the step before the one just taken;
+//! - errors that grow with fatigue: after `k` interactions an input is wrong with probability
+//!   `min(max_error, error + fatigue * k)` (a motivational judgement is inverted, a directive
+//!   action or a cluster is drawn among the wrong ones);
+//! - `budget`: after this many interactions the instructor stays silent.
+
+mod error;
+#[cfg(test)]
+mod tests;
+
+pub use error::InstructorError;
+
+use help_mdp::{
+    argmax_lowest, q_values, value_iteration, ClusterId, Discount, InstructionView, Instructor, Intervention, Rng,
+    TabularMdp, Transition, ValueIterationConfig,
+};
+use rand::Rng as _;
+
+/// Q* and V* of the true MDP, what every simulated instructor judges by.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimalQ {
+    n_states: usize,
+    n_actions: usize,
+    q: Vec<f64>,
+    values: Vec<f64>,
+}
+
+impl OptimalQ {
+    /// Solves `mdp` exactly with discount `gamma`.
+    ///
+    /// # Errors
+    /// Value iteration did not converge (gamma = 1 on a continuing MDP).
+    pub fn new(mdp: &TabularMdp, gamma: Discount) -> Result<Self, InstructorError> {
+        let values = value_iteration(mdp, &ValueIterationConfig::new(gamma))?.values;
+        let q = q_values(mdp, &values, gamma)?;
+        Ok(Self { n_states: mdp.n_states(), n_actions: mdp.n_actions(), q, values })
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    /// Number of actions.
+    pub fn n_actions(&self) -> usize {
+        self.n_actions
+    }
+
+    /// Q*(state, action). Panics if out of range.
+    pub fn q(&self, state: usize, action: usize) -> f64 {
+        self.q[state * self.n_actions + action]
+    }
+
+    /// V*(state). Panics if out of range.
+    pub fn value(&self, state: usize) -> f64 {
+        self.values[state]
+    }
+
+    /// The optimal action, lowest index on ties. Panics if out of range.
+    pub fn best_action(&self, state: usize) -> usize {
+        argmax_lowest(&self.q[state * self.n_actions..(state + 1) * self.n_actions])
+    }
+
+    /// Whether `action` is worse than optimal in `state` by more than `epsilon`.
+    /// (Compared with the best Q*-value of the state, so that rounding between V* and Q* never
+    /// makes an optimal action look bad.)
+    pub fn is_bad(&self, state: usize, action: usize, epsilon: f64) -> bool {
+        let row = &self.q[state * self.n_actions..(state + 1) * self.n_actions];
+        let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        self.q(state, action) < best - epsilon
+    }
+
+    fn check_view(&self, view: &InstructionView) -> bool {
+        view.state < self.n_states && view.proposed_action < self.n_actions
+    }
+
+    fn check_transition(&self, t: &Transition) -> bool {
+        t.state < self.n_states && t.action < self.n_actions
+    }
+}
+
+/// When a motivational instructor's judgement comes (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Timing {
+    /// Judges the action about to be taken; the reward lands on the step just taken.
+    Early,
+    /// Judges the step just taken (the optimal instructor).
+    #[default]
+    OnTime,
+    /// Judges the step before the one just taken.
+    Late,
+}
+
+/// Human-like imperfections (module doc). The default is a perfect instructor: attention 1,
+/// on time, no errors, no budget.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HumanLike {
+    /// Probability of looking at a pause, in (0, 1].
+    pub attention: f64,
+    /// When rewards come (motivational only).
+    pub timing: Timing,
+    /// Error probability of the first interaction, in [0, 1].
+    pub error: f64,
+    /// Added to the error probability per interaction given, >= 0.
+    pub fatigue: f64,
+    /// The error probability never exceeds this, in [0, 1].
+    pub max_error: f64,
+    /// Interactions after which the instructor stays silent (`None`: no limit; 0 is refused).
+    pub budget: Option<usize>,
+}
+
+impl Default for HumanLike {
+    fn default() -> Self {
+        Self { attention: 1.0, timing: Timing::OnTime, error: 0.0, fatigue: 0.0, max_error: 0.5, budget: None }
+    }
+}
+
+impl HumanLike {
+    /// An error unless every field is in its range.
+    pub fn check(&self) -> Result<(), InstructorError> {
+        if !(self.attention > 0.0 && self.attention <= 1.0) {
+            return Err(bad("attention", self.attention, "a probability in (0, 1]; 1 is always attentive"));
+        }
+        check_probability("error", self.error)?;
+        check_probability("max_error", self.max_error)?;
+        if !(self.fatigue.is_finite() && self.fatigue >= 0.0) {
+            return Err(bad("fatigue", self.fatigue, "a finite number >= 0, such as 0.001 per interaction"));
+        }
+        if self.budget == Some(0) {
+            return Err(InstructorError::BadParameter {
+                name: "budget",
+                value: "0".into(),
+                expected: "at least 1 interaction, or none for no limit",
+            });
+        }
+        Ok(())
+    }
+}
+
+fn bad(name: &'static str, value: f64, expected: &'static str) -> InstructorError {
+    InstructorError::BadParameter { name, value: value.to_string(), expected }
+}
+
+fn check_probability(name: &'static str, value: f64) -> Result<(), InstructorError> {
+    if !(0.0..=1.0).contains(&value) {
+        return Err(bad(name, value, "a probability in [0, 1]"));
+    }
+    Ok(())
+}
+
+fn check_epsilon(epsilon: f64) -> Result<(), InstructorError> {
+    if !(epsilon.is_finite() && epsilon >= 0.0) {
+        return Err(bad("epsilon", epsilon, "a finite number >= 0, such as 1e-6 (use the evaluator's)"));
+    }
+    Ok(())
+}
+
+/// The part every instructor shares: attention, fatigue and the budget.
+#[derive(Debug, Clone)]
+struct Person {
+    human: HumanLike,
+    given: usize,
+}
+
+impl Person {
+    fn new(human: HumanLike) -> Result<Self, InstructorError> {
+        human.check()?;
+        Ok(Self { human, given: 0 })
+    }
+
+    /// Whether the instructor looks at this pause (budget left and attentive).
+    fn looks(&self, rng: &mut Rng) -> bool {
+        if self.human.budget.is_some_and(|b| self.given >= b) {
+            return false;
+        }
+        self.human.attention >= 1.0 || rng.gen::<f64>() < self.human.attention
+    }
+
+    /// Whether this interaction is a mistake.
+    fn errs(&self, rng: &mut Rng) -> bool {
+        let p = (self.human.error + self.human.fatigue * self.given as f64).min(self.human.max_error);
+        p > 0.0 && rng.gen::<f64>() < p
+    }
+
+    fn give(&mut self, intervention: Intervention) -> Option<Intervention> {
+        self.given += 1;
+        Some(intervention)
+    }
+}
+
+/// A random action other than `right` (or `right` itself with a single action).
+fn wrong_action(right: usize, n_actions: usize, rng: &mut Rng) -> usize {
+    if n_actions < 2 {
+        return right;
+    }
+    let pick = rng.gen_range(0..n_actions - 1);
+    if pick >= right {
+        pick + 1
+    } else {
+        pick
+    }
+}
+
+/// Settings of a [`MotivationalInstructor`]. Defaults: `epsilon = 1e-6`, `punishment = -1`,
+/// `praise = 1`, `praise_probability = 0`, a perfect person.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotivationalParams {
+    /// How much worse than optimal an action must be to be punished (>= 0).
+    pub epsilon: f64,
+    /// The reward after a bad action (finite, < 0).
+    pub punishment: f64,
+    /// The reward of praise (finite, >= 0).
+    pub praise: f64,
+    /// The probability of praising a good action, in [0, 1].
+    pub praise_probability: f64,
+    /// Human-like imperfections.
+    pub human: HumanLike,
+}
+
+impl Default for MotivationalParams {
+    fn default() -> Self {
+        Self { epsilon: 1e-6, punishment: -1.0, praise: 1.0, praise_probability: 0.0, human: HumanLike::default() }
+    }
+}
+
+/// The motivational instructor of section 4.3.1: after an action worse than optimal by more than
+/// epsilon it gives a negative reward, after a good one sometimes praise, otherwise nothing (the
+/// learner then gets the loop's default reward, 0). Run the loop with
+/// `RewardSource::Instructor` so that it is the reward function.
+#[derive(Debug, Clone)]
+pub struct MotivationalInstructor {
+    optimal: OptimalQ,
+    params: MotivationalParams,
+    person: Person,
+    /// The previous pause's previous transition (what a late instructor judges).
+    before_previous: Option<Transition>,
+}
+
+impl MotivationalInstructor {
+    /// An instructor judging by `optimal`.
+    ///
+    /// # Errors
+    /// A parameter out of range (see [`MotivationalParams`] and [`HumanLike`]).
+    pub fn new(optimal: OptimalQ, params: MotivationalParams) -> Result<Self, InstructorError> {
+        check_epsilon(params.epsilon)?;
+        if !(params.punishment.is_finite() && params.punishment < 0.0) {
+            return Err(bad("punishment", params.punishment, "a finite negative reward, such as -1"));
+        }
+        if !(params.praise.is_finite() && params.praise >= 0.0) {
+            return Err(bad("praise", params.praise, "a finite reward >= 0, such as 1"));
+        }
+        check_probability("praise_probability", params.praise_probability)?;
+        let person = Person::new(params.human)?;
+        Ok(Self { optimal, params, person, before_previous: None })
+    }
+
+    /// Interactions given so far.
+    pub fn interactions(&self) -> usize {
+        self.person.given
+    }
+}
+
+impl Instructor for MotivationalInstructor {
+    fn intervene(&mut self, view: &InstructionView, rng: &mut Rng) -> Option<Intervention> {
+        let late = std::mem::replace(&mut self.before_previous, view.previous);
+        view.previous?;
+        if !self.person.looks(rng) {
+            return None;
+        }
+        let (state, action) = match self.params.human.timing {
+            Timing::OnTime => view.previous.map(|t| (t.state, t.action))?,
+            Timing::Early => (view.state, view.proposed_action),
+            Timing::Late => late.map(|t| (t.state, t.action))?,
+        };
+        let judged_ok = self.optimal.check_view(view)
+            && self.optimal.check_transition(&Transition {
+                state,
+                action,
+                reward: 0.0,
+                next_state: 0,
+                terminal: false,
+            });
+        if !judged_ok {
+            return None;
+        }
+        let mut is_bad = self.optimal.is_bad(state, action, self.params.epsilon);
+        if self.person.errs(rng) {
+            is_bad = !is_bad;
+        }
+        if is_bad {
+            return self.person.give(Intervention::Reward(self.params.punishment));
+        }
+        if self.params.praise_probability > 0.0 && rng.gen::<f64>() < self.params.praise_probability {
+            return self.person.give(Intervention::Reward(self.params.praise));
+        }
+        None
+    }
+
+    fn end_episode(&mut self) {
+        self.before_previous = None;
+    }
+}
+
+/// Settings of a [`DirectiveInstructor`]. Defaults: `epsilon = 1e-6`, a perfect person.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DirectiveParams {
+    /// How much worse than optimal a proposed action must be to be overridden (>= 0).
+    pub epsilon: f64,
+    /// Human-like imperfections (`timing` is not used).
+    pub human: HumanLike,
+}
+
+impl Default for DirectiveParams {
+    fn default() -> Self {
+        Self { epsilon: 1e-6, human: HumanLike::default() }
+    }
+}
+
+/// The directive instructor of section 4.3.2: it pauses before an action worse than optimal by
+/// more than epsilon and gives the optimal action instead.
+#[derive(Debug, Clone)]
+pub struct DirectiveInstructor {
+    optimal: OptimalQ,
+    params: DirectiveParams,
+    person: Person,
+}
+
+impl DirectiveInstructor {
+    /// An instructor judging by `optimal`.
+    ///
+    /// # Errors
+    /// A parameter out of range.
+    pub fn new(optimal: OptimalQ, params: DirectiveParams) -> Result<Self, InstructorError> {
+        check_epsilon(params.epsilon)?;
+        let person = Person::new(params.human)?;
+        Ok(Self { optimal, params, person })
+    }
+
+    /// Interactions given so far.
+    pub fn interactions(&self) -> usize {
+        self.person.given
+    }
+}
+
+impl Instructor for DirectiveInstructor {
+    fn intervene(&mut self, view: &InstructionView, rng: &mut Rng) -> Option<Intervention> {
+        if !self.optimal.check_view(view) || !self.person.looks(rng) {
+            return None;
+        }
+        if !self.optimal.is_bad(view.state, view.proposed_action, self.params.epsilon) {
+            return None;
+        }
+        let best = self.optimal.best_action(view.state);
+        let action = if self.person.errs(rng) { wrong_action(best, self.optimal.n_actions, rng) } else { best };
+        self.person.give(Intervention::Action(action))
+    }
+}
+
+/// Settings of an [`AssociativeInstructor`]. Defaults: `epsilon = 1e-6`, a perfect person.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AssociativeParams {
+    /// Actions within epsilon of the best are all right (>= 0).
+    pub epsilon: f64,
+    /// Human-like imperfections (`timing` is not used).
+    pub human: HumanLike,
+}
+
+impl Default for AssociativeParams {
+    fn default() -> Self {
+        Self { epsilon: 1e-6, human: HumanLike::default() }
+    }
+}
+
+/// The associative instructor of section 4.3.3 with continuous clustering: one cluster per
+/// optimal action (cluster id = the action's index, a label the learner does not interpret); it
+/// names a cluster when the active cluster's action is no longer right in the current state (or
+/// none is active), and the loop links every following state to it until it names another.
+#[derive(Debug, Clone)]
+pub struct AssociativeInstructor {
+    optimal: OptimalQ,
+    params: AssociativeParams,
+    person: Person,
+}
+
+impl AssociativeInstructor {
+    /// An instructor judging by `optimal`.
+    ///
+    /// # Errors
+    /// A parameter out of range.
+    pub fn new(optimal: OptimalQ, params: AssociativeParams) -> Result<Self, InstructorError> {
+        check_epsilon(params.epsilon)?;
+        let person = Person::new(params.human)?;
+        Ok(Self { optimal, params, person })
+    }
+
+    /// The number of clusters it can name (one per action): the loop's and the learner's
+    /// `max_clusters` must be at least this.
+    pub fn n_clusters(&self) -> usize {
+        self.optimal.n_actions
+    }
+
+    /// Interactions given so far.
+    pub fn interactions(&self) -> usize {
+        self.person.given
+    }
+}
+
+impl Instructor for AssociativeInstructor {
+    fn intervene(&mut self, view: &InstructionView, rng: &mut Rng) -> Option<Intervention> {
+        if !self.optimal.check_view(view) || !self.person.looks(rng) {
+            return None;
+        }
+        let still_right =
+            |c: ClusterId| c < self.optimal.n_actions && !self.optimal.is_bad(view.state, c, self.params.epsilon);
+        if view.active_cluster.is_some_and(still_right) {
+            return None;
+        }
+        let best = self.optimal.best_action(view.state);
+        let cluster = if self.person.errs(rng) { wrong_action(best, self.optimal.n_actions, rng) } else { best };
+        self.person.give(Intervention::Cluster(cluster))
+    }
+}

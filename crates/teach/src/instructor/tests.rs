@@ -1,0 +1,192 @@
+//! Tests of the simulated instructors on the highway with one car: what each says in the
+//! situations of figures 4.4, 4.7 and 4.9 (a car ahead in the agent's lane), and every
+//! human-like imperfection and bad parameter.
+
+use super::*;
+use help_domains::highway::{Car, Highway, HighwayState};
+use help_mdp::{rng_from_seed, Environment};
+
+const LEFT: usize = 0;
+const STAY: usize = 1;
+
+fn highway() -> Highway {
+    Highway::new(1).unwrap()
+}
+
+fn optimal(h: &Highway) -> OptimalQ {
+    OptimalQ::new(&h.tabular_mdp(), Discount::new(0.9).unwrap()).unwrap()
+}
+
+/// The agent in the middle lane with a car one row ahead in that lane: staying collides.
+fn danger(h: &Highway) -> usize {
+    h.encode(&HighwayState { column: 2, cars: vec![Car { row: 3, lane: 1 }] }).unwrap()
+}
+
+/// The agent in the middle lane, the car far away in another lane: staying is right.
+fn calm(h: &Highway) -> usize {
+    h.encode(&HighwayState { column: 2, cars: vec![Car { row: 0, lane: 0 }] }).unwrap()
+}
+
+fn view(state: usize, proposed_action: usize, previous: Option<Transition>) -> InstructionView {
+    InstructionView {
+        state,
+        proposed_action,
+        previous,
+        step: 0,
+        episode_step: 0,
+        interactions: 0,
+        active_cluster: None,
+    }
+}
+
+fn transition(h: &Highway, state: usize, action: usize) -> Transition {
+    h.step(state, action, &mut rng_from_seed(0))
+}
+
+#[test]
+fn q_star_sees_the_danger() {
+    let h = highway();
+    let q = optimal(&h);
+    assert!(q.is_bad(danger(&h), STAY, 1e-6));
+    assert!(!q.is_bad(danger(&h), LEFT, 1e-6));
+    assert_eq!(q.best_action(calm(&h)), STAY);
+    assert_eq!((q.n_states(), q.n_actions()), (h.n_states(), 3));
+}
+
+#[test]
+fn the_directive_instructor_overrides_only_bad_actions() {
+    let h = highway();
+    let mut d = DirectiveInstructor::new(optimal(&h), DirectiveParams::default()).unwrap();
+    let mut rng = rng_from_seed(1);
+    assert_eq!(d.intervene(&view(danger(&h), STAY, None), &mut rng), Some(Intervention::Action(LEFT)));
+    assert_eq!(d.intervene(&view(danger(&h), LEFT, None), &mut rng), None);
+    assert_eq!(d.intervene(&view(calm(&h), STAY, None), &mut rng), None);
+    assert_eq!(d.intervene(&view(calm(&h), LEFT, None), &mut rng), Some(Intervention::Action(STAY)));
+    assert_eq!(d.interactions(), 2);
+}
+
+#[test]
+fn the_motivational_instructor_punishes_after_a_bad_action_and_may_praise() {
+    let h = highway();
+    let (danger, calm) = (danger(&h), calm(&h));
+    let mut m = MotivationalInstructor::new(optimal(&h), MotivationalParams::default()).unwrap();
+    let mut rng = rng_from_seed(1);
+    let crash = transition(&h, danger, STAY);
+    assert_eq!(m.intervene(&view(crash.next_state, STAY, Some(crash)), &mut rng), Some(Intervention::Reward(-1.0)));
+    let dodge = transition(&h, danger, LEFT);
+    assert_eq!(m.intervene(&view(dodge.next_state, STAY, Some(dodge)), &mut rng), None);
+    assert_eq!(m.intervene(&view(calm, LEFT, None), &mut rng), None, "nothing to judge yet");
+    let params = MotivationalParams { praise_probability: 1.0, praise: 2.0, ..MotivationalParams::default() };
+    let mut praising = MotivationalInstructor::new(optimal(&h), params).unwrap();
+    assert_eq!(
+        praising.intervene(&view(dodge.next_state, STAY, Some(dodge)), &mut rng),
+        Some(Intervention::Reward(2.0))
+    );
+}
+
+#[test]
+fn an_early_instructor_judges_the_action_about_to_be_taken_and_a_late_one_the_step_before() {
+    let h = highway();
+    let (danger, calm) = (danger(&h), calm(&h));
+    let human =
+        |timing| MotivationalParams { human: HumanLike { timing, ..HumanLike::default() }, ..Default::default() };
+    let mut rng = rng_from_seed(1);
+    // The step just taken was fine (calm, stay); the agent is about to stay into a car.
+    let fine = transition(&h, calm, STAY);
+    let mut early = MotivationalInstructor::new(optimal(&h), human(Timing::Early)).unwrap();
+    assert_eq!(early.intervene(&view(danger, STAY, Some(fine)), &mut rng), Some(Intervention::Reward(-1.0)));
+    let mut on_time = MotivationalInstructor::new(optimal(&h), human(Timing::OnTime)).unwrap();
+    assert_eq!(on_time.intervene(&view(danger, STAY, Some(fine)), &mut rng), None);
+    // Late: a crash two steps ago is punished now.
+    let crash = transition(&h, danger, STAY);
+    let after = transition(&h, crash.next_state, STAY);
+    let mut late = MotivationalInstructor::new(optimal(&h), human(Timing::Late)).unwrap();
+    assert_eq!(late.intervene(&view(crash.next_state, STAY, Some(crash)), &mut rng), None);
+    assert_eq!(late.intervene(&view(after.next_state, STAY, Some(after)), &mut rng), Some(Intervention::Reward(-1.0)));
+    late.end_episode();
+    assert_eq!(late.intervene(&view(after.next_state, STAY, Some(after)), &mut rng), None, "forgotten");
+}
+
+#[test]
+fn the_associative_instructor_names_a_cluster_when_the_right_action_changes() {
+    let h = highway();
+    let mut a = AssociativeInstructor::new(optimal(&h), AssociativeParams::default()).unwrap();
+    let mut rng = rng_from_seed(1);
+    assert_eq!(a.n_clusters(), 3);
+    let mut v = view(calm(&h), LEFT, None);
+    assert_eq!(a.intervene(&v, &mut rng), Some(Intervention::Cluster(STAY)), "no cluster active yet");
+    v.active_cluster = Some(STAY);
+    assert_eq!(a.intervene(&v, &mut rng), None, "stay is still right");
+    v.state = danger(&h);
+    assert_eq!(a.intervene(&v, &mut rng), Some(Intervention::Cluster(LEFT)));
+    v.active_cluster = Some(2);
+    assert_eq!(a.intervene(&v, &mut rng), None, "going right dodges too: no need to rename");
+}
+
+#[test]
+fn the_budget_silences_the_instructor() {
+    let h = highway();
+    let params = DirectiveParams { human: HumanLike { budget: Some(3), ..HumanLike::default() }, ..Default::default() };
+    let mut d = DirectiveInstructor::new(optimal(&h), params).unwrap();
+    let mut rng = rng_from_seed(1);
+    let given = (0..10).filter(|_| d.intervene(&view(danger(&h), STAY, None), &mut rng).is_some()).count();
+    assert_eq!(given, 3);
+}
+
+#[test]
+fn an_inattentive_instructor_misses_about_the_expected_share() {
+    let h = highway();
+    let params = DirectiveParams { human: HumanLike { attention: 0.3, ..HumanLike::default() }, ..Default::default() };
+    let mut d = DirectiveInstructor::new(optimal(&h), params).unwrap();
+    let mut rng = rng_from_seed(2);
+    let given = (0..4000).filter(|_| d.intervene(&view(danger(&h), STAY, None), &mut rng).is_some()).count();
+    assert!((1000..1400).contains(&given), "{given}");
+}
+
+#[test]
+fn fatigue_makes_errors_grow_with_the_interactions() {
+    let h = highway();
+    let human = HumanLike { fatigue: 0.001, max_error: 1.0, ..HumanLike::default() };
+    let mut d = DirectiveInstructor::new(optimal(&h), DirectiveParams { human, ..Default::default() }).unwrap();
+    let mut rng = rng_from_seed(3);
+    let wrong: Vec<bool> = (0..2000)
+        .map(|_| d.intervene(&view(danger(&h), STAY, None), &mut rng) != Some(Intervention::Action(LEFT)))
+        .collect();
+    let first = wrong[..500].iter().filter(|&&w| w).count();
+    let last = wrong[1500..].iter().filter(|&&w| w).count();
+    assert!(first < 200 && last > 350, "errors {first} early, {last} late");
+    // A wrong motivational judgement punishes a good action.
+    let human = HumanLike { error: 1.0, max_error: 1.0, ..HumanLike::default() };
+    let mut m = MotivationalInstructor::new(optimal(&h), MotivationalParams { human, ..Default::default() }).unwrap();
+    let dodge = transition(&h, danger(&h), LEFT);
+    assert_eq!(m.intervene(&view(dodge.next_state, STAY, Some(dodge)), &mut rng), Some(Intervention::Reward(-1.0)));
+}
+
+#[test]
+fn bad_parameters_are_refused() {
+    let h = highway();
+    let q = optimal(&h);
+    let rule = |e: InstructorError| match e {
+        InstructorError::BadParameter { name, .. } => name,
+        other => panic!("{other}"),
+    };
+    let m = |p: MotivationalParams| rule(MotivationalInstructor::new(q.clone(), p).unwrap_err());
+    assert_eq!(m(MotivationalParams { punishment: 0.0, ..Default::default() }), "punishment");
+    assert_eq!(m(MotivationalParams { punishment: f64::NEG_INFINITY, ..Default::default() }), "punishment");
+    assert_eq!(m(MotivationalParams { praise: f64::NAN, ..Default::default() }), "praise");
+    assert_eq!(m(MotivationalParams { praise_probability: 1.5, ..Default::default() }), "praise_probability");
+    assert_eq!(m(MotivationalParams { epsilon: -1.0, ..Default::default() }), "epsilon");
+    let human = |h: HumanLike| {
+        rule(DirectiveInstructor::new(q.clone(), DirectiveParams { human: h, epsilon: 0.0 }).unwrap_err())
+    };
+    assert_eq!(human(HumanLike { attention: 0.0, ..Default::default() }), "attention");
+    assert_eq!(human(HumanLike { error: 2.0, ..Default::default() }), "error");
+    assert_eq!(human(HumanLike { fatigue: -0.1, ..Default::default() }), "fatigue");
+    assert_eq!(human(HumanLike { max_error: f64::NAN, ..Default::default() }), "max_error");
+    assert_eq!(human(HumanLike { budget: Some(0), ..Default::default() }), "budget");
+    assert!(
+        AssociativeInstructor::new(q.clone(), AssociativeParams { epsilon: f64::NAN, ..Default::default() }).is_err()
+    );
+    // A continuing MDP with gamma = 1 cannot be solved for Q*.
+    assert!(matches!(OptimalQ::new(&h.tabular_mdp(), Discount::new(1.0).unwrap()), Err(InstructorError::Mdp(_))));
+}
