@@ -35,6 +35,8 @@ pub struct ExperimentConfig {
     /// The arms compared.
     #[serde(default)]
     pub arms: Vec<ArmConfig>,
+    /// The instruction loop's limits (instruction studies).
+    pub instruction: Option<InstructionSection>,
     /// The demonstration study's settings.
     pub demonstration: Option<crate::studies::demonstration::DemonstrationSection>,
     /// The x axis label of scaling figures (arms with `group` and `x`).
@@ -54,6 +56,8 @@ pub enum StudyKind {
     Apprenticeship,
     /// Learning by demonstration with GMM/GMR (help-lfd's experiments).
     Demonstration,
+    /// Learners taught by instructors while the world is paused (thesis chapter 4).
+    Instruction,
 }
 
 /// Which domain, its discount, and its own parameters (e.g. `n = 8` for the lock).
@@ -83,6 +87,9 @@ pub struct ProtocolSection {
     /// Points on the learning-curve grid.
     #[serde(default = "default_curve_points")]
     pub curve_points: usize,
+    /// Episodes shown in the return-per-episode figure (0: no such figure).
+    #[serde(default)]
+    pub return_curve_episodes: usize,
 }
 
 fn default_curve_points() -> usize {
@@ -106,10 +113,113 @@ pub struct ArmConfig {
     pub teacher: TeacherConfig,
     /// A domain for this arm instead of the experiment's (for scaling experiments).
     pub domain: Option<DomainConfig>,
+    /// The instructor of an instruction study (none by default: the learner alone).
+    #[serde(default)]
+    pub instructor: InstructorConfig,
+    /// The most interactions the instructor may give (the loop stops asking after them).
+    pub interaction_budget: Option<usize>,
     /// For scaling figures: the line this arm belongs to (e.g. "MBP-Agent") ...
     pub group: Option<String>,
     /// ... and its position on the x axis (e.g. the number of tumblers).
     pub x: Option<f64>,
+}
+
+/// The instruction loop's limits and the evaluation accuracy (thesis chapter 4).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InstructionSection {
+    /// The learner's step budget.
+    pub max_steps: usize,
+    /// Steps per episode before the world is reset to a start state.
+    pub horizon: usize,
+    /// Judge the greedy policy every this many steps.
+    pub check_every: usize,
+    /// Accuracy epsilon of the optimality check.
+    pub epsilon: f64,
+    /// Stop once the policy has stayed optimal for this many steps (saves time; `steps_to_optimal`
+    /// is the step it last became optimal).
+    pub stop_after_optimal_for: Option<usize>,
+    /// Points on the learning-curve grid.
+    #[serde(default = "default_curve_points")]
+    pub curve_points: usize,
+}
+
+/// An instructor of the instruction study (thesis section 4.3).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum InstructorConfig {
+    /// No instructor: the learner alone with the environment's reward.
+    #[default]
+    None,
+    /// Rewards: a punishment after an action worse than optimal, sometimes praise for a good one.
+    Motivational {
+        /// The reward after a bad action (default -1).
+        #[serde(default = "default_punishment")]
+        punishment: f64,
+        /// The reward of praise (default 1).
+        #[serde(default = "default_praise")]
+        praise: f64,
+        /// Probability of praising a good action (default 0).
+        #[serde(default)]
+        praise_probability: f64,
+        /// Human-like imperfections (default: a perfect instructor).
+        #[serde(default)]
+        human: HumanConfig,
+    },
+    /// Actions: it pauses before a bad action and gives the optimal one.
+    Directive {
+        /// Human-like imperfections.
+        #[serde(default)]
+        human: HumanConfig,
+    },
+    /// Cluster labels: it names a cluster (one per optimal action) when the right action changes.
+    Associative {
+        /// Human-like imperfections.
+        #[serde(default)]
+        human: HumanConfig,
+    },
+}
+
+fn default_punishment() -> f64 {
+    -1.0
+}
+
+fn default_praise() -> f64 {
+    1.0
+}
+
+/// Human-like imperfections of a simulated instructor.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HumanConfig {
+    /// Probability of paying attention at a pause, in (0, 1].
+    pub attention: f64,
+    /// When a motivational reward comes: `early` (before the action, as people did), `on-time`, `late`.
+    pub timing: TimingConfig,
+    /// Error probability of the first interaction.
+    pub error: f64,
+    /// Added to the error probability per interaction (fatigue).
+    pub fatigue: f64,
+    /// The error probability never exceeds this.
+    pub max_error: f64,
+}
+
+impl Default for HumanConfig {
+    fn default() -> Self {
+        Self { attention: 1.0, timing: TimingConfig::OnTime, error: 0.0, fatigue: 0.0, max_error: 0.5 }
+    }
+}
+
+/// When a motivational reward comes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TimingConfig {
+    /// Judging the action about to be taken.
+    Early,
+    /// Judging the step just taken.
+    OnTime,
+    /// Judging the step before.
+    Late,
 }
 
 /// Who reviews the agent's episodes and gives traces (thesis section 3.2.1).
@@ -287,6 +397,39 @@ impl ExperimentConfig {
                     if arm.group.is_some() != arm.x.is_some() {
                         return Err(bad_input(format!(
                             "{name}: arm {:?}: give both group and x (for the scaling figure) or neither",
+                            arm.name
+                        )));
+                    }
+                }
+            }
+            StudyKind::Instruction => {
+                let section =
+                    self.instruction.as_ref().ok_or_else(|| bad_input(format!("{name}: missing [instruction]")))?;
+                let domain = self.domain.as_ref().ok_or_else(|| bad_input(format!("{name}: missing [domain]")))?;
+                if !(0.0..1.0).contains(&domain.gamma) {
+                    return Err(bad_input(format!(
+                        "{name}: domain.gamma = {}: the instruction study needs a discount in [0, 1)",
+                        domain.gamma
+                    )));
+                }
+                for (key, value) in
+                    [("max_steps", section.max_steps), ("horizon", section.horizon), ("check_every", section.check_every)]
+                {
+                    if value == 0 {
+                        return Err(bad_input(format!("{name}: instruction.{key} = 0: use at least 1")));
+                    }
+                }
+                if !(section.epsilon.is_finite() && section.epsilon >= 0.0) {
+                    return Err(bad_input(format!("{name}: instruction.epsilon = {}: use a finite number >= 0", section.epsilon)));
+                }
+                if self.arms.is_empty() {
+                    return Err(bad_input(format!("{name}: no [[arms]]: add at least one arm")));
+                }
+                for arm in &self.arms {
+                    check_agent(name, &arm.name, &arm.agent)?;
+                    if arm.interaction_budget == Some(0) {
+                        return Err(bad_input(format!(
+                            "{name}: arm {:?}: interaction_budget = 0: allow at least 1 interaction, or remove the key",
                             arm.name
                         )));
                     }

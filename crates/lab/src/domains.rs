@@ -7,6 +7,9 @@
 
 use crate::bad_input::bad_input;
 use help_domains::combination_lock::{CombinationLock, LockConfig};
+use help_domains::highway::Highway;
+use help_mdp::instruction::CollisionTest;
+use help_mdp::FeatureTable;
 use help_domains::robot_taxi::RobotTaxi;
 use help_domains::taxi::{Taxi, TaxiMap};
 use help_mdp::{Environment, ObjectView, TabularMdp};
@@ -17,6 +20,7 @@ pub const DOMAINS: &[(&str, &str)] = &[
     ("taxi", "5x5 Taxi (Dietterich 2000), Gymnasium Taxi-v3 dynamics, 500 states, 6 actions"),
     ("taxi10", "10x10 Taxi with 8 stands (Dietterich 2000), same dynamics"),
     ("lock", "combination lock: n binary tumblers (param n, default 6), the first k matter (param k, default n)"),
+    ("highway", "the highway of thesis section 4.2.1: 3 lanes between off-road columns, N oncoming cars (param n_cars, default 2)"),
     ("robot-taxi", "the robot taxi of thesis section 3.4.2: a noisy robot on a 40 x 40 inch table, 6000 states"),
 ];
 
@@ -52,6 +56,10 @@ pub struct Domain {
     pub state_labels: Vec<String>,
     /// Domain-specific facts some learners use.
     pub extra: Extra,
+    /// Each state's feature configuration, to carry a human reward over to states alike.
+    pub features: Option<FeatureTable>,
+    /// Which transitions are collisions (the instruction loop counts them).
+    pub collision: Option<CollisionTest>,
 }
 
 fn names<E: Environment>(env: &E) -> Vec<String> {
@@ -84,6 +92,8 @@ pub fn build(name: &str, params: &toml::Table) -> anyhow::Result<Domain> {
                 view: Some(taxi),
                 default_gamma: 0.95,
                 extra: Extra::None,
+                features: None,
+                collision: None,
             })
         }
         "lock" => {
@@ -103,6 +113,8 @@ pub fn build(name: &str, params: &toml::Table) -> anyhow::Result<Domain> {
                 env: lock.clone(),
                 view: Some(lock),
                 default_gamma: 0.95,
+                features: None,
+                collision: None,
             })
         }
         "robot-taxi" => {
@@ -118,6 +130,27 @@ pub fn build(name: &str, params: &toml::Table) -> anyhow::Result<Domain> {
                 view: Some(robot),
                 default_gamma: 0.95,
                 extra: Extra::RobotTaxi,
+                features: None,
+                collision: None,
+            })
+        }
+        "highway" => {
+            refuse_params(name, params, &["n_cars"])?;
+            let n_cars = usize_param(name, params, "n_cars", 2)?;
+            let highway = Arc::new(Highway::new(n_cars).map_err(|e| bad_input(format!("domain highway: {e}")))?);
+            let state_labels = (0..highway.n_states()).map(|s| highway.state_label(s)).collect::<Result<_, _>>()?;
+            let features = FeatureTable::from_view(highway.as_ref(), highway.n_states())?;
+            Ok(Domain {
+                name: format!("highway(N={n_cars})"),
+                mdp: highway.tabular_mdp(),
+                action_names: names(highway.as_ref()),
+                state_labels,
+                collision: Some(highway.collision_test()),
+                env: highway,
+                view: None,
+                default_gamma: 0.95,
+                extra: Extra::None,
+                features: Some(features),
             })
         }
         _ => {

@@ -10,6 +10,7 @@ mod commands;
 mod config;
 mod domains;
 mod files;
+mod findings;
 mod format;
 mod plot;
 mod registry;

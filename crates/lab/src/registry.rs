@@ -19,8 +19,25 @@ macro_rules! built_in {
 }
 
 /// Every built-in experiment, in the order `reproduce` runs them.
-pub const BUILT_IN: &[BuiltIn] =
-    built_in!["taxi-autonomous", "mouse-task", "mouse-perturbation", "obstacle-avoidance", "gmm-components"];
+pub const BUILT_IN: &[BuiltIn] = built_in![
+    "taxi-autonomous",
+    "taxi-apprenticeship",
+    "taxi-scaling",
+    "lock-scaling",
+    "robot-taxi",
+    "noisy-teacher",
+    "highway-motivational",
+    "highway-directive",
+    "highway-associative",
+    "highway-scaling",
+    "highway-human-like",
+    "mouse-task",
+    "mouse-perturbation",
+    "obstacle-avoidance",
+    "gmm-components",
+    "nao-reach",
+    "nao-obstacle",
+];
 
 /// The built-in experiment called `name`.
 pub fn find(name: &str) -> Option<&'static BuiltIn> {

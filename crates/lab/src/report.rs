@@ -145,7 +145,7 @@ pub fn section(summary: &RunSummary, figures: &[(String, String)], findings: &st
 }
 
 /// The whole report.
-pub fn document(sections: &[String], quick: bool, total_seconds: f64) -> String {
+pub fn document(findings: &str, sections: &[String], quick: bool, total_seconds: f64) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# HELP: reproduced experiments\n");
     let _ = writeln!(
@@ -162,6 +162,7 @@ pub fn document(sections: &[String], quick: bool, total_seconds: f64) -> String 
              many steps may not reach their goal here. Run `helplab reproduce` for the full numbers.\n"
         );
     }
+    md.push_str(findings);
     for s in sections {
         md.push_str(s);
     }

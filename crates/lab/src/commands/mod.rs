@@ -11,7 +11,7 @@ use crate::config::ExperimentConfig;
 use crate::files::write_atomic;
 use crate::format::number;
 use crate::runner::{self, RunOptions, RunSummary, Study};
-use crate::{domains, registry, report, studies};
+use crate::{domains, findings, registry, report, studies};
 use help_mdp::{greedy_policy, value_iteration, Discount, ValueIterationConfig};
 use serde_json::json;
 use std::path::Path;
@@ -111,6 +111,7 @@ pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
     }
     let options = RunOptions { threads: args.threads, progress: !args.quiet };
     let mut sections = Vec::new();
+    let mut summaries = Vec::new();
     for (config, study) in &prepared {
         if !args.quiet {
             eprintln!("running {} ({} seeds)", config.name, config.seeds);
@@ -118,8 +119,10 @@ pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
         let summary = runner::run(config, study.as_ref(), options)?;
         let figures = write_run(&summary, study.as_ref(), &args.out)?;
         sections.push(report::section(&summary, &figures, &study.findings(&summary)));
+        summaries.push(summary);
         // The report is rewritten after every experiment, so an interrupted run keeps what finished.
-        let document = report::document(&sections, args.quick, started.elapsed().as_secs_f64());
+        let document =
+            report::document(&findings::section(&summaries), &sections, args.quick, started.elapsed().as_secs_f64());
         write_atomic(&args.out.join("report.md"), document.as_bytes())?;
     }
     if !args.quiet {

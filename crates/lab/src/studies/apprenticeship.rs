@@ -29,6 +29,7 @@ pub struct ApprenticeshipStudy {
     worlds: Vec<ArmWorld>,
     protocol: ProtocolConfig,
     grid: Vec<f64>,
+    episode_grid: Option<Vec<f64>>,
 }
 
 impl ApprenticeshipStudy {
@@ -73,6 +74,8 @@ impl ApprenticeshipStudy {
                 max_episodes: protocol.max_episodes,
             },
             grid: linear_grid(protocol.max_agent_steps as f64, protocol.curve_points),
+            episode_grid: (protocol.return_curve_episodes > 0)
+                .then(|| (1..=protocol.return_curve_episodes).map(|e| e as f64).collect()),
         };
         for (i, arm) in config.arms.iter().enumerate() {
             study.make_agent(i).map_err(|e| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name)))?;
@@ -179,6 +182,7 @@ impl Study for ApprenticeshipStudy {
         let metrics = [
             ("steps_to_optimal", outcome.steps_to_optimal.map_or(budget, |s| s as f64)),
             ("episodes_to_optimal", outcome.episodes_to_optimal.map_or(outcome.episodes as f64, |e| e as f64)),
+            ("traces_to_optimal", outcome.traces_to_optimal.map_or(outcome.traces as f64, |t| t as f64)),
             ("traces", outcome.traces as f64),
             ("valid_traces", outcome.valid_traces as f64),
             ("teacher_steps", outcome.teacher_steps as f64),
@@ -192,6 +196,33 @@ impl Study for ApprenticeshipStudy {
         for (key, value) in metrics {
             result.metrics.insert(key.to_string(), value);
         }
+        // Thesis section 3.4.2's criterion: the task completed twice in a row.
+        let two_in_a_row = outcome.records.windows(2).find(|w| w[0].ended && w[1].ended).map(|w| w[1]);
+        result.metrics.insert(
+            "steps_to_two_successes".into(),
+            two_in_a_row.map_or(budget, |r| r.agent_steps as f64),
+        );
+        result.metrics.insert(
+            "traces_to_two_successes".into(),
+            two_in_a_row.map_or(outcome.traces as f64, |r| r.traces as f64),
+        );
+        // Values over the start states: the agent's final greedy policy, the teacher's, the optimum.
+        let starts = world.evaluator.states();
+        let mean_over_starts = |values: &dyn Fn(usize) -> f64| starts.iter().map(|&s| values(s)).sum::<f64>() / starts.len() as f64;
+        let agent_values = world.evaluator.policy_values(&agent.greedy_policy())?;
+        result.metrics.insert("final_value".into(), mean_over_starts(&|s| agent_values[s]));
+        result.metrics.insert("optimal_value".into(), mean_over_starts(&|s| world.evaluator.optimal_values()[s]));
+        if starts.iter().all(|&s| teacher.policy_value(s).is_some()) {
+            result.metrics.insert(
+                "teacher_value".into(),
+                mean_over_starts(&|s| teacher.policy_value(s).unwrap_or(f64::NAN)),
+            );
+        }
+        if let Some(grid) = &self.episode_grid {
+            let points: Vec<(f64, f64)> = outcome.records.iter().map(|r| (r.episode as f64, r.total_reward)).collect();
+            let first = points.first().map_or(f64::NAN, |p| p.1);
+            result.curves.insert("episode_return".into(), step_function_on_grid(&points, first, grid));
+        }
         let points: Vec<(f64, f64)> =
             outcome.records.iter().map(|r| (r.agent_steps as f64, r.fraction_optimal)).collect();
         result.curves.insert(
@@ -202,12 +233,22 @@ impl Study for ApprenticeshipStudy {
     }
 
     fn curves(&self) -> Vec<CurveSpec> {
-        vec![CurveSpec {
+        let mut curves = vec![CurveSpec {
             name: "fraction_optimal".into(),
-            title: format!("{}: greedy policy quality", self.config.title),
+            title: format!("{}: greedy policy quality", self.config.name),
             x_label: "agent steps".into(),
-            y_label: "fraction of start states with an optimal action path".into(),
+            y_label: "fraction of start states where the greedy policy is optimal".into(),
             grid: self.grid.clone(),
-        }]
+        }];
+        if let Some(grid) = &self.episode_grid {
+            curves.push(CurveSpec {
+                name: "episode_return".into(),
+                title: format!("{}: return per episode", self.config.name),
+                x_label: "episode".into(),
+                y_label: "undiscounted return of the agent's episode".into(),
+                grid: grid.clone(),
+            });
+        }
+        curves
     }
 }

@@ -10,8 +10,8 @@ use crate::config::ExperimentConfig;
 use crate::plot::demonstration::{self as lfd_plot, Scene};
 use crate::runner::{CurveSpec, RunSummary, SeedResult, Study};
 use help_lfd::experiments::{
-    self, DemoPlot, FramePlot, GmmComponentsParams, MousePerturbationParams, MouseTaskParams, ObstacleParams,
-    RunPlot,
+    self, DemoPlot, FramePlot, GmmComponentsParams, MousePerturbationParams, MouseTaskParams, NaoObstacleParams,
+    NaoReachParams, ObstacleParams, RunPlot,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
@@ -43,6 +43,8 @@ enum Experiment {
     Perturbation(MousePerturbationParams),
     Obstacle(ObstacleParams),
     Components(GmmComponentsParams),
+    NaoReach(NaoReachParams),
+    NaoObstacle(NaoObstacleParams),
 }
 
 /// One arm's share of a seed's run.
@@ -133,9 +135,25 @@ impl DemonstrationStudy {
                 names.push("BIC".into());
                 (Experiment::Components(p), names)
             }
+            "nao-reach" => {
+                let p: NaoReachParams = overlay(&NaoReachParams::default(), &section.params, &origin)?;
+                check_count(&origin, "n_tests", p.n_tests)?;
+                check_count(&origin, "n_demonstrations", p.n_demonstrations)?;
+                (Experiment::NaoReach(p.clone()), vec![format!("{} demonstrations", p.n_demonstrations)])
+            }
+            "nao-obstacle" => {
+                let p: NaoObstacleParams = overlay(&NaoObstacleParams::default(), &section.params, &origin)?;
+                check_count(&origin, "runs_per_height", p.runs_per_height)?;
+                check_count(&origin, "n_demonstrations", p.n_demonstrations)?;
+                if p.test_heights.is_empty() {
+                    return Err(bad_input(format!("{origin}: test_heights is empty: give at least one height")));
+                }
+                let names = p.test_heights.iter().map(|h| format!("box {h} mm")).collect();
+                (Experiment::NaoObstacle(p), names)
+            }
             other => {
                 return Err(bad_input(format!(
-                    "{}: demonstration.experiment = {other:?}: use mouse-task, mouse-perturbation, obstacle-avoidance or gmm-components",
+                    "{}: demonstration.experiment = {other:?}: use mouse-task, mouse-perturbation, obstacle-avoidance, gmm-components, nao-reach or nao-obstacle",
                     config.name
                 )))
             }
@@ -222,6 +240,42 @@ impl DemonstrationStudy {
                         let mut scene = scene_of(&result.demonstrations, &[], &["File", "Bin"]);
                         scene.frames = arm.frames.clone();
                         ArmOutcome { metrics, success_rate: arm.success_rate, scene }
+                    })
+                    .collect()
+            }
+            Experiment::NaoReach(p) => {
+                let result = experiments::nao_reach(&NaoReachParams { seed, ..p.clone() })?;
+                let mut metrics = BTreeMap::new();
+                metrics.insert("success_rate".into(), result.success_rate);
+                metrics.insert("cartesian_success_rate".into(), result.cartesian_success_rate);
+                metrics.insert("object_distance_mean".into(), mean(&result.object_distance));
+                metrics.insert("target_distance_mean".into(), mean(&result.target_distance));
+                metrics.insert("ik_error_mean_mm".into(), result.ik_error.mean);
+                metrics.insert("ik_error_max_mm".into(), result.ik_error.max);
+                let runs: Vec<RunPlot> = result.runs.iter().map(|r| r.reproduction.clone()).collect();
+                let mut scene = scene_of(&result.demonstrations, &runs, &["object", "target"]);
+                scene.frames = result.frames.clone();
+                vec![ArmOutcome { metrics, success_rate: result.success_rate, scene }]
+            }
+            Experiment::NaoObstacle(p) => {
+                let result = experiments::nao_obstacle(&NaoObstacleParams { seed, ..p.clone() })?;
+                result
+                    .heights
+                    .iter()
+                    .map(|h| {
+                        let mut metrics = BTreeMap::new();
+                        metrics.insert("clearance_min_mm".into(), min(&h.clearance));
+                        metrics.insert("cartesian_clearance_min_mm".into(), min(&h.cartesian_clearance));
+                        metrics.insert("goal_distance_mean".into(), mean(&h.goal_distance));
+                        metrics.insert("success_rate".into(), h.success_rate);
+                        metrics.insert("ik_error_max_mm".into(), h.ik_error.max);
+                        let mut scene = scene_of(
+                            &result.demonstrations,
+                            std::slice::from_ref(&h.example.reproduction),
+                            &["start", "box top", "goal"],
+                        );
+                        scene.frames = result.frames.clone();
+                        ArmOutcome { metrics, success_rate: h.success_rate, scene }
                     })
                     .collect()
             }

@@ -7,6 +7,7 @@
 
 pub mod apprenticeship;
 pub mod demonstration;
+pub mod instruction;
 
 use crate::config::{ExperimentConfig, StudyKind};
 use crate::runner::Study;
@@ -15,6 +16,7 @@ use crate::runner::Study;
 pub fn build(config: &ExperimentConfig) -> anyhow::Result<Box<dyn Study>> {
     match config.kind {
         StudyKind::Apprenticeship => Ok(Box::new(apprenticeship::ApprenticeshipStudy::new(config)?)),
+        StudyKind::Instruction => Ok(Box::new(instruction::InstructionStudy::new(config)?)),
         StudyKind::Demonstration => Ok(Box::new(demonstration::DemonstrationStudy::new(config)?)),
     }
 }

@@ -1,0 +1,229 @@
+//! The instruction study (thesis chapter 4): Q-learning and R-Max taught by motivational,
+//! directive and associative instructors while the world is paused, on the highway.
+//!
+//! Each arm pairs a learner with an instructor; help-mdp's instruction loop runs it and counts
+//! steps, collisions and interactions by kind until the greedy policy is optimal (the same
+//! definition as everywhere: exact evaluation on the true MDP over the start states).
+
+use crate::bad_input::bad_input;
+use crate::config::{AgentConfig, ExperimentConfig, HumanConfig, InstructorConfig, TimingConfig};
+use crate::domains::{self, Domain};
+use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
+use crate::studies::apprenticeship::linear_grid;
+use help_mdp::instruction::{self, InstructionConfig, RewardSource};
+use help_mdp::{rng_from_seed, Discount, EvaluationSet, Evaluator, InstructedLearner, Instructor, NoInstructor};
+use help_rl::{InstructedQLearning, InstructedRMax, InstructionOptions, QLearningParams, RMaxParams};
+use help_teach::{
+    AssociativeInstructor, AssociativeParams, DirectiveInstructor, DirectiveParams, HumanLike, MotivationalInstructor,
+    MotivationalParams, OptimalQ, Timing,
+};
+use std::sync::Arc;
+
+struct ArmWorld {
+    domain: Arc<Domain>,
+    gamma: f64,
+    evaluator: Arc<Evaluator>,
+    optimal: OptimalQ,
+}
+
+/// An experiment of kind `instruction`, ready to run seeds.
+pub struct InstructionStudy {
+    config: ExperimentConfig,
+    worlds: Vec<ArmWorld>,
+    grid: Vec<f64>,
+}
+
+fn human(config: &HumanConfig) -> HumanLike {
+    HumanLike {
+        attention: config.attention,
+        timing: match config.timing {
+            TimingConfig::Early => Timing::Early,
+            TimingConfig::OnTime => Timing::OnTime,
+            TimingConfig::Late => Timing::Late,
+        },
+        error: config.error,
+        fatigue: config.fatigue,
+        max_error: config.max_error,
+        budget: None,
+    }
+}
+
+impl InstructionStudy {
+    /// Builds and solves every arm's domain and checks every learner and instructor.
+    pub fn new(config: &ExperimentConfig) -> anyhow::Result<Self> {
+        let (default_domain, section) = match (&config.domain, &config.instruction) {
+            (Some(d), Some(s)) => (d, s),
+            _ => return Err(bad_input(format!("{}: an instruction study needs [domain] and [instruction]", config.name))),
+        };
+        let mut worlds: Vec<ArmWorld> = Vec::new();
+        let mut keys: Vec<String> = Vec::new();
+        for arm in &config.arms {
+            let d = arm.domain.as_ref().unwrap_or(default_domain);
+            let key = format!("{}|{}|{}", d.name, d.gamma, toml::Value::Table(d.params.clone()));
+            if let Some(i) = keys.iter().position(|k| *k == key) {
+                let w = &worlds[i];
+                let world = ArmWorld {
+                    domain: w.domain.clone(),
+                    gamma: w.gamma,
+                    evaluator: w.evaluator.clone(),
+                    optimal: w.optimal.clone(),
+                };
+                worlds.push(world);
+                keys.push(key);
+                continue;
+            }
+            let domain = Arc::new(domains::build(&d.name, &d.params)?);
+            let discount = Discount::new(d.gamma).map_err(|e| bad_input(format!("{}: {e}", config.name)))?;
+            let evaluator =
+                Arc::new(Evaluator::new(domain.mdp.clone(), discount, EvaluationSet::StartStates, section.epsilon)?);
+            let optimal = OptimalQ::new(&domain.mdp, discount)?;
+            worlds.push(ArmWorld { domain, gamma: d.gamma, evaluator, optimal });
+            keys.push(key);
+        }
+        let study = Self {
+            config: config.clone(),
+            worlds,
+            grid: linear_grid(section.max_steps as f64, section.curve_points),
+        };
+        for (i, arm) in config.arms.iter().enumerate() {
+            let check = |e: anyhow::Error| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name));
+            study.make_learner(i).map_err(check)?;
+            study.make_instructor(i).map_err(check)?;
+        }
+        Ok(study)
+    }
+
+    fn make_learner(&self, arm: usize) -> anyhow::Result<Box<dyn InstructedLearner>> {
+        let world = &self.worlds[arm];
+        let (n_states, n_actions) = (world.domain.mdp.n_states(), world.domain.mdp.n_actions());
+        let options = match &world.domain.features {
+            Some(features) => InstructionOptions::with_features(features.clone()),
+            None => InstructionOptions::default(),
+        };
+        Ok(match self.config.arms[arm].agent {
+            AgentConfig::QLearning { alpha, epsilon, q_init } => {
+                let params = QLearningParams::new(n_states, n_actions, world.gamma)
+                    .alpha(alpha)
+                    .epsilon(epsilon)
+                    .q_init(q_init)
+                    .check()?;
+                Box::new(InstructedQLearning::new(params, options)?)
+            }
+            AgentConfig::Rmax { m, rmax } => {
+                let params = RMaxParams::new(n_states, n_actions, world.gamma, rmax).m(m).check()?;
+                // A vetoed action is planned at the worst discounted value the domain allows.
+                let worst = world.domain.mdp.max_abs_reward();
+                Box::new(InstructedRMax::new(params, options, -worst / (1.0 - world.gamma))?)
+            }
+            _ => anyhow::bail!("the instruction study takes q-learning or rmax learners"),
+        })
+    }
+
+    fn make_instructor(&self, arm: usize) -> anyhow::Result<Box<dyn Instructor>> {
+        let optimal = self.worlds[arm].optimal.clone();
+        let epsilon = self.worlds[arm].evaluator.epsilon().max(1e-9);
+        Ok(match &self.config.arms[arm].instructor {
+            InstructorConfig::None => Box::new(NoInstructor),
+            InstructorConfig::Motivational { punishment, praise, praise_probability, human: h } => {
+                let params = MotivationalParams {
+                    epsilon,
+                    punishment: *punishment,
+                    praise: *praise,
+                    praise_probability: *praise_probability,
+                    human: human(h),
+                };
+                Box::new(MotivationalInstructor::new(optimal, params)?)
+            }
+            InstructorConfig::Directive { human: h } => {
+                Box::new(DirectiveInstructor::new(optimal, DirectiveParams { epsilon, human: human(h) })?)
+            }
+            InstructorConfig::Associative { human: h } => {
+                Box::new(AssociativeInstructor::new(optimal, AssociativeParams { epsilon, human: human(h) })?)
+            }
+        })
+    }
+
+    fn loop_config(&self, arm: usize) -> anyhow::Result<InstructionConfig> {
+        let section = self.config.instruction.as_ref().ok_or_else(|| anyhow::anyhow!("missing [instruction]"))?;
+        let arm_config = &self.config.arms[arm];
+        let mut config = InstructionConfig::new(section.max_steps);
+        config.horizon = section.horizon;
+        config.check_every = section.check_every;
+        config.interaction_budget = arm_config.interaction_budget;
+        config.stop_after_optimal_for = section.stop_after_optimal_for;
+        config.is_collision = self.worlds[arm].domain.collision.clone();
+        if matches!(arm_config.instructor, InstructorConfig::Motivational { .. }) {
+            config.reward_source = RewardSource::Instructor;
+        }
+        Ok(config)
+    }
+}
+
+impl Study for InstructionStudy {
+    fn arm_names(&self) -> Vec<String> {
+        self.config.arms.iter().map(|a| a.name.clone()).collect()
+    }
+
+    fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult> {
+        let world = &self.worlds[arm];
+        let mut learner = self.make_learner(arm)?;
+        let mut instructor = self.make_instructor(arm)?;
+        let config = self.loop_config(arm)?;
+        let mut rng = rng_from_seed(seed);
+        let outcome = instruction::run(
+            world.domain.env.as_ref(),
+            learner.as_mut(),
+            instructor.as_mut(),
+            &world.evaluator,
+            &config,
+            &mut rng,
+        )?;
+        let budget = config.max_steps as f64;
+        let mut result = SeedResult { seed, reached: outcome.steps_to_optimal.is_some(), ..Default::default() };
+        let to_optimal = outcome.interactions_to_optimal.unwrap_or(outcome.interactions);
+        let metrics = [
+            ("steps_to_optimal", outcome.steps_to_optimal.map_or(budget, |s| s as f64)),
+            ("collisions_to_optimal", outcome.collisions_to_optimal.unwrap_or(outcome.collisions) as f64),
+            ("interactions_to_optimal", to_optimal.total() as f64),
+            ("rewards_to_optimal", to_optimal.rewards as f64),
+            ("actions_to_optimal", to_optimal.actions as f64),
+            ("clusters_to_optimal", to_optimal.clusters as f64),
+            ("interactions", outcome.interactions.total() as f64),
+            ("collisions", outcome.collisions as f64),
+            ("steps", outcome.steps as f64),
+            ("final_fraction_optimal", outcome.final_fraction_optimal),
+        ];
+        for (key, value) in metrics {
+            result.metrics.insert(key.to_string(), value);
+        }
+        let points: Vec<(f64, f64)> = outcome.records.iter().map(|r| (r.step as f64, r.fraction_optimal)).collect();
+        // A run stopped early stays at its last value to the end of the grid.
+        result.curves.insert(
+            "fraction_optimal".into(),
+            step_function_on_grid(&points, outcome.initial_fraction_optimal, &self.grid),
+        );
+        let interactions: Vec<(f64, f64)> =
+            outcome.records.iter().map(|r| (r.step as f64, r.interactions as f64)).collect();
+        result.curves.insert("interactions".into(), step_function_on_grid(&interactions, 0.0, &self.grid));
+        Ok(result)
+    }
+
+    fn curves(&self) -> Vec<CurveSpec> {
+        vec![
+            CurveSpec {
+                name: "fraction_optimal".into(),
+                title: format!("{}: greedy policy quality", self.config.name),
+                x_label: "learner steps".into(),
+                y_label: "fraction of start states where the greedy policy is optimal".into(),
+                grid: self.grid.clone(),
+            },
+            CurveSpec {
+                name: "interactions".into(),
+                title: format!("{}: instructor interactions", self.config.name),
+                x_label: "learner steps".into(),
+                y_label: "interactions so far".into(),
+                grid: self.grid.clone(),
+            },
+        ]
+    }
+}
