@@ -1,0 +1,2 @@
+//! Criterion benchmarks of the apprenticeship and instruction learners (being written).
+fn main() {}
