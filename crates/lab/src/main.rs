@@ -18,6 +18,8 @@ mod report;
 mod runner;
 mod stats;
 mod studies;
+#[cfg(test)]
+mod tidy;
 
 use clap::Parser;
 use cli::{Cli, Command, GmmCommand, LfdCommand};
