@@ -322,8 +322,9 @@ pub struct ObstacleParams {
     pub test_heights: Vec<f64>,
     /// Runs per test height (default 10).
     pub runs_per_height: usize,
-    /// Learning settings (default: [`LearnParams::default`] with landmark alignment, which
-    /// lines up the moment each demonstration passes over the wall).
+    /// Learning settings (default: [`LearnParams::default`], landmark alignment, which
+    /// lines up the moment each demonstration passes over the wall, with 8 components per
+    /// frame: 3 cannot follow the bump over the wall and collided at every untrained height).
     pub learn: LearnParams,
 }
 
@@ -335,7 +336,11 @@ impl Default for ObstacleParams {
             training_heights: obstacle::TRAINING_HEIGHTS.to_vec(),
             test_heights: vec![3.0, 6.5, 10.0, 13.5, 18.0],
             runs_per_height: 10,
-            learn: LearnParams { alignment: Alignment::Landmarks { n_points: 100 }, ..LearnParams::default() },
+            learn: LearnParams {
+                alignment: Alignment::Landmarks { n_points: 100 },
+                components: Components::Fixed(8),
+                ..LearnParams::default()
+            },
         }
     }
 }
@@ -649,8 +654,9 @@ pub struct NaoObstacleParams {
     pub test_heights: Vec<f64>,
     /// Runs per test height (default 10).
     pub runs_per_height: usize,
-    /// Learning settings (default: [`LearnParams::default`]; landmark alignment, which helps
-    /// the 2D task, made this one collide on every seed tried).
+    /// Learning settings (default: [`LearnParams::default`] with plain resampling and 8
+    /// components per frame; landmark alignment with 3 components, the mouse task's
+    /// default, collided on every seed tried).
     pub learn: LearnParams,
     /// How the demonstrations are recorded.
     pub kinesthetic: Kinesthetic,
@@ -666,7 +672,11 @@ impl Default for NaoObstacleParams {
             training_heights: nao::obstacle::TRAINING_HEIGHTS.to_vec(),
             test_heights: vec![100.0, 65.0, 135.0],
             runs_per_height: 10,
-            learn: LearnParams::default(),
+            learn: LearnParams {
+                alignment: Alignment::Resample { n_points: 100 },
+                components: Components::Fixed(8),
+                ..LearnParams::default()
+            },
             kinesthetic: Kinesthetic::default(),
             ik: IkParams::default(),
         }
@@ -783,15 +793,14 @@ mod tests {
 
     #[test]
     fn perturbed_runs_follow_the_moved_objects() {
-        // With 4 demonstrations, at least 70% of the runs fully succeed (File reached where it
-        // is, then the Bin where it is at the end) when the File jumps midway and when the
-        // Bin jumps at the last step. The target, every perturbed run succeeding, is
-        // not met: this batch reaches 80% in both scenarios.
+        // With 4 demonstrations, the runs succeed (File reached where it is, then the Bin
+        // where it is at the end) when the File jumps midway and when the Bin jumps at the
+        // last step; over 10 seeds of 60 runs the median success rate is 1 in both scenarios.
         let p = MousePerturbationParams { n_tests: 10, ..MousePerturbationParams::default() };
         let r = mouse_perturbation(&p).unwrap();
         for sc in &r.scenarios {
             assert!(
-                sc.success_rate >= 0.7,
+                sc.success_rate >= 0.9,
                 "{}: {} ({:?}, {:?})",
                 sc.name,
                 sc.success_rate,
@@ -799,6 +808,14 @@ mod tests {
                 sc.bin_distance
             );
         }
+    }
+
+    #[test]
+    fn four_demonstrations_solve_the_mouse_task() {
+        // The target: with 4 demonstrations at least 95% of new configurations succeed.
+        let p = MouseTaskParams { n_tests: 20, demonstration_counts: vec![4], ..MouseTaskParams::default() };
+        let r = mouse_task(&p).unwrap();
+        assert!(r.arms[0].success_rate >= 0.95, "{} {:?}", r.arms[0].success_rate, r.arms[0].file_distance);
     }
 
     #[test]

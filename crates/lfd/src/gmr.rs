@@ -58,6 +58,23 @@ pub enum GmrError {
     BufferSize,
 }
 
+/// How a prediction's covariance combines the components' conditional covariances `S_k`
+/// with responsibilities `h_k`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum GmrCovariance {
+    /// The covariance of the mixture, moment-matched (DESIGN section 8):
+    /// `sum h_k (S_k + (m_k - m)(m_k - m)^T)`. Honest about the spread between components,
+    /// including the linear extrapolation of a broad component's mean into a phase where
+    /// it has no data.
+    #[default]
+    MomentMatched,
+    /// The covariance of `m = sum h_k m_k` as a linear combination of independent Gaussian
+    /// estimates: `sum h_k^2 S_k` (Calinon, Guenter & Billard 2007, the formulation the
+    /// thesis's mouse task comes from). A component with a small responsibility adds
+    /// almost nothing, so a tight component keeps its precision where it holds.
+    IndependentComponents,
+}
+
 /// A mixture conditioned on a fixed set of input dimensions, ready for fast queries.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gmr {
@@ -206,6 +223,12 @@ impl Gmr {
 
     /// Predicts the conditional mean and covariance at `input` into `out`, allocating nothing.
     pub fn predict_into(&self, input: &[f64], out: &mut GmrOutput) -> Result<(), GmrError> {
+        self.predict_into_with(input, GmrCovariance::MomentMatched, out)
+    }
+
+    /// As [`Gmr::predict_into`], with the covariance combined by `rule` (the mean is the
+    /// same for every rule).
+    pub fn predict_into_with(&self, input: &[f64], rule: GmrCovariance, out: &mut GmrOutput) -> Result<(), GmrError> {
         let (ni, no, k) = (self.input_dims.len(), self.output_dims.len(), self.n_components);
         if input.len() != ni {
             return Err(GmrError::QueryLength { expected: ni, got: input.len() });
@@ -270,7 +293,10 @@ impl Gmr {
             for a in 0..no {
                 let da = m[a] - mean[a];
                 for b in 0..=a {
-                    covariance[a * no + b] += hc * (s[a * no + b] + da * (m[b] - mean[b]));
+                    covariance[a * no + b] += match rule {
+                        GmrCovariance::MomentMatched => hc * (s[a * no + b] + da * (m[b] - mean[b])),
+                        GmrCovariance::IndependentComponents => hc * hc * s[a * no + b],
+                    };
                 }
             }
         }
@@ -312,6 +338,29 @@ mod tests {
         let gmr = Gmr::new(&g, &[0]).unwrap();
         assert!(matches!(gmr.predict(&[0.0, 1.0]), Err(GmrError::QueryLength { expected: 1, got: 2 })));
         assert!(matches!(gmr.predict(&[f64::NAN]), Err(GmrError::QueryNotFinite(_))));
+    }
+
+    #[test]
+    fn independent_components_rule_weights_covariances_by_squared_responsibility() {
+        // Midway between two equally weighted components the rule gives
+        // 0.25 (S_1 + S_2) and no between-component spread; the mean is unchanged.
+        let g = GaussianMixture::new(
+            vec![0.5, 0.5],
+            vec![DVector::from_vec(vec![0.0, 10.0]), DVector::from_vec(vec![1.0, -10.0])],
+            vec![
+                DMatrix::from_row_slice(2, 2, &[0.01, 0.0, 0.0, 1.0]),
+                DMatrix::from_row_slice(2, 2, &[0.01, 0.0, 0.0, 3.0]),
+            ],
+        )
+        .unwrap();
+        let gmr = Gmr::new(&g, &[0]).unwrap();
+        let mut a = gmr.new_output();
+        let mut b = gmr.new_output();
+        gmr.predict_into_with(&[0.5], GmrCovariance::IndependentComponents, &mut a).unwrap();
+        gmr.predict_into_with(&[0.5], GmrCovariance::MomentMatched, &mut b).unwrap();
+        assert!((a.mean[0] - b.mean[0]).abs() < 1e-12);
+        assert!((a.covariance[0] - 0.25 * (1.0 + 3.0)).abs() < 1e-9, "{:?}", a.covariance);
+        assert!(b.covariance[0] > 50.0, "moment matching includes the spread: {:?}", b.covariance);
     }
 
     #[test]

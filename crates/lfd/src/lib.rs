@@ -22,7 +22,7 @@ pub mod tasks;
 pub use bic::{select_k, EffectiveSamples, KSelection};
 pub use demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstration, Demonstrations};
 pub use gmm::{FitInfo, GaussianMixture, GmmError, GmmParams, GmmRecord, GmmValidParams};
-pub use gmr::{Gmr, GmrError, GmrOutput};
+pub use gmr::{Gmr, GmrCovariance, GmrError, GmrOutput};
 pub use kinematics::{IkParams, IkSolution, JointRecording, KinematicsError, Playback, Pose};
 pub use kmeans::{KMeans, KMeansError, KMeansParams};
 pub use samples::{Samples, SamplesError};

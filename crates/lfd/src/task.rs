@@ -19,13 +19,20 @@
 //!   (a moved object to catch up with) slows the approach instead of making it overshoot and
 //!   oscillate. After the last time step the tracker settles on the final target (objects
 //!   still read every step).
+//! * **Frame precision**: each frame's GMR covariance is by default `sum h_k^2 S_k`
+//!   (Calinon, Guenter & Billard 2007) rather than the moment-matched mixture covariance;
+//!   see [`GmrCovariance`]. The mean is the GMR mean either way.
+//! * **Phase stopping**: the phase `s` the model is queried at advances more slowly while
+//!   the tracker is far from the target in units of the target's own covariance
+//!   ([`ReproduceParams::phase_stopping`]), so where the task is tight the reproduction waits
+//!   until it meets the constraint instead of cutting the corner.
 
 use thiserror::Error;
 
 use crate::bic::{bic, EffectiveSamples};
 use crate::demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstrations};
 use crate::gmm::{GaussianMixture, GmmError, GmmParams, GmmRecord};
-use crate::gmr::{Gmr, GmrError, GmrOutput};
+use crate::gmr::{Gmr, GmrCovariance, GmrError, GmrOutput};
 use crate::linalg;
 use crate::samples::Samples;
 
@@ -108,9 +115,13 @@ pub enum Components {
 /// Settings of [`TaskModel::learn`]; check with [`LearnParams::check`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LearnParams {
-    /// Temporal alignment (default: resample to 100 points).
+    /// Temporal alignment (default: landmark registration to 100 points, which lines up the
+    /// moment each demonstration meets each object, so a frame's constraint is tight at one
+    /// common phase instead of being smeared over the spread of grasp times).
     pub alignment: Alignment,
-    /// Components per frame (default: 8; `Components::Bic` chooses by BIC instead).
+    /// Components per frame (default: 3, which on the mouse task succeeded on every seed
+    /// with 3 and 4 demonstrations where 8 overfitted demonstration-specific segments;
+    /// K is task specific: the obstacle tasks use 8; `Components::Bic` chooses by BIC instead).
     pub components: Components,
     /// EM settings (its `n_components` is ignored; defaults: 200 iterations, tol 1e-5, reg_covar 1e-6).
     pub gmm: GmmParams,
@@ -125,17 +136,29 @@ pub struct LearnParams {
     pub kmeans_starts: usize,
     /// Seed of those k-means starts (default 0): learning is deterministic given it.
     pub seed: u64,
+    /// How each frame's GMR covariance, the precision the frame gets in the fusion, is
+    /// combined from its components (default [`GmrCovariance::IndependentComponents`]:
+    /// with moment matching, the tail of a broad neighbouring component, extrapolated
+    /// linearly into the grasp, inflated the File frame's covariance there by 3 to 4 orders
+    /// of magnitude, so the Bin frame pulled the target off the File).
+    #[serde(default = "default_frame_covariance")]
+    pub frame_covariance: GmrCovariance,
+}
+
+fn default_frame_covariance() -> GmrCovariance {
+    GmrCovariance::IndependentComponents
 }
 
 impl Default for LearnParams {
     fn default() -> Self {
         Self {
-            alignment: Alignment::Resample { n_points: 100 },
-            components: Components::Fixed(8),
+            alignment: Alignment::Landmarks { n_points: 100 },
+            components: Components::Fixed(3),
             gmm: GmmParams::new(1).max_iter(200).tol(1e-5).reg_covar(1e-6),
             rest_padding: 0.1,
             kmeans_starts: 0,
             seed: 0,
+            frame_covariance: default_frame_covariance(),
         }
     }
 }
@@ -203,6 +226,9 @@ pub struct TaskModelRecord {
     pub n_demonstrations: usize,
     /// Per object frame, the mixture on `(s, c)` with `s` first.
     pub frames: Vec<GmmRecord>,
+    /// How each frame's GMR covariance is combined (absent in older files: moment matching).
+    #[serde(default)]
+    pub frame_covariance: GmrCovariance,
 }
 
 /// A learned task: one mixture per object frame plus what reproduction needs.
@@ -212,6 +238,7 @@ pub struct TaskModel {
     frames: Vec<Frame>,
     motion_scale: f64,
     n_demonstrations: usize,
+    frame_covariance: GmrCovariance,
 }
 
 /// Positions of every object of a model, checked against it.
@@ -261,6 +288,28 @@ pub struct ReproduceParams {
     /// Settling ends when the distance to the final target is below this (default 0.2% of
     /// the motion scale) and the speed is below 10x this per time unit.
     pub settle_tolerance: f64,
+    /// Phase stopping gain `alpha` (default 1; 0 = clock-based progression). The task's
+    /// phase `s` advances by `dt / (1 + alpha e^T S^-1 e)` per step, with `e` the tracking
+    /// error to the fused target and `S` its covariance (Ijspeert et al. 2002's phase
+    /// stopping, with the error measured in the target's own precision): where the task is
+    /// loose the phase runs at the nominal rate; where it is tight (grasping the File) and
+    /// the tracker lags, the phase waits until it has caught up, so the path does not cut
+    /// the corner of a constraint it must meet.
+    #[serde(default = "default_phase_stopping")]
+    pub phase_stopping: f64,
+    /// Largest stretch of the nominal duration by phase stopping (default 4): the phase
+    /// never advances slower than `dt / max_stretch`, so a reproduction takes at most
+    /// `max_stretch * n_steps + max_settle_steps` steps.
+    #[serde(default = "default_max_stretch")]
+    pub max_stretch: f64,
+}
+
+fn default_phase_stopping() -> f64 {
+    1.0
+}
+
+fn default_max_stretch() -> f64 {
+    4.0
 }
 
 impl ReproduceParams {
@@ -274,6 +323,8 @@ impl ReproduceParams {
             stiffness: 60.0,
             max_settle_steps: 100,
             settle_tolerance: 0.002 * l,
+            phase_stopping: default_phase_stopping(),
+            max_stretch: default_max_stretch(),
         }
     }
 
@@ -293,6 +344,18 @@ impl ReproduceParams {
         if self.n_steps < 2 {
             return Err(TaskError::Setting("n_steps must be at least 2 (200 is typical)".into()));
         }
+        if !(self.phase_stopping.is_finite() && self.phase_stopping >= 0.0) {
+            return Err(TaskError::Setting(format!(
+                "phase_stopping must be finite and at least 0 (1 is typical, 0 disables it), got {}",
+                self.phase_stopping
+            )));
+        }
+        if !(self.max_stretch.is_finite() && (1.0..=100.0).contains(&self.max_stretch)) {
+            return Err(TaskError::Setting(format!(
+                "max_stretch must be in [1, 100] (4 is typical), got {}",
+                self.max_stretch
+            )));
+        }
         Ok(())
     }
 }
@@ -304,8 +367,11 @@ pub struct Reproduction {
     pub dims: usize,
     /// Object names.
     pub objects: Vec<String>,
-    /// Normalised time of each step (beyond 1 while settling).
+    /// Clock time of each step, in nominal durations (`step / (n_steps - 1)`; beyond 1
+    /// while phase stopping waits or while settling).
     pub times: Vec<f64>,
+    /// Task phase `s` in `[0, 1]` of each step: the normalised time the model was queried at.
+    pub phases: Vec<f64>,
     /// Positions, one per step.
     pub positions: Vec<Vec<f64>>,
     /// Fused targets `x*`, one per step.
@@ -488,7 +554,13 @@ impl TaskModel {
             let gmr = Gmr::new(&gmm, &[0]).map_err(|source| TaskError::Gmr { frame: name.clone(), source })?;
             frames.push(Frame { object: name.clone(), gmm, gmr, bic_scores });
         }
-        Ok(TaskModel { dims: aligned.dims, frames, motion_scale, n_demonstrations: demos.len() })
+        Ok(TaskModel {
+            dims: aligned.dims,
+            frames,
+            motion_scale,
+            n_demonstrations: demos.len(),
+            frame_covariance: params.frame_covariance,
+        })
     }
 
     /// Position dimensions.
@@ -519,6 +591,7 @@ impl TaskModel {
             motion_scale: self.motion_scale,
             n_demonstrations: self.n_demonstrations,
             frames: self.frames.iter().map(|f| f.gmm.to_record()).collect(),
+            frame_covariance: self.frame_covariance,
         }
     }
 
@@ -552,6 +625,7 @@ impl TaskModel {
             frames,
             motion_scale: record.motion_scale,
             n_demonstrations: record.n_demonstrations,
+            frame_covariance: record.frame_covariance,
         })
     }
 
@@ -638,7 +712,7 @@ impl TaskModel {
         for (n, (frame, out)) in self.frames.iter().zip(outputs.iter_mut()).enumerate() {
             frame
                 .gmr
-                .predict_into(&[s], out)
+                .predict_into_with(&[s], self.frame_covariance, out)
                 .map_err(|source| TaskError::Gmr { frame: frame.object.clone(), source })?;
             if !linalg::cholesky(&out.covariance, d, &mut l) {
                 return Err(TaskError::Gmr { frame: frame.object.clone(), source: GmrError::SingularInputBlock(0) });
@@ -715,16 +789,23 @@ impl TaskModel {
             dims: d,
             objects: self.object_names(),
             times: vec![],
+            phases: vec![],
             positions: vec![],
             targets: vec![],
             target_covariances: vec![],
             object_positions: vec![],
             settled: false,
         };
-        let total = params.n_steps + params.max_settle_steps;
-        for step in 0..total {
-            let settling = step >= params.n_steps;
-            let s = (step as f64 * dt).min(1.0);
+        let max_phase_steps = ((params.n_steps - 1) as f64 * params.max_stretch).ceil() as usize + 1;
+        let mut s: f64 = 0.0;
+        let mut phase_done_at: Option<usize> = None;
+        let mut step = 0;
+        loop {
+            let settling = phase_done_at.is_some();
+            if phase_done_at.is_some_and(|j| step >= j + params.max_settle_steps) {
+                break;
+            }
+            let last_step = phase_done_at.is_some_and(|j| step + 1 == j + params.max_settle_steps);
             let objs = objects(step);
             if objs.values.len() != self.frames.len() * d {
                 return Err(TaskError::WrongDimension {
@@ -736,6 +817,7 @@ impl TaskModel {
             self.fused_target(s, &objs, &mut buffers, &mut target, &mut cov)?;
             // Record the state at this step, then move towards the target.
             rep.times.push(step as f64 * dt);
+            rep.phases.push(s);
             rep.positions.push(x[..d].to_vec());
             rep.targets.push(target.clone());
             rep.target_covariances.push(cov.clone());
@@ -748,9 +830,26 @@ impl TaskModel {
                     break;
                 }
             }
-            if step + 1 == total {
+            if last_step {
                 break;
             }
+            // Phase stopping: the error to the target in the target's own precision.
+            let error: Vec<f64> = (0..d).map(|i| target[i] - x[i]).collect();
+            let rate = if settling || params.phase_stopping == 0.0 {
+                1.0
+            } else {
+                let m = mahalanobis(&cov, &error, d);
+                (1.0 / (1.0 + params.phase_stopping * m)).max(1.0 / params.max_stretch)
+            };
+            if !settling {
+                if s >= 1.0 - 1e-9 || step + 1 >= max_phase_steps {
+                    phase_done_at = Some(step + 1);
+                    s = 1.0;
+                } else {
+                    s = (s + rate * dt).min(1.0);
+                }
+            }
+            step += 1;
             let mut target_velocity = [0.0; 3];
             if let (Some(prev), false) = (&previous_target, settling) {
                 for i in 0..d {
@@ -808,12 +907,31 @@ impl TaskModel {
             .map(|j| {
                 let s = j as f64 / (n - 1) as f64;
                 f.gmr
-                    .predict_into(&[s], &mut out)
+                    .predict_into_with(&[s], self.frame_covariance, &mut out)
                     .map_err(|source| TaskError::Gmr { frame: f.object.clone(), source })?;
                 Ok((s, out.mean.clone(), out.covariance.clone()))
             })
             .collect()
     }
+}
+
+/// `e^T S^-1 e` for a symmetric positive definite `S` (row-major, `d <= 3`); infinite if
+/// `S` is not positive definite.
+fn mahalanobis(cov: &[f64], e: &[f64], d: usize) -> f64 {
+    let mut l = [0.0; 9];
+    if !linalg::cholesky(&cov[..d * d], d, &mut l) {
+        return f64::INFINITY;
+    }
+    // Forward substitution L y = e; the distance is |y|^2.
+    let mut y = [0.0; 3];
+    for i in 0..d {
+        let mut v = e[i];
+        for j in 0..i {
+            v -= l[i * d + j] * y[j];
+        }
+        y[i] = v / l[i * d + i];
+    }
+    y[..d].iter().map(|v| v * v).sum()
 }
 
 fn clamp_norm(v: &mut [f64], max: f64) {
@@ -901,6 +1019,41 @@ mod tests {
         for w in speeds.windows(2) {
             let acc = ((w[1][0] - w[0][0]) / dt).hypot((w[1][1] - w[0][1]) / dt);
             assert!(acc <= p.limits.max_acceleration * (1.0 + 1e-6), "{acc}");
+        }
+    }
+
+    #[test]
+    fn phase_stopping_waits_for_the_tracker_and_stays_in_range() {
+        // The phase never decreases, stays in [0, 1] and ends at 1; a slow tracker (low
+        // speed limit) makes phase stopping stretch the run, and it still reaches the goal.
+        let m = model();
+        let mut p = ReproduceParams::for_model(&m);
+        p.limits.max_speed = 0.5 * m.motion_scale();
+        let objs = m.object_positions(&[("start", &[0.0, 0.0]), ("goal", &[60.0, 0.0])]).unwrap();
+        let rep = m.reproduce(&p, &[0.0, 0.0], &objs).unwrap();
+        assert!(rep.phases.windows(2).all(|w| w[1] >= w[0]));
+        assert!(rep.phases.iter().all(|s| (0.0..=1.0).contains(s)));
+        assert_eq!(*rep.phases.last().unwrap(), 1.0);
+        let clock = m.reproduce(&ReproduceParams { phase_stopping: 0.0, ..p }, &[0.0, 0.0], &objs).unwrap();
+        let first_full = |r: &Reproduction| r.phases.iter().position(|s| *s >= 1.0).unwrap();
+        assert!(first_full(&rep) > first_full(&clock), "{} {}", first_full(&rep), first_full(&clock));
+        assert!(rep.positions.len() <= (p.max_stretch * p.n_steps as f64) as usize + p.max_settle_steps + 1);
+        let end = rep.positions.last().unwrap();
+        assert!(end[0].hypot(end[1]) > 55.0, "{end:?}");
+    }
+
+    #[test]
+    fn bad_phase_stopping_settings_are_refused() {
+        // Negative or NaN gains and a stretch below 1 are errors, not silent NaN paths.
+        let m = model();
+        let objs = m.object_positions(&[("start", &[0.0, 0.0]), ("goal", &[60.0, 0.0])]).unwrap();
+        let base = ReproduceParams::for_model(&m);
+        for p in [
+            ReproduceParams { phase_stopping: -1.0, ..base },
+            ReproduceParams { phase_stopping: f64::NAN, ..base },
+            ReproduceParams { max_stretch: 0.5, ..base },
+        ] {
+            assert!(matches!(m.reproduce(&p, &[0.0, 0.0], &objs), Err(TaskError::Setting(_))));
         }
     }
 
