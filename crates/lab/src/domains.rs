@@ -12,7 +12,7 @@ use help_mdp::instruction::CollisionTest;
 use help_mdp::FeatureTable;
 use help_domains::robot_taxi::RobotTaxi;
 use help_domains::taxi::{Taxi, TaxiMap};
-use help_mdp::{Environment, ObjectView, TabularMdp};
+use help_mdp::{EffectView, Environment, ObjectView, TabularMdp};
 use std::sync::Arc;
 
 /// The names [`build`] accepts, with a one-line description each.
@@ -46,6 +46,9 @@ pub struct Domain {
     pub env: Arc<dyn Environment + Send + Sync>,
     /// The object-oriented view, for DOORmax and the MBP learners.
     pub view: Option<Arc<dyn ObjectView + Send + Sync>>,
+    /// The domain's named effects, for the condition-effect learners (the robot taxi's
+    /// heading-relative motions).
+    pub effects: Option<Arc<dyn EffectView + Send + Sync>>,
     /// The true MDP (for exact solution and evaluation).
     pub mdp: TabularMdp,
     /// The discount used when none is given.
@@ -90,6 +93,7 @@ pub fn build(name: &str, params: &toml::Table) -> anyhow::Result<Domain> {
                 state_labels,
                 env: taxi.clone(),
                 view: Some(taxi),
+                effects: None,
                 default_gamma: 0.95,
                 extra: Extra::None,
                 features: None,
@@ -112,6 +116,7 @@ pub fn build(name: &str, params: &toml::Table) -> anyhow::Result<Domain> {
                 extra: Extra::Lock { unlock_action: lock.unlock_action() },
                 env: lock.clone(),
                 view: Some(lock),
+                effects: None,
                 default_gamma: 0.95,
                 features: None,
                 collision: None,
@@ -127,7 +132,8 @@ pub fn build(name: &str, params: &toml::Table) -> anyhow::Result<Domain> {
                 action_names: names(robot.as_ref()),
                 state_labels,
                 env: robot.clone(),
-                view: Some(robot),
+                view: Some(robot.clone()),
+                effects: Some(robot),
                 default_gamma: 0.95,
                 extra: Extra::RobotTaxi,
                 features: None,
@@ -148,6 +154,7 @@ pub fn build(name: &str, params: &toml::Table) -> anyhow::Result<Domain> {
                 collision: Some(highway.collision_test()),
                 env: highway,
                 view: None,
+                effects: None,
                 default_gamma: 0.95,
                 extra: Extra::None,
                 features: Some(features),

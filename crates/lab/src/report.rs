@@ -32,18 +32,18 @@ pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(St
         metric_names.sort();
         metric_names.dedup();
         for metric in SCALING_METRICS.iter().filter(|m| metric_names.iter().any(|n| n == *m)) {
-            let mut groups: Vec<(String, Vec<(f64, f64, f64, f64)>)> = Vec::new();
+            let mut groups: Vec<(String, Vec<plot::ScalingPoint>)> = Vec::new();
             for arm in &scaled {
                 let (Some(group), Some(x)) = (&arm.group, arm.x) else { continue };
                 let Some(s) = summary.arms.get(&arm.name).and_then(|a| a.metrics.get(*metric)) else { continue };
-                let point = (x, s.median, s.p25, s.p75);
+                let point = plot::ScalingPoint { x, median: s.median, p25: s.p25, p75: s.p75 };
                 match groups.iter_mut().find(|(g, _)| g == group) {
                     Some((_, points)) => points.push(point),
                     None => groups.push((group.clone(), vec![point])),
                 }
             }
             for (_, points) in &mut groups {
-                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                points.sort_by(|a, b| a.x.total_cmp(&b.x));
             }
             let x_label = summary.config.scaling_x_label.as_deref().unwrap_or("x");
             let title = format!("{}: {metric} (median, p25-p75)", summary.experiment);

@@ -6,7 +6,7 @@
 //! from `s0` beats, by more than epsilon, the value of the policy the agent held when the
 //! episode began. Autonomous learning is the same loop with [`crate::NoTeacher`].
 
-use crate::{Agent, Environment, Episode, Evaluator, MdpError, Rng, Teacher};
+use crate::{Agent, Environment, Episode, Evaluator, MdpError, Policy, Rng, Teacher};
 
 /// The protocol's limits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -89,6 +89,27 @@ pub struct ProtocolOutcome {
     pub records: Vec<EpisodeRecord>,
 }
 
+/// The values of the last policy evaluated.
+#[derive(Default)]
+struct PolicyMemo {
+    last: Option<(Policy, Vec<f64>)>,
+}
+
+impl PolicyMemo {
+    /// V^policy, evaluated unless `policy` is the last one evaluated.
+    fn values(&mut self, evaluator: &Evaluator, policy: Policy) -> Result<&[f64], MdpError> {
+        let fresh = match &self.last {
+            Some((last, _)) => *last != policy,
+            None => true,
+        };
+        if fresh {
+            let values = evaluator.policy_values(&policy)?;
+            self.last = Some((policy, values));
+        }
+        Ok(self.last.as_ref().map_or(&[][..], |(_, values)| &values[..]))
+    }
+}
+
 /// Runs Algorithm 1 until the step budget or the episode limit is reached.
 ///
 /// The evaluator judges the agent's greedy policy after every episode (and once before the
@@ -103,7 +124,12 @@ pub fn run(
 ) -> Result<ProtocolOutcome, MdpError> {
     config.check()?;
     let gamma = evaluator.gamma().get();
-    let first = evaluator.judge(&agent.greedy_policy())?;
+    // The last policy evaluated and its values: the policy at an episode's start is the one
+    // judged after the previous episode, and once the model stops changing every judged policy
+    // is the same, so most exact evaluations (the loop's main cost on large stochastic MDPs)
+    // are skipped.
+    let mut memo = PolicyMemo::default();
+    let first = evaluator.report(memo.values(evaluator, agent.greedy_policy())?);
     let mut outcome = ProtocolOutcome {
         agent_steps: 0,
         teacher_steps: 0,
@@ -152,7 +178,7 @@ pub fn run(
                 evaluator.check_transition(transition)?;
             }
             let teacher_value = teacher.policy_value(start).unwrap_or_else(|| trace.discounted_return(gamma));
-            let agent_value = evaluator.policy_values(&policy_at_start)?[start];
+            let agent_value = memo.values(evaluator, policy_at_start)?[start];
             trace_given = true;
             trace_valid = teacher_value - evaluator.epsilon() > agent_value;
             outcome.traces += 1;
@@ -161,7 +187,7 @@ pub fn run(
             agent.learn_from_trace(&trace);
         }
 
-        let report = evaluator.judge(&agent.greedy_policy())?;
+        let report = evaluator.report(memo.values(evaluator, agent.greedy_policy())?);
         if !report.optimal {
             outcome.steps_to_optimal = None;
             outcome.traces_to_optimal = None;

@@ -104,21 +104,27 @@ impl Evaluator {
 
     /// Evaluates `policy` over the set.
     pub fn judge(&self, policy: &Policy) -> Result<PolicyReport, MdpError> {
-        let values = self.policy_values(policy)?;
+        Ok(self.report(&self.policy_values(policy)?))
+    }
+
+    /// The report on a policy whose values [`Evaluator::policy_values`] gave (so a caller that
+    /// needs both evaluates once). Values missing for a state of the set count as not optimal.
+    pub fn report(&self, values: &[f64]) -> PolicyReport {
         let mut n_optimal = 0usize;
         let mut regret = 0.0;
         for &s in &self.states {
-            if values[s] >= self.optimal_values[s] - self.epsilon {
+            let value = values.get(s).copied().unwrap_or(f64::NEG_INFINITY);
+            if value >= self.optimal_values[s] - self.epsilon {
                 n_optimal += 1;
             }
-            regret += values[s] - self.optimal_values[s];
+            regret += value - self.optimal_values[s];
         }
         let n = self.states.len();
-        Ok(PolicyReport {
+        PolicyReport {
             optimal: n_optimal == n,
             fraction_optimal: n_optimal as f64 / n as f64,
             mean_regret: regret / n as f64,
-        })
+        }
     }
 
     /// An error unless `transition` is a possible outcome of its state and action in the true MDP

@@ -6,12 +6,14 @@
 //! whether a policy is optimal (DESIGN section 5), the apprenticeship protocol loop
 //! of the thesis's Algorithm 1 ([`apprenticeship`]), and the paused-world instruction loop of
 //! chapter 4 ([`instruction`], with the [`Instructor`] and [`InstructedLearner`] traits and the
-//! [`FeatureView`] that carries a human reward over to states with the same features).
+//! [`FeatureView`] that carries a human reward over to states with the same features), and the
+//! [`ObjectView`] and [`EffectView`] through which model learners read a domain.
 //! Domains (`help-domains`) and learners (`help-rl`) depend only on this crate, never on each
 //! other.
 
 mod agent;
 pub mod apprenticeship;
+mod effect_view;
 mod environment;
 mod error;
 mod evaluation;
@@ -23,6 +25,7 @@ mod solve;
 mod tabular;
 
 pub use agent::{Agent, NoTeacher, Teacher};
+pub use effect_view::EffectView;
 pub use environment::{Environment, Episode, Rng, TabularEnvironment, Trace, Transition};
 pub use error::MdpError;
 pub use evaluation::{EvaluationSet, Evaluator, PolicyReport};

@@ -723,7 +723,7 @@ impl MbpAgent {
             params.conditions,
             params.default_reward,
         )?);
-        ModelAgent::with_model(model, params.gamma(), 0.0, params.tolerance)
+        ModelAgent::with_model(model, params.gamma(), params.pessimistic_value(), params.tolerance)
     }
 }
 

@@ -54,4 +54,4 @@ pub use oo_table::{ConditionRewards, OoTable, TermRewards};
 pub use planner::OptimisticPlanner;
 pub use q_learning::{QLearning, QLearningParams, ValidQLearningParams};
 pub use rmax::{RMax, RMaxParams, ValidRMaxParams};
-pub use stochastic_effects::StochasticEffects;
+pub use stochastic_effects::{Effect, EffectCondition, EffectOutcome, NamedEffects, StochasticEffects};

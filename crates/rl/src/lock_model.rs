@@ -218,7 +218,7 @@ impl MbpAgent {
             dynamics,
             params.default_reward(),
         )?);
-        ModelAgent::with_model(model, params.gamma(), 0.0, params.tolerance())
+        ModelAgent::with_model(model, params.gamma(), params.pessimistic_value(), params.tolerance())
     }
 }
 
@@ -229,7 +229,7 @@ mod tests {
     use crate::test_worlds::{protocol, Lock, OptimalTeacher};
     use crate::{MbpParams, MistakeBoundLearner, RMax, RMaxParams};
     use help_mdp::apprenticeship::ProtocolConfig;
-    use help_mdp::{Agent, Discount, EvaluationSet, Evaluator, NoTeacher, Trace};
+    use help_mdp::{Agent, Discount, EvaluationSet, Evaluator, NoTeacher, Teacher, Trace};
 
     fn params() -> ValidMbpParams {
         MbpParams::new(0.95, -1.0).check().unwrap()
@@ -253,6 +253,63 @@ mod tests {
         let evaluator =
             Evaluator::new(mdp.clone(), Discount::new(0.95).unwrap(), EvaluationSet::StartStates, 1e-6).unwrap();
         assert!(evaluator.judge(&mbp.greedy_policy()).unwrap().optimal, "optimal everywhere after one trace");
+    }
+
+    /// The regression test of the "optimal before any trace" bug: the uninformed model ties
+    /// every action everywhere, so the greedy policy (lowest index: flip tumbler 0) must not
+    /// open the lock; with every tumbler relevant, one trace from the optimal teacher then
+    /// teaches the whole combination (thesis section 3.3.3).
+    #[test]
+    fn the_agent_knows_nothing_before_a_trace_and_everything_after_one() {
+        for n in 2usize..=8 {
+            for relevant in [(1u64 << n) - 1, 0b1, 1 << (n - 1)] {
+                let lock = Lock { n, relevant, prize: 100.0 };
+                let mdp = lock.mdp();
+                let evaluator =
+                    Evaluator::new(mdp.clone(), Discount::new(0.95).unwrap(), EvaluationSet::StartStates, 1e-6)
+                        .unwrap();
+                let mut mbp = agent(&lock, LockDynamics::Given(mdp.clone()));
+                let before = mbp.greedy_policy();
+                assert!(!evaluator.judge(&before).unwrap().optimal, "n = {n}, {relevant:#b}: optimal untaught");
+                for s in 0..lock.n_states() {
+                    let q = mbp.planner().q_row(s);
+                    assert!(q.iter().all(|&v| (v - q[0]).abs() < 1e-9), "n = {n}: untaught Q-values tie: {q:?}");
+                    assert_eq!(before.action(s), 0, "ties go to the lowest action");
+                }
+                if relevant != (1 << n) - 1 {
+                    continue;
+                }
+                let env = help_mdp::TabularEnvironment::new(mdp.clone());
+                let mut teacher = OptimalTeacher::new(&mdp, 0.95, 50);
+                let mut rng = help_mdp::rng_from_seed(n as u64);
+                let trace = teacher.review(&help_mdp::Episode::new(0), &env, &mut rng).expect("a trace");
+                assert!(trace.transitions.last().is_some_and(|t| t.terminal), "the teacher's trace unlocks");
+                mbp.learn_from_trace(&trace);
+                assert!(evaluator.judge(&mbp.greedy_policy()).unwrap().optimal, "n = {n}: optimal after one trace");
+            }
+        }
+    }
+
+    /// "Given" dynamics give the flips only: the unlock outcomes of the given MDP are never read.
+    #[test]
+    fn given_dynamics_do_not_reveal_the_unlock_condition() {
+        let lock = Lock { n: 3, relevant: 0b111, prize: 100.0 };
+        let model = ConjunctionLockModel::new(
+            &lock,
+            lock.n_states(),
+            lock.n_actions(),
+            3,
+            LockDynamics::Given(lock.mdp()),
+            -1.0,
+        )
+        .unwrap();
+        let mut outcomes = Vec::new();
+        for s in 0..lock.n_states() {
+            assert!(model.predict(s, 3, &mut outcomes));
+            assert_eq!(outcomes, vec![Outcome { probability: 1.0, next_state: s, reward: -1.0, terminal: false }]);
+            assert!(model.predict(s, 1, &mut outcomes));
+            assert_eq!(outcomes[0].next_state, s ^ 0b010, "the flips are given");
+        }
     }
 
     #[test]
@@ -289,7 +346,8 @@ mod tests {
             let config = ProtocolConfig { horizon: 50, max_agent_steps: 20_000, max_episodes: 300 };
             let out = protocol(&mdp, &mut mbp, &mut teacher, 0.95, &config, n as u64);
             assert!(out.steps_to_optimal.is_some(), "n = {n}");
-            assert!(out.traces <= n, "n = {n}: {} traces", out.traces);
+            assert!((1..=n).contains(&out.traces), "n = {n}: {} traces", out.traces);
+            assert!(out.steps_to_optimal.unwrap_or(0) > 0 || out.traces > 0, "n = {n}: optimal untaught");
         }
     }
 

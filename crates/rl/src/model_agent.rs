@@ -92,8 +92,10 @@ pub struct ModelAgent<M> {
 
 impl<M: ModelLearner> ModelAgent<M> {
     /// An agent planning with `model`, discount `gamma` (< 1), unknown pairs worth
-    /// `optimistic_value` (Rmax/(1-gamma) for an explorer; irrelevant for an MBP model) and
-    /// the planner's `tolerance`.
+    /// `optimistic_value` (Rmax/(1-gamma) for an explorer) and the planner's `tolerance`. The
+    /// planner's values start at `optimistic_value`; an MBP model has no unknown pairs, and its
+    /// constructors pass [`ValidMbpParams::pessimistic_value`], the exact value of the
+    /// uninformed model, so that ties before any learning stay exact ties.
     ///
     /// # Errors
     /// A model of size 0, gamma = 1, a non-finite `optimistic_value` or a bad tolerance.
@@ -144,6 +146,7 @@ impl<M: ModelLearner> ModelAgent<M> {
     fn refresh(&mut self, change: ModelChange) -> Result<bool, RlError> {
         let (n_states, n_actions) = (self.model.n_states(), self.model.n_actions());
         let mut any = false;
+        // Every changed pair is handed over first, then the planner replans once.
         match change {
             ModelChange::Unchanged => {}
             ModelChange::Pair(s, a) => any |= self.refresh_pair(s, a)?,
@@ -160,6 +163,9 @@ impl<M: ModelLearner> ModelAgent<M> {
                 }
             }
         }
+        if any {
+            self.planner.replan();
+        }
         self.n_replans += usize::from(any);
         Ok(any)
     }
@@ -175,10 +181,10 @@ impl<M: ModelLearner> ModelAgent<M> {
             return Ok(false);
         }
         if known {
-            self.planner.set_known(state, action, &self.scratch)?;
+            self.planner.set_known_deferred(state, action, &self.scratch)?;
             self.cache[pair] = Some(self.scratch.clone());
         } else {
-            self.planner.set_unknown(state, action)?;
+            self.planner.set_unknown_deferred(state, action)?;
             self.cache[pair] = None;
         }
         self.n_pair_updates += 1;
@@ -288,6 +294,17 @@ impl ValidMbpParams {
     /// The planner's tolerance.
     pub fn tolerance(&self) -> f64 {
         self.tolerance
+    }
+    /// `default_reward / (1 - gamma)`: the value of paying the default reward forever, which is
+    /// the exact value of every state under an MBP model that has learned nothing yet (every
+    /// pair "no change, default reward"). The MBP constructors start the planner there: value
+    /// iteration started anywhere else stops within its tolerance of that fixed point but with
+    /// residuals that differ from state to state, and those residuals (about the tolerance,
+    /// far above the 1e-9 tie rule) would break the all-tied Q-values of the uninformed model
+    /// in some arbitrary direction: on the all-ones lock they happened to point straight at
+    /// the combination, so the agent "knew" it before any trace.
+    pub fn pessimistic_value(&self) -> f64 {
+        self.default_reward / (1.0 - self.gamma)
     }
 }
 

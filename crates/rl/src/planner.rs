@@ -108,6 +108,18 @@ impl OptimisticPlanner {
     /// An index out of range, or outcomes that are not a distribution with finite rewards; the
     /// planner is then unchanged.
     pub fn set_known(&mut self, state: usize, action: usize, outcomes: &[Outcome]) -> Result<u64, RlError> {
+        self.set_known_deferred(state, action, outcomes)?;
+        Ok(self.replan())
+    }
+
+    /// Gives a pair a model like [`OptimisticPlanner::set_known`] but does not replan: the
+    /// pair's state waits on the work list until [`OptimisticPlanner::replan`]. Changing many
+    /// pairs at once (a condition-effect model's new prediction for one action in every state)
+    /// this way costs one replan instead of one per pair.
+    ///
+    /// # Errors
+    /// As [`OptimisticPlanner::set_known`]; the planner is then unchanged.
+    pub fn set_known_deferred(&mut self, state: usize, action: usize, outcomes: &[Outcome]) -> Result<(), RlError> {
         let pair = self.checked_pair(state, action)?;
         let compiled = self.compile(state, action, outcomes)?;
         for &(next_state, _) in &compiled.successors {
@@ -120,7 +132,8 @@ impl OptimisticPlanner {
             self.n_known += 1;
         }
         self.pairs[pair] = Some(compiled);
-        Ok(self.replan_from(state))
+        self.push(state);
+        Ok(())
     }
 
     /// Makes a pair unknown again (worth Rmax/(1-gamma)) and replans; returns the state backups.
@@ -128,12 +141,42 @@ impl OptimisticPlanner {
     /// # Errors
     /// An index out of range.
     pub fn set_unknown(&mut self, state: usize, action: usize) -> Result<u64, RlError> {
+        self.set_unknown_deferred(state, action)?;
+        Ok(self.replan())
+    }
+
+    /// Makes a pair unknown like [`OptimisticPlanner::set_unknown`] but leaves the replan to
+    /// [`OptimisticPlanner::replan`].
+    ///
+    /// # Errors
+    /// An index out of range.
+    pub fn set_unknown_deferred(&mut self, state: usize, action: usize) -> Result<(), RlError> {
         let pair = self.checked_pair(state, action)?;
-        if self.pairs[pair].take().is_none() {
-            return Ok(0);
+        if self.pairs[pair].take().is_some() {
+            self.n_known -= 1;
+            self.push(state);
         }
-        self.n_known -= 1;
-        Ok(self.replan_from(state))
+        Ok(())
+    }
+
+    /// Replans after deferred changes: runs the work list until no value moves by more than the
+    /// tolerance. Returns the state backups it took (0 if nothing was waiting).
+    pub fn replan(&mut self) -> u64 {
+        let before = self.n_state_backups;
+        while let Some(s) = self.queue.pop_front() {
+            self.queued[s] = false;
+            let new_value = self.backup_state(s);
+            self.pending[s] += (new_value - self.values[s]).abs();
+            self.values[s] = new_value;
+            if self.pending[s] > self.tolerance {
+                self.pending[s] = 0.0;
+                for i in 0..self.predecessors[s].len() {
+                    let p = self.predecessors[s][i];
+                    self.push(p);
+                }
+            }
+        }
+        self.n_state_backups - before
     }
 
     /// Whether a pair has a model. Panics if an index is out of range.
@@ -227,26 +270,6 @@ impl OptimisticPlanner {
             return Err(bad(format!("have probabilities summing to {total}")));
         }
         Ok(CompiledPair { reward, successors })
-    }
-
-    /// Runs the work list from `state` until no value moves by more than the tolerance.
-    fn replan_from(&mut self, state: usize) -> u64 {
-        let before = self.n_state_backups;
-        self.push(state);
-        while let Some(s) = self.queue.pop_front() {
-            self.queued[s] = false;
-            let new_value = self.backup_state(s);
-            self.pending[s] += (new_value - self.values[s]).abs();
-            self.values[s] = new_value;
-            if self.pending[s] > self.tolerance {
-                self.pending[s] = 0.0;
-                for i in 0..self.predecessors[s].len() {
-                    let p = self.predecessors[s][i];
-                    self.push(p);
-                }
-            }
-        }
-        self.n_state_backups - before
     }
 
     /// Recomputes `state`'s Q-row from the current values and returns its new value.
@@ -427,5 +450,29 @@ mod tests {
             }
             prop_assert!((exact.values[6] - rmax / (1.0 - gamma)).abs() < 1e-6);
         }
+    }
+
+    /// Deferred changes and one replan reach the same values as replanning after each change.
+    #[test]
+    fn deferred_changes_then_one_replan_match_immediate_replans() {
+        let mut eager = planner(3, 2, 0.9, 1.0);
+        let mut lazy = planner(3, 2, 0.9, 1.0);
+        let models = [(0, 0, det(1, -1.0, false)), (1, 0, det(2, -1.0, false)), (2, 0, det(2, 5.0, true))];
+        for (s, a, o) in &models {
+            eager.set_known(*s, *a, o).unwrap();
+            lazy.set_known_deferred(*s, *a, o).unwrap();
+        }
+        assert!(lazy.replan() > 0);
+        assert_eq!(lazy.replan(), 0, "nothing left to do");
+        for s in 0..3 {
+            assert!((eager.values()[s] - lazy.values()[s]).abs() < 1e-6);
+        }
+        eager.set_unknown(2, 0).unwrap();
+        lazy.set_unknown_deferred(2, 0).unwrap();
+        lazy.replan();
+        for s in 0..3 {
+            assert!((eager.values()[s] - lazy.values()[s]).abs() < 1e-6);
+        }
+        assert!(lazy.set_known_deferred(3, 0, &det(0, 0.0, false)).is_err());
     }
 }

@@ -1,24 +1,44 @@
 //! Stochastic condition-effect learning for the robot taxi (thesis section 3.4.2): the
-//! conditions are given, as a mask over the term bits per action; the effects and their
-//! probabilities are learned with KWIK counts (Li, Littman and Walsh 2008), as in the
-//! "Stochastic STRIPS / OO-MDP operators" of Walsh, Subramanian, Littman and Diuk (2010).
+//! conditions are given, the effects and their probabilities are learned with KWIK counts (Li,
+//! Littman and Walsh 2008), as in the "Stochastic STRIPS / OO-MDP operators" of Walsh,
+//! Subramanian, Littman and Diuk (2010).
+//!
+//! Effects come in two representations:
+//! - *attribute deltas* through the [`ObjectView`] (`attributes(s') - attributes(s)`), with one
+//!   condition per value of `terms & mask` ([`StochasticEffects::kwik`], [`StochasticEffects::mbp`]).
+//!   This only fits domains whose effects are the same in a fixed frame;
+//! - *named effects* through an [`EffectView`], with explicit [`EffectCondition`]s
+//!   ([`StochasticEffects::kwik_named`], [`StochasticEffects::mbp_named`]). The robot taxi needs
+//!   these: its motions are relative to its heading, "one cell ahead" is `x + 1` facing east and
+//!   `y + 1` facing north, so attribute deltas pooled over headings mix up different motions and
+//!   the learned model is wrong wherever the heading differs from the samples'.
 //!
 //! [`StochasticEffects`] is a [`crate::ModelLearner`]; [`crate::MbpAgent::stochastic_effects`]
-//! is the robot's MBP-Agent, and `ModelAgent::with_model` with [`StochasticEffects::kwik`] the
-//! optimistic autonomous counterpart.
+//! and [`crate::MbpAgent::stochastic_effects_named`] are the robot's MBP-Agents, and
+//! `ModelAgent::with_model` with a KWIK version the optimistic autonomous counterpart.
 
 use crate::model_agent::{BoxedModel, MbpAgent, ModelAgent, ModelChange, ModelLearner, ValidMbpParams};
 use crate::oo_table::OoTable;
 use crate::RlError;
-use help_mdp::{ObjectView, Outcome, Transition};
+use help_mdp::{EffectView, ObjectView, Outcome, Transition};
 use std::collections::HashMap;
+use std::sync::Arc;
 
-/// One observed result of an action under a condition: the change of every attribute, whether
-/// the episode ended, and its tallies.
+/// What an effect is: a vector of attribute changes or an [`EffectView`]'s effect index.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Effect {
+    /// `attributes(s') - attributes(s)`, attribute by attribute.
+    Delta(Vec<i64>),
+    /// An effect `0..n_effects` of the [`EffectView`].
+    Named(usize),
+}
+
+/// One observed result of an action under a condition: the effect, whether the episode ended,
+/// and its tallies.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EffectOutcome {
-    /// `attributes(s') - attributes(s)`, attribute by attribute.
-    pub effect: Vec<i64>,
+    /// The effect.
+    pub effect: Effect,
     /// Whether the transition ended the episode.
     pub terminal: bool,
     /// How many samples gave this result.
@@ -40,30 +60,108 @@ enum Mode {
     Mbp { default_reward: f64 },
 }
 
-/// Effect distributions per (action, condition value), learned by counting.
+/// One condition of an action for the named-effect learner: the states it covers and the
+/// states whose samples it learns from.
+///
+/// It covers the states with `terms & mask == values` and learns only from those of them with
+/// `terms & learn_mask == learn_values`. The two differ when something about the effects is
+/// given: with the robot taxi's walls given, "forward" has one distribution, learned where no
+/// wall is in the way of any of its movements (there a sample's effect is unambiguous) and used
+/// everywhere, a blocked movement leaving the robot in place ([`EffectView::apply_effect_blocked`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct EffectCondition {
+    /// The terms that decide whether the condition covers a state.
+    pub mask: u64,
+    /// Their required values (within `mask`).
+    pub values: u64,
+    /// The terms that decide whether a covered state's sample is learned from.
+    pub learn_mask: u64,
+    /// Their required values (within `learn_mask`).
+    pub learn_values: u64,
+}
+
+impl EffectCondition {
+    /// A condition that covers and learns from the states with `terms & mask == values`.
+    pub fn new(mask: u64, values: u64) -> Self {
+        Self { mask, values, learn_mask: mask, learn_values: values }
+    }
+
+    /// This condition, learning only where also `terms & mask == values`.
+    pub fn learned_where(mut self, mask: u64, values: u64) -> Self {
+        self.learn_mask = mask;
+        self.learn_values = values;
+        self
+    }
+
+    /// Whether it covers a state with these terms.
+    pub fn covers(&self, terms: u64) -> bool {
+        terms & self.mask == self.values
+    }
+
+    /// Whether it learns from a (covered) state with these terms.
+    pub fn learns_from(&self, terms: u64) -> bool {
+        terms & self.learn_mask == self.learn_values
+    }
+}
+
+/// What the named-effect learner is told: the domain's effects, each action's conditions, and
+/// whether obstacles are given.
+#[derive(Clone)]
+pub struct NamedEffects {
+    /// The domain's effects.
+    pub effects: Arc<dyn EffectView + Send + Sync>,
+    /// Per action, its conditions; the first that covers a state is that state's condition.
+    /// Where none covers a state the action is predicted to change nothing (MBP) or unknown
+    /// (KWIK), and samples there are not learned from.
+    pub conditions: Vec<Vec<EffectCondition>>,
+    /// Whether predictions apply effects with the domain's obstacle rule
+    /// ([`EffectView::apply_effect_blocked`]) rather than [`EffectView::apply_effect`].
+    pub obstacles_given: bool,
+}
+
+impl std::fmt::Debug for NamedEffects {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NamedEffects")
+            .field("n_effects", &self.effects.n_effects())
+            .field("conditions", &self.conditions)
+            .field("obstacles_given", &self.obstacles_given)
+            .finish()
+    }
+}
+
+/// How conditions are formed and effects represented.
+#[derive(Debug, Clone)]
+enum Representation {
+    /// One condition per value of `terms & masks[a]`; attribute deltas.
+    Masks(Vec<u64>),
+    /// Explicit conditions (the key is the condition's index); named effects.
+    Named(NamedEffects),
+}
+
+/// Effect distributions per (action, condition), learned by counting.
 ///
 /// ## The model
-/// The condition of action `a` in state `s` is `terms(s) & masks[a]`. For each (action,
-/// condition) the learner counts the *effect vectors* it sees (attribute changes, with the
-/// episode's end and the mean reward of each), up to `m` samples, after which that key is
-/// frozen. The KWIK version predicts the empirical distribution once a key has `m` samples and
-/// "I don't know" before; the MBP version predicts it from the first sample on and "no change"
-/// with the default reward for conditions never witnessed (as the thesis's robot did). An effect
-/// that would lead off the state space (attributes no state has, e.g. through a wall) is
-/// predicted as "no change".
+/// Each state has, per action, a condition (the value of `terms & mask`, or the first covering
+/// [`EffectCondition`]). For each (action, condition) the learner counts the effects it sees
+/// (attribute-delta vectors or named effects, with the episode's end and the mean reward of
+/// each), up to `m` samples, after which that key is frozen. The KWIK version predicts the
+/// empirical distribution once a key has `m` samples and "I don't know" before; the MBP version
+/// predicts it from the first sample on and "no change" with the default reward for conditions
+/// never witnessed (as the thesis's robot did). An effect that cannot happen in a state (it
+/// would lead off the state space, e.g. through a wall) is predicted as "no change".
 #[derive(Debug, Clone)]
 pub struct StochasticEffects {
     table: OoTable,
     n_actions: usize,
-    masks: Vec<u64>,
+    representation: Representation,
     m: usize,
     mode: Mode,
     counts: HashMap<(usize, u64), EffectCounts>,
 }
 
 impl StochasticEffects {
-    /// The KWIK learner: states `0..n_states` of `view`, one condition mask per action, a key
-    /// known after `m` samples.
+    /// The KWIK learner with attribute-delta effects: states `0..n_states` of `view`, one
+    /// condition mask per action, a key known after `m` samples.
     ///
     /// # Errors
     /// A size of 0, `m = 0`, not one mask per action, a mask naming a term the view lacks, or a
@@ -75,11 +173,11 @@ impl StochasticEffects {
         condition_masks: &[u64],
         m: usize,
     ) -> Result<Self, RlError> {
-        Self::build(view, n_states, n_actions, condition_masks, m, Mode::Kwik)
+        Self::build(view, n_states, n_actions, Representation::Masks(condition_masks.to_vec()), m, Mode::Kwik)
     }
 
-    /// The MBP learner: as [`StochasticEffects::kwik`], but it predicts from the first sample and
-    /// "no change" with `default_reward` where nothing was seen.
+    /// The MBP learner with attribute-delta effects: as [`StochasticEffects::kwik`], but it
+    /// predicts from the first sample and "no change" with `default_reward` where nothing was seen.
     ///
     /// # Errors
     /// As [`StochasticEffects::kwik`], or a non-finite `default_reward`.
@@ -91,48 +189,111 @@ impl StochasticEffects {
         m: usize,
         default_reward: f64,
     ) -> Result<Self, RlError> {
-        if !default_reward.is_finite() {
-            return Err(RlError::BadParameter {
-                name: "default_reward",
-                value: default_reward.to_string(),
-                expected: "a finite reward, pessimistic: the domain's step cost",
-            });
-        }
-        Self::build(view, n_states, n_actions, condition_masks, m, Mode::Mbp { default_reward })
+        let mode = mbp_mode(default_reward)?;
+        Self::build(view, n_states, n_actions, Representation::Masks(condition_masks.to_vec()), m, mode)
+    }
+
+    /// The KWIK learner with named effects: states `0..n_states` of `view` (which gives the
+    /// terms), the effects and conditions of `named`, a key known after `m` samples.
+    ///
+    /// # Errors
+    /// A size of 0, `m = 0`, not one condition list per action, a condition naming a term the
+    /// view lacks, an effect view with no effects, or a view the [`OoTable`] rejects.
+    pub fn kwik_named(
+        view: &dyn ObjectView,
+        n_states: usize,
+        n_actions: usize,
+        named: NamedEffects,
+        m: usize,
+    ) -> Result<Self, RlError> {
+        Self::build(view, n_states, n_actions, Representation::Named(named), m, Mode::Kwik)
+    }
+
+    /// The MBP learner with named effects: as [`StochasticEffects::kwik_named`], but it predicts
+    /// from the first sample and "no change" with `default_reward` where nothing was seen.
+    ///
+    /// # Errors
+    /// As [`StochasticEffects::kwik_named`], or a non-finite `default_reward`.
+    pub fn mbp_named(
+        view: &dyn ObjectView,
+        n_states: usize,
+        n_actions: usize,
+        named: NamedEffects,
+        m: usize,
+        default_reward: f64,
+    ) -> Result<Self, RlError> {
+        let mode = mbp_mode(default_reward)?;
+        Self::build(view, n_states, n_actions, Representation::Named(named), m, mode)
     }
 
     fn build(
         view: &dyn ObjectView,
         n_states: usize,
         n_actions: usize,
-        condition_masks: &[u64],
+        representation: Representation,
         m: usize,
         mode: Mode,
     ) -> Result<Self, RlError> {
         crate::greedy::check_sizes(n_states, n_actions)?;
         crate::model::check_m(m)?;
-        if condition_masks.len() != n_actions {
-            return Err(RlError::BadParameter {
-                name: "condition_masks",
-                value: format!("{} masks", condition_masks.len()),
-                expected: "one term mask per action (the terms its condition reads)",
-            });
-        }
         let table = OoTable::new(view, n_states)?;
         let all = crate::conjunction::full_mask(table.n_terms());
-        if let Some(bad) = condition_masks.iter().find(|&&mask| mask & !all != 0) {
-            return Err(RlError::BadParameter {
-                name: "condition_masks",
-                value: format!("{bad:#b}"),
-                expected: "masks using only the view's term bits",
-            });
+        let bad_mask = |mask: u64| RlError::BadParameter {
+            name: "conditions",
+            value: format!("{mask:#b}"),
+            expected: "masks using only the view's term bits",
+        };
+        match &representation {
+            Representation::Masks(masks) => {
+                if masks.len() != n_actions {
+                    return Err(RlError::BadParameter {
+                        name: "condition_masks",
+                        value: format!("{} masks", masks.len()),
+                        expected: "one term mask per action (the terms its condition reads)",
+                    });
+                }
+                if let Some(&bad) = masks.iter().find(|&&mask| mask & !all != 0) {
+                    return Err(bad_mask(bad));
+                }
+            }
+            Representation::Named(named) => {
+                if named.conditions.len() != n_actions {
+                    return Err(RlError::BadParameter {
+                        name: "conditions",
+                        value: format!("{} condition lists", named.conditions.len()),
+                        expected: "one list of conditions per action",
+                    });
+                }
+                for c in named.conditions.iter().flatten() {
+                    if let Some(bad) =
+                        [c.mask, c.values, c.learn_mask, c.learn_values].into_iter().find(|m| m & !all != 0)
+                    {
+                        return Err(bad_mask(bad));
+                    }
+                }
+                if named.effects.n_effects() == 0 {
+                    return Err(RlError::BadParameter {
+                        name: "effects",
+                        value: "0 effects".into(),
+                        expected: "an effect view with at least one effect",
+                    });
+                }
+            }
         }
-        Ok(Self { table, n_actions, masks: condition_masks.to_vec(), m, mode, counts: HashMap::new() })
+        Ok(Self { table, n_actions, representation, m, mode, counts: HashMap::new() })
     }
 
-    /// The condition value of `action` in `state`. Panics if an index is out of range.
-    pub fn condition(&self, state: usize, action: usize) -> u64 {
-        self.table.terms(state) & self.masks[action]
+    /// The condition of `action` in `state`: the value of `terms & mask`, or the index of the
+    /// first covering [`EffectCondition`] (`None` if none covers it). Panics if an index is out
+    /// of range.
+    pub fn condition(&self, state: usize, action: usize) -> Option<u64> {
+        let terms = self.table.terms(state);
+        match &self.representation {
+            Representation::Masks(masks) => Some(terms & masks[action]),
+            Representation::Named(named) => {
+                named.conditions[action].iter().position(|c| c.covers(terms)).map(|i| i as u64)
+            }
+        }
     }
 
     /// Samples recorded for a key (at most `m`).
@@ -154,6 +315,63 @@ impl StochasticEffects {
     pub fn table(&self) -> &OoTable {
         &self.table
     }
+
+    /// The key and effect a transition teaches, or `None` if it teaches nothing (no condition
+    /// covers its state, the condition does not learn there, or no effect describes it).
+    fn lesson(&self, t: &Transition) -> Option<((usize, u64), Effect)> {
+        let condition = self.condition(t.state, t.action)?;
+        let effect = match &self.representation {
+            Representation::Masks(_) => Effect::Delta(
+                self.table
+                    .attributes(t.next_state)
+                    .iter()
+                    .zip(self.table.attributes(t.state))
+                    .map(|(new, old)| new.wrapping_sub(*old))
+                    .collect(),
+            ),
+            Representation::Named(named) => {
+                let rule = &named.conditions[t.action][condition as usize];
+                if !rule.learns_from(self.table.terms(t.state)) {
+                    return None;
+                }
+                let effect = named.effects.effect_of(t.state, t.next_state)?;
+                if effect >= named.effects.n_effects() {
+                    return None;
+                }
+                Effect::Named(effect)
+            }
+        };
+        Some(((t.action, condition), effect))
+    }
+
+    /// The state `effect` leads to from `state` (the state itself where it cannot happen).
+    fn successor(&self, state: usize, effect: &Effect, scratch: &mut Vec<i64>) -> usize {
+        let n_states = self.table.n_states();
+        let next = match (effect, &self.representation) {
+            (Effect::Delta(change), _) => {
+                scratch.clear();
+                scratch.extend(self.table.attributes(state).iter().zip(change).map(|(v, c)| v.wrapping_add(*c)));
+                self.table.state(scratch)
+            }
+            (Effect::Named(e), Representation::Named(named)) if named.obstacles_given => {
+                named.effects.apply_effect_blocked(state, *e)
+            }
+            (Effect::Named(e), Representation::Named(named)) => named.effects.apply_effect(state, *e),
+            (Effect::Named(_), Representation::Masks(_)) => None,
+        };
+        next.filter(|&s| s < n_states).unwrap_or(state)
+    }
+}
+
+fn mbp_mode(default_reward: f64) -> Result<Mode, RlError> {
+    if !default_reward.is_finite() {
+        return Err(RlError::BadParameter {
+            name: "default_reward",
+            value: default_reward.to_string(),
+            expected: "a finite reward, pessimistic: the domain's step cost",
+        });
+    }
+    Ok(Mode::Mbp { default_reward })
 }
 
 impl ModelLearner for StochasticEffects {
@@ -178,14 +396,9 @@ impl ModelLearner for StochasticEffects {
         if !t.reward.is_finite() {
             return Err(RlError::NonFiniteReward { state: t.state, action: t.action, reward: t.reward });
         }
-        let key = (t.action, self.condition(t.state, t.action));
-        let effect: Vec<i64> = self
-            .table
-            .attributes(t.next_state)
-            .iter()
-            .zip(self.table.attributes(t.state))
-            .map(|(new, old)| new.wrapping_sub(*old))
-            .collect();
+        let Some((key, effect)) = self.lesson(t) else {
+            return Ok(ModelChange::Unchanged);
+        };
         let counts = self.counts.entry(key).or_default();
         if counts.n >= self.m {
             return Ok(ModelChange::Unchanged);
@@ -209,7 +422,7 @@ impl ModelLearner for StochasticEffects {
 
     fn predict(&self, state: usize, action: usize, outcomes: &mut Vec<Outcome>) -> bool {
         outcomes.clear();
-        let counts = self.counts.get(&(action, self.condition(state, action)));
+        let counts = self.condition(state, action).and_then(|key| self.counts.get(&(action, key)));
         let n = counts.map_or(0, |c| c.n);
         match self.mode {
             Mode::Kwik if n < self.m => return false,
@@ -220,26 +433,29 @@ impl ModelLearner for StochasticEffects {
             _ => {}
         }
         let Some(counts) = counts else { return false };
-        let old = self.table.attributes(state);
-        let mut new = vec![0i64; old.len()];
+        let mut scratch = Vec::new();
         for o in &counts.outcomes {
-            for (slot, (value, change)) in new.iter_mut().zip(old.iter().zip(&o.effect)) {
-                *slot = value.wrapping_add(*change);
+            let next_state = self.successor(state, &o.effect, &mut scratch);
+            let probability = o.count as f64 / n as f64;
+            let reward = o.reward_sum / o.count as f64;
+            // Effects that lead to the same state (e.g. two blocked movements) are merged.
+            match outcomes.iter_mut().find(|p| p.next_state == next_state && p.terminal == o.terminal) {
+                Some(p) => {
+                    p.reward = (p.reward * p.probability + reward * probability) / (p.probability + probability);
+                    p.probability += probability;
+                }
+                None => outcomes.push(Outcome { probability, next_state, reward, terminal: o.terminal }),
             }
-            outcomes.push(Outcome {
-                probability: o.count as f64 / n as f64,
-                next_state: self.table.state(&new).unwrap_or(state),
-                reward: o.reward_sum / o.count as f64,
-                terminal: o.terminal,
-            });
         }
         true
     }
 }
 
 impl MbpAgent {
-    /// The robot taxi's MBP-Agent: [`StochasticEffects::mbp`] with the given condition masks
-    /// (one per action) and `m` samples per condition before its distribution is frozen.
+    /// The MBP-Agent with attribute-delta effects: [`StochasticEffects::mbp`] with the given
+    /// condition masks (one per action) and `m` samples per condition before its distribution
+    /// is frozen. For effects relative to something in the state (the robot taxi's heading) use
+    /// [`MbpAgent::stochastic_effects_named`].
     ///
     /// # Errors
     /// As [`StochasticEffects::mbp`].
@@ -253,7 +469,25 @@ impl MbpAgent {
     ) -> Result<Self, RlError> {
         let model: BoxedModel =
             Box::new(StochasticEffects::mbp(view, n_states, n_actions, condition_masks, m, params.default_reward())?);
-        ModelAgent::with_model(model, params.gamma(), 0.0, params.tolerance())
+        ModelAgent::with_model(model, params.gamma(), params.pessimistic_value(), params.tolerance())
+    }
+
+    /// The robot taxi's MBP-Agent: [`StochasticEffects::mbp_named`] with the effects and
+    /// conditions of `named` and `m` samples per condition before its distribution is frozen.
+    ///
+    /// # Errors
+    /// As [`StochasticEffects::mbp_named`].
+    pub fn stochastic_effects_named(
+        view: &dyn ObjectView,
+        n_states: usize,
+        n_actions: usize,
+        named: NamedEffects,
+        m: usize,
+        params: &ValidMbpParams,
+    ) -> Result<Self, RlError> {
+        let model: BoxedModel =
+            Box::new(StochasticEffects::mbp_named(view, n_states, n_actions, named, m, params.default_reward())?);
+        ModelAgent::with_model(model, params.gamma(), params.pessimistic_value(), params.tolerance())
     }
 }
 
@@ -350,5 +584,155 @@ mod tests {
         let mut model = StochasticEffects::kwik(&Line, 5, 2, &[1, 1], 1).unwrap();
         let bad = help_mdp::Transition { state: 0, action: 2, reward: 0.0, next_state: 0, terminal: false };
         assert!(model.learn(&bad).is_err());
+    }
+
+    /// A robot on cells 0..5 facing east (+1) or west (-1): state `2 x + facing_west`. Action 0
+    /// moves one cell ahead with probability 0.75 (else stays; at the edge it stays), action 1
+    /// turns around. Term 0: a wall ahead. The motion is the same in the robot's frame but
+    /// opposite in attribute deltas, like the robot taxi's.
+    struct Shuttle;
+
+    const STAY: usize = 0;
+    const AHEAD: usize = 1;
+    const TURN: usize = 2;
+
+    fn shuttle_parts(state: usize) -> (i64, i64) {
+        ((state / 2) as i64, if state % 2 == 0 { 1 } else { -1 })
+    }
+
+    fn shuttle_state(x: i64, dir: i64) -> Option<usize> {
+        (0..5).contains(&x).then(|| 2 * x as usize + usize::from(dir < 0))
+    }
+
+    impl ObjectView for Shuttle {
+        fn attribute_names(&self) -> Vec<String> {
+            vec!["x".into(), "facing_west".into()]
+        }
+        fn attributes(&self, state: usize) -> Vec<i64> {
+            vec![(state / 2) as i64, (state % 2) as i64]
+        }
+        fn term_names(&self) -> Vec<String> {
+            vec!["wall_ahead".into()]
+        }
+        fn terms(&self, state: usize) -> u64 {
+            let (x, dir) = shuttle_parts(state);
+            u64::from(!(0..5).contains(&(x + dir)))
+        }
+        fn state_from_attributes(&self, a: &[i64]) -> Option<usize> {
+            match a {
+                &[x, w] if (0..=1).contains(&w) => shuttle_state(x, 1 - 2 * w),
+                _ => None,
+            }
+        }
+    }
+
+    impl EffectView for Shuttle {
+        fn n_effects(&self) -> usize {
+            3
+        }
+        fn effect_of(&self, state: usize, next_state: usize) -> Option<usize> {
+            (0..3).find(|&e| self.apply_effect(state, e) == Some(next_state))
+        }
+        fn apply_effect(&self, state: usize, effect: usize) -> Option<usize> {
+            let (x, dir) = shuttle_parts(state);
+            match effect {
+                STAY => Some(state),
+                AHEAD => shuttle_state(x + dir, dir),
+                TURN => shuttle_state(x, -dir),
+                _ => None,
+            }
+        }
+        fn apply_effect_blocked(&self, state: usize, effect: usize) -> Option<usize> {
+            self.apply_effect(state, effect).or(Some(state).filter(|_| effect == AHEAD))
+        }
+    }
+
+    fn shuttle_env() -> TabularEnvironment {
+        let mut b = TabularMdpBuilder::new(10, 2);
+        for s in 0..10 {
+            match Shuttle.apply_effect(s, AHEAD) {
+                Some(next) => {
+                    b.outcome(s, 0, 0.75, next, -1.0, false).unwrap();
+                    b.outcome(s, 0, 0.25, s, -1.0, false).unwrap();
+                }
+                None => {
+                    b.outcome(s, 0, 1.0, s, -1.0, false).unwrap();
+                }
+            }
+            b.outcome(s, 1, 1.0, Shuttle.apply_effect(s, TURN).unwrap(), -1.0, false).unwrap();
+        }
+        b.start(0, 1.0);
+        TabularEnvironment::new(b.build().unwrap())
+    }
+
+    /// Forward's one distribution, learned where no wall is ahead, used everywhere.
+    fn shuttle_named(obstacles_given: bool) -> NamedEffects {
+        let forward =
+            if obstacles_given { EffectCondition::new(0, 0).learned_where(1, 0) } else { EffectCondition::new(0, 0) };
+        NamedEffects {
+            effects: Arc::new(Shuttle),
+            conditions: vec![vec![forward], vec![EffectCondition::new(0, 0)]],
+            obstacles_given,
+        }
+    }
+
+    /// The regression test of the robot taxi's "never learns": effects relative to the heading,
+    /// learned facing east, must predict the mirror motion facing west. Attribute deltas
+    /// predict x + 1 facing west too; named effects get it right.
+    #[test]
+    fn named_effects_carry_a_heading_relative_motion_over_to_other_headings() {
+        let env = shuttle_env();
+        let mut rng = rng_from_seed(5);
+        let east_samples: Vec<Transition> = (0..200).map(|i| env.step(2 * (i % 4), 0, &mut rng)).collect();
+        let west = shuttle_state(3, -1).unwrap();
+        let mut outcomes = Vec::new();
+
+        let mut deltas = StochasticEffects::kwik(&Shuttle, 10, 2, &[0, 0], 200).unwrap();
+        for t in &east_samples {
+            let _ = deltas.learn(t).unwrap();
+        }
+        assert!(deltas.predict(west, 0, &mut outcomes));
+        assert!(outcomes.iter().any(|o| o.next_state == shuttle_state(4, -1).unwrap() && o.probability > 0.5));
+
+        let mut named = StochasticEffects::kwik_named(&Shuttle, 10, 2, shuttle_named(true), 200).unwrap();
+        for (i, t) in east_samples.iter().enumerate() {
+            assert_eq!(named.learn(t).unwrap() == ModelChange::Action(0), i == 199, "known after m samples");
+        }
+        assert!(named.predict(west, 0, &mut outcomes));
+        let ahead: f64 =
+            outcomes.iter().filter(|o| o.next_state == shuttle_state(2, -1).unwrap()).map(|o| o.probability).sum();
+        assert!((ahead - 0.75).abs() < 0.1, "{outcomes:?}");
+        // Obstacles given: facing the west edge, "ahead" stays, so everything stays.
+        let edge = shuttle_state(0, -1).unwrap();
+        assert!(named.predict(edge, 0, &mut outcomes));
+        assert_eq!(outcomes.len(), 1, "{outcomes:?}");
+        assert_eq!((outcomes[0].next_state, outcomes[0].probability), (edge, 1.0));
+        // Samples at the wall are not learned from when obstacles are given.
+        let before = named.n_samples(0, 0);
+        let mut fresh = StochasticEffects::kwik_named(&Shuttle, 10, 2, shuttle_named(true), 5).unwrap();
+        let _ = fresh.learn(&env.step(edge, 0, &mut rng)).unwrap();
+        assert_eq!(fresh.n_samples(0, 0), 0);
+        assert_eq!(before, 200);
+    }
+
+    /// The untaught named-effect MBP-Agent predicts "no change" with every action tied; bad input is an error.
+    #[test]
+    fn the_named_mbp_agent_starts_uninformed_and_rejects_bad_input() {
+        let params = MbpParams::new(0.9, -1.0).check().unwrap();
+        let agent = MbpAgent::stochastic_effects_named(&Shuttle, 10, 2, shuttle_named(true), 5, &params).unwrap();
+        // Untaught: "no change" everywhere, every action tied.
+        for s in 0..10 {
+            assert_eq!(agent.prediction(s, 0).unwrap()[0].next_state, s);
+            assert!((agent.q(s, 0) - agent.q(s, 1)).abs() < 1e-9);
+        }
+        let named = shuttle_named(false);
+        let mut bad = named.clone();
+        bad.conditions.pop();
+        assert!(StochasticEffects::mbp_named(&Shuttle, 10, 2, bad, 5, -1.0).is_err(), "one list per action");
+        let mut bad = named.clone();
+        bad.conditions[0] = vec![EffectCondition::new(2, 0)];
+        assert!(StochasticEffects::mbp_named(&Shuttle, 10, 2, bad, 5, -1.0).is_err(), "a term the view lacks");
+        assert!(StochasticEffects::mbp_named(&Shuttle, 10, 2, named.clone(), 0, -1.0).is_err(), "m = 0");
+        assert!(StochasticEffects::mbp_named(&Shuttle, 10, 2, named, 5, f64::NAN).is_err());
     }
 }

@@ -31,6 +31,7 @@
 use super::{apply, RobotState, RobotTaxi, RobotTaxiError, N_ACTIONS};
 use super::{RobotAction, RobotPassenger, WALL_TO_LEFT, WALL_TO_RIGHT};
 use super::{AT_DESTINATION, HAS_PASSENGER, PASSENGER_REACHABLE, WALLS, WALL_BEHIND, WALL_IN_FRONT};
+use help_mdp::EffectView;
 
 /// A movement relative to the robot's heading before the action.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -196,6 +197,26 @@ impl RobotTaxiSetting {
     pub fn n_conditions(self) -> usize {
         self.all_conditions().len()
     }
+
+    /// The states where the effect distribution learned under `condition` is used. With the
+    /// walls learned, the condition's own states. With the walls given, the condition without
+    /// its wall terms: a motion's distribution is learned where no wall is in its way and used
+    /// everywhere, a movement into a wall leaving the robot in its cell
+    /// ([`RobotTaxi::apply_effect_with_walls`]; the model's "walls given").
+    pub fn scope(self, condition: &Condition) -> Condition {
+        match self {
+            RobotTaxiSetting::WallsGiven => {
+                Condition { action: condition.action, mask: condition.mask & !WALLS, values: condition.values & !WALLS }
+            }
+            RobotTaxiSetting::WallsLearned => *condition,
+        }
+    }
+
+    /// Whether a learner uses [`RobotTaxi::apply_effect_with_walls`] (walls given) rather than
+    /// [`RobotTaxi::apply_effect`].
+    pub fn walls_given(self) -> bool {
+        self == RobotTaxiSetting::WallsGiven
+    }
 }
 
 impl RobotTaxi {
@@ -254,5 +275,28 @@ impl RobotTaxi {
             .collect();
         list.sort_by_key(|entry| entry.0);
         Ok(list)
+    }
+}
+
+/// The robot taxi's effects for condition-effect learners, numbered by [`RobotEffect::index`]:
+/// [`EffectView::apply_effect`] is [`RobotTaxi::apply_effect`] (nothing stops a movement; off
+/// the table is `None`) and [`EffectView::apply_effect_blocked`] is
+/// [`RobotTaxi::apply_effect_with_walls`] (a movement into a wall stays, the turn and passenger
+/// change still happen).
+impl EffectView for RobotTaxi {
+    fn n_effects(&self) -> usize {
+        N_EFFECTS
+    }
+
+    fn effect_of(&self, state: usize, next_state: usize) -> Option<usize> {
+        RobotTaxi::effect_of(self, state, next_state)?.index()
+    }
+
+    fn apply_effect(&self, state: usize, effect: usize) -> Option<usize> {
+        RobotTaxi::apply_effect(self, state, &RobotEffect::from_index(effect)?)
+    }
+
+    fn apply_effect_blocked(&self, state: usize, effect: usize) -> Option<usize> {
+        self.apply_effect_with_walls(state, &RobotEffect::from_index(effect)?)
     }
 }

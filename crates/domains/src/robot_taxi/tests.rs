@@ -356,3 +356,59 @@ robot (2,3) heading 60 deg, passenger at R, destination B
     assert!(t.state_label(s).unwrap().contains("passenger=robot"));
     assert!(t.render(6000).is_err());
 }
+
+/// What the MBP condition-effect learner relies on, through the generic [`EffectView`]: under
+/// each setting, the effect distribution of a condition (as seen in the states it is learned
+/// from) applied in every state of its [`RobotTaxiSetting::scope`] (with walls stopping
+/// movements when they are given) is exactly the true dynamics; states outside every scope do
+/// nothing. Attribute deltas cannot do this: "ahead" is a different delta per heading.
+#[test]
+fn scoped_conditions_with_the_effect_view_reproduce_the_dynamics() {
+    use help_mdp::EffectView;
+    let t = taxi();
+    let view: &dyn EffectView = &t;
+    assert_eq!(view.n_effects(), N_EFFECTS);
+    assert_eq!(view.apply_effect(0, N_EFFECTS), None);
+    assert_eq!(view.apply_effect_blocked(N_STATES, 0), None);
+    assert_eq!(view.effect_of(N_STATES, 0), None);
+    for setting in RobotTaxiSetting::ALL {
+        for action in 0..N_ACTIONS {
+            let conditions = setting.conditions(action);
+            // The distribution of effect indices learned under each condition.
+            let mut learned: Vec<Option<BTreeMap<usize, i64>>> = vec![None; conditions.len()];
+            for s in 0..N_STATES {
+                if let Some(i) = conditions.iter().position(|c| c.matches(t.terms(s))) {
+                    let mut d: BTreeMap<usize, i64> = BTreeMap::new();
+                    for o in t.outcomes(s, action).unwrap() {
+                        *d.entry(view.effect_of(s, o.next_state).unwrap()).or_default() +=
+                            (o.probability * 1e9).round() as i64;
+                    }
+                    learned[i].get_or_insert(d);
+                }
+            }
+            for s in 0..N_STATES {
+                let mut truth: BTreeMap<usize, i64> = BTreeMap::new();
+                for o in t.outcomes(s, action).unwrap() {
+                    *truth.entry(o.next_state).or_default() += (o.probability * 1e9).round() as i64;
+                }
+                let scope = conditions.iter().position(|c| setting.scope(c).matches(t.terms(s)));
+                let predicted: BTreeMap<usize, i64> = match scope.and_then(|i| learned[i].as_ref()) {
+                    None => BTreeMap::from([(s, 1_000_000_000)]),
+                    Some(d) => {
+                        let mut p: BTreeMap<usize, i64> = BTreeMap::new();
+                        for (&e, &w) in d {
+                            let next = if setting.walls_given() {
+                                view.apply_effect_blocked(s, e)
+                            } else {
+                                view.apply_effect(s, e)
+                            };
+                            *p.entry(next.unwrap_or(s)).or_default() += w;
+                        }
+                        p
+                    }
+                };
+                assert_eq!(predicted, truth, "{setting:?} action {action} state {s}");
+            }
+        }
+    }
+}

@@ -157,24 +157,37 @@ pub fn bars_with_anchors(
     Ok(svg)
 }
 
+/// One point of a scaling figure: an x value and the distribution of the metric there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScalingPoint {
+    /// Position on the x axis.
+    pub x: f64,
+    /// Median over seeds.
+    pub median: f64,
+    /// 25th percentile.
+    pub p25: f64,
+    /// 75th percentile.
+    pub p75: f64,
+}
+
 /// One line per group through `(x, median)` points with p25-p75 whiskers, on a log y axis
 /// (scaling experiments: steps or traces against the lock's n, the taxi's size, the noise p).
 pub fn scaling_lines(
     title: &str,
     x_label: &str,
     y_label: &str,
-    groups: &[(String, Vec<(f64, f64, f64, f64)>)],
+    groups: &[(String, Vec<ScalingPoint>)],
 ) -> anyhow::Result<String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (860, 520)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_error)?;
         let points = || groups.iter().flat_map(|(_, p)| p.iter());
-        let x_min = points().map(|p| p.0).fold(f64::INFINITY, f64::min);
-        let x_max = points().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+        let x_min = points().map(|p| p.x).fold(f64::INFINITY, f64::min);
+        let x_max = points().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max);
         let (x_min, x_max) = if x_min.is_finite() { pad(x_min, x_max) } else { (0.0, 1.0) };
         let positive: Vec<f64> =
-            points().flat_map(|p| [p.1, p.2, p.3]).filter(|v| v.is_finite() && *v > 0.0).collect();
+            points().flat_map(|p| [p.median, p.p25, p.p75]).filter(|v| v.is_finite() && *v > 0.0).collect();
         let y_max = positive.iter().copied().fold(1.0, f64::max) * 2.0;
         let y_min = positive.iter().copied().fold(y_max, f64::min) / 2.0;
         let mut chart = ChartBuilder::on(&root)
@@ -194,14 +207,14 @@ pub fn scaling_lines(
             .map_err(plot_error)?;
         for (i, (name, group)) in groups.iter().enumerate() {
             let colour = arm_colour(i);
-            let line: Vec<(f64, f64)> = group.iter().filter(|p| p.1 > 0.0).map(|p| (p.0, p.1)).collect();
+            let line: Vec<(f64, f64)> = group.iter().filter(|p| p.median > 0.0).map(|p| (p.x, p.median)).collect();
             chart
                 .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))
                 .map_err(plot_error)?
                 .label(name.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
             chart.draw_series(line.iter().map(|&p| Circle::new(p, 4, colour.filled()))).map_err(plot_error)?;
-            for &(x, _, p25, p75) in group {
+            for &ScalingPoint { x, p25, p75, .. } in group {
                 if p25 > 0.0 && p75 > 0.0 {
                     chart
                         .draw_series(std::iter::once(PathElement::new(vec![(x, p25), (x, p75)], colour.stroke_width(1))))
@@ -255,11 +268,15 @@ mod tests {
         assert!(svg.contains("<polygon"), "no band drawn");
     }
 
+    fn point(x: f64, median: f64, p25: f64, p75: f64) -> ScalingPoint {
+        ScalingPoint { x, median, p25, p75 }
+    }
+
     #[test]
     fn scaling_svg_has_a_line_and_point_per_group() {
         let groups = vec![
-            ("auto".to_string(), vec![(2.0, 10.0, 8.0, 12.0), (4.0, 100.0, 90.0, 110.0)]),
-            ("mbp".to_string(), vec![(2.0, 2.0, 2.0, 2.0), (4.0, 4.0, 3.0, 4.0)]),
+            ("auto".to_string(), vec![point(2.0, 10.0, 8.0, 12.0), point(4.0, 100.0, 90.0, 110.0)]),
+            ("mbp".to_string(), vec![point(2.0, 2.0, 2.0, 2.0), point(4.0, 4.0, 3.0, 4.0)]),
         ];
         let svg = scaling_lines("Scaling", "n", "steps", &groups).unwrap();
         assert!(svg.contains("auto") && svg.contains("mbp"));

@@ -8,7 +8,7 @@ use crate::bad_input::bad_input;
 use crate::config::{AgentConfig, ExperimentConfig, LockFlips, RobotSetting, TeacherConfig};
 use crate::domains::{self, Domain, Extra};
 use help_domains::robot_taxi::RobotTaxiSetting;
-use help_rl::{DoormaxAgent, DoormaxParams, LockDynamics, MbpAgent, MbpParams};
+use help_rl::{DoormaxAgent, DoormaxParams, EffectCondition, LockDynamics, MbpAgent, MbpParams, NamedEffects};
 use help_teach::SimulatedTeacher;
 use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
 use help_mdp::apprenticeship::{self, ProtocolConfig};
@@ -124,10 +124,23 @@ impl ApprenticeshipStudy {
                     RobotSetting::WallsGiven => RobotTaxiSetting::WallsGiven,
                     RobotSetting::WallsLearned => RobotTaxiSetting::WallsLearned,
                 };
-                let masks: Vec<u64> =
-                    (0..n_actions).map(|a| setting.conditions(a).iter().fold(0, |mask, c| mask | c.mask)).collect();
+                let Some(effects) = world.domain.effects.clone() else {
+                    anyhow::bail!("agent mbp-robot needs a domain with named effects, not {}", world.domain.name);
+                };
+                // Each condition is learned where it holds and used where its scope holds (with
+                // the walls given: everywhere, blocked movements staying put).
+                let conditions = (0..n_actions)
+                    .map(|a| {
+                        let scoped = |c: &help_domains::robot_taxi::Condition| {
+                            let scope = setting.scope(c);
+                            EffectCondition::new(scope.mask, scope.values).learned_where(c.mask, c.values)
+                        };
+                        setting.conditions(a).iter().map(scoped).collect()
+                    })
+                    .collect();
+                let named = NamedEffects { effects, conditions, obstacles_given: setting.walls_given() };
                 let params = MbpParams::new(gamma, default_reward).check()?;
-                Box::new(MbpAgent::stochastic_effects(view(world)?, n_states, n_actions, &masks, m, &params)?)
+                Box::new(MbpAgent::stochastic_effects_named(view(world)?, n_states, n_actions, named, m, &params)?)
             }
         })
     }
