@@ -150,6 +150,12 @@ pub enum LfdCommand {
         /// Where to write the model.
         #[arg(long, default_value = "task-model.json")]
         out: PathBuf,
+        /// Gaussian components per object frame, or `auto` to choose 1..10 by BIC (default 3).
+        #[arg(long)]
+        components: Option<crate::commands::lfd::ComponentChoice>,
+        /// Temporal alignment: `resample`, `dtw` or `landmarks` (default landmarks).
+        #[arg(long)]
+        alignment: Option<crate::commands::lfd::AlignmentChoice>,
     },
     /// Reproduce a learned task for objects at new positions; writes the trajectory as CSV.
     Reproduce {

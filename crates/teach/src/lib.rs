@@ -6,6 +6,7 @@
 //! values and may be noisy, tired, late or on a budget.
 
 pub mod instructor;
+pub mod session;
 pub mod teacher;
 
 pub use instructor::{

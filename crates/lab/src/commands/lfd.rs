@@ -7,7 +7,8 @@
 use crate::bad_input::bad_input;
 use crate::files::write_atomic;
 use help_lfd::{
-    select_k, Demonstrations, EffectiveSamples, GmmParams, LearnParams, ReproduceParams, Samples, TaskModel,
+    select_k, Alignment, Components, Demonstrations, EffectiveSamples, GmmParams, LearnParams, ReproduceParams,
+    Samples, TaskModel,
 };
 use rand::SeedableRng;
 use std::path::Path;
@@ -34,6 +35,29 @@ impl std::str::FromStr for ComponentChoice {
             Ok(0) => Err("K = 0: use at least 1 component, or auto".into()),
             Ok(k) => Ok(Self::Fixed(k)),
             Err(_) => Err(format!("{s:?} is neither a number of components nor auto")),
+        }
+    }
+}
+
+/// How `lfd learn` aligns demonstrations in time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AlignmentChoice {
+    /// Resampled to a common length on normalised time.
+    Resample,
+    /// Dynamic time warping onto the first demonstration.
+    Dtw,
+    /// The moments each demonstration is closest to an object lined up.
+    Landmarks,
+}
+
+impl std::str::FromStr for AlignmentChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "resample" => Ok(Self::Resample),
+            "dtw" => Ok(Self::Dtw),
+            "landmarks" => Ok(Self::Landmarks),
+            _ => Err(format!("{s:?} is not an alignment: use resample, dtw or landmarks")),
         }
     }
 }
@@ -162,9 +186,29 @@ fn read_demonstrations(path: &Path) -> anyhow::Result<Demonstrations> {
 }
 
 /// `helplab lfd learn`.
-pub fn lfd_learn(demos_path: &Path, out: &Path) -> anyhow::Result<()> {
+pub fn lfd_learn(
+    demos_path: &Path,
+    out: &Path,
+    components: Option<ComponentChoice>,
+    alignment: Option<AlignmentChoice>,
+) -> anyhow::Result<()> {
     let demos = read_demonstrations(demos_path)?;
-    let params = LearnParams::default().check().map_err(|e| bad_input(e.to_string()))?;
+    let mut params = LearnParams::default();
+    let n_points = params.alignment.n_points();
+    match components {
+        Some(ComponentChoice::Fixed(k)) => params.components = Components::Fixed(k),
+        Some(ComponentChoice::Auto { max }) => {
+            params.components = Components::Bic { min: 1, max, points_per_demonstration: 8 };
+        }
+        None => {}
+    }
+    match alignment {
+        Some(AlignmentChoice::Resample) => params.alignment = Alignment::Resample { n_points },
+        Some(AlignmentChoice::Dtw) => params.alignment = Alignment::Dtw { n_points },
+        Some(AlignmentChoice::Landmarks) => params.alignment = Alignment::Landmarks { n_points },
+        None => {}
+    }
+    let params = params.check().map_err(|e| bad_input(e.to_string()))?;
     let model = TaskModel::learn(&demos, &params).map_err(|e| bad_input(e.to_string()))?;
     write_atomic(out, model.to_json().as_bytes())?;
     eprintln!(

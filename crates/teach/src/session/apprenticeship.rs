@@ -1,0 +1,583 @@
+//! The apprenticeship session (thesis chapter 3, Algorithm 1 with a person as the teacher).
+//!
+//! The agent plays an episode of at most `horizon` steps from a fresh start state; the session
+//! then waits in [`ApprenticeshipPhase::Review`] for the person: [`ApprenticeshipEvent::Decline`]
+//! lets the agent go on, [`ApprenticeshipEvent::StartTrace`] begins a trace from the episode's
+//! own start state, which the person drives one action at a time
+//! ([`ApprenticeshipEvent::Move`]): every move is a step of the real dynamics
+//! ([`Environment::step`]), never a state the person chose. A trace ends at a terminal step, at
+//! `max_trace_steps`, or when the person finishes it; the agent then learns from it
+//! ([`Agent::learn_from_trace`]). After each review the greedy policy is judged exactly (the one
+//! definition of DESIGN section 5) and the next episode plays, until the step or episode budget
+//! is spent, the person ends the session, or (if configured) the policy is optimal.
+//! A trace is valid (Definition 1) when its discounted return beats, by more than epsilon, the
+//! value from `s0` of the policy the agent held when the episode began: a person's value is
+//! the return of the trace they gave, as in `help_mdp::apprenticeship`.
+
+use super::{check_below, Budget, SessionError};
+use help_mdp::{rng_from_seed, Agent, Environment, Episode, Evaluator, Policy, Rng, Trace};
+use std::sync::Arc;
+
+/// The limits of an apprenticeship session.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ApprenticeshipConfig {
+    /// H: the most steps of one agent episode (>= 1).
+    pub horizon: usize,
+    /// The agent's own step budget (>= 1); the session ends after the review of the episode that
+    /// reaches it.
+    pub max_agent_steps: usize,
+    /// The most episodes (>= 1).
+    pub max_episodes: usize,
+    /// The most traces the person may give (`None`: no limit; `Some(0)` is refused).
+    pub trace_budget: Option<usize>,
+    /// The longest trace (>= 1); a trace that reaches it ends by itself.
+    pub max_trace_steps: usize,
+    /// End the session as soon as the greedy policy is optimal.
+    pub stop_when_optimal: bool,
+}
+
+impl ApprenticeshipConfig {
+    /// Defaults for a person: H = 50, 5,000 steps, 200 episodes, 20 traces of at most 100 steps,
+    /// stop when optimal.
+    pub fn for_people() -> Self {
+        Self {
+            horizon: 50,
+            max_agent_steps: 5_000,
+            max_episodes: 200,
+            trace_budget: Some(20),
+            max_trace_steps: 100,
+            stop_when_optimal: true,
+        }
+    }
+
+    /// Checks every rule.
+    pub fn check(&self) -> Result<(), SessionError> {
+        for (name, v) in [
+            ("horizon", self.horizon),
+            ("max_agent_steps", self.max_agent_steps),
+            ("max_episodes", self.max_episodes),
+            ("max_trace_steps", self.max_trace_steps),
+        ] {
+            if v == 0 {
+                return Err(SessionError::Config(format!("{name} must be at least 1")));
+            }
+        }
+        if self.trace_budget == Some(0) {
+            return Err(SessionError::Config("trace_budget must be at least 1, or none for no limit".into()));
+        }
+        Ok(())
+    }
+}
+
+/// One input of the person.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ApprenticeshipEvent {
+    /// Give no trace for this episode.
+    Decline,
+    /// Begin a trace from the episode's start state.
+    StartTrace,
+    /// One action of the trace (Taxi: 0 south, 1 north, 2 east, 3 west, 4 pickup, 5 dropoff).
+    Move(usize),
+    /// Hand over the trace as it is (it has at least one step).
+    FinishTrace,
+    /// Throw the trace away (not counted, nothing learned).
+    AbandonTrace,
+    /// End the session now.
+    End,
+}
+
+impl ApprenticeshipEvent {
+    fn name(&self) -> &'static str {
+        match self {
+            Self::Decline => "decline",
+            Self::StartTrace => "start_trace",
+            Self::Move(_) => "move",
+            Self::FinishTrace => "finish_trace",
+            Self::AbandonTrace => "abandon_trace",
+            Self::End => "end",
+        }
+    }
+}
+
+/// Where the session stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ApprenticeshipPhase {
+    /// The agent's episode has played; waiting for the person's decision.
+    Review,
+    /// The person is driving a trace.
+    Tracing,
+    /// Nothing more is taken.
+    Ended,
+}
+
+impl ApprenticeshipPhase {
+    /// A short name, for messages and exports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Review => "review",
+            Self::Tracing => "tracing",
+            Self::Ended => "ended",
+        }
+    }
+}
+
+/// The session's counters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ApprenticeshipCounters {
+    /// Episodes played.
+    pub episodes: usize,
+    /// The agent's own steps.
+    pub agent_steps: usize,
+    /// Steps of the person's traces (not the agent's).
+    pub teacher_steps: usize,
+    /// Traces given (the interactions of this study).
+    pub traces: Budget,
+    /// Traces valid by Definition 1.
+    pub valid_traces: usize,
+    /// Episodes the person let pass without a trace.
+    pub declined: usize,
+    /// Traces started and thrown away.
+    pub abandoned: usize,
+    /// The agent steps after which the greedy policy was optimal and stayed so.
+    pub steps_to_optimal: Option<usize>,
+    /// Traces by then.
+    pub traces_to_optimal: Option<usize>,
+}
+
+/// One point of the learning curve, after each review.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ApprenticeshipPoint {
+    /// Episode number, from 1 (0: before any).
+    pub episode: usize,
+    /// The agent's steps so far.
+    pub agent_steps: usize,
+    /// Traces so far.
+    pub traces: usize,
+    /// The episode's undiscounted return (0 for the point before any episode).
+    pub episode_return: f64,
+    /// Fraction of the evaluation set where the greedy policy is epsilon-optimal.
+    pub fraction_optimal: f64,
+    /// Whether it is optimal on the whole set.
+    pub optimal: bool,
+}
+
+/// Everything observable about a session, for equality checks of replays.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ApprenticeshipSnapshot {
+    /// The phase.
+    pub phase: ApprenticeshipPhase,
+    /// The counters.
+    pub counters: ApprenticeshipCounters,
+    /// The learning curve.
+    pub curve: Vec<ApprenticeshipPoint>,
+    /// The last agent episode.
+    pub episode: Episode,
+    /// The trace being driven, if any.
+    pub trace: Option<Trace>,
+    /// The agent's greedy policy.
+    pub policy: Policy,
+}
+
+/// The apprenticeship session (module doc).
+pub struct ApprenticeshipSession {
+    env: Arc<dyn Environment + Send + Sync>,
+    agent: Box<dyn Agent + Send>,
+    evaluator: Arc<Evaluator>,
+    config: ApprenticeshipConfig,
+    rng: Rng,
+    phase: ApprenticeshipPhase,
+    episode: Episode,
+    policy_at_start: Policy,
+    trace: Option<Trace>,
+    counters: ApprenticeshipCounters,
+    curve: Vec<ApprenticeshipPoint>,
+}
+
+impl std::fmt::Debug for ApprenticeshipSession {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ApprenticeshipSession").field("phase", &self.phase).field("counters", &self.counters).finish()
+    }
+}
+
+impl ApprenticeshipSession {
+    /// Builds the session and plays the agent's first episode. The evaluator must judge the
+    /// environment's true MDP.
+    pub fn new(
+        env: Arc<dyn Environment + Send + Sync>,
+        agent: Box<dyn Agent + Send>,
+        evaluator: Arc<Evaluator>,
+        config: ApprenticeshipConfig,
+        seed: u64,
+    ) -> Result<Self, SessionError> {
+        config.check()?;
+        if evaluator.mdp().n_states() != env.n_states() || evaluator.mdp().n_actions() != env.n_actions() {
+            return Err(SessionError::Config("the evaluator's MDP does not match the environment".into()));
+        }
+        let policy = agent.greedy_policy();
+        let first = evaluator.judge(&policy).map_err(|e| SessionError::Learner(e.to_string()))?;
+        let mut session = Self {
+            env,
+            agent,
+            evaluator,
+            config,
+            rng: rng_from_seed(seed),
+            phase: ApprenticeshipPhase::Review,
+            episode: Episode::new(0),
+            policy_at_start: policy,
+            trace: None,
+            counters: ApprenticeshipCounters {
+                episodes: 0,
+                agent_steps: 0,
+                teacher_steps: 0,
+                traces: Budget::new(config.trace_budget),
+                valid_traces: 0,
+                declined: 0,
+                abandoned: 0,
+                steps_to_optimal: first.optimal.then_some(0),
+                traces_to_optimal: first.optimal.then_some(0),
+            },
+            curve: vec![ApprenticeshipPoint {
+                episode: 0,
+                agent_steps: 0,
+                traces: 0,
+                episode_return: 0.0,
+                fraction_optimal: first.fraction_optimal,
+                optimal: first.optimal,
+            }],
+        };
+        if first.optimal && config.stop_when_optimal {
+            session.phase = ApprenticeshipPhase::Ended;
+        } else {
+            session.play_episode()?;
+        }
+        Ok(session)
+    }
+
+    /// The phase.
+    pub fn phase(&self) -> ApprenticeshipPhase {
+        self.phase
+    }
+
+    /// The counters.
+    pub fn counters(&self) -> &ApprenticeshipCounters {
+        &self.counters
+    }
+
+    /// The learning curve, one point after each review (and one before the first episode).
+    pub fn curve(&self) -> &[ApprenticeshipPoint] {
+        &self.curve
+    }
+
+    /// The last episode the agent played (what the person reviews).
+    pub fn episode(&self) -> &Episode {
+        &self.episode
+    }
+
+    /// The trace being driven.
+    pub fn trace(&self) -> Option<&Trace> {
+        self.trace.as_ref()
+    }
+
+    /// The state the taxi is in for the person: the trace's current state while tracing, the
+    /// end of the agent's episode otherwise.
+    pub fn current_state(&self) -> usize {
+        match &self.trace {
+            Some(t) => t.transitions.last().map_or(t.start, |s| s.next_state),
+            None => self.episode.transitions.last().map_or(self.episode.start, |s| s.next_state),
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ApprenticeshipConfig {
+        &self.config
+    }
+
+    /// The environment.
+    pub fn env(&self) -> &(dyn Environment + Send + Sync) {
+        self.env.as_ref()
+    }
+
+    /// Everything observable, for replay checks.
+    pub fn snapshot(&self) -> ApprenticeshipSnapshot {
+        ApprenticeshipSnapshot {
+            phase: self.phase,
+            counters: self.counters,
+            curve: self.curve.clone(),
+            episode: self.episode.clone(),
+            trace: self.trace.clone(),
+            policy: self.agent.greedy_policy(),
+        }
+    }
+
+    fn wrong(&self, event: &ApprenticeshipEvent, hint: &'static str) -> SessionError {
+        SessionError::WrongPhase { event: event.name(), phase: self.phase.name(), hint }
+    }
+
+    /// Applies one input of the person; a refused one leaves the session unchanged.
+    pub fn apply(&mut self, event: &ApprenticeshipEvent) -> Result<(), SessionError> {
+        use ApprenticeshipEvent as E;
+        use ApprenticeshipPhase as P;
+        match (self.phase, event) {
+            (P::Ended, _) => Err(SessionError::Ended),
+            (_, E::End) => {
+                self.trace = None;
+                self.phase = P::Ended;
+                Ok(())
+            }
+            (P::Review, E::Decline) => {
+                self.counters.declined += 1;
+                self.after_review()
+            }
+            (P::Review, E::StartTrace) => {
+                self.counters.traces.check()?;
+                self.trace = Some(Trace::new(self.episode.start));
+                self.phase = P::Tracing;
+                Ok(())
+            }
+            (P::Review, _) => Err(self.wrong(event, "decline, or start a trace")),
+            (P::Tracing, E::Move(action)) => {
+                check_below("action", *action, self.env.n_actions())?;
+                let state = self.current_state();
+                let transition = self.env.step(state, *action, &mut self.rng);
+                let trace = self.trace.as_mut().expect("tracing has a trace");
+                trace.transitions.push(transition);
+                if transition.terminal || trace.len() >= self.config.max_trace_steps {
+                    self.finish_trace()
+                } else {
+                    Ok(())
+                }
+            }
+            (P::Tracing, E::FinishTrace) => {
+                if self.trace.as_ref().is_none_or(|t| t.is_empty()) {
+                    return Err(SessionError::WrongPhase {
+                        event: event.name(),
+                        phase: self.phase.name(),
+                        hint: "make at least one move, or abandon the trace",
+                    });
+                }
+                self.finish_trace()
+            }
+            (P::Tracing, E::AbandonTrace) => {
+                self.trace = None;
+                self.counters.abandoned += 1;
+                self.phase = P::Review;
+                Ok(())
+            }
+            (P::Tracing, _) => Err(self.wrong(event, "move, finish the trace, or abandon it")),
+        }
+    }
+
+    fn finish_trace(&mut self) -> Result<(), SessionError> {
+        let start = self.trace.as_ref().map_or(self.episode.start, |t| t.start);
+        let gamma = self.evaluator.gamma().get();
+        let agent_value =
+            self.evaluator.policy_values(&self.policy_at_start).map_err(|e| SessionError::Learner(e.to_string()))?
+                [start];
+        let trace = self.trace.take().expect("a trace to finish");
+        let valid = trace.discounted_return(gamma) - self.evaluator.epsilon() > agent_value;
+        self.agent.learn_from_trace(&trace);
+        self.counters.traces.used += 1;
+        self.counters.valid_traces += usize::from(valid);
+        self.counters.teacher_steps += trace.len();
+        self.after_review()
+    }
+
+    /// Judges the policy, records the curve, and plays the next episode or ends.
+    fn after_review(&mut self) -> Result<(), SessionError> {
+        let report =
+            self.evaluator.judge(&self.agent.greedy_policy()).map_err(|e| SessionError::Learner(e.to_string()))?;
+        let c = &mut self.counters;
+        if !report.optimal {
+            c.steps_to_optimal = None;
+            c.traces_to_optimal = None;
+        } else if c.steps_to_optimal.is_none() {
+            c.steps_to_optimal = Some(c.agent_steps);
+            c.traces_to_optimal = Some(c.traces.used);
+        }
+        self.curve.push(ApprenticeshipPoint {
+            episode: c.episodes,
+            agent_steps: c.agent_steps,
+            traces: c.traces.used,
+            episode_return: self.episode.total_reward(),
+            fraction_optimal: report.fraction_optimal,
+            optimal: report.optimal,
+        });
+        let over = c.agent_steps >= self.config.max_agent_steps
+            || c.episodes >= self.config.max_episodes
+            || (report.optimal && self.config.stop_when_optimal);
+        if over {
+            self.phase = ApprenticeshipPhase::Ended;
+            Ok(())
+        } else {
+            self.play_episode()
+        }
+    }
+
+    /// Plays one agent episode and waits for the review.
+    fn play_episode(&mut self) -> Result<(), SessionError> {
+        let start = self.env.reset(&mut self.rng);
+        self.policy_at_start = self.agent.greedy_policy();
+        let mut episode = Episode::new(start);
+        let mut state = start;
+        while episode.len() < self.config.horizon && self.counters.agent_steps < self.config.max_agent_steps {
+            let action = self.agent.act(state, &mut self.rng);
+            self.env.check(state, action).map_err(|e| SessionError::Learner(e.to_string()))?;
+            let transition = self.env.step(state, action, &mut self.rng);
+            self.agent.observe(&transition);
+            episode.transitions.push(transition);
+            self.counters.agent_steps += 1;
+            state = transition.next_state;
+            if transition.terminal {
+                break;
+            }
+        }
+        self.agent.end_episode();
+        self.counters.episodes += 1;
+        self.episode = episode;
+        self.phase = ApprenticeshipPhase::Review;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use help_domains::taxi::Taxi;
+    use help_mdp::{Discount, EvaluationSet, Transition};
+    use rand::Rng as _;
+
+    /// Acts at random until it has seen a trace through a state, then copies the trace there.
+    struct Copycat {
+        learned: Vec<Option<usize>>,
+        n_actions: usize,
+    }
+
+    impl Agent for Copycat {
+        fn act(&mut self, state: usize, rng: &mut Rng) -> usize {
+            self.learned[state].unwrap_or_else(|| rng.gen_range(0..self.n_actions))
+        }
+        fn observe(&mut self, _t: &Transition) {}
+        fn learn_from_trace(&mut self, trace: &Trace) {
+            for t in &trace.transitions {
+                self.learned[t.state] = Some(t.action);
+            }
+        }
+        fn greedy_policy(&self) -> Policy {
+            Policy::new(self.learned.iter().map(|a| a.unwrap_or(0)).collect())
+        }
+    }
+
+    fn session(seed: u64, config: ApprenticeshipConfig) -> ApprenticeshipSession {
+        let taxi = Arc::new(Taxi::classic());
+        let evaluator = Arc::new(
+            Evaluator::new(taxi.tabular_mdp(), Discount::new(0.95).unwrap(), EvaluationSet::StartStates, 0.01).unwrap(),
+        );
+        let agent = Box::new(Copycat { learned: vec![None; taxi.n_states()], n_actions: taxi.n_actions() });
+        ApprenticeshipSession::new(taxi, agent, evaluator, config, seed).unwrap()
+    }
+
+    fn config() -> ApprenticeshipConfig {
+        ApprenticeshipConfig {
+            horizon: 10,
+            max_agent_steps: 200,
+            max_episodes: 10,
+            ..ApprenticeshipConfig::for_people()
+        }
+    }
+
+    fn script() -> Vec<ApprenticeshipEvent> {
+        use ApprenticeshipEvent as E;
+        let mut events = vec![E::Decline, E::StartTrace];
+        events.extend((0..6).map(|i| E::Move(i % 4)));
+        events.push(E::FinishTrace);
+        events.extend([E::Decline, E::StartTrace, E::Move(9), E::Move(0), E::AbandonTrace, E::Decline]);
+        events
+    }
+
+    #[test]
+    fn the_first_episode_plays_at_once_and_waits_for_the_review() {
+        let s = session(3, config());
+        assert_eq!(s.phase(), ApprenticeshipPhase::Review);
+        assert_eq!(s.counters().episodes, 1);
+        assert_eq!(s.counters().agent_steps, s.episode().len());
+        assert!(s.episode().len() <= 10);
+    }
+
+    #[test]
+    fn a_trace_follows_the_real_dynamics_and_is_counted() {
+        let mut s = session(3, config());
+        s.apply(&ApprenticeshipEvent::StartTrace).unwrap();
+        let start = s.trace().unwrap().start;
+        s.apply(&ApprenticeshipEvent::Move(1)).unwrap();
+        let t = s.trace().unwrap().transitions[0];
+        assert_eq!(t.state, start);
+        assert_eq!(t, Taxi::classic().step(start, 1, &mut rng_from_seed(0)), "Taxi is deterministic");
+        s.apply(&ApprenticeshipEvent::FinishTrace).unwrap();
+        assert_eq!(s.counters().traces.used, 1);
+        assert_eq!(s.counters().teacher_steps, 1);
+        assert_eq!(s.counters().episodes, 2);
+        assert_eq!(s.curve().len(), 2);
+    }
+
+    #[test]
+    fn replaying_the_same_events_rebuilds_the_same_session() {
+        let run = || {
+            let mut s = session(11, config());
+            for e in script() {
+                let _ = s.apply(&e);
+            }
+            s.snapshot()
+        };
+        let (a, b) = (run(), run());
+        assert_eq!(a, b);
+        assert_eq!(a.counters.traces.used, 1);
+        assert_eq!(a.counters.abandoned, 1);
+        assert_ne!(session(12, config()).snapshot().episode, session(11, config()).snapshot().episode);
+    }
+
+    #[test]
+    fn bad_events_are_refused_and_change_nothing() {
+        let mut s = session(5, config());
+        let before = s.snapshot();
+        for bad in [ApprenticeshipEvent::Move(0), ApprenticeshipEvent::FinishTrace, ApprenticeshipEvent::AbandonTrace] {
+            assert!(matches!(s.apply(&bad), Err(SessionError::WrongPhase { .. })));
+            assert_eq!(s.snapshot(), before);
+        }
+        s.apply(&ApprenticeshipEvent::StartTrace).unwrap();
+        let tracing = s.snapshot();
+        assert!(matches!(s.apply(&ApprenticeshipEvent::Move(6)), Err(SessionError::OutOfRange { .. })));
+        assert!(s.apply(&ApprenticeshipEvent::FinishTrace).is_err(), "an empty trace is not handed over");
+        assert!(s.apply(&ApprenticeshipEvent::Decline).is_err());
+        assert_eq!(s.snapshot(), tracing);
+    }
+
+    #[test]
+    fn the_trace_budget_is_enforced() {
+        let mut s = session(5, ApprenticeshipConfig { trace_budget: Some(1), ..config() });
+        s.apply(&ApprenticeshipEvent::StartTrace).unwrap();
+        s.apply(&ApprenticeshipEvent::Move(0)).unwrap();
+        s.apply(&ApprenticeshipEvent::FinishTrace).unwrap();
+        assert_eq!(s.counters().traces.left(), Some(0));
+        assert_eq!(s.apply(&ApprenticeshipEvent::StartTrace), Err(SessionError::BudgetSpent { budget: 1 }));
+        assert_eq!(s.phase(), ApprenticeshipPhase::Review);
+    }
+
+    #[test]
+    fn the_session_ends_with_its_step_budget_or_on_request() {
+        let mut s = session(5, ApprenticeshipConfig { max_episodes: 3, ..config() });
+        for _ in 0..3 {
+            s.apply(&ApprenticeshipEvent::Decline).unwrap();
+        }
+        assert_eq!(s.phase(), ApprenticeshipPhase::Ended);
+        assert_eq!(s.apply(&ApprenticeshipEvent::Decline), Err(SessionError::Ended));
+        let mut s = session(5, config());
+        s.apply(&ApprenticeshipEvent::End).unwrap();
+        assert_eq!(s.phase(), ApprenticeshipPhase::Ended);
+    }
+
+    #[test]
+    fn a_bad_configuration_is_refused() {
+        assert!(ApprenticeshipConfig { horizon: 0, ..config() }.check().is_err());
+        assert!(ApprenticeshipConfig { trace_budget: Some(0), ..config() }.check().is_err());
+    }
+}
