@@ -53,6 +53,61 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// The teaching studio: real people teach in a browser; every session is stored.
+    Serve(ServeArgs),
+    /// The studio's stored sessions: list, export, replay.
+    #[command(subcommand)]
+    Sessions(SessionsCommand),
+}
+
+/// Options of `helplab serve`.
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// Where to listen (loopback by default: the studio is for this machine).
+    #[arg(long, default_value = "127.0.0.1:7878")]
+    pub addr: std::net::SocketAddr,
+    /// The SQLite database (created if missing).
+    #[arg(long, default_value = "helplab.db")]
+    pub db: PathBuf,
+    /// A study file (TOML: name, optional consent, `[[conditions]]`); default: one condition per study.
+    #[arg(long)]
+    pub study: Option<PathBuf>,
+}
+
+/// `helplab sessions ...`.
+#[derive(Debug, Subcommand)]
+pub enum SessionsCommand {
+    /// List the stored sessions, one line each.
+    List {
+        /// The SQLite database.
+        #[arg(long, default_value = "helplab.db")]
+        db: PathBuf,
+        /// Print one JSON document.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Export a session's events as JSON lines or CSV.
+    Export {
+        /// The session's id (see `sessions list`).
+        id: i64,
+        /// The SQLite database.
+        #[arg(long, default_value = "helplab.db")]
+        db: PathBuf,
+        /// What to print on stdout: jsonl or csv.
+        #[arg(long, default_value = "jsonl")]
+        format: String,
+        /// Write DIR/session-ID.jsonl and DIR/session-ID.csv instead.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Rebuild a session from its event log and print its metrics as JSON.
+    Replay {
+        /// The session's id.
+        id: i64,
+        /// The SQLite database.
+        #[arg(long, default_value = "helplab.db")]
+        db: PathBuf,
+    },
 }
 
 /// Options of `helplab run`.

@@ -161,15 +161,17 @@ fn instruction(summaries: &[RunSummary], checks: &mut Vec<Check>) {
             holds: pairings[0].0 == "R-Max + associative",
         });
     }
-    if let (Some(early), Some(on_time)) = (
-        median(summaries, "highway-human-like", "motivational, human early", "steps_to_optimal"),
-        median(summaries, "highway-human-like", "motivational, human on time", "steps_to_optimal"),
-    ) {
-        checks.push(Check {
-            claim: "Showing a negative reward early helps".into(),
-            measured: format!("steps to optimal: early {}, on time {}", number(early), number(on_time)),
-            holds: early < on_time,
-        });
+    for learner in ["Q-learning", "R-Max"] {
+        if let (Some(early), Some(on_time)) = (
+            median(summaries, "highway-human-like", &format!("{learner}, motivational, human early"), "steps_to_optimal"),
+            median(summaries, "highway-human-like", &format!("{learner}, motivational, human on time"), "steps_to_optimal"),
+        ) {
+            checks.push(Check {
+                claim: format!("Showing a negative reward early helps ({learner})"),
+                measured: format!("steps to optimal: early {}, on time {}", number(early), number(on_time)),
+                holds: early < on_time,
+            });
+        }
     }
 }
 

@@ -16,13 +16,15 @@ mod plot;
 mod registry;
 mod report;
 mod runner;
+mod serve;
 mod stats;
+mod store;
 mod studies;
 #[cfg(test)]
 mod tidy;
 
 use clap::Parser;
-use cli::{Cli, Command, GmmCommand, LfdCommand};
+use cli::{Cli, Command, GmmCommand, LfdCommand, SessionsCommand};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -50,6 +52,12 @@ fn main() -> ExitCode {
         Command::Reproduce(args) => commands::reproduce(args),
         Command::Solve { domain, gamma, json } => commands::solve(domain, *gamma, *json),
         Command::ExportMdp { domain, out } => commands::export_mdp(domain, out.as_deref()),
+        Command::Serve(args) => serve_command(args),
+        Command::Sessions(SessionsCommand::List { db, json }) => commands::sessions::list(db, *json),
+        Command::Sessions(SessionsCommand::Export { id, db, format, out }) => {
+            commands::sessions::export(db, *id, format, out.as_deref())
+        }
+        Command::Sessions(SessionsCommand::Replay { id, db }) => commands::sessions::replay(db, *id),
         Command::Gmm(GmmCommand::Fit { data, k, max_iter, tol, restarts, reg_covar, seed, out, json }) => {
             let options = commands::lfd::GmmFitOptions {
                 k: *k,
@@ -79,4 +87,17 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// `helplab serve`: reads the study file, then runs the studio until Ctrl-C.
+fn serve_command(args: &cli::ServeArgs) -> anyhow::Result<()> {
+    let study = match &args.study {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| bad_input::bad_input(format!("cannot read the study file {}: {e}", path.display())))?;
+            serve::study::StudyFile::parse(&text)?
+        }
+        None => serve::study::StudyFile::built_in(),
+    };
+    serve::serve(&serve::ServeOptions { addr: args.addr, db: args.db.clone(), study, researcher_token: None })
 }

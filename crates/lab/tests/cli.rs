@@ -235,3 +235,109 @@ fn lfd_learn_refuses_a_bad_file_with_line_and_column() {
     assert!(stderr(&output).contains("line 3"), "{}", stderr(&output));
     assert!(!dir.path().join("model.json").exists());
 }
+
+/// One HTTP/1.1 request to the studio on loopback; returns the status and the JSON body.
+fn studio_http(addr: &str, method: &str, path: &str, bearer: Option<&str>, body: &str) -> (u16, Value) {
+    use std::io::{Read as _, Write as _};
+    let mut stream = std::net::TcpStream::connect(addr).expect("the studio listens");
+    stream.set_read_timeout(Some(std::time::Duration::from_secs(30))).unwrap();
+    let auth = bearer.map(|t| format!("Authorization: Bearer {t}\r\n")).unwrap_or_default();
+    let request = format!(
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n{auth}Content-Length: {}\r\n\r\n{body}",
+        body.len()
+    );
+    stream.write_all(request.as_bytes()).unwrap();
+    let mut response = String::new();
+    stream.read_to_string(&mut response).unwrap();
+    let status = response.split_whitespace().nth(1).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let body = response.split_once("\r\n\r\n").map_or("", |(_, b)| b);
+    (status, serde_json::from_str(body).unwrap_or(Value::Null))
+}
+
+/// Starts `helplab serve` on a free loopback port; returns the child, its address and the
+/// researcher token it printed.
+fn start_studio(dir: &Path) -> (std::process::Child, String, String) {
+    use std::io::BufRead as _;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_helplab"))
+        .args(["serve", "--addr", "127.0.0.1:0", "--db", "studio.db"])
+        .current_dir(dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("helplab serve starts");
+    let mut lines = std::io::BufReader::new(child.stdout.take().unwrap()).lines();
+    let (mut addr, mut token) = (String::new(), String::new());
+    for line in lines.by_ref().take(5) {
+        let line = line.unwrap();
+        if let Some(rest) = line.strip_prefix("helplab studio listening on http://") {
+            addr = rest.split('/').next().unwrap().to_string();
+        }
+        if let Some(t) = line.strip_prefix("researcher token: ") {
+            token = t.trim().to_string();
+            break;
+        }
+    }
+    assert!(!addr.is_empty() && token.len() == 32, "serve printed {addr:?} {token:?}");
+    (child, addr, token)
+}
+
+#[test]
+fn a_killed_studio_resumes_every_session_from_its_log_and_sessions_replays_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut child, addr, researcher) = start_studio(dir.path());
+    let (status, created) =
+        studio_http(&addr, "POST", "/api/r/participants", Some(&researcher), r#"{"condition":"highway-directive"}"#);
+    assert_eq!(status, 200, "{created}");
+    let token = created["token"].as_str().unwrap().to_string();
+    let id = created["session"].as_i64().unwrap();
+    let event = |addr: &str, body: &str| studio_http(addr, "POST", &format!("/api/s/{token}/event"), None, body);
+    for body in
+        [r#"{"type":"advance","steps":7}"#, r#"{"type":"action","action":2}"#, r#"{"type":"advance","steps":3}"#]
+    {
+        assert_eq!(event(&addr, body).1["ok"], true);
+    }
+    let (_, refused) = event(&addr, r#"{"type":"reward","value":1}"#);
+    assert_eq!(refused["ok"], false, "a directive session takes no reward");
+    let before = studio_http(&addr, "GET", &format!("/api/s/{token}/view"), None, "").1;
+    // A crash: SIGKILL, no shutdown.
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let (mut child, addr, researcher) = start_studio(dir.path());
+    let after = studio_http(&addr, "GET", &format!("/api/s/{token}/view"), None, "").1;
+    assert_eq!(after["metrics"], before["metrics"]);
+    assert_eq!(after["world"], before["world"]);
+    assert_eq!(after["seq"], 4);
+    let (_, more) = event(&addr, r#"{"type":"advance","steps":5}"#);
+    assert_eq!((more["seq"].clone(), more["metrics"]["steps"].clone()), (serde_json::json!(4), serde_json::json!(15)));
+    let (status, list) = studio_http(&addr, "GET", "/api/r/sessions", Some(&researcher), "");
+    assert_eq!(status, 200);
+    let live_metrics = list["sessions"][0]["metrics"].clone();
+    child.kill().unwrap();
+    child.wait().unwrap();
+
+    let replay = helplab(dir.path(), &["sessions", "replay", &id.to_string(), "--db", "studio.db"]);
+    assert!(replay.status.success(), "{}", stderr(&replay));
+    let replayed: Value = serde_json::from_str(&stdout(&replay)).unwrap();
+    assert_eq!(replayed["metrics"], live_metrics);
+    assert_eq!(replayed["metrics"]["events"], 5);
+    assert_eq!(replayed["metrics"]["refused"], 1);
+    let list = helplab(dir.path(), &["sessions", "list", "--db", "studio.db"]);
+    assert!(stdout(&list).contains("highway-directive"), "{}", stdout(&list));
+    let export =
+        helplab(dir.path(), &["sessions", "export", &id.to_string(), "--db", "studio.db", "--out", "exported"]);
+    assert!(export.status.success(), "{}", stderr(&export));
+    let jsonl = std::fs::read_to_string(dir.path().join(format!("exported/session-{id}.jsonl"))).unwrap();
+    assert_eq!(jsonl.lines().count(), 1 + 5);
+    assert!(jsonl.lines().nth(4).unwrap().contains("\"accepted\":false"));
+    let csv = std::fs::read_to_string(dir.path().join(format!("exported/session-{id}.csv"))).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 5);
+    assert!(csv.lines().nth(2).unwrap().contains(",action,true,"), "{csv}");
+}
+
+#[test]
+fn sessions_commands_refuse_bad_input_with_status_2() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_bad_input(dir.path(), &["sessions", "list", "--db", "missing.db"], "no database");
+    assert_bad_input(dir.path(), &["sessions", "replay", "3", "--db", "missing.db"], "no database");
+    assert_bad_input(dir.path(), &["serve", "--addr", "nowhere"], "invalid");
+}

@@ -615,7 +615,7 @@ fn dtw_path(reference: &[f64], other: &[f64]) -> Vec<(usize, usize)> {
 
 /// Normalised time of a demonstration's closest approach to object `object` (see
 /// [`Alignment::Landmarks`]).
-fn landmark(demo: &Demonstration, dims: usize, n_objects: usize, object: usize) -> f64 {
+pub(crate) fn landmark(demo: &Demonstration, dims: usize, n_objects: usize, object: usize) -> f64 {
     let n = demo.times.len();
     let (t0, t1) = (demo.times[0], demo.times[n - 1]);
     let distances: Vec<f64> = (0..n)

@@ -425,6 +425,11 @@ pub struct GmmComponentsParams {
     pub points_per_demonstration: usize,
     /// Test configurations per K (default 30).
     pub n_tests: usize,
+    /// Whether the compared models also learn key-point constraints (default false: the
+    /// figures show what the mixture alone does with K; with the key points of
+    /// [`LearnParams::key_points`] the File and the Bin are met at every K, K = 2 included).
+    #[serde(default)]
+    pub key_points: bool,
 }
 
 impl Default for GmmComponentsParams {
@@ -436,6 +441,7 @@ impl Default for GmmComponentsParams {
             bic_range: (1, 8),
             points_per_demonstration: 8,
             n_tests: 30,
+            key_points: false,
         }
     }
 }
@@ -484,7 +490,7 @@ pub fn gmm_components(params: &GmmComponentsParams) -> Result<GmmComponentsResul
     let mut arms = Vec::new();
     let mut bic_choice = Vec::new();
     for (label, components) in choices {
-        let learn = LearnParams { components, ..LearnParams::default() }.check()?;
+        let learn = LearnParams { components, key_points: params.key_points, ..LearnParams::default() }.check()?;
         let model = TaskModel::learn(&demos, &learn)?;
         if matches!(components, Components::Bic { .. }) {
             bic_choice = model.frames().iter().map(|f| f.gmm.n_components()).collect();

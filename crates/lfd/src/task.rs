@@ -22,6 +22,11 @@
 //! * **Frame precision**: each frame's GMR covariance is by default `sum h_k^2 S_k`
 //!   (Calinon, Guenter & Billard 2007) rather than the moment-matched mixture covariance;
 //!   see [`GmrCovariance`]. The mean is the GMR mean either way.
+//! * **Key points**: each frame also learns, at the start, the end and every object's
+//!   landmark, what the demonstrations agree on there and how far they stray from it at
+//!   other times ([`KeyPoint`]); the fusion multiplies these Gaussians in with the GMR
+//!   predictions, so a point every demonstration meets exactly (the end on the Bin) is met
+//!   exactly, which a mixture of linear-in-time components cannot guarantee at any K.
 //! * **Phase stopping**: the phase `s` the model is queried at advances more slowly while
 //!   the tracker is far from the target in units of the target's own covariance
 //!   ([`ReproduceParams::phase_stopping`]), so where the task is tight the reproduction waits
@@ -143,10 +148,24 @@ pub struct LearnParams {
     /// of magnitude, so the Bin frame pulled the target off the File).
     #[serde(default = "default_frame_covariance")]
     pub frame_covariance: GmrCovariance,
+    /// Key-point constraints (default true): besides its mixture, each frame learns, at
+    /// the task's start (`s = 0`), its end (`s = 1`) and every object's landmark (the
+    /// closest approach of [`Alignment::Landmarks`]), the demonstrations' constraint there and how far they are
+    /// from it at every other time; see [`KeyPoint`]. The GMR alone cannot hit such a point:
+    /// at the end of the task the terminal rest component shares the responsibility with the
+    /// component of the last stroke, whose linear-in-time mean misses the endpoint, so with
+    /// straight strokes and K = 3 the path ended 8.8 units from a Bin every demonstration
+    /// ended exactly on.
+    #[serde(default = "default_key_points")]
+    pub key_points: bool,
 }
 
 fn default_frame_covariance() -> GmrCovariance {
     GmrCovariance::IndependentComponents
+}
+
+fn default_key_points() -> bool {
+    true
 }
 
 impl Default for LearnParams {
@@ -159,6 +178,7 @@ impl Default for LearnParams {
             kmeans_starts: 0,
             seed: 0,
             frame_covariance: default_frame_covariance(),
+            key_points: default_key_points(),
         }
     }
 }
@@ -200,6 +220,109 @@ impl LearnParams {
 /// A point of a frame's regression curve: normalised time, mean constraint, covariance (row-major).
 pub type RegressionPoint = (f64, Vec<f64>, Vec<f64>);
 
+/// A key-point constraint of one object frame: what the demonstrations agree on at one
+/// moment of the task (its start, its end, or a landmark such as the grasp of the File),
+/// and how much that tells about every other moment.
+///
+/// At the key phase `s_k` the aligned demonstrations have constraints `c_d(s_k)` with mean
+/// `m` and covariance `S` (plus `reg_covar`). At any phase `s` the frame then also predicts
+/// `N(m, S + M(s))` with `M(s) = mean_d (c_d(s) - c_d(s_k))(c_d(s) - c_d(s_k))^T`, the
+/// second moment of how far the demonstrations still are from their key-point constraint:
+/// zero at `s_k`, growing as far as they ever move away. The fusion multiplies this
+/// Gaussian in with the frames' GMR predictions, so a key point every demonstration meets
+/// exactly (ending on the Bin) is met exactly, with a precision that fades in from the data
+/// itself; a key point the demonstrations disagree on (where the Bin is when the File is
+/// grasped) has a large `S` and adds nothing.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct KeyPoint {
+    /// The key phase `s_k`.
+    pub phase: f64,
+    /// Mean constraint `m` at the key phase.
+    pub mean: Vec<f64>,
+    /// `S + M(s)` (row-major `dims x dims`) at `n` evenly spaced phases in `[0, 1]`,
+    /// interpolated linearly in between.
+    pub covariances: Vec<Vec<f64>>,
+}
+
+impl KeyPoint {
+    /// Learns the key point at aligned index `index` of frame `object`.
+    fn learn(aligned: &AlignedDemonstrations, object: usize, index: usize, reg: f64) -> KeyPoint {
+        let d = aligned.dims;
+        let n_obj = aligned.object_names.len();
+        let n_demos = aligned.positions.len() as f64;
+        let constraint = |demo: usize, j: usize, c: usize| {
+            aligned.positions[demo][j * d + c] - aligned.objects[demo][(j * n_obj + object) * d + c]
+        };
+        let mut mean = vec![0.0; d];
+        for demo in 0..aligned.positions.len() {
+            for (c, m) in mean.iter_mut().enumerate() {
+                *m += constraint(demo, index, c) / n_demos;
+            }
+        }
+        let mut spread = vec![0.0; d * d];
+        for demo in 0..aligned.positions.len() {
+            for a in 0..d {
+                for b in 0..d {
+                    spread[a * d + b] +=
+                        (constraint(demo, index, a) - mean[a]) * (constraint(demo, index, b) - mean[b]) / n_demos;
+                }
+            }
+        }
+        for a in 0..d {
+            spread[a * d + a] += reg;
+        }
+        let covariances = (0..aligned.n_points())
+            .map(|j| {
+                let mut cov = spread.clone();
+                for demo in 0..aligned.positions.len() {
+                    for a in 0..d {
+                        let ea = constraint(demo, j, a) - constraint(demo, index, a);
+                        for b in 0..d {
+                            let eb = constraint(demo, j, b) - constraint(demo, index, b);
+                            cov[a * d + b] += ea * eb / n_demos;
+                        }
+                    }
+                }
+                cov
+            })
+            .collect();
+        KeyPoint { phase: aligned.times[index], mean, covariances }
+    }
+
+    /// `S + M(s)` at phase `s` (clamped to `[0, 1]`) into `out`.
+    fn covariance_at(&self, s: f64, out: &mut [f64]) {
+        let n = self.covariances.len();
+        let x = s.clamp(0.0, 1.0) * (n - 1) as f64;
+        let j = (x.floor() as usize).min(n.saturating_sub(2));
+        let a = (x - j as f64).clamp(0.0, 1.0);
+        let (lo, hi) = (&self.covariances[j], &self.covariances[(j + 1).min(n - 1)]);
+        for (o, (l, h)) in out.iter_mut().zip(lo.iter().zip(hi)) {
+            *o = (1.0 - a) * l + a * h;
+        }
+    }
+
+    fn check(&self, dims: usize) -> Result<(), String> {
+        if !(self.phase.is_finite() && (0.0..=1.0).contains(&self.phase)) {
+            return Err(format!("key point phase {} is outside [0, 1]", self.phase));
+        }
+        if self.mean.len() != dims || self.mean.iter().any(|v| !v.is_finite()) {
+            return Err(format!("a key point mean needs {dims} finite values"));
+        }
+        if self.covariances.len() < 2 {
+            return Err("a key point needs covariances at 2 or more phases".into());
+        }
+        let mut l = [0.0; 9];
+        for c in &self.covariances {
+            if c.len() != dims * dims || !linalg::cholesky(c, dims, &mut l) {
+                return Err(format!(
+                    "a key point covariance is not a positive definite {dims}x{dims} matrix: relearn the model"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// One object frame: its mixture on `(s, c_n)` and the regression on `s`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
@@ -229,6 +352,9 @@ pub struct TaskModelRecord {
     /// How each frame's GMR covariance is combined (absent in older files: moment matching).
     #[serde(default)]
     pub frame_covariance: GmrCovariance,
+    /// Per object frame, its key-point constraints (absent in older files: none).
+    #[serde(default)]
+    pub key_points: Vec<Vec<KeyPoint>>,
 }
 
 /// A learned task: one mixture per object frame plus what reproduction needs.
@@ -239,6 +365,8 @@ pub struct TaskModel {
     motion_scale: f64,
     n_demonstrations: usize,
     frame_covariance: GmrCovariance,
+    /// Per frame, its key points (each inner list may be empty).
+    key_points: Vec<Vec<KeyPoint>>,
 }
 
 /// Positions of every object of a model, checked against it.
@@ -494,6 +622,36 @@ fn fit_frame(
     best.ok_or_else(|| first_err.unwrap_or(GmmError::ZeroInit))
 }
 
+/// Aligned sample index of each object's landmark (the demonstrations' mean time of closest
+/// approach, as [`Alignment::Landmarks`] defines it) that lies strictly inside every aligned
+/// demonstration. Under landmark alignment these are the lined-up landmark times; under the
+/// other alignments, demonstrations that meet an object at different times give a key
+/// point with a large spread, which the fusion then weighs little.
+fn landmark_indices(aligned: &AlignedDemonstrations) -> Vec<usize> {
+    let (d, n_obj, last) = (aligned.dims, aligned.object_names.len(), aligned.n_points() - 1);
+    (0..n_obj)
+        .filter_map(|o| {
+            let times: Vec<f64> = aligned
+                .positions
+                .iter()
+                .zip(&aligned.objects)
+                .map(|(pos, obj)| {
+                    let demo = crate::demo::Demonstration {
+                        id: String::new(),
+                        times: aligned.times.clone(),
+                        positions: pos.clone(),
+                        objects: obj.clone(),
+                    };
+                    crate::demo::landmark(&demo, d, n_obj, o)
+                })
+                .collect();
+            let inside = times.iter().all(|t| (0.02..=0.98).contains(t));
+            let mean = times.iter().sum::<f64>() / times.len() as f64;
+            inside.then(|| ((mean * last as f64).round() as usize).min(last))
+        })
+        .collect()
+}
+
 fn path_length(positions: &[f64], dims: usize) -> f64 {
     positions
         .chunks_exact(dims)
@@ -513,6 +671,30 @@ impl TaskModel {
         let mut lengths: Vec<f64> = aligned.positions.iter().map(|p| path_length(p, aligned.dims)).collect();
         lengths.sort_by(f64::total_cmp);
         let motion_scale = lengths[lengths.len() / 2].max(1e-9);
+        // Key phases: the start, the end and every landmark, as aligned sample indices.
+        let last = aligned.n_points() - 1;
+        // A landmark within 2% of the ends or of another key phase (the Bin, approached
+        // slowly at the end) would count the same constraint twice.
+        let mut key_indices = vec![0, last];
+        let min_gap = (0.02 * last as f64).ceil() as usize;
+        for j in landmark_indices(&aligned) {
+            if key_indices.iter().all(|&k| j.abs_diff(k) > min_gap) {
+                key_indices.push(j);
+            }
+        }
+        key_indices.sort_unstable();
+        // The spread at a key point every demonstration meets exactly is zero: keep it
+        // positive definite with reg_covar, and at least a ten-thousandth of the motion scale.
+        let key_reg = params.gmm.reg_covar.max((1e-4 * motion_scale).powi(2));
+        let key_points: Vec<Vec<KeyPoint>> = (0..aligned.object_names.len())
+            .map(|o| {
+                if params.key_points {
+                    key_indices.iter().map(|&j| KeyPoint::learn(&aligned, o, j, key_reg)).collect()
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
         let mut frames = Vec::new();
         for (o, name) in aligned.object_names.iter().enumerate() {
             let samples = frame_samples(&aligned, o, params.rest_padding);
@@ -560,6 +742,7 @@ impl TaskModel {
             motion_scale,
             n_demonstrations: demos.len(),
             frame_covariance: params.frame_covariance,
+            key_points,
         })
     }
 
@@ -571,6 +754,12 @@ impl TaskModel {
     /// The object frames.
     pub fn frames(&self) -> &[Frame] {
         &self.frames
+    }
+
+    /// The key-point constraints of frame `frame` (empty if there is no such frame or it
+    /// was learned without them).
+    pub fn key_points(&self, frame: usize) -> &[KeyPoint] {
+        self.key_points.get(frame).map_or(&[], |k| k.as_slice())
     }
 
     /// Object names, in frame order.
@@ -592,6 +781,7 @@ impl TaskModel {
             n_demonstrations: self.n_demonstrations,
             frames: self.frames.iter().map(|f| f.gmm.to_record()).collect(),
             frame_covariance: self.frame_covariance,
+            key_points: self.key_points.clone(),
         }
     }
 
@@ -620,12 +810,29 @@ impl TaskModel {
             let gmr = Gmr::new(&gmm, &[0]).map_err(|source| TaskError::Gmr { frame: name.clone(), source })?;
             frames.push(Frame { object: name.clone(), gmm, gmr, bic_scores: vec![] });
         }
+        let key_points = if record.key_points.is_empty() {
+            vec![Vec::new(); frames.len()]
+        } else if record.key_points.len() == frames.len() {
+            for (name, points) in record.objects.iter().zip(&record.key_points) {
+                for p in points {
+                    p.check(record.dims).map_err(|e| TaskError::Setting(format!("object frame {name:?}: {e}")))?;
+                }
+            }
+            record.key_points.clone()
+        } else {
+            return Err(TaskError::Setting(format!(
+                "key_points has {} lists but the model has {} frames: give one per frame or none",
+                record.key_points.len(),
+                frames.len()
+            )));
+        };
         Ok(TaskModel {
             dims: record.dims,
             frames,
             motion_scale: record.motion_scale,
             n_demonstrations: record.n_demonstrations,
             frame_covariance: record.frame_covariance,
+            key_points,
         })
     }
 
@@ -724,6 +931,24 @@ impl TaskModel {
                 for j in 0..d {
                     precision[i * d + j] += inv[i * d + j];
                     weighted[i] += inv[i * d + j] * (o[j] + out.mean[j]);
+                }
+            }
+            for key in self.key_points(n) {
+                let mut cov = [0.0; 9];
+                key.covariance_at(s, &mut cov[..d * d]);
+                if !linalg::cholesky(&cov[..d * d], d, &mut l) {
+                    return Err(TaskError::Setting(format!(
+                        "object frame {:?}: a key point covariance is not positive definite: relearn the model",
+                        frame.object
+                    )));
+                }
+                linalg::invert_lower(&l, d, &mut inv_l);
+                linalg::inverse_from_inv_cholesky(&inv_l, d, &mut inv);
+                for i in 0..d {
+                    for j in 0..d {
+                        precision[i * d + j] += inv[i * d + j];
+                        weighted[i] += inv[i * d + j] * (o[j] + key.mean[j]);
+                    }
                 }
             }
         }
@@ -971,6 +1196,84 @@ mod tests {
             demos.push(Demonstration { id: i.to_string(), times, positions: pos, objects: obj });
         }
         Demonstrations::new(2, vec!["start".into(), "goal".into()], demos).unwrap()
+    }
+
+    /// Clean demonstrations of the mouse task as a user draws them: from a start to the
+    /// File and on to the Bin, each stroke a smoothstep, no dwell anywhere.
+    fn straight_stroke_demos() -> Demonstrations {
+        let layouts = [
+            ([10.0, 10.0], [40.0, 60.0], [80.0, 20.0]),
+            ([20.0, 80.0], [50.0, 30.0], [85.0, 70.0]),
+            ([80.0, 80.0], [30.0, 40.0], [15.0, 85.0]),
+            ([60.0, 10.0], [70.0, 70.0], [20.0, 30.0]),
+        ];
+        let smooth = |u: f64| u * u * (3.0 - 2.0 * u);
+        let demos = layouts
+            .iter()
+            .enumerate()
+            .map(|(i, (start, file, bin))| {
+                let n = 101;
+                let (mut times, mut positions, mut objects) = (vec![], vec![], vec![]);
+                for j in 0..n {
+                    let t = j as f64 / (n - 1) as f64;
+                    let (from, to, u): (&[f64; 2], &[f64; 2], f64) =
+                        if t <= 0.5 { (start, file, smooth(2.0 * t)) } else { (file, bin, smooth(2.0 * t - 1.0)) };
+                    times.push(t);
+                    positions.extend((0..2).map(|c| from[c] + u * (to[c] - from[c])));
+                    objects.extend([file[0], file[1], bin[0], bin[1]]);
+                }
+                Demonstration { id: i.to_string(), times, positions, objects }
+            })
+            .collect();
+        Demonstrations::new(2, vec!["file".into(), "bin".into()], demos).unwrap()
+    }
+
+    #[test]
+    fn straight_strokes_pass_the_file_and_end_on_the_bin() {
+        // Every demonstration passes exactly over the File and ends exactly on the Bin, so
+        // for new object positions the reproduction must do the same (within 2 units, the
+        // task's success radius), whatever K and alignment: the GMR alone ended 8.8 units
+        // from the Bin with K = 3, and K chosen by BIC missed the File by 7.4.
+        let demos = straight_stroke_demos();
+        let (file, bin, start) = ([30.0, 70.0], [70.0, 30.0], [20.0, 20.0]);
+        let bic = Components::Bic { min: 1, max: 10, points_per_demonstration: 8 };
+        for alignment in [Alignment::Landmarks { n_points: 100 }, Alignment::Resample { n_points: 100 }] {
+            for components in [Components::Fixed(3), Components::Fixed(5), Components::Fixed(8), bic] {
+                let p = LearnParams { alignment, components, ..LearnParams::default() }.check().unwrap();
+                let m = TaskModel::learn(&demos, &p).unwrap();
+                let objs = m.object_positions(&[("file", &file), ("bin", &bin)]).unwrap();
+                let rep = m.reproduce(&ReproduceParams::for_model(&m), &start, &objs).unwrap();
+                let to_file =
+                    rep.positions.iter().map(|x| (x[0] - file[0]).hypot(x[1] - file[1])).fold(f64::INFINITY, f64::min);
+                let end = rep.positions.last().unwrap();
+                let to_bin = (end[0] - bin[0]).hypot(end[1] - bin[1]);
+                assert!(to_file < 2.0 && to_bin < 2.0, "{alignment:?} {components:?}: File {to_file}, Bin {to_bin}");
+            }
+        }
+    }
+
+    #[test]
+    fn key_points_are_learned_at_the_ends_and_landmarks_and_survive_json() {
+        // Straight strokes have key points at the start, the File and the end; the end key
+        // point of the Bin frame is exact (zero spread) and its covariance grows away from it.
+        let p = LearnParams::default().check().unwrap();
+        let m = TaskModel::learn(&straight_stroke_demos(), &p).unwrap();
+        let bin = m.key_points(1);
+        let phases: Vec<f64> = bin.iter().map(|k| k.phase).collect();
+        assert_eq!(phases.len(), 3, "{phases:?}");
+        assert!(phases[0] == 0.0 && (phases[1] - 0.5).abs() < 0.02 && phases[2] == 1.0, "{phases:?}");
+        let end = &bin[2];
+        assert!(end.mean.iter().all(|v| v.abs() < 1e-9));
+        assert!(end.covariances.last().unwrap()[0] < 1e-3 && end.covariances[50][0] > 100.0);
+        let back = TaskModel::from_json(&m.to_json()).unwrap();
+        for (a, b) in back.key_points(1).iter().zip(bin) {
+            assert_eq!(a.phase, b.phase);
+            for (ca, cb) in a.covariances.iter().flatten().zip(b.covariances.iter().flatten()) {
+                assert!((ca - cb).abs() <= 1e-9 * cb.abs().max(1.0));
+            }
+        }
+        let off = LearnParams { key_points: false, ..LearnParams::default() }.check().unwrap();
+        assert!(TaskModel::learn(&straight_stroke_demos(), &off).unwrap().key_points(1).is_empty());
     }
 
     fn model() -> TaskModel {

@@ -4,6 +4,7 @@
 //! `main` maps their errors to exit statuses.
 
 pub mod lfd;
+pub mod sessions;
 
 use crate::bad_input::bad_input;
 use crate::cli::{ReproduceArgs, RunArgs};

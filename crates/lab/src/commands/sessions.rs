@@ -1,0 +1,130 @@
+//! `helplab sessions list|export ID|replay ID`: the studio's stored sessions, read from the
+//! SQLite store; `replay` rebuilds a session from its configuration, seed and event log (the
+//! same `serve::session::replay` a restarted server uses) and prints its metrics.
+
+use crate::bad_input::bad_input;
+use crate::serve::session;
+use crate::store::Store;
+use serde_json::json;
+use std::io::Write as _;
+use std::path::Path;
+
+fn open(db: &Path) -> anyhow::Result<Store> {
+    if !db.exists() {
+        return Err(bad_input(format!("no database at {}: give --db, or run helplab serve first", db.display())));
+    }
+    Store::open(db)
+}
+
+fn row(store: &Store, id: i64) -> anyhow::Result<crate::store::SessionRow> {
+    store.session(id)?.ok_or_else(|| bad_input(format!("no session {id}: helplab sessions list shows them")))
+}
+
+/// Lists the sessions, one line each (or one JSON document).
+pub fn list(db: &Path, as_json: bool) -> anyhow::Result<()> {
+    let store = open(db)?;
+    let rows = store.sessions()?;
+    let mut out = std::io::stdout().lock();
+    if as_json {
+        writeln!(out, "{}", serde_json::to_string(&json!({"sessions": rows}))?)?;
+        return Ok(());
+    }
+    if rows.is_empty() {
+        writeln!(out, "no sessions yet")?;
+    }
+    for r in rows {
+        writeln!(
+            out,
+            "{:>4}  {:<14} {:<10} {:<24} {:<15} {:>6} events  {}",
+            r.id,
+            r.participant,
+            r.study,
+            r.condition,
+            r.kind,
+            r.n_events,
+            if r.ended_at_ms.is_some() { "ended" } else { "open" }
+        )?;
+    }
+    Ok(())
+}
+
+/// Rebuilds a session from its log.
+pub fn rebuild(store: &Store, id: i64) -> anyhow::Result<session::LiveSession> {
+    let r = row(store, id)?;
+    let events: Vec<String> = store.events(id)?.into_iter().map(|e| e.event).collect();
+    session::replay(&r.config, r.seed, &events)
+}
+
+/// A session's events as JSON lines (a header line, then one line per event) or CSV, each
+/// event marked accepted or refused (found by replaying it).
+pub fn render(store: &Store, id: i64, format: &str) -> anyhow::Result<String> {
+    let r = row(store, id)?;
+    let events = store.events(id)?;
+    let config: session::SessionConfig = serde_json::from_str(&r.config)?;
+    let mut live = session::LiveSession::build(&config, r.seed)?;
+    let mut text = String::new();
+    match format {
+        "jsonl" => {
+            let header = json!({"session": r.id, "participant": r.participant, "study": r.study, "condition": r.condition,
+                "kind": r.kind, "seed": r.seed, "config": config, "consent": r.consent, "created_at_ms": r.created_at_ms});
+            text.push_str(&header.to_string());
+            text.push('\n');
+        }
+        "csv" => text.push_str("session,participant,condition,seq,at_ms,type,accepted,error,event\n"),
+        other => return Err(bad_input(format!("unknown format {other:?}: use jsonl or csv"))),
+    }
+    let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
+    for e in &events {
+        let wire: session::WireEvent = serde_json::from_str(&e.event)?;
+        let result = live.apply(&wire);
+        let value: serde_json::Value = serde_json::from_str(&e.event)?;
+        if format == "jsonl" {
+            let line = json!({"seq": e.seq, "at_ms": e.at_ms, "event": value, "accepted": result.is_ok(), "error": result.err()});
+            text.push_str(&line.to_string());
+            text.push('\n');
+        } else {
+            let kind = value.get("type").and_then(|t| t.as_str()).unwrap_or("");
+            text.push_str(&format!(
+                "{},{},{},{},{},{},{},{},{}\n",
+                r.id,
+                quote(&r.participant),
+                quote(&r.condition),
+                e.seq,
+                e.at_ms,
+                kind,
+                result.is_ok(),
+                quote(&result.err().unwrap_or_default()),
+                quote(&e.event)
+            ));
+        }
+    }
+    Ok(text)
+}
+
+/// `sessions export`: with `--out DIR`, writes DIR/session-ID.jsonl and DIR/session-ID.csv;
+/// without, prints the `format` (jsonl or csv) on stdout.
+pub fn export(db: &Path, id: i64, format: &str, out_dir: Option<&Path>) -> anyhow::Result<()> {
+    let store = open(db)?;
+    match out_dir {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).map_err(|e| bad_input(format!("cannot create {}: {e}", dir.display())))?;
+            for f in ["jsonl", "csv"] {
+                let path = dir.join(format!("session-{id}.{f}"));
+                crate::files::write_atomic(&path, render(&store, id, f)?.as_bytes())?;
+                println!("wrote {}", path.display());
+            }
+        }
+        None => std::io::stdout().lock().write_all(render(&store, id, format)?.as_bytes())?,
+    }
+    Ok(())
+}
+
+/// Rebuilds a session from its log and prints its metrics as one JSON document.
+pub fn replay(db: &Path, id: i64) -> anyhow::Result<()> {
+    let store = open(db)?;
+    let live = rebuild(&store, id)?;
+    let fingerprint = crate::serve::token_hash(&live.fingerprint());
+    let doc = json!({"session": id, "metrics": live.metrics(), "curve": live.curve(), "state_sha256": fingerprint});
+    writeln!(std::io::stdout().lock(), "{}", serde_json::to_string(&doc)?)?;
+    Ok(())
+}

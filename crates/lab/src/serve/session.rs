@@ -1,0 +1,865 @@
+//! A studio session as helplab runs it: its configuration (what a study file's condition says),
+//! the pure state machine of `help_teach::session` built from it with the real domains and
+//! learners, the wire format of the browser's messages, and the JSON views sent back.
+//!
+//! [`LiveSession::build`] is the one place a configuration becomes a session, so a live session,
+//! one resumed after a crash and one replayed by `helplab sessions replay` are built the same way
+//! and, fed the same stored events ([`WireEvent`], normalised JSON), end in the same state
+//! ([`LiveSession::fingerprint`]). Every message is checked here for size, shape and kind before
+//! the state machine checks phase and range.
+
+use crate::domains;
+use help_domains::taxi::Taxi;
+use help_lfd::task::{LearnParams, ReproduceParams, TaskModel};
+use help_lfd::{Demonstration, Demonstrations};
+use help_mdp::{Agent, Discount, EvaluationSet, Evaluator, InstructedLearner, Intervention};
+use help_rl::{
+    DoormaxAgent, DoormaxParams, InstructedQLearning, InstructedRMax, InstructionOptions, MbpAgent, MbpParams,
+    QLearning, QLearningParams, RMax, RMaxParams,
+};
+use help_teach::session::{
+    AllowedKinds, ApprenticeshipConfig, ApprenticeshipEvent, ApprenticeshipSession, DemoObject, DemonstrationConfig,
+    DemonstrationEvent, DemonstrationLearner, DemonstrationSession, InstructionEvent, InstructionSession,
+    InstructionSessionConfig, RecordedDemonstration, Reproducer, SessionError,
+};
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
+use std::sync::Arc;
+
+/// The largest message the studio takes from a browser, in bytes.
+pub const MAX_MESSAGE_BYTES: usize = 4096;
+
+/// The apprenticeship learners a condition may name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ApprenticeLearner {
+    /// The MBP-Agent on pessimistic DOORmax (Algorithm 2), the thesis's apprentice.
+    MbpDoormax,
+    /// DOORmax (optimistic; it also learns from traces).
+    Doormax,
+    /// Tabular R-Max.
+    Rmax,
+    /// Q-learning.
+    QLearning,
+}
+
+/// The instruction learners a condition may name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InstructionLearner {
+    /// Q-learning (alpha 0.5, epsilon 0.05).
+    QLearning,
+    /// R-Max (m = 1).
+    Rmax,
+}
+
+/// The instructor types of chapter 4: which inputs a session takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InstructorType {
+    /// Rewards (the person is the reward function).
+    Motivational,
+    /// Actions.
+    Directive,
+    /// Cluster labels.
+    Associative,
+    /// All three.
+    Mixed,
+}
+
+fn d_true() -> bool {
+    true
+}
+fn d_horizon() -> usize {
+    50
+}
+fn d_agent_steps() -> usize {
+    5_000
+}
+fn d_episodes() -> usize {
+    200
+}
+fn d_traces() -> Option<usize> {
+    Some(20)
+}
+fn d_trace_steps() -> usize {
+    100
+}
+fn d_n_cars() -> usize {
+    2
+}
+fn d_max_steps() -> usize {
+    3_000
+}
+fn d_hw_horizon() -> usize {
+    100
+}
+fn d_check() -> usize {
+    50
+}
+fn d_interactions() -> Option<usize> {
+    Some(200)
+}
+fn d_min_demos() -> usize {
+    2
+}
+fn d_max_demos() -> usize {
+    20
+}
+
+/// A session's configuration: a study file's condition, stored with the session as JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "study", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum SessionConfig {
+    /// Taxi, Algorithm 1 with the person as the teacher.
+    Apprenticeship {
+        /// The learning agent.
+        learner: ApprenticeLearner,
+        /// H.
+        #[serde(default = "d_horizon")]
+        horizon: usize,
+        /// The agent's step budget.
+        #[serde(default = "d_agent_steps")]
+        max_agent_steps: usize,
+        /// The most episodes.
+        #[serde(default = "d_episodes")]
+        max_episodes: usize,
+        /// The most traces (the interaction budget).
+        #[serde(default = "d_traces")]
+        trace_budget: Option<usize>,
+        /// The longest trace.
+        #[serde(default = "d_trace_steps")]
+        max_trace_steps: usize,
+        /// End once the agent's policy is optimal.
+        #[serde(default = "d_true")]
+        stop_when_optimal: bool,
+    },
+    /// The highway, with the world paused for the person's inputs.
+    Instruction {
+        /// The learner.
+        learner: InstructionLearner,
+        /// Which inputs are taken.
+        instructor: InstructorType,
+        /// Oncoming cars (1 to 4).
+        #[serde(default = "d_n_cars")]
+        n_cars: usize,
+        /// The learner's step budget.
+        #[serde(default = "d_max_steps")]
+        max_steps: usize,
+        /// Steps per episode.
+        #[serde(default = "d_hw_horizon")]
+        horizon: usize,
+        /// Steps between two judgements of the greedy policy.
+        #[serde(default = "d_check")]
+        check_every: usize,
+        /// The most inputs.
+        #[serde(default = "d_interactions")]
+        interaction_budget: Option<usize>,
+    },
+    /// The mouse task: File and Bin on a canvas.
+    Demonstration {
+        /// Demonstrations needed before learning.
+        #[serde(default = "d_min_demos")]
+        min_demos: usize,
+        /// The most demonstrations (the interaction budget).
+        #[serde(default = "d_max_demos")]
+        max_demos: usize,
+    },
+}
+
+impl SessionConfig {
+    /// The case study's name.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Apprenticeship { .. } => "apprenticeship",
+            Self::Instruction { .. } => "instruction",
+            Self::Demonstration { .. } => "demonstration",
+        }
+    }
+}
+
+/// Every message a browser may send (JSON with a `type`), as stored in the event log.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum WireEvent {
+    /// Apprenticeship: no trace for this episode.
+    Decline,
+    /// Apprenticeship: begin a trace.
+    StartTrace,
+    /// Apprenticeship: one action of the trace.
+    Move {
+        /// 0 south, 1 north, 2 east, 3 west, 4 pickup, 5 dropoff.
+        action: usize,
+    },
+    /// Apprenticeship: hand over the trace.
+    FinishTrace,
+    /// Apprenticeship: throw the trace away.
+    AbandonTrace,
+    /// Instruction: run this many steps.
+    Advance {
+        /// 1 to 50.
+        steps: usize,
+    },
+    /// Instruction: a reward for the previous step.
+    Reward {
+        /// In [-10, 10].
+        value: f64,
+    },
+    /// Instruction: the action to take now.
+    Action {
+        /// 0 left, 1 stay, 2 right.
+        action: usize,
+    },
+    /// Instruction: the cluster this state joins.
+    Cluster {
+        /// 0 to 9.
+        cluster: usize,
+    },
+    /// Demonstration: the cursor's position at the next sample time.
+    Sample {
+        /// x on the canvas.
+        x: f64,
+        /// y on the canvas.
+        y: f64,
+    },
+    /// Demonstration: the demonstration is complete.
+    EndDemo,
+    /// Demonstration: throw the current demonstration away.
+    DiscardDemo,
+    /// Demonstration: learn and reproduce.
+    Learn,
+    /// Demonstration: move an object while the reproduction runs.
+    MoveObject {
+        /// `file` or `bin`.
+        object: WireObject,
+        /// x on the canvas.
+        x: f64,
+        /// y on the canvas.
+        y: f64,
+        /// The reproduction step it is moved at.
+        step: usize,
+    },
+    /// Demonstration: another reproduction.
+    Reproduce,
+    /// Demonstration: back to demonstrating.
+    Demonstrate,
+    /// Any study: end the session.
+    End,
+}
+
+/// The objects of the mouse task on the wire.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WireObject {
+    /// The File.
+    File,
+    /// The Bin.
+    Bin,
+}
+
+/// Parses and checks one browser message: size, JSON shape, known type. The session then checks
+/// phase and range.
+pub fn parse_message(text: &str) -> Result<WireEvent, String> {
+    if text.len() > MAX_MESSAGE_BYTES {
+        return Err(format!("message of {} bytes is too long: at most {MAX_MESSAGE_BYTES}", text.len()));
+    }
+    serde_json::from_str(text).map_err(|e| format!("bad message: {e}"))
+}
+
+/// The state machine of one case study.
+pub enum Machine {
+    /// Taxi.
+    Apprenticeship(ApprenticeshipSession),
+    /// Highway.
+    Instruction(InstructionSession),
+    /// Mouse task.
+    Demonstration(DemonstrationSession),
+}
+
+/// A session being run: its configuration, its machine and how many events it has applied.
+pub struct LiveSession {
+    /// The configuration it was built from.
+    pub config: SessionConfig,
+    /// The state machine.
+    pub machine: Machine,
+    /// Events applied (accepted or refused): the next event's sequence number.
+    pub n_events: usize,
+    /// Events refused.
+    pub n_refused: usize,
+}
+
+impl std::fmt::Debug for LiveSession {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LiveSession").field("config", &self.config).field("n_events", &self.n_events).finish()
+    }
+}
+
+/// help-lfd's task model as the demonstration session's learner.
+struct LfdLearner;
+
+struct LfdReproducer {
+    model: TaskModel,
+    params: ReproduceParams,
+}
+
+impl DemonstrationLearner for LfdLearner {
+    fn learn(&self, demos: &[RecordedDemonstration], seed: u64) -> Result<Box<dyn Reproducer>, String> {
+        let mut list = Vec::with_capacity(demos.len());
+        for (i, d) in demos.iter().enumerate() {
+            let n = d.samples.len();
+            let objects =
+                [d.layout.objects[0][0], d.layout.objects[0][1], d.layout.objects[1][0], d.layout.objects[1][1]];
+            list.push(Demonstration {
+                id: format!("demo{}", i + 1),
+                times: (0..n).map(|k| k as f64 * d.sample_dt).collect(),
+                positions: d.samples.iter().flatten().copied().collect(),
+                objects: (0..n).flat_map(|_| objects).collect(),
+            });
+        }
+        let demos = Demonstrations::new(2, vec!["file".into(), "bin".into()], list).map_err(|e| e.to_string())?;
+        let params = LearnParams { seed, ..LearnParams::default() }.check().map_err(|e| e.to_string())?;
+        let model = TaskModel::learn(&demos, &params).map_err(|e| e.to_string())?;
+        let params = ReproduceParams::for_model(&model);
+        Ok(Box::new(LfdReproducer { model, params }))
+    }
+}
+
+impl Reproducer for LfdReproducer {
+    fn reproduce(
+        &self,
+        start: [f64; 2],
+        objects: &mut dyn FnMut(usize) -> [[f64; 2]; 2],
+    ) -> Result<Vec<[f64; 2]>, String> {
+        let mut failure = None;
+        let first = objects(0);
+        let fallback = self
+            .model
+            .object_positions_flat(&[first[0][0], first[0][1], first[1][0], first[1][1]])
+            .map_err(|e| e.to_string())?;
+        let rep = self
+            .model
+            .reproduce_with(&self.params, &start, &mut |k| {
+                let o = objects(k);
+                match self.model.object_positions_flat(&[o[0][0], o[0][1], o[1][0], o[1][1]]) {
+                    Ok(p) => p,
+                    Err(e) => {
+                        failure = Some(e.to_string());
+                        fallback.clone()
+                    }
+                }
+            })
+            .map_err(|e| e.to_string())?;
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        Ok(rep.positions.iter().map(|p| [p[0], p[1]]).collect())
+    }
+}
+
+fn learner_error(e: impl std::fmt::Display) -> anyhow::Error {
+    anyhow::anyhow!("cannot build the session's learner: {e}")
+}
+
+fn session_error(e: SessionError) -> anyhow::Error {
+    crate::bad_input::bad_input(format!("bad session configuration: {e}"))
+}
+
+impl LiveSession {
+    /// Builds the session a configuration and seed describe (before any event).
+    pub fn build(config: &SessionConfig, seed: u64) -> anyhow::Result<Self> {
+        let machine = match *config {
+            SessionConfig::Apprenticeship {
+                learner,
+                horizon,
+                max_agent_steps,
+                max_episodes,
+                trace_budget,
+                max_trace_steps,
+                stop_when_optimal,
+            } => {
+                let gamma = 0.95;
+                let taxi = Arc::new(Taxi::classic());
+                let mdp = taxi.tabular_mdp();
+                let (n_states, n_actions) = (mdp.n_states(), mdp.n_actions());
+                let evaluator = Arc::new(Evaluator::new(mdp, Discount::new(gamma)?, EvaluationSet::StartStates, 0.01)?);
+                let agent: Box<dyn Agent + Send> = match learner {
+                    ApprenticeLearner::MbpDoormax => {
+                        let params = MbpParams::new(gamma, -1.0).check().map_err(learner_error)?;
+                        Box::new(MbpAgent::doormax(taxi.as_ref(), n_states, n_actions, &params).map_err(learner_error)?)
+                    }
+                    ApprenticeLearner::Doormax => {
+                        let params = DoormaxParams::new(gamma, 20.0).check().map_err(learner_error)?;
+                        Box::new(DoormaxAgent::new(taxi.as_ref(), n_states, n_actions, &params).map_err(learner_error)?)
+                    }
+                    ApprenticeLearner::Rmax => {
+                        let params = RMaxParams::new(n_states, n_actions, gamma, 20.0).m(1);
+                        Box::new(RMax::new(params.check().map_err(learner_error)?))
+                    }
+                    ApprenticeLearner::QLearning => {
+                        let params = QLearningParams::new(n_states, n_actions, gamma).alpha(0.5).epsilon(0.1);
+                        Box::new(QLearning::new(params.check().map_err(learner_error)?))
+                    }
+                };
+                let config = ApprenticeshipConfig {
+                    horizon,
+                    max_agent_steps,
+                    max_episodes,
+                    trace_budget,
+                    max_trace_steps,
+                    stop_when_optimal,
+                };
+                Machine::Apprenticeship(
+                    ApprenticeshipSession::new(taxi, agent, evaluator, config, seed).map_err(session_error)?,
+                )
+            }
+            SessionConfig::Instruction {
+                learner,
+                instructor,
+                n_cars,
+                max_steps,
+                horizon,
+                check_every,
+                interaction_budget,
+            } => {
+                let gamma = 0.95;
+                let mut params = toml::Table::new();
+                params.insert("n_cars".into(), toml::Value::Integer(n_cars as i64));
+                let domain = domains::build("highway", &params)?;
+                let (n_states, n_actions) = (domain.mdp.n_states(), domain.mdp.n_actions());
+                let evaluator = Arc::new(Evaluator::new(
+                    domain.mdp.clone(),
+                    Discount::new(gamma)?,
+                    EvaluationSet::StartStates,
+                    0.01,
+                )?);
+                let options = match &domain.features {
+                    Some(f) => InstructionOptions::with_features(f.clone()),
+                    None => InstructionOptions::default(),
+                };
+                let learner: Box<dyn InstructedLearner + Send> = match learner {
+                    InstructionLearner::QLearning => {
+                        let params = QLearningParams::new(n_states, n_actions, gamma)
+                            .alpha(0.5)
+                            .epsilon(0.05)
+                            .q_init(0.0)
+                            .check()
+                            .map_err(learner_error)?;
+                        Box::new(InstructedQLearning::new(params, options).map_err(learner_error)?)
+                    }
+                    InstructionLearner::Rmax => {
+                        let params =
+                            RMaxParams::new(n_states, n_actions, gamma, 1.0).m(1).check().map_err(learner_error)?;
+                        let worst = domain.mdp.max_abs_reward();
+                        Box::new(InstructedRMax::new(params, options, -worst / (1.0 - gamma)).map_err(learner_error)?)
+                    }
+                };
+                let allowed = match instructor {
+                    InstructorType::Motivational => AllowedKinds { reward: true, action: false, cluster: false },
+                    InstructorType::Directive => AllowedKinds { reward: false, action: true, cluster: false },
+                    InstructorType::Associative => AllowedKinds { reward: false, action: false, cluster: true },
+                    InstructorType::Mixed => AllowedKinds { reward: true, action: true, cluster: true },
+                };
+                let mut session_config = InstructionSessionConfig::new(max_steps, allowed);
+                session_config.horizon = horizon;
+                session_config.check_every = check_every;
+                session_config.interaction_budget = interaction_budget;
+                session_config.is_collision = domain.collision.clone();
+                Machine::Instruction(
+                    InstructionSession::new(domain.env.clone(), learner, evaluator, session_config, seed)
+                        .map_err(session_error)?,
+                )
+            }
+            SessionConfig::Demonstration { min_demos, max_demos } => {
+                let config = DemonstrationConfig { min_demos, max_demos, ..DemonstrationConfig::default() };
+                Machine::Demonstration(
+                    DemonstrationSession::new(Box::new(LfdLearner), config, seed).map_err(session_error)?,
+                )
+            }
+        };
+        Ok(Self { config: config.clone(), machine, n_events: 0, n_refused: 0 })
+    }
+
+    /// Applies one (already stored) event; a refused one counts and changes nothing else.
+    pub fn apply(&mut self, event: &WireEvent) -> Result<(), String> {
+        self.n_events += 1;
+        let result = self.apply_inner(event);
+        if result.is_err() {
+            self.n_refused += 1;
+        }
+        result
+    }
+
+    fn apply_inner(&mut self, event: &WireEvent) -> Result<(), String> {
+        use WireEvent as W;
+        let not_here = || Err(format!("{} is not an input of this session's study", wire_name(event)));
+        match &mut self.machine {
+            Machine::Apprenticeship(s) => {
+                let e = match *event {
+                    W::Decline => ApprenticeshipEvent::Decline,
+                    W::StartTrace => ApprenticeshipEvent::StartTrace,
+                    W::Move { action } => ApprenticeshipEvent::Move(action),
+                    W::FinishTrace => ApprenticeshipEvent::FinishTrace,
+                    W::AbandonTrace => ApprenticeshipEvent::AbandonTrace,
+                    W::End => ApprenticeshipEvent::End,
+                    _ => return not_here(),
+                };
+                s.apply(&e).map_err(|e| e.to_string())
+            }
+            Machine::Instruction(s) => {
+                let e = match *event {
+                    W::Advance { steps } => InstructionEvent::Advance(steps),
+                    W::Reward { value } => InstructionEvent::Give(Intervention::Reward(value)),
+                    W::Action { action } => InstructionEvent::Give(Intervention::Action(action)),
+                    W::Cluster { cluster } => InstructionEvent::Give(Intervention::Cluster(cluster)),
+                    W::End => InstructionEvent::End,
+                    _ => return not_here(),
+                };
+                s.apply(&e).map_err(|e| e.to_string())
+            }
+            Machine::Demonstration(s) => {
+                let e = match *event {
+                    W::Sample { x, y } => DemonstrationEvent::Sample { x, y },
+                    W::EndDemo => DemonstrationEvent::EndDemo,
+                    W::DiscardDemo => DemonstrationEvent::DiscardDemo,
+                    W::Learn => DemonstrationEvent::Learn,
+                    W::MoveObject { object, x, y, step } => DemonstrationEvent::MoveObject {
+                        object: match object {
+                            WireObject::File => DemoObject::File,
+                            WireObject::Bin => DemoObject::Bin,
+                        },
+                        x,
+                        y,
+                        step,
+                    },
+                    W::Reproduce => DemonstrationEvent::Reproduce,
+                    W::Demonstrate => DemonstrationEvent::Demonstrate,
+                    W::End => DemonstrationEvent::End,
+                    _ => return not_here(),
+                };
+                s.apply(&e).map_err(|e| e.to_string())
+            }
+        }
+    }
+
+    /// Whether the session has ended.
+    pub fn ended(&self) -> bool {
+        match &self.machine {
+            Machine::Apprenticeship(s) => s.phase() == help_teach::session::ApprenticeshipPhase::Ended,
+            Machine::Instruction(s) => s.phase() == help_teach::session::InstructionPhase::Ended,
+            Machine::Demonstration(s) => s.phase() == help_teach::session::DemonstrationPhase::Ended,
+        }
+    }
+
+    /// Everything observable about the state, as text (f64s printed exactly): two sessions with
+    /// the same fingerprint are in the same state.
+    pub fn fingerprint(&self) -> String {
+        let state = match &self.machine {
+            Machine::Apprenticeship(s) => format!("{:?}", s.snapshot()),
+            Machine::Instruction(s) => format!("{:?}", s.snapshot()),
+            Machine::Demonstration(s) => format!("{:?}", s.snapshot()),
+        };
+        format!("events={} refused={} {state}", self.n_events, self.n_refused)
+    }
+
+    /// The session's metrics: counters, interactions used and left, the result so far.
+    pub fn metrics(&self) -> Value {
+        let base = json!({"study": self.config.kind(), "events": self.n_events, "refused": self.n_refused, "ended": self.ended()});
+        let mut m = match &self.machine {
+            Machine::Apprenticeship(s) => {
+                let c = s.counters();
+                let last = s.curve().last().map_or(0.0, |p| p.fraction_optimal);
+                json!({
+                    "phase": s.phase().name(), "episodes": c.episodes, "agent_steps": c.agent_steps,
+                    "teacher_steps": c.teacher_steps, "traces": c.traces.used, "traces_left": c.traces.left(),
+                    "valid_traces": c.valid_traces, "declined": c.declined, "abandoned": c.abandoned,
+                    "interactions": c.traces.used, "interactions_left": c.traces.left(),
+                    "steps_to_optimal": c.steps_to_optimal, "traces_to_optimal": c.traces_to_optimal,
+                    "fraction_optimal": last,
+                })
+            }
+            Machine::Instruction(s) => {
+                let c = s.counters();
+                let last = s.curve().last().map_or(0.0, |p| p.fraction_optimal);
+                json!({
+                    "phase": s.phase().name(), "steps": c.steps, "episodes": c.episodes, "collisions": c.collisions,
+                    "interactions": c.interactions.used, "interactions_left": c.interactions.left(),
+                    "rewards": c.rewards, "actions": c.actions, "clusters": c.clusters, "overrides": c.overrides,
+                    "steps_to_optimal": c.steps_to_optimal, "interactions_to_optimal": c.interactions_to_optimal,
+                    "fraction_optimal": last,
+                })
+            }
+            Machine::Demonstration(s) => {
+                let c = s.counters();
+                let last = s.curve().last();
+                json!({
+                    "phase": s.phase().name(), "demos": c.demos.used, "samples": c.samples,
+                    "interactions": c.demos.used, "interactions_left": c.demos.left(),
+                    "discarded": c.discarded, "learned": c.learned, "reproductions": c.reproductions, "moves": c.moves,
+                    "successes": s.curve().iter().filter(|p| p.success).count(),
+                    "last_success": last.map(|p| p.success),
+                })
+            }
+        };
+        if let (Some(m), Some(b)) = (m.as_object_mut(), base.as_object()) {
+            for (k, v) in b {
+                m.insert(k.clone(), v.clone());
+            }
+        }
+        m
+    }
+
+    /// Performance against interactions, by kind: the points a researcher plots.
+    pub fn curve(&self) -> Value {
+        match &self.machine {
+            Machine::Apprenticeship(s) => Value::Array(
+                s.curve()
+                    .iter()
+                    .map(|p| json!({"episode": p.episode, "agent_steps": p.agent_steps, "traces": p.traces, "interactions": p.traces, "return": p.episode_return, "fraction_optimal": p.fraction_optimal}))
+                    .collect(),
+            ),
+            Machine::Instruction(s) => Value::Array(
+                s.curve()
+                    .iter()
+                    .map(|p| json!({"step": p.step, "collisions": p.collisions, "rewards": p.rewards, "actions": p.actions, "clusters": p.clusters, "interactions": p.rewards + p.actions + p.clusters, "fraction_optimal": p.fraction_optimal}))
+                    .collect(),
+            ),
+            Machine::Demonstration(s) => Value::Array(
+                s.curve()
+                    .iter()
+                    .map(|p| json!({"demos": p.demos, "interactions": p.demos, "file_distance": finite(p.file_distance), "bin_distance": finite(p.bin_distance), "success": p.success, "moves": p.moves, "fraction_optimal": if p.success {1.0} else {0.0}}))
+                    .collect(),
+            ),
+        }
+    }
+
+    /// What the page draws: the world, the counters and the curve.
+    pub fn view(&self) -> Value {
+        let world = match &self.machine {
+            Machine::Apprenticeship(s) => {
+                let steps = |e: &help_mdp::Episode| -> Vec<Value> {
+                    e.transitions
+                        .iter()
+                        .map(|t| json!([t.state, t.action, t.reward, t.next_state, t.terminal]))
+                        .collect()
+                };
+                json!({
+                    "episode_start": s.episode().start,
+                    "episode": steps(s.episode()),
+                    "episode_number": s.counters().episodes,
+                    "trace": s.trace().map(|t| json!({"start": t.start, "steps": steps(t)})),
+                    "state": s.current_state(),
+                    "horizon": s.config().horizon,
+                })
+            }
+            Machine::Instruction(s) => {
+                let recent: Vec<Value> =
+                    s.recent().iter().map(|t| json!([t.state, t.action, t.reward, t.next_state])).collect();
+                let kinds = s.config().allowed;
+                json!({
+                    "state": s.state(),
+                    "road": highway_cells(s.state(), match self.config { SessionConfig::Instruction { n_cars, .. } => n_cars, _ => 2 }),
+                    "proposed_action": s.proposed_action(),
+                    "active_cluster": s.active_cluster(),
+                    "recent": recent,
+                    "allowed": {"reward": kinds.reward, "action": kinds.action, "cluster": kinds.cluster},
+                    "max_clusters": s.config().max_clusters,
+                    "max_abs_reward": s.config().max_abs_reward,
+                })
+            }
+            Machine::Demonstration(s) => {
+                let l = s.layout();
+                json!({
+                    "width": s.config().width, "height": s.config().height, "sample_dt": s.config().sample_dt,
+                    "start": l.start, "file": l.objects[0], "bin": l.objects[1],
+                    "current_samples": s.current().len(),
+                    "reproduction": s.reproduction(),
+                    "moves": s.moves().iter().map(|m| json!({"object": m.object.name(), "position": m.position, "step": m.step})).collect::<Vec<_>>(),
+                    "min_demos": s.config().min_demos,
+                    "reach_radius": s.config().reach_radius,
+                })
+            }
+        };
+        json!({"study": self.config.kind(), "world": world, "metrics": self.metrics(), "curve": self.curve()})
+    }
+}
+
+fn finite(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+/// The highway state as rows of cells (top first): 0 off-road, 1 lane, 2 car, 3 agent, 4 crash.
+fn highway_cells(state: usize, n_cars: usize) -> Value {
+    let Ok(highway) = help_domains::highway::Highway::new(n_cars) else { return Value::Null };
+    match highway.render(state) {
+        Ok(text) => Value::Array(
+            text.lines()
+                .map(|line| {
+                    Value::Array(
+                        line.chars()
+                            .map(|c| {
+                                json!(match c {
+                                    '#' => 0,
+                                    '.' => 1,
+                                    'v' => 2,
+                                    'A' => 3,
+                                    _ => 4,
+                                })
+                            })
+                            .collect(),
+                    )
+                })
+                .collect(),
+        ),
+        Err(_) => Value::Null,
+    }
+}
+
+fn wire_name(event: &WireEvent) -> String {
+    serde_json::to_value(event)
+        .ok()
+        .and_then(|v| v.get("type").and_then(|t| t.as_str()).map(str::to_string))
+        .unwrap_or_else(|| "this message".into())
+}
+
+/// Rebuilds a session from its configuration, seed and stored events.
+pub fn replay(config_json: &str, seed: u64, events: &[String]) -> anyhow::Result<LiveSession> {
+    let config: SessionConfig = serde_json::from_str(config_json)
+        .map_err(|e| anyhow::anyhow!("the stored session configuration does not parse: {e}"))?;
+    let mut live = LiveSession::build(&config, seed)?;
+    for (i, text) in events.iter().enumerate() {
+        let event: WireEvent =
+            serde_json::from_str(text).map_err(|e| anyhow::anyhow!("stored event {i} does not parse: {e}"))?;
+        // A refused event was refused live too; replaying it changes nothing but the count.
+        let _ = live.apply(&event);
+    }
+    Ok(live)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn events(list: &[&str]) -> Vec<WireEvent> {
+        list.iter().map(|t| parse_message(t).unwrap()).collect()
+    }
+
+    fn replayed_equals_live(config: &SessionConfig, seed: u64, list: &[&str]) -> LiveSession {
+        let mut live = LiveSession::build(config, seed).unwrap();
+        let stored: Vec<String> = events(list)
+            .iter()
+            .map(|e| {
+                let _ = live.apply(e);
+                serde_json::to_string(e).unwrap()
+            })
+            .collect();
+        let again = replay(&serde_json::to_string(config).unwrap(), seed, &stored).unwrap();
+        assert_eq!(again.fingerprint(), live.fingerprint());
+        assert_eq!(again.metrics(), live.metrics());
+        live
+    }
+
+    #[test]
+    fn messages_are_checked_for_size_shape_and_type() {
+        assert!(parse_message(&" ".repeat(MAX_MESSAGE_BYTES + 1)).is_err());
+        assert!(parse_message("not json").is_err());
+        assert!(parse_message(r#"{"type":"launch"}"#).is_err());
+        assert!(parse_message(r#"{"type":"move"}"#).is_err());
+        assert!(parse_message(r#"{"type":"move","action":-1}"#).is_err());
+        assert!(parse_message(r#"{"type":"move","action":1,"extra":2}"#).is_err());
+        assert_eq!(parse_message(r#"{"type":"move","action":1}"#).unwrap(), WireEvent::Move { action: 1 });
+    }
+
+    #[test]
+    fn an_apprenticeship_session_with_the_mbp_agent_replays_exactly() {
+        let config: SessionConfig =
+            serde_json::from_str(r#"{"study":"apprenticeship","learner":"mbp-doormax","max_episodes":5}"#).unwrap();
+        let live = replayed_equals_live(
+            &config,
+            3,
+            &[
+                r#"{"type":"start_trace"}"#,
+                r#"{"type":"move","action":0}"#,
+                r#"{"type":"move","action":2}"#,
+                r#"{"type":"move","action":4}"#,
+                r#"{"type":"finish_trace"}"#,
+                r#"{"type":"reward","value":1}"#,
+                r#"{"type":"decline"}"#,
+            ],
+        );
+        assert_eq!(live.metrics()["traces"], 1);
+        assert_eq!(live.n_refused, 1);
+    }
+
+    #[test]
+    fn an_instruction_session_with_rmax_replays_exactly() {
+        let config: SessionConfig =
+            serde_json::from_str(r#"{"study":"instruction","learner":"rmax","instructor":"mixed","max_steps":200}"#)
+                .unwrap();
+        let live = replayed_equals_live(
+            &config,
+            8,
+            &[
+                r#"{"type":"advance","steps":10}"#,
+                r#"{"type":"reward","value":-3.5}"#,
+                r#"{"type":"action","action":0}"#,
+                r#"{"type":"cluster","cluster":2}"#,
+                r#"{"type":"advance","steps":40}"#,
+                r#"{"type":"action","action":7}"#,
+                r#"{"type":"advance","steps":20}"#,
+            ],
+        );
+        assert_eq!(live.metrics()["steps"], 70);
+        assert_eq!(live.metrics()["interactions"], 3);
+    }
+
+    #[test]
+    fn a_demonstration_session_learns_with_help_lfd_and_replays_exactly() {
+        let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5 };
+        let mut live = LiveSession::build(&config, 4).unwrap();
+        let mut list: Vec<String> = Vec::new();
+        for _ in 0..3 {
+            let Machine::Demonstration(s) = &live.machine else { unreachable!() };
+            let l = *s.layout();
+            // A smooth drag: start -> File -> Bin, 30 samples each leg.
+            for leg in 0..2 {
+                let (a, b) = if leg == 0 { (l.start, l.objects[0]) } else { (l.objects[0], l.objects[1]) };
+                for k in 0..30 {
+                    let u = k as f64 / 29.0;
+                    let u = u * u * (3.0 - 2.0 * u);
+                    list.push(format!(
+                        r#"{{"type":"sample","x":{},"y":{}}}"#,
+                        a[0] + u * (b[0] - a[0]),
+                        a[1] + u * (b[1] - a[1])
+                    ));
+                    live.apply(&parse_message(list.last().unwrap()).unwrap()).unwrap();
+                }
+            }
+            list.push(r#"{"type":"end_demo"}"#.into());
+            live.apply(&WireEvent::EndDemo).unwrap();
+        }
+        list.push(r#"{"type":"learn"}"#.into());
+        live.apply(&WireEvent::Learn).unwrap();
+        list.push(r#"{"type":"move_object","object":"bin","x":320,"y":240,"step":100}"#.into());
+        live.apply(&parse_message(list.last().unwrap()).unwrap()).unwrap();
+        let again = replay(&serde_json::to_string(&config).unwrap(), 4, &list).unwrap();
+        assert_eq!(again.fingerprint(), live.fingerprint());
+        assert_eq!(live.metrics()["reproductions"], 1);
+        assert_eq!(live.metrics()["moves"], 1);
+        let view = live.view();
+        assert!(view["world"]["reproduction"].as_array().unwrap().len() > 100);
+    }
+
+    #[test]
+    fn an_event_of_another_study_is_refused() {
+        let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5 };
+        let mut live = LiveSession::build(&config, 1).unwrap();
+        let before = live.fingerprint();
+        assert!(live.apply(&WireEvent::Advance { steps: 1 }).unwrap_err().contains("not an input"));
+        assert_eq!(live.n_refused, 1);
+        assert!(live.fingerprint().ends_with(before.split_once(' ').unwrap().1.split_once(' ').unwrap().1));
+    }
+}

@@ -1,0 +1,136 @@
+//! A study file: the study's name, an optional consent form, and its conditions (which learner,
+//! which instructor, what budget), from which `helplab serve` assigns each new participant a
+//! condition: the one with the fewest sessions so far, the first listed on a tie.
+//!
+//! ```toml
+//! name = "pilot"
+//! consent = "I agree that my key presses are recorded under a pseudonym."
+//! [[conditions]]
+//! name = "taxi-mbp"
+//! study = "apprenticeship"
+//! learner = "mbp-doormax"
+//! trace_budget = 10
+//! ```
+
+use super::session::SessionConfig;
+use crate::bad_input::bad_input;
+use serde::Deserialize;
+
+/// One condition: a name and a session configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Condition {
+    /// The condition's name, unique in its study.
+    pub name: String,
+    /// What its sessions are.
+    pub config: SessionConfig,
+}
+
+/// A study (module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyFile {
+    /// The study's name.
+    pub name: String,
+    /// The consent form participants accept before they start, if any.
+    pub consent: Option<String>,
+    /// The conditions, at least one.
+    pub conditions: Vec<Condition>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStudy {
+    name: String,
+    #[serde(default)]
+    consent: Option<String>,
+    conditions: Vec<toml::Table>,
+}
+
+impl StudyFile {
+    /// The study served when no file is given: one condition per case study and instructor type.
+    pub fn built_in() -> Self {
+        Self::parse(
+            r#"
+name = "studio"
+[[conditions]]
+name = "taxi-mbp"
+study = "apprenticeship"
+learner = "mbp-doormax"
+[[conditions]]
+name = "highway-motivational"
+study = "instruction"
+learner = "q-learning"
+instructor = "motivational"
+[[conditions]]
+name = "highway-directive"
+study = "instruction"
+learner = "rmax"
+instructor = "directive"
+[[conditions]]
+name = "highway-associative"
+study = "instruction"
+learner = "q-learning"
+instructor = "associative"
+[[conditions]]
+name = "mouse-task"
+study = "demonstration"
+"#,
+        )
+        .expect("the built-in study parses")
+    }
+
+    /// Parses and checks a study file's text.
+    pub fn parse(text: &str) -> anyhow::Result<Self> {
+        let raw: RawStudy = toml::from_str(text).map_err(|e| bad_input(format!("study file: {e}")))?;
+        if raw.name.trim().is_empty() {
+            return Err(bad_input("study file: name must not be empty"));
+        }
+        if raw.conditions.is_empty() {
+            return Err(bad_input("study file: give at least one [[conditions]]"));
+        }
+        let mut conditions: Vec<Condition> = Vec::new();
+        for (i, mut table) in raw.conditions.into_iter().enumerate() {
+            let name = match table.remove("name") {
+                Some(toml::Value::String(n)) if !n.trim().is_empty() => n,
+                _ => return Err(bad_input(format!("study file: condition {} needs a name = \"...\"", i + 1))),
+            };
+            if conditions.iter().any(|c| c.name == name) {
+                return Err(bad_input(format!("study file: condition {name:?} is listed twice")));
+            }
+            let config = SessionConfig::deserialize(toml::Value::Table(table))
+                .map_err(|e| bad_input(format!("study file: condition {name:?}: {e}")))?;
+            // Build it once now, so a bad budget is reported before anyone joins.
+            super::session::LiveSession::build(&config, 0)
+                .map_err(|e| bad_input(format!("study file: condition {name:?}: {e:#}")))?;
+            conditions.push(Condition { name, config });
+        }
+        Ok(Self { name: raw.name, consent: raw.consent.filter(|c| !c.trim().is_empty()), conditions })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_built_in_study_has_a_condition_per_study() {
+        let s = StudyFile::built_in();
+        assert_eq!(s.conditions.len(), 5);
+        assert!(s.consent.is_none());
+    }
+
+    #[test]
+    fn bad_study_files_are_refused_with_the_reason() {
+        let no_name = "name = \"x\"\n[[conditions]]\nstudy = \"demonstration\"\n";
+        assert!(StudyFile::parse(no_name).unwrap_err().to_string().contains("needs a name"));
+        let bad_learner =
+            "name = \"x\"\n[[conditions]]\nname = \"a\"\nstudy = \"apprenticeship\"\nlearner = \"magic\"\n";
+        assert!(StudyFile::parse(bad_learner).unwrap_err().to_string().contains("magic"));
+        let zero = "name = \"x\"\n[[conditions]]\nname = \"a\"\nstudy = \"instruction\"\nlearner = \"rmax\"\ninstructor = \"directive\"\nmax_steps = 0\n";
+        assert!(StudyFile::parse(zero).is_err());
+        let ok =
+            "name = \"x\"\nconsent = \"ok?\"\n[[conditions]]\nname = \"a\"\nstudy = \"demonstration\"\nmax_demos = 4\n";
+        let s = StudyFile::parse(ok).unwrap();
+        assert_eq!(s.consent.as_deref(), Some("ok?"));
+        assert_eq!(s.conditions[0].config, SessionConfig::Demonstration { min_demos: 2, max_demos: 4 });
+    }
+}

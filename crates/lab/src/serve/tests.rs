@@ -1,0 +1,253 @@
+//! Tests of the studio server on loopback: messages checked and refused without harm, tokens,
+//! commit before apply, replay equal to the live state, resume after the server is dropped
+//! mid-session, and a bounded load test (50 concurrent sessions, nothing lost or mixed).
+
+use super::*;
+use crate::store::Store;
+use std::io::{Read as _, Write as _};
+use std::net::TcpStream;
+use std::time::Duration;
+
+/// One HTTP/1.1 request with `Connection: close`; returns the status and the body as JSON.
+fn http(addr: SocketAddr, method: &str, path: &str, bearer: Option<&str>, body: &str) -> (u16, Value) {
+    let mut stream = TcpStream::connect(addr).unwrap();
+    stream.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    let auth = bearer.map(|t| format!("Authorization: Bearer {t}\r\n")).unwrap_or_default();
+    let request = format!(
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Type: application/json\r\n{auth}Content-Length: {}\r\n\r\n{body}",
+        body.len()
+    );
+    stream.write_all(request.as_bytes()).unwrap();
+    let mut response = Vec::new();
+    stream.read_to_end(&mut response).unwrap();
+    let text = String::from_utf8_lossy(&response).to_string();
+    let status: u16 = text.split_whitespace().nth(1).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let body = text.split_once("\r\n\r\n").map_or("", |(_, b)| b);
+    (status, serde_json::from_str(body).unwrap_or(Value::String(body.to_string())))
+}
+
+fn study(text: &str) -> StudyFile {
+    StudyFile::parse(text).unwrap()
+}
+
+const HIGHWAY: &str = r#"
+name = "load"
+[[conditions]]
+name = "hw"
+study = "instruction"
+learner = "q-learning"
+instructor = "mixed"
+max_steps = 400
+check_every = 50
+"#;
+
+fn options(db: &std::path::Path, study: StudyFile) -> ServeOptions {
+    ServeOptions { addr: "127.0.0.1:0".parse().unwrap(), db: db.to_path_buf(), study, researcher_token: None }
+}
+
+fn new_participant(server: &Running, condition: Option<&str>) -> (i64, String) {
+    let body = condition.map_or(String::new(), |c| json!({ "condition": c }).to_string());
+    let (status, v) = http(server.addr, "POST", "/api/r/participants", Some(&server.researcher_token), &body);
+    assert_eq!(status, 200, "{v}");
+    (v["session"].as_i64().unwrap(), v["token"].as_str().unwrap().to_string())
+}
+
+fn event(server: &Running, token: &str, body: &str) -> (u16, Value) {
+    http(server.addr, "POST", &format!("/api/s/{token}/event"), None, body)
+}
+
+fn live_fingerprint(server: &Running, id: i64) -> String {
+    let live = lock(&server.app.live).get(&id).cloned().unwrap();
+    let f = lock(&live).fingerprint();
+    f
+}
+
+#[test]
+fn tokens_guard_sessions_and_the_researcher_pages() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = start(&options(&dir.path().join("s.db"), study(HIGHWAY))).unwrap();
+    assert!(server.addr.ip().is_loopback());
+    assert_eq!(server.researcher_token.len(), 32);
+    let (status, _) = http(server.addr, "GET", "/api/r/sessions", None, "");
+    assert_eq!(status, 401);
+    let (status, _) = http(server.addr, "GET", "/api/r/sessions", Some("0123456789abcdef0123456789abcdef"), "");
+    assert_eq!(status, 401);
+    let (_, token) = new_participant(&server, None);
+    assert_eq!(token.len(), 32);
+    let (status, v) = http(server.addr, "GET", &format!("/api/s/{token}/view"), None, "");
+    assert_eq!(status, 200);
+    assert_eq!(v["study"], "instruction");
+    let wrong = "f".repeat(32);
+    assert_eq!(http(server.addr, "GET", &format!("/api/s/{wrong}/view"), None, "").0, 404);
+    assert_eq!(http(server.addr, "GET", "/api/s/../view", None, "").0, 404);
+    let (status, page) = http(server.addr, "GET", &format!("/s/{token}"), None, "");
+    assert_eq!(status, 200);
+    assert!(page.as_str().unwrap().contains("instruction.js"));
+    let (status, v) = http(server.addr, "GET", "/api/r/sessions", Some(&server.researcher_token), "");
+    assert_eq!(status, 200);
+    assert_eq!(v["sessions"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn bad_messages_get_an_error_and_the_session_carries_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, study(HIGHWAY))).unwrap();
+    let (id, token) = new_participant(&server, None);
+    let huge = format!(r#"{{"type":"advance","steps":1,"pad":"{}"}}"#, "x".repeat(5000));
+    for bad in ["nonsense", r#"{"type":"fly"}"#, r#"{"type":"advance","steps":"many"}"#, &huge] {
+        let (status, v) = event(&server, &token, bad);
+        assert!(status == 400 || status == 413, "{bad}: {status} {v}");
+    }
+    // Well-formed but out of range or out of place: stored, refused, reported.
+    let (status, v) = event(&server, &token, r#"{"type":"advance","steps":500}"#);
+    assert_eq!(status, 200);
+    assert_eq!(v["ok"], false);
+    assert!(v["error"].as_str().unwrap().contains("out of range"));
+    let (_, v) = event(&server, &token, r#"{"type":"sample","x":1,"y":1}"#);
+    assert_eq!(v["ok"], false);
+    let (_, v) = event(&server, &token, r#"{"type":"advance","steps":3}"#);
+    assert_eq!(v["ok"], true, "{v}");
+    assert_eq!(v["metrics"]["steps"], 3);
+    let store = Store::open(&db).unwrap();
+    assert_eq!(store.events(id).unwrap().len(), 3, "only parsed messages are stored");
+}
+
+#[test]
+fn every_event_is_committed_before_its_effect_is_seen_and_replays_to_the_live_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, StudyFile::built_in())).unwrap();
+    let (id, token) = new_participant(&server, Some("taxi-mbp"));
+    let reader = Store::open(&db).unwrap();
+    let script = [
+        r#"{"type":"start_trace"}"#,
+        r#"{"type":"move","action":1}"#,
+        r#"{"type":"move","action":3}"#,
+        r#"{"type":"finish_trace"}"#,
+        r#"{"type":"decline"}"#,
+        r#"{"type":"move","action":9}"#,
+    ];
+    for (seq, text) in script.iter().enumerate() {
+        let (status, v) = event(&server, &token, text);
+        assert_eq!(status, 200, "{v}");
+        assert_eq!(v["seq"], seq);
+        // Another connection already sees the event whose effect this answer shows.
+        let stored = reader.events(id).unwrap();
+        assert_eq!(stored.len(), seq + 1);
+        assert_eq!(
+            serde_json::from_str::<Value>(&stored[seq].event).unwrap(),
+            serde_json::from_str::<Value>(text).unwrap()
+        );
+    }
+    let replayed = crate::commands::sessions::rebuild(&reader, id).unwrap();
+    assert_eq!(replayed.fingerprint(), live_fingerprint(&server, id));
+    assert_eq!(replayed.metrics()["traces"], 1);
+}
+
+#[test]
+fn a_session_cut_off_by_a_crash_resumes_from_its_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let first = start(&options(&db, study(HIGHWAY))).unwrap();
+    let (id, token) = new_participant(&first, None);
+    let before = [
+        r#"{"type":"advance","steps":10}"#,
+        r#"{"type":"action","action":0}"#,
+        r#"{"type":"advance","steps":5}"#,
+        r#"{"type":"reward","value":-2}"#,
+    ];
+    for text in before {
+        assert_eq!(event(&first, &token, text).0, 200);
+    }
+    let at_crash = live_fingerprint(&first, id);
+    drop(first);
+    let second = start(&options(&db, study(HIGHWAY))).unwrap();
+    // The view rebuilds the session from the log: the same state as before the crash.
+    let (_, v) = http(second.addr, "GET", &format!("/api/s/{token}/view"), None, "");
+    assert_eq!(v["metrics"]["steps"], 15);
+    assert_eq!(v["seq"], 4);
+    assert_eq!(live_fingerprint(&second, id), at_crash);
+    let (_, v) = event(&second, &token, r#"{"type":"advance","steps":5}"#);
+    assert_eq!((v["ok"].clone(), v["seq"].clone(), v["metrics"]["steps"].clone()), (json!(true), json!(4), json!(20)));
+    // Every event, before and after the crash, is in the log, and replaying it gives the live state.
+    let store = Store::open(&db).unwrap();
+    assert_eq!(store.events(id).unwrap().len(), 5);
+    let all: Vec<WireEvent> =
+        before.iter().chain([r#"{"type":"advance","steps":5}"#].iter()).map(|t| parse_message(t).unwrap()).collect();
+    let row = store.session(id).unwrap().unwrap();
+    let mut direct = LiveSession::build(&serde_json::from_str(&row.config).unwrap(), row.seed).unwrap();
+    for e in &all {
+        let _ = direct.apply(e);
+    }
+    assert_eq!(direct.fingerprint(), live_fingerprint(&second, id));
+    assert_eq!(crate::commands::sessions::rebuild(&store, id).unwrap().fingerprint(), direct.fingerprint());
+}
+
+use session::WireEvent;
+
+#[test]
+fn fifty_concurrent_sessions_lose_and_mix_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, study(HIGHWAY))).unwrap();
+    let participants: Vec<(i64, String)> = (0..50).map(|_| new_participant(&server, None)).collect();
+    const ROUNDS: usize = 8;
+    std::thread::scope(|scope| {
+        for (i, (_, token)) in participants.iter().enumerate() {
+            let server = &server;
+            scope.spawn(move || {
+                for round in 0..ROUNDS {
+                    // Each session gets its own pattern so mixed-up logs would show.
+                    let steps = 1 + (i + round) % 5;
+                    let (status, v) = event(server, token, &format!(r#"{{"type":"advance","steps":{steps}}}"#));
+                    assert_eq!(status, 200, "{v}");
+                    let (status, _) = event(server, token, &format!(r#"{{"type":"cluster","cluster":{}}}"#, i % 10));
+                    assert_eq!(status, 200);
+                }
+            });
+        }
+    });
+    let store = Store::open(&db).unwrap();
+    for (i, (id, _)) in participants.iter().enumerate() {
+        let events = store.events(*id).unwrap();
+        assert_eq!(events.len(), 2 * ROUNDS, "session {id}");
+        let mut expected_steps = 0;
+        for (round, pair) in events.chunks(2).enumerate() {
+            let steps = 1 + (i + round) % 5;
+            expected_steps += steps;
+            assert_eq!(pair[0].event, format!(r#"{{"type":"advance","steps":{steps}}}"#));
+            assert_eq!(pair[1].event, format!(r#"{{"type":"cluster","cluster":{}}}"#, i % 10));
+        }
+        let replayed = crate::commands::sessions::rebuild(&store, *id).unwrap();
+        assert_eq!(replayed.metrics()["steps"], expected_steps);
+        assert_eq!(replayed.metrics()["clusters"], ROUNDS);
+        assert_eq!(replayed.fingerprint(), live_fingerprint(&server, *id));
+    }
+}
+
+#[test]
+fn consent_is_recorded_before_the_session_takes_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let text = "name = \"c\"\nconsent = \"I agree.\"\n[[conditions]]\nname = \"m\"\nstudy = \"demonstration\"\n";
+    let server = start(&options(&db, study(text))).unwrap();
+    let (id, token) = new_participant(&server, None);
+    let (_, v) = http(server.addr, "GET", &format!("/api/s/{token}/view"), None, "");
+    assert_eq!(v["consent_required"], true);
+    assert_eq!(event(&server, &token, r#"{"type":"end"}"#).0, 403);
+    assert_eq!(http(server.addr, "POST", &format!("/api/s/{token}/consent"), None, "").0, 200);
+    assert!(Store::open(&db).unwrap().session(id).unwrap().unwrap().consent);
+    let (status, v) = event(&server, &token, r#"{"type":"sample","x":10,"y":10}"#);
+    assert_eq!((status, v["ok"].clone()), (200, json!(true)));
+}
+
+#[test]
+fn the_pages_and_assets_are_served() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = start(&options(&dir.path().join("s.db"), StudyFile::built_in())).unwrap();
+    for path in ["/", "/researcher", "/static/common.js", "/static/studio.css"] {
+        assert_eq!(http(server.addr, "GET", path, None, "").0, 200, "{path}");
+    }
+    assert_eq!(http(server.addr, "GET", "/static/secret.txt", None, "").0, 404);
+}

@@ -1,0 +1,329 @@
+//! The studio's SQLite store: studies and their conditions, pseudonymous participants, consent,
+//! sessions (configuration JSON, seed, the hash of the participant's token) and every event.
+//!
+//! **Invariant:** an event is committed (its own transaction, WAL journal) before the session
+//! applies it, so after a crash the log holds every input whose effect anyone saw; a session is
+//! its configuration, its seed and this log, and `serve::session::replay` rebuilds it. The web
+//! layer (`serve`) and `helplab sessions` are the only users. Tokens are never stored, only
+//! their SHA-256.
+
+use anyhow::Context as _;
+use rusqlite::{params, Connection, OptionalExtension};
+use std::path::Path;
+use std::time::{SystemTime, UNIX_EPOCH};
+
+/// Milliseconds since the Unix epoch.
+pub fn now_ms() -> i64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_millis() as i64)
+}
+
+/// A session as stored, with its participant, condition and study.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SessionRow {
+    /// The session's id.
+    pub id: i64,
+    /// The participant's pseudonym.
+    pub participant: String,
+    /// The participant's row id.
+    pub participant_id: i64,
+    /// The study's name.
+    pub study: String,
+    /// The condition's name.
+    pub condition: String,
+    /// The case study: apprenticeship, instruction or demonstration.
+    pub kind: String,
+    /// The session's configuration (JSON).
+    pub config: String,
+    /// The session's seed.
+    pub seed: u64,
+    /// When it was created (ms since the epoch).
+    pub created_at_ms: i64,
+    /// When it ended, if it did.
+    pub ended_at_ms: Option<i64>,
+    /// Events stored.
+    pub n_events: i64,
+    /// Whether the participant accepted the consent form.
+    pub consent: bool,
+}
+
+/// One stored event.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct EventRow {
+    /// Its session.
+    pub session_id: i64,
+    /// Its sequence number in the session, from 0.
+    pub seq: i64,
+    /// The event (JSON, as the studio normalised it).
+    pub event: String,
+    /// When it was committed (ms since the epoch).
+    pub at_ms: i64,
+}
+
+/// The store (module doc).
+pub struct Store {
+    conn: Connection,
+}
+
+impl std::fmt::Debug for Store {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Store")
+    }
+}
+
+const SCHEMA: &str = "
+CREATE TABLE IF NOT EXISTS studies (
+    id INTEGER PRIMARY KEY,
+    name TEXT NOT NULL UNIQUE,
+    definition TEXT NOT NULL,
+    created_at_ms INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS conditions (
+    id INTEGER PRIMARY KEY,
+    study_id INTEGER NOT NULL REFERENCES studies(id),
+    name TEXT NOT NULL,
+    config TEXT NOT NULL,
+    UNIQUE (study_id, name)
+);
+CREATE TABLE IF NOT EXISTS participants (
+    id INTEGER PRIMARY KEY,
+    pseudonym TEXT NOT NULL UNIQUE,
+    study_id INTEGER NOT NULL REFERENCES studies(id),
+    created_at_ms INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS consents (
+    id INTEGER PRIMARY KEY,
+    participant_id INTEGER NOT NULL REFERENCES participants(id),
+    form_sha256 TEXT NOT NULL,
+    accepted_at_ms INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS sessions (
+    id INTEGER PRIMARY KEY,
+    participant_id INTEGER NOT NULL REFERENCES participants(id),
+    condition_id INTEGER NOT NULL REFERENCES conditions(id),
+    kind TEXT NOT NULL,
+    config TEXT NOT NULL,
+    seed INTEGER NOT NULL,
+    token_sha256 TEXT NOT NULL UNIQUE,
+    created_at_ms INTEGER NOT NULL,
+    ended_at_ms INTEGER
+);
+CREATE TABLE IF NOT EXISTS events (
+    session_id INTEGER NOT NULL REFERENCES sessions(id),
+    seq INTEGER NOT NULL,
+    event TEXT NOT NULL,
+    at_ms INTEGER NOT NULL,
+    PRIMARY KEY (session_id, seq)
+);
+";
+
+const SESSION_SELECT: &str = "
+SELECT s.id, p.pseudonym, p.id, st.name, c.name, s.kind, s.config, s.seed, s.created_at_ms, s.ended_at_ms,
+       (SELECT COUNT(*) FROM events e WHERE e.session_id = s.id),
+       EXISTS (SELECT 1 FROM consents k WHERE k.participant_id = p.id)
+FROM sessions s
+JOIN participants p ON p.id = s.participant_id
+JOIN conditions c ON c.id = s.condition_id
+JOIN studies st ON st.id = c.study_id
+";
+
+fn session_row(row: &rusqlite::Row<'_>) -> rusqlite::Result<SessionRow> {
+    Ok(SessionRow {
+        id: row.get(0)?,
+        participant: row.get(1)?,
+        participant_id: row.get(2)?,
+        study: row.get(3)?,
+        condition: row.get(4)?,
+        kind: row.get(5)?,
+        config: row.get(6)?,
+        seed: row.get::<_, i64>(7)? as u64,
+        created_at_ms: row.get(8)?,
+        ended_at_ms: row.get(9)?,
+        n_events: row.get(10)?,
+        consent: row.get(11)?,
+    })
+}
+
+impl Store {
+    /// Opens (or creates) the database at `path`, in WAL mode, with the schema in place.
+    pub fn open(path: &Path) -> anyhow::Result<Self> {
+        let conn = Connection::open(path).with_context(|| format!("cannot open the database {}", path.display()))?;
+        Self::setup(conn).with_context(|| format!("cannot set up the database {}", path.display()))
+    }
+
+    fn setup(conn: Connection) -> anyhow::Result<Self> {
+        conn.busy_timeout(std::time::Duration::from_secs(5))?;
+        let mode: String = conn.query_row("PRAGMA journal_mode = WAL", [], |r| r.get(0))?;
+        if !mode.eq_ignore_ascii_case("wal") && !mode.eq_ignore_ascii_case("memory") {
+            anyhow::bail!("the database would not switch to WAL mode (it is in {mode} mode)");
+        }
+        // NORMAL in WAL mode: a committed event survives a crash of the server process.
+        conn.execute_batch("PRAGMA synchronous = NORMAL; PRAGMA foreign_keys = ON;")?;
+        conn.execute_batch(SCHEMA)?;
+        Ok(Self { conn })
+    }
+
+    /// The journal mode (for tests: "wal").
+    #[cfg(test)]
+    pub fn journal_mode(&self) -> anyhow::Result<String> {
+        Ok(self.conn.query_row("PRAGMA journal_mode", [], |r| r.get(0))?)
+    }
+
+    /// Creates the study `name`, or updates its definition; returns its id.
+    pub fn upsert_study(&self, name: &str, definition: &str) -> anyhow::Result<i64> {
+        self.conn.execute(
+            "INSERT INTO studies (name, definition, created_at_ms) VALUES (?1, ?2, ?3)
+             ON CONFLICT(name) DO UPDATE SET definition = excluded.definition",
+            params![name, definition, now_ms()],
+        )?;
+        Ok(self.conn.query_row("SELECT id FROM studies WHERE name = ?1", [name], |r| r.get(0))?)
+    }
+
+    /// Creates a condition of a study, or updates its configuration; returns its id.
+    pub fn upsert_condition(&self, study_id: i64, name: &str, config: &str) -> anyhow::Result<i64> {
+        self.conn.execute(
+            "INSERT INTO conditions (study_id, name, config) VALUES (?1, ?2, ?3)
+             ON CONFLICT(study_id, name) DO UPDATE SET config = excluded.config",
+            params![study_id, name, config],
+        )?;
+        Ok(self.conn.query_row(
+            "SELECT id FROM conditions WHERE study_id = ?1 AND name = ?2",
+            params![study_id, name],
+            |r| r.get(0),
+        )?)
+    }
+
+    /// Sessions started so far in each of the given conditions.
+    pub fn sessions_per_condition(&self, condition_ids: &[i64]) -> anyhow::Result<Vec<i64>> {
+        let mut stmt = self.conn.prepare_cached("SELECT COUNT(*) FROM sessions WHERE condition_id = ?1")?;
+        condition_ids.iter().map(|id| Ok(stmt.query_row([id], |r| r.get(0))?)).collect()
+    }
+
+    /// A new participant of a study with the given pseudonym; returns its id.
+    pub fn create_participant(&self, study_id: i64, pseudonym: &str) -> anyhow::Result<i64> {
+        self.conn.execute(
+            "INSERT INTO participants (pseudonym, study_id, created_at_ms) VALUES (?1, ?2, ?3)",
+            params![pseudonym, study_id, now_ms()],
+        )?;
+        Ok(self.conn.last_insert_rowid())
+    }
+
+    /// Records that a participant accepted the consent form with this SHA-256.
+    pub fn record_consent(&self, participant_id: i64, form_sha256: &str) -> anyhow::Result<()> {
+        self.conn.execute(
+            "INSERT INTO consents (participant_id, form_sha256, accepted_at_ms) VALUES (?1, ?2, ?3)",
+            params![participant_id, form_sha256, now_ms()],
+        )?;
+        Ok(())
+    }
+
+    /// A new session; returns its id.
+    pub fn create_session(
+        &self,
+        participant_id: i64,
+        condition_id: i64,
+        kind: &str,
+        config: &str,
+        seed: u64,
+        token_sha256: &str,
+    ) -> anyhow::Result<i64> {
+        self.conn.execute(
+            "INSERT INTO sessions (participant_id, condition_id, kind, config, seed, token_sha256, created_at_ms)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+            params![participant_id, condition_id, kind, config, seed as i64, token_sha256, now_ms()],
+        )?;
+        Ok(self.conn.last_insert_rowid())
+    }
+
+    /// The session whose token has this SHA-256.
+    pub fn session_by_token(&self, token_sha256: &str) -> anyhow::Result<Option<SessionRow>> {
+        let sql = format!("{SESSION_SELECT} WHERE s.token_sha256 = ?1");
+        Ok(self.conn.query_row(&sql, [token_sha256], session_row).optional()?)
+    }
+
+    /// The session with this id.
+    pub fn session(&self, id: i64) -> anyhow::Result<Option<SessionRow>> {
+        let sql = format!("{SESSION_SELECT} WHERE s.id = ?1");
+        Ok(self.conn.query_row(&sql, [id], session_row).optional()?)
+    }
+
+    /// Every session, oldest first.
+    pub fn sessions(&self) -> anyhow::Result<Vec<SessionRow>> {
+        let sql = format!("{SESSION_SELECT} ORDER BY s.id");
+        let mut stmt = self.conn.prepare(&sql)?;
+        let rows = stmt.query_map([], session_row)?.collect::<Result<Vec<_>, _>>()?;
+        Ok(rows)
+    }
+
+    /// Commits one event of a session. Its `seq` must be the next one: a gap or a repeat is an
+    /// error (the primary key refuses a repeat), so two writers cannot interleave a log.
+    pub fn append_event(&self, session_id: i64, seq: i64, event: &str) -> anyhow::Result<()> {
+        let next: i64 = self.conn.query_row(
+            "SELECT COALESCE(MAX(seq) + 1, 0) FROM events WHERE session_id = ?1",
+            [session_id],
+            |r| r.get(0),
+        )?;
+        if next != seq {
+            anyhow::bail!("event {seq} of session {session_id} is out of order: the log expects {next}");
+        }
+        self.conn.execute(
+            "INSERT INTO events (session_id, seq, event, at_ms) VALUES (?1, ?2, ?3, ?4)",
+            params![session_id, seq, event, now_ms()],
+        )?;
+        Ok(())
+    }
+
+    /// A session's events, in order.
+    pub fn events(&self, session_id: i64) -> anyhow::Result<Vec<EventRow>> {
+        let mut stmt = self
+            .conn
+            .prepare_cached("SELECT session_id, seq, event, at_ms FROM events WHERE session_id = ?1 ORDER BY seq")?;
+        let rows = stmt
+            .query_map([session_id], |r| {
+                Ok(EventRow { session_id: r.get(0)?, seq: r.get(1)?, event: r.get(2)?, at_ms: r.get(3)? })
+            })?
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(rows)
+    }
+
+    /// Marks a session as ended (the first time only).
+    pub fn mark_ended(&self, session_id: i64) -> anyhow::Result<()> {
+        self.conn.execute(
+            "UPDATE sessions SET ended_at_ms = ?2 WHERE id = ?1 AND ended_at_ms IS NULL",
+            params![session_id, now_ms()],
+        )?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn store() -> (tempfile::TempDir, Store) {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("t.db")).unwrap();
+        (dir, store)
+    }
+
+    #[test]
+    fn the_database_is_in_wal_mode_and_keeps_sessions_and_events() {
+        let (_dir, s) = store();
+        assert_eq!(s.journal_mode().unwrap(), "wal");
+        let study = s.upsert_study("pilot", "{}").unwrap();
+        assert_eq!(s.upsert_study("pilot", "{\"v\":2}").unwrap(), study);
+        let condition = s.upsert_condition(study, "a", "{}").unwrap();
+        let p = s.create_participant(study, "P-1").unwrap();
+        let id = s.create_session(p, condition, "instruction", "{}", 7, "abc").unwrap();
+        s.append_event(id, 0, "{\"type\":\"end\"}").unwrap();
+        assert!(s.append_event(id, 0, "{}").is_err(), "a repeated seq is refused");
+        assert!(s.append_event(id, 2, "{}").is_err(), "a gap is refused");
+        let row = s.session_by_token("abc").unwrap().unwrap();
+        assert_eq!((row.id, row.seed, row.n_events, row.consent), (id, 7, 1, false));
+        s.record_consent(p, "f").unwrap();
+        assert!(s.session(id).unwrap().unwrap().consent);
+        assert_eq!(s.sessions_per_condition(&[condition]).unwrap(), vec![1]);
+        assert!(s.session_by_token("nope").unwrap().is_none());
+        s.mark_ended(id).unwrap();
+        assert!(s.session(id).unwrap().unwrap().ended_at_ms.is_some());
+    }
+}

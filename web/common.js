@@ -1,0 +1,110 @@
+// HELP studio: what every participant page shares (the websocket, consent, counters, the curve).
+"use strict";
+const HELP = (() => {
+  const token = location.pathname.split("/").pop();
+  let ws = null;
+  let handler = () => {};
+  let waiting = 0;
+  const $ = (id) => document.getElementById(id);
+
+  function message(text, isError) {
+    const el = $("message");
+    if (!el) return;
+    el.textContent = text || "";
+    el.className = "message" + (isError ? " error" : "");
+  }
+
+  function connect(onView) {
+    handler = onView;
+    const url = (location.protocol === "https:" ? "wss://" : "ws://") + location.host + "/ws/" + token;
+    ws = new WebSocket(url);
+    ws.onopen = () => { waiting++; ws.send('{"type":"view"}'); };
+    ws.onmessage = (m) => {
+      waiting = Math.max(0, waiting - 1);
+      let v;
+      try { v = JSON.parse(m.data); } catch (e) { return; }
+      if (v.ok === false && v.error) message(v.error, true);
+      if (v.consent_required) { showConsent(v.consent_text); }
+      if (v.world) { counters(v.metrics); drawCurve($("curve"), v.curve, v.study); ended(v.metrics); handler(v); }
+    };
+    ws.onclose = () => message("Disconnected: reload the page to resume where you stopped.", true);
+  }
+
+  function send(event) {
+    if (!ws || ws.readyState !== 1) return false;
+    waiting++;
+    ws.send(JSON.stringify(event));
+    return true;
+  }
+
+  function busy() { return waiting > 0; }
+
+  function showConsent(text) {
+    const o = $("overlay");
+    if (!o) return;
+    $("consent-text").textContent = text || "";
+    o.style.display = "flex";
+    $("consent-accept").onclick = async () => {
+      const r = await fetch("/api/s/" + token + "/consent", { method: "POST" });
+      if (r.ok) { o.style.display = "none"; waiting++; ws.send('{"type":"view"}'); }
+    };
+  }
+
+  const LABELS = {
+    phase: "phase", episodes: "episodes", agent_steps: "agent steps", steps: "steps", traces: "traces",
+    valid_traces: "valid traces", collisions: "collisions", interactions: "interactions used",
+    interactions_left: "interactions left", demos: "demonstrations", reproductions: "reproductions",
+    moves: "objects moved", successes: "successful reproductions", rewards: "rewards", actions: "actions",
+    clusters: "clusters", fraction_optimal: "policy optimal in",
+  };
+
+  function counters(m) {
+    const el = $("counters");
+    if (!el || !m) return;
+    el.innerHTML = "";
+    for (const key of Object.keys(LABELS)) {
+      if (!(key in m)) continue;
+      let v = m[key];
+      if (v === null) v = "no limit";
+      if (key === "fraction_optimal") v = Math.round(100 * v) + "% of starts";
+      const dt = document.createElement("dt"); dt.textContent = LABELS[key];
+      const dd = document.createElement("dd"); dd.textContent = v; dd.dataset.key = key;
+      el.append(dt, dd);
+    }
+  }
+
+  function ended(m) {
+    const el = $("ended");
+    if (el && m && m.ended) el.style.display = "block";
+  }
+
+  // The learning curve: performance (0-1) against the x of the study.
+  function drawCurve(canvas, points, study) {
+    if (!canvas || !points) return;
+    const g = canvas.getContext("2d");
+    const W = canvas.width, H = canvas.height, pad = 30;
+    g.clearRect(0, 0, W, H);
+    g.strokeStyle = "#888"; g.beginPath(); g.moveTo(pad, 5); g.lineTo(pad, H - pad); g.lineTo(W - 5, H - pad); g.stroke();
+    const xKey = study === "apprenticeship" ? "agent_steps" : study === "instruction" ? "step" : "demos";
+    const xLabel = study === "apprenticeship" ? "agent steps" : study === "instruction" ? "steps" : "demonstrations";
+    g.fillStyle = "#333"; g.font = "11px sans-serif";
+    g.fillText(xLabel, W / 2 - 20, H - 8); g.fillText("1", 15, 12); g.fillText("0", 15, H - pad);
+    if (points.length === 0) return;
+    const xs = points.map((p) => p[xKey]);
+    const xmax = Math.max(1, ...xs);
+    const X = (x) => pad + (W - pad - 10) * x / xmax, Y = (y) => (H - pad) - (H - pad - 8) * y;
+    g.strokeStyle = "#1565c0"; g.lineWidth = 2; g.beginPath();
+    points.forEach((p, i) => { const x = X(p[xKey]), y = Y(p.fraction_optimal); if (i === 0) g.moveTo(x, y); else g.lineTo(x, y); });
+    g.stroke(); g.lineWidth = 1;
+    g.fillStyle = "#1565c0";
+    points.forEach((p) => { g.beginPath(); g.arc(X(p[xKey]), Y(p.fraction_optimal), 2.5, 0, 7); g.fill(); });
+    g.fillStyle = "#333"; g.fillText(String(xmax), W - 40, H - pad + 12);
+  }
+
+  function speed() {
+    const el = $("speed");
+    return el ? Number(el.value) : 5;
+  }
+
+  return { connect, send, busy, message, speed, $ };
+})();

@@ -1,0 +1,68 @@
+// HELP studio, instruction page: the highway runs at the chosen speed; the person pauses it and instructs.
+"use strict";
+(() => {
+  const { connect, send, busy, $, message, speed } = HELP;
+  const ACTION_NAMES = ["left", "stay", "right"];
+  let view = null, paused = true, sign = 0, timer = null;
+
+  function draw(v) {
+    const road = v.world.road;
+    if (!road) return;
+    const g = $("road").getContext("2d"), W = 60, H = 400 / road.length;
+    const COLORS = ["#8d6e63", "#9e9e9e", "#1565c0", "#f9a825", "#c62828"];
+    road.forEach((row, r) => row.forEach((cell, c) => { g.fillStyle = COLORS[cell]; g.fillRect(c * W, r * H, W - 1, H - 1); }));
+    g.fillStyle = "#fff"; g.font = "14px sans-serif";
+    const a = v.world.active_cluster;
+    if (a !== null && a !== undefined) g.fillText("cluster " + a, 5, 16);
+    const state = v.metrics.phase === "ended" ? "The session has ended." :
+      paused ? "PAUSED: the driver would go " + ACTION_NAMES[v.world.proposed_action] + ". Instruct, or press space." :
+      "Driving... press space to pause.";
+    $("phase").textContent = state + (sign ? "  reward " + (sign > 0 ? "+" : "-") + "_" : "");
+  }
+
+  function keysHelp(v) {
+    const k = v.world.allowed, parts = [];
+    if (k.reward) parts.push("a reward for the last move: <kbd>+</kbd> or <kbd>-</kbd> then a digit (Enter alone gives &plusmn;1)" + (k.cluster ? "" : "; a digit alone is a positive reward"));
+    if (k.action) parts.push("the action to take now: <kbd>&larr;</kbd> left, <kbd>&darr;</kbd> stay, <kbd>&rarr;</kbd> right");
+    if (k.cluster) parts.push("the kind of situation this is: a digit <kbd>0</kbd>-<kbd>" + (v.world.max_clusters - 1) + "</kbd>");
+    $("keys").innerHTML = "Your car is yellow; oncoming cars are blue. Press <kbd>space</kbd> (or click the road) to pause, then give " + parts.join("; ") + ".";
+  }
+
+  function tick() {
+    timer = setTimeout(tick, 1000 / speed());
+    if (paused || busy() || !view || view.metrics.phase === "ended") return;
+    send({ type: "advance", steps: 1 });
+  }
+
+  function onView(v) {
+    if (!view) keysHelp(v);
+    view = v;
+    draw(v);
+    if (v.metrics.phase === "episode_over" && !paused) { paused = true; message("The episode ended: judge the last move, or press space for the next."); draw(v); }
+  }
+
+  function togglePause() { paused = !paused; sign = 0; if (view) draw(view); }
+
+  document.addEventListener("keydown", (e) => {
+    if (!view) return;
+    const k = view.world.allowed;
+    if (e.key === " ") { togglePause(); e.preventDefault(); return; }
+    if (!paused) return;
+    if (k.reward && (e.key === "+" || e.key === "-")) { sign = e.key === "+" ? 1 : -1; draw(view); return; }
+    if (k.reward && e.key === "Enter" && sign) { send({ type: "reward", value: sign }); sign = 0; message("Reward given."); return; }
+    if (/^[0-9]$/.test(e.key)) {
+      const d = Number(e.key);
+      if (sign && k.reward) { send({ type: "reward", value: sign * d }); message("Reward " + sign * d + " given."); sign = 0; }
+      else if (k.cluster) { send({ type: "cluster", cluster: d }); message("Cluster " + d + " named."); }
+      else if (k.reward) { send({ type: "reward", value: d }); message("Reward " + d + " given."); }
+      return;
+    }
+    const arrows = { ArrowLeft: 0, ArrowDown: 1, ArrowUp: 1, ArrowRight: 2 };
+    if (k.action && e.key in arrows) { send({ type: "action", action: arrows[e.key] }); message("Action " + ACTION_NAMES[arrows[e.key]] + " given."); e.preventDefault(); }
+  });
+  $("road").onclick = togglePause;
+  $("pause").onclick = togglePause;
+  $("end").onclick = () => { if (confirm("End the session?")) send({ type: "end" }); };
+  connect(onView);
+  tick();
+})();
