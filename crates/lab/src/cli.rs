@@ -216,10 +216,10 @@ pub enum LfdCommand {
     Reproduce {
         /// The model written by `lfd learn`.
         model: PathBuf,
-        /// An object's position, NAME=x,y[,z]; give every object the model knows.
+        /// An object's position, `NAME=x,y[,z]`; give every object the model knows.
         #[arg(long = "object", value_name = "NAME=x,y[,z]")]
         objects: Vec<String>,
-        /// Start position x,y[,z] (default: where the demonstrations started relative to the objects).
+        /// Start position `x,y[,z]` (default: where the demonstrations started relative to the objects).
         #[arg(long)]
         start: Option<String>,
         /// Write the trajectory here (default: stdout).

@@ -412,15 +412,20 @@ impl ExperimentConfig {
                         domain.gamma
                     )));
                 }
-                for (key, value) in
-                    [("max_steps", section.max_steps), ("horizon", section.horizon), ("check_every", section.check_every)]
-                {
+                for (key, value) in [
+                    ("max_steps", section.max_steps),
+                    ("horizon", section.horizon),
+                    ("check_every", section.check_every),
+                ] {
                     if value == 0 {
                         return Err(bad_input(format!("{name}: instruction.{key} = 0: use at least 1")));
                     }
                 }
                 if !(section.epsilon.is_finite() && section.epsilon >= 0.0) {
-                    return Err(bad_input(format!("{name}: instruction.epsilon = {}: use a finite number >= 0", section.epsilon)));
+                    return Err(bad_input(format!(
+                        "{name}: instruction.epsilon = {}: use a finite number >= 0",
+                        section.epsilon
+                    )));
                 }
                 if self.arms.is_empty() {
                     return Err(bad_input(format!("{name}: no [[arms]]: add at least one arm")));
@@ -472,9 +477,9 @@ fn check_agent(experiment: &str, arm: &str, agent: &AgentConfig) -> anyhow::Resu
                 None
             }
         }
-        AgentConfig::MbpDoormax { default_reward } | AgentConfig::MbpLock { default_reward, .. } => {
-            (!default_reward.is_finite()).then(|| format!("agent.default_reward = {default_reward}: use a finite number"))
-        }
+        AgentConfig::MbpDoormax { default_reward } | AgentConfig::MbpLock { default_reward, .. } => (!default_reward
+            .is_finite())
+        .then(|| format!("agent.default_reward = {default_reward}: use a finite number")),
         AgentConfig::MbpRobot { m, default_reward, .. } => {
             if m == 0 {
                 Some("agent.m = 0: a condition needs at least 1 sample".to_string())

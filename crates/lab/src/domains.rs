@@ -8,10 +8,10 @@
 use crate::bad_input::bad_input;
 use help_domains::combination_lock::{CombinationLock, LockConfig};
 use help_domains::highway::Highway;
-use help_mdp::instruction::CollisionTest;
-use help_mdp::FeatureTable;
 use help_domains::robot_taxi::RobotTaxi;
 use help_domains::taxi::{Taxi, TaxiMap};
+use help_mdp::instruction::CollisionTest;
+use help_mdp::FeatureTable;
 use help_mdp::{EffectView, Environment, ObjectView, TabularMdp};
 use std::sync::Arc;
 

@@ -27,7 +27,15 @@ fn reached(summaries: &[RunSummary], experiment: &str, arm: &str) -> Option<(usi
     Some((s.arms.get(arm)?.n_reached, s.seeds))
 }
 
-fn at_most(summaries: &[RunSummary], checks: &mut Vec<Check>, experiment: &str, arm: &str, metric: &str, bound: f64, claim: &str) {
+fn at_most(
+    summaries: &[RunSummary],
+    checks: &mut Vec<Check>,
+    experiment: &str,
+    arm: &str,
+    metric: &str,
+    bound: f64,
+    claim: &str,
+) {
     if let Some(value) = median(summaries, experiment, arm, metric) {
         checks.push(Check {
             claim: claim.to_string(),
@@ -38,10 +46,34 @@ fn at_most(summaries: &[RunSummary], checks: &mut Vec<Check>, experiment: &str, 
 }
 
 fn apprenticeship(summaries: &[RunSummary], checks: &mut Vec<Check>) {
-    at_most(summaries, checks, "taxi-apprenticeship", "DOORmax", "steps_to_optimal", 529.0, "DOORmax needs at most 529 steps in 5x5 Taxi (Diuk 2008)");
-    at_most(summaries, checks, "taxi-scaling", "DOORmax 10x10", "steps_to_optimal", 821.0, "DOORmax needs at most 821 steps in 10x10 Taxi (Diuk 2008)");
+    at_most(
+        summaries,
+        checks,
+        "taxi-apprenticeship",
+        "DOORmax",
+        "steps_to_optimal",
+        529.0,
+        "DOORmax needs at most 529 steps in 5x5 Taxi (Diuk 2008)",
+    );
+    at_most(
+        summaries,
+        checks,
+        "taxi-scaling",
+        "DOORmax 10x10",
+        "steps_to_optimal",
+        821.0,
+        "DOORmax needs at most 821 steps in 10x10 Taxi (Diuk 2008)",
+    );
     let mbp = "MBP-Agent + optimal teacher";
-    at_most(summaries, checks, "taxi-apprenticeship", mbp, "traces_to_optimal", 4.0, "The MBP-Agent is optimal in 5x5 Taxi after at most 4 traces (median)");
+    at_most(
+        summaries,
+        checks,
+        "taxi-apprenticeship",
+        mbp,
+        "traces_to_optimal",
+        4.0,
+        "The MBP-Agent is optimal in 5x5 Taxi after at most 4 traces (median)",
+    );
     if let (Some(own), Some(door)) = (
         median(summaries, "taxi-apprenticeship", mbp, "steps_to_optimal"),
         median(summaries, "taxi-apprenticeship", "DOORmax", "steps_to_optimal"),
@@ -95,13 +127,17 @@ fn apprenticeship(summaries: &[RunSummary], checks: &mut Vec<Check>) {
             });
         }
     }
-    for (arm, traces, steps) in [("walls given (6 conditions)", 5.0, 159.0), ("walls learned (54 conditions)", 10.0, 516.0)] {
+    for (arm, traces, steps) in
+        [("walls given (6 conditions)", 5.0, 159.0), ("walls learned (54 conditions)", 10.0, 516.0)]
+    {
         if let (Some(t), Some(s)) = (
             median(summaries, "robot-taxi", arm, "traces_to_two_successes"),
             median(summaries, "robot-taxi", arm, "steps_to_two_successes"),
         ) {
             checks.push(Check {
-                claim: format!("Robot taxi, {arm}: at most {traces} traces and {steps} steps (the thesis's real robot)"),
+                claim: format!(
+                    "Robot taxi, {arm}: at most {traces} traces and {steps} steps (the thesis's real robot)"
+                ),
                 measured: format!("median {} traces, {} steps", number(t), number(s)),
                 holds: t <= traces && s <= steps,
             });
@@ -114,9 +150,10 @@ fn instruction(summaries: &[RunSummary], checks: &mut Vec<Check>) {
     for mode in modes {
         let experiment = format!("highway-{mode}");
         let (q, r) = (format!("Q-learning + {mode}"), format!("R-Max + {mode}"));
-        if let (Some(qs), Some(rs)) =
-            (median(summaries, &experiment, &q, "steps_to_optimal"), median(summaries, &experiment, &r, "steps_to_optimal"))
-        {
+        if let (Some(qs), Some(rs)) = (
+            median(summaries, &experiment, &q, "steps_to_optimal"),
+            median(summaries, &experiment, &r, "steps_to_optimal"),
+        ) {
             checks.push(Check {
                 claim: format!("R-Max learns faster than Q-learning ({mode})"),
                 measured: format!("steps to optimal: R-Max {}, Q-learning {}", number(rs), number(qs)),
@@ -163,8 +200,18 @@ fn instruction(summaries: &[RunSummary], checks: &mut Vec<Check>) {
     }
     for learner in ["Q-learning", "R-Max"] {
         if let (Some(early), Some(on_time)) = (
-            median(summaries, "highway-human-like", &format!("{learner}, motivational, human early"), "steps_to_optimal"),
-            median(summaries, "highway-human-like", &format!("{learner}, motivational, human on time"), "steps_to_optimal"),
+            median(
+                summaries,
+                "highway-human-like",
+                &format!("{learner}, motivational, human early"),
+                "steps_to_optimal",
+            ),
+            median(
+                summaries,
+                "highway-human-like",
+                &format!("{learner}, motivational, human on time"),
+                "steps_to_optimal",
+            ),
         ) {
             checks.push(Check {
                 claim: format!("Showing a negative reward early helps ({learner})"),

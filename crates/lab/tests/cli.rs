@@ -220,7 +220,8 @@ fn lfd_learn_then_reproduce_ends_at_the_new_bin() {
     let last: Vec<f64> = csv.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
     let distance = ((last[xi] - 70.0).powi(2) + (last[yi] - 30.0).powi(2)).sqrt();
     assert!(distance < 2.0, "the reproduction ends {distance} from the bin");
-    let unknown = helplab(dir.path(), &["lfd", "reproduce", "model.json", "--object", "cup=1,2", "--object", "bin=1,1"]);
+    let unknown =
+        helplab(dir.path(), &["lfd", "reproduce", "model.json", "--object", "cup=1,2", "--object", "bin=1,1"]);
     assert_eq!(unknown.status.code(), Some(2), "an object the model never saw is bad input");
 }
 

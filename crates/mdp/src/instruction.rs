@@ -26,6 +26,23 @@
 //! 5. The chosen action is executed; the step and a collision (if the configured test says so)
 //!    are counted.
 //!
+//! # When the budget is spent
+//! Once the instructor has given `interaction_budget` inputs it is no longer asked, and a real
+//! study would have the person leave the room. Two things then change, so that spending the
+//! budget never destroys what was learned:
+//! - under [`RewardSource::Instructor`] a step nobody judged has *no* reward: the default human
+//!   reward of 0 means "the instructor watched and said nothing", which is no longer true. Such
+//!   steps are not handed to the learner at all (it keeps acting on what it learned from the
+//!   rewards already given, including their carry-over by feature configuration). Handing them
+//!   over with reward 0, as an earlier version did, made Q-learning wash every punishment out
+//!   (all targets 0) and lose the optimal policy it had reached. Under
+//!   [`RewardSource::Environment`] the environment's reward is still there and every step is
+//!   learned from, with `instructor_asked = false`;
+//! - no cluster is active any more: continuous clustering links a state to the active cluster
+//!   only because the instructor is watching and would name another when it stops fitting, so
+//!   after the budget no state joins a cluster (states keep the links they have). Otherwise
+//!   every later state would join the last cluster named, merging all of them.
+//!
 //! When an episode ends (a terminal step, the horizon, or the end of the budget) the world
 //! pauses once more so the instructor can judge the last step (only a reward is taken then).
 //! The learner's greedy policy is judged exactly by the [`Evaluator`] every `check_every` steps
@@ -122,7 +139,8 @@ pub struct InstructedStep {
     /// The human's reward for this step, if one was given (also in `transition.reward`).
     pub human_reward: Option<f64>,
     /// Whether the instructor was asked about this step's reward (the budget was not spent), so
-    /// that silence means "nothing to say".
+    /// that silence means "nothing to say". Under [`RewardSource::Instructor`] the loop hands
+    /// over only steps the instructor was asked about (module doc, "When the budget is spent").
     pub instructor_asked: bool,
     /// The action the learner had proposed.
     pub proposed_action: usize,
@@ -406,6 +424,10 @@ pub fn run(
         let proposed = learner.propose(state, rng);
         env.check(state, proposed)?;
         let budget_left = config.interaction_budget.is_none_or(|b| out.interactions.total() < b);
+        if !budget_left {
+            // The instructor is gone: nobody names clusters any more, so no state joins one.
+            active_cluster = None;
+        }
         let mut intervention = None;
         if budget_left {
             out.pauses += 1;
@@ -462,7 +484,7 @@ pub fn run(
             }
         }
         if let Some(p) = pending.take() {
-            learner.learn(&to_step(p, human_reward, budget_left, config));
+            hand_over(learner, p, human_reward, budget_left, config);
         }
         if let Some(c) = active_cluster {
             learner.link(state, c, named);
@@ -494,7 +516,7 @@ pub fn run(
                     active_cluster,
                     rng,
                 )?;
-                learner.learn(&to_step(p, human_reward, asked, config));
+                hand_over(learner, p, human_reward, asked, config);
             }
             learner.end_episode();
             instructor.end_episode();
@@ -505,7 +527,7 @@ pub fn run(
             if let (Some(hold), Some(reached)) = (config.stop_after_optimal_for, out.steps_to_optimal) {
                 if out.steps - reached >= hold {
                     if let Some(p) = pending.take() {
-                        learner.learn(&to_step(p, None, false, config));
+                        hand_over(learner, p, None, false, config);
                     }
                     break;
                 }
@@ -565,6 +587,20 @@ fn final_pause(
         out.budget_spent_at = Some(out.steps);
     }
     Ok((Some(r), true))
+}
+
+/// Hands a step to the learner, unless nobody judged it while the instructor is the reward
+/// function (module doc, "When the budget is spent"): such a step has no reward at all.
+fn hand_over(
+    learner: &mut dyn InstructedLearner,
+    p: Pending,
+    human_reward: Option<f64>,
+    asked: bool,
+    config: &InstructionConfig,
+) {
+    if asked || human_reward.is_some() || config.reward_source == RewardSource::Environment {
+        learner.learn(&to_step(p, human_reward, asked, config));
+    }
 }
 
 fn to_step(p: Pending, human_reward: Option<f64>, asked: bool, config: &InstructionConfig) -> InstructedStep {

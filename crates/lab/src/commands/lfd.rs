@@ -84,7 +84,8 @@ fn read_numeric_csv(path: &Path) -> anyhow::Result<Samples> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad_input(format!("cannot read {}: {e}; check the path", path.display())))?;
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines.next().ok_or_else(|| bad_input(format!("{} is empty: give a header row and samples", path.display())))?;
+    let (_, header) =
+        lines.next().ok_or_else(|| bad_input(format!("{} is empty: give a header row and samples", path.display())))?;
     let n_columns = header.split(',').count();
     let mut rows: Vec<Vec<f64>> = Vec::new();
     for (index, line) in lines {
@@ -242,9 +243,8 @@ pub fn lfd_reproduce(
     let model = TaskModel::from_json(&text).map_err(|e| bad_input(format!("{}: {e}", model_path.display())))?;
     let mut named: Vec<(String, Vec<f64>)> = Vec::new();
     for spec in objects {
-        let (name, point) = spec
-            .split_once('=')
-            .ok_or_else(|| bad_input(format!("--object {spec:?}: write NAME=x,y[,z]")))?;
+        let (name, point) =
+            spec.split_once('=').ok_or_else(|| bad_input(format!("--object {spec:?}: write NAME=x,y[,z]")))?;
         named.push((name.to_string(), parse_point(point).map_err(|e| bad_input(format!("--object {name}: {e}")))?));
     }
     let refs: Vec<(&str, &[f64])> = named.iter().map(|(n, p)| (n.as_str(), p.as_slice())).collect();
@@ -253,7 +253,11 @@ pub fn lfd_reproduce(
         Some(text) => {
             let point = parse_point(text).map_err(|e| bad_input(format!("--start: {e}")))?;
             if point.len() != model.dims() {
-                return Err(bad_input(format!("--start has {} values but the model is {}-dimensional", point.len(), model.dims())));
+                return Err(bad_input(format!(
+                    "--start has {} values but the model is {}-dimensional",
+                    point.len(),
+                    model.dims()
+                )));
             }
             point
         }
@@ -266,8 +270,9 @@ pub fn lfd_reproduce(
             target
         }
     };
-    let reproduction =
-        model.reproduce(&ReproduceParams::for_model(&model), &start, &positions).map_err(|e| bad_input(e.to_string()))?;
+    let reproduction = model
+        .reproduce(&ReproduceParams::for_model(&model), &start, &positions)
+        .map_err(|e| bad_input(e.to_string()))?;
     let csv = reproduction.to_csv_string();
     match out {
         Some(path) => {

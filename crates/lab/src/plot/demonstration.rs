@@ -78,13 +78,13 @@ pub fn trajectories(title: &str, scene: &Scene) -> anyhow::Result<String> {
             let series =
                 chart.draw_series(LineSeries::new(path.iter().copied(), RED.stroke_width(2))).map_err(plot_error)?;
             if i == 0 {
-                series.label("reproduction").legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+                series
+                    .label("reproduction")
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
             }
         }
         for (label, (x, y)) in &scene.objects {
-            chart
-                .draw_series(std::iter::once(Cross::new((*x, *y), 7, BLUE.stroke_width(2))))
-                .map_err(plot_error)?;
+            chart.draw_series(std::iter::once(Cross::new((*x, *y), 7, BLUE.stroke_width(2)))).map_err(plot_error)?;
             chart
                 .draw_series(std::iter::once(Text::new(label.clone(), (*x, *y), ("sans-serif", 13).into_font())))
                 .map_err(plot_error)?;
@@ -107,7 +107,13 @@ pub fn ellipse(centre: (f64, f64), a: f64, b: f64, d: f64) -> Vec<(f64, f64)> {
     let half_trace = 0.5 * (a + d);
     let root = (0.25 * (a - d) * (a - d) + b * b).sqrt();
     let (l1, l2) = ((half_trace + root).max(0.0), (half_trace - root).max(0.0));
-    let angle = if b.abs() < 1e-15 && a >= d { 0.0 } else if b.abs() < 1e-15 { std::f64::consts::FRAC_PI_2 } else { (l1 - a).atan2(b) };
+    let angle = if b.abs() < 1e-15 && a >= d {
+        0.0
+    } else if b.abs() < 1e-15 {
+        std::f64::consts::FRAC_PI_2
+    } else {
+        (l1 - a).atan2(b)
+    };
     let (c, s) = (angle.cos(), angle.sin());
     (0..=64)
         .map(|i| {
@@ -178,7 +184,10 @@ pub fn mixture(title: &str, frame: &FramePlot) -> anyhow::Result<String> {
                 let cov = &frame.covariances[k];
                 let points = ellipse((mean[0], mean[dim]), cov[0][0], cov[0][dim], cov[dim][dim]);
                 chart
-                    .draw_series(std::iter::once(PathElement::new(points, BLUE.mix(0.4 + 0.6 * frame.weights[k].min(1.0)))))
+                    .draw_series(std::iter::once(PathElement::new(
+                        points,
+                        BLUE.mix(0.4 + 0.6 * frame.weights[k].min(1.0)),
+                    )))
                     .map_err(plot_error)?;
             }
             let mean_line: Vec<(f64, f64)> =
@@ -206,7 +215,8 @@ mod tests {
     #[test]
     fn ellipse_of_a_correlated_covariance_leans_along_the_correlation() {
         let points = ellipse((0.0, 0.0), 1.0, 0.9, 1.0);
-        let far = points.iter().copied().max_by(|a, b| (a.0 * a.0 + a.1 * a.1).total_cmp(&(b.0 * b.0 + b.1 * b.1))).unwrap();
+        let far =
+            points.iter().copied().max_by(|a, b| (a.0 * a.0 + a.1 * a.1).total_cmp(&(b.0 * b.0 + b.1 * b.1))).unwrap();
         assert!(far.0 * far.1 > 0.0, "the long axis should lie along x = y: {far:?}");
     }
 

@@ -217,7 +217,10 @@ pub fn scaling_lines(
             for &ScalingPoint { x, p25, p75, .. } in group {
                 if p25 > 0.0 && p75 > 0.0 {
                     chart
-                        .draw_series(std::iter::once(PathElement::new(vec![(x, p25), (x, p75)], colour.stroke_width(1))))
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![(x, p25), (x, p75)],
+                            colour.stroke_width(1),
+                        )))
                         .map_err(plot_error)?;
                 }
             }

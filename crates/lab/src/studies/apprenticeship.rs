@@ -7,14 +7,14 @@
 use crate::bad_input::bad_input;
 use crate::config::{AgentConfig, ExperimentConfig, LockFlips, RobotSetting, TeacherConfig};
 use crate::domains::{self, Domain, Extra};
-use help_domains::robot_taxi::RobotTaxiSetting;
-use help_rl::{DoormaxAgent, DoormaxParams, EffectCondition, LockDynamics, MbpAgent, MbpParams, NamedEffects};
-use help_teach::SimulatedTeacher;
 use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
+use help_domains::robot_taxi::RobotTaxiSetting;
 use help_mdp::apprenticeship::{self, ProtocolConfig};
 use help_mdp::{rng_from_seed, Agent, Discount, EvaluationSet, Evaluator, NoTeacher, ObjectView, Teacher};
-use std::sync::Arc;
+use help_rl::{DoormaxAgent, DoormaxParams, EffectCondition, LockDynamics, MbpAgent, MbpParams, NamedEffects};
 use help_rl::{QLearning, QLearningParams, RMax, RMaxParams};
+use help_teach::SimulatedTeacher;
+use std::sync::Arc;
 
 /// What one arm runs on: its domain and the evaluator of that domain's true MDP.
 struct ArmWorld {
@@ -38,13 +38,23 @@ impl ApprenticeshipStudy {
     pub fn new(config: &ExperimentConfig) -> anyhow::Result<Self> {
         let (default_domain, protocol) = match (&config.domain, &config.protocol) {
             (Some(d), Some(p)) => (d, p),
-            _ => return Err(bad_input(format!("{}: an apprenticeship study needs [domain] and [protocol]", config.name))),
+            _ => {
+                return Err(bad_input(format!(
+                    "{}: an apprenticeship study needs [domain] and [protocol]",
+                    config.name
+                )))
+            }
         };
         let mut solved: Vec<(String, Arc<Domain>, f64, Arc<Evaluator>)> = Vec::new();
         let mut worlds = Vec::with_capacity(config.arms.len());
         for arm in &config.arms {
             let domain_config = arm.domain.as_ref().unwrap_or(default_domain);
-            let key = format!("{}|{}|{}", domain_config.name, domain_config.gamma, toml::Value::Table(domain_config.params.clone()));
+            let key = format!(
+                "{}|{}|{}",
+                domain_config.name,
+                domain_config.gamma,
+                toml::Value::Table(domain_config.params.clone())
+            );
             let world = match solved.iter().find(|(k, ..)| *k == key) {
                 Some((_, domain, gamma, evaluator)) => {
                     ArmWorld { domain: domain.clone(), gamma: *gamma, evaluator: evaluator.clone() }
@@ -90,7 +100,8 @@ impl ApprenticeshipStudy {
         let gamma = world.gamma;
         Ok(match self.config.arms[arm].agent {
             AgentConfig::QLearning { alpha, epsilon, q_init } => {
-                let params = QLearningParams::new(n_states, n_actions, gamma).alpha(alpha).epsilon(epsilon).q_init(q_init);
+                let params =
+                    QLearningParams::new(n_states, n_actions, gamma).alpha(alpha).epsilon(epsilon).q_init(q_init);
                 Box::new(QLearning::new(params.check()?))
             }
             AgentConfig::Rmax { m, rmax } => {
@@ -114,7 +125,14 @@ impl ApprenticeshipStudy {
                     LockFlips::Learned => LockDynamics::Learned,
                 };
                 let params = MbpParams::new(gamma, default_reward).check()?;
-                Box::new(MbpAgent::conjunction_lock(view(world)?, n_states, n_actions, unlock_action, dynamics, &params)?)
+                Box::new(MbpAgent::conjunction_lock(
+                    view(world)?,
+                    n_states,
+                    n_actions,
+                    unlock_action,
+                    dynamics,
+                    &params,
+                )?)
             }
             AgentConfig::MbpRobot { setting, m, default_reward } => {
                 if world.domain.extra != Extra::RobotTaxi {
@@ -152,8 +170,9 @@ impl ApprenticeshipStudy {
             TeacherConfig::Optimal => 0.0,
             TeacherConfig::Noisy { p } => p,
         };
-        let config = help_teach::TeacherConfig::new(world.evaluator.gamma(), world.evaluator.epsilon(), self.protocol.horizon)
-            .with_noise(noise);
+        let config =
+            help_teach::TeacherConfig::new(world.evaluator.gamma(), world.evaluator.epsilon(), self.protocol.horizon)
+                .with_noise(noise);
         config.check()?;
         Ok(Box::new(SimulatedTeacher::new(&world.domain.mdp, &config)?))
     }
@@ -211,25 +230,21 @@ impl Study for ApprenticeshipStudy {
         }
         // Thesis section 3.4.2's criterion: the task completed twice in a row.
         let two_in_a_row = outcome.records.windows(2).find(|w| w[0].ended && w[1].ended).map(|w| w[1]);
-        result.metrics.insert(
-            "steps_to_two_successes".into(),
-            two_in_a_row.map_or(budget, |r| r.agent_steps as f64),
-        );
-        result.metrics.insert(
-            "traces_to_two_successes".into(),
-            two_in_a_row.map_or(outcome.traces as f64, |r| r.traces as f64),
-        );
+        result.metrics.insert("steps_to_two_successes".into(), two_in_a_row.map_or(budget, |r| r.agent_steps as f64));
+        result
+            .metrics
+            .insert("traces_to_two_successes".into(), two_in_a_row.map_or(outcome.traces as f64, |r| r.traces as f64));
         // Values over the start states: the agent's final greedy policy, the teacher's, the optimum.
         let starts = world.evaluator.states();
-        let mean_over_starts = |values: &dyn Fn(usize) -> f64| starts.iter().map(|&s| values(s)).sum::<f64>() / starts.len() as f64;
+        let mean_over_starts =
+            |values: &dyn Fn(usize) -> f64| starts.iter().map(|&s| values(s)).sum::<f64>() / starts.len() as f64;
         let agent_values = world.evaluator.policy_values(&agent.greedy_policy())?;
         result.metrics.insert("final_value".into(), mean_over_starts(&|s| agent_values[s]));
         result.metrics.insert("optimal_value".into(), mean_over_starts(&|s| world.evaluator.optimal_values()[s]));
         if starts.iter().all(|&s| teacher.policy_value(s).is_some()) {
-            result.metrics.insert(
-                "teacher_value".into(),
-                mean_over_starts(&|s| teacher.policy_value(s).unwrap_or(f64::NAN)),
-            );
+            result
+                .metrics
+                .insert("teacher_value".into(), mean_over_starts(&|s| teacher.policy_value(s).unwrap_or(f64::NAN)));
         }
         if let Some(grid) = &self.episode_grid {
             let points: Vec<(f64, f64)> = outcome.records.iter().map(|r| (r.episode as f64, r.total_reward)).collect();

@@ -68,7 +68,11 @@ pub struct DemonstrationStudy {
 }
 
 /// Lays `overrides` over the serialised defaults and reads the result back, refusing unknown keys.
-fn overlay<T: Serialize + for<'de> Deserialize<'de>>(defaults: &T, overrides: &toml::Table, origin: &str) -> anyhow::Result<T> {
+fn overlay<T: Serialize + for<'de> Deserialize<'de>>(
+    defaults: &T,
+    overrides: &toml::Table,
+    origin: &str,
+) -> anyhow::Result<T> {
     let mut value = serde_json::to_value(defaults)?;
     let object = value.as_object_mut().ok_or_else(|| anyhow::anyhow!("parameters are not a table"))?;
     for (key, v) in overrides {
@@ -87,10 +91,9 @@ fn overlay<T: Serialize + for<'de> Deserialize<'de>>(defaults: &T, overrides: &t
 impl DemonstrationStudy {
     /// Reads the section, checks the parameters and names the arms.
     pub fn new(config: &ExperimentConfig) -> anyhow::Result<Self> {
-        let section = config
-            .demonstration
-            .as_ref()
-            .ok_or_else(|| bad_input(format!("{}: a demonstration study needs a [demonstration] section", config.name)))?;
+        let section = config.demonstration.as_ref().ok_or_else(|| {
+            bad_input(format!("{}: a demonstration study needs a [demonstration] section", config.name))
+        })?;
         if !(0.0..=1.0).contains(&section.target_success_rate) {
             return Err(bad_input(format!(
                 "{}: demonstration.target_success_rate = {}: use a fraction in [0, 1]",
@@ -198,8 +201,14 @@ impl DemonstrationStudy {
                     if &scenario.name != expected {
                         anyhow::bail!("help-lfd named a scenario {:?} where {expected:?} was expected", scenario.name);
                     }
-                    let scene = scene_of(&result.demonstrations, std::slice::from_ref(&scenario.example), &["File", "Bin"]);
-                    outcomes.push(outcome(&scenario.file_distance, &scenario.bin_distance, scenario.success_rate, scene));
+                    let scene =
+                        scene_of(&result.demonstrations, std::slice::from_ref(&scenario.example), &["File", "Bin"]);
+                    outcomes.push(outcome(
+                        &scenario.file_distance,
+                        &scenario.bin_distance,
+                        scenario.success_rate,
+                        scene,
+                    ));
                 }
                 outcomes
             }
@@ -214,9 +223,13 @@ impl DemonstrationStudy {
                         metrics.insert("clearance_mean".into(), mean(&h.clearance));
                         metrics.insert("goal_distance_mean".into(), mean(&h.goal_distance));
                         metrics.insert("success_rate".into(), h.success_rate);
-                        let mut scene =
-                            scene_of(&result.demonstrations, std::slice::from_ref(&h.example), &["start", "top", "goal"]);
-                        scene.walls = h.example.objects_initial.get(1).map(|top| vec![(top[0], top[1])]).unwrap_or_default();
+                        let mut scene = scene_of(
+                            &result.demonstrations,
+                            std::slice::from_ref(&h.example),
+                            &["start", "top", "goal"],
+                        );
+                        scene.walls =
+                            h.example.objects_initial.get(1).map(|top| vec![(top[0], top[1])]).unwrap_or_default();
                         scene.frames = result.frames.clone();
                         ArmOutcome { metrics, success_rate: h.success_rate, scene }
                     })
@@ -374,10 +387,7 @@ impl Study for DemonstrationStudy {
                 let svg = lfd_plot::trajectories(&title, &outcome.scene)?;
                 let relative = format!("figures/{}-{slug}-paths.svg", summary.experiment);
                 crate::files::write_atomic(&out.join(&relative), svg.as_bytes())?;
-                figures.push((
-                    format!("{arm}: demonstrations dashed, reproductions red, objects +"),
-                    relative,
-                ));
+                figures.push((format!("{arm}: demonstrations dashed, reproductions red, objects +"), relative));
             }
             for (i, frame) in outcome.scene.frames.iter().enumerate() {
                 let title = format!("{}: {arm}, frame of {} (seed {})", self.name, frame.object, self.first_seed);

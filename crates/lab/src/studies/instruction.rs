@@ -53,7 +53,12 @@ impl InstructionStudy {
     pub fn new(config: &ExperimentConfig) -> anyhow::Result<Self> {
         let (default_domain, section) = match (&config.domain, &config.instruction) {
             (Some(d), Some(s)) => (d, s),
-            _ => return Err(bad_input(format!("{}: an instruction study needs [domain] and [instruction]", config.name))),
+            _ => {
+                return Err(bad_input(format!(
+                    "{}: an instruction study needs [domain] and [instruction]",
+                    config.name
+                )))
+            }
         };
         let mut worlds: Vec<ArmWorld> = Vec::new();
         let mut keys: Vec<String> = Vec::new();
@@ -80,11 +85,8 @@ impl InstructionStudy {
             worlds.push(ArmWorld { domain, gamma: d.gamma, evaluator, optimal });
             keys.push(key);
         }
-        let study = Self {
-            config: config.clone(),
-            worlds,
-            grid: linear_grid(section.max_steps as f64, section.curve_points),
-        };
+        let study =
+            Self { config: config.clone(), worlds, grid: linear_grid(section.max_steps as f64, section.curve_points) };
         for (i, arm) in config.arms.iter().enumerate() {
             let check = |e: anyhow::Error| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name));
             study.make_learner(i).map_err(check)?;

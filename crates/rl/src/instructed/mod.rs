@@ -36,7 +36,27 @@
 //!   at `m`, `2m`, `4m`, ... visits), and transitions into a linked state lead to its cluster. So
 //!   R-Max explores each action once per *cluster* instead of once per state, which is why it
 //!   needs few interactions with the associative instructor. A state belongs to the cluster it
-//!   was last linked to.
+//!   was linked to *most often* (the latest on ties, so a perfect instructor's single link
+//!   decides): a human-like instructor who misses a pause lets the state join the active cluster
+//!   even when it does not fit, and one who errs names a wrong cluster; such a link, if it simply
+//!   replaced the earlier ones, would undo everything the state had been taught until its next
+//!   visit, and with one wrong state somewhere the greedy policy is never optimal on a
+//!   continuing drive. Counting links lets the many right ones outvote the rare wrong one.
+//!
+//! # Human rewards as R-Max's reward model
+//! Once a pair is known R-Max's model of its transitions is frozen (Algorithm 3), but its reward
+//! under motivational instruction is the *mean human judgement of that pair* over every step the
+//! instructor was asked about (silence counting as 0, as the thesis's default reward), kept up
+//! to date after the pair is known (refreshed in the planner when it moves by more than
+//! `prior_tolerance`). With `m = 1` the single reward a pair happened to get would otherwise be
+//! its reward for good: one pause a human-like instructor missed (silence, 0) made a collision
+//! look harmless for ever, one wrong praise made it look good, and R-Max then drove into it at
+//! every visit while the instructor punished it in vain until the budget was spent. (The mean
+//! is per state, not per feature configuration: a highway configuration is the agent's column
+//! and whether it collides, so it mixes states where an action is right and wrong; the
+//! configuration mean only stands in for pairs never tried, above.) A pair never given a human
+//! reward keeps its recorded rewards (directive and associative instruction: the
+//! environment's).
 
 mod q_learning;
 mod rmax;
@@ -88,6 +108,8 @@ pub(crate) struct Guidance {
     pub vetoed: Vec<bool>,
     pub n_vetoed: Vec<u8>,
     pub cluster_of: Vec<Option<u32>>,
+    /// `link_votes[s * max_clusters + c]`: how often `s` was linked to `c`.
+    link_votes: Vec<u32>,
     /// Per (configuration, action): the sum of human rewards, the steps asked about, and whether
     /// any reward was given.
     prior_sum: Vec<f64>,
@@ -123,12 +145,14 @@ impl Guidance {
             None => n_states,
         };
         let n_prior = n_configurations * n_actions;
+        let max_clusters = options.max_clusters;
         Ok(Self {
             n_actions,
             options,
             vetoed: vec![false; n_states * n_actions],
             n_vetoed: vec![0; n_states],
             cluster_of: vec![None; n_states],
+            link_votes: vec![0; n_states * max_clusters],
             prior_sum: vec![0.0; n_prior],
             prior_asked: vec![0; n_prior],
             prior_given: vec![false; n_prior],
@@ -196,6 +220,21 @@ impl Guidance {
             self.n_vetoed[state] -= 1;
         }
         true
+    }
+
+    /// Counts one link of `state` to `cluster` (checked) and returns whether the state's cluster
+    /// changed: a state belongs to the cluster it was linked to most often, the latest on ties.
+    pub fn vote_link(&mut self, state: usize, cluster: u32) -> bool {
+        let k = self.options.max_clusters;
+        let votes = &mut self.link_votes[state * k..(state + 1) * k];
+        votes[cluster as usize] = votes[cluster as usize].saturating_add(1);
+        match self.cluster_of[state] {
+            Some(current) if current == cluster || votes[current as usize] > votes[cluster as usize] => false,
+            _ => {
+                self.cluster_of[state] = Some(cluster);
+                true
+            }
+        }
     }
 
     pub fn is_vetoed(&self, state: usize, action: usize) -> bool {

@@ -167,7 +167,7 @@ impl InstructedQLearning {
             }
             self.cluster_started[c as usize] = true;
         }
-        self.guidance.cluster_of[state] = Some(c);
+        self.guidance.vote_link(state, c);
         Ok(())
     }
 }

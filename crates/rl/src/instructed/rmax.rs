@@ -53,6 +53,13 @@ pub struct InstructedRMax {
     /// States by feature configuration, to re-apply carried-over rewards.
     states_of_configuration: Vec<Vec<u32>>,
     applied_prior: Vec<f64>,
+    /// Per environment pair: the sum of human rewards, the steps asked about, and whether any
+    /// reward was given (a known pair's reward once one was).
+    human_sum: Vec<f64>,
+    human_asked: Vec<u32>,
+    human_given: Vec<bool>,
+    /// The mean judgement last put into the planner for a known pair (NaN: none).
+    applied_human: Vec<f64>,
     n_replans: usize,
 }
 
@@ -91,6 +98,10 @@ impl InstructedRMax {
             users: vec![Vec::new(); n_states],
             states_of_configuration,
             applied_prior: vec![f64::NAN; n_configurations * n_actions],
+            human_sum: vec![0.0; n_states * n_actions],
+            human_asked: vec![0; n_states * n_actions],
+            human_given: vec![false; n_states * n_actions],
+            applied_human: vec![f64::NAN; n_states * n_actions],
             n_replans: 0,
             params,
             guidance,
@@ -114,7 +125,8 @@ impl InstructedRMax {
         &self.planner
     }
 
-    /// How many times a pair's model changed in the planner (each is an incremental replan).
+    /// How many times a pair's model changed in the planner (the changes of one step or link are
+    /// replanned together, incrementally).
     pub fn n_replans(&self) -> usize {
         self.n_replans
     }
@@ -201,21 +213,28 @@ impl InstructedRMax {
         }
         match desired {
             Applied::Unknown => {
-                self.planner.set_unknown(state, action)?;
+                self.planner.set_unknown_deferred(state, action)?;
             }
             Applied::Veto => {
                 let o = Outcome { probability: 1.0, next_state: state, reward: self.veto_value, terminal: true };
-                self.planner.set_known(state, action, &[o])?;
+                self.planner.set_known_deferred(state, action, &[o])?;
             }
             Applied::Prior(p) => {
                 let o = Outcome { probability: 1.0, next_state: self.fictitious, reward: p, terminal: false };
-                self.planner.set_known(state, action, &[o])?;
+                self.planner.set_known_deferred(state, action, &[o])?;
             }
             Applied::Known => {
                 let raw = self.model.empirical_outcomes(state, action);
                 let successors: Vec<usize> = raw.iter().map(|o| o.next_state).collect();
-                let mapped = self.map_outcomes(raw.into_iter());
-                self.planner.set_known(state, action, &mapped)?;
+                let mut mapped = self.map_outcomes(raw.into_iter());
+                // The human's mean judgement of the pair is its reward (parent module doc).
+                if let Some(h) = self.human_mean(key) {
+                    for o in &mut mapped {
+                        o.reward = h;
+                    }
+                    self.applied_human[key] = h;
+                }
+                self.planner.set_known_deferred(state, action, &mapped)?;
                 self.register_users(key, successors.into_iter());
             }
         }
@@ -245,11 +264,47 @@ impl InstructedRMax {
         let successors: Vec<usize> = raw.iter().map(|o| o.next_state).collect();
         let node = self.params.n_states() + cluster;
         let mapped = self.map_outcomes(raw.into_iter());
-        self.planner.set_known(node, action, &mapped)?;
+        self.planner.set_known_deferred(node, action, &mapped)?;
         self.register_users(node * n + action, successors.into_iter());
         self.applied[node * n + action] = Applied::Known;
         self.pools[cluster * n + action].synced_at = self.pools[cluster * n + action].visits;
         self.n_replans += 1;
+        Ok(())
+    }
+
+    /// The mean human judgement of an environment pair (silence counting as 0), once a human
+    /// reward was given for it.
+    fn human_mean(&self, key: usize) -> Option<f64> {
+        self.human_given[key].then(|| self.human_sum[key] / f64::from(self.human_asked[key].max(1)))
+    }
+
+    /// The mean human judgement of `(state, action)`, once a human reward was given for it: the
+    /// reward the planner uses for the pair once it is known.
+    pub fn human_reward(&self, state: usize, action: usize) -> Option<f64> {
+        self.human_mean(state * self.params.n_actions() + action)
+    }
+
+    /// Records a step's human judgement of its own pair and refreshes a known pair whose mean
+    /// moved by more than the prior tolerance.
+    fn record_human(&mut self, step: &InstructedStep) -> Result<(), RlError> {
+        if !step.instructor_asked && step.human_reward.is_none() {
+            return Ok(());
+        }
+        let t = &step.transition;
+        let key = t.state * self.params.n_actions() + t.action;
+        self.human_asked[key] = self.human_asked[key].saturating_add(1);
+        if let Some(r) = step.human_reward {
+            self.human_sum[key] += r;
+            self.human_given[key] = true;
+        }
+        if self.applied[key] == Applied::Known {
+            if let Some(h) = self.human_mean(key) {
+                let last = self.applied_human[key];
+                if last.is_nan() || (h - last).abs() > self.guidance.options.prior_tolerance {
+                    self.sync_state_pair(t.state, t.action, true)?;
+                }
+            }
+        }
         Ok(())
     }
 
@@ -293,6 +348,7 @@ impl InstructedRMax {
         if recorded == Recorded::BecameKnown {
             self.sync_state_pair(t.state, t.action, false)?;
         }
+        self.record_human(step)?;
         if let Some(c) = self.guidance.cluster_of[t.state] {
             let c = c as usize;
             let pool = &mut self.pools[c * n + t.action];
@@ -309,6 +365,7 @@ impl InstructedRMax {
                 self.sync_cluster_pair(c, t.action)?;
             }
         }
+        self.planner.replan();
         Ok(())
     }
 
@@ -321,10 +378,9 @@ impl InstructedRMax {
             return Err(RlError::StateOutOfRange { state, n_states: self.params.n_states() });
         }
         let c = self.guidance.check_cluster(cluster)?;
-        if self.guidance.cluster_of[state] == Some(c) {
+        if !self.guidance.vote_link(state, c) {
             return Ok(());
         }
-        self.guidance.cluster_of[state] = Some(c);
         // Every known model that leads into `state` now leads into the cluster.
         let n = self.params.n_actions();
         let users = std::mem::take(&mut self.users[state]);
@@ -343,6 +399,7 @@ impl InstructedRMax {
                 self.users[state].push(key);
             }
         }
+        self.planner.replan();
         Ok(())
     }
 }

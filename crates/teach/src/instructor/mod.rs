@@ -18,9 +18,24 @@
 //!   reward lands on the step just taken (people rewarded before the action, section 4.3.1.2);
 //!   [`Timing::Late`] judges the step before the one just taken;
 //! - errors that grow with fatigue: after `k` interactions an input is wrong with probability
-//!   `min(max_error, error + fatigue * k)` (a motivational judgement is inverted, a directive
-//!   action or a cluster is drawn among the wrong ones);
+//!   `min(max_error, error + fatigue * k)` (a motivational judgement has the wrong sign, a
+//!   directive action or a cluster is drawn among the wrong ones);
 //! - `budget`: after this many interactions the instructor stays silent.
+//!
+//! ## Errors are per interaction, not per pause
+//! The error probability is the chance that an *input the instructor gives* is wrong, never the
+//! chance that silence turns into an input. The thesis's instructor "activates the interface
+//! module" only "when he feels that agent has performed a suboptimal action" (section 4.3.1):
+//! a person who mistypes, or names the wrong cluster, does so when speaking. So a motivational
+//! instructor first decides whether to speak exactly as the optimal one does (a bad action, or
+//! praise for a good one), and only then may err: the punishment becomes praise (`praise`) or
+//! the praise a punishment. Errors therefore never add interactions by themselves: with error
+//! probability `p`, about a share `p` of the inputs are wrong, and the count of inputs is that of
+//! an error-free instructor facing the same learner. (An earlier version inverted the judgement
+//! at every pause, so a 1% error rate turned 1% of the ~30,000 silent pauses at good actions
+//! into punishments, whose fatigue raised the error rate further: the budget of 3,000 was spent
+//! and learning destroyed.) The directive and associative instructors already erred only when
+//! they gave an action or named a cluster.
 
 mod error;
 #[cfg(test)]
@@ -301,17 +316,20 @@ impl Instructor for MotivationalInstructor {
         if !judged_ok {
             return None;
         }
-        let mut is_bad = self.optimal.is_bad(state, action, self.params.epsilon);
-        if self.person.errs(rng) {
-            is_bad = !is_bad;
+        // Decide first whether to speak (a bad action, or praise for a good one); only an input
+        // actually given can be a mistake (module doc, "Errors are per interaction").
+        let is_bad = self.optimal.is_bad(state, action, self.params.epsilon);
+        let praises =
+            !is_bad && self.params.praise_probability > 0.0 && rng.gen::<f64>() < self.params.praise_probability;
+        if !is_bad && !praises {
+            return None;
         }
-        if is_bad {
-            return self.person.give(Intervention::Reward(self.params.punishment));
-        }
-        if self.params.praise_probability > 0.0 && rng.gen::<f64>() < self.params.praise_probability {
-            return self.person.give(Intervention::Reward(self.params.praise));
-        }
-        None
+        let (right, wrong) = (self.params.punishment, self.params.praise);
+        let reward = match (is_bad, self.person.errs(rng)) {
+            (true, false) | (false, true) => right,
+            (true, true) | (false, false) => wrong,
+        };
+        self.person.give(Intervention::Reward(reward))
     }
 
     fn end_episode(&mut self) {
