@@ -239,3 +239,25 @@ fn stopping_early_keeps_the_definition() {
     assert_eq!(out.steps_to_optimal, Some(0));
     assert_eq!(out.steps, 3);
 }
+
+#[test]
+fn after_the_budget_unjudged_steps_have_no_human_reward_and_no_cluster() {
+    // Under RewardSource::Instructor a step nobody judged is not handed over as reward 0
+    // (that washed out every punishment); under Environment it still is.
+    let mut config = InstructionConfig::new(10);
+    config.interaction_budget = Some(2);
+    config.reward_source = RewardSource::Instructor;
+    let script = vec![None, Some(Intervention::Reward(-1.0)), Some(Intervention::Reward(-1.0))];
+    let (out, learner, _) = run_with(script.clone(), &config);
+    assert_eq!(out.budget_spent_at, Some(2));
+    assert!(learner.learned.iter().all(|s| s.instructor_asked), "{:?}", learner.learned);
+    assert_eq!(learner.learned.len(), 2, "steps 0 and 1, judged at the pauses of steps 1 and 2");
+    config.reward_source = RewardSource::Environment;
+    let (_, learner, _) = run_with(script, &config);
+    assert_eq!(learner.learned.len(), 10);
+    // Once the instructor is gone no state joins the last cluster named.
+    let mut config = InstructionConfig::new(6);
+    config.interaction_budget = Some(1);
+    let (_, learner, _) = run_with(vec![Some(Intervention::Cluster(1))], &config);
+    assert_eq!(learner.links, vec![(0, 1, true)]);
+}

@@ -279,3 +279,141 @@ fn motivational_rewards_alone_teach_q_learning_the_ring() {
     assert!(out.steps_to_optimal.is_some(), "{:?}", out.records.last());
     assert!(out.interactions.rewards > 0);
 }
+
+/// A human-like motivational instructor on the ring, as help-teach's: it looks at a pause with
+/// probability `attention`, punishes an action worse than optimal, and a share `error` of the
+/// inputs it gives have the wrong sign (praise); `budget` inputs at most (the loop's).
+struct HumanMotivational {
+    q: Vec<f64>,
+    attention: f64,
+    error: f64,
+}
+
+impl Instructor for HumanMotivational {
+    fn intervene(&mut self, view: &InstructionView, rng: &mut Rng) -> Option<Intervention> {
+        use rand::Rng as _;
+        let t = view.previous?;
+        if rng.gen::<f64>() >= self.attention {
+            return None;
+        }
+        let row = &self.q[t.state * 3..t.state * 3 + 3];
+        if row[t.action] >= row[crate::argmax_lowest(row)] - 1e-6 {
+            return None;
+        }
+        Some(Intervention::Reward(if rng.gen::<f64>() < self.error { 1.0 } else { -1.0 }))
+    }
+}
+
+fn human_motivational_run(
+    learner: &mut dyn InstructedLearner,
+    attention: f64,
+    error: f64,
+    budget: Option<usize>,
+    seed: u64,
+) -> help_mdp::instruction::InstructionOutcome {
+    human_motivational_run_for(learner, attention, error, budget, seed, 3000)
+}
+
+fn human_motivational_run_for(
+    learner: &mut dyn InstructedLearner,
+    attention: f64,
+    error: f64,
+    budget: Option<usize>,
+    seed: u64,
+    steps: usize,
+) -> help_mdp::instruction::InstructionOutcome {
+    let mdp = ring();
+    let gamma = Discount::new(0.9).unwrap();
+    let env = TabularEnvironment::new(mdp.clone());
+    let evaluator = Evaluator::new(mdp.clone(), gamma, EvaluationSet::StartStates, 1e-6).unwrap();
+    let mut config = InstructionConfig::new(steps);
+    config.reward_source = RewardSource::Instructor;
+    config.interaction_budget = budget;
+    config.check_every = 10;
+    let mut instructor = HumanMotivational { q: directive(&mdp, gamma).q, attention, error };
+    run(&env, learner, &mut instructor, &evaluator, &config, &mut rng_from_seed(seed)).unwrap()
+}
+
+fn ring_q_learner() -> InstructedQLearning {
+    InstructedQLearning::new(
+        QLearningParams::new(6, 3, 0.9).alpha(0.5).epsilon(0.1).check().unwrap(),
+        InstructionOptions::default(),
+    )
+    .unwrap()
+}
+
+fn ring_rmax() -> InstructedRMax {
+    InstructedRMax::new(RMaxParams::new(6, 3, 0.9, 1.0).check().unwrap(), InstructionOptions::default(), -110.0)
+        .unwrap()
+}
+
+#[test]
+fn both_learners_still_reach_optimal_with_a_mildly_human_like_motivational_instructor() {
+    // Regression: R-Max with m = 1 froze the first reward of a pair, so one missed pause
+    // (silence, 0) or one wrong praise after the costly move made it look harmless for ever.
+    let make = |name: &str| -> Box<dyn InstructedLearner> {
+        if name == "R-Max" {
+            Box::new(ring_rmax())
+        } else {
+            Box::new(ring_q_learner())
+        }
+    };
+    for seed in 0..5 {
+        for name in ["Q-learning", "R-Max"] {
+            let perfect = human_motivational_run(make(name).as_mut(), 1.0, 0.0, None, seed);
+            let human = human_motivational_run(make(name).as_mut(), 0.9, 0.1, None, seed);
+            assert!(perfect.steps_to_optimal.is_some(), "{name}, seed {seed}: {:?}", perfect.records.last());
+            assert!(human.steps_to_optimal.is_some(), "{name}, seed {seed}: {:?}", human.records.last());
+            let (p, h) = (perfect.interactions.rewards, human.interactions.rewards);
+            assert!(h <= 3 * p.max(5), "{name}, seed {seed}: {h} interactions against {p} for a perfect instructor");
+        }
+    }
+}
+
+#[test]
+fn rmax_keeps_averaging_the_human_judgement_of_a_known_pair() {
+    let mut learner = rmax(InstructionOptions::default());
+    // Silence first (a missed pause): the pair becomes known with reward 0 ...
+    learner.learn(&step(0, 1, 0.0, 1, None));
+    assert_eq!(learner.human_reward(0, 1), None);
+    let q_before = learner.q(0, 1);
+    // ... then two punishments: its reward is the mean judgement, -2/3, not the first 0.
+    learner.learn(&step(0, 1, -1.0, 1, Some(-1.0)));
+    learner.learn(&step(0, 1, -1.0, 1, Some(-1.0)));
+    let mean = learner.human_reward(0, 1).unwrap();
+    assert!((mean + 2.0 / 3.0).abs() < 1e-12, "{mean}");
+    assert!(learner.q(0, 1) < q_before - 0.5, "{} then {}", q_before, learner.q(0, 1));
+    // Steps nobody was asked about change nothing.
+    learner.learn(&InstructedStep { instructor_asked: false, ..step(0, 1, 0.0, 1, None) });
+    assert_eq!(learner.human_reward(0, 1), Some(mean));
+}
+
+#[test]
+fn spending_the_budget_does_not_destroy_a_learned_policy() {
+    // The budget runs out long before the step budget; afterwards the loop no longer hands over
+    // unjudged steps as reward 0, so the policy learned from the rewards given stays optimal.
+    // (R-Max stops exploring once it knows the ring, so it needs about 20 rewards in all.)
+    let out = human_motivational_run_for(&mut ring_q_learner(), 1.0, 0.0, Some(60), 1, 30_000);
+    let spent = out.budget_spent_at.unwrap_or_else(|| panic!("budget not spent: {:?}", out.interactions));
+    assert!(spent < 2500, "{spent}");
+    assert!(out.steps_to_optimal.is_some(), "{:?}", out.records.last());
+    assert_eq!(out.final_fraction_optimal, 1.0);
+}
+
+#[test]
+fn a_state_belongs_to_the_cluster_it_was_linked_to_most_often() {
+    // A human-like associative instructor who missed a pause lets a state join a wrong cluster
+    // once; that single link must not undo two right ones.
+    let mut q = q_learner(InstructionOptions::default());
+    let mut r = rmax(InstructionOptions::default());
+    for learner in [&mut q as &mut dyn InstructedLearner, &mut r] {
+        learner.link(1, 0, true);
+        learner.link(1, 0, false);
+        learner.link(1, 2, false);
+    }
+    assert_eq!((q.cluster_of(1), r.cluster_of(1)), (Some(0), Some(0)));
+    // On a tie the latest link wins (a perfect instructor's relink still decides at once).
+    q.link(2, 0, true);
+    q.link(2, 1, true);
+    assert_eq!(q.cluster_of(2), Some(1));
+}

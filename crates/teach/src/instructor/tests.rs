@@ -155,11 +155,42 @@ fn fatigue_makes_errors_grow_with_the_interactions() {
     let first = wrong[..500].iter().filter(|&&w| w).count();
     let last = wrong[1500..].iter().filter(|&&w| w).count();
     assert!(first < 200 && last > 350, "errors {first} early, {last} late");
-    // A wrong motivational judgement punishes a good action.
+    // A wrong motivational input has the wrong sign: praise after a bad action. Silence after a
+    // good action stays silence (an error is a wrong input, never an input out of nothing).
     let human = HumanLike { error: 1.0, max_error: 1.0, ..HumanLike::default() };
     let mut m = MotivationalInstructor::new(optimal(&h), MotivationalParams { human, ..Default::default() }).unwrap();
     let dodge = transition(&h, danger(&h), LEFT);
-    assert_eq!(m.intervene(&view(dodge.next_state, STAY, Some(dodge)), &mut rng), Some(Intervention::Reward(-1.0)));
+    assert_eq!(m.intervene(&view(dodge.next_state, STAY, Some(dodge)), &mut rng), None);
+    let crash = transition(&h, danger(&h), STAY);
+    assert_eq!(m.intervene(&view(crash.next_state, STAY, Some(crash)), &mut rng), Some(Intervention::Reward(1.0)));
+}
+
+#[test]
+fn errors_do_not_add_motivational_interactions() {
+    // Regression: an error inverted the judgement at every pause, so a 1% error rate punished
+    // about 1% of the (many) good actions and multiplied the interactions.
+    let h = highway();
+    let human = HumanLike { attention: 0.9, error: 0.01, fatigue: 0.00002, max_error: 0.1, ..HumanLike::default() };
+    let params = MotivationalParams { human, ..Default::default() };
+    let mut perfect = MotivationalInstructor::new(optimal(&h), MotivationalParams::default()).unwrap();
+    let mut person = MotivationalInstructor::new(optimal(&h), params).unwrap();
+    let (dodge, crash) = (transition(&h, danger(&h), LEFT), transition(&h, danger(&h), STAY));
+    let mut rng = rng_from_seed(4);
+    let (mut wrong, mut given) = (0, 0);
+    for i in 0..30_000 {
+        // One bad action in twenty, as a learner that mostly drives well.
+        let t = if i % 20 == 0 { crash } else { dodge };
+        let v = view(t.next_state, STAY, Some(t));
+        perfect.intervene(&v, &mut rng);
+        if let Some(Intervention::Reward(r)) = person.intervene(&v, &mut rng) {
+            given += 1;
+            wrong += usize::from(r > 0.0);
+        }
+    }
+    assert_eq!(perfect.interactions(), 1500);
+    assert!(given <= perfect.interactions(), "{given} inputs against {}", perfect.interactions());
+    assert!((1250..1450).contains(&given), "attention 0.9: {given}");
+    assert!(wrong > 0 && wrong < given / 20, "{wrong} wrong of {given}");
 }
 
 #[test]
