@@ -6,14 +6,31 @@
   let view = null, dragging = false, cursor = null, trail = [], sampler = null;
   let index = 0, anim = null, moving = null, movedAt = null, objects = null;
 
-  function pos(e) { const r = canvas.getBoundingClientRect(); return [Math.max(0, Math.min(640, e.clientX - r.left)), Math.max(0, Math.min(480, e.clientY - r.top))]; }
+  // The mouse on the canvas's drawing area (inside its border, in canvas pixels), clamped to it.
+  function pos(e) {
+    const r = canvas.getBoundingClientRect();
+    const x = (e.clientX - r.left - canvas.clientLeft) * canvas.width / (canvas.clientWidth || canvas.width);
+    const y = (e.clientY - r.top - canvas.clientTop) * canvas.height / (canvas.clientHeight || canvas.height);
+    return [Math.max(0, Math.min(canvas.width, x)), Math.max(0, Math.min(canvas.height, y))];
+  }
   const near = (a, b, d) => Math.hypot(a[0] - b[0], a[1] - b[1]) < d;
+
+  // Where the File and the Bin are drawn: being dragged, or as moved up to the step shown.
+  function shown() {
+    const w = view.world;
+    if (objects) return objects;
+    let file = w.file, bin = w.bin;
+    if (view.metrics.phase === "reproducing") {
+      for (const m of w.moves) if (m.step <= index) { if (m.object === "file") file = m.position; else bin = m.position; }
+    }
+    return [file, bin];
+  }
 
   function draw() {
     if (!view) return;
     const w = view.world;
     g.clearRect(0, 0, 640, 480);
-    const file = objects ? objects[0] : w.file, bin = objects ? objects[1] : w.bin;
+    const [file, bin] = shown();
     g.fillStyle = "#1565c0"; g.fillRect(file[0] - 15, file[1] - 20, 30, 40); g.fillStyle = "#fff"; g.fillText("File", file[0] - 11, file[1] + 4);
     g.fillStyle = "#6d4c41"; g.fillRect(bin[0] - 22, bin[1] - 22, 44, 44); g.fillStyle = "#fff"; g.fillText("Bin", bin[0] - 9, bin[1] + 4);
     if (view.metrics.phase === "reproducing") {
@@ -49,7 +66,7 @@
     const newRun = !view || v.metrics.reproductions !== view.metrics.reproductions || was !== "reproducing";
     view = v;
     objects = null;
-    if (v.metrics.phase === "reproducing") { if (newRun) index = 0; play(); }
+    if (v.metrics.phase === "reproducing") { if (newRun) { index = 0; if (v.ok !== false) message(""); } play(); }
     else { if (v.world.current_samples === 0 && !dragging) { trail = []; cursor = null; } draw(); }
   }
 
@@ -61,8 +78,9 @@
       send({ type: "sample", x: p[0], y: p[1] });
       sampler = setInterval(() => { trail.push(cursor); send({ type: "sample", x: cursor[0], y: cursor[1] }); draw(); }, 1000 * w.sample_dt);
     } else if (view.metrics.phase === "reproducing") {
-      if (near(p, w.file, 25)) moving = "file"; else if (near(p, w.bin, 25)) moving = "bin";
-      if (moving) { movedAt = index; objects = [w.file.slice(), w.bin.slice()]; }
+      const [file, bin] = shown();
+      if (near(p, file, 25)) moving = "file"; else if (near(p, bin, 25)) moving = "bin";
+      if (moving) { movedAt = index; objects = [file.slice(), bin.slice()]; }
     }
   });
   canvas.addEventListener("mousemove", (e) => {

@@ -1,0 +1,364 @@
+// End-to-end test of the teaching studio: `helplab serve` on loopback, each study's participant
+// page in headless Chromium driven with real key presses and mouse drags, then the database read
+// back through `helplab sessions list|export|replay` once the server has stopped.
+//
+// Run by e2e/run.sh (which builds helplab in release); by hand:
+//   HELPLAB=target/release/helplab node --test e2e/studio.test.mjs
+// Environment: HELPLAB (the binary), CHROMIUM (default /usr/bin/chromium), E2E_SHOTS (where the
+// screenshots go; default a temporary folder, printed).
+
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { spawn, execFileSync } from "node:child_process";
+import { mkdtempSync, rmSync } from "node:fs";
+import { tmpdir } from "node:os";
+import path from "node:path";
+import { fileURLToPath } from "node:url";
+import { createInterface } from "node:readline";
+import { chromium } from "playwright-core";
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const HELPLAB = path.resolve(process.env.HELPLAB || path.join(here, "..", "target", "release", "helplab"));
+const CHROMIUM = process.env.CHROMIUM || "/usr/bin/chromium";
+const work = mkdtempSync(path.join(tmpdir(), "help-e2e-"));
+const shots = process.env.E2E_SHOTS || path.join(work, "screenshots");
+const db = path.join(work, "studio.db");
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+let server = null, base = "", researcher = "", context = null;
+// Per study: the session id, its token, what the page sent, the live metrics, the page's errors.
+const sessions = {};
+
+/** Starts `helplab serve` on a free loopback port and reads its address and researcher token. */
+function startServer() {
+  const child = spawn(HELPLAB, ["serve", "--addr", "127.0.0.1:0", "--db", db], { stdio: ["ignore", "pipe", "pipe"] });
+  let stderr = "";
+  child.stderr.on("data", (d) => { stderr += d; });
+  return new Promise((resolve, reject) => {
+    const timer = setTimeout(() => reject(new Error("helplab serve printed no token in 30 s: " + stderr)), 30_000);
+    child.on("exit", (code) => reject(new Error(`helplab serve exited (${code}): ${stderr}`)));
+    let addr = "";
+    createInterface({ input: child.stdout }).on("line", (line) => {
+      const a = line.match(/^helplab studio listening on (http:\/\/[^/]+)\//);
+      if (a) addr = a[1];
+      const t = line.match(/^researcher token: ([0-9a-f]{32})$/);
+      if (t && addr) { clearTimeout(timer); resolve({ child, addr, token: t[1] }); }
+    });
+  });
+}
+
+/** Stops the server with Ctrl-C (SIGINT), then SIGKILL if it lingers. */
+async function stopServer() {
+  if (!server || server.exitCode !== null) return;
+  const exited = new Promise((r) => server.once("exit", r));
+  server.kill("SIGINT");
+  const done = await Promise.race([exited.then(() => true), sleep(10_000).then(() => false)]);
+  if (!done) { server.kill("SIGKILL"); await exited; }
+}
+
+async function api(method, url, body, auth = true) {
+  const r = await fetch(base + url, {
+    method, body: body === undefined ? undefined : JSON.stringify(body),
+    headers: auth ? { Authorization: "Bearer " + researcher } : {},
+  });
+  const json = await r.json();
+  assert.equal(r.status, 200, `${method} ${url}: ${JSON.stringify(json)}`);
+  return json;
+}
+
+const helplab = (...args) => execFileSync(HELPLAB, [...args, "--db", db], { encoding: "utf8" });
+
+/** Creates a participant in `condition` and opens their page; records what the page sends. */
+async function open(condition) {
+  const created = await api("POST", "/api/r/participants", { condition });
+  const page = await context.newPage();
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(String(e)));
+  page.on("console", (m) => { if (m.type() === "error") errors.push(`${m.text()} (${m.location().url})`); });
+  await page.goto(base + created.path);
+  await page.waitForFunction(() => document.querySelector("#counters dd") !== null);
+  const s = { id: created.session, token: created.token, condition, page, errors };
+  sessions[condition] = s;
+  return s;
+}
+
+/** The session's view through the participant API. */
+const view = (s) => api("GET", `/api/s/${s.token}/view`, undefined, false);
+
+/** The events the page sent over its websocket (the init script records them). */
+const sent = (s) => s.page.evaluate(() => window.__sent.map((t) => JSON.parse(t)).filter((e) => e.type !== "view"));
+
+/** Waits until every message the page sent has been answered and the view says `pred`. */
+async function settle(s, pred = () => true, what = "the expected state") {
+  const deadline = Date.now() + 30_000;
+  for (;;) {
+    const n = (await sent(s)).length;
+    const v = await view(s);
+    if (v.seq === n && pred(v)) return v;
+    if (Date.now() > deadline) throw new Error(`${s.condition}: timed out waiting for ${what}: ${JSON.stringify(v.metrics)}`);
+    await sleep(50);
+  }
+}
+
+/** Sets the page's speed slider as a person would (an input event). */
+const setSpeed = (page, value) => page.locator("#speed").evaluate((el, v) => {
+  el.value = String(v);
+  el.dispatchEvent(new Event("input", { bubbles: true }));
+}, value);
+
+const counter = (s, key) => s.page.locator(`#counters dd[data-key="${key}"]`).textContent();
+
+async function finish(s, name) {
+  await s.page.screenshot({ path: path.join(shots, name + ".png") });
+  s.sent = await sent(s);
+  s.view = await view(s);
+  assert.deepEqual(s.errors, [], `${s.condition}: the page logged errors`);
+}
+
+before(async () => {
+  ({ child: server, addr: base, token: researcher } = await startServer());
+  context = await chromium.launchPersistentContext(path.join(work, "profile"), {
+    executablePath: CHROMIUM,
+    headless: true,
+    viewport: { width: 1400, height: 900 },
+    args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+      "--disable-background-networking", "--disable-component-update", "--disable-sync"],
+  });
+  await context.addInitScript(() => {
+    window.__sent = [];
+    const send = WebSocket.prototype.send;
+    WebSocket.prototype.send = function (data) { window.__sent.push(String(data)); return send.call(this, data); };
+  });
+});
+
+after(async () => {
+  if (context) await context.close().catch(() => {});
+  await stopServer();
+  if (!process.env.E2E_SHOTS && !process.env.E2E_KEEP) rmSync(work, { recursive: true, force: true });
+});
+
+test("apprenticeship: watch the agent's episode, then give a trace with the arrow keys, P and D", async () => {
+  const s = await open("taxi-mbp");
+  const { page } = s;
+  await setSpeed(page, 30);
+  await page.waitForFunction(() => /Did the agent do well/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
+  await page.keyboard.press("t");
+  await page.waitForFunction(() => /Your trace/.test(document.getElementById("phase").textContent));
+  const keys = ["ArrowDown", "ArrowRight", "ArrowUp", "ArrowLeft", "p", "ArrowDown", "d"];
+  for (const k of keys) await page.keyboard.press(k);
+  let v = await settle(s, (v) => v.world.trace && v.world.trace.steps.length === keys.length, "the trace's moves");
+  // The moves follow the real dynamics: each step starts where the previous one ended.
+  const steps = v.world.trace.steps;
+  assert.equal(steps[0][0], v.world.trace.start);
+  for (let i = 1; i < steps.length; i++) assert.equal(steps[i][0], steps[i - 1][3]);
+  assert.deepEqual(steps.map((t) => t[1]), [0, 2, 1, 3, 4, 0, 5]);
+  assert.equal(v.world.state, steps[steps.length - 1][3]);
+  await page.screenshot({ path: path.join(shots, "apprenticeship-trace.png") });
+  await page.keyboard.press("Enter");
+  v = await settle(s, (v) => v.metrics.traces === 1 && v.metrics.phase === "review", "the next episode");
+  assert.equal(v.metrics.episodes, 2);
+  assert.equal(await counter(s, "traces"), "1");
+  // The next episode: watch it, then let the agent go on.
+  await page.waitForFunction(() => /Did the agent do well/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
+  await page.keyboard.press("n");
+  v = await settle(s, (v) => v.metrics.declined === 1, "the decline");
+  await finish(s, "apprenticeship");
+  assert.deepEqual(s.sent.map((e) => e.type), ["start_trace", ...keys.map(() => "move"), "finish_trace", "decline"]);
+});
+
+/** Runs the highway for a few steps (space, wait, space) and waits for the page to settle. */
+async function drive(s, steps) {
+  const before = (await view(s)).metrics.steps;
+  await s.page.keyboard.press(" ");
+  await s.page.waitForFunction(([b, n]) => {
+    const dd = document.querySelector('#counters dd[data-key="steps"]');
+    return dd && Number(dd.textContent) >= b + n;
+  }, [before, steps], { timeout: 30_000 });
+  await s.page.keyboard.press(" ");
+  await s.page.waitForFunction(() => /PAUSED/.test(document.getElementById("phase").textContent));
+  return settle(s, () => true, "the paused highway");
+}
+
+test("instruction, motivational: pause with space, reward with + and - and a digit", async () => {
+  const s = await open("highway-motivational");
+  const { page } = s;
+  await setSpeed(page, 30);
+  assert.match(await page.locator("#phase").textContent(), /PAUSED/);
+  await drive(s, 8);
+  await page.keyboard.type("+");
+  await page.waitForFunction(() => /reward \+_/.test(document.getElementById("phase").textContent));
+  await page.keyboard.type("5");
+  let v = await settle(s, (v) => v.metrics.rewards === 1, "the first reward");
+  // A second reward in the same pause is refused by the server: the page says why and goes on.
+  await page.keyboard.type("-");
+  await page.keyboard.press("Enter");
+  v = await settle(s, (v) => v.metrics.refused === 1, "the refused reward");
+  await page.waitForFunction(() => /one input of each kind per pause/.test(document.getElementById("message").textContent));
+  assert.equal(await page.locator("#message").getAttribute("class"), "message error");
+  assert.equal(v.metrics.rewards, 1);
+  await drive(s, 5);
+  await page.keyboard.type("-");
+  await page.keyboard.press("Enter");
+  await drive(s, 3);
+  await page.keyboard.type("-");
+  await page.keyboard.type("3");
+  v = await settle(s, (v) => v.metrics.rewards === 3, "three rewards");
+  assert.equal(v.metrics.interactions, 3);
+  assert.equal(await counter(s, "rewards"), "3");
+  await finish(s, "instruction-motivational");
+  const rewards = s.sent.filter((e) => e.type === "reward").map((e) => e.value);
+  assert.deepEqual(rewards, [5, -1, -1, -3]);
+  assert.ok(s.sent.filter((e) => e.type === "advance").every((e) => e.steps === 1));
+  assert.equal(s.view.metrics.steps, s.sent.filter((e) => e.type === "advance").length);
+});
+
+test("instruction, directive: pause with space, give an action with an arrow", async () => {
+  const s = await open("highway-directive");
+  const { page } = s;
+  await setSpeed(page, 30);
+  await drive(s, 6);
+  await page.keyboard.press("ArrowLeft");
+  await settle(s, (v) => v.metrics.actions === 1, "the action");
+  // A reward is not an input of a directive session: the page gives none.
+  await page.keyboard.type("+");
+  await page.keyboard.type("4");
+  await drive(s, 4);
+  await page.keyboard.press("ArrowRight");
+  await settle(s, (v) => v.metrics.actions === 2, "the second action");
+  await finish(s, "instruction-directive");
+  assert.deepEqual(s.sent.filter((e) => e.type !== "advance"), [{ type: "action", action: 0 }, { type: "action", action: 2 }]);
+  assert.equal(s.view.metrics.rewards, 0);
+});
+
+test("instruction, associative: pause with space, name a cluster with a digit", async () => {
+  const s = await open("highway-associative");
+  const { page } = s;
+  await setSpeed(page, 30);
+  await drive(s, 5);
+  await page.keyboard.type("2");
+  const v = await settle(s, (v) => v.metrics.clusters === 1, "the cluster");
+  assert.equal(v.world.active_cluster, 2);
+  await finish(s, "instruction-associative");
+  assert.deepEqual(s.sent.filter((e) => e.type !== "advance"), [{ type: "cluster", cluster: 2 }]);
+});
+
+/** Drags the mouse from `a` to `b` (canvas coordinates) in `ms`, smoothly, in real time. */
+async function drag(page, box, a, b, ms) {
+  const n = Math.max(2, Math.round(ms / 16));
+  for (let k = 1; k <= n; k++) {
+    const u = k / n, e = u * u * (3 - 2 * u);
+    await page.mouse.move(box.x + a[0] + e * (b[0] - a[0]), box.y + a[1] + e * (b[1] - a[1]));
+    await sleep(ms / n);
+  }
+}
+
+test("demonstration: drag the cursor to the File and the Bin three times, learn, move the Bin", async () => {
+  const s = await open("mouse-task");
+  const { page } = s;
+  const canvas = page.locator("#canvas");
+  // The drawing area's origin on the page (inside the canvas's border).
+  const box = await canvas.evaluate((c) => {
+    const r = c.getBoundingClientRect();
+    return { x: r.left + c.clientLeft, y: r.top + c.clientTop };
+  });
+  for (let demo = 1; demo <= 3; demo++) {
+    const w = (await view(s)).world;
+    await page.mouse.move(box.x + w.start[0], box.y + w.start[1]);
+    await page.mouse.down();
+    await drag(page, box, w.start, w.file, 700);
+    await sleep(100);
+    await drag(page, box, w.file, w.bin, 700);
+    await sleep(150);
+    await page.mouse.up();
+    const v = await settle(s, (v) => v.metrics.demos === demo, `demonstration ${demo}`);
+    assert.equal(v.world.current_samples, 0);
+  }
+  await page.screenshot({ path: path.join(shots, "demonstration-before-learning.png") });
+  // Slow, so that the Bin is moved while the reproduction runs.
+  await setSpeed(page, 1);
+  await page.locator("#learn").click();
+  let v = await settle(s, (v) => v.metrics.phase === "reproducing", "the reproduction");
+  assert.equal(v.metrics.learned, 1);
+  const before = v.world.reproduction;
+  assert.ok(before.length > 50, "a reproduction has a path");
+  await page.waitForFunction(() => /^Reproduction: step ([2-9]\d|\d{3,}) of/.test(document.getElementById("phase").textContent));
+  assert.equal(await page.locator("#message").textContent(), "", "the Learning... message is gone");
+  // Drag the Bin elsewhere while the reproduction runs; the rest of the path adapts to it.
+  const bin = v.world.bin;
+  const dist = (p, q) => Math.hypot(p[0] - q[0], p[1] - q[1]);
+  // Somewhere clear of the start, the File and the Bin.
+  const clear = (p) => Math.min(dist(p, v.world.start), dist(p, v.world.file), dist(p, bin));
+  const to = [[100, 100], [540, 100], [100, 380], [540, 380], [320, 100], [320, 380]].reduce((a, b) => (clear(b) > clear(a) ? b : a));
+  await page.mouse.move(box.x + bin[0], box.y + bin[1]);
+  await page.mouse.down();
+  await drag(page, box, bin, to, 300);
+  await page.mouse.up();
+  v = await settle(s, (v) => v.metrics.moves === 1, "the moved Bin");
+  const move = v.world.moves[0];
+  assert.equal(move.object, "bin");
+  assert.ok(dist(move.position, to) < 2, `the Bin is where it was dropped: ${move.position} for ${to}`);
+  assert.ok(move.step > 0 && move.step < before.length / 2, `moved at step ${move.step}`);
+  const after = v.world.reproduction, end = after[after.length - 1];
+  assert.deepEqual(after.slice(0, move.step), before.slice(0, move.step), "the path so far is kept");
+  assert.ok(dist(end, to) < dist(end, bin), `the reproduction ends nearer the moved Bin: ${end} ${to} ${bin}`);
+  await setSpeed(page, 20);
+  await page.waitForFunction(() => /^Reproduction: step (\d+) of \1\./.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
+  // The page draws the Bin where it was dropped, not where it started.
+  const binPixels = (c) => page.locator("#canvas").evaluate((el, [x, y]) => {
+    const g = el.getContext("2d");
+    return [[-18, -18], [18, -18], [-18, 18], [18, 18]].map(([dx, dy]) =>
+      Array.from(g.getImageData(Math.round(x + dx), Math.round(y + dy), 1, 1).data.slice(0, 3)).join(",")).filter((p) => p === "109,76,65").length;
+  }, c);
+  assert.ok((await binPixels(to)) >= 3, "the Bin is drawn where it was dropped");
+  assert.ok((await binPixels(bin)) <= 1, "no Bin is left where it was");
+  await finish(s, "demonstration");
+  const kinds = s.sent.map((e) => e.type).filter((t) => t !== "sample");
+  assert.deepEqual(kinds, ["end_demo", "end_demo", "end_demo", "learn", "move_object"]);
+  const samples = s.sent.filter((e) => e.type === "sample").length;
+  assert.equal(s.view.metrics.samples, samples);
+  // About 1.65 s a drag at 20 samples a second.
+  assert.ok(samples >= 3 * 20, `${samples} samples`);
+});
+
+test("the database holds every input given, and replaying each session rebuilds it", async () => {
+  const studies = Object.values(sessions);
+  assert.equal(studies.filter((s) => s.sent).length, 5, "every study's test passed");
+  // The live metrics, as the researcher sees them, before the server stops.
+  const listed = await api("GET", "/api/r/sessions");
+  const live = Object.fromEntries(listed.sessions.map((r) => [r.id, r.metrics]));
+  for (const s of studies) await s.page.close();
+  await stopServer();
+
+  const rows = JSON.parse(helplab("sessions", "list", "--json")).sessions;
+  assert.equal(rows.length, studies.length);
+  const summary = [];
+  for (const s of studies) {
+    const row = rows.find((r) => r.id === s.id);
+    assert.ok(row, `session ${s.id} is listed`);
+    assert.equal(row.condition, s.condition);
+    assert.equal(row.n_events, s.sent.length, `${s.condition}: every event the page sent is stored`);
+
+    const lines = helplab("sessions", "export", String(s.id)).trim().split("\n").map((l) => JSON.parse(l));
+    const [header, ...events] = lines;
+    assert.equal(header.session, s.id);
+    assert.equal(header.condition, s.condition);
+    assert.deepEqual(events.map((e) => e.seq), events.map((_, i) => i));
+    assert.deepEqual(events.map((e) => e.event), s.sent, `${s.condition}: the stored events are the ones given, in order`);
+    // Only the motivational session's second reward in one pause was refused.
+    const refused = events.filter((e) => !e.accepted).map((e) => e.seq);
+    const expected = s.condition === "highway-motivational" ? [s.sent.findIndex((e) => e.type === "reward") + 1] : [];
+    assert.deepEqual(refused, expected, `${s.condition}: the refused inputs`);
+
+    const replayed = JSON.parse(helplab("sessions", "replay", String(s.id)));
+    assert.deepEqual(replayed.metrics, live[s.id], `${s.condition}: the replay matches the live session`);
+    assert.deepEqual(replayed.metrics, s.view.metrics);
+    assert.equal(replayed.metrics.events, s.sent.length);
+
+    const counts = {};
+    for (const e of events) counts[e.event.type] = (counts[e.event.type] || 0) + 1;
+    summary.push(`${s.condition}: ${Object.entries(counts).map(([k, n]) => `${n} ${k}`).join(", ")}`);
+  }
+  const kept = process.env.E2E_SHOTS || process.env.E2E_KEEP;
+  console.log("# stored and replayed:\n#   " + summary.join("\n#   ") +
+    (kept ? "\n# screenshots: " + shots : "\n# (E2E_SHOTS=DIR keeps the screenshots)"));
+});
