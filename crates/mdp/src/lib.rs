@@ -35,7 +35,7 @@ pub use instruction::{
     NoInstructor,
 };
 pub use object_view::ObjectView;
-pub use policy::{evaluate_policy, Policy};
+pub use policy::{evaluate_policy, improper_states, Policy};
 pub use solve::{
     argmax_lowest, greedy_policy, q_values, value_iteration, Discount, ValueIterationConfig, Values, TIE_TOLERANCE,
 };

@@ -118,7 +118,7 @@ fn evaluate_stochastic(mdp: &TabularMdp, policy: &Policy, gamma: f64) -> Result<
     const TOLERANCE: f64 = 1e-12;
     const MAX_SWEEPS: usize = 1_000_000;
     let n = mdp.n_states();
-    let improper = if gamma >= 1.0 { improper_states(mdp, policy) } else { vec![false; n] };
+    let improper = if gamma >= 1.0 { improper_states(mdp, &|s, a| a == policy.action(s)) } else { vec![false; n] };
     let mut values: Vec<f64> = improper.iter().map(|&i| if i { f64::NEG_INFINITY } else { 0.0 }).collect();
     for _ in 0..MAX_SWEEPS {
         let mut residual: f64 = 0.0;
@@ -137,20 +137,21 @@ fn evaluate_stochastic(mdp: &TabularMdp, policy: &Policy, gamma: f64) -> Result<
     Err(MdpError::NotConverged { what: "policy evaluation", sweeps: MAX_SWEEPS, residual: f64::NAN })
 }
 
-/// States from which the policy ends the episode with probability less than 1.
-fn improper_states(mdp: &TabularMdp, policy: &Policy) -> Vec<bool> {
+/// States from which a policy may fail to end the episode with probability 1 (an improper policy
+/// at gamma = 1): those that can reach, through positive-probability outcomes of the actions the
+/// policy may take (`takes(state, action)`), a state from which no such action sequence ends.
+pub fn improper_states(mdp: &TabularMdp, takes: &dyn Fn(usize, usize) -> bool) -> Vec<bool> {
     let n = mdp.n_states();
     let mut predecessors: Vec<Vec<usize>> = vec![Vec::new(); n];
     let mut can_end = vec![false; n];
     for s in 0..n {
-        for o in mdp.outcomes(s, policy.action(s)) {
-            if o.probability <= 0.0 {
-                continue;
-            }
-            if o.terminal {
-                can_end[s] = true;
-            } else {
-                predecessors[o.next_state].push(s);
+        for a in (0..mdp.n_actions()).filter(|&a| takes(s, a)) {
+            for o in mdp.outcomes(s, a).iter().filter(|o| o.probability > 0.0) {
+                if o.terminal {
+                    can_end[s] = true;
+                } else {
+                    predecessors[o.next_state].push(s);
+                }
             }
         }
     }

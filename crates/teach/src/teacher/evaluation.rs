@@ -10,7 +10,7 @@
 //! (`super::SimulatedTeacher`) uses it for `V^piT` and `Q^piT`. It could move to help-mdp.
 
 use super::TeacherError;
-use help_mdp::{evaluate_policy, Discount, MdpError, Policy, TabularMdp};
+use help_mdp::{evaluate_policy, improper_states, Discount, MdpError, Policy, TabularMdp};
 
 /// When the iterative evaluation stops.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,7 +80,8 @@ pub fn evaluate_mixed_policy(
     let g = gamma.get();
     let n_states = mdp.n_states();
     let n_actions = mdp.n_actions();
-    let improper = if g >= 1.0 { improper_under_every_action(mdp) } else { vec![false; n_states] };
+    // With noise every action has positive probability, so every action counts.
+    let improper = if g >= 1.0 { improper_states(mdp, &|_, _| true) } else { vec![false; n_states] };
     let mut values: Vec<f64> = improper.iter().map(|&i| if i { f64::NEG_INFINITY } else { 0.0 }).collect();
     let base_weight = 1.0 - noise;
     let uniform_weight = noise / n_actions as f64;
@@ -106,46 +107,6 @@ pub fn evaluate_mixed_policy(
         }
     }
     Err(MdpError::NotConverged { what: "mixed-policy evaluation", sweeps: limits.max_sweeps, residual }.into())
-}
-
-/// States from which a policy giving every action positive probability may never end the
-/// episode: those that can reach (through positive-probability outcomes of any action) a state
-/// from which no sequence of actions reaches a terminal outcome.
-fn improper_under_every_action(mdp: &TabularMdp) -> Vec<bool> {
-    let n = mdp.n_states();
-    let mut predecessors: Vec<Vec<usize>> = vec![Vec::new(); n];
-    let mut can_end = vec![false; n];
-    for s in 0..n {
-        for a in 0..mdp.n_actions() {
-            for o in mdp.outcomes(s, a).iter().filter(|o| o.probability > 0.0) {
-                if o.terminal {
-                    can_end[s] = true;
-                } else {
-                    predecessors[o.next_state].push(s);
-                }
-            }
-        }
-    }
-    let mut stack: Vec<usize> = (0..n).filter(|&s| can_end[s]).collect();
-    while let Some(s) = stack.pop() {
-        for &p in &predecessors[s] {
-            if !can_end[p] {
-                can_end[p] = true;
-                stack.push(p);
-            }
-        }
-    }
-    let mut improper: Vec<bool> = can_end.iter().map(|&c| !c).collect();
-    let mut stack: Vec<usize> = (0..n).filter(|&s| improper[s]).collect();
-    while let Some(s) = stack.pop() {
-        for &p in &predecessors[s] {
-            if !improper[p] {
-                improper[p] = true;
-                stack.push(p);
-            }
-        }
-    }
-    improper
 }
 
 #[cfg(test)]
