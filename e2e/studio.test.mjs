@@ -106,7 +106,13 @@ const setSpeed = (page, value) => page.locator("#speed").evaluate((el, v) => {
   el.dispatchEvent(new Event("input", { bubbles: true }));
 }, value);
 
-const counter = (s, key) => s.page.locator(`#counters dd[data-key="${key}"]`).textContent();
+/** The page's counter `key` once it shows `want` (the page redraws after the server answers), or what it shows after 10 s. */
+async function counter(s, key, want) {
+  await s.page
+    .waitForFunction(([k, w]) => document.querySelector(`#counters dd[data-key="${k}"]`)?.textContent === w, [key, want], { timeout: 10_000 })
+    .catch(() => {});
+  return s.page.locator(`#counters dd[data-key="${key}"]`).textContent();
+}
 
 async function finish(s, name) {
   await s.page.screenshot({ path: path.join(shots, name + ".png") });
@@ -157,7 +163,7 @@ test("apprenticeship: watch the agent's episode, then give a trace with the arro
   await page.keyboard.press("Enter");
   v = await settle(s, (v) => v.metrics.traces === 1 && v.metrics.phase === "review", "the next episode");
   assert.equal(v.metrics.episodes, 2);
-  assert.equal(await counter(s, "traces"), "1");
+  assert.equal(await counter(s, "traces", "1"), "1");
   // The next episode: watch it, then let the agent go on.
   await page.waitForFunction(() => /Did the agent do well/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
   await page.keyboard.press("n");
@@ -204,7 +210,7 @@ test("instruction, motivational: pause with space, reward with + and - and a dig
   await page.keyboard.type("3");
   v = await settle(s, (v) => v.metrics.rewards === 3, "three rewards");
   assert.equal(v.metrics.interactions, 3);
-  assert.equal(await counter(s, "rewards"), "3");
+  assert.equal(await counter(s, "rewards", "3"), "3");
   await finish(s, "instruction-motivational");
   const rewards = s.sent.filter((e) => e.type === "reward").map((e) => e.value);
   assert.deepEqual(rewards, [5, -1, -1, -3]);
