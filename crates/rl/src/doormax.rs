@@ -530,18 +530,7 @@ impl ModelLearner for Doormax {
     }
 
     fn learn(&mut self, t: &Transition) -> Result<ModelChange, RlError> {
-        let n_states = self.table.n_states();
-        for state in [t.state, t.next_state] {
-            if state >= n_states {
-                return Err(RlError::StateOutOfRange { state, n_states });
-            }
-        }
-        if t.action >= self.n_actions {
-            return Err(RlError::ActionOutOfRange { action: t.action, n_actions: self.n_actions });
-        }
-        if !t.reward.is_finite() {
-            return Err(RlError::NonFiniteReward { state: t.state, action: t.action, reward: t.reward });
-        }
+        crate::model_agent::check_transition(t, self.table.n_states(), self.n_actions)?;
         let reward_changed = self.rewards.record(self.table.terms(t.state), t.action, t.reward, t.terminal)?;
         let transition_changed = if self.conditions == MbpConditions::MostGeneral {
             self.learn_general(t.state, t.action, t.next_state)

@@ -133,15 +133,7 @@ impl ModelLearner for ConjunctionLockModel {
     }
 
     fn learn(&mut self, t: &Transition) -> Result<ModelChange, RlError> {
-        if t.state >= self.n_states || t.next_state >= self.n_states {
-            return Err(RlError::StateOutOfRange { state: t.state.max(t.next_state), n_states: self.n_states });
-        }
-        if t.action >= self.n_actions {
-            return Err(RlError::ActionOutOfRange { action: t.action, n_actions: self.n_actions });
-        }
-        if !t.reward.is_finite() {
-            return Err(RlError::NonFiniteReward { state: t.state, action: t.action, reward: t.reward });
-        }
+        crate::model_agent::check_transition(t, self.n_states, self.n_actions)?;
         if t.action == self.unlock_action {
             let before = self.conjunction.inner().kept();
             self.conjunction.learn(&self.terms[t.state], &t.terminal)?;

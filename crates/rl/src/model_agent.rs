@@ -251,6 +251,23 @@ impl<M: ModelLearner> Agent for ModelAgent<M> {
 /// [`MbpAgent::stochastic_effects`], or [`ModelAgent::with_model`] for another model.
 pub type MbpAgent = ModelAgent<BoxedModel>;
 
+/// An error unless `t`'s states and action are in range and its reward is finite: the check every
+/// model learner makes before it learns from a transition.
+pub(crate) fn check_transition(t: &Transition, n_states: usize, n_actions: usize) -> Result<(), RlError> {
+    for state in [t.state, t.next_state] {
+        if state >= n_states {
+            return Err(RlError::StateOutOfRange { state, n_states });
+        }
+    }
+    if t.action >= n_actions {
+        return Err(RlError::ActionOutOfRange { action: t.action, n_actions });
+    }
+    if !t.reward.is_finite() {
+        return Err(RlError::NonFiniteReward { state: t.state, action: t.action, reward: t.reward });
+    }
+    Ok(())
+}
+
 /// Checked hyperparameters of the MBP-Agent; made by [`MbpParams::check`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ValidMbpParams {

@@ -269,17 +269,11 @@ impl Guidance {
 /// An error unless the step's indices are in range and its reward is finite.
 pub(crate) fn check_step(step: &InstructedStep, n_states: usize, n_actions: usize) -> Result<(), RlError> {
     let t = &step.transition;
-    for s in [t.state, t.next_state] {
-        if s >= n_states {
-            return Err(RlError::StateOutOfRange { state: s, n_states });
-        }
+    crate::model_agent::check_transition(t, n_states, n_actions)?;
+    if step.proposed_action >= n_actions {
+        return Err(RlError::ActionOutOfRange { action: step.proposed_action, n_actions });
     }
-    for a in [t.action, step.proposed_action] {
-        if a >= n_actions {
-            return Err(RlError::ActionOutOfRange { action: a, n_actions });
-        }
-    }
-    if !t.reward.is_finite() || step.human_reward.is_some_and(|r| !r.is_finite()) {
+    if step.human_reward.is_some_and(|r| !r.is_finite()) {
         return Err(RlError::NonFiniteReward { state: t.state, action: t.action, reward: t.reward });
     }
     Ok(())
