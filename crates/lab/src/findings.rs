@@ -530,7 +530,15 @@ mod tests {
             let mut metrics = std::collections::BTreeMap::new();
             metrics.insert("steps_to_optimal".to_string(), Summary::of(&[*steps]).unwrap());
             metrics.insert("interactions_to_optimal".to_string(), Summary::of(&[*interactions]).unwrap());
-            summaries.insert(arm.clone(), ArmSummary { metrics, n_reached: *n_reached });
+            summaries.insert(
+                arm.clone(),
+                ArmSummary {
+                    metrics,
+                    n_reached: *n_reached,
+                    reached_criterion: "optimal policy".into(),
+                    capped: Default::default(),
+                },
+            );
         }
         RunSummary {
             experiment: experiment.into(),
@@ -550,7 +558,15 @@ mod tests {
         let mut summary = run(experiment, &[]);
         for (arm, values) in arms {
             let metrics = values.iter().map(|(m, v)| (m.to_string(), Summary::of(&[*v]).unwrap())).collect();
-            summary.arms.insert(arm.to_string(), ArmSummary { metrics, n_reached: 0 });
+            summary.arms.insert(
+                arm.to_string(),
+                ArmSummary {
+                    metrics,
+                    n_reached: 0,
+                    reached_criterion: "optimal policy".into(),
+                    capped: Default::default(),
+                },
+            );
             summary.arm_order.push(arm.to_string());
         }
         summary

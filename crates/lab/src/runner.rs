@@ -24,6 +24,25 @@ pub struct SeedResult {
     pub reached: bool,
     /// Each curve's values on its grid (see [`CurveSpec`]).
     pub curves: BTreeMap<String, Vec<f64>>,
+    /// Metrics whose value is only a lower bound: the seed ran out of budget before the event
+    /// the metric counts, and the value recorded is what it had spent (e.g. the step budget).
+    pub capped: std::collections::BTreeSet<String>,
+}
+
+impl SeedResult {
+    /// Records `metric` as `value`, marked capped when `measured` is `None` (the event did not
+    /// happen within the budget) and `value` is then the budget spent.
+    pub fn insert_to_event(&mut self, metric: &str, measured: Option<f64>, budget: f64) {
+        match measured {
+            Some(v) => {
+                self.metrics.insert(metric.to_string(), v);
+            }
+            None => {
+                self.metrics.insert(metric.to_string(), budget);
+                self.capped.insert(metric.to_string());
+            }
+        }
+    }
 }
 
 /// A learning curve every seed reports on the same grid of x values.
@@ -61,6 +80,12 @@ pub trait Study: Sync {
         let _ = summary;
         String::new()
     }
+    /// What [`SeedResult::reached`] counts for `arm`, in a few words for the tables and the
+    /// JSON (e.g. "optimal policy", "two successes in a row").
+    fn reached_criterion(&self, arm: usize) -> String {
+        let _ = arm;
+        "optimal policy".into()
+    }
 }
 
 /// One arm's summary: per-metric statistics and how many seeds reached the goal.
@@ -71,6 +96,11 @@ pub struct ArmSummary {
     pub metrics: BTreeMap<String, Summary>,
     /// Seeds that reached the goal.
     pub n_reached: usize,
+    /// What `n_reached` counts (the arm's own criterion, [`Study::reached_criterion`]).
+    pub reached_criterion: String,
+    /// Per metric, how many seeds' values are capped by the budget (lower bounds, not
+    /// measurements); metrics with none are left out.
+    pub capped: BTreeMap<String, usize>,
 }
 
 /// A curve's median and quartile band across seeds.
@@ -144,9 +174,9 @@ pub fn run(config: &ExperimentConfig, study: &dyn Study, options: RunOptions) ->
     let curve_specs = study.curves();
     let mut arms = BTreeMap::new();
     let mut curves: BTreeMap<String, BTreeMap<String, CurveBand>> = BTreeMap::new();
-    for name in &arm_names {
+    for (index, name) in arm_names.iter().enumerate() {
         let seeds = &per_seed[name];
-        arms.insert(name.clone(), summarise_arm(seeds));
+        arms.insert(name.clone(), summarise_arm(seeds, study.reached_criterion(index)));
         for spec in &curve_specs {
             curves.entry(spec.name.clone()).or_default().insert(name.clone(), band(seeds, spec));
         }
@@ -164,7 +194,7 @@ pub fn run(config: &ExperimentConfig, study: &dyn Study, options: RunOptions) ->
     })
 }
 
-fn summarise_arm(seeds: &[SeedResult]) -> ArmSummary {
+fn summarise_arm(seeds: &[SeedResult], reached_criterion: String) -> ArmSummary {
     let mut keys: Vec<&String> = seeds.iter().flat_map(|s| s.metrics.keys()).collect();
     keys.sort();
     keys.dedup();
@@ -175,7 +205,11 @@ fn summarise_arm(seeds: &[SeedResult]) -> ArmSummary {
             Summary::of(&values).map(|summary| (key.clone(), summary))
         })
         .collect();
-    ArmSummary { metrics, n_reached: seeds.iter().filter(|s| s.reached).count() }
+    let mut capped: BTreeMap<String, usize> = BTreeMap::new();
+    for key in seeds.iter().flat_map(|s| s.capped.iter()) {
+        *capped.entry(key.clone()).or_default() += 1;
+    }
+    ArmSummary { metrics, n_reached: seeds.iter().filter(|s| s.reached).count(), reached_criterion, capped }
 }
 
 fn band(seeds: &[SeedResult], spec: &CurveSpec) -> CurveBand {

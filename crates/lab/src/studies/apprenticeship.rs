@@ -169,10 +169,14 @@ impl Study for ApprenticeshipStudy {
         )?;
         let budget = self.protocol.max_agent_steps as f64;
         let mut result = SeedResult { seed, reached: outcome.steps_to_optimal.is_some(), ..Default::default() };
+        result.insert_to_event("steps_to_optimal", outcome.steps_to_optimal.map(|s| s as f64), budget);
+        result.insert_to_event(
+            "episodes_to_optimal",
+            outcome.episodes_to_optimal.map(|e| e as f64),
+            outcome.episodes as f64,
+        );
+        result.insert_to_event("traces_to_optimal", outcome.traces_to_optimal.map(|t| t as f64), outcome.traces as f64);
         let metrics = [
-            ("steps_to_optimal", outcome.steps_to_optimal.map_or(budget, |s| s as f64)),
-            ("episodes_to_optimal", outcome.episodes_to_optimal.map_or(outcome.episodes as f64, |e| e as f64)),
-            ("traces_to_optimal", outcome.traces_to_optimal.map_or(outcome.traces as f64, |t| t as f64)),
             ("traces", outcome.traces as f64),
             ("valid_traces", outcome.valid_traces as f64),
             ("teacher_steps", outcome.teacher_steps as f64),
@@ -187,15 +191,13 @@ impl Study for ApprenticeshipStudy {
             result.metrics.insert(key.to_string(), value);
         }
         if !probes.is_empty() {
-            let on_probes = outcome.steps_to_optimal_on_probes.map_or(budget, |s| s as f64);
-            result.metrics.insert("steps_to_optimal_probes".into(), on_probes);
+            let on_probes = outcome.steps_to_optimal_on_probes.map(|s| s as f64);
+            result.insert_to_event("steps_to_optimal_probes", on_probes, budget);
         }
         // Thesis section 3.4.2's criterion: the task completed twice in a row.
         let two_in_a_row = outcome.records.windows(2).find(|w| w[0].ended && w[1].ended).map(|w| w[1]);
-        result.metrics.insert("steps_to_two_successes".into(), two_in_a_row.map_or(budget, |r| r.agent_steps as f64));
-        result
-            .metrics
-            .insert("traces_to_two_successes".into(), two_in_a_row.map_or(outcome.traces as f64, |r| r.traces as f64));
+        result.insert_to_event("steps_to_two_successes", two_in_a_row.map(|r| r.agent_steps as f64), budget);
+        result.insert_to_event("traces_to_two_successes", two_in_a_row.map(|r| r.traces as f64), outcome.traces as f64);
         // Values over the start states: the agent's final greedy policy, the teacher's, the optimum.
         let starts = world.evaluator.states();
         let mean_over_starts =

@@ -420,6 +420,7 @@ impl Study for DemonstrationStudy {
             metrics: mine.metrics.clone(),
             reached: mine.success_rate >= self.target,
             curves: BTreeMap::new(),
+            capped: Default::default(),
         })
     }
 

@@ -162,14 +162,24 @@ impl Study for InstructionStudy {
         )?;
         let budget = config.max_steps as f64;
         let mut result = SeedResult { seed, reached: outcome.steps_to_optimal.is_some(), ..Default::default() };
-        let to_optimal = outcome.interactions_to_optimal.unwrap_or(outcome.interactions);
+        result.insert_to_event("steps_to_optimal", outcome.steps_to_optimal.map(|s| s as f64), budget);
+        result.insert_to_event(
+            "collisions_to_optimal",
+            outcome.collisions_to_optimal.map(|c| c as f64),
+            outcome.collisions as f64,
+        );
+        let to_optimal = outcome.interactions_to_optimal;
+        let spent = outcome.interactions;
+        let kinds: [(&str, fn(&help_mdp::instruction::InteractionCounts) -> usize); 4] = [
+            ("interactions_to_optimal", |c| c.total()),
+            ("rewards_to_optimal", |c| c.rewards),
+            ("actions_to_optimal", |c| c.actions),
+            ("clusters_to_optimal", |c| c.clusters),
+        ];
+        for (key, count) in kinds {
+            result.insert_to_event(key, to_optimal.as_ref().map(|c| count(c) as f64), count(&spent) as f64);
+        }
         let metrics = [
-            ("steps_to_optimal", outcome.steps_to_optimal.map_or(budget, |s| s as f64)),
-            ("collisions_to_optimal", outcome.collisions_to_optimal.unwrap_or(outcome.collisions) as f64),
-            ("interactions_to_optimal", to_optimal.total() as f64),
-            ("rewards_to_optimal", to_optimal.rewards as f64),
-            ("actions_to_optimal", to_optimal.actions as f64),
-            ("clusters_to_optimal", to_optimal.clusters as f64),
             ("interactions", outcome.interactions.total() as f64),
             ("collisions", outcome.collisions as f64),
             ("steps", outcome.steps as f64),
