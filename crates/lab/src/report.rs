@@ -5,9 +5,11 @@
 //! files, so the report sets our numbers beside the literature's without hard-coding either.
 
 use crate::files::write_atomic;
+use crate::findings::median_is_lower_bound;
 use crate::format::number;
 use crate::plot;
-use crate::runner::RunSummary;
+use crate::runner::{ArmSummary, RunSummary};
+use crate::stats::Summary;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -32,11 +34,15 @@ pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(St
         metric_names.sort();
         metric_names.dedup();
         for metric in SCALING_METRICS.iter().filter(|m| metric_names.iter().any(|n| n == *m)) {
+            let mut any_capped = false;
             let mut groups: Vec<(String, Vec<plot::ScalingPoint>)> = Vec::new();
             for arm in &scaled {
                 let (Some(group), Some(x)) = (&arm.group, arm.x) else { continue };
-                let Some(s) = summary.arms.get(&arm.name).and_then(|a| a.metrics.get(*metric)) else { continue };
-                let point = plot::ScalingPoint { x, median: s.median, p25: s.p25, p75: s.p75 };
+                let Some(a) = summary.arms.get(&arm.name) else { continue };
+                let Some(s) = a.metrics.get(*metric) else { continue };
+                let lower_bound = lower_bound(a, metric, s);
+                any_capped |= lower_bound;
+                let point = plot::ScalingPoint { x, median: s.median, p25: s.p25, p75: s.p75, lower_bound };
                 match groups.iter_mut().find(|(g, _)| g == group) {
                     Some((_, points)) => points.push(point),
                     None => groups.push((group.clone(), vec![point])),
@@ -50,17 +56,25 @@ pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(St
             let svg = plot::scaling_lines(&title, x_label, &format!("{metric} (log scale)"), &groups)?;
             let relative = format!("figures/{}-scaling-{metric}.svg", summary.experiment);
             write_atomic(&out.join(&relative), svg.as_bytes())?;
-            figures.push((format!("{metric} against {x_label}"), relative));
+            figures.push((format!("{metric} against {x_label}{}", capped_caption(any_capped)), relative));
         }
     }
-    let bars: Vec<(String, f64, f64, f64, Option<f64>)> = summary
+    let bars: Vec<plot::Bar> = summary
         .arm_order
         .iter()
         .filter_map(|name| {
-            let s = summary.arms.get(name)?.metrics.get("steps_to_optimal")?;
+            let arm = summary.arms.get(name)?;
+            let s = arm.metrics.get("steps_to_optimal")?;
             let anchor =
                 summary.config.arms.iter().find(|a| &a.name == name).and_then(|a| a.published_steps_to_optimal);
-            Some((name.clone(), s.median, s.p25, s.p75, anchor))
+            Some(plot::Bar {
+                name: name.clone(),
+                median: s.median,
+                p25: s.p25,
+                p75: s.p75,
+                anchor,
+                lower_bound: lower_bound(arm, "steps_to_optimal", s),
+            })
         })
         .collect();
     if !bars.is_empty() {
@@ -69,11 +83,38 @@ pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(St
         let relative = format!("figures/{}-steps_to_optimal.svg", summary.experiment);
         write_atomic(&out.join(&relative), svg.as_bytes())?;
         figures.push((
-            "Steps to an optimal policy: median bar, p25-p75 whisker, published value as a triangle".into(),
+            format!(
+                "Steps to an optimal policy: median bar, p25-p75 whisker, published value as a triangle{}",
+                capped_caption(bars.iter().any(|b| b.lower_bound))
+            ),
             relative,
         ));
     }
     Ok(figures)
+}
+
+/// Whether `arm`'s median of `metric` is only a lower bound (it falls among budget-capped seeds).
+fn lower_bound(arm: &ArmSummary, metric: &str, s: &Summary) -> bool {
+    median_is_lower_bound(s.n, arm.capped.get(metric).copied().unwrap_or(0))
+}
+
+/// The caption's note on capped values, when a figure has any.
+fn capped_caption(any: bool) -> &'static str {
+    if any {
+        "; hollow markers with an arrow up are lower bounds: at least half the seeds ran out of budget, so the \
+         median is the budget"
+    } else {
+        ""
+    }
+}
+
+/// A median as the tables print it: `>= x` when it is a lower bound.
+fn shown_median(arm: &ArmSummary, metric: &str, s: &Summary) -> String {
+    if lower_bound(arm, metric, s) {
+        format!(">= {}", number(s.median))
+    } else {
+        number(s.median)
+    }
 }
 
 /// The markdown section of one experiment.
@@ -116,32 +157,60 @@ pub fn section(summary: &RunSummary, figures: &[(String, String)], findings: &st
             let _ = writeln!(
                 md,
                 "| {name} | {} [{}, {}] | {} / {} | {} | {} |{probe_cells}",
-                number(s.median),
+                shown_median(arm, "steps_to_optimal", s),
                 number(s.p25),
                 number(s.p75),
                 arm.n_reached,
                 s.n,
                 published.map_or("".into(), number),
-                ratio(s.median),
+                if lower_bound(arm, "steps_to_optimal", s) { String::new() } else { ratio(s.median) },
             );
         }
         let _ = writeln!(
             md,
-            "\nA seed that did not reach an optimal policy within the budget of {} agent steps counts as the budget.\n",
+            "\nA seed that did not reach an optimal policy within the budget of {} agent steps is capped: its value is \
+             the budget, a lower bound. A median written `>= x` falls among capped seeds.\n",
             number(budget as f64)
         );
     }
     let mut keys: Vec<&String> = summary.arms.values().flat_map(|a| a.metrics.keys()).collect();
     keys.sort();
     keys.dedup();
-    let _ = writeln!(md, "All metrics (median over seeds):\n");
-    let _ = writeln!(md, "| arm | {} |", keys.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(" | "));
-    let _ = writeln!(md, "| --- |{}", " --- |".repeat(keys.len()));
+    let _ = writeln!(
+        md,
+        "All metrics (median over seeds; `>= x` is a lower bound, `(k capped)` counts seeds that ran out of \
+         budget, `(k/n finite)` seeds that gave a number):\n"
+    );
+    let _ = writeln!(
+        md,
+        "| arm | reached / seeds (criterion) | {} |",
+        keys.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(" | ")
+    );
+    let _ = writeln!(md, "| --- | --- |{}", " --- |".repeat(keys.len()));
     for name in &summary.arm_order {
         let Some(arm) = summary.arms.get(name) else { continue };
-        let cells: Vec<String> =
-            keys.iter().map(|k| arm.metrics.get(*k).map_or("".into(), |s| number(s.median))).collect();
-        let _ = writeln!(md, "| {name} | {} |", cells.join(" | "));
+        let cells: Vec<String> = keys
+            .iter()
+            .map(|k| {
+                let Some(s) = arm.metrics.get(*k) else { return String::new() };
+                let mut cell = shown_median(arm, k, s);
+                if let Some(c) = arm.capped.get(*k) {
+                    let _ = write!(cell, " ({c} capped)");
+                }
+                if !s.all_finite() {
+                    let _ = write!(cell, " ({}/{} finite)", s.n_finite, s.n);
+                }
+                cell
+            })
+            .collect();
+        let _ = writeln!(
+            md,
+            "| {name} | {} / {} ({}) | {} |",
+            arm.n_reached,
+            summary.seeds,
+            arm.reached_criterion,
+            cells.join(" | ")
+        );
     }
     let _ = writeln!(md);
     for (caption, path) in figures {

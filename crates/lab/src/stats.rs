@@ -6,6 +6,10 @@
 use serde::Serialize;
 
 /// The distribution of one metric across seeds.
+///
+/// The statistics are over the finite values; `n_finite` says how many there were out of `n`,
+/// so a metric that some seeds could not measure (a NaN, an infinite value) is kept and shown
+/// with its count instead of vanishing.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Summary {
     /// Median (the mean of the two middle values for an even count).
@@ -20,28 +24,50 @@ pub struct Summary {
     pub min: f64,
     /// Largest value.
     pub max: f64,
-    /// Number of values.
+    /// Number of values (seeds).
     pub n: usize,
+    /// Number of finite values, the ones the statistics are over.
+    pub n_finite: usize,
 }
 
 impl Summary {
-    /// Summarises `values`; `None` when there are none or one is not finite.
+    /// Summarises `values`; `None` when there are none. With no finite value the statistics are
+    /// NaN and `n_finite` is 0.
     pub fn of(values: &[f64]) -> Option<Self> {
-        if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
+        if values.is_empty() {
             return None;
         }
-        let mut sorted = values.to_vec();
+        let mut sorted: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
         sorted.sort_by(f64::total_cmp);
-        let n = sorted.len();
+        let n_finite = sorted.len();
+        if n_finite == 0 {
+            let nan = f64::NAN;
+            return Some(Self {
+                median: nan,
+                p25: nan,
+                p75: nan,
+                mean: nan,
+                min: nan,
+                max: nan,
+                n: values.len(),
+                n_finite,
+            });
+        }
         Some(Self {
             median: quantile(&sorted, 0.5),
             p25: quantile(&sorted, 0.25),
             p75: quantile(&sorted, 0.75),
-            mean: sorted.iter().sum::<f64>() / n as f64,
+            mean: sorted.iter().sum::<f64>() / n_finite as f64,
             min: sorted[0],
-            max: sorted[n - 1],
-            n,
+            max: sorted[n_finite - 1],
+            n: values.len(),
+            n_finite,
         })
+    }
+
+    /// Whether every value was finite.
+    pub fn all_finite(&self) -> bool {
+        self.n_finite == self.n
     }
 }
 
@@ -71,8 +97,14 @@ mod tests {
     }
 
     #[test]
-    fn empty_or_non_finite_has_no_summary() {
+    fn non_finite_values_are_counted_not_dropped() {
         assert!(Summary::of(&[]).is_none());
-        assert!(Summary::of(&[1.0, f64::NAN]).is_none());
+        let s = Summary::of(&[1.0, f64::NAN, 3.0, f64::INFINITY]).unwrap();
+        assert_eq!((s.n, s.n_finite, s.median, s.min, s.max), (4, 2, 2.0, 1.0, 3.0));
+        assert!(!s.all_finite());
+        let none = Summary::of(&[f64::NAN]).unwrap();
+        assert_eq!((none.n, none.n_finite), (1, 0));
+        assert!(none.median.is_nan());
+        assert!(Summary::of(&[2.0]).unwrap().all_finite());
     }
 }

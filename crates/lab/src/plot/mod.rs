@@ -108,18 +108,32 @@ where
     Ok(())
 }
 
-/// One bar per arm at its median with a p25-p75 whisker, on a log y axis, and a black diamond
-/// where a published figure exists.
-pub fn bars_with_anchors(
-    title: &str,
-    y_label: &str,
-    bars: &[(String, f64, f64, f64, Option<f64>)],
-) -> anyhow::Result<String> {
+/// One bar of [`bars_with_anchors`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bar {
+    /// The arm's name.
+    pub name: String,
+    /// Median over seeds.
+    pub median: f64,
+    /// 25th percentile.
+    pub p25: f64,
+    /// 75th percentile.
+    pub p75: f64,
+    /// A published figure to mark beside it.
+    pub anchor: Option<f64>,
+    /// Whether the median is only a lower bound (seeds capped by their budget): drawn hollow.
+    pub lower_bound: bool,
+}
+
+/// One bar per arm at its median with a p25-p75 whisker, on a log y axis, and a black triangle
+/// where a published figure exists. A bar whose median is a lower bound is drawn hollow, with
+/// an arrow up from its top.
+pub fn bars_with_anchors(title: &str, y_label: &str, bars: &[Bar]) -> anyhow::Result<String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (860, 520)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_error)?;
-        let values = bars.iter().flat_map(|(_, m, lo, hi, anchor)| [*m, *lo, *hi, anchor.unwrap_or(*m)]);
+        let values = bars.iter().flat_map(|b| [b.median, b.p25, b.p75, b.anchor.unwrap_or(b.median)]);
         let positive: Vec<f64> = values.filter(|v| v.is_finite() && *v > 0.0).collect();
         let y_max = positive.iter().copied().fold(10.0, f64::max) * 2.0;
         let y_min = positive.iter().copied().fold(y_max, f64::min) / 2.0;
@@ -131,7 +145,7 @@ pub fn bars_with_anchors(
             .y_label_area_size(75)
             .build_cartesian_2d(-0.5..(n as f64 - 0.5), (y_min..y_max).log_scale())
             .map_err(plot_error)?;
-        let names: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
+        let names: Vec<String> = bars.iter().map(|b| b.name.clone()).collect();
         chart
             .configure_mesh()
             .disable_x_mesh()
@@ -148,18 +162,21 @@ pub fn bars_with_anchors(
             .y_label_formatter(&|y| number(*y))
             .draw()
             .map_err(plot_error)?;
-        for (i, (_, median, p25, p75, anchor)) in bars.iter().enumerate() {
+        for (i, bar) in bars.iter().enumerate() {
             let x = i as f64;
             let colour = arm_colour(i);
+            let corners = [(x - 0.3, y_min), (x + 0.3, bar.median)];
+            let style = if bar.lower_bound { colour.stroke_width(2) } else { colour.filled() };
+            chart.draw_series(std::iter::once(Rectangle::new(corners, style))).map_err(plot_error)?;
+            if bar.lower_bound {
+                draw_up_arrow(&mut chart, x, bar.median, colour)?;
+            }
             chart
-                .draw_series(std::iter::once(Rectangle::new([(x - 0.3, y_min), (x + 0.3, *median)], colour.filled())))
+                .draw_series(std::iter::once(PathElement::new(vec![(x, bar.p25), (x, bar.p75)], BLACK.stroke_width(2))))
                 .map_err(plot_error)?;
-            chart
-                .draw_series(std::iter::once(PathElement::new(vec![(x, *p25), (x, *p75)], BLACK.stroke_width(2))))
-                .map_err(plot_error)?;
-            if let Some(anchor) = anchor {
+            if let Some(anchor) = bar.anchor {
                 chart
-                    .draw_series(std::iter::once(TriangleMarker::new((x, *anchor), 7, BLACK.filled())))
+                    .draw_series(std::iter::once(TriangleMarker::new((x, anchor), 7, BLACK.filled())))
                     .map_err(plot_error)?;
             }
         }
@@ -179,6 +196,28 @@ pub struct ScalingPoint {
     pub p25: f64,
     /// 75th percentile.
     pub p75: f64,
+    /// Whether the median is only a lower bound (seeds capped by their budget): drawn as a
+    /// hollow marker with an arrow up.
+    pub lower_bound: bool,
+}
+
+/// Draws a short arrow pointing up from `(x, y)` on a log y axis: "at least this much".
+fn draw_up_arrow<'a, X, Y>(
+    chart: &mut ChartContext<'a, SVGBackend<'a>, Cartesian2d<X, Y>>,
+    x: f64,
+    y: f64,
+    colour: RGBColor,
+) -> anyhow::Result<()>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let top = y * 1.8;
+    chart
+        .draw_series(std::iter::once(PathElement::new(vec![(x, y), (x, top)], colour.stroke_width(2))))
+        .map_err(plot_error)?;
+    chart.draw_series(std::iter::once(TriangleMarker::new((x, top), 5, colour.filled()))).map_err(plot_error)?;
+    Ok(())
 }
 
 /// One line per group through `(x, median)` points with p25-p75 whiskers, on a log y axis
@@ -224,7 +263,13 @@ pub fn scaling_lines(
                 .map_err(plot_error)?
                 .label(name.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
-            chart.draw_series(line.iter().map(|&p| Circle::new(p, 4, colour.filled()))).map_err(plot_error)?;
+            for p in group.iter().filter(|p| p.median > 0.0) {
+                let style = if p.lower_bound { colour.stroke_width(2) } else { colour.filled() };
+                chart.draw_series(std::iter::once(Circle::new((p.x, p.median), 4, style))).map_err(plot_error)?;
+                if p.lower_bound {
+                    draw_up_arrow(&mut chart, p.x, p.median, colour)?;
+                }
+            }
             for &ScalingPoint { x, p25, p75, .. } in group {
                 if p25 > 0.0 && p75 > 0.0 {
                     chart
@@ -303,7 +348,7 @@ mod tests {
     }
 
     fn point(x: f64, median: f64, p25: f64, p75: f64) -> ScalingPoint {
-        ScalingPoint { x, median, p25, p75 }
+        ScalingPoint { x, median, p25, p75, lower_bound: false }
     }
 
     #[test]
@@ -315,16 +360,54 @@ mod tests {
         let svg = scaling_lines("Scaling", "n", "steps", &groups).unwrap();
         assert!(svg.contains("auto") && svg.contains("mbp"));
         assert_eq!(svg.matches("<circle").count(), 4);
+        assert_eq!(hollow_circles(&svg), 0, "no capped point, no hollow marker");
+    }
+
+    /// SVG elements of `tag` drawn without a fill.
+    fn hollow(svg: &str, tag: &str) -> usize {
+        svg.split(tag).skip(1).filter(|c| c.split('>').next().unwrap_or("").contains("fill=\"none\"")).count()
+    }
+
+    fn hollow_circles(svg: &str) -> usize {
+        hollow(svg, "<circle")
+    }
+
+    #[test]
+    fn capped_points_and_bars_are_hollow_with_an_arrow() {
+        let mut capped = point(4.0, 100.0, 100.0, 100.0);
+        capped.lower_bound = true;
+        let groups = vec![("auto".to_string(), vec![point(2.0, 10.0, 8.0, 12.0), capped])];
+        let svg = scaling_lines("Scaling", "n", "steps", &groups).unwrap();
+        assert_eq!(svg.matches("<circle").count(), 2);
+        assert_eq!(svg.matches("<circle").filter(|_| true).count(), 2);
+        let hollow = svg
+            .split("<circle")
+            .skip(1)
+            .filter(|c| c.split('>').next().unwrap_or("").contains("fill=\"none\""))
+            .count();
+        assert_eq!(hollow, 1, "the capped point is hollow, the measured one filled");
+        let bar =
+            |lower_bound| Bar { name: "a".into(), median: 100.0, p25: 90.0, p75: 100.0, anchor: None, lower_bound };
+        let hollow_rects = |svg: &str| {
+            svg.split("<rect").skip(1).filter(|c| c.split('>').next().unwrap_or("").contains("fill=\"none\"")).count()
+        };
+        let measured = bars_with_anchors("Steps", "steps", &[bar(false)]).unwrap();
+        let lower = bars_with_anchors("Steps", "steps", &[bar(true)]).unwrap();
+        assert_eq!(hollow_rects(&lower), hollow_rects(&measured) + 1, "a capped bar is drawn hollow");
+        assert!(lower.matches("<polygon").count() > measured.matches("<polygon").count(), "and gets an arrow head");
     }
 
     #[test]
     fn bars_svg_draws_anchor_markers() {
-        let svg = bars_with_anchors(
-            "Steps",
-            "steps",
-            &[("a".into(), 100.0, 80.0, 120.0, Some(50.0)), ("b".into(), 1000.0, 900.0, 1100.0, None)],
-        )
-        .unwrap();
+        let bar = |name: &str, median: f64, anchor| Bar {
+            name: name.into(),
+            median,
+            p25: 0.8 * median,
+            p75: 1.2 * median,
+            anchor,
+            lower_bound: false,
+        };
+        let svg = bars_with_anchors("Steps", "steps", &[bar("a", 100.0, Some(50.0)), bar("b", 1000.0, None)]).unwrap();
         assert!(svg.contains("Steps"));
         assert!(svg.matches("<polygon").count() >= 1, "anchor triangle missing");
     }

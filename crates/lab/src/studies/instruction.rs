@@ -170,7 +170,8 @@ impl Study for InstructionStudy {
         );
         let to_optimal = outcome.interactions_to_optimal;
         let spent = outcome.interactions;
-        let kinds: [(&str, fn(&help_mdp::instruction::InteractionCounts) -> usize); 4] = [
+        type Count = fn(&help_mdp::instruction::InteractionCounts) -> usize;
+        let kinds: [(&str, Count); 4] = [
             ("interactions_to_optimal", |c| c.total()),
             ("rewards_to_optimal", |c| c.rewards),
             ("actions_to_optimal", |c| c.actions),

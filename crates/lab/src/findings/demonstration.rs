@@ -1,0 +1,128 @@
+//! Chapter 2's claims: reproduction of the mouse task, perturbations, obstacles, the choice of
+//! components and of demonstrations.
+
+use super::{at, Chapter, Claim, Cmp, Runs, Test, Verdict};
+use crate::format::number;
+
+/// The chapter's claims.
+pub fn claims() -> Vec<Claim> {
+    let mut claims = vec![Claim::new(
+        Chapter::Demonstration,
+        "thesis 2.1.7",
+        "With 4 demonstrations the mouse task succeeds on at least 95% of new configurations",
+        Test::Median { of: at("mouse-task", "4 demonstrations", "success_rate"), cmp: Cmp::AtLeast, reference: 0.95 },
+    )];
+    for scenario in ["file-moved-midway", "bin-moved-last-step"] {
+        claims.push(Claim::new(
+            Chapter::Demonstration,
+            "thesis 2.1.7, figures 2.12-2.13",
+            format!("The perturbed runs still succeed ({scenario})"),
+            Test::Median { of: at("mouse-perturbation", scenario, "success_rate"), cmp: Cmp::AtLeast, reference: 0.95 },
+        ));
+    }
+    claims.push(Claim::new(
+        Chapter::Demonstration,
+        "thesis 2.1.7, figure 2.16",
+        "The obstacle paths clear every untrained height",
+        Test::Rule(Box::new(clearance)),
+    ));
+    // Thesis 2.1.5, "Choice of Gaussian Components" (figures 2.19 and 2.20): with K = 3 the
+    // regressed model is "too narrow and constricted", while K = 2 "accounts for all the training
+    // demonstrations": a claim about the GMR band against the demonstrations it was fitted to
+    // (`band_coverage`, the fraction of training samples inside the 95% band; `band_width`, mean
+    // sqrt(trace) of the GMR covariance); reproduction success is a separate row.
+    let k = |k: &str, metric: &'static str| at("gmm-components", k, metric);
+    let bic = |metric: &'static str| vec![k("BIC", metric)];
+    claims.push(
+        Claim::new(
+            Chapter::Demonstration,
+            "thesis 2.1.5, figures 2.19-2.20",
+            "With K = 2 the regressed band accounts for the training demonstrations better than with K = 3",
+            Test::Between { left: k("K=2", "band_coverage"), cmp: Cmp::Greater, right: k("K=3", "band_coverage") },
+        )
+        .with_beside(bic("band_coverage")),
+    );
+    claims.push(
+        Claim::new(
+            Chapter::Demonstration,
+            "thesis 2.1.5",
+            "With K = 3 the band is narrower than with K = 2 (\"too narrow and constricted\")",
+            Test::Between { left: k("K=3", "band_width"), cmp: Cmp::Less, right: k("K=2", "band_width") },
+        )
+        .with_beside(bic("band_width")),
+    );
+    claims.push(
+        Claim::new(
+            Chapter::Demonstration,
+            "thesis 2.1.5 (our reading)",
+            "Reproductions for new object positions succeed at least as often with K = 2 as with K = 3 (our reading \
+             of \"may not lead to accurate results in all positions\"; not the band claim)",
+            Test::Between { left: k("K=2", "success_rate"), cmp: Cmp::AtLeast, right: k("K=3", "success_rate") },
+        )
+        .with_beside(bic("success_rate")),
+    );
+    // Thesis 2.1.5, "Choice of Demonstrations" (figure 2.21), measured by `demo-outlier`: band
+    // coverage of the arm's own training samples, and `gap_rate`, how often a reproduction runs
+    // farther than `gap_distance` from every demonstrated route. Rules fixed before the numbers
+    // were seen: spoils = the outlier arm covers less and runs through a gap more often than the
+    // similar arm (both strict); restores = the gap arm covers more and runs through a gap less
+    // often than the outlier arm (both strict).
+    let d = |arm: &str, metric: &'static str| at("demo-outlier", arm, metric);
+    let [similar, outlying, gap, control] =
+        ["3 similar", "3 with an outlier", "outlier + 3 in the gap", "outlier + 3 similar"];
+    claims.push(
+        Claim::new(
+            Chapter::Demonstration,
+            "thesis 2.1.5, figure 2.21",
+            "A demonstration far from the others spoils generalisation: the band covers fewer of the training \
+             samples and reproductions run where no demonstration went",
+            Test::All(vec![
+                Test::Between {
+                    left: d(outlying, "band_coverage"),
+                    cmp: Cmp::Less,
+                    right: d(similar, "band_coverage"),
+                },
+                Test::Between { left: d(outlying, "gap_rate"), cmp: Cmp::Greater, right: d(similar, "gap_rate") },
+            ]),
+        )
+        .with_beside(vec![d(similar, "success_rate"), d(outlying, "success_rate")]),
+    );
+    claims.push(
+        Claim::new(
+            Chapter::Demonstration,
+            "thesis 2.1.5",
+            "More demonstrations near the gap restore it (\"more demonstrations should be performed focusing on \
+             those areas\")",
+            Test::All(vec![
+                Test::Between { left: d(gap, "band_coverage"), cmp: Cmp::Greater, right: d(outlying, "band_coverage") },
+                Test::Between { left: d(gap, "gap_rate"), cmp: Cmp::Less, right: d(outlying, "gap_rate") },
+            ]),
+        )
+        .with_beside(vec![d(gap, "success_rate"), d(control, "band_coverage"), d(control, "gap_rate")]),
+    );
+    claims
+}
+
+/// The smallest clearance over every arm and seed of obstacle-avoidance, above zero.
+fn clearance(runs: &Runs) -> Result<Verdict, String> {
+    let run = runs.run("obstacle-avoidance")?;
+    let mut lowest: Option<(String, f64)> = None;
+    for name in &run.arm_order {
+        let c = runs
+            .arm("obstacle-avoidance", name)?
+            .metrics
+            .get("clearance_min")
+            .ok_or_else(|| format!("obstacle-avoidance / {name} has no clearance_min"))?;
+        if !c.all_finite() {
+            return Err(format!("obstacle-avoidance / {name}: clearance_min finite in {}/{} seeds", c.n_finite, c.n));
+        }
+        if lowest.as_ref().is_none_or(|(_, v)| c.min < *v) {
+            lowest = Some((name.clone(), c.min));
+        }
+    }
+    let (arm, v) = lowest.ok_or("obstacle-avoidance has no arm")?;
+    Ok(Verdict {
+        measured: format!("smallest clearance over all seeds and runs: {} ({arm})", number(v)),
+        holds: v > 0.0,
+    })
+}
