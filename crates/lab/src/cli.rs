@@ -29,6 +29,7 @@ pub enum Command {
     /// Run every built-in experiment and write report.md, figures/ and results/.
     Reproduce(ReproduceArgs),
     /// Solve a domain's true MDP exactly.
+    #[command(after_help = crate::domains::listing())]
     Solve {
         /// The domain (see `helplab solve --help` for the names).
         domain: String,
@@ -46,6 +47,7 @@ pub enum Command {
     #[command(subcommand)]
     Lfd(LfdCommand),
     /// Write a domain's tabular MDP as JSON.
+    #[command(after_help = crate::domains::listing())]
     ExportMdp {
         /// The domain.
         domain: String,

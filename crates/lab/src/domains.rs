@@ -24,6 +24,15 @@ pub const DOMAINS: &[(&str, &str)] = &[
     ("robot-taxi", "the robot taxi of thesis section 3.4.2: a noisy robot on a 40 x 40 inch table, 6000 states"),
 ];
 
+/// The domains, one a line, for the commands' `--help`.
+pub fn listing() -> String {
+    let mut out = String::from("Domains:");
+    for (name, description) in DOMAINS {
+        out.push_str(&format!("\n  {name:<11} {description}"));
+    }
+    out
+}
+
 /// What a learner may need to know about a domain beyond its MDP.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Extra {

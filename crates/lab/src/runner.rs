@@ -11,7 +11,11 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+/// How often a run without a terminal prints a progress line.
+const PROGRESS_EVERY: Duration = Duration::from_secs(15);
 
 /// What one seed of one arm measured.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -154,16 +158,27 @@ pub fn run(config: &ExperimentConfig, study: &dyn Study, options: RunOptions) ->
         (0..arm_names.len()).flat_map(|arm| (0..config.seeds as u64).map(move |i| (arm, config.seed + i))).collect();
     let bar = progress_bar(&config.name, jobs.len() as u64, options.progress);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().context("cannot start threads")?;
-    let results: Vec<anyhow::Result<SeedResult>> = pool.install(|| {
-        jobs.par_iter()
-            .map(|&(arm, seed)| {
-                let result = study
-                    .run_seed(arm, seed)
-                    .with_context(|| format!("{}: arm {:?}, seed {seed}", config.name, arm_names[arm]));
-                bar.inc(1);
-                result
-            })
-            .collect()
+    let done = AtomicUsize::new(0);
+    let finished = AtomicBool::new(false);
+    let results: Vec<anyhow::Result<SeedResult>> = std::thread::scope(|scope| {
+        // Without a terminal there is no bar: a line every PROGRESS_EVERY instead.
+        if options.progress && bar.is_hidden() {
+            scope.spawn(|| progress_lines(&config.name, jobs.len(), &done, &finished, started));
+        }
+        let results = pool.install(|| {
+            jobs.par_iter()
+                .map(|&(arm, seed)| {
+                    let result = study
+                        .run_seed(arm, seed)
+                        .with_context(|| format!("{}: arm {:?}, seed {seed}", config.name, arm_names[arm]));
+                    bar.inc(1);
+                    done.fetch_add(1, Ordering::Relaxed);
+                    result
+                })
+                .collect()
+        });
+        finished.store(true, Ordering::Relaxed);
+        results
     });
     bar.finish_and_clear();
 
@@ -230,6 +245,23 @@ fn band(seeds: &[SeedResult], spec: &CurveSpec) -> CurveBand {
         out.p75.push(crate::stats::quantile(&column, 0.75));
     }
     out
+}
+
+/// Prints `name: done/total runs, elapsed, ETA` to stderr every [`PROGRESS_EVERY`] until
+/// `finished` is set (checked every 100 ms, so a run never waits long for this thread).
+fn progress_lines(name: &str, total: usize, done: &AtomicUsize, finished: &AtomicBool, started: Instant) {
+    let mut next = started + PROGRESS_EVERY;
+    while !finished.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(100));
+        if Instant::now() < next {
+            continue;
+        }
+        next += PROGRESS_EVERY;
+        let n = done.load(Ordering::Relaxed);
+        let elapsed = started.elapsed().as_secs_f64();
+        let eta = if n > 0 { format!("{:.0} s", elapsed / n as f64 * (total - n) as f64) } else { "unknown".into() };
+        eprintln!("  {name}: {n}/{total} runs, {elapsed:.0} s so far, eta {eta}");
+    }
 }
 
 /// A progress bar on stderr when asked for and stderr is a terminal; hidden otherwise.

@@ -46,6 +46,38 @@ fn bad_input_exits_2_with_one_line_and_writes_nothing() {
 }
 
 #[test]
+fn run_says_what_it_wrote_and_warns_before_replacing_another_configuration() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let run = |seeds: &str| {
+        let output = helplab(d, &["run", "highway-motivational", "--quick", "--seeds", seeds, "--out", "out"]);
+        assert!(output.status.success(), "{}", stderr(&output));
+        stderr(&output)
+    };
+    let first = run("1");
+    assert!(first.contains("wrote out/results/highway-motivational.json"), "{first}");
+    assert!(!first.contains("warning"), "nothing to replace: {first}");
+    let other = run("2");
+    assert!(other.contains("warning: replacing out/results/highway-motivational.json"), "{other}");
+    assert!(other.contains("wrote out/results/highway-motivational.json"), "{other}");
+    let same = run("2");
+    assert!(!same.contains("warning"), "the same configuration again is no surprise: {same}");
+    // Without a terminal (as here) the run ends with no bar left behind, only plain lines.
+    assert!(!same.contains('\r'), "{same:?}");
+}
+
+#[test]
+fn solve_and_export_mdp_help_list_the_domains() {
+    let dir = tempfile::tempdir().unwrap();
+    for command in ["export-mdp", "solve"] {
+        let help = stdout(&helplab(dir.path(), &[command, "--help"]));
+        for domain in ["taxi ", "taxi10", "lock", "highway", "robot-taxi"] {
+            assert!(help.contains(&format!("  {domain}")), "{command} --help does not list {domain}: {help}");
+        }
+    }
+}
+
+#[test]
 fn solve_taxi_json_is_one_document_with_optimal_values() {
     let dir = tempfile::tempdir().unwrap();
     let output = helplab(dir.path(), &["solve", "taxi", "--json"]);

@@ -55,12 +55,44 @@ fn load(experiment: &str, quick: bool, sets: &[String]) -> anyhow::Result<Experi
 }
 
 /// Writes a run's results file and figures into `out`; returns the figures' captions and paths.
-fn write_run(summary: &RunSummary, study: &dyn Study, out: &Path) -> anyhow::Result<Vec<(String, String)>> {
+/// Says on stderr (unless `quiet`) what it wrote, and warns first when it replaces the results of
+/// a different configuration under the same name.
+fn write_run(
+    summary: &RunSummary,
+    study: &dyn Study,
+    out: &Path,
+    quiet: bool,
+) -> anyhow::Result<Vec<(String, String)>> {
+    let path = out.join(format!("results/{}.json", summary.experiment));
+    if !quiet {
+        if let Some(warning) = overwrite_warning(&path, summary) {
+            eprintln!("{warning}");
+        }
+    }
     let json = serde_json::to_vec_pretty(summary)?;
-    write_atomic(&out.join(format!("results/{}.json", summary.experiment)), &json)?;
+    write_atomic(&path, &json)?;
+    if !quiet {
+        eprintln!("wrote {}", path.display());
+    }
     let mut figures = report::write_figures(summary, out)?;
     figures.extend(study.extra_figures(summary, out)?);
     Ok(figures)
+}
+
+/// A warning when `path` holds the results of another configuration than `summary`'s (another
+/// experiment file with the same name, or other overrides); `None` when it holds none or the same.
+fn overwrite_warning(path: &Path, summary: &RunSummary) -> Option<String> {
+    let old: serde_json::Value = serde_json::from_slice(&std::fs::read(path).ok()?).ok()?;
+    let new = serde_json::to_value(&summary.config).ok()?;
+    let previous = old.get("config")?;
+    (previous != &new).then(|| {
+        format!(
+            "warning: replacing {}, which holds results of a different configuration of {:?} (another experiment \
+             file or other overrides); use --out to keep both",
+            path.display(),
+            summary.experiment
+        )
+    })
 }
 
 /// `helplab run`.
@@ -76,12 +108,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let study = studies::build(&config)?;
     let options = RunOptions { threads: args.threads, progress: !(args.quiet || args.json) };
     let summary = runner::run(&config, study.as_ref(), options)?;
-    write_run(&summary, study.as_ref(), &args.out)?;
+    write_run(&summary, study.as_ref(), &args.out, args.quiet || args.json)?;
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
     } else if !args.quiet {
         print_table(&summary);
-        eprintln!("wrote {}", args.out.join(format!("results/{}.json", summary.experiment)).display());
     }
     Ok(())
 }
@@ -95,7 +126,13 @@ fn print_table(summary: &RunSummary) {
             .iter()
             .map(|(k, s)| format!("{k}={} [{}, {}]", number(s.median), number(s.p25), number(s.p75)))
             .collect();
-        println!("  {name}: reached {}/{}; {}", arm.n_reached, summary.seeds, cells.join("; "));
+        println!(
+            "  {name}: reached {}/{} ({}); {}",
+            arm.n_reached,
+            summary.seeds,
+            arm.reached_criterion,
+            cells.join("; ")
+        );
     }
 }
 
@@ -118,7 +155,16 @@ pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
             eprintln!("running {} ({} seeds)", config.name, config.seeds);
         }
         let summary = runner::run(config, study.as_ref(), options)?;
-        let figures = write_run(&summary, study.as_ref(), &args.out)?;
+        if !args.quiet {
+            eprintln!(
+                "finished {}: {} seeds x {} arms in {:.1} s",
+                config.name,
+                config.seeds,
+                summary.arm_order.len(),
+                summary.elapsed_seconds
+            );
+        }
+        let figures = write_run(&summary, study.as_ref(), &args.out, true)?;
         sections.push(report::section(&summary, &figures, &study.findings(&summary)));
         summaries.push(summary);
         // The report is rewritten after every experiment, so an interrupted run keeps what finished.
