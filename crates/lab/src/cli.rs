@@ -28,6 +28,8 @@ pub enum Command {
     Run(RunArgs),
     /// Run every built-in experiment and write report.md, figures/ and results/.
     Reproduce(ReproduceArgs),
+    /// Combine the shard files of `run --shard` or `reproduce --shard` into one run's outputs.
+    Merge(MergeArgs),
     /// Solve a domain's true MDP exactly.
     #[command(after_help = crate::domains::listing())]
     Solve {
@@ -151,6 +153,10 @@ pub struct RunArgs {
     /// Override a value of the file, e.g. --set protocol.max_agent_steps=5000 or --set arms.rmax.agent.m=2.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    /// Run only shard I of N of the (experiment, arm, seed) jobs and write OUT/shards/NAME-I-of-N.json;
+    /// `helplab merge` combines the shards (e.g. a Slurm job array: --shard $SLURM_ARRAY_TASK_ID/N).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<crate::shard::Shard>,
 }
 
 /// Options of `helplab reproduce`.
@@ -169,6 +175,24 @@ pub struct ReproduceArgs {
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Run only shard I of N of the (experiment, arm, seed) jobs and write OUT/shards/NAME-I-of-N.json;
+    /// `helplab merge` combines the shards (e.g. a Slurm job array: --shard $SLURM_ARRAY_TASK_ID/N).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<crate::shard::Shard>,
+}
+
+/// Options of `helplab merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shards' output folders (each holding shards/), or shard files.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Output folder: report.md, figures/*.svg, results/*.json.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
 }

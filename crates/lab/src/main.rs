@@ -18,6 +18,7 @@ mod registry;
 mod report;
 mod runner;
 mod serve;
+mod shard;
 mod stats;
 mod store;
 mod studies;
@@ -53,6 +54,7 @@ fn main() -> ExitCode {
         Command::Show { name } => commands::show(name),
         Command::Run(args) => commands::run(args),
         Command::Reproduce(args) => commands::reproduce(args),
+        Command::Merge(args) => commands::merge(args),
         Command::Solve { domain, gamma, json } => commands::solve(domain, *gamma, *json),
         Command::ExportMdp { domain, out } => commands::export_mdp(domain, out.as_deref()),
         Command::Serve(args) => serve_command(args),

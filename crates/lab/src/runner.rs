@@ -150,12 +150,32 @@ pub struct RunOptions {
     pub progress: bool,
 }
 
+/// One job: an arm's index and a seed.
+pub type Job = (usize, u64);
+
+/// Every job of `config` with `n_arms` arms, arm by arm, seeds in order: the order a run's
+/// per-seed results are kept in, and the order a sharded run is split in.
+pub fn jobs(config: &ExperimentConfig, n_arms: usize) -> Vec<Job> {
+    (0..n_arms).flat_map(|arm| (0..config.seeds as u64).map(move |i| (arm, config.seed + i))).collect()
+}
+
 /// Runs every arm for every seed of `config` and aggregates.
 pub fn run(config: &ExperimentConfig, study: &dyn Study, options: RunOptions) -> anyhow::Result<RunSummary> {
     let started = Instant::now();
+    let jobs = jobs(config, study.arm_names().len());
+    let results = run_jobs(config, study, options, &jobs)?;
+    assemble(config, study, jobs.into_iter().zip(results).collect(), started.elapsed().as_secs_f64())
+}
+
+/// Runs `jobs` of `config` in parallel, with progress, and returns their results in order.
+pub fn run_jobs(
+    config: &ExperimentConfig,
+    study: &dyn Study,
+    options: RunOptions,
+    jobs: &[Job],
+) -> anyhow::Result<Vec<SeedResult>> {
+    let started = Instant::now();
     let arm_names = study.arm_names();
-    let jobs: Vec<(usize, u64)> =
-        (0..arm_names.len()).flat_map(|arm| (0..config.seeds as u64).map(move |i| (arm, config.seed + i))).collect();
     let bar = progress_bar(&config.name, jobs.len() as u64, options.progress);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().context("cannot start threads")?;
     let done = AtomicUsize::new(0);
@@ -181,10 +201,38 @@ pub fn run(config: &ExperimentConfig, study: &dyn Study, options: RunOptions) ->
         results
     });
     bar.finish_and_clear();
+    results.into_iter().collect()
+}
 
+/// Aggregates the results of every job of `config` (in any order) into its summary; an error
+/// names the jobs missing or given twice.
+pub fn assemble(
+    config: &ExperimentConfig,
+    study: &dyn Study,
+    mut results: Vec<(Job, SeedResult)>,
+    elapsed_seconds: f64,
+) -> anyhow::Result<RunSummary> {
+    let arm_names = study.arm_names();
+    results.sort_by_key(|(job, _)| *job);
+    let expected = jobs(config, arm_names.len());
+    let got: Vec<Job> = results.iter().map(|(job, _)| *job).collect();
+    if got != expected {
+        let missing: Vec<String> = expected
+            .iter()
+            .filter(|j| !got.contains(j))
+            .map(|(arm, seed)| format!("{} seed {seed}", arm_names[*arm]))
+            .collect();
+        anyhow::bail!(
+            "{}: the results do not hold every (arm, seed) exactly once ({} expected, {} given; missing: {})",
+            config.name,
+            expected.len(),
+            got.len(),
+            if missing.is_empty() { "none, some given twice".to_string() } else { missing.join(", ") }
+        );
+    }
     let mut per_seed: BTreeMap<String, Vec<SeedResult>> = BTreeMap::new();
-    for (&(arm, _), result) in jobs.iter().zip(results) {
-        per_seed.entry(arm_names[arm].clone()).or_default().push(result?);
+    for ((arm, _), result) in results {
+        per_seed.entry(arm_names[arm].clone()).or_default().push(result);
     }
     let curve_specs = study.curves();
     let mut arms = BTreeMap::new();
@@ -205,7 +253,7 @@ pub fn run(config: &ExperimentConfig, study: &dyn Study, options: RunOptions) ->
         per_seed,
         curve_specs,
         curves,
-        elapsed_seconds: started.elapsed().as_secs_f64(),
+        elapsed_seconds,
     })
 }
 

@@ -78,6 +78,45 @@ fn solve_and_export_mdp_help_list_the_domains() {
 }
 
 #[test]
+fn three_shards_merged_equal_one_run_apart_from_timings() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ok = |args: &[&str]| {
+        let output = helplab(d, args);
+        assert!(output.status.success(), "{args:?}: {}", stderr(&output));
+    };
+    let experiment = ["taxi-apprenticeship", "--quick", "--seeds", "4"];
+    ok(&[&["run"], &experiment[..], &["--out", "whole", "--quiet"]].concat());
+    for i in 1..=3 {
+        let shard = format!("{i}/3");
+        let out = format!("part{i}");
+        ok(&[&["run"], &experiment[..], &["--shard", &shard, "--out", &out, "--quiet"]].concat());
+    }
+    // Not every shard: refused, naming the missing one.
+    let partial = helplab(d, &["merge", "part1", "part3", "--out", "bad"]);
+    assert_eq!(partial.status.code(), Some(2));
+    assert!(stderr(&partial).contains("missing 2/3"), "{}", stderr(&partial));
+    ok(&["merge", "part1", "part2", "part3", "--out", "merged", "--quiet"]);
+    let results = |root: &str| {
+        let text = std::fs::read_to_string(d.join(root).join("results/taxi-apprenticeship.json")).unwrap();
+        let mut json: Value = serde_json::from_str(&text).unwrap();
+        json.as_object_mut().unwrap().remove("elapsed_seconds");
+        json
+    };
+    assert_eq!(results("whole"), results("merged"), "the merged summary is the one run's");
+    let figures = |root: &str| {
+        let mut names: Vec<_> =
+            std::fs::read_dir(d.join(root).join("figures")).unwrap().map(|e| e.unwrap().path()).collect();
+        names.sort();
+        names.iter().map(|p| (p.file_name().unwrap().to_owned(), std::fs::read(p).unwrap())).collect::<Vec<_>>()
+    };
+    let (whole, merged) = (figures("whole"), figures("merged"));
+    assert!(!whole.is_empty());
+    assert!(whole == merged, "figures differ between the run and the merged shards");
+    assert!(std::fs::read_to_string(d.join("merged/report.md")).unwrap().contains("## taxi-apprenticeship"));
+}
+
+#[test]
 fn solve_taxi_json_is_one_document_with_optimal_values() {
     let dir = tempfile::tempdir().unwrap();
     let output = helplab(dir.path(), &["solve", "taxi", "--json"]);

@@ -7,11 +7,12 @@ pub mod lfd;
 pub mod sessions;
 
 use crate::bad_input::bad_input;
-use crate::cli::{ReproduceArgs, RunArgs};
+use crate::cli::{MergeArgs, ReproduceArgs, RunArgs};
 use crate::config::ExperimentConfig;
 use crate::files::write_atomic;
 use crate::format::number;
 use crate::runner::{self, RunOptions, RunSummary, Study};
+use crate::shard::{self, ExperimentPart, Shard, ShardFile};
 use crate::{domains, findings, registry, report, studies};
 use help_mdp::{greedy_policy, value_iteration, Discount, ValueIterationConfig};
 use serde_json::json;
@@ -107,6 +108,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let config = load(&args.experiment, args.quick, &sets)?;
     let study = studies::build(&config)?;
     let options = RunOptions { threads: args.threads, progress: !(args.quiet || args.json) };
+    if let Some(shard) = args.shard {
+        let name = config.name.clone();
+        return run_shard(&name, &[(config, study)], shard, args.quick, options, &args.out);
+    }
     let summary = runner::run(&config, study.as_ref(), options)?;
     write_run(&summary, study.as_ref(), &args.out, args.quiet || args.json)?;
     if args.json {
@@ -148,8 +153,10 @@ pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
         prepared.push((config, study));
     }
     let options = RunOptions { threads: args.threads, progress: !args.quiet };
-    let mut sections = Vec::new();
-    let mut summaries = Vec::new();
+    if let Some(shard) = args.shard {
+        return run_shard("reproduce", &prepared, shard, args.quick, options, &args.out);
+    }
+    let mut report = Report::new(&args.out, args.quick, started);
     for (config, study) in &prepared {
         if !args.quiet {
             eprintln!("running {} ({} seeds)", config.name, config.seeds);
@@ -164,16 +171,107 @@ pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
                 summary.elapsed_seconds
             );
         }
-        let figures = write_run(&summary, study.as_ref(), &args.out, true)?;
-        sections.push(report::section(&summary, &figures, &study.findings(&summary)));
-        summaries.push(summary);
-        // The report is rewritten after every experiment, so an interrupted run keeps what finished.
-        let document =
-            report::document(&findings::section(&summaries), &sections, args.quick, started.elapsed().as_secs_f64());
-        write_atomic(&args.out.join("report.md"), document.as_bytes())?;
+        report.add(summary, study.as_ref())?;
     }
     if !args.quiet {
         eprintln!("wrote {}", args.out.join("report.md").display());
+    }
+    Ok(())
+}
+
+/// The report of a reproduction (or of merged shards), rewritten after every experiment so an
+/// interrupted run keeps what finished.
+struct Report<'a> {
+    out: &'a Path,
+    quick: bool,
+    started: Instant,
+    sections: Vec<String>,
+    summaries: Vec<RunSummary>,
+}
+
+impl<'a> Report<'a> {
+    fn new(out: &'a Path, quick: bool, started: Instant) -> Self {
+        Self { out, quick, started, sections: Vec::new(), summaries: Vec::new() }
+    }
+
+    /// Writes one experiment's results and figures, and the report so far.
+    fn add(&mut self, summary: RunSummary, study: &dyn Study) -> anyhow::Result<()> {
+        let figures = write_run(&summary, study, self.out, true)?;
+        self.sections.push(report::section(&summary, &figures, &study.findings(&summary)));
+        self.summaries.push(summary);
+        let document = report::document(
+            &findings::section(&self.summaries),
+            &self.sections,
+            self.quick,
+            self.started.elapsed().as_secs_f64(),
+        );
+        write_atomic(&self.out.join("report.md"), document.as_bytes())
+    }
+}
+
+/// Runs this shard's share of the prepared experiments' jobs and writes its shard file.
+fn run_shard(
+    name: &str,
+    prepared: &[(ExperimentConfig, Box<dyn Study>)],
+    shard: Shard,
+    quick: bool,
+    options: RunOptions,
+    out: &Path,
+) -> anyhow::Result<()> {
+    let (mut k, mut taken) = (0, 0);
+    let mut experiments = Vec::new();
+    for (config, study) in prepared {
+        let mut mine: Vec<runner::Job> = Vec::new();
+        for job in runner::jobs(config, study.arm_names().len()) {
+            if shard.takes(k) {
+                mine.push(job);
+            }
+            k += 1;
+        }
+        taken += mine.len();
+        let started = Instant::now();
+        let results = runner::run_jobs(config, study.as_ref(), options, &mine)?;
+        let results: Vec<_> = mine.into_iter().zip(results).collect();
+        experiments.push(ExperimentPart::new(config, &results, started.elapsed().as_secs_f64()));
+    }
+    let file = ShardFile { index: shard.index, count: shard.count, quick, experiments };
+    let path = out.join("shards").join(shard.file_name(name));
+    write_atomic(&path, &serde_json::to_vec(&file)?)?;
+    if options.progress {
+        eprintln!("wrote {} ({taken} of the {k} jobs)", path.display());
+    }
+    Ok(())
+}
+
+/// `helplab merge`: the shards' results, figures and report, as one run would have written them.
+pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let paths = shard::find_files(&args.dirs)?;
+    if paths.is_empty() {
+        return Err(bad_input("no shard files found: give the --out folders of the `--shard I/N` runs"));
+    }
+    let files: Vec<ShardFile> = paths.iter().map(|p| shard::read(p)).collect::<anyhow::Result<_>>()?;
+    let count = files[0].count;
+    let mut indices: Vec<usize> = files.iter().map(|f| f.index).collect();
+    indices.sort_unstable();
+    let expected: Vec<usize> = (1..=count).collect();
+    if files.iter().any(|f| f.count != count || f.quick != files[0].quick) || indices != expected {
+        let missing: Vec<String> =
+            expected.iter().filter(|i| !indices.contains(i)).map(|i| format!("{i}/{count}")).collect();
+        return Err(bad_input(format!(
+            "the shard files are not one split: found shards {indices:?} of {count}{}; every shard I/N of one run, \
+             each once, with the same --quick, is needed",
+            if missing.is_empty() { String::new() } else { format!(" (missing {})", missing.join(", ")) }
+        )));
+    }
+    let mut report = Report::new(&args.out, files[0].quick, started);
+    for (config, results, seconds) in shard::gather(&files)? {
+        let study = studies::build(&config)?;
+        let summary = runner::assemble(&config, study.as_ref(), results, seconds)?;
+        report.add(summary, study.as_ref())?;
+    }
+    if !args.quiet {
+        eprintln!("merged {} shards; wrote {}", files.len(), args.out.join("report.md").display());
     }
     Ok(())
 }
