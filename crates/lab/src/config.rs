@@ -149,9 +149,6 @@ pub struct InstructionSection {
     pub check_every: usize,
     /// Accuracy epsilon of the optimality check.
     pub epsilon: f64,
-    /// Stop once the policy has stayed optimal for this many steps (saves time; `steps_to_optimal`
-    /// is the step it last became optimal).
-    pub stop_after_optimal_for: Option<usize>,
     /// Points on the learning-curve grid.
     #[serde(default = "default_curve_points")]
     pub curve_points: usize,
@@ -651,7 +648,6 @@ max_steps = 1000
 horizon = 100
 check_every = 50
 epsilon = 0.001
-stop_after_optimal_for = 200
 [[arms]]
 name = "plain"
 agent = { type = "rmax", m = 1, rmax = 1.0 }

@@ -47,6 +47,16 @@
 //! pauses once more so the instructor can judge the last step (only a reward is taken then).
 //! The learner's greedy policy is judged exactly by the [`Evaluator`] every `check_every` steps
 //! (and before the first step and after the last).
+//!
+//! # No early stop
+//! The loop always spends the whole step budget. `steps_to_optimal` is the step after which the
+//! greedy policy was optimal at *every* later check (DESIGN section 5: "stays so for the rest of
+//! the run"); stopping a run some steps after the first optimal check would hide a later relapse
+//! (Q-learning with the associative instructor on the highway: a median of 4,650 steps to
+//! optimal with a stop 2,000 steps after it, 27,375 over the whole 30,000-step run, 6 seeds).
+//! Full runs stay cheap because a check reuses the last report when the greedy policy has not
+//! changed in any state it can reach from the evaluation set (the report cannot differ then;
+//! see `Judge`).
 
 use crate::{Environment, Evaluator, MdpError, Policy, PolicyReport, Rng, Transition};
 use std::fmt;
@@ -206,10 +216,6 @@ pub struct InstructionConfig {
     pub default_human_reward: f64,
     /// Cluster ids must be below this (default 16, >= 1).
     pub max_clusters: usize,
-    /// Stop once the greedy policy has been optimal at every check for this many steps
-    /// (default `None`: run the whole budget). `steps_to_optimal` keeps its meaning: optimal
-    /// from then to the end of the (shortened) run.
-    pub stop_after_optimal_for: Option<usize>,
     /// Counts collisions (default `None`: none are counted).
     pub is_collision: Option<CollisionTest>,
 }
@@ -224,7 +230,6 @@ impl fmt::Debug for InstructionConfig {
             .field("reward_source", &self.reward_source)
             .field("default_human_reward", &self.default_human_reward)
             .field("max_clusters", &self.max_clusters)
-            .field("stop_after_optimal_for", &self.stop_after_optimal_for)
             .field("is_collision", &self.is_collision.as_ref().map(|_| "fn"))
             .finish()
     }
@@ -241,7 +246,6 @@ impl InstructionConfig {
             reward_source: RewardSource::Environment,
             default_human_reward: 0.0,
             max_clusters: 16,
-            stop_after_optimal_for: None,
             is_collision: None,
         }
     }
@@ -357,6 +361,9 @@ pub struct InstructionOutcome {
     pub final_fraction_optimal: f64,
     /// One record per check (the one before the first step included).
     pub records: Vec<CheckRecord>,
+    /// Checks that evaluated the greedy policy in full; the others reused the last report
+    /// because the policy had not changed anywhere it can reach from the evaluation set.
+    pub evaluations: usize,
 }
 
 /// The step taken but not yet handed to the learner (it waits for the instructor's judgement).
@@ -367,22 +374,71 @@ struct Pending {
     overridden: bool,
 }
 
-/// Judges policies, skipping the evaluation when the policy has not changed since the last one.
-struct Judge<'a> {
+/// Judges policies, skipping the evaluation when it cannot change the report: the report covers
+/// the evaluation set only, and the values of its states depend only on the actions of the states
+/// the policy can reach from them. So if the new policy takes the last judged one's action in
+/// every state it can reach from the set (through outcomes of positive probability), it reaches
+/// exactly the same states with the same actions, its values on the set are the same, and so is
+/// the report. (A greedy policy changes mostly where the learner has just been; where that is off
+/// the greedy path, no evaluation is needed.)
+pub(crate) struct Judge<'a> {
     evaluator: &'a Evaluator,
     last: Option<(Policy, PolicyReport)>,
+    /// Full evaluations run (the others reused the last report).
+    pub(crate) evaluations: usize,
+    seen: Vec<bool>,
+    stack: Vec<usize>,
 }
 
-impl Judge<'_> {
-    fn judge(&mut self, policy: Policy) -> Result<PolicyReport, MdpError> {
-        if let Some((last, report)) = &self.last {
-            if *last == policy {
-                return Ok(*report);
+impl<'a> Judge<'a> {
+    pub(crate) fn new(evaluator: &'a Evaluator) -> Self {
+        let n = evaluator.mdp().n_states();
+        Self { evaluator, last: None, evaluations: 0, seen: vec![false; n], stack: Vec::new() }
+    }
+
+    pub(crate) fn judge(&mut self, policy: Policy) -> Result<PolicyReport, MdpError> {
+        if let Some((last, report)) = self.last.take() {
+            if !self.differs_where_reachable(last.actions(), policy.actions()) {
+                self.last = Some((policy, report));
+                return Ok(report);
             }
         }
         let report = self.evaluator.judge(&policy)?;
+        self.evaluations += 1;
         self.last = Some((policy, report));
         Ok(report)
+    }
+
+    /// Whether `new` takes another action than `last` in a state it reaches from the evaluation
+    /// set (true for policies of another size, so that the evaluator reports the error).
+    fn differs_where_reachable(&mut self, last: &[usize], new: &[usize]) -> bool {
+        let mdp = self.evaluator.mdp();
+        let n = mdp.n_states();
+        if last.len() != n || new.len() != n || new.iter().any(|&a| a >= mdp.n_actions()) {
+            return true;
+        }
+        self.seen.fill(false);
+        self.stack.clear();
+        for &s in self.evaluator.states() {
+            if !self.seen[s] {
+                self.seen[s] = true;
+                self.stack.push(s);
+            }
+        }
+        let mut differs = false;
+        while let Some(s) = self.stack.pop() {
+            if new[s] != last[s] {
+                differs = true;
+                break;
+            }
+            for o in mdp.outcomes(s, new[s]) {
+                if o.probability > 0.0 && !o.terminal && !self.seen[o.next_state] {
+                    self.seen[o.next_state] = true;
+                    self.stack.push(o.next_state);
+                }
+            }
+        }
+        differs
     }
 }
 
@@ -400,7 +456,7 @@ pub fn run(
     rng: &mut Rng,
 ) -> Result<InstructionOutcome, MdpError> {
     config.check()?;
-    let mut judge = Judge { evaluator, last: None };
+    let mut judge = Judge::new(evaluator);
     let first = judge.judge(learner.greedy_policy())?;
     let (optimal, fraction) = (first.optimal, first.fraction_optimal);
     let mut out = InstructionOutcome {
@@ -426,6 +482,7 @@ pub fn run(
             optimal,
             mean_regret: first.mean_regret,
         }],
+        evaluations: 0,
     };
     let mut state = env.reset(rng);
     let mut episode_step = 0usize;
@@ -535,14 +592,6 @@ pub fn run(
         if out.steps % config.check_every == 0 || run_over {
             let report = judge.judge(learner.greedy_policy())?;
             record(&mut out, &report);
-            if let (Some(hold), Some(reached)) = (config.stop_after_optimal_for, out.steps_to_optimal) {
-                if out.steps - reached >= hold {
-                    if let Some(p) = pending.take() {
-                        hand_over(learner, p, None, false, config);
-                    }
-                    break;
-                }
-            }
         }
         if episode_over && !run_over {
             state = env.reset(rng);
@@ -551,6 +600,7 @@ pub fn run(
             out.episodes += 1;
         }
     }
+    out.evaluations = judge.evaluations;
     Ok(out)
 }
 

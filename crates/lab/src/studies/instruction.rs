@@ -132,7 +132,6 @@ impl InstructionStudy {
         config.horizon = section.horizon;
         config.check_every = section.check_every;
         config.interaction_budget = arm_config.interaction_budget;
-        config.stop_after_optimal_for = section.stop_after_optimal_for;
         config.is_collision = self.worlds[arm].domain.collision.clone();
         if matches!(arm_config.instructor, InstructorConfig::Motivational { .. }) {
             config.reward_source = RewardSource::Instructor;
@@ -190,7 +189,6 @@ impl Study for InstructionStudy {
             result.metrics.insert(key.to_string(), value);
         }
         let points: Vec<(f64, f64)> = outcome.records.iter().map(|r| (r.step as f64, r.fraction_optimal)).collect();
-        // A run stopped early stays at its last value to the end of the grid.
         result.curves.insert(
             "fraction_optimal".into(),
             step_function_on_grid(&points, outcome.initial_fraction_optimal, &self.grid),

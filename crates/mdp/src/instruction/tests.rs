@@ -232,20 +232,6 @@ fn the_horizon_resets_the_world_and_the_active_cluster() {
 }
 
 #[test]
-fn stopping_early_keeps_the_definition() {
-    let mut config = InstructionConfig::new(1000);
-    config.check_every = 1;
-    config.stop_after_optimal_for = Some(3);
-    let env = TabularEnvironment::new(ring());
-    let mut learner = recorder();
-    learner.stay = vec![true; 4];
-    let out = run(&env, &mut learner, &mut NoInstructor, &evaluator(), &config, &mut rng_from_seed(1)).unwrap();
-    assert!(out.optimal_at_start);
-    assert_eq!(out.steps_to_optimal, Some(0));
-    assert_eq!(out.steps, 3);
-}
-
-#[test]
 fn after_the_budget_unjudged_steps_have_no_human_reward_and_no_cluster() {
     // Under RewardSource::Instructor a step nobody judged is not handed over as reward 0
     // (that washed out every punishment); under Environment it still is.
@@ -265,4 +251,89 @@ fn after_the_budget_unjudged_steps_have_no_human_reward_and_no_cluster() {
     config.interaction_budget = Some(1);
     let (_, learner, _) = run_with(vec![Some(Intervention::Cluster(1))], &config);
     assert_eq!(learner.links, vec![(0, 1, true)]);
+}
+
+/// Optimal (stays everywhere) while it has learned from `optimal_while` steps, else never stays.
+struct Relapsing {
+    learned: usize,
+    optimal_while: fn(usize) -> bool,
+}
+
+impl InstructedLearner for Relapsing {
+    fn propose(&mut self, _state: usize, _rng: &mut Rng) -> usize {
+        0
+    }
+    fn learn(&mut self, _step: &InstructedStep) {
+        self.learned += 1;
+    }
+    fn link(&mut self, _state: usize, _cluster: ClusterId, _named: bool) {}
+    fn greedy_policy(&self) -> Policy {
+        Policy::new(vec![usize::from((self.optimal_while)(self.learned)); 4])
+    }
+}
+
+#[test]
+fn a_relapse_after_being_optimal_is_seen_because_the_whole_budget_is_spent() {
+    // Optimal after learning 1 to 3 steps, then not, then again from 7 on: a run stopped a few
+    // steps after its first optimal check would report 1 (or 2) and hide the relapse.
+    let mut config = InstructionConfig::new(12);
+    config.check_every = 1;
+    let env = TabularEnvironment::new(ring());
+    let mut learner = Relapsing { learned: 0, optimal_while: |n| (1..4).contains(&n) || n >= 7 };
+    let out = run(&env, &mut learner, &mut NoInstructor, &evaluator(), &config, &mut rng_from_seed(1)).unwrap();
+    assert_eq!(out.steps, 12, "every step of the budget is taken");
+    assert_eq!(out.records.len(), 13);
+    let optimal: Vec<bool> = out.records.iter().map(|r| r.optimal).collect();
+    assert!(optimal[2] && !optimal[6], "optimal early, then a relapse: {optimal:?}");
+    // A step is learned at the next step's pause, so the 7th is learned during step 8.
+    assert_eq!(out.steps_to_optimal, Some(8), "the step it last became optimal: {optimal:?}");
+}
+
+/// Five states: 0 (the only start) goes to 1 (action 0, certain) or to 2 or 3 at random
+/// (action 1); 4 is reached from nowhere but itself. Every pair has its own reward.
+fn branching() -> TabularMdp {
+    let mut b = TabularMdpBuilder::new(5, 2);
+    b.outcome(0, 0, 1.0, 1, -1.0, false).unwrap();
+    b.outcome(0, 1, 0.5, 2, -2.0, false).unwrap();
+    b.outcome(0, 1, 0.5, 3, 0.5, false).unwrap();
+    for s in 1..5 {
+        b.outcome(s, 0, 1.0, s, -(s as f64), false).unwrap();
+        b.outcome(s, 1, 1.0, (s + 1) % 5, 0.25 * s as f64, false).unwrap();
+    }
+    b.start(0, 1.0);
+    b.build().unwrap()
+}
+
+proptest::proptest! {
+    /// The judge reuses a report only when it cannot differ: after any sequence of policies its
+    /// report equals a fresh evaluation of the policy every time (up to the evaluation's own
+    /// tolerance: iterating to 1e-12 from other values leaves other last digits).
+    #[test]
+    fn the_judge_reports_what_a_fresh_evaluation_would(policies in proptest::collection::vec(proptest::collection::vec(0usize..2, 5), 1..12)) {
+        let evaluator = Evaluator::new(branching(), Discount::new(0.9).unwrap(), EvaluationSet::StartStates, 1e-9).unwrap();
+        let mut judge = Judge::new(&evaluator);
+        for actions in policies {
+            let policy = Policy::new(actions);
+            let fresh = evaluator.judge(&policy).unwrap();
+            let reused = judge.judge(policy).unwrap();
+            proptest::prop_assert_eq!((reused.optimal, reused.fraction_optimal), (fresh.optimal, fresh.fraction_optimal));
+            proptest::prop_assert!((reused.mean_regret - fresh.mean_regret).abs() < 1e-9, "{:?} {:?}", reused, fresh);
+        }
+    }
+}
+
+#[test]
+fn the_judge_skips_changes_off_the_reachable_states_only() {
+    let evaluator = Evaluator::new(branching(), Discount::new(0.9).unwrap(), EvaluationSet::StartStates, 1e-9).unwrap();
+    let mut judge = Judge::new(&evaluator);
+    judge.judge(Policy::new(vec![0, 0, 0, 0, 0])).unwrap();
+    // 0 -> 1 -> 1 ...: states 2, 3 and 4 are off the path.
+    judge.judge(Policy::new(vec![0, 0, 1, 1, 1])).unwrap();
+    assert_eq!(judge.evaluations, 1, "only unreachable states changed");
+    // Now 1 leads on to 2, which the policy sends to 3, and so on.
+    judge.judge(Policy::new(vec![0, 1, 1, 1, 1])).unwrap();
+    assert_eq!(judge.evaluations, 2, "a reachable state changed");
+    // The random branch reaches 2 and 3 at once.
+    judge.judge(Policy::new(vec![1, 1, 1, 1, 1])).unwrap();
+    assert_eq!(judge.evaluations, 3);
 }
