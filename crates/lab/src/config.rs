@@ -96,10 +96,6 @@ pub struct ProtocolSection {
     pub probe_states: usize,
 }
 
-fn default_veto() -> bool {
-    true
-}
-
 fn default_curve_points() -> usize {
     80
 }
@@ -127,9 +123,9 @@ pub struct ArmConfig {
     /// The most interactions the instructor may give (the loop stops asking after them).
     pub interaction_budget: Option<usize>,
     /// Instruction only: whether a directive override also tells the learner that the action it
-    /// proposed was bad (a veto in that state; default true). Without it the learner only takes
-    /// the directed action and learns from its outcome.
-    #[serde(default = "default_veto")]
+    /// proposed was bad (a veto in that state), our extension. Default false, the thesis's setting
+    /// (section 4.3.2.1): the learner only takes the directed action and learns from its outcome.
+    #[serde(default)]
     pub veto: bool,
     /// For scaling figures: the line this arm belongs to (e.g. "MBP-Agent") ...
     pub group: Option<String>,

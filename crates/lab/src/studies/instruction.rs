@@ -140,6 +140,17 @@ impl InstructionStudy {
     }
 }
 
+/// The value the greedy policy loses (mean over start states of V* - V^pi), averaged over the
+/// run's steps: each check's value holds until the next one. It tells learners apart that never
+/// reach the optimum, or reach it at once, and weighs how far off they are on the way.
+fn mean_value_lost(records: &[instruction::CheckRecord], steps: usize) -> f64 {
+    if steps == 0 {
+        return records.first().map_or(f64::NAN, |r| -r.mean_regret);
+    }
+    let area: f64 = records.windows(2).map(|w| -w[0].mean_regret * (w[1].step - w[0].step) as f64).sum();
+    area / steps as f64
+}
+
 impl Study for InstructionStudy {
     fn arm_names(&self) -> Vec<String> {
         self.config.arms.iter().map(|a| a.name.clone()).collect()
@@ -184,6 +195,7 @@ impl Study for InstructionStudy {
             ("steps", outcome.steps as f64),
             ("final_fraction_optimal", outcome.final_fraction_optimal),
             ("final_value_lost", outcome.records.last().map_or(f64::NAN, |r| -r.mean_regret)),
+            ("mean_value_lost", mean_value_lost(&outcome.records, outcome.steps)),
         ];
         for (key, value) in metrics {
             result.metrics.insert(key.to_string(), value);
@@ -291,14 +303,61 @@ instructor = { type = "directive", show_negative = 1 }
 
     #[test]
     fn without_the_veto_the_directive_learner_keeps_proposing_what_it_was_steered_from() {
-        let no_veto = format!("{NEGATIVES}veto = false\n");
-        let config = ExperimentConfig::parse(&no_veto, "n.toml", false, &[]).unwrap();
-        assert!(config.arms[0].veto, "the veto is on by default");
-        assert!(!config.arms[1].veto);
+        let veto_first = NEGATIVES.replacen(
+            "instructor = { type = \"directive\" }\n",
+            "instructor = { type = \"directive\" }\nveto = true\n",
+            1,
+        );
+        let config = ExperimentConfig::parse(&veto_first, "n.toml", false, &[]).unwrap();
+        assert!(config.arms[0].veto);
+        assert!(!config.arms[1].veto, "the veto is off by default (the thesis's setting)");
         let study = InstructionStudy::new(&config).unwrap();
         // Arm 1 shows one negative, then teaches as arm 0 does; only the veto differs much.
         let corrections = |arm| study.run_seed(arm, 2).unwrap().metrics["interactions"];
         let (with, without) = (corrections(0), corrections(1));
         assert!(without > 2.0 * with, "corrections: {with} with the veto, {without} without");
+    }
+
+    #[test]
+    fn with_the_veto_both_learners_need_one_correction_per_bad_pair_on_the_optimal_path() {
+        // The "463" of highway-directive: a property of the domain, not of the learner.
+        let source = r#"
+name = "v"
+title = "V"
+description = "d"
+kind = "instruction"
+seeds = 1
+[domain]
+name = "highway"
+gamma = 0.95
+n_cars = 2
+[instruction]
+max_steps = 12_000
+horizon = 100
+check_every = 50
+epsilon = 0.001
+[[arms]]
+name = "Q-learning, veto"
+agent = { type = "q-learning", alpha = 0.5, epsilon = 0.05 }
+instructor = { type = "directive" }
+veto = true
+[[arms]]
+name = "R-Max, veto"
+agent = { type = "rmax", m = 1, rmax = 1.0 }
+instructor = { type = "directive" }
+veto = true
+"#;
+        let config = ExperimentConfig::parse(&source, "n.toml", false, &[]).unwrap();
+        assert!(config.arms.iter().all(|a| a.veto));
+        let study = InstructionStudy::new(&config).unwrap();
+        let world = &study.worlds[0];
+        let starts = world.domain.mdp.start_states();
+        let bad = world.optimal.bad_pairs_on_optimal_path(&world.domain.mdp, &starts, world.evaluator.epsilon());
+        for arm in 0..2 {
+            let result = study.run_seed(arm, 0).unwrap();
+            assert!(result.reached, "arm {arm} reaches the optimum");
+            assert_eq!(result.metrics["actions_to_optimal"], bad as f64, "arm {arm}");
+            assert_eq!(result.metrics["interactions"], bad as f64, "no correction after the optimum, arm {arm}");
+        }
     }
 }

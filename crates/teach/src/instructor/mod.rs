@@ -125,6 +125,33 @@ impl OptimalQ {
         self.q(state, action) < best - epsilon
     }
 
+    /// The bad pairs (worse than optimal by more than `epsilon`) of the states the optimal policy
+    /// ([`Self::best_action`]) reaches from `starts` in `mdp`: everything a directive instructor
+    /// steering along that policy can ever correct. A learner that vetoes each corrected proposal
+    /// needs at most one correction per pair, whatever its exploration; on the highway both
+    /// instructed learners need exactly this many (experiment highway-directive).
+    /// Panics if `mdp` is not the MDP this was solved on.
+    pub fn bad_pairs_on_optimal_path(&self, mdp: &TabularMdp, starts: &[usize], epsilon: f64) -> usize {
+        assert_eq!((mdp.n_states(), mdp.n_actions()), (self.n_states, self.n_actions), "another MDP");
+        let mut seen = vec![false; self.n_states];
+        let mut stack: Vec<usize> = Vec::new();
+        for &s in starts {
+            if !std::mem::replace(&mut seen[s], true) {
+                stack.push(s);
+            }
+        }
+        let mut bad = 0;
+        while let Some(s) = stack.pop() {
+            bad += (0..self.n_actions).filter(|&a| self.is_bad(s, a, epsilon)).count();
+            for o in mdp.outcomes(s, self.best_action(s)) {
+                if o.probability > 0.0 && !o.terminal && !std::mem::replace(&mut seen[o.next_state], true) {
+                    stack.push(o.next_state);
+                }
+            }
+        }
+        bad
+    }
+
     fn check_view(&self, view: &InstructionView) -> bool {
         view.state < self.n_states && view.proposed_action < self.n_actions
     }
