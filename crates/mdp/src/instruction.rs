@@ -374,26 +374,48 @@ struct Pending {
     overridden: bool,
 }
 
-/// Judges policies, skipping the evaluation when it cannot change the report: the report covers
-/// the evaluation set only, and the values of its states depend only on the actions of the states
-/// the policy can reach from them. So if the new policy takes the last judged one's action in
-/// every state it can reach from the set (through outcomes of positive probability), it reaches
-/// exactly the same states with the same actions, its values on the set are the same, and so is
-/// the report. (A greedy policy changes mostly where the learner has just been; where that is off
-/// the greedy path, no evaluation is needed.)
+/// Judges policies as the [`Evaluator`] would, cheaply. The report covers the evaluation set
+/// only, and the values of its states depend only on the actions of the states the policy can
+/// reach from them (through outcomes of positive probability). So:
+/// - if the new policy takes the last judged one's action in every state it reaches from the set,
+///   it reaches exactly the same states with the same actions, its values on the set are the
+///   same, and so is the report: no evaluation at all (a greedy policy changes mostly where the
+///   learner has just been, often off its own greedy path);
+/// - otherwise, on a stochastic MDP with a discount below 1, the policy is evaluated on the states
+///   it reaches only, by Gauss-Seidel sweeps to the same tolerance as
+///   [`crate::evaluate_policy`] (1e-12), starting from the values of the last evaluation (any
+///   start converges to the same fixed point; a policy that changed in a few states starts
+///   close to it). Deterministic MDPs and a discount of 1 (improper policies) go to the
+///   evaluator itself.
 pub(crate) struct Judge<'a> {
     evaluator: &'a Evaluator,
     last: Option<(Policy, PolicyReport)>,
-    /// Full evaluations run (the others reused the last report).
+    /// Evaluations run (the other checks reused the last report).
     pub(crate) evaluations: usize,
     seen: Vec<bool>,
     stack: Vec<usize>,
+    /// The states the policy being evaluated reaches, in the order found.
+    order: Vec<usize>,
+    /// The values of the last evaluation on its reachable states (0 elsewhere).
+    values: Vec<f64>,
 }
+
+/// The residual at which a sweep counts as converged (as in [`crate::evaluate_policy`]).
+const EVALUATION_TOLERANCE: f64 = 1e-12;
+const MAX_SWEEPS: usize = 1_000_000;
 
 impl<'a> Judge<'a> {
     pub(crate) fn new(evaluator: &'a Evaluator) -> Self {
         let n = evaluator.mdp().n_states();
-        Self { evaluator, last: None, evaluations: 0, seen: vec![false; n], stack: Vec::new() }
+        Self {
+            evaluator,
+            last: None,
+            evaluations: 0,
+            seen: vec![false; n],
+            stack: Vec::new(),
+            order: Vec::new(),
+            values: vec![0.0; n],
+        }
     }
 
     pub(crate) fn judge(&mut self, policy: Policy) -> Result<PolicyReport, MdpError> {
@@ -403,34 +425,55 @@ impl<'a> Judge<'a> {
                 return Ok(report);
             }
         }
-        let report = self.evaluator.judge(&policy)?;
+        let report = self.evaluate(&policy)?;
         self.evaluations += 1;
         self.last = Some((policy, report));
         Ok(report)
     }
 
-    /// Whether `new` takes another action than `last` in a state it reaches from the evaluation
-    /// set (true for policies of another size, so that the evaluator reports the error).
-    fn differs_where_reachable(&mut self, last: &[usize], new: &[usize]) -> bool {
+    fn evaluate(&mut self, policy: &Policy) -> Result<PolicyReport, MdpError> {
         let mdp = self.evaluator.mdp();
-        let n = mdp.n_states();
-        if last.len() != n || new.len() != n || new.iter().any(|&a| a >= mdp.n_actions()) {
-            return true;
+        let gamma = self.evaluator.gamma().get();
+        if mdp.is_deterministic() || gamma >= 1.0 {
+            return self.evaluator.judge(policy);
         }
+        policy.check_against(mdp)?;
+        let actions = policy.actions();
+        self.reach(actions, None);
+        let mut residual = f64::INFINITY;
+        for _ in 0..MAX_SWEEPS {
+            residual = 0.0;
+            // Successors were found after their predecessors: back them up first.
+            for &s in self.order.iter().rev() {
+                let v = crate::solve::backup(mdp, &self.values, gamma, s, actions[s]);
+                residual = residual.max((v - self.values[s]).abs());
+                self.values[s] = v;
+            }
+            if residual <= EVALUATION_TOLERANCE {
+                return Ok(self.evaluator.report(&self.values));
+            }
+        }
+        Err(MdpError::NotConverged { what: "policy evaluation", sweeps: MAX_SWEEPS, residual })
+    }
+
+    /// Walks the states `new` reaches from the evaluation set into `order`; with `last`, stops at
+    /// the first one where the two policies differ and returns whether there was one.
+    fn reach(&mut self, new: &[usize], last: Option<&[usize]>) -> bool {
+        let mdp = self.evaluator.mdp();
         self.seen.fill(false);
         self.stack.clear();
+        self.order.clear();
         for &s in self.evaluator.states() {
             if !self.seen[s] {
                 self.seen[s] = true;
                 self.stack.push(s);
             }
         }
-        let mut differs = false;
         while let Some(s) = self.stack.pop() {
-            if new[s] != last[s] {
-                differs = true;
-                break;
+            if last.is_some_and(|last| last[s] != new[s]) {
+                return true;
             }
+            self.order.push(s);
             for o in mdp.outcomes(s, new[s]) {
                 if o.probability > 0.0 && !o.terminal && !self.seen[o.next_state] {
                     self.seen[o.next_state] = true;
@@ -438,7 +481,18 @@ impl<'a> Judge<'a> {
                 }
             }
         }
-        differs
+        false
+    }
+
+    /// Whether `new` takes another action than `last` in a state it reaches from the evaluation
+    /// set (true for policies of another size, so that the evaluation reports the error).
+    fn differs_where_reachable(&mut self, last: &[usize], new: &[usize]) -> bool {
+        let mdp = self.evaluator.mdp();
+        let n = mdp.n_states();
+        if last.len() != n || new.len() != n || new.iter().any(|&a| a >= mdp.n_actions()) {
+            return true;
+        }
+        self.reach(new, Some(last))
     }
 }
 
