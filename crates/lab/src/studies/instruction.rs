@@ -10,7 +10,7 @@ use crate::config::{ExperimentConfig, HumanConfig, InstructorConfig, TimingConfi
 use crate::domains::{self, Domain};
 use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
 use crate::studies::apprenticeship::linear_grid;
-use help_mdp::instruction::{self, InstructionConfig, RewardSource};
+use help_mdp::instruction::{self, InstructionConfig, InteractionCounts, RewardSource};
 use help_mdp::{rng_from_seed, Discount, EvaluationSet, Evaluator, InstructedLearner, Instructor, NoInstructor};
 use help_teach::{
     AssociativeInstructor, AssociativeParams, DirectiveInstructor, DirectiveParams, HumanLike, MotivationalInstructor,
@@ -180,8 +180,9 @@ impl Study for InstructionStudy {
         );
         let to_optimal = outcome.interactions_to_optimal;
         let spent = outcome.interactions;
-        let kinds: [(&str, fn(&help_mdp::instruction::InteractionCounts) -> usize); 4] = [
-            ("interactions_to_optimal", |c| c.total()),
+        type Count = fn(&InteractionCounts) -> usize;
+        let kinds: [(&str, Count); 4] = [
+            ("interactions_to_optimal", InteractionCounts::total),
             ("rewards_to_optimal", |c| c.rewards),
             ("actions_to_optimal", |c| c.actions),
             ("clusters_to_optimal", |c| c.clusters),
@@ -347,7 +348,7 @@ agent = { type = "rmax", m = 1, rmax = 1.0 }
 instructor = { type = "directive" }
 veto = true
 "#;
-        let config = ExperimentConfig::parse(&source, "n.toml", false, &[]).unwrap();
+        let config = ExperimentConfig::parse(source, "n.toml", false, &[]).unwrap();
         assert!(config.arms.iter().all(|a| a.veto));
         let study = InstructionStudy::new(&config).unwrap();
         let world = &study.worlds[0];

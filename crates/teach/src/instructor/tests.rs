@@ -278,3 +278,20 @@ fn shown_negatives_count_against_the_budget() {
     assert_eq!(said, [Some(Intervention::Action(STAY)), Some(Intervention::Action(STAY)), None, None]);
     assert_eq!((d.negatives_shown(), d.interactions()), (2, 2));
 }
+
+#[test]
+fn bad_pairs_on_the_optimal_path_count_only_the_states_the_optimal_policy_reaches() {
+    let h = highway();
+    let mdp = h.tabular_mdp();
+    let q = optimal(&h);
+    let starts = mdp.start_states();
+    let on_path = q.bad_pairs_on_optimal_path(&mdp, &starts, 1e-6);
+    let everywhere: usize =
+        (0..q.n_states()).map(|s| (0..q.n_actions()).filter(|&a| q.is_bad(s, a, 1e-6)).count()).sum();
+    // The optimal policy never leaves the road, so the off-road states' bad pairs are not counted.
+    let off_road = h.encode(&HighwayState { column: 0, cars: vec![Car { row: 0, lane: 0 }] }).unwrap();
+    assert!((0..q.n_actions()).any(|a| q.is_bad(off_road, a, 1e-6)));
+    assert!(on_path > 0 && on_path < everywhere, "{on_path} of {everywhere}");
+    // No start, nothing reached.
+    assert_eq!(q.bad_pairs_on_optimal_path(&mdp, &[], 1e-6), 0);
+}
