@@ -1,9 +1,12 @@
 //! The instruction study (thesis chapter 4): Q-learning and R-Max taught by motivational,
 //! directive and associative instructors while the world is paused, on the highway.
 //!
-//! Each arm pairs a learner with an instructor; help-mdp's instruction loop runs it and counts
-//! steps, collisions and interactions by kind until the greedy policy is optimal (the same
-//! definition as everywhere: exact evaluation on the true MDP over the start states).
+//! Each arm pairs a learner with an instructor; help-mdp's instruction loop runs it for the whole
+//! step budget and counts steps, collisions and interactions by kind up to the step after which
+//! the greedy policy stays optimal (the same definition as everywhere: exact evaluation on the
+//! true MDP over the start states); a seed that never gets there has those metrics marked capped.
+//! `mean_value_lost` averages the value the greedy policy loses over the run, which tells arms
+//! apart that never reach the optimum or all reach it with the same number of interactions.
 
 use crate::bad_input::bad_input;
 use crate::config::{ExperimentConfig, HumanConfig, InstructorConfig, TimingConfig};
