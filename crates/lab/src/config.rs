@@ -96,10 +96,6 @@ pub struct ProtocolSection {
     pub probe_states: usize,
 }
 
-fn default_veto() -> bool {
-    true
-}
-
 fn default_curve_points() -> usize {
     80
 }
@@ -127,9 +123,9 @@ pub struct ArmConfig {
     /// The most interactions the instructor may give (the loop stops asking after them).
     pub interaction_budget: Option<usize>,
     /// Instruction only: whether a directive override also tells the learner that the action it
-    /// proposed was bad (a veto in that state; default true). Without it the learner only takes
-    /// the directed action and learns from its outcome.
-    #[serde(default = "default_veto")]
+    /// proposed was bad (a veto in that state), our extension. Default false, the thesis's setting
+    /// (section 4.3.2.1): the learner only takes the directed action and learns from its outcome.
+    #[serde(default)]
     pub veto: bool,
     /// For scaling figures: the line this arm belongs to (e.g. "MBP-Agent") ...
     pub group: Option<String>,
@@ -149,9 +145,6 @@ pub struct InstructionSection {
     pub check_every: usize,
     /// Accuracy epsilon of the optimality check.
     pub epsilon: f64,
-    /// Stop once the policy has stayed optimal for this many steps (saves time; `steps_to_optimal`
-    /// is the step it last became optimal).
-    pub stop_after_optimal_for: Option<usize>,
     /// Points on the learning-curve grid.
     #[serde(default = "default_curve_points")]
     pub curve_points: usize,
@@ -651,7 +644,6 @@ max_steps = 1000
 horizon = 100
 check_every = 50
 epsilon = 0.001
-stop_after_optimal_for = 200
 [[arms]]
 name = "plain"
 agent = { type = "rmax", m = 1, rmax = 1.0 }

@@ -47,6 +47,16 @@
 //! pauses once more so the instructor can judge the last step (only a reward is taken then).
 //! The learner's greedy policy is judged exactly by the [`Evaluator`] every `check_every` steps
 //! (and before the first step and after the last).
+//!
+//! # No early stop
+//! The loop always spends the whole step budget. `steps_to_optimal` is the step after which the
+//! greedy policy was optimal at *every* later check (DESIGN section 5: "stays so for the rest of
+//! the run"); stopping a run some steps after the first optimal check would hide a later relapse
+//! (Q-learning with the associative instructor on the highway: a median of 4,650 steps to
+//! optimal with a stop 2,000 steps after it, 27,375 over the whole 30,000-step run, 6 seeds).
+//! Full runs stay cheap because a check reuses the last report when the greedy policy has not
+//! changed in any state it can reach from the evaluation set (the report cannot differ then;
+//! see `Judge`).
 
 use crate::{Environment, Evaluator, MdpError, Policy, PolicyReport, Rng, Transition};
 use std::fmt;
@@ -206,10 +216,6 @@ pub struct InstructionConfig {
     pub default_human_reward: f64,
     /// Cluster ids must be below this (default 16, >= 1).
     pub max_clusters: usize,
-    /// Stop once the greedy policy has been optimal at every check for this many steps
-    /// (default `None`: run the whole budget). `steps_to_optimal` keeps its meaning: optimal
-    /// from then to the end of the (shortened) run.
-    pub stop_after_optimal_for: Option<usize>,
     /// Counts collisions (default `None`: none are counted).
     pub is_collision: Option<CollisionTest>,
 }
@@ -224,7 +230,6 @@ impl fmt::Debug for InstructionConfig {
             .field("reward_source", &self.reward_source)
             .field("default_human_reward", &self.default_human_reward)
             .field("max_clusters", &self.max_clusters)
-            .field("stop_after_optimal_for", &self.stop_after_optimal_for)
             .field("is_collision", &self.is_collision.as_ref().map(|_| "fn"))
             .finish()
     }
@@ -241,7 +246,6 @@ impl InstructionConfig {
             reward_source: RewardSource::Environment,
             default_human_reward: 0.0,
             max_clusters: 16,
-            stop_after_optimal_for: None,
             is_collision: None,
         }
     }
@@ -357,6 +361,9 @@ pub struct InstructionOutcome {
     pub final_fraction_optimal: f64,
     /// One record per check (the one before the first step included).
     pub records: Vec<CheckRecord>,
+    /// Checks that evaluated the greedy policy in full; the others reused the last report
+    /// because the policy had not changed anywhere it can reach from the evaluation set.
+    pub evaluations: usize,
 }
 
 /// The step taken but not yet handed to the learner (it waits for the instructor's judgement).
@@ -367,22 +374,125 @@ struct Pending {
     overridden: bool,
 }
 
-/// Judges policies, skipping the evaluation when the policy has not changed since the last one.
-struct Judge<'a> {
+/// Judges policies as the [`Evaluator`] would, cheaply. The report covers the evaluation set
+/// only, and the values of its states depend only on the actions of the states the policy can
+/// reach from them (through outcomes of positive probability). So:
+/// - if the new policy takes the last judged one's action in every state it reaches from the set,
+///   it reaches exactly the same states with the same actions, its values on the set are the
+///   same, and so is the report: no evaluation at all (a greedy policy changes mostly where the
+///   learner has just been, often off its own greedy path);
+/// - otherwise, on a stochastic MDP with a discount below 1, the policy is evaluated on the states
+///   it reaches only, by Gauss-Seidel sweeps to the same tolerance as
+///   [`crate::evaluate_policy`] (1e-12), starting from the values of the last evaluation (any
+///   start converges to the same fixed point; a policy that changed in a few states starts
+///   close to it). Deterministic MDPs and a discount of 1 (improper policies) go to the
+///   evaluator itself.
+pub(crate) struct Judge<'a> {
     evaluator: &'a Evaluator,
     last: Option<(Policy, PolicyReport)>,
+    /// Evaluations run (the other checks reused the last report).
+    pub(crate) evaluations: usize,
+    seen: Vec<bool>,
+    stack: Vec<usize>,
+    /// The states the policy being evaluated reaches, in the order found.
+    order: Vec<usize>,
+    /// The values of the last evaluation on its reachable states (0 elsewhere).
+    values: Vec<f64>,
 }
 
-impl Judge<'_> {
-    fn judge(&mut self, policy: Policy) -> Result<PolicyReport, MdpError> {
-        if let Some((last, report)) = &self.last {
-            if *last == policy {
-                return Ok(*report);
+/// The residual at which a sweep counts as converged (as in [`crate::evaluate_policy`]).
+const EVALUATION_TOLERANCE: f64 = 1e-12;
+const MAX_SWEEPS: usize = 1_000_000;
+
+impl<'a> Judge<'a> {
+    pub(crate) fn new(evaluator: &'a Evaluator) -> Self {
+        let n = evaluator.mdp().n_states();
+        Self {
+            evaluator,
+            last: None,
+            evaluations: 0,
+            seen: vec![false; n],
+            stack: Vec::new(),
+            order: Vec::new(),
+            values: vec![0.0; n],
+        }
+    }
+
+    pub(crate) fn judge(&mut self, policy: Policy) -> Result<PolicyReport, MdpError> {
+        if let Some((last, report)) = self.last.take() {
+            if !self.differs_where_reachable(last.actions(), policy.actions()) {
+                self.last = Some((policy, report));
+                return Ok(report);
             }
         }
-        let report = self.evaluator.judge(&policy)?;
+        let report = self.evaluate(&policy)?;
+        self.evaluations += 1;
         self.last = Some((policy, report));
         Ok(report)
+    }
+
+    fn evaluate(&mut self, policy: &Policy) -> Result<PolicyReport, MdpError> {
+        let mdp = self.evaluator.mdp();
+        let gamma = self.evaluator.gamma().get();
+        if mdp.is_deterministic() || gamma >= 1.0 {
+            return self.evaluator.judge(policy);
+        }
+        policy.check_against(mdp)?;
+        let actions = policy.actions();
+        self.reach(actions, None);
+        let mut residual = f64::INFINITY;
+        for _ in 0..MAX_SWEEPS {
+            residual = 0.0;
+            // Successors were found after their predecessors: back them up first.
+            for &s in self.order.iter().rev() {
+                let v = crate::solve::backup(mdp, &self.values, gamma, s, actions[s]);
+                residual = residual.max((v - self.values[s]).abs());
+                self.values[s] = v;
+            }
+            if residual <= EVALUATION_TOLERANCE {
+                return Ok(self.evaluator.report(&self.values));
+            }
+        }
+        Err(MdpError::NotConverged { what: "policy evaluation", sweeps: MAX_SWEEPS, residual })
+    }
+
+    /// Walks the states `new` reaches from the evaluation set into `order`; with `last`, stops at
+    /// the first one where the two policies differ and returns whether there was one.
+    fn reach(&mut self, new: &[usize], last: Option<&[usize]>) -> bool {
+        let mdp = self.evaluator.mdp();
+        self.seen.fill(false);
+        self.stack.clear();
+        self.order.clear();
+        for &s in self.evaluator.states() {
+            if !self.seen[s] {
+                self.seen[s] = true;
+                self.stack.push(s);
+            }
+        }
+        while let Some(s) = self.stack.pop() {
+            if last.is_some_and(|last| last[s] != new[s]) {
+                return true;
+            }
+            self.order.push(s);
+            for o in mdp.outcomes(s, new[s]) {
+                if o.probability > 0.0 && !o.terminal && !self.seen[o.next_state] {
+                    self.seen[o.next_state] = true;
+                    self.stack.push(o.next_state);
+                }
+            }
+        }
+        false
+    }
+
+    /// Whether `new` takes another action than `last` in a state it reaches from the evaluation
+    /// set (true for policies of another size, so that the evaluation reports the error).
+    fn differs_where_reachable(&mut self, last: &[usize], new: &[usize]) -> bool {
+        let mdp = self.evaluator.mdp();
+        let n = mdp.n_states();
+        if last.len() != n || new.len() != n || new.iter().any(|&a| a >= mdp.n_actions()) {
+            return true;
+        }
+        self.reach(new, Some(last))
     }
 }
 
@@ -400,7 +510,7 @@ pub fn run(
     rng: &mut Rng,
 ) -> Result<InstructionOutcome, MdpError> {
     config.check()?;
-    let mut judge = Judge { evaluator, last: None };
+    let mut judge = Judge::new(evaluator);
     let first = judge.judge(learner.greedy_policy())?;
     let (optimal, fraction) = (first.optimal, first.fraction_optimal);
     let mut out = InstructionOutcome {
@@ -426,6 +536,7 @@ pub fn run(
             optimal,
             mean_regret: first.mean_regret,
         }],
+        evaluations: 0,
     };
     let mut state = env.reset(rng);
     let mut episode_step = 0usize;
@@ -535,14 +646,6 @@ pub fn run(
         if out.steps % config.check_every == 0 || run_over {
             let report = judge.judge(learner.greedy_policy())?;
             record(&mut out, &report);
-            if let (Some(hold), Some(reached)) = (config.stop_after_optimal_for, out.steps_to_optimal) {
-                if out.steps - reached >= hold {
-                    if let Some(p) = pending.take() {
-                        hand_over(learner, p, None, false, config);
-                    }
-                    break;
-                }
-            }
         }
         if episode_over && !run_over {
             state = env.reset(rng);
@@ -551,6 +654,7 @@ pub fn run(
             out.episodes += 1;
         }
     }
+    out.evaluations = judge.evaluations;
     Ok(out)
 }
 
