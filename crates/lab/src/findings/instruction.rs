@@ -2,71 +2,175 @@
 
 use super::{at, Chapter, Claim, Cmp, Runs, Test, Verdict};
 
-const MODES: [&str; 3] = ["motivational", "directive", "associative"];
 const LEARNERS: [&str; 2] = ["Q-learning", "R-Max"];
 
 /// The numbers of purposeful negatives `highway-negative` compares (its arms `LEARNER, K = k`).
 const SHOWN_NEGATIVES: [usize; 3] = [0, 5, 20];
 
-fn experiment(mode: &str) -> &'static str {
-    match mode {
-        "motivational" => "highway-motivational",
-        "directive" => "highway-directive",
-        _ => "highway-associative",
+/// One way of instructing, as the chapter's experiments name their arms.
+#[derive(Clone, Copy)]
+struct Mode {
+    /// In sentences.
+    label: &'static str,
+    /// The experiment.
+    experiment: &'static str,
+    /// The arm's name after the learner's.
+    suffix: &'static str,
+    /// The thesis's own setting (not one of our extensions).
+    thesis: bool,
+}
+
+impl Mode {
+    fn arm(&self, learner: &str) -> String {
+        format!("{learner} + {}", self.suffix)
     }
+}
+
+const MOTIVATIONAL: Mode =
+    Mode { label: "motivational", experiment: "highway-motivational", suffix: "motivational", thesis: true };
+const DIRECTIVE: Mode =
+    Mode { label: "directive", experiment: "highway-directive", suffix: "directive (thesis)", thesis: true };
+const DIRECTIVE_VETO: Mode = Mode {
+    label: "directive with our veto (extension)",
+    experiment: "highway-directive",
+    suffix: "directive, veto",
+    thesis: false,
+};
+const ASSOCIATIVE: Mode =
+    Mode { label: "associative", experiment: "highway-associative", suffix: "associative", thesis: true };
+
+/// The thesis's three modes, in its order.
+const THESIS_MODES: [Mode; 3] = [MOTIVATIONAL, DIRECTIVE, ASSOCIATIVE];
+
+fn between(left: super::Measure, cmp: Cmp, right: super::Measure) -> Test {
+    Test::Between { left, cmp, right }
 }
 
 /// The chapter's claims.
 pub fn claims() -> Vec<Claim> {
     let mut claims = Vec::new();
-    for mode in MODES {
-        let e = experiment(mode);
+    for mode in [MOTIVATIONAL, DIRECTIVE, DIRECTIVE_VETO, ASSOCIATIVE] {
+        let e = mode.experiment;
+        let source = if mode.thesis { "thesis 4.3, figures 4.7-4.10" } else { "extension (veto)" };
         claims.push(Claim::new(
             Chapter::Instruction,
-            "thesis 4.3",
-            format!("R-Max learns faster than Q-learning ({mode})"),
-            Test::Between {
-                left: at(e, format!("R-Max + {mode}"), "steps_to_optimal"),
-                cmp: Cmp::Less,
-                right: at(e, format!("Q-learning + {mode}"), "steps_to_optimal"),
-            },
+            source,
+            format!("R-Max learns faster than Q-learning ({})", mode.label),
+            between(
+                at(e, mode.arm("R-Max"), "steps_to_optimal"),
+                Cmp::Less,
+                at(e, mode.arm("Q-learning"), "steps_to_optimal"),
+            ),
         ));
         for learner in LEARNERS {
-            let arm = format!("{learner} + {mode}");
             claims.push(Claim::new(
                 Chapter::Instruction,
-                "thesis 4.3",
-                format!("{arm} reaches the optimal policy for N = 2 in every seed"),
-                Test::Reached { experiment: e, arm, all: true },
+                source,
+                format!("{learner} taught {} reaches the optimal policy for N = 2 in every seed", mode.label),
+                Test::Reached { experiment: e, arm: mode.arm(learner), all: true },
             ));
         }
     }
+    let assoc = |learner: &str, metric: &'static str| at(ASSOCIATIVE.experiment, ASSOCIATIVE.arm(learner), metric);
     claims.push(Claim::new(
         Chapter::Instruction,
-        "thesis 4.3.2",
-        "R-Max's exploration costs extra directive corrections",
-        Test::Between {
-            left: at("highway-directive", "R-Max + directive", "actions_to_optimal"),
-            cmp: Cmp::Greater,
-            right: at("highway-directive", "Q-learning + directive", "actions_to_optimal"),
-        },
+        "thesis 4.3.3, figure 4.10",
+        "Taught associatively, R-Max reaches the optimum with fewer collisions and fewer interactions than Q-learning",
+        Test::All(vec![
+            between(assoc("R-Max", "collisions_to_optimal"), Cmp::Less, assoc("Q-learning", "collisions_to_optimal")),
+            between(
+                assoc("R-Max", "interactions_to_optimal"),
+                Cmp::Less,
+                assoc("Q-learning", "interactions_to_optimal"),
+            ),
+        ]),
     ));
+    // With the veto both learners need exactly the domain's count of bad pairs on the optimal
+    // policy's reachable states (463), so corrections cannot tell them apart there: this claim is
+    // judged in the thesis's setting, on every correction of the run.
+    let dir = |mode: Mode, learner: &str, metric: &'static str| at(mode.experiment, mode.arm(learner), metric);
+    claims.push(Claim::new(
+        Chapter::Instruction,
+        "thesis 4.3.2.1",
+        "R-Max's exploration costs extra directive corrections (thesis setting, corrections over the whole run)",
+        between(dir(DIRECTIVE, "R-Max", "interactions"), Cmp::Greater, dir(DIRECTIVE, "Q-learning", "interactions")),
+    ));
+    claims.push(Claim::new(
+        Chapter::Instruction,
+        "extension (veto)",
+        "With the veto, R-Max loses less value than Q-learning over the run (mean value lost by the greedy policy)",
+        between(
+            dir(DIRECTIVE_VETO, "R-Max", "mean_value_lost"),
+            Cmp::Less,
+            dir(DIRECTIVE_VETO, "Q-learning", "mean_value_lost"),
+        ),
+    ));
+    for learner in LEARNERS {
+        claims.push(Claim::new(
+            Chapter::Instruction,
+            "thesis 4.3.2.1",
+            format!("Directive instruction teaches {learner} faster than motivational (steps to optimal)"),
+            between(
+                dir(DIRECTIVE, learner, "steps_to_optimal"),
+                Cmp::Less,
+                dir(MOTIVATIONAL, learner, "steps_to_optimal"),
+            ),
+        ));
+    }
     claims.push(Claim::new(
         Chapter::Instruction,
         "thesis 4.4",
-        "R-Max with the associative instructor is the best pairing (fewest interactions)",
+        "R-Max with the associative instructor is the best pairing (fewest interactions to optimal)",
         Test::Rule(Box::new(best_pairing)),
     ));
+    claims.push(Claim::new(
+        Chapter::Instruction,
+        "thesis 4.3.4",
+        "The trade-off of 4.3.4: with the most natural instruction (motivational), R-Max still learns faster and \
+         collides less than Q-learning",
+        Test::All(vec![
+            between(
+                dir(MOTIVATIONAL, "R-Max", "steps_to_optimal"),
+                Cmp::Less,
+                dir(MOTIVATIONAL, "Q-learning", "steps_to_optimal"),
+            ),
+            between(
+                dir(MOTIVATIONAL, "R-Max", "collisions_to_optimal"),
+                Cmp::Less,
+                dir(MOTIVATIONAL, "Q-learning", "collisions_to_optimal"),
+            ),
+        ]),
+    ));
+    claims.push(Claim::new(
+        Chapter::Instruction,
+        "thesis 4.3.4",
+        "The associative instructor is the best form of teaching for R-Max: fewer steps to optimal than motivational \
+         or directive instruction",
+        Test::All(vec![
+            between(assoc("R-Max", "steps_to_optimal"), Cmp::Less, dir(MOTIVATIONAL, "R-Max", "steps_to_optimal")),
+            between(assoc("R-Max", "steps_to_optimal"), Cmp::Less, dir(DIRECTIVE, "R-Max", "steps_to_optimal")),
+        ]),
+    ));
+    for (label, suffix) in [("associative", "associative"), ("directive with the veto", "directive (veto)")] {
+        let arm = move |learner: &str, n: usize| format!("{learner} + {suffix}, N={n}");
+        claims.push(Claim::new(
+            Chapter::Instruction,
+            "thesis 4.3.3.1",
+            format!(
+                "As the number of cars grows, Q-learning falls further behind R-Max ({label}): more steps to optimal \
+                 at every N, and a gap in collisions to optimal that grows with N"
+            ),
+            Test::Rule(Box::new(move |runs| scaling_gap(runs, &arm))),
+        ));
+    }
     for learner in LEARNERS {
         let arm = |k: usize| format!("{learner}, K = {k}");
         let against_none = |metric: &'static str, cmp: Cmp| {
             Test::All(
                 SHOWN_NEGATIVES[1..]
                     .iter()
-                    .map(|&k| Test::Between {
-                        left: at("highway-negative", arm(k), metric),
-                        cmp,
-                        right: at("highway-negative", arm(0), metric),
+                    .map(|&k| {
+                        between(at("highway-negative", arm(k), metric), cmp, at("highway-negative", arm(0), metric))
                     })
                     .collect(),
             )
@@ -102,10 +206,12 @@ pub fn claims() -> Vec<Claim> {
     }
     for learner in LEARNERS {
         let arm = |timing: &str| format!("{learner}, motivational, human {timing}");
-        let slower = |timing: &str| Test::Between {
-            left: at("highway-human-like", arm(timing), "steps_to_optimal"),
-            cmp: Cmp::Greater,
-            right: at("highway-human-like", arm("on time"), "steps_to_optimal"),
+        let slower = |timing: &str| {
+            between(
+                at("highway-human-like", arm(timing), "steps_to_optimal"),
+                Cmp::Greater,
+                at("highway-human-like", arm("on time"), "steps_to_optimal"),
+            )
         };
         claims.push(Claim::new(
             Chapter::Instruction,
@@ -117,13 +223,41 @@ pub fn claims() -> Vec<Claim> {
     claims
 }
 
+/// highway-scaling: Q-learning needs more steps than R-Max at every N, and its excess of
+/// collisions to optimal grows strictly with N.
+fn scaling_gap(runs: &Runs, arm: &dyn Fn(&str, usize) -> String) -> Result<Verdict, String> {
+    let e = "highway-scaling";
+    let mut shown = Vec::new();
+    let mut slower_everywhere = true;
+    let mut gaps = Vec::new();
+    for n in 1..=3 {
+        let steps = |l: &str| runs.value(&at(e, arm(l, n), "steps_to_optimal"));
+        let collisions = |l: &str| runs.value(&at(e, arm(l, n), "collisions_to_optimal"));
+        let (qs, rs, qc, rc) = (steps("Q-learning")?, steps("R-Max")?, collisions("Q-learning")?, collisions("R-Max")?);
+        slower_everywhere &= Cmp::Greater.decides(&qs, rs.median, rs.lower_bound);
+        // A gap is a measurement only when R-Max's side is measured (Q-learning's may be a lower
+        // bound: then the true gap is larger still, which a growing gap allows but cannot show
+        // at the next N).
+        gaps.push((qc.median - rc.median, rc.lower_bound || qc.lower_bound));
+        shown.push(format!(
+            "N = {n}: steps Q {} / R-Max {}, collisions Q {} / R-Max {}",
+            qs.show(),
+            rs.show(),
+            qc.show(),
+            rc.show()
+        ));
+    }
+    let growing = gaps.windows(2).all(|w| !w[0].1 && !w[1].1 && w[1].0 > w[0].0);
+    Ok(Verdict { measured: format!("medians: {}", shown.join("; ")), holds: slower_everywhere && growing })
+}
+
 /// The six (learner, mode) pairings ranked by median interactions to optimal.
 fn best_pairing(runs: &Runs) -> Result<Verdict, String> {
     let mut pairings: Vec<(String, super::Value)> = Vec::new();
-    for mode in MODES {
+    for mode in THESIS_MODES {
         for learner in LEARNERS {
-            let arm = format!("{learner} + {mode}");
-            let v = runs.value(&at(experiment(mode), arm.clone(), "interactions_to_optimal"))?;
+            let arm = mode.arm(learner);
+            let v = runs.value(&at(mode.experiment, arm.clone(), "interactions_to_optimal"))?;
             pairings.push((arm, v));
         }
     }
