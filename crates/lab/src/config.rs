@@ -94,6 +94,21 @@ pub struct ProtocolSection {
     /// seed (`steps_to_optimal_probes`), the weaker criterion of published Taxi results (0: no).
     #[serde(default)]
     pub probe_states: usize,
+    /// What an arm's `reached` counts (default: an optimal policy that stays optimal).
+    #[serde(default)]
+    pub reached: ReachedCriterion,
+}
+
+/// The event an apprenticeship arm's `reached` counts.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReachedCriterion {
+    /// The greedy policy is optimal on every start state and stays so (`steps_to_optimal`).
+    #[default]
+    Optimal,
+    /// The agent completes the task in two episodes in a row (thesis section 3.4.2,
+    /// `steps_to_two_successes`).
+    TwoSuccesses,
 }
 
 fn default_veto() -> bool {

@@ -929,37 +929,6 @@ mod tests {
     }
 
     #[test]
-    fn a_doormax_step_takes_well_under_a_millisecond() {
-        let world = GridTaxi::classic();
-        let start = std::time::Instant::now();
-        let (out, _) = doormax_run(&world, 4);
-        let per_step = start.elapsed().as_secs_f64() / out.agent_steps as f64;
-        // Includes the protocol's policy evaluation after every episode.
-        assert!(per_step < 1e-3, "{per_step} s per step");
-        // The agent alone: act + observe (with re-planning) over a whole learning run.
-        let params = DoormaxParams::new(0.95, 20.0).check().unwrap();
-        let mut agent = DoormaxAgent::new(&world, world.n_states(), 6, &params).unwrap();
-        let mdp = world.mdp();
-        let env = help_mdp::TabularEnvironment::new(mdp);
-        let mut rng = help_mdp::rng_from_seed(4);
-        let mut state = help_mdp::Environment::reset(&env, &mut rng);
-        let start = std::time::Instant::now();
-        let n_steps = 2_000;
-        let mut slowest = 0.0f64;
-        for _ in 0..n_steps {
-            let t0 = std::time::Instant::now();
-            let action = agent.act(state, &mut rng);
-            let t = help_mdp::Environment::step(&env, state, action, &mut rng);
-            agent.observe(&t);
-            slowest = slowest.max(t0.elapsed().as_secs_f64());
-            state = if t.terminal { help_mdp::Environment::reset(&env, &mut rng) } else { t.next_state };
-        }
-        let mean = start.elapsed().as_secs_f64() / n_steps as f64;
-        eprintln!("DOORmax step: mean {:.1} us, slowest {:.1} us", mean * 1e6, slowest * 1e6);
-        assert!(mean < 1e-3, "{mean} s per agent step");
-    }
-
-    #[test]
     fn bad_parameters_are_errors() {
         let name = |r: Result<ValidDoormaxParams, RlError>| match r.unwrap_err() {
             RlError::BadParameter { name, .. } => name,

@@ -339,7 +339,6 @@ mod tests {
             let out = protocol(&mdp, &mut mbp, &mut teacher, 0.95, &config, n as u64);
             assert!(out.steps_to_optimal.is_some(), "n = {n}");
             assert!((1..=n).contains(&out.traces), "n = {n}: {} traces", out.traces);
-            assert!(out.steps_to_optimal.unwrap_or(0) > 0 || out.traces > 0, "n = {n}: optimal untaught");
         }
     }
 

@@ -6,7 +6,7 @@
 //! [`ApprenticeshipStudy::new`], so a bad parameter is reported before any seed runs.
 
 use crate::bad_input::bad_input;
-use crate::config::{ExperimentConfig, TeacherConfig};
+use crate::config::{ExperimentConfig, ReachedCriterion, TeacherConfig};
 use crate::domains::{self, Domain};
 use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
 use help_mdp::apprenticeship::{self, ProtocolConfig};
@@ -142,6 +142,26 @@ impl ApprenticeshipStudy {
     }
 }
 
+impl ApprenticeshipStudy {
+    fn criterion(&self) -> ReachedCriterion {
+        self.config.protocol.as_ref().map_or_else(ReachedCriterion::default, |p| p.reached)
+    }
+
+    /// Whether the valid traces stop (thesis Definition 2 and Theorem 1: an MBP-Agent receives
+    /// a bounded number): the cumulative curve, the agent step of the last valid trace (0 when
+    /// there was none) and the valid traces received in the second half of the agent's steps.
+    fn insert_valid_traces(&self, result: &mut SeedResult, outcome: &apprenticeship::ProtocolOutcome) {
+        let valid: Vec<_> = outcome.records.iter().filter(|r| r.trace_valid).collect();
+        let last = valid.last().map_or(0.0, |r| r.agent_steps as f64);
+        let half = outcome.agent_steps / 2;
+        let second_half = valid.iter().filter(|r| r.agent_steps > half).count();
+        result.metrics.insert("last_valid_trace_step".into(), last);
+        result.metrics.insert("valid_traces_second_half".into(), second_half as f64);
+        let points: Vec<(f64, f64)> = valid.iter().map(|r| (r.agent_steps as f64, r.valid_traces as f64)).collect();
+        result.curves.insert("valid_traces".into(), step_function_on_grid(&points, 0.0, &self.grid));
+    }
+}
+
 /// `points` evenly spaced values from 0 to `max`.
 pub fn linear_grid(max: f64, points: usize) -> Vec<f64> {
     (0..points).map(|i| max * i as f64 / (points - 1) as f64).collect()
@@ -168,7 +188,7 @@ impl Study for ApprenticeshipStudy {
             &mut rng,
         )?;
         let budget = self.protocol.max_agent_steps as f64;
-        let mut result = SeedResult { seed, reached: outcome.steps_to_optimal.is_some(), ..Default::default() };
+        let mut result = SeedResult { seed, ..Default::default() };
         result.insert_to_event("steps_to_optimal", outcome.steps_to_optimal.map(|s| s as f64), budget);
         result.insert_to_event(
             "episodes_to_optimal",
@@ -198,6 +218,11 @@ impl Study for ApprenticeshipStudy {
         let two_in_a_row = outcome.records.windows(2).find(|w| w[0].ended && w[1].ended).map(|w| w[1]);
         result.insert_to_event("steps_to_two_successes", two_in_a_row.map(|r| r.agent_steps as f64), budget);
         result.insert_to_event("traces_to_two_successes", two_in_a_row.map(|r| r.traces as f64), outcome.traces as f64);
+        result.reached = match self.criterion() {
+            ReachedCriterion::Optimal => outcome.steps_to_optimal.is_some(),
+            ReachedCriterion::TwoSuccesses => two_in_a_row.is_some(),
+        };
+        self.insert_valid_traces(&mut result, &outcome);
         // Values over the start states: the agent's final greedy policy, the teacher's, the optimum.
         let starts = world.evaluator.states();
         let mean_over_starts =
@@ -206,9 +231,10 @@ impl Study for ApprenticeshipStudy {
         result.metrics.insert("final_value".into(), mean_over_starts(&|s| agent_values[s]));
         result.metrics.insert("optimal_value".into(), mean_over_starts(&|s| world.evaluator.optimal_values()[s]));
         if starts.iter().all(|&s| teacher.policy_value(s).is_some()) {
-            result
-                .metrics
-                .insert("teacher_value".into(), mean_over_starts(&|s| teacher.policy_value(s).unwrap_or(f64::NAN)));
+            let teacher_value = mean_over_starts(&|s| teacher.policy_value(s).unwrap_or(f64::NAN));
+            result.metrics.insert("teacher_value".into(), teacher_value);
+            // Positive when the agent ends with a better policy than its teacher (section 3.5).
+            result.metrics.insert("value_over_teacher".into(), result.metrics["final_value"] - teacher_value);
         }
         if let Some(grid) = &self.episode_grid {
             let points: Vec<(f64, f64)> = outcome.records.iter().map(|r| (r.episode as f64, r.total_reward)).collect();
@@ -224,14 +250,30 @@ impl Study for ApprenticeshipStudy {
         Ok(result)
     }
 
+    fn reached_criterion(&self, _arm: usize) -> String {
+        match self.criterion() {
+            ReachedCriterion::Optimal => "optimal policy".into(),
+            ReachedCriterion::TwoSuccesses => "two successes in a row".into(),
+        }
+    }
+
     fn curves(&self) -> Vec<CurveSpec> {
-        let mut curves = vec![CurveSpec {
-            name: "fraction_optimal".into(),
-            title: format!("{}: greedy policy quality", self.config.name),
-            x_label: "agent steps".into(),
-            y_label: "fraction of start states where the greedy policy is optimal".into(),
-            grid: self.grid.clone(),
-        }];
+        let mut curves = vec![
+            CurveSpec {
+                name: "fraction_optimal".into(),
+                title: format!("{}: greedy policy quality", self.config.name),
+                x_label: "agent steps".into(),
+                y_label: "fraction of start states where the greedy policy is optimal".into(),
+                grid: self.grid.clone(),
+            },
+            CurveSpec {
+                name: "valid_traces".into(),
+                title: format!("{}: valid traces received (Definition 2: bounded)", self.config.name),
+                x_label: "agent steps".into(),
+                y_label: "cumulative valid traces".into(),
+                grid: self.grid.clone(),
+            },
+        ];
         if let Some(grid) = &self.episode_grid {
             curves.push(CurveSpec {
                 name: "episode_return".into(),
