@@ -58,6 +58,8 @@ pub enum StudyKind {
     Demonstration,
     /// Learners taught by instructors while the world is paused (thesis chapter 4).
     Instruction,
+    /// Algorithm 1 on combination locks drawn at random per seed (thesis sections 3.3.2-3.3.3).
+    Lock,
 }
 
 /// Which domain, its discount, and its own parameters (e.g. `n = 8` for the lock).
@@ -263,6 +265,9 @@ pub enum TeacherConfig {
     None,
     /// The optimal teacher: follows pi* of the true MDP.
     Optimal,
+    /// The optimal teacher on the robot's protocol (thesis 3.4.2): a trace after every episode
+    /// until the agent completes the task in two episodes in a row.
+    UntilTwoSuccesses,
     /// A noisy teacher: pi* with a uniformly random action with probability `p`.
     Noisy {
         /// Probability of a random action, in [0, 1].
@@ -318,12 +323,23 @@ pub enum AgentConfig {
         /// The reward predicted where none was seen.
         default_reward: f64,
     },
+    /// A combination-lock agent planning in closed form, learning only the unlock condition
+    /// (experiments of kind `lock`; see `help_rl::lock_agents`).
+    LockConjunction {
+        /// `mb`, `kwik-to-mbp` or `kwik-optimistic`; the KWIK learners enumerate conjunctions of
+        /// at most the lock's number of relevant tumblers.
+        learner: LockLearner,
+    },
     /// The MBP-Agent on the robot taxi: given conditions, learned stochastic effects.
     MbpRobot {
         /// `walls-given` (6 conditions) or `walls-learned` (54).
         setting: RobotSetting,
         /// Samples after which a condition's effect distribution is trusted.
         m: usize,
+        /// Whether each condition's counts stop at `m` samples (`frozen`, default) or go on with
+        /// every label, replanning at each doubling (`keep-counting`).
+        #[serde(default)]
+        counting: EffectCounting,
         /// The reward predicted where none was seen.
         default_reward: f64,
     },
@@ -331,6 +347,29 @@ pub enum AgentConfig {
 
 fn default_k() -> usize {
     3
+}
+
+/// How the robot's MBP-Agent counts effect samples (see `help_rl::StochasticEffects::keep_counting`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EffectCounting {
+    /// A condition's distribution is frozen after `m` samples.
+    #[default]
+    Frozen,
+    /// Every sample is counted; the planner is refreshed at the first `m` and at each doubling.
+    KeepCounting,
+}
+
+/// The conjunction learner of a `lock-conjunction` agent (see `help_rl::ConjunctionLearner`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LockLearner {
+    /// Mistake-bound elimination (the MBP-Agent with a teacher; alone it never sees a positive).
+    Mb,
+    /// KWIK enumeration through Proposition 1's adaptor, pessimistic where it does not know.
+    KwikToMbp,
+    /// KWIK enumeration, optimistic where it does not know (the autonomous KWIK agent).
+    KwikOptimistic,
 }
 
 /// How the lock's MBP-Agent knows the tumbler flips.
@@ -384,7 +423,7 @@ impl ExperimentConfig {
             return Err(bad_input(format!("{name}: seeds = 0: use at least 1 seed")));
         }
         match self.kind {
-            StudyKind::Apprenticeship => {
+            StudyKind::Apprenticeship | StudyKind::Lock => {
                 let domain = self.domain.as_ref().ok_or_else(|| bad_input(format!("{name}: missing [domain]")))?;
                 if !(0.0..=1.0).contains(&domain.gamma) {
                     return Err(bad_input(format!(
@@ -528,6 +567,7 @@ fn check_agent(experiment: &str, arm: &str, agent: &AgentConfig) -> anyhow::Resu
                 None
             }
         }
+        AgentConfig::LockConjunction { .. } => None,
         AgentConfig::Rmax { m, rmax } | AgentConfig::FactoredRmax { m, rmax } => {
             if m == 0 {
                 Some("agent.m = 0: a pair (or DBN entry) needs at least 1 visit to become known".to_string())

@@ -21,7 +21,7 @@ pub const DOMAINS: &[(&str, &str)] = &[
     ("taxi10", "10x10 Taxi with 8 stands (Dietterich 2000), same dynamics"),
     ("lock", "combination lock: n binary tumblers (param n, default 6), the first k matter (param k, default n)"),
     ("highway", "the highway of thesis section 4.2.1: 3 lanes between off-road columns, N oncoming cars (param n_cars, default 2)"),
-    ("robot-taxi", "the robot taxi of thesis section 3.4.2: a noisy robot on a 40 x 40 inch table, 6000 states"),
+    ("robot-taxi", "the robot taxi of thesis section 3.4.2: a noisy robot on a 40 x 40 inch table, 6000 states (param heading_slip, default 0)"),
 ];
 
 /// What a learner may need to know about a domain beyond its MDP.
@@ -127,11 +127,22 @@ pub fn build(name: &str, params: &toml::Table) -> anyhow::Result<Domain> {
             })
         }
         "robot-taxi" => {
-            refuse_params(name, params, &[])?;
-            let robot = Arc::new(RobotTaxi::default());
+            refuse_params(name, params, &["heading_slip"])?;
+            let heading_slip = match params.get("heading_slip") {
+                None => 0.0,
+                Some(v) => v.as_float().ok_or_else(|| {
+                    bad_input(format!("domain robot-taxi: heading_slip = {v}: use a probability such as 0.2"))
+                })?,
+            };
+            let noise = help_domains::robot_taxi::MotionNoise { heading_slip, ..Default::default() };
+            let robot = Arc::new(RobotTaxi::new(noise).map_err(|e| bad_input(format!("domain robot-taxi: {e}")))?);
             let state_labels = (0..robot.n_states()).map(|s| robot.state_label(s)).collect::<Result<_, _>>()?;
             Ok(Domain {
-                name: name.to_string(),
+                name: if heading_slip > 0.0 {
+                    format!("robot-taxi(heading_slip={heading_slip})")
+                } else {
+                    name.to_string()
+                },
                 mdp: robot.tabular_mdp(),
                 action_names: names(robot.as_ref()),
                 state_labels,

@@ -6,7 +6,7 @@
 //! tables, so a condition of a human study can run exactly the learner of a simulated arm. The
 //! learners' own parameter checks (`...Params::check`) run here.
 
-use crate::config::{AgentConfig, LockFlips, RobotSetting};
+use crate::config::{AgentConfig, EffectCounting, LockFlips, RobotSetting};
 use crate::domains::{Domain, Extra};
 use help_domains::robot_taxi::RobotTaxiSetting;
 use help_mdp::{Agent, InstructedLearner, ObjectView};
@@ -60,7 +60,10 @@ pub fn apprentice(agent: &AgentConfig, domain: &Domain, gamma: f64) -> anyhow::R
             let params = MbpParams::new(gamma, default_reward).check()?;
             Box::new(MbpAgent::conjunction_lock(view(domain)?, n_states, n_actions, unlock_action, dynamics, &params)?)
         }
-        AgentConfig::MbpRobot { setting, m, default_reward } => {
+        AgentConfig::LockConjunction { .. } => {
+            anyhow::bail!("lock-conjunction agents run in experiments of kind lock, which draw a lock per seed")
+        }
+        AgentConfig::MbpRobot { setting, m, default_reward, counting } => {
             if domain.extra != Extra::RobotTaxi {
                 anyhow::bail!("agent mbp-robot needs the robot-taxi domain, not {}", domain.name);
             }
@@ -84,7 +87,13 @@ pub fn apprentice(agent: &AgentConfig, domain: &Domain, gamma: f64) -> anyhow::R
                 .collect();
             let named = NamedEffects { effects, conditions, obstacles_given: setting.walls_given() };
             let params = MbpParams::new(gamma, default_reward).check()?;
-            Box::new(MbpAgent::stochastic_effects_named(view(domain)?, n_states, n_actions, named, m, &params)?)
+            let model =
+                help_rl::StochasticEffects::mbp_named(view(domain)?, n_states, n_actions, named, m, default_reward)?;
+            let model = match counting {
+                EffectCounting::Frozen => model,
+                EffectCounting::KeepCounting => model.keep_counting(),
+            };
+            Box::new(MbpAgent::with_effects(model, &params)?)
         }
     })
 }

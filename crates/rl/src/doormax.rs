@@ -7,6 +7,7 @@
 //! built on the same hypotheses. Neither names a domain: Taxi's attributes and terms come from
 //! its `ObjectView`.
 
+use crate::doormax_general::GeneralConditions;
 use crate::model_agent::{check_k, BoxedModel, MbpAgent, ModelAgent, ModelChange, ModelLearner, ValidMbpParams};
 use crate::oo_table::{ConditionRewards, OoTable, TermRewards};
 use crate::planner::{check_planning_gamma, check_tolerance};
@@ -43,7 +44,7 @@ impl EffectType {
         }
     }
 
-    fn index(self) -> usize {
+    pub(crate) fn index(self) -> usize {
         match self {
             EffectType::Arithmetic => 0,
             EffectType::Assignment => 1,
@@ -96,9 +97,9 @@ pub struct EffectHypothesis {
 }
 
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
-struct TypeHypotheses {
-    discarded: bool,
-    hypotheses: Vec<EffectHypothesis>,
+pub(crate) struct TypeHypotheses {
+    pub(crate) discarded: bool,
+    pub(crate) hypotheses: Vec<EffectHypothesis>,
 }
 
 /// How a [`Doormax`] model learns rewards and terminations.
@@ -116,20 +117,20 @@ pub enum RewardLearning {
 }
 
 #[derive(Debug, Clone, PartialEq)]
-enum Rewards {
+pub(crate) enum Rewards {
     Table(TermRewards),
     Conditions(ConditionRewards),
 }
 
 impl Rewards {
-    fn record(&mut self, terms: u64, action: usize, reward: f64, terminal: bool) -> Result<bool, RlError> {
+    pub(crate) fn record(&mut self, terms: u64, action: usize, reward: f64, terminal: bool) -> Result<bool, RlError> {
         match self {
             Rewards::Table(t) => t.record(terms, action, reward, terminal),
             Rewards::Conditions(c) => c.record(terms, action, reward, terminal),
         }
     }
 
-    fn predict(&self, terms: u64, action: usize) -> Option<(f64, bool)> {
+    pub(crate) fn predict(&self, terms: u64, action: usize) -> Option<(f64, bool)> {
         match self {
             Rewards::Table(t) => t.predict(terms, action),
             Rewards::Conditions(c) => c.predict(terms, action),
@@ -137,13 +138,49 @@ impl Rewards {
     }
 }
 
+impl Rewards {
+    pub(crate) fn new(rewards: RewardLearning, n_actions: usize, table: &OoTable) -> Result<Self, RlError> {
+        Ok(match rewards {
+            RewardLearning::Table { m } => Rewards::Table(TermRewards::new(n_actions, m, u64::MAX)?),
+            RewardLearning::Conditions => Rewards::Conditions(ConditionRewards::new(n_actions, table.n_terms())?),
+        })
+    }
+}
+
+/// Every term bit of `table` (0 without terms).
+pub(crate) fn all_terms(table: &OoTable) -> u64 {
+    if table.n_terms() == 0 {
+        0
+    } else {
+        crate::conjunction::full_mask(table.n_terms())
+    }
+}
+
+/// The index of the hypotheses of (action, attribute, type) among `n_attributes` attributes.
+pub(crate) fn slot(n_attributes: usize, action: usize, attribute: usize, effect_type: EffectType) -> usize {
+    (action * n_attributes + attribute) * 2 + effect_type.index()
+}
+
+/// A pessimistic model's default reward must be finite.
+pub(crate) fn check_default_reward(default_reward: f64) -> Result<(), RlError> {
+    if !default_reward.is_finite() {
+        return Err(RlError::BadParameter {
+            name: "default_reward",
+            value: default_reward.to_string(),
+            expected: "a finite reward, pessimistic: the smallest reward of the domain",
+        });
+    }
+    Ok(())
+}
+
 /// How the MBP (pessimistic) DOORmax model turns its examples into conditions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MbpConditions {
-    /// DOORmax's own hypotheses: the most specific condition (intersection of the terms of every
-    /// observation of the effect); "no change" wherever no hypothesis matches.
+    /// DOORmax's own hypotheses (Diuk et al. 2008; the thesis's MBP-Agent): the most specific
+    /// condition (intersection of the terms of every observation of the effect); "no change"
+    /// wherever no hypothesis matches. The model is [`Doormax::pessimistic`].
     MostSpecific,
-    /// The most general consistent condition: from the literals of the most specific one, a
+    /// Our extension, [`crate::GeneralConditions`]: the most general consistent condition: from the literals of the most specific one, a
     /// greedy smallest set that excludes every observation of the action where the attribute did
     /// something else (other effects, blocked moves). Between effect types that both predict,
     /// the one with fewer hypotheses wins (the simpler explanation). It predicts effects in term
@@ -207,13 +244,6 @@ pub struct Doormax {
     failures: Vec<HashSet<u64>>,
     rewards: Rewards,
     mode: Mode,
-    conditions: MbpConditions,
-    /// Most-general mode: per action, the states it was seen in (one example each).
-    seen: Vec<HashSet<usize>>,
-    /// Most-general mode: per action, `(terms, state, next_state)` of every example.
-    examples: Vec<Vec<(u64, usize, usize)>>,
-    /// Most-general mode: hypotheses with their most general conditions, per slot.
-    general: Vec<TypeHypotheses>,
 }
 
 impl Doormax {
@@ -244,19 +274,10 @@ impl Doormax {
         n_actions: usize,
         k: usize,
         rewards: RewardLearning,
-        conditions: MbpConditions,
         default_reward: f64,
     ) -> Result<Self, RlError> {
-        if !default_reward.is_finite() {
-            return Err(RlError::BadParameter {
-                name: "default_reward",
-                value: default_reward.to_string(),
-                expected: "a finite reward, pessimistic: the smallest reward of the domain",
-            });
-        }
-        let mut model = Self::build(view, n_states, n_actions, k, rewards, Mode::Pessimistic { default_reward })?;
-        model.conditions = conditions;
-        Ok(model)
+        check_default_reward(default_reward)?;
+        Self::build(view, n_states, n_actions, k, rewards, Mode::Pessimistic { default_reward })
     }
 
     fn build(
@@ -270,16 +291,9 @@ impl Doormax {
         crate::greedy::check_sizes(n_states, n_actions)?;
         check_k(k)?;
         let table = OoTable::new(view, n_states)?;
-        let all_terms = if table.n_terms() == 0 { 0 } else { crate::conjunction::full_mask(table.n_terms()) };
-        let rewards = match rewards {
-            RewardLearning::Table { m } => Rewards::Table(TermRewards::new(n_actions, m, u64::MAX)?),
-            RewardLearning::Conditions => Rewards::Conditions(ConditionRewards::new(n_actions, table.n_terms())?),
-        };
+        let all_terms = all_terms(&table);
+        let rewards = Rewards::new(rewards, n_actions, &table)?;
         Ok(Self {
-            conditions: MbpConditions::MostSpecific,
-            seen: vec![HashSet::new(); n_actions],
-            examples: vec![Vec::new(); n_actions],
-            general: vec![TypeHypotheses::default(); n_actions * table.n_attributes() * 2],
             effects: vec![TypeHypotheses::default(); n_actions * table.n_attributes() * 2],
             failures: vec![HashSet::new(); n_actions],
             table,
@@ -324,9 +338,6 @@ impl Doormax {
     /// The KWIK prediction of the state `action` leads to from `state`: `None` for "I don't
     /// know". Panics if an index is out of range.
     pub fn predict_next_state(&self, state: usize, action: usize) -> Option<usize> {
-        if self.conditions == MbpConditions::MostGeneral {
-            return self.predict_general(state, action);
-        }
         let terms = self.table.terms(state);
         if self.failures[action].contains(&terms) {
             return Some(state);
@@ -353,148 +364,8 @@ impl Doormax {
         self.table.state(&new)
     }
 
-    /// Most-general prediction: per attribute, the value of the simplest type whose matching
-    /// hypotheses agree, or the attribute's own value where that is undecided; see
-    /// [`MbpConditions::MostGeneral`] for predictions that are not states.
-    fn predict_general(&self, state: usize, action: usize) -> Option<usize> {
-        let terms = self.table.terms(state);
-        let old = self.table.attributes(state);
-        let mut new = Vec::with_capacity(old.len());
-        for (attribute, &value) in old.iter().enumerate() {
-            new.push(self.predict_attribute_general(terms, action, attribute, value).unwrap_or(value));
-        }
-        if let Some(next) = self.table.state(&new) {
-            return Some(next);
-        }
-        let mut repaired = None;
-        for attribute in (0..old.len()).filter(|&i| new[i] != old[i]) {
-            let mut candidate = new.clone();
-            candidate[attribute] = old[attribute];
-            if let Some(next) = self.table.state(&candidate) {
-                if repaired.is_some() {
-                    return None; // ambiguous: which effect was over-generalised is not known
-                }
-                repaired = Some(next);
-            }
-        }
-        repaired
-    }
-
-    /// The value one attribute takes: that of the effect type with the fewest hypotheses among
-    /// the types whose matching hypotheses agree; `None` if no type predicts or the simplest
-    /// ones disagree.
-    fn predict_attribute_general(&self, terms: u64, action: usize, attribute: usize, value: i64) -> Option<i64> {
-        // (number of hypotheses of the type, predicted value)
-        let mut best: Option<(usize, i64)> = None;
-        let mut tied = false;
-        for effect_type in EffectType::ALL {
-            let slot = &self.general[self.slot(action, attribute, effect_type)];
-            if slot.discarded {
-                continue;
-            }
-            let mut predicted = None;
-            let mut conflict = false;
-            for h in slot.hypotheses.iter().filter(|h| h.condition.matches(terms)) {
-                let v = effect_type.apply(value, h.effect);
-                conflict |= predicted.is_some_and(|p| p != v);
-                predicted = Some(v);
-            }
-            let (Some(v), false) = (predicted, conflict) else { continue };
-            let size = slot.hypotheses.len();
-            match best {
-                Some((n, w)) if n < size || w == v => {}
-                Some((n, _)) if n == size => tied = true,
-                _ => {
-                    best = Some((size, v));
-                    tied = false;
-                }
-            }
-        }
-        match (best, tied) {
-            (Some((_, v)), false) => Some(v),
-            _ => None,
-        }
-    }
-
-    /// Most-general learning: records the example (once per state) and rebuilds the action's
-    /// hypotheses.
-    fn learn_general(&mut self, state: usize, action: usize, next_state: usize) -> bool {
-        if !self.seen[action].insert(state) {
-            return false;
-        }
-        let terms = self.table.terms(state);
-        self.examples[action].push((terms, state, next_state));
-        let mut changed = false;
-        for attribute in 0..self.table.n_attributes() {
-            for effect_type in EffectType::ALL {
-                let index = self.slot(action, attribute, effect_type);
-                let rebuilt = self.rebuild_general(action, attribute, effect_type);
-                if rebuilt != self.general[index] {
-                    self.general[index] = rebuilt;
-                    changed = true;
-                }
-            }
-        }
-        changed
-    }
-
-    fn rebuild_general(&self, action: usize, attribute: usize, effect_type: EffectType) -> TypeHypotheses {
-        let discarded = TypeHypotheses { discarded: true, hypotheses: Vec::new() };
-        // (terms, effect, failure): a failure (the action changed nothing) is never an example of
-        // an effect, only a counter-example to every effect that would have changed something.
-        let examples: Vec<(u64, i64, bool)> = self.examples[action]
-            .iter()
-            .map(|&(terms, s, n)| {
-                let (old, new) = (self.table.attributes(s)[attribute], self.table.attributes(n)[attribute]);
-                (terms, effect_type.effect(old, new), self.table.attributes(s) == self.table.attributes(n))
-            })
-            .collect();
-        let mut effects: Vec<i64> = examples.iter().filter(|x| !x.2).map(|x| x.1).collect();
-        effects.sort_unstable();
-        effects.dedup();
-        if effects.len() > self.k {
-            return discarded;
-        }
-        let mut hypotheses = Vec::with_capacity(effects.len());
-        for &effect in &effects {
-            let mut specific: Option<Condition> = None;
-            for &(terms, e, failure) in &examples {
-                if e == effect && !failure {
-                    specific =
-                        Some(specific.map_or(Condition::exactly(terms, self.all_terms), |c| c.generalize(terms)));
-                }
-            }
-            let specific = specific.expect("every effect has an example");
-            let negatives: Vec<u64> = examples.iter().filter(|&&(_, e, _)| e != effect).map(|&(t, _, _)| t).collect();
-            if negatives.iter().any(|&t| specific.matches(t)) {
-                return discarded; // not a conjunction over the terms
-            }
-            // Greedy cover: add the literal of `specific` that excludes the most remaining negatives.
-            let mut condition = Condition { mask: 0, value: 0 };
-            let mut remaining = negatives;
-            while !remaining.is_empty() {
-                let mut best = (0usize, 0u64);
-                let mut bits = specific.mask & !condition.mask;
-                while bits != 0 {
-                    let bit = bits & bits.wrapping_neg();
-                    bits &= bits - 1;
-                    let excluded = remaining.iter().filter(|&&t| (t ^ specific.value) & bit != 0).count();
-                    if excluded > best.0 {
-                        best = (excluded, bit);
-                    }
-                }
-                let bit = best.1;
-                condition.mask |= bit;
-                condition.value |= specific.value & bit;
-                remaining.retain(|&t| condition.matches(t));
-            }
-            hypotheses.push(EffectHypothesis { condition, effect });
-        }
-        TypeHypotheses { discarded: false, hypotheses }
-    }
-
     fn slot(&self, action: usize, attribute: usize, effect_type: EffectType) -> usize {
-        (action * self.table.n_attributes() + attribute) * 2 + effect_type.index()
+        slot(self.table.n_attributes(), action, attribute, effect_type)
     }
 
     /// Learns the transition part; returns whether any hypothesis or failure condition changed.
@@ -562,11 +433,7 @@ impl ModelLearner for Doormax {
     fn learn(&mut self, t: &Transition) -> Result<ModelChange, RlError> {
         crate::model_agent::check_transition(t, self.table.n_states(), self.n_actions)?;
         let reward_changed = self.rewards.record(self.table.terms(t.state), t.action, t.reward, t.terminal)?;
-        let transition_changed = if self.conditions == MbpConditions::MostGeneral {
-            self.learn_general(t.state, t.action, t.next_state)
-        } else {
-            self.learn_transition(t.state, t.action, t.next_state)
-        };
+        let transition_changed = self.learn_transition(t.state, t.action, t.next_state);
         Ok(if reward_changed || transition_changed { ModelChange::Action(t.action) } else { ModelChange::Unchanged })
     }
 
@@ -715,9 +582,11 @@ impl ModelAgent<Doormax> {
 }
 
 impl MbpAgent {
-    /// The MBP-Agent with the pessimistic DOORmax model (MBP-DOORmax, the thesis's Taxi
-    /// apprentice): it predicts "no change" and the default reward wherever DOORmax would not
-    /// know, so it never explores on its own and relies on traces.
+    /// The MBP-Agent with a pessimistic DOORmax-style model: Diuk's hypotheses
+    /// ([`Doormax::pessimistic`], the thesis's Taxi apprentice) or our most-general extension
+    /// ([`crate::GeneralConditions`]), as `params.conditions` says. It predicts "no change" and
+    /// the default reward wherever the model does not know, so it never explores on its own and
+    /// relies on traces.
     ///
     /// # Errors
     /// A size of 0 or a view the [`OoTable`] rejects.
@@ -727,15 +596,15 @@ impl MbpAgent {
         n_actions: usize,
         params: &ValidMbpParams,
     ) -> Result<Self, RlError> {
-        let model: BoxedModel = Box::new(Doormax::pessimistic(
-            view,
-            n_states,
-            n_actions,
-            params.k,
-            params.reward_learning(),
-            params.conditions,
-            params.default_reward,
-        )?);
+        let (k, rewards, default_reward) = (params.k, params.reward_learning(), params.default_reward);
+        let model: BoxedModel = match params.conditions {
+            MbpConditions::MostSpecific => {
+                Box::new(Doormax::pessimistic(view, n_states, n_actions, k, rewards, default_reward)?)
+            }
+            MbpConditions::MostGeneral => {
+                Box::new(GeneralConditions::new(view, n_states, n_actions, k, rewards, default_reward)?)
+            }
+        };
         ModelAgent::with_model(model, params.gamma(), params.pessimistic_value(), params.tolerance)
     }
 }
@@ -865,53 +734,6 @@ mod tests {
         let params = MbpParams::new(0.95, -1.0).conditions(MbpConditions::MostSpecific).check().unwrap();
         let (out, _) = mbp_run(&world, &params, 1);
         assert!(out.traces_to_optimal.expect("optimal") <= 15, "{:?}", out.traces_to_optimal);
-    }
-
-    fn most_general(world: &GridTaxi) -> Doormax {
-        Doormax::pessimistic(
-            world,
-            world.n_states(),
-            6,
-            3,
-            RewardLearning::Conditions,
-            MbpConditions::MostGeneral,
-            -1.0,
-        )
-        .unwrap()
-    }
-
-    /// South seen only with one destination: for destination.x, `+= 0` and `:= 4` are both one
-    /// hypothesis, a tie. The tie leaves that attribute unchanged; it does not stop the taxi
-    /// (it used to make the whole prediction "no change", as if south were unknown).
-    #[test]
-    fn an_undecided_attribute_keeps_its_value_and_the_rest_still_changes() {
-        let world = GridTaxi::classic();
-        let mut model = most_general(&world);
-        let south = 0;
-        for (x, y) in [(1, 3), (1, 2)] {
-            let _ = model.learn(&step(&world, world.encode(x, y, 0, 1), south)).unwrap();
-        }
-        // Another destination, at x = 0: the taxi moves south, the destination stays.
-        let from = world.encode(2, 2, 0, 2);
-        assert_eq!(model.predict_next_state(from, south), Some(world.encode(2, 1, 0, 2)));
-        assert_eq!(world.step(from, south).0, world.encode(2, 1, 0, 2), "and that is the truth");
-    }
-
-    /// East seen only with the passenger aboard: `passenger.x += 1` has no counter-example and
-    /// its most general condition is "always", which would move a waiting passenger off its
-    /// stand, not a state. Keeping that one attribute makes a state: the taxi moves alone.
-    #[test]
-    fn an_effect_that_makes_no_state_is_dropped_for_that_attribute_only() {
-        let world = GridTaxi::classic();
-        let mut model = most_general(&world);
-        let east = 2;
-        for x in [0, 1] {
-            let _ = model.learn(&step(&world, world.encode(x, 2, 4, 1), east)).unwrap();
-        }
-        assert_eq!(model.predict_next_state(world.encode(2, 2, 4, 1), east), Some(world.encode(3, 2, 4, 1)));
-        let waiting = world.encode(2, 2, 0, 1);
-        assert_eq!(model.predict_next_state(waiting, east), Some(world.encode(3, 2, 0, 1)));
-        assert_eq!(world.step(waiting, east).0, world.encode(3, 2, 0, 1), "and that is the truth");
     }
 
     #[test]

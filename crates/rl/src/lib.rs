@@ -61,8 +61,10 @@ mod rmax;
 // The apprenticeship case study (thesis chapter 3): online learners, OO-MDP model learners, agents.
 pub mod conjunction;
 pub mod doormax;
+pub mod doormax_general;
 pub mod factored_rmax;
 pub mod kwik_tabular;
+pub mod lock_agents;
 pub mod lock_model;
 pub mod model_agent;
 pub mod online;
@@ -75,11 +77,13 @@ pub use conjunction::{Conjunction, KwikConjunctions, MbConjunction};
 pub use doormax::{
     Condition, Doormax, DoormaxAgent, DoormaxParams, EffectType, MbpConditions, RewardLearning, ValidDoormaxParams,
 };
+pub use doormax_general::GeneralConditions;
 pub use error::RlError;
 pub use factored_rmax::{FactoredModel, FactoredRmaxAgent, FactoredRmaxParams, ValidFactoredRmaxParams};
 pub use greedy::{argmax_lowest, optimistic_value, TIE_TOLERANCE};
 pub use instructed::{InstructedQLearning, InstructedRMax, InstructionOptions};
 pub use kwik_tabular::{KwikTabular, Sample};
+pub use lock_agents::{ConjunctionLearner, LockAgent};
 pub use lock_model::{ConjunctionLockModel, LockDynamics};
 pub use model::{ObservedOutcome, Recorded, TabularModel};
 pub use model_agent::{BoxedModel, MbpAgent, MbpParams, ModelAgent, ModelChange, ModelLearner, ValidMbpParams};

@@ -157,6 +157,9 @@ pub struct StochasticEffects {
     m: usize,
     mode: Mode,
     counts: HashMap<(usize, u64), EffectCounts>,
+    /// MBP only: count every sample instead of freezing a key after `m` (see
+    /// [`StochasticEffects::keep_counting`]).
+    keep_counting: bool,
 }
 
 impl StochasticEffects {
@@ -280,7 +283,7 @@ impl StochasticEffects {
                 }
             }
         }
-        Ok(Self { table, n_actions, representation, m, mode, counts: HashMap::new() })
+        Ok(Self { table, n_actions, representation, m, mode, counts: HashMap::new(), keep_counting: false })
     }
 
     /// The condition of `action` in `state`: the value of `terms & mask`, or the index of the
@@ -296,7 +299,17 @@ impl StochasticEffects {
         }
     }
 
-    /// Samples recorded for a key (at most `m`).
+    /// The same MBP learner, never frozen: it counts every sample, so its estimates keep
+    /// improving with every label (an MBP learner is shown one after every prediction), and it
+    /// reports a change to its planner at each of the first `m` samples of a key and then at
+    /// every doubling of its count (16, 32, 64, ... samples), so a key costs O(log n) replans.
+    /// The KWIK learner stays frozen after `m` (its "known" predictions must not change).
+    pub fn keep_counting(mut self) -> Self {
+        self.keep_counting = matches!(self.mode, Mode::Mbp { .. });
+        self
+    }
+
+    /// Samples recorded for a key (at most `m` unless it keeps counting).
     pub fn n_samples(&self, action: usize, condition: u64) -> usize {
         self.counts.get(&(action, condition)).map_or(0, |c| c.n)
     }
@@ -389,7 +402,7 @@ impl ModelLearner for StochasticEffects {
             return Ok(ModelChange::Unchanged);
         };
         let counts = self.counts.entry(key).or_default();
-        if counts.n >= self.m {
+        if counts.n >= self.m && !self.keep_counting {
             return Ok(ModelChange::Unchanged);
         }
         counts.n += 1;
@@ -404,7 +417,7 @@ impl ModelLearner for StochasticEffects {
         }
         let changed = match self.mode {
             Mode::Kwik => counts.n == self.m,
-            Mode::Mbp { .. } => true,
+            Mode::Mbp { .. } => counts.n <= self.m || counts.n.is_power_of_two(),
         };
         Ok(if changed { ModelChange::Action(t.action) } else { ModelChange::Unchanged })
     }
@@ -474,8 +487,18 @@ impl MbpAgent {
         m: usize,
         params: &ValidMbpParams,
     ) -> Result<Self, RlError> {
-        let model: BoxedModel =
-            Box::new(StochasticEffects::mbp_named(view, n_states, n_actions, named, m, params.default_reward())?);
+        Self::with_effects(
+            StochasticEffects::mbp_named(view, n_states, n_actions, named, m, params.default_reward())?,
+            params,
+        )
+    }
+
+    /// The MBP-Agent planning on `model` (e.g. a [`StochasticEffects::keep_counting`] learner).
+    ///
+    /// # Errors
+    /// Parameters the planner rejects.
+    pub fn with_effects(model: StochasticEffects, params: &ValidMbpParams) -> Result<Self, RlError> {
+        let model: BoxedModel = Box::new(model);
         ModelAgent::with_model(model, params.gamma(), params.pessimistic_value(), params.tolerance())
     }
 }
@@ -561,6 +584,33 @@ mod tests {
         let mut outcomes = Vec::new();
         assert!(model.predict(4, 0, &mut outcomes));
         assert_eq!(outcomes[0].next_state, 4);
+    }
+
+    #[test]
+    fn a_learner_that_keeps_counting_improves_past_m_and_replans_at_doublings_only() {
+        let env = env();
+        let mut rng = rng_from_seed(5);
+        let mut frozen = StochasticEffects::mbp(&Line, 5, 2, &[1, 1], 4, -1.0).unwrap();
+        let mut counting = StochasticEffects::mbp(&Line, 5, 2, &[1, 1], 4, -1.0).unwrap().keep_counting();
+        let mut changes = Vec::new();
+        for i in 1..=2000usize {
+            let t = env.step((i - 1) % 4, 0, &mut rng);
+            let _ = frozen.learn(&t).unwrap();
+            if counting.learn(&t).unwrap() == ModelChange::Action(0) {
+                changes.push(i);
+            }
+        }
+        assert_eq!(changes, [1, 2, 3, 4, 8, 16, 32, 64, 128, 256, 512, 1024]);
+        assert_eq!((frozen.n_samples(0, 0), counting.n_samples(0, 0)), (4, 2000));
+        let mut outcomes = Vec::new();
+        assert!(counting.predict(2, 0, &mut outcomes));
+        let right: f64 = outcomes.iter().filter(|o| o.next_state == 3).map(|o| o.probability).sum();
+        assert!((right - 0.75).abs() < 0.04, "2,000 samples estimate 0.75: {right}");
+        let mut kwik = StochasticEffects::kwik(&Line, 5, 2, &[1, 1], 4).unwrap().keep_counting();
+        for i in 0..10 {
+            let _ = kwik.learn(&env.step(i % 4, 0, &mut rng)).unwrap();
+        }
+        assert_eq!(kwik.n_samples(0, 0), 4, "a KWIK learner's known prediction stays frozen");
     }
 
     #[test]

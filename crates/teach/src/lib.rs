@@ -15,4 +15,5 @@ pub use instructor::{
 };
 pub use teacher::{
     evaluate_mixed_policy, EvaluationLimits, PolicyTeacher, SimulatedTeacher, TeacherConfig, TeacherError, TraceRule,
+    TraceWhen,
 };

@@ -34,8 +34,10 @@
 //!
 //! Every step but the delivery costs -1. Episodes start uniformly over the robot's 300 poses
 //! and the 12 (passenger stand, other destination stand) pairs: 3,600 start states.
-//! The motion noise is heading-independent in the robot's frame, so one effect distribution
-//! per action describes the robot in open space (the thesis's "6 conditions").
+//! The default motion noise is heading-independent in the robot's frame, so one effect
+//! distribution per action describes the robot in open space (the thesis's "6 conditions");
+//! [`MotionNoise::heading_slip`] adds a heading-dependent slip (off-axis headings veer and
+//! turn short), so that those 6 conditions no longer fit the robot exactly.
 
 mod effects;
 #[cfg(test)]
@@ -188,18 +190,23 @@ pub struct MotionNoise {
     pub large_turn: f64,
     /// Probability that a turn also carries the robot one cell ahead (default 0.2).
     pub turn_creep: f64,
+    /// Heading-dependent slip (default 0): when the heading is 30 degrees off its dominant
+    /// direction, with this probability a successful forward move veers into the neighbouring
+    /// cell on the side the heading leans to (a backward move: the other side), and a turn falls
+    /// one bin short. The effects then depend on the heading, which no 6 conditions describe.
+    pub heading_slip: f64,
 }
 
 impl Default for MotionNoise {
     fn default() -> Self {
-        Self { move_success: 0.8, slip: 0.1, large_turn: 0.5, turn_creep: 0.2 }
+        Self { move_success: 0.8, slip: 0.1, large_turn: 0.5, turn_creep: 0.2, heading_slip: 0.0 }
     }
 }
 
 impl MotionNoise {
     /// No noise at all: moves always succeed, turns are 60 degrees and never creep.
     pub fn none() -> Self {
-        Self { move_success: 1.0, slip: 0.0, large_turn: 0.0, turn_creep: 0.0 }
+        Self { move_success: 1.0, slip: 0.0, large_turn: 0.0, turn_creep: 0.0, heading_slip: 0.0 }
     }
 
     /// Every rule, one error each.
@@ -209,6 +216,7 @@ impl MotionNoise {
             ("slip", self.slip),
             ("large_turn", self.large_turn),
             ("turn_creep", self.turn_creep),
+            ("heading_slip", self.heading_slip),
         ] {
             if !(0.0..=1.0).contains(&value) {
                 return Err(RobotTaxiError::BadNoise { name, value, expected: "a probability in [0, 1]" });
@@ -226,6 +234,16 @@ impl MotionNoise {
 
     fn drift(&self) -> f64 {
         ((1.0 - self.move_success - self.slip) / 2.0).max(0.0)
+    }
+}
+
+/// Which way `heading` leans off its dominant direction: 1 counter-clockwise (left), -1
+/// clockwise (right), 0 on the axis (headings 0, 3, 6, 9).
+fn lean(heading: usize) -> i64 {
+    match heading % 3 {
+        0 => 0,
+        1 => 1,
+        _ => -1,
     }
 }
 
@@ -350,20 +368,40 @@ impl RobotTaxi {
         let moved = |movement| RobotEffect { movement, ..still };
         match action {
             RobotAction::Forward | RobotAction::Backward => {
-                let way = if action == RobotAction::Forward { Movement::Ahead } else { Movement::Behind };
-                vec![
-                    (n.move_success, moved(way)),
+                let forward = action == RobotAction::Forward;
+                let way = if forward { Movement::Ahead } else { Movement::Behind };
+                // Off-axis headings veer towards their lean going forward, away from it backward.
+                let veer = match (lean(state.heading), forward) {
+                    (0, _) => None,
+                    (1, true) | (-1, false) => Some(Movement::Left),
+                    _ => Some(Movement::Right),
+                };
+                let v = if veer.is_some() { n.heading_slip } else { 0.0 };
+                let mut list = vec![
+                    (n.move_success * (1.0 - v), moved(way)),
                     (n.slip, still),
                     (drift, moved(Movement::Left)),
                     (drift, moved(Movement::Right)),
-                ]
+                ];
+                if let Some(m) = veer {
+                    list.push((n.move_success * v, moved(m)));
+                }
+                list
             }
             RobotAction::TurnLeft | RobotAction::TurnRight => {
                 let sign = if action == RobotAction::TurnLeft { 1 } else { -1 };
-                let mut list = Vec::with_capacity(4);
+                let short = if lean(state.heading) != 0 { n.heading_slip } else { 0.0 };
+                let mut list = Vec::with_capacity(8);
                 for (p_turn, bins) in [(1.0 - n.large_turn, 2), (n.large_turn, 3)] {
-                    for (p_creep, movement) in [(1.0 - n.turn_creep, Movement::Stay), (n.turn_creep, Movement::Ahead)] {
-                        list.push((p_turn * p_creep, RobotEffect { movement, turn: sign * bins, ..still }));
+                    for (p_short, bins) in [(1.0 - short, bins), (short, bins - 1)] {
+                        for (p_creep, movement) in
+                            [(1.0 - n.turn_creep, Movement::Stay), (n.turn_creep, Movement::Ahead)]
+                        {
+                            list.push((
+                                p_turn * p_short * p_creep,
+                                RobotEffect { movement, turn: sign * bins, ..still },
+                            ));
+                        }
                     }
                 }
                 list

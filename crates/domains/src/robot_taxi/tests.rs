@@ -412,3 +412,32 @@ fn scoped_conditions_with_the_effect_view_reproduce_the_dynamics() {
         }
     }
 }
+
+/// With a heading-dependent slip the effect distribution of forward and of the turns differs
+/// between an on-axis and an off-axis heading (so one condition per action no longer fits),
+/// the veer goes to the side the heading leans to, and nothing changes on the axis.
+#[test]
+fn heading_slip_makes_the_effects_depend_on_the_heading() {
+    let slippy = RobotTaxi::new(MotionNoise { heading_slip: 0.25, ..MotionNoise::default() }).unwrap();
+    let plain = taxi();
+    let on_axis = state(2, 2, 0, RobotPassenger::AtStand(0), 1);
+    let leaning_left = state(2, 2, 1, RobotPassenger::AtStand(0), 1);
+    for a in 0..4 {
+        assert_eq!(distribution(&slippy, on_axis, a), distribution(&plain, on_axis, a), "action {a} on the axis");
+        assert_ne!(
+            distribution(&slippy, leaning_left, a),
+            distribution(&slippy, on_axis, a),
+            "action {a} off the axis"
+        );
+        let total: f64 = slippy.outcomes(leaning_left, a).unwrap().iter().map(|o| o.probability).sum();
+        assert!((total - 1.0).abs() < 1e-12);
+    }
+    // Heading 30 degrees leans north of east: forward veers north (left) with 0.8 * 0.25 more.
+    let north: f64 = outcomes(&slippy, leaning_left, RobotAction::Forward)
+        .iter()
+        .filter(|(n, ..)| (n.x, n.y) == (2, 3))
+        .map(|(_, p, ..)| p)
+        .sum();
+    assert!((north - (0.05 + 0.2)).abs() < 1e-12, "{north}");
+    assert!(RobotTaxi::new(MotionNoise { heading_slip: 1.5, ..MotionNoise::default() }).is_err());
+}

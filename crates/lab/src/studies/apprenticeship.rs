@@ -11,7 +11,7 @@ use crate::domains::{self, Domain};
 use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
 use help_mdp::apprenticeship::{self, ProtocolConfig};
 use help_mdp::{rng_from_seed, Agent, Discount, EvaluationSet, Evaluator, NoTeacher, Teacher};
-use help_teach::SimulatedTeacher;
+use help_teach::{SimulatedTeacher, TraceWhen};
 use rand::seq::SliceRandom as _;
 use std::sync::Arc;
 
@@ -111,14 +111,16 @@ impl ApprenticeshipStudy {
 
     fn make_teacher(&self, arm: usize) -> anyhow::Result<Box<dyn Teacher>> {
         let world = &self.worlds[arm];
-        let noise = match self.config.arms[arm].teacher {
+        let (noise, when) = match self.config.arms[arm].teacher {
             TeacherConfig::None => return Ok(Box::new(NoTeacher)),
-            TeacherConfig::Optimal => 0.0,
-            TeacherConfig::Noisy { p } => p,
+            TeacherConfig::Optimal => (0.0, TraceWhen::OnMistake),
+            TeacherConfig::UntilTwoSuccesses => (0.0, TraceWhen::UntilTwoSuccesses),
+            TeacherConfig::Noisy { p } => (p, TraceWhen::OnMistake),
         };
         let config =
             help_teach::TeacherConfig::new(world.evaluator.gamma(), world.evaluator.epsilon(), self.protocol.horizon)
-                .with_noise(noise);
+                .with_noise(noise)
+                .with_traces(when);
         config.check()?;
         Ok(Box::new(SimulatedTeacher::new(&world.domain.mdp, &config)?))
     }
@@ -151,14 +153,32 @@ impl ApprenticeshipStudy {
     /// a bounded number): the cumulative curve, the agent step of the last valid trace (0 when
     /// there was none) and the valid traces received in the second half of the agent's steps.
     fn insert_valid_traces(&self, result: &mut SeedResult, outcome: &apprenticeship::ProtocolOutcome) {
-        let valid: Vec<_> = outcome.records.iter().filter(|r| r.trace_valid).collect();
-        let last = valid.last().map_or(0.0, |r| r.agent_steps as f64);
-        let half = outcome.agent_steps / 2;
-        let second_half = valid.iter().filter(|r| r.agent_steps > half).count();
-        result.metrics.insert("last_valid_trace_step".into(), last);
-        result.metrics.insert("valid_traces_second_half".into(), second_half as f64);
-        let points: Vec<(f64, f64)> = valid.iter().map(|r| (r.agent_steps as f64, r.valid_traces as f64)).collect();
-        result.curves.insert("valid_traces".into(), step_function_on_grid(&points, 0.0, &self.grid));
+        let steps: Vec<usize> = outcome.records.iter().filter(|r| r.trace_valid).map(|r| r.agent_steps).collect();
+        insert_valid_traces(result, &steps, outcome.agent_steps, &self.grid);
+    }
+}
+
+/// The valid-trace measures of one seed from the agent steps at which each valid trace came
+/// (in order) and the agent's steps in all: `last_valid_trace_step` (0 without any),
+/// `valid_traces_second_half` (those after half the agent's steps) and the cumulative curve
+/// `valid_traces` on `grid`.
+pub(crate) fn insert_valid_traces(result: &mut SeedResult, valid_at: &[usize], agent_steps: usize, grid: &[f64]) {
+    let last = valid_at.last().map_or(0.0, |&s| s as f64);
+    let second_half = valid_at.iter().filter(|&&s| s > agent_steps / 2).count();
+    result.metrics.insert("last_valid_trace_step".into(), last);
+    result.metrics.insert("valid_traces_second_half".into(), second_half as f64);
+    let points: Vec<(f64, f64)> = valid_at.iter().enumerate().map(|(i, &s)| (s as f64, (i + 1) as f64)).collect();
+    result.curves.insert("valid_traces".into(), step_function_on_grid(&points, 0.0, grid));
+}
+
+/// The cumulative valid-traces curve of an experiment called `name`, on `grid`.
+pub(crate) fn valid_traces_curve(name: &str, grid: &[f64]) -> CurveSpec {
+    CurveSpec {
+        name: "valid_traces".into(),
+        title: format!("{name}: valid traces received (Definition 2: bounded)"),
+        x_label: "agent steps".into(),
+        y_label: "cumulative valid traces".into(),
+        grid: grid.to_vec(),
     }
 }
 
@@ -266,13 +286,7 @@ impl Study for ApprenticeshipStudy {
                 y_label: "fraction of start states where the greedy policy is optimal".into(),
                 grid: self.grid.clone(),
             },
-            CurveSpec {
-                name: "valid_traces".into(),
-                title: format!("{}: valid traces received (Definition 2: bounded)", self.config.name),
-                x_label: "agent steps".into(),
-                y_label: "cumulative valid traces".into(),
-                grid: self.grid.clone(),
-            },
+            valid_traces_curve(&self.config.name, &self.grid),
         ];
         if let Some(grid) = &self.episode_grid {
             curves.push(CurveSpec {

@@ -8,6 +8,7 @@
 pub mod apprenticeship;
 pub mod demonstration;
 pub mod instruction;
+pub mod lock;
 
 use crate::config::{ExperimentConfig, StudyKind};
 use crate::runner::Study;
@@ -17,6 +18,7 @@ pub fn build(config: &ExperimentConfig) -> anyhow::Result<Box<dyn Study>> {
     match config.kind {
         StudyKind::Apprenticeship => Ok(Box::new(apprenticeship::ApprenticeshipStudy::new(config)?)),
         StudyKind::Instruction => Ok(Box::new(instruction::InstructionStudy::new(config)?)),
+        StudyKind::Lock => Ok(Box::new(lock::LockStudy::new(config)?)),
         StudyKind::Demonstration => Ok(Box::new(demonstration::DemonstrationStudy::new(config)?)),
     }
 }

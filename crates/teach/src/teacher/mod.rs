@@ -45,12 +45,39 @@ pub struct TeacherConfig {
     pub noise: f64,
     /// Limits of the iterative evaluation of a noisy policy (default 1e-12, 1,000,000 sweeps).
     pub evaluation: EvaluationLimits,
+    /// When it gives a trace (default: after an episode with a mistake, the test of value).
+    pub when: TraceWhen,
+}
+
+/// When a [`SimulatedTeacher`] gives a trace.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TraceWhen {
+    /// After an episode in which [`SimulatedTeacher::first_mistake`] finds a mistake.
+    #[default]
+    OnMistake,
+    /// After every episode until the agent has completed the task (ended in a terminal state)
+    /// in two episodes in a row, then never again: the protocol of the thesis's robot taxi
+    /// (section 3.4.2, "traces after each episode until it completed the task twice on its own").
+    UntilTwoSuccesses,
 }
 
 impl TeacherConfig {
     /// A noiseless teacher with these required values.
     pub fn new(gamma: Discount, epsilon: f64, horizon: usize) -> Self {
-        Self { gamma, epsilon, horizon, noise: 0.0, evaluation: EvaluationLimits::default() }
+        Self {
+            gamma,
+            epsilon,
+            horizon,
+            noise: 0.0,
+            evaluation: EvaluationLimits::default(),
+            when: TraceWhen::OnMistake,
+        }
+    }
+
+    /// The same teacher, giving traces `when` says.
+    pub fn with_traces(mut self, when: TraceWhen) -> Self {
+        self.when = when;
+        self
     }
 
     /// The same teacher, taking a uniformly random action with probability `noise`.
@@ -87,6 +114,8 @@ pub struct SimulatedTeacher {
     q: Vec<f64>,
     episodes_reviewed: usize,
     traces_given: usize,
+    /// Episodes in a row that ended in a terminal state (for [`TraceWhen::UntilTwoSuccesses`]).
+    successes_in_a_row: usize,
 }
 
 impl SimulatedTeacher {
@@ -113,7 +142,17 @@ impl SimulatedTeacher {
                 q.push(q_value(mdp, &values, gamma, state, action));
             }
         }
-        Ok(Self { n_states, n_actions, policy, config: *config, values, q, episodes_reviewed: 0, traces_given: 0 })
+        Ok(Self {
+            n_states,
+            n_actions,
+            policy,
+            config: *config,
+            values,
+            q,
+            episodes_reviewed: 0,
+            traces_given: 0,
+            successes_in_a_row: 0,
+        })
     }
 
     /// The teacher's base policy piT (without its noise).
@@ -185,7 +224,8 @@ impl SimulatedTeacher {
 }
 
 impl Teacher for SimulatedTeacher {
-    /// A trace from the episode's start when [`SimulatedTeacher::first_mistake`] finds a mistake.
+    /// A trace from the episode's start when [`SimulatedTeacher::first_mistake`] finds a mistake
+    /// (or, with [`TraceWhen::UntilTwoSuccesses`], after every episode until two in a row ended).
     /// `None` as well when `env` does not have the MDP's sizes or the start is out of range (the
     /// trait cannot report errors; the protocol would reject such a trace anyway).
     fn review(&mut self, episode: &Episode, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
@@ -193,7 +233,20 @@ impl Teacher for SimulatedTeacher {
         if env.n_states() != self.n_states || env.n_actions() != self.n_actions || episode.start >= self.n_states {
             return None;
         }
-        self.first_mistake(episode)?;
+        match self.config.when {
+            TraceWhen::OnMistake => {
+                self.first_mistake(episode)?;
+            }
+            TraceWhen::UntilTwoSuccesses => {
+                if self.successes_in_a_row >= 2 {
+                    return None;
+                }
+                self.successes_in_a_row = if episode.ended() { self.successes_in_a_row + 1 } else { 0 };
+                if self.successes_in_a_row >= 2 {
+                    return None;
+                }
+            }
+        }
         self.traces_given += 1;
         Some(self.demonstrate(episode.start, env, rng))
     }

@@ -259,3 +259,26 @@ fn the_policy_teacher_follows_its_rule_and_budget() {
     let mut wrong_size = PolicyTeacher::new(Policy::new(vec![0; 3]), 10).unwrap();
     assert!(wrong_size.review(&ended, &taxi, &mut rng).is_none());
 }
+
+/// The robot's protocol (thesis 3.4.2): a trace after every episode, even a perfect one, until two
+/// episodes in a row have ended on their own; never again after that.
+#[test]
+fn until_two_successes_gives_a_trace_after_every_episode_then_stops() {
+    let taxi = Taxi::classic();
+    let config = TeacherConfig::new(gamma_one(), 1e-6, 200).with_traces(TraceWhen::UntilTwoSuccesses);
+    let mut teacher = SimulatedTeacher::new(&taxi.tabular_mdp(), &config).unwrap();
+    let start = start_away_from_passenger(&taxi);
+    let policy = teacher.policy().clone();
+    let perfect = episode(&taxi, start, &[], &policy);
+    let mut cut = perfect.clone();
+    cut.transitions.truncate(2);
+    assert!(perfect.ended() && !cut.ended());
+    let mut rng = rng_from_seed(1);
+    let given: Vec<bool> = [&cut, &perfect, &cut, &perfect, &perfect, &cut, &perfect]
+        .iter()
+        .map(|e| teacher.review(e, &taxi, &mut rng).is_some())
+        .collect();
+    assert_eq!(given, [true, true, true, true, false, false, false]);
+    let mut on_mistake = optimal_teacher(&taxi);
+    assert!(on_mistake.review(&perfect, &taxi, &mut rng).is_none(), "the default judges the episode instead");
+}
