@@ -311,8 +311,15 @@ pub enum AgentConfig {
         #[serde(default = "default_k")]
         k: usize,
     },
-    /// The MBP-Agent (Algorithm 2) with DOORmax's hypotheses, pessimistic where unseen.
+    /// The MBP-Agent (Algorithm 2) with our most-general-condition extension of DOORmax's
+    /// hypotheses (`help_rl::GeneralConditions`), pessimistic where unseen.
     MbpDoormax {
+        /// The reward predicted where none was seen (e.g. -1 in Taxi).
+        default_reward: f64,
+    },
+    /// The thesis's MBP-Agent: Algorithm 2 with DOORmax's own (most specific) hypotheses,
+    /// pessimistic where unseen. (`mbp-doormax` is our extension, `help_rl::GeneralConditions`.)
+    MbpDoormaxThesis {
         /// The reward predicted where none was seen (e.g. -1 in Taxi).
         default_reward: f64,
     },
@@ -555,9 +562,10 @@ fn check_agent(experiment: &str, arm: &str, agent: &AgentConfig) -> anyhow::Resu
                 None
             }
         }
-        AgentConfig::MbpDoormax { default_reward } | AgentConfig::MbpLock { default_reward, .. } => (!default_reward
-            .is_finite())
-        .then(|| format!("agent.default_reward = {default_reward}: use a finite number")),
+        AgentConfig::MbpDoormax { default_reward }
+        | AgentConfig::MbpDoormaxThesis { default_reward }
+        | AgentConfig::MbpLock { default_reward, .. } => (!default_reward.is_finite())
+            .then(|| format!("agent.default_reward = {default_reward}: use a finite number")),
         AgentConfig::MbpRobot { m, default_reward, .. } => {
             if m == 0 {
                 Some("agent.m = 0: a condition needs at least 1 sample".to_string())

@@ -45,8 +45,12 @@ pub fn apprentice(agent: &AgentConfig, domain: &Domain, gamma: f64) -> anyhow::R
             let params = DoormaxParams::new(gamma, rmax).k(k).check()?;
             Box::new(DoormaxAgent::new(view(domain)?, n_states, n_actions, &params)?)
         }
-        AgentConfig::MbpDoormax { default_reward } => {
-            let params = MbpParams::new(gamma, default_reward).check()?;
+        AgentConfig::MbpDoormax { default_reward } | AgentConfig::MbpDoormaxThesis { default_reward } => {
+            let conditions = match agent {
+                AgentConfig::MbpDoormaxThesis { .. } => help_rl::MbpConditions::MostSpecific,
+                _ => help_rl::MbpConditions::MostGeneral,
+            };
+            let params = MbpParams::new(gamma, default_reward).conditions(conditions).check()?;
             Box::new(MbpAgent::doormax(view(domain)?, n_states, n_actions, &params)?)
         }
         AgentConfig::MbpLock { flips, default_reward } => {
