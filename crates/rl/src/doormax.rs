@@ -147,6 +147,23 @@ impl Rewards {
     }
 }
 
+impl Rewards {
+    /// Checks `t` against the model's sizes and records its reward; whether the rewards changed.
+    pub(crate) fn learn_checked(&mut self, table: &OoTable, n_actions: usize, t: &Transition) -> Result<bool, RlError> {
+        crate::model_agent::check_transition(t, table.n_states(), n_actions)?;
+        self.record(table.terms(t.state), t.action, t.reward, t.terminal)
+    }
+}
+
+/// The change a transition made to a DOORmax-style model: its action's pairs, or nothing.
+pub(crate) fn change_of(t: &Transition, changed: bool) -> ModelChange {
+    if changed {
+        ModelChange::Action(t.action)
+    } else {
+        ModelChange::Unchanged
+    }
+}
+
 /// Every term bit of `table` (0 without terms).
 pub(crate) fn all_terms(table: &OoTable) -> u64 {
     if table.n_terms() == 0 {
@@ -431,10 +448,8 @@ impl ModelLearner for Doormax {
     }
 
     fn learn(&mut self, t: &Transition) -> Result<ModelChange, RlError> {
-        crate::model_agent::check_transition(t, self.table.n_states(), self.n_actions)?;
-        let reward_changed = self.rewards.record(self.table.terms(t.state), t.action, t.reward, t.terminal)?;
-        let transition_changed = self.learn_transition(t.state, t.action, t.next_state);
-        Ok(if reward_changed || transition_changed { ModelChange::Action(t.action) } else { ModelChange::Unchanged })
+        let reward_changed = self.rewards.learn_checked(&self.table, self.n_actions, t)?;
+        Ok(change_of(t, reward_changed | self.learn_transition(t.state, t.action, t.next_state)))
     }
 
     fn predict(&self, state: usize, action: usize, outcomes: &mut Vec<Outcome>) -> bool {

@@ -6,7 +6,7 @@
 //! hypotheses on 5x5 and 10x10 Taxi to show whether it carries over.
 
 use crate::doormax::{all_terms, check_default_reward, slot, Condition, EffectHypothesis, EffectType, RewardLearning};
-use crate::doormax::{Rewards, TypeHypotheses};
+use crate::doormax::{change_of, Rewards, TypeHypotheses};
 use crate::model_agent::{check_k, ModelChange, ModelLearner};
 use crate::oo_table::OoTable;
 use crate::RlError;
@@ -233,10 +233,8 @@ impl ModelLearner for GeneralConditions {
     }
 
     fn learn(&mut self, t: &Transition) -> Result<ModelChange, RlError> {
-        crate::model_agent::check_transition(t, self.table.n_states(), self.n_actions)?;
-        let reward_changed = self.rewards.record(self.table.terms(t.state), t.action, t.reward, t.terminal)?;
-        let transition_changed = self.learn_transition(t.state, t.action, t.next_state);
-        Ok(if reward_changed || transition_changed { ModelChange::Action(t.action) } else { ModelChange::Unchanged })
+        let reward_changed = self.rewards.learn_checked(&self.table, self.n_actions, t)?;
+        Ok(change_of(t, reward_changed | self.learn_transition(t.state, t.action, t.next_state)))
     }
 
     fn predict(&self, state: usize, action: usize, outcomes: &mut Vec<Outcome>) -> bool {
