@@ -221,6 +221,10 @@ pub enum LfdCommand {
         /// Temporal alignment: `resample`, `dtw` or `landmarks` (default landmarks).
         #[arg(long)]
         alignment: Option<crate::commands::lfd::AlignmentChoice>,
+        /// Also learn key points (the start, the end and each landmark) per frame: not the
+        /// thesis's model, and about 400 numbers per key point (see help-lfd `LearnParams::key_points`).
+        #[arg(long)]
+        key_points: bool,
     },
     /// Reproduce a learned task for objects at new positions; writes the trajectory as CSV.
     Reproduce {

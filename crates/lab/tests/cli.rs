@@ -203,23 +203,34 @@ fn demonstrations_csv() -> String {
     csv
 }
 
-#[test]
-fn lfd_learn_then_reproduce_ends_at_the_new_bin() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("demos.csv"), demonstrations_csv()).unwrap();
-    let learn = helplab(dir.path(), &["lfd", "learn", "demos.csv", "--out", "model.json"]);
-    assert!(learn.status.success(), "{}", stderr(&learn));
-    let reproduce = helplab(
-        dir.path(),
-        &["lfd", "reproduce", "model.json", "--object", "file=30,70", "--object", "bin=70,30", "--start", "20,20"],
-    );
-    assert!(reproduce.status.success(), "{}", stderr(&reproduce));
-    let csv = stdout(&reproduce);
+/// The final distance to the Bin at (70, 30) of `lfd reproduce`'s CSV.
+fn final_bin_distance(csv: &str) -> f64 {
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let (xi, yi) = (header.iter().position(|h| *h == "x").unwrap(), header.iter().position(|h| *h == "y").unwrap());
     let last: Vec<f64> = csv.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
-    let distance = ((last[xi] - 70.0).powi(2) + (last[yi] - 30.0).powi(2)).sqrt();
-    assert!(distance < 2.0, "the reproduction ends {distance} from the bin");
+    ((last[xi] - 70.0).powi(2) + (last[yi] - 30.0).powi(2)).sqrt()
+}
+
+#[test]
+fn lfd_learn_then_reproduce_ends_at_the_new_bin() {
+    // The straight, dwell-free strokes of `demonstrations_csv`: the thesis's model (the
+    // default) ends within 10 units of the Bin (its linear-in-time components miss the
+    // endpoint), and with `--key-points` within 2.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("demos.csv"), demonstrations_csv()).unwrap();
+    let reproduce_args =
+        ["lfd", "reproduce", "model.json", "--object", "file=30,70", "--object", "bin=70,30", "--start", "20,20"];
+    for (extra, within) in [(None, 10.0), (Some("--key-points"), 2.0)] {
+        let mut args = vec!["lfd", "learn", "demos.csv", "--out", "model.json"];
+        args.extend(extra);
+        let learn = helplab(dir.path(), &args);
+        assert!(learn.status.success(), "{}", stderr(&learn));
+        assert!(stderr(&learn).contains("numbers stored"), "{}", stderr(&learn));
+        let reproduce = helplab(dir.path(), &reproduce_args);
+        assert!(reproduce.status.success(), "{}", stderr(&reproduce));
+        let distance = final_bin_distance(&stdout(&reproduce));
+        assert!(distance < within, "{extra:?}: the reproduction ends {distance} from the bin");
+    }
     let unknown =
         helplab(dir.path(), &["lfd", "reproduce", "model.json", "--object", "cup=1,2", "--object", "bin=1,1"]);
     assert_eq!(unknown.status.code(), Some(2), "an object the model never saw is bad input");

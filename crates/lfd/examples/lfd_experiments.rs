@@ -38,15 +38,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let r = mouse_perturbation(&p)?;
     for s in &r.scenarios {
-        println!("mouse-perturbation  {}: success {:.0}%", s.name, 100.0 * s.success_rate);
+        println!(
+            "mouse-perturbation  ({} demos) {}: success {:.0}%",
+            s.n_demonstrations,
+            s.name,
+            100.0 * s.success_rate
+        );
     }
-    let mut p3 = p.clone();
-    p3.n_demonstrations = 3;
-    let r = mouse_perturbation(&p3)?;
-    for s in &r.scenarios {
-        println!("mouse-perturbation  (3 demos) {}: success {:.0}%", s.name, 100.0 * s.success_rate);
-    }
-    println!("  time {:.2} s (two runs)", t.elapsed().as_secs_f64());
+    println!("  time {:.2} s", t.elapsed().as_secs_f64());
 
     let t = Instant::now();
     let mut p = ObstacleParams::default();

@@ -11,7 +11,7 @@ use crate::demo::{align, AlignedDemonstrations, Alignment, Demonstrations};
 use crate::gmr::GmrCovariance;
 use crate::kinematics::IkParams;
 use crate::nao::{self, ErrorStats, Kinesthetic};
-use crate::task::{Components, LearnParams, ReproduceParams, TaskError, TaskModel};
+use crate::task::{Components, LearnParams, ModelSize, ReproduceParams, TaskError, TaskModel};
 use crate::tasks::{mouse, obstacle, HumanMotion};
 
 /// A mixture of one object frame, for drawing its ellipses and its regression.
@@ -114,10 +114,19 @@ pub struct MouseTaskParams {
     pub n_tests: usize,
     /// Reproductions kept for the plot per count (default 3).
     pub n_plotted: usize,
-    /// Learning settings.
+    /// Learning settings (default: the thesis's model, [`LearnParams::default`], without key points).
     pub learn: LearnParams,
     /// The simulated person.
     pub motion: HumanMotion,
+    /// The key-point ablation (default true): for each count, a second arm learns from the
+    /// same demonstrations with [`LearnParams::key_points`] on and is tested on the same
+    /// configurations.
+    #[serde(default = "yes")]
+    pub key_point_arms: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for MouseTaskParams {
@@ -129,7 +138,20 @@ impl Default for MouseTaskParams {
             n_plotted: 3,
             learn: LearnParams::default(),
             motion: HumanMotion::default(),
+            key_point_arms: true,
         }
+    }
+}
+
+impl MouseTaskParams {
+    /// The arms in the order [`mouse_task`] returns them: `(demonstrations, key points)`,
+    /// every count without key points, then (with `key_point_arms`) every count with them.
+    pub fn arms(&self) -> Vec<(usize, bool)> {
+        let mut arms: Vec<(usize, bool)> = self.demonstration_counts.iter().map(|&n| (n, false)).collect();
+        if self.key_point_arms {
+            arms.extend(self.demonstration_counts.iter().map(|&n| (n, true)));
+        }
+        arms
     }
 }
 
@@ -138,6 +160,10 @@ impl Default for MouseTaskParams {
 pub struct MouseArm {
     /// Demonstrations used.
     pub n_demonstrations: usize,
+    /// Whether the model learned key points ([`LearnParams::key_points`]).
+    pub key_points: bool,
+    /// The model's size in numbers stored ([`TaskModel::numbers_stored`]).
+    pub model_size: ModelSize,
     /// Per test: closest approach to the File.
     pub file_distance: Vec<f64>,
     /// Per test: final distance to the Bin.
@@ -161,17 +187,22 @@ pub struct MouseTaskResult {
     pub arms: Vec<MouseArm>,
 }
 
-/// `mouse-task`: learn from 3 and 4 demonstrations, reproduce in many new configurations.
+/// `mouse-task`: learn from 3 and 4 demonstrations, reproduce in many new configurations;
+/// with `key_point_arms`, the same demonstrations and configurations again with key points.
 pub fn mouse_task(params: &MouseTaskParams) -> Result<MouseTaskResult, TaskError> {
-    let learn = params.learn.check()?;
+    params.learn.check()?;
     let mut arms = Vec::new();
-    for &n_demos in &params.demonstration_counts {
+    for (n_demos, key_points) in params.arms() {
+        // The same seed per count in both arms: same demonstrations, same tests.
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed.wrapping_add(n_demos as u64 * 1000));
         let (demos, _) = mouse::demonstrations(n_demos, &params.motion, &mut rng);
+        let tests: Vec<mouse::Config> = (0..params.n_tests).map(|_| mouse::random_config(&mut rng)).collect();
+        let learn = LearnParams { key_points, ..params.learn.clone() }.check()?;
         let model = TaskModel::learn(&demos, &learn)?;
-        let rp = ReproduceParams::for_model(&model);
         let mut arm = MouseArm {
             n_demonstrations: n_demos,
+            key_points,
+            model_size: model.numbers_stored(),
             file_distance: vec![],
             bin_distance: vec![],
             success: vec![],
@@ -180,19 +211,15 @@ pub fn mouse_task(params: &MouseTaskParams) -> Result<MouseTaskResult, TaskError
             runs: vec![],
             frames: frame_plots(&model)?,
         };
-        for t in 0..params.n_tests {
-            let c = mouse::random_config(&mut rng);
-            let objs = model.object_positions(&[("file", &c.file), ("bin", &c.bin)])?;
-            let rep = model.reproduce(&rp, &c.start, &objs)?;
-            let out = mouse::evaluate(&rep);
+        let tally = reproduce_tests(&model, &tests, |t, _, rep, out| {
             arm.file_distance.push(out.file_distance);
             arm.bin_distance.push(out.bin_distance);
             arm.success.push(out.success);
             if t < params.n_plotted {
-                arm.runs.push(run_plot(&rep));
+                arm.runs.push(run_plot(rep));
             }
-        }
-        arm.success_rate = arm.success.iter().filter(|s| **s).count() as f64 / params.n_tests.max(1) as f64;
+        })?;
+        arm.success_rate = tally.success_rate;
         arms.push(arm);
     }
     Ok(MouseTaskResult { arms })
@@ -203,12 +230,14 @@ pub fn mouse_task(params: &MouseTaskParams) -> Result<MouseTaskResult, TaskError
 pub struct MousePerturbationParams {
     /// Seed.
     pub seed: u64,
-    /// Demonstrations (default 4; the thesis used 3, which this model handles poorly).
-    pub n_demonstrations: usize,
-    /// Runs per scenario (default 30).
+    /// Numbers of demonstrations, one set of scenarios each (default `[3, 4]`: the thesis's
+    /// 3, and 4 as an extra arm).
+    pub demonstration_counts: Vec<usize>,
+    /// Runs per scenario (default 30), the same configurations and jumps in every scenario.
     pub n_tests: usize,
-    /// Step at which the File jumps (default 50 of 200: midway to it).
-    pub file_move_step: usize,
+    /// Phase at which the File jumps in `file-moved-midway` (default 0.25: halfway to the
+    /// File, which the landmark alignment puts near phase 0.5).
+    pub file_move_phase: f64,
     /// How far objects jump, in workspace units (default 20).
     pub jump: f64,
     /// Learning settings.
@@ -219,26 +248,59 @@ impl Default for MousePerturbationParams {
     fn default() -> Self {
         Self {
             seed: 2,
-            n_demonstrations: 4,
+            demonstration_counts: vec![3, 4],
             n_tests: 30,
-            file_move_step: 50,
+            file_move_phase: 0.25,
             jump: 20.0,
             learn: LearnParams::default(),
         }
     }
 }
 
+/// When an object jumps in a perturbation scenario.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Trigger {
+    /// At the first step whose task phase is at least this.
+    Phase(f64),
+    /// At the first step within [`mouse::SUCCESS_RADIUS`] of the File.
+    FileReached,
+}
+
+/// The perturbation scenarios, in order: name, the object that jumps (0 File, 1 Bin), and
+/// when. The File jumps before it is reached (figure 2.12); the Bin jumps at phase 0.5,
+/// once the File is reached, at phase 0.95 and when the phase reaches 1 (figure 2.13's
+/// "very last time step": only the settling steps are left).
+pub fn perturbation_scenarios(file_move_phase: f64) -> [(&'static str, usize, Trigger); 5] {
+    [
+        ("file-moved-midway", 0, Trigger::Phase(file_move_phase)),
+        ("bin-moved-at-phase-0.5", 1, Trigger::Phase(0.5)),
+        ("bin-moved-after-file", 1, Trigger::FileReached),
+        ("bin-moved-at-phase-0.95", 1, Trigger::Phase(0.95)),
+        ("bin-moved-at-phase-1", 1, Trigger::Phase(1.0)),
+    ]
+}
+
 /// One perturbation scenario's runs.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PerturbationScenario {
-    /// `file-moved-midway` or `bin-moved-last-step`.
+    /// One of [`perturbation_scenarios`]' names.
     pub name: String,
+    /// Demonstrations the model learned from.
+    pub n_demonstrations: usize,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
     /// Per run: closest approach to the File (where it was at each step).
     pub file_distance: Vec<f64>,
     /// Per run: final distance to the Bin's final position.
     pub bin_distance: Vec<f64>,
     /// Per run: success.
     pub success: Vec<bool>,
+    /// Per run: the task phase at the step the object jumped (`None`: it never did, as when
+    /// the File was never reached).
+    pub jump_phase: Vec<Option<f64>>,
+    /// Per run: steps the reproduction took after the jump, the jump's step included
+    /// (`None` if it never jumped).
+    pub steps_after_jump: Vec<Option<usize>>,
     /// Fraction of successes.
     pub success_rate: f64,
     /// The first run, for the figure.
@@ -248,66 +310,89 @@ pub struct PerturbationScenario {
 /// Results of `mouse-perturbation`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct MousePerturbationResult {
-    /// The demonstrations.
-    pub demonstrations: DemoPlot,
-    /// File moved midway; Bin moved at the last step.
+    /// The demonstrations, per count.
+    pub demonstrations: Vec<DemoPlot>,
+    /// Per count in order, every scenario of [`perturbation_scenarios`].
     pub scenarios: Vec<PerturbationScenario>,
 }
 
-/// `mouse-perturbation`: the File jumps midway, or the Bin jumps at the last time step.
+/// `mouse-perturbation`: the File jumps before it is reached, or the Bin jumps at a phase
+/// of the task or once the File is reached, while the reproduction reads the objects at
+/// every step. The jumps are triggered by the task phase, not the step: phase stopping
+/// stretches a run to 2 or 3 times its nominal steps.
 pub fn mouse_perturbation(params: &MousePerturbationParams) -> Result<MousePerturbationResult, TaskError> {
     let learn = params.learn.check()?;
-    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-    let (demos, _) = mouse::demonstrations(params.n_demonstrations, &HumanMotion::default(), &mut rng);
-    let model = TaskModel::learn(&demos, &learn)?;
-    let rp = ReproduceParams::for_model(&model);
-    let mut scenarios = Vec::new();
-    for name in ["file-moved-midway", "bin-moved-last-step"] {
-        let mut sc = PerturbationScenario {
-            name: name.into(),
-            file_distance: vec![],
-            bin_distance: vec![],
-            success: vec![],
-            success_rate: 0.0,
-            example: RunPlot { path: vec![], objects_initial: vec![], objects_final: vec![] },
-        };
-        for t in 0..params.n_tests {
-            let c = mouse::random_config(&mut rng);
-            let angle: f64 = rand::Rng::gen_range(&mut rng, 0.0..std::f64::consts::TAU);
-            let shift = [params.jump * angle.cos(), params.jump * angle.sin()];
-            let clampw = |v: f64| v.clamp(5.0, 95.0);
-            let before = model.object_positions(&[("file", &c.file), ("bin", &c.bin)])?;
-            let after = if name == "file-moved-midway" {
-                model.object_positions(&[
-                    ("file", &[clampw(c.file[0] + shift[0]), clampw(c.file[1] + shift[1])]),
-                    ("bin", &c.bin),
-                ])?
-            } else {
-                model.object_positions(&[
-                    ("file", &c.file),
-                    ("bin", &[clampw(c.bin[0] + shift[0]), clampw(c.bin[1] + shift[1])]),
-                ])?
-            };
-            let switch = if name == "file-moved-midway" { params.file_move_step } else { rp.n_steps - 1 };
-            let rep = model.reproduce_with(&rp, &c.start, &mut |step| {
-                if step < switch {
-                    before.clone()
-                } else {
-                    after.clone()
-                }
-            })?;
-            let out = mouse::evaluate(&rep);
-            sc.file_distance.push(out.file_distance);
-            sc.bin_distance.push(out.bin_distance);
-            sc.success.push(out.success);
-            if t == 0 {
-                sc.example = run_plot(&rep);
-            }
-        }
-        sc.success_rate = sc.success.iter().filter(|s| **s).count() as f64 / params.n_tests.max(1) as f64;
-        scenarios.push(sc);
+    if !(params.file_move_phase.is_finite() && (0.0..=1.0).contains(&params.file_move_phase)) {
+        return Err(TaskError::Setting(format!("file_move_phase = {}: use a phase in [0, 1]", params.file_move_phase)));
     }
-    Ok(MousePerturbationResult { demonstrations: demo_plot(&demos), scenarios })
+    let mut result = MousePerturbationResult { demonstrations: vec![], scenarios: vec![] };
+    for &n_demos in &params.demonstration_counts {
+        let mut rng = ChaCha8Rng::seed_from_u64(params.seed.wrapping_add(n_demos as u64 * 1000));
+        let (demos, _) = mouse::demonstrations(n_demos, &HumanMotion::default(), &mut rng);
+        let model = TaskModel::learn(&demos, &learn)?;
+        let rp = ReproduceParams::for_model(&model);
+        let tests: Vec<(mouse::Config, [f64; 2])> = (0..params.n_tests)
+            .map(|_| {
+                let c = mouse::random_config(&mut rng);
+                let angle: f64 = rand::Rng::gen_range(&mut rng, 0.0..std::f64::consts::TAU);
+                (c, [params.jump * angle.cos(), params.jump * angle.sin()])
+            })
+            .collect();
+        for (name, moved, trigger) in perturbation_scenarios(params.file_move_phase) {
+            let mut sc = PerturbationScenario {
+                name: name.into(),
+                n_demonstrations: n_demos,
+                model_size: model.numbers_stored(),
+                file_distance: vec![],
+                bin_distance: vec![],
+                success: vec![],
+                jump_phase: vec![],
+                steps_after_jump: vec![],
+                success_rate: 0.0,
+                example: RunPlot { path: vec![], objects_initial: vec![], objects_final: vec![] },
+            };
+            for (t, (c, shift)) in tests.iter().enumerate() {
+                let mut places = [c.file, c.bin];
+                let before = model.object_positions(&[("file", &places[0]), ("bin", &places[1])])?;
+                let o = &mut places[moved];
+                *o = [(o[0] + shift[0]).clamp(5.0, 95.0), (o[1] + shift[1]).clamp(5.0, 95.0)];
+                let after = model.object_positions(&[("file", &places[0]), ("bin", &places[1])])?;
+                let mut jumped: Option<(usize, f64)> = None;
+                let rep = model.reproduce_watching(&rp, &c.start, &mut |now| {
+                    if jumped.is_none() {
+                        let fire = match trigger {
+                            Trigger::Phase(p) => now.phase >= p - 1e-12,
+                            Trigger::FileReached => {
+                                (now.position[0] - c.file[0]).hypot(now.position[1] - c.file[1])
+                                    <= mouse::SUCCESS_RADIUS
+                            }
+                        };
+                        if fire {
+                            jumped = Some((now.step, now.phase));
+                        }
+                    }
+                    if jumped.is_some() {
+                        after.clone()
+                    } else {
+                        before.clone()
+                    }
+                })?;
+                let out = mouse::evaluate(&rep);
+                sc.file_distance.push(out.file_distance);
+                sc.bin_distance.push(out.bin_distance);
+                sc.success.push(out.success);
+                sc.jump_phase.push(jumped.map(|(_, p)| p));
+                sc.steps_after_jump.push(jumped.map(|(j, _)| rep.positions.len() - j));
+                if t == 0 {
+                    sc.example = run_plot(&rep);
+                }
+            }
+            sc.success_rate = sc.success.iter().filter(|s| **s).count() as f64 / params.n_tests.max(1) as f64;
+            result.scenarios.push(sc);
+        }
+        result.demonstrations.push(demo_plot(&demos));
+    }
+    Ok(result)
 }
 
 /// Settings of `obstacle-avoidance` (figures 2.14 and 2.15).
@@ -370,6 +455,8 @@ pub struct ObstacleResult {
     pub heights: Vec<HeightResult>,
     /// Each frame's mixture and regression.
     pub frames: Vec<FramePlot>,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
 }
 
 /// `obstacle-avoidance`: train on some wall heights, test on others.
@@ -408,7 +495,12 @@ pub fn obstacle_avoidance(params: &ObstacleParams) -> Result<ObstacleResult, Tas
         hr.success_rate = ok as f64 / params.runs_per_height.max(1) as f64;
         heights.push(hr);
     }
-    Ok(ObstacleResult { demonstrations: demo_plot(&demos), heights, frames: frame_plots(&model)? })
+    Ok(ObstacleResult {
+        demonstrations: demo_plot(&demos),
+        heights,
+        frames: frame_plots(&model)?,
+        model_size: model.numbers_stored(),
+    })
 }
 
 /// Settings of `gmm-components` (figures 2.19 and 2.20).
@@ -466,6 +558,8 @@ pub struct ComponentsArm {
     pub band: BandFit,
     /// The same under the moment-matched GMR covariance (the mixture's own spread).
     pub band_moment_matched: BandFit,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
 }
 
 /// Points of the time grid [`band_fit`] measures the width on (as the figures' band).
@@ -539,11 +633,11 @@ struct Tally {
 }
 
 /// Reproduces `model` in every test configuration, scoring each with [`mouse::evaluate`] and
-/// handing each reproduction to `each` (test index, configuration, reproduction).
+/// handing each reproduction to `each` (test index, configuration, reproduction, score).
 fn reproduce_tests(
     model: &TaskModel,
     tests: &[mouse::Config],
-    mut each: impl FnMut(usize, &mouse::Config, &crate::task::Reproduction),
+    mut each: impl FnMut(usize, &mouse::Config, &crate::task::Reproduction, &mouse::Outcome),
 ) -> Result<Tally, TaskError> {
     let rp = ReproduceParams::for_model(model);
     let (mut ok, mut fd, mut bd) = (0, 0.0, 0.0);
@@ -554,7 +648,7 @@ fn reproduce_tests(
         ok += usize::from(out.success);
         fd += out.file_distance;
         bd += out.bin_distance;
-        each(t, c, &rep);
+        each(t, c, &rep, &out);
     }
     let n = tests.len().max(1) as f64;
     Ok(Tally { success_rate: ok as f64 / n, mean_file_distance: fd / n, mean_bin_distance: bd / n })
@@ -587,7 +681,7 @@ pub fn gmm_components(params: &GmmComponentsParams) -> Result<GmmComponentsResul
         if matches!(components, Components::Bic { .. }) {
             bic_choice = model.frames().iter().map(|f| f.gmm.n_components()).collect();
         }
-        let tally = reproduce_tests(&model, &tests, |_, _, _| {})?;
+        let tally = reproduce_tests(&model, &tests, |_, _, _, _| {})?;
         arms.push(ComponentsArm {
             label,
             frames: frame_plots(&model)?,
@@ -596,6 +690,7 @@ pub fn gmm_components(params: &GmmComponentsParams) -> Result<GmmComponentsResul
             mean_bin_distance: tally.mean_bin_distance,
             band: own,
             band_moment_matched: matched,
+            model_size: model.numbers_stored(),
         });
     }
     Ok(GmmComponentsResult { demonstrations: demo_plot(&demos), arms, bic_choice })
@@ -661,6 +756,8 @@ pub struct OutlierArm {
     pub mean_bin_distance: f64,
     /// How the band fits the training samples ([`band_fit`], the model's frame covariance).
     pub band: BandFit,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
     /// Per test: [`mouse::route_distance`] of the reproduction from the routes of this arm's
     /// demonstrations (their detours) in the test configuration.
     pub route_distance: Vec<f64>,
@@ -759,7 +856,7 @@ pub fn demo_outlier(params: &DemoOutlierParams) -> Result<DemoOutlierResult, Tas
         distinct.dedup();
         let (mut route_distance, mut usual_route_distance, mut runs) = (vec![], vec![], vec![]);
         let mut carry_route_distance = vec![];
-        let tally = reproduce_tests(&model, &tests, |t, c, rep| {
+        let tally = reproduce_tests(&model, &tests, |t, c, rep, _| {
             route_distance.push(mouse::route_distance(&rep.positions, c, &distinct));
             usual_route_distance.push(mouse::route_distance(&rep.positions, c, &[0.0]));
             carry_route_distance.push(mouse::carry_route_distance(&rep.positions, c, &distinct));
@@ -776,6 +873,7 @@ pub fn demo_outlier(params: &DemoOutlierParams) -> Result<DemoOutlierResult, Tas
             mean_file_distance: tally.mean_file_distance,
             mean_bin_distance: tally.mean_bin_distance,
             band,
+            model_size: model.numbers_stored(),
             route_distance,
             usual_route_distance,
             gap_rate: gaps as f64 / n_tests,
@@ -870,6 +968,8 @@ pub struct NaoReachResult {
     pub runs: Vec<NaoRunPlot>,
     /// Each frame's mixture and regression.
     pub frames: Vec<FramePlot>,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
 }
 
 /// `nao-reach`: 20 kinesthetic demonstrations of reach-and-carry on the right arm, then
@@ -894,6 +994,7 @@ pub fn nao_reach(params: &NaoReachParams) -> Result<NaoReachResult, TaskError> {
         test_objects: vec![],
         runs: vec![],
         frames: frame_plots(&model)?,
+        model_size: model.numbers_stored(),
     };
     let (mut errors, mut cartesian_ok) = (Vec::new(), 0);
     for t in 0..params.n_tests {
@@ -992,6 +1093,8 @@ pub struct NaoObstacleResult {
     pub heights: Vec<NaoHeightResult>,
     /// Each frame's mixture and regression.
     pub frames: Vec<FramePlot>,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
 }
 
 /// `nao-obstacle`: train the arm over boxes of 5, 8, 12 and 15 cm, test over other heights.
@@ -1052,7 +1155,12 @@ pub fn nao_obstacle(params: &NaoObstacleParams) -> Result<NaoObstacleResult, Tas
         hr.ik_error = ErrorStats::of(&errors);
         heights.push(hr);
     }
-    Ok(NaoObstacleResult { demonstrations: demo_plot(&demos), heights, frames: frame_plots(&model)? })
+    Ok(NaoObstacleResult {
+        demonstrations: demo_plot(&demos),
+        heights,
+        frames: frame_plots(&model)?,
+        model_size: model.numbers_stored(),
+    })
 }
 
 #[cfg(test)]
@@ -1071,19 +1179,62 @@ mod tests {
     }
 
     #[test]
-    fn perturbed_runs_follow_the_moved_objects() {
-        // With 4 demonstrations, the runs succeed (File reached where it is, then the Bin
-        // where it is at the end) when the File jumps midway and when the Bin jumps at the
-        // last step; over 10 seeds of 60 runs the median success rate is 1 in both scenarios.
-        let p = MousePerturbationParams { n_tests: 10, ..MousePerturbationParams::default() };
+    fn perturbations_fire_at_their_phases_and_report_the_steps_left() {
+        // Every scenario's jump fires at the phase it names (or, for the File reached, not
+        // before the path is near it), the steps left after it are counted, and a jump at
+        // phase 1 leaves only settling steps (at most max_settle_steps = 100) while one at
+        // phase 0.5 leaves more than the one at 0.95.
+        let p =
+            MousePerturbationParams { n_tests: 4, demonstration_counts: vec![3], ..MousePerturbationParams::default() };
         let r = mouse_perturbation(&p).unwrap();
-        for sc in &r.scenarios {
+        assert_eq!(r.scenarios.len(), 5);
+        let median_left = |sc: &PerturbationScenario| {
+            let mut v: Vec<usize> = sc.steps_after_jump.iter().flatten().copied().collect();
+            v.sort_unstable();
+            v[v.len() / 2]
+        };
+        for (sc, (name, _, trigger)) in r.scenarios.iter().zip(perturbation_scenarios(p.file_move_phase)) {
+            assert_eq!(sc.name, name);
+            assert_eq!(sc.steps_after_jump.len(), 4);
+            for (phase, left) in sc.jump_phase.iter().zip(&sc.steps_after_jump) {
+                if let (Some(phase), Trigger::Phase(at)) = (phase, trigger) {
+                    assert!(*phase >= at - 1e-12 && *phase < at + 0.05, "{name}: {phase}");
+                }
+                assert_eq!(phase.is_some(), left.is_some());
+            }
+            if matches!(trigger, Trigger::Phase(_)) {
+                assert!(sc.jump_phase.iter().all(Option::is_some), "{name}");
+            }
+        }
+        let by = |n: &str| r.scenarios.iter().find(|s| s.name == n).unwrap();
+        assert!(by("bin-moved-at-phase-1").steps_after_jump.iter().flatten().all(|l| *l <= 100));
+        assert!(median_left(by("bin-moved-at-phase-0.5")) > median_left(by("bin-moved-at-phase-0.95")));
+    }
+
+    #[test]
+    fn perturbed_runs_follow_the_moved_objects() {
+        // With 4 demonstrations, when the File jumps midway or the Bin halfway through the
+        // task, every run reaches the File where it is then and ends within two success radii
+        // (4 units) of where the Bin is at the end (the success rates are the experiment's).
+        let p = MousePerturbationParams {
+            n_tests: 10,
+            demonstration_counts: vec![4],
+            ..MousePerturbationParams::default()
+        };
+        let r = mouse_perturbation(&p).unwrap();
+        for sc in
+            r.scenarios.iter().filter(|s| ["file-moved-midway", "bin-moved-at-phase-0.5"].contains(&s.name.as_str()))
+        {
             assert!(
-                sc.success_rate >= 0.9,
-                "{}: {} ({:?}, {:?})",
+                sc.file_distance.iter().all(|d| *d <= mouse::SUCCESS_RADIUS),
+                "{}: {:?}",
                 sc.name,
-                sc.success_rate,
-                sc.file_distance,
+                sc.file_distance
+            );
+            assert!(
+                sc.bin_distance.iter().all(|d| *d <= 2.0 * mouse::SUCCESS_RADIUS),
+                "{}: {:?}",
+                sc.name,
                 sc.bin_distance
             );
         }

@@ -57,6 +57,6 @@ pub use kinematics::{IkParams, IkSolution, JointRecording, KinematicsError, Play
 pub use kmeans::{KMeans, KMeansError, KMeansParams};
 pub use samples::{Samples, SamplesError};
 pub use task::{
-    Components, KeyPoint, LearnParams, MotionLimits, ObjectPositions, ReproduceParams, Reproduction, TaskError,
-    TaskModel, TaskModelRecord,
+    Components, KeyPoint, LearnParams, ModelSize, MotionLimits, ObjectPositions, ReproduceParams, Reproduction,
+    RunState, TaskError, TaskModel, TaskModelRecord,
 };

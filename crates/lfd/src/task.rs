@@ -22,11 +22,15 @@
 //! * **Frame precision**: each frame's GMR covariance is by default `sum h_k^2 S_k`
 //!   (Calinon, Guenter & Billard 2007) rather than the moment-matched mixture covariance;
 //!   see [`GmrCovariance`]. The mean is the GMR mean either way.
-//! * **Key points**: each frame also learns, at the start, the end and every object's
-//!   landmark, what the demonstrations agree on there and how far they stray from it at
-//!   other times ([`KeyPoint`]); the fusion multiplies these Gaussians in with the GMR
-//!   predictions, so a point every demonstration meets exactly (the end on the Bin) is met
-//!   exactly, which a mixture of linear-in-time components cannot guarantee at any K.
+//! * **Key points** (an option, off by default; not in the thesis): each frame can also
+//!   learn, at the start, the end and every object's landmark, what the demonstrations agree
+//!   on there and how far they stray from it at other times ([`KeyPoint`]); the fusion then
+//!   multiplies these Gaussians in with the GMR predictions, so a point every demonstration
+//!   meets exactly is met exactly. They count the same data twice (once in the mixture, once
+//!   here) and store a covariance per aligned phase: 403 numbers per key point in 2D against
+//!   13 per mixture component ([`TaskModel::numbers_stored`]), where the thesis stresses a
+//!   small model (2.1.3.2, 2.1.7). The default is the thesis's model, GMR per frame fused
+//!   by a product of Gaussians; `mouse-task` reports the ablation.
 //! * **Phase stopping**: the phase `s` the model is queried at advances more slowly while
 //!   the tracker is far from the target in units of the target's own covariance
 //!   ([`ReproduceParams::phase_stopping`]), so where the task is tight the reproduction waits
@@ -148,14 +152,16 @@ pub struct LearnParams {
     /// of magnitude, so the Bin frame pulled the target off the File).
     #[serde(default = "default_frame_covariance")]
     pub frame_covariance: GmrCovariance,
-    /// Key-point constraints (default true): besides its mixture, each frame learns, at
-    /// the task's start (`s = 0`), its end (`s = 1`) and every object's landmark (the
-    /// closest approach of [`Alignment::Landmarks`]), the demonstrations' constraint there and how far they are
-    /// from it at every other time; see [`KeyPoint`]. The GMR alone cannot hit such a point:
-    /// at the end of the task the terminal rest component shares the responsibility with the
-    /// component of the last stroke, whose linear-in-time mean misses the endpoint, so with
-    /// straight strokes and K = 3 the path ended 8.8 units from a Bin every demonstration
-    /// ended exactly on.
+    /// Key-point constraints (default false: the thesis's model is the GMR of each frame
+    /// alone). When on, besides its mixture each frame learns, at the task's start
+    /// (`s = 0`), its end (`s = 1`) and every object's landmark (the closest approach of
+    /// [`Alignment::Landmarks`]), the demonstrations' constraint there and how far they are
+    /// from it at every other time; see [`KeyPoint`]. The GMR alone need not hit such a point
+    /// exactly: at the end of the task the terminal rest component shares the responsibility
+    /// with the component of the last stroke, whose linear-in-time mean misses the endpoint
+    /// (with perfectly straight strokes and K = 3 the path ended 8.8 units from a Bin every
+    /// demonstration ended exactly on). The key points cost [`KeyPoint::numbers_stored`]
+    /// numbers each and reuse the data the mixture was fitted to.
     #[serde(default = "default_key_points")]
     pub key_points: bool,
 }
@@ -165,7 +171,7 @@ fn default_frame_covariance() -> GmrCovariance {
 }
 
 fn default_key_points() -> bool {
-    true
+    false
 }
 
 impl Default for LearnParams {
@@ -289,6 +295,11 @@ impl KeyPoint {
         KeyPoint { phase: aligned.times[index], mean, covariances }
     }
 
+    /// Numbers this key point stores: its phase, its mean and every covariance.
+    pub fn numbers_stored(&self) -> usize {
+        1 + self.mean.len() + self.covariances.iter().map(Vec::len).sum::<usize>()
+    }
+
     /// `S + M(s)` at phase `s` (clamped to `[0, 1]`) into `out`.
     fn covariance_at(&self, s: f64, out: &mut [f64]) {
         let n = self.covariances.len();
@@ -355,6 +366,22 @@ pub struct TaskModelRecord {
     /// Per object frame, its key-point constraints (absent in older files: none).
     #[serde(default)]
     pub key_points: Vec<Vec<KeyPoint>>,
+}
+
+/// How many numbers a task model stores ([`TaskModel::numbers_stored`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct ModelSize {
+    /// The frames' mixtures: per component a weight, a mean and a full covariance on `(s, c)`.
+    pub mixtures: usize,
+    /// The key points (0 unless learned with [`LearnParams::key_points`]).
+    pub key_points: usize,
+}
+
+impl ModelSize {
+    /// Everything stored.
+    pub fn total(&self) -> usize {
+        self.mixtures + self.key_points
+    }
 }
 
 /// A learned task: one mixture per object frame plus what reproduction needs.
@@ -486,6 +513,17 @@ impl ReproduceParams {
         }
         Ok(())
     }
+}
+
+/// What [`TaskModel::reproduce_watching`] shows the object callback at each step.
+#[derive(Debug, Clone, Copy)]
+pub struct RunState<'a> {
+    /// The step (0 first; settling steps follow the phase's steps).
+    pub step: usize,
+    /// The task phase `s` in `[0, 1]` the model is queried at in this step.
+    pub phase: f64,
+    /// The position at this step.
+    pub position: &'a [f64],
 }
 
 /// A reproduced trajectory with the targets and object positions it followed.
@@ -768,6 +806,22 @@ impl TaskModel {
         self.key_points.get(frame).map_or(&[], |k| k.as_slice())
     }
 
+    /// The size of the model in numbers stored (thesis 2.1.3.2 and 2.1.7 stress that the
+    /// model is small): the mixtures' weights, means and full covariances, and the key points
+    /// if any. The motion scale and the counts are left out.
+    pub fn numbers_stored(&self) -> ModelSize {
+        let mixtures = self
+            .frames
+            .iter()
+            .map(|f| {
+                let (k, d) = (f.gmm.n_components(), f.gmm.n_dims());
+                k * (1 + d + d * d)
+            })
+            .sum();
+        let key_points = self.key_points.iter().flatten().map(KeyPoint::numbers_stored).sum();
+        ModelSize { mixtures, key_points }
+    }
+
     /// Object names, in frame order.
     pub fn object_names(&self) -> Vec<String> {
         self.frames.iter().map(|f| f.object.clone()).collect()
@@ -996,6 +1050,20 @@ impl TaskModel {
         start: &[f64],
         objects: &mut dyn FnMut(usize) -> ObjectPositions,
     ) -> Result<Reproduction, TaskError> {
+        self.reproduce_watching(params, start, &mut |now: &RunState| objects(now.step))
+    }
+
+    /// As [`TaskModel::reproduce_with`], but `objects` sees the run's state at each step (the
+    /// step, the task phase the model is about to be queried at and the current position), so
+    /// an object can be moved at a phase of the task (phase stopping stretches the clock, so
+    /// a step number is no measure of how far the task has gone) or once the path has reached
+    /// something.
+    pub fn reproduce_watching(
+        &self,
+        params: &ReproduceParams,
+        start: &[f64],
+        objects: &mut dyn FnMut(&RunState) -> ObjectPositions,
+    ) -> Result<Reproduction, TaskError> {
         params.check()?;
         let d = self.dims;
         if start.len() != d {
@@ -1037,7 +1105,7 @@ impl TaskModel {
                 break;
             }
             let last_step = phase_done_at.is_some_and(|j| step + 1 == j + params.max_settle_steps);
-            let objs = objects(step);
+            let objs = objects(&RunState { step, phase: s, position: &x[..d] });
             if objs.values.len() != self.frames.len() * d {
                 return Err(TaskError::WrongDimension {
                     what: "the object positions".into(),
@@ -1221,6 +1289,19 @@ mod tests {
         Demonstrations::new(2, vec!["file".into(), "bin".into()], demos).unwrap()
     }
 
+    /// Learns from `demos` and reproduces for the File at (30, 70), the Bin at (70, 30) and a
+    /// start at (20, 20): the closest approach to the File and the final distance to the Bin.
+    fn file_and_bin_misses(demos: &Demonstrations, params: &ValidLearnParams) -> (f64, f64) {
+        let (file, bin, start) = ([30.0, 70.0], [70.0, 30.0], [20.0, 20.0]);
+        let m = TaskModel::learn(demos, params).unwrap();
+        let objs = m.object_positions(&[("file", &file), ("bin", &bin)]).unwrap();
+        let rep = m.reproduce(&ReproduceParams::for_model(&m), &start, &objs).unwrap();
+        let to_file =
+            rep.positions.iter().map(|x| (x[0] - file[0]).hypot(x[1] - file[1])).fold(f64::INFINITY, f64::min);
+        let end = rep.positions.last().unwrap();
+        (to_file, (end[0] - bin[0]).hypot(end[1] - bin[1]))
+    }
+
     #[test]
     fn straight_strokes_pass_the_file_and_end_on_the_bin() {
         // Every demonstration passes exactly over the File and ends exactly on the Bin, so
@@ -1228,18 +1309,12 @@ mod tests {
         // task's success radius), whatever K and alignment: the GMR alone ended 8.8 units
         // from the Bin with K = 3, and K chosen by BIC missed the File by 7.4.
         let demos = straight_stroke_demos();
-        let (file, bin, start) = ([30.0, 70.0], [70.0, 30.0], [20.0, 20.0]);
         let bic = Components::Bic { min: 1, max: 10, points_per_demonstration: 8 };
         for alignment in [Alignment::Landmarks { n_points: 100 }, Alignment::Resample { n_points: 100 }] {
             for components in [Components::Fixed(3), Components::Fixed(5), Components::Fixed(8), bic] {
-                let p = LearnParams { alignment, components, ..LearnParams::default() }.check().unwrap();
-                let m = TaskModel::learn(&demos, &p).unwrap();
-                let objs = m.object_positions(&[("file", &file), ("bin", &bin)]).unwrap();
-                let rep = m.reproduce(&ReproduceParams::for_model(&m), &start, &objs).unwrap();
-                let to_file =
-                    rep.positions.iter().map(|x| (x[0] - file[0]).hypot(x[1] - file[1])).fold(f64::INFINITY, f64::min);
-                let end = rep.positions.last().unwrap();
-                let to_bin = (end[0] - bin[0]).hypot(end[1] - bin[1]);
+                let p =
+                    LearnParams { alignment, components, key_points: true, ..LearnParams::default() }.check().unwrap();
+                let (to_file, to_bin) = file_and_bin_misses(&demos, &p);
                 assert!(to_file < 2.0 && to_bin < 2.0, "{alignment:?} {components:?}: File {to_file}, Bin {to_bin}");
             }
         }
@@ -1249,7 +1324,7 @@ mod tests {
     fn key_points_are_learned_at_the_ends_and_landmarks_and_survive_json() {
         // Straight strokes have key points at the start, the File and the end; the end key
         // point of the Bin frame is exact (zero spread) and its covariance grows away from it.
-        let p = LearnParams::default().check().unwrap();
+        let p = LearnParams { key_points: true, ..LearnParams::default() }.check().unwrap();
         let m = TaskModel::learn(&straight_stroke_demos(), &p).unwrap();
         let bin = m.key_points(1);
         let phases: Vec<f64> = bin.iter().map(|k| k.phase).collect();
@@ -1265,8 +1340,25 @@ mod tests {
                 assert!((ca - cb).abs() <= 1e-9 * cb.abs().max(1.0));
             }
         }
-        let off = LearnParams { key_points: false, ..LearnParams::default() }.check().unwrap();
-        assert!(TaskModel::learn(&straight_stroke_demos(), &off).unwrap().key_points(1).is_empty());
+        // Off by default (the thesis's model): no key points, and the size counts the
+        // mixtures alone, 2 frames x 3 components x (1 + 3 + 9) numbers.
+        let off = TaskModel::learn(&straight_stroke_demos(), &LearnParams::default().check().unwrap()).unwrap();
+        assert!(off.key_points(0).is_empty() && off.key_points(1).is_empty());
+        assert_eq!(off.numbers_stored(), ModelSize { mixtures: 78, key_points: 0 });
+        // With them: 3 key points per frame, each 1 + 2 + 100 x 4 numbers.
+        assert_eq!(m.numbers_stored(), ModelSize { mixtures: 78, key_points: 2 * 3 * 403 });
+        assert_eq!(m.numbers_stored().total(), 78 + 2418);
+    }
+
+    #[test]
+    fn the_thesis_model_alone_meets_the_file_but_ends_short_of_the_bin_on_clean_strokes() {
+        // Without key points (the default), the product of the frames' GMRs takes clean,
+        // dwell-free strokes over the File (within the 2-unit success radius) but, with K = 3,
+        // ends 2 to 10 units short of the Bin: the limitation LearnParams::key_points documents
+        // (the test above shows the key points close it). How often this costs the mouse
+        // task with the simulated person is what mouse-task's key-point arms measure.
+        let (to_file, to_bin) = file_and_bin_misses(&straight_stroke_demos(), &LearnParams::default().check().unwrap());
+        assert!(to_file < 2.0 && (2.0..10.0).contains(&to_bin), "File {to_file}, Bin {to_bin}");
     }
 
     fn model() -> TaskModel {

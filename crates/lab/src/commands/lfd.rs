@@ -192,9 +192,10 @@ pub fn lfd_learn(
     out: &Path,
     components: Option<ComponentChoice>,
     alignment: Option<AlignmentChoice>,
+    key_points: bool,
 ) -> anyhow::Result<()> {
     let demos = read_demonstrations(demos_path)?;
-    let mut params = LearnParams::default();
+    let mut params = LearnParams { key_points, ..LearnParams::default() };
     let n_points = params.alignment.n_points();
     match components {
         Some(ComponentChoice::Fixed(k)) => params.components = Components::Fixed(k),
@@ -212,11 +213,14 @@ pub fn lfd_learn(
     let params = params.check().map_err(|e| bad_input(e.to_string()))?;
     let model = TaskModel::learn(&demos, &params).map_err(|e| bad_input(e.to_string()))?;
     write_atomic(out, model.to_json().as_bytes())?;
+    let size = model.numbers_stored();
     eprintln!(
-        "learned a task model of {} demonstrations, {} dimensions, frames {}: wrote {}",
+        "learned a task model of {} demonstrations, {} dimensions, frames {}, {} numbers stored ({} in key points): wrote {}",
         demos.len(),
         demos.dims(),
         model.object_names().join(", "),
+        size.total(),
+        size.key_points,
         out.display()
     );
     Ok(())

@@ -110,14 +110,27 @@ impl DemonstrationStudy {
                 if p.demonstration_counts.is_empty() || p.demonstration_counts.contains(&0) {
                     return Err(bad_input(format!("{origin}: demonstration_counts needs counts of at least 1")));
                 }
-                let names = p.demonstration_counts.iter().map(|n| format!("{n} demonstrations")).collect();
+                let names = p.arms().into_iter().map(|(n, key_points)| mouse_arm_name(n, key_points)).collect();
                 (Experiment::MouseTask(p), names)
             }
             "mouse-perturbation" => {
                 let p: MousePerturbationParams = overlay(&MousePerturbationParams::default(), &section.params, &origin)?;
                 check_count(&origin, "n_tests", p.n_tests)?;
-                check_count(&origin, "n_demonstrations", p.n_demonstrations)?;
-                let names = vec!["file-moved-midway".to_string(), "bin-moved-last-step".to_string()];
+                if p.demonstration_counts.is_empty() || p.demonstration_counts.contains(&0) {
+                    return Err(bad_input(format!("{origin}: demonstration_counts needs counts of at least 1")));
+                }
+                if !(0.0..=1.0).contains(&p.file_move_phase) {
+                    return Err(bad_input(format!(
+                        "{origin}: file_move_phase = {}: use a phase in [0, 1]",
+                        p.file_move_phase
+                    )));
+                }
+                let mut names = Vec::new();
+                for n in &p.demonstration_counts {
+                    for (scenario, _, _) in experiments::perturbation_scenarios(p.file_move_phase) {
+                        names.push(perturbation_arm_name(*n, scenario));
+                    }
+                }
                 (Experiment::Perturbation(p), names)
             }
             "obstacle-avoidance" => {
@@ -204,25 +217,35 @@ impl DemonstrationStudy {
                     .map(|arm| {
                         let mut scene = scene_of(&arm.demonstrations, &arm.runs, &["File", "Bin"]);
                         scene.frames = arm.frames.clone();
-                        outcome(&arm.file_distance, &arm.bin_distance, arm.success_rate, scene)
+                        let mut o = outcome(&arm.file_distance, &arm.bin_distance, arm.success_rate, scene);
+                        size_metrics(&mut o.metrics, &arm.model_size);
+                        o
                     })
                     .collect()
             }
             Experiment::Perturbation(p) => {
                 let result = experiments::mouse_perturbation(&MousePerturbationParams { seed, ..p.clone() })?;
                 let mut outcomes = Vec::new();
-                for (scenario, expected) in result.scenarios.iter().zip(&self.arm_names) {
-                    if &scenario.name != expected {
-                        anyhow::bail!("help-lfd named a scenario {:?} where {expected:?} was expected", scenario.name);
+                let per_count = result.scenarios.len() / result.demonstrations.len().max(1);
+                for (i, (scenario, expected)) in result.scenarios.iter().zip(&self.arm_names).enumerate() {
+                    let name = perturbation_arm_name(scenario.n_demonstrations, &scenario.name);
+                    if &name != expected {
+                        anyhow::bail!("help-lfd named a scenario {name:?} where {expected:?} was expected");
                     }
-                    let scene =
-                        scene_of(&result.demonstrations, std::slice::from_ref(&scenario.example), &["File", "Bin"]);
-                    outcomes.push(outcome(
-                        &scenario.file_distance,
-                        &scenario.bin_distance,
-                        scenario.success_rate,
-                        scene,
-                    ));
+                    let demos = &result.demonstrations[i / per_count.max(1)];
+                    let scene = scene_of(demos, std::slice::from_ref(&scenario.example), &["File", "Bin"]);
+                    let mut o = outcome(&scenario.file_distance, &scenario.bin_distance, scenario.success_rate, scene);
+                    let left: Vec<f64> = scenario.steps_after_jump.iter().flatten().map(|l| *l as f64).collect();
+                    let phases: Vec<f64> = scenario.jump_phase.iter().flatten().copied().collect();
+                    if !left.is_empty() {
+                        o.metrics.insert("steps_after_jump_mean".into(), mean(&left));
+                        o.metrics.insert("steps_after_jump_min".into(), min(&left));
+                        o.metrics.insert("jump_phase_mean".into(), mean(&phases));
+                    }
+                    o.metrics
+                        .insert("jump_rate".into(), left.len() as f64 / scenario.steps_after_jump.len().max(1) as f64);
+                    size_metrics(&mut o.metrics, &scenario.model_size);
+                    outcomes.push(o);
                 }
                 outcomes
             }
@@ -237,6 +260,7 @@ impl DemonstrationStudy {
                         metrics.insert("clearance_mean".into(), mean(&h.clearance));
                         metrics.insert("goal_distance_mean".into(), mean(&h.goal_distance));
                         metrics.insert("success_rate".into(), h.success_rate);
+                        size_metrics(&mut metrics, &result.model_size);
                         let mut scene = scene_of(
                             &result.demonstrations,
                             std::slice::from_ref(&h.example),
@@ -263,6 +287,7 @@ impl DemonstrationStudy {
                         metrics
                             .insert("band_coverage_moment_matched".into(), arm.band_moment_matched.pooled_coverage());
                         metrics.insert("band_width_moment_matched".into(), arm.band_moment_matched.mean_width());
+                        size_metrics(&mut metrics, &arm.model_size);
                         if arm.label == "BIC" {
                             for (i, k) in result.bic_choice.iter().enumerate() {
                                 metrics.insert(format!("bic_k_frame{i}"), *k as f64);
@@ -290,6 +315,7 @@ impl DemonstrationStudy {
                         metrics.insert("gap_rate".into(), arm.gap_rate);
                         metrics.insert("carry_route_distance_mean".into(), mean(&arm.carry_route_distance));
                         metrics.insert("carry_gap_rate".into(), arm.carry_gap_rate);
+                        size_metrics(&mut metrics, &arm.model_size);
                         let mut scene = scene_of(&arm.demonstrations, &arm.runs, &["File", "Bin"]);
                         scene.frames = arm.frames.clone();
                         ArmOutcome { metrics, success_rate: arm.success_rate, scene }
@@ -305,6 +331,7 @@ impl DemonstrationStudy {
                 metrics.insert("target_distance_mean".into(), mean(&result.target_distance));
                 metrics.insert("ik_error_mean_mm".into(), result.ik_error.mean);
                 metrics.insert("ik_error_max_mm".into(), result.ik_error.max);
+                size_metrics(&mut metrics, &result.model_size);
                 let runs: Vec<RunPlot> = result.runs.iter().map(|r| r.reproduction.clone()).collect();
                 let mut scene = scene_of(&result.demonstrations, &runs, &["object", "target"]);
                 scene.frames = result.frames.clone();
@@ -322,6 +349,7 @@ impl DemonstrationStudy {
                         metrics.insert("goal_distance_mean".into(), mean(&h.goal_distance));
                         metrics.insert("success_rate".into(), h.success_rate);
                         metrics.insert("ik_error_max_mm".into(), h.ik_error.max);
+                        size_metrics(&mut metrics, &result.model_size);
                         let mut scene = scene_of(
                             &result.demonstrations,
                             std::slice::from_ref(&h.example.reproduction),
@@ -339,6 +367,27 @@ impl DemonstrationStudy {
         }
         Ok(outcomes)
     }
+}
+
+/// A mouse-task arm's name: `3 demonstrations` (the thesis's model) or `3 demonstrations + key points`.
+fn mouse_arm_name(n: usize, key_points: bool) -> String {
+    if key_points {
+        format!("{n} demonstrations + key points")
+    } else {
+        format!("{n} demonstrations")
+    }
+}
+
+/// A mouse-perturbation arm's name: `3 demos: file-moved-midway`.
+fn perturbation_arm_name(n: usize, scenario: &str) -> String {
+    format!("{n} demos: {scenario}")
+}
+
+/// A model's size as metrics: `model_numbers` (everything it stores) and, when it has key
+/// points, `key_point_numbers`.
+fn size_metrics(metrics: &mut BTreeMap<String, f64>, size: &help_lfd::ModelSize) {
+    metrics.insert("model_numbers".into(), size.total() as f64);
+    metrics.insert("key_point_numbers".into(), size.key_points as f64);
 }
 
 fn check_count(origin: &str, key: &str, value: usize) -> anyhow::Result<()> {
