@@ -178,7 +178,8 @@ pub enum GmmCommand {
     Fit {
         /// The data: one sample a row, numeric columns only, a header row.
         data: PathBuf,
-        /// Number of components, or `auto` to choose 1..10 by BIC.
+        /// Number of components, or `auto` to choose 1..10 by BIC (never a K with more
+        /// parameters than the samples' numbers).
         #[arg(long)]
         k: crate::commands::lfd::ComponentChoice,
         /// EM iterations at most.
@@ -215,7 +216,9 @@ pub enum LfdCommand {
         /// Where to write the model.
         #[arg(long, default_value = "task-model.json")]
         out: PathBuf,
-        /// Gaussian components per object frame, or `auto` to choose 1..10 by BIC (default 3).
+        /// Gaussian components per object frame (default 3), or `auto` to choose 1..10 by
+        /// leave-one-demonstration-out likelihood (BIC with one demonstration), capped by the
+        /// effective sample count.
         #[arg(long)]
         components: Option<crate::commands::lfd::ComponentChoice>,
         /// Temporal alignment: `resample`, `dtw` or `landmarks` (default landmarks).

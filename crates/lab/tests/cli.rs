@@ -171,6 +171,12 @@ fn gmm_fit_writes_the_model_json_and_auto_picks_two_clusters() {
     assert!(auto.status.success(), "{}", stderr(&auto));
     let doc: Value = serde_json::from_str(&stdout(&auto)).unwrap();
     assert_eq!(doc["weights"].as_array().unwrap().len(), 2, "BIC should pick 2 components for 2 clusters");
+    // Four 2D points carry 8 numbers: K = 2 has 11 parameters, so auto stays at K = 1.
+    std::fs::write(dir.path().join("four.csv"), "a,b\n0,0\n0.1,0.2\n10,10\n10.2,9.9\n").unwrap();
+    let four = helplab(dir.path(), &["gmm", "fit", "four.csv", "--k", "auto", "--json"]);
+    assert!(four.status.success(), "{}", stderr(&four));
+    let doc: Value = serde_json::from_str(&stdout(&four)).unwrap();
+    assert_eq!(doc["weights"].as_array().unwrap().len(), 1, "auto on 4 points: {doc}");
 }
 
 #[test]

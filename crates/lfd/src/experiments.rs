@@ -11,7 +11,7 @@ use crate::demo::{align, AlignedDemonstrations, Alignment, Demonstrations};
 use crate::gmr::GmrCovariance;
 use crate::kinematics::IkParams;
 use crate::nao::{self, ErrorStats, Kinesthetic};
-use crate::task::{Components, LearnParams, ModelSize, ReproduceParams, TaskError, TaskModel};
+use crate::task::{Components, KChoice, LearnParams, ModelSize, ReproduceParams, TaskError, TaskModel};
 use crate::tasks::{mouse, obstacle, HumanMotion};
 
 /// A mixture of one object frame, for drawing its ellipses and its regression.
@@ -31,8 +31,8 @@ pub struct FramePlot {
     pub regression_mean: Vec<Vec<f64>>,
     /// GMR standard deviation of each coordinate of `c` at each time (band = mean +- 2 sd).
     pub regression_sd: Vec<Vec<f64>>,
-    /// `(K, BIC)` if K was chosen by BIC.
-    pub bic_scores: Vec<(usize, f64)>,
+    /// How K was chosen, if it was (BIC and cross-validation scores, effective samples).
+    pub choice: Option<KChoice>,
 }
 
 /// Demonstrated paths (drawn dashed) with their objects.
@@ -88,7 +88,7 @@ fn frame_plots(model: &TaskModel) -> Result<Vec<FramePlot>, TaskError> {
                 regression_times: curve.iter().map(|c| c.0).collect(),
                 regression_mean: curve.iter().map(|c| c.1.clone()).collect(),
                 regression_sd: curve.iter().map(|c| (0..d).map(|j| c.2[j * d + j].max(0.0).sqrt()).collect()).collect(),
-                bic_scores: f.bic_scores.clone(),
+                choice: f.choice.clone(),
             })
         })
         .collect()
@@ -510,12 +510,11 @@ pub struct GmmComponentsParams {
     pub seed: u64,
     /// Demonstrations of the mouse task (default 3).
     pub n_demonstrations: usize,
-    /// K values compared (default 2 and 3).
+    /// K values compared (default 1 to 5: the thesis's 2 and 3, and around them, so each
+    /// rule's pick can be read against how every K reproduces).
     pub compared: Vec<usize>,
-    /// Range BIC chooses from (default 1..=8).
+    /// Range the rules choose from (default 1..=8).
     pub bic_range: (usize, usize),
-    /// Independent points per demonstration in BIC (default 8).
-    pub points_per_demonstration: usize,
     /// Test configurations per K (default 30).
     pub n_tests: usize,
     /// Whether the compared models also learn key-point constraints (default false: the
@@ -530,9 +529,8 @@ impl Default for GmmComponentsParams {
         Self {
             seed: 4,
             n_demonstrations: 3,
-            compared: vec![2, 3],
+            compared: vec![1, 2, 3, 4, 5],
             bic_range: (1, 8),
-            points_per_demonstration: 8,
             n_tests: 30,
             key_points: false,
         }
@@ -623,6 +621,10 @@ pub struct GmmComponentsResult {
     pub arms: Vec<ComponentsArm>,
     /// K chosen by BIC in each frame.
     pub bic_choice: Vec<usize>,
+    /// K chosen by leave-one-demonstration-out cross-validation in each frame.
+    pub cv_choice: Vec<usize>,
+    /// Per frame, the scores both rules saw, the effective samples and the cap on K.
+    pub k_choices: Vec<KChoice>,
 }
 
 /// How a model's reproductions did over test configurations of the mouse task.
@@ -661,16 +663,13 @@ pub fn gmm_components(params: &GmmComponentsParams) -> Result<GmmComponentsResul
     let tests: Vec<mouse::Config> = (0..params.n_tests).map(|_| mouse::random_config(&mut rng)).collect();
     let mut choices: Vec<(String, Components)> =
         params.compared.iter().map(|&k| (format!("K={k}"), Components::Fixed(k))).collect();
-    choices.push((
-        "BIC".into(),
-        Components::Bic {
-            min: params.bic_range.0,
-            max: params.bic_range.1,
-            points_per_demonstration: params.points_per_demonstration,
-        },
-    ));
+    let (min, max) = params.bic_range;
+    choices.push(("BIC".into(), Components::Bic { min, max }));
+    choices.push(("CV".into(), Components::CrossValidated { min, max }));
     let mut arms = Vec::new();
     let mut bic_choice = Vec::new();
+    let mut cv_choice = Vec::new();
+    let mut k_choices = Vec::new();
     for (label, components) in choices {
         let unchecked = LearnParams { components, key_points: params.key_points, ..LearnParams::default() };
         let learn = unchecked.check()?;
@@ -678,8 +677,14 @@ pub fn gmm_components(params: &GmmComponentsParams) -> Result<GmmComponentsResul
         let aligned = align(&demos, unchecked.alignment)?;
         let own = band_fit(&model, &aligned, model.frame_covariance())?;
         let matched = band_fit(&model, &aligned, GmrCovariance::MomentMatched)?;
-        if matches!(components, Components::Bic { .. }) {
-            bic_choice = model.frames().iter().map(|f| f.gmm.n_components()).collect();
+        let ks: Vec<usize> = model.frames().iter().map(|f| f.gmm.n_components()).collect();
+        match components {
+            Components::Bic { .. } => {
+                bic_choice = ks;
+                k_choices = model.frames().iter().filter_map(|f| f.choice.clone()).collect();
+            }
+            Components::CrossValidated { .. } => cv_choice = ks,
+            Components::Fixed(_) => {}
         }
         let tally = reproduce_tests(&model, &tests, |_, _, _, _| {})?;
         arms.push(ComponentsArm {
@@ -693,7 +698,7 @@ pub fn gmm_components(params: &GmmComponentsParams) -> Result<GmmComponentsResul
             model_size: model.numbers_stored(),
         });
     }
-    Ok(GmmComponentsResult { demonstrations: demo_plot(&demos), arms, bic_choice })
+    Ok(GmmComponentsResult { demonstrations: demo_plot(&demos), arms, bic_choice, cv_choice, k_choices })
 }
 
 /// Settings of `demo-outlier` (thesis 2.1.5, "Choice of Demonstrations", figure 2.21).
@@ -1291,12 +1296,21 @@ mod tests {
     }
 
     #[test]
-    fn gmm_components_reports_bic_choice() {
-        // The comparison returns the two fixed K and the BIC arm, and BIC chose per frame.
+    fn gmm_components_reports_both_rules_within_the_parameter_cap() {
+        // The comparison returns the fixed K, then BIC's and cross-validation's arms; each
+        // rule chose per frame within the cap (no mixture with more parameters than the
+        // effective samples carry), and the effective count of 3 demonstrations is estimated:
+        // more than 3 (one per demonstration), far fewer than the 300 aligned samples.
         let p = GmmComponentsParams { n_tests: 3, ..GmmComponentsParams::default() };
         let r = gmm_components(&p).unwrap();
-        assert_eq!(r.arms.len(), 3);
-        assert_eq!(r.bic_choice.len(), 2);
+        assert_eq!(r.arms.len(), p.compared.len() + 2);
+        assert_eq!((r.bic_choice.len(), r.cv_choice.len(), r.k_choices.len()), (2, 2, 2));
+        for (i, choice) in r.k_choices.iter().enumerate() {
+            assert!(choice.n_effective > 3.0 && choice.n_effective < 100.0, "{choice:?}");
+            assert!(crate::bic::n_parameters(choice.max_k, 3) as f64 <= 3.0 * choice.n_effective || choice.max_k == 1);
+            assert!(r.bic_choice[i] <= choice.max_k && r.cv_choice[i] <= choice.max_k, "{choice:?}");
+            assert_eq!(Some(r.bic_choice[i]), choice.bic_k());
+        }
     }
 
     #[test]

@@ -49,7 +49,7 @@ pub mod samples;
 pub mod task;
 pub mod tasks;
 
-pub use bic::{select_k, EffectiveSamples, KSelection};
+pub use bic::{effective_sample_count, max_components, select_k, EffectiveSamples, KSelection};
 pub use demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstration, Demonstrations};
 pub use gmm::{FitInfo, GaussianMixture, GmmError, GmmParams, GmmRecord, GmmValidParams};
 pub use gmr::{Gmr, GmrCovariance, GmrError, GmrOutput};
@@ -57,6 +57,6 @@ pub use kinematics::{IkParams, IkSolution, JointRecording, KinematicsError, Play
 pub use kmeans::{KMeans, KMeansError, KMeansParams};
 pub use samples::{Samples, SamplesError};
 pub use task::{
-    Components, KeyPoint, LearnParams, ModelSize, MotionLimits, ObjectPositions, ReproduceParams, Reproduction,
-    RunState, TaskError, TaskModel, TaskModelRecord,
+    Components, KChoice, KeyPoint, LearnParams, ModelSize, MotionLimits, ObjectPositions, ReproduceParams,
+    Reproduction, RunState, TaskError, TaskModel, TaskModelRecord,
 };

@@ -7,8 +7,10 @@
 //! * **Constraints**: for object n, `c_n(s) = x(s) - o_n(s)` on normalised time `s`.
 //! * **Learning**: per frame, a mixture on `(s, c_n)`, initialised by splitting time into K
 //!   equal slices (time-based start, as Calinon 2007 does: on raw `(s, c)` data k-means would
-//!   split by position, not by phase of the gesture) and refined by EM; K fixed or chosen by
-//!   BIC with the per-demonstration effective sample count of `bic`.
+//!   split by position, not by phase of the gesture) and refined by EM; K fixed, or chosen by
+//!   BIC (the thesis's rule) or by leave-one-demonstration-out likelihood, both with the
+//!   effective sample count estimated from the samples' autocorrelation and K capped so no
+//!   mixture has more parameters than those samples carry.
 //! * **Fusion**: frame n predicts `o_n + m_n(s)` with covariance `S_n(s)`; the target is the
 //!   product `S = (sum S_n^-1)^-1`, `x* = S sum S_n^-1 (o_n + m_n(s))`.
 //! * **Reproduction**: the thesis's equation (2.3) moves by `x*_{j+1} - x_j` each step; here
@@ -38,7 +40,7 @@
 
 use thiserror::Error;
 
-use crate::bic::{bic, EffectiveSamples};
+use crate::bic::bic;
 use crate::demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstrations};
 use crate::gmm::{GaussianMixture, GmmError, GmmParams, GmmRecord};
 use crate::gmr::{Gmr, GmrCovariance, GmrError, GmrOutput};
@@ -110,15 +112,51 @@ pub enum TaskError {
 pub enum Components {
     /// Exactly this many.
     Fixed(usize),
-    /// The K in `min..=max` with the smallest BIC under the per-demonstration effective count.
+    /// The K in `min..=max` with the smallest BIC (the thesis's rule, 2.1.3.2), with the
+    /// likelihood of the aligned samples in `[0, 1]` (not the rest padding) and the sample count
+    /// estimated from their autocorrelation ([`crate::bic::effective_sample_count`]); K is capped
+    /// so no mixture has more parameters than the effective samples carry ([`crate::bic::max_components`]).
     Bic {
         /// Smallest K tried.
         min: usize,
         /// Largest K tried.
         max: usize,
-        /// Independent points each demonstration counts as (default 8).
-        points_per_demonstration: usize,
     },
+    /// The K in `min..=max` (under the same cap) with the highest leave-one-demonstration-out
+    /// log-likelihood: fitted without one demonstration, each K scores the mean log-likelihood
+    /// of that demonstration's aligned samples in `[0, 1]`, averaged over the demonstrations left
+    /// out. Needs at least 2 demonstrations.
+    CrossValidated {
+        /// Smallest K tried.
+        min: usize,
+        /// Largest K tried.
+        max: usize,
+    },
+}
+
+/// How a frame's K was chosen, when it was ([`Components::Bic`], [`Components::CrossValidated`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct KChoice {
+    /// Effective samples of the frame's aligned constraints ([`crate::bic::effective_sample_count`]).
+    pub n_effective: f64,
+    /// The largest K the parameter cap allows.
+    pub max_k: usize,
+    /// `(K, BIC)` of every K tried (smaller is better).
+    pub bic: Vec<(usize, f64)>,
+    /// `(K, mean held-out log-likelihood)` of every K tried (larger is better; empty with one demonstration).
+    pub cross_validated: Vec<(usize, f64)>,
+}
+
+impl KChoice {
+    /// The K BIC picks.
+    pub fn bic_k(&self) -> Option<usize> {
+        self.bic.iter().min_by(|a, b| a.1.total_cmp(&b.1)).map(|(k, _)| *k)
+    }
+
+    /// The K cross-validation picks.
+    pub fn cross_validated_k(&self) -> Option<usize> {
+        self.cross_validated.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map(|(k, _)| *k)
+    }
 }
 
 /// Settings of [`TaskModel::learn`]; check with [`LearnParams::check`].
@@ -130,7 +168,8 @@ pub struct LearnParams {
     pub alignment: Alignment,
     /// Components per frame (default: 3, which on the mouse task succeeded on every seed
     /// with 3 and 4 demonstrations where 8 overfitted demonstration-specific segments;
-    /// K is task specific: the obstacle tasks use 8; `Components::Bic` chooses by BIC instead).
+    /// K is task specific: the obstacle tasks use 8; `Components::Bic` and
+    /// `Components::CrossValidated` choose it from the data instead).
     pub components: Components,
     /// EM settings (its `n_components` is ignored; defaults: 200 iterations, tol 1e-5, reg_covar 1e-6).
     pub gmm: GmmParams,
@@ -201,16 +240,11 @@ impl LearnParams {
         }
         match self.components {
             Components::Fixed(0) => return Err(TaskError::Setting("components must be at least 1".into())),
-            Components::Bic { min, max, points_per_demonstration } => {
+            Components::Bic { min, max } | Components::CrossValidated { min, max } => {
                 if min == 0 || max < min {
                     return Err(TaskError::Setting(format!(
-                        "BIC range {min}..={max} is empty or starts at 0: use e.g. 2..=6"
+                        "K range {min}..={max} is empty or starts at 0: use e.g. 1..=8"
                     )));
-                }
-                if points_per_demonstration == 0 {
-                    return Err(TaskError::Setting(
-                        "points_per_demonstration must be at least 1 (8 is typical)".into(),
-                    ));
                 }
             }
             Components::Fixed(_) => {}
@@ -343,8 +377,8 @@ pub struct Frame {
     pub gmm: GaussianMixture,
     /// The regression `c_n | s`.
     pub gmr: Gmr,
-    /// `(K, BIC)` of every K tried when K was chosen by BIC (empty if fixed).
-    pub bic_scores: Vec<(usize, f64)>,
+    /// How K was chosen (`None` if fixed).
+    pub choice: Option<KChoice>,
 }
 
 /// The JSON form of a task model (`helplab lfd learn --out MODEL.json`).
@@ -581,6 +615,12 @@ impl Reproduction {
 /// Builds a frame's `(s, c)` samples from aligned demonstrations, with `pad` of rest
 /// padding on both ends.
 pub(crate) fn frame_samples(aligned: &AlignedDemonstrations, object: usize, pad: f64) -> Samples {
+    let all: Vec<usize> = (0..aligned.positions.len()).collect();
+    frame_samples_of(aligned, object, pad, &all)
+}
+
+/// [`frame_samples`] of the demonstrations `demos` only.
+fn frame_samples_of(aligned: &AlignedDemonstrations, object: usize, pad: f64, demos: &[usize]) -> Samples {
     let dims = aligned.dims;
     let n_obj = aligned.object_names.len();
     let n = aligned.n_points();
@@ -593,7 +633,7 @@ pub(crate) fn frame_samples(aligned: &AlignedDemonstrations, object: usize, pad:
             values.push(pos[j * dims + c] - obj[(j * n_obj + object) * dims + c]);
         }
     };
-    for (pos, obj) in aligned.positions.iter().zip(&aligned.objects) {
+    for (pos, obj) in demos.iter().map(|&i| (&aligned.positions[i], &aligned.objects[i])) {
         for p in (1..=n_pad).rev() {
             push(-(p as f64) * step, pos, obj, 0);
         }
@@ -690,6 +730,56 @@ fn landmark_indices(aligned: &AlignedDemonstrations) -> Vec<usize> {
         .collect()
 }
 
+/// Scores every K in `min..=max` (up to the parameter cap of the frame's effective samples)
+/// for frame `object` by BIC and by leave-one-demonstration-out log-likelihood; the
+/// likelihoods are of the aligned samples in `[0, 1]`, the fits on the padded ones. A K whose
+/// fit fails is left out.
+fn choose_k(
+    aligned: &AlignedDemonstrations,
+    object: usize,
+    pad: f64,
+    min: usize,
+    max: usize,
+    fit: &dyn Fn(&Samples, usize) -> Result<GaussianMixture, GmmError>,
+) -> KChoice {
+    let n_demos = aligned.positions.len();
+    let d = aligned.dims;
+    // The constraint columns of each demonstration in [0, 1] (the phase is the same ramp in
+    // every demonstration and carries no information).
+    let sequences: Vec<Samples> = (0..n_demos)
+        .map(|i| {
+            let s = frame_samples_of(aligned, object, 0.0, &[i]);
+            let values: Vec<f64> = s.rows().flat_map(|r| r[1..].to_vec()).collect();
+            Samples::new(d, values).expect("finite")
+        })
+        .collect();
+    let n_effective = crate::bic::effective_sample_count(&sequences);
+    let max_k = crate::bic::max_components(n_effective, d + 1).max(min).min(max);
+    let all = frame_samples(aligned, object, pad);
+    let unpadded = frame_samples(aligned, object, 0.0);
+    let mut choice = KChoice { n_effective, max_k, bic: vec![], cross_validated: vec![] };
+    for k in min..=max_k {
+        if let Ok(m) = fit(&all, k) {
+            if let Ok(ll) = m.log_likelihood(&unpadded) {
+                choice.bic.push((k, bic(ll, n_effective, k, d + 1)));
+            }
+        }
+        if n_demos >= 2 {
+            let mut total = 0.0;
+            for held in 0..n_demos {
+                let rest: Vec<usize> = (0..n_demos).filter(|&i| i != held).collect();
+                let ll = fit(&frame_samples_of(aligned, object, pad, &rest), k)
+                    .and_then(|m| m.log_likelihood(&frame_samples_of(aligned, object, 0.0, &[held])));
+                total += ll.unwrap_or(f64::NEG_INFINITY);
+            }
+            if total.is_finite() {
+                choice.cross_validated.push((k, total / n_demos as f64));
+            }
+        }
+    }
+    choice
+}
+
 fn path_length(positions: &[f64], dims: usize) -> f64 {
     positions
         .chunks_exact(dims)
@@ -738,41 +828,30 @@ impl TaskModel {
             let samples = frame_samples(&aligned, o, params.rest_padding);
             let (lo, hi) = (-params.rest_padding, 1.0 + params.rest_padding);
             let wrap = |source| TaskError::Gmm { frame: name.clone(), source };
-            let (gmm, bic_scores) = match params.components {
-                Components::Fixed(k) => (
-                    fit_frame(&samples, k, &params.gmm, lo, hi, params.kmeans_starts, params.seed).map_err(wrap)?,
-                    vec![],
-                ),
-                Components::Bic { min, max, points_per_demonstration } => {
-                    let rule =
-                        EffectiveSamples::PerDemonstration { n_demonstrations: demos.len(), points_per_demonstration };
-                    let n_eff = rule.count(samples.n_samples());
-                    let mut best: Option<(f64, GaussianMixture)> = None;
-                    let mut scores = Vec::new();
-                    let mut first_err = None;
-                    for k in min..=max.min(samples.n_samples()) {
-                        match fit_frame(&samples, k, &params.gmm, lo, hi, params.kmeans_starts, params.seed) {
-                            Ok(m) => {
-                                let ll = m.fit_info().map_or(f64::NEG_INFINITY, |f| f.log_likelihood);
-                                let score = bic(ll, n_eff, k, samples.n_dims());
-                                scores.push((k, score));
-                                if best.as_ref().is_none_or(|(b, _)| score < *b) {
-                                    best = Some((score, m));
-                                }
+            let fit = |samples: &Samples, k: usize| {
+                fit_frame(samples, k, &params.gmm, lo, hi, params.kmeans_starts, params.seed)
+            };
+            let (gmm, choice) = match params.components {
+                Components::Fixed(k) => (fit(&samples, k).map_err(wrap)?, None),
+                Components::Bic { min, max } | Components::CrossValidated { min, max } => {
+                    let choice = choose_k(&aligned, o, params.rest_padding, min, max, &fit);
+                    let k = match params.components {
+                        Components::Bic { .. } => choice.bic_k(),
+                        _ => {
+                            if aligned.positions.len() < 2 {
+                                return Err(TaskError::Setting(
+                                    "cross-validated K needs at least 2 demonstrations: give more, or a fixed K".into(),
+                                ));
                             }
-                            Err(e) => {
-                                first_err.get_or_insert(e);
-                            }
+                            choice.cross_validated_k()
                         }
-                    }
-                    match best {
-                        Some((_, m)) => (m, scores),
-                        None => return Err(wrap(first_err.unwrap_or(GmmError::ZeroComponents))),
-                    }
+                    };
+                    let k = k.ok_or_else(|| wrap(GmmError::ZeroComponents))?;
+                    (fit(&samples, k).map_err(wrap)?, Some(choice))
                 }
             };
             let gmr = Gmr::new(&gmm, &[0]).map_err(|source| TaskError::Gmr { frame: name.clone(), source })?;
-            frames.push(Frame { object: name.clone(), gmm, gmr, bic_scores });
+            frames.push(Frame { object: name.clone(), gmm, gmr, choice });
         }
         Ok(TaskModel {
             dims: aligned.dims,
@@ -868,7 +947,7 @@ impl TaskModel {
                 });
             }
             let gmr = Gmr::new(&gmm, &[0]).map_err(|source| TaskError::Gmr { frame: name.clone(), source })?;
-            frames.push(Frame { object: name.clone(), gmm, gmr, bic_scores: vec![] });
+            frames.push(Frame { object: name.clone(), gmm, gmr, choice: None });
         }
         let key_points = if record.key_points.is_empty() {
             vec![Vec::new(); frames.len()]
@@ -1309,7 +1388,7 @@ mod tests {
         // task's success radius), whatever K and alignment: the GMR alone ended 8.8 units
         // from the Bin with K = 3, and K chosen by BIC missed the File by 7.4.
         let demos = straight_stroke_demos();
-        let bic = Components::Bic { min: 1, max: 10, points_per_demonstration: 8 };
+        let bic = Components::Bic { min: 1, max: 10 };
         for alignment in [Alignment::Landmarks { n_points: 100 }, Alignment::Resample { n_points: 100 }] {
             for components in [Components::Fixed(3), Components::Fixed(5), Components::Fixed(8), bic] {
                 let p =
@@ -1516,10 +1595,7 @@ mod tests {
     #[test]
     fn invalid_learn_settings() {
         // An empty BIC range or zero components is refused before learning.
-        let bad = LearnParams {
-            components: Components::Bic { min: 4, max: 2, points_per_demonstration: 8 },
-            ..LearnParams::default()
-        };
+        let bad = LearnParams { components: Components::Bic { min: 4, max: 2 }, ..LearnParams::default() };
         assert!(bad.check().is_err());
         let bad = LearnParams { components: Components::Fixed(0), ..LearnParams::default() };
         assert!(bad.check().is_err());

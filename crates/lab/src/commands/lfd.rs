@@ -200,7 +200,11 @@ pub fn lfd_learn(
     match components {
         Some(ComponentChoice::Fixed(k)) => params.components = Components::Fixed(k),
         Some(ComponentChoice::Auto { max }) => {
-            params.components = Components::Bic { min: 1, max, points_per_demonstration: 8 };
+            params.components = if demos.len() >= 2 {
+                Components::CrossValidated { min: 1, max }
+            } else {
+                Components::Bic { min: 1, max }
+            };
         }
         None => {}
     }

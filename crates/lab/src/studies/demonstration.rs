@@ -151,6 +151,7 @@ impl DemonstrationStudy {
                 }
                 let mut names: Vec<String> = p.compared.iter().map(|k| format!("K={k}")).collect();
                 names.push("BIC".into());
+                names.push("CV".into());
                 (Experiment::Components(p), names)
             }
             "demo-outlier" => {
@@ -288,9 +289,17 @@ impl DemonstrationStudy {
                             .insert("band_coverage_moment_matched".into(), arm.band_moment_matched.pooled_coverage());
                         metrics.insert("band_width_moment_matched".into(), arm.band_moment_matched.mean_width());
                         size_metrics(&mut metrics, &arm.model_size);
-                        if arm.label == "BIC" {
+                        if arm.label == "BIC" || arm.label == "CV" {
+                            // Both rules' picks and the estimate they rest on, on both arms.
                             for (i, k) in result.bic_choice.iter().enumerate() {
                                 metrics.insert(format!("bic_k_frame{i}"), *k as f64);
+                            }
+                            for (i, k) in result.cv_choice.iter().enumerate() {
+                                metrics.insert(format!("cv_k_frame{i}"), *k as f64);
+                            }
+                            for (i, c) in result.k_choices.iter().enumerate() {
+                                metrics.insert(format!("n_effective_frame{i}"), c.n_effective);
+                                metrics.insert(format!("max_k_frame{i}"), c.max_k as f64);
                             }
                         }
                         let mut scene = scene_of(&result.demonstrations, &[], &["File", "Bin"]);
