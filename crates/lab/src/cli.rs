@@ -45,6 +45,9 @@ pub enum Command {
     /// Learning by demonstration: learn a task model, reproduce it for new object positions.
     #[command(subcommand)]
     Lfd(LfdCommand),
+    /// Gaussian mixture regression: the conditional mean and covariance of a model's other
+    /// dimensions given values of some (a `gmm fit` model, or every frame of an `lfd learn` one).
+    Gmr(GmrArgs),
     /// Write a domain's tabular MDP as JSON.
     ExportMdp {
         /// The domain.
@@ -206,6 +209,23 @@ pub enum GmmCommand {
     },
 }
 
+/// `helplab gmr MODEL.json --in DIMS --at VALUES`.
+#[derive(Debug, clap::Args)]
+pub struct GmrArgs {
+    /// A model written by `gmm fit --out` or by `lfd learn` (each of its frames is queried).
+    pub model: std::path::PathBuf,
+    /// The input dimensions, comma separated (0-based; a task model's frames have time as 0).
+    #[arg(long = "in", value_name = "DIMS", allow_hyphen_values = true)]
+    pub input_dims: String,
+    /// The query rows: values of the input dimensions, comma separated, rows separated by `;`
+    /// (e.g. `0,0.5;1,-2`).
+    #[arg(long, value_name = "VALUES", allow_hyphen_values = true)]
+    pub at: String,
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// `helplab lfd ...`.
 #[derive(Debug, Subcommand)]
 pub enum LfdCommand {
@@ -234,10 +254,11 @@ pub enum LfdCommand {
         /// The model written by `lfd learn`.
         model: PathBuf,
         /// An object's position, `NAME=x,y[,z]`; give every object the model knows.
-        #[arg(long = "object", value_name = "NAME=x,y[,z]")]
+        #[arg(long = "object", value_name = "NAME=x,y[,z]", allow_hyphen_values = true)]
         objects: Vec<String>,
-        /// Start position `x,y[,z]` (default: where the demonstrations started relative to the objects).
-        #[arg(long)]
+        /// Start position `x,y[,z]` (default: where the demonstrations started relative to the
+        /// objects); negative values as typed, e.g. `--start -150,-150`.
+        #[arg(long, allow_hyphen_values = true)]
         start: Option<String>,
         /// Write the trajectory here (default: stdout).
         #[arg(long)]

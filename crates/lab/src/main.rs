@@ -79,6 +79,7 @@ fn main() -> ExitCode {
         Command::Lfd(LfdCommand::Reproduce { model, objects, start, out }) => {
             commands::lfd::lfd_reproduce(model, objects, start.as_deref(), out.as_deref())
         }
+        Command::Gmr(args) => commands::lfd::gmr(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -243,6 +243,86 @@ fn lfd_learn_then_reproduce_ends_at_the_new_bin() {
 }
 
 #[test]
+fn gmr_answers_a_gmm_fit_model_and_each_frame_of_a_task_model() {
+    // A K = 1 fit of (x, y) on a line y = 2x: GMR of y given x = -1 and 3 is near -2 and 6,
+    // with both covariances (for K = 1 they are the same number). A task model's every
+    // frame answers; --at takes negative values as typed; a row of the wrong length is bad input.
+    let dir = tempfile::tempdir().unwrap();
+    let mut csv = String::from("x,y\n");
+    for i in 0..50 {
+        let x = i as f64 / 10.0 - 1.0;
+        csv.push_str(&format!("{x},{}\n", 2.0 * x + 0.01 * ((i * 7 % 5) as f64 - 2.0)));
+    }
+    std::fs::write(dir.path().join("line.csv"), csv).unwrap();
+    let fit = helplab(dir.path(), &["gmm", "fit", "line.csv", "--k", "1", "--out", "line.json"]);
+    assert!(fit.status.success(), "{}", stderr(&fit));
+    let out = helplab(dir.path(), &["gmr", "line.json", "--in", "0", "--at", "-1;3", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let doc: Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let queries = doc["models"][0]["queries"].as_array().unwrap();
+    assert_eq!(queries.len(), 2);
+    for (q, expected) in queries.iter().zip([-2.0, 6.0]) {
+        let mean = q["mean"][0].as_f64().unwrap();
+        assert!((mean - expected).abs() < 0.05, "{q}");
+        let (mm, h2) =
+            (q["covariance_moment_matched"][0].as_f64().unwrap(), q["covariance_sum_h2"][0].as_f64().unwrap());
+        assert!(mm > 0.0 && (mm - h2).abs() <= 1e-12 * mm.max(1e-300), "{q}");
+    }
+    let text = helplab(dir.path(), &["gmr", "line.json", "--in", "0", "--at", "0.5"]);
+    assert!(stdout(&text).contains("sum h^2 S"), "{}", stdout(&text));
+    std::fs::write(dir.path().join("demos.csv"), demonstrations_csv()).unwrap();
+    let learn = helplab(dir.path(), &["lfd", "learn", "demos.csv", "--out", "model.json"]);
+    assert!(learn.status.success(), "{}", stderr(&learn));
+    let out = helplab(dir.path(), &["gmr", "model.json", "--in", "0", "--at", "0;0.5;1", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let doc: Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let models = doc["models"].as_array().unwrap();
+    let frames: Vec<&str> = models.iter().map(|m| m["frame"].as_str().unwrap()).collect();
+    assert_eq!(frames, ["file", "bin"]);
+    // Every demonstration ends on the Bin: the Bin frame's constraint at s = 1 is near 0.
+    let end = &models[1]["queries"][2]["mean"];
+    assert!(end[0].as_f64().unwrap().hypot(end[1].as_f64().unwrap()) < 10.0, "{end}");
+    assert_eq!(models[0]["queries"][1]["covariance_sum_h2"].as_array().unwrap().len(), 4);
+    std::fs::remove_file(dir.path().join("line.csv")).unwrap();
+    let bad = helplab(dir.path(), &["gmr", "line.json", "--in", "0", "--at", "1,2"]);
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+}
+
+#[test]
+fn lfd_reproduce_takes_a_negative_start_and_writes_phase_and_target_covariance() {
+    // `--start -150,-150` works as typed; every step has its phase in [0, 1] (never
+    // decreasing, ending at 1) and a fused target covariance with a positive diagonal.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("demos.csv"), demonstrations_csv()).unwrap();
+    assert!(helplab(dir.path(), &["lfd", "learn", "demos.csv", "--out", "model.json"]).status.success());
+    let out = helplab(
+        dir.path(),
+        &[
+            "lfd",
+            "reproduce",
+            "model.json",
+            "--object",
+            "file=-30,70",
+            "--object",
+            "bin=70,-30",
+            "--start",
+            "-150,-150",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = stdout(&out);
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name} in {header:?}"));
+    let (phase, xx, yy, x) = (col("phase"), col("target_cov_xx"), col("target_cov_yy"), col("x"));
+    col("target_cov_xy");
+    let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!((rows[0][x], rows[0][x + 1]), (-150.0, -150.0));
+    assert!(rows.windows(2).all(|w| w[1][phase] >= w[0][phase]));
+    assert!(rows.iter().all(|r| (0.0..=1.0).contains(&r[phase]) && r[xx] > 0.0 && r[yy] > 0.0));
+    assert_eq!(rows.last().unwrap()[phase], 1.0);
+}
+
+#[test]
 fn lfd_learn_refuses_a_bad_file_with_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
     let mut csv = demonstrations_csv();

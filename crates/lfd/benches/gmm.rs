@@ -1,10 +1,12 @@
 //! Criterion benchmarks of the two hot paths the issue sets targets for: one EM iteration on
 //! N = 200,000, D = 4, K = 8 (target: 5x faster than scikit-learn, about 50 ms or less) and
-//! one GMR query with covariance for K = 5, D = 3 (target: under 5 microseconds).
+//! one GMR query with covariance for K = 5, D = 3 (target: under 5 microseconds); beside it,
+//! one reproduction step of the mouse task's model (the fused target of both frames with the
+//! default covariance rule, `sum h_k^2 S_k`, K = 3, D = 2).
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use help_lfd::{GaussianMixture, GmmParams, Gmr, KMeansParams, Samples};
+use help_lfd::{GaussianMixture, GmmParams, Gmr, KMeansParams, LearnParams, Samples, TaskModel};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -52,5 +54,22 @@ fn gmr_query(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, em_iteration, gmr_query);
+fn reproduction_step(c: &mut Criterion) {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (demos, _) = help_lfd::tasks::mouse::demonstrations(3, &help_lfd::tasks::HumanMotion::default(), &mut rng);
+    let model = TaskModel::learn(&demos, &LearnParams::default().check().unwrap()).unwrap();
+    let objects = model.object_positions(&[("file", &[30.0, 70.0]), ("bin", &[70.0, 30.0])]).unwrap();
+    let mut buffers = model.new_buffers();
+    let (mut target, mut covariance) = (vec![0.0; 2], vec![0.0; 4]);
+    let mut s = 0.0;
+    c.bench_function("reproduction_step_fused_target_mouse_k3_d2", |b| {
+        b.iter(|| {
+            s = if s >= 1.0 { 0.0 } else { s + 0.005 };
+            model.fused_target(black_box(s), &objects, &mut buffers, &mut target, &mut covariance).unwrap();
+            black_box(target[0])
+        })
+    });
+}
+
+criterion_group!(benches, em_iteration, gmr_query, reproduction_step);
 criterion_main!(benches);

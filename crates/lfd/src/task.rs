@@ -585,15 +585,22 @@ pub struct Reproduction {
 }
 
 impl Reproduction {
-    /// CSV: `step,t,x,y[,z],target_x,target_y[,target_z][,<object>_x,...]`.
+    /// CSV: `step,t,phase,x,y[,z],target_x,target_y[,target_z],target_cov_xx,target_cov_xy,...
+    /// [,<object>_x,...]`: per step the clock time, the task phase the model was queried at,
+    /// the position, the fused target and its covariance (row-major), and the objects.
     pub fn to_csv_string(&self) -> String {
         let axes = &["x", "y", "z"][..self.dims];
-        let mut out = String::from("step,t");
+        let mut out = String::from("step,t,phase");
         for a in axes {
             out.push_str(&format!(",{a}"));
         }
         for a in axes {
             out.push_str(&format!(",target_{a}"));
+        }
+        for a in axes {
+            for b in axes {
+                out.push_str(&format!(",target_cov_{a}{b}"));
+            }
         }
         for o in &self.objects {
             for a in axes {
@@ -602,8 +609,9 @@ impl Reproduction {
         }
         out.push('\n');
         for j in 0..self.times.len() {
-            out.push_str(&format!("{j},{}", self.times[j]));
-            for v in self.positions[j].iter().chain(&self.targets[j]).chain(&self.object_positions[j]) {
+            out.push_str(&format!("{j},{},{}", self.times[j], self.phases[j]));
+            let row = self.positions[j].iter().chain(&self.targets[j]).chain(&self.target_covariances[j]);
+            for v in row.chain(&self.object_positions[j]) {
                 out.push_str(&format!(",{v}"));
             }
             out.push('\n');

@@ -7,8 +7,8 @@
 use crate::bad_input::bad_input;
 use crate::files::write_atomic;
 use help_lfd::{
-    select_k, Alignment, Components, Demonstrations, EffectiveSamples, GmmParams, LearnParams, ReproduceParams,
-    Samples, TaskModel,
+    select_k, Alignment, Components, Demonstrations, EffectiveSamples, GaussianMixture, GmmParams, GmmRecord, Gmr,
+    GmrCovariance, LearnParams, ReproduceParams, Samples, TaskModel, TaskModelRecord,
 };
 use rand::SeedableRng;
 use std::path::Path;
@@ -288,6 +288,117 @@ pub fn lfd_reproduce(
             eprintln!("wrote {} steps to {}", reproduction.positions.len(), path.display());
         }
         None => print!("{csv}"),
+    }
+    Ok(())
+}
+
+/// Parses comma-separated numbers (`what` names them in the error).
+fn parse_numbers(text: &str, what: &str) -> anyhow::Result<Vec<f64>> {
+    text.split(',')
+        .map(|v| {
+            let x: f64 = v.trim().parse().map_err(|_| bad_input(format!("{what}: {:?} is not a number", v.trim())))?;
+            if x.is_finite() {
+                Ok(x)
+            } else {
+                Err(bad_input(format!("{what}: {x} is not finite")))
+            }
+        })
+        .collect()
+}
+
+/// One query of `helplab gmr`: the conditional mean and both covariances (row-major).
+#[derive(Debug, serde::Serialize)]
+struct GmrQuery {
+    at: Vec<f64>,
+    mean: Vec<f64>,
+    /// `sum h_k (S_k + (m_k - m)(m_k - m)^T)`.
+    covariance_moment_matched: Vec<f64>,
+    /// `sum h_k^2 S_k` (Calinon, Guenter and Billard 2007).
+    covariance_sum_h2: Vec<f64>,
+}
+
+/// One model's answers (a `gmm fit` model, or one frame of a task model).
+#[derive(Debug, serde::Serialize)]
+struct GmrAnswers {
+    frame: Option<String>,
+    input_dims: Vec<usize>,
+    output_dims: Vec<usize>,
+    queries: Vec<GmrQuery>,
+}
+
+/// `helplab gmr`.
+pub fn gmr(args: &crate::cli::GmrArgs) -> anyhow::Result<()> {
+    let path = &args.model;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad_input(format!("cannot read {}: {e}; check the path", path.display())))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad_input(format!("{}: not JSON: {e}", path.display())))?;
+    // A task model has frames; a `gmm fit` model is one mixture.
+    let models: Vec<(Option<String>, GmmRecord)> = if value.get("frames").is_some() {
+        let record: TaskModelRecord = serde_json::from_value(value)
+            .map_err(|e| bad_input(format!("{}: not an `lfd learn` model: {e}", path.display())))?;
+        record.objects.into_iter().map(Some).zip(record.frames).collect()
+    } else {
+        let record: GmmRecord = serde_json::from_value(value)
+            .map_err(|e| bad_input(format!("{}: not a `gmm fit` model: {e}", path.display())))?;
+        vec![(None, record)]
+    };
+    let input_dims: Vec<usize> = args
+        .input_dims
+        .split(',')
+        .map(|v| {
+            v.trim().parse().map_err(|_| bad_input(format!("--in: {:?} is not a dimension (0, 1, ...)", v.trim())))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let rows: Vec<Vec<f64>> =
+        args.at.split(';').map(|row| parse_numbers(row, "--at")).collect::<anyhow::Result<_>>()?;
+    if let Some(row) = rows.iter().find(|r| r.len() != input_dims.len()) {
+        return Err(bad_input(format!(
+            "--at: a row has {} values but --in names {} dimensions",
+            row.len(),
+            input_dims.len()
+        )));
+    }
+    let mut answers = Vec::new();
+    for (frame, record) in models {
+        let name = frame.as_deref().map(|f| format!(" (frame {f:?})")).unwrap_or_default();
+        let gmm =
+            GaussianMixture::from_record(&record).map_err(|e| bad_input(format!("{}{name}: {e}", path.display())))?;
+        let regression =
+            Gmr::new(&gmm, &input_dims).map_err(|e| bad_input(format!("{}{name}: {e}", path.display())))?;
+        let mut out = regression.new_output();
+        let mut queries = Vec::new();
+        for row in &rows {
+            let mut ask = |rule| -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
+                regression
+                    .predict_into_with(row, rule, &mut out)
+                    .map_err(|e| bad_input(format!("{}{name}: {e}", path.display())))?;
+                Ok((out.mean.clone(), out.covariance.clone()))
+            };
+            let (mean, covariance_moment_matched) = ask(GmrCovariance::MomentMatched)?;
+            let (_, covariance_sum_h2) = ask(GmrCovariance::IndependentComponents)?;
+            queries.push(GmrQuery { at: row.clone(), mean, covariance_moment_matched, covariance_sum_h2 });
+        }
+        answers.push(GmrAnswers {
+            frame,
+            input_dims: regression.input_dims().to_vec(),
+            output_dims: regression.output_dims().to_vec(),
+            queries,
+        });
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&serde_json::json!({ "models": answers }))?);
+        return Ok(());
+    }
+    let list = |v: &[f64]| v.iter().map(|x| format!("{x:.6}")).collect::<Vec<_>>().join(", ");
+    for a in &answers {
+        let frame = a.frame.as_deref().map(|f| format!("frame {f}: ")).unwrap_or_default();
+        println!("{frame}dimensions {:?} given {:?}", a.output_dims, a.input_dims);
+        for q in &a.queries {
+            println!("  at [{}]: mean [{}]", list(&q.at), list(&q.mean));
+            println!("    covariance, moment-matched [{}]", list(&q.covariance_moment_matched));
+            println!("    covariance, sum h^2 S      [{}]", list(&q.covariance_sum_h2));
+        }
     }
     Ok(())
 }
