@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::demo::{align, AlignedDemonstrations, Alignment, Demonstrations};
 use crate::gmr::GmrCovariance;
-use crate::kinematics::IkParams;
+use crate::kinematics::{IkParams, ServoParams};
 use crate::nao::{self, ErrorStats, Kinesthetic};
 use crate::task::{Components, KChoice, LearnParams, ModelSize, ReproduceParams, TaskError, TaskModel};
 use crate::tasks::{mouse, obstacle, HumanMotion};
@@ -930,8 +930,12 @@ pub struct NaoReachParams {
     pub learn: LearnParams,
     /// How the demonstrations are recorded.
     pub kinesthetic: Kinesthetic,
-    /// Inverse kinematics of the playback (default: [`IkParams::default`], wrist free as on the H25).
+    /// Inverse kinematics of the playback's joint targets (default: [`IkParams::default`] with
+    /// the wrist locked, as on the thesis's 21-joint robot).
     pub ik: IkParams,
+    /// The joint servo the targets are played through ([`ServoParams::default`]).
+    #[serde(default)]
+    pub servo: ServoParams,
 }
 
 impl Default for NaoReachParams {
@@ -943,7 +947,8 @@ impl Default for NaoReachParams {
             n_plotted: 3,
             learn: LearnParams::default(),
             kinesthetic: Kinesthetic::default(),
-            ik: IkParams::default(),
+            ik: IkParams { lock_wrist: true, ..IkParams::default() },
+            servo: ServoParams::default(),
         }
     }
 }
@@ -961,7 +966,7 @@ pub struct NaoReachResult {
     pub success_rate: f64,
     /// Fraction of successes of the Cartesian reproductions before playback.
     pub cartesian_success_rate: f64,
-    /// IK tracking error over every point of every test, in mm.
+    /// Tracking error of the servoed hand against the planned path over every point of every test, in mm.
     pub ik_error: ErrorStats,
     /// The demonstrations (hand paths from the recordings).
     pub demonstrations: DemoPlot,
@@ -1008,7 +1013,7 @@ pub fn nao_reach(params: &NaoReachParams) -> Result<NaoReachResult, TaskError> {
         let rep = model.reproduce(&rp, &start, &objs)?;
         let cartesian: Vec<[f64; 3]> = rep.positions.iter().map(|p| [p[0], p[1], p[2]]).collect();
         cartesian_ok += usize::from(nao::reach::evaluate(&cartesian, &c).success);
-        let playback = nao::play_back(&rep.positions, &ik)?;
+        let playback = nao::play_back(&rep.positions, &ik, &params.servo)?;
         let out = nao::reach::evaluate(&playback.positions, &c);
         errors.extend_from_slice(&playback.errors);
         result.object_distance.push(out.object_distance);
@@ -1045,8 +1050,11 @@ pub struct NaoObstacleParams {
     pub learn: LearnParams,
     /// How the demonstrations are recorded.
     pub kinesthetic: Kinesthetic,
-    /// Inverse kinematics of the playback.
+    /// Inverse kinematics of the playback's joint targets (default: wrist locked).
     pub ik: IkParams,
+    /// The joint servo the targets are played through ([`ServoParams::default`]).
+    #[serde(default)]
+    pub servo: ServoParams,
 }
 
 impl Default for NaoObstacleParams {
@@ -1063,7 +1071,8 @@ impl Default for NaoObstacleParams {
                 ..LearnParams::default()
             },
             kinesthetic: Kinesthetic::default(),
-            ik: IkParams::default(),
+            ik: IkParams { lock_wrist: true, ..IkParams::default() },
+            servo: ServoParams::default(),
         }
     }
 }
@@ -1077,13 +1086,17 @@ pub struct NaoHeightResult {
     pub clearance: Vec<f64>,
     /// Per run: clearance of the Cartesian reproduction before playback, in mm.
     pub cartesian_clearance: Vec<f64>,
+    /// Per run: clearance of the forearm and hand links as capsules
+    /// ([`nao::obstacle::arm_clearance`]), in mm.
+    pub arm_clearance: Vec<f64>,
     /// Per run: final distance of the hand to the goal, in mm.
     pub goal_distance: Vec<f64>,
-    /// Per run: cleared the box and ended within `nao::obstacle::GOAL_RADIUS` of the goal.
+    /// Per run: the hand point and the links cleared the box and the hand ended within
+    /// `nao::obstacle::GOAL_RADIUS` of the goal.
     pub success: Vec<bool>,
     /// Fraction of successes.
     pub success_rate: f64,
-    /// IK tracking error over every point of every run at this height, in mm.
+    /// Tracking error of the servoed hand against the planned path over every point of every run at this height, in mm.
     pub ik_error: ErrorStats,
     /// The first run, for the figure.
     pub example: NaoRunPlot,
@@ -1128,6 +1141,7 @@ pub fn nao_obstacle(params: &NaoObstacleParams) -> Result<NaoObstacleResult, Tas
             height: h,
             clearance: vec![],
             cartesian_clearance: vec![],
+            arm_clearance: vec![],
             goal_distance: vec![],
             success: vec![],
             success_rate: 0.0,
@@ -1146,12 +1160,14 @@ pub fn nao_obstacle(params: &NaoObstacleParams) -> Result<NaoObstacleResult, Tas
             let rep = model.reproduce(&rp, &c.start, &objs)?;
             let cartesian: Vec<[f64; 3]> = rep.positions.iter().map(|p| [p[0], p[1], p[2]]).collect();
             hr.cartesian_clearance.push(nao::obstacle::evaluate(&cartesian, &c).clearance);
-            let playback = nao::play_back(&rep.positions, &ik)?;
+            let playback = nao::play_back(&rep.positions, &ik, &params.servo)?;
             let out = nao::obstacle::evaluate(&playback.positions, &c);
+            let arm = nao::obstacle::arm_clearance(&playback.angles, &c);
             errors.extend_from_slice(&playback.errors);
             hr.clearance.push(out.clearance);
+            hr.arm_clearance.push(arm);
             hr.goal_distance.push(out.goal_distance);
-            hr.success.push(out.success);
+            hr.success.push(out.success && arm > 0.0);
             if r == 0 {
                 hr.example = nao_run_plot(&rep, &playback);
             }
@@ -1276,14 +1292,20 @@ mod tests {
     }
 
     #[test]
-    fn nao_obstacle_clears_the_untrained_10_cm_box() {
-        // The thesis's experiment 5: trained on 5, 8, 12 and 15 cm, every run over 10 cm
-        // clears the box with the arm's hand and ends at the goal.
+    fn nao_obstacle_hand_clears_the_untrained_10_cm_box_but_the_links_do_not() {
+        // The thesis's experiment 5, played through the servo with the wrist locked: trained on
+        // 5, 8, 12 and 15 cm, the hand point clears the 10 cm box and ends at the goal on every
+        // run, the servo lags the plan (by more than the IK tolerance, by less than 2 cm), and
+        // the forearm and hand capsules, thicker than the hand point's clearance, hit the box,
+        // so no run succeeds once the links are checked.
         let p = NaoObstacleParams { test_heights: vec![100.0], runs_per_height: 4, ..NaoObstacleParams::default() };
         let r = nao_obstacle(&p).unwrap();
         let h = &r.heights[0];
-        assert!(h.success.iter().all(|s| *s), "{:?} {:?}", h.clearance, h.goal_distance);
-        assert!(h.ik_error.max < 1.0, "{:?}", h.ik_error);
+        assert!(h.clearance.iter().all(|c| *c > 0.0), "{:?}", h.clearance);
+        assert!(h.goal_distance.iter().all(|d| *d <= nao::obstacle::GOAL_RADIUS), "{:?}", h.goal_distance);
+        assert!(h.ik_error.max > 0.1 && h.ik_error.max < 20.0, "{:?}", h.ik_error);
+        assert!(h.arm_clearance.iter().all(|c| *c < 0.0), "{:?}", h.arm_clearance);
+        assert!(h.success.iter().all(|s| !s));
     }
 
     #[test]

@@ -531,6 +531,95 @@ pub fn play_back(
     Ok(out)
 }
 
+/// The elbow, the wrist and the hand point at `q`, in mm: the forearm runs from the elbow to
+/// the wrist, the hand from the wrist to the hand point.
+pub fn link_points(q: &ArmAngles) -> [[f64; 3]; 3] {
+    let c = chain(q);
+    let p = |v: Vector3<f64>| [v[0], v[1], v[2]];
+    [p(c.origins[3]), p(c.origins[4]), p(c.hand)]
+}
+
+/// A joint servo model: the arm follows joint targets with bounded joint velocity and
+/// acceleration, so execution can lag behind a fast plan. Check with [`ServoParams::check`].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ServoParams {
+    /// Seconds per point of the played-back path (default 0.02: the nominal 200 points of a
+    /// reproduction take 4 s).
+    pub step_seconds: f64,
+    /// Largest joint speed per joint, rad/s (default: the Nao H25 V4 data sheet's no-load
+    /// maxima, 8.27, 7.19, 8.27, 7.19 and 24.6 rad/s).
+    pub max_velocity: [f64; N_ARM_JOINTS],
+    /// Largest joint acceleration, rad/s^2 (default 40, assumed: the data sheet gives none).
+    pub max_acceleration: f64,
+    /// Position gain of the servo, 1/s (default 20: a 50 ms time constant), with the target's
+    /// velocity fed forward.
+    pub gain: f64,
+}
+
+impl Default for ServoParams {
+    fn default() -> Self {
+        Self { step_seconds: 0.02, max_velocity: [8.27, 7.19, 8.27, 7.19, 24.6], max_acceleration: 40.0, gain: 20.0 }
+    }
+}
+
+impl ServoParams {
+    /// Checks every value is finite and positive.
+    pub fn check(&self) -> Result<(), KinematicsError> {
+        let all = [self.step_seconds, self.max_acceleration, self.gain].into_iter().chain(self.max_velocity);
+        if all.into_iter().any(|v| !(v.is_finite() && v > 0.0)) {
+            return Err(KinematicsError::Setting(
+                "servo step_seconds, max_velocity, max_acceleration and gain must be finite and positive".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Plays the hand positions `targets` back through a joint servo: each point's joint target
+/// is solved by [`inverse`] (from the previous target, so the targets move smoothly), and the
+/// joints follow it under `servo`'s velocity and acceleration limits within the joint limits.
+/// The arm starts at rest at the first point's solution (placed at the start, as the
+/// demonstrations start there). The positions are where the servoed joints put the hand; the
+/// errors how far that is from each planned point, so a plan faster than the arm shows as lag.
+pub fn servo_play_back(
+    targets: &[[f64; 3]],
+    initial: &ArmAngles,
+    params: &ValidIkParams,
+    servo: &ServoParams,
+) -> Result<Playback, KinematicsError> {
+    servo.check()?;
+    let limits = arm_limits();
+    let dt = servo.step_seconds;
+    let mut q = match targets.first() {
+        Some(first) => inverse(first, None, &clamp_to_limits(initial), params)?.angles,
+        None => clamp_to_limits(initial),
+    };
+    let mut v = [0.0; N_ARM_JOINTS];
+    let mut reference = q;
+    let mut out = Playback { angles: vec![], positions: vec![], errors: vec![] };
+    for (n, target) in targets.iter().enumerate() {
+        let solved = inverse(target, None, &reference, params)?.angles;
+        for i in 0..N_ARM_JOINTS {
+            let feed_forward = if n == 0 { 0.0 } else { (solved[i] - reference[i]) / dt };
+            let (vmax, amax) = (servo.max_velocity[i], servo.max_acceleration);
+            let command = (feed_forward + servo.gain * (solved[i] - q[i])).clamp(-vmax, vmax);
+            let a = ((command - v[i]) / dt).clamp(-amax, amax);
+            v[i] = (v[i] + a * dt).clamp(-vmax, vmax);
+            q[i] += v[i] * dt;
+            if q[i] <= limits[i].0 || q[i] >= limits[i].1 {
+                q[i] = q[i].clamp(limits[i].0, limits[i].1);
+                v[i] = 0.0;
+            }
+        }
+        reference = solved;
+        let position = forward(&q).position;
+        out.angles.push(q);
+        out.errors.push((0..3).map(|c| (position[c] - target[c]).powi(2)).sum::<f64>().sqrt());
+        out.positions.push(position);
+    }
+    Ok(out)
+}
+
 /// A 21-joint recording: sample times and the angles of [`BODY_JOINTS`] per sample.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointRecording {
@@ -916,5 +1005,36 @@ mod tests {
         assert!(matches!(err, KinematicsError::At { line: 1, .. }), "{err}");
         assert!(JointRecording::from_csv_str("", 50.0).is_err());
         assert!(JointRecording::from_csv_str(&row, 0.0).is_err());
+    }
+
+    #[test]
+    fn the_servo_lags_a_fast_plan_and_follows_a_slow_one() {
+        // A hand path of 200 points along a 33 mm line within reach: played over 4 s (0.02 s
+        // a point) the servoed hand stays within 5 mm of the plan; played 100 times faster
+        // (0.04 s, 0.8 m/s), the joint acceleration limit makes it lag by more than 10 mm.
+        // The wrist never moves when locked, and every joint vector is within the limits.
+        let start = forward(&[0.9, -0.3, 1.5, 1.0, 0.0]).position;
+        let targets: Vec<[f64; 3]> = (0..200)
+            .map(|i| [start[0] + 0.15 * i as f64, start[1] - 0.05 * i as f64, start[2] + 0.05 * i as f64])
+            .collect();
+        let ik = IkParams { lock_wrist: true, ..IkParams::default() }.check().unwrap();
+        let rest = [0.9, -0.3, 1.5, 1.0, 0.0];
+        let slow = servo_play_back(&targets, &rest, &ik, &ServoParams::default()).unwrap();
+        assert!(slow.max_error() < 5.0, "{}", slow.max_error());
+        let fast = ServoParams { step_seconds: 0.0002, ..ServoParams::default() };
+        let fast = servo_play_back(&targets, &rest, &ik, &fast).unwrap();
+        assert!(fast.max_error() > 10.0, "{}", fast.max_error());
+        assert!(slow.angles.iter().chain(&fast.angles).all(|q| within_limits(q) && q[4] == 0.0));
+        assert!(ServoParams { gain: 0.0, ..ServoParams::default() }.check().is_err());
+    }
+
+    #[test]
+    fn link_points_end_at_the_hand() {
+        // The last link point is forward()'s hand; the forearm is LOWER_ARM_LENGTH long.
+        let q = [0.3, -0.5, 1.0, 0.8, 0.4];
+        let [elbow, wrist, hand] = link_points(&q);
+        assert_eq!(hand, forward(&q).position);
+        let forearm = (0..3).map(|c| (wrist[c] - elbow[c]).powi(2)).sum::<f64>().sqrt();
+        assert!((forearm - LOWER_ARM_LENGTH).abs() < 1e-9, "{forearm}");
     }
 }

@@ -53,7 +53,7 @@ pub use bic::{effective_sample_count, max_components, select_k, EffectiveSamples
 pub use demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstration, Demonstrations};
 pub use gmm::{FitInfo, GaussianMixture, GmmError, GmmParams, GmmRecord, GmmValidParams};
 pub use gmr::{Gmr, GmrCovariance, GmrError, GmrOutput};
-pub use kinematics::{IkParams, IkSolution, JointRecording, KinematicsError, Playback, Pose};
+pub use kinematics::{IkParams, IkSolution, JointRecording, KinematicsError, Playback, Pose, ServoParams};
 pub use kmeans::{KMeans, KMeansError, KMeansParams};
 pub use samples::{Samples, SamplesError};
 pub use task::{

@@ -131,12 +131,17 @@ impl ErrorStats {
     }
 }
 
-/// Plays a reproduced Cartesian path back on the arm from [`REST_ANGLES`] (wrist free, as
-/// on the H25).
-pub fn play_back(path: &[Vec<f64>], ik: &kinematics::ValidIkParams) -> Result<Playback, KinematicsError> {
+/// Plays a reproduced Cartesian path back on the arm from [`REST_ANGLES`]: each point's
+/// joint target by inverse kinematics (the wrist locked if `ik` says so, as on the 21-joint
+/// robot), followed through the joint servo `servo` ([`kinematics::servo_play_back`]).
+pub fn play_back(
+    path: &[Vec<f64>],
+    ik: &kinematics::ValidIkParams,
+    servo: &kinematics::ServoParams,
+) -> Result<Playback, KinematicsError> {
     let targets: Vec<[f64; 3]> =
         path.iter().map(|p| [p[0], p.get(1).copied().unwrap_or(0.0), p.get(2).copied().unwrap_or(0.0)]).collect();
-    kinematics::play_back(&targets, &REST_ANGLES, ik)
+    kinematics::servo_play_back(&targets, &REST_ANGLES, ik, servo)
 }
 
 /// Reach-and-carry (experiment 4): from [`REST_ANGLES`], reach the object on the table,
@@ -339,6 +344,29 @@ pub mod obstacle {
         let demos = Demonstrations::new(3, OBJECTS.iter().map(|s| s.to_string()).collect(), demos)
             .expect("simulated demonstrations are valid");
         Ok((demos, configs))
+    }
+
+    /// Radius of the forearm capsule (elbow to wrist), in mm (assumed from the Nao's forearm, about 50 mm across).
+    pub const FOREARM_RADIUS: f64 = 25.0;
+    /// Radius of the hand capsule (wrist to the hand point), in mm (assumed).
+    pub const HAND_RADIUS: f64 = 20.0;
+
+    /// Smallest signed distance to the box of the forearm and hand links, as capsules of
+    /// [`FOREARM_RADIUS`] and [`HAND_RADIUS`] around their segments (each sampled at 9 points),
+    /// over every joint vector of `angles`, in mm (negative: a link went through the box).
+    pub fn arm_clearance(angles: &[kinematics::ArmAngles], config: &Config) -> f64 {
+        let mut clearance = f64::INFINITY;
+        for q in angles {
+            let [elbow, wrist, hand] = kinematics::link_points(q);
+            for (a, b, radius) in [(elbow, wrist, FOREARM_RADIUS), (wrist, hand, HAND_RADIUS)] {
+                for i in 0..=8 {
+                    let t = i as f64 / 8.0;
+                    let p: Vec<f64> = (0..3).map(|c| a[c] + t * (b[c] - a[c])).collect();
+                    clearance = clearance.min(signed_distance(&p, config) - radius);
+                }
+            }
+        }
+        clearance
     }
 
     /// Signed distance from `p` to the box (negative inside it).

@@ -355,9 +355,17 @@ impl DemonstrationStudy {
                         let mut metrics = BTreeMap::new();
                         metrics.insert("clearance_min_mm".into(), min(&h.clearance));
                         metrics.insert("cartesian_clearance_min_mm".into(), min(&h.cartesian_clearance));
+                        metrics.insert("arm_clearance_min_mm".into(), min(&h.arm_clearance));
+                        metrics.insert("arm_clearance_mean_mm".into(), mean(&h.arm_clearance));
+                        metrics.insert(
+                            "arm_collision_rate".into(),
+                            h.arm_clearance.iter().filter(|c| **c <= 0.0).count() as f64
+                                / h.arm_clearance.len().max(1) as f64,
+                        );
                         metrics.insert("goal_distance_mean".into(), mean(&h.goal_distance));
                         metrics.insert("success_rate".into(), h.success_rate);
                         metrics.insert("ik_error_max_mm".into(), h.ik_error.max);
+                        metrics.insert("ik_error_mean_mm".into(), h.ik_error.mean);
                         size_metrics(&mut metrics, &result.model_size);
                         let mut scene = scene_of(
                             &result.demonstrations,
