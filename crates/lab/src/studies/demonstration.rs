@@ -478,6 +478,8 @@ impl Study for DemonstrationStudy {
         self.arm_names.clone()
     }
 
+    // No metric here is the time to an event within a budget (each is a rate or a distance
+    // over a fixed set of runs), so none is recorded with `SeedResult::insert_to_event`.
     fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult> {
         let outcomes = self.seed_outcomes(seed)?;
         let mine = &outcomes[arm];
@@ -492,6 +494,16 @@ impl Study for DemonstrationStudy {
 
     fn curves(&self) -> Vec<CurveSpec> {
         Vec::new()
+    }
+
+    fn reached_criterion(&self, arm: usize) -> String {
+        let _ = arm;
+        let what = match self.experiment {
+            Experiment::Obstacle(_) | Experiment::NaoObstacle(_) => "runs clearing the obstacle and reaching the goal",
+            Experiment::NaoReach(_) => "executed reaches of the object, then the target",
+            _ => "reproductions reaching the File, then the Bin",
+        };
+        format!("success rate >= {} ({what})", self.target)
     }
 
     fn extra_figures(&self, summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(String, String)>> {
