@@ -48,6 +48,9 @@ pub enum Command {
     /// Learning by demonstration: learn a task model, reproduce it for new object positions.
     #[command(subcommand)]
     Lfd(LfdCommand),
+    /// Gaussian mixture regression: the conditional mean and covariance of a model's other
+    /// dimensions given values of some (a `gmm fit` model, or every frame of an `lfd learn` one).
+    Gmr(GmrArgs),
     /// Write a domain's tabular MDP as JSON.
     #[command(after_help = crate::domains::listing())]
     ExportMdp {
@@ -204,7 +207,8 @@ pub enum GmmCommand {
     Fit {
         /// The data: one sample a row, numeric columns only, a header row.
         data: PathBuf,
-        /// Number of components, or `auto` to choose 1..10 by BIC.
+        /// Number of components, or `auto` to choose 1..10 by BIC (never a K with more
+        /// parameters than the samples' numbers).
         #[arg(long)]
         k: crate::commands::lfd::ComponentChoice,
         /// EM iterations at most.
@@ -231,6 +235,23 @@ pub enum GmmCommand {
     },
 }
 
+/// `helplab gmr MODEL.json --in DIMS --at VALUES`.
+#[derive(Debug, clap::Args)]
+pub struct GmrArgs {
+    /// A model written by `gmm fit --out` or by `lfd learn` (each of its frames is queried).
+    pub model: std::path::PathBuf,
+    /// The input dimensions, comma separated (0-based; a task model's frames have time as 0).
+    #[arg(long = "in", value_name = "DIMS", allow_hyphen_values = true)]
+    pub input_dims: String,
+    /// The query rows: values of the input dimensions, comma separated, rows separated by `;`
+    /// (e.g. `0,0.5;1,-2`).
+    #[arg(long, value_name = "VALUES", allow_hyphen_values = true)]
+    pub at: String,
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// `helplab lfd ...`.
 #[derive(Debug, Subcommand)]
 pub enum LfdCommand {
@@ -241,22 +262,29 @@ pub enum LfdCommand {
         /// Where to write the model.
         #[arg(long, default_value = "task-model.json")]
         out: PathBuf,
-        /// Gaussian components per object frame, or `auto` to choose 1..10 by BIC (default 3).
+        /// Gaussian components per object frame (default 3), or `auto` to choose 1..10 by
+        /// leave-one-demonstration-out likelihood (BIC with one demonstration), capped by the
+        /// effective sample count.
         #[arg(long)]
         components: Option<crate::commands::lfd::ComponentChoice>,
         /// Temporal alignment: `resample`, `dtw` or `landmarks` (default landmarks).
         #[arg(long)]
         alignment: Option<crate::commands::lfd::AlignmentChoice>,
+        /// Also learn key points (the start, the end and each landmark) per frame: not the
+        /// thesis's model, and about 400 numbers per key point (see help-lfd `LearnParams::key_points`).
+        #[arg(long)]
+        key_points: bool,
     },
     /// Reproduce a learned task for objects at new positions; writes the trajectory as CSV.
     Reproduce {
         /// The model written by `lfd learn`.
         model: PathBuf,
         /// An object's position, `NAME=x,y[,z]`; give every object the model knows.
-        #[arg(long = "object", value_name = "NAME=x,y[,z]")]
+        #[arg(long = "object", value_name = "NAME=x,y[,z]", allow_hyphen_values = true)]
         objects: Vec<String>,
-        /// Start position `x,y[,z]` (default: where the demonstrations started relative to the objects).
-        #[arg(long)]
+        /// Start position `x,y[,z]` (default: where the demonstrations started relative to the
+        /// objects); negative values as typed, e.g. `--start -150,-150`.
+        #[arg(long, allow_hyphen_values = true)]
         start: Option<String>,
         /// Write the trajectory here (default: stdout).
         #[arg(long)]

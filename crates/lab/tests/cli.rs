@@ -242,6 +242,12 @@ fn gmm_fit_writes_the_model_json_and_auto_picks_two_clusters() {
     assert!(auto.status.success(), "{}", stderr(&auto));
     let doc: Value = serde_json::from_str(&stdout(&auto)).unwrap();
     assert_eq!(doc["weights"].as_array().unwrap().len(), 2, "BIC should pick 2 components for 2 clusters");
+    // Four 2D points carry 8 numbers: K = 2 has 11 parameters, so auto stays at K = 1.
+    std::fs::write(dir.path().join("four.csv"), "a,b\n0,0\n0.1,0.2\n10,10\n10.2,9.9\n").unwrap();
+    let four = helplab(dir.path(), &["gmm", "fit", "four.csv", "--k", "auto", "--json"]);
+    assert!(four.status.success(), "{}", stderr(&four));
+    let doc: Value = serde_json::from_str(&stdout(&four)).unwrap();
+    assert_eq!(doc["weights"].as_array().unwrap().len(), 1, "auto on 4 points: {doc}");
 }
 
 #[test]
@@ -274,26 +280,117 @@ fn demonstrations_csv() -> String {
     csv
 }
 
-#[test]
-fn lfd_learn_then_reproduce_ends_at_the_new_bin() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("demos.csv"), demonstrations_csv()).unwrap();
-    let learn = helplab(dir.path(), &["lfd", "learn", "demos.csv", "--out", "model.json"]);
-    assert!(learn.status.success(), "{}", stderr(&learn));
-    let reproduce = helplab(
-        dir.path(),
-        &["lfd", "reproduce", "model.json", "--object", "file=30,70", "--object", "bin=70,30", "--start", "20,20"],
-    );
-    assert!(reproduce.status.success(), "{}", stderr(&reproduce));
-    let csv = stdout(&reproduce);
+/// The final distance to the Bin at (70, 30) of `lfd reproduce`'s CSV.
+fn final_bin_distance(csv: &str) -> f64 {
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let (xi, yi) = (header.iter().position(|h| *h == "x").unwrap(), header.iter().position(|h| *h == "y").unwrap());
     let last: Vec<f64> = csv.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
-    let distance = ((last[xi] - 70.0).powi(2) + (last[yi] - 30.0).powi(2)).sqrt();
-    assert!(distance < 2.0, "the reproduction ends {distance} from the bin");
+    ((last[xi] - 70.0).powi(2) + (last[yi] - 30.0).powi(2)).sqrt()
+}
+
+#[test]
+fn lfd_learn_then_reproduce_ends_at_the_new_bin() {
+    // The straight, dwell-free strokes of `demonstrations_csv`: the thesis's model (the
+    // default) ends within 10 units of the Bin (its linear-in-time components miss the
+    // endpoint), and with `--key-points` within 2.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("demos.csv"), demonstrations_csv()).unwrap();
+    let reproduce_args =
+        ["lfd", "reproduce", "model.json", "--object", "file=30,70", "--object", "bin=70,30", "--start", "20,20"];
+    for (extra, within) in [(None, 10.0), (Some("--key-points"), 2.0)] {
+        let mut args = vec!["lfd", "learn", "demos.csv", "--out", "model.json"];
+        args.extend(extra);
+        let learn = helplab(dir.path(), &args);
+        assert!(learn.status.success(), "{}", stderr(&learn));
+        assert!(stderr(&learn).contains("numbers stored"), "{}", stderr(&learn));
+        let reproduce = helplab(dir.path(), &reproduce_args);
+        assert!(reproduce.status.success(), "{}", stderr(&reproduce));
+        let distance = final_bin_distance(&stdout(&reproduce));
+        assert!(distance < within, "{extra:?}: the reproduction ends {distance} from the bin");
+    }
     let unknown =
         helplab(dir.path(), &["lfd", "reproduce", "model.json", "--object", "cup=1,2", "--object", "bin=1,1"]);
     assert_eq!(unknown.status.code(), Some(2), "an object the model never saw is bad input");
+}
+
+#[test]
+fn gmr_answers_a_gmm_fit_model_and_each_frame_of_a_task_model() {
+    // A K = 1 fit of (x, y) on a line y = 2x: GMR of y given x = -1 and 3 is near -2 and 6,
+    // with both covariances (for K = 1 they are the same number). A task model's every
+    // frame answers; --at takes negative values as typed; a row of the wrong length is bad input.
+    let dir = tempfile::tempdir().unwrap();
+    let mut csv = String::from("x,y\n");
+    for i in 0..50 {
+        let x = i as f64 / 10.0 - 1.0;
+        csv.push_str(&format!("{x},{}\n", 2.0 * x + 0.01 * ((i * 7 % 5) as f64 - 2.0)));
+    }
+    std::fs::write(dir.path().join("line.csv"), csv).unwrap();
+    let fit = helplab(dir.path(), &["gmm", "fit", "line.csv", "--k", "1", "--out", "line.json"]);
+    assert!(fit.status.success(), "{}", stderr(&fit));
+    let out = helplab(dir.path(), &["gmr", "line.json", "--in", "0", "--at", "-1;3", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let doc: Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let queries = doc["models"][0]["queries"].as_array().unwrap();
+    assert_eq!(queries.len(), 2);
+    for (q, expected) in queries.iter().zip([-2.0, 6.0]) {
+        let mean = q["mean"][0].as_f64().unwrap();
+        assert!((mean - expected).abs() < 0.05, "{q}");
+        let (mm, h2) =
+            (q["covariance_moment_matched"][0].as_f64().unwrap(), q["covariance_sum_h2"][0].as_f64().unwrap());
+        assert!(mm > 0.0 && (mm - h2).abs() <= 1e-12 * mm.max(1e-300), "{q}");
+    }
+    let text = helplab(dir.path(), &["gmr", "line.json", "--in", "0", "--at", "0.5"]);
+    assert!(stdout(&text).contains("sum h^2 S"), "{}", stdout(&text));
+    std::fs::write(dir.path().join("demos.csv"), demonstrations_csv()).unwrap();
+    let learn = helplab(dir.path(), &["lfd", "learn", "demos.csv", "--out", "model.json"]);
+    assert!(learn.status.success(), "{}", stderr(&learn));
+    let out = helplab(dir.path(), &["gmr", "model.json", "--in", "0", "--at", "0;0.5;1", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let doc: Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let models = doc["models"].as_array().unwrap();
+    let frames: Vec<&str> = models.iter().map(|m| m["frame"].as_str().unwrap()).collect();
+    assert_eq!(frames, ["file", "bin"]);
+    // Every demonstration ends on the Bin: the Bin frame's constraint at s = 1 is near 0.
+    let end = &models[1]["queries"][2]["mean"];
+    assert!(end[0].as_f64().unwrap().hypot(end[1].as_f64().unwrap()) < 10.0, "{end}");
+    assert_eq!(models[0]["queries"][1]["covariance_sum_h2"].as_array().unwrap().len(), 4);
+    std::fs::remove_file(dir.path().join("line.csv")).unwrap();
+    let bad = helplab(dir.path(), &["gmr", "line.json", "--in", "0", "--at", "1,2"]);
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+}
+
+#[test]
+fn lfd_reproduce_takes_a_negative_start_and_writes_phase_and_target_covariance() {
+    // `--start -150,-150` works as typed; every step has its phase in [0, 1] (never
+    // decreasing, ending at 1) and a fused target covariance with a positive diagonal.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("demos.csv"), demonstrations_csv()).unwrap();
+    assert!(helplab(dir.path(), &["lfd", "learn", "demos.csv", "--out", "model.json"]).status.success());
+    let out = helplab(
+        dir.path(),
+        &[
+            "lfd",
+            "reproduce",
+            "model.json",
+            "--object",
+            "file=-30,70",
+            "--object",
+            "bin=70,-30",
+            "--start",
+            "-150,-150",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = stdout(&out);
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name} in {header:?}"));
+    let (phase, xx, yy, x) = (col("phase"), col("target_cov_xx"), col("target_cov_yy"), col("x"));
+    col("target_cov_xy");
+    let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!((rows[0][x], rows[0][x + 1]), (-150.0, -150.0));
+    assert!(rows.windows(2).all(|w| w[1][phase] >= w[0][phase]));
+    assert!(rows.iter().all(|r| (0.0..=1.0).contains(&r[phase]) && r[xx] > 0.0 && r[yy] > 0.0));
+    assert_eq!(rows.last().unwrap()[phase], 1.0);
 }
 
 #[test]

@@ -9,9 +9,9 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::demo::{align, AlignedDemonstrations, Alignment, Demonstrations};
 use crate::gmr::GmrCovariance;
-use crate::kinematics::IkParams;
+use crate::kinematics::{IkParams, ServoParams};
 use crate::nao::{self, ErrorStats, Kinesthetic};
-use crate::task::{Components, LearnParams, ReproduceParams, TaskError, TaskModel};
+use crate::task::{Components, KChoice, LearnParams, ModelSize, ReproduceParams, TaskError, TaskModel};
 use crate::tasks::{mouse, obstacle, HumanMotion};
 
 /// A mixture of one object frame, for drawing its ellipses and its regression.
@@ -31,8 +31,8 @@ pub struct FramePlot {
     pub regression_mean: Vec<Vec<f64>>,
     /// GMR standard deviation of each coordinate of `c` at each time (band = mean +- 2 sd).
     pub regression_sd: Vec<Vec<f64>>,
-    /// `(K, BIC)` if K was chosen by BIC.
-    pub bic_scores: Vec<(usize, f64)>,
+    /// How K was chosen, if it was (BIC and cross-validation scores, effective samples).
+    pub choice: Option<KChoice>,
 }
 
 /// Demonstrated paths (drawn dashed) with their objects.
@@ -88,7 +88,7 @@ fn frame_plots(model: &TaskModel) -> Result<Vec<FramePlot>, TaskError> {
                 regression_times: curve.iter().map(|c| c.0).collect(),
                 regression_mean: curve.iter().map(|c| c.1.clone()).collect(),
                 regression_sd: curve.iter().map(|c| (0..d).map(|j| c.2[j * d + j].max(0.0).sqrt()).collect()).collect(),
-                bic_scores: f.bic_scores.clone(),
+                choice: f.choice.clone(),
             })
         })
         .collect()
@@ -114,10 +114,19 @@ pub struct MouseTaskParams {
     pub n_tests: usize,
     /// Reproductions kept for the plot per count (default 3).
     pub n_plotted: usize,
-    /// Learning settings.
+    /// Learning settings (default: the thesis's model, [`LearnParams::default`], without key points).
     pub learn: LearnParams,
     /// The simulated person.
     pub motion: HumanMotion,
+    /// The key-point ablation (default true): for each count, a second arm learns from the
+    /// same demonstrations with [`LearnParams::key_points`] on and is tested on the same
+    /// configurations.
+    #[serde(default = "yes")]
+    pub key_point_arms: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for MouseTaskParams {
@@ -129,7 +138,20 @@ impl Default for MouseTaskParams {
             n_plotted: 3,
             learn: LearnParams::default(),
             motion: HumanMotion::default(),
+            key_point_arms: true,
         }
+    }
+}
+
+impl MouseTaskParams {
+    /// The arms in the order [`mouse_task`] returns them: `(demonstrations, key points)`,
+    /// every count without key points, then (with `key_point_arms`) every count with them.
+    pub fn arms(&self) -> Vec<(usize, bool)> {
+        let mut arms: Vec<(usize, bool)> = self.demonstration_counts.iter().map(|&n| (n, false)).collect();
+        if self.key_point_arms {
+            arms.extend(self.demonstration_counts.iter().map(|&n| (n, true)));
+        }
+        arms
     }
 }
 
@@ -138,6 +160,10 @@ impl Default for MouseTaskParams {
 pub struct MouseArm {
     /// Demonstrations used.
     pub n_demonstrations: usize,
+    /// Whether the model learned key points ([`LearnParams::key_points`]).
+    pub key_points: bool,
+    /// The model's size in numbers stored ([`TaskModel::numbers_stored`]).
+    pub model_size: ModelSize,
     /// Per test: closest approach to the File.
     pub file_distance: Vec<f64>,
     /// Per test: final distance to the Bin.
@@ -161,17 +187,22 @@ pub struct MouseTaskResult {
     pub arms: Vec<MouseArm>,
 }
 
-/// `mouse-task`: learn from 3 and 4 demonstrations, reproduce in many new configurations.
+/// `mouse-task`: learn from 3 and 4 demonstrations, reproduce in many new configurations;
+/// with `key_point_arms`, the same demonstrations and configurations again with key points.
 pub fn mouse_task(params: &MouseTaskParams) -> Result<MouseTaskResult, TaskError> {
-    let learn = params.learn.check()?;
+    params.learn.check()?;
     let mut arms = Vec::new();
-    for &n_demos in &params.demonstration_counts {
+    for (n_demos, key_points) in params.arms() {
+        // The same seed per count in both arms: same demonstrations, same tests.
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed.wrapping_add(n_demos as u64 * 1000));
         let (demos, _) = mouse::demonstrations(n_demos, &params.motion, &mut rng);
+        let tests: Vec<mouse::Config> = (0..params.n_tests).map(|_| mouse::random_config(&mut rng)).collect();
+        let learn = LearnParams { key_points, ..params.learn.clone() }.check()?;
         let model = TaskModel::learn(&demos, &learn)?;
-        let rp = ReproduceParams::for_model(&model);
         let mut arm = MouseArm {
             n_demonstrations: n_demos,
+            key_points,
+            model_size: model.numbers_stored(),
             file_distance: vec![],
             bin_distance: vec![],
             success: vec![],
@@ -180,19 +211,15 @@ pub fn mouse_task(params: &MouseTaskParams) -> Result<MouseTaskResult, TaskError
             runs: vec![],
             frames: frame_plots(&model)?,
         };
-        for t in 0..params.n_tests {
-            let c = mouse::random_config(&mut rng);
-            let objs = model.object_positions(&[("file", &c.file), ("bin", &c.bin)])?;
-            let rep = model.reproduce(&rp, &c.start, &objs)?;
-            let out = mouse::evaluate(&rep);
+        let tally = reproduce_tests(&model, &tests, |t, _, rep, out| {
             arm.file_distance.push(out.file_distance);
             arm.bin_distance.push(out.bin_distance);
             arm.success.push(out.success);
             if t < params.n_plotted {
-                arm.runs.push(run_plot(&rep));
+                arm.runs.push(run_plot(rep));
             }
-        }
-        arm.success_rate = arm.success.iter().filter(|s| **s).count() as f64 / params.n_tests.max(1) as f64;
+        })?;
+        arm.success_rate = tally.success_rate;
         arms.push(arm);
     }
     Ok(MouseTaskResult { arms })
@@ -203,12 +230,14 @@ pub fn mouse_task(params: &MouseTaskParams) -> Result<MouseTaskResult, TaskError
 pub struct MousePerturbationParams {
     /// Seed.
     pub seed: u64,
-    /// Demonstrations (default 4; the thesis used 3, which this model handles poorly).
-    pub n_demonstrations: usize,
-    /// Runs per scenario (default 30).
+    /// Numbers of demonstrations, one set of scenarios each (default `[3, 4]`: the thesis's
+    /// 3, and 4 as an extra arm).
+    pub demonstration_counts: Vec<usize>,
+    /// Runs per scenario (default 30), the same configurations and jumps in every scenario.
     pub n_tests: usize,
-    /// Step at which the File jumps (default 50 of 200: midway to it).
-    pub file_move_step: usize,
+    /// Phase at which the File jumps in `file-moved-midway` (default 0.25: halfway to the
+    /// File, which the landmark alignment puts near phase 0.5).
+    pub file_move_phase: f64,
     /// How far objects jump, in workspace units (default 20).
     pub jump: f64,
     /// Learning settings.
@@ -219,26 +248,59 @@ impl Default for MousePerturbationParams {
     fn default() -> Self {
         Self {
             seed: 2,
-            n_demonstrations: 4,
+            demonstration_counts: vec![3, 4],
             n_tests: 30,
-            file_move_step: 50,
+            file_move_phase: 0.25,
             jump: 20.0,
             learn: LearnParams::default(),
         }
     }
 }
 
+/// When an object jumps in a perturbation scenario.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Trigger {
+    /// At the first step whose task phase is at least this.
+    Phase(f64),
+    /// At the first step within [`mouse::SUCCESS_RADIUS`] of the File.
+    FileReached,
+}
+
+/// The perturbation scenarios, in order: name, the object that jumps (0 File, 1 Bin), and
+/// when. The File jumps before it is reached (figure 2.12); the Bin jumps at phase 0.5,
+/// once the File is reached, at phase 0.95 and when the phase reaches 1 (figure 2.13's
+/// "very last time step": only the settling steps are left).
+pub fn perturbation_scenarios(file_move_phase: f64) -> [(&'static str, usize, Trigger); 5] {
+    [
+        ("file-moved-midway", 0, Trigger::Phase(file_move_phase)),
+        ("bin-moved-at-phase-0.5", 1, Trigger::Phase(0.5)),
+        ("bin-moved-after-file", 1, Trigger::FileReached),
+        ("bin-moved-at-phase-0.95", 1, Trigger::Phase(0.95)),
+        ("bin-moved-at-phase-1", 1, Trigger::Phase(1.0)),
+    ]
+}
+
 /// One perturbation scenario's runs.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PerturbationScenario {
-    /// `file-moved-midway` or `bin-moved-last-step`.
+    /// One of [`perturbation_scenarios`]' names.
     pub name: String,
+    /// Demonstrations the model learned from.
+    pub n_demonstrations: usize,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
     /// Per run: closest approach to the File (where it was at each step).
     pub file_distance: Vec<f64>,
     /// Per run: final distance to the Bin's final position.
     pub bin_distance: Vec<f64>,
     /// Per run: success.
     pub success: Vec<bool>,
+    /// Per run: the task phase at the step the object jumped (`None`: it never did, as when
+    /// the File was never reached).
+    pub jump_phase: Vec<Option<f64>>,
+    /// Per run: steps the reproduction took after the jump, the jump's step included
+    /// (`None` if it never jumped).
+    pub steps_after_jump: Vec<Option<usize>>,
     /// Fraction of successes.
     pub success_rate: f64,
     /// The first run, for the figure.
@@ -248,66 +310,89 @@ pub struct PerturbationScenario {
 /// Results of `mouse-perturbation`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct MousePerturbationResult {
-    /// The demonstrations.
-    pub demonstrations: DemoPlot,
-    /// File moved midway; Bin moved at the last step.
+    /// The demonstrations, per count.
+    pub demonstrations: Vec<DemoPlot>,
+    /// Per count in order, every scenario of [`perturbation_scenarios`].
     pub scenarios: Vec<PerturbationScenario>,
 }
 
-/// `mouse-perturbation`: the File jumps midway, or the Bin jumps at the last time step.
+/// `mouse-perturbation`: the File jumps before it is reached, or the Bin jumps at a phase
+/// of the task or once the File is reached, while the reproduction reads the objects at
+/// every step. The jumps are triggered by the task phase, not the step: phase stopping
+/// stretches a run to 2 or 3 times its nominal steps.
 pub fn mouse_perturbation(params: &MousePerturbationParams) -> Result<MousePerturbationResult, TaskError> {
     let learn = params.learn.check()?;
-    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-    let (demos, _) = mouse::demonstrations(params.n_demonstrations, &HumanMotion::default(), &mut rng);
-    let model = TaskModel::learn(&demos, &learn)?;
-    let rp = ReproduceParams::for_model(&model);
-    let mut scenarios = Vec::new();
-    for name in ["file-moved-midway", "bin-moved-last-step"] {
-        let mut sc = PerturbationScenario {
-            name: name.into(),
-            file_distance: vec![],
-            bin_distance: vec![],
-            success: vec![],
-            success_rate: 0.0,
-            example: RunPlot { path: vec![], objects_initial: vec![], objects_final: vec![] },
-        };
-        for t in 0..params.n_tests {
-            let c = mouse::random_config(&mut rng);
-            let angle: f64 = rand::Rng::gen_range(&mut rng, 0.0..std::f64::consts::TAU);
-            let shift = [params.jump * angle.cos(), params.jump * angle.sin()];
-            let clampw = |v: f64| v.clamp(5.0, 95.0);
-            let before = model.object_positions(&[("file", &c.file), ("bin", &c.bin)])?;
-            let after = if name == "file-moved-midway" {
-                model.object_positions(&[
-                    ("file", &[clampw(c.file[0] + shift[0]), clampw(c.file[1] + shift[1])]),
-                    ("bin", &c.bin),
-                ])?
-            } else {
-                model.object_positions(&[
-                    ("file", &c.file),
-                    ("bin", &[clampw(c.bin[0] + shift[0]), clampw(c.bin[1] + shift[1])]),
-                ])?
-            };
-            let switch = if name == "file-moved-midway" { params.file_move_step } else { rp.n_steps - 1 };
-            let rep = model.reproduce_with(&rp, &c.start, &mut |step| {
-                if step < switch {
-                    before.clone()
-                } else {
-                    after.clone()
-                }
-            })?;
-            let out = mouse::evaluate(&rep);
-            sc.file_distance.push(out.file_distance);
-            sc.bin_distance.push(out.bin_distance);
-            sc.success.push(out.success);
-            if t == 0 {
-                sc.example = run_plot(&rep);
-            }
-        }
-        sc.success_rate = sc.success.iter().filter(|s| **s).count() as f64 / params.n_tests.max(1) as f64;
-        scenarios.push(sc);
+    if !(params.file_move_phase.is_finite() && (0.0..=1.0).contains(&params.file_move_phase)) {
+        return Err(TaskError::Setting(format!("file_move_phase = {}: use a phase in [0, 1]", params.file_move_phase)));
     }
-    Ok(MousePerturbationResult { demonstrations: demo_plot(&demos), scenarios })
+    let mut result = MousePerturbationResult { demonstrations: vec![], scenarios: vec![] };
+    for &n_demos in &params.demonstration_counts {
+        let mut rng = ChaCha8Rng::seed_from_u64(params.seed.wrapping_add(n_demos as u64 * 1000));
+        let (demos, _) = mouse::demonstrations(n_demos, &HumanMotion::default(), &mut rng);
+        let model = TaskModel::learn(&demos, &learn)?;
+        let rp = ReproduceParams::for_model(&model);
+        let tests: Vec<(mouse::Config, [f64; 2])> = (0..params.n_tests)
+            .map(|_| {
+                let c = mouse::random_config(&mut rng);
+                let angle: f64 = rand::Rng::gen_range(&mut rng, 0.0..std::f64::consts::TAU);
+                (c, [params.jump * angle.cos(), params.jump * angle.sin()])
+            })
+            .collect();
+        for (name, moved, trigger) in perturbation_scenarios(params.file_move_phase) {
+            let mut sc = PerturbationScenario {
+                name: name.into(),
+                n_demonstrations: n_demos,
+                model_size: model.numbers_stored(),
+                file_distance: vec![],
+                bin_distance: vec![],
+                success: vec![],
+                jump_phase: vec![],
+                steps_after_jump: vec![],
+                success_rate: 0.0,
+                example: RunPlot { path: vec![], objects_initial: vec![], objects_final: vec![] },
+            };
+            for (t, (c, shift)) in tests.iter().enumerate() {
+                let mut places = [c.file, c.bin];
+                let before = model.object_positions(&[("file", &places[0]), ("bin", &places[1])])?;
+                let o = &mut places[moved];
+                *o = [(o[0] + shift[0]).clamp(5.0, 95.0), (o[1] + shift[1]).clamp(5.0, 95.0)];
+                let after = model.object_positions(&[("file", &places[0]), ("bin", &places[1])])?;
+                let mut jumped: Option<(usize, f64)> = None;
+                let rep = model.reproduce_watching(&rp, &c.start, &mut |now| {
+                    if jumped.is_none() {
+                        let fire = match trigger {
+                            Trigger::Phase(p) => now.phase >= p - 1e-12,
+                            Trigger::FileReached => {
+                                (now.position[0] - c.file[0]).hypot(now.position[1] - c.file[1])
+                                    <= mouse::SUCCESS_RADIUS
+                            }
+                        };
+                        if fire {
+                            jumped = Some((now.step, now.phase));
+                        }
+                    }
+                    if jumped.is_some() {
+                        after.clone()
+                    } else {
+                        before.clone()
+                    }
+                })?;
+                let out = mouse::evaluate(&rep);
+                sc.file_distance.push(out.file_distance);
+                sc.bin_distance.push(out.bin_distance);
+                sc.success.push(out.success);
+                sc.jump_phase.push(jumped.map(|(_, p)| p));
+                sc.steps_after_jump.push(jumped.map(|(j, _)| rep.positions.len() - j));
+                if t == 0 {
+                    sc.example = run_plot(&rep);
+                }
+            }
+            sc.success_rate = sc.success.iter().filter(|s| **s).count() as f64 / params.n_tests.max(1) as f64;
+            result.scenarios.push(sc);
+        }
+        result.demonstrations.push(demo_plot(&demos));
+    }
+    Ok(result)
 }
 
 /// Settings of `obstacle-avoidance` (figures 2.14 and 2.15).
@@ -370,6 +455,8 @@ pub struct ObstacleResult {
     pub heights: Vec<HeightResult>,
     /// Each frame's mixture and regression.
     pub frames: Vec<FramePlot>,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
 }
 
 /// `obstacle-avoidance`: train on some wall heights, test on others.
@@ -408,7 +495,12 @@ pub fn obstacle_avoidance(params: &ObstacleParams) -> Result<ObstacleResult, Tas
         hr.success_rate = ok as f64 / params.runs_per_height.max(1) as f64;
         heights.push(hr);
     }
-    Ok(ObstacleResult { demonstrations: demo_plot(&demos), heights, frames: frame_plots(&model)? })
+    Ok(ObstacleResult {
+        demonstrations: demo_plot(&demos),
+        heights,
+        frames: frame_plots(&model)?,
+        model_size: model.numbers_stored(),
+    })
 }
 
 /// Settings of `gmm-components` (figures 2.19 and 2.20).
@@ -418,12 +510,11 @@ pub struct GmmComponentsParams {
     pub seed: u64,
     /// Demonstrations of the mouse task (default 3).
     pub n_demonstrations: usize,
-    /// K values compared (default 2 and 3).
+    /// K values compared (default 1 to 5: the thesis's 2 and 3, and around them, so each
+    /// rule's pick can be read against how every K reproduces).
     pub compared: Vec<usize>,
-    /// Range BIC chooses from (default 1..=8).
+    /// Range the rules choose from (default 1..=8).
     pub bic_range: (usize, usize),
-    /// Independent points per demonstration in BIC (default 8).
-    pub points_per_demonstration: usize,
     /// Test configurations per K (default 30).
     pub n_tests: usize,
     /// Whether the compared models also learn key-point constraints (default false: the
@@ -438,9 +529,8 @@ impl Default for GmmComponentsParams {
         Self {
             seed: 4,
             n_demonstrations: 3,
-            compared: vec![2, 3],
+            compared: vec![1, 2, 3, 4, 5],
             bic_range: (1, 8),
-            points_per_demonstration: 8,
             n_tests: 30,
             key_points: false,
         }
@@ -466,6 +556,8 @@ pub struct ComponentsArm {
     pub band: BandFit,
     /// The same under the moment-matched GMR covariance (the mixture's own spread).
     pub band_moment_matched: BandFit,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
 }
 
 /// Points of the time grid [`band_fit`] measures the width on (as the figures' band).
@@ -529,6 +621,10 @@ pub struct GmmComponentsResult {
     pub arms: Vec<ComponentsArm>,
     /// K chosen by BIC in each frame.
     pub bic_choice: Vec<usize>,
+    /// K chosen by leave-one-demonstration-out cross-validation in each frame.
+    pub cv_choice: Vec<usize>,
+    /// Per frame, the scores both rules saw, the effective samples and the cap on K.
+    pub k_choices: Vec<KChoice>,
 }
 
 /// How a model's reproductions did over test configurations of the mouse task.
@@ -539,11 +635,11 @@ struct Tally {
 }
 
 /// Reproduces `model` in every test configuration, scoring each with [`mouse::evaluate`] and
-/// handing each reproduction to `each` (test index, configuration, reproduction).
+/// handing each reproduction to `each` (test index, configuration, reproduction, score).
 fn reproduce_tests(
     model: &TaskModel,
     tests: &[mouse::Config],
-    mut each: impl FnMut(usize, &mouse::Config, &crate::task::Reproduction),
+    mut each: impl FnMut(usize, &mouse::Config, &crate::task::Reproduction, &mouse::Outcome),
 ) -> Result<Tally, TaskError> {
     let rp = ReproduceParams::for_model(model);
     let (mut ok, mut fd, mut bd) = (0, 0.0, 0.0);
@@ -554,7 +650,7 @@ fn reproduce_tests(
         ok += usize::from(out.success);
         fd += out.file_distance;
         bd += out.bin_distance;
-        each(t, c, &rep);
+        each(t, c, &rep, &out);
     }
     let n = tests.len().max(1) as f64;
     Ok(Tally { success_rate: ok as f64 / n, mean_file_distance: fd / n, mean_bin_distance: bd / n })
@@ -567,16 +663,13 @@ pub fn gmm_components(params: &GmmComponentsParams) -> Result<GmmComponentsResul
     let tests: Vec<mouse::Config> = (0..params.n_tests).map(|_| mouse::random_config(&mut rng)).collect();
     let mut choices: Vec<(String, Components)> =
         params.compared.iter().map(|&k| (format!("K={k}"), Components::Fixed(k))).collect();
-    choices.push((
-        "BIC".into(),
-        Components::Bic {
-            min: params.bic_range.0,
-            max: params.bic_range.1,
-            points_per_demonstration: params.points_per_demonstration,
-        },
-    ));
+    let (min, max) = params.bic_range;
+    choices.push(("BIC".into(), Components::Bic { min, max }));
+    choices.push(("CV".into(), Components::CrossValidated { min, max }));
     let mut arms = Vec::new();
     let mut bic_choice = Vec::new();
+    let mut cv_choice = Vec::new();
+    let mut k_choices = Vec::new();
     for (label, components) in choices {
         let unchecked = LearnParams { components, key_points: params.key_points, ..LearnParams::default() };
         let learn = unchecked.check()?;
@@ -584,10 +677,16 @@ pub fn gmm_components(params: &GmmComponentsParams) -> Result<GmmComponentsResul
         let aligned = align(&demos, unchecked.alignment)?;
         let own = band_fit(&model, &aligned, model.frame_covariance())?;
         let matched = band_fit(&model, &aligned, GmrCovariance::MomentMatched)?;
-        if matches!(components, Components::Bic { .. }) {
-            bic_choice = model.frames().iter().map(|f| f.gmm.n_components()).collect();
+        let ks: Vec<usize> = model.frames().iter().map(|f| f.gmm.n_components()).collect();
+        match components {
+            Components::Bic { .. } => {
+                bic_choice = ks;
+                k_choices = model.frames().iter().filter_map(|f| f.choice.clone()).collect();
+            }
+            Components::CrossValidated { .. } => cv_choice = ks,
+            Components::Fixed(_) => {}
         }
-        let tally = reproduce_tests(&model, &tests, |_, _, _| {})?;
+        let tally = reproduce_tests(&model, &tests, |_, _, _, _| {})?;
         arms.push(ComponentsArm {
             label,
             frames: frame_plots(&model)?,
@@ -596,9 +695,10 @@ pub fn gmm_components(params: &GmmComponentsParams) -> Result<GmmComponentsResul
             mean_bin_distance: tally.mean_bin_distance,
             band: own,
             band_moment_matched: matched,
+            model_size: model.numbers_stored(),
         });
     }
-    Ok(GmmComponentsResult { demonstrations: demo_plot(&demos), arms, bic_choice })
+    Ok(GmmComponentsResult { demonstrations: demo_plot(&demos), arms, bic_choice, cv_choice, k_choices })
 }
 
 /// Settings of `demo-outlier` (thesis 2.1.5, "Choice of Demonstrations", figure 2.21).
@@ -661,6 +761,8 @@ pub struct OutlierArm {
     pub mean_bin_distance: f64,
     /// How the band fits the training samples ([`band_fit`], the model's frame covariance).
     pub band: BandFit,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
     /// Per test: [`mouse::route_distance`] of the reproduction from the routes of this arm's
     /// demonstrations (their detours) in the test configuration.
     pub route_distance: Vec<f64>,
@@ -759,7 +861,7 @@ pub fn demo_outlier(params: &DemoOutlierParams) -> Result<DemoOutlierResult, Tas
         distinct.dedup();
         let (mut route_distance, mut usual_route_distance, mut runs) = (vec![], vec![], vec![]);
         let mut carry_route_distance = vec![];
-        let tally = reproduce_tests(&model, &tests, |t, c, rep| {
+        let tally = reproduce_tests(&model, &tests, |t, c, rep, _| {
             route_distance.push(mouse::route_distance(&rep.positions, c, &distinct));
             usual_route_distance.push(mouse::route_distance(&rep.positions, c, &[0.0]));
             carry_route_distance.push(mouse::carry_route_distance(&rep.positions, c, &distinct));
@@ -776,6 +878,7 @@ pub fn demo_outlier(params: &DemoOutlierParams) -> Result<DemoOutlierResult, Tas
             mean_file_distance: tally.mean_file_distance,
             mean_bin_distance: tally.mean_bin_distance,
             band,
+            model_size: model.numbers_stored(),
             route_distance,
             usual_route_distance,
             gap_rate: gaps as f64 / n_tests,
@@ -827,8 +930,12 @@ pub struct NaoReachParams {
     pub learn: LearnParams,
     /// How the demonstrations are recorded.
     pub kinesthetic: Kinesthetic,
-    /// Inverse kinematics of the playback (default: [`IkParams::default`], wrist free as on the H25).
+    /// Inverse kinematics of the playback's joint targets (default: [`IkParams::default`] with
+    /// the wrist locked, as on the thesis's 21-joint robot).
     pub ik: IkParams,
+    /// The joint servo the targets are played through ([`ServoParams::default`]).
+    #[serde(default)]
+    pub servo: ServoParams,
 }
 
 impl Default for NaoReachParams {
@@ -840,7 +947,8 @@ impl Default for NaoReachParams {
             n_plotted: 3,
             learn: LearnParams::default(),
             kinesthetic: Kinesthetic::default(),
-            ik: IkParams::default(),
+            ik: IkParams { lock_wrist: true, ..IkParams::default() },
+            servo: ServoParams::default(),
         }
     }
 }
@@ -858,7 +966,7 @@ pub struct NaoReachResult {
     pub success_rate: f64,
     /// Fraction of successes of the Cartesian reproductions before playback.
     pub cartesian_success_rate: f64,
-    /// IK tracking error over every point of every test, in mm.
+    /// Tracking error of the servoed hand against the planned path over every point of every test, in mm.
     pub ik_error: ErrorStats,
     /// The demonstrations (hand paths from the recordings).
     pub demonstrations: DemoPlot,
@@ -870,6 +978,8 @@ pub struct NaoReachResult {
     pub runs: Vec<NaoRunPlot>,
     /// Each frame's mixture and regression.
     pub frames: Vec<FramePlot>,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
 }
 
 /// `nao-reach`: 20 kinesthetic demonstrations of reach-and-carry on the right arm, then
@@ -894,6 +1004,7 @@ pub fn nao_reach(params: &NaoReachParams) -> Result<NaoReachResult, TaskError> {
         test_objects: vec![],
         runs: vec![],
         frames: frame_plots(&model)?,
+        model_size: model.numbers_stored(),
     };
     let (mut errors, mut cartesian_ok) = (Vec::new(), 0);
     for t in 0..params.n_tests {
@@ -902,7 +1013,7 @@ pub fn nao_reach(params: &NaoReachParams) -> Result<NaoReachResult, TaskError> {
         let rep = model.reproduce(&rp, &start, &objs)?;
         let cartesian: Vec<[f64; 3]> = rep.positions.iter().map(|p| [p[0], p[1], p[2]]).collect();
         cartesian_ok += usize::from(nao::reach::evaluate(&cartesian, &c).success);
-        let playback = nao::play_back(&rep.positions, &ik)?;
+        let playback = nao::play_back(&rep.positions, &ik, &params.servo)?;
         let out = nao::reach::evaluate(&playback.positions, &c);
         errors.extend_from_slice(&playback.errors);
         result.object_distance.push(out.object_distance);
@@ -939,8 +1050,11 @@ pub struct NaoObstacleParams {
     pub learn: LearnParams,
     /// How the demonstrations are recorded.
     pub kinesthetic: Kinesthetic,
-    /// Inverse kinematics of the playback.
+    /// Inverse kinematics of the playback's joint targets (default: wrist locked).
     pub ik: IkParams,
+    /// The joint servo the targets are played through ([`ServoParams::default`]).
+    #[serde(default)]
+    pub servo: ServoParams,
 }
 
 impl Default for NaoObstacleParams {
@@ -957,7 +1071,8 @@ impl Default for NaoObstacleParams {
                 ..LearnParams::default()
             },
             kinesthetic: Kinesthetic::default(),
-            ik: IkParams::default(),
+            ik: IkParams { lock_wrist: true, ..IkParams::default() },
+            servo: ServoParams::default(),
         }
     }
 }
@@ -971,13 +1086,17 @@ pub struct NaoHeightResult {
     pub clearance: Vec<f64>,
     /// Per run: clearance of the Cartesian reproduction before playback, in mm.
     pub cartesian_clearance: Vec<f64>,
+    /// Per run: clearance of the forearm and hand links as capsules
+    /// ([`nao::obstacle::arm_clearance`]), in mm.
+    pub arm_clearance: Vec<f64>,
     /// Per run: final distance of the hand to the goal, in mm.
     pub goal_distance: Vec<f64>,
-    /// Per run: cleared the box and ended within `nao::obstacle::GOAL_RADIUS` of the goal.
+    /// Per run: the hand point and the links cleared the box and the hand ended within
+    /// `nao::obstacle::GOAL_RADIUS` of the goal.
     pub success: Vec<bool>,
     /// Fraction of successes.
     pub success_rate: f64,
-    /// IK tracking error over every point of every run at this height, in mm.
+    /// Tracking error of the servoed hand against the planned path over every point of every run at this height, in mm.
     pub ik_error: ErrorStats,
     /// The first run, for the figure.
     pub example: NaoRunPlot,
@@ -992,6 +1111,8 @@ pub struct NaoObstacleResult {
     pub heights: Vec<NaoHeightResult>,
     /// Each frame's mixture and regression.
     pub frames: Vec<FramePlot>,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
 }
 
 /// `nao-obstacle`: train the arm over boxes of 5, 8, 12 and 15 cm, test over other heights.
@@ -1020,6 +1141,7 @@ pub fn nao_obstacle(params: &NaoObstacleParams) -> Result<NaoObstacleResult, Tas
             height: h,
             clearance: vec![],
             cartesian_clearance: vec![],
+            arm_clearance: vec![],
             goal_distance: vec![],
             success: vec![],
             success_rate: 0.0,
@@ -1038,12 +1160,14 @@ pub fn nao_obstacle(params: &NaoObstacleParams) -> Result<NaoObstacleResult, Tas
             let rep = model.reproduce(&rp, &c.start, &objs)?;
             let cartesian: Vec<[f64; 3]> = rep.positions.iter().map(|p| [p[0], p[1], p[2]]).collect();
             hr.cartesian_clearance.push(nao::obstacle::evaluate(&cartesian, &c).clearance);
-            let playback = nao::play_back(&rep.positions, &ik)?;
+            let playback = nao::play_back(&rep.positions, &ik, &params.servo)?;
             let out = nao::obstacle::evaluate(&playback.positions, &c);
+            let arm = nao::obstacle::arm_clearance(&playback.angles, &c);
             errors.extend_from_slice(&playback.errors);
             hr.clearance.push(out.clearance);
+            hr.arm_clearance.push(arm);
             hr.goal_distance.push(out.goal_distance);
-            hr.success.push(out.success);
+            hr.success.push(out.success && arm > 0.0);
             if r == 0 {
                 hr.example = nao_run_plot(&rep, &playback);
             }
@@ -1052,7 +1176,12 @@ pub fn nao_obstacle(params: &NaoObstacleParams) -> Result<NaoObstacleResult, Tas
         hr.ik_error = ErrorStats::of(&errors);
         heights.push(hr);
     }
-    Ok(NaoObstacleResult { demonstrations: demo_plot(&demos), heights, frames: frame_plots(&model)? })
+    Ok(NaoObstacleResult {
+        demonstrations: demo_plot(&demos),
+        heights,
+        frames: frame_plots(&model)?,
+        model_size: model.numbers_stored(),
+    })
 }
 
 #[cfg(test)]
@@ -1071,19 +1200,62 @@ mod tests {
     }
 
     #[test]
-    fn perturbed_runs_follow_the_moved_objects() {
-        // With 4 demonstrations, the runs succeed (File reached where it is, then the Bin
-        // where it is at the end) when the File jumps midway and when the Bin jumps at the
-        // last step; over 10 seeds of 60 runs the median success rate is 1 in both scenarios.
-        let p = MousePerturbationParams { n_tests: 10, ..MousePerturbationParams::default() };
+    fn perturbations_fire_at_their_phases_and_report_the_steps_left() {
+        // Every scenario's jump fires at the phase it names (or, for the File reached, not
+        // before the path is near it), the steps left after it are counted, and a jump at
+        // phase 1 leaves only settling steps (at most max_settle_steps = 100) while one at
+        // phase 0.5 leaves more than the one at 0.95.
+        let p =
+            MousePerturbationParams { n_tests: 4, demonstration_counts: vec![3], ..MousePerturbationParams::default() };
         let r = mouse_perturbation(&p).unwrap();
-        for sc in &r.scenarios {
+        assert_eq!(r.scenarios.len(), 5);
+        let median_left = |sc: &PerturbationScenario| {
+            let mut v: Vec<usize> = sc.steps_after_jump.iter().flatten().copied().collect();
+            v.sort_unstable();
+            v[v.len() / 2]
+        };
+        for (sc, (name, _, trigger)) in r.scenarios.iter().zip(perturbation_scenarios(p.file_move_phase)) {
+            assert_eq!(sc.name, name);
+            assert_eq!(sc.steps_after_jump.len(), 4);
+            for (phase, left) in sc.jump_phase.iter().zip(&sc.steps_after_jump) {
+                if let (Some(phase), Trigger::Phase(at)) = (phase, trigger) {
+                    assert!(*phase >= at - 1e-12 && *phase < at + 0.05, "{name}: {phase}");
+                }
+                assert_eq!(phase.is_some(), left.is_some());
+            }
+            if matches!(trigger, Trigger::Phase(_)) {
+                assert!(sc.jump_phase.iter().all(Option::is_some), "{name}");
+            }
+        }
+        let by = |n: &str| r.scenarios.iter().find(|s| s.name == n).unwrap();
+        assert!(by("bin-moved-at-phase-1").steps_after_jump.iter().flatten().all(|l| *l <= 100));
+        assert!(median_left(by("bin-moved-at-phase-0.5")) > median_left(by("bin-moved-at-phase-0.95")));
+    }
+
+    #[test]
+    fn perturbed_runs_follow_the_moved_objects() {
+        // With 4 demonstrations, when the File jumps midway or the Bin halfway through the
+        // task, every run reaches the File where it is then and ends within two success radii
+        // (4 units) of where the Bin is at the end (the success rates are the experiment's).
+        let p = MousePerturbationParams {
+            n_tests: 10,
+            demonstration_counts: vec![4],
+            ..MousePerturbationParams::default()
+        };
+        let r = mouse_perturbation(&p).unwrap();
+        for sc in
+            r.scenarios.iter().filter(|s| ["file-moved-midway", "bin-moved-at-phase-0.5"].contains(&s.name.as_str()))
+        {
             assert!(
-                sc.success_rate >= 0.9,
-                "{}: {} ({:?}, {:?})",
+                sc.file_distance.iter().all(|d| *d <= mouse::SUCCESS_RADIUS),
+                "{}: {:?}",
                 sc.name,
-                sc.success_rate,
-                sc.file_distance,
+                sc.file_distance
+            );
+            assert!(
+                sc.bin_distance.iter().all(|d| *d <= 2.0 * mouse::SUCCESS_RADIUS),
+                "{}: {:?}",
+                sc.name,
                 sc.bin_distance
             );
         }
@@ -1120,14 +1292,20 @@ mod tests {
     }
 
     #[test]
-    fn nao_obstacle_clears_the_untrained_10_cm_box() {
-        // The thesis's experiment 5: trained on 5, 8, 12 and 15 cm, every run over 10 cm
-        // clears the box with the arm's hand and ends at the goal.
+    fn nao_obstacle_hand_clears_the_untrained_10_cm_box_but_the_links_do_not() {
+        // The thesis's experiment 5, played through the servo with the wrist locked: trained on
+        // 5, 8, 12 and 15 cm, the hand point clears the 10 cm box and ends at the goal on every
+        // run, the servo lags the plan (by more than the IK tolerance, by less than 2 cm), and
+        // the forearm and hand capsules, thicker than the hand point's clearance, hit the box,
+        // so no run succeeds once the links are checked.
         let p = NaoObstacleParams { test_heights: vec![100.0], runs_per_height: 4, ..NaoObstacleParams::default() };
         let r = nao_obstacle(&p).unwrap();
         let h = &r.heights[0];
-        assert!(h.success.iter().all(|s| *s), "{:?} {:?}", h.clearance, h.goal_distance);
-        assert!(h.ik_error.max < 1.0, "{:?}", h.ik_error);
+        assert!(h.clearance.iter().all(|c| *c > 0.0), "{:?}", h.clearance);
+        assert!(h.goal_distance.iter().all(|d| *d <= nao::obstacle::GOAL_RADIUS), "{:?}", h.goal_distance);
+        assert!(h.ik_error.max > 0.1 && h.ik_error.max < 20.0, "{:?}", h.ik_error);
+        assert!(h.arm_clearance.iter().all(|c| *c < 0.0), "{:?}", h.arm_clearance);
+        assert!(h.success.iter().all(|s| !s));
     }
 
     #[test]
@@ -1140,12 +1318,21 @@ mod tests {
     }
 
     #[test]
-    fn gmm_components_reports_bic_choice() {
-        // The comparison returns the two fixed K and the BIC arm, and BIC chose per frame.
+    fn gmm_components_reports_both_rules_within_the_parameter_cap() {
+        // The comparison returns the fixed K, then BIC's and cross-validation's arms; each
+        // rule chose per frame within the cap (no mixture with more parameters than the
+        // effective samples carry), and the effective count of 3 demonstrations is estimated:
+        // more than 3 (one per demonstration), far fewer than the 300 aligned samples.
         let p = GmmComponentsParams { n_tests: 3, ..GmmComponentsParams::default() };
         let r = gmm_components(&p).unwrap();
-        assert_eq!(r.arms.len(), 3);
-        assert_eq!(r.bic_choice.len(), 2);
+        assert_eq!(r.arms.len(), p.compared.len() + 2);
+        assert_eq!((r.bic_choice.len(), r.cv_choice.len(), r.k_choices.len()), (2, 2, 2));
+        for (i, choice) in r.k_choices.iter().enumerate() {
+            assert!(choice.n_effective > 3.0 && choice.n_effective < 100.0, "{choice:?}");
+            assert!(crate::bic::n_parameters(choice.max_k, 3) as f64 <= 3.0 * choice.n_effective || choice.max_k == 1);
+            assert!(r.bic_choice[i] <= choice.max_k && r.cv_choice[i] <= choice.max_k, "{choice:?}");
+            assert_eq!(Some(r.bic_choice[i]), choice.bic_k());
+        }
     }
 
     #[test]

@@ -7,8 +7,10 @@
 //! * **Constraints**: for object n, `c_n(s) = x(s) - o_n(s)` on normalised time `s`.
 //! * **Learning**: per frame, a mixture on `(s, c_n)`, initialised by splitting time into K
 //!   equal slices (time-based start, as Calinon 2007 does: on raw `(s, c)` data k-means would
-//!   split by position, not by phase of the gesture) and refined by EM; K fixed or chosen by
-//!   BIC with the per-demonstration effective sample count of `bic`.
+//!   split by position, not by phase of the gesture) and refined by EM; K fixed, or chosen by
+//!   BIC (the thesis's rule) or by leave-one-demonstration-out likelihood, both with the
+//!   effective sample count estimated from the samples' autocorrelation and K capped so no
+//!   mixture has more parameters than those samples carry.
 //! * **Fusion**: frame n predicts `o_n + m_n(s)` with covariance `S_n(s)`; the target is the
 //!   product `S = (sum S_n^-1)^-1`, `x* = S sum S_n^-1 (o_n + m_n(s))`.
 //! * **Reproduction**: the thesis's equation (2.3) moves by `x*_{j+1} - x_j` each step; here
@@ -22,11 +24,15 @@
 //! * **Frame precision**: each frame's GMR covariance is by default `sum h_k^2 S_k`
 //!   (Calinon, Guenter & Billard 2007) rather than the moment-matched mixture covariance;
 //!   see [`GmrCovariance`]. The mean is the GMR mean either way.
-//! * **Key points**: each frame also learns, at the start, the end and every object's
-//!   landmark, what the demonstrations agree on there and how far they stray from it at
-//!   other times ([`KeyPoint`]); the fusion multiplies these Gaussians in with the GMR
-//!   predictions, so a point every demonstration meets exactly (the end on the Bin) is met
-//!   exactly, which a mixture of linear-in-time components cannot guarantee at any K.
+//! * **Key points** (an option, off by default; not in the thesis): each frame can also
+//!   learn, at the start, the end and every object's landmark, what the demonstrations agree
+//!   on there and how far they stray from it at other times ([`KeyPoint`]); the fusion then
+//!   multiplies these Gaussians in with the GMR predictions, so a point every demonstration
+//!   meets exactly is met exactly. They count the same data twice (once in the mixture, once
+//!   here) and store a covariance per aligned phase: 403 numbers per key point in 2D against
+//!   13 per mixture component ([`TaskModel::numbers_stored`]), where the thesis stresses a
+//!   small model (2.1.3.2, 2.1.7). The default is the thesis's model, GMR per frame fused
+//!   by a product of Gaussians; `mouse-task` reports the ablation.
 //! * **Phase stopping**: the phase `s` the model is queried at advances more slowly while
 //!   the tracker is far from the target in units of the target's own covariance
 //!   ([`ReproduceParams::phase_stopping`]), so where the task is tight the reproduction waits
@@ -34,7 +40,7 @@
 
 use thiserror::Error;
 
-use crate::bic::{bic, EffectiveSamples};
+use crate::bic::bic;
 use crate::demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstrations};
 use crate::gmm::{GaussianMixture, GmmError, GmmParams, GmmRecord};
 use crate::gmr::{Gmr, GmrCovariance, GmrError, GmrOutput};
@@ -106,15 +112,51 @@ pub enum TaskError {
 pub enum Components {
     /// Exactly this many.
     Fixed(usize),
-    /// The K in `min..=max` with the smallest BIC under the per-demonstration effective count.
+    /// The K in `min..=max` with the smallest BIC (the thesis's rule, 2.1.3.2), with the
+    /// likelihood of the aligned samples in `[0, 1]` (not the rest padding) and the sample count
+    /// estimated from their autocorrelation ([`crate::bic::effective_sample_count`]); K is capped
+    /// so no mixture has more parameters than the effective samples carry ([`crate::bic::max_components`]).
     Bic {
         /// Smallest K tried.
         min: usize,
         /// Largest K tried.
         max: usize,
-        /// Independent points each demonstration counts as (default 8).
-        points_per_demonstration: usize,
     },
+    /// The K in `min..=max` (under the same cap) with the highest leave-one-demonstration-out
+    /// log-likelihood: fitted without one demonstration, each K scores the mean log-likelihood
+    /// of that demonstration's aligned samples in `[0, 1]`, averaged over the demonstrations left
+    /// out. Needs at least 2 demonstrations.
+    CrossValidated {
+        /// Smallest K tried.
+        min: usize,
+        /// Largest K tried.
+        max: usize,
+    },
+}
+
+/// How a frame's K was chosen, when it was ([`Components::Bic`], [`Components::CrossValidated`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct KChoice {
+    /// Effective samples of the frame's aligned constraints ([`crate::bic::effective_sample_count`]).
+    pub n_effective: f64,
+    /// The largest K the parameter cap allows.
+    pub max_k: usize,
+    /// `(K, BIC)` of every K tried (smaller is better).
+    pub bic: Vec<(usize, f64)>,
+    /// `(K, mean held-out log-likelihood)` of every K tried (larger is better; empty with one demonstration).
+    pub cross_validated: Vec<(usize, f64)>,
+}
+
+impl KChoice {
+    /// The K BIC picks.
+    pub fn bic_k(&self) -> Option<usize> {
+        self.bic.iter().min_by(|a, b| a.1.total_cmp(&b.1)).map(|(k, _)| *k)
+    }
+
+    /// The K cross-validation picks.
+    pub fn cross_validated_k(&self) -> Option<usize> {
+        self.cross_validated.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map(|(k, _)| *k)
+    }
 }
 
 /// Settings of [`TaskModel::learn`]; check with [`LearnParams::check`].
@@ -126,7 +168,8 @@ pub struct LearnParams {
     pub alignment: Alignment,
     /// Components per frame (default: 3, which on the mouse task succeeded on every seed
     /// with 3 and 4 demonstrations where 8 overfitted demonstration-specific segments;
-    /// K is task specific: the obstacle tasks use 8; `Components::Bic` chooses by BIC instead).
+    /// K is task specific: the obstacle tasks use 8; `Components::Bic` and
+    /// `Components::CrossValidated` choose it from the data instead).
     pub components: Components,
     /// EM settings (its `n_components` is ignored; defaults: 200 iterations, tol 1e-5, reg_covar 1e-6).
     pub gmm: GmmParams,
@@ -148,14 +191,16 @@ pub struct LearnParams {
     /// of magnitude, so the Bin frame pulled the target off the File).
     #[serde(default = "default_frame_covariance")]
     pub frame_covariance: GmrCovariance,
-    /// Key-point constraints (default true): besides its mixture, each frame learns, at
-    /// the task's start (`s = 0`), its end (`s = 1`) and every object's landmark (the
-    /// closest approach of [`Alignment::Landmarks`]), the demonstrations' constraint there and how far they are
-    /// from it at every other time; see [`KeyPoint`]. The GMR alone cannot hit such a point:
-    /// at the end of the task the terminal rest component shares the responsibility with the
-    /// component of the last stroke, whose linear-in-time mean misses the endpoint, so with
-    /// straight strokes and K = 3 the path ended 8.8 units from a Bin every demonstration
-    /// ended exactly on.
+    /// Key-point constraints (default false: the thesis's model is the GMR of each frame
+    /// alone). When on, besides its mixture each frame learns, at the task's start
+    /// (`s = 0`), its end (`s = 1`) and every object's landmark (the closest approach of
+    /// [`Alignment::Landmarks`]), the demonstrations' constraint there and how far they are
+    /// from it at every other time; see [`KeyPoint`]. The GMR alone need not hit such a point
+    /// exactly: at the end of the task the terminal rest component shares the responsibility
+    /// with the component of the last stroke, whose linear-in-time mean misses the endpoint
+    /// (with perfectly straight strokes and K = 3 the path ended 8.8 units from a Bin every
+    /// demonstration ended exactly on). The key points cost [`KeyPoint::numbers_stored`]
+    /// numbers each and reuse the data the mixture was fitted to.
     #[serde(default = "default_key_points")]
     pub key_points: bool,
 }
@@ -165,7 +210,7 @@ fn default_frame_covariance() -> GmrCovariance {
 }
 
 fn default_key_points() -> bool {
-    true
+    false
 }
 
 impl Default for LearnParams {
@@ -195,16 +240,11 @@ impl LearnParams {
         }
         match self.components {
             Components::Fixed(0) => return Err(TaskError::Setting("components must be at least 1".into())),
-            Components::Bic { min, max, points_per_demonstration } => {
+            Components::Bic { min, max } | Components::CrossValidated { min, max } => {
                 if min == 0 || max < min {
                     return Err(TaskError::Setting(format!(
-                        "BIC range {min}..={max} is empty or starts at 0: use e.g. 2..=6"
+                        "K range {min}..={max} is empty or starts at 0: use e.g. 1..=8"
                     )));
-                }
-                if points_per_demonstration == 0 {
-                    return Err(TaskError::Setting(
-                        "points_per_demonstration must be at least 1 (8 is typical)".into(),
-                    ));
                 }
             }
             Components::Fixed(_) => {}
@@ -289,6 +329,11 @@ impl KeyPoint {
         KeyPoint { phase: aligned.times[index], mean, covariances }
     }
 
+    /// Numbers this key point stores: its phase, its mean and every covariance.
+    pub fn numbers_stored(&self) -> usize {
+        1 + self.mean.len() + self.covariances.iter().map(Vec::len).sum::<usize>()
+    }
+
     /// `S + M(s)` at phase `s` (clamped to `[0, 1]`) into `out`.
     fn covariance_at(&self, s: f64, out: &mut [f64]) {
         let n = self.covariances.len();
@@ -332,8 +377,8 @@ pub struct Frame {
     pub gmm: GaussianMixture,
     /// The regression `c_n | s`.
     pub gmr: Gmr,
-    /// `(K, BIC)` of every K tried when K was chosen by BIC (empty if fixed).
-    pub bic_scores: Vec<(usize, f64)>,
+    /// How K was chosen (`None` if fixed).
+    pub choice: Option<KChoice>,
 }
 
 /// The JSON form of a task model (`helplab lfd learn --out MODEL.json`).
@@ -355,6 +400,22 @@ pub struct TaskModelRecord {
     /// Per object frame, its key-point constraints (absent in older files: none).
     #[serde(default)]
     pub key_points: Vec<Vec<KeyPoint>>,
+}
+
+/// How many numbers a task model stores ([`TaskModel::numbers_stored`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct ModelSize {
+    /// The frames' mixtures: per component a weight, a mean and a full covariance on `(s, c)`.
+    pub mixtures: usize,
+    /// The key points (0 unless learned with [`LearnParams::key_points`]).
+    pub key_points: usize,
+}
+
+impl ModelSize {
+    /// Everything stored.
+    pub fn total(&self) -> usize {
+        self.mixtures + self.key_points
+    }
 }
 
 /// A learned task: one mixture per object frame plus what reproduction needs.
@@ -488,6 +549,17 @@ impl ReproduceParams {
     }
 }
 
+/// What [`TaskModel::reproduce_watching`] shows the object callback at each step.
+#[derive(Debug, Clone, Copy)]
+pub struct RunState<'a> {
+    /// The step (0 first; settling steps follow the phase's steps).
+    pub step: usize,
+    /// The task phase `s` in `[0, 1]` the model is queried at in this step.
+    pub phase: f64,
+    /// The position at this step.
+    pub position: &'a [f64],
+}
+
 /// A reproduced trajectory with the targets and object positions it followed.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Reproduction {
@@ -513,15 +585,22 @@ pub struct Reproduction {
 }
 
 impl Reproduction {
-    /// CSV: `step,t,x,y[,z],target_x,target_y[,target_z][,<object>_x,...]`.
+    /// CSV: `step,t,phase,x,y[,z],target_x,target_y[,target_z],target_cov_xx,target_cov_xy,...
+    /// [,<object>_x,...]`: per step the clock time, the task phase the model was queried at,
+    /// the position, the fused target and its covariance (row-major), and the objects.
     pub fn to_csv_string(&self) -> String {
         let axes = &["x", "y", "z"][..self.dims];
-        let mut out = String::from("step,t");
+        let mut out = String::from("step,t,phase");
         for a in axes {
             out.push_str(&format!(",{a}"));
         }
         for a in axes {
             out.push_str(&format!(",target_{a}"));
+        }
+        for a in axes {
+            for b in axes {
+                out.push_str(&format!(",target_cov_{a}{b}"));
+            }
         }
         for o in &self.objects {
             for a in axes {
@@ -530,8 +609,9 @@ impl Reproduction {
         }
         out.push('\n');
         for j in 0..self.times.len() {
-            out.push_str(&format!("{j},{}", self.times[j]));
-            for v in self.positions[j].iter().chain(&self.targets[j]).chain(&self.object_positions[j]) {
+            out.push_str(&format!("{j},{},{}", self.times[j], self.phases[j]));
+            let row = self.positions[j].iter().chain(&self.targets[j]).chain(&self.target_covariances[j]);
+            for v in row.chain(&self.object_positions[j]) {
                 out.push_str(&format!(",{v}"));
             }
             out.push('\n');
@@ -543,6 +623,12 @@ impl Reproduction {
 /// Builds a frame's `(s, c)` samples from aligned demonstrations, with `pad` of rest
 /// padding on both ends.
 pub(crate) fn frame_samples(aligned: &AlignedDemonstrations, object: usize, pad: f64) -> Samples {
+    let all: Vec<usize> = (0..aligned.positions.len()).collect();
+    frame_samples_of(aligned, object, pad, &all)
+}
+
+/// [`frame_samples`] of the demonstrations `demos` only.
+fn frame_samples_of(aligned: &AlignedDemonstrations, object: usize, pad: f64, demos: &[usize]) -> Samples {
     let dims = aligned.dims;
     let n_obj = aligned.object_names.len();
     let n = aligned.n_points();
@@ -555,7 +641,7 @@ pub(crate) fn frame_samples(aligned: &AlignedDemonstrations, object: usize, pad:
             values.push(pos[j * dims + c] - obj[(j * n_obj + object) * dims + c]);
         }
     };
-    for (pos, obj) in aligned.positions.iter().zip(&aligned.objects) {
+    for (pos, obj) in demos.iter().map(|&i| (&aligned.positions[i], &aligned.objects[i])) {
         for p in (1..=n_pad).rev() {
             push(-(p as f64) * step, pos, obj, 0);
         }
@@ -652,6 +738,56 @@ fn landmark_indices(aligned: &AlignedDemonstrations) -> Vec<usize> {
         .collect()
 }
 
+/// Scores every K in `min..=max` (up to the parameter cap of the frame's effective samples)
+/// for frame `object` by BIC and by leave-one-demonstration-out log-likelihood; the
+/// likelihoods are of the aligned samples in `[0, 1]`, the fits on the padded ones. A K whose
+/// fit fails is left out.
+fn choose_k(
+    aligned: &AlignedDemonstrations,
+    object: usize,
+    pad: f64,
+    min: usize,
+    max: usize,
+    fit: &dyn Fn(&Samples, usize) -> Result<GaussianMixture, GmmError>,
+) -> KChoice {
+    let n_demos = aligned.positions.len();
+    let d = aligned.dims;
+    // The constraint columns of each demonstration in [0, 1] (the phase is the same ramp in
+    // every demonstration and carries no information).
+    let sequences: Vec<Samples> = (0..n_demos)
+        .map(|i| {
+            let s = frame_samples_of(aligned, object, 0.0, &[i]);
+            let values: Vec<f64> = s.rows().flat_map(|r| r[1..].to_vec()).collect();
+            Samples::new(d, values).expect("finite")
+        })
+        .collect();
+    let n_effective = crate::bic::effective_sample_count(&sequences);
+    let max_k = crate::bic::max_components(n_effective, d + 1).max(min).min(max);
+    let all = frame_samples(aligned, object, pad);
+    let unpadded = frame_samples(aligned, object, 0.0);
+    let mut choice = KChoice { n_effective, max_k, bic: vec![], cross_validated: vec![] };
+    for k in min..=max_k {
+        if let Ok(m) = fit(&all, k) {
+            if let Ok(ll) = m.log_likelihood(&unpadded) {
+                choice.bic.push((k, bic(ll, n_effective, k, d + 1)));
+            }
+        }
+        if n_demos >= 2 {
+            let mut total = 0.0;
+            for held in 0..n_demos {
+                let rest: Vec<usize> = (0..n_demos).filter(|&i| i != held).collect();
+                let ll = fit(&frame_samples_of(aligned, object, pad, &rest), k)
+                    .and_then(|m| m.log_likelihood(&frame_samples_of(aligned, object, 0.0, &[held])));
+                total += ll.unwrap_or(f64::NEG_INFINITY);
+            }
+            if total.is_finite() {
+                choice.cross_validated.push((k, total / n_demos as f64));
+            }
+        }
+    }
+    choice
+}
+
 fn path_length(positions: &[f64], dims: usize) -> f64 {
     positions
         .chunks_exact(dims)
@@ -700,41 +836,30 @@ impl TaskModel {
             let samples = frame_samples(&aligned, o, params.rest_padding);
             let (lo, hi) = (-params.rest_padding, 1.0 + params.rest_padding);
             let wrap = |source| TaskError::Gmm { frame: name.clone(), source };
-            let (gmm, bic_scores) = match params.components {
-                Components::Fixed(k) => (
-                    fit_frame(&samples, k, &params.gmm, lo, hi, params.kmeans_starts, params.seed).map_err(wrap)?,
-                    vec![],
-                ),
-                Components::Bic { min, max, points_per_demonstration } => {
-                    let rule =
-                        EffectiveSamples::PerDemonstration { n_demonstrations: demos.len(), points_per_demonstration };
-                    let n_eff = rule.count(samples.n_samples());
-                    let mut best: Option<(f64, GaussianMixture)> = None;
-                    let mut scores = Vec::new();
-                    let mut first_err = None;
-                    for k in min..=max.min(samples.n_samples()) {
-                        match fit_frame(&samples, k, &params.gmm, lo, hi, params.kmeans_starts, params.seed) {
-                            Ok(m) => {
-                                let ll = m.fit_info().map_or(f64::NEG_INFINITY, |f| f.log_likelihood);
-                                let score = bic(ll, n_eff, k, samples.n_dims());
-                                scores.push((k, score));
-                                if best.as_ref().is_none_or(|(b, _)| score < *b) {
-                                    best = Some((score, m));
-                                }
+            let fit = |samples: &Samples, k: usize| {
+                fit_frame(samples, k, &params.gmm, lo, hi, params.kmeans_starts, params.seed)
+            };
+            let (gmm, choice) = match params.components {
+                Components::Fixed(k) => (fit(&samples, k).map_err(wrap)?, None),
+                Components::Bic { min, max } | Components::CrossValidated { min, max } => {
+                    let choice = choose_k(&aligned, o, params.rest_padding, min, max, &fit);
+                    let k = match params.components {
+                        Components::Bic { .. } => choice.bic_k(),
+                        _ => {
+                            if aligned.positions.len() < 2 {
+                                return Err(TaskError::Setting(
+                                    "cross-validated K needs at least 2 demonstrations: give more, or a fixed K".into(),
+                                ));
                             }
-                            Err(e) => {
-                                first_err.get_or_insert(e);
-                            }
+                            choice.cross_validated_k()
                         }
-                    }
-                    match best {
-                        Some((_, m)) => (m, scores),
-                        None => return Err(wrap(first_err.unwrap_or(GmmError::ZeroComponents))),
-                    }
+                    };
+                    let k = k.ok_or_else(|| wrap(GmmError::ZeroComponents))?;
+                    (fit(&samples, k).map_err(wrap)?, Some(choice))
                 }
             };
             let gmr = Gmr::new(&gmm, &[0]).map_err(|source| TaskError::Gmr { frame: name.clone(), source })?;
-            frames.push(Frame { object: name.clone(), gmm, gmr, bic_scores });
+            frames.push(Frame { object: name.clone(), gmm, gmr, choice });
         }
         Ok(TaskModel {
             dims: aligned.dims,
@@ -766,6 +891,22 @@ impl TaskModel {
     /// was learned without them).
     pub fn key_points(&self, frame: usize) -> &[KeyPoint] {
         self.key_points.get(frame).map_or(&[], |k| k.as_slice())
+    }
+
+    /// The size of the model in numbers stored (thesis 2.1.3.2 and 2.1.7 stress that the
+    /// model is small): the mixtures' weights, means and full covariances, and the key points
+    /// if any. The motion scale and the counts are left out.
+    pub fn numbers_stored(&self) -> ModelSize {
+        let mixtures = self
+            .frames
+            .iter()
+            .map(|f| {
+                let (k, d) = (f.gmm.n_components(), f.gmm.n_dims());
+                k * (1 + d + d * d)
+            })
+            .sum();
+        let key_points = self.key_points.iter().flatten().map(KeyPoint::numbers_stored).sum();
+        ModelSize { mixtures, key_points }
     }
 
     /// Object names, in frame order.
@@ -814,7 +955,7 @@ impl TaskModel {
                 });
             }
             let gmr = Gmr::new(&gmm, &[0]).map_err(|source| TaskError::Gmr { frame: name.clone(), source })?;
-            frames.push(Frame { object: name.clone(), gmm, gmr, bic_scores: vec![] });
+            frames.push(Frame { object: name.clone(), gmm, gmr, choice: None });
         }
         let key_points = if record.key_points.is_empty() {
             vec![Vec::new(); frames.len()]
@@ -996,6 +1137,20 @@ impl TaskModel {
         start: &[f64],
         objects: &mut dyn FnMut(usize) -> ObjectPositions,
     ) -> Result<Reproduction, TaskError> {
+        self.reproduce_watching(params, start, &mut |now: &RunState| objects(now.step))
+    }
+
+    /// As [`TaskModel::reproduce_with`], but `objects` sees the run's state at each step (the
+    /// step, the task phase the model is about to be queried at and the current position), so
+    /// an object can be moved at a phase of the task (phase stopping stretches the clock, so
+    /// a step number is no measure of how far the task has gone) or once the path has reached
+    /// something.
+    pub fn reproduce_watching(
+        &self,
+        params: &ReproduceParams,
+        start: &[f64],
+        objects: &mut dyn FnMut(&RunState) -> ObjectPositions,
+    ) -> Result<Reproduction, TaskError> {
         params.check()?;
         let d = self.dims;
         if start.len() != d {
@@ -1037,7 +1192,7 @@ impl TaskModel {
                 break;
             }
             let last_step = phase_done_at.is_some_and(|j| step + 1 == j + params.max_settle_steps);
-            let objs = objects(step);
+            let objs = objects(&RunState { step, phase: s, position: &x[..d] });
             if objs.values.len() != self.frames.len() * d {
                 return Err(TaskError::WrongDimension {
                     what: "the object positions".into(),
@@ -1221,6 +1376,19 @@ mod tests {
         Demonstrations::new(2, vec!["file".into(), "bin".into()], demos).unwrap()
     }
 
+    /// Learns from `demos` and reproduces for the File at (30, 70), the Bin at (70, 30) and a
+    /// start at (20, 20): the closest approach to the File and the final distance to the Bin.
+    fn file_and_bin_misses(demos: &Demonstrations, params: &ValidLearnParams) -> (f64, f64) {
+        let (file, bin, start) = ([30.0, 70.0], [70.0, 30.0], [20.0, 20.0]);
+        let m = TaskModel::learn(demos, params).unwrap();
+        let objs = m.object_positions(&[("file", &file), ("bin", &bin)]).unwrap();
+        let rep = m.reproduce(&ReproduceParams::for_model(&m), &start, &objs).unwrap();
+        let to_file =
+            rep.positions.iter().map(|x| (x[0] - file[0]).hypot(x[1] - file[1])).fold(f64::INFINITY, f64::min);
+        let end = rep.positions.last().unwrap();
+        (to_file, (end[0] - bin[0]).hypot(end[1] - bin[1]))
+    }
+
     #[test]
     fn straight_strokes_pass_the_file_and_end_on_the_bin() {
         // Every demonstration passes exactly over the File and ends exactly on the Bin, so
@@ -1228,18 +1396,12 @@ mod tests {
         // task's success radius), whatever K and alignment: the GMR alone ended 8.8 units
         // from the Bin with K = 3, and K chosen by BIC missed the File by 7.4.
         let demos = straight_stroke_demos();
-        let (file, bin, start) = ([30.0, 70.0], [70.0, 30.0], [20.0, 20.0]);
-        let bic = Components::Bic { min: 1, max: 10, points_per_demonstration: 8 };
+        let bic = Components::Bic { min: 1, max: 10 };
         for alignment in [Alignment::Landmarks { n_points: 100 }, Alignment::Resample { n_points: 100 }] {
             for components in [Components::Fixed(3), Components::Fixed(5), Components::Fixed(8), bic] {
-                let p = LearnParams { alignment, components, ..LearnParams::default() }.check().unwrap();
-                let m = TaskModel::learn(&demos, &p).unwrap();
-                let objs = m.object_positions(&[("file", &file), ("bin", &bin)]).unwrap();
-                let rep = m.reproduce(&ReproduceParams::for_model(&m), &start, &objs).unwrap();
-                let to_file =
-                    rep.positions.iter().map(|x| (x[0] - file[0]).hypot(x[1] - file[1])).fold(f64::INFINITY, f64::min);
-                let end = rep.positions.last().unwrap();
-                let to_bin = (end[0] - bin[0]).hypot(end[1] - bin[1]);
+                let p =
+                    LearnParams { alignment, components, key_points: true, ..LearnParams::default() }.check().unwrap();
+                let (to_file, to_bin) = file_and_bin_misses(&demos, &p);
                 assert!(to_file < 2.0 && to_bin < 2.0, "{alignment:?} {components:?}: File {to_file}, Bin {to_bin}");
             }
         }
@@ -1249,7 +1411,7 @@ mod tests {
     fn key_points_are_learned_at_the_ends_and_landmarks_and_survive_json() {
         // Straight strokes have key points at the start, the File and the end; the end key
         // point of the Bin frame is exact (zero spread) and its covariance grows away from it.
-        let p = LearnParams::default().check().unwrap();
+        let p = LearnParams { key_points: true, ..LearnParams::default() }.check().unwrap();
         let m = TaskModel::learn(&straight_stroke_demos(), &p).unwrap();
         let bin = m.key_points(1);
         let phases: Vec<f64> = bin.iter().map(|k| k.phase).collect();
@@ -1265,8 +1427,25 @@ mod tests {
                 assert!((ca - cb).abs() <= 1e-9 * cb.abs().max(1.0));
             }
         }
-        let off = LearnParams { key_points: false, ..LearnParams::default() }.check().unwrap();
-        assert!(TaskModel::learn(&straight_stroke_demos(), &off).unwrap().key_points(1).is_empty());
+        // Off by default (the thesis's model): no key points, and the size counts the
+        // mixtures alone, 2 frames x 3 components x (1 + 3 + 9) numbers.
+        let off = TaskModel::learn(&straight_stroke_demos(), &LearnParams::default().check().unwrap()).unwrap();
+        assert!(off.key_points(0).is_empty() && off.key_points(1).is_empty());
+        assert_eq!(off.numbers_stored(), ModelSize { mixtures: 78, key_points: 0 });
+        // With them: 3 key points per frame, each 1 + 2 + 100 x 4 numbers.
+        assert_eq!(m.numbers_stored(), ModelSize { mixtures: 78, key_points: 2 * 3 * 403 });
+        assert_eq!(m.numbers_stored().total(), 78 + 2418);
+    }
+
+    #[test]
+    fn the_thesis_model_alone_meets_the_file_but_ends_short_of_the_bin_on_clean_strokes() {
+        // Without key points (the default), the product of the frames' GMRs takes clean,
+        // dwell-free strokes over the File (within the 2-unit success radius) but, with K = 3,
+        // ends 2 to 10 units short of the Bin: the limitation LearnParams::key_points documents
+        // (the test above shows the key points close it). How often this costs the mouse
+        // task with the simulated person is what mouse-task's key-point arms measure.
+        let (to_file, to_bin) = file_and_bin_misses(&straight_stroke_demos(), &LearnParams::default().check().unwrap());
+        assert!(to_file < 2.0 && (2.0..10.0).contains(&to_bin), "File {to_file}, Bin {to_bin}");
     }
 
     fn model() -> TaskModel {
@@ -1424,10 +1603,7 @@ mod tests {
     #[test]
     fn invalid_learn_settings() {
         // An empty BIC range or zero components is refused before learning.
-        let bad = LearnParams {
-            components: Components::Bic { min: 4, max: 2, points_per_demonstration: 8 },
-            ..LearnParams::default()
-        };
+        let bad = LearnParams { components: Components::Bic { min: 4, max: 2 }, ..LearnParams::default() };
         assert!(bad.check().is_err());
         let bad = LearnParams { components: Components::Fixed(0), ..LearnParams::default() };
         assert!(bad.check().is_err());
