@@ -55,11 +55,13 @@
     else if (phase === "review") {
       draw(v.world.state, "Did the agent do well? Give a trace (T) or let it go on (N).");
       if (v.metrics.interactions_left === 0) message("No traces left: let the agent go on, or end the session.");
-    } else draw(v.world.state, "The session has ended.");
+    } else draw(v.world.state, ""); // the banner says the session has ended
   }
 
   function onView(v) {
     view = v;
+    // A replay shows the state at the chosen event at once: no animation to lag behind it.
+    if (HELP.replaying) { shownEpisode = v.world.episode_number; show(v); return; }
     if (v.world.episode_number !== shownEpisode && v.metrics.phase !== "tracing") {
       shownEpisode = v.world.episode_number;
       animate(v, () => show(view));
@@ -70,12 +72,15 @@
   document.addEventListener("keydown", (e) => {
     if (!view || animating) return;
     const phase = view.metrics.phase;
-    if (phase === "tracing" && e.key in KEYS) { send({ type: "move", action: KEYS[e.key] }); e.preventDefault(); }
+    if (phase === "tracing" && e.key in KEYS) send({ type: "move", action: KEYS[e.key] });
     else if (phase === "tracing" && e.key === "Enter") send({ type: "finish_trace" });
     else if (phase === "tracing" && e.key === "Escape") send({ type: "abandon_trace" });
     else if (phase === "review" && (e.key === "t" || e.key === "T")) send({ type: "start_trace" });
     else if (phase === "review" && (e.key === "n" || e.key === "N")) send({ type: "decline" });
     else return;
+    // The key is handled here and nowhere else: Enter or space must not also click the button
+    // that has the focus (the one clicked last).
+    e.preventDefault();
     message("");
   });
   $("trace").onclick = () => !animating && send({ type: "start_trace" });

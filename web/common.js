@@ -4,7 +4,7 @@
 "use strict";
 const HELP = (() => {
   const token = location.pathname.split("/").pop();
-  const replayPath = location.pathname.match(/^\/researcher\/replay\/(\d+)$/);
+  const replayPath = location.pathname.match(/^\/researcher\/replay\/(\d+)\/[a-z]+$/);
   const replay = replayPath ? { id: Number(replayPath[1]), researcher: location.hash.slice(1), at: 0, n: 0, timer: null } : null;
   let ws = null;
   let handler = () => {};
@@ -13,7 +13,8 @@ const HELP = (() => {
 
   function render(v) {
     if (v.ok === false && v.error) message(v.error, true);
-    if (v.world) { counters(v.metrics); drawCurve($("curve"), v.curve, v.study); ended(v.metrics); handler(v); }
+    if (v.notice) message(v.notice, true);
+    if (v.world) { counters(v.metrics); drawCurve($("curve"), v.curve, v.study); handler(v); ended(v.metrics); }
   }
 
   // Replay: the bar, and the view after the first `at` events.
@@ -38,7 +39,7 @@ const HELP = (() => {
     // The participant's own controls stay visible but do nothing here.
     document.querySelectorAll("main button").forEach((b) => { b.disabled = true; });
     document.querySelector("main").prepend(bar);
-    $("replay-title").textContent = "Replay of session " + replay.id + " (read-only)";
+    $("replay-title").textContent = "Replay of session " + replay.id + " (read-only): the state after the event shown";
     const go = (at) => load(Math.max(0, Math.min(replay.n, at)));
     $("replay-first").onclick = () => go(0);
     $("replay-back").onclick = () => go(replay.at - 1);
@@ -78,12 +79,22 @@ const HELP = (() => {
   function send(event) {
     if (replay) { message("Replay: inputs are not taken here."); return false; }
     if (!ws || ws.readyState !== 1) return false;
+    // The person acts again: an error about an earlier input no longer applies.
+    const el = $("message");
+    if (el && event.type !== "advance" && el.classList.contains("error")) message("");
     waiting++;
     ws.send(JSON.stringify(event));
     return true;
   }
 
   function busy() { return waiting > 0; }
+
+  // A clicked button gives the focus back at once, so that a later Enter or space goes to the
+  // page's own key handling only, never also to the button clicked last (one key, one action).
+  document.addEventListener("click", (e) => {
+    const b = e.target instanceof Element ? e.target.closest("button") : null;
+    if (b) b.blur();
+  });
 
   function showConsent(text) {
     const o = $("overlay");
@@ -98,10 +109,17 @@ const HELP = (() => {
 
   const LABELS = {
     phase: "phase", episodes: "episodes", agent_steps: "agent steps", steps: "steps", traces: "traces",
-    valid_traces: "valid traces", collisions: "collisions", interactions: "interactions used",
+    valid_traces: "valid traces", interrupted: "demonstrations cut off", collisions: "collisions", interactions: "interactions used",
     interactions_left: "interactions left", demos: "demonstrations", reproductions: "reproductions",
     moves: "objects moved", successes: "successful reproductions", rewards: "rewards", actions: "actions",
     clusters: "clusters", fraction_optimal: "policy optimal in",
+  };
+
+  // What a counter means, where its name alone does not say.
+  const HINTS = {
+    valid_traces: "A trace is valid when it does better than the agent would have from the same start " +
+      "(its discounted return beats the value of the agent's policy by more than epsilon): only valid traces count as teaching.",
+    interrupted: "Demonstrations cut off by a reload or a lost connection: thrown away, never joined onto the next one.",
   };
 
   function counters(m) {
@@ -114,14 +132,21 @@ const HELP = (() => {
       if (v === null) v = "no limit";
       if (key === "fraction_optimal") v = Math.round(100 * v) + "% of starts";
       const dt = document.createElement("dt"); dt.textContent = LABELS[key];
+      if (HINTS[key]) { dt.title = HINTS[key]; dt.textContent += " (?)"; }
       const dd = document.createElement("dd"); dd.textContent = v; dd.dataset.key = key;
       el.append(dt, dd);
     }
   }
 
+  // After the end: the end is said once (the banner), and the controls are disabled.
   function ended(m) {
     const el = $("ended");
-    if (el && m && m.ended) el.style.display = "block";
+    if (!el || !m) return;
+    el.style.display = m.ended ? "block" : "none";
+    if (m.ended) {
+      if (!replay) message("");
+      document.querySelectorAll("main button, main input").forEach((b) => { if (!b.closest("#replay-bar")) b.disabled = true; });
+    }
   }
 
   // The learning curve: performance (0-1) against the x of the study.

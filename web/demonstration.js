@@ -45,7 +45,7 @@
       g.strokeStyle = "#888"; g.beginPath(); trail.forEach((p, k) => k ? g.lineTo(p[0], p[1]) : g.moveTo(p[0], p[1])); g.stroke();
       const c = cursor || w.start;
       g.fillStyle = "#616161"; g.beginPath(); g.arc(c[0], c[1], 8, 0, 7); g.fill();
-      $("phase").textContent = view.metrics.phase === "ended" ? "The session has ended." :
+      $("phase").textContent = view.metrics.phase === "ended" ? "" :
         "Demonstration " + (view.metrics.demos + 1) + ": drag the grey dot to the File, then to the Bin." +
         (view.metrics.demos >= view.world.min_demos ? " Or press Learn." : "");
     }
@@ -66,7 +66,9 @@
     const newRun = !view || v.metrics.reproductions !== view.metrics.reproductions || was !== "reproducing";
     view = v;
     objects = null;
-    if (v.metrics.phase === "reproducing") { if (newRun) { index = 0; if (v.ok !== false) message(""); } play(); }
+    // A replay shows the reproduction as it stood at the chosen event, whole: no animation.
+    if (v.metrics.phase === "reproducing" && HELP.replaying) { index = v.world.reproduction.length - 1; draw(); }
+    else if (v.metrics.phase === "reproducing") { if (newRun) { index = 0; if (v.ok !== false && !v.notice) message(""); } play(); }
     else { if (v.world.current_samples === 0 && !dragging) { trail = []; cursor = null; } draw(); }
   }
 
@@ -92,7 +94,6 @@
     if (dragging) {
       dragging = false; clearInterval(sampler);
       send({ type: "end_demo" });
-      message("");
     }
     if (moving) {
       const p = pos(e);

@@ -14,7 +14,7 @@
     g.fillStyle = "#fff"; g.font = "14px sans-serif";
     const a = v.world.active_cluster;
     if (a !== null && a !== undefined) g.fillText("cluster " + a, 5, 16);
-    const state = v.metrics.phase === "ended" ? "The session has ended." :
+    const state = v.metrics.phase === "ended" ? "" :
       paused ? "PAUSED: the driver would go " + ACTION_NAMES[v.world.proposed_action] + ". Instruct, or press space." :
       "Driving... press space to pause.";
     $("phase").textContent = state + (sign ? "  reward " + (sign > 0 ? "+" : "-") + "_" : "");
@@ -49,7 +49,7 @@
     if (e.key === " ") { togglePause(); e.preventDefault(); return; }
     if (!paused) return;
     if (k.reward && (e.key === "+" || e.key === "-")) { sign = e.key === "+" ? 1 : -1; draw(view); return; }
-    if (k.reward && e.key === "Enter" && sign) { send({ type: "reward", value: sign }); sign = 0; message("Reward given."); return; }
+    if (k.reward && e.key === "Enter" && sign) { send({ type: "reward", value: sign }); sign = 0; message("Reward given."); e.preventDefault(); return; }
     if (/^[0-9]$/.test(e.key)) {
       const d = Number(e.key);
       if (sign && k.reward) { send({ type: "reward", value: sign * d }); message("Reward " + sign * d + " given."); sign = 0; }

@@ -5,6 +5,9 @@
   const token = location.hash.slice(1);
   const $ = (id) => document.getElementById(id);
   const api = (path, opts = {}) => fetch(path, { ...opts, headers: { Authorization: "Bearer " + token, ...(opts.headers || {}) } }).then((r) => r.json());
+  // Participant links this page created or reissued, by session id: only their SHA-256 is stored,
+  // so a link is shown while this page is open, and "new link" makes another (revoking the old).
+  const links = {};
   const COLORS = ["#1565c0", "#c62828", "#2e7d32", "#f9a825", "#6a1b9a", "#00838f", "#5d4037"];
 
   // One chart per case study and kind of interaction: per condition, the median across its
@@ -60,13 +63,25 @@
     if (!r.ok) { $("message").textContent = r.error; return; }
     const sel = $("condition");
     if (sel.options.length === 1) (r.conditions || []).forEach((c) => { const o = document.createElement("option"); o.value = o.textContent = c; sel.append(o); });
-    $("study").textContent = r.study || "";
+    $("study").textContent = r.study ? "study " + r.study : "";
+    document.title = "HELP studio: researcher" + (r.study ? " (" + r.study + ")" : "");
     const body = $("sessions").tBodies[0]; body.innerHTML = "";
     for (const s of r.sessions) {
       const tr = document.createElement("tr");
       const m = s.metrics;
       const perf = m.fraction_optimal !== undefined ? Math.round(100 * m.fraction_optimal) + "% optimal" : (m.successes + " of " + m.reproductions + " reached");
       [s.id, s.participant, s.trial, s.condition, s.study, s.events, m.interactions, perf, s.consent ? "yes" : "no", s.ended_at_ms ? "yes" : "no"].forEach((v) => { const td = document.createElement("td"); td.textContent = v; tr.append(td); });
+      const cell = document.createElement("td");
+      cell.className = "link";
+      if (links[s.id]) { const a = document.createElement("a"); a.href = links[s.id]; a.textContent = links[s.id]; cell.append(a, " "); }
+      if (!s.ended_at_ms) {
+        const again = document.createElement("button");
+        again.textContent = links[s.id] ? "reissue" : "new link"; again.className = "reissue";
+        again.title = "A new link for this session; the old link stops working.";
+        again.onclick = () => reissue(s);
+        cell.append(again);
+      } else if (!links[s.id]) cell.append("(ended)");
+      tr.append(cell);
       const td = document.createElement("td"), next = document.createElement("button");
       next.textContent = "Next trial"; next.className = "next-trial"; next.onclick = () => create({ participant: s.participant });
       const watch = document.createElement("a");
@@ -81,14 +96,27 @@
     a.charts.forEach(chart);
   }
 
+  // A new link for a session (the old one stops working).
+  async function reissue(s) {
+    if (!confirm("Make a new link for " + s.participant + ", trial " + s.trial + "? The old link stops working.")) return;
+    const r = await api("/api/r/sessions/" + s.id + "/link", { method: "POST" });
+    if (!r.ok) { $("message").textContent = r.error; return; }
+    show(r);
+  }
+
   // A new participant, or (given their pseudonym) a participant's next trial.
   async function create(request) {
     const r = await api("/api/r/participants", { method: "POST", body: JSON.stringify(request) });
     if (!r.ok) { $("message").textContent = r.error; return; }
+    show(r);
+  }
+
+  function show(r) {
     const url = location.origin + r.path;
+    links[r.session] = url;
     $("link").innerHTML = "";
     const a = document.createElement("a"); a.href = url;
-    a.textContent = r.participant + ", trial " + r.trial + " (" + r.condition + "): " + url;
+    a.textContent = r.participant + ", trial " + r.trial + " (" + r.condition + ")" + (r.reissued ? ", new link" : "") + ": " + url;
     $("link").append(a);
     refresh();
   }

@@ -110,6 +110,12 @@ pub enum SessionsCommand {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Make a new researcher token (the old one stops working, also for a running server) and print it.
+    RotateToken {
+        /// The SQLite database.
+        #[arg(long, default_value = "helplab.db")]
+        db: PathBuf,
+    },
     /// Rebuild a session from its event log and print its metrics as JSON.
     Replay {
         /// The session's id.

@@ -61,6 +61,7 @@ fn main() -> ExitCode {
             commands::sessions::export(db, *id, format, out.as_deref())
         }
         Command::Sessions(SessionsCommand::Replay { id, db }) => commands::sessions::replay(db, *id),
+        Command::Sessions(SessionsCommand::RotateToken { db }) => commands::sessions::rotate_token(db),
         Command::Sessions(SessionsCommand::Aggregate { db, out }) => commands::sessions::aggregate(db, out.as_deref()),
         Command::Gmm(GmmCommand::Fit { data, k, max_iter, tol, restarts, reg_covar, seed, out, json }) => {
             let options = commands::lfd::GmmFitOptions {

@@ -109,6 +109,10 @@ CREATE TABLE IF NOT EXISTS sessions (
     created_at_ms INTEGER NOT NULL,
     ended_at_ms INTEGER
 );
+CREATE TABLE IF NOT EXISTS settings (
+    key TEXT PRIMARY KEY,
+    value TEXT NOT NULL
+);
 CREATE TABLE IF NOT EXISTS events (
     session_id INTEGER NOT NULL REFERENCES sessions(id),
     seq INTEGER NOT NULL,
@@ -319,6 +323,28 @@ impl Store {
         Ok(rows)
     }
 
+    /// A stored setting (e.g. the SHA-256 of the researcher token).
+    pub fn setting(&self, key: &str) -> anyhow::Result<Option<String>> {
+        Ok(self.conn.query_row("SELECT value FROM settings WHERE key = ?1", [key], |r| r.get(0)).optional()?)
+    }
+
+    /// Stores a setting, replacing any previous value.
+    pub fn set_setting(&self, key: &str, value: &str) -> anyhow::Result<()> {
+        self.conn.execute(
+            "INSERT INTO settings (key, value) VALUES (?1, ?2) ON CONFLICT(key) DO UPDATE SET value = excluded.value",
+            params![key, value],
+        )?;
+        Ok(())
+    }
+
+    /// Gives a session a new participant token (its SHA-256): the old one stops working.
+    pub fn replace_session_token(&self, session_id: i64, token_sha256: &str) -> anyhow::Result<bool> {
+        let n = self
+            .conn
+            .execute("UPDATE sessions SET token_sha256 = ?2 WHERE id = ?1", params![session_id, token_sha256])?;
+        Ok(n == 1)
+    }
+
     /// Marks a session as ended (the first time only).
     pub fn mark_ended(&self, session_id: i64) -> anyhow::Result<()> {
         self.conn.execute(
@@ -360,6 +386,14 @@ mod tests {
         assert!(s.session_by_token("nope").unwrap().is_none());
         s.mark_ended(id).unwrap();
         assert!(s.session(id).unwrap().unwrap().ended_at_ms.is_some());
+        assert!(s.replace_session_token(id, "def").unwrap());
+        assert!(s.session_by_token("abc").unwrap().is_none(), "the old token is revoked");
+        assert_eq!(s.session_by_token("def").unwrap().unwrap().id, id);
+        assert!(!s.replace_session_token(id + 1, "x").unwrap());
+        assert_eq!(s.setting("k").unwrap(), None);
+        s.set_setting("k", "1").unwrap();
+        s.set_setting("k", "2").unwrap();
+        assert_eq!(s.setting("k").unwrap().as_deref(), Some("2"));
     }
 
     #[test]

@@ -1,5 +1,5 @@
-//! `helplab sessions list|export ID|replay ID|aggregate`: the studio's stored sessions, read from
-//! the SQLite store; `replay` rebuilds a session from its configuration, seed and event log (the
+//! `helplab sessions list|export ID|replay ID|aggregate|rotate-token`: the studio's stored
+//! sessions, read from the SQLite store (`rotate-token` replaces the researcher token's hash); `replay` rebuilds a session from its configuration, seed and event log (the
 //! same `serve::session::replay` a restarted server uses) and prints its metrics; `aggregate`
 //! replays them all and writes performance against interactions by kind, across participants.
 
@@ -129,6 +129,18 @@ pub fn replay(db: &Path, id: i64) -> anyhow::Result<()> {
     let fingerprint = crate::serve::token_hash(&live.fingerprint());
     let doc = json!({"session": id, "metrics": live.metrics(), "curve": live.curve(), "state_sha256": fingerprint});
     writeln!(std::io::stdout().lock(), "{}", serde_json::to_string(&doc)?)?;
+    Ok(())
+}
+
+/// `sessions rotate-token`: a new researcher token, stored hashed; the old one stops working at
+/// once (a running server reads the stored hash on every researcher request).
+pub fn rotate_token(db: &Path) -> anyhow::Result<()> {
+    let store = open(db)?;
+    let token = crate::serve::new_token();
+    store.set_setting(crate::serve::RESEARCHER_TOKEN_KEY, &crate::serve::token_hash(&token))?;
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "researcher token: {token}")?;
+    writeln!(out, "(the previous token no longer works; open /researcher#{token})")?;
     Ok(())
 }
 

@@ -20,7 +20,8 @@ mod web;
 
 use crate::bad_input::bad_input;
 use crate::store::Store;
-use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::rejection::StringRejection;
+use axum::extract::ws::{close_code, CloseFrame, Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{DefaultBodyLimit, Path as UrlPath, Query, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{Html, IntoResponse, Response};
@@ -28,13 +29,30 @@ use axum::routing::{get, post};
 use axum::{Json, Router};
 use rand::RngCore as _;
 use serde_json::{json, Value};
-use session::{parse_message, LiveSession, SessionConfig, MAX_MESSAGE_BYTES};
+use session::{parse_message, LiveSession, SessionConfig, WireEvent, MAX_MESSAGE_BYTES};
 use sha2::{Digest as _, Sha256};
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 use std::net::SocketAddr;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 use study::StudyFile;
+
+/// The setting under which the SHA-256 of the researcher token is stored.
+pub const RESEARCHER_TOKEN_KEY: &str = "researcher_token_sha256";
+
+/// Refused messages (bad JSON, unknown type, out of range, out of place) a session may send in
+/// [`REFUSAL_WINDOW`] before the server refuses everything it sends, unstored, until the window
+/// has passed: a page stuck in a loop cannot fill the log.
+pub const MAX_REFUSALS: usize = 30;
+/// The window of [`MAX_REFUSALS`].
+pub const REFUSAL_WINDOW: Duration = Duration::from_secs(60);
+
+/// The largest websocket message or request body read; a message between [`MAX_MESSAGE_BYTES`]
+/// and this gets a JSON error (over the websocket, then a close with code 1009: too big). A body
+/// over it is refused with 413 in JSON too.
+const MAX_FRAME_BYTES: usize = 64 * 1024;
 
 /// What `helplab serve` was asked for.
 #[derive(Debug, Clone)]
@@ -74,22 +92,95 @@ struct ConditionEntry {
 /// The server's shared state.
 struct App {
     store: Mutex<Store>,
-    live: Mutex<HashMap<i64, Arc<Mutex<LiveSession>>>>,
-    researcher_hash: String,
+    live: Mutex<HashMap<i64, Arc<Mutex<Live>>>>,
+    refusals: Mutex<HashMap<i64, VecDeque<Instant>>>,
     study_id: i64,
+    study_name: String,
     consent: Option<String>,
     conditions: Vec<ConditionEntry>,
+    /// Held while the server runs: a second server on the same database refuses to start.
+    _lock: std::fs::File,
+}
+
+/// A live session and the connection that began its demonstration in progress, if any (kept in
+/// memory only: after a restart nobody owns it, and the first page to connect interrupts it).
+struct Live {
+    session: LiveSession,
+    owner: Option<u64>,
 }
 
 type Shared = Arc<App>;
 
-/// A JSON error answer.
-fn error(status: StatusCode, message: impl Into<String>) -> Response {
-    (status, Json(json!({"ok": false, "error": message.into()}))).into_response()
+/// Websocket connections, numbered from 1 (0 is no connection: an HTTP request).
+static CONNECTIONS: AtomicU64 = AtomicU64::new(1);
+
+/// A refused request: its status and what was wrong, in the same words over HTTP (a JSON body)
+/// and over the websocket (a JSON message).
+#[derive(Debug)]
+pub struct ApiError {
+    status: StatusCode,
+    message: String,
 }
 
-fn internal(e: impl std::fmt::Display) -> Response {
+impl ApiError {
+    fn json(&self) -> Value {
+        json!({"ok": false, "error": self.message, "status": self.status.as_u16()})
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        (self.status, Json(self.json())).into_response()
+    }
+}
+
+/// A JSON error answer.
+fn error(status: StatusCode, message: impl Into<String>) -> ApiError {
+    ApiError { status, message: message.into() }
+}
+
+fn internal(e: impl std::fmt::Display) -> ApiError {
     error(StatusCode::INTERNAL_SERVER_ERROR, format!("server error: {e}"))
+}
+
+/// The lock file beside a database.
+pub fn lock_path(db: &Path) -> PathBuf {
+    let mut name = db.as_os_str().to_owned();
+    name.push(".lock");
+    PathBuf::from(name)
+}
+
+/// Takes the database's lock file, or says which server holds it.
+fn take_lock(db: &Path) -> anyhow::Result<std::fs::File> {
+    use std::io::{Read as _, Seek as _, Write as _};
+    let path = lock_path(db);
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .map_err(|e| bad_input(format!("cannot open the lock file {}: {e}", path.display())))?;
+    match file.try_lock() {
+        Ok(()) => {
+            file.set_len(0)?;
+            file.seek(std::io::SeekFrom::Start(0))?;
+            writeln!(file, "helplab serve, process {}", std::process::id())?;
+            Ok(file)
+        }
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let mut holder = String::new();
+            let _ = file.read_to_string(&mut holder);
+            let holder = holder.trim();
+            Err(bad_input(format!(
+                "the database {} is in use by another studio server ({}; it holds the lock {}): stop it first, or give another --db",
+                db.display(),
+                if holder.is_empty() { "helplab serve" } else { holder },
+                path.display()
+            )))
+        }
+        Err(std::fs::TryLockError::Error(e)) => Err(bad_input(format!("cannot lock {}: {e}", path.display()))),
+    }
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -99,7 +190,11 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 }
 
 impl App {
-    fn open(options: &ServeOptions) -> anyhow::Result<(Self, String)> {
+    /// Opens the database (taking its lock) and the study. The researcher token is returned when
+    /// it is new (first start, or given): afterwards only its SHA-256 is kept, in the database,
+    /// so the same token works after a restart until `helplab sessions rotate-token`.
+    fn open(options: &ServeOptions) -> anyhow::Result<(Self, Option<String>)> {
+        let lock = take_lock(&options.db)?;
         let store = Store::open(&options.db)?;
         let definition = serde_json::to_string(
             &options.study.conditions.iter().map(|c| json!({"name": c.name, "config": c.config})).collect::<Vec<_>>(),
@@ -110,15 +205,24 @@ impl App {
             let id = store.upsert_condition(study_id, &c.name, &serde_json::to_string(&c.config)?)?;
             conditions.push(ConditionEntry { id, name: c.name.clone(), config: c.config.clone() });
         }
-        let token = options.researcher_token.clone().unwrap_or_else(new_token);
+        let token = match (&options.researcher_token, store.setting(RESEARCHER_TOKEN_KEY)?) {
+            (Some(given), _) => Some(given.clone()),
+            (None, Some(_)) => None,
+            (None, None) => Some(new_token()),
+        };
+        if let Some(token) = &token {
+            store.set_setting(RESEARCHER_TOKEN_KEY, &token_hash(token))?;
+        }
         Ok((
             Self {
                 store: Mutex::new(store),
                 live: Mutex::new(HashMap::new()),
-                researcher_hash: token_hash(&token),
+                refusals: Mutex::new(HashMap::new()),
                 study_id,
+                study_name: options.study.name.clone(),
                 consent: options.study.consent.clone(),
                 conditions,
+                _lock: lock,
             },
             token,
         ))
@@ -127,7 +231,7 @@ impl App {
     /// A new session in `condition` (or, by default, the least used one): for a new participant,
     /// or, given a pseudonym, the participant's next trial (by default in the condition of their
     /// latest session).
-    fn new_session(&self, condition: Option<&str>, participant: Option<&str>) -> Result<Value, Response> {
+    fn new_session(&self, condition: Option<&str>, participant: Option<&str>) -> Result<Value, ApiError> {
         let store = lock(&self.store);
         let returning = match participant {
             Some(pseudonym) => Some(
@@ -180,40 +284,104 @@ impl App {
     }
 
     /// The live session of a stored session, rebuilt from its log if need be.
-    fn live(&self, row: &crate::store::SessionRow) -> Result<Arc<Mutex<LiveSession>>, Response> {
+    fn live(&self, row: &crate::store::SessionRow) -> Result<Arc<Mutex<Live>>, ApiError> {
         if let Some(live) = lock(&self.live).get(&row.id) {
             return Ok(live.clone());
         }
         let events = lock(&self.store).events(row.id).map_err(internal)?;
         let texts: Vec<String> = events.into_iter().map(|e| e.event).collect();
-        let live = session::replay(&row.config, row.seed, &texts).map_err(internal)?;
-        Ok(lock(&self.live).entry(row.id).or_insert_with(|| Arc::new(Mutex::new(live))).clone())
+        let session = session::replay(&row.config, row.seed, &texts).map_err(internal)?;
+        Ok(lock(&self.live)
+            .entry(row.id)
+            .or_insert_with(|| Arc::new(Mutex::new(Live { session, owner: None })))
+            .clone())
     }
 
-    fn session_row(&self, token: &str) -> Result<crate::store::SessionRow, Response> {
+    fn session_row(&self, token: &str) -> Result<crate::store::SessionRow, ApiError> {
+        let missing = || {
+            error(
+                StatusCode::NOT_FOUND,
+                "no session has this link: check that it was copied whole, or ask the researcher for a new one",
+            )
+        };
         if token.len() != 32 || !token.bytes().all(|b| b.is_ascii_hexdigit()) {
-            return Err(error(StatusCode::NOT_FOUND, "no such session"));
+            return Err(missing());
         }
-        lock(&self.store)
-            .session_by_token(&token_hash(token))
-            .map_err(internal)?
-            .ok_or_else(|| error(StatusCode::NOT_FOUND, "no such session"))
+        lock(&self.store).session_by_token(&token_hash(token)).map_err(internal)?.ok_or_else(missing)
     }
 
-    fn view(&self, token: &str) -> Result<Value, Response> {
+    fn view(&self, token: &str) -> Result<Value, ApiError> {
         let row = self.session_row(token)?;
         let live = self.live(&row)?;
         let live = lock(&live);
-        let mut view = live.view();
+        let mut view = live.session.view();
         view["participant"] = json!(row.participant);
         view["condition"] = json!(row.condition);
         view["consent_required"] = json!(self.consent.is_some() && !row.consent);
         view["consent_text"] = json!(self.consent);
-        view["seq"] = json!(live.n_events);
+        view["seq"] = json!(live.session.n_events);
         Ok(view)
     }
 
-    fn consent(&self, token: &str) -> Result<Value, Response> {
+    /// A page connected (connection `conn`): a demonstration another connection began, or one
+    /// left in progress by a restart, is cut off; it is thrown away by an `interrupted` event in
+    /// the log, and the returned notice tells the person.
+    fn connected(&self, token: &str, conn: u64) -> Result<Option<String>, ApiError> {
+        let row = self.session_row(token)?;
+        if self.consent.is_some() && !row.consent {
+            return Ok(None);
+        }
+        let live = self.live(&row)?;
+        let mut live = lock(&live);
+        self.interrupt(&row, &mut live, conn)
+    }
+
+    /// Records and applies `interrupted` if a demonstration is in progress that `conn` did not
+    /// begin; returns the notice for the person.
+    fn interrupt(
+        &self,
+        row: &crate::store::SessionRow,
+        live: &mut Live,
+        conn: u64,
+    ) -> Result<Option<String>, ApiError> {
+        let samples = live.session.in_progress();
+        if samples == 0 || live.session.ended() || live.owner == Some(conn) {
+            return Ok(None);
+        }
+        let stored = serde_json::to_string(&WireEvent::Interrupted).map_err(internal)?;
+        lock(&self.store).append_event(row.id, live.session.n_events as i64, &stored).map_err(internal)?;
+        live.session.apply(&WireEvent::Interrupted).map_err(internal)?;
+        live.owner = None;
+        Ok(Some(format!(
+            "Your last demonstration was cut off (the page was reloaded, or the connection or the server was lost) \
+             and was thrown away ({samples} samples): drag the grey dot again from the start."
+        )))
+    }
+
+    /// Counts a refused message of session `id`; an error once it has sent too many lately.
+    fn refused(&self, id: i64, count: bool) -> Result<(), ApiError> {
+        let mut all = lock(&self.refusals);
+        let times = all.entry(id).or_default();
+        let now = Instant::now();
+        while times.front().is_some_and(|t| now.duration_since(*t) > REFUSAL_WINDOW) {
+            times.pop_front();
+        }
+        if times.len() >= MAX_REFUSALS {
+            return Err(error(
+                StatusCode::TOO_MANY_REQUESTS,
+                format!(
+                    "{MAX_REFUSALS} messages of this session were refused in the last {} s: nothing more is taken until a minute has passed",
+                    REFUSAL_WINDOW.as_secs()
+                ),
+            ));
+        }
+        if count {
+            times.push_back(now);
+        }
+        Ok(())
+    }
+
+    fn consent(&self, token: &str) -> Result<Value, ApiError> {
         let row = self.session_row(token)?;
         let Some(form) = &self.consent else {
             return Err(error(StatusCode::BAD_REQUEST, "this study has no consent form"));
@@ -224,54 +392,104 @@ impl App {
         Ok(json!({"ok": true}))
     }
 
-    /// One browser message: check, commit, apply, answer.
-    fn event(&self, token: &str, text: &str) -> Result<Value, Response> {
-        let wire = parse_message(text).map_err(|e| error(StatusCode::BAD_REQUEST, e))?;
+    /// One browser message from connection `conn` (0: an HTTP request): check, commit, apply,
+    /// answer. Refused messages count towards the session's limit ([`MAX_REFUSALS`]).
+    fn event(&self, token: &str, text: &str, conn: u64) -> Result<Value, ApiError> {
         let row = self.session_row(token)?;
+        self.refused(row.id, false)?;
+        let result = self.event_of(&row, text, conn);
+        let refused = match &result {
+            Ok(view) => view["ok"] == json!(false),
+            Err(e) => e.status.is_client_error(),
+        };
+        if refused {
+            self.refused(row.id, true)?;
+        }
+        result
+    }
+
+    fn event_of(&self, row: &crate::store::SessionRow, text: &str, conn: u64) -> Result<Value, ApiError> {
+        if text.len() > MAX_MESSAGE_BYTES {
+            return Err(error(
+                StatusCode::PAYLOAD_TOO_LARGE,
+                format!("message of {} bytes is too long: at most {MAX_MESSAGE_BYTES}", text.len()),
+            ));
+        }
+        let wire = parse_message(text).map_err(|e| error(StatusCode::BAD_REQUEST, e))?;
         if self.consent.is_some() && !row.consent {
             return Err(error(StatusCode::FORBIDDEN, "accept the consent form first"));
         }
-        let live = self.live(&row)?;
+        let live = self.live(row)?;
         let mut live = lock(&live);
-        if live.ended() {
-            return Err(error(StatusCode::CONFLICT, "the session has ended"));
+        if live.session.ended() {
+            return Err(error(StatusCode::CONFLICT, "the session has ended: nothing more is taken"));
         }
+        // A demonstration belongs to the page that began it: input of another page (a reload,
+        // a second tab) cuts it off first, so two drags are never joined.
+        let demo_input = matches!(wire, WireEvent::Sample { .. } | WireEvent::EndDemo | WireEvent::DiscardDemo);
+        let notice = if conn != 0 && demo_input { self.interrupt(row, &mut live, conn)? } else { None };
         let stored = serde_json::to_string(&wire).map_err(internal)?;
-        let seq = live.n_events;
+        let seq = live.session.n_events;
+        let before = live.session.in_progress();
         // Commit before apply: the event is in the database before anything sees its effect.
         lock(&self.store).append_event(row.id, seq as i64, &stored).map_err(internal)?;
-        let result = live.apply(&wire);
-        if live.ended() {
+        let result = live.session.apply(&wire);
+        if before == 0 && live.session.in_progress() > 0 {
+            live.owner = Some(conn);
+        }
+        if live.session.ended() {
             lock(&self.store).mark_ended(row.id).map_err(internal)?;
         }
-        let mut view = live.view();
+        let mut view = live.session.view();
         view["ok"] = json!(result.is_ok());
         view["seq"] = json!(seq);
         if let Err(e) = result {
             view["error"] = json!(e);
         }
+        if let Some(notice) = notice {
+            view["notice"] = json!(notice);
+        }
         Ok(view)
     }
 
-    fn check_researcher(&self, headers: &HeaderMap) -> Result<(), Response> {
+    /// Checks the researcher token against the stored SHA-256 (read each time, so a rotated
+    /// token takes effect at once).
+    fn check_researcher(&self, headers: &HeaderMap) -> Result<(), ApiError> {
         let given = headers
             .get(header::AUTHORIZATION)
             .and_then(|v| v.to_str().ok())
             .and_then(|v| v.strip_prefix("Bearer "))
             .unwrap_or("");
-        if token_hash(given) == self.researcher_hash {
+        let stored = lock(&self.store).setting(RESEARCHER_TOKEN_KEY).map_err(internal)?;
+        if stored.is_some_and(|hash| hash == token_hash(given)) {
             Ok(())
         } else {
-            Err(error(StatusCode::UNAUTHORIZED, "the researcher token printed at start-up is needed"))
+            Err(error(
+                StatusCode::UNAUTHORIZED,
+                "the researcher token is needed (printed at the first start, or by helplab sessions rotate-token)",
+            ))
         }
     }
 
-    fn sessions(&self) -> Result<Value, Response> {
+    /// A new participant link for session `id`; the old link stops working.
+    fn reissue(&self, id: i64) -> Result<Value, ApiError> {
+        let token = new_token();
+        let store = lock(&self.store);
+        let row =
+            store.session(id).map_err(internal)?.ok_or_else(|| error(StatusCode::NOT_FOUND, "no such session"))?;
+        store.replace_session_token(id, &token_hash(&token)).map_err(internal)?;
+        Ok(json!({
+            "ok": true, "session": id, "participant": row.participant, "condition": row.condition, "trial": row.trial,
+            "study": row.kind, "token": token, "path": format!("/s/{token}"), "reissued": true,
+        }))
+    }
+
+    fn sessions(&self) -> Result<Value, ApiError> {
         let rows = lock(&self.store).sessions().map_err(internal)?;
         let mut list = Vec::new();
         for row in rows {
             let live = self.live(&row)?;
-            let live = lock(&live);
+            let live = &lock(&live).session;
             list.push(json!({
                 "id": row.id, "participant": row.participant, "study_name": row.study, "condition": row.condition,
                 "study": row.kind, "created_at_ms": row.created_at_ms, "ended_at_ms": row.ended_at_ms,
@@ -280,20 +498,20 @@ impl App {
             }));
         }
         let conditions: Vec<&str> = self.conditions.iter().map(|c| c.name.as_str()).collect();
-        Ok(json!({"ok": true, "sessions": list, "conditions": conditions}))
+        Ok(json!({"ok": true, "study": self.study_name, "sessions": list, "conditions": conditions}))
     }
 
     /// Performance against interactions by kind, across the participants of each condition.
-    fn aggregate(&self) -> Result<Value, Response> {
+    fn aggregate(&self) -> Result<Value, ApiError> {
         Ok(json!({"ok": true, "charts": self.charts()?}))
     }
 
-    fn charts(&self) -> Result<Vec<aggregate::KindChart>, Response> {
+    fn charts(&self) -> Result<Vec<aggregate::KindChart>, ApiError> {
         let rows = lock(&self.store).sessions().map_err(internal)?;
         let mut sessions = Vec::with_capacity(rows.len());
         for row in rows {
             let live = self.live(&row)?;
-            sessions.push(aggregate::SessionProgress::of(&row, &lock(&live)));
+            sessions.push(aggregate::SessionProgress::of(&row, &lock(&live).session));
         }
         Ok(aggregate::aggregate(&sessions))
     }
@@ -301,7 +519,7 @@ impl App {
     /// The view of session `id` after its first `at` stored events (replayed from the log), for
     /// the researcher's replay page: what the participant saw then, with the event that led
     /// there and whether the session took it.
-    fn replay_view(&self, id: i64, at: Option<usize>) -> Result<Value, Response> {
+    fn replay_view(&self, id: i64, at: Option<usize>) -> Result<Value, ApiError> {
         let (row, events) = {
             let store = lock(&self.store);
             let row =
@@ -332,7 +550,7 @@ impl App {
         Ok(view)
     }
 
-    fn events_of(&self, id: i64) -> Result<Value, Response> {
+    fn events_of(&self, id: i64) -> Result<Value, ApiError> {
         let store = lock(&self.store);
         if store.session(id).map_err(internal)?.is_none() {
             return Err(error(StatusCode::NOT_FOUND, "no such session"));
@@ -344,19 +562,19 @@ impl App {
 
 async fn blocking<F>(f: F) -> Response
 where
-    F: FnOnce() -> Result<Value, Response> + Send + 'static,
+    F: FnOnce() -> Result<Value, ApiError> + Send + 'static,
 {
     match tokio::task::spawn_blocking(f).await {
         Ok(Ok(v)) => Json(v).into_response(),
-        Ok(Err(r)) => r,
-        Err(e) => internal(e),
+        Ok(Err(e)) => e.into_response(),
+        Err(e) => internal(e).into_response(),
     }
 }
 
 /// [`blocking`], for the researcher's API: refused without the researcher token.
 async fn as_researcher<F>(app: Shared, headers: HeaderMap, f: F) -> Response
 where
-    F: FnOnce(&App) -> Result<Value, Response> + Send + 'static,
+    F: FnOnce(&App) -> Result<Value, ApiError> + Send + 'static,
 {
     blocking(move || {
         app.check_researcher(&headers)?;
@@ -365,16 +583,37 @@ where
     .await
 }
 
+/// A request body, or a JSON error saying why it was not read (413 when it is too long).
+fn body_text(body: Result<String, StringRejection>) -> Result<String, ApiError> {
+    body.map_err(|e| match e.status() {
+        StatusCode::PAYLOAD_TOO_LARGE => {
+            error(StatusCode::PAYLOAD_TOO_LARGE, format!("the message is too long: at most {MAX_MESSAGE_BYTES} bytes"))
+        }
+        status => error(status, format!("bad request: {}", e.body_text())),
+    })
+}
+
 fn page(html: &'static str) -> Response {
     ([(header::CACHE_CONTROL, "no-store"), (header::X_FRAME_OPTIONS, "DENY")], Html(html)).into_response()
+}
+
+/// A page for a person that says what went wrong (a mistyped link, a missing page).
+fn message_page(status: StatusCode, title: &str, text: &str) -> Response {
+    (status, [(header::CACHE_CONTROL, "no-store")], Html(web::message_page(title, text))).into_response()
 }
 
 async fn participant_page(State(app): State<Shared>, UrlPath(token): UrlPath<String>) -> Response {
     let found = tokio::task::spawn_blocking(move || app.session_row(&token).map(|r| r.kind)).await;
     match found {
         Ok(Ok(kind)) => page(web::page_for(&kind)),
-        Ok(Err(r)) => r,
-        Err(e) => internal(e),
+        Ok(Err(e)) if e.status == StatusCode::NOT_FOUND => message_page(
+            StatusCode::NOT_FOUND,
+            "This link does not lead to a session",
+            "No session has this link. Check that the whole link was copied (it ends in 32 letters and digits), \
+             or ask the researcher for a new one: a link they have reissued no longer works.",
+        ),
+        Ok(Err(e)) => e.into_response(),
+        Err(e) => internal(e).into_response(),
     }
 }
 
@@ -385,19 +624,30 @@ async fn ws_handler(State(app): State<Shared>, UrlPath(token): UrlPath<String>, 
         tokio::task::spawn_blocking(move || app.session_row(&token).map(|_| ())).await
     };
     match check {
-        Ok(Ok(())) => ws.max_message_size(MAX_MESSAGE_BYTES).on_upgrade(move |socket| ws_loop(app, token, socket)),
-        Ok(Err(r)) => r,
-        Err(e) => internal(e),
+        Ok(Ok(())) => ws
+            .max_message_size(MAX_FRAME_BYTES)
+            .max_frame_size(MAX_FRAME_BYTES)
+            .on_upgrade(move |socket| ws_loop(app, token, socket)),
+        Ok(Err(e)) => e.into_response(),
+        Err(e) => internal(e).into_response(),
     }
 }
 
+/// One page's websocket: each message answered with the view, or with the error the HTTP API
+/// gives for it (the same words); a message over [`MAX_MESSAGE_BYTES`] gets its error, then a
+/// close with code 1009.
 async fn ws_loop(app: Shared, token: String, mut socket: WebSocket) {
+    let conn = CONNECTIONS.fetch_add(1, Ordering::Relaxed);
+    let mut notice = {
+        let (app, token) = (app.clone(), token.clone());
+        tokio::task::spawn_blocking(move || app.connected(&token, conn)).await.ok().and_then(Result::ok).flatten()
+    };
     while let Some(Ok(message)) = socket.recv().await {
         let text = match message {
             Message::Text(t) => t,
             Message::Close(_) => break,
             Message::Binary(_) => {
-                let reply = json!({"ok": false, "error": "send text (JSON) messages"});
+                let reply = error(StatusCode::BAD_REQUEST, "send text (JSON) messages").json();
                 if socket.send(Message::Text(reply.to_string())).await.is_err() {
                     break;
                 }
@@ -405,19 +655,34 @@ async fn ws_loop(app: Shared, token: String, mut socket: WebSocket) {
             }
             _ => continue,
         };
+        if text.len() > MAX_MESSAGE_BYTES {
+            let too_long = format!("message of {} bytes is too long: at most {MAX_MESSAGE_BYTES}", text.len());
+            let reply = error(StatusCode::PAYLOAD_TOO_LARGE, too_long).json();
+            let _ = socket.send(Message::Text(reply.to_string())).await;
+            let close = CloseFrame {
+                code: close_code::SIZE,
+                reason: format!("message too long: at most {MAX_MESSAGE_BYTES} bytes").into(),
+            };
+            let _ = socket.send(Message::Close(Some(close))).await;
+            break;
+        }
         let (app, token) = (app.clone(), token.clone());
         let reply = tokio::task::spawn_blocking(move || {
             if text.trim() == r#"{"type":"view"}"# {
                 app.view(&token)
             } else {
-                app.event(&token, &text)
+                app.event(&token, &text, conn)
             }
         })
         .await;
-        let reply = match reply {
+        let mut reply = match reply {
             Ok(Ok(v)) => v,
-            Ok(Err(_)) | Err(_) => json!({"ok": false, "error": "the message was refused: check its type and values"}),
+            Ok(Err(e)) => e.json(),
+            Err(e) => internal(e).json(),
         };
+        if let Some(text) = notice.take() {
+            reply["notice"] = json!(text);
+        }
         if socket.send(Message::Text(reply.to_string())).await.is_err() {
             break;
         }
@@ -445,9 +710,13 @@ fn router(app: Shared) -> Router {
         )
         .route(
             "/api/s/:token/event",
-            post(|State(app): State<Shared>, UrlPath(token): UrlPath<String>, body: String| async move {
-                blocking(move || app.event(&token, &body)).await
-            }),
+            post(
+                |State(app): State<Shared>,
+                 UrlPath(token): UrlPath<String>,
+                 body: Result<String, StringRejection>| async move {
+                    blocking(move || app.event(&token, &body_text(body)?, 0)).await
+                },
+            ),
         )
         .route("/researcher", get(|| async { page(web::RESEARCHER) }))
         .route(
@@ -472,21 +741,21 @@ fn router(app: Shared) -> Router {
                 .await;
                 match csv {
                     Ok(Ok(text)) => ([(header::CONTENT_TYPE, "text/csv; charset=utf-8")], text).into_response(),
-                    Ok(Err(r)) => r,
-                    Err(e) => internal(e),
+                    Ok(Err(e)) => e.into_response(),
+                    Err(e) => internal(e).into_response(),
                 }
             }),
         )
+        // The same loader page for every id: without the token it says nothing of which
+        // sessions exist. With it, the loader asks the API for the session's study and opens
+        // the participant page of that study in replay mode.
+        .route("/researcher/replay/:id", get(|| async { page(web::REPLAY) }))
         .route(
-            "/researcher/replay/:id",
-            get(|State(app): State<Shared>, UrlPath(id): UrlPath<i64>| async move {
-                // The page is the participant's own, in replay mode; its data needs the token.
-                let found = tokio::task::spawn_blocking(move || lock(&app.store).session(id)).await;
-                match found {
-                    Ok(Ok(Some(row))) => page(web::page_for(&row.kind)),
-                    Ok(Ok(None)) => error(StatusCode::NOT_FOUND, "no such session"),
-                    Ok(Err(e)) => internal(e),
-                    Err(e) => internal(e),
+            "/researcher/replay/:id/:kind",
+            get(|UrlPath((_, kind)): UrlPath<(String, String)>| async move {
+                match web::study_page(&kind) {
+                    Some(html) => page(html),
+                    None => message_page(StatusCode::NOT_FOUND, "No such page", "This replay link is not whole."),
                 }
             }),
         )
@@ -520,9 +789,16 @@ fn router(app: Shared) -> Router {
             }),
         )
         .route(
+            "/api/r/sessions/:id/link",
+            post(|State(app): State<Shared>, headers: HeaderMap, UrlPath(id): UrlPath<i64>| async move {
+                as_researcher(app, headers, move |app| app.reissue(id)).await
+            }),
+        )
+        .route(
             "/api/r/participants",
-            post(|State(app): State<Shared>, headers: HeaderMap, body: String| async move {
+            post(|State(app): State<Shared>, headers: HeaderMap, body: Result<String, StringRejection>| async move {
                 as_researcher(app, headers, move |app| {
+                    let body = body_text(body)?;
                     let v: Value = if body.trim().is_empty() {
                         Value::Null
                     } else {
@@ -540,8 +816,21 @@ fn router(app: Shared) -> Router {
                 .await
             }),
         )
-        .fallback(|| async { error(StatusCode::NOT_FOUND, "not found") })
-        .layer(DefaultBodyLimit::max(MAX_MESSAGE_BYTES))
+        .fallback(|uri: axum::http::Uri| async move {
+            let path = uri.path();
+            if path.starts_with("/api/") || path.starts_with("/ws/") || path.starts_with("/static/") {
+                error(StatusCode::NOT_FOUND, "not found").into_response()
+            } else {
+                message_page(
+                    StatusCode::NOT_FOUND,
+                    "No such page",
+                    "Nothing is at this address. If you were given a link, check that it was copied whole.",
+                )
+            }
+        })
+        // Bodies up to a frame are read, so that an over-long message is refused (413, in JSON)
+        // by the same check as over the websocket and counts towards its session's refusals.
+        .layer(DefaultBodyLimit::max(MAX_FRAME_BYTES))
         .with_state(app)
 }
 
@@ -550,7 +839,7 @@ fn router(app: Shared) -> Router {
 pub struct Running {
     /// Where it listens.
     pub addr: SocketAddr,
-    /// The researcher token.
+    /// The researcher token (empty when the database already had one).
     pub researcher_token: String,
     app: Shared,
     shutdown: Option<tokio::sync::oneshot::Sender<()>>,
@@ -594,7 +883,7 @@ pub fn start(options: &ServeOptions) -> anyhow::Result<Running> {
                 .await;
         });
     });
-    Ok(Running { addr, researcher_token: token, app, shutdown: Some(tx), thread: Some(thread) })
+    Ok(Running { addr, researcher_token: token.unwrap_or_default(), app, shutdown: Some(tx), thread: Some(thread) })
 }
 
 /// `helplab serve`: runs until Ctrl-C.
@@ -613,8 +902,20 @@ pub fn serve(options: &ServeOptions) -> anyhow::Result<()> {
         options.study.name,
         options.db.display()
     );
-    println!("researcher page: http://{addr}/researcher#{token}");
-    println!("researcher token: {token}");
+    match &token {
+        Some(token) => {
+            println!("researcher page: http://{addr}/researcher#{token}");
+            println!("researcher token: {token}");
+            println!("(kept hashed in the database: the same token works after a restart; keep it)");
+        }
+        None => {
+            println!("researcher page: http://{addr}/researcher#TOKEN, with the token printed at the first start");
+            println!(
+                "researcher token: unchanged (lost it? helplab sessions rotate-token --db {} prints a new one)",
+                options.db.display()
+            );
+        }
+    }
     use std::io::Write as _;
     let _ = std::io::stdout().flush();
     let app = Arc::new(app);

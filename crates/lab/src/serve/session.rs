@@ -285,6 +285,9 @@ pub enum WireEvent {
     EndDemo,
     /// Demonstration: throw the current demonstration away.
     DiscardDemo,
+    /// Demonstration: the demonstration in progress was cut off (a reload, a lost connection, a
+    /// restart) and is thrown away. Recorded by the server when a page connects, never sent.
+    Interrupted,
     /// Demonstration: learn and reproduce.
     Learn,
     /// Demonstration: move an object while the reproduction runs.
@@ -322,7 +325,11 @@ pub fn parse_message(text: &str) -> Result<WireEvent, String> {
     if text.len() > MAX_MESSAGE_BYTES {
         return Err(format!("message of {} bytes is too long: at most {MAX_MESSAGE_BYTES}", text.len()));
     }
-    serde_json::from_str(text).map_err(|e| format!("bad message: {e}"))
+    let event: WireEvent = serde_json::from_str(text).map_err(|e| format!("bad message: {e}"))?;
+    if event == WireEvent::Interrupted {
+        return Err("bad message: interrupted is recorded by the server, not sent".into());
+    }
+    Ok(event)
 }
 
 /// The state machine of one case study.
@@ -552,6 +559,7 @@ impl LiveSession {
                     W::Sample { x, y } => DemonstrationEvent::Sample { x, y },
                     W::EndDemo => DemonstrationEvent::EndDemo,
                     W::DiscardDemo => DemonstrationEvent::DiscardDemo,
+                    W::Interrupted => DemonstrationEvent::Interrupted,
                     W::Learn => DemonstrationEvent::Learn,
                     W::MoveObject { object, x, y, step } => DemonstrationEvent::MoveObject {
                         object: match object {
@@ -569,6 +577,15 @@ impl LiveSession {
                 };
                 s.apply(&e).map_err(|e| e.to_string())
             }
+        }
+    }
+
+    /// Samples of a demonstration in progress (0 if none, or not a demonstration session): what
+    /// a new connection interrupts.
+    pub fn in_progress(&self) -> usize {
+        match &self.machine {
+            Machine::Demonstration(s) => s.current().len(),
+            _ => 0,
         }
     }
 
@@ -625,7 +642,7 @@ impl LiveSession {
                 json!({
                     "phase": s.phase().name(), "demos": c.demos.used, "samples": c.samples,
                     "interactions": c.demos.used, "interactions_left": c.demos.left(),
-                    "discarded": c.discarded, "learned": c.learned, "reproductions": c.reproductions, "moves": c.moves,
+                    "discarded": c.discarded, "interrupted": c.interrupted, "learned": c.learned, "reproductions": c.reproductions, "moves": c.moves,
                     "successes": s.curve().iter().filter(|p| p.success).count(),
                     "last_success": last.map(|p| p.success),
                 })

@@ -58,7 +58,7 @@ fn event(server: &Running, token: &str, body: &str) -> (u16, Value) {
 
 fn live_fingerprint(server: &Running, id: i64) -> String {
     let live = lock(&server.app.live).get(&id).cloned().unwrap();
-    let f = lock(&live).fingerprint();
+    let f = lock(&live).session.fingerprint();
     f
 }
 
@@ -403,10 +403,172 @@ fn the_researcher_replays_a_session_event_by_event() {
     assert_eq!(view("?at=5").0, 400);
     assert_eq!(view("?at=many").0, 400);
     assert_eq!(http(server.addr, "GET", &format!("/api/r/sessions/{id}/view"), None, "").0, 401);
-    let (status, page) = http(server.addr, "GET", &format!("/researcher/replay/{id}"), None, "");
+    let (status, page) =
+        http(server.addr, "GET", &format!("/researcher/replay/{id}/{}", end["study"].as_str().unwrap()), None, "");
     assert_eq!(status, 200);
     assert!(page.as_str().unwrap().contains("instruction.js"), "the participant's own page");
-    assert_eq!(http(server.addr, "GET", "/researcher/replay/999", None, "").0, 404);
     // Replaying stores nothing.
     assert_eq!(Store::open(&dir.path().join("s.db")).unwrap().events(id).unwrap().len(), 4);
+}
+
+const MOUSE: &str = "name = \"m\"\n[[conditions]]\nname = \"mouse\"\nstudy = \"demonstration\"\n";
+
+fn samples(server: &Running, token: &str, conn: u64, n: usize, x: f64) {
+    for k in 0..n {
+        let text = format!(r#"{{"type":"sample","x":{x},"y":{}}}"#, 10 + k);
+        let v = server.app.event(token, &text, conn).unwrap();
+        assert_eq!(v["ok"], true, "{v}");
+    }
+}
+
+fn stored_types(db: &std::path::Path, id: i64) -> Vec<String> {
+    let events = Store::open(db).unwrap().events(id).unwrap();
+    events
+        .iter()
+        .map(|e| serde_json::from_str::<Value>(&e.event).unwrap()["type"].as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn a_demonstration_cut_off_by_a_reload_is_thrown_away_with_an_event_saying_so_never_joined() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, study(MOUSE))).unwrap();
+    let (id, token) = new_participant(&server, None);
+    // Half a drag from the first page (connection 1), then the page reloads (connection 2).
+    samples(&server, &token, 1, 20, 50.0);
+    assert_eq!(server.app.connected(&token, 1).unwrap(), None, "the page that began it does not cut it off");
+    let notice = server.app.connected(&token, 2).unwrap().expect("the new page is told");
+    assert!(notice.contains("20 samples") && notice.contains("thrown away"), "{notice}");
+    assert_eq!(server.app.connected(&token, 2).unwrap(), None, "said once");
+    // The full drag of the reloaded page is a demonstration of its own samples only.
+    samples(&server, &token, 2, 30, 60.0);
+    let v = server.app.event(&token, r#"{"type":"end_demo"}"#, 2).unwrap();
+    assert_eq!((v["metrics"]["demos"].clone(), v["metrics"]["samples"].clone()), (json!(1), json!(30)));
+    assert_eq!(v["metrics"]["interrupted"], 1);
+    // A straggling sample of a stale page cuts off the current drag too, rather than joining it.
+    samples(&server, &token, 2, 3, 70.0);
+    let v = server.app.event(&token, r#"{"type":"sample","x":1,"y":1}"#, 1).unwrap();
+    assert_eq!((v["metrics"]["interrupted"].clone(), v["world"]["current_samples"].clone()), (json!(2), json!(1)));
+    assert!(v["notice"].as_str().unwrap().contains("3 samples"));
+    let types = stored_types(&db, id);
+    assert_eq!(types.iter().filter(|t| *t == "interrupted").count(), 2);
+    assert_eq!(types[20], "interrupted");
+    // Replaying the log gives the live state.
+    let replayed = crate::commands::sessions::rebuild(&Store::open(&db).unwrap(), id).unwrap();
+    assert_eq!(replayed.fingerprint(), live_fingerprint(&server, id));
+}
+
+#[test]
+fn a_demonstration_left_in_progress_by_a_crash_is_thrown_away_when_the_page_comes_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let first = start(&options(&db, study(MOUSE))).unwrap();
+    let (id, token) = new_participant(&first, None);
+    samples(&first, &token, 1, 12, 50.0);
+    drop(first);
+    let second = start(&options(&db, study(MOUSE))).unwrap();
+    let notice = second.app.connected(&token, 1).unwrap().expect("after a restart nobody owns the drag");
+    assert!(notice.contains("12 samples"), "{notice}");
+    assert_eq!(stored_types(&db, id).last().map(String::as_str), Some("interrupted"));
+    // A page cannot send it itself.
+    let (status, v) = event(&second, &token, r#"{"type":"interrupted"}"#);
+    assert_eq!(status, 400, "{v}");
+}
+
+#[test]
+fn a_second_server_on_the_same_database_refuses_to_start_and_the_first_carries_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let first = start(&options(&db, study(HIGHWAY))).unwrap();
+    let (_, token) = new_participant(&first, None);
+    let refused = start(&options(&db, study(HIGHWAY))).err().expect("the second server refuses");
+    let text = refused.to_string();
+    assert!(text.contains("in use by another studio server") && text.contains("s.db.lock"), "{text}");
+    assert!(text.contains(&format!("process {}", std::process::id())), "names the holder: {text}");
+    let (status, v) = event(&first, &token, r#"{"type":"advance","steps":2}"#);
+    assert_eq!((status, v["ok"].clone()), (200, json!(true)), "the first one is unharmed: {v}");
+    drop(first);
+    assert!(start(&options(&db, study(HIGHWAY))).is_ok(), "the lock goes with the server");
+}
+
+#[test]
+fn the_researcher_token_survives_a_restart_until_rotated() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let first = start(&options(&db, study(HIGHWAY))).unwrap();
+    let token = first.researcher_token.clone();
+    drop(first);
+    let second = start(&options(&db, study(HIGHWAY))).unwrap();
+    assert_eq!(second.researcher_token, "", "not printed again");
+    assert_eq!(http(second.addr, "GET", "/api/r/sessions", Some(&token), "").0, 200);
+    let stored = Store::open(&db).unwrap().setting(RESEARCHER_TOKEN_KEY).unwrap().unwrap();
+    assert_eq!(stored, token_hash(&token), "only its SHA-256 is stored");
+    crate::commands::sessions::rotate_token(&db).unwrap();
+    assert_eq!(http(second.addr, "GET", "/api/r/sessions", Some(&token), "").0, 401, "rotation applies at once");
+}
+
+#[test]
+fn a_reissued_link_replaces_the_old_one_and_a_mistyped_link_gets_a_page_saying_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = start(&options(&dir.path().join("s.db"), study(HIGHWAY))).unwrap();
+    let (id, old) = new_participant(&server, None);
+    let path = format!("/api/r/sessions/{id}/link");
+    assert_eq!(http(server.addr, "POST", &path, None, "").0, 401);
+    let (status, v) = http(server.addr, "POST", &path, Some(&server.researcher_token), "");
+    assert_eq!(status, 200, "{v}");
+    let new = v["token"].as_str().unwrap();
+    assert_eq!(http(server.addr, "GET", &format!("/api/s/{new}/view"), None, "").0, 200);
+    assert_eq!(http(server.addr, "GET", &format!("/api/s/{old}/view"), None, "").0, 404, "the old link is revoked");
+    let (status, page) = http(server.addr, "GET", &format!("/s/{old}"), None, "");
+    assert_eq!(status, 404);
+    assert!(page.as_str().unwrap().contains("This link does not lead to a session"), "{page}");
+    let (status, page) = http(server.addr, "GET", "/s/not-a-token", None, "");
+    assert_eq!(status, 404);
+    assert!(page.as_str().unwrap().contains("viewport"), "{page}");
+    let (status, v) = http(server.addr, "GET", "/api/nothing", None, "");
+    assert_eq!((status, v["ok"].clone()), (404, json!(false)), "the API answers in JSON");
+}
+
+#[test]
+fn the_replay_page_says_nothing_without_the_token_of_which_sessions_exist() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = start(&options(&dir.path().join("s.db"), study(HIGHWAY))).unwrap();
+    let (id, _) = new_participant(&server, None);
+    let existing = http(server.addr, "GET", &format!("/researcher/replay/{id}"), None, "");
+    let missing = http(server.addr, "GET", "/researcher/replay/999", None, "");
+    assert_eq!(existing, missing);
+    assert_eq!(existing.0, 200);
+    let (status, page) = http(server.addr, "GET", "/researcher/replay/999/instruction", None, "");
+    assert_eq!(status, 200);
+    assert!(page.as_str().unwrap().contains("instruction.js"));
+    assert_eq!(http(server.addr, "GET", "/researcher/replay/1/secret", None, "").0, 404);
+}
+
+#[test]
+fn over_long_bodies_get_413_in_json_and_refused_messages_are_limited_per_session() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, study(HIGHWAY))).unwrap();
+    let (id, token) = new_participant(&server, None);
+    let (_, other) = new_participant(&server, None);
+    let huge = format!(r#"{{"type":"advance","steps":1,"pad":"{}"}}"#, "x".repeat(MAX_MESSAGE_BYTES));
+    let (status, v) = event(&server, &token, &huge);
+    assert_eq!(status, 413);
+    assert!(v["error"].as_str().unwrap().contains("too long"), "{v}");
+    let (status, v) = event(&server, &other, &"x".repeat(MAX_FRAME_BYTES + 1));
+    assert_eq!((status, v["ok"].clone()), (413, json!(false)), "a body over a frame: 413 in JSON too");
+    // 413 counted one; the rest of the limit in refusals of both kinds.
+    for k in 1..MAX_REFUSALS {
+        let bad = if k % 2 == 0 { r#"{"type":"fly"}"# } else { r#"{"type":"advance","steps":500}"# };
+        let (status, _) = event(&server, &token, bad);
+        assert!(status == 400 || status == 200, "{status}");
+    }
+    let (status, v) = event(&server, &token, r#"{"type":"advance","steps":1}"#);
+    assert_eq!(status, 429, "{v}");
+    assert!(v["error"].as_str().unwrap().contains("refused in the last 60 s"), "{v}");
+    let stored = Store::open(&db).unwrap().events(id).unwrap().len();
+    assert_eq!(stored, MAX_REFUSALS / 2, "the well-formed refused ones are stored, nothing after the limit");
+    let (status, v) = event(&server, &other, r#"{"type":"advance","steps":1}"#);
+    assert_eq!((status, v["ok"].clone()), (200, json!(true)), "per session");
 }

@@ -11,6 +11,9 @@ pub const RESEARCHER: &str = include_str!("../../../../web/researcher.html");
 const APPRENTICESHIP: &str = include_str!("../../../../web/apprenticeship.html");
 const INSTRUCTION: &str = include_str!("../../../../web/instruction.html");
 const DEMONSTRATION: &str = include_str!("../../../../web/demonstration.html");
+/// The researcher's replay loader: the same page for every session id (module doc of `serve`).
+pub const REPLAY: &str = include_str!("../../../../web/replay.html");
+const MESSAGE: &str = include_str!("../../../../web/message.html");
 
 const ASSETS: &[(&str, &str, &str)] = &[
     ("studio.css", "text/css; charset=utf-8", include_str!("../../../../web/studio.css")),
@@ -19,6 +22,7 @@ const ASSETS: &[(&str, &str, &str)] = &[
     ("instruction.js", "text/javascript; charset=utf-8", include_str!("../../../../web/instruction.js")),
     ("demonstration.js", "text/javascript; charset=utf-8", include_str!("../../../../web/demonstration.js")),
     ("researcher.js", "text/javascript; charset=utf-8", include_str!("../../../../web/researcher.js")),
+    ("replay.js", "text/javascript; charset=utf-8", include_str!("../../../../web/replay.js")),
 ];
 
 /// The participant page of a case study.
@@ -28,6 +32,20 @@ pub fn page_for(kind: &str) -> &'static str {
         "instruction" => INSTRUCTION,
         _ => DEMONSTRATION,
     }
+}
+
+/// The participant page of a case study named exactly, if it is one.
+pub fn study_page(kind: &str) -> Option<&'static str> {
+    match kind {
+        "apprenticeship" | "instruction" | "demonstration" => Some(page_for(kind)),
+        _ => None,
+    }
+}
+
+/// A page for a person saying what went wrong: `title` and `text`, HTML-escaped.
+pub fn message_page(title: &str, text: &str) -> String {
+    let escape = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+    MESSAGE.replace("{title}", &escape(title)).replace("{text}", &escape(text))
 }
 
 /// A stylesheet or script by file name.

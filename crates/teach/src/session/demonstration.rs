@@ -170,6 +170,10 @@ pub enum DemonstrationEvent {
     EndDemo,
     /// Throw the current demonstration's samples away.
     DiscardDemo,
+    /// The demonstration in progress was cut off (the page reloaded, the connection was lost,
+    /// the server restarted): its samples are thrown away, never joined onto the next one.
+    /// Recorded by the server, not sent by the person.
+    Interrupted,
     /// Learn from the demonstrations and start a reproduction.
     Learn,
     /// Move an object from `step` of the running reproduction on.
@@ -197,6 +201,7 @@ impl DemonstrationEvent {
             Self::Sample { .. } => "sample",
             Self::EndDemo => "end_demo",
             Self::DiscardDemo => "discard_demo",
+            Self::Interrupted => "interrupted",
             Self::Learn => "learn",
             Self::MoveObject { .. } => "move_object",
             Self::Reproduce => "reproduce",
@@ -248,6 +253,8 @@ pub struct DemonstrationCounters {
     pub samples: usize,
     /// Demonstrations thrown away.
     pub discarded: usize,
+    /// Demonstrations cut off by a reload, a lost connection or a restart, and thrown away.
+    pub interrupted: usize,
     /// Times the model was learned.
     pub learned: usize,
     /// Reproductions started.
@@ -356,6 +363,7 @@ impl DemonstrationSession {
                 demos: Budget::new(Some(config.max_demos)),
                 samples: 0,
                 discarded: 0,
+                interrupted: 0,
                 learned: 0,
                 reproductions: 0,
                 moves: 0,
@@ -506,6 +514,14 @@ impl DemonstrationSession {
                 }
                 self.current.clear();
                 self.counters.discarded += 1;
+                Ok(())
+            }
+            (P::Demonstrating, E::Interrupted) => {
+                if self.current.is_empty() {
+                    return Err(self.wrong(event, "no demonstration is in progress"));
+                }
+                self.current.clear();
+                self.counters.interrupted += 1;
                 Ok(())
             }
             (P::Demonstrating, E::Learn) => {
@@ -754,6 +770,23 @@ mod tests {
             .is_err());
         assert!(s.apply(&DemonstrationEvent::Sample { x: 1.0, y: 1.0 }).is_err());
         assert_eq!(s.snapshot(), running);
+    }
+
+    #[test]
+    fn an_interrupted_demonstration_is_thrown_away_and_never_joined_onto_the_next() {
+        let mut s = session(4);
+        let l = *s.layout();
+        for _ in 0..20 {
+            s.apply(&DemonstrationEvent::Sample { x: l.objects[0][0], y: l.objects[0][1] }).unwrap();
+        }
+        s.apply(&DemonstrationEvent::Interrupted).unwrap();
+        assert!(s.current().is_empty());
+        let again = s.apply(&DemonstrationEvent::Interrupted).unwrap_err();
+        assert!(again.to_string().contains("no demonstration"), "{again}");
+        demo(&mut s);
+        assert_eq!(s.demos()[0].samples.len(), 5, "only the second drag's samples");
+        assert_eq!(s.demos()[0].samples[0], l.start);
+        assert_eq!((s.counters().interrupted, s.counters().discarded, s.counters().demos.used), (1, 0, 1));
     }
 
     #[test]
