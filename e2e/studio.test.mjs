@@ -25,7 +25,7 @@ const shots = process.env.E2E_SHOTS || path.join(work, "screenshots");
 const db = path.join(work, "studio.db");
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
-let server = null, base = "", researcher = "", context = null, extraSessions = 0;
+let server = null, base = "", researcher = "", context = null, extraSessions = 0, wsSession = null;
 // Per study: the session id, its token, what the page sent, the live metrics, the page's errors.
 const sessions = {};
 
@@ -77,6 +77,7 @@ async function open(condition) {
   page.on("console", (m) => { if (m.type() === "error") errors.push(`${m.text()} (${m.location().url})`); });
   await page.goto(base + created.path);
   await page.waitForFunction(() => document.querySelector("#counters dd") !== null);
+  assert.equal(await page.locator('meta[name="viewport"]').count(), 1, "the page sets a viewport for small screens");
   const s = { id: created.session, token: created.token, condition, page, errors };
   sessions[condition] = s;
   return s;
@@ -148,8 +149,12 @@ test("apprenticeship: watch the agent's episode, then give a trace with the arro
   const { page } = s;
   await setSpeed(page, 30);
   await page.waitForFunction(() => /Did the agent do well/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
-  await page.keyboard.press("t");
+  // Click "Give a trace", then drive and hand it over with the keys: Enter must only hand the
+  // trace over, not also click the button clicked last (which would start another trace).
+  await page.locator("#trace").click();
   await page.waitForFunction(() => /Your trace/.test(document.getElementById("phase").textContent));
+  // "valid traces" says what it means where it is shown.
+  assert.match(await page.locator("#counters dt", { hasText: "valid traces" }).getAttribute("title"), /does better than the agent/);
   const keys = ["ArrowDown", "ArrowRight", "ArrowUp", "ArrowLeft", "p", "ArrowDown", "d"];
   for (const k of keys) await page.keyboard.press(k);
   let v = await settle(s, (v) => v.world.trace && v.world.trace.steps.length === keys.length, "the trace's moves");
@@ -162,6 +167,7 @@ test("apprenticeship: watch the agent's episode, then give a trace with the arro
   await page.screenshot({ path: path.join(shots, "apprenticeship-trace.png") });
   await page.keyboard.press("Enter");
   v = await settle(s, (v) => v.metrics.traces === 1 && v.metrics.phase === "review", "the next episode");
+  assert.deepEqual((await sent(s)).map((e) => e.type).filter((t) => t !== "move"), ["start_trace", "finish_trace"], "one key, one action");
   assert.equal(v.metrics.episodes, 2);
   assert.equal(await counter(s, "traces", "1"), "1");
   // The next episode: watch it, then let the agent go on.
@@ -244,8 +250,15 @@ test("instruction, associative: pause with space, name a cluster with a digit", 
   await page.keyboard.type("2");
   const v = await settle(s, (v) => v.metrics.clusters === 1, "the cluster");
   assert.equal(v.world.active_cluster, 2);
+  // The end: said once, and the controls are disabled.
+  page.once("dialog", (d) => d.accept());
+  await page.locator("#end").click();
+  await settle(s, (v) => v.metrics.ended, "the end");
+  await page.waitForFunction(() => document.getElementById("pause").disabled && document.getElementById("end").disabled);
+  assert.equal((await page.locator("body").innerText()).match(/has ended/g).length, 1, "the end is said once");
+  assert.equal(await page.locator("#ended").isVisible(), true);
   await finish(s, "instruction-associative");
-  assert.deepEqual(s.sent.filter((e) => e.type !== "advance"), [{ type: "cluster", cluster: 2 }]);
+  assert.deepEqual(s.sent.filter((e) => e.type !== "advance"), [{ type: "cluster", cluster: 2 }, { type: "end" }]);
 });
 
 /** Drags the mouse from `a` to `b` (canvas coordinates) in `ms`, smoothly, in real time. */
@@ -326,12 +339,115 @@ test("demonstration: drag the cursor to the File and the Bin three times, learn,
   assert.ok(samples >= 3 * 20, `${samples} samples`);
 });
 
+/** The drawing area's origin on the page (inside the canvas's border). */
+const canvasBox = (page) => page.locator("#canvas").evaluate((c) => {
+  const r = c.getBoundingClientRect();
+  return { x: r.left + c.clientLeft, y: r.top + c.clientTop };
+});
+
+test("demonstration: a drag cut off by a reload is thrown away, said so, and never joined onto the next", async () => {
+  const created = await api("POST", "/api/r/participants", { condition: "mouse-task" });
+  extraSessions += 1;
+  const page = await context.newPage();
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(String(e)));
+  await page.goto(base + created.path);
+  await page.waitForFunction(() => document.querySelector("#counters dd") !== null);
+  const token = created.token;
+  const w = (await api("GET", `/api/s/${token}/view`, undefined, false)).world;
+  let box = await canvasBox(page);
+  // Half a drag: from the start towards the File, then the page reloads with the button down.
+  await page.mouse.move(box.x + w.start[0], box.y + w.start[1]);
+  await page.mouse.down();
+  await drag(page, box, w.start, [(w.start[0] + w.file[0]) / 2, (w.start[1] + w.file[1]) / 2], 600);
+  const half = (await sent({ page })).filter((e) => e.type === "sample").length;
+  assert.ok(half >= 5, `${half} samples before the reload`);
+  await page.reload();
+  await page.mouse.up();
+  await page.waitForFunction(() => /cut off .* thrown away/.test(document.getElementById("message").textContent), null, { timeout: 10_000 });
+  let v = await api("GET", `/api/s/${token}/view`, undefined, false);
+  assert.equal(v.world.current_samples, 0, "the half drag is gone");
+  assert.equal(v.metrics.interrupted, 1);
+  // A whole drag on the reloaded page: one demonstration of its own samples only.
+  box = await canvasBox(page);
+  await page.mouse.move(box.x + w.start[0], box.y + w.start[1]);
+  await page.mouse.down();
+  await drag(page, box, w.start, w.file, 500);
+  await drag(page, box, w.file, w.bin, 500);
+  await page.mouse.up();
+  const deadline = Date.now() + 20_000;
+  for (;;) {
+    v = await api("GET", `/api/s/${token}/view`, undefined, false);
+    if (v.metrics.demos === 1) break;
+    assert.ok(Date.now() < deadline, "the demonstration after the reload: " + JSON.stringify(v.metrics));
+    await sleep(50);
+  }
+  const whole = (await sent({ page })).filter((e) => e.type === "sample").length;
+  assert.equal(v.metrics.samples, whole, "the demonstration holds the second drag's samples, not the first's too");
+  assert.equal(await page.locator("#message").textContent(), "", "the notice clears once the person acts again");
+  assert.equal(await page.locator('#counters dd[data-key="interrupted"]').textContent(), "1");
+  // The log says so, between the two drags.
+  const [, ...events] = helplab("sessions", "export", String(created.session)).trim().split("\n").map((l) => JSON.parse(l));
+  const types = events.map((e) => e.event.type);
+  const runs = types.filter((t, i) => i === 0 || t !== types[i - 1]);
+  assert.deepEqual(runs, ["sample", "interrupted", "sample", "end_demo"]);
+  assert.equal(types.indexOf("interrupted"), types.lastIndexOf("interrupted"));
+  assert.ok(types.indexOf("interrupted") >= half, "every sample of the half drag precedes it");
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("websocket errors use the HTTP API's words; an over-long message gets a JSON error and close 1009", async () => {
+  const created = await api("POST", "/api/r/participants", { condition: "highway-directive" });
+  extraSessions += 1;
+  wsSession = created;
+  const page = await context.newPage();
+  await page.goto(base + created.path);
+  await page.waitForFunction(() => document.querySelector("#counters dd") !== null);
+  const bad = ['{"type":"fly"}', '{"type":"advance","steps":500}', '{"type":"reward","value":1}'];
+  const over = JSON.stringify({ type: "advance", steps: 1, pad: "x".repeat(5000) });
+  const got = await page.evaluate(([bad, over]) => new Promise((resolve) => {
+    const ws = new WebSocket("ws://" + location.host + "/ws/" + location.pathname.split("/").pop());
+    const replies = [];
+    ws.onopen = () => { for (const b of bad) ws.send(b); };
+    ws.onmessage = (m) => { replies.push(JSON.parse(m.data)); if (replies.length === bad.length) ws.send(over); };
+    ws.onclose = (e) => resolve({ replies, code: e.code, reason: e.reason });
+  }), [bad, over]);
+  for (const [i, text] of bad.entries()) {
+    const r = await fetch(base + `/api/s/${created.token}/event`, { method: "POST", body: text });
+    const http = await r.json();
+    assert.equal(got.replies[i].error, http.error, `${text}: the same words over both`);
+    assert.ok(http.error, `${text}: ${JSON.stringify(http)}`);
+  }
+  assert.match(got.replies[0].error, /unknown variant `fly`/);
+  assert.match(got.replies[1].error, /= 500 is out of range: 1 to 50/);
+  assert.match(got.replies[2].error, /not allowed/);
+  assert.equal(got.replies.length, bad.length + 1);
+  assert.match(got.replies[bad.length].error, /too long: at most 4096/);
+  assert.equal(got.code, 1009);
+  assert.match(got.reason, /too long/);
+  const r = await fetch(base + `/api/s/${created.token}/event`, { method: "POST", body: over });
+  assert.equal(r.status, 413);
+  assert.match((await r.json()).error, /too long/);
+  await page.close();
+});
+
+test("a mistyped link gets a page that says what happened", async () => {
+  const page = await context.newPage();
+  const r = await page.goto(base + "/s/" + "0".repeat(32));
+  assert.equal(r.status(), 404);
+  assert.match(await page.locator("h2").textContent(), /This link does not lead to a session/);
+  assert.equal(await page.locator('meta[name="viewport"]').count(), 1);
+  await page.close();
+});
+
 test("researcher page: performance against interactions by kind, one band per condition", async () => {
   const page = await context.newPage();
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
   await page.goto(base + "/researcher#" + researcher);
   await page.waitForFunction(() => document.querySelectorAll("#charts h4").length > 0, null, { timeout: 20_000 });
+  assert.equal(await page.locator("header #study").textContent(), "study studio", "the study's name in the header");
   const titles = await page.locator("#charts h4").allTextContents();
   // What the studies above gave: a trace, rewards, actions, clusters and demonstrations.
   for (const t of ["apprenticeship: performance against traces", "instruction: performance against rewards",
@@ -375,6 +491,33 @@ test("researcher page: performance against interactions by kind, one band per co
   assert.equal(after.events, mot.events, "a replay takes no input");
   await popup.screenshot({ path: path.join(shots, "replay.png") });
   await popup.close();
+  // Replaying the Taxi session: the page shows the state at the chosen event at once, with no
+  // animation of the agent's episode lagging behind it.
+  const taxiRow = listed.sessions.find((r) => r.condition === "taxi-mbp");
+  const replayPage = await context.newPage();
+  await replayPage.goto(base + "/researcher/replay/" + taxiRow.id + "#" + researcher);
+  await replayPage.waitForFunction(() => /^event 0 of/.test(document.getElementById("replay-event")?.textContent || ""), null, { timeout: 10_000 });
+  assert.match(await replayPage.locator("#phase").textContent(), /Did the agent do well/, "the review at once");
+  await replayPage.locator("#replay-last").click();
+  await replayPage.waitForFunction((n) => document.getElementById("replay-event").textContent.startsWith(`event ${n} of ${n}`), taxiRow.events);
+  assert.match(await replayPage.locator("#phase").textContent(), /Did the agent do well/, "the state after the last event, not an animation");
+  await replayPage.close();
+  // Without the token, an existing session's replay and a missing one's look the same.
+  const [a, b] = await Promise.all([fetch(base + "/researcher/replay/" + taxiRow.id), fetch(base + "/researcher/replay/99999")]);
+  assert.equal(a.status, b.status);
+  assert.equal(await a.text(), await b.text());
+
+  // A lost link: "new link" on the row reissues it, and the old one stops working.
+  const dir = listed.sessions.find((r) => r.id === wsSession.session);
+  const dirRow = page.locator("#sessions tbody tr", { hasText: dir.participant });
+  page.once("dialog", (d) => d.accept());
+  await dirRow.locator("button.reissue").click();
+  await page.waitForFunction((p) => [...document.querySelectorAll("#sessions tbody tr")].some((tr) => tr.textContent.includes(p) && tr.querySelector("td.link a")), dir.participant);
+  const link = await page.locator("#sessions tbody tr", { hasText: dir.participant }).locator("td.link a").textContent();
+  assert.equal((await fetch(link)).status, 200, "the new link works");
+  assert.equal((await fetch(base + wsSession.path)).status, 404, "the old link no longer works");
+  const rows = (await api("GET", "/api/r/sessions")).sessions;
+  assert.equal(rows.find((r) => r.id === dir.id).events, dir.events, "the session is the same");
 
   // A returning participant: "Next trial" on the Taxi session's row makes their second session.
   const taxi = listed.sessions.find((r) => r.condition === "taxi-mbp");
