@@ -10,7 +10,7 @@
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { spawn, execFileSync } from "node:child_process";
-import { mkdtempSync, rmSync } from "node:fs";
+import { mkdtempSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
@@ -23,6 +23,38 @@ const CHROMIUM = process.env.CHROMIUM || "/usr/bin/chromium";
 const work = mkdtempSync(path.join(tmpdir(), "help-e2e-"));
 const shots = process.env.E2E_SHOTS || path.join(work, "screenshots");
 const db = path.join(work, "studio.db");
+// The built-in study's conditions, with questionnaires (NASA-TLX and two items of its own).
+const studyFile = path.join(work, "study.toml");
+writeFileSync(studyFile, `name = "studio"
+[[conditions]]
+name = "taxi-mbp"
+study = "apprenticeship"
+learner = "mbp-doormax"
+[[conditions]]
+name = "highway-motivational"
+study = "instruction"
+learner = "q-learning"
+instructor = "motivational"
+[[conditions]]
+name = "highway-directive"
+study = "instruction"
+learner = "rmax"
+instructor = "directive"
+[[conditions]]
+name = "highway-associative"
+study = "instruction"
+learner = "q-learning"
+instructor = "associative"
+[[conditions]]
+name = "mouse-task"
+study = "demonstration"
+[[questionnaires]]
+name = "workload"
+nasa_tlx = true
+[[questionnaires]]
+name = "experience"
+items = [{ id = "clear", likert = "The task was clear.", points = 7 }, { id = "comments", text = "Anything else?" }]
+`);
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 let server = null, base = "", researcher = "", context = null, extraSessions = 0, wsSession = null;
@@ -31,7 +63,7 @@ const sessions = {};
 
 /** Starts `helplab serve` on a free loopback port and reads its address and researcher token. */
 function startServer() {
-  const child = spawn(HELPLAB, ["serve", "--addr", "127.0.0.1:0", "--db", db], { stdio: ["ignore", "pipe", "pipe"] });
+  const child = spawn(HELPLAB, ["serve", "--addr", "127.0.0.1:0", "--db", db, "--study", studyFile], { stdio: ["ignore", "pipe", "pipe"] });
   let stderr = "";
   child.stderr.on("data", (d) => { stderr += d; });
   return new Promise((resolve, reject) => {
@@ -242,7 +274,7 @@ test("instruction, directive: pause with space, give an action with an arrow", a
   assert.equal(s.view.metrics.rewards, 0);
 });
 
-test("instruction, associative: pause with space, name a cluster with a digit", async () => {
+test("instruction, associative: name a cluster with a digit, end (said once, controls disabled), answer the questionnaires", async () => {
   const s = await open("highway-associative");
   const { page } = s;
   await setSpeed(page, 30);
@@ -257,8 +289,24 @@ test("instruction, associative: pause with space, name a cluster with a digit", 
   await page.waitForFunction(() => document.getElementById("pause").disabled && document.getElementById("end").disabled);
   assert.equal((await page.locator("body").innerText()).match(/has ended/g).length, 1, "the end is said once");
   assert.equal(await page.locator("#ended").isVisible(), true);
+  // The questionnaires, at the end: a Likert item, the NASA-TLX sliders, free text.
+  await page.waitForSelector("#questionnaire fieldset");
+  assert.equal(await page.locator("#questionnaire fieldset").count(), 8);
+  await page.locator('#questionnaire input[name="experience/clear"][value="6"]').check();
+  await page.locator('#questionnaire fieldset[data-item="mental"] input').evaluate((el) => {
+    el.value = "75";
+    el.dispatchEvent(new Event("input", { bubbles: true }));
+  });
+  await page.locator('#questionnaire fieldset[data-item="comments"] textarea').fill("The clusters were hard to name.");
+  await page.locator("#questionnaire-submit").click();
+  const answered = await settle(s, (v) => v.metrics.answers === 8, "the answers");
+  assert.equal(answered.answered.length, 8);
+  await page.waitForFunction(() => /Thank you for your answers/.test(document.getElementById("questionnaire").textContent));
   await finish(s, "instruction-associative");
-  assert.deepEqual(s.sent.filter((e) => e.type !== "advance"), [{ type: "cluster", cluster: 2 }, { type: "end" }]);
+  assert.deepEqual(s.sent.filter((e) => e.type !== "advance" && e.type !== "answer"), [{ type: "cluster", cluster: 2 }, { type: "end" }]);
+  const answers = Object.fromEntries(s.sent.filter((e) => e.type === "answer").map((e) => [e.questionnaire + "/" + e.item, e.value]));
+  assert.deepEqual([answers["experience/clear"], answers["workload/mental"], answers["workload/effort"], answers["experience/comments"]],
+    [6, 75, 50, "The clusters were hard to name."]);
 });
 
 /** Drags the mouse from `a` to `b` (canvas coordinates) in `ms`, smoothly, in real time. */
@@ -455,6 +503,9 @@ test("researcher page: performance against interactions by kind, one band per co
     "demonstration: performance against demos"]) assert.ok(titles.includes(t), `${t} in ${JSON.stringify(titles)}`);
   const listed = await api("GET", "/api/r/sessions");
   assert.equal((await page.locator("#sessions tbody tr").count()), listed.sessions.length, "a row per session");
+  // The questionnaires, summarised per condition (the raw TLX: the mean of the six scales).
+  const tlx = page.locator("#answers tbody tr", { hasText: "raw_tlx" });
+  assert.match(await tlx.textContent(), /highway-associative.*workload.*raw_tlx.*1.*54\.17/);
   // The charts are the server's aggregate, and each band is the condition's participants.
   const charts = (await api("GET", "/api/r/aggregate")).charts;
   const rewards = charts.find((c) => c.kind === "rewards");

@@ -14,7 +14,7 @@ const HELP = (() => {
   function render(v) {
     if (v.ok === false && v.error) message(v.error, true);
     if (v.notice) message(v.notice, true);
-    if (v.world) { counters(v.metrics); drawCurve($("curve"), v.curve, v.study); handler(v); ended(v.metrics); }
+    if (v.world) { counters(v.metrics); drawCurve($("curve"), v.curve, v.study); handler(v); ended(v.metrics); questionnaires(v); }
   }
 
   // Replay: the bar, and the view after the first `at` events.
@@ -138,6 +138,60 @@ const HELP = (() => {
     }
   }
 
+  // After the end, the study's questionnaires (if it has any): Likert items as radio buttons,
+  // scales (NASA-TLX) as sliders, free text; each answer goes to the session's log as an event.
+  function questionnaires(v) {
+    if (replay || !v.questionnaires) return;
+    const answered = new Set(v.answered || []);
+    let box = $("questionnaire");
+    const open = v.questionnaires.some((q) => q.items.some((i) => !answered.has(q.name + "/" + i.id)));
+    if (!open) { if (box) box.innerHTML = "<p class=\"phase\">Thank you for your answers.</p>"; return; }
+    if (box) return;
+    box = document.createElement("section");
+    box.id = "questionnaire"; box.style.flexBasis = "100%";
+    const form = document.createElement("form");
+    for (const q of v.questionnaires) {
+      const h = document.createElement("h3"); h.textContent = "Questionnaire: " + q.name; form.append(h);
+      for (const item of q.items) {
+        const field = document.createElement("fieldset");
+        field.dataset.questionnaire = q.name; field.dataset.item = item.id; field.dataset.kind = item.kind;
+        const legend = document.createElement("legend"); legend.textContent = item.prompt; field.append(legend);
+        if (item.kind === "likert") {
+          for (let k = 1; k <= item.points; k++) {
+            const label = document.createElement("label"), input = document.createElement("input");
+            input.type = "radio"; input.name = q.name + "/" + item.id; input.value = String(k);
+            label.append(input, " " + k + " "); field.append(label);
+          }
+          field.append(" (1: disagree, " + item.points + ": agree)");
+        } else if (item.kind === "scale") {
+          const input = document.createElement("input");
+          input.type = "range"; input.min = item.min; input.max = item.max; input.step = item.step; input.value = String((item.min + item.max) / 2);
+          const out = document.createElement("output"); out.textContent = input.value;
+          input.oninput = () => { out.textContent = input.value; };
+          field.append(item.low + " ", input, " " + item.high + " ", out);
+        } else {
+          const input = document.createElement("textarea"); input.rows = 2; input.cols = 50; input.maxLength = 2000; field.append(input);
+        }
+        form.append(field);
+      }
+    }
+    const submit = document.createElement("button"); submit.type = "submit"; submit.id = "questionnaire-submit"; submit.textContent = "Send my answers";
+    form.append(submit);
+    form.onsubmit = (e) => {
+      e.preventDefault();
+      for (const field of form.querySelectorAll("fieldset")) {
+        const { questionnaire, item, kind } = field.dataset;
+        let value = null;
+        if (kind === "likert") { const c = field.querySelector("input:checked"); if (c) value = Number(c.value); }
+        else if (kind === "scale") value = Number(field.querySelector("input").value);
+        else { const t = field.querySelector("textarea").value.trim(); if (t) value = t; }
+        if (value !== null) send({ type: "answer", questionnaire, item, value });
+      }
+    };
+    box.append(form);
+    document.querySelector("main").append(box);
+  }
+
   // After the end: the end is said once (the banner), and the controls are disabled.
   function ended(m) {
     const el = $("ended");
@@ -145,7 +199,7 @@ const HELP = (() => {
     el.style.display = m.ended ? "block" : "none";
     if (m.ended) {
       if (!replay) message("");
-      document.querySelectorAll("main button, main input").forEach((b) => { if (!b.closest("#replay-bar")) b.disabled = true; });
+      document.querySelectorAll("main button, main input").forEach((b) => { if (!b.closest("#replay-bar") && !b.closest("#questionnaire")) b.disabled = true; });
     }
   }
 

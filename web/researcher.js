@@ -94,6 +94,18 @@
     if (!a.ok) { $("message").textContent = a.error; return; }
     if (!a.charts.length) $("charts").textContent = "No human interaction yet.";
     a.charts.forEach(chart);
+    // The questionnaires' answers per condition: how many, and the median and quartiles of numbers.
+    const rows = a.questionnaires || [];
+    const t = $("answers"); t.tBodies[0].innerHTML = "";
+    t.style.display = rows.length ? "" : "none";
+    const fmt = (x) => (x === null || x === undefined ? "" : String(Math.round(100 * x) / 100));
+    for (const r of rows) {
+      const tr = document.createElement("tr");
+      [r.condition, r.questionnaire, r.item, r.answers, fmt(r.median), fmt(r.p25) + (r.p25 === null ? "" : " to ") + fmt(r.p75)].forEach((v) => {
+        const td = document.createElement("td"); td.textContent = v; tr.append(td);
+      });
+      t.tBodies[0].append(tr);
+    }
   }
 
   // A new link for a session (the old one stops working).

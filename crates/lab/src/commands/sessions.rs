@@ -146,7 +146,7 @@ pub fn rotate_token(db: &Path) -> anyhow::Result<()> {
 
 /// `sessions aggregate`: replays every session and writes performance against interactions by
 /// kind and condition (`serve::aggregate`): CSV on stdout, or with `--out DIR` the CSV, the JSON
-/// and one SVG figure per chart.
+/// (with the questionnaires' summary), questionnaires.csv and one SVG figure per chart.
 pub fn aggregate(db: &Path, out_dir: Option<&Path>) -> anyhow::Result<()> {
     use crate::serve::aggregate;
     let store = open(db)?;
@@ -156,14 +156,17 @@ pub fn aggregate(db: &Path, out_dir: Option<&Path>) -> anyhow::Result<()> {
         sessions.push(aggregate::SessionProgress::of(&r, &live));
     }
     let charts = aggregate::aggregate(&sessions);
+    let answers = crate::serve::questionnaire::summarise(&sessions);
     let Some(dir) = out_dir else {
         std::io::stdout().lock().write_all(aggregate::to_csv(&charts).as_bytes())?;
         return Ok(());
     };
     std::fs::create_dir_all(dir).map_err(|e| bad_input(format!("cannot create {}: {e}", dir.display())))?;
-    let mut written = vec![dir.join("aggregate.csv"), dir.join("aggregate.json")];
+    let mut written = vec![dir.join("aggregate.csv"), dir.join("aggregate.json"), dir.join("questionnaires.csv")];
     crate::files::write_atomic(&written[0], aggregate::to_csv(&charts).as_bytes())?;
-    crate::files::write_atomic(&written[1], serde_json::to_string_pretty(&json!({"charts": charts}))?.as_bytes())?;
+    let doc = json!({"charts": charts, "questionnaires": answers});
+    crate::files::write_atomic(&written[1], serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    crate::files::write_atomic(&written[2], crate::serve::questionnaire::to_csv(&answers).as_bytes())?;
     for c in &charts {
         let path = dir.join(format!("aggregate-{}-{}.svg", c.study, c.kind));
         crate::files::write_atomic(&path, aggregate::to_svg(c)?.as_bytes())?;

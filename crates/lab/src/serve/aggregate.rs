@@ -26,7 +26,7 @@ pub struct Progress {
 }
 
 /// A session as the aggregate sees it.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct SessionProgress {
     /// Its condition.
     pub condition: String,
@@ -40,6 +40,8 @@ pub struct SessionProgress {
     pub trial: usize,
     /// The interactions it had used when it reached its goal, if it did.
     pub to_goal: Option<usize>,
+    /// Its questionnaire answers: (questionnaire, item, value), in order.
+    pub answers: Vec<(String, String, super::questionnaire::AnswerValue)>,
 }
 
 impl SessionProgress {
@@ -52,6 +54,7 @@ impl SessionProgress {
             points: live.progress(),
             trial: row.trial,
             to_goal: live.interactions_to_goal(),
+            answers: live.answers.clone(),
         }
     }
 }
@@ -307,6 +310,7 @@ mod tests {
             points: points.iter().map(|&(t, p)| Progress { counts: vec![("traces", t)], performance: p }).collect(),
             trial: 1,
             to_goal: points.iter().find(|p| p.1 == 1.0).map(|p| p.0),
+            answers: Vec::new(),
         }
     }
 

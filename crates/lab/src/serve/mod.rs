@@ -12,6 +12,7 @@
 //! views), `study` (study files and condition assignment), `web` (the embedded pages), `crate::store`.
 
 pub mod aggregate;
+pub mod questionnaire;
 pub mod session;
 pub mod study;
 #[cfg(test)]
@@ -98,6 +99,7 @@ struct App {
     study_name: String,
     consent: Option<String>,
     conditions: Vec<ConditionEntry>,
+    questionnaires: Vec<questionnaire::Questionnaire>,
     /// Held while the server runs: a second server on the same database refuses to start.
     _lock: std::fs::File,
 }
@@ -222,6 +224,7 @@ impl App {
                 study_name: options.study.name.clone(),
                 consent: options.study.consent.clone(),
                 conditions,
+                questionnaires: options.study.questionnaires.clone(),
                 _lock: lock,
             },
             token,
@@ -320,7 +323,17 @@ impl App {
         view["consent_required"] = json!(self.consent.is_some() && !row.consent);
         view["consent_text"] = json!(self.consent);
         view["seq"] = json!(live.session.n_events);
+        self.add_questionnaires(&mut view, &live.session);
         Ok(view)
+    }
+
+    /// Once a session has ended: the study's questionnaires, and which items it has answered.
+    fn add_questionnaires(&self, view: &mut Value, live: &LiveSession) {
+        if live.ended() && !self.questionnaires.is_empty() {
+            let answered: Vec<String> = live.answers.iter().map(|(q, i, _)| format!("{q}/{i}")).collect();
+            view["questionnaires"] = json!(self.questionnaires);
+            view["answered"] = json!(answered);
+        }
     }
 
     /// A page connected (connection `conn`): a demonstration another connection began, or one
@@ -419,9 +432,13 @@ impl App {
         if self.consent.is_some() && !row.consent {
             return Err(error(StatusCode::FORBIDDEN, "accept the consent form first"));
         }
+        if let WireEvent::Answer { questionnaire, item, value } = &wire {
+            questionnaire::check_answer(&self.questionnaires, questionnaire, item, value)
+                .map_err(|e| error(StatusCode::BAD_REQUEST, e))?;
+        }
         let live = self.live(row)?;
         let mut live = lock(&live);
-        if live.session.ended() {
+        if live.session.ended() && !matches!(wire, WireEvent::Answer { .. }) {
             return Err(error(StatusCode::CONFLICT, "the session has ended: nothing more is taken"));
         }
         // A demonstration belongs to the page that began it: input of another page (a reload,
@@ -441,6 +458,7 @@ impl App {
             lock(&self.store).mark_ended(row.id).map_err(internal)?;
         }
         let mut view = live.session.view();
+        self.add_questionnaires(&mut view, &live.session);
         view["ok"] = json!(result.is_ok());
         view["seq"] = json!(seq);
         if let Err(e) = result {
@@ -501,19 +519,27 @@ impl App {
         Ok(json!({"ok": true, "study": self.study_name, "sessions": list, "conditions": conditions}))
     }
 
-    /// Performance against interactions by kind, across the participants of each condition.
+    /// Performance against interactions by kind, across the participants of each condition,
+    /// and the questionnaires' answers summarised per condition.
     fn aggregate(&self) -> Result<Value, ApiError> {
-        Ok(json!({"ok": true, "charts": self.charts()?}))
+        let sessions = self.progress()?;
+        Ok(
+            json!({"ok": true, "charts": aggregate::aggregate(&sessions), "questionnaires": questionnaire::summarise(&sessions)}),
+        )
     }
 
-    fn charts(&self) -> Result<Vec<aggregate::KindChart>, ApiError> {
+    fn progress(&self) -> Result<Vec<aggregate::SessionProgress>, ApiError> {
         let rows = lock(&self.store).sessions().map_err(internal)?;
         let mut sessions = Vec::with_capacity(rows.len());
         for row in rows {
             let live = self.live(&row)?;
             sessions.push(aggregate::SessionProgress::of(&row, &lock(&live).session));
         }
-        Ok(aggregate::aggregate(&sessions))
+        Ok(sessions)
+    }
+
+    fn charts(&self) -> Result<Vec<aggregate::KindChart>, ApiError> {
+        Ok(aggregate::aggregate(&self.progress()?))
     }
 
     /// The view of session `id` after its first `at` stored events (replayed from the log), for

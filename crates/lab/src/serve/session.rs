@@ -8,6 +8,7 @@
 //! ([`LiveSession::fingerprint`]). Every message is checked here for size, shape and kind before
 //! the state machine checks phase and range.
 
+use super::questionnaire::AnswerValue;
 use crate::config::AgentConfig;
 use crate::{domains, learners};
 use help_lfd::task::{LearnParams, ReproduceParams, TaskModel};
@@ -238,7 +239,7 @@ impl SessionConfig {
 }
 
 /// Every message a browser may send (JSON with a `type`), as stored in the event log.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum WireEvent {
     /// Apprenticeship: no trace for this episode.
@@ -307,6 +308,16 @@ pub enum WireEvent {
     Demonstrate,
     /// Any study: end the session.
     End,
+    /// Any study, after the end: an answer to an item of one of the study's questionnaires
+    /// (checked against the study file before it is stored).
+    Answer {
+        /// The questionnaire's name.
+        questionnaire: String,
+        /// The item's id.
+        item: String,
+        /// The answer.
+        value: AnswerValue,
+    },
 }
 
 /// The objects of the mouse task on the wire.
@@ -352,6 +363,8 @@ pub struct LiveSession {
     pub n_events: usize,
     /// Events refused.
     pub n_refused: usize,
+    /// Questionnaire answers given after the end: (questionnaire, item, value), in order.
+    pub answers: Vec<(String, String, AnswerValue)>,
 }
 
 impl std::fmt::Debug for LiveSession {
@@ -514,7 +527,7 @@ impl LiveSession {
                 )
             }
         };
-        Ok(Self { config: config.clone(), machine, n_events: 0, n_refused: 0 })
+        Ok(Self { config: config.clone(), machine, n_events: 0, n_refused: 0, answers: Vec::new() })
     }
 
     /// Applies one (already stored) event; a refused one counts and changes nothing else.
@@ -529,6 +542,13 @@ impl LiveSession {
 
     fn apply_inner(&mut self, event: &WireEvent) -> Result<(), String> {
         use WireEvent as W;
+        if let W::Answer { questionnaire, item, value } = event {
+            if !self.ended() {
+                return Err("answer: the questionnaires come once the session has ended".into());
+            }
+            self.answers.push((questionnaire.clone(), item.clone(), value.clone()));
+            return Ok(());
+        }
         let not_here = || Err(format!("{} is not an input of this session's study", wire_name(event)));
         match &mut self.machine {
             Machine::Apprenticeship(s) => {
@@ -606,12 +626,12 @@ impl LiveSession {
             Machine::Instruction(s) => format!("{:?}", s.snapshot()),
             Machine::Demonstration(s) => format!("{:?}", s.snapshot()),
         };
-        format!("events={} refused={} {state}", self.n_events, self.n_refused)
+        format!("events={} refused={} answers={:?} {state}", self.n_events, self.n_refused, self.answers)
     }
 
     /// The session's metrics: counters, interactions used and left, the result so far.
     pub fn metrics(&self) -> Value {
-        let base = json!({"study": self.config.kind(), "events": self.n_events, "refused": self.n_refused, "ended": self.ended()});
+        let base = json!({"study": self.config.kind(), "events": self.n_events, "refused": self.n_refused, "ended": self.ended(), "answers": self.answers.len()});
         let mut m = match &self.machine {
             Machine::Apprenticeship(s) => {
                 let c = s.counters();

@@ -20,6 +20,7 @@
 //! ```
 //!
 //! Every key of a condition is a field of [`SessionConfig`]; unknown keys are refused.
+//! `[[questionnaires]]` (module `questionnaire`) are shown when a session ends.
 
 use super::session::SessionConfig;
 use crate::bad_input::bad_input;
@@ -43,6 +44,8 @@ pub struct StudyFile {
     pub consent: Option<String>,
     /// The conditions, at least one.
     pub conditions: Vec<Condition>,
+    /// The questionnaires shown when a session ends (none if not declared).
+    pub questionnaires: Vec<super::questionnaire::Questionnaire>,
 }
 
 #[derive(Deserialize)]
@@ -52,6 +55,8 @@ struct RawStudy {
     #[serde(default)]
     consent: Option<String>,
     conditions: Vec<toml::Table>,
+    #[serde(default)]
+    questionnaires: Vec<super::questionnaire::RawQuestionnaire>,
 }
 
 impl StudyFile {
@@ -112,7 +117,15 @@ study = "demonstration"
                 .map_err(|e| bad_input(format!("study file: condition {name:?}: {e:#}")))?;
             conditions.push(Condition { name, config });
         }
-        Ok(Self { name: raw.name, consent: raw.consent.filter(|c| !c.trim().is_empty()), conditions })
+        let mut questionnaires: Vec<super::questionnaire::Questionnaire> = Vec::new();
+        for q in raw.questionnaires {
+            let q = q.check()?;
+            if questionnaires.iter().any(|other| other.name == q.name) {
+                return Err(bad_input(format!("study file: questionnaire {:?} is listed twice", q.name)));
+            }
+            questionnaires.push(q);
+        }
+        Ok(Self { name: raw.name, consent: raw.consent.filter(|c| !c.trim().is_empty()), conditions, questionnaires })
     }
 }
 
@@ -136,6 +149,9 @@ mod tests {
         let study = StudyFile::parse(text).unwrap();
         assert_eq!(study.conditions.len(), 3);
         assert!(study.consent.is_some());
+        let names: Vec<&str> = study.questionnaires.iter().map(|q| q.name.as_str()).collect();
+        assert_eq!(names, ["workload", "experience"], "the README declares NASA-TLX and its own items");
+        assert_eq!(study.questionnaires[0].items.len(), 6);
     }
 
     #[test]

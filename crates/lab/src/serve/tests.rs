@@ -572,3 +572,43 @@ fn over_long_bodies_get_413_in_json_and_refused_messages_are_limited_per_session
     let (status, v) = event(&server, &other, r#"{"type":"advance","steps":1}"#);
     assert_eq!((status, v["ok"].clone()), (200, json!(true)), "per session");
 }
+
+#[test]
+fn questionnaire_answers_come_after_the_end_are_checked_stored_replayed_and_summarised() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let text = format!(
+        "{MOUSE}[[questionnaires]]\nname = \"w\"\nnasa_tlx = true\nitems = [{{ id = \"clear\", likert = \"Clear?\", points = 5 }}]\n"
+    );
+    let server = start(&options(&db, study(&text))).unwrap();
+    let (id, token) = new_participant(&server, None);
+    let answer =
+        |item: &str, value: &str| format!(r#"{{"type":"answer","questionnaire":"w","item":"{item}","value":{value}}}"#);
+    let (status, v) = event(&server, &token, &answer("clear", "4"));
+    assert_eq!((status, v["ok"].clone()), (200, json!(false)), "not before the end: {v}");
+    assert!(v["error"].as_str().unwrap().contains("once the session has ended"));
+    assert!(v.get("questionnaires").is_none());
+    let (_, v) = event(&server, &token, r#"{"type":"end"}"#);
+    assert_eq!(v["questionnaires"][0]["items"].as_array().unwrap().len(), 7, "shown at the end");
+    let (status, v) = event(&server, &token, &answer("clear", "9"));
+    assert_eq!(status, 400, "{v}");
+    assert!(v["error"].as_str().unwrap().contains("1 to 5"), "{v}");
+    assert_eq!(event(&server, &token, &answer("nope", "1")).0, 400);
+    let (_, v) = event(&server, &token, &answer("clear", "4"));
+    assert_eq!((v["ok"].clone(), v["answered"].clone()), (json!(true), json!(["w/clear"])));
+    for item in ["mental", "physical", "temporal", "performance", "effort", "frustration"] {
+        assert_eq!(event(&server, &token, &answer(item, "40")).1["ok"], true);
+    }
+    assert_eq!(event(&server, &token, r#"{"type":"sample","x":1,"y":1}"#).0, 409, "nothing else after the end");
+    let (_, a) = http(server.addr, "GET", "/api/r/aggregate", Some(&server.researcher_token), "");
+    let rows = a["questionnaires"].as_array().unwrap();
+    let tlx = rows.iter().find(|r| r["item"] == "raw_tlx").unwrap();
+    assert_eq!((tlx["answers"].clone(), tlx["median"].clone()), (json!(1), json!(40.0)));
+    let store = Store::open(&db).unwrap();
+    assert_eq!(store.events(id).unwrap().len(), 9, "a refused answer, the end, seven answers");
+    let replayed = crate::commands::sessions::rebuild(&store, id).unwrap();
+    assert_eq!(replayed.fingerprint(), live_fingerprint(&server, id));
+    assert_eq!(replayed.metrics()["answers"], 7);
+    let csv = crate::commands::sessions::render(&store, id, "csv").unwrap();
+    assert_eq!(csv.lines().filter(|l| l.contains(",answer,true,")).count(), 7, "{csv}");
+}
