@@ -48,6 +48,12 @@ instructor = "associative"
 [[conditions]]
 name = "mouse-task"
 study = "demonstration"
+[[conditions]]
+name = "highway-practice"
+study = "instruction"
+learner = "rmax"
+instructor = "directive"
+practice = true
 [[questionnaires]]
 name = "workload"
 nasa_tlx = true
@@ -477,6 +483,33 @@ test("websocket errors use the HTTP API's words; an over-long message gets a JSO
   const r = await fetch(base + `/api/s/${created.token}/event`, { method: "POST", body: over });
   assert.equal(r.status, 413);
   assert.match((await r.json()).error, /too long/);
+  await page.close();
+});
+
+test("practice: a practice phase is said, logged and not counted; the person starts the study", async () => {
+  const created = await api("POST", "/api/r/participants", { condition: "highway-practice" });
+  extraSessions += 1;
+  const s = { token: created.token, condition: "highway-practice", errors: [] };
+  s.page = await context.newPage();
+  const { page } = s;
+  await page.goto(base + created.path);
+  await page.waitForSelector("#practice #start-study");
+  await setSpeed(page, 30);
+  await drive(s, 3);
+  await page.keyboard.press("ArrowLeft");
+  let v = await settle(s, (v) => v.metrics.actions === 1, "the practice action");
+  assert.equal(v.metrics.practice, true);
+  await page.locator("#start-study").click();
+  v = await settle(s, (v) => v.metrics.practice === false, "the start of the study");
+  assert.deepEqual([v.metrics.steps, v.metrics.actions], [0, 0], "the practice is not counted");
+  await page.waitForFunction(() => document.getElementById("practice") === null);
+  await drive(s, 2);
+  await page.keyboard.press("ArrowRight");
+  v = await settle(s, (v) => v.metrics.actions === 1, "the counted action");
+  assert.ok(v.metrics.practice_events >= 5, `${v.metrics.practice_events} practice events`);
+  const [, ...events] = helplab("sessions", "export", String(created.session)).trim().split("\n").map((l) => JSON.parse(l));
+  const marks = events.map((e) => e.practice);
+  assert.equal(marks.indexOf(false), events.findIndex((e) => e.event.type === "start_study") + 1, "every event marked practice or not");
   await page.close();
 });
 

@@ -14,7 +14,23 @@ const HELP = (() => {
   function render(v) {
     if (v.ok === false && v.error) message(v.error, true);
     if (v.notice) message(v.notice, true);
-    if (v.world) { counters(v.metrics); drawCurve($("curve"), v.curve, v.study); handler(v); ended(v.metrics); questionnaires(v); }
+    if (v.world) { counters(v.metrics); drawCurve($("curve"), v.curve, v.study); handler(v); practice(v.metrics); ended(v.metrics); questionnaires(v); }
+  }
+
+  // A practice phase: said, and ended by the person when ready (it is logged, not counted).
+  function practice(m) {
+    let bar = $("practice");
+    if (!m.practice) { if (bar) bar.remove(); return; }
+    if (bar) return;
+    bar = document.createElement("section");
+    bar.id = "practice"; bar.style.flexBasis = "100%";
+    bar.innerHTML = '<strong>Practice</strong>: try the controls; nothing here counts. ';
+    const start = document.createElement("button");
+    start.id = "start-study"; start.textContent = "I am ready: start the study";
+    start.onclick = () => { if (send({ type: "start_study" })) start.disabled = true; };
+    if (replay) start.disabled = true;
+    bar.append(start);
+    document.querySelector("main").prepend(bar);
   }
 
   // Replay: the bar, and the view after the first `at` events.
@@ -112,7 +128,7 @@ const HELP = (() => {
     valid_traces: "valid traces", interrupted: "demonstrations cut off", collisions: "collisions", interactions: "interactions used",
     interactions_left: "interactions left", demos: "demonstrations", reproductions: "reproductions",
     moves: "objects moved", successes: "successful reproductions", rewards: "rewards", actions: "actions",
-    clusters: "clusters", fraction_optimal: "policy optimal in",
+    clusters: "clusters", fraction_optimal: "policy optimal in", practice_events: "practice inputs (not counted)",
   };
 
   // What a counter means, where its name alone does not say.

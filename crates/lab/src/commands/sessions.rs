@@ -73,28 +73,30 @@ pub fn render(store: &Store, id: i64, format: &str) -> anyhow::Result<String> {
             text.push_str(&header.to_string());
             text.push('\n');
         }
-        "csv" => text.push_str("session,participant,condition,seq,at_ms,type,accepted,error,event\n"),
+        "csv" => text.push_str("session,participant,condition,seq,at_ms,type,practice,accepted,error,event\n"),
         other => return Err(bad_input(format!("unknown format {other:?}: use jsonl or csv"))),
     }
     let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
     for e in &events {
         let wire: session::WireEvent = serde_json::from_str(&e.event)?;
+        let practice = live.practicing;
         let result = live.apply(&wire);
         let value: serde_json::Value = serde_json::from_str(&e.event)?;
         if format == "jsonl" {
-            let line = json!({"seq": e.seq, "at_ms": e.at_ms, "event": value, "accepted": result.is_ok(), "error": result.err()});
+            let line = json!({"seq": e.seq, "at_ms": e.at_ms, "event": value, "practice": practice, "accepted": result.is_ok(), "error": result.err()});
             text.push_str(&line.to_string());
             text.push('\n');
         } else {
             let kind = value.get("type").and_then(|t| t.as_str()).unwrap_or("");
             text.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{}\n",
                 r.id,
                 quote(&r.participant),
                 quote(&r.condition),
                 e.seq,
                 e.at_ms,
                 kind,
+                practice,
                 result.is_ok(),
                 quote(&result.err().unwrap_or_default()),
                 quote(&e.event)

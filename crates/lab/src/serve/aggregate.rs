@@ -51,9 +51,10 @@ impl SessionProgress {
             condition: row.condition.clone(),
             study: row.kind.clone(),
             ended: live.ended(),
-            points: live.progress(),
+            // A practice phase is logged, not counted.
+            points: if live.practicing { Vec::new() } else { live.progress() },
             trial: row.trial,
-            to_goal: live.interactions_to_goal(),
+            to_goal: if live.practicing { None } else { live.interactions_to_goal() },
             answers: live.answers.clone(),
         }
     }

@@ -183,6 +183,10 @@ pub enum SessionConfig {
         /// End once the agent's policy is optimal.
         #[serde(default = "d_true")]
         stop_when_optimal: bool,
+        /// A practice phase first: its inputs are logged, not counted (the page's "Start the
+        /// study" ends it and the session starts afresh).
+        #[serde(default)]
+        practice: bool,
     },
     /// The highway, with the world paused for the person's inputs.
     Instruction {
@@ -215,6 +219,10 @@ pub enum SessionConfig {
         /// The most inputs.
         #[serde(default = "d_interactions")]
         interaction_budget: Option<usize>,
+        /// A practice phase first: its inputs are logged, not counted (the page's "Start the
+        /// study" ends it and the session starts afresh).
+        #[serde(default)]
+        practice: bool,
     },
     /// The mouse task: File and Bin on a canvas.
     Demonstration {
@@ -224,6 +232,10 @@ pub enum SessionConfig {
         /// The most demonstrations (the interaction budget).
         #[serde(default = "d_max_demos")]
         max_demos: usize,
+        /// A practice phase first: its inputs are logged, not counted (the page's "Start the
+        /// study" ends it and the session starts afresh).
+        #[serde(default)]
+        practice: bool,
     },
 }
 
@@ -236,6 +248,20 @@ impl SessionConfig {
             Self::Demonstration { .. } => "demonstration",
         }
     }
+
+    /// Whether sessions of this condition begin with a practice phase.
+    pub fn practice(&self) -> bool {
+        match self {
+            Self::Apprenticeship { practice, .. }
+            | Self::Instruction { practice, .. }
+            | Self::Demonstration { practice, .. } => *practice,
+        }
+    }
+}
+
+/// The practice phase's seed, so that the practice is not a rehearsal of the counted session.
+fn practice_seed(seed: u64) -> u64 {
+    (seed ^ 0x5052_4143_5449_4345) >> 1
 }
 
 /// Every message a browser may send (JSON with a `type`), as stored in the event log.
@@ -308,6 +334,8 @@ pub enum WireEvent {
     Demonstrate,
     /// Any study: end the session.
     End,
+    /// Any study with a practice phase: the practice is over, the counted session starts.
+    StartStudy,
     /// Any study, after the end: an answer to an item of one of the study's questionnaires
     /// (checked against the study file before it is stored).
     Answer {
@@ -365,6 +393,11 @@ pub struct LiveSession {
     pub n_refused: usize,
     /// Questionnaire answers given after the end: (questionnaire, item, value), in order.
     pub answers: Vec<(String, String, AnswerValue)>,
+    /// Whether the session is in its practice phase (its machine then is the practice's).
+    pub practicing: bool,
+    seed: u64,
+    /// Events of the practice phase (logged, not counted), with the one that ended it.
+    pub practice_events: usize,
 }
 
 impl std::fmt::Debug for LiveSession {
@@ -444,8 +477,24 @@ fn session_error(e: SessionError) -> anyhow::Error {
 }
 
 impl LiveSession {
-    /// Builds the session a configuration and seed describe (before any event).
+    /// Builds the session a configuration and seed describe (before any event); with a
+    /// practice phase, the machine is first the practice's, on a seed of its own.
     pub fn build(config: &SessionConfig, seed: u64) -> anyhow::Result<Self> {
+        let practicing = config.practice();
+        let machine = Self::machine(config, if practicing { practice_seed(seed) } else { seed })?;
+        Ok(Self {
+            config: config.clone(),
+            machine,
+            n_events: 0,
+            n_refused: 0,
+            answers: Vec::new(),
+            practicing,
+            practice_events: 0,
+            seed,
+        })
+    }
+
+    fn machine(config: &SessionConfig, seed: u64) -> anyhow::Result<Machine> {
         let machine = match *config {
             SessionConfig::Apprenticeship {
                 learner,
@@ -458,6 +507,7 @@ impl LiveSession {
                 trace_budget,
                 max_trace_steps,
                 stop_when_optimal,
+                practice: _,
             } => {
                 let agent = resolve_agent(learner.map(ApprenticeLearner::agent), agent)?;
                 let domain = domains::build("taxi", &toml::Table::new())?;
@@ -492,6 +542,7 @@ impl LiveSession {
                 horizon,
                 check_every,
                 interaction_budget,
+                practice: _,
             } => {
                 let agent = resolve_agent(learner.map(InstructionLearner::agent), agent)?;
                 let mut params = toml::Table::new();
@@ -520,14 +571,14 @@ impl LiveSession {
                         .map_err(session_error)?,
                 )
             }
-            SessionConfig::Demonstration { min_demos, max_demos } => {
+            SessionConfig::Demonstration { min_demos, max_demos, practice: _ } => {
                 let config = DemonstrationConfig { min_demos, max_demos, ..DemonstrationConfig::default() };
                 Machine::Demonstration(
                     DemonstrationSession::new(Box::new(LfdLearner), config, seed).map_err(session_error)?,
                 )
             }
         };
-        Ok(Self { config: config.clone(), machine, n_events: 0, n_refused: 0, answers: Vec::new() })
+        Ok(machine)
     }
 
     /// Applies one (already stored) event; a refused one counts and changes nothing else.
@@ -542,6 +593,18 @@ impl LiveSession {
 
     fn apply_inner(&mut self, event: &WireEvent) -> Result<(), String> {
         use WireEvent as W;
+        if *event == W::StartStudy {
+            if !self.practicing {
+                return Err("start_study: there is no practice phase to end".into());
+            }
+            self.machine = Self::machine(&self.config, self.seed).map_err(|e| e.to_string())?;
+            self.practicing = false;
+            self.practice_events = self.n_events;
+            return Ok(());
+        }
+        if self.practicing && *event == W::End {
+            return Err("end: this is the practice; start the study first".into());
+        }
         if let W::Answer { questionnaire, item, value } = event {
             if !self.ended() {
                 return Err("answer: the questionnaires come once the session has ended".into());
@@ -611,6 +674,11 @@ impl LiveSession {
 
     /// Whether the session has ended.
     pub fn ended(&self) -> bool {
+        !self.practicing && self.machine_ended()
+    }
+
+    /// Whether the machine (the practice's, while practising) has ended.
+    fn machine_ended(&self) -> bool {
         match &self.machine {
             Machine::Apprenticeship(s) => s.phase() == help_teach::session::ApprenticeshipPhase::Ended,
             Machine::Instruction(s) => s.phase() == help_teach::session::InstructionPhase::Ended,
@@ -626,12 +694,16 @@ impl LiveSession {
             Machine::Instruction(s) => format!("{:?}", s.snapshot()),
             Machine::Demonstration(s) => format!("{:?}", s.snapshot()),
         };
-        format!("events={} refused={} answers={:?} {state}", self.n_events, self.n_refused, self.answers)
+        format!(
+            "events={} refused={} practicing={} practice_events={} answers={:?} {state}",
+            self.n_events, self.n_refused, self.practicing, self.practice_events, self.answers
+        )
     }
 
     /// The session's metrics: counters, interactions used and left, the result so far.
     pub fn metrics(&self) -> Value {
-        let base = json!({"study": self.config.kind(), "events": self.n_events, "refused": self.n_refused, "ended": self.ended(), "answers": self.answers.len()});
+        let base = json!({"study": self.config.kind(), "events": self.n_events, "refused": self.n_refused, "ended": self.ended(), "answers": self.answers.len(),
+            "practice": self.practicing, "practice_events": self.practice_events});
         let mut m = match &self.machine {
             Machine::Apprenticeship(s) => {
                 let c = s.counters();
@@ -973,7 +1045,7 @@ mod tests {
 
     #[test]
     fn a_demonstration_session_learns_with_help_lfd_and_replays_exactly() {
-        let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5 };
+        let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5, practice: false };
         let mut live = LiveSession::build(&config, 4).unwrap();
         let mut list: Vec<String> = Vec::new();
         for _ in 0..3 {
@@ -1010,7 +1082,7 @@ mod tests {
 
     #[test]
     fn an_event_of_another_study_is_refused() {
-        let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5 };
+        let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5, practice: false };
         let mut live = LiveSession::build(&config, 1).unwrap();
         let before = live.fingerprint();
         assert!(live.apply(&WireEvent::Advance { steps: 1 }).unwrap_err().contains("not an input"));

@@ -178,6 +178,9 @@ mod tests {
             "name = \"x\"\nconsent = \"ok?\"\n[[conditions]]\nname = \"a\"\nstudy = \"demonstration\"\nmax_demos = 4\n";
         let s = StudyFile::parse(ok).unwrap();
         assert_eq!(s.consent.as_deref(), Some("ok?"));
-        assert_eq!(s.conditions[0].config, SessionConfig::Demonstration { min_demos: 2, max_demos: 4 });
+        assert_eq!(
+            s.conditions[0].config,
+            SessionConfig::Demonstration { min_demos: 2, max_demos: 4, practice: false }
+        );
     }
 }

@@ -610,5 +610,48 @@ fn questionnaire_answers_come_after_the_end_are_checked_stored_replayed_and_summ
     assert_eq!(replayed.fingerprint(), live_fingerprint(&server, id));
     assert_eq!(replayed.metrics()["answers"], 7);
     let csv = crate::commands::sessions::render(&store, id, "csv").unwrap();
-    assert_eq!(csv.lines().filter(|l| l.contains(",answer,true,")).count(), 7, "{csv}");
+    assert_eq!(csv.lines().filter(|l| l.contains(",answer,false,true,")).count(), 7, "{csv}");
+}
+
+#[test]
+fn a_practice_phase_is_logged_but_not_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let text = HIGHWAY.replace("check_every = 50", "check_every = 50\npractice = true");
+    let server = start(&options(&db, study(&text))).unwrap();
+    let (id, token) = new_participant(&server, None);
+    let (_, v) = event(&server, &token, r#"{"type":"advance","steps":4}"#);
+    assert_eq!(v["metrics"]["practice"], true);
+    let (_, v) = event(&server, &token, r#"{"type":"action","action":0}"#);
+    assert_eq!(v["metrics"]["actions"], 1, "the practice has its own counters");
+    let (_, v) = event(&server, &token, r#"{"type":"end"}"#);
+    assert!(v["error"].as_str().unwrap().contains("practice"), "{v}");
+    let (_, v) = event(&server, &token, r#"{"type":"start_study"}"#);
+    assert_eq!((v["ok"].clone(), v["metrics"]["practice"].clone()), (json!(true), json!(false)));
+    assert_eq!(
+        (v["metrics"]["steps"].clone(), v["metrics"]["actions"].clone()),
+        (json!(0), json!(0)),
+        "counted from zero"
+    );
+    assert_eq!(v["metrics"]["practice_events"], 4);
+    let (_, v) = event(&server, &token, r#"{"type":"start_study"}"#);
+    assert_eq!(v["ok"], false, "once");
+    let (_, v) = event(&server, &token, r#"{"type":"advance","steps":3}"#);
+    assert_eq!(v["metrics"]["steps"], 3);
+    // The counted part is the session a condition without practice gives with the same seed.
+    let store = Store::open(&db).unwrap();
+    let row = store.session(id).unwrap().unwrap();
+    let plain: SessionConfig = serde_json::from_str(&row.config.replace(r#","practice":true"#, "")).unwrap();
+    assert!(!plain.practice());
+    let mut direct = LiveSession::build(&plain, row.seed).unwrap();
+    direct.apply(&parse_message(r#"{"type":"advance","steps":3}"#).unwrap()).unwrap();
+    assert_eq!(direct.metrics()["fraction_optimal"], v["metrics"]["fraction_optimal"]);
+    let export = crate::commands::sessions::render(&store, id, "jsonl").unwrap();
+    let practice: Vec<bool> = export
+        .lines()
+        .skip(1)
+        .map(|l| serde_json::from_str::<Value>(l).unwrap()["practice"].as_bool().unwrap())
+        .collect();
+    assert_eq!(practice, [true, true, true, true, false, false], "each event marked");
+    assert_eq!(crate::commands::sessions::rebuild(&store, id).unwrap().fingerprint(), live_fingerprint(&server, id));
 }
