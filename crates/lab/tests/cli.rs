@@ -256,7 +256,7 @@ fn studio_http(addr: &str, method: &str, path: &str, bearer: Option<&str>, body:
 }
 
 /// Starts `helplab serve` on a free loopback port; returns the child, its address and the
-/// researcher token it printed.
+/// researcher token it printed (the first start prints it; later ones say it is unchanged).
 fn start_studio(dir: &Path) -> (std::process::Child, String, String) {
     use std::io::BufRead as _;
     let mut child = Command::new(env!("CARGO_BIN_EXE_helplab"))
@@ -278,7 +278,10 @@ fn start_studio(dir: &Path) -> (std::process::Child, String, String) {
             break;
         }
     }
-    assert!(!addr.is_empty() && token.len() == 32, "serve printed {addr:?} {token:?}");
+    assert!(
+        !addr.is_empty() && (token.len() == 32 || token.starts_with("unchanged")),
+        "serve printed {addr:?} {token:?}"
+    );
     (child, addr, token)
 }
 
@@ -303,7 +306,9 @@ fn a_killed_studio_resumes_every_session_from_its_log_and_sessions_replays_it() 
     // A crash: SIGKILL, no shutdown.
     child.kill().unwrap();
     child.wait().unwrap();
-    let (mut child, addr, researcher) = start_studio(dir.path());
+    // The lock went with the killed server; the researcher token is the one of the first start.
+    let (mut child, addr, again) = start_studio(dir.path());
+    assert!(again.starts_with("unchanged"), "{again}");
     let after = studio_http(&addr, "GET", &format!("/api/s/{token}/view"), None, "").1;
     assert_eq!(after["metrics"], before["metrics"]);
     assert_eq!(after["world"], before["world"]);
@@ -332,7 +337,7 @@ fn a_killed_studio_resumes_every_session_from_its_log_and_sessions_replays_it() 
     assert!(jsonl.lines().nth(4).unwrap().contains("\"accepted\":false"));
     let csv = std::fs::read_to_string(dir.path().join(format!("exported/session-{id}.csv"))).unwrap();
     assert_eq!(csv.lines().count(), 1 + 5);
-    assert!(csv.lines().nth(2).unwrap().contains(",action,true,"), "{csv}");
+    assert!(csv.lines().nth(2).unwrap().contains(",action,false,true,"), "{csv}");
 }
 
 #[test]

@@ -101,7 +101,7 @@ struct App {
     conditions: Vec<ConditionEntry>,
     questionnaires: Vec<questionnaire::Questionnaire>,
     /// Held while the server runs: a second server on the same database refuses to start.
-    _lock: std::fs::File,
+    _lock: Mutex<rusqlite::Connection>,
 }
 
 /// A live session and the connection that began its demonstration in progress, if any (kept in
@@ -152,36 +152,35 @@ pub fn lock_path(db: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
-/// Takes the database's lock file, or says which server holds it.
-fn take_lock(db: &Path) -> anyhow::Result<std::fs::File> {
-    use std::io::{Read as _, Seek as _, Write as _};
+/// Takes the database's lock file, or says that another server holds it. The lock is a small
+/// SQLite file kept exclusively locked (`locking_mode = EXCLUSIVE`, after one write) by an open
+/// connection for as long as the server runs; it goes with the process, even on kill -9.
+fn take_lock(db: &Path) -> anyhow::Result<rusqlite::Connection> {
     let path = lock_path(db);
-    let mut file = std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(&path)
+    let held = || {
+        bad_input(format!(
+            "the database {} is in use by another studio server (helplab serve holds the lock {}): stop it first, or give another --db",
+            db.display(),
+            path.display()
+        ))
+    };
+    let conn = rusqlite::Connection::open(&path)
         .map_err(|e| bad_input(format!("cannot open the lock file {}: {e}", path.display())))?;
-    match file.try_lock() {
-        Ok(()) => {
-            file.set_len(0)?;
-            file.seek(std::io::SeekFrom::Start(0))?;
-            writeln!(file, "helplab serve, process {}", std::process::id())?;
-            Ok(file)
+    conn.busy_timeout(Duration::ZERO)?;
+    let taken = conn.execute_batch(&format!(
+        "PRAGMA locking_mode = EXCLUSIVE; BEGIN EXCLUSIVE;
+         CREATE TABLE IF NOT EXISTS holder (process INTEGER NOT NULL); DELETE FROM holder;
+         INSERT INTO holder VALUES ({}); COMMIT;",
+        std::process::id()
+    ));
+    match taken {
+        Ok(()) => Ok(conn),
+        Err(rusqlite::Error::SqliteFailure(e, _))
+            if matches!(e.code, rusqlite::ErrorCode::DatabaseBusy | rusqlite::ErrorCode::DatabaseLocked) =>
+        {
+            Err(held())
         }
-        Err(std::fs::TryLockError::WouldBlock) => {
-            let mut holder = String::new();
-            let _ = file.read_to_string(&mut holder);
-            let holder = holder.trim();
-            Err(bad_input(format!(
-                "the database {} is in use by another studio server ({}; it holds the lock {}): stop it first, or give another --db",
-                db.display(),
-                if holder.is_empty() { "helplab serve" } else { holder },
-                path.display()
-            )))
-        }
-        Err(std::fs::TryLockError::Error(e)) => Err(bad_input(format!("cannot lock {}: {e}", path.display()))),
+        Err(e) => Err(bad_input(format!("cannot lock {}: {e}", path.display()))),
     }
 }
 
@@ -225,7 +224,7 @@ impl App {
                 consent: options.study.consent.clone(),
                 conditions,
                 questionnaires: options.study.questionnaires.clone(),
-                _lock: lock,
+                _lock: Mutex::new(lock),
             },
             token,
         ))
@@ -930,9 +929,10 @@ pub fn serve(options: &ServeOptions) -> anyhow::Result<()> {
     );
     match &token {
         Some(token) => {
+            // The token's line comes last: scripts may stop reading there.
             println!("researcher page: http://{addr}/researcher#{token}");
+            println!("(the token is kept hashed in the database: the same one works after a restart; keep it)");
             println!("researcher token: {token}");
-            println!("(kept hashed in the database: the same token works after a restart; keep it)");
         }
         None => {
             println!("researcher page: http://{addr}/researcher#TOKEN, with the token printed at the first start");

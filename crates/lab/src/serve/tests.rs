@@ -485,7 +485,6 @@ fn a_second_server_on_the_same_database_refuses_to_start_and_the_first_carries_o
     let refused = start(&options(&db, study(HIGHWAY))).err().expect("the second server refuses");
     let text = refused.to_string();
     assert!(text.contains("in use by another studio server") && text.contains("s.db.lock"), "{text}");
-    assert!(text.contains(&format!("process {}", std::process::id())), "names the holder: {text}");
     let (status, v) = event(&first, &token, r#"{"type":"advance","steps":2}"#);
     assert_eq!((status, v["ok"].clone()), (200, json!(true)), "the first one is unharmed: {v}");
     drop(first);
