@@ -1,5 +1,5 @@
-//! `helplab sessions list|export ID|replay ID|aggregate`: the studio's stored sessions, read from
-//! the SQLite store; `replay` rebuilds a session from its configuration, seed and event log (the
+//! `helplab sessions list|export ID|replay ID|aggregate|rotate-token`: the studio's stored
+//! sessions, read from the SQLite store (`rotate-token` replaces the researcher token's hash); `replay` rebuilds a session from its configuration, seed and event log (the
 //! same `serve::session::replay` a restarted server uses) and prints its metrics; `aggregate`
 //! replays them all and writes performance against interactions by kind, across participants.
 
@@ -73,28 +73,30 @@ pub fn render(store: &Store, id: i64, format: &str) -> anyhow::Result<String> {
             text.push_str(&header.to_string());
             text.push('\n');
         }
-        "csv" => text.push_str("session,participant,condition,seq,at_ms,type,accepted,error,event\n"),
+        "csv" => text.push_str("session,participant,condition,seq,at_ms,type,practice,accepted,error,event\n"),
         other => return Err(bad_input(format!("unknown format {other:?}: use jsonl or csv"))),
     }
     let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
     for e in &events {
         let wire: session::WireEvent = serde_json::from_str(&e.event)?;
+        let practice = live.practicing;
         let result = live.apply(&wire);
         let value: serde_json::Value = serde_json::from_str(&e.event)?;
         if format == "jsonl" {
-            let line = json!({"seq": e.seq, "at_ms": e.at_ms, "event": value, "accepted": result.is_ok(), "error": result.err()});
+            let line = json!({"seq": e.seq, "at_ms": e.at_ms, "event": value, "practice": practice, "accepted": result.is_ok(), "error": result.err()});
             text.push_str(&line.to_string());
             text.push('\n');
         } else {
             let kind = value.get("type").and_then(|t| t.as_str()).unwrap_or("");
             text.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{}\n",
                 r.id,
                 quote(&r.participant),
                 quote(&r.condition),
                 e.seq,
                 e.at_ms,
                 kind,
+                practice,
                 result.is_ok(),
                 quote(&result.err().unwrap_or_default()),
                 quote(&e.event)
@@ -132,9 +134,21 @@ pub fn replay(db: &Path, id: i64) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `sessions rotate-token`: a new researcher token, stored hashed; the old one stops working at
+/// once (a running server reads the stored hash on every researcher request).
+pub fn rotate_token(db: &Path) -> anyhow::Result<()> {
+    let store = open(db)?;
+    let token = crate::serve::new_token();
+    store.set_setting(crate::serve::RESEARCHER_TOKEN_KEY, &crate::serve::token_hash(&token))?;
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "researcher token: {token}")?;
+    writeln!(out, "(the previous token no longer works; open /researcher#{token})")?;
+    Ok(())
+}
+
 /// `sessions aggregate`: replays every session and writes performance against interactions by
 /// kind and condition (`serve::aggregate`): CSV on stdout, or with `--out DIR` the CSV, the JSON
-/// and one SVG figure per chart.
+/// (with the questionnaires' summary), questionnaires.csv and one SVG figure per chart.
 pub fn aggregate(db: &Path, out_dir: Option<&Path>) -> anyhow::Result<()> {
     use crate::serve::aggregate;
     let store = open(db)?;
@@ -144,14 +158,17 @@ pub fn aggregate(db: &Path, out_dir: Option<&Path>) -> anyhow::Result<()> {
         sessions.push(aggregate::SessionProgress::of(&r, &live));
     }
     let charts = aggregate::aggregate(&sessions);
+    let answers = crate::serve::questionnaire::summarise(&sessions);
     let Some(dir) = out_dir else {
         std::io::stdout().lock().write_all(aggregate::to_csv(&charts).as_bytes())?;
         return Ok(());
     };
     std::fs::create_dir_all(dir).map_err(|e| bad_input(format!("cannot create {}: {e}", dir.display())))?;
-    let mut written = vec![dir.join("aggregate.csv"), dir.join("aggregate.json")];
+    let mut written = vec![dir.join("aggregate.csv"), dir.join("aggregate.json"), dir.join("questionnaires.csv")];
     crate::files::write_atomic(&written[0], aggregate::to_csv(&charts).as_bytes())?;
-    crate::files::write_atomic(&written[1], serde_json::to_string_pretty(&json!({"charts": charts}))?.as_bytes())?;
+    let doc = json!({"charts": charts, "questionnaires": answers});
+    crate::files::write_atomic(&written[1], serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    crate::files::write_atomic(&written[2], crate::serve::questionnaire::to_csv(&answers).as_bytes())?;
     for c in &charts {
         let path = dir.join(format!("aggregate-{}-{}.svg", c.study, c.kind));
         crate::files::write_atomic(&path, aggregate::to_svg(c)?.as_bytes())?;

@@ -8,6 +8,7 @@
 //! ([`LiveSession::fingerprint`]). Every message is checked here for size, shape and kind before
 //! the state machine checks phase and range.
 
+use super::questionnaire::AnswerValue;
 use crate::config::AgentConfig;
 use crate::{domains, learners};
 use help_lfd::task::{LearnParams, ReproduceParams, TaskModel};
@@ -182,6 +183,10 @@ pub enum SessionConfig {
         /// End once the agent's policy is optimal.
         #[serde(default = "d_true")]
         stop_when_optimal: bool,
+        /// A practice phase first: its inputs are logged, not counted (the page's "Start the
+        /// study" ends it and the session starts afresh).
+        #[serde(default)]
+        practice: bool,
     },
     /// The highway, with the world paused for the person's inputs.
     Instruction {
@@ -214,6 +219,10 @@ pub enum SessionConfig {
         /// The most inputs.
         #[serde(default = "d_interactions")]
         interaction_budget: Option<usize>,
+        /// A practice phase first: its inputs are logged, not counted (the page's "Start the
+        /// study" ends it and the session starts afresh).
+        #[serde(default)]
+        practice: bool,
     },
     /// The mouse task: File and Bin on a canvas.
     Demonstration {
@@ -223,6 +232,10 @@ pub enum SessionConfig {
         /// The most demonstrations (the interaction budget).
         #[serde(default = "d_max_demos")]
         max_demos: usize,
+        /// A practice phase first: its inputs are logged, not counted (the page's "Start the
+        /// study" ends it and the session starts afresh).
+        #[serde(default)]
+        practice: bool,
     },
 }
 
@@ -235,10 +248,24 @@ impl SessionConfig {
             Self::Demonstration { .. } => "demonstration",
         }
     }
+
+    /// Whether sessions of this condition begin with a practice phase.
+    pub fn practice(&self) -> bool {
+        match self {
+            Self::Apprenticeship { practice, .. }
+            | Self::Instruction { practice, .. }
+            | Self::Demonstration { practice, .. } => *practice,
+        }
+    }
+}
+
+/// The practice phase's seed, so that the practice is not a rehearsal of the counted session.
+fn practice_seed(seed: u64) -> u64 {
+    (seed ^ 0x5052_4143_5449_4345) >> 1
 }
 
 /// Every message a browser may send (JSON with a `type`), as stored in the event log.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum WireEvent {
     /// Apprenticeship: no trace for this episode.
@@ -285,6 +312,9 @@ pub enum WireEvent {
     EndDemo,
     /// Demonstration: throw the current demonstration away.
     DiscardDemo,
+    /// Demonstration: the demonstration in progress was cut off (a reload, a lost connection, a
+    /// restart) and is thrown away. Recorded by the server when a page connects, never sent.
+    Interrupted,
     /// Demonstration: learn and reproduce.
     Learn,
     /// Demonstration: move an object while the reproduction runs.
@@ -304,6 +334,18 @@ pub enum WireEvent {
     Demonstrate,
     /// Any study: end the session.
     End,
+    /// Any study with a practice phase: the practice is over, the counted session starts.
+    StartStudy,
+    /// Any study, after the end: an answer to an item of one of the study's questionnaires
+    /// (checked against the study file before it is stored).
+    Answer {
+        /// The questionnaire's name.
+        questionnaire: String,
+        /// The item's id.
+        item: String,
+        /// The answer.
+        value: AnswerValue,
+    },
 }
 
 /// The objects of the mouse task on the wire.
@@ -322,7 +364,11 @@ pub fn parse_message(text: &str) -> Result<WireEvent, String> {
     if text.len() > MAX_MESSAGE_BYTES {
         return Err(format!("message of {} bytes is too long: at most {MAX_MESSAGE_BYTES}", text.len()));
     }
-    serde_json::from_str(text).map_err(|e| format!("bad message: {e}"))
+    let event: WireEvent = serde_json::from_str(text).map_err(|e| format!("bad message: {e}"))?;
+    if event == WireEvent::Interrupted {
+        return Err("bad message: interrupted is recorded by the server, not sent".into());
+    }
+    Ok(event)
 }
 
 /// The state machine of one case study.
@@ -345,6 +391,13 @@ pub struct LiveSession {
     pub n_events: usize,
     /// Events refused.
     pub n_refused: usize,
+    /// Questionnaire answers given after the end: (questionnaire, item, value), in order.
+    pub answers: Vec<(String, String, AnswerValue)>,
+    /// Whether the session is in its practice phase (its machine then is the practice's).
+    pub practicing: bool,
+    seed: u64,
+    /// Events of the practice phase (logged, not counted), with the one that ended it.
+    pub practice_events: usize,
 }
 
 impl std::fmt::Debug for LiveSession {
@@ -424,8 +477,24 @@ fn session_error(e: SessionError) -> anyhow::Error {
 }
 
 impl LiveSession {
-    /// Builds the session a configuration and seed describe (before any event).
+    /// Builds the session a configuration and seed describe (before any event); with a
+    /// practice phase, the machine is first the practice's, on a seed of its own.
     pub fn build(config: &SessionConfig, seed: u64) -> anyhow::Result<Self> {
+        let practicing = config.practice();
+        let machine = Self::machine(config, if practicing { practice_seed(seed) } else { seed })?;
+        Ok(Self {
+            config: config.clone(),
+            machine,
+            n_events: 0,
+            n_refused: 0,
+            answers: Vec::new(),
+            practicing,
+            practice_events: 0,
+            seed,
+        })
+    }
+
+    fn machine(config: &SessionConfig, seed: u64) -> anyhow::Result<Machine> {
         let machine = match *config {
             SessionConfig::Apprenticeship {
                 learner,
@@ -438,6 +507,7 @@ impl LiveSession {
                 trace_budget,
                 max_trace_steps,
                 stop_when_optimal,
+                practice: _,
             } => {
                 let agent = resolve_agent(learner.map(ApprenticeLearner::agent), agent)?;
                 let domain = domains::build("taxi", &toml::Table::new())?;
@@ -472,6 +542,7 @@ impl LiveSession {
                 horizon,
                 check_every,
                 interaction_budget,
+                practice: _,
             } => {
                 let agent = resolve_agent(learner.map(InstructionLearner::agent), agent)?;
                 let mut params = toml::Table::new();
@@ -500,14 +571,14 @@ impl LiveSession {
                         .map_err(session_error)?,
                 )
             }
-            SessionConfig::Demonstration { min_demos, max_demos } => {
+            SessionConfig::Demonstration { min_demos, max_demos, practice: _ } => {
                 let config = DemonstrationConfig { min_demos, max_demos, ..DemonstrationConfig::default() };
                 Machine::Demonstration(
                     DemonstrationSession::new(Box::new(LfdLearner), config, seed).map_err(session_error)?,
                 )
             }
         };
-        Ok(Self { config: config.clone(), machine, n_events: 0, n_refused: 0 })
+        Ok(machine)
     }
 
     /// Applies one (already stored) event; a refused one counts and changes nothing else.
@@ -522,6 +593,25 @@ impl LiveSession {
 
     fn apply_inner(&mut self, event: &WireEvent) -> Result<(), String> {
         use WireEvent as W;
+        if *event == W::StartStudy {
+            if !self.practicing {
+                return Err("start_study: there is no practice phase to end".into());
+            }
+            self.machine = Self::machine(&self.config, self.seed).map_err(|e| e.to_string())?;
+            self.practicing = false;
+            self.practice_events = self.n_events;
+            return Ok(());
+        }
+        if self.practicing && *event == W::End {
+            return Err("end: this is the practice; start the study first".into());
+        }
+        if let W::Answer { questionnaire, item, value } = event {
+            if !self.ended() {
+                return Err("answer: the questionnaires come once the session has ended".into());
+            }
+            self.answers.push((questionnaire.clone(), item.clone(), value.clone()));
+            return Ok(());
+        }
         let not_here = || Err(format!("{} is not an input of this session's study", wire_name(event)));
         match &mut self.machine {
             Machine::Apprenticeship(s) => {
@@ -552,6 +642,7 @@ impl LiveSession {
                     W::Sample { x, y } => DemonstrationEvent::Sample { x, y },
                     W::EndDemo => DemonstrationEvent::EndDemo,
                     W::DiscardDemo => DemonstrationEvent::DiscardDemo,
+                    W::Interrupted => DemonstrationEvent::Interrupted,
                     W::Learn => DemonstrationEvent::Learn,
                     W::MoveObject { object, x, y, step } => DemonstrationEvent::MoveObject {
                         object: match object {
@@ -572,8 +663,22 @@ impl LiveSession {
         }
     }
 
+    /// Samples of a demonstration in progress (0 if none, or not a demonstration session): what
+    /// a new connection interrupts.
+    pub fn in_progress(&self) -> usize {
+        match &self.machine {
+            Machine::Demonstration(s) => s.current().len(),
+            _ => 0,
+        }
+    }
+
     /// Whether the session has ended.
     pub fn ended(&self) -> bool {
+        !self.practicing && self.machine_ended()
+    }
+
+    /// Whether the machine (the practice's, while practising) has ended.
+    fn machine_ended(&self) -> bool {
         match &self.machine {
             Machine::Apprenticeship(s) => s.phase() == help_teach::session::ApprenticeshipPhase::Ended,
             Machine::Instruction(s) => s.phase() == help_teach::session::InstructionPhase::Ended,
@@ -589,12 +694,16 @@ impl LiveSession {
             Machine::Instruction(s) => format!("{:?}", s.snapshot()),
             Machine::Demonstration(s) => format!("{:?}", s.snapshot()),
         };
-        format!("events={} refused={} {state}", self.n_events, self.n_refused)
+        format!(
+            "events={} refused={} practicing={} practice_events={} answers={:?} {state}",
+            self.n_events, self.n_refused, self.practicing, self.practice_events, self.answers
+        )
     }
 
     /// The session's metrics: counters, interactions used and left, the result so far.
     pub fn metrics(&self) -> Value {
-        let base = json!({"study": self.config.kind(), "events": self.n_events, "refused": self.n_refused, "ended": self.ended()});
+        let base = json!({"study": self.config.kind(), "events": self.n_events, "refused": self.n_refused, "ended": self.ended(), "answers": self.answers.len(),
+            "practice": self.practicing, "practice_events": self.practice_events});
         let mut m = match &self.machine {
             Machine::Apprenticeship(s) => {
                 let c = s.counters();
@@ -625,7 +734,7 @@ impl LiveSession {
                 json!({
                     "phase": s.phase().name(), "demos": c.demos.used, "samples": c.samples,
                     "interactions": c.demos.used, "interactions_left": c.demos.left(),
-                    "discarded": c.discarded, "learned": c.learned, "reproductions": c.reproductions, "moves": c.moves,
+                    "discarded": c.discarded, "interrupted": c.interrupted, "learned": c.learned, "reproductions": c.reproductions, "moves": c.moves,
                     "successes": s.curve().iter().filter(|p| p.success).count(),
                     "last_success": last.map(|p| p.success),
                 })
@@ -936,7 +1045,7 @@ mod tests {
 
     #[test]
     fn a_demonstration_session_learns_with_help_lfd_and_replays_exactly() {
-        let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5 };
+        let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5, practice: false };
         let mut live = LiveSession::build(&config, 4).unwrap();
         let mut list: Vec<String> = Vec::new();
         for _ in 0..3 {
@@ -973,7 +1082,7 @@ mod tests {
 
     #[test]
     fn an_event_of_another_study_is_refused() {
-        let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5 };
+        let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5, practice: false };
         let mut live = LiveSession::build(&config, 1).unwrap();
         let before = live.fingerprint();
         assert!(live.apply(&WireEvent::Advance { steps: 1 }).unwrap_err().contains("not an input"));
