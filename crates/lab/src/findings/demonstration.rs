@@ -6,23 +6,42 @@ use crate::format::number;
 
 /// The chapter's claims.
 pub fn claims() -> Vec<Claim> {
-    let mut claims = vec![Claim::new(
-        Chapter::Demonstration,
-        "thesis 2.1.7",
-        "With 4 demonstrations the mouse task succeeds on at least 95% of new configurations",
-        Test::Median { of: at("mouse-task", "4 demonstrations", "success_rate"), cmp: Cmp::AtLeast, reference: 0.95 },
-    )];
-    for scenario in ["file-moved-midway", "bin-moved-last-step"] {
-        claims.push(Claim::new(
-            Chapter::Demonstration,
-            "thesis 2.1.7, figures 2.12-2.13",
-            format!("The perturbed runs still succeed ({scenario})"),
-            Test::Median { of: at("mouse-perturbation", scenario, "success_rate"), cmp: Cmp::AtLeast, reference: 0.95 },
-        ));
+    let mut claims = Vec::new();
+    for demos in ["3 demonstrations", "4 demonstrations"] {
+        claims.push(
+            Claim::new(
+                Chapter::Demonstration,
+                "thesis 2.1.4, figures 2.10-2.11",
+                format!(
+                    "With {demos} the thesis's model succeeds on at least 95% of new configurations of the mouse task"
+                ),
+                Test::Median { of: at("mouse-task", demos, "success_rate"), cmp: Cmp::AtLeast, reference: 0.95 },
+            )
+            .with_beside(vec![at("mouse-task", format!("{demos} + key points"), "success_rate")]),
+        );
+    }
+    for (scenario, source) in [
+        ("file-moved-midway", "thesis 2.1.4, figure 2.12"),
+        ("bin-moved-at-phase-1", "thesis 2.1.4, figure 2.13 (the Bin moves at the last time step)"),
+        ("bin-moved-after-file", "thesis 2.1.4, figure 2.13"),
+    ] {
+        claims.push(
+            Claim::new(
+                Chapter::Demonstration,
+                source,
+                format!("The perturbed runs still succeed with 3 demonstrations ({scenario})"),
+                Test::Median {
+                    of: at("mouse-perturbation", format!("3 demos: {scenario}"), "success_rate"),
+                    cmp: Cmp::AtLeast,
+                    reference: 0.95,
+                },
+            )
+            .with_beside(vec![at("mouse-perturbation", format!("4 demos: {scenario}"), "success_rate")]),
+        );
     }
     claims.push(Claim::new(
         Chapter::Demonstration,
-        "thesis 2.1.7, figure 2.16",
+        "thesis 2.1.4, experiment 3",
         "The obstacle paths clear every untrained height",
         Test::Rule(Box::new(clearance)),
     ));
@@ -32,7 +51,7 @@ pub fn claims() -> Vec<Claim> {
     // (`band_coverage`, the fraction of training samples inside the 95% band; `band_width`, mean
     // sqrt(trace) of the GMR covariance); reproduction success is a separate row.
     let k = |k: &str, metric: &'static str| at("gmm-components", k, metric);
-    let bic = |metric: &'static str| vec![k("BIC", metric)];
+    let bic = |metric: &'static str| vec![k("BIC", metric), k("CV", metric)];
     claims.push(
         Claim::new(
             Chapter::Demonstration,
@@ -61,6 +80,38 @@ pub fn claims() -> Vec<Claim> {
         )
         .with_beside(bic("success_rate")),
     );
+    // The rules that choose K: the thesis's BIC, and our leave-one-demonstration-out
+    // cross-validation, each against the best fixed K on reproduction.
+    for (arm, source, label) in
+        [("BIC", "thesis 2.1.3.2", "BIC, the thesis's rule,"), ("CV", "extension", "Cross-validation (ours)")]
+    {
+        claims.push(
+            Claim::new(
+                Chapter::Demonstration,
+                source,
+                format!("{label} picks a K that reproduces the task as often as K = 3"),
+                Test::Between { left: k(arm, "success_rate"), cmp: Cmp::AtLeast, right: k("K=3", "success_rate") },
+            )
+            .with_beside(vec![k("K=2", "success_rate")]),
+        );
+    }
+    claims.push(Claim::new(
+        Chapter::Demonstration,
+        "thesis 2.1.4, experiment 4, figures 2.16-2.17",
+        "The Nao reaches the object from new positions (20 demonstrations)",
+        Test::Median { of: at("nao-reach", "20 demonstrations", "success_rate"), cmp: Cmp::AtLeast, reference: 0.95 },
+    ));
+    for arm in ["box 100 mm", "box 135 mm"] {
+        claims.push(
+            Claim::new(
+                Chapter::Demonstration,
+                "thesis 2.1.4, experiment 5, figure 2.18",
+                format!("The Nao's forearm and hand pass the obstacle without touching it ({arm})"),
+                Test::Median { of: at("nao-obstacle", arm, "arm_collision_rate"), cmp: Cmp::AtMost, reference: 0.0 },
+            )
+            .with_beside(vec![at("nao-obstacle", arm, "success_rate"), at("nao-obstacle", arm, "clearance_min_mm")]),
+        );
+    }
     // Thesis 2.1.5, "Choice of Demonstrations" (figure 2.21), measured by `demo-outlier`: band
     // coverage of the arm's own training samples, and `gap_rate`, how often a reproduction runs
     // farther than `gap_distance` from every demonstrated route. Rules fixed before the numbers

@@ -151,16 +151,21 @@ pub fn claims() -> Vec<Claim> {
             between(assoc("R-Max", "steps_to_optimal"), Cmp::Less, dir(DIRECTIVE, "R-Max", "steps_to_optimal")),
         ]),
     ));
-    for (label, suffix) in [("associative", "associative"), ("directive with the veto", "directive (veto)")] {
+    // Associatively taught Q-learning runs into the step budget at N = 2 and 3, so its gap is read
+    // in collisions; the vetoed directive learners never collide, so theirs is read in steps.
+    for (label, suffix, gap) in [
+        ("associative", "associative", "collisions_to_optimal"),
+        ("directive with the veto", "directive (veto)", "steps_to_optimal"),
+    ] {
         let arm = move |learner: &str, n: usize| format!("{learner} + {suffix}, N={n}");
         claims.push(Claim::new(
             Chapter::Instruction,
             "thesis 4.3.3.1",
             format!(
                 "As the number of cars grows, Q-learning falls further behind R-Max ({label}): more steps to optimal \
-                 at every N, and a gap in collisions to optimal that grows with N"
+                 at every N, and a gap in {gap} that grows with N"
             ),
-            Test::Rule(Box::new(move |runs| scaling_gap(runs, &arm))),
+            Test::Rule(Box::new(move |runs| scaling_gap(runs, &arm, gap))),
         ));
     }
     for learner in LEARNERS {
@@ -223,28 +228,26 @@ pub fn claims() -> Vec<Claim> {
     claims
 }
 
-/// highway-scaling: Q-learning needs more steps than R-Max at every N, and its excess of
-/// collisions to optimal grows strictly with N.
-fn scaling_gap(runs: &Runs, arm: &dyn Fn(&str, usize) -> String) -> Result<Verdict, String> {
+/// highway-scaling: Q-learning needs more steps than R-Max at every N, and its excess in `gap`
+/// grows strictly with N.
+fn scaling_gap(runs: &Runs, arm: &dyn Fn(&str, usize) -> String, gap: &'static str) -> Result<Verdict, String> {
     let e = "highway-scaling";
     let mut shown = Vec::new();
     let mut slower_everywhere = true;
     let mut gaps = Vec::new();
     for n in 1..=3 {
-        let steps = |l: &str| runs.value(&at(e, arm(l, n), "steps_to_optimal"));
-        let collisions = |l: &str| runs.value(&at(e, arm(l, n), "collisions_to_optimal"));
-        let (qs, rs, qc, rc) = (steps("Q-learning")?, steps("R-Max")?, collisions("Q-learning")?, collisions("R-Max")?);
+        let value = |l: &str, metric: &'static str| runs.value(&at(e, arm(l, n), metric));
+        let (qs, rs) = (value("Q-learning", "steps_to_optimal")?, value("R-Max", "steps_to_optimal")?);
+        let (qg, rg) = (value("Q-learning", gap)?, value("R-Max", gap)?);
         slower_everywhere &= Cmp::Greater.decides(&qs, rs.median, rs.lower_bound);
-        // A gap is a measurement only when R-Max's side is measured (Q-learning's may be a lower
-        // bound: then the true gap is larger still, which a growing gap allows but cannot show
-        // at the next N).
-        gaps.push((qc.median - rc.median, rc.lower_bound || qc.lower_bound));
+        // A gap is a measurement only when neither side is a lower bound.
+        gaps.push((qg.median - rg.median, rg.lower_bound || qg.lower_bound));
         shown.push(format!(
-            "N = {n}: steps Q {} / R-Max {}, collisions Q {} / R-Max {}",
+            "N = {n}: steps Q {} / R-Max {}, {gap} Q {} / R-Max {}",
             qs.show(),
             rs.show(),
-            qc.show(),
-            rc.show()
+            qg.show(),
+            rg.show()
         ));
     }
     let growing = gaps.windows(2).all(|w| !w[0].1 && !w[1].1 && w[1].0 > w[0].0);

@@ -209,14 +209,17 @@ fn the_component_rows_measure_the_band_with_bic_beside() {
     let rows = components([0.9, 4.0, 0.0], [0.6, 2.5, 1.0], Some([0.7, 3.0, 0.5]));
     let coverage = verdict(&rows, "With K = 2 the regressed band accounts");
     assert!(coverage.holds);
-    assert_eq!(coverage.measured, "median band_coverage: K=2 0.900 > K=3 0.600; beside: BIC 0.700");
+    assert_eq!(
+        coverage.measured,
+        "median band_coverage: K=2 0.900 > K=3 0.600; beside: BIC 0.700, CV not measured (gmm-components has no arm \"CV\")"
+    );
     assert!(verdict(&rows, "With K = 3 the band is narrower").holds);
     assert!(!verdict(&rows, "Reproductions for new object positions").holds, "K = 2 fails where K = 3 succeeds");
     let equal = components([0.8, 3.0, 1.0], [0.8, 3.0, 1.0], None);
     assert!(!verdict(&equal, "With K = 2 the regressed band accounts").holds, "ties do not hold: the claim is strict");
     assert!(verdict(&equal, "With K = 2 the regressed band accounts")
         .measured
-        .ends_with("beside: BIC not measured (gmm-components has no arm \"BIC\")"));
+        .contains("beside: BIC not measured (gmm-components has no arm \"BIC\")"));
     assert!(
         verdict(&equal, "Reproductions for new object positions").holds,
         "equal success counts as at least as often"
