@@ -28,7 +28,9 @@ pub fn arm_colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
-/// Draws one learning curve per arm: the median as a line, the p25-p75 band shaded.
+/// Draws one learning curve per arm: the median as a line, the p25-p75 band shaded. When the
+/// arms settle at x values an order of magnitude or more apart, the x axis is logarithmic, so the
+/// fast arms are not pressed against the y axis.
 pub fn learning_curves(spec: &CurveSpec, arms: &[(String, &CurveBand)]) -> anyhow::Result<String> {
     let mut svg = String::new();
     {
@@ -41,25 +43,63 @@ pub fn learning_curves(spec: &CurveSpec, arms: &[(String, &CurveBand)]) -> anyho
         let (y_min, y_max) = if y_min.is_finite() { pad(y_min, y_max) } else { (0.0, 1.0) };
         let mut builder = ChartBuilder::on(&root);
         builder.caption(&spec.title, ("sans-serif", 20)).margin(12).x_label_area_size(45).y_label_area_size(65);
-        let mut chart = builder.build_cartesian_2d(0.0..x_max, y_min..y_max).map_err(plot_error)?;
-        chart
-            .configure_mesh()
-            .x_desc(&spec.x_label)
-            .y_desc(&spec.y_label)
-            .x_label_formatter(&|x| number(*x))
-            .y_label_formatter(&|y| number(*y))
-            .draw()
-            .map_err(plot_error)?;
-        draw_bands(&mut chart, spec, arms)?;
+        let x_low = spec.grid.iter().copied().filter(|x| x.is_finite() && *x > 0.0).fold(f64::INFINITY, f64::min);
+        if wants_log_x(spec, arms) && x_low < x_max {
+            let mut chart = builder.build_cartesian_2d((x_low..x_max).log_scale(), y_min..y_max).map_err(plot_error)?;
+            chart
+                .configure_mesh()
+                .x_desc(format!("{} (log scale)", spec.x_label))
+                .y_desc(&spec.y_label)
+                .x_label_formatter(&|x| number(*x))
+                .y_label_formatter(&|y| number(*y))
+                .draw()
+                .map_err(plot_error)?;
+            draw_bands(&mut chart, spec, arms, x_low)?;
+        } else {
+            let mut chart = builder.build_cartesian_2d(0.0..x_max, y_min..y_max).map_err(plot_error)?;
+            chart
+                .configure_mesh()
+                .x_desc(&spec.x_label)
+                .y_desc(&spec.y_label)
+                .x_label_formatter(&|x| number(*x))
+                .y_label_formatter(&|y| number(*y))
+                .draw()
+                .map_err(plot_error)?;
+            draw_bands(&mut chart, spec, arms, f64::NEG_INFINITY)?;
+        }
         root.present().map_err(plot_error)?;
     }
     Ok(svg)
 }
 
+/// The first x at which a median curve is within a tenth of its whole change of its final value,
+/// or `None` for a curve that does not change.
+fn settling_x(grid: &[f64], median: &[f64]) -> Option<f64> {
+    let points: Vec<(f64, f64)> =
+        grid.iter().zip(median).filter(|(x, y)| x.is_finite() && y.is_finite()).map(|(x, y)| (*x, *y)).collect();
+    let (first, last) = (points.first()?.1, points.last()?.1);
+    let change = (last - first).abs();
+    if change < 1e-12 {
+        return None;
+    }
+    points.iter().find(|(_, y)| (y - last).abs() <= 0.1 * change).map(|(x, _)| *x)
+}
+
+/// Whether the arms settle an order of magnitude or more apart on the x axis.
+fn wants_log_x(spec: &CurveSpec, arms: &[(String, &CurveBand)]) -> bool {
+    let low = spec.grid.iter().copied().filter(|x| x.is_finite() && *x > 0.0).fold(f64::INFINITY, f64::min);
+    let settled: Vec<f64> =
+        arms.iter().filter_map(|(_, b)| settling_x(&spec.grid, &b.median)).map(|x| x.max(low)).collect();
+    let (lo, hi) = settled.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+    settled.len() >= 2 && lo.is_finite() && hi / lo >= 10.0
+}
+
+/// Draws each arm's band and median line, leaving out points left of `x_low` (zero on a log axis).
 fn draw_bands<'a, X>(
     chart: &mut ChartContext<'a, SVGBackend<'a>, Cartesian2d<X, plotters::coord::types::RangedCoordf64>>,
     spec: &CurveSpec,
     arms: &[(String, &CurveBand)],
+    x_low: f64,
 ) -> anyhow::Result<()>
 where
     X: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
@@ -70,7 +110,7 @@ where
             spec.grid
                 .iter()
                 .zip(values)
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .filter(|(x, y)| x.is_finite() && y.is_finite() && **x >= x_low)
                 .map(|(x, y)| (*x, *y))
                 .collect()
         };
@@ -325,6 +365,27 @@ mod tests {
         assert!(svg.contains("<svg"));
         assert!(svg.contains("alpha") && svg.contains("beta") && svg.contains("Learning"));
         assert!(svg.contains("<polygon"), "no band drawn");
+    }
+
+    #[test]
+    fn arms_settling_orders_of_magnitude_apart_get_a_log_step_axis() {
+        let grid: Vec<f64> = (0..=100).map(|i| f64::from(i) * 1000.0).collect();
+        let spec = CurveSpec {
+            name: "c".into(),
+            title: "Learning".into(),
+            x_label: "agent steps".into(),
+            y_label: "fraction".into(),
+            grid: grid.clone(),
+        };
+        // Settles at the first positive step (1,000) against 60,000: a log axis.
+        let step_at = |at: f64| -> Vec<f64> { grid.iter().map(|&x| if x >= at { 1.0 } else { 0.0 }).collect() };
+        let band = |median: Vec<f64>| CurveBand { p25: median.clone(), p75: median.clone(), median };
+        let (fast, slow, middling) = (band(step_at(500.0)), band(step_at(60_000.0)), band(step_at(20_000.0)));
+        let far = learning_curves(&spec, &[("fast".into(), &fast), ("slow".into(), &slow)]).unwrap();
+        assert!(far.contains("agent steps (log scale)"), "arms 60x apart need a log axis");
+        let near = learning_curves(&spec, &[("middling".into(), &middling), ("slow".into(), &slow)]).unwrap();
+        assert!(!near.contains("log scale"), "arms 3x apart keep the linear axis");
+        assert!(near.contains("<polygon") && far.contains("<polygon"), "every figure keeps its quartile band");
     }
 
     #[test]
