@@ -49,6 +49,7 @@ pub fn learning_curves(spec: &CurveSpec, arms: &[(String, &CurveBand)]) -> anyho
             chart
                 .configure_mesh()
                 .x_desc(format!("{} (log scale)", spec.x_label))
+                .x_labels(8)
                 .y_desc(&spec.y_label)
                 .x_label_formatter(&|x| number(*x))
                 .y_label_formatter(&|y| number(*y))

@@ -82,7 +82,7 @@ impl ApprenticeshipStudy {
                 max_agent_steps: protocol.max_agent_steps,
                 max_episodes: protocol.max_episodes,
             },
-            grid: linear_grid(protocol.max_agent_steps as f64, protocol.curve_points),
+            grid: step_grid(protocol.max_agent_steps as f64, protocol.curve_points),
             episode_grid: (protocol.return_curve_episodes > 0)
                 .then(|| (1..=protocol.return_curve_episodes).map(|e| e as f64).collect()),
         };
@@ -182,9 +182,19 @@ pub(crate) fn valid_traces_curve(name: &str, grid: &[f64]) -> CurveSpec {
     }
 }
 
-/// `points` evenly spaced values from 0 to `max`.
-pub fn linear_grid(max: f64, points: usize) -> Vec<f64> {
-    (0..points).map(|i| max * i as f64 / (points - 1) as f64).collect()
+/// The step grid learning curves are sampled on: `points` evenly spaced steps from 0 to `max`,
+/// joined by `points` geometrically spaced ones from 10 to `max`, so a curve reads on a linear axis
+/// and, where arms learn orders of magnitude apart, on a log axis too (the early steps resolved).
+pub fn step_grid(max: f64, points: usize) -> Vec<f64> {
+    let points = points.max(2);
+    let linear = (0..points).map(|i| max * i as f64 / (points - 1) as f64);
+    let low = 10.0f64.min(max);
+    let ratio = (max / low).powf(1.0 / (points - 1) as f64);
+    let geometric = (0..points).map(|i| (low * ratio.powi(i as i32)).round().min(max));
+    let mut grid: Vec<f64> = linear.chain(geometric).collect();
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
+    grid
 }
 
 impl Study for ApprenticeshipStudy {
@@ -304,6 +314,20 @@ impl Study for ApprenticeshipStudy {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_step_grid_holds_even_and_geometric_steps_in_order() {
+        let grid = step_grid(20_000.0, 5);
+        for even in [0.0, 5_000.0, 10_000.0, 15_000.0, 20_000.0] {
+            assert!(grid.contains(&even), "{grid:?} lacks {even}");
+        }
+        for geometric in [10.0, 67.0, 447.0, 2_991.0] {
+            assert!(grid.contains(&geometric), "{grid:?} lacks {geometric}");
+        }
+        assert!(grid.windows(2).all(|w| w[0] < w[1]), "sorted, no repeats: {grid:?}");
+        assert_eq!(grid.len(), 9, "20,000 is in both halves once");
+        assert!(step_grid(5.0, 1).iter().all(|x| x.is_finite()), "a degenerate grid has no NaN");
+    }
 
     fn study(sets: &[&str]) -> anyhow::Result<ApprenticeshipStudy> {
         let source = crate::registry::find("taxi-apprenticeship").unwrap().source;

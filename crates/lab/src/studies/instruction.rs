@@ -12,7 +12,7 @@ use crate::bad_input::bad_input;
 use crate::config::{ExperimentConfig, HumanConfig, InstructorConfig, TimingConfig};
 use crate::domains::{self, Domain};
 use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
-use crate::studies::apprenticeship::linear_grid;
+use crate::studies::apprenticeship::step_grid;
 use help_mdp::instruction::{self, InstructionConfig, InteractionCounts, RewardSource};
 use help_mdp::{rng_from_seed, Discount, EvaluationSet, Evaluator, InstructedLearner, Instructor, NoInstructor};
 use help_teach::{
@@ -88,7 +88,7 @@ impl InstructionStudy {
             keys.push(key);
         }
         let study =
-            Self { config: config.clone(), worlds, grid: linear_grid(section.max_steps as f64, section.curve_points) };
+            Self { config: config.clone(), worlds, grid: step_grid(section.max_steps as f64, section.curve_points) };
         for (i, arm) in config.arms.iter().enumerate() {
             let check = |e: anyhow::Error| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name));
             study.make_learner(i).map_err(check)?;

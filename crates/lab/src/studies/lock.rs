@@ -18,7 +18,7 @@
 use crate::bad_input::bad_input;
 use crate::config::{AgentConfig, ExperimentConfig, LockLearner, TeacherConfig};
 use crate::runner::{CurveSpec, SeedResult, Study};
-use crate::studies::apprenticeship::{insert_valid_traces, linear_grid, valid_traces_curve};
+use crate::studies::apprenticeship::{insert_valid_traces, step_grid, valid_traces_curve};
 use help_domains::combination_lock::{
     CombinationLock, LockConfig, LockStart, DEFAULT_STEP_REWARD, DEFAULT_UNLOCK_REWARD,
 };
@@ -96,7 +96,7 @@ impl LockStudy {
             },
             gamma,
             epsilon: protocol.epsilon,
-            grid: linear_grid(protocol.max_agent_steps as f64, protocol.curve_points),
+            grid: step_grid(protocol.max_agent_steps as f64, protocol.curve_points),
         })
     }
 
