@@ -5,7 +5,7 @@
 //! files, so the report sets our numbers beside the literature's without hard-coding either.
 
 use crate::files::write_atomic;
-use crate::findings::median_is_lower_bound;
+use crate::findings::{median_is_lower_bound, show_median};
 use crate::format::number;
 use crate::plot;
 use crate::runner::{ArmSummary, RunSummary};
@@ -110,11 +110,7 @@ fn capped_caption(any: bool) -> &'static str {
 
 /// A median as the tables print it: `>= x` when it is a lower bound.
 fn shown_median(arm: &ArmSummary, metric: &str, s: &Summary) -> String {
-    if lower_bound(arm, metric, s) {
-        format!(">= {}", number(s.median))
-    } else {
-        number(s.median)
-    }
+    show_median(s.median, lower_bound(arm, metric, s))
 }
 
 /// The markdown section of one experiment.

@@ -191,7 +191,7 @@ impl Value {
     /// The value as the tables print it: `1,234`, or `>= 100,000 (10/10 seeds capped)` when the
     /// median is a lower bound, with the capped and non-finite counts where there are any.
     pub fn show(&self) -> String {
-        let mut out = if self.lower_bound { format!(">= {}", number(self.median)) } else { number(self.median) };
+        let mut out = show_median(self.median, self.lower_bound);
         let mut notes = Vec::new();
         if self.capped > 0 {
             notes.push(format!("{}/{} seeds capped at the budget", self.capped, self.n));
@@ -203,6 +203,15 @@ impl Value {
             let _ = write!(out, " ({})", notes.join(", "));
         }
         out
+    }
+}
+
+/// A median as the tables print it: `1,234`, or `>= 1,234` when it is only a lower bound.
+pub fn show_median(median: f64, lower_bound: bool) -> String {
+    if lower_bound {
+        format!(">= {}", number(median))
+    } else {
+        number(median)
     }
 }
 
