@@ -29,11 +29,13 @@ pub enum Chapter {
     Apprenticeship,
     /// Chapter 4, modes of human instruction.
     Instruction,
+    /// Beyond the thesis: the agent asks, the teacher chooses (issue 13).
+    Asking,
 }
 
 impl Chapter {
-    const ALL: [Chapter; 4] =
-        [Chapter::Demonstration, Chapter::Apprenticeship, Chapter::Instruction, Chapter::Baselines];
+    const ALL: [Chapter; 5] =
+        [Chapter::Demonstration, Chapter::Apprenticeship, Chapter::Instruction, Chapter::Asking, Chapter::Baselines];
 
     fn title(self) -> &'static str {
         match self {
@@ -41,6 +43,7 @@ impl Chapter {
             Chapter::Demonstration => "Chapter 2: learning by demonstration",
             Chapter::Apprenticeship => "Chapter 3: generalized apprenticeship learning",
             Chapter::Instruction => "Chapter 4: modes of human instruction",
+            Chapter::Asking => "Beyond the thesis: the agent asks, the teacher chooses",
         }
     }
 }
@@ -115,6 +118,18 @@ pub enum Test {
         cmp: Cmp,
         /// The right side.
         right: Measure,
+    },
+    /// The ratio of two medians at most a bound (e.g. human effort with asking against the
+    /// thesis's protocol). A capped numerator cannot show the ratio is small; a capped
+    /// denominator only makes the true ratio smaller, so it can.
+    #[allow(dead_code)] // used by the asking claims once their experiments land
+    Ratio {
+        /// The numerator.
+        of: Measure,
+        /// The denominator.
+        to: Measure,
+        /// The largest ratio for which the claim holds.
+        at_most: f64,
     },
     /// Medians strictly increasing in the order given.
     Ascending(Vec<Measure>),
@@ -297,6 +312,37 @@ fn judge(test: &Test, runs: &Runs) -> Result<Verdict, String> {
                     r.show()
                 ),
                 holds: cmp.decides(&l, r.median, r.lower_bound),
+            })
+        }
+        Test::Ratio { of, to, at_most } => {
+            let (n, d) = (runs.value(of)?, runs.value(to)?);
+            if d.median <= 0.0 {
+                return Err(format!(
+                    "the median {} of {} / {} is {}: no ratio",
+                    to.metric,
+                    to.experiment,
+                    to.arm,
+                    number(d.median)
+                ));
+            }
+            let ratio = n.median / d.median;
+            let bound = if n.lower_bound {
+                ">= "
+            } else if d.lower_bound {
+                "<= "
+            } else {
+                ""
+            };
+            Ok(Verdict {
+                measured: format!(
+                    "median {}: {} {} against {} {}, ratio {bound}{ratio:.2} (claim: <= {at_most})",
+                    of.metric,
+                    of.arm,
+                    n.show(),
+                    to.arm,
+                    d.show()
+                ),
+                holds: !n.lower_bound && ratio <= *at_most,
             })
         }
         Test::Ascending(measures) => {

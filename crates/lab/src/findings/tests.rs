@@ -19,6 +19,7 @@ fn measures(test: &Test, out: &mut Vec<Measure>) {
     match test {
         Test::Median { of, .. } => out.push(of.clone()),
         Test::Between { left, right, .. } => out.extend([left.clone(), right.clone()]),
+        Test::Ratio { of, to, .. } => out.extend([of.clone(), to.clone()]),
         Test::Ascending(ms) => out.extend(ms.iter().cloned()),
         Test::Reached { experiment, arm, .. } => out.push(at(experiment, arm.clone(), "")),
         Test::All(tests) => tests.iter().for_each(|t| measures(t, out)),
@@ -246,4 +247,36 @@ fn the_demonstration_rows_come_from_real_quick_runs() {
         let v = verdict(&rows, start);
         assert!(!v.measured.contains("not measured"), "{start}: {}", v.measured);
     }
+}
+
+#[test]
+fn a_ratio_holds_only_when_its_numerator_is_measured_and_small_enough() {
+    let ratio = |asking: (f64, usize), thesis: (f64, usize)| {
+        let fake = |name: &str, (value, capped): (f64, usize)| FakeArm {
+            name: name.into(),
+            n_reached: 10 - capped,
+            metrics: vec![("human_effort", vec![value; 10], capped)],
+        };
+        let runs_owned = [run(
+            "taxi-apprenticeship",
+            vec![fake("DOORmax", asking), fake("MBP-Agent, DOORmax hypotheses (thesis)", thesis)],
+        )];
+        let test = Test::Ratio {
+            of: at("taxi-apprenticeship", "DOORmax", "human_effort"),
+            to: at("taxi-apprenticeship", "MBP-Agent, DOORmax hypotheses (thesis)", "human_effort"),
+            at_most: 0.7,
+        };
+        judge(&test, &Runs(&runs_owned))
+    };
+    let v = ratio((6.0, 0), (10.0, 0)).unwrap();
+    assert!(v.holds && v.measured.contains("ratio 0.60 (claim: <= 0.7)"), "{}", v.measured);
+    let v = ratio((8.0, 0), (10.0, 0)).unwrap();
+    assert!(!v.holds && v.measured.contains("ratio 0.80"), "{}", v.measured);
+    // A capped numerator is a lower bound: the true ratio may be larger.
+    let v = ratio((6.0, 10), (10.0, 0)).unwrap();
+    assert!(!v.holds && v.measured.contains("ratio >= 0.60"), "{}", v.measured);
+    // A capped denominator only makes the true ratio smaller.
+    let v = ratio((6.0, 0), (10.0, 10)).unwrap();
+    assert!(v.holds && v.measured.contains("ratio <= 0.60"), "{}", v.measured);
+    assert!(ratio((6.0, 0), (0.0, 0)).unwrap_err().contains("no ratio"));
 }
