@@ -3,10 +3,13 @@
 //! the learner takes it into account before the world moves on.
 //!
 //! This module holds the vocabulary ([`Intervention`], [`InstructionView`], the [`Instructor`]
-//! and [`InstructedLearner`] traits) and the loop, [`run`], which counts steps, collisions and
+//! and [`InstructedLearner`] traits) and the loop, which counts steps, collisions and
 //! interactions by kind and measures `steps_to_optimal` with the one definition of DESIGN
-//! section 5 (the same as [`crate::apprenticeship`]). Simulated instructors live in help-teach,
-//! the learners in help-rl; a person in the studio is just another [`Instructor`].
+//! section 5 (the same as [`crate::apprenticeship`]). The loop is a state machine,
+//! [`InstructionLoop`] (`machine.rs`: one event in, an input at a pause or "move on", its phase
+//! out), which owns every rule below; [`run`] drives it with a simulated [`Instructor`], and the
+//! studio's session (help-teach) drives the same machine with a person's inputs. Simulated
+//! instructors live in help-teach, the learners in help-rl.
 //!
 //! # One step of the loop
 //! 1. The learner proposes an action for the current state ([`InstructedLearner::propose`]).
@@ -57,6 +60,10 @@
 //! Full runs stay cheap because a check reuses the last report when the greedy policy has not
 //! changed in any state it can reach from the evaluation set (the report cannot differ then;
 //! see `Judge`).
+
+mod machine;
+
+pub use machine::{InputRefused, InstructionLoop, LoopPhase, Stepped, World};
 
 use crate::{Environment, Evaluator, MdpError, Policy, PolicyReport, Rng, Transition};
 use std::fmt;
@@ -316,6 +323,8 @@ pub struct CheckRecord {
     pub collisions: usize,
     /// Interactions so far, all kinds.
     pub interactions: usize,
+    /// Interactions so far, by kind.
+    pub counts: InteractionCounts,
     /// Fraction of the evaluation set where the greedy policy is epsilon-optimal.
     pub fraction_optimal: f64,
     /// Whether it is optimal on the whole set.
@@ -367,7 +376,7 @@ pub struct InstructionOutcome {
 }
 
 /// The step taken but not yet handed to the learner (it waits for the instructor's judgement).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Pending {
     transition: Transition,
     proposed_action: usize,
@@ -387,8 +396,11 @@ struct Pending {
 ///   start converges to the same fixed point; a policy that changed in a few states starts
 ///   close to it). Deterministic MDPs and a discount of 1 (improper policies) go to the
 ///   evaluator itself.
-pub(crate) struct Judge<'a> {
-    evaluator: &'a Evaluator,
+///
+/// The judge keeps no reference to the evaluator (so a steppable loop can own it); every call
+/// must pass the same one.
+#[derive(Debug, Clone)]
+pub(crate) struct Judge {
     last: Option<(Policy, PolicyReport)>,
     /// Evaluations run (the other checks reused the last report).
     pub(crate) evaluations: usize,
@@ -404,11 +416,10 @@ pub(crate) struct Judge<'a> {
 const EVALUATION_TOLERANCE: f64 = 1e-12;
 const MAX_SWEEPS: usize = 1_000_000;
 
-impl<'a> Judge<'a> {
-    pub(crate) fn new(evaluator: &'a Evaluator) -> Self {
+impl Judge {
+    pub(crate) fn new(evaluator: &Evaluator) -> Self {
         let n = evaluator.mdp().n_states();
         Self {
-            evaluator,
             last: None,
             evaluations: 0,
             seen: vec![false; n],
@@ -418,28 +429,28 @@ impl<'a> Judge<'a> {
         }
     }
 
-    pub(crate) fn judge(&mut self, policy: Policy) -> Result<PolicyReport, MdpError> {
+    pub(crate) fn judge(&mut self, evaluator: &Evaluator, policy: Policy) -> Result<PolicyReport, MdpError> {
         if let Some((last, report)) = self.last.take() {
-            if !self.differs_where_reachable(last.actions(), policy.actions()) {
+            if !self.differs_where_reachable(evaluator, last.actions(), policy.actions()) {
                 self.last = Some((policy, report));
                 return Ok(report);
             }
         }
-        let report = self.evaluate(&policy)?;
+        let report = self.evaluate(evaluator, &policy)?;
         self.evaluations += 1;
         self.last = Some((policy, report));
         Ok(report)
     }
 
-    fn evaluate(&mut self, policy: &Policy) -> Result<PolicyReport, MdpError> {
-        let mdp = self.evaluator.mdp();
-        let gamma = self.evaluator.gamma().get();
+    fn evaluate(&mut self, evaluator: &Evaluator, policy: &Policy) -> Result<PolicyReport, MdpError> {
+        let mdp = evaluator.mdp();
+        let gamma = evaluator.gamma().get();
         if mdp.is_deterministic() || gamma >= 1.0 {
-            return self.evaluator.judge(policy);
+            return evaluator.judge(policy);
         }
         policy.check_against(mdp)?;
         let actions = policy.actions();
-        self.reach(actions, None);
+        self.reach(evaluator, actions, None);
         let mut residual = f64::INFINITY;
         for _ in 0..MAX_SWEEPS {
             residual = 0.0;
@@ -450,7 +461,7 @@ impl<'a> Judge<'a> {
                 self.values[s] = v;
             }
             if residual <= EVALUATION_TOLERANCE {
-                return Ok(self.evaluator.report(&self.values));
+                return Ok(evaluator.report(&self.values));
             }
         }
         Err(MdpError::NotConverged { what: "policy evaluation", sweeps: MAX_SWEEPS, residual })
@@ -458,12 +469,12 @@ impl<'a> Judge<'a> {
 
     /// Walks the states `new` reaches from the evaluation set into `order`; with `last`, stops at
     /// the first one where the two policies differ and returns whether there was one.
-    fn reach(&mut self, new: &[usize], last: Option<&[usize]>) -> bool {
-        let mdp = self.evaluator.mdp();
+    fn reach(&mut self, evaluator: &Evaluator, new: &[usize], last: Option<&[usize]>) -> bool {
+        let mdp = evaluator.mdp();
         self.seen.fill(false);
         self.stack.clear();
         self.order.clear();
-        for &s in self.evaluator.states() {
+        for &s in evaluator.states() {
             if !self.seen[s] {
                 self.seen[s] = true;
                 self.stack.push(s);
@@ -486,17 +497,18 @@ impl<'a> Judge<'a> {
 
     /// Whether `new` takes another action than `last` in a state it reaches from the evaluation
     /// set (true for policies of another size, so that the evaluation reports the error).
-    fn differs_where_reachable(&mut self, last: &[usize], new: &[usize]) -> bool {
-        let mdp = self.evaluator.mdp();
+    fn differs_where_reachable(&mut self, evaluator: &Evaluator, last: &[usize], new: &[usize]) -> bool {
+        let mdp = evaluator.mdp();
         let n = mdp.n_states();
         if last.len() != n || new.len() != n || new.iter().any(|&a| a >= mdp.n_actions()) {
             return true;
         }
-        self.reach(new, Some(last))
+        self.reach(evaluator, new, Some(last))
     }
 }
 
-/// Runs the paused-world instruction loop (module doc) until the step budget is spent.
+/// Runs the paused-world instruction loop (module doc) until the step budget is spent: a thin
+/// driver of [`InstructionLoop`] that asks `instructor` at every pause and steps on.
 ///
 /// # Errors
 /// A bad configuration; a proposed or instructed action out of range; a non-finite human reward;
@@ -509,199 +521,25 @@ pub fn run(
     config: &InstructionConfig,
     rng: &mut Rng,
 ) -> Result<InstructionOutcome, MdpError> {
-    config.check()?;
-    let mut judge = Judge::new(evaluator);
-    let first = judge.judge(learner.greedy_policy())?;
-    let (optimal, fraction) = (first.optimal, first.fraction_optimal);
-    let mut out = InstructionOutcome {
-        steps: 0,
-        episodes: 1,
-        collisions: 0,
-        interactions: InteractionCounts::default(),
-        pauses: 0,
-        overrides: 0,
-        unattached_rewards: 0,
-        budget_spent_at: None,
-        steps_to_optimal: optimal.then_some(0),
-        collisions_to_optimal: optimal.then_some(0),
-        interactions_to_optimal: optimal.then_some(InteractionCounts::default()),
-        optimal_at_start: optimal,
-        initial_fraction_optimal: fraction,
-        final_fraction_optimal: fraction,
-        records: vec![CheckRecord {
-            step: 0,
-            collisions: 0,
-            interactions: 0,
-            fraction_optimal: fraction,
-            optimal,
-            mean_regret: first.mean_regret,
-        }],
-        evaluations: 0,
-    };
-    let mut state = env.reset(rng);
-    let mut episode_step = 0usize;
-    let mut pending: Option<Pending> = None;
-    let mut active_cluster: Option<ClusterId> = None;
-    while out.steps < config.max_steps {
-        let proposed = learner.propose(state, rng);
-        env.check(state, proposed)?;
-        let budget_left = config.interaction_budget.is_none_or(|b| out.interactions.total() < b);
-        if !budget_left {
-            // The instructor is gone: nobody names clusters any more, so no state joins one.
-            active_cluster = None;
-        }
-        let mut intervention = None;
-        if budget_left {
-            out.pauses += 1;
-            let view = InstructionView {
-                state,
-                proposed_action: proposed,
-                previous: pending.map(|p| p.transition),
-                step: out.steps,
-                episode_step,
-                interactions: out.interactions.total(),
-                active_cluster,
-            };
-            intervention = instructor.intervene(&view, rng);
-        }
-        let mut action = proposed;
-        let mut human_reward = None;
-        let mut named = false;
-        if let Some(given) = intervention {
-            match given {
-                Intervention::Reward(r) => {
-                    if !r.is_finite() {
-                        return Err(MdpError::BadParameter {
-                            name: "human reward",
-                            value: r.to_string(),
-                            expected: "a finite number: check the instructor's input",
-                        });
-                    }
-                    if pending.is_some() {
-                        human_reward = Some(r);
-                    } else {
-                        out.unattached_rewards += 1;
-                    }
-                }
-                Intervention::Action(a) => {
-                    env.check(state, a)?;
-                    action = a;
-                }
-                Intervention::Cluster(c) => {
-                    if c >= config.max_clusters {
-                        return Err(MdpError::BadParameter {
-                            name: "cluster id",
-                            value: c.to_string(),
-                            expected:
-                                "an id below max_clusters: raise InstructionConfig::max_clusters or name fewer clusters",
-                        });
-                    }
-                    active_cluster = Some(c);
-                    named = true;
+    let mut world = World { env, learner, evaluator, rng };
+    let mut machine = InstructionLoop::start(config, &mut world)?;
+    while machine.phase() != LoopPhase::Done {
+        if let Some(view) = machine.view() {
+            if let Some(given) = instructor.intervene(&view, world.rng) {
+                match machine.give(env, given) {
+                    // After an episode's last step an action or a cluster has nothing to act on:
+                    // it is neither applied nor counted.
+                    Ok(()) | Err(InputRefused::OnlyReward) => {}
+                    Err(InputRefused::Invalid(error)) => return Err(error),
+                    Err(refused) => unreachable!("one input per pause, asked only with budget left: {refused}"),
                 }
             }
-            out.interactions.add(given.kind());
-            if config.interaction_budget == Some(out.interactions.total()) {
-                out.budget_spent_at = Some(out.steps);
-            }
         }
-        if let Some(p) = pending.take() {
-            hand_over(learner, p, human_reward, budget_left, config);
-        }
-        if let Some(c) = active_cluster {
-            learner.link(state, c, named);
-        }
-        let transition = env.step(state, action, rng);
-        out.steps += 1;
-        episode_step += 1;
-        if action != proposed {
-            out.overrides += 1;
-        }
-        if config.is_collision.as_ref().is_some_and(|f| f(&transition)) {
-            out.collisions += 1;
-        }
-        pending = Some(Pending { transition, proposed_action: proposed, overridden: action != proposed });
-        state = transition.next_state;
-        let episode_over = transition.terminal || episode_step >= config.horizon;
-        let run_over = out.steps >= config.max_steps;
-        if episode_over || run_over {
-            if let Some(p) = pending.take() {
-                let (human_reward, asked) = final_pause(
-                    env,
-                    learner,
-                    instructor,
-                    config,
-                    &mut out,
-                    p,
-                    state,
-                    episode_step,
-                    active_cluster,
-                    rng,
-                )?;
-                hand_over(learner, p, human_reward, asked, config);
-            }
-            learner.end_episode();
+        if machine.step(&mut world)?.episode_ended {
             instructor.end_episode();
         }
-        if out.steps % config.check_every == 0 || run_over {
-            let report = judge.judge(learner.greedy_policy())?;
-            record(&mut out, &report);
-        }
-        if episode_over && !run_over {
-            state = env.reset(rng);
-            episode_step = 0;
-            active_cluster = None;
-            out.episodes += 1;
-        }
     }
-    out.evaluations = judge.evaluations;
-    Ok(out)
-}
-
-/// The pause after an episode's last step: the instructor may still judge it (only a reward is
-/// taken; an action or cluster has nothing to act on and is neither applied nor counted).
-#[allow(clippy::too_many_arguments)]
-fn final_pause(
-    env: &dyn Environment,
-    learner: &mut dyn InstructedLearner,
-    instructor: &mut dyn Instructor,
-    config: &InstructionConfig,
-    out: &mut InstructionOutcome,
-    pending: Pending,
-    state: usize,
-    episode_step: usize,
-    active_cluster: Option<ClusterId>,
-    rng: &mut Rng,
-) -> Result<(Option<f64>, bool), MdpError> {
-    let budget_left = config.interaction_budget.is_none_or(|b| out.interactions.total() < b);
-    if !budget_left {
-        return Ok((None, false));
-    }
-    let proposed = learner.propose(state, rng);
-    env.check(state, proposed)?;
-    out.pauses += 1;
-    let view = InstructionView {
-        state,
-        proposed_action: proposed,
-        previous: Some(pending.transition),
-        step: out.steps,
-        episode_step,
-        interactions: out.interactions.total(),
-        active_cluster,
-    };
-    let Some(Intervention::Reward(r)) = instructor.intervene(&view, rng) else { return Ok((None, true)) };
-    if !r.is_finite() {
-        return Err(MdpError::BadParameter {
-            name: "human reward",
-            value: r.to_string(),
-            expected: "a finite number: check the instructor's input",
-        });
-    }
-    out.interactions.add(InterventionKind::Reward);
-    if config.interaction_budget == Some(out.interactions.total()) {
-        out.budget_spent_at = Some(out.steps);
-    }
-    Ok((Some(r), true))
+    Ok(machine.into_outcome())
 }
 
 /// Hands a step to the learner, unless nobody judged it while the instructor is the reward
@@ -749,6 +587,7 @@ fn record(out: &mut InstructionOutcome, report: &PolicyReport) {
         step: out.steps,
         collisions: out.collisions,
         interactions: out.interactions.total(),
+        counts: out.interactions,
         fraction_optimal: fraction,
         optimal,
         mean_regret: report.mean_regret,

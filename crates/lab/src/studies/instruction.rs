@@ -13,7 +13,7 @@ use crate::config::{ExperimentConfig, HumanConfig, InstructorConfig, TimingConfi
 use crate::domains::{self, Domain};
 use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
 use crate::studies::apprenticeship::step_grid;
-use help_mdp::instruction::{self, InstructionConfig, InteractionCounts, RewardSource};
+use help_mdp::instruction::{self, InstructionConfig, InstructionOutcome, InteractionCounts, RewardSource};
 use help_mdp::{rng_from_seed, Discount, EvaluationSet, Evaluator, InstructedLearner, Instructor, NoInstructor};
 use help_teach::{
     AssociativeInstructor, AssociativeParams, DirectiveInstructor, DirectiveParams, HumanLike, MotivationalInstructor,
@@ -141,38 +141,9 @@ impl InstructionStudy {
         }
         Ok(config)
     }
-}
 
-/// The value the greedy policy loses (mean over start states of V* - V^pi), averaged over the
-/// run's steps: each check's value holds until the next one. It tells learners apart that never
-/// reach the optimum, or reach it at once, and weighs how far off they are on the way.
-fn mean_value_lost(records: &[instruction::CheckRecord], steps: usize) -> f64 {
-    if steps == 0 {
-        return records.first().map_or(f64::NAN, |r| -r.mean_regret);
-    }
-    let area: f64 = records.windows(2).map(|w| -w[0].mean_regret * (w[1].step - w[0].step) as f64).sum();
-    area / steps as f64
-}
-
-impl Study for InstructionStudy {
-    fn arm_names(&self) -> Vec<String> {
-        self.config.arms.iter().map(|a| a.name.clone()).collect()
-    }
-
-    fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult> {
-        let world = &self.worlds[arm];
-        let mut learner = self.make_learner(arm)?;
-        let mut instructor = self.make_instructor(arm)?;
-        let config = self.loop_config(arm)?;
-        let mut rng = rng_from_seed(seed);
-        let outcome = instruction::run(
-            world.domain.env.as_ref(),
-            learner.as_mut(),
-            instructor.as_mut(),
-            &world.evaluator,
-            &config,
-            &mut rng,
-        )?;
+    /// A seed's metrics and curves from the loop's outcome.
+    fn seed_result(&self, seed: u64, config: &InstructionConfig, outcome: &InstructionOutcome) -> SeedResult {
         let budget = config.max_steps as f64;
         let mut result = SeedResult { seed, reached: outcome.steps_to_optimal.is_some(), ..Default::default() };
         result.insert_to_event("steps_to_optimal", outcome.steps_to_optimal.map(|s| s as f64), budget);
@@ -217,7 +188,41 @@ impl Study for InstructionStudy {
         let interactions: Vec<(f64, f64)> =
             outcome.records.iter().map(|r| (r.step as f64, r.interactions as f64)).collect();
         result.curves.insert("interactions".into(), step_function_on_grid(&interactions, 0.0, &self.grid));
-        Ok(result)
+        result
+    }
+}
+
+/// The value the greedy policy loses (mean over start states of V* - V^pi), averaged over the
+/// run's steps: each check's value holds until the next one. It tells learners apart that never
+/// reach the optimum, or reach it at once, and weighs how far off they are on the way.
+fn mean_value_lost(records: &[instruction::CheckRecord], steps: usize) -> f64 {
+    if steps == 0 {
+        return records.first().map_or(f64::NAN, |r| -r.mean_regret);
+    }
+    let area: f64 = records.windows(2).map(|w| -w[0].mean_regret * (w[1].step - w[0].step) as f64).sum();
+    area / steps as f64
+}
+
+impl Study for InstructionStudy {
+    fn arm_names(&self) -> Vec<String> {
+        self.config.arms.iter().map(|a| a.name.clone()).collect()
+    }
+
+    fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult> {
+        let world = &self.worlds[arm];
+        let mut learner = self.make_learner(arm)?;
+        let mut instructor = self.make_instructor(arm)?;
+        let config = self.loop_config(arm)?;
+        let mut rng = rng_from_seed(seed);
+        let outcome = instruction::run(
+            world.domain.env.as_ref(),
+            learner.as_mut(),
+            instructor.as_mut(),
+            &world.evaluator,
+            &config,
+            &mut rng,
+        )?;
+        Ok(self.seed_result(seed, &config, &outcome))
     }
 
     fn curves(&self) -> Vec<CurveSpec> {
@@ -251,6 +256,114 @@ impl Study for InstructionStudy {
 mod tests {
     use super::*;
     use help_mdp::{InstructionView, Intervention};
+    use help_teach::session::{
+        AllowedKinds, InstructionEvent, InstructionPhase, InstructionSession, InstructionSessionConfig,
+    };
+
+    /// An instruction experiment on the two-car highway with these steps and arms.
+    fn highway_experiment(max_steps: usize, arms: &str) -> ExperimentConfig {
+        let source = format!(
+            "name = \"h\"\ntitle = \"H\"\ndescription = \"d\"\nkind = \"instruction\"\nseeds = 1\n\
+             [domain]\nname = \"highway\"\ngamma = 0.95\nn_cars = 2\n\
+             [instruction]\nmax_steps = {max_steps}\nhorizon = 100\ncheck_every = 50\nepsilon = 0.001\n{arms}"
+        );
+        ExperimentConfig::parse(&source, "h.toml", false, &[]).unwrap()
+    }
+
+    const ONE_PROTOCOL_ARMS: &str = r#"
+[[arms]]
+name = "Q-learning + motivational"
+agent = { type = "q-learning", alpha = 0.5, epsilon = 0.05 }
+instructor = { type = "motivational" }
+[[arms]]
+name = "R-Max + directive, veto"
+agent = { type = "rmax", m = 1, rmax = 1.0 }
+instructor = { type = "directive" }
+veto = true
+[[arms]]
+name = "Q-learning + associative, budget"
+agent = { type = "q-learning", alpha = 0.5, epsilon = 0.05 }
+instructor = { type = "associative" }
+interaction_budget = 60
+"#;
+
+    /// Drives a studio session with a simulated instructor through the session's events: what a
+    /// person does, with the instructor's answers typed in.
+    fn drive_session(study: &InstructionStudy, arm: usize, seed: u64) -> instruction::InstructionOutcome {
+        let world = &study.worlds[arm];
+        let arm_config = &study.config.arms[arm];
+        let config = study.loop_config(arm).unwrap();
+        let learner =
+            crate::learners::instructed(&arm_config.agent, &world.domain, world.gamma, arm_config.veto).unwrap();
+        let kind = |reward, action, cluster| AllowedKinds { reward, action, cluster };
+        let allowed = match arm_config.instructor {
+            InstructorConfig::Motivational { .. } => kind(true, false, false),
+            InstructorConfig::Directive { .. } => kind(false, true, false),
+            _ => kind(false, false, true),
+        };
+        let session_config = InstructionSessionConfig {
+            horizon: config.horizon,
+            check_every: config.check_every,
+            interaction_budget: config.interaction_budget,
+            reward_source: config.reward_source,
+            is_collision: config.is_collision.clone(),
+            ..InstructionSessionConfig::new(config.max_steps, allowed)
+        };
+        let mut session =
+            InstructionSession::new(world.domain.env.clone(), learner, world.evaluator.clone(), session_config, seed)
+                .unwrap();
+        let mut instructor = study.make_instructor(arm).unwrap();
+        // A perfect simulated instructor draws no randomness (as a person draws none from the
+        // session's generator).
+        let mut unused = rng_from_seed(u64::MAX);
+        while session.phase() != InstructionPhase::Ended {
+            let episodes = session.counters().episodes;
+            if let Some(view) = session.view() {
+                if let Some(given) = instructor.intervene(&view, &mut unused) {
+                    // Refused only after an episode's last step, where the loop ignores it too.
+                    let refused = session.apply(&InstructionEvent::Give(given)).is_err();
+                    assert!(!refused || session.phase() == InstructionPhase::EpisodeOver, "{given:?}");
+                }
+            }
+            let next = match session.phase() {
+                InstructionPhase::EpisodeOver => InstructionEvent::NextEpisode,
+                _ => InstructionEvent::Advance(1),
+            };
+            session.apply(&next).unwrap();
+            if session.counters().episodes != episodes || session.phase() == InstructionPhase::Ended {
+                instructor.end_episode();
+            }
+        }
+        session.outcome().clone()
+    }
+
+    #[test]
+    fn a_simulated_instructor_through_the_studio_session_gets_the_library_loops_metrics() {
+        let config = highway_experiment(2_000, ONE_PROTOCOL_ARMS);
+        let study = InstructionStudy::new(&config).unwrap();
+        for arm in 0..config.arms.len() {
+            for seed in [3, 8] {
+                let world = &study.worlds[arm];
+                let loop_config = study.loop_config(arm).unwrap();
+                let library = instruction::run(
+                    world.domain.env.as_ref(),
+                    study.make_learner(arm).unwrap().as_mut(),
+                    study.make_instructor(arm).unwrap().as_mut(),
+                    &world.evaluator,
+                    &loop_config,
+                    &mut rng_from_seed(seed),
+                )
+                .unwrap();
+                let session = drive_session(&study, arm, seed);
+                assert!(library.interactions.total() > 0, "arm {arm}: the instructor taught");
+                // Steps, interactions by kind, collisions, steps to optimal, every check record.
+                assert_eq!(session, library, "arm {arm}, seed {seed}");
+                let (a, b) =
+                    (study.seed_result(seed, &loop_config, &library), study.seed_result(seed, &loop_config, &session));
+                assert_eq!(format!("{:?}", a.metrics), format!("{:?}", b.metrics));
+            }
+        }
+    }
 
     const NEGATIVES: &str = r#"
 name = "n"
@@ -325,21 +438,7 @@ instructor = { type = "directive", show_negative = 1 }
     #[test]
     fn with_the_veto_both_learners_need_one_correction_per_bad_pair_on_the_optimal_path() {
         // The "463" of highway-directive: a property of the domain, not of the learner.
-        let source = r#"
-name = "v"
-title = "V"
-description = "d"
-kind = "instruction"
-seeds = 1
-[domain]
-name = "highway"
-gamma = 0.95
-n_cars = 2
-[instruction]
-max_steps = 12_000
-horizon = 100
-check_every = 50
-epsilon = 0.001
+        let arms = r#"
 [[arms]]
 name = "Q-learning, veto"
 agent = { type = "q-learning", alpha = 0.5, epsilon = 0.05 }
@@ -351,7 +450,7 @@ agent = { type = "rmax", m = 1, rmax = 1.0 }
 instructor = { type = "directive" }
 veto = true
 "#;
-        let config = ExperimentConfig::parse(source, "n.toml", false, &[]).unwrap();
+        let config = highway_experiment(12_000, arms);
         assert!(config.arms.iter().all(|a| a.veto));
         let study = InstructionStudy::new(&config).unwrap();
         let world = &study.worlds[0];

@@ -315,7 +315,7 @@ proptest::proptest! {
         for actions in policies {
             let policy = Policy::new(actions);
             let fresh = evaluator.judge(&policy).unwrap();
-            let reused = judge.judge(policy).unwrap();
+            let reused = judge.judge(&evaluator, policy).unwrap();
             proptest::prop_assert_eq!((reused.optimal, reused.fraction_optimal), (fresh.optimal, fresh.fraction_optimal));
             proptest::prop_assert!((reused.mean_regret - fresh.mean_regret).abs() < 1e-9, "{:?} {:?}", reused, fresh);
         }
@@ -326,14 +326,14 @@ proptest::proptest! {
 fn the_judge_skips_changes_off_the_reachable_states_only() {
     let evaluator = Evaluator::new(branching(), Discount::new(0.9).unwrap(), EvaluationSet::StartStates, 1e-9).unwrap();
     let mut judge = Judge::new(&evaluator);
-    judge.judge(Policy::new(vec![0, 0, 0, 0, 0])).unwrap();
+    judge.judge(&evaluator, Policy::new(vec![0, 0, 0, 0, 0])).unwrap();
     // 0 -> 1 -> 1 ...: states 2, 3 and 4 are off the path.
-    judge.judge(Policy::new(vec![0, 0, 1, 1, 1])).unwrap();
+    judge.judge(&evaluator, Policy::new(vec![0, 0, 1, 1, 1])).unwrap();
     assert_eq!(judge.evaluations, 1, "only unreachable states changed");
     // Now 1 leads on to 2, which the policy sends to 3, and so on.
-    judge.judge(Policy::new(vec![0, 1, 1, 1, 1])).unwrap();
+    judge.judge(&evaluator, Policy::new(vec![0, 1, 1, 1, 1])).unwrap();
     assert_eq!(judge.evaluations, 2, "a reachable state changed");
     // The random branch reaches 2 and 3 at once.
-    judge.judge(Policy::new(vec![1, 1, 1, 1, 1])).unwrap();
+    judge.judge(&evaluator, Policy::new(vec![1, 1, 1, 1, 1])).unwrap();
     assert_eq!(judge.evaluations, 3);
 }

@@ -1,25 +1,27 @@
 //! The instruction session (thesis chapter 4 with a person as the instructor): the paused-world
 //! loop of `help_mdp::instruction`, driven by events.
 //!
-//! The world only moves on [`InstructionEvent::Advance`] (the page asks for steps at the speed
-//! the person chose, and stops asking when they pause). Between two steps the world is paused
-//! in a state with the learner's proposed action known; the person may then give, at most once
-//! each per pause and as the session's [`AllowedKinds`] allow, a reward for the previous step
-//! (motivational), the action to take instead of the proposed one (directive) or the cluster the
-//! state joins, with every following state until another is named (associative, continuous
-//! clustering). A step then runs as in the library loop: the previous transition is handed to
-//! the learner with the human reward if there was one (else the environment's, or the default
-//! human reward when the instructor is the reward function), the state is linked to the active
-//! cluster, the chosen action is executed and collisions are counted. When an episode ends
-//! (terminal step or horizon) the session pauses on its last state: only a reward for the last
-//! step is taken there, and the next `Advance` starts a new episode. The greedy policy is judged
-//! exactly every `check_every` steps; that is the learning curve.
+//! The session drives the library's own state machine, [`InstructionLoop`], so a person goes
+//! through exactly the code a simulated instructor goes through in `help_mdp::instruction::run`:
+//! what a pause shows, what each input does and how it is counted, the budget, the episode's last
+//! judgement, collisions, the checks of the greedy policy and `steps_to_optimal` are the loop's.
+//! The session adds what only a person needs: the world only moves on
+//! [`InstructionEvent::Advance`] (the page asks for steps at the speed the person chose, and
+//! stops asking when they pause); the condition's [`AllowedKinds`]; ranges for a person's inputs
+//! (rewards within `max_abs_reward`, no reward before the episode's first step, refused rather
+//! than counted as the loop counts a simulation's); an early end; and the transitions of the last
+//! advance, for the page to animate. Between two steps the world is paused in a state with the
+//! learner's proposed action known, and the person may give at most one input of each kind; when
+//! an episode ends the session pauses on its last state, where only a reward for the last step is
+//! taken, and the next `Advance` starts a new episode.
 
 use super::{check_below, check_in, Budget, SessionError};
-use help_mdp::instruction::{CollisionTest, RewardSource};
+use help_mdp::instruction::{
+    CollisionTest, InputRefused, InstructionConfig, InstructionLoop, InstructionOutcome, LoopPhase, RewardSource, World,
+};
 use help_mdp::{
-    rng_from_seed, ClusterId, Environment, Evaluator, InstructedLearner, InstructedStep, Intervention,
-    InterventionKind, Policy, Rng, Transition,
+    rng_from_seed, ClusterId, Environment, Evaluator, InstructedLearner, InstructionView, Intervention,
+    InterventionKind, MdpError, Policy, Rng, Transition,
 };
 use std::sync::Arc;
 
@@ -104,20 +106,11 @@ impl InstructionSessionConfig {
         }
     }
 
-    /// Checks every rule.
+    /// Checks every rule: the loop's ([`InstructionConfig::check`]) and the session's own.
     pub fn check(&self) -> Result<(), SessionError> {
-        for (name, v) in [
-            ("max_steps", self.max_steps),
-            ("horizon", self.horizon),
-            ("check_every", self.check_every),
-            ("max_advance", self.max_advance),
-        ] {
-            if v == 0 {
-                return Err(SessionError::Config(format!("{name} must be at least 1")));
-            }
-        }
-        if self.interaction_budget == Some(0) {
-            return Err(SessionError::Config("interaction_budget must be at least 1, or none for no limit".into()));
+        self.loop_config().check().map_err(|e| SessionError::Config(e.to_string()))?;
+        if self.max_advance == 0 {
+            return Err(SessionError::Config("max_advance must be at least 1".into()));
         }
         if !(1..=10).contains(&self.max_clusters) {
             return Err(SessionError::Config("max_clusters must be 1 to 10 (one digit per cluster)".into()));
@@ -125,13 +118,24 @@ impl InstructionSessionConfig {
         if !(self.max_abs_reward.is_finite() && self.max_abs_reward > 0.0) {
             return Err(SessionError::Config("max_abs_reward must be finite and positive".into()));
         }
-        if !self.default_human_reward.is_finite() {
-            return Err(SessionError::Config("default_human_reward must be finite".into()));
-        }
         if !(self.allowed.reward || self.allowed.action || self.allowed.cluster) {
             return Err(SessionError::Config("allow at least one kind of input".into()));
         }
         Ok(())
+    }
+
+    /// The library loop's settings this session runs with.
+    pub fn loop_config(&self) -> InstructionConfig {
+        InstructionConfig {
+            horizon: self.horizon,
+            check_every: self.check_every,
+            interaction_budget: self.interaction_budget,
+            reward_source: self.reward_source,
+            default_human_reward: self.default_human_reward,
+            max_clusters: self.max_clusters,
+            is_collision: self.is_collision.clone(),
+            ..InstructionConfig::new(self.max_steps)
+        }
     }
 }
 
@@ -142,6 +146,9 @@ pub enum InstructionEvent {
     Advance(usize),
     /// An input while the world is paused.
     Give(Intervention),
+    /// After an episode's last step: close its last pause and pause again before the first step
+    /// of the next episode (an `Advance` there closes it and steps on at once).
+    NextEpisode,
     /// End the session now.
     End,
 }
@@ -153,6 +160,7 @@ impl InstructionEvent {
             Self::Give(Intervention::Reward(_)) => "reward",
             Self::Give(Intervention::Action(_)) => "action",
             Self::Give(Intervention::Cluster(_)) => "cluster",
+            Self::NextEpisode => "next_episode",
             Self::End => "end",
         }
     }
@@ -224,23 +232,6 @@ pub struct InstructionPoint {
     pub optimal: bool,
 }
 
-/// What the person gave at the current pause.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct PauseInputs {
-    reward: Option<f64>,
-    action: Option<usize>,
-    cluster: Option<ClusterId>,
-}
-
-/// The step taken but not yet handed to the learner.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Pending {
-    transition: Transition,
-    proposed_action: usize,
-    overridden: bool,
-    asked: bool,
-}
-
 /// Everything observable about a session, for equality checks of replays.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InstructionSnapshot {
@@ -262,36 +253,43 @@ pub struct InstructionSnapshot {
     pub policy: Policy,
 }
 
-/// The instruction session (module doc).
-pub struct InstructionSession {
+/// The environment, learner, evaluator and random generator the loop borrows at each event.
+struct Parts {
     env: Arc<dyn Environment + Send + Sync>,
     learner: Box<dyn InstructedLearner + Send>,
     evaluator: Arc<Evaluator>,
-    config: InstructionSessionConfig,
     rng: Rng,
-    phase: InstructionPhase,
-    state: usize,
-    proposed: usize,
-    episode_step: usize,
-    pending: Option<Pending>,
-    active_cluster: Option<ClusterId>,
-    inputs: PauseInputs,
-    counters: InstructionCounters,
-    curve: Vec<InstructionPoint>,
+}
+
+impl Parts {
+    fn world(&mut self) -> World<'_> {
+        World { env: self.env.as_ref(), learner: self.learner.as_mut(), evaluator: &self.evaluator, rng: &mut self.rng }
+    }
+}
+
+/// The instruction session (module doc).
+pub struct InstructionSession {
+    parts: Parts,
+    machine: InstructionLoop,
+    config: InstructionSessionConfig,
     recent: Vec<Transition>,
 }
 
 impl std::fmt::Debug for InstructionSession {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("InstructionSession").field("phase", &self.phase).field("counters", &self.counters).finish()
+        f.debug_struct("InstructionSession").field("machine", &self.machine).finish_non_exhaustive()
     }
+}
+
+fn learner_error(error: MdpError) -> SessionError {
+    SessionError::Learner(error.to_string())
 }
 
 impl InstructionSession {
     /// Builds the session: the first episode starts, paused before its first step.
     pub fn new(
         env: Arc<dyn Environment + Send + Sync>,
-        mut learner: Box<dyn InstructedLearner + Send>,
+        learner: Box<dyn InstructedLearner + Send>,
         evaluator: Arc<Evaluator>,
         config: InstructionSessionConfig,
         seed: u64,
@@ -300,77 +298,79 @@ impl InstructionSession {
         if evaluator.mdp().n_states() != env.n_states() || evaluator.mdp().n_actions() != env.n_actions() {
             return Err(SessionError::Config("the evaluator's MDP does not match the environment".into()));
         }
-        let report = evaluator.judge(&learner.greedy_policy()).map_err(|e| SessionError::Learner(e.to_string()))?;
-        let mut rng = rng_from_seed(seed);
-        let state = env.reset(&mut rng);
-        let proposed = learner.propose(state, &mut rng);
-        check_below("proposed action", proposed, env.n_actions())?;
-        Ok(Self {
-            counters: InstructionCounters {
-                steps: 0,
-                episodes: 1,
-                collisions: 0,
-                interactions: Budget::new(config.interaction_budget),
-                rewards: 0,
-                actions: 0,
-                clusters: 0,
-                overrides: 0,
-                steps_to_optimal: report.optimal.then_some(0),
-                interactions_to_optimal: report.optimal.then_some(0),
-            },
-            curve: vec![InstructionPoint {
-                step: 0,
-                collisions: 0,
-                rewards: 0,
-                actions: 0,
-                clusters: 0,
-                fraction_optimal: report.fraction_optimal,
-                optimal: report.optimal,
-            }],
-            env,
-            learner,
-            evaluator,
-            config,
-            rng,
-            phase: InstructionPhase::Paused,
-            state,
-            proposed,
-            episode_step: 0,
-            pending: None,
-            active_cluster: None,
-            inputs: PauseInputs::default(),
-            recent: Vec::new(),
-        })
+        let mut parts = Parts { env, learner, evaluator, rng: rng_from_seed(seed) };
+        let machine = InstructionLoop::start(&config.loop_config(), &mut parts.world()).map_err(learner_error)?;
+        Ok(Self { parts, machine, config, recent: Vec::new() })
     }
 
     /// The phase.
     pub fn phase(&self) -> InstructionPhase {
-        self.phase
+        match self.machine.phase() {
+            LoopPhase::Paused | LoopPhase::Unattended => InstructionPhase::Paused,
+            LoopPhase::EpisodeOver => InstructionPhase::EpisodeOver,
+            LoopPhase::Done => InstructionPhase::Ended,
+        }
     }
 
     /// The current state.
     pub fn state(&self) -> usize {
-        self.state
+        self.machine.state()
     }
 
     /// The action the learner will take unless the person gives another.
     pub fn proposed_action(&self) -> usize {
-        self.proposed
+        self.machine.proposed_action()
     }
 
     /// The active cluster.
     pub fn active_cluster(&self) -> Option<ClusterId> {
-        self.active_cluster
+        self.machine.active_cluster()
+    }
+
+    /// What the instructor sees while the world is paused for it (`None` once its budget is
+    /// spent or the session has ended): what a simulated instructor driving the session reads.
+    pub fn view(&self) -> Option<InstructionView> {
+        self.machine.view()
+    }
+
+    /// The run so far as the library loop reports it (counters, checks, `steps_to_optimal`).
+    pub fn outcome(&self) -> &InstructionOutcome {
+        self.machine.outcome()
     }
 
     /// The counters.
-    pub fn counters(&self) -> &InstructionCounters {
-        &self.counters
+    pub fn counters(&self) -> InstructionCounters {
+        let out = self.machine.outcome();
+        InstructionCounters {
+            steps: out.steps,
+            episodes: out.episodes,
+            collisions: out.collisions,
+            interactions: Budget { limit: self.config.interaction_budget, used: out.interactions.total() },
+            rewards: out.interactions.rewards,
+            actions: out.interactions.actions,
+            clusters: out.interactions.clusters,
+            overrides: out.overrides,
+            steps_to_optimal: out.steps_to_optimal,
+            interactions_to_optimal: out.interactions_to_optimal.map(|c| c.total()),
+        }
     }
 
     /// The learning curve.
-    pub fn curve(&self) -> &[InstructionPoint] {
-        &self.curve
+    pub fn curve(&self) -> Vec<InstructionPoint> {
+        self.machine
+            .outcome()
+            .records
+            .iter()
+            .map(|r| InstructionPoint {
+                step: r.step,
+                collisions: r.collisions,
+                rewards: r.counts.rewards,
+                actions: r.counts.actions,
+                clusters: r.counts.clusters,
+                fraction_optimal: r.fraction_optimal,
+                optimal: r.optimal,
+            })
+            .collect()
     }
 
     /// The transitions of the last `Advance`, for the page to animate.
@@ -386,25 +386,34 @@ impl InstructionSession {
     /// Everything observable, for replay checks.
     pub fn snapshot(&self) -> InstructionSnapshot {
         InstructionSnapshot {
-            phase: self.phase,
-            state: self.state,
-            proposed_action: self.proposed,
-            previous: self.pending.map(|p| p.transition),
-            active_cluster: self.active_cluster,
-            counters: self.counters,
-            curve: self.curve.clone(),
-            policy: self.learner.greedy_policy(),
+            phase: self.phase(),
+            state: self.state(),
+            proposed_action: self.proposed_action(),
+            previous: self.machine.previous(),
+            active_cluster: self.active_cluster(),
+            counters: self.counters(),
+            curve: self.curve(),
+            policy: self.parts.learner.greedy_policy(),
         }
     }
 
     /// Applies one input of the person; a refused one leaves the session unchanged.
     pub fn apply(&mut self, event: &InstructionEvent) -> Result<(), SessionError> {
-        if self.phase == InstructionPhase::Ended {
+        if self.phase() == InstructionPhase::Ended {
             return Err(SessionError::Ended);
         }
         match *event {
-            InstructionEvent::End => {
-                self.finish();
+            InstructionEvent::End => self.machine.stop(&mut self.parts.world()).map_err(learner_error),
+            InstructionEvent::NextEpisode => {
+                if self.machine.phase() != LoopPhase::EpisodeOver {
+                    return Err(SessionError::WrongPhase {
+                        event: event.name(),
+                        phase: self.phase().name(),
+                        hint: "only after an episode's last step: advance the world instead",
+                    });
+                }
+                self.recent.clear();
+                self.machine.step(&mut self.parts.world()).map_err(learner_error)?;
                 Ok(())
             }
             InstructionEvent::Advance(n) => {
@@ -416,9 +425,17 @@ impl InstructionSession {
                     });
                 }
                 self.recent.clear();
+                if self.machine.phase() == LoopPhase::EpisodeOver {
+                    // The episode's last pause closes; the next one starts.
+                    self.machine.step(&mut self.parts.world()).map_err(learner_error)?;
+                }
                 for _ in 0..n {
-                    self.step()?;
-                    if self.phase != InstructionPhase::Paused {
+                    if self.machine.phase() == LoopPhase::Done {
+                        break;
+                    }
+                    let stepped = self.machine.step(&mut self.parts.world()).map_err(learner_error)?;
+                    self.recent.extend(stepped.transition);
+                    if self.machine.phase() == LoopPhase::EpisodeOver {
                         break;
                     }
                 }
@@ -428,146 +445,36 @@ impl InstructionSession {
         }
     }
 
+    /// A person's input: the condition's rules and ranges first, then the loop's.
     fn give(&mut self, event: &InstructionEvent, intervention: Intervention) -> Result<(), SessionError> {
-        let kind = intervention.kind();
-        if !self.config.allowed.allows(kind) {
+        if !self.config.allowed.allows(intervention.kind()) {
             return Err(SessionError::NotAllowed(event.name()));
         }
-        self.counters.interactions.check()?;
-        let repeated = |given: bool| {
-            if given {
-                Err(SessionError::WrongPhase {
-                    event: event.name(),
-                    phase: "paused",
-                    hint: "one input of each kind per pause: advance the world first",
-                })
-            } else {
-                Ok(())
-            }
-        };
-        if self.phase == InstructionPhase::EpisodeOver && kind != InterventionKind::Reward {
-            return Err(SessionError::WrongPhase {
-                event: event.name(),
-                phase: self.phase.name(),
-                hint: "the episode just ended: only a reward for its last step is taken; advance to start the next",
-            });
-        }
+        self.machine.takes(intervention.kind()).map_err(|refused| refusal(event, refused))?;
         match intervention {
             Intervention::Reward(r) => {
                 let m = self.config.max_abs_reward;
                 check_in("reward", r, -m, m)?;
-                repeated(self.inputs.reward.is_some())?;
-                if self.pending.is_none() {
+                if self.machine.previous().is_none() {
                     return Err(SessionError::WrongPhase {
                         event: "reward",
                         phase: "start of an episode",
                         hint: "there is no step to judge yet: advance the world first",
                     });
                 }
-                self.inputs.reward = Some(r);
-                self.counters.rewards += 1;
             }
-            Intervention::Action(a) => {
-                check_below("action", a, self.env.n_actions())?;
-                repeated(self.inputs.action.is_some())?;
-                self.inputs.action = Some(a);
-                self.counters.actions += 1;
-            }
-            Intervention::Cluster(c) => {
-                check_below("cluster", c, self.config.max_clusters)?;
-                repeated(self.inputs.cluster.is_some())?;
-                self.inputs.cluster = Some(c);
-                self.active_cluster = Some(c);
-                self.counters.clusters += 1;
-            }
+            Intervention::Action(a) => check_below("action", a, self.parts.env.n_actions())?,
+            Intervention::Cluster(c) => check_below("cluster", c, self.config.max_clusters)?,
         }
-        self.counters.interactions.used += 1;
-        Ok(())
-    }
-
-    /// The reward the learner learns a pending step from.
-    fn learned_step(&self, p: Pending, human_reward: Option<f64>) -> InstructedStep {
-        let reward = match (human_reward, self.config.reward_source) {
-            (Some(r), _) => r,
-            (None, RewardSource::Environment) => p.transition.reward,
-            (None, RewardSource::Instructor) => self.config.default_human_reward,
-        };
-        InstructedStep {
-            transition: Transition { reward, ..p.transition },
-            human_reward,
-            instructor_asked: p.asked,
-            proposed_action: p.proposed_action,
-            overridden: p.overridden,
-        }
-    }
-
-    fn budget_left(&self) -> bool {
-        self.counters.interactions.check().is_ok()
-    }
-
-    /// One step of the loop (module doc).
-    fn step(&mut self) -> Result<(), SessionError> {
-        let inputs = std::mem::take(&mut self.inputs);
-        if self.phase == InstructionPhase::EpisodeOver {
-            if let Some(p) = self.pending.take() {
-                let step = self.learned_step(p, inputs.reward);
-                self.learner.learn(&step);
-            }
-            self.learner.end_episode();
-            self.state = self.env.reset(&mut self.rng);
-            self.episode_step = 0;
-            self.active_cluster = None;
-            self.counters.episodes += 1;
-            self.proposed = self.learner.propose(self.state, &mut self.rng);
-            self.phase = InstructionPhase::Paused;
-            return self.step();
-        }
-        let asked = self.budget_left() || inputs != PauseInputs::default();
-        if let Some(p) = self.pending.take() {
-            let step = self.learned_step(p, inputs.reward);
-            self.learner.learn(&step);
-        }
-        if let Some(c) = self.active_cluster {
-            self.learner.link(self.state, c, inputs.cluster.is_some());
-        }
-        let action = inputs.action.unwrap_or(self.proposed);
-        let transition = self.env.step(self.state, action, &mut self.rng);
-        self.recent.push(transition);
-        self.counters.steps += 1;
-        self.episode_step += 1;
-        if action != self.proposed {
-            self.counters.overrides += 1;
-        }
-        if self.config.is_collision.as_ref().is_some_and(|f| f(&transition)) {
-            self.counters.collisions += 1;
-        }
-        self.pending =
-            Some(Pending { transition, proposed_action: self.proposed, overridden: action != self.proposed, asked });
-        self.state = transition.next_state;
-        let run_over = self.counters.steps >= self.config.max_steps;
-        if self.counters.steps % self.config.check_every == 0 && !run_over {
-            self.check()?;
-        }
-        if run_over {
-            self.finish();
-        } else if transition.terminal || self.episode_step >= self.config.horizon {
-            self.phase = InstructionPhase::EpisodeOver;
-        } else {
-            self.proposed = self.learner.propose(self.state, &mut self.rng);
-            if self.proposed >= self.env.n_actions() {
-                return Err(SessionError::Learner(format!("proposed action {} is out of range", self.proposed)));
-            }
-        }
-        Ok(())
+        self.machine.give(self.parts.env.as_ref(), intervention).map_err(|refused| refusal(event, refused))
     }
 
     /// Judges the greedy policy as it is now, without recording anything: the point a check
     /// now would add. Inputs given at the current pause are counted, though the learner takes
     /// them only when the world moves on.
     pub fn measure_now(&self) -> Result<InstructionPoint, SessionError> {
-        let report =
-            self.evaluator.judge(&self.learner.greedy_policy()).map_err(|e| SessionError::Learner(e.to_string()))?;
-        let c = &self.counters;
+        let report = self.parts.evaluator.judge(&self.parts.learner.greedy_policy()).map_err(learner_error)?;
+        let c = self.counters();
         Ok(InstructionPoint {
             step: c.steps,
             collisions: c.collisions,
@@ -578,33 +485,24 @@ impl InstructionSession {
             optimal: report.optimal,
         })
     }
+}
 
-    /// Judges the greedy policy and records a point of the curve.
-    fn check(&mut self) -> Result<(), SessionError> {
-        let point = self.measure_now()?;
-        let c = &mut self.counters;
-        if !point.optimal {
-            c.steps_to_optimal = None;
-            c.interactions_to_optimal = None;
-        } else if c.steps_to_optimal.is_none() {
-            c.steps_to_optimal = Some(c.steps);
-            c.interactions_to_optimal = Some(c.interactions.used);
-        }
-        self.curve.push(point);
-        Ok(())
-    }
-
-    /// Hands the last step to the learner, judges the policy a last time and ends.
-    fn finish(&mut self) {
-        let inputs = std::mem::take(&mut self.inputs);
-        if let Some(p) = self.pending.take() {
-            let step = self.learned_step(p, inputs.reward);
-            self.learner.learn(&step);
-        }
-        self.learner.end_episode();
-        // A judgement that fails leaves the curve as it was; the session ends all the same.
-        let _ = self.check();
-        self.phase = InstructionPhase::Ended;
+/// The loop's refusal in the session's words.
+fn refusal(event: &InstructionEvent, refused: InputRefused) -> SessionError {
+    match refused {
+        InputRefused::BudgetSpent { budget } => SessionError::BudgetSpent { budget },
+        InputRefused::NotAsked { .. } => SessionError::Ended,
+        InputRefused::OnlyReward => SessionError::WrongPhase {
+            event: event.name(),
+            phase: InstructionPhase::EpisodeOver.name(),
+            hint: "the episode just ended: only a reward for its last step is taken; advance to start the next",
+        },
+        InputRefused::Repeated(_) => SessionError::WrongPhase {
+            event: event.name(),
+            phase: "paused",
+            hint: "one input of each kind per pause: advance the world first",
+        },
+        InputRefused::Invalid(error) => SessionError::Learner(error.to_string()),
     }
 }
 
@@ -612,7 +510,7 @@ impl InstructionSession {
 mod tests {
     use super::*;
     use help_domains::highway::Highway;
-    use help_mdp::{Discount, EvaluationSet};
+    use help_mdp::{Discount, EvaluationSet, InstructedStep};
 
     /// Stays in lane unless told otherwise; remembers the last action given in each state.
     struct Obedient {
@@ -701,7 +599,9 @@ mod tests {
         // The action at the end of the episode and the NaN reward were refused.
         assert_eq!(a.counters.interactions.used, 4);
         assert_eq!((a.counters.rewards, a.counters.actions, a.counters.clusters), (2, 1, 1));
-        assert_eq!(a.curve.len(), 5);
+        // Checks at steps 0, 20, 40 and 60; the one at 80 waits for the episode's last pause
+        // to close (the loop judges the policy after the last step's reward is learned).
+        assert_eq!(a.curve.len(), 4);
         assert_ne!(run(5).state, a.state);
     }
 
