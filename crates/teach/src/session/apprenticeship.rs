@@ -15,7 +15,8 @@
 //! the return of the trace they gave, as in `help_mdp::apprenticeship`.
 
 use super::{check_below, Budget, SessionError};
-use help_mdp::{rng_from_seed, Agent, Environment, Episode, Evaluator, Policy, Rng, Trace};
+use help_mdp::apprenticeship::{Phase, Protocol, ProtocolConfig, ProtocolOutcome, World};
+use help_mdp::{rng_from_seed, Agent, Environment, Episode, Evaluator, MdpError, Policy, Rng, Trace};
 use std::sync::Arc;
 
 /// The limits of an apprenticeship session.
@@ -185,9 +186,10 @@ pub struct ApprenticeshipSession {
     evaluator: Arc<Evaluator>,
     config: ApprenticeshipConfig,
     rng: Rng,
+    /// Algorithm 1 itself: every rule and count of the protocol.
+    protocol: Protocol,
     phase: ApprenticeshipPhase,
     episode: Episode,
-    policy_at_start: Policy,
     trace: Option<Trace>,
     counters: ApprenticeshipCounters,
     curve: Vec<ApprenticeshipPoint>,
@@ -199,12 +201,17 @@ impl std::fmt::Debug for ApprenticeshipSession {
     }
 }
 
+/// A protocol error as the session reports it.
+fn learner_error(e: MdpError) -> SessionError {
+    SessionError::Learner(e.to_string())
+}
+
 impl ApprenticeshipSession {
     /// Builds the session and plays the agent's first episode. The evaluator must judge the
     /// environment's true MDP.
     pub fn new(
         env: Arc<dyn Environment + Send + Sync>,
-        agent: Box<dyn Agent + Send>,
+        mut agent: Box<dyn Agent + Send>,
         evaluator: Arc<Evaluator>,
         config: ApprenticeshipConfig,
         seed: u64,
@@ -213,17 +220,26 @@ impl ApprenticeshipSession {
         if evaluator.mdp().n_states() != env.n_states() || evaluator.mdp().n_actions() != env.n_actions() {
             return Err(SessionError::Config("the evaluator's MDP does not match the environment".into()));
         }
-        let policy = agent.greedy_policy();
-        let first = evaluator.judge(&policy).map_err(|e| SessionError::Learner(e.to_string()))?;
+        let protocol_config = ProtocolConfig {
+            horizon: config.horizon,
+            max_agent_steps: config.max_agent_steps,
+            max_episodes: config.max_episodes,
+        };
+        let mut world = World { env: env.as_ref(), agent: agent.as_mut(), evaluator: evaluator.as_ref() };
+        let mut protocol = Protocol::new(&mut world, &protocol_config, &[]).map_err(learner_error)?;
+        if config.stop_when_optimal {
+            protocol = protocol.stopping_when_optimal();
+        }
+        let first = protocol.outcome().clone();
         let mut session = Self {
             env,
             agent,
             evaluator,
             config,
             rng: rng_from_seed(seed),
+            protocol,
             phase: ApprenticeshipPhase::Review,
             episode: Episode::new(0),
-            policy_at_start: policy,
             trace: None,
             counters: ApprenticeshipCounters {
                 episodes: 0,
@@ -233,23 +249,19 @@ impl ApprenticeshipSession {
                 valid_traces: 0,
                 declined: 0,
                 abandoned: 0,
-                steps_to_optimal: first.optimal.then_some(0),
-                traces_to_optimal: first.optimal.then_some(0),
+                steps_to_optimal: first.steps_to_optimal,
+                traces_to_optimal: first.traces_to_optimal,
             },
             curve: vec![ApprenticeshipPoint {
                 episode: 0,
                 agent_steps: 0,
                 traces: 0,
                 episode_return: 0.0,
-                fraction_optimal: first.fraction_optimal,
-                optimal: first.optimal,
+                fraction_optimal: first.initial_fraction_optimal,
+                optimal: first.optimal_at_start,
             }],
         };
-        if first.optimal && config.stop_when_optimal {
-            session.phase = ApprenticeshipPhase::Ended;
-        } else {
-            session.play_episode()?;
-        }
+        session.play_episode()?;
         Ok(session)
     }
 
@@ -325,6 +337,9 @@ impl ApprenticeshipSession {
                 Ok(())
             }
             (P::Review, E::Decline) => {
+                let mut world =
+                    World { env: self.env.as_ref(), agent: self.agent.as_mut(), evaluator: &self.evaluator };
+                self.protocol.decline(&mut world).map_err(learner_error)?;
                 self.counters.declined += 1;
                 self.after_review()
             }
@@ -367,75 +382,58 @@ impl ApprenticeshipSession {
         }
     }
 
+    /// Hands the person's trace to the protocol, which checks it, counts it, judges whether it
+    /// is valid (from the trace's own return: a person does not know a value) and teaches it.
     fn finish_trace(&mut self) -> Result<(), SessionError> {
-        let start = self.trace.as_ref().map_or(self.episode.start, |t| t.start);
-        let gamma = self.evaluator.gamma().get();
-        let agent_value =
-            self.evaluator.policy_values(&self.policy_at_start).map_err(|e| SessionError::Learner(e.to_string()))?
-                [start];
         let trace = self.trace.take().expect("a trace to finish");
-        let valid = trace.discounted_return(gamma) - self.evaluator.epsilon() > agent_value;
-        self.agent.learn_from_trace(&trace);
+        let mut world = World { env: self.env.as_ref(), agent: self.agent.as_mut(), evaluator: &self.evaluator };
+        self.protocol.give_trace(&mut world, &trace, None).map_err(learner_error)?;
         self.counters.traces.used += 1;
-        self.counters.valid_traces += usize::from(valid);
-        self.counters.teacher_steps += trace.len();
         self.after_review()
     }
 
-    /// Judges the policy, records the curve, and plays the next episode or ends.
+    /// Takes the protocol's counts and judgement into the session's view, then plays the next
+    /// episode or ends.
     fn after_review(&mut self) -> Result<(), SessionError> {
-        let report =
-            self.evaluator.judge(&self.agent.greedy_policy()).map_err(|e| SessionError::Learner(e.to_string()))?;
+        let outcome = self.protocol.outcome();
         let c = &mut self.counters;
-        if !report.optimal {
-            c.steps_to_optimal = None;
-            c.traces_to_optimal = None;
-        } else if c.steps_to_optimal.is_none() {
-            c.steps_to_optimal = Some(c.agent_steps);
-            c.traces_to_optimal = Some(c.traces.used);
+        c.teacher_steps = outcome.teacher_steps;
+        c.valid_traces = outcome.valid_traces;
+        c.steps_to_optimal = outcome.steps_to_optimal;
+        c.traces_to_optimal = outcome.traces_to_optimal;
+        if let Some(record) = outcome.records.last() {
+            self.curve.push(ApprenticeshipPoint {
+                episode: record.episode,
+                agent_steps: record.agent_steps,
+                traces: record.traces,
+                episode_return: record.total_reward,
+                fraction_optimal: record.fraction_optimal,
+                optimal: record.optimal,
+            });
         }
-        self.curve.push(ApprenticeshipPoint {
-            episode: c.episodes,
-            agent_steps: c.agent_steps,
-            traces: c.traces.used,
-            episode_return: self.episode.total_reward(),
-            fraction_optimal: report.fraction_optimal,
-            optimal: report.optimal,
-        });
-        let over = c.agent_steps >= self.config.max_agent_steps
-            || c.episodes >= self.config.max_episodes
-            || (report.optimal && self.config.stop_when_optimal);
-        if over {
-            self.phase = ApprenticeshipPhase::Ended;
-            Ok(())
-        } else {
-            self.play_episode()
-        }
+        self.play_episode()
     }
 
-    /// Plays one agent episode and waits for the review.
+    /// Plays one agent episode and waits for the review, or ends when the protocol is done.
     fn play_episode(&mut self) -> Result<(), SessionError> {
-        let start = self.env.reset(&mut self.rng);
-        self.policy_at_start = self.agent.greedy_policy();
-        let mut episode = Episode::new(start);
-        let mut state = start;
-        while episode.len() < self.config.horizon && self.counters.agent_steps < self.config.max_agent_steps {
-            let action = self.agent.act(state, &mut self.rng);
-            self.env.check(state, action).map_err(|e| SessionError::Learner(e.to_string()))?;
-            let transition = self.env.step(state, action, &mut self.rng);
-            self.agent.observe(&transition);
-            episode.transitions.push(transition);
-            self.counters.agent_steps += 1;
-            state = transition.next_state;
-            if transition.terminal {
-                break;
+        let mut world = World { env: self.env.as_ref(), agent: self.agent.as_mut(), evaluator: &self.evaluator };
+        match self.protocol.play_episode(&mut world, &mut self.rng).map_err(learner_error)? {
+            Phase::Done => self.phase = ApprenticeshipPhase::Ended,
+            _ => {
+                self.episode = self.protocol.episode().cloned().unwrap_or_else(|| Episode::new(0));
+                self.phase = ApprenticeshipPhase::Review;
             }
         }
-        self.agent.end_episode();
-        self.counters.episodes += 1;
-        self.episode = episode;
-        self.phase = ApprenticeshipPhase::Review;
+        let outcome = self.protocol.outcome();
+        self.counters.episodes = outcome.episodes;
+        self.counters.agent_steps = outcome.agent_steps;
         Ok(())
+    }
+
+    /// The protocol's own counts and per-episode records (what a simulation's
+    /// `help_mdp::apprenticeship::run` returns).
+    pub fn outcome(&self) -> &ProtocolOutcome {
+        self.protocol.outcome()
     }
 }
 
@@ -573,6 +571,64 @@ mod tests {
         let mut s = session(5, config());
         s.apply(&ApprenticeshipEvent::End).unwrap();
         assert_eq!(s.phase(), ApprenticeshipPhase::Ended);
+    }
+
+    /// The MBP-Agent of the thesis (Algorithm 2 on pessimistic DOORmax) on 5x5 Taxi.
+    fn mbp_agent(taxi: &Taxi) -> help_rl::MbpAgent {
+        let params = help_rl::MbpParams::new(0.95, -1.0).check().unwrap();
+        help_rl::MbpAgent::doormax(taxi, taxi.n_states(), taxi.n_actions(), &params).unwrap()
+    }
+
+    /// A simulated optimal teacher goes through the person's session (its decisions turned into
+    /// the person's events: decline, or start a trace and move as its policy says) and through
+    /// the library loop with the same seed: the protocol's counts and records are the same, so
+    /// a person's session runs exactly the code of the simulations.
+    #[test]
+    fn a_simulated_teacher_gets_the_same_result_through_the_session_and_the_library_loop() {
+        use crate::{SimulatedTeacher, TeacherConfig};
+        use help_mdp::apprenticeship::{run, ProtocolConfig};
+        let taxi = Arc::new(Taxi::classic());
+        let gamma = Discount::new(0.95).unwrap();
+        let evaluator = Arc::new(Evaluator::new(taxi.tabular_mdp(), gamma, EvaluationSet::StartStates, 0.01).unwrap());
+        let horizon = 50;
+        let teacher = || SimulatedTeacher::new(&taxi.tabular_mdp(), &TeacherConfig::new(gamma, 0.01, horizon)).unwrap();
+        let (max_agent_steps, max_episodes) = (3_000, 200);
+        let seed = 7;
+
+        let protocol = ProtocolConfig { horizon, max_agent_steps, max_episodes };
+        let mut agent = mbp_agent(&taxi);
+        let library =
+            run(taxi.as_ref(), &mut agent, &mut teacher(), &evaluator, &protocol, &mut rng_from_seed(seed)).unwrap();
+
+        let config = ApprenticeshipConfig {
+            horizon,
+            max_agent_steps,
+            max_episodes,
+            trace_budget: None,
+            max_trace_steps: horizon,
+            stop_when_optimal: false,
+        };
+        let mut session =
+            ApprenticeshipSession::new(taxi.clone(), Box::new(mbp_agent(&taxi)), evaluator.clone(), config, seed)
+                .unwrap();
+        let person = teacher();
+        while session.phase() != ApprenticeshipPhase::Ended {
+            if person.first_mistake(session.episode()).is_none() {
+                session.apply(&ApprenticeshipEvent::Decline).unwrap();
+                continue;
+            }
+            session.apply(&ApprenticeshipEvent::StartTrace).unwrap();
+            while session.phase() == ApprenticeshipPhase::Tracing {
+                let action = person.policy().action(session.current_state());
+                session.apply(&ApprenticeshipEvent::Move(action)).unwrap();
+            }
+        }
+        let through_session = session.outcome();
+        assert!(library.traces >= 3 && library.steps_to_optimal.is_some(), "the run teaches: {library:?}");
+        assert_eq!(through_session.records, library.records, "per-episode records");
+        assert_eq!(through_session, &library, "steps, traces, valid traces, steps_to_optimal, every count");
+        assert_eq!(session.counters().traces.used, library.traces);
+        assert_eq!(session.curve().len(), library.records.len() + 1);
     }
 
     #[test]

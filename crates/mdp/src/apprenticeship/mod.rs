@@ -5,8 +5,17 @@
 //! count towards `steps_to_optimal`; a trace is valid (Definition 1) when the teacher's value
 //! from `s0` beats, by more than epsilon, the value of the policy the agent held when the
 //! episode began. Autonomous learning is the same loop with [`crate::NoTeacher`].
+//!
+//! The rules and the counting live in one place, the state machine [`Protocol`] (one event in,
+//! its phase out); [`run`] drives it with a [`Teacher`], and the studio's human session drives the
+//! same machine with a person's inputs, so a person goes through exactly the code a simulated
+//! teacher goes through.
 
-use crate::{Agent, Environment, Episode, Evaluator, MdpError, Policy, Rng, Teacher};
+mod machine;
+
+pub use machine::{Phase, Protocol, World};
+
+use crate::{Agent, Environment, Evaluator, MdpError, Rng, Teacher};
 
 /// The protocol's limits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -20,7 +29,7 @@ pub struct ProtocolConfig {
 }
 
 impl ProtocolConfig {
-    fn check(&self) -> Result<(), MdpError> {
+    pub(crate) fn check(&self) -> Result<(), MdpError> {
         for (name, value) in
             [("horizon", self.horizon), ("max_agent_steps", self.max_agent_steps), ("max_episodes", self.max_episodes)]
         {
@@ -92,27 +101,6 @@ pub struct ProtocolOutcome {
     pub records: Vec<EpisodeRecord>,
 }
 
-/// The values of the last policy evaluated.
-#[derive(Default)]
-struct PolicyMemo {
-    last: Option<(Policy, Vec<f64>)>,
-}
-
-impl PolicyMemo {
-    /// V^policy, evaluated unless `policy` is the last one evaluated.
-    fn values(&mut self, evaluator: &Evaluator, policy: Policy) -> Result<&[f64], MdpError> {
-        let fresh = match &self.last {
-            Some((last, _)) => *last != policy,
-            None => true,
-        };
-        if fresh {
-            let values = evaluator.policy_values(&policy)?;
-            self.last = Some((policy, values));
-        }
-        Ok(self.last.as_ref().map_or(&[][..], |(_, values)| &values[..]))
-    }
-}
-
 /// Runs Algorithm 1 until the step budget or the episode limit is reached.
 ///
 /// The evaluator judges the agent's greedy policy after every episode (and once before the
@@ -132,6 +120,8 @@ pub fn run(
 /// values, no extra evaluation): published Taxi results (Diuk 2008) counted steps until the
 /// policy was optimal on a few probe states, a weaker criterion than the evaluator's set, and
 /// [`ProtocolOutcome::steps_to_optimal_on_probes`] is that count. Without probes it is `None`.
+///
+/// A thin driver over [`Protocol`]: the agent plays each episode, the teacher reviews it.
 pub fn run_with_probes(
     env: &dyn Environment,
     agent: &mut dyn Agent,
@@ -141,120 +131,23 @@ pub fn run_with_probes(
     probes: &[usize],
     rng: &mut Rng,
 ) -> Result<ProtocolOutcome, MdpError> {
-    config.check()?;
-    for &s in probes {
-        if s >= evaluator.mdp().n_states() {
-            return Err(MdpError::StateOutOfRange { state: s, n_states: evaluator.mdp().n_states() });
-        }
+    let mut world = World { env, agent, evaluator };
+    let mut protocol = Protocol::new(&mut world, config, probes)?;
+    loop {
+        match protocol.phase() {
+            Phase::Acting => protocol.play_episode(&mut world, rng)?,
+            Phase::Review => protocol.review_by(teacher, &mut world, rng)?,
+            Phase::Done => return Ok(protocol.into_outcome()),
+        };
     }
-    let gamma = evaluator.gamma().get();
-    // The last policy evaluated and its values: the policy at an episode's start is the one
-    // judged after the previous episode, and once the model stops changing every judged policy
-    // is the same, so most exact evaluations (the loop's main cost on large stochastic MDPs)
-    // are skipped.
-    let mut memo = PolicyMemo::default();
-    let values = memo.values(evaluator, agent.greedy_policy())?;
-    let (first, first_on_probes) = (evaluator.report(values), evaluator.report_on(values, probes).optimal);
-    let mut outcome = ProtocolOutcome {
-        agent_steps: 0,
-        teacher_steps: 0,
-        episodes: 0,
-        traces: 0,
-        valid_traces: 0,
-        steps_to_optimal: first.optimal.then_some(0),
-        traces_to_optimal: first.optimal.then_some(0),
-        episodes_to_optimal: first.optimal.then_some(0),
-        steps_to_optimal_on_probes: (!probes.is_empty() && first_on_probes).then_some(0),
-        optimal_at_start: first.optimal,
-        initial_fraction_optimal: first.fraction_optimal,
-        records: Vec::new(),
-    };
-    while outcome.agent_steps < config.max_agent_steps && outcome.episodes < config.max_episodes {
-        let start = env.reset(rng);
-        let policy_at_start = agent.greedy_policy();
-        let mut episode = Episode::new(start);
-        let mut state = start;
-        while episode.len() < config.horizon && outcome.agent_steps < config.max_agent_steps {
-            let action = agent.act(state, rng);
-            env.check(state, action)?;
-            let transition = env.step(state, action, rng);
-            agent.observe(&transition);
-            episode.transitions.push(transition);
-            outcome.agent_steps += 1;
-            state = transition.next_state;
-            if transition.terminal {
-                break;
-            }
-        }
-        agent.end_episode();
-        outcome.episodes += 1;
-
-        let mut trace_given = false;
-        let mut trace_valid = false;
-        if let Some(trace) = teacher.review(&episode, env, rng) {
-            if trace.start != start {
-                return Err(MdpError::BadParameter {
-                    name: "trace start",
-                    value: trace.start.to_string(),
-                    expected: "a trace from the episode's own start state",
-                });
-            }
-            trace.check_chain()?;
-            for transition in &trace.transitions {
-                evaluator.check_transition(transition)?;
-            }
-            let teacher_value = teacher.policy_value(start).unwrap_or_else(|| trace.discounted_return(gamma));
-            let agent_value = memo.values(evaluator, policy_at_start)?[start];
-            trace_given = true;
-            trace_valid = teacher_value - evaluator.epsilon() > agent_value;
-            outcome.traces += 1;
-            outcome.valid_traces += usize::from(trace_valid);
-            outcome.teacher_steps += trace.len();
-            agent.learn_from_trace(&trace);
-        }
-
-        let values = memo.values(evaluator, agent.greedy_policy())?;
-        let report = evaluator.report(values);
-        if !probes.is_empty() {
-            if !evaluator.report_on(values, probes).optimal {
-                outcome.steps_to_optimal_on_probes = None;
-            } else if outcome.steps_to_optimal_on_probes.is_none() {
-                outcome.steps_to_optimal_on_probes = Some(outcome.agent_steps);
-            }
-        }
-        if !report.optimal {
-            outcome.steps_to_optimal = None;
-            outcome.traces_to_optimal = None;
-            outcome.episodes_to_optimal = None;
-        } else if outcome.steps_to_optimal.is_none() {
-            outcome.steps_to_optimal = Some(outcome.agent_steps);
-            outcome.traces_to_optimal = Some(outcome.traces);
-            outcome.episodes_to_optimal = Some(outcome.episodes);
-        }
-        outcome.records.push(EpisodeRecord {
-            episode: outcome.episodes,
-            agent_steps: outcome.agent_steps,
-            traces: outcome.traces,
-            valid_traces: outcome.valid_traces,
-            start,
-            length: episode.len(),
-            total_reward: episode.total_reward(),
-            ended: episode.ended(),
-            trace_given,
-            trace_valid,
-            fraction_optimal: report.fraction_optimal,
-            optimal: report.optimal,
-        });
-    }
-    Ok(outcome)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::{
-        rng_from_seed, Discount, EvaluationSet, NoTeacher, Policy, TabularEnvironment, TabularMdp, TabularMdpBuilder,
-        Trace, Transition,
+        rng_from_seed, Discount, Episode, EvaluationSet, NoTeacher, Policy, TabularEnvironment, TabularMdp,
+        TabularMdpBuilder, Trace, Transition,
     };
 
     /// A corridor 0 - 1 - 2 - 3 with the goal reached by moving right from 3 (+10, terminal).

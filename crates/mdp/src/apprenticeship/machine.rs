@@ -1,0 +1,326 @@
+//! Algorithm 1 as a state machine: one event in, the phase out.
+//!
+//! [`Protocol`] owns every rule and every count of the protocol: when an episode starts and
+//! ends (the horizon, a terminal step, the step budget), what a trace must be (from the
+//! episode's start, a chain of steps the true dynamics can produce), when it is valid
+//! (Definition 1), the judgement of the greedy policy after each review, `steps_to_optimal`
+//! and its companions, and when the run is over. It holds none of the roles: each call is
+//! handed the [`World`] (environment, agent, evaluator), so a simulation's loop
+//! ([`super::run_with_probes`]) and a person's session (help-teach) drive the same machine.
+//!
+//! The phases: [`Phase::Acting`] (the agent is to take its next step; the first step of an
+//! episode draws its start), [`Phase::Review`] (an episode has ended; the teacher gives a trace
+//! or declines) and [`Phase::Done`].
+
+use super::{EpisodeRecord, ProtocolConfig, ProtocolOutcome};
+use crate::{Agent, Environment, Episode, Evaluator, MdpError, Policy, Rng, Teacher, Trace};
+
+/// The roles a [`Protocol`] is driven with: the environment the agent acts in, the agent, and
+/// the evaluator of the environment's true MDP.
+pub struct World<'a> {
+    /// The environment (pure: the same dynamics for the agent's episodes and the teacher's traces).
+    pub env: &'a dyn Environment,
+    /// The learning agent.
+    pub agent: &'a mut dyn Agent,
+    /// The judge of the agent's greedy policy, and of the trace steps.
+    pub evaluator: &'a Evaluator,
+}
+
+/// Where a [`Protocol`] stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// The agent takes its next step ([`Protocol::step`]); a new episode draws its start first.
+    Acting,
+    /// An episode has ended: the teacher gives a trace ([`Protocol::give_trace`]) or declines
+    /// ([`Protocol::decline`]).
+    Review,
+    /// The step budget or the episode limit is spent (or, if asked, the policy is optimal).
+    Done,
+}
+
+impl Phase {
+    /// A short name, for messages.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Acting => "acting",
+            Self::Review => "review",
+            Self::Done => "done",
+        }
+    }
+}
+
+/// The values of the last policy evaluated.
+#[derive(Debug, Default)]
+struct PolicyMemo {
+    last: Option<(Policy, Vec<f64>)>,
+}
+
+impl PolicyMemo {
+    /// V^policy, evaluated unless `policy` is the last one evaluated.
+    fn values(&mut self, evaluator: &Evaluator, policy: Policy) -> Result<&[f64], MdpError> {
+        let fresh = match &self.last {
+            Some((last, _)) => *last != policy,
+            None => true,
+        };
+        if fresh {
+            let values = evaluator.policy_values(&policy)?;
+            self.last = Some((policy, values));
+        }
+        Ok(self.last.as_ref().map_or(&[][..], |(_, values)| &values[..]))
+    }
+}
+
+/// Algorithm 1, stepped (module doc).
+#[derive(Debug)]
+pub struct Protocol {
+    config: ProtocolConfig,
+    probes: Vec<usize>,
+    stop_when_optimal: bool,
+    phase: Phase,
+    /// The episode being played or reviewed; `None` between episodes.
+    episode: Option<Episode>,
+    /// The agent's greedy policy when the episode began.
+    policy_at_start: Option<Policy>,
+    // The last policy evaluated and its values: the policy at an episode's start is the one
+    // judged after the previous episode, and once the model stops changing every judged policy
+    // is the same, so most exact evaluations (the loop's main cost on large stochastic MDPs)
+    // are skipped.
+    memo: PolicyMemo,
+    outcome: ProtocolOutcome,
+}
+
+impl Protocol {
+    /// Checks the configuration and the probe states, and judges the agent's greedy policy
+    /// before any step; the protocol then waits for the agent's first step.
+    pub fn new(world: &mut World<'_>, config: &ProtocolConfig, probes: &[usize]) -> Result<Self, MdpError> {
+        config.check()?;
+        let n_states = world.evaluator.mdp().n_states();
+        if let Some(&state) = probes.iter().find(|&&s| s >= n_states) {
+            return Err(MdpError::StateOutOfRange { state, n_states });
+        }
+        let mut memo = PolicyMemo::default();
+        let values = memo.values(world.evaluator, world.agent.greedy_policy())?;
+        let first = world.evaluator.report(values);
+        let first_on_probes = world.evaluator.report_on(values, probes).optimal;
+        let outcome = ProtocolOutcome {
+            agent_steps: 0,
+            teacher_steps: 0,
+            episodes: 0,
+            traces: 0,
+            valid_traces: 0,
+            steps_to_optimal: first.optimal.then_some(0),
+            traces_to_optimal: first.optimal.then_some(0),
+            episodes_to_optimal: first.optimal.then_some(0),
+            steps_to_optimal_on_probes: (!probes.is_empty() && first_on_probes).then_some(0),
+            optimal_at_start: first.optimal,
+            initial_fraction_optimal: first.fraction_optimal,
+            records: Vec::new(),
+        };
+        Ok(Self {
+            config: *config,
+            probes: probes.to_vec(),
+            stop_when_optimal: false,
+            phase: Phase::Acting,
+            episode: None,
+            policy_at_start: None,
+            memo,
+            outcome,
+        })
+    }
+
+    /// The same protocol, ending as soon as the greedy policy is optimal on the evaluation set
+    /// (a person's session need not go on teaching an agent that has learned); if it already
+    /// is, it is done at once.
+    pub fn stopping_when_optimal(mut self) -> Self {
+        self.stop_when_optimal = true;
+        if self.outcome.optimal_at_start {
+            self.phase = Phase::Done;
+        }
+        self
+    }
+
+    /// The phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The counts so far (the records hold one entry per reviewed episode).
+    pub fn outcome(&self) -> &ProtocolOutcome {
+        &self.outcome
+    }
+
+    /// The counts, once the run is over (or whenever the caller stops).
+    pub fn into_outcome(self) -> ProtocolOutcome {
+        self.outcome
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ProtocolConfig {
+        &self.config
+    }
+
+    /// The episode being played or waiting for review; `None` before the first step of an episode.
+    pub fn episode(&self) -> Option<&Episode> {
+        self.episode.as_ref()
+    }
+
+    fn wrong(&self, event: &'static str) -> MdpError {
+        MdpError::BadParameter {
+            name: event,
+            value: self.phase.name().into(),
+            expected: "an event of the current phase",
+        }
+    }
+
+    /// The agent's next step: starts an episode (drawing its start) if none is running, lets the
+    /// agent act and learn from the step, and ends the episode at a terminal step, the horizon
+    /// or the step budget (then the phase is [`Phase::Review`]).
+    pub fn step(&mut self, world: &mut World<'_>, rng: &mut Rng) -> Result<Phase, MdpError> {
+        if self.phase != Phase::Acting {
+            return Err(self.wrong("step"));
+        }
+        let episode = match &mut self.episode {
+            Some(episode) => episode,
+            None => {
+                let start = world.env.reset(rng);
+                self.policy_at_start = Some(world.agent.greedy_policy());
+                self.episode.insert(Episode::new(start))
+            }
+        };
+        let state = episode.transitions.last().map_or(episode.start, |t| t.next_state);
+        let action = world.agent.act(state, rng);
+        world.env.check(state, action)?;
+        let transition = world.env.step(state, action, rng);
+        world.agent.observe(&transition);
+        episode.transitions.push(transition);
+        self.outcome.agent_steps += 1;
+        if transition.terminal
+            || episode.len() >= self.config.horizon
+            || self.outcome.agent_steps >= self.config.max_agent_steps
+        {
+            world.agent.end_episode();
+            self.outcome.episodes += 1;
+            self.phase = Phase::Review;
+        }
+        Ok(self.phase)
+    }
+
+    /// Steps until the episode ends.
+    pub fn play_episode(&mut self, world: &mut World<'_>, rng: &mut Rng) -> Result<Phase, MdpError> {
+        while self.phase == Phase::Acting {
+            self.step(world, rng)?;
+        }
+        Ok(self.phase)
+    }
+
+    /// The teacher lets the episode pass without a trace.
+    pub fn decline(&mut self, world: &mut World<'_>) -> Result<Phase, MdpError> {
+        if self.phase != Phase::Review {
+            return Err(self.wrong("decline"));
+        }
+        self.after_review(world, None)
+    }
+
+    /// The teacher's trace after the episode. It must start at the episode's start and be a
+    /// chain of steps the true dynamics can produce; it is valid (Definition 1) when the
+    /// teacher's value from `s0` (`teacher_value`, or the trace's discounted return when the
+    /// teacher does not know its value, as a person does not) beats by more than epsilon the
+    /// value of the policy the agent held when the episode began. The agent learns from it.
+    /// A refused trace leaves the protocol unchanged.
+    pub fn give_trace(
+        &mut self,
+        world: &mut World<'_>,
+        trace: &Trace,
+        teacher_value: Option<f64>,
+    ) -> Result<Phase, MdpError> {
+        let (Phase::Review, Some(episode)) = (self.phase, &self.episode) else {
+            return Err(self.wrong("give_trace"));
+        };
+        let start = episode.start;
+        if trace.start != start {
+            return Err(MdpError::BadParameter {
+                name: "trace start",
+                value: trace.start.to_string(),
+                expected: "a trace from the episode's own start state",
+            });
+        }
+        trace.check_chain()?;
+        for transition in &trace.transitions {
+            world.evaluator.check_transition(transition)?;
+        }
+        let gamma = world.evaluator.gamma().get();
+        let teacher_value = teacher_value.unwrap_or_else(|| trace.discounted_return(gamma));
+        let policy_at_start = self.policy_at_start.clone().unwrap_or_else(|| world.agent.greedy_policy());
+        let agent_value = self.memo.values(world.evaluator, policy_at_start)?[start];
+        let valid = teacher_value - world.evaluator.epsilon() > agent_value;
+        self.outcome.traces += 1;
+        self.outcome.valid_traces += usize::from(valid);
+        self.outcome.teacher_steps += trace.len();
+        world.agent.learn_from_trace(trace);
+        self.after_review(world, Some(valid))
+    }
+
+    /// The review by a simulated (or any) [`Teacher`]: its trace if it gives one, with its own
+    /// value from the start when it knows it.
+    pub fn review_by(
+        &mut self,
+        teacher: &mut dyn Teacher,
+        world: &mut World<'_>,
+        rng: &mut Rng,
+    ) -> Result<Phase, MdpError> {
+        let Some(episode) = self.episode.as_ref().filter(|_| self.phase == Phase::Review) else {
+            return Err(self.wrong("review"));
+        };
+        match teacher.review(episode, world.env, rng) {
+            Some(trace) => {
+                let value = teacher.policy_value(episode.start);
+                self.give_trace(world, &trace, value)
+            }
+            None => self.decline(world),
+        }
+    }
+
+    /// Judges the greedy policy, keeps the optimality counts and the episode's record, and
+    /// decides whether the run goes on.
+    fn after_review(&mut self, world: &mut World<'_>, trace_valid: Option<bool>) -> Result<Phase, MdpError> {
+        let episode = self.episode.take().expect("a reviewed episode");
+        let values = self.memo.values(world.evaluator, world.agent.greedy_policy())?;
+        let report = world.evaluator.report(values);
+        let outcome = &mut self.outcome;
+        if !self.probes.is_empty() {
+            if !world.evaluator.report_on(values, &self.probes).optimal {
+                outcome.steps_to_optimal_on_probes = None;
+            } else if outcome.steps_to_optimal_on_probes.is_none() {
+                outcome.steps_to_optimal_on_probes = Some(outcome.agent_steps);
+            }
+        }
+        if !report.optimal {
+            outcome.steps_to_optimal = None;
+            outcome.traces_to_optimal = None;
+            outcome.episodes_to_optimal = None;
+        } else if outcome.steps_to_optimal.is_none() {
+            outcome.steps_to_optimal = Some(outcome.agent_steps);
+            outcome.traces_to_optimal = Some(outcome.traces);
+            outcome.episodes_to_optimal = Some(outcome.episodes);
+        }
+        outcome.records.push(EpisodeRecord {
+            episode: outcome.episodes,
+            agent_steps: outcome.agent_steps,
+            traces: outcome.traces,
+            valid_traces: outcome.valid_traces,
+            start: episode.start,
+            length: episode.len(),
+            total_reward: episode.total_reward(),
+            ended: episode.ended(),
+            trace_given: trace_valid.is_some(),
+            trace_valid: trace_valid.unwrap_or(false),
+            fraction_optimal: report.fraction_optimal,
+            optimal: report.optimal,
+        });
+        let over = outcome.agent_steps >= self.config.max_agent_steps
+            || outcome.episodes >= self.config.max_episodes
+            || (report.optimal && self.stop_when_optimal);
+        self.phase = if over { Phase::Done } else { Phase::Acting };
+        Ok(self.phase)
+    }
+}
