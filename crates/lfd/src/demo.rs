@@ -7,7 +7,7 @@
 //! A header row, then one sample a row:
 //!
 //! ```text
-//! demo,t,x,y[,z][,<object>_x,<object>_y[,<object>_z]]...
+//! demo,t,x,y[,z][,<object>_x,<object>_y[,<object>_z][,<object>_angle]]...
 //! ```
 //!
 //! * `demo`: the demonstration's id (any text without a comma); rows of one demonstration
@@ -16,6 +16,11 @@
 //! * `x,y[,z]`: the demonstrator's position (2 or 3 dimensions).
 //! * per object, one column per dimension named `<object>_x`, `<object>_y`(, `<object>_z`):
 //!   its position at that sample, so objects may move during a demonstration.
+//! * optionally, right after an object's position columns, `<object>_angle`: its orientation
+//!   at that sample in radians, counter-clockwise from the x axis (in 3D, a turn of the x-y
+//!   plane about z). An object without the column has angle 0 at every sample, so files
+//!   written before orientations existed read as they always did. Oriented object frames
+//!   ([`crate::task::FrameKind::Oriented`]) learn in the object's turned coordinates.
 //!
 //! Every value must be a finite number and every demonstration needs at least 2 samples.
 //! The first bad value is reported with its 1-based line and column.
@@ -27,8 +32,12 @@
 //! ```json
 //! {"dims": 2, "objects": ["file", "bin"],
 //!  "demonstrations": [{"id": "1", "samples": [
-//!     {"t": 0.0, "position": [10, 20], "objects": {"file": [50, 50], "bin": [90, 10]}}]}]}
+//!     {"t": 0.0, "position": [10, 20], "objects": {"file": [50, 50], "bin": [90, 10]},
+//!      "orientations": {"bin": 1.5708}}]}]}
 //! ```
+//!
+//! `orientations` is optional and may name any of the objects, with its angle in radians as
+//! in the CSV format; an object it does not name has angle 0 (a sample without it, all 0).
 //!
 //! Syntax and type errors carry serde_json's line and column; content errors (a wrong
 //! number of coordinates, a missing object, too few samples) name the place by its path,
@@ -85,7 +94,12 @@ pub struct Demonstration {
     pub objects: Vec<f64>,
 }
 
-/// A checked, non-empty set of demonstrations in 2 or 3 dimensions with named objects.
+/// A checked, non-empty set of demonstrations in 2 or 3 dimensions with named objects, and
+/// the objects' orientations.
+///
+/// The orientations are kept here, beside the [`Demonstration`]s rather than in them, so code
+/// that builds demonstrations without orientations needs no change: every angle is 0 until
+/// [`Demonstrations::with_angles`] (or a file's `<object>_angle` columns) gives them.
 ///
 /// **Invariant:** at least one demonstration; each has at least 2 samples with strictly
 /// increasing finite times; all values finite; every buffer has the right length.
@@ -94,6 +108,10 @@ pub struct Demonstrations {
     dims: usize,
     object_names: Vec<String>,
     demos: Vec<Demonstration>,
+    /// Per demonstration, each object's angle at each sample, `n_samples x n_objects`.
+    angles: Vec<Vec<f64>>,
+    /// Per object, whether its orientation was given (written back out as `<object>_angle`).
+    has_angle: Vec<bool>,
 }
 
 impl Demonstrations {
@@ -132,7 +150,56 @@ impl Demonstrations {
                 )));
             }
         }
-        Ok(Self { dims, object_names, demos })
+        let angles = demos.iter().map(|d| vec![0.0; d.times.len() * n_obj]).collect();
+        Ok(Self { dims, has_angle: vec![false; n_obj], object_names, demos, angles })
+    }
+
+    /// The same demonstrations with every object's orientation given: per demonstration,
+    /// `n_samples x n_objects` angles in radians (counter-clockwise from the x axis; in 3D
+    /// about z), row-major as the object positions are.
+    pub fn with_angles(self, angles: Vec<Vec<f64>>) -> Result<Self, DemoError> {
+        let has_angle = vec![true; self.object_names.len()];
+        self.with_angles_of(angles, has_angle)
+    }
+
+    /// [`Demonstrations::with_angles`] where only the objects flagged in `has_angle` were given
+    /// one (the others' angles must be 0).
+    fn with_angles_of(mut self, angles: Vec<Vec<f64>>, has_angle: Vec<bool>) -> Result<Self, DemoError> {
+        let n_obj = self.object_names.len();
+        if angles.len() != self.demos.len() {
+            return Err(DemoError::Setting(format!(
+                "angles for {} demonstrations where there are {}: give one list per demonstration",
+                angles.len(),
+                self.demos.len()
+            )));
+        }
+        for (i, (d, a)) in self.demos.iter().zip(&angles).enumerate() {
+            let bad = |problem: String| DemoError::Invalid { demo: i, problem };
+            if a.len() != d.times.len() * n_obj {
+                return Err(bad(format!(
+                    "has {} angles: give one per object per sample ({} x {n_obj})",
+                    a.len(),
+                    d.times.len()
+                )));
+            }
+            if a.iter().any(|v| !v.is_finite()) {
+                return Err(bad("an object angle is not finite".into()));
+            }
+        }
+        self.angles = angles;
+        self.has_angle = has_angle;
+        Ok(self)
+    }
+
+    /// Angles of demonstration `demo`'s objects, `n_samples x n_objects`, in radians.
+    pub fn angles(&self, demo: usize) -> &[f64] {
+        &self.angles[demo]
+    }
+
+    /// Whether any object's orientation was given (by [`Demonstrations::with_angles`] or an
+    /// `<object>_angle` column); without, every angle is 0.
+    pub fn has_angles(&self) -> bool {
+        self.has_angle.iter().any(|h| *h)
     }
 
     /// Position dimensions (2 or 3).
@@ -174,11 +241,12 @@ impl Demonstrations {
             None => return Err(at(1, 1, "the file is empty: it needs a header row `demo,t,x,y[,z][,<object>_x,...]`")),
             Some(r) => r.map_err(csv_error)?,
         };
-        let (dims, object_names) = parse_header(&header)?;
-        let width = 2 + dims * (1 + object_names.len());
+        let (dims, object_names, has_angle) = parse_header(&header)?;
         let n_obj = object_names.len();
+        let width = 2 + dims * (1 + n_obj) + has_angle.iter().filter(|h| **h).count();
         let mut order: Vec<String> = Vec::new();
         let mut by_id: BTreeMap<String, (usize, Demonstration)> = BTreeMap::new();
+        let mut angles_by_id: BTreeMap<String, Vec<f64>> = BTreeMap::new();
         for record in records {
             let record = record.map_err(csv_error)?;
             let line = record.position().map_or(0, |p| p.line() as usize);
@@ -228,7 +296,18 @@ impl Demonstrations {
             }
             demo.times.push(values[0]);
             demo.positions.extend_from_slice(&values[1..1 + dims]);
-            demo.objects.extend_from_slice(&values[1 + dims..1 + dims + n_obj * dims]);
+            let angles = angles_by_id.entry(id.clone()).or_default();
+            let mut col = 1 + dims;
+            for has in &has_angle {
+                demo.objects.extend_from_slice(&values[col..col + dims]);
+                col += dims;
+                if *has {
+                    angles.push(values[col]);
+                    col += 1;
+                } else {
+                    angles.push(0.0);
+                }
+            }
         }
         if order.is_empty() {
             return Err(at(2, 1, "no samples after the header: add one row per sample"));
@@ -248,7 +327,8 @@ impl Demonstrations {
             }
             demos.push(demo);
         }
-        Self::new(dims, object_names, demos)
+        let angles = demos.iter().map(|d| angles_by_id.remove(&d.id).unwrap_or_default()).collect();
+        Self::new(dims, object_names, demos)?.with_angles_of(angles, has_angle)
     }
 
     /// Parses the JSON format of the module documentation.
@@ -263,6 +343,8 @@ impl Demonstrations {
             return Err(DemoError::InJson { path: "dims".into(), problem: format!("{dims} dimensions: use 2 or 3") });
         }
         let mut demos = Vec::with_capacity(doc.demonstrations.len());
+        let mut angles = Vec::with_capacity(doc.demonstrations.len());
+        let mut has_angle = vec![false; doc.objects.len()];
         for (i, d) in doc.demonstrations.iter().enumerate() {
             if d.samples.len() < 2 {
                 return Err(DemoError::InJson {
@@ -271,6 +353,7 @@ impl Demonstrations {
                 });
             }
             let mut demo = Demonstration { id: d.id.clone(), times: vec![], positions: vec![], objects: vec![] };
+            let mut demo_angles = Vec::with_capacity(d.samples.len() * doc.objects.len());
             for (j, s) in d.samples.iter().enumerate() {
                 let path = format!("demonstrations[{i}].samples[{j}]");
                 if s.position.len() != dims {
@@ -308,10 +391,28 @@ impl Demonstrations {
                         problem: "object not listed in \"objects\": add it there or remove it".into(),
                     });
                 }
+                if let Some(extra) = s.orientations.keys().find(|k| !doc.objects.contains(k)) {
+                    return Err(DemoError::InJson {
+                        path: format!("{path}.orientations.{extra}"),
+                        problem: "object not listed in \"objects\": add it there or remove it".into(),
+                    });
+                }
+                for (o, name) in doc.objects.iter().enumerate() {
+                    let angle = s.orientations.get(name).copied();
+                    if angle.is_some_and(|a| !a.is_finite()) {
+                        return Err(DemoError::InJson {
+                            path: format!("{path}.orientations.{name}"),
+                            problem: "the angle is not finite: give radians as a finite number".into(),
+                        });
+                    }
+                    has_angle[o] |= angle.is_some();
+                    demo_angles.push(angle.unwrap_or(0.0));
+                }
             }
             demos.push(demo);
+            angles.push(demo_angles);
         }
-        Self::new(dims, doc.objects, demos)
+        Self::new(dims, doc.objects, demos)?.with_angles_of(angles, has_angle)
     }
 
     /// Writes the CSV format.
@@ -322,21 +423,30 @@ impl Demonstrations {
             out.push(',');
             out.push_str(a);
         }
-        for name in &self.object_names {
+        for (name, has) in self.object_names.iter().zip(&self.has_angle) {
             for a in &axes[..self.dims] {
                 out.push_str(&format!(",{name}_{a}"));
             }
+            if *has {
+                out.push_str(&format!(",{name}_angle"));
+            }
         }
         out.push('\n');
-        let per_obj = self.object_names.len() * self.dims;
-        for d in &self.demos {
+        let n_obj = self.object_names.len();
+        for (d, angles) in self.demos.iter().zip(&self.angles) {
             for (j, t) in d.times.iter().enumerate() {
                 out.push_str(&format!("{},{t}", d.id));
                 for v in &d.positions[j * self.dims..(j + 1) * self.dims] {
                     out.push_str(&format!(",{v}"));
                 }
-                for v in &d.objects[j * per_obj..(j + 1) * per_obj] {
-                    out.push_str(&format!(",{v}"));
+                for o in 0..n_obj {
+                    let base = (j * n_obj + o) * self.dims;
+                    for v in &d.objects[base..base + self.dims] {
+                        out.push_str(&format!(",{v}"));
+                    }
+                    if self.has_angle[o] {
+                        out.push_str(&format!(",{}", angles[j * n_obj + o]));
+                    }
                 }
                 out.push('\n');
             }
@@ -353,7 +463,8 @@ impl Demonstrations {
             demonstrations: self
                 .demos
                 .iter()
-                .map(|d| JsonDemo {
+                .zip(&self.angles)
+                .map(|(d, angles)| JsonDemo {
                     id: d.id.clone(),
                     samples: (0..d.times.len())
                         .map(|j| JsonSample {
@@ -367,6 +478,13 @@ impl Demonstrations {
                                     let base = (j * self.object_names.len() + o) * dims;
                                     (name.clone(), d.objects[base..base + dims].to_vec())
                                 })
+                                .collect(),
+                            orientations: self
+                                .object_names
+                                .iter()
+                                .enumerate()
+                                .filter(|(o, _)| self.has_angle[*o])
+                                .map(|(o, name)| (name.clone(), angles[j * self.object_names.len() + o]))
                                 .collect(),
                         })
                         .collect(),
@@ -386,7 +504,7 @@ fn csv_error(e: csv::Error) -> DemoError {
     at(line, 1, &format!("unreadable CSV ({e}): save the file as plain UTF-8 text"))
 }
 
-fn parse_header(header: &csv::StringRecord) -> Result<(usize, Vec<String>), DemoError> {
+fn parse_header(header: &csv::StringRecord) -> Result<(usize, Vec<String>, Vec<bool>), DemoError> {
     let fields: Vec<&str> = header.iter().collect();
     let expect = |col: usize, name: &str| -> Result<(), DemoError> {
         match fields.get(col) {
@@ -412,43 +530,53 @@ fn parse_header(header: &csv::StringRecord) -> Result<(usize, Vec<String>), Demo
     expect(3, "y")?;
     let dims = if fields.get(4).is_some_and(|f| f.eq_ignore_ascii_case("z")) { 3 } else { 2 };
     let axes = ["x", "y", "z"];
-    let rest = &fields[2 + dims..];
-    if rest.len() % dims != 0 {
-        return Err(at(
-            1,
-            fields.len() + 1,
-            &format!(
-                "object columns come in groups of {dims} (<object>_x,<object>_y{}): a column is missing",
-                if dims == 3 { ",<object>_z" } else { "" }
-            ),
-        ));
-    }
+    let order = if dims == 3 { ",z" } else { "" };
     let mut names = Vec::new();
-    for (g, group) in rest.chunks(dims).enumerate() {
-        let first_col = 2 + dims + g * dims;
-        let name = group[0]
+    let mut has_angle = Vec::new();
+    // Each object: its position columns, then optionally its angle.
+    let mut col = 2 + dims;
+    while col < fields.len() {
+        let name = fields[col]
             .strip_suffix("_x")
             .filter(|n| !n.is_empty())
-            .ok_or_else(|| at(1, first_col + 1, &format!("object column {:?} should be named <object>_x", group[0])))?;
-        for (a, f) in group.iter().enumerate() {
+            .ok_or_else(|| at(1, col + 1, &format!("object column {:?} should be named <object>_x", fields[col])))?;
+        for a in 1..dims {
             let want = format!("{name}_{}", axes[a]);
-            if *f != want {
-                return Err(at(
-                    1,
-                    first_col + a + 1,
-                    &format!(
-                        "column {f:?} should be {want:?}: give each object's columns together, in x,y{} order",
-                        if dims == 3 { ",z" } else { "" }
-                    ),
-                ));
+            match fields.get(col + a) {
+                Some(f) if *f == want => {}
+                Some(f) => {
+                    return Err(at(
+                        1,
+                        col + a + 1,
+                        &format!(
+                            "column {f:?} should be {want:?}: give each object's columns together, in x,y{order} order"
+                        ),
+                    ))
+                }
+                None => {
+                    return Err(at(
+                        1,
+                        col + a + 1,
+                        &format!(
+                            "object columns come in groups of {dims} (<object>_x,<object>_y{}): {want:?} is missing",
+                            if dims == 3 { ",<object>_z" } else { "" }
+                        ),
+                    ))
+                }
             }
         }
         if names.iter().any(|n: &String| n == name) {
-            return Err(at(1, first_col + 1, &format!("object {name:?} appears twice: give each object once")));
+            return Err(at(1, col + 1, &format!("object {name:?} appears twice: give each object once")));
+        }
+        col += dims;
+        let angle = fields.get(col).is_some_and(|f| *f == format!("{name}_angle"));
+        if angle {
+            col += 1;
         }
         names.push(name.to_string());
+        has_angle.push(angle);
     }
-    Ok((dims, names))
+    Ok((dims, names, has_angle))
 }
 
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -474,6 +602,8 @@ struct JsonSample {
     position: Vec<f64>,
     #[serde(default)]
     objects: BTreeMap<String, Vec<f64>>,
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    orientations: BTreeMap<String, f64>,
 }
 
 /// How demonstrations are brought to a common length and timing.
@@ -534,6 +664,9 @@ pub struct AlignedDemonstrations {
     pub positions: Vec<Vec<f64>>,
     /// Per demonstration, object positions `n_points x n_objects x dims`, row-major.
     pub objects: Vec<Vec<f64>>,
+    /// Per demonstration, object angles `n_points x n_objects` in radians, unwrapped along
+    /// each demonstration (so they may leave `(-pi, pi]`) and resampled like the positions.
+    pub angles: Vec<Vec<f64>>,
 }
 
 impl AlignedDemonstrations {
@@ -724,12 +857,35 @@ pub fn align(demos: &Demonstrations, alignment: Alignment) -> Result<AlignedDemo
         .zip(&times)
         .map(|(d, t)| if obj_width == 0 { Vec::new() } else { resample_rows(t, &d.objects, obj_width, n_points) })
         .collect();
+    let n_obj = demos.object_names().len();
+    let mut angles: Vec<Vec<f64>> = demos
+        .demos()
+        .iter()
+        .enumerate()
+        .zip(&times)
+        .map(|((i, d), t)| {
+            if n_obj == 0 {
+                return Vec::new();
+            }
+            // Unwrap each object's angle along the demonstration before interpolating.
+            let mut a = demos.angles(i).to_vec();
+            for o in 0..n_obj {
+                let mut column: Vec<f64> = (0..d.times.len()).map(|j| a[j * n_obj + o]).collect();
+                crate::frame::unwrap_angles(&mut column);
+                for (j, v) in column.into_iter().enumerate() {
+                    a[j * n_obj + o] = v;
+                }
+            }
+            resample_rows(t, &a, n_obj, n_points)
+        })
+        .collect();
     if let Alignment::Dtw { .. } = alignment {
         let reference = progress_profile(&positions[0], dims);
         for demo_idx in 1..positions.len() {
             let path = dtw_path(&reference, &progress_profile(&positions[demo_idx], dims));
             let mut new_pos = vec![0.0; n_points * dims];
             let mut new_obj = vec![0.0; n_points * obj_width];
+            let mut new_angles = vec![0.0; n_points * n_obj];
             let mut counts = vec![0.0; n_points];
             for &(i, j) in &path {
                 counts[i] += 1.0;
@@ -739,13 +895,18 @@ pub fn align(demos: &Demonstrations, alignment: Alignment) -> Result<AlignedDemo
                 for c in 0..obj_width {
                     new_obj[i * obj_width + c] += objects[demo_idx][j * obj_width + c];
                 }
+                for c in 0..n_obj {
+                    new_angles[i * n_obj + c] += angles[demo_idx][j * n_obj + c];
+                }
             }
             for i in 0..n_points {
                 new_pos[i * dims..(i + 1) * dims].iter_mut().for_each(|v| *v /= counts[i]);
                 new_obj[i * obj_width..(i + 1) * obj_width].iter_mut().for_each(|v| *v /= counts[i]);
+                new_angles[i * n_obj..(i + 1) * n_obj].iter_mut().for_each(|v| *v /= counts[i]);
             }
             positions[demo_idx] = new_pos;
             objects[demo_idx] = new_obj;
+            angles[demo_idx] = new_angles;
         }
     }
     Ok(AlignedDemonstrations {
@@ -754,6 +915,7 @@ pub fn align(demos: &Demonstrations, alignment: Alignment) -> Result<AlignedDemo
         times: (0..n_points).map(|j| j as f64 / (n_points - 1) as f64).collect(),
         positions,
         objects,
+        angles,
     })
 }
 

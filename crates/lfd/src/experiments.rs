@@ -604,7 +604,7 @@ pub fn band_fit(model: &TaskModel, aligned: &AlignedDemonstrations, rule: GmrCov
     let mut fit = BandFit { coverage: vec![], width: vec![], n_samples: 0 };
     for (o, frame) in model.frames().iter().enumerate() {
         let wrap = |source| TaskError::Gmr { frame: frame.object.clone(), source };
-        let samples = crate::task::frame_samples(aligned, o, 0.0);
+        let samples = crate::task::frame_samples(aligned, model.frame_kind(), o, 0.0);
         fit.n_samples = samples.n_samples();
         fit.coverage.push(frame.gmr.band_coverage(&samples, rule).map_err(wrap)?);
         fit.width.push(frame.gmr.band_width(&grid, rule).map_err(wrap)?);

@@ -1,6 +1,6 @@
 //! help-lfd: learning by demonstration with Gaussian mixtures, the first case study of the
 //! HELP thesis (chapter 2). Numerics (`kmeans`, `gmm`, `bic`, `gmr`) sit under the task
-//! model (`demo`, `task`), which the simulated tasks (`tasks`, and `nao` on the arm's
+//! model (`demo`, `frame`, `task`), which the simulated tasks (`tasks`, and `nao` on the arm's
 //! `kinematics`) and the experiments use.
 //!
 //! The crate depends on no other `help-*` crate, does no I/O and draws randomness only from
@@ -39,6 +39,7 @@
 pub mod bic;
 pub mod demo;
 pub mod experiments;
+pub mod frame;
 pub mod gmm;
 pub mod gmr;
 pub mod kinematics;
@@ -51,12 +52,13 @@ pub mod tasks;
 
 pub use bic::{effective_sample_count, max_components, select_k, EffectiveSamples, KSelection};
 pub use demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstration, Demonstrations};
+pub use frame::FramePose;
 pub use gmm::{FitInfo, GaussianMixture, GmmError, GmmParams, GmmRecord, GmmValidParams};
 pub use gmr::{Gmr, GmrCovariance, GmrError, GmrOutput};
 pub use kinematics::{IkParams, IkSolution, JointRecording, KinematicsError, Playback, Pose, ServoParams};
 pub use kmeans::{KMeans, KMeansError, KMeansParams};
 pub use samples::{Samples, SamplesError};
 pub use task::{
-    Components, KChoice, KeyPoint, LearnParams, ModelSize, MotionLimits, ObjectPositions, ReproduceParams,
+    Components, FrameKind, KChoice, KeyPoint, LearnParams, ModelSize, MotionLimits, ObjectPositions, ReproduceParams,
     Reproduction, RunState, TaskError, TaskModel, TaskModelRecord,
 };

@@ -4,15 +4,21 @@
 //! demonstrations), `gmm`/`bic` (learning) and `gmr` (queries); `tasks` and `experiments`
 //! drive it, and `helplab lfd learn|reproduce` wraps [`TaskModel::learn`] and [`TaskModel::reproduce`].
 //!
-//! * **Constraints**: for object n, `c_n(s) = x(s) - o_n(s)` on normalised time `s`.
+//! * **Constraints**: for object n, `c_n(s) = x(s) - o_n(s)` on normalised time `s` (the
+//!   thesis's translation-only frames, [`FrameKind::Translation`], the default); with
+//!   [`FrameKind::Oriented`] (task-parameterised GMMs, Calinon 2016; an extension for thesis
+//!   2.1.6's limitation 2) each object also has an orientation `R_n(s)` and the constraint is
+//!   taken in its turned coordinates, `c_n(s) = R_n(s)^T (x(s) - o_n(s))` ([`crate::frame`]).
 //! * **Learning**: per frame, a mixture on `(s, c_n)`, initialised by splitting time into K
 //!   equal slices (time-based start, as Calinon 2007 does: on raw `(s, c)` data k-means would
 //!   split by position, not by phase of the gesture) and refined by EM; K fixed, or chosen by
 //!   BIC (the thesis's rule) or by leave-one-demonstration-out likelihood, both with the
 //!   effective sample count estimated from the samples' autocorrelation and K capped so no
 //!   mixture has more parameters than those samples carry.
-//! * **Fusion**: frame n predicts `o_n + m_n(s)` with covariance `S_n(s)`; the target is the
-//!   product `S = (sum S_n^-1)^-1`, `x* = S sum S_n^-1 (o_n + m_n(s))`.
+//! * **Fusion**: frame n predicts `o_n + m_n(s)` with covariance `S_n(s)` (oriented frames:
+//!   `o_n + R_n m_n(s)` with `R_n S_n(s) R_n^T`, the GMR output mapped through the frame's
+//!   pose); the target is the product `S = (sum S_n^-1)^-1`, `x* = S sum S_n^-1 (o_n + m_n(s))`.
+//!   At angle 0 an oriented frame gives the translation-only numbers exactly.
 //! * **Reproduction**: the thesis's equation (2.3) moves by `x*_{j+1} - x_j` each step; here
 //!   that step is followed through a cascaded tracker (position error to a velocity command
 //!   with the target's velocity fed forward, velocity error to an acceleration command, then
@@ -42,6 +48,7 @@ use thiserror::Error;
 
 use crate::bic::bic;
 use crate::demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstrations};
+use crate::frame::FramePose;
 use crate::gmm::{GaussianMixture, GmmError, GmmParams, GmmRecord};
 use crate::gmr::{Gmr, GmrCovariance, GmrError, GmrOutput};
 use crate::linalg;
@@ -159,6 +166,20 @@ impl KChoice {
     }
 }
 
+/// What an object frame is: a position, or a position and an orientation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum FrameKind {
+    /// The thesis's frames (2.1.3): constraints `x - o_n`, objects' orientations ignored.
+    #[default]
+    Translation,
+    /// Task-parameterised frames (Calinon 2016): constraints `R_n^T (x - o_n)` in each object's
+    /// turned coordinates, and each frame's GMR output mapped back as `o_n + R_n m`,
+    /// `R_n S R_n^T` before the fusion, so a model demonstrated with an object one way round
+    /// follows the object when it is turned. Objects without an orientation have angle 0,
+    /// where this is [`FrameKind::Translation`] exactly.
+    Oriented,
+}
+
 /// Settings of [`TaskModel::learn`]; check with [`LearnParams::check`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LearnParams {
@@ -203,6 +224,10 @@ pub struct LearnParams {
     /// numbers each and reuse the data the mixture was fitted to.
     #[serde(default = "default_key_points")]
     pub key_points: bool,
+    /// Translation-only frames (default, the thesis's model) or frames that turn with their
+    /// objects ([`FrameKind`]).
+    #[serde(default)]
+    pub frame_kind: FrameKind,
 }
 
 fn default_frame_covariance() -> GmrCovariance {
@@ -224,6 +249,7 @@ impl Default for LearnParams {
             seed: 0,
             frame_covariance: default_frame_covariance(),
             key_points: default_key_points(),
+            frame_kind: FrameKind::Translation,
         }
     }
 }
@@ -286,12 +312,13 @@ pub struct KeyPoint {
 
 impl KeyPoint {
     /// Learns the key point at aligned index `index` of frame `object`.
-    fn learn(aligned: &AlignedDemonstrations, object: usize, index: usize, reg: f64) -> KeyPoint {
+    fn learn(aligned: &AlignedDemonstrations, kind: FrameKind, object: usize, index: usize, reg: f64) -> KeyPoint {
         let d = aligned.dims;
-        let n_obj = aligned.object_names.len();
         let n_demos = aligned.positions.len() as f64;
         let constraint = |demo: usize, j: usize, c: usize| {
-            aligned.positions[demo][j * d + c] - aligned.objects[demo][(j * n_obj + object) * d + c]
+            let mut local = [0.0; 3];
+            local_constraint(aligned, kind, demo, j, object, &mut local);
+            local[c]
         };
         let mut mean = vec![0.0; d];
         for demo in 0..aligned.positions.len() {
@@ -400,6 +427,11 @@ pub struct TaskModelRecord {
     /// Per object frame, its key-point constraints (absent in older files: none).
     #[serde(default)]
     pub key_points: Vec<Vec<KeyPoint>>,
+    /// Whether the frames turn with their objects (absent in older files: translation only).
+    /// With `Oriented` the mixtures are on the objects' turned coordinates, and reproduction
+    /// reads each object's angle beside its position.
+    #[serde(default)]
+    pub frame_kind: FrameKind,
 }
 
 /// How many numbers a task model stores ([`TaskModel::numbers_stored`]).
@@ -428,14 +460,17 @@ pub struct TaskModel {
     frame_covariance: GmrCovariance,
     /// Per frame, its key points (each inner list may be empty).
     key_points: Vec<Vec<KeyPoint>>,
+    frame_kind: FrameKind,
 }
 
-/// Positions of every object of a model, checked against it.
+/// Positions (and orientations) of every object of a model, checked against it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObjectPositions {
     dims: usize,
     /// `n_objects x dims`, in the model's object order.
     values: Vec<f64>,
+    /// One angle per object in radians (0 unless given by [`ObjectPositions::with_angles`]).
+    angles: Vec<f64>,
 }
 
 impl ObjectPositions {
@@ -447,6 +482,33 @@ impl ObjectPositions {
     /// The flat buffer, `n_objects x dims`.
     pub fn as_slice(&self) -> &[f64] {
         &self.values
+    }
+
+    /// Orientation of object `index` in radians (model order).
+    pub fn angle(&self, index: usize) -> f64 {
+        self.angles[index]
+    }
+
+    /// Every object's orientation, in model order.
+    pub fn angles(&self) -> &[f64] {
+        &self.angles
+    }
+
+    /// The same positions with the objects turned by `angles` (radians, one per object in
+    /// model order). A model of [`FrameKind::Translation`] ignores them.
+    pub fn with_angles(mut self, angles: &[f64]) -> Result<Self, TaskError> {
+        if angles.len() != self.angles.len() {
+            return Err(TaskError::WrongDimension {
+                what: "the object angles".into(),
+                expected: self.angles.len(),
+                got: angles.len(),
+            });
+        }
+        if angles.iter().any(|a| !a.is_finite()) {
+            return Err(TaskError::NotFinite("an object angle".into()));
+        }
+        self.angles.copy_from_slice(angles);
+        Ok(self)
     }
 }
 
@@ -580,14 +642,19 @@ pub struct Reproduction {
     pub target_covariances: Vec<Vec<f64>>,
     /// Object positions read at each step (`n_objects x dims`, flat).
     pub object_positions: Vec<Vec<f64>>,
+    /// Object angles read at each step (one per object, radians).
+    pub object_angles: Vec<Vec<f64>>,
+    /// The model's kind of frames (oriented models write the objects' angles to CSV).
+    pub frame_kind: FrameKind,
     /// Whether the tracker settled on the final target within `max_settle_steps`.
     pub settled: bool,
 }
 
 impl Reproduction {
     /// CSV: `step,t,phase,x,y[,z],target_x,target_y[,target_z],target_cov_xx,target_cov_xy,...
-    /// [,<object>_x,...]`: per step the clock time, the task phase the model was queried at,
-    /// the position, the fused target and its covariance (row-major), and the objects.
+    /// [,<object>_x,...[,<object>_angle]]`: per step the clock time, the task phase the model
+    /// was queried at, the position, the fused target and its covariance (row-major), and the
+    /// objects (with their angles when the model's frames are oriented).
     pub fn to_csv_string(&self) -> String {
         let axes = &["x", "y", "z"][..self.dims];
         let mut out = String::from("step,t,phase");
@@ -602,17 +669,29 @@ impl Reproduction {
                 out.push_str(&format!(",target_cov_{a}{b}"));
             }
         }
+        let oriented = self.frame_kind == FrameKind::Oriented;
         for o in &self.objects {
             for a in axes {
                 out.push_str(&format!(",{o}_{a}"));
+            }
+            if oriented {
+                out.push_str(&format!(",{o}_angle"));
             }
         }
         out.push('\n');
         for j in 0..self.times.len() {
             out.push_str(&format!("{j},{},{}", self.times[j], self.phases[j]));
             let row = self.positions[j].iter().chain(&self.targets[j]).chain(&self.target_covariances[j]);
-            for v in row.chain(&self.object_positions[j]) {
+            for v in row {
                 out.push_str(&format!(",{v}"));
+            }
+            for (o, position) in self.object_positions[j].chunks(self.dims).enumerate() {
+                for v in position {
+                    out.push_str(&format!(",{v}"));
+                }
+                if oriented {
+                    out.push_str(&format!(",{}", self.object_angles[j][o]));
+                }
             }
             out.push('\n');
         }
@@ -620,36 +699,68 @@ impl Reproduction {
     }
 }
 
+/// The constraint of aligned demonstration `demo` at sample `j` relative to object `object`,
+/// into `out[..dims]`: `x - o` for [`FrameKind::Translation`], `R^T (x - o)` in the object's
+/// turned coordinates for [`FrameKind::Oriented`].
+fn local_constraint(
+    aligned: &AlignedDemonstrations,
+    kind: FrameKind,
+    demo: usize,
+    j: usize,
+    object: usize,
+    out: &mut [f64],
+) {
+    let d = aligned.dims;
+    let n_obj = aligned.object_names.len();
+    let pos = &aligned.positions[demo][j * d..(j + 1) * d];
+    let obj = &aligned.objects[demo][(j * n_obj + object) * d..(j * n_obj + object + 1) * d];
+    match kind {
+        FrameKind::Translation => {
+            for c in 0..d {
+                out[c] = pos[c] - obj[c];
+            }
+        }
+        FrameKind::Oriented => {
+            FramePose::planar(obj, aligned.angles[demo][j * n_obj + object]).to_local(pos, out);
+        }
+    }
+}
+
 /// Builds a frame's `(s, c)` samples from aligned demonstrations, with `pad` of rest
 /// padding on both ends.
-pub(crate) fn frame_samples(aligned: &AlignedDemonstrations, object: usize, pad: f64) -> Samples {
+pub(crate) fn frame_samples(aligned: &AlignedDemonstrations, kind: FrameKind, object: usize, pad: f64) -> Samples {
     let all: Vec<usize> = (0..aligned.positions.len()).collect();
-    frame_samples_of(aligned, object, pad, &all)
+    frame_samples_of(aligned, kind, object, pad, &all)
 }
 
 /// [`frame_samples`] of the demonstrations `demos` only.
-fn frame_samples_of(aligned: &AlignedDemonstrations, object: usize, pad: f64, demos: &[usize]) -> Samples {
+fn frame_samples_of(
+    aligned: &AlignedDemonstrations,
+    kind: FrameKind,
+    object: usize,
+    pad: f64,
+    demos: &[usize],
+) -> Samples {
     let dims = aligned.dims;
-    let n_obj = aligned.object_names.len();
     let n = aligned.n_points();
     let step = 1.0 / (n - 1) as f64;
     let n_pad = (pad / step).round() as usize;
     let mut values = Vec::with_capacity(aligned.positions.len() * (n + 2 * n_pad) * (dims + 1));
-    let mut push = |s: f64, pos: &[f64], obj: &[f64], j: usize| {
+    let mut local = [0.0; 3];
+    let mut push = |s: f64, demo: usize, j: usize| {
         values.push(s);
-        for c in 0..dims {
-            values.push(pos[j * dims + c] - obj[(j * n_obj + object) * dims + c]);
-        }
+        local_constraint(aligned, kind, demo, j, object, &mut local);
+        values.extend_from_slice(&local[..dims]);
     };
-    for (pos, obj) in demos.iter().map(|&i| (&aligned.positions[i], &aligned.objects[i])) {
+    for &demo in demos {
         for p in (1..=n_pad).rev() {
-            push(-(p as f64) * step, pos, obj, 0);
+            push(-(p as f64) * step, demo, 0);
         }
         for (j, &s) in aligned.times.iter().enumerate() {
-            push(s, pos, obj, j);
+            push(s, demo, j);
         }
         for p in 1..=n_pad {
-            push(1.0 + p as f64 * step, pos, obj, n - 1);
+            push(1.0 + p as f64 * step, demo, n - 1);
         }
     }
     Samples::new(dims + 1, values).expect("aligned demonstrations are finite")
@@ -744,6 +855,7 @@ fn landmark_indices(aligned: &AlignedDemonstrations) -> Vec<usize> {
 /// fit fails is left out.
 fn choose_k(
     aligned: &AlignedDemonstrations,
+    kind: FrameKind,
     object: usize,
     pad: f64,
     min: usize,
@@ -756,15 +868,15 @@ fn choose_k(
     // every demonstration and carries no information).
     let sequences: Vec<Samples> = (0..n_demos)
         .map(|i| {
-            let s = frame_samples_of(aligned, object, 0.0, &[i]);
+            let s = frame_samples_of(aligned, kind, object, 0.0, &[i]);
             let values: Vec<f64> = s.rows().flat_map(|r| r[1..].to_vec()).collect();
             Samples::new(d, values).expect("finite")
         })
         .collect();
     let n_effective = crate::bic::effective_sample_count(&sequences);
     let max_k = crate::bic::max_components(n_effective, d + 1).max(min).min(max);
-    let all = frame_samples(aligned, object, pad);
-    let unpadded = frame_samples(aligned, object, 0.0);
+    let all = frame_samples(aligned, kind, object, pad);
+    let unpadded = frame_samples(aligned, kind, object, 0.0);
     let mut choice = KChoice { n_effective, max_k, bic: vec![], cross_validated: vec![] };
     for k in min..=max_k {
         if let Ok(m) = fit(&all, k) {
@@ -776,8 +888,8 @@ fn choose_k(
             let mut total = 0.0;
             for held in 0..n_demos {
                 let rest: Vec<usize> = (0..n_demos).filter(|&i| i != held).collect();
-                let ll = fit(&frame_samples_of(aligned, object, pad, &rest), k)
-                    .and_then(|m| m.log_likelihood(&frame_samples_of(aligned, object, 0.0, &[held])));
+                let ll = fit(&frame_samples_of(aligned, kind, object, pad, &rest), k)
+                    .and_then(|m| m.log_likelihood(&frame_samples_of(aligned, kind, object, 0.0, &[held])));
                 total += ll.unwrap_or(f64::NEG_INFINITY);
             }
             if total.is_finite() {
@@ -825,7 +937,7 @@ impl TaskModel {
         let key_points: Vec<Vec<KeyPoint>> = (0..aligned.object_names.len())
             .map(|o| {
                 if params.key_points {
-                    key_indices.iter().map(|&j| KeyPoint::learn(&aligned, o, j, key_reg)).collect()
+                    key_indices.iter().map(|&j| KeyPoint::learn(&aligned, params.frame_kind, o, j, key_reg)).collect()
                 } else {
                     Vec::new()
                 }
@@ -833,7 +945,7 @@ impl TaskModel {
             .collect();
         let mut frames = Vec::new();
         for (o, name) in aligned.object_names.iter().enumerate() {
-            let samples = frame_samples(&aligned, o, params.rest_padding);
+            let samples = frame_samples(&aligned, params.frame_kind, o, params.rest_padding);
             let (lo, hi) = (-params.rest_padding, 1.0 + params.rest_padding);
             let wrap = |source| TaskError::Gmm { frame: name.clone(), source };
             let fit = |samples: &Samples, k: usize| {
@@ -842,7 +954,7 @@ impl TaskModel {
             let (gmm, choice) = match params.components {
                 Components::Fixed(k) => (fit(&samples, k).map_err(wrap)?, None),
                 Components::Bic { min, max } | Components::CrossValidated { min, max } => {
-                    let choice = choose_k(&aligned, o, params.rest_padding, min, max, &fit);
+                    let choice = choose_k(&aligned, params.frame_kind, o, params.rest_padding, min, max, &fit);
                     let k = match params.components {
                         Components::Bic { .. } => choice.bic_k(),
                         _ => {
@@ -868,7 +980,13 @@ impl TaskModel {
             n_demonstrations: demos.len(),
             frame_covariance: params.frame_covariance,
             key_points,
+            frame_kind: params.frame_kind,
         })
+    }
+
+    /// Whether the frames turn with their objects.
+    pub fn frame_kind(&self) -> FrameKind {
+        self.frame_kind
     }
 
     /// Position dimensions.
@@ -929,6 +1047,7 @@ impl TaskModel {
             frames: self.frames.iter().map(|f| f.gmm.to_record()).collect(),
             frame_covariance: self.frame_covariance,
             key_points: self.key_points.clone(),
+            frame_kind: self.frame_kind,
         }
     }
 
@@ -980,6 +1099,7 @@ impl TaskModel {
             n_demonstrations: record.n_demonstrations,
             frame_covariance: record.frame_covariance,
             key_points,
+            frame_kind: record.frame_kind,
         })
     }
 
@@ -1021,7 +1141,7 @@ impl TaskModel {
         if let Some(missing) = seen.iter().position(|s| !s) {
             return Err(TaskError::MissingObject(names[missing].clone()));
         }
-        Ok(ObjectPositions { dims: self.dims, values })
+        Ok(ObjectPositions { dims: self.dims, values, angles: vec![0.0; names.len()] })
     }
 
     /// Builds object positions from a flat buffer in model order (`n_objects x dims`).
@@ -1033,7 +1153,7 @@ impl TaskModel {
         if values.iter().any(|v| !v.is_finite()) {
             return Err(TaskError::NotFinite("an object position".into()));
         }
-        Ok(ObjectPositions { dims: self.dims, values: values.to_vec() })
+        Ok(ObjectPositions { dims: self.dims, values: values.to_vec(), angles: vec![0.0; self.frames.len()] })
     }
 
     /// Fused target at normalised time `s` for the given objects: writes `x*` and its
@@ -1063,26 +1183,34 @@ impl TaskModel {
         let mut l = [0.0; 9];
         let mut inv_l = [0.0; 9];
         let mut inv = [0.0; 9];
+        // A frame's prediction in the world: `o + m` and `S` for translation-only frames,
+        // `o + R m` and `R S R^T` for oriented ones.
+        let mut world_mean = [0.0; 3];
+        let mut world_cov = [0.0; 9];
         for (n, (frame, out)) in self.frames.iter().zip(outputs.iter_mut()).enumerate() {
             frame
                 .gmr
                 .predict_into_with(&[s], self.frame_covariance, out)
                 .map_err(|source| TaskError::Gmr { frame: frame.object.clone(), source })?;
-            if !linalg::cholesky(&out.covariance, d, &mut l) {
+            let o = objects.get(n);
+            let pose = self.pose(objects, n);
+            self.to_world(pose.as_ref(), o, &out.mean, &out.covariance, &mut world_mean, &mut world_cov);
+            if !linalg::cholesky(&world_cov[..d * d], d, &mut l) {
                 return Err(TaskError::Gmr { frame: frame.object.clone(), source: GmrError::SingularInputBlock(0) });
             }
             linalg::invert_lower(&l, d, &mut inv_l);
             linalg::inverse_from_inv_cholesky(&inv_l, d, &mut inv);
-            let o = objects.get(n);
             for i in 0..d {
                 for j in 0..d {
                     precision[i * d + j] += inv[i * d + j];
-                    weighted[i] += inv[i * d + j] * (o[j] + out.mean[j]);
+                    weighted[i] += inv[i * d + j] * world_mean[j];
                 }
             }
             for key in self.key_points(n) {
-                let mut cov = [0.0; 9];
-                key.covariance_at(s, &mut cov[..d * d]);
+                let mut local_cov = [0.0; 9];
+                key.covariance_at(s, &mut local_cov[..d * d]);
+                self.to_world(pose.as_ref(), o, &key.mean, &local_cov[..d * d], &mut world_mean, &mut world_cov);
+                let cov = world_cov;
                 if !linalg::cholesky(&cov[..d * d], d, &mut l) {
                     return Err(TaskError::Setting(format!(
                         "object frame {:?}: a key point covariance is not positive definite: relearn the model",
@@ -1094,7 +1222,7 @@ impl TaskModel {
                 for i in 0..d {
                     for j in 0..d {
                         precision[i * d + j] += inv[i * d + j];
-                        weighted[i] += inv[i * d + j] * (o[j] + key.mean[j]);
+                        weighted[i] += inv[i * d + j] * world_mean[j];
                     }
                 }
             }
@@ -1111,6 +1239,37 @@ impl TaskModel {
             }
         }
         Ok(())
+    }
+
+    /// The pose of frame `n` for `objects`: `None` for translation-only frames.
+    fn pose(&self, objects: &ObjectPositions, n: usize) -> Option<FramePose> {
+        match self.frame_kind {
+            FrameKind::Translation => None,
+            FrameKind::Oriented => Some(FramePose::planar(objects.get(n), objects.angle(n))),
+        }
+    }
+
+    /// A frame's local Gaussian in the world: through `pose` if the frame is oriented, else
+    /// shifted by the object's position `o` (`o + m`, `S`, as the thesis's model has it).
+    fn to_world(
+        &self,
+        pose: Option<&FramePose>,
+        o: &[f64],
+        mean: &[f64],
+        covariance: &[f64],
+        world_mean: &mut [f64],
+        world_covariance: &mut [f64],
+    ) {
+        let d = self.dims;
+        match pose {
+            Some(pose) => pose.to_world(mean, covariance, world_mean, world_covariance),
+            None => {
+                for j in 0..d {
+                    world_mean[j] = o[j] + mean[j];
+                }
+                world_covariance[..d * d].copy_from_slice(&covariance[..d * d]);
+            }
+        }
     }
 
     /// One GMR output buffer per frame, for [`TaskModel::fused_target`].
@@ -1180,6 +1339,8 @@ impl TaskModel {
             targets: vec![],
             target_covariances: vec![],
             object_positions: vec![],
+            object_angles: vec![],
+            frame_kind: self.frame_kind,
             settled: false,
         };
         let max_phase_steps = ((params.n_steps - 1) as f64 * params.max_stretch).ceil() as usize + 1;
@@ -1208,6 +1369,7 @@ impl TaskModel {
             rep.targets.push(target.clone());
             rep.target_covariances.push(cov.clone());
             rep.object_positions.push(objs.values.clone());
+            rep.object_angles.push(objs.angles.clone());
             if settling {
                 let dist = (0..d).map(|i| (target[i] - x[i]).powi(2)).sum::<f64>().sqrt();
                 let speed = (0..d).map(|i| v[i] * v[i]).sum::<f64>().sqrt();
