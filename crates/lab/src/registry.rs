@@ -39,6 +39,7 @@ pub const BUILT_IN: &[BuiltIn] = built_in![
     "demo-outlier",
     "nao-reach",
     "nao-obstacle",
+    "rotated-objects",
 ];
 
 /// The built-in experiment called `name`.

@@ -1076,4 +1076,52 @@ mod tests {
         let d = Demonstrations::from_csv_str(GOOD).unwrap();
         assert!(matches!(align(&d, Alignment::Resample { n_points: 1 }), Err(DemoError::Setting(_))));
     }
+
+    #[test]
+    fn angle_columns_are_read_written_and_default_to_zero() {
+        // `bin_angle` follows the Bin's position columns; the File has none, so its angle is 0.
+        // Both formats write the angle back and read it again; a file without any angle column
+        // reads as every angle 0 and is written back without one.
+        let text = "demo,t,x,y,file_x,file_y,bin_x,bin_y,bin_angle\n1,0,0,0,5,5,9,9,0.5\n1,1,2,2,5,5,9,9,0.75\n";
+        let d = Demonstrations::from_csv_str(text).unwrap();
+        assert_eq!(d.object_names(), &["file".to_string(), "bin".to_string()]);
+        assert_eq!(d.demos()[0].objects, vec![5.0, 5.0, 9.0, 9.0, 5.0, 5.0, 9.0, 9.0]);
+        assert_eq!(d.angles(0), &[0.0, 0.5, 0.0, 0.75]);
+        assert!(d.has_angles());
+        assert_eq!(Demonstrations::from_csv_str(&d.to_csv_string()).unwrap(), d);
+        assert!(d.to_csv_string().starts_with("demo,t,x,y,file_x,file_y,bin_x,bin_y,bin_angle\n"));
+        let json = d.to_json_string();
+        assert!(json.contains("\"orientations\":{\"bin\":0.5}"), "{json}");
+        assert_eq!(Demonstrations::from_json_str(&json).unwrap(), d);
+        let old = Demonstrations::from_csv_str(GOOD).unwrap();
+        assert!(!old.has_angles() && old.angles(0).iter().all(|a| *a == 0.0));
+        assert!(!old.to_csv_string().contains("angle") && !old.to_json_string().contains("orientations"));
+        // An angle for an object the file does not list is refused with its path.
+        let bad = r#"{"dims":2,"objects":["a"],"demonstrations":[{"id":"1","samples":[{"t":0,"position":[0,0],"objects":{"a":[1,1]},"orientations":{"b":1}},{"t":1,"position":[1,1],"objects":{"a":[1,1]}}]}]}"#;
+        match Demonstrations::from_json_str(bad) {
+            Err(DemoError::InJson { path, .. }) => assert_eq!(path, "demonstrations[0].samples[0].orientations.b"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn aligned_angles_turn_the_short_way() {
+        // An object turning from 170 to -170 degrees turns 20 degrees, so halfway through it
+        // faces 180 degrees, not 0.
+        let d = Demonstrations::new(
+            2,
+            vec!["o".into()],
+            vec![Demonstration {
+                id: "a".into(),
+                times: vec![0.0, 1.0],
+                positions: vec![0.0, 0.0, 1.0, 0.0],
+                objects: vec![5.0; 4],
+            }],
+        )
+        .unwrap()
+        .with_angles(vec![vec![170f64.to_radians(), (-170f64).to_radians()]])
+        .unwrap();
+        let a = align(&d, Alignment::Resample { n_points: 3 }).unwrap();
+        assert!((a.angles[0][1].to_degrees() - 180.0).abs() < 1e-9, "{:?}", a.angles[0]);
+    }
 }

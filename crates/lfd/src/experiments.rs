@@ -11,8 +11,8 @@ use crate::demo::{align, AlignedDemonstrations, Alignment, Demonstrations};
 use crate::gmr::GmrCovariance;
 use crate::kinematics::{IkParams, ServoParams};
 use crate::nao::{self, ErrorStats, Kinesthetic};
-use crate::task::{Components, KChoice, LearnParams, ModelSize, ReproduceParams, TaskError, TaskModel};
-use crate::tasks::{mouse, obstacle, HumanMotion};
+use crate::task::{Components, FrameKind, KChoice, LearnParams, ModelSize, ReproduceParams, TaskError, TaskModel};
+use crate::tasks::{dock, mouse, obstacle, HumanMotion};
 
 /// A mixture of one object frame, for drawing its ellipses and its regression.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -1184,6 +1184,181 @@ pub fn nao_obstacle(params: &NaoObstacleParams) -> Result<NaoObstacleResult, Tas
     })
 }
 
+/// Settings of `rotated-objects` (thesis 2.1.6, limitation 2: objects have an orientation).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RotatedObjectsParams {
+    /// Seed of demonstrations and test placements.
+    pub seed: u64,
+    /// Demonstrations (default 8; with 5 the thesis's model missed the gate in a third of the
+    /// placements even unturned, and 8 brought it above 90%).
+    pub n_demonstrations: usize,
+    /// The dock's heading in the demonstrations is drawn uniformly within this many degrees
+    /// of 0 (default 10): the person always docks from roughly the same side.
+    pub demo_heading_spread_degrees: f64,
+    /// The dock is turned by each of these angles from the demonstrations' mean heading at
+    /// reproduction (default 0, 30, 60, 90, 135, 180 degrees).
+    pub rotations_degrees: Vec<f64>,
+    /// Test placements (default 30), the same at every angle, the dock turned about its position.
+    pub n_tests: usize,
+    /// Reproductions kept for the figure (default 3), at `plotted_rotation_degrees`.
+    pub n_plotted: usize,
+    /// The rotation whose reproductions are kept for the figure (default 90).
+    pub plotted_rotation_degrees: f64,
+    /// Learning settings of both arms (default: the thesis's model with 5 components per
+    /// frame: start, the way to the gate, the pause there, the way in, the rest in the dock);
+    /// each arm sets its own `frame_kind`.
+    pub learn: LearnParams,
+    /// The simulated person.
+    pub motion: HumanMotion,
+}
+
+impl Default for RotatedObjectsParams {
+    fn default() -> Self {
+        Self {
+            seed: 7,
+            n_demonstrations: 8,
+            demo_heading_spread_degrees: 10.0,
+            rotations_degrees: vec![0.0, 30.0, 60.0, 90.0, 135.0, 180.0],
+            n_tests: 30,
+            n_plotted: 3,
+            plotted_rotation_degrees: 90.0,
+            learn: LearnParams { components: Components::Fixed(5), ..LearnParams::default() },
+            motion: HumanMotion::default(),
+        }
+    }
+}
+
+/// The arms of `rotated-objects`, in order: the thesis's translation-only frames, then
+/// frames that turn with their objects.
+pub const ROTATED_OBJECTS_ARMS: [(&str, FrameKind); 2] = [
+    ("translation-only frames (thesis)", FrameKind::Translation),
+    ("oriented frames (TP-GMM, extension)", FrameKind::Oriented),
+];
+
+/// One arm's runs at one rotation of the dock.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RotationResult {
+    /// How far the dock was turned from the demonstrations' mean heading, in degrees.
+    pub rotation_degrees: f64,
+    /// Per test: closest approach to the gate.
+    pub gate_distance: Vec<f64>,
+    /// Per test: final distance to the dock.
+    pub dock_distance: Vec<f64>,
+    /// Per test: how far the way in was from straight in, in degrees.
+    pub approach_error_degrees: Vec<f64>,
+    /// Per test: success ([`dock::evaluate`]).
+    pub success: Vec<bool>,
+    /// Fraction of successes.
+    pub success_rate: f64,
+}
+
+/// One arm of `rotated-objects`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RotatedArm {
+    /// One of [`ROTATED_OBJECTS_ARMS`]' names.
+    pub label: String,
+    /// The arm's frames.
+    pub frame_kind: FrameKind,
+    /// One entry per rotation, in the order of `rotations_degrees`.
+    pub rotations: Vec<RotationResult>,
+    /// The model's size in numbers stored.
+    pub model_size: ModelSize,
+    /// The first reproductions at `plotted_rotation_degrees`.
+    pub runs: Vec<RunPlot>,
+    /// The gates of those runs (drawn with the objects).
+    pub gates: Vec<Vec<f64>>,
+    /// Each frame's mixture and regression (in the frame's own coordinates).
+    pub frames: Vec<FramePlot>,
+}
+
+/// Results of `rotated-objects`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RotatedObjectsResult {
+    /// The demonstrations (both arms learn from them).
+    pub demonstrations: DemoPlot,
+    /// Per demonstration, its gate (where the dock faced).
+    pub demonstration_gates: Vec<Vec<f64>>,
+    /// The arms, in the order of [`ROTATED_OBJECTS_ARMS`].
+    pub arms: Vec<RotatedArm>,
+}
+
+/// `rotated-objects`: a person docks at an oriented object, always from roughly the same side;
+/// at reproduction the dock is turned by each of `rotations_degrees`. The thesis's frames
+/// (translation only) and oriented frames learn from the same demonstrations and are tested
+/// on the same placements.
+pub fn rotated_objects(params: &RotatedObjectsParams) -> Result<RotatedObjectsResult, TaskError> {
+    if params.n_demonstrations == 0 || params.n_tests == 0 {
+        return Err(TaskError::Setting("n_demonstrations and n_tests must be at least 1".into()));
+    }
+    if !(params.demo_heading_spread_degrees.is_finite() && (0.0..=180.0).contains(&params.demo_heading_spread_degrees))
+    {
+        return Err(TaskError::Setting(format!(
+            "demo_heading_spread_degrees = {}: use an angle in [0, 180]",
+            params.demo_heading_spread_degrees
+        )));
+    }
+    if params.rotations_degrees.is_empty() || params.rotations_degrees.iter().any(|a| !a.is_finite()) {
+        return Err(TaskError::Setting("rotations_degrees needs at least one finite angle".into()));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    let (demos, configs) = dock::demonstrations(
+        params.n_demonstrations,
+        params.demo_heading_spread_degrees.to_radians(),
+        &params.motion,
+        &mut rng,
+    );
+    let tests: Vec<dock::Config> = (0..params.n_tests).map(|_| dock::random_config(0.0, &mut rng)).collect();
+    let mut arms = Vec::new();
+    for (label, frame_kind) in ROTATED_OBJECTS_ARMS {
+        let learn = LearnParams { frame_kind, ..params.learn.clone() }.check()?;
+        let model = TaskModel::learn(&demos, &learn)?;
+        let rp = ReproduceParams::for_model(&model);
+        let mut arm = RotatedArm {
+            label: label.into(),
+            frame_kind,
+            rotations: vec![],
+            model_size: model.numbers_stored(),
+            runs: vec![],
+            gates: vec![],
+            frames: frame_plots(&model)?,
+        };
+        for &degrees in &params.rotations_degrees {
+            let mut r = RotationResult {
+                rotation_degrees: degrees,
+                gate_distance: vec![],
+                dock_distance: vec![],
+                approach_error_degrees: vec![],
+                success: vec![],
+                success_rate: 0.0,
+            };
+            for (t, base) in tests.iter().enumerate() {
+                let c = base.turned(degrees.to_radians());
+                let objs = model
+                    .object_positions(&[("start", &c.start), ("dock", &c.dock)])?
+                    .with_angles(&[0.0, c.heading])?;
+                let rep = model.reproduce(&rp, &c.start, &objs)?;
+                let out = dock::evaluate(&rep.positions, &c);
+                r.gate_distance.push(out.gate_distance);
+                r.dock_distance.push(out.dock_distance);
+                r.approach_error_degrees.push(out.approach_error_degrees);
+                r.success.push(out.success);
+                if degrees == params.plotted_rotation_degrees && t < params.n_plotted {
+                    arm.runs.push(run_plot(&rep));
+                    arm.gates.push(c.gate().to_vec());
+                }
+            }
+            r.success_rate = r.success.iter().filter(|s| **s).count() as f64 / r.success.len() as f64;
+            arm.rotations.push(r);
+        }
+        arms.push(arm);
+    }
+    Ok(RotatedObjectsResult {
+        demonstrations: demo_plot(&demos),
+        demonstration_gates: configs.iter().map(|c| c.gate().to_vec()).collect(),
+        arms,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1399,5 +1574,31 @@ mod tests {
         assert_eq!(fit.n_samples, 300);
         assert_eq!(fit.coverage.len(), 2);
         assert!(fit.pooled_coverage() > 0.5, "{fit:?}");
+    }
+
+    #[test]
+    fn rotated_objects_arms_share_tests_and_agree_when_nothing_is_turned() {
+        // Both arms are scored at every angle on every test; with the demonstrated docks all
+        // facing exactly 0 (no spread), the arms' models are the same at rotation 0, so their
+        // scores there are equal; at 90 degrees the translation-only arm misses the gate by
+        // more than the oriented one.
+        let p = RotatedObjectsParams {
+            n_tests: 4,
+            rotations_degrees: vec![0.0, 90.0],
+            demo_heading_spread_degrees: 0.0,
+            ..RotatedObjectsParams::default()
+        };
+        let r = rotated_objects(&p).unwrap();
+        assert_eq!(r.arms.len(), 2);
+        let (t, o) = (&r.arms[0], &r.arms[1]);
+        assert_eq!((t.frame_kind, o.frame_kind), (FrameKind::Translation, FrameKind::Oriented));
+        for arm in &r.arms {
+            assert!(arm.rotations.iter().all(|x| x.success.len() == 4));
+            assert_eq!(arm.runs.len(), 3);
+        }
+        assert_eq!(t.rotations[0], o.rotations[0]);
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        assert!(mean(&t.rotations[1].gate_distance) > mean(&o.rotations[1].gate_distance) + 5.0);
+        assert!(rotated_objects(&RotatedObjectsParams { rotations_degrees: vec![], ..p }).is_err());
     }
 }

@@ -1782,4 +1782,127 @@ mod tests {
         .unwrap();
         assert_eq!(TaskModel::learn(&d, &LearnParams::default().check().unwrap()), Err(TaskError::NoObjects));
     }
+
+    /// Dock demonstrations (the start unturned, the dock's heading within 10 degrees of 0).
+    fn dock_demos() -> Demonstrations {
+        use rand::SeedableRng as _;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        crate::tasks::dock::demonstrations(6, 10f64.to_radians(), &crate::tasks::HumanMotion::default(), &mut rng).0
+    }
+
+    /// `demos` with the whole scene turned by `angle` about the origin: every position and
+    /// object position rotated, every object's angle increased by `angle`.
+    fn turned_scene(demos: &Demonstrations, angle: f64) -> Demonstrations {
+        let pose = FramePose::planar(&[0.0, 0.0], angle);
+        let turn = |flat: &[f64]| -> Vec<f64> {
+            flat.chunks(2)
+                .flat_map(|p| {
+                    let (mut q, mut unused) = ([0.0; 2], [0.0; 4]);
+                    pose.to_world(p, &[1.0, 0.0, 0.0, 1.0], &mut q, &mut unused);
+                    q
+                })
+                .collect()
+        };
+        let turned: Vec<Demonstration> = demos
+            .demos()
+            .iter()
+            .map(|d| Demonstration { positions: turn(&d.positions), objects: turn(&d.objects), ..d.clone() })
+            .collect();
+        let angles = (0..demos.len()).map(|i| demos.angles(i).iter().map(|a| a + angle).collect()).collect();
+        Demonstrations::new(2, demos.object_names().to_vec(), turned).unwrap().with_angles(angles).unwrap()
+    }
+
+    #[test]
+    fn oriented_frames_are_equivariant_under_turning_the_whole_scene() {
+        // Learned from demonstrations turned by 70 degrees and reproduced for objects turned by
+        // 70 degrees from a turned start, an oriented model follows the unturned model's path
+        // turned by 70 degrees, to 1e-6 units on a 100-unit screen (the demonstrations differ
+        // only by rounding; the fusion, phase stopping and motion limits are rotation
+        // invariant). Its local constraints do not change when the scene turns, so the model
+        // learned from the unturned demonstrations does the same for the turned objects; the
+        // translation-only model learned from them does not follow the turn, by several units.
+        let theta = 70f64.to_radians();
+        let demos = dock_demos();
+        let turned = turned_scene(&demos, theta);
+        let oriented =
+            LearnParams { components: Components::Fixed(5), frame_kind: FrameKind::Oriented, ..LearnParams::default() };
+        let (start, dock, heading) = ([15.0, 80.0], [55.0, 45.0], 0.3);
+        let pose = FramePose::planar(&[0.0, 0.0], theta);
+        let rotate = |p: &[f64]| {
+            let (mut q, mut unused) = ([0.0; 2], [0.0; 4]);
+            pose.to_world(p, &[1.0, 0.0, 0.0, 1.0], &mut q, &mut unused);
+            q
+        };
+        let run = |learn: &LearnParams, demos: &Demonstrations, start: [f64; 2], dock: [f64; 2], angles: [f64; 2]| {
+            let m = TaskModel::learn(demos, &learn.check().unwrap()).unwrap();
+            let objs = m.object_positions(&[("start", &start), ("dock", &dock)]).unwrap().with_angles(&angles).unwrap();
+            m.reproduce(&ReproduceParams::for_model(&m), &start, &objs).unwrap()
+        };
+        let furthest_from_turned = |a: &Reproduction, b: &Reproduction| {
+            a.positions
+                .iter()
+                .zip(&b.positions)
+                .map(|(p, q)| {
+                    let r = rotate(p);
+                    (r[0] - q[0]).hypot(r[1] - q[1])
+                })
+                .fold(0.0, f64::max)
+        };
+        let (turned_start, turned_dock, turned_angles) = (rotate(&start), rotate(&dock), [theta, heading + theta]);
+        let a = run(&oriented, &demos, start, dock, [0.0, heading]);
+        let b = run(&oriented, &turned, turned_start, turned_dock, turned_angles);
+        assert_eq!(a.positions.len(), b.positions.len());
+        let worst = furthest_from_turned(&a, &b);
+        assert!(worst < 1e-6, "oriented frames: the turned reproduction strays {worst} from the turned path");
+        let c = run(&oriented, &demos, turned_start, turned_dock, turned_angles);
+        assert!(furthest_from_turned(&a, &c) < 1e-6);
+        let translation = LearnParams { frame_kind: FrameKind::Translation, ..oriented };
+        let a = run(&translation, &demos, start, dock, [0.0, heading]);
+        let c = run(&translation, &demos, turned_start, turned_dock, turned_angles);
+        let far = furthest_from_turned(&a, &c);
+        assert!(far > 3.0, "translation-only frames do not turn with the objects: {far}");
+    }
+
+    #[test]
+    fn at_angle_zero_oriented_frames_give_the_translation_only_model_exactly() {
+        // Demonstrations without orientations (every angle 0) learn the same mixtures, bit for
+        // bit, in both kinds of frames, and reproduce the same path, bit for bit.
+        let p = LearnParams::default();
+        let oriented = LearnParams { frame_kind: FrameKind::Oriented, ..p.clone() }.check().unwrap();
+        let t = TaskModel::learn(&line_demos(), &p.check().unwrap()).unwrap();
+        let o = TaskModel::learn(&line_demos(), &oriented).unwrap();
+        assert_eq!(t.to_record().frames, o.to_record().frames);
+        let objs = t.object_positions(&[("start", &[3.0, -2.0]), ("goal", &[40.0, 25.0])]).unwrap();
+        let a = t.reproduce(&ReproduceParams::for_model(&t), &[3.0, -2.0], &objs).unwrap();
+        let b = o.reproduce(&ReproduceParams::for_model(&o), &[3.0, -2.0], &objs).unwrap();
+        assert_eq!(a.positions, b.positions);
+        assert_eq!(a.target_covariances, b.target_covariances);
+        // A translation-only model ignores the objects' angles.
+        let turned = objs.clone().with_angles(&[1.0, -2.0]).unwrap();
+        let c = t.reproduce(&ReproduceParams::for_model(&t), &[3.0, -2.0], &turned).unwrap();
+        assert_eq!(a.positions, c.positions);
+        // An oriented model does not: turning the goal turns the approach.
+        let d = o.reproduce(&ReproduceParams::for_model(&o), &[3.0, -2.0], &turned).unwrap();
+        assert_ne!(a.positions, d.positions);
+    }
+
+    #[test]
+    fn the_frame_kind_survives_json_and_older_files_read_as_translation_only() {
+        // An oriented model written and read back is oriented; a model file from before the
+        // field existed (no "frame_kind") is the thesis's translation-only model.
+        let p = LearnParams { frame_kind: FrameKind::Oriented, ..LearnParams::default() }.check().unwrap();
+        let m = TaskModel::learn(&dock_demos(), &p).unwrap();
+        let json = m.to_json();
+        assert!(json.contains("\"frame_kind\": \"Oriented\""), "{json}");
+        assert_eq!(TaskModel::from_json(&json).unwrap().frame_kind(), FrameKind::Oriented);
+        let mut value: serde_json::Value = serde_json::from_str(&model().to_json()).unwrap();
+        value.as_object_mut().unwrap().remove("frame_kind");
+        assert_eq!(TaskModel::from_json(&value.to_string()).unwrap().frame_kind(), FrameKind::Translation);
+        // Oriented reproductions write the objects' angles to CSV.
+        let objs = m.object_positions(&[("start", &[10.0, 10.0]), ("dock", &[50.0, 50.0])]).unwrap();
+        let rep = m.reproduce(&ReproduceParams::for_model(&m), &[10.0, 10.0], &objs.with_angles(&[0.0, 0.5]).unwrap());
+        let csv = rep.unwrap().to_csv_string();
+        assert!(csv.lines().next().unwrap().ends_with("start_x,start_y,start_angle,dock_x,dock_y,dock_angle"));
+        assert!(csv.lines().nth(1).unwrap().ends_with(",50,50,0.5"), "{}", csv.lines().nth(1).unwrap());
+    }
 }

@@ -470,6 +470,134 @@ pub mod obstacle {
     }
 }
 
+/// Docking at an oriented object (the `rotated-objects` experiment): a dock has a position
+/// and a heading, and is entered only from the front. The person moves from the start to the
+/// dock's gate, a point [`dock::GATE_DISTANCE`] in front of it along its heading, pauses there
+/// to line up, and moves straight in. Which way the dock faces is part of the task, so a model
+/// demonstrated with the dock one way round must turn with it (thesis 2.1.6, limitation 2).
+pub mod dock {
+    use super::*;
+
+    /// Object names, in column order: the start and the dock (only the dock has an orientation).
+    pub const OBJECTS: [&str; 2] = ["start", "dock"];
+    /// How far in front of the dock the gate is.
+    pub const GATE_DISTANCE: f64 = 20.0;
+    /// Success: the path passes within this of the gate.
+    pub const GATE_RADIUS: f64 = 3.0;
+    /// Success: the path ends within this of the dock.
+    pub const DOCK_RADIUS: f64 = 2.0;
+    /// Success: the way in is within this many degrees of straight in (not from the side or
+    /// the back, as a path that overshoots the dock and comes back would be).
+    pub const APPROACH_TOLERANCE_DEGREES: f64 = 30.0;
+
+    /// A placement: where the person starts, where the dock is and which way it faces.
+    #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+    pub struct Config {
+        /// Start.
+        pub start: [f64; 2],
+        /// The dock's position.
+        pub dock: [f64; 2],
+        /// The dock's heading in radians (its opening faces this way).
+        pub heading: f64,
+    }
+
+    impl Config {
+        /// The gate: [`GATE_DISTANCE`] in front of the dock.
+        pub fn gate(&self) -> [f64; 2] {
+            [self.dock[0] + GATE_DISTANCE * self.heading.cos(), self.dock[1] + GATE_DISTANCE * self.heading.sin()]
+        }
+
+        /// The same placement with the dock turned by `angle` radians about its own position.
+        pub fn turned(&self, angle: f64) -> Config {
+            Config { heading: self.heading + angle, ..*self }
+        }
+    }
+
+    /// A random placement with the dock's heading `heading`: the dock in `[30, 70]^2` (so the
+    /// gate stays on the 100 x 100 screen whichever way it faces), the start in `[5, 95]^2` at
+    /// least 35 from the dock.
+    pub fn random_config(heading: f64, rng: &mut impl Rng) -> Config {
+        let dock = [rng.gen_range(30.0..70.0), rng.gen_range(30.0..70.0)];
+        loop {
+            let start = [rng.gen_range(5.0..95.0), rng.gen_range(5.0..95.0)];
+            if dist2(&start, &dock) >= 35.0 {
+                return Config { start, dock, heading };
+            }
+        }
+    }
+
+    /// One demonstration: start, a pause at the gate, then straight in to the dock.
+    pub fn demonstrate(id: &str, config: &Config, motion: &HumanMotion, rng: &mut impl Rng) -> Demonstration {
+        let waypoints = [
+            Waypoint { position: config.start.to_vec(), dwell: 0.15 },
+            Waypoint { position: config.gate().to_vec(), dwell: 0.2 },
+            Waypoint { position: config.dock.to_vec(), dwell: 0.3 },
+        ];
+        let (times, positions) = human_path(&waypoints, motion, rng);
+        let objects =
+            times.iter().flat_map(|_| [config.start[0], config.start[1], config.dock[0], config.dock[1]]).collect();
+        Demonstration { id: id.to_string(), times, positions, objects }
+    }
+
+    /// `n` demonstrations with the dock's heading drawn uniformly in `[-spread, spread]`
+    /// radians; the dock's angle is in the demonstrations (the start has none).
+    pub fn demonstrations(
+        n: usize,
+        spread: f64,
+        motion: &HumanMotion,
+        rng: &mut impl Rng,
+    ) -> (Demonstrations, Vec<Config>) {
+        let configs: Vec<Config> = (0..n.max(1))
+            .map(|_| {
+                let heading = if spread > 0.0 { rng.gen_range(-spread..=spread) } else { 0.0 };
+                random_config(heading, rng)
+            })
+            .collect();
+        let demos: Vec<Demonstration> =
+            configs.iter().enumerate().map(|(i, c)| demonstrate(&(i + 1).to_string(), c, motion, rng)).collect();
+        let angles =
+            demos.iter().zip(&configs).map(|(d, c)| d.times.iter().flat_map(|_| [0.0, c.heading]).collect()).collect();
+        let demos = Demonstrations::new(2, OBJECTS.iter().map(|s| s.to_string()).collect(), demos)
+            .and_then(|d| d.with_angles(angles))
+            .expect("simulated demonstrations are valid");
+        (demos, configs)
+    }
+
+    /// How a reproduction did.
+    #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+    pub struct Outcome {
+        /// Closest approach of the path to the gate.
+        pub gate_distance: f64,
+        /// Distance of the final position to the dock.
+        pub dock_distance: f64,
+        /// Angle in degrees between the way the path went in (from where it last was
+        /// [`GATE_DISTANCE`] / 2 from the dock to its end) and straight in against the heading.
+        pub approach_error_degrees: f64,
+        /// Passed within [`GATE_RADIUS`] of the gate, ended within [`DOCK_RADIUS`] of the dock
+        /// and went in within [`APPROACH_TOLERANCE_DEGREES`] of straight in.
+        pub success: bool,
+    }
+
+    /// Scores a reproduction against `config` (the dock fixed where it puts it).
+    pub fn evaluate(positions: &[Vec<f64>], config: &Config) -> Outcome {
+        let gate = config.gate();
+        let gate_distance = positions.iter().map(|p| dist2(&p[0..2], &gate)).fold(f64::INFINITY, f64::min);
+        let last = positions.last().expect("a reproduction has positions");
+        let dock_distance = dist2(&last[0..2], &config.dock);
+        let entry = positions
+            .iter()
+            .rposition(|p| dist2(&p[0..2], &config.dock) >= GATE_DISTANCE / 2.0)
+            .map_or(&positions[0], |j| &positions[j]);
+        let (dx, dy) = (last[0] - entry[0], last[1] - entry[1]);
+        let inward = config.heading + std::f64::consts::PI;
+        let went = dy.atan2(dx);
+        let error = (went - inward).sin().atan2((went - inward).cos()).abs().to_degrees();
+        let success =
+            gate_distance <= GATE_RADIUS && dock_distance <= DOCK_RADIUS && error <= APPROACH_TOLERANCE_DEGREES;
+        Outcome { gate_distance, dock_distance, approach_error_degrees: error, success }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -592,5 +720,29 @@ mod tests {
         let c = obstacle::Config { start: [0.0, 0.0], goal: [100.0, 0.0], wall_x: 50.0, height: 10.0 };
         assert!(obstacle::signed_distance(&[50.0, 5.0], &c) < 0.0);
         assert!((obstacle::signed_distance(&[50.0, 13.0], &c) - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn docking_succeeds_only_through_the_gate_and_from_the_front() {
+        // A dock at (50, 50) facing up (90 degrees) has its gate at (50, 70). A path from the
+        // left to the gate, then straight down into the dock succeeds; one that goes straight
+        // in from below (through the back) misses the gate and comes in 180 degrees off.
+        let c = dock::Config { start: [10.0, 70.0], dock: [50.0, 50.0], heading: std::f64::consts::FRAC_PI_2 };
+        assert!((c.gate()[0] - 50.0).abs() < 1e-9 && (c.gate()[1] - 70.0).abs() < 1e-9);
+        let line = |from: [f64; 2], to: [f64; 2]| {
+            (0..=20).map(move |j| {
+                let a = j as f64 / 20.0;
+                vec![from[0] + a * (to[0] - from[0]), from[1] + a * (to[1] - from[1])]
+            })
+        };
+        let good: Vec<Vec<f64>> = line(c.start, c.gate()).chain(line(c.gate(), c.dock)).collect();
+        let out = dock::evaluate(&good, &c);
+        assert!(out.success && out.gate_distance < 1e-9 && out.approach_error_degrees < 1e-6, "{out:?}");
+        let back: Vec<Vec<f64>> = line(c.start, [50.0, 20.0]).chain(line([50.0, 20.0], c.dock)).collect();
+        let out = dock::evaluate(&back, &c);
+        assert!(
+            !out.success && out.gate_distance > 15.0 && (out.approach_error_degrees - 180.0).abs() < 1e-6,
+            "{out:?}"
+        );
     }
 }

@@ -1,8 +1,10 @@
 //! Figures of the demonstration study (thesis figures 2.10 to 2.20): demonstrated paths dashed,
 //! reproductions in red, objects as +, walls as bars; and per object frame, the GMM components
-//! as 2 sd ellipses with the GMR mean and its 2 sd band, one panel per coordinate against time.
+//! as 2 sd ellipses with the GMR mean and its 2 sd band, one panel per coordinate against time;
+//! and for `rotated-objects`, success (and the constraint errors behind it) against the angle
+//! the objects were turned by.
 
-use super::{pad, plot_error};
+use super::{arm_colour, pad, plot_error, ScalingPoint};
 use crate::format::number;
 use help_lfd::experiments::FramePlot;
 use plotters::prelude::*;
@@ -199,6 +201,98 @@ pub fn mixture(title: &str, frame: &FramePlot) -> anyhow::Result<String> {
     Ok(svg)
 }
 
+/// One panel of [`against_rotation`]: a metric's median over seeds (p25-p75 whiskers) per arm
+/// against the rotation angle.
+#[derive(Debug, Clone)]
+pub struct RotationPanel {
+    /// Y axis label.
+    pub y_label: String,
+    /// Per arm, its points (x in degrees).
+    pub arms: Vec<(String, Vec<ScalingPoint>)>,
+    /// A fixed y range (e.g. 0 to 1 for a success rate); `None` fits the data from 0.
+    pub y_range: Option<(f64, f64)>,
+    /// A threshold drawn as a dashed line (e.g. the success radius of a distance), labelled.
+    pub threshold: Option<(f64, String)>,
+}
+
+/// Panels stacked vertically, each a line per arm through its medians against the angle the
+/// objects were turned by (degrees), on a linear axis.
+pub fn against_rotation(title: &str, panels: &[RotationPanel]) -> anyhow::Result<String> {
+    let mut svg = String::new();
+    {
+        let height = 320 * panels.len().max(1) as u32 + 40;
+        let root = SVGBackend::with_string(&mut svg, (820, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_error)?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(plot_error)?;
+        let areas = root.split_evenly((panels.len().max(1), 1));
+        for (panel, area) in panels.iter().zip(areas.iter()) {
+            let points = || panel.arms.iter().flat_map(|(_, p)| p.iter());
+            let x_min = points().map(|p| p.x).fold(f64::INFINITY, f64::min);
+            let x_max = points().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max);
+            let (x_min, x_max) = if x_min.is_finite() { pad(x_min, x_max) } else { (0.0, 1.0) };
+            let (y_min, y_max) = panel.y_range.unwrap_or_else(|| {
+                let top = points()
+                    .flat_map(|p| [p.median, p.p75])
+                    .chain(panel.threshold.iter().map(|t| t.0))
+                    .filter(|v| v.is_finite())
+                    .fold(0.0, f64::max);
+                (0.0, if top > 0.0 { top * 1.1 } else { 1.0 })
+            });
+            let mut chart = ChartBuilder::on(area)
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d(x_min..x_max, y_min..y_max)
+                .map_err(plot_error)?;
+            chart
+                .configure_mesh()
+                .x_desc("rotation of the objects from the demonstrations (degrees)")
+                .y_desc(panel.y_label.as_str())
+                .x_label_formatter(&|x| number(*x))
+                .y_label_formatter(&|y| number(*y))
+                .draw()
+                .map_err(plot_error)?;
+            if let Some((level, label)) = &panel.threshold {
+                let grey = RGBColor(110, 110, 110);
+                chart
+                    .draw_series(DashedLineSeries::new([(x_min, *level), (x_max, *level)], 6, 4, grey.stroke_width(1)))
+                    .map_err(plot_error)?
+                    .label(label.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
+            }
+            for (i, (name, group)) in panel.arms.iter().enumerate() {
+                let colour = arm_colour(i);
+                let line: Vec<(f64, f64)> = group.iter().map(|p| (p.x, p.median)).collect();
+                chart
+                    .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))
+                    .map_err(plot_error)?
+                    .label(name.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+                chart
+                    .draw_series(line.iter().map(|&(x, y)| Circle::new((x, y), 4, colour.filled())))
+                    .map_err(plot_error)?;
+                for p in group {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![(p.x, p.p25), (p.x, p.p75)],
+                            colour.stroke_width(1),
+                        )))
+                        .map_err(plot_error)?;
+                }
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(plot_error)?;
+        }
+        root.present().map_err(plot_error)?;
+    }
+    Ok(svg)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -232,5 +326,24 @@ mod tests {
         let svg = trajectories("T", &scene).unwrap();
         assert!(svg.contains("File") && svg.contains("reproduction") && svg.contains("demonstration"));
         assert!(svg.contains("#FF0000") || svg.to_lowercase().contains("#ff0000"), "no red path");
+    }
+
+    #[test]
+    fn rotation_figure_has_a_line_per_arm_and_the_threshold() {
+        // Both arms are named in the legend, the threshold's label is drawn, and every
+        // angle gets a marker per arm (2 arms x 3 angles = 6 circles in one panel).
+        let point = |x: f64, m: f64| ScalingPoint { x, median: m, p25: m - 0.1, p75: m + 0.1, lower_bound: false };
+        let panel = RotationPanel {
+            y_label: "success rate".into(),
+            arms: vec![
+                ("translation".into(), vec![point(0.0, 1.0), point(90.0, 0.1), point(180.0, 0.0)]),
+                ("oriented".into(), vec![point(0.0, 1.0), point(90.0, 0.9), point(180.0, 0.95)]),
+            ],
+            y_range: Some((0.0, 1.05)),
+            threshold: Some((0.95, "target".into())),
+        };
+        let svg = against_rotation("T", &[panel]).unwrap();
+        assert!(svg.contains("translation") && svg.contains("oriented") && svg.contains("target"));
+        assert_eq!(svg.matches("<circle").count(), 6, "{svg}");
     }
 }

@@ -11,7 +11,7 @@ use crate::plot::demonstration::{self as lfd_plot, Scene};
 use crate::runner::{CurveSpec, RunSummary, SeedResult, Study};
 use help_lfd::experiments::{
     self, DemoOutlierParams, DemoPlot, FramePlot, GmmComponentsParams, MousePerturbationParams, MouseTaskParams,
-    NaoObstacleParams, NaoReachParams, ObstacleParams, RunPlot,
+    NaoObstacleParams, NaoReachParams, ObstacleParams, RotatedObjectsParams, RunPlot,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
@@ -23,7 +23,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 #[serde(deny_unknown_fields)]
 pub struct DemonstrationSection {
     /// Which help-lfd experiment: mouse-task, mouse-perturbation, obstacle-avoidance, gmm-components,
-    /// demo-outlier, nao-reach, nao-obstacle.
+    /// demo-outlier, nao-reach, nao-obstacle, rotated-objects.
     pub experiment: String,
     /// Success rate a seed must reach to count as reached (default 0.95).
     #[serde(default = "default_target")]
@@ -47,6 +47,7 @@ enum Experiment {
     Outlier(DemoOutlierParams),
     NaoReach(NaoReachParams),
     NaoObstacle(NaoObstacleParams),
+    Rotated(RotatedObjectsParams),
 }
 
 /// One arm's share of a seed's run.
@@ -182,9 +183,25 @@ impl DemonstrationStudy {
                 let names = p.test_heights.iter().map(|h| format!("box {h} mm")).collect();
                 (Experiment::NaoObstacle(p), names)
             }
+            "rotated-objects" => {
+                let p: RotatedObjectsParams = overlay(&RotatedObjectsParams::default(), &section.params, &origin)?;
+                check_count(&origin, "n_tests", p.n_tests)?;
+                check_count(&origin, "n_demonstrations", p.n_demonstrations)?;
+                if p.rotations_degrees.is_empty() || p.rotations_degrees.iter().any(|a| !a.is_finite()) {
+                    return Err(bad_input(format!("{origin}: rotations_degrees needs at least one finite angle")));
+                }
+                if !(0.0..=180.0).contains(&p.demo_heading_spread_degrees) {
+                    return Err(bad_input(format!(
+                        "{origin}: demo_heading_spread_degrees = {}: use an angle in [0, 180]",
+                        p.demo_heading_spread_degrees
+                    )));
+                }
+                let names = experiments::ROTATED_OBJECTS_ARMS.iter().map(|(name, _)| name.to_string()).collect();
+                (Experiment::Rotated(p), names)
+            }
             other => {
                 return Err(bad_input(format!(
-                    "{}: demonstration.experiment = {other:?}: use mouse-task, mouse-perturbation, obstacle-avoidance, gmm-components, demo-outlier, nao-reach or nao-obstacle",
+                    "{}: demonstration.experiment = {other:?}: use mouse-task, mouse-perturbation, obstacle-avoidance, gmm-components, demo-outlier, nao-reach, nao-obstacle or rotated-objects",
                     config.name
                 )))
             }
@@ -377,6 +394,34 @@ impl DemonstrationStudy {
                     })
                     .collect()
             }
+            Experiment::Rotated(p) => {
+                let result = experiments::rotated_objects(&RotatedObjectsParams { seed, ..p.clone() })?;
+                result
+                    .arms
+                    .iter()
+                    .map(|arm| {
+                        let mut metrics = BTreeMap::new();
+                        let (mut successes, mut tests, mut worst) = (0usize, 0usize, f64::INFINITY);
+                        for r in &arm.rotations {
+                            let at = rotation_label(r.rotation_degrees);
+                            metrics.insert(format!("success_rate_at_{at}"), r.success_rate);
+                            metrics.insert(format!("gate_distance_mean_at_{at}"), mean(&r.gate_distance));
+                            metrics.insert(format!("dock_distance_mean_at_{at}"), mean(&r.dock_distance));
+                            metrics.insert(format!("approach_error_deg_mean_at_{at}"), mean(&r.approach_error_degrees));
+                            successes += r.success.iter().filter(|s| **s).count();
+                            tests += r.success.len();
+                            worst = worst.min(r.success_rate);
+                        }
+                        metrics.insert("success_rate".into(), successes as f64 / tests.max(1) as f64);
+                        metrics.insert("success_rate_worst_angle".into(), worst);
+                        size_metrics(&mut metrics, &arm.model_size);
+                        let mut scene = scene_of(&result.demonstrations, &arm.runs, &["start", "dock"]);
+                        scene.objects.extend(arm.gates.iter().map(|g| ("gate".to_string(), point(g))));
+                        scene.frames = arm.frames.clone();
+                        ArmOutcome { metrics, success_rate: worst, scene }
+                    })
+                    .collect()
+            }
         };
         let outcomes: Vec<ArmOutcome> = outcomes;
         if outcomes.len() != self.arm_names.len() {
@@ -392,6 +437,16 @@ fn mouse_arm_name(n: usize, key_points: bool) -> String {
         format!("{n} demonstrations + key points")
     } else {
         format!("{n} demonstrations")
+    }
+}
+
+/// A rotation as it appears in metric names, zero-padded so the names sort by angle:
+/// `000deg`, `030deg`, `135deg` (`22.5deg` for a fractional angle).
+fn rotation_label(degrees: f64) -> String {
+    if degrees.fract() == 0.0 && degrees >= 0.0 {
+        format!("{:03}deg", degrees as i64)
+    } else {
+        format!("{degrees}deg")
     }
 }
 
@@ -473,6 +528,64 @@ fn scene_of(demos: &DemoPlot, runs: &[RunPlot], labels: &[&str]) -> Scene {
     Scene { demonstrations, reproductions, objects, walls: Vec::new(), frames: Vec::<FramePlot>::new() }
 }
 
+impl DemonstrationStudy {
+    /// `rotated-objects`' figure: success, and the gate miss behind it, against the rotation
+    /// angle, per arm (medians over seeds, p25-p75 whiskers).
+    fn rotation_figure(
+        &self,
+        params: &RotatedObjectsParams,
+        summary: &RunSummary,
+        out: &Path,
+    ) -> anyhow::Result<(String, String)> {
+        let series = |metric: &str| -> Vec<(String, Vec<crate::plot::ScalingPoint>)> {
+            summary
+                .arm_order
+                .iter()
+                .map(|arm| {
+                    let points = params
+                        .rotations_degrees
+                        .iter()
+                        .filter_map(|&degrees| {
+                            let name = format!("{metric}_at_{}", rotation_label(degrees));
+                            let s = summary.arms.get(arm)?.metrics.get(&name)?;
+                            Some(crate::plot::ScalingPoint {
+                                x: degrees,
+                                median: s.median,
+                                p25: s.p25,
+                                p75: s.p75,
+                                lower_bound: false,
+                            })
+                        })
+                        .collect();
+                    (arm.clone(), points)
+                })
+                .collect()
+        };
+        let panels = [
+            lfd_plot::RotationPanel {
+                y_label: "success rate (median over seeds)".into(),
+                arms: series("success_rate"),
+                y_range: Some((0.0, 1.05)),
+                threshold: Some((self.target, format!("target {}", self.target))),
+            },
+            lfd_plot::RotationPanel {
+                y_label: "closest approach to the gate (mean per seed)".into(),
+                arms: series("gate_distance_mean"),
+                y_range: None,
+                threshold: Some((help_lfd::tasks::dock::GATE_RADIUS, "gate radius (success)".into())),
+            },
+        ];
+        let title = format!("{}: success against rotation angle ({} seeds)", self.name, summary.seeds);
+        let svg = lfd_plot::against_rotation(&title, &panels)?;
+        let relative = format!("figures/{}-success-against-rotation.svg", summary.experiment);
+        crate::files::write_atomic(&out.join(&relative), svg.as_bytes())?;
+        Ok((
+            "success against rotation angle: the dock turned from the way it faced in the demonstrations; per arm the median over seeds with p25-p75 whiskers, and the closest approach to the gate (success needs it within the dashed radius)".into(),
+            relative,
+        ))
+    }
+}
+
 impl Study for DemonstrationStudy {
     fn arm_names(&self) -> Vec<String> {
         self.arm_names.clone()
@@ -501,6 +614,12 @@ impl Study for DemonstrationStudy {
         let what = match self.experiment {
             Experiment::Obstacle(_) | Experiment::NaoObstacle(_) => "runs clearing the obstacle and reaching the goal",
             Experiment::NaoReach(_) => "executed reaches of the object, then the target",
+            Experiment::Rotated(_) => {
+                return format!(
+                    "success rate >= {} at every rotation angle (runs through the gate, then into the dock)",
+                    self.target
+                )
+            }
             _ => "reproductions reaching the File, then the Bin",
         };
         format!("success rate >= {} ({what})", self.target)
@@ -509,6 +628,9 @@ impl Study for DemonstrationStudy {
     fn extra_figures(&self, summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(String, String)>> {
         let outcomes = self.seed_outcomes(self.first_seed)?;
         let mut figures = Vec::new();
+        if let Experiment::Rotated(p) = &self.experiment {
+            figures.push(self.rotation_figure(p, summary, out)?);
+        }
         for (arm, outcome) in self.arm_names.iter().zip(&outcomes) {
             let slug: String = arm.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '-' }).collect();
             if !outcome.scene.reproductions.is_empty() || outcome.scene.frames.is_empty() {
