@@ -1,5 +1,6 @@
 //! `helplab gmm fit`, `helplab lfd learn` and `helplab lfd reproduce`: help-lfd's GMM and task
-//! model on the user's own files (DESIGN section 6).
+//! model on the user's own files (DESIGN section 6). Demonstrations with `<object>_angle` columns
+//! learn oriented frames; `lfd reproduce --object NAME=x,y@ANGLE` turns an object (radians).
 //!
 //! Reading and writing files happens here; the numerics are help-lfd's. Bad files are refused
 //! with the line and column help-lfd reports, as bad input (exit status 2).
@@ -7,8 +8,8 @@
 use crate::bad_input::bad_input;
 use crate::files::write_atomic;
 use help_lfd::{
-    select_k, Alignment, Components, Demonstrations, EffectiveSamples, GaussianMixture, GmmParams, GmmRecord, Gmr,
-    GmrCovariance, LearnParams, ReproduceParams, Samples, TaskModel, TaskModelRecord,
+    select_k, Alignment, Components, Demonstrations, EffectiveSamples, FrameKind, GaussianMixture, GmmParams,
+    GmmRecord, Gmr, GmrCovariance, LearnParams, ReproduceParams, Samples, TaskModel, TaskModelRecord,
 };
 use rand::SeedableRng;
 use std::path::Path;
@@ -195,7 +196,10 @@ pub fn lfd_learn(
     key_points: bool,
 ) -> anyhow::Result<()> {
     let demos = read_demonstrations(demos_path)?;
-    let mut params = LearnParams { key_points, ..LearnParams::default() };
+    // Demonstrations that give objects' orientations (`<object>_angle` columns) learn frames
+    // that turn with the objects; without, the thesis's translation-only frames.
+    let frame_kind = if demos.has_angles() { FrameKind::Oriented } else { FrameKind::Translation };
+    let mut params = LearnParams { key_points, frame_kind, ..LearnParams::default() };
     let n_points = params.alignment.n_points();
     match components {
         Some(ComponentChoice::Fixed(k)) => params.components = Components::Fixed(k),
@@ -219,9 +223,13 @@ pub fn lfd_learn(
     write_atomic(out, model.to_json().as_bytes())?;
     let size = model.numbers_stored();
     eprintln!(
-        "learned a task model of {} demonstrations, {} dimensions, frames {}, {} numbers stored ({} in key points): wrote {}",
+        "learned a task model of {} demonstrations, {} dimensions, {} frames {}, {} numbers stored ({} in key points): wrote {}",
         demos.len(),
         demos.dims(),
+        match frame_kind {
+            FrameKind::Oriented => "oriented",
+            FrameKind::Translation => "translation-only",
+        },
         model.object_names().join(", "),
         size.total(),
         size.key_points,
@@ -249,14 +257,32 @@ pub fn lfd_reproduce(
     let text = std::fs::read_to_string(model_path)
         .map_err(|e| bad_input(format!("cannot read {}: {e}; check the path", model_path.display())))?;
     let model = TaskModel::from_json(&text).map_err(|e| bad_input(format!("{}: {e}", model_path.display())))?;
-    let mut named: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut named: Vec<(String, Vec<f64>, f64)> = Vec::new();
     for spec in objects {
-        let (name, point) =
-            spec.split_once('=').ok_or_else(|| bad_input(format!("--object {spec:?}: write NAME=x,y[,z]")))?;
-        named.push((name.to_string(), parse_point(point).map_err(|e| bad_input(format!("--object {name}: {e}")))?));
+        let (name, place) =
+            spec.split_once('=').ok_or_else(|| bad_input(format!("--object {spec:?}: write NAME=x,y[,z][@ANGLE]")))?;
+        // An orientation in radians after `@` (0 without).
+        let (point, angle) = match place.split_once('@') {
+            Some((point, angle)) => {
+                let angle: f64 = angle.trim().parse().ok().filter(|a: &f64| a.is_finite()).ok_or_else(|| {
+                    bad_input(format!("--object {name}: {angle:?} is not an angle: give radians, e.g. @1.5708"))
+                })?;
+                (point, angle)
+            }
+            None => (place, 0.0),
+        };
+        let point = parse_point(point).map_err(|e| bad_input(format!("--object {name}: {e}")))?;
+        named.push((name.to_string(), point, angle));
     }
-    let refs: Vec<(&str, &[f64])> = named.iter().map(|(n, p)| (n.as_str(), p.as_slice())).collect();
-    let positions = model.object_positions(&refs).map_err(|e| bad_input(e.to_string()))?;
+    let refs: Vec<(&str, &[f64])> = named.iter().map(|(n, p, _)| (n.as_str(), p.as_slice())).collect();
+    let mut angles = vec![0.0; model.object_names().len()];
+    for (name, _, angle) in &named {
+        if let Some(i) = model.object_names().iter().position(|n| n == name) {
+            angles[i] = *angle;
+        }
+    }
+    let positions =
+        model.object_positions(&refs).and_then(|p| p.with_angles(&angles)).map_err(|e| bad_input(e.to_string()))?;
     let start = match start {
         Some(text) => {
             let point = parse_point(text).map_err(|e| bad_input(format!("--start: {e}")))?;
@@ -401,4 +427,35 @@ pub fn gmr(args: &crate::cli::GmrArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn demonstrations_with_angle_columns_learn_oriented_frames_and_reproduce_turned_objects() {
+        // Dock demonstrations written with a `dock_angle` column learn an oriented model; turned
+        // by a quarter turn with `@1.5707963`, the reproduction ends in the dock and its CSV
+        // carries the angle; a bad angle is bad input.
+        let dir = tempfile::tempdir().unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (demos, _) =
+            help_lfd::tasks::dock::demonstrations(8, 0.1, &help_lfd::tasks::HumanMotion::default(), &mut rng);
+        let (csv, model, path) = (dir.path().join("d.csv"), dir.path().join("m.json"), dir.path().join("p.csv"));
+        std::fs::write(&csv, demos.to_csv_string()).unwrap();
+        assert!(demos.to_csv_string().starts_with("demo,t,x,y,start_x,start_y,start_angle,dock_x,dock_y,dock_angle\n"));
+        lfd_learn(&csv, &model, Some(ComponentChoice::Fixed(5)), None, false).unwrap();
+        let text = std::fs::read_to_string(&model).unwrap();
+        assert_eq!(TaskModel::from_json(&text).unwrap().frame_kind(), FrameKind::Oriented);
+        let objects = ["start=20,20".to_string(), "dock=50,50@1.5707963".to_string()];
+        lfd_reproduce(&model, &objects, Some("20,20"), Some(&path)).unwrap();
+        let out = std::fs::read_to_string(&path).unwrap();
+        assert!(out.lines().next().unwrap().ends_with("dock_x,dock_y,dock_angle"));
+        let last: Vec<f64> = out.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+        assert!(((last[3] - 50.0).hypot(last[4] - 50.0)) < 2.0, "ends at {:?}", &last[3..5]);
+        assert_eq!(*last.last().unwrap(), 1.5707963);
+        let bad = ["start=20,20".to_string(), "dock=50,50@north".to_string()];
+        assert!(lfd_reproduce(&model, &bad, None, Some(&path)).is_err());
+    }
 }

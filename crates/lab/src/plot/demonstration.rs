@@ -282,7 +282,7 @@ pub fn against_rotation(title: &str, panels: &[RotationPanel]) -> anyhow::Result
             }
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(SeriesLabelPosition::MiddleRight)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .draw()
