@@ -436,7 +436,7 @@ mod tests {
     #[test]
     fn demonstrations_with_angle_columns_learn_oriented_frames_and_reproduce_turned_objects() {
         // Dock demonstrations written with a `dock_angle` column learn an oriented model; turned
-        // by a quarter turn with `@1.5707963`, the reproduction ends in the dock and its CSV
+        // by 1.25 radians with `@1.25`, the reproduction ends in the dock and its CSV
         // carries the angle; a bad angle is bad input.
         let dir = tempfile::tempdir().unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
@@ -448,13 +448,13 @@ mod tests {
         lfd_learn(&csv, &model, Some(ComponentChoice::Fixed(5)), None, false).unwrap();
         let text = std::fs::read_to_string(&model).unwrap();
         assert_eq!(TaskModel::from_json(&text).unwrap().frame_kind(), FrameKind::Oriented);
-        let objects = ["start=20,20".to_string(), "dock=50,50@1.5707963".to_string()];
+        let objects = ["start=20,20".to_string(), "dock=50,50@1.25".to_string()];
         lfd_reproduce(&model, &objects, Some("20,20"), Some(&path)).unwrap();
         let out = std::fs::read_to_string(&path).unwrap();
         assert!(out.lines().next().unwrap().ends_with("dock_x,dock_y,dock_angle"));
         let last: Vec<f64> = out.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
         assert!(((last[3] - 50.0).hypot(last[4] - 50.0)) < 2.0, "ends at {:?}", &last[3..5]);
-        assert_eq!(*last.last().unwrap(), 1.5707963);
+        assert_eq!(*last.last().unwrap(), 1.25);
         let bad = ["start=20,20".to_string(), "dock=50,50@north".to_string()];
         assert!(lfd_reproduce(&model, &bad, None, Some(&path)).is_err());
     }
