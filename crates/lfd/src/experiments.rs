@@ -33,6 +33,8 @@ pub struct FramePlot {
     pub regression_sd: Vec<Vec<f64>>,
     /// How K was chosen, if it was (BIC and cross-validation scores, effective samples).
     pub choice: Option<KChoice>,
+    /// Whether the constraints are in the object's turned coordinates ([`FrameKind::Oriented`]).
+    pub oriented: bool,
 }
 
 /// Demonstrated paths (drawn dashed) with their objects.
@@ -89,6 +91,7 @@ fn frame_plots(model: &TaskModel) -> Result<Vec<FramePlot>, TaskError> {
                 regression_mean: curve.iter().map(|c| c.1.clone()).collect(),
                 regression_sd: curve.iter().map(|c| (0..d).map(|j| c.2[j * d + j].max(0.0).sqrt()).collect()).collect(),
                 choice: f.choice.clone(),
+                oriented: model.frame_kind() == FrameKind::Oriented,
             })
         })
         .collect()

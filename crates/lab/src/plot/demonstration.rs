@@ -162,7 +162,11 @@ pub fn mixture(title: &str, frame: &FramePlot) -> anyhow::Result<String> {
             chart
                 .configure_mesh()
                 .x_desc("normalised time")
-                .y_desc(format!("c{dim} = x{dim} - {}{dim}", frame.object))
+                .y_desc(if frame.oriented {
+                    format!("c{dim} = (R^T (x - {}))_{dim}", frame.object)
+                } else {
+                    format!("c{dim} = x{dim} - {}{dim}", frame.object)
+                })
                 .y_label_formatter(&|y| number(*y))
                 .draw()
                 .map_err(plot_error)?;
