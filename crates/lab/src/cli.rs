@@ -285,8 +285,9 @@ pub enum LfdCommand {
     Reproduce {
         /// The model written by `lfd learn`.
         model: PathBuf,
-        /// An object's position, `NAME=x,y[,z]`; give every object the model knows.
-        #[arg(long = "object", value_name = "NAME=x,y[,z]", allow_hyphen_values = true)]
+        /// An object's position, `NAME=x,y[,z]`, turned by `@ANGLE` radians for a model with oriented
+        /// frames (`NAME=x,y@1.57`); give every object the model knows.
+        #[arg(long = "object", value_name = "NAME=x,y[,z][@ANGLE]", allow_hyphen_values = true)]
         objects: Vec<String>,
         /// Start position `x,y[,z]` (default: where the demonstrations started relative to the
         /// objects); negative values as typed, e.g. `--start -150,-150`.

@@ -151,6 +151,45 @@ pub fn claims() -> Vec<Claim> {
         )
         .with_beside(vec![d(gap, "success_rate"), d(control, "band_coverage"), d(control, "gap_rate")]),
     );
+    // Turned objects (thesis 2.1.6, limitation 2): the thesis's frames are translations; the
+    // oriented frames are ours, judged beside them.
+    let rotated = |arm: &str, metric: &'static str| at("rotated-objects", arm, metric);
+    const TRANSLATION: &str = "translation-only frames (thesis)";
+    const ORIENTED: &str = "oriented frames (TP-GMM, extension)";
+    claims.push(Claim::new(
+        Chapter::Demonstration,
+        "thesis 2.1.7 item 2",
+        "The thesis's model, with translation-only frames, succeeds on at least 95% of placements whose object is turned 90 degrees from the demonstrations",
+        Test::Median { of: rotated(TRANSLATION, "success_rate_at_090deg"), cmp: Cmp::AtLeast, reference: 0.95 },
+    ).with_beside(vec![rotated(TRANSLATION, "success_rate_at_000deg"), rotated(ORIENTED, "success_rate_at_090deg")]));
+    claims.push(Claim::new(
+        Chapter::Demonstration,
+        "thesis 2.1.6 limitation 2 (extension)",
+        "Oriented frames succeed on at least 95% of placements at every rotation tried, 0 to 180 degrees",
+        Test::All(
+            [
+                "success_rate_at_000deg",
+                "success_rate_at_030deg",
+                "success_rate_at_060deg",
+                "success_rate_at_090deg",
+                "success_rate_at_135deg",
+                "success_rate_at_180deg",
+            ]
+            .into_iter()
+            .map(|m| Test::Median { of: rotated(ORIENTED, m), cmp: Cmp::AtLeast, reference: 0.95 })
+            .collect(),
+        ),
+    ));
+    claims.push(Claim::new(
+        Chapter::Demonstration,
+        "thesis 2.1.3.2 (a small model)",
+        "Oriented frames store no more numbers than translation-only frames",
+        Test::Between {
+            left: rotated(ORIENTED, "model_numbers"),
+            cmp: Cmp::AtMost,
+            right: rotated(TRANSLATION, "model_numbers"),
+        },
+    ));
     claims
 }
 
