@@ -144,10 +144,32 @@ pub struct ArmConfig {
     /// (section 4.3.2.1): the learner only takes the directed action and learns from its outcome.
     #[serde(default)]
     pub veto: bool,
+    /// Instruction only: who pauses the world (default `instructor`, the thesis's protocol; `agent`:
+    /// the learner asks where it is unsure, for an action from a directive instructor or a reward
+    /// from a motivational one).
+    #[serde(default, skip_serializing_if = "Initiative::is_instructor")]
+    pub initiative: Initiative,
     /// For scaling figures: the line this arm belongs to (e.g. "MBP-Agent") ...
     pub group: Option<String>,
     /// ... and its position on the x axis (e.g. the number of tumblers).
     pub x: Option<f64>,
+}
+
+/// Who pauses the world in an instruction arm.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Initiative {
+    /// The instructor watches and pauses (the thesis's protocol).
+    #[default]
+    Instructor,
+    /// The learner pauses and asks where it is unsure.
+    Agent,
+}
+
+impl Initiative {
+    fn is_instructor(&self) -> bool {
+        *self == Initiative::Instructor
+    }
 }
 
 /// The instruction loop's limits and the evaluation accuracy (thesis chapter 4).
@@ -165,6 +187,9 @@ pub struct InstructionSection {
     /// Points on the learning-curve grid.
     #[serde(default = "default_curve_points")]
     pub curve_points: usize,
+    /// If set, also draw performance against cumulative human effort, up to this much effort.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub effort_axis: Option<usize>,
 }
 
 /// An instructor of the instruction study (thesis section 4.3).
@@ -499,6 +524,9 @@ impl ExperimentConfig {
                         return Err(bad_input(format!("{name}: instruction.{key} = 0: use at least 1")));
                     }
                 }
+                if section.effort_axis == Some(0) {
+                    return Err(bad_input(format!("{name}: instruction.effort_axis must be at least 1")));
+                }
                 if !(section.epsilon.is_finite() && section.epsilon >= 0.0) {
                     return Err(bad_input(format!(
                         "{name}: instruction.epsilon = {}: use a finite number >= 0",
@@ -513,6 +541,16 @@ impl ExperimentConfig {
                     if arm.interaction_budget == Some(0) {
                         return Err(bad_input(format!(
                             "{name}: arm {:?}: interaction_budget = 0: allow at least 1 interaction, or remove the key",
+                            arm.name
+                        )));
+                    }
+                    let asks = matches!(
+                        arm.instructor,
+                        InstructorConfig::Motivational { .. } | InstructorConfig::Directive { .. }
+                    );
+                    if arm.initiative == Initiative::Agent && !asks {
+                        return Err(bad_input(format!(
+                            "{name}: arm {:?}: initiative = \"agent\" needs a motivational or directive instructor to ask",
                             arm.name
                         )));
                     }

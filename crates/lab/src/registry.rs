@@ -32,6 +32,7 @@ pub const BUILT_IN: &[BuiltIn] = built_in![
     "highway-scaling",
     "highway-human-like",
     "highway-negative",
+    "highway-asking",
     "mouse-task",
     "mouse-perturbation",
     "obstacle-avoidance",

@@ -133,6 +133,15 @@ pub trait Instructor {
     /// Looks at the paused world and maybe intervenes.
     fn intervene(&mut self, view: &InstructionView, rng: &mut Rng) -> Option<Intervention>;
 
+    /// Answers the learner's question (agent initiative, [`Initiative::Agent`]), or declines
+    /// (`None`). The default answers as the instructor would intervene at that pause: a
+    /// directive instructor asked about a bad proposal gives the action to take, and declines
+    /// when the proposal is fine; a motivational one asked about the last step judges it.
+    fn answer(&mut self, question: &Question, view: &InstructionView, rng: &mut Rng) -> Option<Intervention> {
+        let _ = question;
+        self.intervene(view, rng)
+    }
+
     /// Called when an episode ends, so an instructor can forget what it remembered of it.
     fn end_episode(&mut self) {}
 }
@@ -184,6 +193,39 @@ pub trait InstructedLearner {
 
     /// The policy the learner would follow without exploring, one action per state.
     fn greedy_policy(&self) -> Policy;
+
+    /// Whether the learner is unsure of taking `action` in `state`, so that, when it has the
+    /// initiative ([`Initiative::Agent`]), it asks the instructor about it. The default is never.
+    fn unsure(&self, state: usize, action: usize) -> bool {
+        let _ = (state, action);
+        false
+    }
+}
+
+/// Who pauses the world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Initiative {
+    /// The thesis's protocol: the instructor watches every step and pauses the world when it
+    /// wants to give an input.
+    #[default]
+    Instructor,
+    /// The learner pauses the world and asks for an input of this kind where it is unsure
+    /// ([`InstructedLearner::unsure`]): for an action before a step it is unsure of, or for a
+    /// reward after one. The instructor answers or declines ([`Instructor::answer`]) and watches
+    /// nothing else: a step nobody was asked about is unjudged, as after the interaction budget.
+    /// Each (state, action) is asked about at most once.
+    Agent(InterventionKind),
+}
+
+/// A question of the learner (agent initiative).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Question {
+    /// What it asks for: an action to take now, or a reward for its last step.
+    pub kind: InterventionKind,
+    /// The state it is unsure of (for a reward, the state of the step just taken).
+    pub state: usize,
+    /// The action it is unsure of (the proposed one, or the one just taken).
+    pub action: usize,
 }
 
 /// Where the reward a learner learns from comes from when the instructor gives none.
@@ -225,6 +267,8 @@ pub struct InstructionConfig {
     pub max_clusters: usize,
     /// Counts collisions (default `None`: none are counted).
     pub is_collision: Option<CollisionTest>,
+    /// Who pauses the world (default [`Initiative::Instructor`], the thesis's protocol).
+    pub initiative: Initiative,
 }
 
 impl fmt::Debug for InstructionConfig {
@@ -238,6 +282,7 @@ impl fmt::Debug for InstructionConfig {
             .field("default_human_reward", &self.default_human_reward)
             .field("max_clusters", &self.max_clusters)
             .field("is_collision", &self.is_collision.as_ref().map(|_| "fn"))
+            .field("initiative", &self.initiative)
             .finish()
     }
 }
@@ -254,6 +299,7 @@ impl InstructionConfig {
             default_human_reward: 0.0,
             max_clusters: 16,
             is_collision: None,
+            initiative: Initiative::Instructor,
         }
     }
 
@@ -275,6 +321,14 @@ impl InstructionConfig {
                 name: "interaction_budget",
                 value: "0".into(),
                 expected: "at least 1, or none for no limit; use NoInstructor to learn without an instructor",
+            });
+        }
+        if self.initiative == Initiative::Agent(InterventionKind::Cluster) {
+            return Err(MdpError::BadParameter {
+                name: "initiative",
+                value: "agent asking for clusters".into(),
+                expected:
+                    "an agent that asks for actions or rewards; clusters are named on the instructor's initiative",
             });
         }
         if !self.default_human_reward.is_finite() {
@@ -325,6 +379,8 @@ pub struct CheckRecord {
     pub interactions: usize,
     /// Interactions so far, by kind.
     pub counts: InteractionCounts,
+    /// Human effort so far ([`InstructionOutcome::human_effort`]).
+    pub human_effort: usize,
     /// Fraction of the evaluation set where the greedy policy is epsilon-optimal.
     pub fraction_optimal: f64,
     /// Whether it is optimal on the whole set.
@@ -373,6 +429,24 @@ pub struct InstructionOutcome {
     /// Checks that evaluated the greedy policy in full; the others reused the last report
     /// because the policy had not changed anywhere it can reach from the evaluation set.
     pub evaluations: usize,
+    /// Pauses the instructor made: pauses, on its own initiative, at which it gave at least one
+    /// input (a simulated instructor is offered every step; only the pauses it used count).
+    pub instructor_pauses: usize,
+    /// Questions the learner asked (agent initiative), answered or declined.
+    pub questions: usize,
+    /// Questions the instructor declined.
+    pub declined: usize,
+    /// Human effort (DESIGN section 5) by the point of `steps_to_optimal`.
+    pub human_effort_to_optimal: Option<usize>,
+}
+
+impl InstructionOutcome {
+    /// Every human input counted once, whoever started it (DESIGN section 5): each pause the
+    /// instructor made, each reward, action or cluster given, each question asked (answered or
+    /// declined). A question answered with an action costs two, as a pause with an action does.
+    pub fn human_effort(&self) -> usize {
+        self.instructor_pauses + self.interactions.total() + self.questions
+    }
 }
 
 /// The step taken but not yet handed to the learner (it waits for the instructor's judgement).
@@ -381,6 +455,9 @@ struct Pending {
     transition: Transition,
     proposed_action: usize,
     overridden: bool,
+    /// Whether the learner was unsure of the step's pair before taking it (agent initiative:
+    /// it asks for a reward for it).
+    unsure: bool,
 }
 
 /// Judges policies as the [`Evaluator`] would, cheaply. The report covers the evaluation set
@@ -525,11 +602,16 @@ pub fn run(
     let mut machine = InstructionLoop::start(config, &mut world)?;
     while machine.phase() != LoopPhase::Done {
         if let Some(view) = machine.view() {
-            if let Some(given) = instructor.intervene(&view, world.rng) {
+            let given = match machine.question() {
+                Some(question) => instructor.answer(&question, &view, world.rng),
+                None => instructor.intervene(&view, world.rng),
+            };
+            if let Some(given) = given {
                 match machine.give(env, given) {
-                    // After an episode's last step an action or a cluster has nothing to act on:
-                    // it is neither applied nor counted.
-                    Ok(()) | Err(InputRefused::OnlyReward) => {}
+                    // After an episode's last step an action or a cluster has nothing to act on,
+                    // and an answer of another kind than asked answers nothing: neither is
+                    // applied nor counted (an unanswered question counts as declined).
+                    Ok(()) | Err(InputRefused::OnlyReward | InputRefused::NotAsked { .. }) => {}
                     Err(InputRefused::Invalid(error)) => return Err(error),
                     Err(refused) => unreachable!("one input per pause, asked only with budget left: {refused}"),
                 }
@@ -577,10 +659,12 @@ fn record(out: &mut InstructionOutcome, report: &PolicyReport) {
         out.steps_to_optimal = None;
         out.collisions_to_optimal = None;
         out.interactions_to_optimal = None;
+        out.human_effort_to_optimal = None;
     } else if out.steps_to_optimal.is_none() {
         out.steps_to_optimal = Some(out.steps);
         out.collisions_to_optimal = Some(out.collisions);
         out.interactions_to_optimal = Some(out.interactions);
+        out.human_effort_to_optimal = Some(out.human_effort());
     }
     out.final_fraction_optimal = fraction;
     out.records.push(CheckRecord {
@@ -588,6 +672,7 @@ fn record(out: &mut InstructionOutcome, report: &PolicyReport) {
         collisions: out.collisions,
         interactions: out.interactions.total(),
         counts: out.interactions,
+        human_effort: out.human_effort(),
         fraction_optimal: fraction,
         optimal,
         mean_regret: report.mean_regret,

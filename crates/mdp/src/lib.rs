@@ -33,8 +33,8 @@ pub use evaluation::{EvaluationSet, Evaluator, PolicyReport};
 pub use factored_view::FactoredView;
 pub use feature_view::{FeatureTable, FeatureView};
 pub use instruction::{
-    ClusterId, InstructedLearner, InstructedStep, InstructionView, Instructor, Intervention, InterventionKind,
-    NoInstructor,
+    ClusterId, Initiative, InstructedLearner, InstructedStep, InstructionView, Instructor, Intervention,
+    InterventionKind, NoInstructor, Question,
 };
 pub use object_view::ObjectView;
 pub use policy::{evaluate_policy, improper_states, Policy};

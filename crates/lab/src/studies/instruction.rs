@@ -9,12 +9,14 @@
 //! apart that never reach the optimum or all reach it with the same number of interactions.
 
 use crate::bad_input::bad_input;
-use crate::config::{ExperimentConfig, HumanConfig, InstructorConfig, TimingConfig};
+use crate::config::{ExperimentConfig, HumanConfig, Initiative, InstructorConfig, TimingConfig};
 use crate::domains::{self, Domain};
 use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
 use crate::studies::apprenticeship::step_grid;
 use help_mdp::instruction::{self, InstructionConfig, InstructionOutcome, InteractionCounts, RewardSource};
-use help_mdp::{rng_from_seed, Discount, EvaluationSet, Evaluator, InstructedLearner, Instructor, NoInstructor};
+use help_mdp::{
+    rng_from_seed, Discount, EvaluationSet, Evaluator, InstructedLearner, Instructor, InterventionKind, NoInstructor,
+};
 use help_teach::{
     AssociativeInstructor, AssociativeParams, DirectiveInstructor, DirectiveParams, HumanLike, MotivationalInstructor,
     MotivationalParams, OptimalQ, Timing,
@@ -33,6 +35,8 @@ pub struct InstructionStudy {
     config: ExperimentConfig,
     worlds: Vec<ArmWorld>,
     grid: Vec<f64>,
+    /// The human-effort axis, if the experiment draws performance against effort.
+    effort_grid: Option<Vec<f64>>,
 }
 
 fn human(config: &HumanConfig) -> HumanLike {
@@ -87,8 +91,12 @@ impl InstructionStudy {
             worlds.push(ArmWorld { domain, gamma: d.gamma, evaluator, optimal });
             keys.push(key);
         }
-        let study =
-            Self { config: config.clone(), worlds, grid: step_grid(section.max_steps as f64, section.curve_points) };
+        let study = Self {
+            config: config.clone(),
+            worlds,
+            grid: step_grid(section.max_steps as f64, section.curve_points),
+            effort_grid: section.effort_axis.map(|max| step_grid(max as f64, section.curve_points)),
+        };
         for (i, arm) in config.arms.iter().enumerate() {
             let check = |e: anyhow::Error| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name));
             study.make_learner(i).map_err(check)?;
@@ -139,6 +147,13 @@ impl InstructionStudy {
         if matches!(arm_config.instructor, InstructorConfig::Motivational { .. }) {
             config.reward_source = RewardSource::Instructor;
         }
+        if arm_config.initiative == Initiative::Agent {
+            // The learner asks for what its instructor gives (the config checks it is one of two).
+            config.initiative = instruction::Initiative::Agent(match arm_config.instructor {
+                InstructorConfig::Motivational { .. } => InterventionKind::Reward,
+                _ => InterventionKind::Action,
+            });
+        }
         Ok(config)
     }
 
@@ -164,7 +179,17 @@ impl InstructionStudy {
         for (key, count) in kinds {
             result.insert_to_event(key, to_optimal.as_ref().map(|c| count(c) as f64), count(&spent) as f64);
         }
+        // Human effort (DESIGN section 5): each pause the instructor made, each input, each
+        // question asked (answered or declined).
+        let effort = outcome.human_effort() as f64;
+        result.insert_to_event("human_effort_to_optimal", outcome.human_effort_to_optimal.map(|e| e as f64), effort);
         let metrics = [
+            ("human_effort", effort),
+            ("instructor_pauses", outcome.instructor_pauses as f64),
+            ("questions", outcome.questions as f64),
+            ("declined", outcome.declined as f64),
+            ("rewards", outcome.interactions.rewards as f64),
+            ("actions", outcome.interactions.actions as f64),
             ("interactions", outcome.interactions.total() as f64),
             ("collisions", outcome.collisions as f64),
             ("steps", outcome.steps as f64),
@@ -188,6 +213,14 @@ impl InstructionStudy {
         let interactions: Vec<(f64, f64)> =
             outcome.records.iter().map(|r| (r.step as f64, r.interactions as f64)).collect();
         result.curves.insert("interactions".into(), step_function_on_grid(&interactions, 0.0, &self.grid));
+        if let Some(grid) = &self.effort_grid {
+            let by_effort: Vec<(f64, f64)> =
+                outcome.records.iter().map(|r| (r.human_effort as f64, r.fraction_optimal)).collect();
+            result.curves.insert(
+                "fraction_optimal_by_effort".into(),
+                step_function_on_grid(&by_effort, outcome.initial_fraction_optimal, grid),
+            );
+        }
         result
     }
 }
@@ -226,7 +259,7 @@ impl Study for InstructionStudy {
     }
 
     fn curves(&self) -> Vec<CurveSpec> {
-        vec![
+        let mut specs = vec![
             CurveSpec {
                 name: "fraction_optimal".into(),
                 title: format!("{}: greedy policy quality", self.config.name),
@@ -248,7 +281,17 @@ impl Study for InstructionStudy {
                 y_label: "interactions so far".into(),
                 grid: self.grid.clone(),
             },
-        ]
+        ];
+        if let Some(grid) = &self.effort_grid {
+            specs.push(CurveSpec {
+                name: "fraction_optimal_by_effort".into(),
+                title: format!("{}: greedy policy quality against human effort", self.config.name),
+                x_label: "cumulative human effort (pauses, inputs and questions)".into(),
+                y_label: "fraction of start states where the greedy policy is optimal".into(),
+                grid: grid.clone(),
+            });
+        }
+        specs
     }
 }
 
@@ -335,6 +378,31 @@ interaction_budget = 60
             }
         }
         session.outcome().clone()
+    }
+
+    #[test]
+    fn an_asking_learner_pays_a_question_for_each_pair_it_is_unsure_of() {
+        let arms = r#"
+[[arms]]
+name = "R-Max, directive, agent-initiated"
+agent = { type = "rmax", m = 1, rmax = 1.0 }
+instructor = { type = "directive" }
+veto = true
+initiative = "agent"
+[[arms]]
+name = "R-Max, motivational, agent-initiated"
+agent = { type = "rmax", m = 1, rmax = 1.0 }
+instructor = { type = "motivational" }
+initiative = "agent"
+"#;
+        let study = InstructionStudy::new(&highway_experiment(3_000, arms)).unwrap();
+        for arm in 0..2 {
+            let m = study.run_seed(arm, 1).unwrap().metrics;
+            assert!(m["questions"] > 0.0 && m["declined"] > 0.0, "arm {arm}: {m:?}");
+            assert_eq!(m["instructor_pauses"], 0.0, "the instructor never pauses on its own");
+            assert_eq!(m["human_effort"], m["questions"] + m["interactions"], "arm {arm}");
+            assert_eq!(m["questions"] - m["declined"], m["interactions"], "one answer per answered question");
+        }
     }
 
     #[test]
@@ -461,6 +529,9 @@ veto = true
             assert!(result.reached, "arm {arm} reaches the optimum");
             assert_eq!(result.metrics["actions_to_optimal"], bad as f64, "arm {arm}");
             assert_eq!(result.metrics["interactions"], bad as f64, "no correction after the optimum, arm {arm}");
+            // Each correction costs the pause the instructor made and the action it gave.
+            assert_eq!(result.metrics["human_effort"], 2.0 * bad as f64, "arm {arm}");
+            assert_eq!(result.metrics["instructor_pauses"], bad as f64, "arm {arm}");
         }
     }
 }

@@ -10,8 +10,8 @@
 //! (`run`) drive it alike. Pass the same world to every event of one run.
 
 use super::{
-    hand_over, record, CheckRecord, ClusterId, InstructedLearner, InstructionConfig, InstructionOutcome,
-    InstructionView, InteractionCounts, Intervention, InterventionKind, Judge, Pending,
+    hand_over, record, CheckRecord, ClusterId, Initiative, InstructedLearner, InstructionConfig, InstructionOutcome,
+    InstructionView, InteractionCounts, Intervention, InterventionKind, Judge, Pending, Question,
 };
 use crate::{Environment, Evaluator, MdpError, Rng, Transition};
 
@@ -30,14 +30,16 @@ pub struct World<'a> {
 /// Where the loop stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LoopPhase {
-    /// Paused before a step, the instructor asked ([`InstructionLoop::view`]): give inputs (at
-    /// most one of each kind), then [`InstructionLoop::step`].
+    /// Paused before a step, the instructor asked ([`InstructionLoop::view`]; with the agent's
+    /// initiative, about [`InstructionLoop::question`]): give inputs (at most one of each kind;
+    /// with the agent's initiative, one of the kind asked for), then [`InstructionLoop::step`]
+    /// (without an input, a question counts as declined).
     Paused,
     /// Paused after an episode's last step, the instructor asked: only a reward for that step is
     /// taken, then `step` ends the episode (and starts the next).
     EpisodeOver,
-    /// The instructor is not asked any more (its interaction budget is spent): `step` runs the
-    /// world on.
+    /// The instructor is not asked (its interaction budget is spent, or the learner has the
+    /// initiative and asks nothing now): `step` runs the world on.
     Unattended,
     /// The step budget is spent, or the run was stopped: nothing more is taken.
     Done,
@@ -100,6 +102,14 @@ pub struct InstructionLoop {
     pending: Option<Pending>,
     active_cluster: Option<ClusterId>,
     inputs: PauseInputs,
+    /// Whether the instructor gave an input at this pause (the pause it made counts once).
+    pause_used: bool,
+    /// The learner's question at this pause (agent initiative).
+    question: Option<Question>,
+    /// `asked_about[s * n_actions + a]`: the learner already asked about (s, a) (agent
+    /// initiative; empty otherwise).
+    asked_about: Vec<bool>,
+    n_actions: usize,
 }
 
 impl std::fmt::Debug for InstructionLoop {
@@ -143,11 +153,16 @@ impl InstructionLoop {
                 collisions: 0,
                 interactions: 0,
                 counts: InteractionCounts::default(),
+                human_effort: 0,
                 fraction_optimal: fraction,
                 optimal,
                 mean_regret: first.mean_regret,
             }],
             evaluations: judge.evaluations,
+            instructor_pauses: 0,
+            questions: 0,
+            declined: 0,
+            human_effort_to_optimal: optimal.then_some(0),
         };
         let state = world.env.reset(world.rng);
         let mut machine = Self {
@@ -161,6 +176,13 @@ impl InstructionLoop {
             pending: None,
             active_cluster: None,
             inputs: PauseInputs::default(),
+            pause_used: false,
+            question: None,
+            asked_about: match config.initiative {
+                Initiative::Agent(_) => vec![false; world.env.n_states() * world.env.n_actions()],
+                Initiative::Instructor => Vec::new(),
+            },
+            n_actions: world.env.n_actions(),
         };
         machine.before_step(world)?;
         Ok(machine)
@@ -208,6 +230,11 @@ impl InstructionLoop {
         self.out
     }
 
+    /// The learner's question at this pause, if it has the initiative and asks.
+    pub fn question(&self) -> Option<Question> {
+        self.question
+    }
+
     /// What the instructor sees, while the world is paused for it.
     pub fn view(&self) -> Option<InstructionView> {
         matches!(self.phase, LoopPhase::Paused | LoopPhase::EpisodeOver).then(|| InstructionView {
@@ -237,6 +264,9 @@ impl InstructionLoop {
             return Err(InputRefused::BudgetSpent { budget });
         }
         if self.phase == LoopPhase::Unattended {
+            return Err(InputRefused::NotAsked { phase: self.phase });
+        }
+        if self.config.initiative != Initiative::Instructor && self.question.is_none_or(|q| q.kind != kind) {
             return Err(InputRefused::NotAsked { phase: self.phase });
         }
         if self.phase == LoopPhase::EpisodeOver && kind != InterventionKind::Reward {
@@ -295,6 +325,10 @@ impl InstructionLoop {
             }
         }
         self.out.interactions.add(given.kind());
+        if !self.pause_used && self.config.initiative == Initiative::Instructor {
+            self.out.instructor_pauses += 1;
+        }
+        self.pause_used = true;
         if self.config.interaction_budget == Some(self.out.interactions.total()) {
             self.out.budget_spent_at = Some(self.out.steps);
         }
@@ -312,7 +346,7 @@ impl InstructionLoop {
         match self.phase {
             LoopPhase::Done => Ok(Stepped { transition: None, episode_ended: false }),
             LoopPhase::EpisodeOver => {
-                let inputs = std::mem::take(&mut self.inputs);
+                let inputs = self.close_pause();
                 if let Some(p) = self.pending.take() {
                     hand_over(world.learner, p, inputs.reward, true, &self.config);
                 }
@@ -320,8 +354,8 @@ impl InstructionLoop {
                 Ok(Stepped { transition: None, episode_ended: true })
             }
             LoopPhase::Paused | LoopPhase::Unattended => {
-                let asked = self.phase == LoopPhase::Paused;
-                let inputs = std::mem::take(&mut self.inputs);
+                let asked = self.previous_judged();
+                let inputs = self.close_pause();
                 if let Some(p) = self.pending.take() {
                     hand_over(world.learner, p, inputs.reward, asked, &self.config);
                 }
@@ -329,6 +363,8 @@ impl InstructionLoop {
                     world.learner.link(self.state, c, inputs.cluster.is_some());
                 }
                 let action = inputs.action.unwrap_or(self.proposed);
+                let unsure = self.config.initiative == Initiative::Agent(InterventionKind::Reward)
+                    && world.learner.unsure(self.state, action);
                 let transition = world.env.step(self.state, action, world.rng);
                 self.out.steps += 1;
                 self.episode_step += 1;
@@ -338,8 +374,12 @@ impl InstructionLoop {
                 if self.config.is_collision.as_ref().is_some_and(|f| f(&transition)) {
                     self.out.collisions += 1;
                 }
-                self.pending =
-                    Some(Pending { transition, proposed_action: self.proposed, overridden: action != self.proposed });
+                self.pending = Some(Pending {
+                    transition,
+                    proposed_action: self.proposed,
+                    overridden: action != self.proposed,
+                    unsure,
+                });
                 self.state = transition.next_state;
                 let episode_over = transition.terminal || self.episode_step >= self.config.horizon;
                 let run_over = self.out.steps >= self.config.max_steps;
@@ -348,7 +388,12 @@ impl InstructionLoop {
                     self.before_step(world)?;
                     return Ok(Stepped { transition: Some(transition), episode_ended: false });
                 }
-                if self.budget_left() {
+                let last_pause = self.budget_left()
+                    && match self.config.initiative {
+                        Initiative::Instructor => true,
+                        Initiative::Agent(_) => self.reward_question(),
+                    };
+                if last_pause {
                     // The last pause of the episode: the instructor may judge its last step.
                     self.proposed = world.learner.propose(self.state, world.rng);
                     world.env.check(self.state, self.proposed)?;
@@ -374,14 +419,53 @@ impl InstructionLoop {
         if self.phase == LoopPhase::Done {
             return Ok(());
         }
-        let asked = self.phase != LoopPhase::Unattended;
-        let inputs = std::mem::take(&mut self.inputs);
+        let asked = self.phase == LoopPhase::EpisodeOver || self.previous_judged();
+        let inputs = self.close_pause();
         if let Some(p) = self.pending.take() {
             hand_over(world.learner, p, inputs.reward, asked, &self.config);
         }
         world.learner.end_episode();
         self.phase = LoopPhase::Done;
         self.check_if_due(world, true)
+    }
+
+    /// Whether the instructor was asked about the previous step at this pause: always when it
+    /// watches (its initiative), only through a question for a reward otherwise.
+    fn previous_judged(&self) -> bool {
+        match self.config.initiative {
+            Initiative::Instructor => self.phase == LoopPhase::Paused,
+            Initiative::Agent(_) => self.question.is_some_and(|q| q.kind == InterventionKind::Reward),
+        }
+    }
+
+    /// Takes the inputs of the pause that closes; a question without one was declined.
+    fn close_pause(&mut self) -> PauseInputs {
+        let inputs = std::mem::take(&mut self.inputs);
+        if self.question.take().is_some() && !self.pause_used {
+            self.out.declined += 1;
+        }
+        self.pause_used = false;
+        inputs
+    }
+
+    /// Asks about `(state, action)` unless the learner asked about it before: the question of
+    /// this pause, counted.
+    fn ask(&mut self, kind: InterventionKind, state: usize, action: usize) -> bool {
+        let slot = &mut self.asked_about[state * self.n_actions + action];
+        if std::mem::replace(slot, true) {
+            return false;
+        }
+        self.question = Some(Question { kind, state, action });
+        self.out.questions += 1;
+        true
+    }
+
+    /// Asks for a reward for the step just taken if the learner was unsure of it.
+    fn reward_question(&mut self) -> bool {
+        match self.pending {
+            Some(p) if p.unsure => self.ask(InterventionKind::Reward, p.transition.state, p.transition.action),
+            _ => false,
+        }
     }
 
     /// The end of an episode: the learner is told, the greedy policy checked if due, and the next
@@ -415,12 +499,24 @@ impl InstructionLoop {
     fn before_step(&mut self, world: &mut World<'_>) -> Result<(), MdpError> {
         self.proposed = world.learner.propose(self.state, world.rng);
         world.env.check(self.state, self.proposed)?;
-        if self.budget_left() {
+        if !self.budget_left() {
+            // The instructor is gone: nobody names clusters any more, so no state joins one.
+            self.active_cluster = None;
+            self.phase = LoopPhase::Unattended;
+            return Ok(());
+        }
+        let pause = match self.config.initiative {
+            Initiative::Instructor => true,
+            Initiative::Agent(InterventionKind::Action) => {
+                world.learner.unsure(self.state, self.proposed)
+                    && self.ask(InterventionKind::Action, self.state, self.proposed)
+            }
+            Initiative::Agent(_) => self.reward_question(),
+        };
+        if pause {
             self.out.pauses += 1;
             self.phase = LoopPhase::Paused;
         } else {
-            // The instructor is gone: nobody names clusters any more, so no state joins one.
-            self.active_cluster = None;
             self.phase = LoopPhase::Unattended;
         }
         Ok(())

@@ -337,3 +337,101 @@ fn the_judge_skips_changes_off_the_reachable_states_only() {
     judge.judge(&evaluator, Policy::new(vec![1, 1, 1, 1, 1])).unwrap();
     assert_eq!(judge.evaluations, 3);
 }
+
+/// The recorder, unsure of any pair it has not learned from yet.
+struct Curious(Recorder, Vec<bool>);
+
+impl InstructedLearner for Curious {
+    fn propose(&mut self, state: usize, rng: &mut Rng) -> usize {
+        self.0.propose(state, rng)
+    }
+    fn learn(&mut self, step: &InstructedStep) {
+        self.1[step.transition.state * 2 + step.transition.action] = true;
+        self.0.learn(step);
+    }
+    fn link(&mut self, state: usize, cluster: ClusterId, named: bool) {
+        self.0.link(state, cluster, named);
+    }
+    fn greedy_policy(&self) -> Policy {
+        self.0.greedy_policy()
+    }
+    fn unsure(&self, state: usize, action: usize) -> bool {
+        !self.1[state * 2 + action]
+    }
+}
+
+/// Answers every question in state 2 (with `answer`), declines the others, and never
+/// intervenes on its own.
+struct Answers(Intervention, Vec<Question>);
+
+impl Instructor for Answers {
+    fn intervene(&mut self, _view: &InstructionView, _rng: &mut Rng) -> Option<Intervention> {
+        panic!("with the agent's initiative the instructor is only asked questions")
+    }
+    fn answer(&mut self, question: &Question, _view: &InstructionView, _rng: &mut Rng) -> Option<Intervention> {
+        self.1.push(*question);
+        (question.state == 2).then_some(self.0)
+    }
+}
+
+fn run_asking(
+    kind: InterventionKind,
+    answer: Intervention,
+    max_steps: usize,
+) -> (InstructionOutcome, Curious, Answers) {
+    let env = TabularEnvironment::new(ring());
+    let mut learner = Curious(recorder(), vec![false; 8]);
+    let mut instructor = Answers(answer, Vec::new());
+    let mut config = InstructionConfig::new(max_steps);
+    config.initiative = Initiative::Agent(kind);
+    if kind == InterventionKind::Reward {
+        config.reward_source = RewardSource::Instructor;
+    }
+    let out = run(&env, &mut learner, &mut instructor, &evaluator(), &config, &mut rng_from_seed(1)).unwrap();
+    (out, learner, instructor)
+}
+
+#[test]
+fn an_agent_asks_for_an_action_where_it_is_unsure_once_per_pair() {
+    // Proposes "move right" around the ring, unsure of each (s, 0) it has not taken; it asks
+    // about each pair once; in state 2 it is told to stay (once: it then asked about (2, 0)).
+    let (out, learner, instructor) = run_asking(InterventionKind::Action, Intervention::Action(1), 10);
+    let asked: Vec<(usize, usize)> = instructor.1.iter().map(|q| (q.state, q.action)).collect();
+    assert_eq!(asked, vec![(0, 0), (1, 0), (2, 0), (3, 0)]);
+    assert!(instructor.1.iter().all(|q| q.kind == InterventionKind::Action));
+    assert_eq!((out.questions, out.declined, out.interactions.actions), (4, 3, 1));
+    assert_eq!(out.pauses, 4, "the world pauses only for questions");
+    assert_eq!(out.instructor_pauses, 0);
+    assert_eq!(out.human_effort(), 5, "four questions and one action");
+    assert_eq!(out.overrides, 1);
+    let stayed: Vec<usize> = learner.0.learned.iter().filter(|s| s.overridden).map(|s| s.transition.state).collect();
+    assert_eq!(stayed, vec![2]);
+    // The environment's reward: every step is learned from, none judged by the instructor.
+    assert_eq!(learner.0.learned.len(), 10);
+    assert!(learner.0.learned.iter().all(|s| !s.instructor_asked));
+}
+
+#[test]
+fn an_agent_asks_for_a_reward_after_a_step_it_was_unsure_of() {
+    let (out, learner, instructor) = run_asking(InterventionKind::Reward, Intervention::Reward(-2.0), 8);
+    // Steps (0,0), (1,0), (2,0), (3,0) are new: a question after each; (0,0) again is not.
+    let asked: Vec<(usize, usize)> = instructor.1.iter().map(|q| (q.state, q.action)).collect();
+    assert_eq!(asked, vec![(0, 0), (1, 0), (2, 0), (3, 0)]);
+    assert_eq!((out.questions, out.declined, out.interactions.rewards), (4, 3, 1));
+    assert_eq!(out.human_effort(), 5);
+    let judged: Vec<(usize, Option<f64>)> =
+        learner.0.learned.iter().map(|s| (s.transition.state, s.human_reward)).collect();
+    assert_eq!(judged, vec![(0, None), (1, None), (2, Some(-2.0)), (3, None)], "only the steps asked about");
+    assert_eq!(out.records.last().unwrap().human_effort, 5);
+}
+
+#[test]
+fn with_the_instructors_initiative_each_pause_it_uses_counts_once() {
+    let script = vec![Some(Intervention::Action(1)), None, Some(Intervention::Reward(-1.0))];
+    let (out, _, _) = run_with(script, &InstructionConfig::new(3));
+    assert_eq!((out.instructor_pauses, out.questions), (2, 0));
+    assert_eq!(out.human_effort(), 4, "two pauses, an action and a reward");
+    let mut config = InstructionConfig::new(3);
+    config.initiative = Initiative::Agent(InterventionKind::Cluster);
+    assert!(config.check().is_err(), "clusters are named on the instructor's initiative");
+}

@@ -71,7 +71,7 @@ use help_mdp::{ClusterId, FeatureTable, InstructedStep};
 
 /// How a learner uses instruction, shared by both learners. Defaults: no feature view (each
 /// state is its own configuration, so no carry-over), `veto_overridden = true`,
-/// `max_clusters = 16`, `prior_tolerance = 0.05`.
+/// `max_clusters = 16`, `prior_tolerance = 0.05`, `ask_gap = 0.1`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InstructionOptions {
     /// The domain's feature configurations (from its `FeatureView`), used to carry human
@@ -84,11 +84,14 @@ pub struct InstructionOptions {
     /// R-Max re-applies a carried-over reward to the unknown pairs it concerns only when its mean
     /// moved by more than this since it was last applied (keeps re-planning cheap).
     pub prior_tolerance: f64,
+    /// Q-learning is unsure of a state (and asks, when it has the initiative) where its best two
+    /// action values are closer than this (>= 0).
+    pub ask_gap: f64,
 }
 
 impl Default for InstructionOptions {
     fn default() -> Self {
-        Self { features: None, veto_overridden: true, max_clusters: 16, prior_tolerance: 0.05 }
+        Self { features: None, veto_overridden: true, max_clusters: 16, prior_tolerance: 0.05, ask_gap: 0.1 }
     }
 }
 
@@ -115,6 +118,9 @@ pub(crate) struct Guidance {
     prior_sum: Vec<f64>,
     prior_asked: Vec<u32>,
     prior_given: Vec<bool>,
+    /// Per configuration: whether a human input (a reward or an override) ever concerned a
+    /// state of it.
+    instructed: Vec<bool>,
 }
 
 impl Guidance {
@@ -124,6 +130,13 @@ impl Guidance {
                 name: "max_clusters",
                 value: "0".into(),
                 expected: "at least 1: use the instruction loop's max_clusters",
+            });
+        }
+        if !(options.ask_gap.is_finite() && options.ask_gap >= 0.0) {
+            return Err(RlError::BadParameter {
+                name: "ask_gap",
+                value: options.ask_gap.to_string(),
+                expected: "a finite number >= 0, such as 0.1",
             });
         }
         if !(options.prior_tolerance.is_finite() && options.prior_tolerance >= 0.0) {
@@ -156,6 +169,7 @@ impl Guidance {
             prior_sum: vec![0.0; n_prior],
             prior_asked: vec![0; n_prior],
             prior_given: vec![false; n_prior],
+            instructed: vec![false; n_configurations],
         })
     }
 
@@ -173,8 +187,17 @@ impl Guidance {
         self.prior_given[key].then(|| self.prior_sum[key] / f64::from(self.prior_asked[key].max(1)))
     }
 
+    /// Whether a human input ever concerned a state with `state`'s feature configuration.
+    pub fn instructed_like(&self, state: usize) -> bool {
+        self.instructed[self.configuration(state)]
+    }
+
     /// Records a step's human judgement; returns the prior key when the mean changed.
     pub fn record_judgement(&mut self, step: &InstructedStep) -> Option<usize> {
+        if step.human_reward.is_some() || step.overridden {
+            let c = self.configuration(step.transition.state);
+            self.instructed[c] = true;
+        }
         if !step.instructor_asked && step.human_reward.is_none() {
             return None;
         }
@@ -258,6 +281,20 @@ impl Guidance {
     pub fn best_allowed(&self, state: usize, value: impl Fn(usize) -> f64) -> usize {
         let best = self.max_allowed(state, &value);
         (0..self.n_actions).find(|&a| !self.is_vetoed(state, a) && value(a) >= best - crate::TIE_TOLERANCE).unwrap_or(0)
+    }
+
+    /// The gap between the best two allowed values of a state (infinite with one allowed action).
+    pub fn top_gap(&self, state: usize, value: impl Fn(usize) -> f64) -> f64 {
+        let (mut best, mut second) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for v in (0..self.n_actions).filter(|&a| !self.is_vetoed(state, a)).map(value) {
+            if v > best {
+                second = best;
+                best = v;
+            } else if v > second {
+                second = v;
+            }
+        }
+        best - second
     }
 
     /// The largest allowed value of a state.

@@ -203,6 +203,19 @@ impl InstructedLearner for InstructedQLearning {
         self.epsilon *= self.params.epsilon_decay();
     }
 
+    /// Unsure of a pair it never learned from (its value is only `q_init` or a reward carried
+    /// over by feature configuration: on the highway a configuration ignores the cars, so a
+    /// carried-over value alone would make it confidently wrong), in a state whose feature
+    /// configuration no human input ever concerned (a state unlike any instructed one), or in a
+    /// state whose best two action values are closer than `ask_gap`.
+    fn unsure(&self, state: usize, action: usize) -> bool {
+        let n = self.params.n_actions();
+        let untried = self.guidance.cluster_of[state].is_none() && !self.touched[state * n + action];
+        untried
+            || !self.guidance.instructed_like(state)
+            || self.guidance.top_gap(state, |a| self.q(state, a)) < self.guidance.options.ask_gap
+    }
+
     fn greedy_policy(&self) -> Policy {
         Policy::new((0..self.params.n_states()).map(|s| self.greedy_action(s)).collect())
     }

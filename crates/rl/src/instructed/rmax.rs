@@ -426,6 +426,11 @@ impl InstructedLearner for InstructedRMax {
         }
     }
 
+    /// Unsure of a pair it does not know yet (and has not been told to avoid).
+    fn unsure(&self, state: usize, action: usize) -> bool {
+        !self.model.is_known(state, action) && !self.guidance.is_vetoed(state, action)
+    }
+
     fn greedy_policy(&self) -> Policy {
         Policy::new((0..self.params.n_states()).map(|s| self.greedy_action(s)).collect())
     }

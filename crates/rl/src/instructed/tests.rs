@@ -417,3 +417,33 @@ fn a_state_belongs_to_the_cluster_it_was_linked_to_most_often() {
     q.link(2, 1, true);
     assert_eq!(q.cluster_of(2), Some(1));
 }
+
+#[test]
+fn rmax_is_unsure_of_the_pairs_it_does_not_know_and_has_not_been_told_to_avoid() {
+    let mut r = rmax(InstructionOptions::default());
+    assert!(r.unsure(0, 1));
+    r.learn(&step(0, 1, 0.0, 1, None));
+    assert!(!r.unsure(0, 1), "known after m = 1 visit");
+    assert!(r.unsure(0, 0));
+    // Steered from 0 to 2 in state 0: 0 is vetoed there, so no question about it.
+    r.learn(&overridden(0, 0, 2, 1));
+    assert!(!r.unsure(0, 0));
+}
+
+#[test]
+fn q_learning_is_unsure_of_untried_pairs_uninstructed_states_and_close_values() {
+    let mut q = q_learner(InstructionOptions::with_features(features()));
+    assert!(q.unsure(0, 0), "never tried");
+    // A human reward for (0, 0): tried, and configuration {0, 1} is now instructed.
+    q.learn(&step(0, 0, -4.0, 1, Some(-4.0)));
+    q.learn(&step(0, 1, 0.0, 1, None));
+    q.learn(&step(0, 2, 0.0, 1, None));
+    // Actions 1 and 2 are worth the same in state 0: still unsure there.
+    assert!(q.unsure(0, 1));
+    q.learn(&step(0, 2, 2.0, 1, Some(2.0)));
+    // Action 2 is now clearly best in state 0, which is tried and instructed: sure.
+    assert!(!q.unsure(0, 2));
+    // State 2's configuration was never instructed; state 1's pairs were never tried.
+    q.learn(&step(2, 0, 0.0, 3, None));
+    assert!(q.unsure(2, 0) && q.unsure(1, 0));
+}

@@ -7,6 +7,13 @@
 //! learners (help-rl) cannot tell them apart; the loop that asks them is
 //! `help_mdp::instruction::run`. Their neighbour `teacher` holds the apprenticeship teachers.
 //!
+//! When the learner has the initiative it asks, and they answer through the trait's
+//! [`help_mdp::Instructor::answer`], whose default is the judgement they make at a pause: the
+//! directive instructor asked about a proposal gives the optimal action if it is bad and declines
+//! otherwise; the motivational one asked about the last step punishes it if it was bad (or
+//! praises it, as it would) and declines otherwise. Attention, errors and fatigue apply to answers
+//! as to any input.
+//!
 //! # Judging an action
 //! An action `a` in state `s` is *bad* when `Q*(s, a) < V*(s) - epsilon`; the optimal action is
 //! the best one, lowest index on ties. The instructors compute Q* once ([`OptimalQ`]) from the
