@@ -14,7 +14,9 @@
     g.fillStyle = "#fff"; g.font = "14px sans-serif";
     const a = v.world.active_cluster;
     if (a !== null && a !== undefined) g.fillText("cluster " + a, 5, 16);
+    const q = v.world.question;
     const state = v.metrics.phase === "ended" ? "" :
+      q ? "THE AGENT ASKS: " + (q.kind === "action" ? "what should I do here? I would go " + ACTION_NAMES[q.action] + "." : "how was my last move?") + " Answer, or press d to decline." :
       paused ? "PAUSED: the driver would go " + ACTION_NAMES[v.world.proposed_action] + ". Instruct, or press space." :
       "Driving... press space to pause.";
     $("phase").textContent = state + (sign ? "  reward " + (sign > 0 ? "+" : "-") + "_" : "");
@@ -38,6 +40,7 @@
     if (!view) keysHelp(v);
     view = v;
     draw(v);
+    if (v.world.question && !paused) { paused = true; message("The agent asks: answer, or press d to decline."); draw(v); }
     if (v.metrics.phase === "episode_over" && !paused) { paused = true; message("The episode ended: judge the last move, or press space for the next."); draw(v); }
   }
 
@@ -48,6 +51,7 @@
     const k = view.world.allowed;
     if (e.key === " ") { togglePause(); e.preventDefault(); return; }
     if (!paused) return;
+    if (e.key === "d" && view.world.question) { send({ type: "decline" }); message("Question declined."); paused = false; draw(view); return; }
     if (k.reward && (e.key === "+" || e.key === "-")) { sign = e.key === "+" ? 1 : -1; draw(view); return; }
     if (k.reward && e.key === "Enter" && sign) { send({ type: "reward", value: sign }); sign = 0; message("Reward given."); e.preventDefault(); return; }
     if (/^[0-9]$/.test(e.key)) {

@@ -167,7 +167,8 @@ pub enum Initiative {
 }
 
 impl Initiative {
-    fn is_instructor(&self) -> bool {
+    /// Whether this is the default (for `skip_serializing_if`).
+    pub fn is_instructor(&self) -> bool {
         *self == Initiative::Instructor
     }
 }

@@ -219,6 +219,10 @@ pub enum SessionConfig {
         /// The most inputs.
         #[serde(default = "d_interactions")]
         interaction_budget: Option<usize>,
+        /// Who pauses the world: the person (default) or, with `"agent"`, the learner, which asks
+        /// a motivational instructor for a reward, a directive one for an action.
+        #[serde(default, skip_serializing_if = "crate::config::Initiative::is_instructor")]
+        initiative: crate::config::Initiative,
         /// A practice phase first: its inputs are logged, not counted (the page's "Start the
         /// study" ends it and the session starts afresh).
         #[serde(default)]
@@ -542,6 +546,7 @@ impl LiveSession {
                 horizon,
                 check_every,
                 interaction_budget,
+                initiative,
                 practice: _,
             } => {
                 let agent = resolve_agent(learner.map(InstructionLearner::agent), agent)?;
@@ -566,6 +571,16 @@ impl LiveSession {
                 session_config.check_every = check_every;
                 session_config.interaction_budget = interaction_budget;
                 session_config.is_collision = domain.collision.clone();
+                if initiative == crate::config::Initiative::Agent {
+                    let kind = match instructor {
+                        InstructorType::Motivational => help_mdp::InterventionKind::Reward,
+                        InstructorType::Directive => help_mdp::InterventionKind::Action,
+                        _ => anyhow::bail!(
+                            "initiative = \"agent\" needs instructor = \"motivational\" or \"directive\": the agent asks for a reward or an action"
+                        ),
+                    };
+                    session_config.initiative = help_mdp::Initiative::Agent(kind);
+                }
                 Machine::Instruction(
                     InstructionSession::new(domain.env.clone(), learner, evaluator, session_config, seed)
                         .map_err(session_error)?,
@@ -632,6 +647,7 @@ impl LiveSession {
                     W::Reward { value } => InstructionEvent::Give(Intervention::Reward(value)),
                     W::Action { action } => InstructionEvent::Give(Intervention::Action(action)),
                     W::Cluster { cluster } => InstructionEvent::Give(Intervention::Cluster(cluster)),
+                    W::Decline => InstructionEvent::Decline,
                     W::End => InstructionEvent::End,
                     _ => return not_here(),
                 };
@@ -724,6 +740,7 @@ impl LiveSession {
                     "phase": s.phase().name(), "steps": c.steps, "episodes": c.episodes, "collisions": c.collisions,
                     "interactions": c.interactions.used, "interactions_left": c.interactions.left(),
                     "rewards": c.rewards, "actions": c.actions, "clusters": c.clusters, "overrides": c.overrides,
+                    "questions": c.questions, "declined": c.declined, "human_effort": c.human_effort,
                     "steps_to_optimal": c.steps_to_optimal, "interactions_to_optimal": c.interactions_to_optimal,
                     "fraction_optimal": last,
                 })
@@ -851,6 +868,11 @@ impl LiveSession {
                     "road": highway_cells(s.state(), match self.config { SessionConfig::Instruction { n_cars, .. } => n_cars, _ => 2 }),
                     "proposed_action": s.proposed_action(),
                     "active_cluster": s.active_cluster(),
+                    "question": s.question().map(|q| json!({"kind": match q.kind {
+                        help_mdp::InterventionKind::Reward => "reward",
+                        help_mdp::InterventionKind::Action => "action",
+                        help_mdp::InterventionKind::Cluster => "cluster",
+                    }, "state": q.state, "action": q.action})),
                     "recent": recent,
                     "allowed": {"reward": kinds.reward, "action": kinds.action, "cluster": kinds.cluster},
                     "max_clusters": s.config().max_clusters,
@@ -1041,6 +1063,43 @@ mod tests {
         );
         assert_eq!(live.metrics()["steps"], 70);
         assert_eq!(live.metrics()["interactions"], 3);
+    }
+
+    #[test]
+    fn an_agent_initiated_instruction_session_asks_is_answered_or_declined_and_replays_exactly() {
+        let config: SessionConfig = serde_json::from_str(
+            r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"agent","max_steps":200}"#,
+        )
+        .unwrap();
+        let live = LiveSession::build(&config, 5).unwrap();
+        // R-Max knows no pair yet: it asks about its first proposal before the first step.
+        let question = live.view()["world"]["question"].clone();
+        assert_eq!(question["kind"], "action", "{question}");
+        assert_eq!(question["state"], live.view()["world"]["state"]);
+        let events = [
+            r#"{"type":"action","action":1}"#,
+            r#"{"type":"advance","steps":50}"#,
+            r#"{"type":"decline"}"#,
+            r#"{"type":"advance","steps":50}"#,
+            r#"{"type":"reward","value":1}"#,
+            r#"{"type":"advance","steps":50}"#,
+        ];
+        let live = replayed_equals_live(&config, 5, &events);
+        let m = live.metrics();
+        assert!(m["questions"].as_u64().unwrap() >= 3, "{m}");
+        assert_eq!(
+            m["declined"].as_u64().unwrap() + m["actions"].as_u64().unwrap(),
+            m["questions"].as_u64().unwrap() - u64::from(live.view()["world"]["question"].is_object())
+        );
+        assert_eq!(m["human_effort"], m["questions"].as_u64().unwrap() + m["interactions"].as_u64().unwrap());
+        assert_eq!(m["rewards"], 0, "a reward is not what a directive condition takes");
+        // A condition whose instructor cannot be asked is refused with a reason.
+        let clusters: SessionConfig = serde_json::from_str(
+            r#"{"study":"instruction","learner":"rmax","instructor":"associative","initiative":"agent"}"#,
+        )
+        .unwrap();
+        let error = LiveSession::build(&clusters, 1).err().expect("refused").to_string();
+        assert!(error.contains("motivational"), "{error}");
     }
 
     #[test]

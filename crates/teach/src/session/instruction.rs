@@ -14,14 +14,20 @@
 //! learner's proposed action known, and the person may give at most one input of each kind; when
 //! an episode ends the session pauses on its last state, where only a reward for the last step is
 //! taken, and the next `Advance` starts a new episode.
+//!
+//! With the agent's initiative ([`Initiative::Agent`]) the learner pauses the world where it is
+//! unsure and asks for an action or a reward ([`InstructionSession::question`]); the world stops
+//! there, the person answers ([`InstructionEvent::Give`]) or declines ([`InstructionEvent::Decline`],
+//! or an `Advance`), and gives nothing unasked. Questions are a pure function of the events
+//! before them, so a replay asks them again, exactly.
 
 use super::{check_below, check_in, Budget, SessionError};
 use help_mdp::instruction::{
     CollisionTest, InputRefused, InstructionConfig, InstructionLoop, InstructionOutcome, LoopPhase, RewardSource, World,
 };
 use help_mdp::{
-    rng_from_seed, ClusterId, Environment, Evaluator, InstructedLearner, InstructionView, Intervention,
-    InterventionKind, MdpError, Policy, Rng, Transition,
+    rng_from_seed, ClusterId, Environment, Evaluator, Initiative, InstructedLearner, InstructionView, Intervention,
+    InterventionKind, MdpError, Policy, Question, Rng, Transition,
 };
 use std::sync::Arc;
 
@@ -72,6 +78,9 @@ pub struct InstructionSessionConfig {
     pub max_advance: usize,
     /// Counts collisions.
     pub is_collision: Option<CollisionTest>,
+    /// Who pauses the world: the person (the thesis's protocol, the default) or the learner,
+    /// which asks for an input of an allowed kind where it is unsure.
+    pub initiative: Initiative,
 }
 
 impl std::fmt::Debug for InstructionSessionConfig {
@@ -103,6 +112,7 @@ impl InstructionSessionConfig {
             max_clusters: 10,
             max_advance: 50,
             is_collision: None,
+            initiative: Initiative::Instructor,
         }
     }
 
@@ -121,6 +131,13 @@ impl InstructionSessionConfig {
         if !(self.allowed.reward || self.allowed.action || self.allowed.cluster) {
             return Err(SessionError::Config("allow at least one kind of input".into()));
         }
+        if let Initiative::Agent(kind) = self.initiative {
+            if !self.allowed.allows(kind) {
+                return Err(SessionError::Config(
+                    "the agent asks for a kind of input the condition does not take".into(),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -134,6 +151,7 @@ impl InstructionSessionConfig {
             default_human_reward: self.default_human_reward,
             max_clusters: self.max_clusters,
             is_collision: self.is_collision.clone(),
+            initiative: self.initiative,
             ..InstructionConfig::new(self.max_steps)
         }
     }
@@ -149,6 +167,9 @@ pub enum InstructionEvent {
     /// After an episode's last step: close its last pause and pause again before the first step
     /// of the next episode (an `Advance` there closes it and steps on at once).
     NextEpisode,
+    /// The agent asked (agent initiative): answer nothing and let the world move on one step (an
+    /// `Advance` at a question also declines it).
+    Decline,
     /// End the session now.
     End,
 }
@@ -161,6 +182,7 @@ impl InstructionEvent {
             Self::Give(Intervention::Action(_)) => "action",
             Self::Give(Intervention::Cluster(_)) => "cluster",
             Self::NextEpisode => "next_episode",
+            Self::Decline => "decline",
             Self::End => "end",
         }
     }
@@ -207,6 +229,13 @@ pub struct InstructionCounters {
     pub clusters: usize,
     /// Steps whose action the person changed.
     pub overrides: usize,
+    /// Questions the agent asked (agent initiative), answered or declined.
+    pub questions: usize,
+    /// Questions the person declined.
+    pub declined: usize,
+    /// Every human input counted once: pauses the person made, inputs, questions (DESIGN
+    /// section 5).
+    pub human_effort: usize,
     /// The steps after which the greedy policy was optimal at every check since.
     pub steps_to_optimal: Option<usize>,
     /// Interactions by then.
@@ -333,6 +362,11 @@ impl InstructionSession {
         self.machine.view()
     }
 
+    /// The agent's question, while it waits for the answer (agent initiative).
+    pub fn question(&self) -> Option<Question> {
+        self.machine.question()
+    }
+
     /// The run so far as the library loop reports it (counters, checks, `steps_to_optimal`).
     pub fn outcome(&self) -> &InstructionOutcome {
         self.machine.outcome()
@@ -350,6 +384,9 @@ impl InstructionSession {
             actions: out.interactions.actions,
             clusters: out.interactions.clusters,
             overrides: out.overrides,
+            questions: out.questions,
+            declined: out.declined,
+            human_effort: out.human_effort(),
             steps_to_optimal: out.steps_to_optimal,
             interactions_to_optimal: out.interactions_to_optimal.map(|c| c.total()),
         }
@@ -404,6 +441,19 @@ impl InstructionSession {
         }
         match *event {
             InstructionEvent::End => self.machine.stop(&mut self.parts.world()).map_err(learner_error),
+            InstructionEvent::Decline => {
+                if self.machine.question().is_none() {
+                    return Err(SessionError::WrongPhase {
+                        event: event.name(),
+                        phase: self.phase().name(),
+                        hint: "the agent has asked nothing: advance the world instead",
+                    });
+                }
+                self.recent.clear();
+                let stepped = self.machine.step(&mut self.parts.world()).map_err(learner_error)?;
+                self.recent.extend(stepped.transition);
+                Ok(())
+            }
             InstructionEvent::NextEpisode => {
                 if self.machine.phase() != LoopPhase::EpisodeOver {
                     return Err(SessionError::WrongPhase {
@@ -435,7 +485,8 @@ impl InstructionSession {
                     }
                     let stepped = self.machine.step(&mut self.parts.world()).map_err(learner_error)?;
                     self.recent.extend(stepped.transition);
-                    if self.machine.phase() == LoopPhase::EpisodeOver {
+                    // The world stops at an episode's end and at the agent's question.
+                    if self.machine.phase() == LoopPhase::EpisodeOver || self.machine.question().is_some() {
                         break;
                     }
                 }
@@ -491,7 +542,12 @@ impl InstructionSession {
 fn refusal(event: &InstructionEvent, refused: InputRefused) -> SessionError {
     match refused {
         InputRefused::BudgetSpent { budget } => SessionError::BudgetSpent { budget },
-        InputRefused::NotAsked { .. } => SessionError::Ended,
+        InputRefused::NotAsked { phase: LoopPhase::Done } => SessionError::Ended,
+        InputRefused::NotAsked { .. } => SessionError::WrongPhase {
+            event: event.name(),
+            phase: "agent's initiative",
+            hint: "the agent pauses the world when it is unsure: answer what it asks for, or decline",
+        },
         InputRefused::OnlyReward => SessionError::WrongPhase {
             event: event.name(),
             phase: InstructionPhase::EpisodeOver.name(),
@@ -536,6 +592,10 @@ mod tests {
         }
         fn greedy_policy(&self) -> Policy {
             Policy::new(self.told.iter().map(|a| a.unwrap_or(1)).collect())
+        }
+        /// Unsure wherever it was never told what to do.
+        fn unsure(&self, state: usize, _action: usize) -> bool {
+            self.told[state].is_none()
         }
     }
 
@@ -703,5 +763,57 @@ mod tests {
         let after = s.measure_now().unwrap();
         assert_eq!((after.step, after.actions), (21, 1));
         assert_eq!(s.curve().len(), 2, "no check at step 21");
+    }
+
+    #[test]
+    fn with_the_agents_initiative_the_world_stops_at_its_questions_and_replays_exactly() {
+        let directive = AllowedKinds { reward: false, action: true, cluster: false };
+        let config = InstructionSessionConfig {
+            initiative: Initiative::Agent(InterventionKind::Action),
+            horizon: 40,
+            check_every: 20,
+            ..InstructionSessionConfig::new(300, directive)
+        };
+        let mut s = session(6, config.clone());
+        // The learner was told nothing: it asks about its first proposal at once.
+        let q = s.question().expect("a question before the first step");
+        assert_eq!((q.kind, q.state, q.action), (InterventionKind::Action, s.state(), s.proposed_action()));
+        assert!(matches!(
+            s.apply(&InstructionEvent::Give(Intervention::Reward(1.0))),
+            Err(SessionError::NotAllowed("reward"))
+        ));
+        s.apply(&InstructionEvent::Give(Intervention::Action(0))).unwrap();
+        assert!(
+            matches!(s.apply(&InstructionEvent::Give(Intervention::Action(2))), Err(SessionError::WrongPhase { .. })),
+            "one answer"
+        );
+        // The world moves on and stops at the next question (every new state is one here).
+        s.apply(&InstructionEvent::Advance(50)).unwrap();
+        assert_eq!(s.counters().steps, 1);
+        assert!(s.question().is_some());
+        s.apply(&InstructionEvent::Decline).unwrap();
+        assert_eq!(s.counters().steps, 2);
+        let c = s.counters();
+        assert_eq!((c.questions, c.declined, c.actions), (3, 1, 1), "the third question is pending");
+        assert_eq!(c.human_effort, 4, "three questions and one action");
+        let script = [
+            InstructionEvent::Give(Intervention::Action(2)),
+            InstructionEvent::Advance(30),
+            InstructionEvent::Decline,
+            InstructionEvent::Advance(50),
+            InstructionEvent::Give(Intervention::Action(1)),
+            InstructionEvent::Advance(50),
+        ];
+        let replay = |seed| {
+            let mut s = session(seed, config.clone());
+            for e in &script {
+                let _ = s.apply(e);
+            }
+            (s.snapshot(), s.question())
+        };
+        let (a, question) = replay(6);
+        assert_eq!((a.clone(), question), replay(6));
+        assert_eq!(a.counters.human_effort, a.counters.questions + a.counters.actions);
+        assert!(s.apply(&InstructionEvent::Decline).is_ok());
     }
 }
