@@ -1098,7 +1098,8 @@ mod tests {
             r#"{"study":"instruction","learner":"rmax","instructor":"associative","initiative":"agent"}"#,
         )
         .unwrap();
-        let error = LiveSession::build(&clusters, 1).err().expect("refused").to_string();
+        let Err(error) = LiveSession::build(&clusters, 1) else { panic!("an associative condition cannot be asked") };
+        let error = error.to_string();
         assert!(error.contains("motivational"), "{error}");
     }
 

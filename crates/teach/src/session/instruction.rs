@@ -299,7 +299,8 @@ impl Parts {
 /// The instruction session (module doc).
 pub struct InstructionSession {
     parts: Parts,
-    machine: InstructionLoop,
+    /// Boxed: the loop carries its whole outcome and the judge's buffers.
+    machine: Box<InstructionLoop>,
     config: InstructionSessionConfig,
     recent: Vec<Transition>,
 }
@@ -329,7 +330,7 @@ impl InstructionSession {
         }
         let mut parts = Parts { env, learner, evaluator, rng: rng_from_seed(seed) };
         let machine = InstructionLoop::start(&config.loop_config(), &mut parts.world()).map_err(learner_error)?;
-        Ok(Self { parts, machine, config, recent: Vec::new() })
+        Ok(Self { parts, machine: Box::new(machine), config, recent: Vec::new() })
     }
 
     /// The phase.
