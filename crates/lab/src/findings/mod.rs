@@ -10,6 +10,7 @@
 //! small).
 
 mod apprenticeship;
+mod asking;
 mod baselines;
 mod demonstration;
 mod instruction;
@@ -122,7 +123,6 @@ pub enum Test {
     /// The ratio of two medians at most a bound (e.g. human effort with asking against the
     /// thesis's protocol). A capped numerator cannot show the ratio is small; a capped
     /// denominator only makes the true ratio smaller, so it can.
-    #[allow(dead_code)] // used by the asking claims once their experiments land
     Ratio {
         /// The numerator.
         of: Measure,
@@ -402,6 +402,7 @@ pub fn claims() -> Vec<Claim> {
     let mut all = demonstration::claims();
     all.extend(apprenticeship::claims());
     all.extend(instruction::claims());
+    all.extend(asking::claims());
     all.extend(baselines::claims());
     all
 }

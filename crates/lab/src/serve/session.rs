@@ -375,14 +375,14 @@ pub fn parse_message(text: &str) -> Result<WireEvent, String> {
     Ok(event)
 }
 
-/// The state machine of one case study.
+/// The state machine of one case study (boxed: the sessions differ much in size).
 pub enum Machine {
     /// Taxi.
-    Apprenticeship(ApprenticeshipSession),
+    Apprenticeship(Box<ApprenticeshipSession>),
     /// Highway.
-    Instruction(InstructionSession),
+    Instruction(Box<InstructionSession>),
     /// Mouse task.
-    Demonstration(DemonstrationSession),
+    Demonstration(Box<DemonstrationSession>),
 }
 
 /// A session being run: its configuration, its machine and how many events it has applied.
@@ -530,10 +530,10 @@ impl LiveSession {
                     max_trace_steps,
                     stop_when_optimal,
                 };
-                Machine::Apprenticeship(
+                Machine::Apprenticeship(Box::new(
                     ApprenticeshipSession::new(domain.env.clone(), agent, evaluator, config, seed)
                         .map_err(session_error)?,
-                )
+                ))
             }
             SessionConfig::Instruction {
                 learner,
@@ -581,16 +581,16 @@ impl LiveSession {
                     };
                     session_config.initiative = help_mdp::Initiative::Agent(kind);
                 }
-                Machine::Instruction(
+                Machine::Instruction(Box::new(
                     InstructionSession::new(domain.env.clone(), learner, evaluator, session_config, seed)
                         .map_err(session_error)?,
-                )
+                ))
             }
             SessionConfig::Demonstration { min_demos, max_demos, practice: _ } => {
                 let config = DemonstrationConfig { min_demos, max_demos, ..DemonstrationConfig::default() };
-                Machine::Demonstration(
+                Machine::Demonstration(Box::new(
                     DemonstrationSession::new(Box::new(LfdLearner), config, seed).map_err(session_error)?,
-                )
+                ))
             }
         };
         Ok(machine)
