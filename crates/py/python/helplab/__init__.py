@@ -1,0 +1,53 @@
+"""HELP (Human assisted Efficient Learning Protocols) from Python.
+
+The environments, learners, protocols and mixtures of the HELP workspace, compiled from Rust:
+
+* ``helplab.envs``: Gymnasium environments (``helplab/Taxi-v3``, ``helplab/Taxi10x10-v0``,
+  ``helplab/CombinationLock-v0``, ``helplab/RobotTaxi-v0``, ``helplab/Highway-v0``), registered
+  when ``helplab`` is imported, each with a vectorised form (``gymnasium.make_vec``).
+* Learners: ``QLearning``, ``RMax``, ``FactoredRMax``, ``DoormaxAgent``, ``MBPAgent`` with
+  ``act`` and ``observe``; ``solve`` for V* and the optimal policy.
+* Protocols: ``run_apprenticeship`` (thesis Algorithm 1, with a ``SimulatedTeacher`` or any object
+  with ``review(episode)``) and ``run_instruction`` (chapter 4, with an ``Instructor``).
+* Mixtures: ``GaussianMixture`` (scikit-learn's names), ``GMR``, ``TaskModel``.
+"""
+
+from helplab._core import (
+    GMR,
+    Agent,
+    DoormaxAgent,
+    Domain,
+    FactoredRMax,
+    GaussianMixture,
+    Instructor,
+    MBPAgent,
+    QLearning,
+    RMax,
+    SimulatedTeacher,
+    TaskModel,
+    __version__,
+    run_apprenticeship,
+    run_instruction,
+    solve,
+)
+from helplab import envs
+
+__all__ = [
+    "GMR",
+    "Agent",
+    "DoormaxAgent",
+    "Domain",
+    "FactoredRMax",
+    "GaussianMixture",
+    "Instructor",
+    "MBPAgent",
+    "QLearning",
+    "RMax",
+    "SimulatedTeacher",
+    "TaskModel",
+    "__version__",
+    "envs",
+    "run_apprenticeship",
+    "run_instruction",
+    "solve",
+]

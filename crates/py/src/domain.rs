@@ -1,0 +1,580 @@
+//! The domains as Python objects: [`Domain`] (a world, its true MDP and its views), [`Stepper`]
+//! (one copy stepped by the Gymnasium environment) and [`VectorStepper`] (many copies stepped in
+//! one call, the vectorised environment).
+
+use crate::value_error;
+use help_domains::combination_lock::{CombinationLock, LockConfig};
+use help_domains::highway::Highway;
+use help_domains::robot_taxi::{MotionNoise, RobotTaxi};
+use help_domains::taxi::{Taxi, TaxiMap};
+use help_mdp::instruction::CollisionTest;
+use help_mdp::{
+    rng_from_seed, Environment, FactoredView, FeatureTable, ObjectView, Rng, TabularEnvironment,
+    TabularMdp, TabularMdpBuilder,
+};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+use std::sync::Arc;
+
+/// The world behind a [`Domain`].
+pub(crate) enum World {
+    /// Taxi on a map.
+    Taxi(Taxi),
+    /// A combination lock.
+    Lock(CombinationLock),
+    /// The robot taxi.
+    Robot(RobotTaxi),
+    /// The highway.
+    Highway(Highway),
+    /// A user's own tabular MDP.
+    Tabular(TabularEnvironment),
+}
+
+/// A domain: its world, its true MDP, and what learners and protocols need to know of it.
+pub(crate) struct DomainInner {
+    pub name: String,
+    pub world: World,
+    pub mdp: TabularMdp,
+    pub default_gamma: f64,
+    pub features: Option<FeatureTable>,
+    pub collision: Option<CollisionTest>,
+}
+
+impl DomainInner {
+    /// The environment agents act in.
+    pub fn env(&self) -> &(dyn Environment + Send + Sync) {
+        match &self.world {
+            World::Taxi(t) => t,
+            World::Lock(l) => l,
+            World::Robot(r) => r,
+            World::Highway(h) => h,
+            World::Tabular(t) => t,
+        }
+    }
+
+    /// The object-oriented view (DOORmax and the MBP learners read it).
+    pub fn view(&self) -> Option<&dyn ObjectView> {
+        match &self.world {
+            World::Taxi(t) => Some(t),
+            World::Lock(l) => Some(l),
+            World::Robot(r) => Some(r),
+            World::Highway(_) | World::Tabular(_) => None,
+        }
+    }
+
+    /// The factored (DBN) view, for Factored R-Max.
+    pub fn factored(&self) -> Option<&dyn FactoredView> {
+        match &self.world {
+            World::Taxi(t) => Some(t),
+            _ => None,
+        }
+    }
+
+    fn check(&self, state: usize, action: usize) -> PyResult<()> {
+        self.env().check(state, action).map_err(value_error)
+    }
+
+    fn render(&self, state: usize) -> PyResult<String> {
+        self.check(state, 0)?;
+        let text = match &self.world {
+            World::Taxi(t) => t.render(state).map_err(value_error)?,
+            World::Lock(l) => l.state_label(state).map_err(value_error)?,
+            World::Robot(r) => r.render(state).map_err(value_error)?,
+            World::Highway(h) => h.render(state).map_err(value_error)?,
+            World::Tabular(_) => format!("state {state}"),
+        };
+        Ok(if text.ends_with('\n') { text } else { text + "\n" })
+    }
+
+    /// 1 where an action changes the state (for Taxi: exactly Gymnasium's `action_mask`).
+    fn action_mask(&self, state: usize) -> Vec<i8> {
+        (0..self.mdp.n_actions())
+            .map(|a| i8::from(self.mdp.outcomes(state, a).iter().any(|o| o.next_state != state)))
+            .collect()
+    }
+}
+
+fn taxi(map: TaxiMap, name: &str) -> DomainInner {
+    let taxi = Taxi::new(map);
+    DomainInner {
+        name: name.into(),
+        mdp: taxi.tabular_mdp(),
+        world: World::Taxi(taxi),
+        default_gamma: 0.95,
+        features: None,
+        collision: None,
+    }
+}
+
+fn no_params(name: &str, params: &Option<Bound<'_, PyDict>>, known: &[&str]) -> PyResult<()> {
+    if let Some(params) = params {
+        for key in params.keys() {
+            let key: String = key.extract()?;
+            if !known.contains(&key.as_str()) {
+                let expected = if known.is_empty() { "no parameters".to_string() } else { known.join(", ") };
+                return Err(value_error(format!("domain {name:?} has no parameter {key:?}: it takes {expected}")));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn param<'py, T: FromPyObjectOwned<'py>>(
+    params: &Option<Bound<'py, PyDict>>,
+    key: &str,
+) -> PyResult<Option<T>> {
+    match params {
+        Some(p) => match p.get_item(key)? {
+            Some(v) if !v.is_none() => Ok(Some(v.extract::<T>().map_err(Into::into)?)),
+            _ => Ok(None),
+        },
+        None => Ok(None),
+    }
+}
+
+/// Builds a named domain (the command line's names: taxi, taxi10, lock, robot-taxi, highway).
+fn build(name: &str, params: &Option<Bound<'_, PyDict>>) -> PyResult<DomainInner> {
+    match name {
+        "taxi" => {
+            no_params(name, params, &[])?;
+            Ok(taxi(TaxiMap::classic(), "taxi"))
+        }
+        "taxi10" => {
+            no_params(name, params, &[])?;
+            Ok(taxi(TaxiMap::large(), "taxi10"))
+        }
+        "lock" => {
+            no_params(name, params, &["n", "k", "combination"])?;
+            let n: usize = param(params, "n")?.unwrap_or(6);
+            let combination: Option<Vec<(usize, bool)>> = param(params, "combination")?;
+            let config = match combination {
+                Some(c) => LockConfig::new(n, c),
+                None => {
+                    let k: usize = param(params, "k")?.unwrap_or(n);
+                    LockConfig::all_ones(n, k).map_err(|e| value_error(format!("domain lock: {e}")))?
+                }
+            };
+            let lock = CombinationLock::new(&config).map_err(|e| value_error(format!("domain lock: {e}")))?;
+            let mdp = lock.tabular_mdp().map_err(|e| value_error(format!("domain lock: {e}")))?;
+            let k = config.combination.len();
+            Ok(DomainInner {
+                name: format!("lock(n={n}, k={k})"),
+                mdp,
+                world: World::Lock(lock),
+                default_gamma: 0.95,
+                features: None,
+                collision: None,
+            })
+        }
+        "robot-taxi" => {
+            no_params(name, params, &["heading_slip"])?;
+            let heading_slip: f64 = param(params, "heading_slip")?.unwrap_or(0.0);
+            let noise = MotionNoise { heading_slip, ..Default::default() };
+            let robot = RobotTaxi::new(noise).map_err(|e| value_error(format!("domain robot-taxi: {e}")))?;
+            Ok(DomainInner {
+                name: if heading_slip > 0.0 { format!("robot-taxi(heading_slip={heading_slip})") } else { name.into() },
+                mdp: robot.tabular_mdp(),
+                world: World::Robot(robot),
+                default_gamma: 0.95,
+                features: None,
+                collision: None,
+            })
+        }
+        "highway" => {
+            no_params(name, params, &["n_cars"])?;
+            let n_cars: usize = param(params, "n_cars")?.unwrap_or(2);
+            let highway = Highway::new(n_cars).map_err(|e| value_error(format!("domain highway: {e}")))?;
+            let features = FeatureTable::from_view(&highway, highway.n_states()).map_err(value_error)?;
+            Ok(DomainInner {
+                name: format!("highway(N={n_cars})"),
+                mdp: highway.tabular_mdp(),
+                collision: Some(highway.collision_test()),
+                world: World::Highway(highway),
+                default_gamma: 0.95,
+                features: Some(features),
+            })
+        }
+        _ => Err(value_error(format!(
+            "unknown domain {name:?}: use one of taxi, taxi10, lock, highway, robot-taxi"
+        ))),
+    }
+}
+
+/// A domain: `Domain("taxi")`, `Domain("lock", n=8, k=3)`, `Domain("highway", n_cars=3)`, ...,
+/// or a user's own tabular MDP with `Domain.from_arrays(P, R, ...)`.
+#[pyclass(frozen, module = "helplab._core")]
+pub struct Domain {
+    pub(crate) inner: Arc<DomainInner>,
+}
+
+#[pymethods]
+impl Domain {
+    #[new]
+    #[pyo3(signature = (name, **params))]
+    fn new(name: &str, params: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
+        Ok(Self { inner: Arc::new(build(name, &params)?) })
+    }
+
+    /// A user's own MDP: `transitions[s, a, s2]` probabilities, `rewards[s, a]` (or
+    /// `rewards[s, a, s2]`), optional `terminal[s2]` (entering the state ends an episode) and
+    /// `start[s]` probabilities (default: uniform over the non-terminal states).
+    #[staticmethod]
+    #[pyo3(signature = (transitions, rewards, terminal=None, start=None, gamma=0.95, name="tabular".to_string()))]
+    fn from_arrays(
+        transitions: PyReadonlyArray3<'_, f64>,
+        rewards: &Bound<'_, PyAny>,
+        terminal: Option<PyReadonlyArray1<'_, bool>>,
+        start: Option<PyReadonlyArray1<'_, f64>>,
+        gamma: f64,
+        name: String,
+    ) -> PyResult<Self> {
+        let p = transitions.as_array();
+        let (n_states, n_actions, n_next) = p.dim();
+        if n_next != n_states {
+            return Err(value_error(format!(
+                "transitions has shape ({n_states}, {n_actions}, {n_next}): give (S, A, S) probabilities"
+            )));
+        }
+        let reward_at: Box<dyn Fn(usize, usize, usize) -> f64> =
+            if let Ok(r) = rewards.extract::<PyReadonlyArray2<'_, f64>>() {
+                let r = r.as_array().to_owned();
+                if r.dim() != (n_states, n_actions) {
+                    return Err(value_error(format!("rewards has shape {:?}: give (S, A) or (S, A, S)", r.dim())));
+                }
+                Box::new(move |s, a, _| r[[s, a]])
+            } else {
+                let r = rewards.extract::<PyReadonlyArray3<'_, f64>>()?.as_array().to_owned();
+                if r.dim() != (n_states, n_actions, n_states) {
+                    return Err(value_error(format!("rewards has shape {:?}: give (S, A) or (S, A, S)", r.dim())));
+                }
+                Box::new(move |s, a, s2| r[[s, a, s2]])
+            };
+        let terminal: Vec<bool> = match &terminal {
+            Some(t) => t.as_array().to_vec(),
+            None => vec![false; n_states],
+        };
+        if terminal.len() != n_states {
+            return Err(value_error(format!("terminal has {} values for {n_states} states", terminal.len())));
+        }
+        let mut builder = TabularMdpBuilder::new(n_states, n_actions);
+        for s in 0..n_states {
+            for a in 0..n_actions {
+                for s2 in 0..n_states {
+                    let prob = p[[s, a, s2]];
+                    if prob != 0.0 {
+                        builder.outcome(s, a, prob, s2, reward_at(s, a, s2), terminal[s2]).map_err(value_error)?;
+                    }
+                }
+            }
+        }
+        match start {
+            Some(start) => {
+                for (s, &prob) in start.as_array().iter().enumerate() {
+                    if prob != 0.0 {
+                        builder.start(s, prob);
+                    }
+                }
+            }
+            None => {
+                let starts: Vec<usize> = (0..n_states).filter(|&s| !terminal[s]).collect();
+                builder.uniform_start(&starts);
+            }
+        }
+        let mdp = builder.build().map_err(value_error)?;
+        help_mdp::Discount::new(gamma).map_err(value_error)?;
+        Ok(Self {
+            inner: Arc::new(DomainInner {
+                name,
+                world: World::Tabular(TabularEnvironment::new(mdp.clone())),
+                mdp,
+                default_gamma: gamma,
+                features: None,
+                collision: None,
+            }),
+        })
+    }
+
+    /// The domain's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name.clone()
+    }
+
+    /// Number of states.
+    #[getter]
+    fn n_states(&self) -> usize {
+        self.inner.mdp.n_states()
+    }
+
+    /// Number of actions.
+    #[getter]
+    fn n_actions(&self) -> usize {
+        self.inner.mdp.n_actions()
+    }
+
+    /// The discount used when none is given.
+    #[getter]
+    fn default_gamma(&self) -> f64 {
+        self.inner.default_gamma
+    }
+
+    /// One name per action.
+    #[getter]
+    fn action_names(&self) -> Vec<String> {
+        let env = self.inner.env();
+        (0..env.n_actions()).map(|a| env.action_name(a)).collect()
+    }
+
+    /// The start distribution, one probability per state.
+    fn start_distribution<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let mut p = vec![0.0; self.inner.mdp.n_states()];
+        for &(s, prob) in self.inner.mdp.start_distribution() {
+            p[s] += prob;
+        }
+        p.into_pyarray(py)
+    }
+
+    /// The true MDP in Gymnasium's format: `P[s][a] = [(probability, next_state, reward, terminated), ...]`.
+    #[allow(non_snake_case)]
+    fn gym_P<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let mdp = &self.inner.mdp;
+        let p = PyDict::new(py);
+        for s in 0..mdp.n_states() {
+            let row = PyDict::new(py);
+            for a in 0..mdp.n_actions() {
+                let outcomes = PyList::empty(py);
+                for o in mdp.outcomes(s, a) {
+                    outcomes.append(PyTuple::new(
+                        py,
+                        [
+                            o.probability.into_pyobject(py)?.into_any(),
+                            o.next_state.into_pyobject(py)?.into_any(),
+                            o.reward.into_pyobject(py)?.into_any(),
+                            pyo3::types::PyBool::new(py, o.terminal).to_owned().into_any(),
+                        ],
+                    )?)?;
+                }
+                row.set_item(a, outcomes)?;
+            }
+            p.set_item(s, row)?;
+        }
+        Ok(p)
+    }
+
+    /// The true MDP as dense arrays: `(transitions[s, a, s2], expected rewards[s, a], terminal
+    /// probability[s, a])`.
+    fn to_arrays<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, numpy::PyArray3<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>) {
+        let mdp = &self.inner.mdp;
+        let (n, m) = (mdp.n_states(), mdp.n_actions());
+        let mut p = numpy::ndarray::Array3::<f64>::zeros((n, m, n));
+        let mut r = numpy::ndarray::Array2::<f64>::zeros((n, m));
+        let mut t = numpy::ndarray::Array2::<f64>::zeros((n, m));
+        for s in 0..n {
+            for a in 0..m {
+                for o in mdp.outcomes(s, a) {
+                    p[[s, a, o.next_state]] += o.probability;
+                    r[[s, a]] += o.probability * o.reward;
+                    if o.terminal {
+                        t[[s, a]] += o.probability;
+                    }
+                }
+            }
+        }
+        (p.into_pyarray(py), r.into_pyarray(py), t.into_pyarray(py))
+    }
+
+    /// One step of the true MDP, the outcome chosen by `u` in [0, 1) as Gymnasium's toy-text
+    /// environments choose it (`categorical_sample`: the first outcome whose cumulative
+    /// probability exceeds `u`): `(next_state, reward, terminated, probability)`.
+    #[pyo3(signature = (state, action, u=0.0))]
+    fn step(&self, state: usize, action: usize, u: f64) -> PyResult<(usize, f64, bool, f64)> {
+        self.inner.check(state, action)?;
+        let outcomes = self.inner.mdp.outcomes(state, action);
+        let mut cumulative = 0.0;
+        let mut chosen = outcomes[outcomes.len() - 1];
+        for o in outcomes {
+            cumulative += o.probability;
+            if cumulative > u {
+                chosen = *o;
+                break;
+            }
+        }
+        Ok((chosen.next_state, chosen.reward, chosen.terminal, chosen.probability))
+    }
+
+    /// The state as text (what `render_mode="ansi"` returns).
+    fn render(&self, state: usize) -> PyResult<String> {
+        self.inner.render(state)
+    }
+
+    /// 1 where the action changes the state (Taxi: Gymnasium's `action_mask`).
+    fn action_mask<'py>(&self, py: Python<'py>, state: usize) -> PyResult<Bound<'py, PyArray1<i8>>> {
+        self.inner.check(state, 0)?;
+        Ok(self.inner.action_mask(state).into_pyarray(py))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Domain({:?}: {} states, {} actions)", self.inner.name, self.n_states(), self.n_actions())
+    }
+}
+
+/// One copy of a domain stepped from Python: the state and the generator of its outcomes.
+#[pyclass(module = "helplab._core")]
+pub struct Stepper {
+    domain: Arc<DomainInner>,
+    rng: Rng,
+    state: usize,
+}
+
+#[pymethods]
+impl Stepper {
+    #[new]
+    #[pyo3(signature = (domain, seed=0))]
+    fn new(domain: &Domain, seed: u64) -> Self {
+        Self { domain: domain.inner.clone(), rng: rng_from_seed(seed), state: 0 }
+    }
+
+    /// Restarts the outcome generator from `seed`.
+    fn seed(&mut self, seed: u64) {
+        self.rng = rng_from_seed(seed);
+    }
+
+    /// The current state.
+    #[getter]
+    fn state(&self) -> usize {
+        self.state
+    }
+
+    /// Puts the copy in `state`.
+    #[setter]
+    fn set_state(&mut self, state: usize) -> PyResult<()> {
+        self.domain.check(state, 0)?;
+        self.state = state;
+        Ok(())
+    }
+
+    /// Draws a start state with the domain's own rule and the copy's generator.
+    fn reset(&mut self) -> usize {
+        self.state = self.domain.env().reset(&mut self.rng);
+        self.state
+    }
+
+    /// One step: `(next_state, reward, terminated)`.
+    fn step(&mut self, action: usize) -> PyResult<(usize, f64, bool)> {
+        self.domain.check(self.state, action)?;
+        let t = self.domain.env().step(self.state, action, &mut self.rng);
+        self.state = t.next_state;
+        Ok((t.next_state, t.reward, t.terminal))
+    }
+}
+
+/// Many copies of a domain stepped in one call, with Gymnasium's next-step autoreset: a copy that
+/// ended (terminated, or truncated at `max_episode_steps`) is reset by the following `step`, whose
+/// action for it is ignored and whose reward for it is 0.
+#[pyclass(module = "helplab._core")]
+pub struct VectorStepper {
+    domain: Arc<DomainInner>,
+    rng: Rng,
+    states: Vec<usize>,
+    elapsed: Vec<usize>,
+    ended: Vec<bool>,
+    max_episode_steps: Option<usize>,
+}
+
+#[pymethods]
+impl VectorStepper {
+    #[new]
+    #[pyo3(signature = (domain, num_envs, max_episode_steps=None, seed=0))]
+    fn new(domain: &Domain, num_envs: usize, max_episode_steps: Option<usize>, seed: u64) -> PyResult<Self> {
+        if num_envs == 0 {
+            return Err(value_error("num_envs must be at least 1"));
+        }
+        Ok(Self {
+            domain: domain.inner.clone(),
+            rng: rng_from_seed(seed),
+            states: vec![0; num_envs],
+            elapsed: vec![0; num_envs],
+            ended: vec![false; num_envs],
+            max_episode_steps,
+        })
+    }
+
+    /// Number of copies.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.states.len()
+    }
+
+    /// Resets every copy (restarting the generator from `seed` when one is given); returns the states.
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> Bound<'py, PyArray1<i64>> {
+        if let Some(seed) = seed {
+            self.rng = rng_from_seed(seed);
+        }
+        let env = self.domain.env();
+        for i in 0..self.states.len() {
+            self.states[i] = env.reset(&mut self.rng);
+            self.elapsed[i] = 0;
+            self.ended[i] = false;
+        }
+        self.states.iter().map(|&s| s as i64).collect::<Vec<_>>().into_pyarray(py)
+    }
+
+    /// Steps every copy: `(states, rewards, terminated, truncated)` as numpy arrays.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray1<'py, i64>,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<i64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+    )> {
+        let n = self.states.len();
+        let actions = actions.as_array();
+        if actions.len() != n {
+            return Err(value_error(format!("{} actions for {n} environments", actions.len())));
+        }
+        let n_actions = self.domain.mdp.n_actions();
+        if let Some(bad) = actions.iter().find(|&&a| a < 0 || a as usize >= n_actions) {
+            return Err(value_error(help_mdp::MdpError::ActionOutOfRange { action: *bad as usize, n_actions }));
+        }
+        let mut obs = vec![0i64; n];
+        let mut rewards = vec![0.0; n];
+        let mut terminated = vec![false; n];
+        let mut truncated = vec![false; n];
+        let env = self.domain.env();
+        let limit = self.max_episode_steps.unwrap_or(usize::MAX);
+        for i in 0..n {
+            if self.ended[i] {
+                self.states[i] = env.reset(&mut self.rng);
+                self.elapsed[i] = 0;
+                self.ended[i] = false;
+            } else {
+                let t = env.step(self.states[i], actions[i] as usize, &mut self.rng);
+                self.states[i] = t.next_state;
+                self.elapsed[i] += 1;
+                rewards[i] = t.reward;
+                terminated[i] = t.terminal;
+                truncated[i] = !t.terminal && self.elapsed[i] >= limit;
+                self.ended[i] = terminated[i] || truncated[i];
+            }
+            obs[i] = self.states[i] as i64;
+        }
+        Ok((obs.into_pyarray(py), rewards.into_pyarray(py), terminated.into_pyarray(py), truncated.into_pyarray(py)))
+    }
+}
+
+/// Registers the classes.
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Domain>()?;
+    m.add_class::<Stepper>()?;
+    m.add_class::<VectorStepper>()?;
+    Ok(())
+}

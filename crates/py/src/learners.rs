@@ -1,0 +1,335 @@
+//! The learners as Python objects: one base class [`PyAgent`] (`act`, `observe`, `end_episode`,
+//! `greedy_policy`) and one subclass per learner, each built with help-rl's own parameter
+//! checks (so a bad value is refused with the words the command line prints).
+
+use crate::domain::{Domain, DomainInner};
+use crate::value_error;
+use help_mdp::{rng_from_seed, Agent, Rng, Transition};
+use help_rl::{
+    DoormaxAgent, DoormaxParams, FactoredRmaxAgent, FactoredRmaxParams, LockDynamics, MbpAgent, MbpConditions,
+    MbpParams, QLearningParams, RMax, RMaxParams,
+};
+use numpy::{IntoPyArray, PyArray1};
+use pyo3::prelude::*;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+/// The domain behind `env`: a `Domain`, a helplab Gymnasium environment (its `unwrapped.domain`)
+/// or anything with a `domain` attribute.
+pub(crate) fn domain_of(env: &Bound<'_, PyAny>) -> PyResult<Arc<DomainInner>> {
+    if let Ok(d) = env.cast::<Domain>() {
+        return Ok(d.get().inner.clone());
+    }
+    for path in [&["unwrapped", "domain"][..], &["domain"][..]] {
+        let mut obj = env.clone();
+        let mut found = true;
+        for attr in path {
+            match obj.getattr(*attr) {
+                Ok(next) => obj = next,
+                Err(_) => {
+                    found = false;
+                    break;
+                }
+            }
+        }
+        if found {
+            if let Ok(d) = obj.cast::<Domain>() {
+                return Ok(d.get().inner.clone());
+            }
+        }
+    }
+    Err(value_error(format!(
+        "{} is not a helplab domain: give a helplab.Domain or a helplab environment (gymnasium.make(\"helplab/...\"))",
+        env.repr()?
+    )))
+}
+
+/// A learner: `act(state)` picks an action (its own seeded generator breaks ties and explores),
+/// `observe(state, action, reward, next_state, terminated)` learns from one step.
+#[pyclass(subclass, module = "helplab._core", name = "Agent")]
+pub struct PyAgent {
+    pub(crate) agent: Mutex<Box<dyn Agent + Send>>,
+    rng: Mutex<Rng>,
+    n_states: usize,
+    n_actions: usize,
+}
+
+impl PyAgent {
+    fn new(agent: Box<dyn Agent + Send>, n_states: usize, n_actions: usize, seed: u64) -> Self {
+        Self { agent: Mutex::new(agent), rng: Mutex::new(rng_from_seed(seed)), n_states, n_actions }
+    }
+
+    /// The learner, locked for one call or one run.
+    pub(crate) fn lock(&self) -> MutexGuard<'_, Box<dyn Agent + Send>> {
+        self.agent.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn check(&self, state: usize, action: Option<usize>) -> PyResult<()> {
+        if state >= self.n_states {
+            return Err(value_error(help_mdp::MdpError::StateOutOfRange { state, n_states: self.n_states }));
+        }
+        if let Some(action) = action.filter(|&a| a >= self.n_actions) {
+            return Err(value_error(help_mdp::MdpError::ActionOutOfRange { action, n_actions: self.n_actions }));
+        }
+        Ok(())
+    }
+}
+
+#[pymethods]
+impl PyAgent {
+    /// The action the learner takes in `state`.
+    fn act(&self, state: usize) -> PyResult<usize> {
+        self.check(state, None)?;
+        let mut rng = self.rng.lock().unwrap_or_else(|e| e.into_inner());
+        Ok(self.lock().act(state, &mut rng))
+    }
+
+    /// Learns from one step.
+    #[pyo3(signature = (state, action, reward, next_state, terminated=false))]
+    fn observe(&self, state: usize, action: usize, reward: f64, next_state: usize, terminated: bool) -> PyResult<()> {
+        self.check(state, Some(action))?;
+        self.check(next_state, None)?;
+        if !reward.is_finite() {
+            return Err(value_error(format!("reward {reward} is not finite")));
+        }
+        self.lock().observe(&Transition { state, action, reward, next_state, terminal: terminated });
+        Ok(())
+    }
+
+    /// Tells the learner an episode ended.
+    fn end_episode(&self) {
+        self.lock().end_episode();
+    }
+
+    /// The greedy policy, one action per state.
+    fn greedy_policy<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        let policy = self.lock().greedy_policy();
+        policy.actions().iter().map(|&a| a as i64).collect::<Vec<_>>().into_pyarray(py)
+    }
+
+    /// Restarts the learner's generator from `seed`.
+    fn seed(&self, seed: u64) {
+        *self.rng.lock().unwrap_or_else(|e| e.into_inner()) = rng_from_seed(seed);
+    }
+
+    /// Number of states.
+    #[getter]
+    fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    /// Number of actions.
+    #[getter]
+    fn n_actions(&self) -> usize {
+        self.n_actions
+    }
+}
+
+/// `(n_states, n_actions)` from a domain or environment, or from two numbers.
+fn sizes(env: &Bound<'_, PyAny>, n_actions: Option<usize>) -> PyResult<(usize, usize, Option<Arc<DomainInner>>)> {
+    match n_actions {
+        Some(m) => Ok((env.extract::<usize>()?, m, None)),
+        None => {
+            let d = domain_of(env)?;
+            Ok((d.mdp.n_states(), d.mdp.n_actions(), Some(d)))
+        }
+    }
+}
+
+fn gamma_of(gamma: Option<f64>, domain: &Option<Arc<DomainInner>>) -> f64 {
+    gamma.unwrap_or_else(|| domain.as_ref().map_or(0.95, |d| d.default_gamma))
+}
+
+/// The largest reward of the domain's true MDP (R-Max's default `rmax`).
+fn max_reward(domain: &DomainInner) -> f64 {
+    let mdp = &domain.mdp;
+    let mut best = f64::NEG_INFINITY;
+    for s in 0..mdp.n_states() {
+        for a in 0..mdp.n_actions() {
+            for o in mdp.outcomes(s, a) {
+                best = best.max(o.reward);
+            }
+        }
+    }
+    best
+}
+
+/// Tabular Q-learning, epsilon-greedy: `QLearning(env)` or `QLearning(n_states, n_actions)`.
+#[pyclass(extends = PyAgent, module = "helplab._core", name = "QLearning")]
+pub struct PyQLearning;
+
+#[pymethods]
+impl PyQLearning {
+    #[new]
+    #[pyo3(signature = (env, n_actions=None, *, gamma=None, alpha=None, epsilon=None, q_init=None, seed=0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        env: &Bound<'_, PyAny>,
+        n_actions: Option<usize>,
+        gamma: Option<f64>,
+        alpha: Option<f64>,
+        epsilon: Option<f64>,
+        q_init: Option<f64>,
+        seed: u64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let (n, m, domain) = sizes(env, n_actions)?;
+        let mut params = QLearningParams::new(n, m, gamma_of(gamma, &domain));
+        if let Some(a) = alpha {
+            params = params.alpha(a);
+        }
+        if let Some(e) = epsilon {
+            params = params.epsilon(e);
+        }
+        if let Some(q) = q_init {
+            params = params.q_init(q);
+        }
+        let agent = help_rl::QLearning::new(params.check().map_err(value_error)?);
+        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, m, seed)).add_subclass(Self))
+    }
+}
+
+/// R-Max (Brafman and Tennenholtz 2002): `RMax(env, m=..., rmax=...)`.
+#[pyclass(extends = PyAgent, module = "helplab._core", name = "RMax")]
+pub struct PyRMax;
+
+#[pymethods]
+impl PyRMax {
+    #[new]
+    #[pyo3(signature = (env, n_actions=None, *, gamma=None, rmax=None, m=None, seed=0))]
+    fn new(
+        env: &Bound<'_, PyAny>,
+        n_actions: Option<usize>,
+        gamma: Option<f64>,
+        rmax: Option<f64>,
+        m: Option<usize>,
+        seed: u64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let (n, actions, domain) = sizes(env, n_actions)?;
+        let rmax = match (rmax, &domain) {
+            (Some(r), _) => r,
+            (None, Some(d)) => max_reward(d),
+            (None, None) => return Err(value_error("give rmax, the largest reward, when no domain is given")),
+        };
+        let mut params = RMaxParams::new(n, actions, gamma_of(gamma, &domain), rmax);
+        if let Some(m) = m {
+            params = params.m(m);
+        }
+        let agent = RMax::new(params.check().map_err(value_error)?);
+        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, actions, seed)).add_subclass(Self))
+    }
+}
+
+/// Factored R-Max on the domain's DBN (Taxi).
+#[pyclass(extends = PyAgent, module = "helplab._core", name = "FactoredRMax")]
+pub struct PyFactoredRMax;
+
+#[pymethods]
+impl PyFactoredRMax {
+    #[new]
+    #[pyo3(signature = (env, *, gamma=None, rmax=None, m=None, seed=0))]
+    fn new(
+        env: &Bound<'_, PyAny>,
+        gamma: Option<f64>,
+        rmax: Option<f64>,
+        m: Option<usize>,
+        seed: u64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let d = domain_of(env)?;
+        let factored = d
+            .factored()
+            .ok_or_else(|| value_error(format!("domain {} has no factored (DBN) view for factored-rmax", d.name)))?;
+        let mut params = FactoredRmaxParams::new(gamma_of(gamma, &Some(d.clone())), rmax.unwrap_or_else(|| max_reward(&d)));
+        if let Some(m) = m {
+            params = params.m(m);
+        }
+        let params = params.check().map_err(value_error)?;
+        let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
+        let agent = FactoredRmaxAgent::factored_rmax(factored, n, a, &params).map_err(value_error)?;
+        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed)).add_subclass(Self))
+    }
+}
+
+fn view_of(d: &DomainInner) -> PyResult<&dyn help_mdp::ObjectView> {
+    d.view().ok_or_else(|| value_error(format!("domain {} has no object-oriented view for this agent", d.name)))
+}
+
+/// DOORmax (Diuk, Cohen and Littman 2008) on the domain's object-oriented view.
+#[pyclass(extends = PyAgent, module = "helplab._core", name = "DoormaxAgent")]
+pub struct PyDoormax;
+
+#[pymethods]
+impl PyDoormax {
+    #[new]
+    #[pyo3(signature = (env, *, gamma=None, rmax=None, k=None, seed=0))]
+    fn new(
+        env: &Bound<'_, PyAny>,
+        gamma: Option<f64>,
+        rmax: Option<f64>,
+        k: Option<usize>,
+        seed: u64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let d = domain_of(env)?;
+        let mut params = DoormaxParams::new(gamma_of(gamma, &Some(d.clone())), rmax.unwrap_or_else(|| max_reward(&d)));
+        if let Some(k) = k {
+            params = params.k(k);
+        }
+        let params = params.check().map_err(value_error)?;
+        let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
+        let agent = DoormaxAgent::new(view_of(&d)?, n, a, &params).map_err(value_error)?;
+        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed)).add_subclass(Self))
+    }
+}
+
+/// The MBP-Agent (thesis Algorithm 2): pessimistic, taught by traces. On Taxi its model is
+/// DOORmax's conditions (`conditions="general"`, our extension, or `"thesis"`, the most specific
+/// ones); on a combination lock, the conjunction learner with the flips learned.
+#[pyclass(extends = PyAgent, module = "helplab._core", name = "MBPAgent")]
+pub struct PyMbpAgent;
+
+#[pymethods]
+impl PyMbpAgent {
+    #[new]
+    #[pyo3(signature = (env, *, gamma=None, default_reward=-1.0, conditions="general", seed=0))]
+    fn new(
+        env: &Bound<'_, PyAny>,
+        gamma: Option<f64>,
+        default_reward: f64,
+        conditions: &str,
+        seed: u64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let d = domain_of(env)?;
+        let conditions = match conditions {
+            "general" => MbpConditions::MostGeneral,
+            "thesis" => MbpConditions::MostSpecific,
+            other => return Err(value_error(format!("conditions {other:?}: use \"general\" or \"thesis\""))),
+        };
+        let params = MbpParams::new(gamma_of(gamma, &Some(d.clone())), default_reward)
+            .conditions(conditions)
+            .check()
+            .map_err(value_error)?;
+        let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
+        let agent = match &d.world {
+            crate::domain::World::Lock(lock) => MbpAgent::conjunction_lock(
+                view_of(&d)?,
+                n,
+                a,
+                lock.unlock_action(),
+                LockDynamics::Learned,
+                &params,
+            ),
+            _ => MbpAgent::doormax(view_of(&d)?, n, a, &params),
+        }
+        .map_err(value_error)?;
+        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed)).add_subclass(Self))
+    }
+}
+
+/// Registers the classes.
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyAgent>()?;
+    m.add_class::<PyQLearning>()?;
+    m.add_class::<PyRMax>()?;
+    m.add_class::<PyFactoredRMax>()?;
+    m.add_class::<PyDoormax>()?;
+    m.add_class::<PyMbpAgent>()?;
+    Ok(())
+}

@@ -1,0 +1,35 @@
+//! HELP from Python: the native module `helplab._core` of the `helplab` wheel.
+//!
+//! This crate only adapts: every number comes from help-mdp, help-domains, help-rl, help-teach
+//! and help-lfd, and every refusal carries the library's own words (the command line prints the
+//! same ones) as a Python `ValueError`. The Python half of the package (`python/helplab`) adds
+//! the Gymnasium classes and the scikit-learn style names on top of these classes.
+//!
+//! Long computations (a GMM fit, a protocol run, value iteration, a batch of environment steps)
+//! run with the interpreter released (`Python::detach`); a Python teacher called from inside
+//! one re-attaches for its own call.
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+mod domain;
+mod learners;
+mod mixture;
+mod protocols;
+
+/// A Python `ValueError` carrying a Rust error's message.
+pub(crate) fn value_error(error: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(error.to_string())
+}
+
+/// The native module.
+#[pymodule]
+#[pyo3(name = "_core")]
+fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    domain::register(m)?;
+    learners::register(m)?;
+    mixture::register(m)?;
+    protocols::register(m)?;
+    Ok(())
+}

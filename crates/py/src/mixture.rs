@@ -1,0 +1,600 @@
+//! Mixtures in scikit-learn's words: [`PyGaussianMixture`] (help-lfd's EM with k-means++
+//! starts), [`PyGmr`] (conditioning on input dimensions) and [`PyTaskModel`] (learn a task from
+//! demonstrations, reproduce it for new object positions).
+
+use crate::value_error;
+use help_lfd::{
+    Alignment, Components, Demonstrations, GaussianMixture, GmmParams, Gmr, GmrCovariance, LearnParams,
+    ReproduceParams, Samples, TaskModel,
+};
+use nalgebra::{DMatrix, DVector};
+use numpy::ndarray::{Array2, Array3};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayLike3};
+use pyo3::exceptions::PyAttributeError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rand::{Rng as _, SeedableRng};
+
+/// Samples from a 2-D array, one copy (help-lfd's `Samples` owns its row-major buffer).
+fn samples(x: &PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<Samples> {
+    let view = x.as_array();
+    let (_, d) = view.dim();
+    let values = match view.as_slice() {
+        Some(s) => s.to_vec(),
+        None => view.iter().copied().collect(),
+    };
+    Samples::new(d, values).map_err(value_error)
+}
+
+fn not_fitted() -> PyErr {
+    PyAttributeError::new_err("this GaussianMixture is not fitted yet: call fit(X) first")
+}
+
+/// A Gaussian mixture with full covariances, with scikit-learn's constructor, methods and fitted
+/// attributes (`weights_`, `means_`, `covariances_`, `precisions_`, `converged_`, `n_iter_`,
+/// `lower_bound_`). EM is help-lfd's (k-means++ then Lloyd starts, log space, Cholesky factors);
+/// `random_state` seeds the same generator as `helplab gmm fit --seed`, so equal settings give
+/// the same model. `lower_bound_` is the mean log-likelihood of the final parameters.
+#[pyclass(module = "helplab._core", name = "GaussianMixture", subclass)]
+pub struct PyGaussianMixture {
+    /// Number of components K.
+    #[pyo3(get, set)]
+    n_components: usize,
+    /// Only "full".
+    #[pyo3(get, set)]
+    covariance_type: String,
+    /// Stop when the mean log-likelihood changes by less than this.
+    #[pyo3(get, set)]
+    tol: f64,
+    /// Added to every covariance's diagonal.
+    #[pyo3(get, set)]
+    reg_covar: f64,
+    /// EM iterations at most.
+    #[pyo3(get, set)]
+    max_iter: usize,
+    /// Restarts; the best log-likelihood is kept.
+    #[pyo3(get, set)]
+    n_init: usize,
+    /// Only "kmeans" (k-means++ then Lloyd).
+    #[pyo3(get, set)]
+    init_params: String,
+    /// Seed of the starts (None: a fresh one per fit).
+    #[pyo3(get, set)]
+    random_state: Option<u64>,
+    /// Initial weights (K), or None.
+    #[pyo3(get, set)]
+    weights_init: Option<Py<PyAny>>,
+    /// Initial means (K, D), or None.
+    #[pyo3(get, set)]
+    means_init: Option<Py<PyAny>>,
+    /// Initial precisions (K, D, D), or None.
+    #[pyo3(get, set)]
+    precisions_init: Option<Py<PyAny>>,
+    model: Option<GaussianMixture>,
+}
+
+impl PyGaussianMixture {
+    fn model(&self) -> PyResult<&GaussianMixture> {
+        self.model.as_ref().ok_or_else(not_fitted)
+    }
+
+    fn params(&self) -> PyResult<GmmParams> {
+        if self.covariance_type != "full" {
+            return Err(value_error(format!(
+                "covariance_type {:?} is not supported: use \"full\"",
+                self.covariance_type
+            )));
+        }
+        if self.init_params != "kmeans" {
+            return Err(value_error(format!(
+                "init_params {:?} is not supported: use \"kmeans\" (k-means++ then Lloyd), or give weights_init, means_init and precisions_init",
+                self.init_params
+            )));
+        }
+        let params = GmmParams::new(self.n_components)
+            .tol(self.tol)
+            .reg_covar(self.reg_covar)
+            .max_iter(self.max_iter)
+            .n_init(self.n_init);
+        params.check().map_err(value_error)?;
+        Ok(params)
+    }
+
+    /// The user's initial mixture, when all three of weights, means and precisions are given.
+    fn initial(&self, py: Python<'_>) -> PyResult<Option<GaussianMixture>> {
+        let (Some(w), Some(m), Some(p)) = (&self.weights_init, &self.means_init, &self.precisions_init) else {
+            if self.weights_init.is_some() || self.means_init.is_some() || self.precisions_init.is_some() {
+                return Err(value_error(
+                    "give weights_init, means_init and precisions_init together (or none of them)",
+                ));
+            }
+            return Ok(None);
+        };
+        let w: PyArrayLike1<'_, f64, AllowTypeChange> = w.bind(py).extract()?;
+        let m: PyArrayLike2<'_, f64, AllowTypeChange> = m.bind(py).extract()?;
+        let p: PyArrayLike3<'_, f64, AllowTypeChange> = p.bind(py).extract()?;
+        let (m, p) = (m.as_array(), p.as_array());
+        let (k, d) = m.dim();
+        if p.dim() != (k, d, d) {
+            return Err(value_error(format!(
+                "precisions_init has shape {:?}: give (n_components, n_features, n_features) = ({k}, {d}, {d})",
+                p.dim()
+            )));
+        }
+        let means = (0..k).map(|c| DVector::from_iterator(d, m.row(c).iter().copied())).collect();
+        let mut covariances = Vec::with_capacity(k);
+        for c in 0..k {
+            let precision = DMatrix::from_fn(d, d, |i, j| p[[c, i, j]]);
+            let covariance = precision.try_inverse().ok_or_else(|| {
+                value_error(help_lfd::GmmError::NotPositiveDefinite { component: c })
+            })?;
+            covariances.push((&covariance + covariance.transpose()) * 0.5);
+        }
+        GaussianMixture::new(w.as_array().to_vec(), means, covariances).map(Some).map_err(value_error)
+    }
+}
+
+#[pymethods]
+impl PyGaussianMixture {
+    #[new]
+    #[pyo3(signature = (n_components=1, *, covariance_type="full".to_string(), tol=1e-3, reg_covar=1e-6,
+        max_iter=100, n_init=1, init_params="kmeans".to_string(), weights_init=None, means_init=None,
+        precisions_init=None, random_state=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        n_components: usize,
+        covariance_type: String,
+        tol: f64,
+        reg_covar: f64,
+        max_iter: usize,
+        n_init: usize,
+        init_params: String,
+        weights_init: Option<Py<PyAny>>,
+        means_init: Option<Py<PyAny>>,
+        precisions_init: Option<Py<PyAny>>,
+        random_state: Option<u64>,
+    ) -> Self {
+        Self {
+            n_components,
+            covariance_type,
+            tol,
+            reg_covar,
+            max_iter,
+            n_init,
+            init_params,
+            random_state,
+            weights_init,
+            means_init,
+            precisions_init,
+            model: None,
+        }
+    }
+
+    /// Fits by EM (the interpreter is released meanwhile); returns self.
+    #[pyo3(signature = (x, y=None))]
+    fn fit<'py>(
+        slf: Bound<'py, Self>,
+        x: PyArrayLike2<'py, f64, AllowTypeChange>,
+        y: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, Self>> {
+        let _ = y;
+        let py = slf.py();
+        let data = samples(&x)?;
+        let (params, initial, seed) = {
+            let this = slf.borrow();
+            (this.params()?, this.initial(py)?, this.random_state.unwrap_or_else(|| rand::thread_rng().gen()))
+        };
+        let valid = params.check().map_err(value_error)?;
+        let model = py
+            .detach(|| match &initial {
+                Some(init) => valid.fit_from(&data, init),
+                None => valid.fit(&data, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed)),
+            })
+            .map_err(value_error)?;
+        slf.borrow_mut().model = Some(model);
+        Ok(slf)
+    }
+
+    /// Fits, then the most responsible component of every training sample.
+    #[pyo3(signature = (x, y=None))]
+    fn fit_predict<'py>(
+        slf: Bound<'py, Self>,
+        x: PyArrayLike2<'py, f64, AllowTypeChange>,
+        y: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let data = samples(&x)?;
+        let py = slf.py();
+        let fitted = Self::fit(slf, x, y)?;
+        let this = fitted.borrow();
+        let labels = this.model()?.predict(&data).map_err(value_error)?;
+        Ok(labels.into_iter().map(|l| l as i64).collect::<Vec<_>>().into_pyarray(py))
+    }
+
+    /// The most responsible component of every sample.
+    fn predict<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyArrayLike2<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let data = samples(&x)?;
+        let model = self.model()?;
+        let labels = py.detach(|| model.predict(&data)).map_err(value_error)?;
+        Ok(labels.into_iter().map(|l| l as i64).collect::<Vec<_>>().into_pyarray(py))
+    }
+
+    /// Responsibilities `p(k | x)`, shape (n_samples, n_components).
+    fn predict_proba<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyArrayLike2<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let data = samples(&x)?;
+        let model = self.model()?;
+        let proba = py.detach(|| model.predict_proba(&data)).map_err(value_error)?;
+        let (n, k) = proba.shape();
+        Ok(Array2::from_shape_fn((n, k), |(i, c)| proba[(i, c)]).into_pyarray(py))
+    }
+
+    /// `ln p(x)` of every sample.
+    fn score_samples<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyArrayLike2<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let data = samples(&x)?;
+        let model = self.model()?;
+        Ok(py.detach(|| model.score_samples(&data)).map_err(value_error)?.into_pyarray(py))
+    }
+
+    /// Mean log-likelihood per sample.
+    #[pyo3(signature = (x, y=None))]
+    fn score(
+        &self,
+        py: Python<'_>,
+        x: PyArrayLike2<'_, f64, AllowTypeChange>,
+        y: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<f64> {
+        let _ = y;
+        let data = samples(&x)?;
+        let model = self.model()?;
+        py.detach(|| model.log_likelihood(&data)).map_err(value_error)
+    }
+
+    /// Bayesian information criterion on `x` (lower is better), scikit-learn's definition.
+    fn bic(&self, py: Python<'_>, x: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<f64> {
+        let data = samples(&x)?;
+        let model = self.model()?;
+        let ll = py.detach(|| model.log_likelihood(&data)).map_err(value_error)?;
+        Ok(help_lfd::bic::bic(ll, data.n_samples() as f64, model.n_components(), model.n_dims()))
+    }
+
+    /// Akaike information criterion on `x` (lower is better), scikit-learn's definition.
+    fn aic(&self, py: Python<'_>, x: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<f64> {
+        let data = samples(&x)?;
+        let model = self.model()?;
+        let ll = py.detach(|| model.log_likelihood(&data)).map_err(value_error)?;
+        let p = help_lfd::bic::n_parameters(model.n_components(), model.n_dims()) as f64;
+        Ok(-2.0 * ll * data.n_samples() as f64 + 2.0 * p)
+    }
+
+    /// `(X, y)`: `n_samples` draws and their components, grouped by component as scikit-learn
+    /// does (the counts drawn by weight, then each component's draws).
+    #[pyo3(signature = (n_samples=1))]
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        n_samples: usize,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<i64>>)> {
+        if n_samples == 0 {
+            return Err(value_error("n_samples must be at least 1"));
+        }
+        let model = self.model()?;
+        let seed = self.random_state.unwrap_or_else(|| rand::thread_rng().gen());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let (k, d) = (model.n_components(), model.n_dims());
+        let mut counts = vec![0usize; k];
+        for _ in 0..n_samples {
+            let u: f64 = rng.gen();
+            let mut acc = 0.0;
+            let mut comp = k - 1;
+            for (c, w) in model.weights().iter().enumerate() {
+                acc += w;
+                if u < acc {
+                    comp = c;
+                    break;
+                }
+            }
+            counts[comp] += 1;
+        }
+        let covariances = model.covariances();
+        let mut values = Vec::with_capacity(n_samples * d);
+        let mut labels = Vec::with_capacity(n_samples);
+        for (c, &count) in counts.iter().enumerate() {
+            if count == 0 {
+                continue;
+            }
+            let single =
+                GaussianMixture::new(vec![1.0], vec![DVector::from_column_slice(model.mean(c))], vec![covariances[c].clone()])
+                    .map_err(value_error)?;
+            values.extend_from_slice(single.sample(count, &mut rng).as_slice());
+            labels.extend(std::iter::repeat_n(c as i64, count));
+        }
+        let x = Array2::from_shape_vec((n_samples, d), values).map_err(value_error)?;
+        Ok((x.into_pyarray(py), labels.into_pyarray(py)))
+    }
+
+    /// Mixture weights (n_components,).
+    #[getter]
+    fn weights_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(self.model()?.weights().to_vec().into_pyarray(py))
+    }
+
+    /// Means (n_components, n_features).
+    #[getter]
+    fn means_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let m = self.model()?;
+        Ok(Array2::from_shape_fn((m.n_components(), m.n_dims()), |(c, i)| m.mean(c)[i]).into_pyarray(py))
+    }
+
+    /// Covariances (n_components, n_features, n_features).
+    #[getter]
+    fn covariances_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let m = self.model()?;
+        let d = m.n_dims();
+        Ok(Array3::from_shape_fn((m.n_components(), d, d), |(c, i, j)| m.covariance_slice(c)[i * d + j])
+            .into_pyarray(py))
+    }
+
+    /// Precisions, the inverse covariances (n_components, n_features, n_features).
+    #[getter]
+    fn precisions_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let m = self.model()?;
+        let d = m.n_dims();
+        let inverses: Vec<DMatrix<f64>> =
+            m.covariances().into_iter().map(|c| c.try_inverse().unwrap_or_else(|| DMatrix::zeros(d, d))).collect();
+        Ok(Array3::from_shape_fn((m.n_components(), d, d), |(c, i, j)| inverses[c][(i, j)]).into_pyarray(py))
+    }
+
+    /// Whether EM converged.
+    #[getter]
+    fn converged_(&self) -> PyResult<bool> {
+        Ok(self.model()?.fit_info().is_some_and(|f| f.converged))
+    }
+
+    /// EM iterations of the best start.
+    #[getter]
+    fn n_iter_(&self) -> PyResult<usize> {
+        Ok(self.model()?.fit_info().map_or(0, |f| f.n_iter))
+    }
+
+    /// Mean log-likelihood of the final parameters on the training data.
+    #[getter]
+    fn lower_bound_(&self) -> PyResult<f64> {
+        Ok(self.model()?.fit_info().map_or(f64::NAN, |f| f.log_likelihood))
+    }
+
+    /// Number of features seen by fit.
+    #[getter]
+    fn n_features_in_(&self) -> PyResult<usize> {
+        Ok(self.model()?.n_dims())
+    }
+
+    /// The model as `helplab gmm fit --json` prints it.
+    fn to_json(&self) -> PyResult<String> {
+        let record = self.model()?.to_record();
+        serde_json::to_string(&record).map_err(value_error)
+    }
+
+    /// The constructor's parameters, as scikit-learn's `get_params`.
+    #[pyo3(signature = (deep=true))]
+    fn get_params<'py>(&self, py: Python<'py>, deep: bool) -> PyResult<Bound<'py, PyDict>> {
+        let _ = deep;
+        let d = PyDict::new(py);
+        d.set_item("n_components", self.n_components)?;
+        d.set_item("covariance_type", &self.covariance_type)?;
+        d.set_item("tol", self.tol)?;
+        d.set_item("reg_covar", self.reg_covar)?;
+        d.set_item("max_iter", self.max_iter)?;
+        d.set_item("n_init", self.n_init)?;
+        d.set_item("init_params", &self.init_params)?;
+        d.set_item("weights_init", self.weights_init.as_ref().map(|o| o.clone_ref(py)))?;
+        d.set_item("means_init", self.means_init.as_ref().map(|o| o.clone_ref(py)))?;
+        d.set_item("precisions_init", self.precisions_init.as_ref().map(|o| o.clone_ref(py)))?;
+        d.set_item("random_state", self.random_state)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("GaussianMixture(n_components={}, random_state={:?})", self.n_components, self.random_state)
+    }
+}
+
+/// Gaussian mixture regression: `GMR(gmm).predict(X, in_dims)` conditions the mixture on the
+/// input dimensions and returns the conditional means (n, n_out) and covariances (n, n_out, n_out)
+/// of the others.
+#[pyclass(module = "helplab._core", name = "GMR")]
+pub struct PyGmr {
+    model: GaussianMixture,
+}
+
+#[pymethods]
+impl PyGmr {
+    #[new]
+    fn new(gmm: PyRef<'_, PyGaussianMixture>) -> PyResult<Self> {
+        Ok(Self { model: gmm.model()?.clone() })
+    }
+
+    /// Conditional means and covariances; `covariance="moment"` (the default) or `"sum_h2"`
+    /// (Calinon, Guenter and Billard 2007).
+    #[pyo3(signature = (x, in_dims, covariance="moment"))]
+    #[allow(clippy::type_complexity)]
+    fn predict<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyArrayLike2<'py, f64, AllowTypeChange>,
+        in_dims: Vec<usize>,
+        covariance: &str,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray3<f64>>)> {
+        let rule = match covariance {
+            "moment" => GmrCovariance::MomentMatched,
+            "sum_h2" => GmrCovariance::IndependentComponents,
+            other => return Err(value_error(format!("covariance {other:?}: use \"moment\" or \"sum_h2\""))),
+        };
+        let gmr = Gmr::new(&self.model, &in_dims).map_err(value_error)?;
+        let view = x.as_array();
+        let (n, d_in) = view.dim();
+        if d_in != in_dims.len() {
+            return Err(value_error(format!("X has {d_in} columns for {} input dimensions", in_dims.len())));
+        }
+        let rows: Vec<f64> = view.iter().copied().collect();
+        let d_out = gmr.output_dims().len();
+        let (means, covs) = py
+            .detach(|| {
+                let mut out = gmr.new_output();
+                let mut means = Vec::with_capacity(n * d_out);
+                let mut covs = Vec::with_capacity(n * d_out * d_out);
+                for row in rows.chunks(d_in.max(1)).take(n) {
+                    gmr.predict_into_with(row, rule, &mut out)?;
+                    means.extend_from_slice(&out.mean);
+                    covs.extend_from_slice(&out.covariance);
+                }
+                Ok::<_, help_lfd::GmrError>((means, covs))
+            })
+            .map_err(value_error)?;
+        let means = Array2::from_shape_vec((n, d_out), means).map_err(value_error)?;
+        let covs = Array3::from_shape_vec((n, d_out, d_out), covs).map_err(value_error)?;
+        Ok((means.into_pyarray(py), covs.into_pyarray(py)))
+    }
+}
+
+/// A task model (thesis chapter 2): one GMM per object frame, fused by product of Gaussians.
+#[pyclass(module = "helplab._core", name = "TaskModel", frozen)]
+pub struct PyTaskModel {
+    model: TaskModel,
+}
+
+#[pymethods]
+impl PyTaskModel {
+    /// Learns from demonstrations as text (the CSV or JSON of `helplab lfd learn`);
+    /// `components`: a number, or "auto"; `alignment`: "resample", "dtw" or "landmarks".
+    #[staticmethod]
+    #[pyo3(signature = (demonstrations, format="csv", components=None, alignment=None, key_points=false))]
+    fn learn(
+        py: Python<'_>,
+        demonstrations: &str,
+        format: &str,
+        components: Option<Bound<'_, PyAny>>,
+        alignment: Option<&str>,
+        key_points: bool,
+    ) -> PyResult<Self> {
+        let demos = match format {
+            "csv" => Demonstrations::from_csv_str(demonstrations),
+            "json" => Demonstrations::from_json_str(demonstrations),
+            other => return Err(value_error(format!("format {other:?}: use \"csv\" or \"json\""))),
+        }
+        .map_err(value_error)?;
+        let mut params = LearnParams { key_points, ..LearnParams::default() };
+        let n_points = params.alignment.n_points();
+        if let Some(c) = components {
+            if let Ok(k) = c.extract::<usize>() {
+                if k == 0 {
+                    return Err(value_error("K = 0: use at least 1 component, or auto"));
+                }
+                params.components = Components::Fixed(k);
+            } else if c.extract::<String>().is_ok_and(|s| s == "auto") {
+                params.components = if demos.len() >= 2 {
+                    Components::CrossValidated { min: 1, max: 10 }
+                } else {
+                    Components::Bic { min: 1, max: 10 }
+                };
+            } else {
+                return Err(value_error(format!("{c} is neither a number of components nor auto")));
+            }
+        }
+        match alignment {
+            Some("resample") => params.alignment = Alignment::Resample { n_points },
+            Some("dtw") => params.alignment = Alignment::Dtw { n_points },
+            Some("landmarks") => params.alignment = Alignment::Landmarks { n_points },
+            Some(other) => {
+                return Err(value_error(format!("{other:?} is not an alignment: use resample, dtw or landmarks")))
+            }
+            None => {}
+        }
+        let params = params.check().map_err(value_error)?;
+        let model = py.detach(|| TaskModel::learn(&demos, &params)).map_err(value_error)?;
+        Ok(Self { model })
+    }
+
+    /// A model from the JSON `helplab lfd learn` writes.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        Ok(Self { model: TaskModel::from_json(text).map_err(value_error)? })
+    }
+
+    /// The model as JSON (what `helplab lfd learn` writes).
+    fn to_json(&self) -> String {
+        self.model.to_json()
+    }
+
+    /// The object names, in the model's order.
+    #[getter]
+    fn objects(&self) -> Vec<String> {
+        self.model.object_names()
+    }
+
+    /// Position dimensions (2 or 3).
+    #[getter]
+    fn dims(&self) -> usize {
+        self.model.dims()
+    }
+
+    /// Reproduces the task for objects at `objects` (name -> position) from `start` (default:
+    /// where the demonstrations started relative to these objects); returns a dict of numpy
+    /// arrays: `times`, `phases` and `positions` (n_steps, dims).
+    #[pyo3(signature = (objects, start=None))]
+    fn reproduce<'py>(
+        &self,
+        py: Python<'py>,
+        objects: Vec<(String, Vec<f64>)>,
+        start: Option<Vec<f64>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let model = &self.model;
+        let refs: Vec<(&str, &[f64])> = objects.iter().map(|(n, p)| (n.as_str(), p.as_slice())).collect();
+        let positions = model.object_positions(&refs).map_err(value_error)?;
+        let start = match start {
+            Some(point) if point.len() != model.dims() => {
+                return Err(value_error(format!(
+                    "start has {} values but the model is {}-dimensional",
+                    point.len(),
+                    model.dims()
+                )))
+            }
+            Some(point) => point,
+            None => {
+                let mut buffers = model.new_buffers();
+                let mut target = vec![0.0; model.dims()];
+                let mut covariance = vec![0.0; model.dims() * model.dims()];
+                model.fused_target(0.0, &positions, &mut buffers, &mut target, &mut covariance).map_err(value_error)?;
+                target
+            }
+        };
+        let run = py
+            .detach(|| model.reproduce(&ReproduceParams::for_model(model), &start, &positions))
+            .map_err(value_error)?;
+        let d = run.dims;
+        let flat: Vec<f64> = run.positions.iter().flatten().copied().collect();
+        let out = PyDict::new(py);
+        out.set_item("times", run.times.clone().into_pyarray(py))?;
+        out.set_item("phases", run.phases.clone().into_pyarray(py))?;
+        out.set_item("positions", Array2::from_shape_vec((run.positions.len(), d), flat).map_err(value_error)?.into_pyarray(py))?;
+        Ok(out)
+    }
+}
+
+/// Registers the classes.
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyGaussianMixture>()?;
+    m.add_class::<PyGmr>()?;
+    m.add_class::<PyTaskModel>()?;
+    Ok(())
+}
