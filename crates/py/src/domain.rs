@@ -2,17 +2,17 @@
 //! (one copy stepped by the Gymnasium environment) and [`VectorStepper`] (many copies stepped in
 //! one call, the vectorised environment).
 
-use crate::value_error;
+use crate::{value_error, Np2, Np3};
 use help_domains::combination_lock::{CombinationLock, LockConfig};
 use help_domains::highway::Highway;
 use help_domains::robot_taxi::{MotionNoise, RobotTaxi};
 use help_domains::taxi::{Taxi, TaxiMap};
 use help_mdp::instruction::CollisionTest;
 use help_mdp::{
-    rng_from_seed, Environment, FactoredView, FeatureTable, ObjectView, Rng, TabularEnvironment,
-    TabularMdp, TabularMdpBuilder,
+    rng_from_seed, Environment, FactoredView, FeatureTable, ObjectView, Rng, TabularEnvironment, TabularMdp,
+    TabularMdpBuilder,
 };
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use std::sync::Arc;
@@ -120,10 +120,7 @@ fn no_params(name: &str, params: &Option<Bound<'_, PyDict>>, known: &[&str]) -> 
     Ok(())
 }
 
-fn param<'py, T: FromPyObjectOwned<'py>>(
-    params: &Option<Bound<'py, PyDict>>,
-    key: &str,
-) -> PyResult<Option<T>> {
+fn param<'py, T: FromPyObjectOwned<'py>>(params: &Option<Bound<'py, PyDict>>, key: &str) -> PyResult<Option<T>> {
     match params {
         Some(p) => match p.get_item(key)? {
             Some(v) if !v.is_none() => Ok(Some(v.extract::<T>().map_err(Into::into)?)),
@@ -195,9 +192,7 @@ fn build(name: &str, params: &Option<Bound<'_, PyDict>>) -> PyResult<DomainInner
                 features: Some(features),
             })
         }
-        _ => Err(value_error(format!(
-            "unknown domain {name:?}: use one of taxi, taxi10, lock, highway, robot-taxi"
-        ))),
+        _ => Err(value_error(format!("unknown domain {name:?}: use one of taxi, taxi10, lock, highway, robot-taxi"))),
     }
 }
 
@@ -364,10 +359,7 @@ impl Domain {
 
     /// The true MDP as dense arrays: `(transitions[s, a, s2], expected rewards[s, a], terminal
     /// probability[s, a])`.
-    fn to_arrays<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> (Bound<'py, numpy::PyArray3<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>) {
+    fn to_arrays<'py>(&self, py: Python<'py>) -> (Np3<'py, f64>, Np2<'py, f64>, Np2<'py, f64>) {
         let mdp = &self.inner.mdp;
         let (n, m) = (mdp.n_states(), mdp.n_actions());
         let mut p = numpy::ndarray::Array3::<f64>::zeros((n, m, n));

@@ -237,7 +237,8 @@ impl PyFactoredRMax {
         let factored = d
             .factored()
             .ok_or_else(|| value_error(format!("domain {} has no factored (DBN) view for factored-rmax", d.name)))?;
-        let mut params = FactoredRmaxParams::new(gamma_of(gamma, &Some(d.clone())), rmax.unwrap_or_else(|| max_reward(&d)));
+        let mut params =
+            FactoredRmaxParams::new(gamma_of(gamma, &Some(d.clone())), rmax.unwrap_or_else(|| max_reward(&d)));
         if let Some(m) = m {
             params = params.m(m);
         }
@@ -308,14 +309,9 @@ impl PyMbpAgent {
             .map_err(value_error)?;
         let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
         let agent = match &d.world {
-            crate::domain::World::Lock(lock) => MbpAgent::conjunction_lock(
-                view_of(&d)?,
-                n,
-                a,
-                lock.unlock_action(),
-                LockDynamics::Learned,
-                &params,
-            ),
+            crate::domain::World::Lock(lock) => {
+                MbpAgent::conjunction_lock(view_of(&d)?, n, a, lock.unlock_action(), LockDynamics::Learned, &params)
+            }
             _ => MbpAgent::doormax(view_of(&d)?, n, a, &params),
         }
         .map_err(value_error)?;

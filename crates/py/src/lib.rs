@@ -17,6 +17,13 @@ mod learners;
 mod mixture;
 mod protocols;
 
+/// A 1-D numpy array bound to the interpreter.
+pub(crate) type Np1<'py, T> = Bound<'py, numpy::PyArray1<T>>;
+/// A 2-D numpy array bound to the interpreter.
+pub(crate) type Np2<'py, T> = Bound<'py, numpy::PyArray2<T>>;
+/// A 3-D numpy array bound to the interpreter.
+pub(crate) type Np3<'py, T> = Bound<'py, numpy::PyArray3<T>>;
+
 /// A Python `ValueError` carrying a Rust error's message.
 pub(crate) fn value_error(error: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(error.to_string())

@@ -2,7 +2,7 @@
 //! starts), [`PyGmr`] (conditioning on input dimensions) and [`PyTaskModel`] (learn a task from
 //! demonstrations, reproduce it for new object positions).
 
-use crate::value_error;
+use crate::{value_error, Np1, Np2};
 use help_lfd::{
     Alignment, Components, Demonstrations, GaussianMixture, GmmParams, Gmr, GmrCovariance, LearnParams,
     ReproduceParams, Samples, TaskModel,
@@ -125,9 +125,9 @@ impl PyGaussianMixture {
         let mut covariances = Vec::with_capacity(k);
         for c in 0..k {
             let precision = DMatrix::from_fn(d, d, |i, j| p[[c, i, j]]);
-            let covariance = precision.try_inverse().ok_or_else(|| {
-                value_error(help_lfd::GmmError::NotPositiveDefinite { component: c })
-            })?;
+            let covariance = precision
+                .try_inverse()
+                .ok_or_else(|| value_error(help_lfd::GmmError::NotPositiveDefinite { component: c }))?;
             covariances.push((&covariance + covariance.transpose()) * 0.5);
         }
         GaussianMixture::new(w.as_array().to_vec(), means, covariances).map(Some).map_err(value_error)
@@ -280,11 +280,7 @@ impl PyGaussianMixture {
     /// `(X, y)`: `n_samples` draws and their components, grouped by component as scikit-learn
     /// does (the counts drawn by weight, then each component's draws).
     #[pyo3(signature = (n_samples=1))]
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        n_samples: usize,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<i64>>)> {
+    fn sample<'py>(&self, py: Python<'py>, n_samples: usize) -> PyResult<(Np2<'py, f64>, Np1<'py, i64>)> {
         if n_samples == 0 {
             return Err(value_error("n_samples must be at least 1"));
         }
@@ -313,9 +309,12 @@ impl PyGaussianMixture {
             if count == 0 {
                 continue;
             }
-            let single =
-                GaussianMixture::new(vec![1.0], vec![DVector::from_column_slice(model.mean(c))], vec![covariances[c].clone()])
-                    .map_err(value_error)?;
+            let single = GaussianMixture::new(
+                vec![1.0],
+                vec![DVector::from_column_slice(model.mean(c))],
+                vec![covariances[c].clone()],
+            )
+            .map_err(value_error)?;
             values.extend_from_slice(single.sample(count, &mut rng).as_slice());
             labels.extend(std::iter::repeat_n(c as i64, count));
         }
@@ -586,7 +585,10 @@ impl PyTaskModel {
         let out = PyDict::new(py);
         out.set_item("times", run.times.clone().into_pyarray(py))?;
         out.set_item("phases", run.phases.clone().into_pyarray(py))?;
-        out.set_item("positions", Array2::from_shape_vec((run.positions.len(), d), flat).map_err(value_error)?.into_pyarray(py))?;
+        out.set_item(
+            "positions",
+            Array2::from_shape_vec((run.positions.len(), d), flat).map_err(value_error)?.into_pyarray(py),
+        )?;
         Ok(out)
     }
 }

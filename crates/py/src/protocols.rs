@@ -4,7 +4,7 @@
 
 use crate::domain::DomainInner;
 use crate::learners::{domain_of, PyAgent};
-use crate::value_error;
+use crate::{value_error, Np1};
 use help_mdp::apprenticeship::{self, ProtocolConfig};
 use help_mdp::instruction::{self, InstructionConfig, RewardSource};
 use help_mdp::{
@@ -16,7 +16,7 @@ use help_teach::{
     AssociativeInstructor, AssociativeParams, DirectiveInstructor, DirectiveParams, HumanLike, MotivationalInstructor,
     MotivationalParams, OptimalQ, SimulatedTeacher, Timing, TraceWhen,
 };
-use numpy::{IntoPyArray, PyArray1};
+use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use std::sync::{Arc, Mutex};
@@ -32,7 +32,7 @@ fn solve<'py>(
     py: Python<'py>,
     env: &Bound<'py, PyAny>,
     gamma: Option<f64>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<i64>>)> {
+) -> PyResult<(Np1<'py, f64>, Np1<'py, i64>)> {
     let domain = domain_of(env)?;
     let gamma = discount(gamma, &domain)?;
     let (values, policy) = py
@@ -73,9 +73,7 @@ impl PySimulatedTeacher {
             "on-mistake" => TraceWhen::OnMistake,
             "until-two-successes" => TraceWhen::UntilTwoSuccesses,
             other => {
-                return Err(value_error(format!(
-                    "traces {other:?}: use \"on-mistake\" or \"until-two-successes\""
-                )))
+                return Err(value_error(format!("traces {other:?}: use \"on-mistake\" or \"until-two-successes\"")))
             }
         };
         let config = help_teach::TeacherConfig::new(discount(gamma, &domain)?, epsilon, horizon)
@@ -122,9 +120,9 @@ fn trace_from_py(value: &Bound<'_, PyAny>, start: usize, env: &dyn Environment, 
             Some(s) => s.extract()?,
             None => start,
         };
-        let items = d
-            .get_item("transitions")?
-            .ok_or_else(|| value_error("a trace dict needs \"transitions\": a list of (state, action, reward, next_state, terminated)"))?;
+        let items = d.get_item("transitions")?.ok_or_else(|| {
+            value_error("a trace dict needs \"transitions\": a list of (state, action, reward, next_state, terminated)")
+        })?;
         (s, items)
     } else {
         (start, value.clone())
@@ -180,9 +178,10 @@ impl Teacher for PythonTeacher {
             return None;
         }
         Python::attach(|py| {
-            let result = episode_to_py(py, episode)
-                .and_then(|e| self.object.bind(py).call_method1("review", (e,)))
-                .and_then(|v| if v.is_none() { Ok(None) } else { trace_from_py(&v, episode.start, env, rng).map(Some) });
+            let result =
+                episode_to_py(py, episode).and_then(|e| self.object.bind(py).call_method1("review", (e,))).and_then(
+                    |v| if v.is_none() { Ok(None) } else { trace_from_py(&v, episode.start, env, rng).map(Some) },
+                );
             match result {
                 Ok(trace) => trace,
                 Err(e) => {
@@ -228,7 +227,7 @@ fn run_apprenticeship<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let domain = domain_of(env)?;
     let gamma = discount(gamma, &domain)?;
-    let simulated = teacher.and_then(|t| t.cast::<PySimulatedTeacher>().ok()).map(|t| t.clone());
+    let simulated = teacher.and_then(|t| t.cast::<PySimulatedTeacher>().ok()).cloned();
     let mut simulated_guard = simulated.as_ref().map(|t| t.get().teacher.lock().unwrap_or_else(|e| e.into_inner()));
     let mut teacher_arg = match (teacher, simulated_guard.as_deref_mut()) {
         (None, _) => TeacherArg::None,
@@ -256,8 +255,7 @@ fn run_apprenticeship<'py>(
             TeacherArg::Python(t) => t,
         };
         let mut rng = rng_from_seed(seed);
-        let outcome =
-            apprenticeship::run(domain.env(), agent_box.as_mut(), teacher, &evaluator, &protocol, &mut rng)?;
+        let outcome = apprenticeship::run(domain.env(), agent_box.as_mut(), teacher, &evaluator, &protocol, &mut rng)?;
         let starts = evaluator.states().to_vec();
         let agent_values = evaluator.policy_values(&agent_box.greedy_policy())?;
         let mean = |f: &dyn Fn(usize) -> f64| starts.iter().map(|&s| f(s)).sum::<f64>() / starts.len() as f64;
@@ -368,11 +366,15 @@ impl PyInstructor {
         let epsilon = epsilon.max(1e-9);
         let instructor: Box<dyn Instructor + Send> = match kind {
             "motivational" => Box::new(
-                MotivationalInstructor::new(optimal, MotivationalParams { epsilon, punishment, praise, praise_probability, human })
-                    .map_err(value_error)?,
+                MotivationalInstructor::new(
+                    optimal,
+                    MotivationalParams { epsilon, punishment, praise, praise_probability, human },
+                )
+                .map_err(value_error)?,
             ),
             "directive" => Box::new(
-                DirectiveInstructor::new(optimal, DirectiveParams { epsilon, show_negative, human }).map_err(value_error)?,
+                DirectiveInstructor::new(optimal, DirectiveParams { epsilon, show_negative, human })
+                    .map_err(value_error)?,
             ),
             "associative" => Box::new(
                 AssociativeInstructor::new(optimal, AssociativeParams { epsilon, human }).map_err(value_error)?,
@@ -486,7 +488,10 @@ fn run_instruction<'py>(
     put(&d, "final_value_lost", outcome.records.last().map_or(f64::NAN, |r| -r.mean_regret))?;
     let records = PyList::empty(py);
     for r in &outcome.records {
-        records.append(PyTuple::new(py, [r.step as f64, r.collisions as f64, r.interactions as f64, r.fraction_optimal, -r.mean_regret])?)?;
+        records.append(PyTuple::new(
+            py,
+            [r.step as f64, r.collisions as f64, r.interactions as f64, r.fraction_optimal, -r.mean_regret],
+        )?)?;
     }
     d.set_item("records", records)?;
     d.set_item("record_fields", ("step", "collisions", "interactions", "fraction_optimal", "value_lost"))?;
