@@ -269,13 +269,14 @@ impl PyDoormax {
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let d = domain_of(env)?;
+        let view = view_of(&d)?;
         let mut params = DoormaxParams::new(gamma_of(gamma, &Some(d.clone())), rmax.unwrap_or_else(|| max_reward(&d)));
         if let Some(k) = k {
             params = params.k(k);
         }
         let params = params.check().map_err(value_error)?;
         let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
-        let agent = DoormaxAgent::new(view_of(&d)?, n, a, &params).map_err(value_error)?;
+        let agent = DoormaxAgent::new(view, n, a, &params).map_err(value_error)?;
         Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed)).add_subclass(Self))
     }
 }

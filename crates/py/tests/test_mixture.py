@@ -1,0 +1,161 @@
+"""GaussianMixture, GMR and TaskModel: the same model as `helplab gmm fit`, scikit-learn's
+log-likelihood from the same start, scikit-learn's API names, and the command line's refusals."""
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+import helplab
+
+
+def blobs(n=600, seed=0):
+    rng = np.random.default_rng(seed)
+    centres = np.array([[0.0, 0.0, 0.0], [5.0, 5.0, 0.0], [0.0, 6.0, 3.0]])
+    labels = rng.integers(0, 3, size=n)
+    return centres[labels] + rng.normal(size=(n, 3)) * np.array([1.0, 0.5, 0.8])
+
+
+def write_csv(path, x):
+    header = ",".join(f"x{i}" for i in range(x.shape[1]))
+    np.savetxt(path, x, delimiter=",", header=header, comments="", fmt="%.17g")
+
+
+def test_a_fit_from_python_equals_helplab_gmm_fit(helplab_cli, tmp_path):
+    x = blobs()
+    write_csv(tmp_path / "x.csv", x)
+    cli = json.loads(helplab_cli(
+        "gmm", "fit", tmp_path / "x.csv", "--k", 3, "--seed", 11, "--restarts", 2, "--max-iter", 150,
+        "--tol", 1e-5, "--reg-covar", 1e-6, "--json",
+    ).stdout)
+    gm = helplab.GaussianMixture(3, tol=1e-5, reg_covar=1e-6, max_iter=150, n_init=2, random_state=11).fit(x)
+    np.testing.assert_array_equal(gm.weights_, np.array(cli["weights"]))
+    np.testing.assert_array_equal(gm.means_, np.array(cli["means"]))
+    np.testing.assert_array_equal(gm.covariances_, np.array(cli["covariances"]))
+    assert gm.n_iter_ == cli["n_iter"] and gm.converged_ == cli["converged"]
+    assert gm.lower_bound_ == cli["log_likelihood"]
+    assert gm.bic(x) == pytest.approx(cli["bic"], rel=1e-12)
+    assert json.loads(gm.to_json()) == cli
+
+
+def test_em_matches_scikit_learn_from_the_same_initial_parameters():
+    sklearn_mixture = pytest.importorskip("sklearn.mixture")
+    x = blobs(n=2000, seed=4)
+    rng = np.random.default_rng(1)
+    k, d = 4, x.shape[1]
+    weights = np.full(k, 1.0 / k)
+    means = x[rng.choice(len(x), size=k, replace=False)]
+    precisions = np.stack([np.eye(d) * (1.0 + 0.2 * c) for c in range(k)])
+    common = dict(weights_init=weights, means_init=means, precisions_init=precisions, tol=0.0, reg_covar=1e-6)
+    for iterations in [1, 5, 40]:
+        ours = helplab.GaussianMixture(k, max_iter=iterations, **common).fit(x)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            theirs = sklearn_mixture.GaussianMixture(k, covariance_type="full", max_iter=iterations, **common).fit(x)
+        assert ours.n_iter_ == theirs.n_iter_ == iterations
+        assert ours.score(x) == pytest.approx(theirs.score(x), rel=1e-9, abs=1e-9)
+        np.testing.assert_allclose(ours.score_samples(x), theirs.score_samples(x), rtol=1e-8, atol=1e-8)
+        np.testing.assert_allclose(ours.weights_, theirs.weights_, rtol=1e-8, atol=1e-10)
+        np.testing.assert_allclose(ours.means_, theirs.means_, rtol=1e-8, atol=1e-8)
+        np.testing.assert_allclose(ours.covariances_, theirs.covariances_, rtol=1e-7, atol=1e-9)
+        np.testing.assert_allclose(ours.predict_proba(x), theirs.predict_proba(x), atol=1e-8)
+        np.testing.assert_array_equal(ours.predict(x), theirs.predict(x))
+        assert ours.bic(x) == pytest.approx(theirs.bic(x), rel=1e-9)
+        assert ours.aic(x) == pytest.approx(theirs.aic(x), rel=1e-9)
+
+
+def test_scikit_learn_names_and_shapes():
+    x = blobs(n=300)
+    gm = helplab.GaussianMixture(n_components=3, random_state=0)
+    with pytest.raises(AttributeError, match="not fitted"):
+        gm.means_
+    assert gm.fit(x) is gm
+    assert gm.weights_.shape == (3,) and gm.means_.shape == (3, 3) and gm.covariances_.shape == (3, 3, 3)
+    np.testing.assert_allclose(gm.precisions_ @ gm.covariances_, np.broadcast_to(np.eye(3), (3, 3, 3)), atol=1e-9)
+    assert gm.predict_proba(x).shape == (300, 3) and gm.predict(x).dtype == np.int64
+    assert gm.score_samples(x).shape == (300,) and np.isfinite(gm.score(x))
+    samples, labels = gm.sample(500)
+    assert samples.shape == (500, 3) and labels.shape == (500,)
+    assert np.all(np.diff(labels) >= 0), "grouped by component, as scikit-learn does"
+    assert gm.get_params()["n_components"] == 3
+    labels = helplab.GaussianMixture(3, random_state=0).fit_predict(x)
+    np.testing.assert_array_equal(labels, gm.predict(x))
+    # Lists and Fortran-ordered arrays are accepted as well.
+    assert gm.score(x.tolist()) == pytest.approx(gm.score(np.asfortranarray(x)))
+
+
+@pytest.mark.parametrize("flag, value, python", [
+    ("--reg-covar", -1, dict(reg_covar=-1.0)),
+    ("--tol", -1, dict(tol=-1.0)),
+    ("--max-iter", 0, dict(max_iter=0)),
+    ("--restarts", 0, dict(n_init=0)),
+    ("--k", 5000, dict(n_components=5000)),
+])
+def test_bad_arguments_raise_value_error_with_the_command_lines_words(helplab_cli, tmp_path, flag, value, python):
+    x = blobs(n=100)
+    write_csv(tmp_path / "x.csv", x)
+    args = {"--k": 2, "--reg-covar": 1e-6, "--tol": 1e-3, "--max-iter": 100, "--restarts": 1}
+    args[flag] = value
+    flat = [f"{flag}={value}" for flag, value in args.items()]
+    cli = helplab_cli("gmm", "fit", tmp_path / "x.csv", *flat, check=False)
+    assert cli.returncode != 0
+    params = dict(n_components=2, **{k: v for k, v in python.items() if k != "n_components"})
+    if "n_components" in python:
+        params["n_components"] = python["n_components"]
+    with pytest.raises(ValueError) as error:
+        helplab.GaussianMixture(**params).fit(x)
+    assert str(error.value) in cli.stderr, (str(error.value), cli.stderr)
+
+
+def test_unknown_domain_words_match_the_command_line(helplab_cli):
+    cli = helplab_cli("solve", "nope", check=False)
+    with pytest.raises(ValueError) as error:
+        helplab.Domain("nope")
+    assert cli.returncode != 0 and str(error.value) in cli.stderr
+
+
+def test_gmr_conditions_on_the_inputs(helplab_cli, tmp_path):
+    rng = np.random.default_rng(2)
+    t = rng.uniform(0, 1, size=1500)
+    y = np.stack([np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)], axis=1) + rng.normal(scale=0.05, size=(1500, 2))
+    x = np.column_stack([t, y])
+    gm = helplab.GaussianMixture(8, random_state=3, max_iter=200).fit(x)
+    queries = np.array([[0.1], [0.4], [0.8]])
+    means, covariances = helplab.GMR(gm).predict(queries, in_dims=[0])
+    assert means.shape == (3, 2) and covariances.shape == (3, 2, 2)
+    truth = np.stack([np.sin(2 * np.pi * queries[:, 0]), np.cos(2 * np.pi * queries[:, 0])], axis=1)
+    np.testing.assert_allclose(means, truth, atol=0.15)
+    # The same answers as `helplab gmr` on the same model.
+    (tmp_path / "model.json").write_text(gm.to_json())
+    cli = json.loads(helplab_cli("gmr", tmp_path / "model.json", "--in", "0", "--at", "0.1;0.4;0.8", "--json").stdout)
+    answers = cli["models"][0]["queries"]
+    np.testing.assert_allclose(means, np.array([q["mean"] for q in answers]), rtol=1e-12, atol=1e-12)
+    moment = np.array([q["covariance_moment_matched"] for q in answers]).reshape(3, 2, 2)
+    np.testing.assert_allclose(covariances, moment, rtol=1e-12, atol=1e-12)
+    _, sum_h2 = helplab.GMR(gm).predict(queries, in_dims=[0], covariance="sum_h2")
+    np.testing.assert_allclose(sum_h2, np.array([q["covariance_sum_h2"] for q in answers]).reshape(3, 2, 2), atol=1e-12)
+    with pytest.raises(ValueError):
+        helplab.GMR(gm).predict(queries, in_dims=[7])
+
+
+def test_task_model_learns_and_reproduces():
+    # Two demonstrations in 2-D reaching an object "goal" from different starts.
+    rows = ["demo,t,x,y,goal_x,goal_y"]
+    for demo, (sx, sy, gx, gy) in enumerate([(0, 0, 10, 5), (1, -1, 9, 6), (-1, 1, 11, 4)]):
+        for i in range(40):
+            s = i / 39
+            rows.append(f"d{demo},{s},{sx + (gx - sx) * s},{sy + (gy - sy) * s},{gx},{gy}")
+    text = "\n".join(rows) + "\n"
+    try:
+        model = helplab.TaskModel.learn(text, components=2, alignment="resample")
+    except ValueError as e:
+        pytest.fail(f"the demonstrations were refused: {e}")
+    assert model.objects == ["goal"] and model.dims == 2
+    run = model.reproduce([("goal", [12.0, 8.0])])
+    end = run["positions"][-1]
+    assert np.linalg.norm(end - np.array([12.0, 8.0])) < 1.0
+    again = helplab.TaskModel.from_json(model.to_json())
+    assert again.objects == model.objects
+    with pytest.raises(ValueError):
+        helplab.TaskModel.learn(text, alignment="sideways")
