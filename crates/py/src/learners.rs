@@ -7,7 +7,7 @@ use crate::value_error;
 use help_mdp::{rng_from_seed, Agent, Rng, Transition};
 use help_rl::{
     DoormaxAgent, DoormaxParams, FactoredRmaxAgent, FactoredRmaxParams, LockDynamics, MbpAgent, MbpConditions,
-    MbpParams, QLearningParams, RMax, RMaxParams,
+    MbpParams, QLearningParams, RMax, RMaxParams, ValidQLearningParams,
 };
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
@@ -153,6 +153,28 @@ fn max_reward(domain: &DomainInner) -> f64 {
     best
 }
 
+/// Q-learning's parameters, the library's defaults where none is given, checked by help-rl.
+pub(crate) fn q_learning_params(
+    n_states: usize,
+    n_actions: usize,
+    gamma: f64,
+    alpha: Option<f64>,
+    epsilon: Option<f64>,
+    q_init: Option<f64>,
+) -> PyResult<ValidQLearningParams> {
+    let mut params = QLearningParams::new(n_states, n_actions, gamma);
+    if let Some(a) = alpha {
+        params = params.alpha(a);
+    }
+    if let Some(e) = epsilon {
+        params = params.epsilon(e);
+    }
+    if let Some(q) = q_init {
+        params = params.q_init(q);
+    }
+    params.check().map_err(value_error)
+}
+
 /// Tabular Q-learning, epsilon-greedy: `QLearning(env)` or `QLearning(n_states, n_actions)`.
 #[pyclass(extends = PyAgent, module = "helplab._core", name = "QLearning")]
 pub struct PyQLearning;
@@ -172,17 +194,7 @@ impl PyQLearning {
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let (n, m, domain) = sizes(env, n_actions)?;
-        let mut params = QLearningParams::new(n, m, gamma_of(gamma, &domain));
-        if let Some(a) = alpha {
-            params = params.alpha(a);
-        }
-        if let Some(e) = epsilon {
-            params = params.epsilon(e);
-        }
-        if let Some(q) = q_init {
-            params = params.q_init(q);
-        }
-        let agent = help_rl::QLearning::new(params.check().map_err(value_error)?);
+        let agent = help_rl::QLearning::new(q_learning_params(n, m, gamma_of(gamma, &domain), alpha, epsilon, q_init)?);
         Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, m, seed)).add_subclass(Self))
     }
 }

@@ -11,7 +11,7 @@ use help_mdp::{
     greedy_policy, rng_from_seed, value_iteration, Discount, Environment, Episode, EvaluationSet, Evaluator,
     InstructedLearner, Instructor, NoInstructor, NoTeacher, Rng, Teacher, Trace, Transition, ValueIterationConfig,
 };
-use help_rl::{InstructedQLearning, InstructedRMax, InstructionOptions, QLearningParams, RMaxParams};
+use help_rl::{InstructedQLearning, InstructedRMax, InstructionOptions, RMaxParams};
 use help_teach::{
     AssociativeInstructor, AssociativeParams, DirectiveInstructor, DirectiveParams, HumanLike, MotivationalInstructor,
     MotivationalParams, OptimalQ, SimulatedTeacher, Timing, TraceWhen,
@@ -427,17 +427,8 @@ fn run_instruction<'py>(
     options.veto_overridden = veto;
     let mut learner: Box<dyn InstructedLearner + Send> = match learner {
         "q-learning" => {
-            let mut params = QLearningParams::new(n, a, g);
-            if let Some(x) = alpha {
-                params = params.alpha(x);
-            }
-            if let Some(x) = exploration {
-                params = params.epsilon(x);
-            }
-            if let Some(x) = q_init {
-                params = params.q_init(x);
-            }
-            Box::new(InstructedQLearning::new(params.check().map_err(value_error)?, options).map_err(value_error)?)
+            let params = crate::learners::q_learning_params(n, a, g, alpha, exploration, q_init)?;
+            Box::new(InstructedQLearning::new(params, options).map_err(value_error)?)
         }
         "rmax" => {
             let worst = domain.mdp.max_abs_reward();
