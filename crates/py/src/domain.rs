@@ -1,6 +1,6 @@
-//! The domains as Python objects: [`Domain`] (a world, its true MDP and its views), [`Stepper`]
-//! (one copy stepped by the Gymnasium environment) and [`VectorStepper`] (many copies stepped in
-//! one call, the vectorised environment).
+//! The domains as Python objects: [`Domain`] (a world, its true MDP and its views; one step of
+//! it is what the Gymnasium environment calls) and [`VectorStepper`] (many copies stepped in one
+//! call, the vectorised environment).
 
 use crate::{value_error, Np2, Np3};
 use help_domains::combination_lock::{CombinationLock, LockConfig};
@@ -414,56 +414,6 @@ impl Domain {
     }
 }
 
-/// One copy of a domain stepped from Python: the state and the generator of its outcomes.
-#[pyclass(module = "helplab._core")]
-pub struct Stepper {
-    domain: Arc<DomainInner>,
-    rng: Rng,
-    state: usize,
-}
-
-#[pymethods]
-impl Stepper {
-    #[new]
-    #[pyo3(signature = (domain, seed=0))]
-    fn new(domain: &Domain, seed: u64) -> Self {
-        Self { domain: domain.inner.clone(), rng: rng_from_seed(seed), state: 0 }
-    }
-
-    /// Restarts the outcome generator from `seed`.
-    fn seed(&mut self, seed: u64) {
-        self.rng = rng_from_seed(seed);
-    }
-
-    /// The current state.
-    #[getter]
-    fn state(&self) -> usize {
-        self.state
-    }
-
-    /// Puts the copy in `state`.
-    #[setter]
-    fn set_state(&mut self, state: usize) -> PyResult<()> {
-        self.domain.check(state, 0)?;
-        self.state = state;
-        Ok(())
-    }
-
-    /// Draws a start state with the domain's own rule and the copy's generator.
-    fn reset(&mut self) -> usize {
-        self.state = self.domain.env().reset(&mut self.rng);
-        self.state
-    }
-
-    /// One step: `(next_state, reward, terminated)`.
-    fn step(&mut self, action: usize) -> PyResult<(usize, f64, bool)> {
-        self.domain.check(self.state, action)?;
-        let t = self.domain.env().step(self.state, action, &mut self.rng);
-        self.state = t.next_state;
-        Ok((t.next_state, t.reward, t.terminal))
-    }
-}
-
 /// Many copies of a domain stepped in one call, with Gymnasium's next-step autoreset: a copy that
 /// ended (terminated, or truncated at `max_episode_steps`) is reset by the following `step`, whose
 /// action for it is ignored and whose reward for it is 0.
@@ -566,7 +516,6 @@ impl VectorStepper {
 /// Registers the classes.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Domain>()?;
-    m.add_class::<Stepper>()?;
     m.add_class::<VectorStepper>()?;
     Ok(())
 }
