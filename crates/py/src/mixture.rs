@@ -403,8 +403,22 @@ impl PyGaussianMixture {
         Ok(d)
     }
 
+    /// Sets constructor parameters by name, as scikit-learn's `set_params`; returns self.
+    #[pyo3(signature = (**params))]
+    fn set_params<'py>(slf: Bound<'py, Self>, params: Option<Bound<'py, PyDict>>) -> PyResult<Bound<'py, Self>> {
+        let known = slf.borrow().get_params(slf.py(), false)?;
+        for (key, value) in params.iter().flat_map(|p| p.iter()) {
+            if !known.contains(&key)? {
+                return Err(value_error(format!("GaussianMixture has no parameter {key}")));
+            }
+            slf.setattr(key.cast::<pyo3::types::PyString>()?, value)?;
+        }
+        Ok(slf)
+    }
+
     fn __repr__(&self) -> String {
-        format!("GaussianMixture(n_components={}, random_state={:?})", self.n_components, self.random_state)
+        let seed = self.random_state.map_or_else(|| "None".to_string(), |s| s.to_string());
+        format!("GaussianMixture(n_components={}, random_state={seed})", self.n_components)
     }
 }
 

@@ -79,6 +79,12 @@ def test_scikit_learn_names_and_shapes():
     assert samples.shape == (500, 3) and labels.shape == (500,)
     assert np.all(np.diff(labels) >= 0), "grouped by component, as scikit-learn does"
     assert gm.get_params()["n_components"] == 3
+    assert gm.set_params(max_iter=7).max_iter == 7
+    with pytest.raises(ValueError, match="no parameter"):
+        gm.set_params(colour="blue")
+    copy = helplab.GaussianMixture(**gm.get_params())
+    assert copy.get_params() == gm.get_params()
+    assert repr(gm) == "GaussianMixture(n_components=3, random_state=0)"
     labels = helplab.GaussianMixture(3, random_state=0).fit_predict(x)
     np.testing.assert_array_equal(labels, gm.predict(x))
     # Lists and Fortran-ordered arrays are accepted as well.
