@@ -23,8 +23,8 @@ pub(crate) enum World {
     Taxi(Taxi),
     /// A combination lock.
     Lock(CombinationLock),
-    /// The robot taxi.
-    Robot(RobotTaxi),
+    /// The robot taxi (shared: its named effects go into the robot's MBP learner).
+    Robot(Arc<RobotTaxi>),
     /// The highway.
     Highway(Highway),
     /// A user's own tabular MDP.
@@ -47,7 +47,7 @@ impl DomainInner {
         match &self.world {
             World::Taxi(t) => t,
             World::Lock(l) => l,
-            World::Robot(r) => r,
+            World::Robot(r) => r.as_ref(),
             World::Highway(h) => h,
             World::Tabular(t) => t,
         }
@@ -58,7 +58,7 @@ impl DomainInner {
         match &self.world {
             World::Taxi(t) => Some(t),
             World::Lock(l) => Some(l),
-            World::Robot(r) => Some(r),
+            World::Robot(r) => Some(r.as_ref()),
             World::Highway(_) | World::Tabular(_) => None,
         }
     }
@@ -172,7 +172,7 @@ fn build(name: &str, params: &Option<Bound<'_, PyDict>>) -> PyResult<DomainInner
             Ok(DomainInner {
                 name: if heading_slip > 0.0 { format!("robot-taxi(heading_slip={heading_slip})") } else { name.into() },
                 mdp: robot.tabular_mdp(),
-                world: World::Robot(robot),
+                world: World::Robot(Arc::new(robot)),
                 default_gamma: 0.95,
                 features: None,
                 collision: None,

@@ -6,8 +6,8 @@ use crate::domain::{Domain, DomainInner};
 use crate::value_error;
 use help_mdp::{rng_from_seed, Agent, Rng, Transition};
 use help_rl::{
-    DoormaxAgent, DoormaxParams, FactoredRmaxAgent, FactoredRmaxParams, LockDynamics, MbpAgent, MbpConditions,
-    MbpParams, QLearningParams, RMax, RMaxParams, ValidQLearningParams,
+    DoormaxAgent, DoormaxParams, EffectCondition, FactoredRmaxAgent, FactoredRmaxParams, LockDynamics, MbpAgent,
+    MbpConditions, MbpParams, NamedEffects, QLearningParams, RMax, RMaxParams, StochasticEffects, ValidQLearningParams,
 };
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
@@ -295,22 +295,33 @@ impl PyDoormax {
 
 /// The MBP-Agent (thesis Algorithm 2): pessimistic, taught by traces. On Taxi its model is
 /// DOORmax's conditions (`conditions="general"`, our extension, or `"thesis"`, the most specific
-/// ones); on a combination lock, the conjunction learner with the flips learned.
+/// ones); on a combination lock, the conjunction learner with the flips learned; on the robot
+/// taxi, effect distributions per condition (`setting`, `m`, `keep_counting`), as `mbp-robot`.
 #[pyclass(extends = PyAgent, module = "helplab._core", name = "MBPAgent")]
 pub struct PyMbpAgent;
 
 #[pymethods]
 impl PyMbpAgent {
     #[new]
-    #[pyo3(signature = (env, *, gamma=None, default_reward=-1.0, conditions="general", seed=0))]
+    #[pyo3(signature = (env, *, gamma=None, default_reward=-1.0, conditions="general", setting="walls-given", m=5,
+        keep_counting=false, seed=0))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         env: &Bound<'_, PyAny>,
         gamma: Option<f64>,
         default_reward: f64,
         conditions: &str,
+        setting: &str,
+        m: usize,
+        keep_counting: bool,
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let d = domain_of(env)?;
+        if let crate::domain::World::Robot(robot) = &d.world {
+            let agent = robot_mbp(&d, robot, gamma, default_reward, setting, m, keep_counting)?;
+            let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
+            return Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed)).add_subclass(Self));
+        }
         let conditions = match conditions {
             "general" => MbpConditions::MostGeneral,
             "thesis" => MbpConditions::MostSpecific,
@@ -330,6 +341,46 @@ impl PyMbpAgent {
         .map_err(value_error)?;
         Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed)).add_subclass(Self))
     }
+}
+
+/// The robot taxi's MBP-Agent (thesis section 3.4.2): effect distributions of the robot's named
+/// motions per condition, `setting` "walls-given" (6 conditions) or "walls-learned" (54), trusted
+/// after `m` samples (or counted on, `keep_counting`). The same learner as `helplab`'s
+/// `mbp-robot` agent.
+fn robot_mbp(
+    d: &DomainInner,
+    robot: &Arc<help_domains::robot_taxi::RobotTaxi>,
+    gamma: Option<f64>,
+    default_reward: f64,
+    setting: &str,
+    m: usize,
+    keep_counting: bool,
+) -> PyResult<MbpAgent> {
+    use help_domains::robot_taxi::RobotTaxiSetting;
+    let setting = match setting {
+        "walls-given" => RobotTaxiSetting::WallsGiven,
+        "walls-learned" => RobotTaxiSetting::WallsLearned,
+        other => return Err(value_error(format!("setting {other:?}: use \"walls-given\" or \"walls-learned\""))),
+    };
+    if m == 0 {
+        return Err(value_error("agent.m = 0: a condition needs at least 1 sample"));
+    }
+    let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
+    // Each condition is learned where it holds and used where its scope holds.
+    let conditions = (0..a)
+        .map(|action| {
+            let scoped = |c: &help_domains::robot_taxi::Condition| {
+                let scope = setting.scope(c);
+                EffectCondition::new(scope.mask, scope.values).learned_where(c.mask, c.values)
+            };
+            setting.conditions(action).iter().map(scoped).collect()
+        })
+        .collect();
+    let named = NamedEffects { effects: robot.clone(), conditions, obstacles_given: setting.walls_given() };
+    let params = MbpParams::new(gamma.unwrap_or(d.default_gamma), default_reward).check().map_err(value_error)?;
+    let model = StochasticEffects::mbp_named(view_of(d)?, n, a, named, m, default_reward).map_err(value_error)?;
+    let model = if keep_counting { model.keep_counting() } else { model };
+    MbpAgent::with_effects(model, &params).map_err(value_error)
 }
 
 /// Registers the classes.

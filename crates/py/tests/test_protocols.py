@@ -208,3 +208,27 @@ def test_learner_parameters_are_checked_by_the_learners():
     agent = helplab.QLearning(env)
     with pytest.raises(ValueError, match="out of range"):
         agent.act(500)
+
+
+def test_the_robot_taxis_mbp_agent_runs_as_on_the_command_line(helplab_cli, tmp_path):
+    result = helplab_cli(
+        "run", "robot-taxi", "--seeds", 1, "--seed", 2, "--json", "--quiet", "--out", tmp_path,
+        "--set", "protocol.max_agent_steps=1500",
+    )
+    cli = json.loads(result.stdout)["per_seed"]
+    env = gym.make("helplab/RobotTaxi-v0")
+    for arm, setting, traces in [
+        ("walls given, thesis protocol", "walls-given", "until-two-successes"),
+        ("walls learned (54 conditions)", "walls-learned", "on-mistake"),
+    ]:
+        agent = helplab.MBPAgent(env, setting=setting, m=5, default_reward=-1.0)
+        teacher = helplab.SimulatedTeacher(env, epsilon=0.01, horizon=60, traces=traces)
+        ours = helplab.run_apprenticeship(
+            env, agent, teacher, epsilon=0.01, horizon=60, max_agent_steps=1500, max_episodes=2000, seed=2
+        )
+        theirs = cli[arm][0]["metrics"]
+        for key in ["traces", "teacher_steps", "episodes", "steps_to_two_successes"]:
+            assert ours[key] == theirs[key], (arm, key)
+        assert ours["final_value"] == pytest.approx(theirs["final_value"], abs=1e-9)
+    with pytest.raises(ValueError, match="walls-given"):
+        helplab.MBPAgent(env, setting="no-walls")
