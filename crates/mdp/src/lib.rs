@@ -39,7 +39,8 @@ pub use instruction::{
 pub use object_view::ObjectView;
 pub use policy::{evaluate_policy, improper_states, Policy};
 pub use solve::{
-    argmax_lowest, greedy_policy, q_values, value_iteration, Discount, ValueIterationConfig, Values, TIE_TOLERANCE,
+    argmax_lowest, greedy_policy, q_values, value_iteration, Discount, ValueIterationConfig, ValueSweeper, Values,
+    TIE_TOLERANCE,
 };
 pub use tabular::{Outcome, TabularMdp, TabularMdpBuilder};
 

@@ -5,7 +5,6 @@
 //! iterating the policy's Bellman equation to 1e-12. With `gamma = 1` a state from which the
 //! policy may never end the episode (an improper policy) is worth `-inf`: it is never optimal.
 
-use crate::solve::backup;
 use crate::{Discount, MdpError, TabularMdp};
 
 /// A deterministic policy: one action per state.
@@ -57,84 +56,246 @@ pub fn evaluate_policy(mdp: &TabularMdp, policy: &Policy, gamma: Discount) -> Re
 }
 
 /// Follows the policy's unique path from each state; memoised, so linear in the number of states.
+///
+/// Each state's one outcome under the policy is read first, in state order (a strided walk
+/// through the MDP's table that the hardware prefetcher follows), into two compact arrays; the
+/// path walks then jump around those only. The numbers are those of walking the table itself.
 fn evaluate_deterministic(mdp: &TabularMdp, policy: &Policy, gamma: f64) -> Vec<f64> {
+    /// `next` of a state whose outcome ends the episode.
+    const END: usize = usize::MAX;
     let n = mdp.n_states();
-    let mut value: Vec<Option<f64>> = vec![None; n];
+    let mut next = Vec::with_capacity(n);
+    let mut reward = Vec::with_capacity(n);
+    for state in 0..n {
+        let outcome = mdp.outcomes(state, policy.action(state))[0];
+        next.push(if outcome.terminal { END } else { outcome.next_state });
+        reward.push(outcome.reward);
+    }
+    let mut value = vec![f64::NEG_INFINITY; n];
+    let mut known = vec![false; n];
     // Position of a state on the path being walked, to detect cycles.
     let mut on_path: Vec<usize> = vec![usize::MAX; n];
-    let mut path: Vec<(usize, f64)> = Vec::new();
+    let mut path: Vec<usize> = Vec::new();
+    let mut powers: Vec<f64> = Vec::new();
     for first in 0..n {
-        if value[first].is_some() {
+        if known[first] {
             continue;
         }
         path.clear();
         let mut state = first;
         // Value of what follows the last state on the path.
         let tail: f64 = loop {
-            let outcome = mdp.outcomes(state, policy.action(state))[0];
             on_path[state] = path.len();
-            path.push((state, outcome.reward));
-            if outcome.terminal {
+            path.push(state);
+            let after = next[state];
+            if after == END {
                 break 0.0;
             }
-            let next = outcome.next_state;
-            if let Some(v) = value[next] {
-                break v;
+            if known[after] {
+                break value[after];
             }
-            if on_path[next] != usize::MAX {
+            if on_path[after] != usize::MAX {
                 // A cycle from path[start..]: solve it in closed form.
-                let start = on_path[next];
-                let cycle = &path[start..];
-                let k = cycle.len();
+                let start = on_path[after];
+                let k = path.len() - start;
+                powers.clear();
+                powers.extend((0..k).map(|i| gamma.powi(i as i32)));
                 for offset in 0..k {
                     let v = if gamma < 1.0 {
-                        let sum: f64 = (0..k).map(|i| gamma.powi(i as i32) * cycle[(offset + i) % k].1).sum();
+                        let sum: f64 = (0..k).map(|i| powers[i] * reward[path[start + (offset + i) % k]]).sum();
                         sum / (1.0 - gamma.powi(k as i32))
                     } else {
                         f64::NEG_INFINITY
                     };
-                    value[cycle[offset].0] = Some(v);
-                    on_path[cycle[offset].0] = usize::MAX;
+                    let s = path[start + offset];
+                    value[s] = v;
+                    known[s] = true;
+                    on_path[s] = usize::MAX;
                 }
                 path.truncate(start);
-                break value[next].unwrap_or(f64::NEG_INFINITY);
+                break value[after];
             }
-            state = next;
+            state = after;
         };
         let mut v = tail;
-        for &(s, r) in path.iter().rev() {
-            v = if v.is_finite() { r + gamma * v } else { v };
-            value[s] = Some(v);
+        for &s in path.iter().rev() {
+            v = if v.is_finite() { reward[s] + gamma * v } else { v };
+            value[s] = v;
+            known[s] = true;
         }
-        for &(s, _) in &path {
+        for &s in &path {
             on_path[s] = usize::MAX;
         }
     }
-    value.into_iter().map(|v| v.unwrap_or(f64::NEG_INFINITY)).collect()
+    value
 }
 
-/// Iterates V(s) = sum p (r + gamma V(s')) under the policy to a tolerance of 1e-12.
+/// Solves V(s) = sum p (r + gamma V(s')) under the policy to a tolerance of 1e-12.
+///
+/// The policy's outcomes are copied first into flat arrays (a terminal outcome points at an
+/// extra value slot held at 0). The states are split into the strongly connected components of
+/// the policy's graph (outcomes of positive probability), which Tarjan's algorithm yields
+/// successors first; each component is solved in turn with everything it leads to already
+/// final: by Gauss-Seidel sweeps over the component alone until no value moves by more than the
+/// tolerance, each backup solving its state's own equation exactly (a self-loop of probability
+/// `p` divides by `1 - gamma p` instead of being iterated). A state on no cycle is exact in one
+/// backup, and a state that loops on itself forever (a pickup where nothing happens) too; sweeps
+/// over the whole state space would need hundreds of rounds for the slowest such loop. Any
+/// order converges to the same fixed point; the result is within the tolerance of it.
 fn evaluate_stochastic(mdp: &TabularMdp, policy: &Policy, gamma: f64) -> Result<Vec<f64>, MdpError> {
     const TOLERANCE: f64 = 1e-12;
     const MAX_SWEEPS: usize = 1_000_000;
     let n = mdp.n_states();
     let improper = if gamma >= 1.0 { improper_states(mdp, &|s, a| a == policy.action(s)) } else { vec![false; n] };
+    let mut graph = PolicyGraph::new(mdp, policy);
     let mut values: Vec<f64> = improper.iter().map(|&i| if i { f64::NEG_INFINITY } else { 0.0 }).collect();
-    for _ in 0..MAX_SWEEPS {
-        let mut residual: f64 = 0.0;
-        for state in 0..n {
-            if improper[state] {
-                continue;
+    values.push(0.0);
+    graph.find_components(&improper);
+    for component in graph.components() {
+        for _ in 0..MAX_SWEEPS {
+            let mut residual: f64 = 0.0;
+            for &state in component {
+                let v = graph.solve_state(state, &values, gamma);
+                residual = residual.max((v - values[state]).abs());
+                values[state] = v;
             }
-            let v = backup(mdp, &values, gamma, state, policy.action(state));
-            residual = residual.max((v - values[state]).abs());
-            values[state] = v;
-        }
-        if residual <= TOLERANCE {
-            return Ok(values);
+            if residual <= TOLERANCE || component.len() == 1 {
+                break;
+            }
+            if residual.is_nan() {
+                return Err(MdpError::NotConverged { what: "policy evaluation", sweeps: 1, residual });
+            }
         }
     }
-    Err(MdpError::NotConverged { what: "policy evaluation", sweeps: MAX_SWEEPS, residual: f64::NAN })
+    values.truncate(n);
+    Ok(values)
+}
+
+/// A policy's outcomes in flat arrays: `begins[s]..begins[s + 1]` index state `s`'s, and a
+/// terminal outcome's `next` is `n_states` (a value slot held at 0).
+struct PolicyGraph {
+    begins: Vec<usize>,
+    next: Vec<usize>,
+    reward: Vec<f64>,
+    probability: Vec<f64>,
+    /// The components found by [`PolicyGraph::components`], concatenated.
+    order: Vec<usize>,
+    /// One past the end of each component in `order`.
+    component_ends: Vec<usize>,
+}
+
+impl PolicyGraph {
+    fn new(mdp: &TabularMdp, policy: &Policy) -> Self {
+        let n = mdp.n_states();
+        let mut graph = Self {
+            begins: Vec::with_capacity(n + 1),
+            next: Vec::new(),
+            reward: Vec::new(),
+            probability: Vec::new(),
+            order: Vec::with_capacity(n),
+            component_ends: Vec::new(),
+        };
+        for state in 0..n {
+            graph.begins.push(graph.next.len());
+            for o in mdp.outcomes(state, policy.action(state)) {
+                graph.next.push(if o.terminal { n } else { o.next_state });
+                graph.reward.push(o.reward);
+                graph.probability.push(o.probability);
+            }
+        }
+        graph.begins.push(graph.next.len());
+        graph
+    }
+
+    /// The state's value given the others': `sum p (r + gamma V(s'))` over its outcomes, with
+    /// its own value on the right-hand side eliminated.
+    fn solve_state(&self, state: usize, values: &[f64], gamma: f64) -> f64 {
+        let (mut others, mut self_probability) = (0.0, 0.0);
+        for i in self.begins[state]..self.begins[state + 1] {
+            let p = self.probability[i];
+            if self.next[i] == state {
+                others += p * self.reward[i];
+                self_probability += p;
+            } else {
+                others += p * (self.reward[i] + gamma * values[self.next[i]]);
+            }
+        }
+        if self_probability == 0.0 {
+            others
+        } else {
+            others / (1.0 - gamma * self_probability)
+        }
+    }
+
+    /// Finds the strongly connected components of the graph restricted to the states not
+    /// `excluded`, along outcomes of positive probability, each component after every component
+    /// it leads to (Tarjan 1972, iteratively).
+    fn find_components(&mut self, excluded: &[bool]) {
+        let n = excluded.len();
+        const UNSEEN: usize = usize::MAX;
+        let mut index = vec![UNSEEN; n];
+        let mut low = vec![0usize; n];
+        let mut on_stack = vec![false; n];
+        let mut stack: Vec<usize> = Vec::new();
+        // (state, its next outcome to follow)
+        let mut calls: Vec<(usize, usize)> = Vec::new();
+        let mut counter = 0;
+        self.order.clear();
+        self.component_ends.clear();
+        for root in 0..n {
+            if excluded[root] || index[root] != UNSEEN {
+                continue;
+            }
+            index[root] = counter;
+            low[root] = counter;
+            counter += 1;
+            stack.push(root);
+            on_stack[root] = true;
+            calls.push((root, self.begins[root]));
+            while let Some(&mut (state, ref mut cursor)) = calls.last_mut() {
+                if *cursor < self.begins[state + 1] {
+                    let i = *cursor;
+                    *cursor += 1;
+                    let to = self.next[i];
+                    if to >= n || excluded[to] || self.probability[i] <= 0.0 {
+                        continue;
+                    }
+                    if index[to] == UNSEEN {
+                        index[to] = counter;
+                        low[to] = counter;
+                        counter += 1;
+                        stack.push(to);
+                        on_stack[to] = true;
+                        calls.push((to, self.begins[to]));
+                    } else if on_stack[to] {
+                        low[state] = low[state].min(index[to]);
+                    }
+                    continue;
+                }
+                calls.pop();
+                if let Some(&(caller, _)) = calls.last() {
+                    low[caller] = low[caller].min(low[state]);
+                }
+                if low[state] == index[state] {
+                    while let Some(member) = stack.pop() {
+                        on_stack[member] = false;
+                        self.order.push(member);
+                        if member == state {
+                            break;
+                        }
+                    }
+                    self.component_ends.push(self.order.len());
+                }
+            }
+        }
+    }
+
+    /// The components [`PolicyGraph::find_components`] found, in its order.
+    fn components(&self) -> impl Iterator<Item = &[usize]> {
+        let order = &self.order;
+        let starts = std::iter::once(0).chain(self.component_ends.iter().copied());
+        starts.zip(&self.component_ends).map(move |(start, &end)| &order[start..end])
+    }
 }
 
 /// States from which a policy may fail to end the episode with probability 1 (an improper policy

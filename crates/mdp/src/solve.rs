@@ -87,27 +87,132 @@ pub(crate) fn backup(mdp: &TabularMdp, values: &[f64], gamma: f64, state: usize,
 /// Solves the Bellman optimality equation by synchronous value iteration from V = 0.
 pub fn value_iteration(mdp: &TabularMdp, config: &ValueIterationConfig) -> Result<Values, MdpError> {
     config.check()?;
-    let gamma = config.gamma.get();
-    let n_states = mdp.n_states();
-    let mut values = vec![0.0; n_states];
-    let mut next = vec![0.0; n_states];
+    let mut sweeper = ValueSweeper::new(mdp, config.gamma)?;
     let mut residual = f64::INFINITY;
     for sweep in 1..=config.max_sweeps {
-        residual = 0.0;
-        for (state, slot) in next.iter_mut().enumerate() {
-            let mut best = f64::NEG_INFINITY;
-            for action in 0..mdp.n_actions() {
-                best = best.max(backup(mdp, &values, gamma, state, action));
-            }
-            residual = f64::max(residual, (best - values[state]).abs());
-            *slot = best;
-        }
-        std::mem::swap(&mut values, &mut next);
+        residual = sweeper.sweep();
         if residual <= config.tolerance {
-            return Ok(Values { values, sweeps: sweep, residual });
+            return Ok(Values { values: sweeper.values().to_vec(), sweeps: sweep, residual });
         }
     }
     Err(MdpError::NotConverged { what: "value iteration", sweeps: config.max_sweeps, residual })
+}
+
+/// Synchronous Bellman optimality sweeps over an MDP compiled for them: what
+/// [`value_iteration`] runs, exposed so a benchmark can time a fixed number of sweeps.
+///
+/// The outcomes are copied once into flat arrays (struct of arrays, 32-bit state indices, every
+/// pair's outcomes contiguous, state by state), and a terminal outcome points at an extra value
+/// slot held at 0, so a backup is `sum_o p (r + gamma V[next])` with no branch. On a
+/// deterministic MDP (Taxi) a pair is one `(next, reward)` and its backup `r + gamma V[next]`.
+/// Every number is the one `max_a sum_o p (r + [not terminal] gamma V[s'])` gives, in the same
+/// order of operations, so the results are bit for bit those of a backup over [`Outcome`]s
+/// (`crate::Outcome`). The layout needs no vector extension: the inner loop is a gather (one
+/// load per outcome from a table of `n_states + 1` values, in L1 or L2 for Taxi), a multiply,
+/// an add and a max, which baseline x86-64 (SSE2) runs at full speed.
+#[derive(Debug, Clone)]
+pub struct ValueSweeper {
+    n_states: usize,
+    n_actions: usize,
+    gamma: f64,
+    /// `ends[pair]` is one past the pair's last outcome (stochastic MDPs only; empty otherwise).
+    ends: Vec<u32>,
+    next: Vec<u32>,
+    reward: Vec<f64>,
+    probability: Vec<f64>,
+    values: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+impl ValueSweeper {
+    /// Compiles `mdp` for sweeps with discount `gamma`, starting from V = 0.
+    ///
+    /// # Errors
+    /// An MDP with more than `u32::MAX - 1` states or outcomes.
+    pub fn new(mdp: &TabularMdp, gamma: Discount) -> Result<Self, MdpError> {
+        let (n_states, n_actions) = (mdp.n_states(), mdp.n_actions());
+        if n_states >= u32::MAX as usize || mdp.n_outcomes() >= u32::MAX as usize {
+            return Err(MdpError::BadParameter {
+                name: "the MDP",
+                value: format!("{n_states} states, {} outcomes", mdp.n_outcomes()),
+                expected: "fewer than 2^32 - 1 states and outcomes",
+            });
+        }
+        // One outcome of probability exactly 1 per pair: `1 * x` is `x`, so the multiply can go.
+        let deterministic = mdp.is_deterministic()
+            && (0..n_states).all(|s| (0..n_actions).all(|a| mdp.outcomes(s, a)[0].probability == 1.0));
+        let n = mdp.n_outcomes();
+        let mut sweeper = Self {
+            n_states,
+            n_actions,
+            gamma: gamma.get(),
+            ends: Vec::with_capacity(if deterministic { 0 } else { n_states * n_actions }),
+            next: Vec::with_capacity(n),
+            reward: Vec::with_capacity(n),
+            probability: Vec::with_capacity(if deterministic { 0 } else { n }),
+            values: vec![0.0; n_states + 1],
+            scratch: vec![0.0; n_states + 1],
+        };
+        for state in 0..n_states {
+            for action in 0..n_actions {
+                for o in mdp.outcomes(state, action) {
+                    sweeper.next.push(if o.terminal { n_states as u32 } else { o.next_state as u32 });
+                    sweeper.reward.push(o.reward);
+                    if !deterministic {
+                        sweeper.probability.push(o.probability);
+                    }
+                }
+                if !deterministic {
+                    sweeper.ends.push(sweeper.next.len() as u32);
+                }
+            }
+        }
+        Ok(sweeper)
+    }
+
+    /// One synchronous sweep: V'(s) = max_a Q(s, a) under the current V for every state, then
+    /// V = V'. Returns the largest change `max_s |V'(s) - V(s)|`.
+    pub fn sweep(&mut self) -> f64 {
+        let (gamma, n_actions) = (self.gamma, self.n_actions);
+        let values = &self.values;
+        let mut residual: f64 = 0.0;
+        if self.ends.is_empty() {
+            let pairs = self.next.chunks_exact(n_actions).zip(self.reward.chunks_exact(n_actions));
+            for ((slot, &old), (next, reward)) in self.scratch.iter_mut().zip(values).zip(pairs) {
+                let mut best = f64::NEG_INFINITY;
+                for (&s, &r) in next.iter().zip(reward) {
+                    best = best.max(r + gamma * values[s as usize]);
+                }
+                residual = residual.max((best - old).abs());
+                *slot = best;
+            }
+        } else {
+            let mut begin = 0usize;
+            for (ends, (slot, &old)) in self.ends.chunks_exact(n_actions).zip(self.scratch.iter_mut().zip(values)) {
+                let mut best = f64::NEG_INFINITY;
+                for &end in ends {
+                    let range = begin..end as usize;
+                    let q: f64 = self.next[range.clone()]
+                        .iter()
+                        .zip(&self.reward[range.clone()])
+                        .zip(&self.probability[range])
+                        .map(|((&s, &r), &p)| p * (r + gamma * values[s as usize]))
+                        .sum();
+                    best = best.max(q);
+                    begin = end as usize;
+                }
+                residual = residual.max((best - old).abs());
+                *slot = best;
+            }
+        }
+        std::mem::swap(&mut self.values, &mut self.scratch);
+        residual
+    }
+
+    /// The current V(s) for every state.
+    pub fn values(&self) -> &[f64] {
+        &self.values[..self.n_states]
+    }
 }
 
 /// Q(s, a) for every pair, laid out `s * n_actions + a`.
@@ -124,6 +229,7 @@ pub fn q_values(mdp: &TabularMdp, values: &[f64], gamma: Discount) -> Result<Vec
 
 /// The index of the best value in `row`; values within [`TIE_TOLERANCE`] of the best tie and the
 /// lowest index wins, so the choice is deterministic.
+#[inline]
 pub fn argmax_lowest(row: &[f64]) -> usize {
     let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     row.iter().position(|&q| q >= best - TIE_TOLERANCE).unwrap_or(0)

@@ -32,6 +32,8 @@ pub struct TabularMdp {
     offsets: Vec<usize>,
     outcomes: Vec<Outcome>,
     start: Vec<(usize, f64)>,
+    /// Whether every pair has exactly one outcome (computed once: the evaluator asks per policy).
+    deterministic: bool,
 }
 
 impl TabularMdp {
@@ -82,7 +84,8 @@ impl TabularMdp {
             offsets.push(outcomes.len());
         }
         check_start(&start, n_states)?;
-        Ok(Self { n_states, n_actions, offsets, outcomes, start })
+        let deterministic = offsets.windows(2).all(|w| w[1] - w[0] == 1);
+        Ok(Self { n_states, n_actions, offsets, outcomes, start, deterministic })
     }
 
     /// Number of states.
@@ -128,7 +131,7 @@ impl TabularMdp {
 
     /// Whether every pair has exactly one outcome (a deterministic MDP).
     pub fn is_deterministic(&self) -> bool {
-        self.offsets.windows(2).all(|w| w[1] - w[0] == 1)
+        self.deterministic
     }
 
     /// The largest absolute reward of any outcome.

@@ -182,7 +182,13 @@ impl<M: ModelLearner> ModelAgent<M> {
         }
         if known {
             self.planner.set_known_deferred(state, action, &self.scratch)?;
-            self.cache[pair] = Some(self.scratch.clone());
+            match &mut self.cache[pair] {
+                Some(cached) => {
+                    cached.clear();
+                    cached.extend_from_slice(&self.scratch);
+                }
+                empty => *empty = Some(self.scratch.clone()),
+            }
         } else {
             self.planner.set_unknown_deferred(state, action)?;
             self.cache[pair] = None;

@@ -6,7 +6,7 @@
 //! [`crate::TabularModel`] predicts) or nothing, and then Q(s, a) = Rmax/(1-gamma), the value
 //! of moving to the fictitious absorbing state. `rmax` glues it to the model learner.
 
-use crate::greedy::argmax_lowest;
+use crate::greedy::TIE_TOLERANCE;
 use crate::RlError;
 use help_mdp::{Discount, Outcome, Policy};
 use std::collections::VecDeque;
@@ -14,13 +14,132 @@ use std::collections::VecDeque;
 /// Tolerance on the total probability of the outcomes handed to [`OptimisticPlanner::set_known`].
 const PROBABILITY_TOLERANCE: f64 = 1e-9;
 
-/// A known pair's model, compiled for backups.
-#[derive(Debug, Clone, PartialEq)]
-struct CompiledPair {
-    /// Expected immediate reward.
+/// The known pairs' models, compiled for backups into flat arrays (one allocation for all pairs,
+/// so a backup reads its successors from contiguous memory instead of one heap block per pair).
+///
+/// Pair `p`'s successors are `states[start..start + len]` of its [`Slot`] (with `probabilities`
+/// alongside); its place in the arena holds up to `capacity[p]` of them. A new model that fits
+/// is written over the old one; one that does not goes to the end of the arena, and the arena is
+/// compacted when more than half of it is abandoned places. Neither changes a number the
+/// planner computes.
+#[derive(Debug, Clone, Default)]
+struct PairModels {
+    slots: Vec<Slot>,
+    capacity: Vec<u32>,
+    /// Successor states of the non-terminal outcomes (terminal ones add no future).
+    states: Vec<u32>,
+    probabilities: Vec<f64>,
+    /// Arena entries in abandoned places.
+    abandoned: usize,
+}
+
+/// One pair's model: its expected immediate reward and where its successors are.
+#[derive(Debug, Clone, Copy)]
+struct Slot {
     reward: f64,
-    /// `(next_state, probability)` of the non-terminal outcomes (terminal ones add no future).
-    successors: Vec<(usize, f64)>,
+    start: u32,
+    /// [`UNKNOWN`] for a pair without a model.
+    len: u32,
+}
+
+/// The `len` of an unknown pair's slot.
+const UNKNOWN: u32 = u32::MAX;
+
+impl PairModels {
+    fn new(n_pairs: usize) -> Self {
+        Self {
+            slots: vec![Slot { reward: 0.0, start: 0, len: UNKNOWN }; n_pairs],
+            capacity: vec![0; n_pairs],
+            ..Self::default()
+        }
+    }
+
+    fn is_known(&self, pair: usize) -> bool {
+        self.slots[pair].len != UNKNOWN
+    }
+
+    /// Makes a pair unknown; returns whether it was known.
+    fn forget(&mut self, pair: usize) -> bool {
+        std::mem::replace(&mut self.slots[pair].len, UNKNOWN) != UNKNOWN
+    }
+
+    fn set(&mut self, pair: usize, reward: f64, successors: &[(usize, f64)]) {
+        let n = successors.len() as u32;
+        let mut start = self.slots[pair].start;
+        if n > self.capacity[pair] {
+            self.abandoned += self.capacity[pair] as usize;
+            start = self.states.len() as u32;
+            self.capacity[pair] = n;
+            self.states.resize(self.states.len() + successors.len(), 0);
+            self.probabilities.resize(self.probabilities.len() + successors.len(), 0.0);
+        }
+        for (i, &(s, p)) in successors.iter().enumerate() {
+            self.states[start as usize + i] = s as u32;
+            self.probabilities[start as usize + i] = p;
+        }
+        self.slots[pair] = Slot { reward, start, len: n };
+        if self.abandoned > 1024 && self.abandoned * 2 > self.states.len() {
+            self.compact();
+        }
+    }
+
+    /// Rewrites the arena with every place at its pair's current length, in pair order.
+    fn compact(&mut self) {
+        let mut states = Vec::with_capacity(self.states.len() - self.abandoned);
+        let mut probabilities = Vec::with_capacity(states.capacity());
+        for (slot, capacity) in self.slots.iter_mut().zip(&mut self.capacity) {
+            let (start, len) = (slot.start as usize, if slot.len == UNKNOWN { 0 } else { slot.len as usize });
+            slot.start = states.len() as u32;
+            *capacity = len as u32;
+            states.extend_from_slice(&self.states[start..start + len]);
+            probabilities.extend_from_slice(&self.probabilities[start..start + len]);
+        }
+        self.states = states;
+        self.probabilities = probabilities;
+        self.abandoned = 0;
+    }
+}
+
+/// Each state's predecessors (the states with a known pair leading to it), in flat arrays:
+/// state `s`'s list is `arena[start[s]..start[s] + len[s]]`, with room for `capacity[s]`; a
+/// full list moves to the end of the arena with twice the room. Lists only grow.
+#[derive(Debug, Clone)]
+struct Predecessors {
+    start: Vec<u32>,
+    len: Vec<u32>,
+    capacity: Vec<u32>,
+    arena: Vec<u32>,
+}
+
+impl Predecessors {
+    fn new(n_states: usize) -> Self {
+        Self { start: vec![0; n_states], len: vec![0; n_states], capacity: vec![0; n_states], arena: Vec::new() }
+    }
+
+    fn of(&self, state: usize) -> &[u32] {
+        let start = self.start[state] as usize;
+        &self.arena[start..start + self.len[state] as usize]
+    }
+
+    /// Adds `predecessor` to `state`'s list unless it is there.
+    fn add(&mut self, state: usize, predecessor: usize) {
+        let predecessor = predecessor as u32;
+        if self.of(state).contains(&predecessor) {
+            return;
+        }
+        let (start, len) = (self.start[state] as usize, self.len[state] as usize);
+        if len as u32 == self.capacity[state] {
+            let capacity = (2 * len).max(4);
+            let new_start = self.arena.len();
+            self.arena.extend_from_within(start..start + len);
+            self.arena.resize(new_start + capacity, 0);
+            self.start[state] = new_start as u32;
+            self.capacity[state] = capacity as u32;
+        }
+        let at = self.start[state] as usize + len;
+        self.arena[at] = predecessor;
+        self.len[state] += 1;
+    }
 }
 
 /// Asynchronous value iteration on a model whose unknown pairs are worth Rmax/(1-gamma).
@@ -46,10 +165,14 @@ pub struct OptimisticPlanner {
     gamma: f64,
     optimistic_value: f64,
     tolerance: f64,
-    pairs: Vec<Option<CompiledPair>>,
-    predecessors: Vec<Vec<usize>>,
+    pairs: PairModels,
+    /// A compiled model's successors, before it is stored (kept to reuse its allocation).
+    compiled: Vec<(usize, f64)>,
+    predecessors: Predecessors,
     values: Vec<f64>,
     q: Vec<f64>,
+    /// `argmax_lowest` of each state's Q-row, updated with the row.
+    greedy: Vec<usize>,
     pending: Vec<f64>,
     queue: VecDeque<usize>,
     queued: Vec<bool>,
@@ -73,6 +196,13 @@ impl OptimisticPlanner {
         tolerance: f64,
     ) -> Result<Self, RlError> {
         crate::greedy::check_sizes(n_states, n_actions)?;
+        if n_states >= u32::MAX as usize {
+            return Err(RlError::BadParameter {
+                name: "n_states",
+                value: n_states.to_string(),
+                expected: "fewer than 2^32 - 1 states (the planner stores them in 32 bits)",
+            });
+        }
         check_planning_gamma(gamma.get())?;
         if !optimistic_value.is_finite() {
             return Err(RlError::BadParameter {
@@ -89,10 +219,12 @@ impl OptimisticPlanner {
             gamma: gamma.get(),
             optimistic_value,
             tolerance,
-            pairs: vec![None; n_pairs],
-            predecessors: vec![Vec::new(); n_states],
+            pairs: PairModels::new(n_pairs),
+            compiled: Vec::new(),
+            predecessors: Predecessors::new(n_states),
             values: vec![optimistic_value; n_states],
             q: vec![optimistic_value; n_pairs],
+            greedy: vec![0; n_states],
             pending: vec![0.0; n_states],
             queue: VecDeque::new(),
             queued: vec![false; n_states],
@@ -121,17 +253,23 @@ impl OptimisticPlanner {
     /// As [`OptimisticPlanner::set_known`]; the planner is then unchanged.
     pub fn set_known_deferred(&mut self, state: usize, action: usize, outcomes: &[Outcome]) -> Result<(), RlError> {
         let pair = self.checked_pair(state, action)?;
-        let compiled = self.compile(state, action, outcomes)?;
-        for &(next_state, _) in &compiled.successors {
-            let list = &mut self.predecessors[next_state];
-            if !list.contains(&state) {
-                list.push(state);
+        let mut compiled = std::mem::take(&mut self.compiled);
+        let reward = self.compile(state, action, outcomes, &mut compiled);
+        let reward = match reward {
+            Ok(reward) => reward,
+            Err(error) => {
+                self.compiled = compiled;
+                return Err(error);
             }
+        };
+        for &(next_state, _) in &compiled {
+            self.predecessors.add(next_state, state);
         }
-        if self.pairs[pair].is_none() {
+        if !self.pairs.is_known(pair) {
             self.n_known += 1;
         }
-        self.pairs[pair] = Some(compiled);
+        self.pairs.set(pair, reward, &compiled);
+        self.compiled = compiled;
         self.push(state);
         Ok(())
     }
@@ -152,7 +290,7 @@ impl OptimisticPlanner {
     /// An index out of range.
     pub fn set_unknown_deferred(&mut self, state: usize, action: usize) -> Result<(), RlError> {
         let pair = self.checked_pair(state, action)?;
-        if self.pairs[pair].take().is_some() {
+        if self.pairs.forget(pair) {
             self.n_known -= 1;
             self.push(state);
         }
@@ -170,8 +308,9 @@ impl OptimisticPlanner {
             self.values[s] = new_value;
             if self.pending[s] > self.tolerance {
                 self.pending[s] = 0.0;
-                for i in 0..self.predecessors[s].len() {
-                    let p = self.predecessors[s][i];
+                let start = self.predecessors.start[s] as usize;
+                for i in start..start + self.predecessors.len[s] as usize {
+                    let p = self.predecessors.arena[i] as usize;
                     self.push(p);
                 }
             }
@@ -181,7 +320,7 @@ impl OptimisticPlanner {
 
     /// Whether a pair has a model. Panics if an index is out of range.
     pub fn is_known(&self, state: usize, action: usize) -> bool {
-        self.pairs[self.pair(state, action)].is_some()
+        self.pairs.is_known(self.pair(state, action))
     }
 
     /// How many pairs have a model.
@@ -211,12 +350,12 @@ impl OptimisticPlanner {
 
     /// The greedy action in `state`, lowest index on ties. Panics if `state` is out of range.
     pub fn greedy_action(&self, state: usize) -> usize {
-        argmax_lowest(self.q_row(state))
+        self.greedy[state]
     }
 
     /// The greedy policy over every state.
     pub fn greedy_policy(&self) -> Policy {
-        Policy::new((0..self.n_states).map(|s| self.greedy_action(s)).collect())
+        Policy::new(self.greedy.clone())
     }
 
     /// The value of an unknown pair, Rmax/(1-gamma).
@@ -239,14 +378,22 @@ impl OptimisticPlanner {
         self.n_state_backups
     }
 
-    fn compile(&self, state: usize, action: usize, outcomes: &[Outcome]) -> Result<CompiledPair, RlError> {
+    /// Checks a pair's outcomes and compiles them: returns the expected reward and writes the
+    /// non-terminal successors into `successors`.
+    fn compile(
+        &self,
+        state: usize,
+        action: usize,
+        outcomes: &[Outcome],
+        successors: &mut Vec<(usize, f64)>,
+    ) -> Result<f64, RlError> {
         let bad = |problem: String| RlError::BadOutcomes { state, action, problem };
         if outcomes.is_empty() {
             return Err(bad("are empty".into()));
         }
         let mut total = 0.0;
         let mut reward = 0.0;
-        let mut successors: Vec<(usize, f64)> = Vec::new();
+        successors.clear();
         for o in outcomes {
             if !(0.0..=1.0).contains(&o.probability) {
                 return Err(bad(format!("include probability {}", o.probability)));
@@ -269,24 +416,33 @@ impl OptimisticPlanner {
         if (total - 1.0).abs() > PROBABILITY_TOLERANCE {
             return Err(bad(format!("have probabilities summing to {total}")));
         }
-        Ok(CompiledPair { reward, successors })
+        Ok(reward)
     }
 
-    /// Recomputes `state`'s Q-row from the current values and returns its new value.
+    /// Recomputes `state`'s Q-row (and greedy action) from the current values and returns its
+    /// new value.
     fn backup_state(&mut self, state: usize) -> f64 {
         self.n_state_backups += 1;
+        let n_actions = self.n_actions;
+        let (values, pairs) = (&self.values, &self.pairs);
+        let row = &mut self.q[state * n_actions..(state + 1) * n_actions];
         let mut best = f64::NEG_INFINITY;
-        for action in 0..self.n_actions {
-            let pair = state * self.n_actions + action;
-            let q = match &self.pairs[pair] {
-                None => self.optimistic_value,
-                Some(model) => {
-                    model.reward + self.gamma * model.successors.iter().map(|&(s, p)| p * self.values[s]).sum::<f64>()
-                }
+        for (q, slot) in row.iter_mut().zip(&pairs.slots[state * n_actions..(state + 1) * n_actions]) {
+            *q = if slot.len == UNKNOWN {
+                self.optimistic_value
+            } else {
+                let range = slot.start as usize..(slot.start + slot.len) as usize;
+                let future: f64 = pairs.states[range.clone()]
+                    .iter()
+                    .zip(&pairs.probabilities[range])
+                    .map(|(&s, &p)| p * values[s as usize])
+                    .sum();
+                slot.reward + self.gamma * future
             };
-            self.q[pair] = q;
-            best = best.max(q);
+            best = best.max(*q);
         }
+        // argmax_lowest's rule with the maximum just computed (the same fold, so the same number).
+        self.greedy[state] = row.iter().position(|&q| q >= best - TIE_TOLERANCE).unwrap_or(0);
         best
     }
 

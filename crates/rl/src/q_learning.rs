@@ -168,6 +168,9 @@ impl QLearningParams {
 pub struct QLearning {
     params: ValidQLearningParams,
     q: Vec<f64>,
+    /// `argmax_lowest` of each state's Q-row, updated with the row (a greedy policy is asked for
+    /// after every episode; recomputing it costs a pass over the whole table).
+    greedy: Vec<usize>,
     epsilon: f64,
     n_updates: usize,
 }
@@ -176,8 +179,9 @@ impl QLearning {
     /// A learner with every Q(s, a) at `q_init`.
     pub fn new(params: ValidQLearningParams) -> Self {
         let q = vec![params.q_init; params.n_states * params.n_actions];
+        let greedy = q.chunks(params.n_actions).map(argmax_lowest).collect();
         let epsilon = params.epsilon;
-        Self { params, q, epsilon, n_updates: 0 }
+        Self { params, q, greedy, epsilon, n_updates: 0 }
     }
 
     /// The hyperparameters it was built with.
@@ -213,7 +217,7 @@ impl QLearning {
 
     /// The greedy action in `state` (lowest index on ties). Panics if `state` is out of range.
     pub fn greedy_action(&self, state: usize) -> usize {
-        argmax_lowest(self.q_row(state))
+        self.greedy[state]
     }
 
     /// Applies the Q-learning update for one transition and returns its temporal-difference
@@ -252,6 +256,7 @@ impl QLearning {
         let slot = &mut self.q[state * n_actions + action];
         let td_error = reward + bootstrap - *slot;
         *slot += self.params.alpha * td_error;
+        self.greedy[state] = argmax_lowest(self.q_row(state));
         self.n_updates += 1;
         Ok(td_error)
     }
@@ -281,7 +286,7 @@ impl Agent for QLearning {
     }
 
     fn greedy_policy(&self) -> Policy {
-        Policy::new((0..self.params.n_states).map(|s| self.greedy_action(s)).collect())
+        Policy::new(self.greedy.clone())
     }
 }
 
