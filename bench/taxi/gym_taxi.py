@@ -181,7 +181,8 @@ def main():
           f"VI sweeps: {sweeps} (dense numpy: {dense_sweeps} timed)")
     print(f"Rust help_mdp::value_iteration to 1e-10: {ours['library_vi_sweeps']} sweeps, "
           f"{ours['library_vi_seconds_per_sweep']:.3g} s/sweep; "
-          f"fixed-sweep loop via TabularMdp::outcomes: {ours['vi_accessor_seconds_per_sweep']:.3g} s/sweep")
+          f"a plain loop over the outcome slices (same values, bit for bit): "
+          f"{ours['vi_outcome_slices_seconds_per_sweep']:.3g} s/sweep")
 
 
 if __name__ == "__main__":

@@ -6,14 +6,14 @@
 //!     runs against Gymnasium; the actions are pre-generated, the reset draws use the seeded RNG;
 //! (b) value-iteration seconds per synchronous sweep on the classic Taxi MDP for a FIXED number
 //!     of sweeps (no early stop), so numpy can do exactly the same work. `help_mdp::value_iteration`
-//!     cannot be asked for that: on Taxi it reaches residual 0 within a few dozen sweeps and
-//!     stops. So this file runs its own loop doing exactly help-mdp's Jacobi backup
-//!     (`max_a sum_o p (r + [not terminal] gamma V[s'])`) over the MDP's own outcome slices,
-//!     borrowed once per pair from `TabularMdp::outcomes` before the clock starts
-//!     (`vi_seconds_per_sweep`, the headline number), checks that it reaches the values
-//!     `value_iteration` computes, and also reports the same loop calling `TabularMdp::outcomes`
-//!     inside it (`vi_accessor_seconds_per_sweep`; that accessor is not inlined across crates)
-//!     and `value_iteration`'s own time to convergence (`library_vi_seconds_per_sweep`).
+//!     cannot be asked for that (on Taxi it reaches residual 0 within a few dozen sweeps and
+//!     stops), so this times the sweeps it runs, `help_mdp::ValueSweeper::sweep`, called
+//!     `--sweeps` times (`vi_seconds_per_sweep`, the headline number; the compile step, once per
+//!     solve, is timed apart as `vi_compile_seconds`). It checks the values against a plain loop
+//!     doing the same Jacobi backup (`max_a sum_o p (r + [not terminal] gamma V[s'])`) over the
+//!     MDP's own outcome slices, which must agree bit for bit, and reports that loop's time too
+//!     (`vi_outcome_slices_seconds_per_sweep`), and `value_iteration`'s own time to convergence
+//!     (`library_vi_seconds_per_sweep`).
 //!
 //! It writes the Taxi table to the path given as its first argument, in the schema of
 //! `helplab export-mdp` (`{"n_states","n_actions","transitions":[[s,a,[[p,s2,r,terminal],..]],..],..}`),
@@ -27,7 +27,9 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 use help_domains::taxi::{Taxi, TaxiMap};
-use help_mdp::{rng_from_seed, value_iteration, Discount, Environment, Outcome, TabularMdp, ValueIterationConfig};
+use help_mdp::{
+    rng_from_seed, value_iteration, Discount, Environment, Outcome, TabularMdp, ValueIterationConfig, ValueSweeper,
+};
 use serde_json::json;
 
 /// Taxi-v3's time limit: an episode is cut (and the walk resets) after this many steps.
@@ -125,9 +127,10 @@ fn backup(outcomes: &[Outcome], values: &[f64], gamma: f64) -> f64 {
         .sum()
 }
 
-/// Exactly `sweeps` synchronous Bellman optimality sweeps from V = 0 (help-mdp's backup, no
+/// Exactly `sweeps` synchronous Bellman optimality sweeps from V = 0 (the backup written out, no
 /// early stop) over the MDP's own outcome lists, borrowed once per pair before the clock starts
-/// (`pairs[s * n_actions + a] = mdp.outcomes(s, a)`); returns the values.
+/// (`pairs[s * n_actions + a] = mdp.outcomes(s, a)`); returns the values. The reference
+/// `ValueSweeper` must match bit for bit.
 fn fixed_sweeps(pairs: &[&[Outcome]], n_states: usize, n_actions: usize, gamma: f64, sweeps: usize) -> Vec<f64> {
     let mut values = vec![0.0; n_states];
     let mut next = vec![0.0; n_states];
@@ -136,25 +139,6 @@ fn fixed_sweeps(pairs: &[&[Outcome]], n_states: usize, n_actions: usize, gamma: 
             let mut best = f64::NEG_INFINITY;
             for outcomes in row {
                 best = best.max(backup(outcomes, &values, gamma));
-            }
-            *slot = best;
-        }
-        std::mem::swap(&mut values, &mut next);
-        black_box(&values);
-    }
-    values
-}
-
-/// The same sweeps calling `TabularMdp::outcomes` for every pair inside the loop (a call across
-/// the crate boundary each time, which the compiler does not inline).
-fn fixed_sweeps_accessor(mdp: &TabularMdp, gamma: f64, sweeps: usize) -> Vec<f64> {
-    let mut values = vec![0.0; mdp.n_states()];
-    let mut next = vec![0.0; mdp.n_states()];
-    for _ in 0..sweeps {
-        for (state, slot) in next.iter_mut().enumerate() {
-            let mut best = f64::NEG_INFINITY;
-            for action in 0..mdp.n_actions() {
-                best = best.max(backup(mdp.outcomes(state, action), &values, gamma));
             }
             *slot = best;
         }
@@ -203,24 +187,31 @@ fn main() -> anyhow::Result<()> {
     let walks: Vec<Walk> = (0..args.reps).map(|rep| random_walk(&taxi, &actions, args.steps, rep as u64)).collect();
     let best_walk = walks.iter().map(|w| w.seconds).fold(f64::INFINITY, f64::min);
 
-    // (b) fixed-sweep value iteration, best of `reps`.
+    // (b) fixed-sweep value iteration, best of `reps`: the library's sweep, then a plain loop.
     let (n_states, n_actions) = (mdp.n_states(), mdp.n_actions());
-    let pairs: Vec<&[Outcome]> =
-        (0..n_states * n_actions).map(|pair| mdp.outcomes(pair / n_actions, pair % n_actions)).collect();
     let mut values = Vec::new();
     let mut best_vi = f64::INFINITY;
+    let mut best_compile = f64::INFINITY;
     for _ in 0..args.reps {
         let started = Instant::now();
-        values = fixed_sweeps(black_box(&pairs), n_states, n_actions, args.gamma, args.sweeps);
+        let mut sweeper = ValueSweeper::new(black_box(&mdp), discount).context("Taxi fits a ValueSweeper")?;
+        best_compile = best_compile.min(started.elapsed().as_secs_f64());
+        let started = Instant::now();
+        for _ in 0..args.sweeps {
+            black_box(sweeper.sweep());
+        }
         best_vi = best_vi.min(started.elapsed().as_secs_f64());
+        values = sweeper.values().to_vec();
     }
-    let mut best_accessor = f64::INFINITY;
+    let pairs: Vec<&[Outcome]> =
+        (0..n_states * n_actions).map(|pair| mdp.outcomes(pair / n_actions, pair % n_actions)).collect();
+    let mut best_slices = f64::INFINITY;
     for _ in 0..args.reps {
         let started = Instant::now();
-        let accessor_values = fixed_sweeps_accessor(black_box(&mdp), args.gamma, args.sweeps);
-        best_accessor = best_accessor.min(started.elapsed().as_secs_f64());
-        if accessor_values != values {
-            bail!("the two fixed-sweep loops disagree; this is a bug in taxi_speed");
+        let slice_values = fixed_sweeps(black_box(&pairs), n_states, n_actions, args.gamma, args.sweeps);
+        best_slices = best_slices.min(started.elapsed().as_secs_f64());
+        if slice_values != values {
+            bail!("ValueSweeper and the plain loop over outcome slices disagree; this is a bug in help-mdp");
         }
     }
     // Cross-check against the library's value iteration (to its default tolerance 1e-10).
@@ -248,8 +239,9 @@ fn main() -> anyhow::Result<()> {
         "total_reward": walks[0].total_reward,
         "vi_seconds_per_sweep": best_vi / args.sweeps as f64,
         "vi_sweeps": args.sweeps,
-        "vi_method": "help-mdp's Jacobi backup over the MDP's outcome slices, fixed sweeps, no early stop",
-        "vi_accessor_seconds_per_sweep": best_accessor / args.sweeps as f64,
+        "vi_method": "help_mdp::ValueSweeper::sweep (what value_iteration runs), fixed sweeps, no early stop",
+        "vi_compile_seconds": best_compile,
+        "vi_outcome_slices_seconds_per_sweep": best_slices / args.sweeps as f64,
         "v_start_mean": v_start_mean,
         "library_vi_seconds": best_lib,
         "library_vi_seconds_per_sweep": best_lib / solution.sweeps as f64,

@@ -67,7 +67,7 @@ fn evaluate_deterministic(mdp: &TabularMdp, policy: &Policy, gamma: f64) -> Vec<
     let mut next = Vec::with_capacity(n);
     let mut reward = Vec::with_capacity(n);
     for state in 0..n {
-        let outcome = mdp.outcomes(state, policy.action(state))[0];
+        let outcome = mdp.deterministic_outcome(state, policy.action(state));
         next.push(if outcome.terminal { END } else { outcome.next_state });
         reward.push(outcome.reward);
     }

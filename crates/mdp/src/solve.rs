@@ -150,8 +150,8 @@ impl ValueSweeper {
             next: Vec::with_capacity(n),
             reward: Vec::with_capacity(n),
             probability: Vec::with_capacity(if deterministic { 0 } else { n }),
-            values: vec![0.0; n_states + 1],
-            scratch: vec![0.0; n_states + 1],
+            values: vec![0.0; (n_states + 1).next_power_of_two()],
+            scratch: vec![0.0; (n_states + 1).next_power_of_two()],
         };
         for state in 0..n_states {
             for action in 0..n_actions {
@@ -177,15 +177,19 @@ impl ValueSweeper {
         let values = &self.values;
         let mut residual: f64 = 0.0;
         if self.ends.is_empty() {
-            let pairs = self.next.chunks_exact(n_actions).zip(self.reward.chunks_exact(n_actions));
-            for ((slot, &old), (next, reward)) in self.scratch.iter_mut().zip(values).zip(pairs) {
-                let mut best = f64::NEG_INFINITY;
-                for (&s, &r) in next.iter().zip(reward) {
-                    best = best.max(r + gamma * values[s as usize]);
-                }
-                residual = residual.max((best - old).abs());
-                *slot = best;
-            }
+            // Small action counts get a loop unrolled at compile time (Taxi has 6 actions).
+            let sweep = match n_actions {
+                1 => sweep_deterministic::<1>,
+                2 => sweep_deterministic::<2>,
+                3 => sweep_deterministic::<3>,
+                4 => sweep_deterministic::<4>,
+                5 => sweep_deterministic::<5>,
+                6 => sweep_deterministic::<6>,
+                7 => sweep_deterministic::<7>,
+                8 => sweep_deterministic::<8>,
+                _ => sweep_deterministic::<0>,
+            };
+            residual = sweep(n_actions, &self.next, &self.reward, gamma, values, &mut self.scratch);
         } else {
             let mut begin = 0usize;
             for (ends, (slot, &old)) in self.ends.chunks_exact(n_actions).zip(self.scratch.iter_mut().zip(values)) {
@@ -213,6 +217,36 @@ impl ValueSweeper {
     pub fn values(&self) -> &[f64] {
         &self.values[..self.n_states]
     }
+}
+
+/// One sweep of a deterministic MDP's pairs `(next, reward)`, `N` actions per state (0: read
+/// `n_actions`), from `values` into `out`; returns the residual. The value table's length is a
+/// power of two, so masking an index proves it in range and the gather needs no bounds check;
+/// `if q > best` is `f64::max` for numbers that are not NaN, without its NaN fix-up.
+fn sweep_deterministic<const N: usize>(
+    n_actions: usize,
+    next: &[u32],
+    reward: &[f64],
+    gamma: f64,
+    values: &[f64],
+    out: &mut [f64],
+) -> f64 {
+    let width = if N == 0 { n_actions } else { N };
+    let mask = values.len() - 1;
+    debug_assert!(values.len().is_power_of_two() && out.len() == values.len());
+    let mut residual: f64 = 0.0;
+    let pairs = next.chunks_exact(width).zip(reward.chunks_exact(width));
+    for ((slot, &old), (next, reward)) in out.iter_mut().zip(values).zip(pairs) {
+        let mut best = f64::NEG_INFINITY;
+        for (&s, &r) in next.iter().zip(reward) {
+            let q = r + gamma * values[s as usize & mask];
+            best = if q > best { q } else { best };
+        }
+        let change = (best - old).abs();
+        residual = if change > residual { change } else { residual };
+        *slot = best;
+    }
+    residual
 }
 
 /// Q(s, a) for every pair, laid out `s * n_actions + a`.

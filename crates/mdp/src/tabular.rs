@@ -107,6 +107,14 @@ impl TabularMdp {
         &self.outcomes[self.offsets[pair]..self.offsets[pair + 1]]
     }
 
+    /// The one outcome of a pair of a deterministic MDP, read without the offset table (one
+    /// memory access instead of two: policy evaluation reads one pair per state).
+    #[inline]
+    pub(crate) fn deterministic_outcome(&self, state: usize, action: usize) -> &Outcome {
+        debug_assert!(self.deterministic && state < self.n_states && action < self.n_actions);
+        &self.outcomes[state * self.n_actions + action]
+    }
+
     /// The outcomes of a pair, or an error if an index is out of range.
     pub fn checked_outcomes(&self, state: usize, action: usize) -> Result<&[Outcome], MdpError> {
         self.check_state(state)?;
