@@ -61,8 +61,36 @@ def time_sklearn(data_path, init_path, d, iters):
                       "mean_log_likelihood": float(gm.score(x))}))
 
 
+def write_csv(data_path, csv_path, d):
+    """The dataset as CSV with a header (what `helplab gmm fit` reads), full precision."""
+    x = np.fromfile(data_path, dtype="<f8").reshape(-1, d)
+    header = ",".join(f"x{j}" for j in range(d))
+    np.savetxt(csv_path, x, delimiter=",", header=header, comments="", fmt="%.17g")
+
+
+def end_to_end(csv_path, k, iters):
+    """What `helplab gmm fit DATA --k K --max-iter ITERS --tol 0 --restarts 1` does, the
+    scikit-learn way: read the CSV, k-means initialisation, ITERS EM iterations. Timed by the
+    caller as a whole process (interpreter start and imports included)."""
+    import warnings
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.mixture import GaussianMixture
+
+    x = np.loadtxt(csv_path, delimiter=",", skiprows=1)
+    gm = GaussianMixture(n_components=k, covariance_type="full", tol=0.0, reg_covar=1e-6,
+                         max_iter=iters, n_init=1, init_params="kmeans", random_state=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        gm.fit(x)
+    print(json.dumps({"mean_log_likelihood": float(gm.score(x)), "n_iter": int(gm.n_iter_)}))
+
+
 if __name__ == "__main__":
-    if sys.argv[1] == "prepare":
+    if sys.argv[1] == "csv":
+        write_csv(sys.argv[2], sys.argv[3], int(sys.argv[4]))
+    elif sys.argv[1] == "end-to-end":
+        end_to_end(sys.argv[2], int(sys.argv[3]), int(sys.argv[4]))
+    elif sys.argv[1] == "prepare":
         prepare(sys.argv[2], sys.argv[3], int(sys.argv[4]), int(sys.argv[5]), int(sys.argv[6]), int(sys.argv[7]))
     else:
         time_sklearn(sys.argv[2], sys.argv[3], int(sys.argv[4]), int(sys.argv[5]))
