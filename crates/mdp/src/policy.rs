@@ -341,7 +341,7 @@ pub fn improper_states(mdp: &TabularMdp, takes: &dyn Fn(usize, usize) -> bool) -
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::{value_iteration, TabularMdpBuilder, ValueIterationConfig};
     use proptest::prelude::*;
@@ -388,12 +388,12 @@ mod tests {
         assert!(evaluate_policy(&looping_chain(), &policy, Discount::new(0.9).unwrap()).is_err());
     }
 
-    /// A random MDP, deterministic or not, with a random policy.
-    fn random_mdp(n: usize, seed: Vec<(usize, f64, bool)>, stochastic: bool) -> TabularMdp {
-        let mut b = TabularMdpBuilder::new(n, 2);
+    /// A random MDP with `n_actions` actions, deterministic or not (then two outcomes a pair).
+    pub(crate) fn random_mdp(n: usize, n_actions: usize, seed: &[(usize, f64, bool)], stochastic: bool) -> TabularMdp {
+        let mut b = TabularMdpBuilder::new(n, n_actions);
         for s in 0..n {
-            for a in 0..2 {
-                let (next, reward, terminal) = seed[(s * 2 + a) % seed.len()];
+            for a in 0..n_actions {
+                let (next, reward, terminal) = seed[(s * n_actions + a) % seed.len()];
                 if stochastic {
                     b.outcome(s, a, 0.5, next % n, reward, terminal).unwrap();
                     b.outcome(s, a, 0.5, (next + s + 1) % n, -reward, false).unwrap();
@@ -414,7 +414,7 @@ mod tests {
             seed in proptest::collection::vec((0usize..8, -5.0f64..5.0, any::<bool>()), 1..20),
             stochastic in any::<bool>(),
         ) {
-            let mdp = random_mdp(n, seed, stochastic);
+            let mdp = random_mdp(n, 2, &seed, stochastic);
             let gamma = Discount::new(0.8).unwrap();
             let v_star = value_iteration(&mdp, &ValueIterationConfig::new(gamma)).unwrap();
             let policy = crate::greedy_policy(&mdp, &v_star.values, gamma).unwrap();
@@ -431,7 +431,7 @@ mod tests {
             seed in proptest::collection::vec((0usize..8, -5.0f64..5.0, any::<bool>()), 1..20),
             actions in proptest::collection::vec(0usize..2, 8),
         ) {
-            let mdp = random_mdp(n, seed, false);
+            let mdp = random_mdp(n, 2, &seed, false);
             let policy = Policy::new(actions[..n].to_vec());
             let closed = evaluate_deterministic(&mdp, &policy, 0.7);
             let iterated = evaluate_stochastic(&mdp, &policy, 0.7).unwrap();

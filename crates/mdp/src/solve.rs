@@ -338,6 +338,46 @@ mod tests {
         assert!(matches!(value_iteration(&mdp, &config).unwrap_err(), MdpError::NotConverged { sweeps: 50, .. }));
     }
 
+    /// The backup written out over `Outcome`s, as value iteration ran it before `ValueSweeper`.
+    fn plain_sweep(mdp: &TabularMdp, values: &[f64], gamma: f64) -> (Vec<f64>, f64) {
+        let mut residual: f64 = 0.0;
+        let next: Vec<f64> = (0..mdp.n_states())
+            .map(|s| {
+                let best =
+                    (0..mdp.n_actions()).map(|a| backup(mdp, values, gamma, s, a)).fold(f64::NEG_INFINITY, f64::max);
+                residual = residual.max((best - values[s]).abs());
+                best
+            })
+            .collect();
+        (next, residual)
+    }
+
+    proptest::proptest! {
+        /// ValueSweeper's flat layouts (the unrolled deterministic one for every action count up
+        /// to 9, and the stochastic one) give the plain backup's values and residual bit for bit,
+        /// sweep after sweep: a wrong sentinel, mask, order of operations or max would show.
+        #[test]
+        fn the_sweeper_is_the_plain_backup_bit_for_bit(
+            n in 1usize..12,
+            n_actions in 1usize..10,
+            table in proptest::collection::vec((0usize..12, -5.0f64..5.0, proptest::bool::weighted(0.2)), 1..40),
+            stochastic in proptest::bool::ANY,
+            gamma in 0.0f64..=1.0,
+        ) {
+            let mdp = crate::policy::tests::random_mdp(n, n_actions, &table, stochastic);
+            let mut sweeper = ValueSweeper::new(&mdp, Discount::new(gamma).unwrap()).unwrap();
+            let mut values = vec![0.0; n];
+            for _ in 0..5 {
+                let (next, residual) = plain_sweep(&mdp, &values, gamma);
+                let swept = sweeper.sweep();
+                proptest::prop_assert_eq!(swept.to_bits(), residual.to_bits());
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                proptest::prop_assert_eq!(bits(sweeper.values()), bits(&next));
+                values = next;
+            }
+        }
+    }
+
     #[test]
     fn ties_go_to_the_lowest_action() {
         assert_eq!(argmax_lowest(&[1.0, 3.0, 3.0, 2.0]), 1);

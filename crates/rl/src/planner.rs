@@ -620,6 +620,49 @@ mod tests {
         }
     }
 
+    /// Models replaced many times over, longer and shorter (so slots move to the end of the
+    /// arena, are reused and the arena is compacted), plan exactly as a planner given only the
+    /// final models: the arena bookkeeping loses no successor and mixes up no pair.
+    #[test]
+    fn replaced_models_plan_as_the_final_ones() {
+        let n = 200;
+        let mut churned = planner(n, 2, 0.9, 1.0);
+        let model = |s: usize, round: usize| -> Vec<Outcome> {
+            let k = 1 + (s + round) % 5;
+            (0..k)
+                .map(|i| Outcome {
+                    probability: 1.0 / k as f64,
+                    next_state: (s + i + round) % n,
+                    reward: -(((s + i) % 3) as f64),
+                    terminal: i == 4,
+                })
+                .collect()
+        };
+        for round in 0..60 {
+            for s in 0..n {
+                churned.set_known_deferred(s, round % 2, &model(s, round)).unwrap();
+            }
+            churned.replan();
+        }
+        let mut fresh = planner(n, 2, 0.9, 1.0);
+        for s in 0..n {
+            fresh.set_known(s, 0, &model(s, 58)).unwrap();
+            fresh.set_known(s, 1, &model(s, 59)).unwrap();
+        }
+        for s in 0..n {
+            assert!((churned.values()[s] - fresh.values()[s]).abs() < 1e-6, "state {s}");
+            for a in 0..2 {
+                assert!((churned.q(s, a) - fresh.q(s, a)).abs() < 1e-6, "pair ({s}, {a})");
+            }
+            assert_eq!(churned.greedy_action(s), argmax_lowest_row(&churned, s));
+        }
+        assert_eq!(churned.n_known(), 2 * n);
+    }
+
+    fn argmax_lowest_row(p: &OptimisticPlanner, s: usize) -> usize {
+        crate::greedy::argmax_lowest(p.q_row(s))
+    }
+
     /// Deferred changes and one replan reach the same values as replanning after each change.
     #[test]
     fn deferred_changes_then_one_replan_match_immediate_replans() {

@@ -293,6 +293,26 @@ impl Agent for QLearning {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        /// The greedy action kept with each row is `argmax_lowest` of the row after any sequence
+        /// of updates (ties included: q_init 0 and rewards 0 make many), so a stale cache shows.
+        #[test]
+        fn the_cached_greedy_action_is_the_rows_argmax(
+            updates in proptest::collection::vec((0usize..4, 0usize..3, -1i8..=1, 0usize..4, proptest::bool::ANY), 0..60),
+        ) {
+            let params = QLearningParams::new(4, 3, 0.9).alpha(0.5).check().unwrap();
+            let mut q = QLearning::new(params);
+            for (s, a, r, s2, terminal) in updates {
+                q.update(s, a, f64::from(r), s2, terminal).unwrap();
+                for state in 0..4 {
+                    proptest::prop_assert_eq!(q.greedy_action(state), argmax_lowest(q.q_row(state)));
+                }
+            }
+            let policy = q.greedy_policy();
+            proptest::prop_assert!((0..4).all(|s| policy.action(s) == argmax_lowest(q.q_row(s))));
+        }
+    }
     use help_mdp::apprenticeship::{run, ProtocolConfig};
     use help_mdp::{
         q_values, rng_from_seed, value_iteration, EvaluationSet, Evaluator, NoTeacher, TabularEnvironment, TabularMdp,
