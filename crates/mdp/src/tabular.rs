@@ -32,6 +32,8 @@ pub struct TabularMdp {
     offsets: Vec<usize>,
     outcomes: Vec<Outcome>,
     start: Vec<(usize, f64)>,
+    /// Whether every pair has exactly one outcome (computed once: the evaluator asks per policy).
+    deterministic: bool,
 }
 
 impl TabularMdp {
@@ -82,7 +84,8 @@ impl TabularMdp {
             offsets.push(outcomes.len());
         }
         check_start(&start, n_states)?;
-        Ok(Self { n_states, n_actions, offsets, outcomes, start })
+        let deterministic = offsets.windows(2).all(|w| w[1] - w[0] == 1);
+        Ok(Self { n_states, n_actions, offsets, outcomes, start, deterministic })
     }
 
     /// Number of states.
@@ -102,6 +105,14 @@ impl TabularMdp {
         debug_assert!(state < self.n_states && action < self.n_actions);
         let pair = state * self.n_actions + action;
         &self.outcomes[self.offsets[pair]..self.offsets[pair + 1]]
+    }
+
+    /// The one outcome of a pair of a deterministic MDP, read without the offset table (one
+    /// memory access instead of two: policy evaluation reads one pair per state).
+    #[inline]
+    pub(crate) fn deterministic_outcome(&self, state: usize, action: usize) -> &Outcome {
+        debug_assert!(self.deterministic && state < self.n_states && action < self.n_actions);
+        &self.outcomes[state * self.n_actions + action]
     }
 
     /// The outcomes of a pair, or an error if an index is out of range.
@@ -128,7 +139,7 @@ impl TabularMdp {
 
     /// Whether every pair has exactly one outcome (a deterministic MDP).
     pub fn is_deterministic(&self) -> bool {
-        self.offsets.windows(2).all(|w| w[1] - w[0] == 1)
+        self.deterministic
     }
 
     /// The largest absolute reward of any outcome.
