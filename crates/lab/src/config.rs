@@ -99,6 +99,22 @@ pub struct ProtocolSection {
     /// What an arm's `reached` counts (default: an optimal policy that stays optimal).
     #[serde(default)]
     pub reached: ReachedCriterion,
+    /// The human-effort axis of the `optimal_by_effort` figure, 0 to this (0: no such figure).
+    #[serde(default)]
+    pub effort_curve_max: usize,
+}
+
+/// Who takes the initiative for a trace in an apprenticeship arm.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitiativeConfig {
+    /// The thesis's protocol: the teacher reviews every episode and gives traces from its start.
+    #[default]
+    Teacher,
+    /// The agent asks for a trace when it cannot act with confidence; no episode is reviewed.
+    Agent,
+    /// As `agent`, and the teacher gives its trace from the start of its choice.
+    TeacherChoosesStart,
 }
 
 /// The event an apprenticeship arm's `reached` counts.
@@ -132,6 +148,9 @@ pub struct ArmConfig {
     /// The teacher that reviews this arm's episodes (none by default: autonomous learning).
     #[serde(default)]
     pub teacher: TeacherConfig,
+    /// Apprenticeship: who takes the initiative for a trace (default: the teacher, the thesis's).
+    #[serde(default)]
+    pub initiative: InitiativeConfig,
     /// A domain for this arm instead of the experiment's (for scaling experiments).
     pub domain: Option<DomainConfig>,
     /// The instructor of an instruction study (none by default: the learner alone).

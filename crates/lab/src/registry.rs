@@ -39,6 +39,9 @@ pub const BUILT_IN: &[BuiltIn] = built_in![
     "demo-outlier",
     "nao-reach",
     "nao-obstacle",
+    "taxi-asking",
+    "taxi10-asking",
+    "robot-taxi-asking",
 ];
 
 /// The built-in experiment called `name`.

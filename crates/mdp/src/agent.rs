@@ -28,6 +28,39 @@ pub trait Agent {
     /// The policy the agent would follow without exploring, one action per state; this is what
     /// is evaluated exactly on the true MDP.
     fn greedy_policy(&self) -> Policy;
+
+    /// Whether its learner can predict the outcome of `action` in `state` (a KWIK learner's
+    /// answer other than "I don't know"; an MBP learner's prediction not a default). `None`: the
+    /// agent cannot say (the default).
+    fn can_predict(&self, state: usize, action: usize) -> Option<bool> {
+        let _ = (state, action);
+        None
+    }
+
+    /// Whether it can act with confidence from `start` for at most `horizon` steps: its learner
+    /// can predict every pair on the plan it would follow, and that plan ends the episode (for a
+    /// pessimistic agent: reaches the goal). `None`: the agent cannot say (the default), and then
+    /// it never asks for help.
+    fn confident_from(&self, start: usize, horizon: usize) -> Option<bool> {
+        let _ = (start, horizon);
+        None
+    }
+}
+
+/// The agent's question to its teacher in the agent-initiated protocol: it cannot act with
+/// confidence from `start` and asks for a trace.
+pub struct Question<'a> {
+    /// The start state the agent is unsure of (the episode's start).
+    pub start: usize,
+    /// The agent's greedy policy now.
+    pub policy: &'a Policy,
+    /// Whether the teacher may give its trace from a start of its own choice, one of `starts`.
+    pub may_choose_start: bool,
+    /// The start states a trace may begin in when the teacher chooses.
+    pub starts: &'a [usize],
+    /// Whether the agent's learner can predict a (state, action) pair (`false` where it cannot
+    /// say).
+    pub can_predict: &'a dyn Fn(usize, usize) -> bool,
 }
 
 /// A teacher of the apprenticeship protocol (thesis section 3.2.1).
@@ -42,6 +75,21 @@ pub trait Teacher {
         let _ = state;
         None
     }
+
+    /// Whether this teacher reviews the agent's episodes at all (a person or a simulated
+    /// teacher does, each review costing human effort; the absent teacher of autonomous
+    /// learning does not).
+    fn reviews(&self) -> bool {
+        true
+    }
+
+    /// Answers the agent's question (agent-initiated protocol): a trace from `question.start`
+    /// (or, if `question.may_choose_start`, from one of `question.starts`), executed in `env`,
+    /// or `None` to decline. The default declines.
+    fn answer(&mut self, question: &Question<'_>, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
+        let _ = (question, env, rng);
+        None
+    }
 }
 
 /// The absent teacher of autonomous learning: it never gives a trace.
@@ -51,5 +99,9 @@ pub struct NoTeacher;
 impl Teacher for NoTeacher {
     fn review(&mut self, _episode: &Episode, _env: &dyn Environment, _rng: &mut Rng) -> Option<Trace> {
         None
+    }
+
+    fn reviews(&self) -> bool {
+        false
     }
 }

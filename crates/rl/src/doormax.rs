@@ -452,6 +452,16 @@ impl ModelLearner for Doormax {
         Ok(change_of(t, reward_changed | self.learn_transition(t.state, t.action, t.next_state)))
     }
 
+    /// Known where the optimistic model predicts: the reward is known, and so is the next
+    /// state unless the reward ends the episode.
+    fn knows(&self, state: usize, action: usize) -> bool {
+        match self.rewards.predict(self.table.terms(state), action) {
+            Some((_, true)) => true,
+            Some((_, false)) => self.predict_next_state(state, action).is_some(),
+            None => false,
+        }
+    }
+
     fn predict(&self, state: usize, action: usize, outcomes: &mut Vec<Outcome>) -> bool {
         outcomes.clear();
         let reward = self.rewards.predict(self.table.terms(state), action);

@@ -237,6 +237,16 @@ impl ModelLearner for GeneralConditions {
         Ok(change_of(t, reward_changed | self.learn_transition(t.state, t.action, t.next_state)))
     }
 
+    /// Known where the reward is learned and, unless it ends the episode, the next state too
+    /// (not the pessimistic "no change").
+    fn knows(&self, state: usize, action: usize) -> bool {
+        match self.rewards.predict(self.table.terms(state), action) {
+            Some((_, true)) => true,
+            Some((_, false)) => self.predict_next_state(state, action).is_some(),
+            None => false,
+        }
+    }
+
     fn predict(&self, state: usize, action: usize, outcomes: &mut Vec<Outcome>) -> bool {
         outcomes.clear();
         let (reward, terminal) =

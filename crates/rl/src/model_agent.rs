@@ -49,6 +49,13 @@ pub trait ModelLearner {
     /// returns `true`, or returns `false` for "I don't know". The outcomes form a distribution
     /// over states `0..n_states` with finite rewards. Indices must be in range.
     fn predict(&self, state: usize, action: usize, outcomes: &mut Vec<Outcome>) -> bool;
+
+    /// Whether the model knows the pair: a KWIK model's prediction (the default: `predict`
+    /// returns `true`); an MBP model overrides it to say whether its prediction is learned
+    /// rather than its pessimistic default. Indices must be in range.
+    fn knows(&self, state: usize, action: usize) -> bool {
+        self.predict(state, action, &mut Vec::new())
+    }
 }
 
 impl<M: ModelLearner + ?Sized> ModelLearner for Box<M> {
@@ -63,6 +70,9 @@ impl<M: ModelLearner + ?Sized> ModelLearner for Box<M> {
     }
     fn predict(&self, state: usize, action: usize, outcomes: &mut Vec<Outcome>) -> bool {
         (**self).predict(state, action, outcomes)
+    }
+    fn knows(&self, state: usize, action: usize) -> bool {
+        (**self).knows(state, action)
     }
 }
 
@@ -243,6 +253,42 @@ impl<M: ModelLearner> Agent for ModelAgent<M> {
 
     fn greedy_policy(&self) -> Policy {
         self.planner.greedy_policy()
+    }
+
+    fn can_predict(&self, state: usize, action: usize) -> Option<bool> {
+        (state < self.model.n_states() && action < self.model.n_actions()).then(|| self.model.knows(state, action))
+    }
+
+    /// Follows the greedy plan in its own model from `start` (the most likely outcome of each
+    /// step): confident when every pair on it is known and it ends the episode within `horizon`
+    /// steps without visiting a state twice. (Knowing every action along the plan instead asks
+    /// before nearly every episode in Taxi: some pairs, e.g. a pickup where no passenger can be,
+    /// are never seen by a pessimistic agent.)
+    fn confident_from(&self, start: usize, horizon: usize) -> Option<bool> {
+        let n_states = self.model.n_states();
+        if start >= n_states {
+            return None;
+        }
+        let mut seen = vec![false; n_states];
+        let mut state = start;
+        for _ in 0..horizon {
+            if std::mem::replace(&mut seen[state], true) {
+                return Some(false);
+            }
+            let action = self.greedy_action(state);
+            if !self.model.knows(state, action) {
+                return Some(false);
+            }
+            let likeliest = self
+                .prediction(state, action)
+                .and_then(|outcomes| outcomes.iter().max_by(|a, b| a.probability.total_cmp(&b.probability)));
+            match likeliest {
+                None => return Some(false),
+                Some(o) if o.terminal => return Some(true),
+                Some(o) => state = o.next_state,
+            }
+        }
+        Some(false)
     }
 }
 

@@ -422,6 +422,12 @@ impl ModelLearner for StochasticEffects {
         Ok(if changed { ModelChange::Action(t.action) } else { ModelChange::Unchanged })
     }
 
+    /// Known once the pair's condition has `m` samples (when the KWIK version would predict).
+    fn knows(&self, state: usize, action: usize) -> bool {
+        let counts = self.condition(state, action).and_then(|key| self.counts.get(&(action, key)));
+        counts.is_some_and(|c| c.n >= self.m)
+    }
+
     fn predict(&self, state: usize, action: usize, outcomes: &mut Vec<Outcome>) -> bool {
         outcomes.clear();
         let counts = self.condition(state, action).and_then(|key| self.counts.get(&(action, key)));

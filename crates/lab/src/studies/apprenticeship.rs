@@ -6,10 +6,10 @@
 //! [`ApprenticeshipStudy::new`], so a bad parameter is reported before any seed runs.
 
 use crate::bad_input::bad_input;
-use crate::config::{ExperimentConfig, ReachedCriterion, TeacherConfig};
+use crate::config::{ExperimentConfig, InitiativeConfig, ReachedCriterion, TeacherConfig};
 use crate::domains::{self, Domain};
 use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
-use help_mdp::apprenticeship::{self, ProtocolConfig};
+use help_mdp::apprenticeship::{self, Initiative, ProtocolConfig};
 use help_mdp::{rng_from_seed, Agent, Discount, EvaluationSet, Evaluator, NoTeacher, Teacher};
 use help_teach::{SimulatedTeacher, TraceWhen};
 use rand::seq::SliceRandom as _;
@@ -29,6 +29,7 @@ pub struct ApprenticeshipStudy {
     protocol: ProtocolConfig,
     grid: Vec<f64>,
     episode_grid: Option<Vec<f64>>,
+    effort_grid: Option<Vec<f64>>,
 }
 
 impl ApprenticeshipStudy {
@@ -85,6 +86,8 @@ impl ApprenticeshipStudy {
             grid: step_grid(protocol.max_agent_steps as f64, protocol.curve_points),
             episode_grid: (protocol.return_curve_episodes > 0)
                 .then(|| (1..=protocol.return_curve_episodes).map(|e| e as f64).collect()),
+            effort_grid: (protocol.effort_curve_max > 0)
+                .then(|| (0..=protocol.effort_curve_max).map(|e| e as f64).collect()),
         };
         for world in &study.worlds {
             let n = protocol.probe_states;
@@ -171,6 +174,33 @@ pub(crate) fn insert_valid_traces(result: &mut SeedResult, valid_at: &[usize], a
     result.curves.insert("valid_traces".into(), step_function_on_grid(&points, 0.0, grid));
 }
 
+/// The human-effort counts of one seed (DESIGN section 5, each input one): `traces`-independent
+/// `trace_steps`, `episodes_reviewed`, `questions`, `questions_declined`, the total
+/// `human_effort` and `human_effort_to_optimal` (capped at the total when never optimal).
+pub(crate) fn insert_effort(result: &mut SeedResult, effort: &apprenticeship::HumanEffort, to_optimal: Option<usize>) {
+    for (key, value) in [
+        ("trace_steps", effort.trace_steps),
+        ("episodes_reviewed", effort.episodes_reviewed),
+        ("questions", effort.questions),
+        ("questions_declined", effort.questions_declined),
+        ("human_effort", effort.total()),
+    ] {
+        result.metrics.insert(key.into(), value as f64);
+    }
+    result.insert_to_event("human_effort_to_optimal", to_optimal.map(|e| e as f64), effort.total() as f64);
+}
+
+/// The figure "fraction of start states optimal against cumulative human effort" of `name`.
+pub(crate) fn effort_curve(name: &str, grid: &[f64]) -> CurveSpec {
+    CurveSpec {
+        name: "optimal_by_effort".into(),
+        title: format!("{name}: policy quality against human effort"),
+        x_label: "cumulative human effort (traces + episodes reviewed + questions)".into(),
+        y_label: "fraction of start states where the greedy policy is optimal".into(),
+        grid: grid.to_vec(),
+    }
+}
+
 /// The cumulative valid-traces curve of an experiment called `name`, on `grid`.
 pub(crate) fn valid_traces_curve(name: &str, grid: &[f64]) -> CurveSpec {
     CurveSpec {
@@ -208,12 +238,18 @@ impl Study for ApprenticeshipStudy {
         let mut teacher = self.make_teacher(arm)?;
         let probes = self.probes(arm, seed);
         let mut rng = rng_from_seed(seed);
-        let outcome = apprenticeship::run_with_probes(
+        let initiative = match self.config.arms[arm].initiative {
+            InitiativeConfig::Teacher => Initiative::Teacher,
+            InitiativeConfig::Agent => Initiative::Agent,
+            InitiativeConfig::TeacherChoosesStart => Initiative::AgentTeacherChoosesStart,
+        };
+        let outcome = apprenticeship::run_with_initiative(
             world.domain.env.as_ref(),
             agent.as_mut(),
             teacher.as_mut(),
             &world.evaluator,
             &self.protocol,
+            initiative,
             &probes,
             &mut rng,
         )?;
@@ -240,6 +276,7 @@ impl Study for ApprenticeshipStudy {
         for (key, value) in metrics {
             result.metrics.insert(key.to_string(), value);
         }
+        insert_effort(&mut result, &outcome.effort, outcome.human_effort_to_optimal);
         if !probes.is_empty() {
             let on_probes = outcome.steps_to_optimal_on_probes.map(|s| s as f64);
             result.insert_to_event("steps_to_optimal_probes", on_probes, budget);
@@ -271,6 +308,14 @@ impl Study for ApprenticeshipStudy {
             let first = points.first().map_or(f64::NAN, |p| p.1);
             result.curves.insert("episode_return".into(), step_function_on_grid(&points, first, grid));
         }
+        if let Some(grid) = &self.effort_grid {
+            let points: Vec<(f64, f64)> =
+                outcome.records.iter().map(|r| (r.human_effort as f64, r.fraction_optimal)).collect();
+            result.curves.insert(
+                "optimal_by_effort".into(),
+                step_function_on_grid(&points, outcome.initial_fraction_optimal, grid),
+            );
+        }
         let points: Vec<(f64, f64)> =
             outcome.records.iter().map(|r| (r.agent_steps as f64, r.fraction_optimal)).collect();
         result.curves.insert(
@@ -298,6 +343,9 @@ impl Study for ApprenticeshipStudy {
             },
             valid_traces_curve(&self.config.name, &self.grid),
         ];
+        if let Some(grid) = &self.effort_grid {
+            curves.push(effort_curve(&self.config.name, grid));
+        }
         if let Some(grid) = &self.episode_grid {
             curves.push(CurveSpec {
                 name: "episode_return".into(),

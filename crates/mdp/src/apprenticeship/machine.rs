@@ -10,10 +10,15 @@
 //!
 //! The phases: [`Phase::Acting`] (the agent is to take its next step; the first step of an
 //! episode draws its start), [`Phase::Review`] (an episode has ended; the teacher gives a trace
-//! or declines) and [`Phase::Done`].
+//! or declines), [`Phase::Question`] (with the agent's initiative: before an episode from whose
+//! start it cannot act with confidence, the agent asks for a trace; the teacher answers or
+//! declines, and the episode then plays with no review) and [`Phase::Done`].
+//!
+//! Human effort is counted here too, each input once: a review (trace or not), a trace, a
+//! question (answered or declined).
 
-use super::{EpisodeRecord, ProtocolConfig, ProtocolOutcome};
-use crate::{Agent, Environment, Episode, Evaluator, MdpError, Policy, Rng, Teacher, Trace};
+use super::{EpisodeRecord, HumanEffort, Initiative, ProtocolConfig, ProtocolOutcome};
+use crate::{Agent, Environment, Episode, Evaluator, MdpError, Policy, Question, Rng, Teacher, Trace};
 
 /// The roles a [`Protocol`] is driven with: the environment the agent acts in, the agent, and
 /// the evaluator of the environment's true MDP.
@@ -34,6 +39,12 @@ pub enum Phase {
     /// An episode has ended: the teacher gives a trace ([`Protocol::give_trace`]) or declines
     /// ([`Protocol::decline`]).
     Review,
+    /// The agent cannot act with confidence from `start` and asks for a trace
+    /// ([`Protocol::answer`]); the episode from `start` plays after the answer.
+    Question {
+        /// The episode's start, drawn already.
+        start: usize,
+    },
     /// The step budget or the episode limit is spent (or, if asked, the policy is optimal).
     Done,
 }
@@ -44,6 +55,7 @@ impl Phase {
         match self {
             Self::Acting => "acting",
             Self::Review => "review",
+            Self::Question { .. } => "question",
             Self::Done => "done",
         }
     }
@@ -87,6 +99,11 @@ pub struct Protocol {
     // are skipped.
     memo: PolicyMemo,
     outcome: ProtocolOutcome,
+    initiative: Initiative,
+    /// The start of the next episode when a question drew it already.
+    next_start: Option<usize>,
+    /// Whether the answer to this episode's question was a trace, and a valid one.
+    answered: Option<bool>,
 }
 
 impl Protocol {
@@ -115,6 +132,8 @@ impl Protocol {
             optimal_at_start: first.optimal,
             initial_fraction_optimal: first.fraction_optimal,
             records: Vec::new(),
+            effort: HumanEffort::default(),
+            human_effort_to_optimal: first.optimal.then_some(0),
         };
         Ok(Self {
             config: *config,
@@ -125,7 +144,21 @@ impl Protocol {
             policy_at_start: None,
             memo,
             outcome,
+            initiative: Initiative::Teacher,
+            next_start: None,
+            answered: None,
         })
+    }
+
+    /// The same protocol with `initiative` (the thesis's, [`Initiative::Teacher`], by default).
+    pub fn with_initiative(mut self, initiative: Initiative) -> Self {
+        self.initiative = initiative;
+        self
+    }
+
+    /// Who takes the initiative.
+    pub fn initiative(&self) -> Initiative {
+        self.initiative
     }
 
     /// The same protocol, ending as soon as the greedy policy is optimal on the evaluation set
@@ -182,7 +215,19 @@ impl Protocol {
         let episode = match &mut self.episode {
             Some(episode) => episode,
             None => {
-                let start = world.env.reset(rng);
+                let start = match self.next_start.take() {
+                    Some(start) => start,
+                    None => {
+                        let start = world.env.reset(rng);
+                        let asks = self.initiative != Initiative::Teacher
+                            && world.agent.confident_from(start, self.config.horizon) == Some(false);
+                        if asks {
+                            self.phase = Phase::Question { start };
+                            return Ok(self.phase);
+                        }
+                        start
+                    }
+                };
                 self.policy_at_start = Some(world.agent.greedy_policy());
                 self.episode.insert(Episode::new(start))
             }
@@ -201,6 +246,11 @@ impl Protocol {
             world.agent.end_episode();
             self.outcome.episodes += 1;
             self.phase = Phase::Review;
+            if self.initiative != Initiative::Teacher {
+                // No review: the agent asked before the episode if it needed to.
+                let answered = self.answered.take();
+                return self.after_review(world, answered);
+            }
         }
         Ok(self.phase)
     }
@@ -218,6 +268,7 @@ impl Protocol {
         if self.phase != Phase::Review {
             return Err(self.wrong("decline"));
         }
+        self.outcome.effort.episodes_reviewed += 1;
         self.after_review(world, None)
     }
 
@@ -244,20 +295,95 @@ impl Protocol {
                 expected: "a trace from the episode's own start state",
             });
         }
+        let policy_at_start = self.policy_at_start.clone().unwrap_or_else(|| world.agent.greedy_policy());
+        let valid = self.teach(world, trace, teacher_value, policy_at_start)?;
+        self.outcome.effort.episodes_reviewed += 1;
+        self.after_review(world, Some(valid))
+    }
+
+    /// Counts a checked trace, judges it by Definition 1 against `policy`'s value at the
+    /// trace's start, and lets the agent learn from it; returns whether it was valid.
+    fn teach(
+        &mut self,
+        world: &mut World<'_>,
+        trace: &Trace,
+        teacher_value: Option<f64>,
+        policy: Policy,
+    ) -> Result<bool, MdpError> {
         trace.check_chain()?;
         for transition in &trace.transitions {
             world.evaluator.check_transition(transition)?;
         }
         let gamma = world.evaluator.gamma().get();
         let teacher_value = teacher_value.unwrap_or_else(|| trace.discounted_return(gamma));
-        let policy_at_start = self.policy_at_start.clone().unwrap_or_else(|| world.agent.greedy_policy());
-        let agent_value = self.memo.values(world.evaluator, policy_at_start)?[start];
+        let agent_value = self.memo.values(world.evaluator, policy)?[trace.start];
         let valid = teacher_value - world.evaluator.epsilon() > agent_value;
         self.outcome.traces += 1;
         self.outcome.valid_traces += usize::from(valid);
         self.outcome.teacher_steps += trace.len();
+        self.outcome.effort.traces += 1;
+        self.outcome.effort.trace_steps += trace.len();
         world.agent.learn_from_trace(trace);
-        self.after_review(world, Some(valid))
+        Ok(valid)
+    }
+
+    /// The teacher's answer to the agent's question: a trace (from the question's start or, if
+    /// the teacher chooses starts, from a state of the evaluation set; checked and judged as in
+    /// [`Protocol::give_trace`], against the agent's policy now) or `None` to decline. Either
+    /// way the question counts one; the episode from the question's start plays next. A refused
+    /// trace leaves the protocol unchanged.
+    pub fn answer(
+        &mut self,
+        world: &mut World<'_>,
+        trace: Option<&Trace>,
+        teacher_value: Option<f64>,
+    ) -> Result<Phase, MdpError> {
+        let Phase::Question { start } = self.phase else {
+            return Err(self.wrong("answer"));
+        };
+        match trace {
+            None => self.outcome.effort.questions_declined += 1,
+            Some(trace) => {
+                let chosen = self.initiative == Initiative::AgentTeacherChoosesStart
+                    && world.evaluator.states().contains(&trace.start);
+                if trace.start != start && !chosen {
+                    return Err(MdpError::BadParameter {
+                        name: "trace start",
+                        value: trace.start.to_string(),
+                        expected:
+                            "a trace from the start the agent asked about (or, if the teacher chooses, a start state)",
+                    });
+                }
+                let valid = self.teach(world, trace, teacher_value, world.agent.greedy_policy())?;
+                self.answered = Some(valid);
+            }
+        }
+        self.outcome.effort.questions += 1;
+        self.next_start = Some(start);
+        self.phase = Phase::Acting;
+        Ok(self.phase)
+    }
+
+    /// The question put to a simulated (or any) [`Teacher`] through [`Teacher::answer`].
+    pub fn ask(&mut self, teacher: &mut dyn Teacher, world: &mut World<'_>, rng: &mut Rng) -> Result<Phase, MdpError> {
+        let Phase::Question { start } = self.phase else {
+            return Err(self.wrong("ask"));
+        };
+        let policy = world.agent.greedy_policy();
+        let trace = {
+            let agent: &dyn Agent = &*world.agent;
+            let can_predict = |s: usize, a: usize| agent.can_predict(s, a).unwrap_or(false);
+            let question = Question {
+                start,
+                policy: &policy,
+                may_choose_start: self.initiative == Initiative::AgentTeacherChoosesStart,
+                starts: world.evaluator.states(),
+                can_predict: &can_predict,
+            };
+            teacher.answer(&question, world.env, rng)
+        };
+        let value = trace.as_ref().and_then(|t| teacher.policy_value(t.start));
+        self.answer(world, trace.as_ref(), value)
     }
 
     /// The review by a simulated (or any) [`Teacher`]: its trace if it gives one, with its own
@@ -271,6 +397,9 @@ impl Protocol {
         let Some(episode) = self.episode.as_ref().filter(|_| self.phase == Phase::Review) else {
             return Err(self.wrong("review"));
         };
+        if !teacher.reviews() {
+            return self.after_review(world, None);
+        }
         match teacher.review(episode, world.env, rng) {
             Some(trace) => {
                 let value = teacher.policy_value(episode.start);
@@ -298,10 +427,12 @@ impl Protocol {
             outcome.steps_to_optimal = None;
             outcome.traces_to_optimal = None;
             outcome.episodes_to_optimal = None;
+            outcome.human_effort_to_optimal = None;
         } else if outcome.steps_to_optimal.is_none() {
             outcome.steps_to_optimal = Some(outcome.agent_steps);
             outcome.traces_to_optimal = Some(outcome.traces);
             outcome.episodes_to_optimal = Some(outcome.episodes);
+            outcome.human_effort_to_optimal = Some(outcome.effort.total());
         }
         outcome.records.push(EpisodeRecord {
             episode: outcome.episodes,
@@ -316,6 +447,7 @@ impl Protocol {
             trace_valid: trace_valid.unwrap_or(false),
             fraction_optimal: report.fraction_optimal,
             optimal: report.optimal,
+            human_effort: outcome.effort.total(),
         });
         let over = outcome.agent_steps >= self.config.max_agent_steps
             || outcome.episodes >= self.config.max_episodes

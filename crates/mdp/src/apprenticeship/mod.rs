@@ -68,6 +68,47 @@ pub struct EpisodeRecord {
     pub fraction_optimal: f64,
     /// Whether the greedy policy is now optimal on the whole evaluation set.
     pub optimal: bool,
+    /// Human effort so far ([`HumanEffort::total`]).
+    pub human_effort: usize,
+}
+
+/// Who takes the initiative for a trace.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Initiative {
+    /// The thesis's protocol: the teacher reviews every episode and decides when to give a trace
+    /// from its start.
+    #[default]
+    Teacher,
+    /// The agent asks for a trace before an episode from whose start it cannot act with
+    /// confidence ([`crate::Agent::confident_from`]); the teacher gives one from that start or
+    /// declines. No episode is reviewed.
+    Agent,
+    /// As [`Initiative::Agent`], but the teacher may give its trace from a start of its own
+    /// choice (any state of the evaluation set).
+    AgentTeacherChoosesStart,
+}
+
+/// The human inputs of a run, each counting one (DESIGN section 5): traces, episodes the
+/// teacher reviewed, questions the agent asked (answered or declined).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct HumanEffort {
+    /// Traces given.
+    pub traces: usize,
+    /// Steps of those traces (reported, not part of the total: a trace counts one).
+    pub trace_steps: usize,
+    /// Episodes the teacher reviewed.
+    pub episodes_reviewed: usize,
+    /// Questions the agent asked.
+    pub questions: usize,
+    /// Questions the teacher declined.
+    pub questions_declined: usize,
+}
+
+impl HumanEffort {
+    /// Every human input counted once: traces + episodes reviewed + questions.
+    pub fn total(&self) -> usize {
+        self.traces + self.episodes_reviewed + self.questions
+    }
 }
 
 /// The result of a whole run.
@@ -99,6 +140,10 @@ pub struct ProtocolOutcome {
     pub initial_fraction_optimal: f64,
     /// One record per episode.
     pub records: Vec<EpisodeRecord>,
+    /// The human inputs of the run.
+    pub effort: HumanEffort,
+    /// Human effort ([`HumanEffort::total`]) by the time the policy was optimal and stayed so.
+    pub human_effort_to_optimal: Option<usize>,
 }
 
 /// Runs Algorithm 1 until the step budget or the episode limit is reached.
@@ -131,12 +176,30 @@ pub fn run_with_probes(
     probes: &[usize],
     rng: &mut Rng,
 ) -> Result<ProtocolOutcome, MdpError> {
+    run_with_initiative(env, agent, teacher, evaluator, config, Initiative::Teacher, probes, rng)
+}
+
+/// [`run_with_probes`] with the initiative `initiative` says: the thesis's protocol
+/// ([`Initiative::Teacher`]) or the agent's questions ([`Initiative::Agent`],
+/// [`Initiative::AgentTeacherChoosesStart`]), answered through [`Teacher::answer`].
+#[allow(clippy::too_many_arguments)]
+pub fn run_with_initiative(
+    env: &dyn Environment,
+    agent: &mut dyn Agent,
+    teacher: &mut dyn Teacher,
+    evaluator: &Evaluator,
+    config: &ProtocolConfig,
+    initiative: Initiative,
+    probes: &[usize],
+    rng: &mut Rng,
+) -> Result<ProtocolOutcome, MdpError> {
     let mut world = World { env, agent, evaluator };
-    let mut protocol = Protocol::new(&mut world, config, probes)?;
+    let mut protocol = Protocol::new(&mut world, config, probes)?.with_initiative(initiative);
     loop {
         match protocol.phase() {
             Phase::Acting => protocol.play_episode(&mut world, rng)?,
             Phase::Review => protocol.review_by(teacher, &mut world, rng)?,
+            Phase::Question { .. } => protocol.ask(teacher, &mut world, rng)?,
             Phase::Done => return Ok(protocol.into_outcome()),
         };
     }

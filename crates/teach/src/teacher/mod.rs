@@ -24,10 +24,11 @@ pub use scripted::{PolicyTeacher, TraceRule};
 
 use evaluation::{check_policy, q_value};
 use help_mdp::{
-    greedy_policy, value_iteration, Discount, Environment, Episode, Policy, Rng, TabularMdp, Teacher, Trace,
-    ValueIterationConfig, TIE_TOLERANCE,
+    greedy_policy, value_iteration, Discount, Environment, Episode, Policy, Question, Rng, TabularMdp, Teacher, Trace,
+    Transition, ValueIterationConfig, TIE_TOLERANCE,
 };
 use rand::Rng as _;
+use std::sync::Arc;
 
 /// How a [`SimulatedTeacher`] judges and demonstrates. `gamma`, `epsilon` and `horizon` are
 /// required ([`TeacherConfig::new`]); the rest have defaults. Checked when the teacher is built.
@@ -116,6 +117,9 @@ pub struct SimulatedTeacher {
     traces_given: usize,
     /// Episodes in a row that ended in a terminal state (for [`TraceWhen::UntilTwoSuccesses`]).
     successes_in_a_row: usize,
+    /// The true MDP, to follow a policy in thought (the agent's plan, its own traces).
+    mdp: Arc<TabularMdp>,
+    questions_answered: usize,
 }
 
 impl SimulatedTeacher {
@@ -152,6 +156,8 @@ impl SimulatedTeacher {
             episodes_reviewed: 0,
             traces_given: 0,
             successes_in_a_row: 0,
+            mdp: Arc::new(mdp.clone()),
+            questions_answered: 0,
         })
     }
 
@@ -223,6 +229,71 @@ impl SimulatedTeacher {
     }
 }
 
+impl SimulatedTeacher {
+    /// `policy` followed from `start` in thought on the true MDP, taking the likeliest outcome of
+    /// each step, for at most `horizon` steps or until the episode ends.
+    pub fn plan(&self, policy: &Policy, start: usize) -> Episode {
+        let mut plan = Episode::new(start);
+        let mut state = start;
+        for _ in 0..self.config.horizon {
+            let action = policy.action(state);
+            let Some(o) =
+                self.mdp.outcomes(state, action).iter().max_by(|a, b| a.probability.total_cmp(&b.probability))
+            else {
+                break;
+            };
+            plan.transitions.push(Transition {
+                state,
+                action,
+                reward: o.reward,
+                next_state: o.next_state,
+                terminal: o.terminal,
+            });
+            if o.terminal {
+                break;
+            }
+            state = o.next_state;
+        }
+        plan
+    }
+
+    /// Machine teaching: of `starts`, the one whose trace (piT followed in thought) covers the
+    /// most distinct (state, action) pairs the learner cannot predict; `preferred` on ties
+    /// (then the lowest state), and `preferred` when no trace covers any.
+    pub fn most_informative_start(
+        &self,
+        starts: &[usize],
+        preferred: usize,
+        can_predict: &dyn Fn(usize, usize) -> bool,
+    ) -> usize {
+        let uncovered = |start: usize| {
+            let mut pairs: Vec<(usize, usize)> = self
+                .plan(&self.policy, start)
+                .transitions
+                .iter()
+                .map(|t| (t.state, t.action))
+                .filter(|&(s, a)| !can_predict(s, a))
+                .collect();
+            pairs.sort_unstable();
+            pairs.dedup();
+            pairs.len()
+        };
+        let mut best = (uncovered(preferred), preferred);
+        for &start in starts.iter().filter(|&&s| s < self.n_states && s != preferred) {
+            let n = uncovered(start);
+            if n > best.0 {
+                best = (n, start);
+            }
+        }
+        best.1
+    }
+
+    /// How many of the agent's questions it has answered (with a trace or not).
+    pub fn questions_answered(&self) -> usize {
+        self.questions_answered
+    }
+}
+
 impl Teacher for SimulatedTeacher {
     /// A trace from the episode's start when [`SimulatedTeacher::first_mistake`] finds a mistake
     /// (or, with [`TraceWhen::UntilTwoSuccesses`], after every episode until two in a row ended).
@@ -253,5 +324,31 @@ impl Teacher for SimulatedTeacher {
 
     fn policy_value(&self, state: usize) -> Option<f64> {
         self.values.get(state).copied()
+    }
+
+    /// Declines when the agent's plan from the start (its greedy policy followed in thought on
+    /// the true MDP) ends the episode with no mistake by the test of value: the agent already
+    /// does as well as the teacher from there. Otherwise a trace from the question's start, or,
+    /// when it may choose, from [`SimulatedTeacher::most_informative_start`].
+    fn answer(&mut self, question: &Question<'_>, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
+        self.questions_answered += 1;
+        let fits = env.n_states() == self.n_states && env.n_actions() == self.n_actions;
+        if !fits || question.start >= self.n_states || question.policy.actions().len() != self.n_states {
+            return None;
+        }
+        if question.policy.actions().iter().any(|&a| a >= self.n_actions) {
+            return None;
+        }
+        let plan = self.plan(question.policy, question.start);
+        if plan.ended() && self.first_mistake(&plan).is_none() {
+            return None;
+        }
+        let start = if question.may_choose_start {
+            self.most_informative_start(question.starts, question.start, question.can_predict)
+        } else {
+            question.start
+        };
+        self.traces_given += 1;
+        Some(self.demonstrate(start, env, rng))
     }
 }
