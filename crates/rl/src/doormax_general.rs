@@ -304,4 +304,55 @@ mod tests {
         assert_eq!(model.predict_next_state(waiting, east), Some(world.encode(3, 2, 0, 1)));
         assert_eq!(world.step(waiting, east).0, world.encode(3, 2, 0, 1), "and that is the truth");
     }
+
+    /// The MBP-Agent says what it cannot predict although its pessimistic model predicts every
+    /// pair, and it is confident from a start only once its plan from there is known to the goal.
+    #[test]
+    fn the_mbp_agent_knows_what_it_does_not_know_and_when_its_plan_reaches_the_goal() {
+        use crate::{MbpAgent, MbpParams};
+        use help_mdp::Agent;
+        let world = GridTaxi::classic();
+        let params = MbpParams::new(0.95, -1.0).check().unwrap();
+        let mut agent = MbpAgent::doormax(&world, world.n_states(), 6, &params).unwrap();
+        let start = world.encode(1, 1, 0, 1);
+        assert_eq!(agent.can_predict(start, 0), Some(false), "nothing seen yet");
+        assert_eq!(agent.can_predict(world.n_states(), 0), None, "out of range");
+        assert_eq!(agent.confident_from(start, 50), Some(false));
+        let mut teacher = crate::test_worlds::OptimalTeacher::new(&world.mdp(), 0.95, 50);
+        let env = help_mdp::TabularEnvironment::new(world.mdp());
+        let mut rng = help_mdp::rng_from_seed(0);
+        let mut traces = 0;
+        while agent.confident_from(start, 50) != Some(true) && traces < 10 {
+            let trace =
+                help_mdp::Teacher::review(&mut teacher, &help_mdp::Episode::new(start), &env, &mut rng).unwrap();
+            agent.learn_from_trace(&trace);
+            assert!(trace.transitions.iter().all(|t| agent.can_predict(t.state, t.action) == Some(true)));
+            traces += 1;
+            // Then its own episode, as the protocol plays it after the answer: the plan may use
+            // pairs the trace generalised to but whose reward it has not seen yet.
+            let mut state = start;
+            for _ in 0..50 {
+                let action = agent.greedy_action(state);
+                let (next_state, reward, terminal) = world.step(state, action);
+                agent.observe(&Transition { state, action, reward, next_state, terminal });
+                if terminal {
+                    break;
+                }
+                state = next_state;
+            }
+        }
+        assert_eq!(agent.confident_from(start, 50), Some(true), "confident after {traces} traces");
+        // And rightly so: its greedy plan reaches the goal in the true world.
+        let (mut state, mut ended) = (start, false);
+        for _ in 0..50 {
+            let (next, _, terminal) = world.step(state, agent.greedy_action(state));
+            if terminal {
+                ended = true;
+                break;
+            }
+            state = next;
+        }
+        assert!(ended, "the plan it is sure of ends the episode");
+        assert_eq!(agent.confident_from(start, 2), Some(false), "but not within 2 steps");
+    }
 }

@@ -174,8 +174,8 @@ pub(crate) fn insert_valid_traces(result: &mut SeedResult, valid_at: &[usize], a
     result.curves.insert("valid_traces".into(), step_function_on_grid(&points, 0.0, grid));
 }
 
-/// The human-effort counts of one seed (DESIGN section 5, each input one): `traces`-independent
-/// `trace_steps`, `episodes_reviewed`, `questions`, `questions_declined`, the total
+/// The human-effort counts of one seed (DESIGN section 5, each input one; `traces` is recorded
+/// beside them): `trace_steps`, `episodes_reviewed`, `questions`, `questions_declined`, the total
 /// `human_effort` and `human_effort_to_optimal` (capped at the total when never optimal).
 pub(crate) fn insert_effort(result: &mut SeedResult, effort: &apprenticeship::HumanEffort, to_optimal: Option<usize>) {
     for (key, value) in [
@@ -285,6 +285,8 @@ impl Study for ApprenticeshipStudy {
         let two_in_a_row = outcome.records.windows(2).find(|w| w[0].ended && w[1].ended).map(|w| w[1]);
         result.insert_to_event("steps_to_two_successes", two_in_a_row.map(|r| r.agent_steps as f64), budget);
         result.insert_to_event("traces_to_two_successes", two_in_a_row.map(|r| r.traces as f64), outcome.traces as f64);
+        let effort = outcome.effort.total() as f64;
+        result.insert_to_event("human_effort_to_two_successes", two_in_a_row.map(|r| r.human_effort as f64), effort);
         result.reached = match self.criterion() {
             ReachedCriterion::Optimal => outcome.steps_to_optimal.is_some(),
             ReachedCriterion::TwoSuccesses => two_in_a_row.is_some(),

@@ -250,6 +250,12 @@ mod tests {
         fn greedy_policy(&self) -> Policy {
             Policy::new(self.learned.iter().map(|a| a.unwrap_or(1)).collect())
         }
+        fn can_predict(&self, state: usize, _action: usize) -> Option<bool> {
+            Some(self.learned[state].is_some())
+        }
+        fn confident_from(&self, start: usize, _horizon: usize) -> Option<bool> {
+            Some(self.learned[start].is_some())
+        }
     }
 
     /// Gives `scripted` traces: each one runs "always right" from the start, in the environment.
@@ -260,12 +266,23 @@ mod tests {
 
     impl Teacher for Scripted {
         fn review(&mut self, episode: &Episode, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
+            self.right_from(episode.start, env, rng)
+        }
+        fn answer(&mut self, question: &crate::Question<'_>, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
+            // When it may choose, it starts one step from the goal (state 3).
+            let start = if question.may_choose_start { 3 } else { question.start };
+            self.right_from(start, env, rng)
+        }
+    }
+
+    impl Scripted {
+        fn right_from(&mut self, start: usize, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
             if self.remaining == 0 {
                 return None;
             }
             self.remaining -= 1;
-            let mut trace = Episode::new(episode.start);
-            let mut s = episode.start;
+            let mut trace = Episode::new(start);
+            let mut s = start;
             loop {
                 let mut t = env.step(s, 0, rng);
                 if self.invent {
@@ -383,6 +400,103 @@ mod tests {
         let mut rng = rng_from_seed(1);
         let err = run(&env, &mut agent, &mut teacher, &evaluator(), &config(), &mut rng).unwrap_err();
         assert!(err.to_string().contains("dynamics"), "{err}");
+    }
+
+    #[test]
+    fn the_teacher_reviewing_every_episode_costs_one_per_review_and_one_per_trace() {
+        let env = TabularEnvironment::new(corridor());
+        let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
+        let mut teacher = Scripted { remaining: 1, invent: false };
+        let out = run(&env, &mut agent, &mut teacher, &evaluator(), &config(), &mut rng_from_seed(1)).unwrap();
+        assert_eq!(out.effort.episodes_reviewed, 6, "every episode reviewed");
+        assert_eq!((out.effort.traces, out.effort.trace_steps, out.effort.questions), (1, 4, 0));
+        assert_eq!(out.effort.total(), 7);
+        assert_eq!(out.human_effort_to_optimal, Some(2), "one review and its trace");
+        assert_eq!(out.records.iter().map(|r| r.human_effort).collect::<Vec<_>>(), [2, 3, 4, 5, 6, 7]);
+        let mut alone = Copycat { learned: vec![None; 4], observed: 0 };
+        let out = run(&env, &mut alone, &mut NoTeacher, &evaluator(), &config(), &mut rng_from_seed(1)).unwrap();
+        assert_eq!(out.effort.total(), 0, "autonomous learning costs no one anything");
+    }
+
+    #[test]
+    fn the_agent_asks_before_an_episode_it_is_unsure_of_and_is_never_reviewed() {
+        let env = TabularEnvironment::new(corridor());
+        let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
+        let mut teacher = Scripted { remaining: 5, invent: false };
+        let out = run_with_initiative(
+            &env,
+            &mut agent,
+            &mut teacher,
+            &evaluator(),
+            &config(),
+            Initiative::Agent,
+            &[],
+            &mut rng_from_seed(1),
+        )
+        .unwrap();
+        // It asks before the first episode, learns the way from the trace, and is sure after.
+        assert_eq!((out.effort.questions, out.effort.questions_declined, out.effort.traces), (1, 0, 1));
+        assert_eq!(out.effort.episodes_reviewed, 0);
+        assert_eq!(out.effort.total(), 2);
+        assert_eq!(out.steps_to_optimal, Some(4), "the first episode already follows the trace");
+        assert_eq!(out.agent_steps, 6 * 4);
+        assert!(out.records[0].trace_given && out.records[0].trace_valid);
+        assert!(out.records[1..].iter().all(|r| !r.trace_given));
+        assert_eq!(out.human_effort_to_optimal, Some(2));
+    }
+
+    #[test]
+    fn a_declined_question_still_costs_one_and_the_agent_asks_again() {
+        let env = TabularEnvironment::new(corridor());
+        let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
+        let mut teacher = Scripted { remaining: 0, invent: false };
+        let cfg = ProtocolConfig { horizon: 5, max_agent_steps: 1000, max_episodes: 3 };
+        let out = run_with_initiative(
+            &env,
+            &mut agent,
+            &mut teacher,
+            &evaluator(),
+            &cfg,
+            Initiative::Agent,
+            &[],
+            &mut rng_from_seed(1),
+        )
+        .unwrap();
+        assert_eq!((out.effort.questions, out.effort.questions_declined, out.effort.total()), (3, 3, 3));
+        assert_eq!(out.traces, 0);
+        assert_eq!(out.human_effort_to_optimal, None);
+    }
+
+    #[test]
+    fn a_trace_from_another_start_is_taken_only_when_the_teacher_may_choose() {
+        let env = TabularEnvironment::new(corridor());
+        let evaluator =
+            Evaluator::new(corridor(), Discount::new(1.0).unwrap(), EvaluationSet::AllStates, 1e-6).unwrap();
+        let mut rng = rng_from_seed(1);
+        let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
+        let mut world = World { env: &env, agent: &mut agent, evaluator: &evaluator };
+        let mut protocol = Protocol::new(&mut world, &config(), &[]).unwrap().with_initiative(Initiative::Agent);
+        assert_eq!(protocol.step(&mut world, &mut rng).unwrap(), Phase::Question { start: 0 });
+        let from_three = Scripted { remaining: 1, invent: false }.right_from(3, &env, &mut rng).unwrap();
+        assert!(protocol.answer(&mut world, Some(&from_three), None).is_err(), "the agent asked about state 0");
+        assert_eq!(protocol.phase(), Phase::Question { start: 0 }, "a refused answer changes nothing");
+        assert_eq!(protocol.outcome().effort, HumanEffort::default());
+
+        let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
+        let mut teacher = Scripted { remaining: 1, invent: false };
+        let out = run_with_initiative(
+            &env,
+            &mut agent,
+            &mut teacher,
+            &evaluator,
+            &config(),
+            Initiative::AgentTeacherChoosesStart,
+            &[],
+            &mut rng_from_seed(1),
+        )
+        .unwrap();
+        assert_eq!(out.teacher_steps, 1, "the chosen trace starts one step from the goal");
+        assert_eq!(agent.learned, vec![None, None, None, Some(0)]);
     }
 
     #[test]

@@ -186,8 +186,9 @@ pub struct ApprenticeshipSession {
     evaluator: Arc<Evaluator>,
     config: ApprenticeshipConfig,
     rng: Rng,
-    /// Algorithm 1 itself: every rule and count of the protocol.
-    protocol: Protocol,
+    /// Algorithm 1 itself: every rule and count of the protocol (boxed: the session is one of
+    /// several kinds a caller may hold in one enum).
+    protocol: Box<Protocol>,
     phase: ApprenticeshipPhase,
     episode: Episode,
     trace: Option<Trace>,
@@ -237,7 +238,7 @@ impl ApprenticeshipSession {
             evaluator,
             config,
             rng: rng_from_seed(seed),
-            protocol,
+            protocol: Box::new(protocol),
             phase: ApprenticeshipPhase::Review,
             episode: Episode::new(0),
             trace: None,

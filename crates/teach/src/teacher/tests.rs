@@ -282,3 +282,63 @@ fn until_two_successes_gives_a_trace_after_every_episode_then_stops() {
     let mut on_mistake = optimal_teacher(&taxi);
     assert!(on_mistake.review(&perfect, &taxi, &mut rng).is_none(), "the default judges the episode instead");
 }
+
+/// The agent asks from `start` with `policy`; whether it may choose, and what it can predict.
+fn ask(
+    teacher: &mut SimulatedTeacher,
+    taxi: &Taxi,
+    start: usize,
+    policy: &Policy,
+    choose: bool,
+    can_predict: &dyn Fn(usize, usize) -> bool,
+) -> Option<Trace> {
+    let starts = taxi.start_states();
+    let question = Question { start, policy, may_choose_start: choose, starts, can_predict };
+    teacher.answer(&question, taxi, &mut rng_from_seed(3))
+}
+
+#[test]
+fn a_question_is_declined_when_the_agents_plan_is_as_good_and_answered_from_its_start_otherwise() {
+    let taxi = Taxi::classic();
+    let mut teacher = optimal_teacher(&taxi);
+    let optimal = teacher.policy().clone();
+    let start = start_away_from_passenger(&taxi);
+    let knows_nothing = |_: usize, _: usize| false;
+    assert!(ask(&mut teacher, &taxi, start, &optimal, false, &knows_nothing).is_none(), "nothing to teach");
+    // A policy that only ever picks up where no passenger is: a mistake on its first step.
+    let stuck = Policy::new(vec![TaxiAction::Pickup as usize; taxi.n_states()]);
+    let trace = ask(&mut teacher, &taxi, start, &stuck, false, &knows_nothing).unwrap();
+    assert_eq!(trace.start, start);
+    assert!(trace.ended());
+    assert_eq!(teacher.questions_answered(), 2);
+    assert_eq!(teacher.traces_given(), 1);
+}
+
+#[test]
+fn a_teacher_that_chooses_starts_where_its_trace_shows_the_most_the_learner_cannot_predict() {
+    let taxi = Taxi::classic();
+    let mut teacher = optimal_teacher(&taxi);
+    let stuck = Policy::new(vec![TaxiAction::Pickup as usize; taxi.n_states()]);
+    let asked = start_away_from_passenger(&taxi);
+    // The learner can predict everything but the dropoff: every optimal trace ends with one,
+    // so no start shows more than one unknown pair, and the teacher keeps the agent's start.
+    let all_but_dropoff = |_: usize, a: usize| a != TaxiAction::Dropoff as usize;
+    assert_eq!(ask(&mut teacher, &taxi, asked, &stuck, true, &all_but_dropoff).unwrap().start, asked);
+    // It cannot predict anything west: the chosen start's trace goes west most often.
+    let no_west = |_: usize, a: usize| a != TaxiAction::West as usize;
+    let chosen = teacher.most_informative_start(taxi.start_states(), asked, &no_west);
+    let wests = |start: usize| {
+        let plan = teacher.plan(teacher.policy(), start);
+        let mut pairs: Vec<usize> =
+            plan.transitions.iter().filter(|t| t.action == TaxiAction::West as usize).map(|t| t.state).collect();
+        pairs.sort_unstable();
+        pairs.dedup();
+        pairs.len()
+    };
+    assert!(taxi.start_states().iter().all(|&s| wests(s) <= wests(chosen)), "no start shows more");
+    let fewest = *taxi.start_states().iter().min_by_key(|&&s| wests(s)).unwrap();
+    assert!(wests(chosen) > wests(fewest));
+    assert_eq!(teacher.most_informative_start(taxi.start_states(), fewest, &no_west), chosen);
+    let trace = ask(&mut teacher, &taxi, fewest, &stuck, true, &no_west).unwrap();
+    assert_eq!(trace.start, chosen, "and that is where its trace starts");
+}
