@@ -31,6 +31,11 @@ name = "taxi-mbp"
 study = "apprenticeship"
 learner = "mbp-doormax"
 [[conditions]]
+name = "taxi-asking"
+study = "apprenticeship"
+learner = "mbp-doormax"
+initiative = "agent"
+[[conditions]]
 name = "highway-motivational"
 study = "instruction"
 learner = "q-learning"
@@ -214,6 +219,34 @@ test("apprenticeship: watch the agent's episode, then give a trace with the arro
   v = await settle(s, (v) => v.metrics.declined === 1, "the decline");
   await finish(s, "apprenticeship");
   assert.deepEqual(s.sent.map((e) => e.type), ["start_trace", ...keys.map(() => "move"), "finish_trace", "decline"]);
+});
+
+test("apprenticeship, agent-initiated: the agent asks before its episode, the person answers with a trace, then declines", async () => {
+  const s = await open("taxi-asking");
+  const { page } = s;
+  await setSpeed(page, 30);
+  await page.waitForFunction(() => /The agent asks/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
+  let v = await settle(s, (v) => v.metrics.phase === "question", "the question");
+  assert.equal(v.metrics.episodes, 0, "it asks before it acts");
+  assert.equal(v.world.state, v.world.question, "the page shows the start it asks about");
+  await page.keyboard.press("t");
+  await page.waitForFunction(() => /Your trace/.test(document.getElementById("phase").textContent));
+  v = await settle(s, (v) => v.metrics.phase === "tracing", "the trace");
+  assert.equal(v.world.trace.start, v.world.question, "the trace starts where the agent asked");
+  for (const k of ["ArrowUp", "ArrowRight"]) await page.keyboard.press(k);
+  await settle(s, (v) => v.world.trace && v.world.trace.steps.length === 2, "the trace's moves");
+  await page.keyboard.press("Enter");
+  v = await settle(s, (v) => v.metrics.traces === 1 && v.metrics.phase !== "tracing", "the answer");
+  assert.equal(v.metrics.questions, 1);
+  assert.ok(v.metrics.episodes >= 1, "the episode from that start played");
+  if (v.metrics.phase === "question") {
+    await page.waitForFunction(() => /The agent asks/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
+    await page.keyboard.press("n");
+    v = await settle(s, (v) => v.metrics.declined === 1, "the decline");
+    assert.equal(v.metrics.questions, 2, "a declined question counts too");
+  }
+  await page.screenshot({ path: path.join(shots, "apprenticeship-asking.png") });
+  await finish(s, "apprenticeship-asking");
 });
 
 /** Runs the highway for a few steps (space, wait, space) and waits for the page to settle. */
@@ -618,7 +651,7 @@ test("researcher page: performance against interactions by kind, one band per co
 
 test("the database holds every input given, and replaying each session rebuilds it", async () => {
   const studies = Object.values(sessions);
-  assert.equal(studies.filter((s) => s.sent).length, 5, "every study's test passed");
+  assert.equal(studies.filter((s) => s.sent).length, 6, "every study's test passed");
   // The live metrics, as the researcher sees them, before the server stops.
   const listed = await api("GET", "/api/r/sessions");
   const live = Object.fromEntries(listed.sessions.map((r) => [r.id, r.metrics]));

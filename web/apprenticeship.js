@@ -52,7 +52,10 @@
   function show(v) {
     const phase = v.metrics.phase;
     if (phase === "tracing") draw(v.world.state, "Your trace: drive with the arrow keys, P and D (" + v.world.trace.steps.length + " steps)");
-    else if (phase === "review") {
+    else if (phase === "question") {
+      draw(v.world.question, "The agent asks: it is not sure what to do from here. Show it (T: give a trace from this start) or decline (N).");
+      if (v.metrics.interactions_left === 0) message("No traces left: decline, or end the session.");
+    } else if (phase === "review") {
       draw(v.world.state, "Did the agent do well? Give a trace (T) or let it go on (N).");
       if (v.metrics.interactions_left === 0) message("No traces left: let the agent go on, or end the session.");
     } else draw(v.world.state, ""); // the banner says the session has ended
@@ -62,7 +65,7 @@
     view = v;
     // A replay shows the state at the chosen event at once: no animation to lag behind it.
     if (HELP.replaying) { shownEpisode = v.world.episode_number; show(v); return; }
-    if (v.world.episode_number !== shownEpisode && v.metrics.phase !== "tracing") {
+    if (v.world.episode_number !== shownEpisode && v.metrics.phase !== "tracing" && v.world.episode.length > 0) {
       shownEpisode = v.world.episode_number;
       animate(v, () => show(view));
     } else if (!animating) show(v);
@@ -75,8 +78,8 @@
     if (phase === "tracing" && e.key in KEYS) send({ type: "move", action: KEYS[e.key] });
     else if (phase === "tracing" && e.key === "Enter") send({ type: "finish_trace" });
     else if (phase === "tracing" && e.key === "Escape") send({ type: "abandon_trace" });
-    else if (phase === "review" && (e.key === "t" || e.key === "T")) send({ type: "start_trace" });
-    else if (phase === "review" && (e.key === "n" || e.key === "N")) send({ type: "decline" });
+    else if ((phase === "review" || phase === "question") && (e.key === "t" || e.key === "T")) send({ type: "start_trace" });
+    else if ((phase === "review" || phase === "question") && (e.key === "n" || e.key === "N")) send({ type: "decline" });
     else return;
     // The key is handled here and nowhere else: Enter or space must not also click the button
     // that has the focus (the one clicked last).

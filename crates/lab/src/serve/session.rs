@@ -183,6 +183,10 @@ pub enum SessionConfig {
         /// End once the agent's policy is optimal.
         #[serde(default = "d_true")]
         stop_when_optimal: bool,
+        /// Who takes the initiative: `teacher` (the person reviews every episode, the thesis's
+        /// protocol) or `agent` (the agent asks for a trace before an episode it is unsure of).
+        #[serde(default)]
+        initiative: crate::config::InitiativeConfig,
         /// A practice phase first: its inputs are logged, not counted (the page's "Start the
         /// study" ends it and the session starts afresh).
         #[serde(default)]
@@ -507,6 +511,7 @@ impl LiveSession {
                 trace_budget,
                 max_trace_steps,
                 stop_when_optimal,
+                initiative,
                 practice: _,
             } => {
                 let agent = resolve_agent(learner.map(ApprenticeLearner::agent), agent)?;
@@ -525,6 +530,13 @@ impl LiveSession {
                     trace_budget,
                     max_trace_steps,
                     stop_when_optimal,
+                    initiative: match initiative {
+                        crate::config::InitiativeConfig::Teacher => help_mdp::apprenticeship::Initiative::Teacher,
+                        crate::config::InitiativeConfig::Agent => help_mdp::apprenticeship::Initiative::Agent,
+                        crate::config::InitiativeConfig::TeacherChoosesStart => {
+                            help_mdp::apprenticeship::Initiative::AgentTeacherChoosesStart
+                        }
+                    },
                 };
                 Machine::Apprenticeship(
                     ApprenticeshipSession::new(domain.env.clone(), agent, evaluator, config, seed)
@@ -712,6 +724,7 @@ impl LiveSession {
                     "phase": s.phase().name(), "episodes": c.episodes, "agent_steps": c.agent_steps,
                     "teacher_steps": c.teacher_steps, "traces": c.traces.used, "traces_left": c.traces.left(),
                     "valid_traces": c.valid_traces, "declined": c.declined, "abandoned": c.abandoned,
+                    "questions": c.questions,
                     "interactions": c.traces.used, "interactions_left": c.traces.left(),
                     "steps_to_optimal": c.steps_to_optimal, "traces_to_optimal": c.traces_to_optimal,
                     "fraction_optimal": last,
@@ -840,6 +853,7 @@ impl LiveSession {
                     "trace": s.trace().map(|t| json!({"start": t.start, "steps": steps(t)})),
                     "state": s.current_state(),
                     "horizon": s.config().horizon,
+                    "question": s.question(),
                 })
             }
             Machine::Instruction(s) => {
@@ -983,6 +997,30 @@ mod tests {
         );
         assert_eq!(live.metrics()["traces"], 1);
         assert_eq!(live.n_refused, 1);
+    }
+
+    #[test]
+    fn an_agent_initiated_apprenticeship_session_records_questions_and_answers_and_replays_exactly() {
+        let config: SessionConfig = serde_json::from_str(
+            r#"{"study":"apprenticeship","learner":"mbp-doormax","max_episodes":20,"initiative":"agent"}"#,
+        )
+        .unwrap();
+        let live = LiveSession::build(&config, 3).unwrap();
+        assert_eq!(live.view()["world"]["question"], live.view()["world"]["state"], "it asks about the start shown");
+        let live = replayed_equals_live(
+            &config,
+            3,
+            &[
+                r#"{"type":"start_trace"}"#,
+                r#"{"type":"move","action":0}"#,
+                r#"{"type":"move","action":2}"#,
+                r#"{"type":"finish_trace"}"#,
+                r#"{"type":"decline"}"#,
+            ],
+        );
+        let m = live.metrics();
+        assert_eq!(m["traces"], 1);
+        assert!(m["questions"].as_u64().unwrap() >= 1, "{m}");
     }
 
     #[test]

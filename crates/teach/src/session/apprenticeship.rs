@@ -15,7 +15,7 @@
 //! the return of the trace they gave, as in `help_mdp::apprenticeship`.
 
 use super::{check_below, Budget, SessionError};
-use help_mdp::apprenticeship::{Phase, Protocol, ProtocolConfig, ProtocolOutcome, World};
+use help_mdp::apprenticeship::{Initiative, Phase, Protocol, ProtocolConfig, ProtocolOutcome, World};
 use help_mdp::{rng_from_seed, Agent, Environment, Episode, Evaluator, MdpError, Policy, Rng, Trace};
 use std::sync::Arc;
 
@@ -35,6 +35,9 @@ pub struct ApprenticeshipConfig {
     pub max_trace_steps: usize,
     /// End the session as soon as the greedy policy is optimal.
     pub stop_when_optimal: bool,
+    /// Who takes the initiative: the person reviews every episode (the thesis's protocol, the
+    /// default) or the agent asks before an episode it is unsure of ([`ApprenticeshipPhase::Question`]).
+    pub initiative: Initiative,
 }
 
 impl ApprenticeshipConfig {
@@ -48,6 +51,7 @@ impl ApprenticeshipConfig {
             trace_budget: Some(20),
             max_trace_steps: 100,
             stop_when_optimal: true,
+            initiative: Initiative::Teacher,
         }
     }
 
@@ -105,6 +109,9 @@ impl ApprenticeshipEvent {
 pub enum ApprenticeshipPhase {
     /// The agent's episode has played; waiting for the person's decision.
     Review,
+    /// The agent asks for a trace from the next episode's start (the agent's initiative):
+    /// [`ApprenticeshipEvent::StartTrace`] answers, [`ApprenticeshipEvent::Decline`] declines.
+    Question,
     /// The person is driving a trace.
     Tracing,
     /// Nothing more is taken.
@@ -116,6 +123,7 @@ impl ApprenticeshipPhase {
     pub fn name(&self) -> &'static str {
         match self {
             Self::Review => "review",
+            Self::Question => "question",
             Self::Tracing => "tracing",
             Self::Ended => "ended",
         }
@@ -135,8 +143,10 @@ pub struct ApprenticeshipCounters {
     pub traces: Budget,
     /// Traces valid by Definition 1.
     pub valid_traces: usize,
-    /// Episodes the person let pass without a trace.
+    /// Episodes the person let pass without a trace (and questions declined).
     pub declined: usize,
+    /// Questions the agent asked.
+    pub questions: usize,
     /// Traces started and thrown away.
     pub abandoned: usize,
     /// The agent steps after which the greedy policy was optimal and stayed so.
@@ -192,6 +202,8 @@ pub struct ApprenticeshipSession {
     phase: ApprenticeshipPhase,
     episode: Episode,
     trace: Option<Trace>,
+    /// The phase a trace returns to when abandoned (the review or the question it answers).
+    before_trace: ApprenticeshipPhase,
     counters: ApprenticeshipCounters,
     curve: Vec<ApprenticeshipPoint>,
 }
@@ -227,7 +239,8 @@ impl ApprenticeshipSession {
             max_episodes: config.max_episodes,
         };
         let mut world = World { env: env.as_ref(), agent: agent.as_mut(), evaluator: evaluator.as_ref() };
-        let mut protocol = Protocol::new(&mut world, &protocol_config, &[]).map_err(learner_error)?;
+        let mut protocol =
+            Protocol::new(&mut world, &protocol_config, &[]).map_err(learner_error)?.with_initiative(config.initiative);
         if config.stop_when_optimal {
             protocol = protocol.stopping_when_optimal();
         }
@@ -242,6 +255,7 @@ impl ApprenticeshipSession {
             phase: ApprenticeshipPhase::Review,
             episode: Episode::new(0),
             trace: None,
+            before_trace: ApprenticeshipPhase::Review,
             counters: ApprenticeshipCounters {
                 episodes: 0,
                 agent_steps: 0,
@@ -249,6 +263,7 @@ impl ApprenticeshipSession {
                 traces: Budget::new(config.trace_budget),
                 valid_traces: 0,
                 declined: 0,
+                questions: 0,
                 abandoned: 0,
                 steps_to_optimal: first.steps_to_optimal,
                 traces_to_optimal: first.traces_to_optimal,
@@ -294,9 +309,10 @@ impl ApprenticeshipSession {
     /// The state the taxi is in for the person: the trace's current state while tracing, the
     /// end of the agent's episode otherwise.
     pub fn current_state(&self) -> usize {
-        match &self.trace {
-            Some(t) => t.transitions.last().map_or(t.start, |s| s.next_state),
-            None => self.episode.transitions.last().map_or(self.episode.start, |s| s.next_state),
+        match (&self.trace, self.question()) {
+            (Some(t), _) => t.transitions.last().map_or(t.start, |s| s.next_state),
+            (None, Some(start)) => start,
+            (None, None) => self.episode.transitions.last().map_or(self.episode.start, |s| s.next_state),
         }
     }
 
@@ -337,6 +353,21 @@ impl ApprenticeshipSession {
                 self.phase = P::Ended;
                 Ok(())
             }
+            (P::Question, E::Decline) => {
+                let mut world =
+                    World { env: self.env.as_ref(), agent: self.agent.as_mut(), evaluator: &self.evaluator };
+                self.protocol.answer(&mut world, None, None).map_err(learner_error)?;
+                self.counters.declined += 1;
+                self.after_review()
+            }
+            (P::Question, E::StartTrace) => {
+                self.counters.traces.check()?;
+                self.trace = Some(Trace::new(self.current_state()));
+                self.before_trace = P::Question;
+                self.phase = P::Tracing;
+                Ok(())
+            }
+            (P::Question, _) => Err(self.wrong(event, "give a trace from this start, or decline")),
             (P::Review, E::Decline) => {
                 let mut world =
                     World { env: self.env.as_ref(), agent: self.agent.as_mut(), evaluator: &self.evaluator };
@@ -347,6 +378,7 @@ impl ApprenticeshipSession {
             (P::Review, E::StartTrace) => {
                 self.counters.traces.check()?;
                 self.trace = Some(Trace::new(self.episode.start));
+                self.before_trace = P::Review;
                 self.phase = P::Tracing;
                 Ok(())
             }
@@ -376,7 +408,7 @@ impl ApprenticeshipSession {
             (P::Tracing, E::AbandonTrace) => {
                 self.trace = None;
                 self.counters.abandoned += 1;
-                self.phase = P::Review;
+                self.phase = self.before_trace;
                 Ok(())
             }
             (P::Tracing, _) => Err(self.wrong(event, "move, finish the trace, or abandon it")),
@@ -388,7 +420,11 @@ impl ApprenticeshipSession {
     fn finish_trace(&mut self) -> Result<(), SessionError> {
         let trace = self.trace.take().expect("a trace to finish");
         let mut world = World { env: self.env.as_ref(), agent: self.agent.as_mut(), evaluator: &self.evaluator };
-        self.protocol.give_trace(&mut world, &trace, None).map_err(learner_error)?;
+        if self.before_trace == ApprenticeshipPhase::Question {
+            self.protocol.answer(&mut world, Some(&trace), None).map_err(learner_error)?;
+        } else {
+            self.protocol.give_trace(&mut world, &trace, None).map_err(learner_error)?;
+        }
         self.counters.traces.used += 1;
         self.after_review()
     }
@@ -396,13 +432,44 @@ impl ApprenticeshipSession {
     /// Takes the protocol's counts and judgement into the session's view, then plays the next
     /// episode or ends.
     fn after_review(&mut self) -> Result<(), SessionError> {
+        self.sync_curve();
+        self.play_episode()
+    }
+
+    /// Plays one agent episode and waits for the review, or ends when the protocol is done.
+    fn play_episode(&mut self) -> Result<(), SessionError> {
+        let mut world = World { env: self.env.as_ref(), agent: self.agent.as_mut(), evaluator: &self.evaluator };
+        let mut phase = self.protocol.phase();
+        while phase == Phase::Acting {
+            phase = self.protocol.play_episode(&mut world, &mut self.rng).map_err(learner_error)?;
+        }
+        match phase {
+            Phase::Done => self.phase = ApprenticeshipPhase::Ended,
+            Phase::Question { .. } => self.phase = ApprenticeshipPhase::Question,
+            _ => {
+                self.episode = self.protocol.episode().cloned().unwrap_or_else(|| Episode::new(0));
+                self.phase = ApprenticeshipPhase::Review;
+            }
+        }
+        let outcome = self.protocol.outcome();
+        self.counters.episodes = outcome.episodes;
+        self.counters.agent_steps = outcome.agent_steps;
+        if self.config.initiative != Initiative::Teacher {
+            // Episodes played on the agent's own between two questions are judged already.
+            self.sync_curve();
+        }
+        Ok(())
+    }
+
+    fn sync_curve(&mut self) {
         let outcome = self.protocol.outcome();
         let c = &mut self.counters;
         c.teacher_steps = outcome.teacher_steps;
         c.valid_traces = outcome.valid_traces;
         c.steps_to_optimal = outcome.steps_to_optimal;
         c.traces_to_optimal = outcome.traces_to_optimal;
-        if let Some(record) = outcome.records.last() {
+        c.questions = outcome.effort.questions;
+        for record in &outcome.records[self.curve.len() - 1..] {
             self.curve.push(ApprenticeshipPoint {
                 episode: record.episode,
                 agent_steps: record.agent_steps,
@@ -412,23 +479,14 @@ impl ApprenticeshipSession {
                 optimal: record.optimal,
             });
         }
-        self.play_episode()
     }
 
-    /// Plays one agent episode and waits for the review, or ends when the protocol is done.
-    fn play_episode(&mut self) -> Result<(), SessionError> {
-        let mut world = World { env: self.env.as_ref(), agent: self.agent.as_mut(), evaluator: &self.evaluator };
-        match self.protocol.play_episode(&mut world, &mut self.rng).map_err(learner_error)? {
-            Phase::Done => self.phase = ApprenticeshipPhase::Ended,
-            _ => {
-                self.episode = self.protocol.episode().cloned().unwrap_or_else(|| Episode::new(0));
-                self.phase = ApprenticeshipPhase::Review;
-            }
+    /// The start the agent asks about, while it asks.
+    pub fn question(&self) -> Option<usize> {
+        match self.protocol.phase() {
+            Phase::Question { start } => Some(start),
+            _ => None,
         }
-        let outcome = self.protocol.outcome();
-        self.counters.episodes = outcome.episodes;
-        self.counters.agent_steps = outcome.agent_steps;
-        Ok(())
     }
 
     /// The protocol's own counts and per-episode records (what a simulation's
@@ -608,6 +666,7 @@ mod tests {
             trace_budget: None,
             max_trace_steps: horizon,
             stop_when_optimal: false,
+            initiative: Initiative::Teacher,
         };
         let mut session =
             ApprenticeshipSession::new(taxi.clone(), Box::new(mbp_agent(&taxi)), evaluator.clone(), config, seed)
@@ -630,6 +689,59 @@ mod tests {
         assert_eq!(through_session, &library, "steps, traces, valid traces, steps_to_optimal, every count");
         assert_eq!(session.counters().traces.used, library.traces);
         assert_eq!(session.curve().len(), library.records.len() + 1);
+    }
+
+    /// With the agent's initiative the person answers questions instead of reviewing: the
+    /// MBP-Agent knows nothing, so it asks before its first episode; a trace answers it (from
+    /// that start), a decline costs one too, and replaying the events rebuilds the session.
+    #[test]
+    fn the_agent_asks_and_the_person_answers_or_declines() {
+        let run = || {
+            let taxi = Arc::new(Taxi::classic());
+            let evaluator = Arc::new(
+                Evaluator::new(taxi.tabular_mdp(), Discount::new(0.95).unwrap(), EvaluationSet::StartStates, 0.01)
+                    .unwrap(),
+            );
+            let config = ApprenticeshipConfig { initiative: Initiative::Agent, ..config() };
+            ApprenticeshipSession::new(taxi.clone(), Box::new(mbp_agent(&taxi)), evaluator, config, 4).unwrap()
+        };
+        let mut s = run();
+        assert_eq!(s.phase(), ApprenticeshipPhase::Question);
+        let start = s.question().unwrap();
+        assert_eq!(s.current_state(), start, "the page shows the start asked about");
+        assert_eq!(s.counters().episodes, 0, "it asks before it acts");
+        s.apply(&ApprenticeshipEvent::StartTrace).unwrap();
+        assert_eq!(s.trace().unwrap().start, start);
+        s.apply(&ApprenticeshipEvent::Move(1)).unwrap();
+        s.apply(&ApprenticeshipEvent::FinishTrace).unwrap();
+        assert_eq!(s.outcome().effort.questions, 1);
+        assert_eq!(s.outcome().effort.traces, 1);
+        assert_eq!(s.outcome().effort.episodes_reviewed, 0, "no episode is reviewed");
+        assert!(s.counters().episodes >= 1, "the episode from that start played");
+        if s.phase() == ApprenticeshipPhase::Question {
+            s.apply(&ApprenticeshipEvent::Decline).unwrap();
+            assert_eq!(s.outcome().effort.questions_declined, 1);
+        }
+        assert_eq!(s.curve().len(), s.outcome().records.len() + 1, "a point per episode");
+        let mut again = run();
+        for e in [
+            ApprenticeshipEvent::StartTrace,
+            ApprenticeshipEvent::Move(1),
+            ApprenticeshipEvent::FinishTrace,
+            ApprenticeshipEvent::Decline,
+        ] {
+            let _ = again.apply(&e);
+        }
+        let mut first = run();
+        for e in [
+            ApprenticeshipEvent::StartTrace,
+            ApprenticeshipEvent::Move(1),
+            ApprenticeshipEvent::FinishTrace,
+            ApprenticeshipEvent::Decline,
+        ] {
+            let _ = first.apply(&e);
+        }
+        assert_eq!(first.snapshot(), again.snapshot(), "replay is exact");
     }
 
     #[test]
