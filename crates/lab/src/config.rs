@@ -104,17 +104,28 @@ pub struct ProtocolSection {
     pub effort_curve_max: usize,
 }
 
-/// Who takes the initiative for a trace in an apprenticeship arm.
+/// Who takes the initiative in an arm or a studio condition: the person (the thesis's protocols)
+/// or the agent. One setting for both protocols, `initiative = "agent"` in either.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum InitiativeConfig {
-    /// The thesis's protocol: the teacher reviews every episode and gives traces from its start.
+pub enum Initiative {
+    /// The thesis's protocols: the teacher reviews every episode and gives traces from its start;
+    /// the instructor watches and pauses the world (`"instructor"` is accepted too).
     #[default]
+    #[serde(alias = "instructor")]
     Teacher,
-    /// The agent asks for a trace when it cannot act with confidence; no episode is reviewed.
+    /// The agent asks: for a trace when it cannot act with confidence (no episode is reviewed),
+    /// or, paused, for an action or a reward where it is unsure.
     Agent,
-    /// As `agent`, and the teacher gives its trace from the start of its choice.
+    /// Apprenticeship only: as `agent`, and the teacher gives its trace from the start of its choice.
     TeacherChoosesStart,
+}
+
+impl Initiative {
+    /// Whether this is the default, the person's initiative (for `skip_serializing_if`).
+    pub fn is_default(&self) -> bool {
+        *self == Initiative::Teacher
+    }
 }
 
 /// The event an apprenticeship arm's `reached` counts.
@@ -148,9 +159,11 @@ pub struct ArmConfig {
     /// The teacher that reviews this arm's episodes (none by default: autonomous learning).
     #[serde(default)]
     pub teacher: TeacherConfig,
-    /// Apprenticeship: who takes the initiative for a trace (default: the teacher, the thesis's).
-    #[serde(default)]
-    pub initiative: InitiativeConfig,
+    /// Who takes the initiative (default: the teacher or instructor, the thesis's protocols). For
+    /// an instruction arm `agent` means the learner pauses the world and asks where it is unsure,
+    /// for an action from a directive instructor or a reward from a motivational one.
+    #[serde(default, skip_serializing_if = "Initiative::is_default")]
+    pub initiative: Initiative,
     /// A domain for this arm instead of the experiment's (for scaling experiments).
     pub domain: Option<DomainConfig>,
     /// The instructor of an instruction study (none by default: the learner alone).
@@ -163,33 +176,10 @@ pub struct ArmConfig {
     /// (section 4.3.2.1): the learner only takes the directed action and learns from its outcome.
     #[serde(default)]
     pub veto: bool,
-    /// Instruction only: who pauses the world (default `instructor`, the thesis's protocol; `agent`:
-    /// the learner asks where it is unsure, for an action from a directive instructor or a reward
-    /// from a motivational one).
-    #[serde(default, skip_serializing_if = "Initiative::is_instructor")]
-    pub initiative: Initiative,
     /// For scaling figures: the line this arm belongs to (e.g. "MBP-Agent") ...
     pub group: Option<String>,
     /// ... and its position on the x axis (e.g. the number of tumblers).
     pub x: Option<f64>,
-}
-
-/// Who pauses the world in an instruction arm.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Initiative {
-    /// The instructor watches and pauses (the thesis's protocol).
-    #[default]
-    Instructor,
-    /// The learner pauses and asks where it is unsure.
-    Agent,
-}
-
-impl Initiative {
-    /// Whether this is the default (for `skip_serializing_if`).
-    pub fn is_instructor(&self) -> bool {
-        *self == Initiative::Instructor
-    }
 }
 
 /// The instruction loop's limits and the evaluation accuracy (thesis chapter 4).
@@ -568,6 +558,12 @@ impl ExperimentConfig {
                         arm.instructor,
                         InstructorConfig::Motivational { .. } | InstructorConfig::Directive { .. }
                     );
+                    if arm.initiative == Initiative::TeacherChoosesStart {
+                        return Err(bad_input(format!(
+                            "{name}: arm {:?}: initiative = \"teacher-chooses-start\" is for apprenticeship; an instruction arm takes \"instructor\" or \"agent\"",
+                            arm.name
+                        )));
+                    }
                     if arm.initiative == Initiative::Agent && !asks {
                         return Err(bad_input(format!(
                             "{name}: arm {:?}: initiative = \"agent\" needs a motivational or directive instructor to ask",

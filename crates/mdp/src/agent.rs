@@ -49,7 +49,7 @@ pub trait Agent {
 
 /// The agent's question to its teacher in the agent-initiated protocol: it cannot act with
 /// confidence from `start` and asks for a trace.
-pub struct Question<'a> {
+pub struct TraceRequest<'a> {
     /// The start state the agent is unsure of (the episode's start).
     pub start: usize,
     /// The agent's greedy policy now.
@@ -86,7 +86,7 @@ pub trait Teacher {
     /// Answers the agent's question (agent-initiated protocol): a trace from `question.start`
     /// (or, if `question.may_choose_start`, from one of `question.starts`), executed in `env`,
     /// or `None` to decline. The default declines.
-    fn answer(&mut self, question: &Question<'_>, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
+    fn answer(&mut self, question: &TraceRequest<'_>, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
         let _ = (question, env, rng);
         None
     }

@@ -25,7 +25,7 @@ mod policy;
 mod solve;
 mod tabular;
 
-pub use agent::{Agent, NoTeacher, Question, Teacher};
+pub use agent::{Agent, NoTeacher, Teacher, TraceRequest};
 pub use effect_view::EffectView;
 pub use environment::{Environment, Episode, Rng, TabularEnvironment, Trace, Transition};
 pub use error::MdpError;

@@ -4,23 +4,34 @@
 
 use super::{at, Chapter, Claim, Cmp, Test};
 
-/// Human effort with `asking` at most 0.7 of `thesis`'s in `experiment`, with the final fraction
-/// of start states optimal no lower.
+/// Human effort to optimal with `asking` at most 0.7 of `thesis`'s in `experiment`, with the final
+/// fraction of start states optimal no lower.
 fn effort_claim(experiment: &'static str, asking: String, thesis: String, statement: String) -> Claim {
+    effort_claim_on(experiment, asking, thesis, ("human_effort_to_optimal", "final_fraction_optimal"), statement)
+}
+
+/// [`effort_claim`] on other metrics: `(effort up to the arm's criterion, final value)`.
+fn effort_claim_on(
+    experiment: &'static str,
+    asking: String,
+    thesis: String,
+    (effort, final_value): (&'static str, &'static str),
+    statement: String,
+) -> Claim {
     Claim::new(
         Chapter::Asking,
         "issue 13 target",
         statement,
         Test::All(vec![
             Test::Ratio {
-                of: at(experiment, asking.clone(), "human_effort_to_optimal"),
-                to: at(experiment, thesis.clone(), "human_effort_to_optimal"),
+                of: at(experiment, asking.clone(), effort),
+                to: at(experiment, thesis.clone(), effort),
                 at_most: 0.7,
             },
             Test::Between {
-                left: at(experiment, asking, "final_fraction_optimal"),
+                left: at(experiment, asking, final_value),
                 cmp: Cmp::AtLeast,
-                right: at(experiment, thesis, "final_fraction_optimal"),
+                right: at(experiment, thesis, final_value),
             },
         ]),
     )
@@ -29,6 +40,48 @@ fn effort_claim(experiment: &'static str, asking: String, thesis: String, statem
 /// The asking claims.
 pub fn claims() -> Vec<Claim> {
     let mut claims = Vec::new();
+    for (experiment, map) in [("taxi-asking", "5x5"), ("taxi10-asking", "10x10")] {
+        for (arm, who) in [
+            ("agent-initiated", "the agent asks for traces"),
+            ("teacher-chooses-start", "the teacher also chooses the start"),
+        ] {
+            claims.push(effort_claim(
+                experiment,
+                arm.into(),
+                "teacher-initiated".into(),
+                format!(
+                    "In {map} Taxi, when {who}, the MBP-Agent needs at most 0.7 of the thesis protocol's human effort to an \
+                     optimal policy, at a final policy as good"
+                ),
+            ));
+        }
+    }
+    for arm in ["agent-initiated", "teacher-chooses-start"] {
+        claims.push(
+            Claim::new(
+                Chapter::Asking,
+                "issue 13 target (5.5 traces with the thesis's protocol)",
+                format!("In 5x5 Taxi the MBP-Agent is optimal after at most 4 traces (median), {arm}"),
+                Test::Median { of: at("taxi-asking", arm, "traces_to_optimal"), cmp: Cmp::AtMost, reference: 4.0 },
+            )
+            .with_beside(vec![at("taxi-asking", "teacher-initiated", "traces_to_optimal")]),
+        );
+    }
+    for (arm, who) in [
+        ("agent-initiated", "the agent asks for traces"),
+        ("teacher-chooses-start", "the teacher also chooses the start"),
+    ] {
+        claims.push(effort_claim_on(
+            "robot-taxi-asking",
+            arm.into(),
+            "teacher-initiated".into(),
+            ("human_effort_to_two_successes", "final_value"),
+            format!(
+                "On the robot taxi, when {who}, two successes in a row take at most 0.7 of the thesis protocol's human \
+                 effort, at a final value as good"
+            ),
+        ));
+    }
     for learner in ["Q-learning", "R-Max"] {
         for mode in ["directive", "motivational"] {
             claims.push(effort_claim(

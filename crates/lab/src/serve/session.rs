@@ -186,7 +186,7 @@ pub enum SessionConfig {
         /// Who takes the initiative: `teacher` (the person reviews every episode, the thesis's
         /// protocol) or `agent` (the agent asks for a trace before an episode it is unsure of).
         #[serde(default)]
-        initiative: crate::config::InitiativeConfig,
+        initiative: crate::config::Initiative,
         /// A practice phase first: its inputs are logged, not counted (the page's "Start the
         /// study" ends it and the session starts afresh).
         #[serde(default)]
@@ -225,7 +225,7 @@ pub enum SessionConfig {
         interaction_budget: Option<usize>,
         /// Who pauses the world: the person (default) or, with `"agent"`, the learner, which asks
         /// a motivational instructor for a reward, a directive one for an action.
-        #[serde(default, skip_serializing_if = "crate::config::Initiative::is_instructor")]
+        #[serde(default, skip_serializing_if = "crate::config::Initiative::is_default")]
         initiative: crate::config::Initiative,
         /// A practice phase first: its inputs are logged, not counted (the page's "Start the
         /// study" ends it and the session starts afresh).
@@ -535,9 +535,9 @@ impl LiveSession {
                     max_trace_steps,
                     stop_when_optimal,
                     initiative: match initiative {
-                        crate::config::InitiativeConfig::Teacher => help_mdp::apprenticeship::Initiative::Teacher,
-                        crate::config::InitiativeConfig::Agent => help_mdp::apprenticeship::Initiative::Agent,
-                        crate::config::InitiativeConfig::TeacherChoosesStart => {
+                        crate::config::Initiative::Teacher => help_mdp::apprenticeship::Initiative::Teacher,
+                        crate::config::Initiative::Agent => help_mdp::apprenticeship::Initiative::Agent,
+                        crate::config::Initiative::TeacherChoosesStart => {
                             help_mdp::apprenticeship::Initiative::AgentTeacherChoosesStart
                         }
                     },
@@ -583,6 +583,11 @@ impl LiveSession {
                 session_config.check_every = check_every;
                 session_config.interaction_budget = interaction_budget;
                 session_config.is_collision = domain.collision.clone();
+                if initiative == crate::config::Initiative::TeacherChoosesStart {
+                    anyhow::bail!(
+                        "initiative = \"teacher-chooses-start\" is for apprenticeship; an instruction condition takes \"instructor\" or \"agent\""
+                    );
+                }
                 if initiative == crate::config::Initiative::Agent {
                     let kind = match instructor {
                         InstructorType::Motivational => help_mdp::InterventionKind::Reward,

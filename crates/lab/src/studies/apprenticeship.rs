@@ -6,7 +6,7 @@
 //! [`ApprenticeshipStudy::new`], so a bad parameter is reported before any seed runs.
 
 use crate::bad_input::bad_input;
-use crate::config::{ExperimentConfig, InitiativeConfig, ReachedCriterion, TeacherConfig};
+use crate::config::{ExperimentConfig, Initiative as ConfigInitiative, ReachedCriterion, TeacherConfig};
 use crate::domains::{self, Domain};
 use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
 use help_mdp::apprenticeship::{self, Initiative, ProtocolConfig};
@@ -239,9 +239,9 @@ impl Study for ApprenticeshipStudy {
         let probes = self.probes(arm, seed);
         let mut rng = rng_from_seed(seed);
         let initiative = match self.config.arms[arm].initiative {
-            InitiativeConfig::Teacher => Initiative::Teacher,
-            InitiativeConfig::Agent => Initiative::Agent,
-            InitiativeConfig::TeacherChoosesStart => Initiative::AgentTeacherChoosesStart,
+            ConfigInitiative::Teacher => Initiative::Teacher,
+            ConfigInitiative::Agent => Initiative::Agent,
+            ConfigInitiative::TeacherChoosesStart => Initiative::AgentTeacherChoosesStart,
         };
         let outcome = apprenticeship::run_with_initiative(
             world.domain.env.as_ref(),

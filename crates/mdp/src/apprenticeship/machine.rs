@@ -18,7 +18,7 @@
 //! question (answered or declined).
 
 use super::{EpisodeRecord, HumanEffort, Initiative, ProtocolConfig, ProtocolOutcome};
-use crate::{Agent, Environment, Episode, Evaluator, MdpError, Policy, Question, Rng, Teacher, Trace};
+use crate::{Agent, Environment, Episode, Evaluator, MdpError, Policy, Rng, Teacher, Trace, TraceRequest};
 
 /// The roles a [`Protocol`] is driven with: the environment the agent acts in, the agent, and
 /// the evaluator of the environment's true MDP.
@@ -373,7 +373,7 @@ impl Protocol {
         let trace = {
             let agent: &dyn Agent = &*world.agent;
             let can_predict = |s: usize, a: usize| agent.can_predict(s, a).unwrap_or(false);
-            let question = Question {
+            let question = TraceRequest {
                 start,
                 policy: &policy,
                 may_choose_start: self.initiative == Initiative::AgentTeacherChoosesStart,

@@ -268,7 +268,12 @@ mod tests {
         fn review(&mut self, episode: &Episode, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
             self.right_from(episode.start, env, rng)
         }
-        fn answer(&mut self, question: &crate::Question<'_>, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
+        fn answer(
+            &mut self,
+            question: &crate::TraceRequest<'_>,
+            env: &dyn Environment,
+            rng: &mut Rng,
+        ) -> Option<Trace> {
             // When it may choose, it starts one step from the goal (state 3).
             let start = if question.may_choose_start { 3 } else { question.start };
             self.right_from(start, env, rng)

@@ -24,8 +24,8 @@ pub use scripted::{PolicyTeacher, TraceRule};
 
 use evaluation::{check_policy, q_value};
 use help_mdp::{
-    greedy_policy, value_iteration, Discount, Environment, Episode, Policy, Question, Rng, TabularMdp, Teacher, Trace,
-    Transition, ValueIterationConfig, TIE_TOLERANCE,
+    greedy_policy, value_iteration, Discount, Environment, Episode, Policy, Rng, TabularMdp, Teacher, Trace,
+    TraceRequest, Transition, ValueIterationConfig, TIE_TOLERANCE,
 };
 use rand::Rng as _;
 use std::sync::Arc;
@@ -330,7 +330,7 @@ impl Teacher for SimulatedTeacher {
     /// the true MDP) ends the episode with no mistake by the test of value: the agent already
     /// does as well as the teacher from there. Otherwise a trace from the question's start, or,
     /// when it may choose, from [`SimulatedTeacher::most_informative_start`].
-    fn answer(&mut self, question: &Question<'_>, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
+    fn answer(&mut self, question: &TraceRequest<'_>, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
         self.questions_answered += 1;
         let fits = env.n_states() == self.n_states && env.n_actions() == self.n_actions;
         if !fits || question.start >= self.n_states || question.policy.actions().len() != self.n_states {

@@ -293,7 +293,7 @@ fn ask(
     can_predict: &dyn Fn(usize, usize) -> bool,
 ) -> Option<Trace> {
     let starts = taxi.start_states();
-    let question = Question { start, policy, may_choose_start: choose, starts, can_predict };
+    let question = TraceRequest { start, policy, may_choose_start: choose, starts, can_predict };
     teacher.answer(&question, taxi, &mut rng_from_seed(3))
 }
 
