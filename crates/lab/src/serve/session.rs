@@ -537,9 +537,9 @@ impl LiveSession {
                     initiative: match initiative {
                         crate::config::Initiative::Teacher => help_mdp::apprenticeship::Initiative::Teacher,
                         crate::config::Initiative::Agent => help_mdp::apprenticeship::Initiative::Agent,
-                        crate::config::Initiative::TeacherChoosesStart => {
-                            help_mdp::apprenticeship::Initiative::AgentTeacherChoosesStart
-                        }
+                        crate::config::Initiative::TeacherChoosesStart => anyhow::bail!(
+                            "initiative = \"teacher-chooses-start\" is for simulated teachers: the page has no way yet to pick a start; use \"teacher\" or \"agent\""
+                        ),
                     },
                 };
                 Machine::Apprenticeship(Box::new(
@@ -1144,6 +1144,30 @@ mod tests {
         let Err(error) = LiveSession::build(&clusters, 1) else { panic!("an associative condition cannot be asked") };
         let error = error.to_string();
         assert!(error.contains("motivational"), "{error}");
+    }
+
+    #[test]
+    fn a_condition_where_the_person_would_choose_the_start_is_refused_with_a_reason() {
+        for (json, words) in [
+            (
+                r#"{"study":"apprenticeship","learner":"mbp-doormax","initiative":"teacher-chooses-start"}"#,
+                "no way yet to pick a start",
+            ),
+            (
+                r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"teacher-chooses-start"}"#,
+                "is for apprenticeship",
+            ),
+        ] {
+            let config: SessionConfig = serde_json::from_str(json).unwrap();
+            let Err(error) = LiveSession::build(&config, 1) else { panic!("{json} must be refused") };
+            assert!(error.to_string().contains(words), "{error}");
+        }
+        // "instructor" is the person's initiative under its chapter-4 name.
+        let config: SessionConfig = serde_json::from_str(
+            r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"instructor"}"#,
+        )
+        .unwrap();
+        assert!(LiveSession::build(&config, 1).is_ok());
     }
 
     #[test]
