@@ -106,7 +106,7 @@ pub fn value_iteration(mdp: &TabularMdp, config: &ValueIterationConfig) -> Resul
 /// slot held at 0, so a backup is `sum_o p (r + gamma V[next])` with no branch. On a
 /// deterministic MDP (Taxi) a pair is one `(next, reward)` and its backup `r + gamma V[next]`.
 /// Every number is the one `max_a sum_o p (r + [not terminal] gamma V[s'])` gives, in the same
-/// order of operations, so the results are bit for bit those of a backup over [`Outcome`]s
+/// order of operations, so the results are bit for bit those of a backup over [`Outcome`](crate::Outcome)s
 /// (`crate::Outcome`). The layout needs no vector extension: the inner loop is a gather (one
 /// load per outcome from a table of `n_states + 1` values, in L1 or L2 for Taxi), a multiply,
 /// an add and a max, which baseline x86-64 (SSE2) runs at full speed.
