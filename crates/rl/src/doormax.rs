@@ -130,6 +130,16 @@ impl Rewards {
         }
     }
 
+    /// Whether a pair is known: its reward is learned and, unless that reward ends the episode,
+    /// `next_known()` (the effect model predicts the next state).
+    pub(crate) fn knows(&self, terms: u64, action: usize, next_known: impl FnOnce() -> bool) -> bool {
+        match self.predict(terms, action) {
+            Some((_, true)) => true,
+            Some((_, false)) => next_known(),
+            None => false,
+        }
+    }
+
     pub(crate) fn predict(&self, terms: u64, action: usize) -> Option<(f64, bool)> {
         match self {
             Rewards::Table(t) => t.predict(terms, action),
@@ -455,11 +465,7 @@ impl ModelLearner for Doormax {
     /// Known where the optimistic model predicts: the reward is known, and so is the next
     /// state unless the reward ends the episode.
     fn knows(&self, state: usize, action: usize) -> bool {
-        match self.rewards.predict(self.table.terms(state), action) {
-            Some((_, true)) => true,
-            Some((_, false)) => self.predict_next_state(state, action).is_some(),
-            None => false,
-        }
+        self.rewards.knows(self.table.terms(state), action, || self.predict_next_state(state, action).is_some())
     }
 
     fn predict(&self, state: usize, action: usize, outcomes: &mut Vec<Outcome>) -> bool {

@@ -240,11 +240,7 @@ impl ModelLearner for GeneralConditions {
     /// Known where the reward is learned and, unless it ends the episode, the next state too
     /// (not the pessimistic "no change").
     fn knows(&self, state: usize, action: usize) -> bool {
-        match self.rewards.predict(self.table.terms(state), action) {
-            Some((_, true)) => true,
-            Some((_, false)) => self.predict_next_state(state, action).is_some(),
-            None => false,
-        }
+        self.rewards.knows(self.table.terms(state), action, || self.predict_next_state(state, action).is_some())
     }
 
     fn predict(&self, state: usize, action: usize, outcomes: &mut Vec<Outcome>) -> bool {
