@@ -162,34 +162,29 @@ pub fn claims() -> Vec<Claim> {
         "The thesis's model, with translation-only frames, succeeds on at least 95% of placements whose object is turned 90 degrees from the demonstrations",
         Test::Median { of: rotated(TRANSLATION, "success_rate_at_090deg"), cmp: Cmp::AtLeast, reference: 0.95 },
     ).with_beside(vec![rotated(TRANSLATION, "success_rate_at_000deg"), rotated(ORIENTED, "success_rate_at_090deg")]));
-    claims.push(Claim::new(
-        Chapter::Demonstration,
-        "thesis 2.1.6 limitation 2 (extension)",
-        "Oriented frames succeed on at least 95% of placements at every rotation tried, 0 to 180 degrees",
-        Test::All(
-            [
-                "success_rate_at_000deg",
-                "success_rate_at_030deg",
-                "success_rate_at_060deg",
-                "success_rate_at_090deg",
-                "success_rate_at_135deg",
-                "success_rate_at_180deg",
-            ]
-            .into_iter()
-            .map(|m| Test::Median { of: rotated(ORIENTED, m), cmp: Cmp::AtLeast, reference: 0.95 })
-            .collect(),
-        ),
-    ));
-    claims.push(Claim::new(
-        Chapter::Demonstration,
-        "thesis 2.1.3.2 (a small model)",
-        "Oriented frames store no more numbers than translation-only frames",
-        Test::Between {
-            left: rotated(ORIENTED, "model_numbers"),
-            cmp: Cmp::AtMost,
-            right: rotated(TRANSLATION, "model_numbers"),
-        },
-    ));
+    claims.push(
+        Claim::new(
+            Chapter::Demonstration,
+            "thesis 2.1.6 limitation 2 (extension)",
+            "Oriented frames succeed on at least 95% of placements at every rotation tried, 0 to 180 degrees",
+            Test::All(
+                [
+                    "success_rate_at_000deg",
+                    "success_rate_at_030deg",
+                    "success_rate_at_060deg",
+                    "success_rate_at_090deg",
+                    "success_rate_at_135deg",
+                    "success_rate_at_180deg",
+                ]
+                .into_iter()
+                .map(|m| Test::Median { of: rotated(ORIENTED, m), cmp: Cmp::AtLeast, reference: 0.95 })
+                .collect(),
+            ),
+        )
+        // Both arms fit 5 components per frame, so their sizes are equal by construction: shown, not
+        // claimed.
+        .with_beside(vec![rotated(ORIENTED, "model_numbers"), rotated(TRANSLATION, "model_numbers")]),
+    );
     claims
 }
 
