@@ -101,27 +101,68 @@ pub fn value_iteration(mdp: &TabularMdp, config: &ValueIterationConfig) -> Resul
 /// Synchronous Bellman optimality sweeps over an MDP compiled for them: what
 /// [`value_iteration`] runs, exposed so a benchmark can time a fixed number of sweeps.
 ///
-/// The outcomes are copied once into flat arrays (struct of arrays, 32-bit state indices, every
-/// pair's outcomes contiguous, state by state), and a terminal outcome points at an extra value
-/// slot held at 0, so a backup is `sum_o p (r + gamma V[next])` with no branch. On a
-/// deterministic MDP (Taxi) a pair is one `(next, reward)` and its backup `r + gamma V[next]`.
-/// Every number is the one `max_a sum_o p (r + [not terminal] gamma V[s'])` gives, in the same
-/// order of operations, so the results are bit for bit those of a backup over [`Outcome`](crate::Outcome)s
-/// (`crate::Outcome`). The layout needs no vector extension: the inner loop is a gather (one
-/// load per outcome from a table of `n_states + 1` values, in L1 or L2 for Taxi), a multiply,
-/// an add and a max, which baseline x86-64 (SSE2) runs at full speed.
+/// The outcomes are copied once into flat arrays (struct of arrays, every pair's outcomes
+/// contiguous), and a terminal outcome points at a value slot held at 0, so a backup is
+/// `sum_o p (r + gamma V[next])` with no branch. Every number is the one
+/// `max_a sum_o p (r + [not terminal] gamma V[s'])` gives, in the same order of operations, so
+/// the results are bit for bit those of a backup over [`Outcome`](crate::Outcome)s, and the
+/// sweep is Jacobi: every V'(s) from the V of the sweep before. Three layouts:
+///
+/// - **deterministic, at most 65,532 states** (Taxi, the lock, highway): a pair is one
+///   `(next, reward)` and its backup `r + gamma V[next]`. States go in blocks of four lanes;
+///   for each block and action the four successors are 16-bit indices packed in one `u64` and
+///   the four rewards are contiguous, so one sweep of a block is, per action, one index load,
+///   four gathers, and two-wide multiplies, adds and maxima that baseline x86-64 (SSE2) has.
+///   The value tables hold 2^10, 2^13 or 2^16 slots (the smallest that fits), read as arrays
+///   of that constant size with the index masked by the constant, so every gather is in range
+///   by construction (no bounds check), and the last slot, the sentinel, holds 0. The maximum over
+///   actions is `if q > best { q } else { best }` in action order (`maxpd`, the same number
+///   as `f64::max` for values that are not NaN), and the residual is the largest change, kept
+///   per lane and combined at the end (a maximum of non-negative numbers does not depend on
+///   the order);
+/// - **deterministic, larger**: the same with 32-bit indices, one state at a time;
+/// - **stochastic**: `ends[pair]` delimits each pair's outcomes, `sum_o p (r + gamma V[next])`.
 #[derive(Debug, Clone)]
 pub struct ValueSweeper {
     n_states: usize,
     n_actions: usize,
     gamma: f64,
-    /// `ends[pair]` is one past the pair's last outcome (stochastic MDPs only; empty otherwise).
-    ends: Vec<u32>,
-    next: Vec<u32>,
-    reward: Vec<f64>,
-    probability: Vec<f64>,
-    values: Vec<f64>,
-    scratch: Vec<f64>,
+    layout: Layout,
+}
+
+/// The sizes of the narrow layout's value tables: the smallest that holds every lane and the
+/// sentinel (its last slot) is used, so that a small MDP zeroes a small table.
+const NARROW_TABLES: [usize; 3] = [1 << 10, 1 << 13, 1 << 16];
+/// States per block of the narrow layout.
+const LANES: usize = 4;
+
+/// How a [`ValueSweeper`] holds its MDP (see its doc).
+#[derive(Debug, Clone)]
+enum Layout {
+    Narrow {
+        /// `next[block * n_actions + a]`: the four lanes' successors, lane `l` in bits `16 l..`.
+        next: Vec<u64>,
+        /// `reward[(block * n_actions + a) * LANES + l]`.
+        reward: Vec<f64>,
+        /// `NARROW_TABLES[k]` slots each, the last one the sentinel.
+        values: Vec<f64>,
+        scratch: Vec<f64>,
+    },
+    Wide {
+        next: Vec<u32>,
+        reward: Vec<f64>,
+        values: Vec<f64>,
+        scratch: Vec<f64>,
+    },
+    Stochastic {
+        /// `ends[pair]` is one past the pair's last outcome.
+        ends: Vec<u32>,
+        next: Vec<u32>,
+        reward: Vec<f64>,
+        probability: Vec<f64>,
+        values: Vec<f64>,
+        scratch: Vec<f64>,
+    },
 }
 
 impl ValueSweeper {
@@ -130,6 +171,12 @@ impl ValueSweeper {
     /// # Errors
     /// An MDP with more than `u32::MAX - 1` states or outcomes.
     pub fn new(mdp: &TabularMdp, gamma: Discount) -> Result<Self, MdpError> {
+        Self::with_narrow_limit(mdp, gamma, NARROW_TABLES[NARROW_TABLES.len() - 1] - LANES)
+    }
+
+    /// [`ValueSweeper::new`], taking the narrow layout only for fewer than `narrow_limit` states
+    /// (tests force the wide one on small MDPs with 0).
+    fn with_narrow_limit(mdp: &TabularMdp, gamma: Discount, narrow_limit: usize) -> Result<Self, MdpError> {
         let (n_states, n_actions) = (mdp.n_states(), mdp.n_actions());
         if n_states >= u32::MAX as usize || mdp.n_outcomes() >= u32::MAX as usize {
             return Err(MdpError::BadParameter {
@@ -141,109 +188,193 @@ impl ValueSweeper {
         // One outcome of probability exactly 1 per pair: `1 * x` is `x`, so the multiply can go.
         let deterministic = mdp.is_deterministic()
             && (0..n_states).all(|s| (0..n_actions).all(|a| mdp.outcomes(s, a)[0].probability == 1.0));
-        let n = mdp.n_outcomes();
-        let mut sweeper = Self {
-            n_states,
-            n_actions,
-            gamma: gamma.get(),
-            ends: Vec::with_capacity(if deterministic { 0 } else { n_states * n_actions }),
-            next: Vec::with_capacity(n),
-            reward: Vec::with_capacity(n),
-            probability: Vec::with_capacity(if deterministic { 0 } else { n }),
-            values: vec![0.0; (n_states + 1).next_power_of_two()],
-            scratch: vec![0.0; (n_states + 1).next_power_of_two()],
-        };
-        for state in 0..n_states {
-            for action in 0..n_actions {
-                for o in mdp.outcomes(state, action) {
-                    sweeper.next.push(if o.terminal { n_states as u32 } else { o.next_state as u32 });
-                    sweeper.reward.push(o.reward);
-                    if !deterministic {
-                        sweeper.probability.push(o.probability);
+        let layout = if deterministic && n_states < narrow_limit {
+            let blocks = n_states.div_ceil(LANES);
+            let table = NARROW_TABLES.into_iter().find(|&t| blocks * LANES < t).expect("below the narrow limit");
+            let sentinel = (table - 1) as u16;
+            let mut next = vec![0u64; blocks * n_actions];
+            let mut reward = vec![0.0; blocks * n_actions * LANES];
+            for block in 0..blocks {
+                for action in 0..n_actions {
+                    let pair = block * n_actions + action;
+                    for lane in 0..LANES {
+                        let state = block * LANES + lane;
+                        // A padding lane points at the sentinel with reward 0: it stays at 0.
+                        let (to, r) = if state < n_states {
+                            let o = mdp.outcomes(state, action)[0];
+                            (if o.terminal { sentinel } else { o.next_state as u16 }, o.reward)
+                        } else {
+                            (sentinel, 0.0)
+                        };
+                        next[pair] |= u64::from(to) << (16 * lane);
+                        reward[pair * LANES + lane] = r;
                     }
                 }
-                if !deterministic {
-                    sweeper.ends.push(sweeper.next.len() as u32);
+            }
+            Layout::Narrow { next, reward, values: vec![0.0; table], scratch: vec![0.0; table] }
+        } else if deterministic {
+            let sentinel = n_states as u32;
+            let mut next = Vec::with_capacity(n_states * n_actions);
+            let mut reward = Vec::with_capacity(n_states * n_actions);
+            for state in 0..n_states {
+                for action in 0..n_actions {
+                    let o = mdp.outcomes(state, action)[0];
+                    next.push(if o.terminal { sentinel } else { o.next_state as u32 });
+                    reward.push(o.reward);
                 }
             }
-        }
-        Ok(sweeper)
+            let size = (n_states + 1).next_power_of_two();
+            Layout::Wide { next, reward, values: vec![0.0; size], scratch: vec![0.0; size] }
+        } else {
+            let n = mdp.n_outcomes();
+            let (mut ends, mut next) = (Vec::with_capacity(n_states * n_actions), Vec::with_capacity(n));
+            let (mut reward, mut probability) = (Vec::with_capacity(n), Vec::with_capacity(n));
+            for state in 0..n_states {
+                for action in 0..n_actions {
+                    for o in mdp.outcomes(state, action) {
+                        next.push(if o.terminal { n_states as u32 } else { o.next_state as u32 });
+                        reward.push(o.reward);
+                        probability.push(o.probability);
+                    }
+                    ends.push(next.len() as u32);
+                }
+            }
+            let values = vec![0.0; n_states + 1];
+            Layout::Stochastic { ends, next, reward, probability, scratch: values.clone(), values }
+        };
+        Ok(Self { n_states, n_actions, gamma: gamma.get(), layout })
     }
 
     /// One synchronous sweep: V'(s) = max_a Q(s, a) under the current V for every state, then
     /// V = V'. Returns the largest change `max_s |V'(s) - V(s)|`.
     pub fn sweep(&mut self) -> f64 {
         let (gamma, n_actions) = (self.gamma, self.n_actions);
-        let values = &self.values;
-        let mut residual: f64 = 0.0;
-        if self.ends.is_empty() {
-            // Small action counts get a loop unrolled at compile time (Taxi has 6 actions).
-            let sweep = match n_actions {
-                1 => sweep_deterministic::<1>,
-                2 => sweep_deterministic::<2>,
-                3 => sweep_deterministic::<3>,
-                4 => sweep_deterministic::<4>,
-                5 => sweep_deterministic::<5>,
-                6 => sweep_deterministic::<6>,
-                7 => sweep_deterministic::<7>,
-                8 => sweep_deterministic::<8>,
-                _ => sweep_deterministic::<0>,
-            };
-            residual = sweep(n_actions, &self.next, &self.reward, gamma, values, &mut self.scratch);
-        } else {
-            let mut begin = 0usize;
-            for (ends, (slot, &old)) in self.ends.chunks_exact(n_actions).zip(self.scratch.iter_mut().zip(values)) {
-                let mut best = f64::NEG_INFINITY;
-                for &end in ends {
-                    let range = begin..end as usize;
-                    let q: f64 = self.next[range.clone()]
-                        .iter()
-                        .zip(&self.reward[range.clone()])
-                        .zip(&self.probability[range])
-                        .map(|((&s, &r), &p)| p * (r + gamma * values[s as usize]))
-                        .sum();
-                    best = best.max(q);
-                    begin = end as usize;
+        match &mut self.layout {
+            Layout::Narrow { next, reward, values, scratch } => {
+                let sweep = match values.len() {
+                    t if t == NARROW_TABLES[0] => narrow_sweep_for::<{ NARROW_TABLES[0] }>(n_actions),
+                    t if t == NARROW_TABLES[1] => narrow_sweep_for::<{ NARROW_TABLES[1] }>(n_actions),
+                    _ => narrow_sweep_for::<{ NARROW_TABLES[2] }>(n_actions),
+                };
+                let residual = sweep(n_actions, self.n_states, next, reward, gamma, values, scratch);
+                std::mem::swap(values, scratch);
+                residual
+            }
+            Layout::Wide { next, reward, values, scratch } => {
+                let residual = sweep_wide(n_actions, next, reward, gamma, values, scratch);
+                std::mem::swap(values, scratch);
+                residual
+            }
+            Layout::Stochastic { ends, next, reward, probability, values, scratch } => {
+                let mut residual: f64 = 0.0;
+                let mut begin = 0usize;
+                for (ends, (slot, &old)) in ends.chunks_exact(n_actions).zip(scratch.iter_mut().zip(values.iter())) {
+                    let mut best = f64::NEG_INFINITY;
+                    for &end in ends {
+                        let range = begin..end as usize;
+                        let q: f64 = next[range.clone()]
+                            .iter()
+                            .zip(&reward[range.clone()])
+                            .zip(&probability[range])
+                            .map(|((&s, &r), &p)| p * (r + gamma * values[s as usize]))
+                            .sum();
+                        best = best.max(q);
+                        begin = end as usize;
+                    }
+                    residual = residual.max((best - old).abs());
+                    *slot = best;
                 }
-                residual = residual.max((best - old).abs());
-                *slot = best;
+                std::mem::swap(values, scratch);
+                residual
             }
         }
-        std::mem::swap(&mut self.values, &mut self.scratch);
-        residual
     }
 
     /// The current V(s) for every state.
     pub fn values(&self) -> &[f64] {
-        &self.values[..self.n_states]
+        match &self.layout {
+            Layout::Narrow { values, .. } | Layout::Wide { values, .. } | Layout::Stochastic { values, .. } => {
+                &values[..self.n_states]
+            }
+        }
     }
 }
 
-/// One sweep of a deterministic MDP's pairs `(next, reward)`, `N` actions per state (0: read
-/// `n_actions`), from `values` into `out`; returns the residual. The value table's length is a
-/// power of two, so masking an index proves it in range and the gather needs no bounds check;
-/// `if q > best` is `f64::max` for numbers that are not NaN, without its NaN fix-up.
-fn sweep_deterministic<const N: usize>(
+/// `if a > b { a } else { b }`: `f64::max` for numbers that are not NaN, without its NaN
+/// fix-up (one `maxsd`/`maxpd`).
+#[inline(always)]
+fn larger(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The narrow sweep over tables of `T` slots, its loop over actions unrolled at compile time
+/// for small action counts (Taxi has 6).
+type NarrowSweep = fn(usize, usize, &[u64], &[f64], f64, &[f64], &mut [f64]) -> f64;
+fn narrow_sweep_for<const T: usize>(n_actions: usize) -> NarrowSweep {
+    match n_actions {
+        1 => sweep_narrow::<1, T>,
+        2 => sweep_narrow::<2, T>,
+        3 => sweep_narrow::<3, T>,
+        4 => sweep_narrow::<4, T>,
+        5 => sweep_narrow::<5, T>,
+        6 => sweep_narrow::<6, T>,
+        7 => sweep_narrow::<7, T>,
+        8 => sweep_narrow::<8, T>,
+        _ => sweep_narrow::<0, T>,
+    }
+}
+
+/// One sweep of the narrow layout (see [`ValueSweeper`]), `N` actions per state (0: read
+/// `n_actions`), from `values` into `out`, tables of `T` slots (a power of two, at most 2^16);
+/// returns the residual over the first `n_states` slots (padding lanes stay at 0). The index
+/// is masked with the constant `T - 1` (nothing for `T = 2^16`) and the tables are arrays of
+/// `T`, so the compiler proves every gather in range.
+fn sweep_narrow<const N: usize, const T: usize>(
     n_actions: usize,
-    next: &[u32],
+    n_states: usize,
+    next: &[u64],
     reward: &[f64],
     gamma: f64,
     values: &[f64],
     out: &mut [f64],
 ) -> f64 {
+    let values: &[f64; T] = values.try_into().expect("a narrow table has T slots");
+    let out: &mut [f64; T] = out.try_into().expect("a narrow table has T slots");
     let width = if N == 0 { n_actions } else { N };
-    let mask = values.len() - 1;
-    debug_assert!(values.len().is_power_of_two() && out.len() == values.len());
+    let mut residual = [0.0f64; LANES];
+    let blocks = n_states.div_ceil(LANES);
+    let lanes = out[..blocks * LANES].chunks_exact_mut(LANES).zip(values.chunks_exact(LANES));
+    let pairs = next.chunks_exact(width).zip(reward.chunks_exact(width * LANES));
+    for ((slots, old), (next, reward)) in lanes.zip(pairs) {
+        let mut best = [f64::NEG_INFINITY; LANES];
+        for (&packed, reward) in next.iter().zip(reward.chunks_exact(LANES)) {
+            for lane in 0..LANES {
+                let to = usize::from((packed >> (16 * lane)) as u16) & (T - 1);
+                best[lane] = larger(reward[lane] + gamma * values[to], best[lane]);
+            }
+        }
+        for lane in 0..LANES {
+            residual[lane] = larger((best[lane] - old[lane]).abs(), residual[lane]);
+            slots[lane] = best[lane];
+        }
+    }
+    residual.into_iter().fold(0.0, |a, b| larger(b, a))
+}
+
+/// One sweep of the wide deterministic layout: pairs `(next, reward)`, one state at a time.
+fn sweep_wide(n_actions: usize, next: &[u32], reward: &[f64], gamma: f64, values: &[f64], out: &mut [f64]) -> f64 {
     let mut residual: f64 = 0.0;
-    let pairs = next.chunks_exact(width).zip(reward.chunks_exact(width));
+    let pairs = next.chunks_exact(n_actions).zip(reward.chunks_exact(n_actions));
     for ((slot, &old), (next, reward)) in out.iter_mut().zip(values).zip(pairs) {
         let mut best = f64::NEG_INFINITY;
         for (&s, &r) in next.iter().zip(reward) {
-            let q = r + gamma * values[s as usize & mask];
-            best = if q > best { q } else { best };
+            best = larger(r + gamma * values[s as usize], best);
         }
-        let change = (best - old).abs();
-        residual = if change > residual { change } else { residual };
+        residual = larger((best - old).abs(), residual);
         *slot = best;
     }
     residual
@@ -353,9 +484,10 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// ValueSweeper's flat layouts (the unrolled deterministic one for every action count up
-        /// to 9, and the stochastic one) give the plain backup's values and residual bit for bit,
-        /// sweep after sweep: a wrong sentinel, mask, order of operations or max would show.
+        /// ValueSweeper's layouts (the narrow deterministic one, unrolled for every action count
+        /// up to 9 and with 1 to 3 padding lanes, the wide one, and the stochastic one) give the
+        /// plain backup's values and residual bit for bit, sweep after sweep: a wrong sentinel,
+        /// lane, padding, order of operations or max would show.
         #[test]
         fn the_sweeper_is_the_plain_backup_bit_for_bit(
             n in 1usize..12,
@@ -365,14 +497,47 @@ mod tests {
             gamma in 0.0f64..=1.0,
         ) {
             let mdp = crate::policy::tests::random_mdp(n, n_actions, &table, stochastic);
-            let mut sweeper = ValueSweeper::new(&mdp, Discount::new(gamma).unwrap()).unwrap();
+            let discount = Discount::new(gamma).unwrap();
+            let mut narrow = ValueSweeper::new(&mdp, discount).unwrap();
+            let mut wide = ValueSweeper::with_narrow_limit(&mdp, discount, 0).unwrap();
             let mut values = vec![0.0; n];
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             for _ in 0..5 {
                 let (next, residual) = plain_sweep(&mdp, &values, gamma);
-                let swept = sweeper.sweep();
-                proptest::prop_assert_eq!(swept.to_bits(), residual.to_bits());
-                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                proptest::prop_assert_eq!(bits(sweeper.values()), bits(&next));
+                for sweeper in [&mut narrow, &mut wide] {
+                    proptest::prop_assert_eq!(sweeper.sweep().to_bits(), residual.to_bits());
+                    proptest::prop_assert_eq!(bits(sweeper.values()), bits(&next));
+                }
+                values = next;
+            }
+        }
+    }
+
+    /// The two larger narrow tables (2^13 and 2^16 slots) and the wide layout give the plain
+    /// backup bit for bit on deterministic MDPs too big for the smallest table.
+    #[test]
+    fn every_narrow_table_size_is_the_plain_backup() {
+        for n in [1021, 1500, 9000] {
+            let mut b = TabularMdpBuilder::new(n, 3);
+            for s in 0..n {
+                for a in 0..3 {
+                    let next = (s * 7919 + a * 104_729 + 13) % n;
+                    b.outcome(s, a, 1.0, next, ((s + a) % 11) as f64 - 5.0, (s + a) % 17 == 0).unwrap();
+                }
+            }
+            b.start(0, 1.0);
+            let mdp = b.build().unwrap();
+            let discount = Discount::new(0.9).unwrap();
+            let mut narrow = ValueSweeper::new(&mdp, discount).unwrap();
+            let mut wide = ValueSweeper::with_narrow_limit(&mdp, discount, 0).unwrap();
+            assert!(matches!(narrow.layout, Layout::Narrow { .. }) && matches!(wide.layout, Layout::Wide { .. }));
+            let mut values = vec![0.0; n];
+            for _ in 0..4 {
+                let (next, residual) = plain_sweep(&mdp, &values, 0.9);
+                for sweeper in [&mut narrow, &mut wide] {
+                    assert_eq!(sweeper.sweep().to_bits(), residual.to_bits(), "{n} states");
+                    assert!(sweeper.values().iter().zip(&next).all(|(a, b)| a.to_bits() == b.to_bits()), "{n} states");
+                }
                 values = next;
             }
         }
