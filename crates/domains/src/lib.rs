@@ -11,6 +11,7 @@
 
 pub mod combination_lock;
 pub mod highway;
+pub mod registry;
 pub mod robot_taxi;
 pub mod taxi;
 

@@ -3,10 +3,7 @@
 //! call, the vectorised environment).
 
 use crate::{value_error, Np2, Np3};
-use help_domains::combination_lock::{CombinationLock, LockConfig};
-use help_domains::highway::Highway;
-use help_domains::robot_taxi::{MotionNoise, RobotTaxi};
-use help_domains::taxi::{Taxi, TaxiMap};
+use help_domains::registry::{self, ParamValue};
 use help_mdp::instruction::CollisionTest;
 use help_mdp::{
     rng_from_seed, Environment, FactoredView, FeatureTable, ObjectView, Rng, TabularEnvironment, TabularMdp,
@@ -14,27 +11,17 @@ use help_mdp::{
 };
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyTuple};
 use std::sync::Arc;
-
-/// The world behind a [`Domain`].
-pub(crate) enum World {
-    /// Taxi on a map.
-    Taxi(Taxi),
-    /// A combination lock.
-    Lock(CombinationLock),
-    /// The robot taxi (shared: its named effects go into the robot's MBP learner).
-    Robot(Arc<RobotTaxi>),
-    /// The highway.
-    Highway(Highway),
-    /// A user's own tabular MDP.
-    Tabular(TabularEnvironment),
-}
 
 /// A domain: its world, its true MDP, and what learners and protocols need to know of it.
 pub(crate) struct DomainInner {
     pub name: String,
-    pub world: World,
+    /// The named world (help-domains' registry); `None` for a user's own tabular MDP.
+    pub world: Option<registry::World>,
+    env: Arc<dyn Environment + Send + Sync>,
+    view: Option<Arc<dyn ObjectView + Send + Sync>>,
+    factored: Option<Arc<dyn FactoredView + Send + Sync>>,
     pub mdp: TabularMdp,
     pub default_gamma: f64,
     pub features: Option<FeatureTable>,
@@ -44,31 +31,17 @@ pub(crate) struct DomainInner {
 impl DomainInner {
     /// The environment agents act in.
     pub fn env(&self) -> &(dyn Environment + Send + Sync) {
-        match &self.world {
-            World::Taxi(t) => t,
-            World::Lock(l) => l,
-            World::Robot(r) => r.as_ref(),
-            World::Highway(h) => h,
-            World::Tabular(t) => t,
-        }
+        self.env.as_ref()
     }
 
     /// The object-oriented view (DOORmax and the MBP learners read it).
     pub fn view(&self) -> Option<&dyn ObjectView> {
-        match &self.world {
-            World::Taxi(t) => Some(t),
-            World::Lock(l) => Some(l),
-            World::Robot(r) => Some(r.as_ref()),
-            World::Highway(_) | World::Tabular(_) => None,
-        }
+        self.view.as_deref().map(|v| v as &dyn ObjectView)
     }
 
     /// The factored (DBN) view, for Factored R-Max.
     pub fn factored(&self) -> Option<&dyn FactoredView> {
-        match &self.world {
-            World::Taxi(t) => Some(t),
-            _ => None,
-        }
+        self.factored.as_deref().map(|v| v as &dyn FactoredView)
     }
 
     fn check(&self, state: usize, action: usize) -> PyResult<()> {
@@ -78,11 +51,8 @@ impl DomainInner {
     fn render(&self, state: usize) -> PyResult<String> {
         self.check(state, 0)?;
         let text = match &self.world {
-            World::Taxi(t) => t.render(state).map_err(value_error)?,
-            World::Lock(l) => l.state_label(state).map_err(value_error)?,
-            World::Robot(r) => r.render(state).map_err(value_error)?,
-            World::Highway(h) => h.render(state).map_err(value_error)?,
-            World::Tabular(_) => format!("state {state}"),
+            Some(world) => world.render(state).map_err(value_error)?,
+            None => format!("state {state}"),
         };
         Ok(if text.ends_with('\n') { text } else { text + "\n" })
     }
@@ -95,105 +65,46 @@ impl DomainInner {
     }
 }
 
-fn taxi(map: TaxiMap, name: &str) -> DomainInner {
-    let taxi = Taxi::new(map);
-    DomainInner {
-        name: name.into(),
-        mdp: taxi.tabular_mdp(),
-        world: World::Taxi(taxi),
-        default_gamma: 0.95,
-        features: None,
-        collision: None,
-    }
+/// A keyword argument as the registry reads it (`None` means not given).
+fn param_value(value: &Bound<'_, PyAny>) -> PyResult<Option<ParamValue>> {
+    let other = || -> PyResult<ParamValue> { Ok(ParamValue::Other(value.repr()?.to_string())) };
+    Ok(Some(if value.is_none() {
+        return Ok(None);
+    } else if value.is_instance_of::<PyBool>() {
+        other()?
+    } else if value.is_instance_of::<PyInt>() {
+        value.extract::<i64>().map(ParamValue::Integer).or_else(|_| other())?
+    } else if value.is_instance_of::<PyFloat>() {
+        ParamValue::Float(value.extract()?)
+    } else if let Ok(pairs) = value.extract::<Vec<(usize, bool)>>() {
+        ParamValue::Pairs(pairs)
+    } else {
+        other()?
+    }))
 }
 
-fn no_params(name: &str, params: &Option<Bound<'_, PyDict>>, known: &[&str]) -> PyResult<()> {
+/// Builds a named domain of help-domains' registry (the command line's names and words).
+fn build(name: &str, params: &Option<Bound<'_, PyDict>>) -> PyResult<DomainInner> {
+    let mut given = Vec::new();
     if let Some(params) = params {
-        for key in params.keys() {
-            let key: String = key.extract()?;
-            if !known.contains(&key.as_str()) {
-                let expected = if known.is_empty() { "no parameters".to_string() } else { known.join(", ") };
-                return Err(value_error(format!("domain {name:?} has no parameter {key:?}: it takes {expected}")));
+        for (key, value) in params.iter() {
+            if let Some(value) = param_value(&value)? {
+                given.push((key.extract::<String>()?, value));
             }
         }
     }
-    Ok(())
-}
-
-fn param<'py, T: FromPyObjectOwned<'py>>(params: &Option<Bound<'py, PyDict>>, key: &str) -> PyResult<Option<T>> {
-    match params {
-        Some(p) => match p.get_item(key)? {
-            Some(v) if !v.is_none() => Ok(Some(v.extract::<T>().map_err(Into::into)?)),
-            _ => Ok(None),
-        },
-        None => Ok(None),
-    }
-}
-
-/// Builds a named domain (the command line's names: taxi, taxi10, lock, robot-taxi, highway).
-fn build(name: &str, params: &Option<Bound<'_, PyDict>>) -> PyResult<DomainInner> {
-    match name {
-        "taxi" => {
-            no_params(name, params, &[])?;
-            Ok(taxi(TaxiMap::classic(), "taxi"))
-        }
-        "taxi10" => {
-            no_params(name, params, &[])?;
-            Ok(taxi(TaxiMap::large(), "taxi10"))
-        }
-        "lock" => {
-            no_params(name, params, &["n", "k", "combination"])?;
-            let n: usize = param(params, "n")?.unwrap_or(6);
-            let combination: Option<Vec<(usize, bool)>> = param(params, "combination")?;
-            let config = match combination {
-                Some(c) => LockConfig::new(n, c),
-                None => {
-                    let k: usize = param(params, "k")?.unwrap_or(n);
-                    LockConfig::all_ones(n, k).map_err(|e| value_error(format!("domain lock: {e}")))?
-                }
-            };
-            let lock = CombinationLock::new(&config).map_err(|e| value_error(format!("domain lock: {e}")))?;
-            let mdp = lock.tabular_mdp().map_err(|e| value_error(format!("domain lock: {e}")))?;
-            let k = config.combination.len();
-            Ok(DomainInner {
-                name: format!("lock(n={n}, k={k})"),
-                mdp,
-                world: World::Lock(lock),
-                default_gamma: 0.95,
-                features: None,
-                collision: None,
-            })
-        }
-        "robot-taxi" => {
-            no_params(name, params, &["heading_slip"])?;
-            let heading_slip: f64 = param(params, "heading_slip")?.unwrap_or(0.0);
-            let noise = MotionNoise { heading_slip, ..Default::default() };
-            let robot = RobotTaxi::new(noise).map_err(|e| value_error(format!("domain robot-taxi: {e}")))?;
-            Ok(DomainInner {
-                name: if heading_slip > 0.0 { format!("robot-taxi(heading_slip={heading_slip})") } else { name.into() },
-                mdp: robot.tabular_mdp(),
-                world: World::Robot(Arc::new(robot)),
-                default_gamma: 0.95,
-                features: None,
-                collision: None,
-            })
-        }
-        "highway" => {
-            no_params(name, params, &["n_cars"])?;
-            let n_cars: usize = param(params, "n_cars")?.unwrap_or(2);
-            let highway = Highway::new(n_cars).map_err(|e| value_error(format!("domain highway: {e}")))?;
-            let features = FeatureTable::from_view(&highway, highway.n_states()).map_err(value_error)?;
-            Ok(DomainInner {
-                name: format!("highway(N={n_cars})"),
-                mdp: highway.tabular_mdp(),
-                collision: Some(highway.collision_test()),
-                world: World::Highway(highway),
-                default_gamma: 0.95,
-                features: Some(features),
-            })
-        }
-        _ => Err(value_error(format!("unknown domain {name:?}: use one of taxi, taxi10, lock, highway, robot-taxi"))),
-    }
+    let named = registry::build(name, &given).map_err(value_error)?;
+    Ok(DomainInner {
+        name: named.name,
+        env: named.world.env(),
+        view: named.world.view(),
+        factored: named.world.factored(),
+        world: Some(named.world),
+        mdp: named.mdp,
+        default_gamma: named.default_gamma,
+        features: named.features,
+        collision: named.collision,
+    })
 }
 
 /// A domain: `Domain("taxi")`, `Domain("lock", n=8, k=3)`, `Domain("highway", n_cars=3)`, ...,
@@ -281,7 +192,10 @@ impl Domain {
         Ok(Self {
             inner: Arc::new(DomainInner {
                 name,
-                world: World::Tabular(TabularEnvironment::new(mdp.clone())),
+                world: None,
+                env: Arc::new(TabularEnvironment::new(mdp.clone())),
+                view: None,
+                factored: None,
                 mdp,
                 default_gamma: gamma,
                 features: None,

@@ -317,7 +317,7 @@ impl PyMbpAgent {
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let d = domain_of(env)?;
-        if let crate::domain::World::Robot(robot) = &d.world {
+        if let Some(help_domains::registry::World::RobotTaxi(robot)) = &d.world {
             let agent = robot_mbp(&d, robot, gamma, default_reward, setting, m, keep_counting)?;
             let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
             return Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed)).add_subclass(Self));
@@ -333,7 +333,7 @@ impl PyMbpAgent {
             .map_err(value_error)?;
         let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
         let agent = match &d.world {
-            crate::domain::World::Lock(lock) => {
+            Some(help_domains::registry::World::Lock(lock)) => {
                 MbpAgent::conjunction_lock(view_of(&d)?, n, a, lock.unlock_action(), LockDynamics::Learned, &params)
             }
             _ => MbpAgent::doormax(view_of(&d)?, n, a, &params),
