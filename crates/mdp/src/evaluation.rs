@@ -6,7 +6,8 @@
 //! episode to measure `steps_to_optimal`.
 
 use crate::{
-    evaluate_policy, value_iteration, Discount, MdpError, Policy, TabularMdp, Transition, ValueIterationConfig,
+    evaluate_policy, evaluate_policy_from, value_iteration, Discount, MdpError, Policy, TabularMdp, Transition,
+    ValueIterationConfig,
 };
 
 /// Which states a policy must be near-optimal in.
@@ -102,9 +103,26 @@ impl Evaluator {
         evaluate_policy(&self.mdp, policy, self.gamma)
     }
 
+    /// V^pi(s), exactly, on every state the policy reaches from the evaluation set and from
+    /// `also` (e.g. probe states; the roots included), and NaN on the states it does not reach:
+    /// all a report on those states reads, for less work than [`Evaluator::policy_values`] when
+    /// the set is small (see [`evaluate_policy_from`]). On a deterministic MDP these are
+    /// [`Evaluator::policy_values`]'s numbers bit for bit; on a stochastic one they are within
+    /// its tolerance (1e-12) of them. A set of every state evaluates every state.
+    pub fn reached_values(&self, policy: &Policy, also: &[usize]) -> Result<Vec<f64>, MdpError> {
+        if self.states.len() == self.mdp.n_states() {
+            return evaluate_policy(&self.mdp, policy, self.gamma);
+        }
+        if also.is_empty() {
+            return evaluate_policy_from(&self.mdp, policy, self.gamma, &self.states);
+        }
+        let roots: Vec<usize> = self.states.iter().chain(also).copied().collect();
+        evaluate_policy_from(&self.mdp, policy, self.gamma, &roots)
+    }
+
     /// Evaluates `policy` over the set.
     pub fn judge(&self, policy: &Policy) -> Result<PolicyReport, MdpError> {
-        Ok(self.report(&self.policy_values(policy)?))
+        Ok(self.report(&self.reached_values(policy, &[])?))
     }
 
     /// The report on a policy whose values [`Evaluator::policy_values`] gave (so a caller that
@@ -205,6 +223,24 @@ mod tests {
         assert_eq!(all.report_on(&values, &[0, 1]), all.report(&values));
         assert!(all.report_on(&values, &[]).optimal);
         assert!(!all.report_on(&values, &[7]).optimal, "a state out of range is not optimal");
+    }
+
+    /// Values from the evaluation set (and extra roots) are the full values there and NaN where
+    /// the policy does not go, and the verdict is the full one: state 1 is never reached from
+    /// the start state 0, so only `also` brings it in.
+    #[test]
+    fn reached_values_cover_the_set_and_the_extra_roots() {
+        let gamma = Discount::new(1.0).unwrap();
+        let starts = Evaluator::new(two_way(), gamma, EvaluationSet::StartStates, 1e-6).unwrap();
+        let policy = Policy::new(vec![0, 0]);
+        let full = starts.policy_values(&policy).unwrap();
+        let reached = starts.reached_values(&policy, &[]).unwrap();
+        assert_eq!(reached[0], full[0]);
+        assert!(reached[1].is_nan(), "state 1 is not reached from 0");
+        assert_eq!(starts.reached_values(&policy, &[1]).unwrap(), full);
+        assert_eq!(starts.judge(&policy).unwrap(), starts.report(&full));
+        let all = Evaluator::new(two_way(), gamma, EvaluationSet::AllStates, 1e-6).unwrap();
+        assert_eq!(all.reached_values(&policy, &[]).unwrap(), full);
     }
 
     #[test]

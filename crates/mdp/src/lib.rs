@@ -37,7 +37,7 @@ pub use instruction::{
     InterventionKind, NoInstructor, Question,
 };
 pub use object_view::ObjectView;
-pub use policy::{evaluate_policy, improper_states, Policy};
+pub use policy::{evaluate_policy, evaluate_policy_from, improper_states, Policy};
 pub use solve::{
     argmax_lowest, greedy_policy, q_values, value_iteration, Discount, ValueIterationConfig, ValueSweeper, Values,
     TIE_TOLERANCE,

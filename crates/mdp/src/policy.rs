@@ -49,35 +49,85 @@ impl Policy {
 pub fn evaluate_policy(mdp: &TabularMdp, policy: &Policy, gamma: Discount) -> Result<Vec<f64>, MdpError> {
     policy.check_against(mdp)?;
     if mdp.is_deterministic() {
-        Ok(evaluate_deterministic(mdp, policy, gamma.get()))
+        Ok(evaluate_deterministic(mdp, policy, gamma.get(), None))
     } else {
-        evaluate_stochastic(mdp, policy, gamma.get())
+        evaluate_stochastic(mdp, policy, gamma.get(), None)
     }
 }
 
-/// Follows the policy's unique path from each state; memoised, so linear in the number of states.
+/// V^pi(s), exactly, on every state the policy reaches from `roots` (through outcomes of positive
+/// probability; the roots included), and NaN on the others: the value of a state depends only
+/// on the states it reaches, so these are [`evaluate_policy`]'s numbers on those states, bit for
+/// bit on a deterministic MDP. On a stochastic one the reached states' strongly connected
+/// components are the same, each solved to the same tolerance (1e-12), but a component may be
+/// swept in another order (the depth-first search starts from the roots, not from state 0), so
+/// a value may differ from [`evaluate_policy`]'s by about that tolerance. A discount of 1 on a
+/// stochastic MDP (whose improper states need the whole MDP) evaluates every state.
 ///
-/// Each state's one outcome under the policy is read first, in state order (a strided walk
-/// through the MDP's table that the hardware prefetcher follows), into two compact arrays; the
-/// path walks then jump around those only. The numbers are those of walking the table itself.
-fn evaluate_deterministic(mdp: &TabularMdp, policy: &Policy, gamma: f64) -> Vec<f64> {
-    /// `next` of a state whose outcome ends the episode.
-    const END: usize = usize::MAX;
-    let n = mdp.n_states();
-    let mut next = Vec::with_capacity(n);
-    let mut reward = Vec::with_capacity(n);
-    for state in 0..n {
-        let outcome = mdp.deterministic_outcome(state, policy.action(state));
-        next.push(if outcome.terminal { END } else { outcome.next_state });
-        reward.push(outcome.reward);
+/// # Errors
+/// A policy of the wrong size or with an action out of range, a root out of range, or a
+/// stochastic evaluation that diverges.
+pub fn evaluate_policy_from(
+    mdp: &TabularMdp,
+    policy: &Policy,
+    gamma: Discount,
+    roots: &[usize],
+) -> Result<Vec<f64>, MdpError> {
+    policy.check_against(mdp)?;
+    for &root in roots {
+        mdp.check_state(root)?;
     }
-    let mut value = vec![f64::NEG_INFINITY; n];
+    if mdp.is_deterministic() {
+        Ok(evaluate_deterministic(mdp, policy, gamma.get(), Some(roots)))
+    } else if gamma.get() >= 1.0 {
+        evaluate_stochastic(mdp, policy, gamma.get(), None)
+    } else {
+        evaluate_stochastic(mdp, policy, gamma.get(), Some(roots))
+    }
+}
+
+/// Follows the policy's unique path from each state (or from each of `roots` only, leaving the
+/// states none of them reaches at NaN); memoised, so linear in the number of states walked.
+///
+/// For every state, each state's one outcome under the policy is read first, in state order (a
+/// strided walk through the MDP's table that the hardware prefetcher follows), into two compact
+/// arrays; the path walks then jump around those only. From roots, the outcomes are read as the
+/// walks reach them. The numbers are the same either way: a state's value is computed from its
+/// own path only.
+fn evaluate_deterministic(mdp: &TabularMdp, policy: &Policy, gamma: f64, roots: Option<&[usize]>) -> Vec<f64> {
+    let n = mdp.n_states();
+    let lookup = |state: usize| {
+        let outcome = mdp.deterministic_outcome(state, policy.action(state));
+        (if outcome.terminal { END } else { outcome.next_state }, outcome.reward)
+    };
+    match roots {
+        None => {
+            let table: Vec<(usize, f64)> = (0..n).map(lookup).collect();
+            walk_paths(n, 0..n, |state| table[state], gamma)
+        }
+        Some(roots) => walk_paths(n, roots.iter().copied(), lookup, gamma),
+    }
+}
+
+/// `next` of a state whose outcome ends the episode.
+const END: usize = usize::MAX;
+
+/// The path walks of [`evaluate_deterministic`] from `firsts`, `step(s)` giving the state after
+/// `s` ([`END`] when the episode ends) and the reward on the way.
+fn walk_paths(
+    n: usize,
+    firsts: impl Iterator<Item = usize>,
+    step: impl Fn(usize) -> (usize, f64),
+    gamma: f64,
+) -> Vec<f64> {
+    let mut value = vec![f64::NAN; n];
     let mut known = vec![false; n];
     // Position of a state on the path being walked, to detect cycles.
     let mut on_path: Vec<usize> = vec![usize::MAX; n];
-    let mut path: Vec<usize> = Vec::new();
+    // The path's states with their rewards.
+    let mut path: Vec<(usize, f64)> = Vec::new();
     let mut powers: Vec<f64> = Vec::new();
-    for first in 0..n {
+    for first in firsts {
         if known[first] {
             continue;
         }
@@ -85,9 +135,9 @@ fn evaluate_deterministic(mdp: &TabularMdp, policy: &Policy, gamma: f64) -> Vec<
         let mut state = first;
         // Value of what follows the last state on the path.
         let tail: f64 = loop {
+            let (after, reward) = step(state);
             on_path[state] = path.len();
-            path.push(state);
-            let after = next[state];
+            path.push((state, reward));
             if after == END {
                 break 0.0;
             }
@@ -102,12 +152,12 @@ fn evaluate_deterministic(mdp: &TabularMdp, policy: &Policy, gamma: f64) -> Vec<
                 powers.extend((0..k).map(|i| gamma.powi(i as i32)));
                 for offset in 0..k {
                     let v = if gamma < 1.0 {
-                        let sum: f64 = (0..k).map(|i| powers[i] * reward[path[start + (offset + i) % k]]).sum();
+                        let sum: f64 = (0..k).map(|i| powers[i] * path[start + (offset + i) % k].1).sum();
                         sum / (1.0 - gamma.powi(k as i32))
                     } else {
                         f64::NEG_INFINITY
                     };
-                    let s = path[start + offset];
+                    let s = path[start + offset].0;
                     value[s] = v;
                     known[s] = true;
                     on_path[s] = usize::MAX;
@@ -118,12 +168,12 @@ fn evaluate_deterministic(mdp: &TabularMdp, policy: &Policy, gamma: f64) -> Vec<
             state = after;
         };
         let mut v = tail;
-        for &s in path.iter().rev() {
-            v = if v.is_finite() { reward[s] + gamma * v } else { v };
+        for &(s, reward) in path.iter().rev() {
+            v = if v.is_finite() { reward + gamma * v } else { v };
             value[s] = v;
             known[s] = true;
         }
-        for &s in &path {
+        for &(s, _) in &path {
             on_path[s] = usize::MAX;
         }
     }
@@ -142,15 +192,25 @@ fn evaluate_deterministic(mdp: &TabularMdp, policy: &Policy, gamma: f64) -> Vec<
 /// backup, and a state that loops on itself forever (a pickup where nothing happens) too; sweeps
 /// over the whole state space would need hundreds of rounds for the slowest such loop. Any
 /// order converges to the same fixed point; the result is within the tolerance of it.
-fn evaluate_stochastic(mdp: &TabularMdp, policy: &Policy, gamma: f64) -> Result<Vec<f64>, MdpError> {
+fn evaluate_stochastic(
+    mdp: &TabularMdp,
+    policy: &Policy,
+    gamma: f64,
+    roots: Option<&[usize]>,
+) -> Result<Vec<f64>, MdpError> {
     const TOLERANCE: f64 = 1e-12;
     const MAX_SWEEPS: usize = 1_000_000;
     let n = mdp.n_states();
-    let improper = if gamma >= 1.0 { improper_states(mdp, &|s, a| a == policy.action(s)) } else { vec![false; n] };
-    let mut graph = PolicyGraph::new(mdp, policy);
-    let mut values: Vec<f64> = improper.iter().map(|&i| if i { f64::NEG_INFINITY } else { 0.0 }).collect();
+    // Improper states are -inf; with roots, the states they do not reach are left out (NaN).
+    let (excluded, start) = match roots {
+        _ if gamma >= 1.0 => (improper_states(mdp, &|s, a| a == policy.action(s)), f64::NEG_INFINITY),
+        None => (vec![false; n], f64::NAN),
+        Some(roots) => (reached(mdp, policy, roots).into_iter().map(|r| !r).collect(), f64::NAN),
+    };
+    let mut graph = PolicyGraph::new(mdp, policy, &excluded);
+    let mut values: Vec<f64> = excluded.iter().map(|&x| if x { start } else { 0.0 }).collect();
     values.push(0.0);
-    graph.find_components(&improper);
+    graph.find_components(&excluded);
     for component in graph.components() {
         for _ in 0..MAX_SWEEPS {
             let mut residual: f64 = 0.0;
@@ -184,8 +244,28 @@ struct PolicyGraph {
     component_ends: Vec<usize>,
 }
 
+/// The states `policy` reaches from `roots` through outcomes of positive probability.
+fn reached(mdp: &TabularMdp, policy: &Policy, roots: &[usize]) -> Vec<bool> {
+    let mut seen = vec![false; mdp.n_states()];
+    let mut stack: Vec<usize> = Vec::with_capacity(roots.len());
+    for &root in roots {
+        if !std::mem::replace(&mut seen[root], true) {
+            stack.push(root);
+        }
+    }
+    while let Some(state) = stack.pop() {
+        for o in mdp.outcomes(state, policy.action(state)) {
+            if o.probability > 0.0 && !o.terminal && !std::mem::replace(&mut seen[o.next_state], true) {
+                stack.push(o.next_state);
+            }
+        }
+    }
+    seen
+}
+
 impl PolicyGraph {
-    fn new(mdp: &TabularMdp, policy: &Policy) -> Self {
+    /// The policy's outcomes of every state not `excluded` (an excluded state has none).
+    fn new(mdp: &TabularMdp, policy: &Policy, excluded: &[bool]) -> Self {
         let n = mdp.n_states();
         let mut graph = Self {
             begins: Vec::with_capacity(n + 1),
@@ -197,6 +277,9 @@ impl PolicyGraph {
         };
         for state in 0..n {
             graph.begins.push(graph.next.len());
+            if excluded[state] {
+                continue;
+            }
             for o in mdp.outcomes(state, policy.action(state)) {
                 graph.next.push(if o.terminal { n } else { o.next_state });
                 graph.reward.push(o.reward);
@@ -424,6 +507,38 @@ pub(crate) mod tests {
             }
         }
 
+        /// From roots, the values of the states the policy reaches are evaluate_policy's (bit for
+        /// bit on a deterministic MDP, within 1e-10 on a stochastic one, at gamma 1 too) and the
+        /// others NaN; the roots are always reached. A state reached but left out, or a value
+        /// from another fixed point, would show.
+        #[test]
+        fn values_from_roots_are_the_full_values_on_the_states_reached(
+            n in 1usize..10,
+            seed in proptest::collection::vec((0usize..10, -5.0f64..5.0, any::<bool>()), 1..24),
+            actions in proptest::collection::vec(0usize..3, 10),
+            roots in proptest::collection::vec(0usize..10, 1..4),
+            stochastic in any::<bool>(),
+            gamma in prop_oneof![Just(1.0), 0.0f64..0.99],
+        ) {
+            let mdp = random_mdp(n, 3, &seed, stochastic);
+            let policy = Policy::new(actions[..n].to_vec());
+            let roots: Vec<usize> = roots.iter().map(|r| r % n).collect();
+            let gamma = Discount::new(gamma).unwrap();
+            let full = evaluate_policy(&mdp, &policy, gamma).unwrap();
+            let from = evaluate_policy_from(&mdp, &policy, gamma, &roots).unwrap();
+            let reached = reached(&mdp, &policy, &roots);
+            prop_assert!(roots.iter().all(|&r| reached[r]));
+            for s in 0..n {
+                if !reached[s] {
+                    prop_assert!(from[s].is_nan() || gamma.get() >= 1.0 && stochastic, "state {s}: {}", from[s]);
+                } else if stochastic && full[s].is_finite() {
+                    prop_assert!((from[s] - full[s]).abs() <= 1e-10, "state {s}: {} vs {}", from[s], full[s]);
+                } else {
+                    prop_assert_eq!(from[s].to_bits(), full[s].to_bits(), "state {}: {} vs {}", s, from[s], full[s]);
+                }
+            }
+        }
+
         /// On a deterministic MDP the closed-form evaluation equals the iterative one.
         #[test]
         fn closed_form_equals_iteration(
@@ -433,8 +548,8 @@ pub(crate) mod tests {
         ) {
             let mdp = random_mdp(n, 2, &seed, false);
             let policy = Policy::new(actions[..n].to_vec());
-            let closed = evaluate_deterministic(&mdp, &policy, 0.7);
-            let iterated = evaluate_stochastic(&mdp, &policy, 0.7).unwrap();
+            let closed = evaluate_deterministic(&mdp, &policy, 0.7, None);
+            let iterated = evaluate_stochastic(&mdp, &policy, 0.7, None).unwrap();
             for s in 0..n {
                 prop_assert!((closed[s] - iterated[s]).abs() < 1e-8, "state {s}: {} vs {}", closed[s], iterated[s]);
             }
