@@ -107,17 +107,20 @@ impl Evaluator {
     /// `also` (e.g. probe states; the roots included), and NaN on the states it does not reach:
     /// all a report on those states reads, for less work than [`Evaluator::policy_values`] when
     /// the set is small (see [`evaluate_policy_from`]). On a deterministic MDP these are
-    /// [`Evaluator::policy_values`]'s numbers bit for bit; on a stochastic one they are within
-    /// its tolerance (1e-12) of them. A set of every state evaluates every state.
+    /// [`Evaluator::policy_values`]'s numbers bit for bit; on a stochastic one the sweeps start
+    /// from V* (warm: a learner's policy is mostly near-optimal, and the fixed point is the
+    /// same) and the values are within the tolerance (1e-12) of [`Evaluator::policy_values`]'s.
+    /// A set of every state evaluates every state, as [`Evaluator::policy_values`] does.
     pub fn reached_values(&self, policy: &Policy, also: &[usize]) -> Result<Vec<f64>, MdpError> {
         if self.states.len() == self.mdp.n_states() {
             return evaluate_policy(&self.mdp, policy, self.gamma);
         }
+        let warm = Some(&self.optimal_values[..]);
         if also.is_empty() {
-            return evaluate_policy_from(&self.mdp, policy, self.gamma, &self.states);
+            return evaluate_policy_from(&self.mdp, policy, self.gamma, &self.states, warm);
         }
         let roots: Vec<usize> = self.states.iter().chain(also).copied().collect();
-        evaluate_policy_from(&self.mdp, policy, self.gamma, &roots)
+        evaluate_policy_from(&self.mdp, policy, self.gamma, &roots, warm)
     }
 
     /// Evaluates `policy` over the set.

@@ -51,7 +51,7 @@ pub fn evaluate_policy(mdp: &TabularMdp, policy: &Policy, gamma: Discount) -> Re
     if mdp.is_deterministic() {
         Ok(evaluate_deterministic(mdp, policy, gamma.get(), None))
     } else {
-        evaluate_stochastic(mdp, policy, gamma.get(), None)
+        evaluate_stochastic(mdp, policy, gamma.get(), None, None)
     }
 }
 
@@ -64,25 +64,34 @@ pub fn evaluate_policy(mdp: &TabularMdp, policy: &Policy, gamma: Discount) -> Re
 /// a value may differ from [`evaluate_policy`]'s by about that tolerance. A discount of 1 on a
 /// stochastic MDP (whose improper states need the whole MDP) evaluates every state.
 ///
+/// `warm`, one value per state, is where a stochastic evaluation's sweeps start instead of 0
+/// (e.g. V*, close to the value of a policy that is nearly optimal): any start converges to the
+/// same fixed point, to the same tolerance, in fewer sweeps from a close one. A deterministic
+/// MDP and a discount of 1 ignore it.
+///
 /// # Errors
-/// A policy of the wrong size or with an action out of range, a root out of range, or a
-/// stochastic evaluation that diverges.
+/// A policy of the wrong size or with an action out of range, a root out of range, a `warm`
+/// of the wrong size, or a stochastic evaluation that diverges.
 pub fn evaluate_policy_from(
     mdp: &TabularMdp,
     policy: &Policy,
     gamma: Discount,
     roots: &[usize],
+    warm: Option<&[f64]>,
 ) -> Result<Vec<f64>, MdpError> {
     policy.check_against(mdp)?;
     for &root in roots {
         mdp.check_state(root)?;
     }
+    if let Some(warm) = warm.filter(|w| w.len() != mdp.n_states()) {
+        return Err(MdpError::SizeMismatch { what: "the warm start", got: warm.len(), expected: mdp.n_states() });
+    }
     if mdp.is_deterministic() {
         Ok(evaluate_deterministic(mdp, policy, gamma.get(), Some(roots)))
     } else if gamma.get() >= 1.0 {
-        evaluate_stochastic(mdp, policy, gamma.get(), None)
+        evaluate_stochastic(mdp, policy, gamma.get(), None, None)
     } else {
-        evaluate_stochastic(mdp, policy, gamma.get(), Some(roots))
+        evaluate_stochastic(mdp, policy, gamma.get(), Some(roots), warm)
     }
 }
 
@@ -197,6 +206,7 @@ fn evaluate_stochastic(
     policy: &Policy,
     gamma: f64,
     roots: Option<&[usize]>,
+    warm: Option<&[f64]>,
 ) -> Result<Vec<f64>, MdpError> {
     const TOLERANCE: f64 = 1e-12;
     const MAX_SWEEPS: usize = 1_000_000;
@@ -208,7 +218,8 @@ fn evaluate_stochastic(
         Some(roots) => (reached(mdp, policy, roots).into_iter().map(|r| !r).collect(), f64::NAN),
     };
     let mut graph = PolicyGraph::new(mdp, policy, &excluded);
-    let mut values: Vec<f64> = excluded.iter().map(|&x| if x { start } else { 0.0 }).collect();
+    let initial = |s: usize| warm.map_or(0.0, |w| w[s]);
+    let mut values: Vec<f64> = excluded.iter().enumerate().map(|(s, &x)| if x { start } else { initial(s) }).collect();
     values.push(0.0);
     graph.find_components(&excluded);
     for component in graph.components() {
@@ -508,8 +519,8 @@ pub(crate) mod tests {
         }
 
         /// From roots, the values of the states the policy reaches are evaluate_policy's (bit for
-        /// bit on a deterministic MDP, within 1e-10 on a stochastic one, at gamma 1 too) and the
-        /// others NaN; the roots are always reached. A state reached but left out, or a value
+        /// bit on a deterministic MDP, within 1e-10 on a stochastic one, at gamma 1 too, started
+        /// from 0 or warm from arbitrary values) and the others NaN; the roots are always reached. A state reached but left out, or a value
         /// from another fixed point, would show.
         #[test]
         fn values_from_roots_are_the_full_values_on_the_states_reached(
@@ -525,7 +536,9 @@ pub(crate) mod tests {
             let roots: Vec<usize> = roots.iter().map(|r| r % n).collect();
             let gamma = Discount::new(gamma).unwrap();
             let full = evaluate_policy(&mdp, &policy, gamma).unwrap();
-            let from = evaluate_policy_from(&mdp, &policy, gamma, &roots).unwrap();
+            let from = evaluate_policy_from(&mdp, &policy, gamma, &roots, None).unwrap();
+            let warm: Vec<f64> = (0..n).map(|s| seed[s % seed.len()].1 * 3.0).collect();
+            let warmed = evaluate_policy_from(&mdp, &policy, gamma, &roots, Some(&warm)).unwrap();
             let reached = reached(&mdp, &policy, &roots);
             prop_assert!(roots.iter().all(|&r| reached[r]));
             for s in 0..n {
@@ -533,8 +546,10 @@ pub(crate) mod tests {
                     prop_assert!(from[s].is_nan() || gamma.get() >= 1.0 && stochastic, "state {s}: {}", from[s]);
                 } else if stochastic && full[s].is_finite() {
                     prop_assert!((from[s] - full[s]).abs() <= 1e-10, "state {s}: {} vs {}", from[s], full[s]);
+                    prop_assert!((warmed[s] - full[s]).abs() <= 1e-10, "state {s}: {} vs {}", warmed[s], full[s]);
                 } else {
                     prop_assert_eq!(from[s].to_bits(), full[s].to_bits(), "state {}: {} vs {}", s, from[s], full[s]);
+                    prop_assert_eq!(warmed[s].to_bits(), full[s].to_bits(), "state {}: warm start", s);
                 }
             }
         }
@@ -549,7 +564,7 @@ pub(crate) mod tests {
             let mdp = random_mdp(n, 2, &seed, false);
             let policy = Policy::new(actions[..n].to_vec());
             let closed = evaluate_deterministic(&mdp, &policy, 0.7, None);
-            let iterated = evaluate_stochastic(&mdp, &policy, 0.7, None).unwrap();
+            let iterated = evaluate_stochastic(&mdp, &policy, 0.7, None, None).unwrap();
             for s in 0..n {
                 prop_assert!((closed[s] - iterated[s]).abs() < 1e-8, "state {s}: {} vs {}", closed[s], iterated[s]);
             }
