@@ -8,7 +8,7 @@
 //! learner's (the optimal one with the action of every seventh state replaced by a fixed other
 //! one, so that some paths loop). Run with `cargo bench -p help-mdp --bench evaluation`.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{black_box, criterion_main, Criterion};
 use help_domains::robot_taxi::{MotionNoise, RobotTaxi};
 use help_domains::taxi::{Taxi, TaxiMap};
 use help_mdp::{greedy_policy, Discount, EvaluationSet, Evaluator, Policy, TabularMdp};
@@ -22,6 +22,7 @@ fn policies(evaluator: &Evaluator) -> [(&'static str, Policy); 2] {
     [("optimal", optimal), ("learner", Policy::new(learner))]
 }
 
+/// Both evaluations of both policies of both domains.
 fn evaluation(c: &mut Criterion) {
     let gamma = Discount::new(0.95).expect("0.95 is a discount");
     let domains: [(&str, TabularMdp); 2] = [
@@ -44,5 +45,10 @@ fn evaluation(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, evaluation);
+/// The benchmarks in one group (what `criterion_group!` would generate, documented).
+fn benches() {
+    let mut c = Criterion::default().configure_from_args();
+    evaluation(&mut c);
+}
+
 criterion_main!(benches);
