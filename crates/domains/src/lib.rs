@@ -8,6 +8,8 @@
 //!
 //! - [`taxi`]: Dietterich's Taxi with exactly Gymnasium Taxi-v3's dynamics, on the 5x5 map or
 //!   the 10x10 one with 8 stands, with the OO-MDP view of Diuk, Cohen and Littman (2008).
+//! - [`registry`]: the named domains (`taxi`, `taxi10`, `lock`, `highway`, `robot-taxi`) with
+//!   their parameters, built from one table by the command line and the Python binding alike.
 
 pub mod combination_lock;
 pub mod highway;
