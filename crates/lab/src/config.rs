@@ -364,6 +364,11 @@ pub enum AgentConfig {
         /// `mb`, `kwik-to-mbp` or `kwik-optimistic`; the KWIK learners enumerate conjunctions of
         /// at most the lock's number of relevant tumblers.
         learner: LockLearner,
+        /// The blend of exploring and asking (with `initiative = "agent"`): an unlock the
+        /// learner cannot predict is tried on its own when every reward the unlock gave so far
+        /// was at least `-safe_cost` (`help_rl::LockAgent::is_safe`); absent: it asks instead.
+        #[serde(default)]
+        safe_cost: Option<f64>,
     },
     /// The MBP-Agent on the robot taxi: given conditions, learned stochastic effects.
     MbpRobot {
@@ -622,7 +627,9 @@ fn check_agent(experiment: &str, arm: &str, agent: &AgentConfig) -> anyhow::Resu
                 None
             }
         }
-        AgentConfig::LockConjunction { .. } => None,
+        AgentConfig::LockConjunction { safe_cost, .. } => safe_cost
+            .filter(|c| !(c.is_finite() && *c >= 0.0))
+            .map(|c| format!("agent.safe_cost = {c}: use a cost of at least 0")),
         AgentConfig::Rmax { m, rmax } | AgentConfig::FactoredRmax { m, rmax } => {
             if m == 0 {
                 Some("agent.m = 0: a pair (or DBN entry) needs at least 1 visit to become known".to_string())

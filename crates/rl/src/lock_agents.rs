@@ -14,12 +14,23 @@
 //!
 //! A learner without a target (nothing believed to open the lock) is indifferent between all
 //! actions and picks one uniformly at random. An agent's greedy policy is optimal from every
-//! start exactly when [`LockAgent::knows`] the combination, in closed form (see its doc).
+//! start exactly when [`LockAgent::knows`] the combination, in closed form (see its doc), and
+//! [`LockAgent::fraction_optimal`] gives the fraction of starts it is optimal from.
+//!
+//! [`LockAgent`] is a [`help_mdp::Agent`] on the flip lock's state numbering (the state is the
+//! bit mask), so it goes through the one apprenticeship protocol; there it can ask for a trace
+//! ([`Agent::confident_from`]): it is confident from a start when the plan it would follow ends
+//! in an unlock its learner predicts to open. With a *safe cost* ([`LockAgent::with_safe_cost`],
+//! the blend of autonomous exploration and apprenticeship of Walsh, Hewlett and Morrison 2011)
+//! the optimistic agent also goes on its own where its plan ends in an unlock its learner cannot
+//! predict, when that is safe: every reward it has seen the unlock give (its own tries and the
+//! traces) is at least minus the safe cost, so a wrong guess costs at most that (see
+//! [`LockAgent::is_safe`]).
 
 use crate::conjunction::{full_mask, Conjunction, KwikConjunctions, MbConjunction};
 use crate::online::{KwikLearner, KwikToMbp, MbToMbp, MbpLearner, MistakeBoundLearner};
 use crate::RlError;
-use help_mdp::Rng;
+use help_mdp::{Agent, Policy, Rng, Transition};
 use rand::Rng as _;
 
 /// Which conjunction learner a [`LockAgent`] uses, and how it plans with it.
@@ -53,6 +64,13 @@ pub struct LockAgent {
     /// The optimistic agent's current target, kept while it walks to it (its argmin does not
     /// change as it flips that target's violated tumblers) and cleared when it learns.
     target: Option<Conjunction>,
+    /// Labels that reached the learner (the hypotheses can have changed only then).
+    changes: usize,
+    /// The blend's safe cost: explore an unknown unlock on its own when every reward the unlock
+    /// gave so far is at least `-safe_cost`; `None`: never (ask instead).
+    safe_cost: Option<f64>,
+    /// The lowest reward the unlock action has given in the agent's experience.
+    worst_unlock_reward: Option<f64>,
 }
 
 /// The literals of `c` violated in `state`.
@@ -78,7 +96,110 @@ impl LockAgent {
             }
             ConjunctionLearner::KwikOptimistic { k } => Learner::KwikOptimistic(KwikConjunctions::new(n, k)?),
         };
-        Ok(Self { n, learner, target: None })
+        Ok(Self { n, learner, target: None, changes: 0, safe_cost: None, worst_unlock_reward: None })
+    }
+
+    /// The same agent, blending autonomous exploration with asking: where its plan ends in an
+    /// unlock its learner cannot predict, it tries it on its own when that is safe
+    /// ([`LockAgent::is_safe`]) instead of asking.
+    pub fn with_safe_cost(mut self, cost: f64) -> Self {
+        self.safe_cost = Some(cost);
+        self
+    }
+
+    /// Whether trying an unlock whose outcome the learner cannot predict is safe: the agent has
+    /// a safe cost `c`, has seen the unlock's outcome at least once, and every reward it gave was
+    /// at least `-c` (the worst outcome seen is bounded by the known cost of `c`; an empirical
+    /// bound, the agent's own experience and the traces). Never safe without a safe cost.
+    pub fn is_safe(&self) -> bool {
+        matches!((self.safe_cost, self.worst_unlock_reward), (Some(c), Some(worst)) if worst >= -c)
+    }
+
+    /// How many labels reached the learner so far: the greedy policy can have changed only when
+    /// this did.
+    pub fn changes(&self) -> usize {
+        self.changes
+    }
+
+    /// Whether the learner can predict the unlock's outcome in `state`: the KWIK learners when
+    /// they do not say "I don't know"; `None` for the MB learner, which always predicts and
+    /// cannot tell a guess from knowledge.
+    pub fn can_predict_unlock(&self, state: u64) -> Option<bool> {
+        match &self.learner {
+            Learner::Mb(_) => None,
+            Learner::KwikToMbp(kwik) => Some(kwik.inner().predict(&state).is_some()),
+            Learner::KwikOptimistic(kwik) => Some(kwik.predict(&state).is_some()),
+        }
+    }
+
+    /// The fraction of the `2^n` starts from which the greedy policy is optimal on the lock
+    /// opened by `truth`, exactly; `None` when it is too costly to count. A pessimistic learner's
+    /// target `T` holds `truth`'s literals (its survivors or its kept conjunction contain them),
+    /// and from a start it flips the violated literals of `T` before unlocking: optimal exactly
+    /// where `T`'s extra literals already hold, a fraction `2^-extra` of the starts (each extra
+    /// flip costs more than epsilon). Without a target it never opens the lock: 0. The optimistic
+    /// learner's target depends on the start, so its starts are counted one by one, at most
+    /// `2^24` hypothesis checks.
+    pub fn fraction_optimal(
+        &self,
+        truth: &Conjunction,
+        gamma: f64,
+        step_reward: f64,
+        unlock_reward: f64,
+    ) -> Option<f64> {
+        if self.knows(truth) {
+            return Some(1.0);
+        }
+        let contains = |h: &Conjunction| {
+            h.positive & truth.positive == truth.positive && h.negative & truth.negative == truth.negative
+        };
+        let states = 1u64 << self.n;
+        match &self.learner {
+            Learner::Mb(_) | Learner::KwikToMbp(_) => match self.target(0) {
+                None => Some(0.0),
+                Some(t) if contains(&t) => {
+                    let extra =
+                        (t.positive & !truth.positive).count_ones() + (t.negative & !truth.negative).count_ones();
+                    Some(0.5f64.powi(extra as i32))
+                }
+                Some(_) => self.count_optimal(truth, gamma, step_reward, unlock_reward, states),
+            },
+            Learner::KwikOptimistic(kwik) => {
+                let work = (kwik.hypotheses().len() as u64).saturating_mul(states);
+                if work > 1 << 24 {
+                    return None;
+                }
+                self.count_optimal(truth, gamma, step_reward, unlock_reward, states)
+            }
+        }
+    }
+
+    /// [`LockAgent::fraction_optimal`] by counting the starts one by one (at most 2^20).
+    fn count_optimal(
+        &self,
+        truth: &Conjunction,
+        gamma: f64,
+        step_reward: f64,
+        unlock_reward: f64,
+        states: u64,
+    ) -> Option<f64> {
+        if states > 1 << 20 {
+            return None;
+        }
+        let optimal = (0..states)
+            .filter(|&s| {
+                let best = Self::value_of_flips(violated(truth, s).count_ones(), gamma, step_reward, unlock_reward);
+                // Exact arithmetic on the same formula: optimal means no more flips than needed.
+                self.policy_value(s, truth, gamma, step_reward, unlock_reward) >= best - 1e-9
+            })
+            .count();
+        Some(optimal as f64 / states as f64)
+    }
+
+    /// The discounted value of `d` flips (`step_reward` each) followed by a successful unlock.
+    fn value_of_flips(d: u32, gamma: f64, step_reward: f64, unlock_reward: f64) -> f64 {
+        let d = d as i32;
+        step_reward * (1.0 - gamma.powi(d)) / (1.0 - gamma) + gamma.powi(d) * unlock_reward
     }
 
     /// The unlock action's index (`n`).
@@ -141,16 +262,17 @@ impl LockAgent {
     /// A state with bits beyond the lock's tumblers.
     pub fn observe_unlock(&mut self, state: u64, opened: bool) -> Result<(), RlError> {
         match &mut self.learner {
-            Learner::Mb(mb) => mb.learn(&state, &opened),
-            Learner::KwikToMbp(kwik) => kwik.learn(&state, &opened),
+            Learner::Mb(mb) => mb.learn(&state, &opened)?,
+            Learner::KwikToMbp(kwik) => kwik.learn(&state, &opened)?,
             Learner::KwikOptimistic(kwik) => {
                 if kwik.predict(&state).is_none() {
                     kwik.learn(&state, &opened)?;
                     self.target = None;
                 }
-                Ok(())
             }
         }
+        self.changes += 1;
+        Ok(())
     }
 
     /// A new episode starts: the optimistic agent chooses its target afresh.
@@ -188,12 +310,11 @@ impl LockAgent {
     ) -> f64 {
         let never = step_reward / (1.0 - gamma);
         let Some(target) = self.target(state) else { return never };
-        let d = violated(&target, state).count_ones() as i32;
         let reached = state ^ violated(&target, state);
         if !truth.holds(reached) {
             return never;
         }
-        step_reward * (1.0 - gamma.powi(d)) / (1.0 - gamma) + gamma.powi(d) * unlock_reward
+        Self::value_of_flips(violated(&target, state).count_ones(), gamma, step_reward, unlock_reward)
     }
 
     /// The KWIK learner's "I don't know"s so far (each a label it was shown); `None` for MB.
@@ -216,6 +337,84 @@ impl LockAgent {
     /// All tumbler bits.
     pub fn mask(&self) -> u64 {
         full_mask(self.n)
+    }
+}
+
+/// The lock's states are the tumbler masks and its actions `0..n` flip, `n` unlocks (the
+/// flip lock of `help_domains::combination_lock`). The protocol checks every step against the
+/// environment before the agent sees it, so a state beyond the tumblers never reaches
+/// `observe` (it would be ignored).
+impl Agent for LockAgent {
+    fn act(&mut self, state: usize, rng: &mut Rng) -> usize {
+        LockAgent::act(self, state as u64, rng)
+    }
+
+    /// Learns from unlocks only (the flips are known).
+    fn observe(&mut self, transition: &Transition) {
+        if transition.action == self.n {
+            let worst = self.worst_unlock_reward.map_or(transition.reward, |w| w.min(transition.reward));
+            self.worst_unlock_reward = Some(worst);
+            let _ignored_out_of_range = self.observe_unlock(transition.state as u64, transition.terminal);
+        }
+    }
+
+    fn end_episode(&mut self) {
+        LockAgent::end_episode(self);
+    }
+
+    /// Towards each state's target, the lowest violated tumbler first, then unlock; with no
+    /// target, unlock (the agent itself acts at random then: it believes nothing opens the
+    /// lock, so every action is worth the same to it). One entry per lock state, `2^n`.
+    fn greedy_policy(&self) -> Policy {
+        let fixed = match self.learner {
+            Learner::KwikOptimistic(_) => None,
+            _ => Some(self.target(0)),
+        };
+        let actions = (0..1u64 << self.n)
+            .map(|s| match fixed.unwrap_or_else(|| self.target(s)) {
+                Some(t) => self.towards(&t, s),
+                None => self.n,
+            })
+            .collect();
+        Policy::new(actions)
+    }
+
+    /// The flips are known; the unlock as [`LockAgent::can_predict_unlock`] says.
+    fn can_predict(&self, state: usize, action: usize) -> Option<bool> {
+        if state >> self.n != 0 || action > self.n {
+            return None;
+        }
+        if action < self.n {
+            return Some(true);
+        }
+        self.can_predict_unlock(state as u64)
+    }
+
+    /// Its plan from `start` (flip the target's violated tumblers, then unlock) is confident
+    /// when it fits in `horizon` steps and ends in an unlock the learner predicts to open (for
+    /// the MB learner, which cannot say, whenever it has a target), or, with a safe cost, in an
+    /// unlock it cannot predict but may safely try ([`LockAgent::is_safe`]). No target: not
+    /// confident.
+    fn confident_from(&self, start: usize, horizon: usize) -> Option<bool> {
+        if start >> self.n != 0 {
+            return None;
+        }
+        let start = start as u64;
+        let Some(target) = self.target(start) else { return Some(false) };
+        let wrong = violated(&target, start);
+        if wrong.count_ones() as usize + 1 > horizon {
+            return Some(false);
+        }
+        let reached = start ^ wrong;
+        let known_to_open = match &self.learner {
+            Learner::Mb(_) => Some(true),
+            Learner::KwikToMbp(kwik) => kwik.inner().predict(&reached),
+            Learner::KwikOptimistic(kwik) => kwik.predict(&reached),
+        };
+        Some(match known_to_open {
+            Some(opens) => opens,
+            None => self.is_safe(),
+        })
     }
 }
 

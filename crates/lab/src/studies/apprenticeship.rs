@@ -174,6 +174,15 @@ pub(crate) fn insert_valid_traces(result: &mut SeedResult, valid_at: &[usize], a
     result.curves.insert("valid_traces".into(), step_function_on_grid(&points, 0.0, grid));
 }
 
+/// The protocol's initiative for an arm's `initiative` setting.
+pub(crate) fn initiative(setting: ConfigInitiative) -> Initiative {
+    match setting {
+        ConfigInitiative::Teacher => Initiative::Teacher,
+        ConfigInitiative::Agent => Initiative::Agent,
+        ConfigInitiative::TeacherChoosesStart => Initiative::AgentTeacherChoosesStart,
+    }
+}
+
 /// The human-effort counts of one seed (DESIGN section 5, each input one; `traces` is recorded
 /// beside them): `trace_steps`, `episodes_reviewed`, `questions`, `questions_declined`, the total
 /// `human_effort` and `human_effort_to_optimal` (capped at the total when never optimal).
@@ -238,11 +247,7 @@ impl Study for ApprenticeshipStudy {
         let mut teacher = self.make_teacher(arm)?;
         let probes = self.probes(arm, seed);
         let mut rng = rng_from_seed(seed);
-        let initiative = match self.config.arms[arm].initiative {
-            ConfigInitiative::Teacher => Initiative::Teacher,
-            ConfigInitiative::Agent => Initiative::Agent,
-            ConfigInitiative::TeacherChoosesStart => Initiative::AgentTeacherChoosesStart,
-        };
+        let initiative = initiative(self.config.arms[arm].initiative);
         let outcome = apprenticeship::run_with_initiative(
             world.domain.env.as_ref(),
             agent.as_mut(),

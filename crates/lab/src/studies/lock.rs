@@ -16,14 +16,19 @@
 //! V*(s0) exceeds by more than epsilon the value of the agent's policy at the episode's start.
 
 use crate::bad_input::bad_input;
-use crate::config::{AgentConfig, ExperimentConfig, LockLearner, TeacherConfig};
-use crate::runner::{CurveSpec, SeedResult, Study};
-use crate::studies::apprenticeship::{insert_valid_traces, step_grid, valid_traces_curve};
+use crate::config::{AgentConfig, ExperimentConfig, Initiative as ConfigInitiative, LockLearner, TeacherConfig};
+use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
+use crate::studies::apprenticeship::{
+    effort_curve, initiative, insert_effort, insert_valid_traces, step_grid, valid_traces_curve,
+};
 use help_domains::combination_lock::{
     CombinationLock, LockConfig, LockStart, DEFAULT_STEP_REWARD, DEFAULT_UNLOCK_REWARD,
 };
-use help_mdp::apprenticeship::{self, ProtocolConfig};
-use help_mdp::{rng_from_seed, Discount, Environment, EvaluationSet, Evaluator, NoTeacher};
+use help_mdp::apprenticeship::{self, Judge, Judgement, ProtocolConfig};
+use help_mdp::{
+    rng_from_seed, Discount, Environment, Episode, EvaluationSet, Evaluator, MdpError, NoTeacher, PolicyReport, Rng,
+    Teacher, Trace, TraceRequest, Transition,
+};
 use help_rl::{Conjunction, ConjunctionLearner, LockAgent, RMax, RMaxParams};
 
 /// The most tumblers of a lock R-Max runs on (its tabular MDP and evaluator are built per seed).
@@ -44,6 +49,10 @@ pub struct LockStudy {
     gamma: Discount,
     epsilon: f64,
     grid: Vec<f64>,
+    /// Whether some arm takes the agent's initiative: then every conjunction arm reports its
+    /// human effort (and, with `protocol.effort_curve_max`, the figure `optimal_by_effort`).
+    asking: bool,
+    effort_grid: Option<Vec<f64>>,
 }
 
 fn whole(params: &toml::Table, key: &str) -> Option<usize> {
@@ -68,8 +77,11 @@ impl LockStudy {
             let relevant = whole(&d.params, "k").unwrap_or(n);
             LockConfig::random(n, relevant, &mut rng_from_seed(0)).map_err(|e| fail(e.to_string()))?;
             match (&arm.agent, &arm.teacher) {
-                (AgentConfig::LockConjunction { learner }, TeacherConfig::None | TeacherConfig::Optimal) => {
+                (AgentConfig::LockConjunction { learner, .. }, TeacherConfig::None | TeacherConfig::Optimal) => {
                     LockAgent::new(n, conjunction_learner(*learner, relevant)).map_err(|e| fail(e.to_string()))?;
+                    if arm.initiative != ConfigInitiative::Teacher && !matches!(arm.teacher, TeacherConfig::Optimal) {
+                        return Err(fail("an asking agent needs teacher = { type = \"optimal\" } to ask".into()));
+                    }
                 }
                 (AgentConfig::Rmax { .. }, TeacherConfig::None) if n <= MAX_RMAX_TUMBLERS => {}
                 (AgentConfig::Rmax { .. }, TeacherConfig::None) => {
@@ -97,6 +109,9 @@ impl LockStudy {
             gamma,
             epsilon: protocol.epsilon,
             grid: step_grid(protocol.max_agent_steps as f64, protocol.curve_points),
+            asking: config.arms.iter().any(|a| a.initiative != ConfigInitiative::Teacher),
+            effort_grid: (protocol.effort_curve_max > 0)
+                .then(|| (0..=protocol.effort_curve_max).map(|e| e as f64).collect()),
         })
     }
 
@@ -109,87 +124,51 @@ impl LockStudy {
         Ok(CombinationLock::new(&config)?)
     }
 
-    /// Algorithm 1 with a closed-form agent, teacher and judge.
+    /// Algorithm 1 (the one [`apprenticeship::Protocol`]) with a closed-form agent, teacher and
+    /// judge, under the arm's initiative.
     fn run_conjunction(
         &self,
         arm: usize,
         lock: &CombinationLock,
         learner: LockLearner,
+        safe_cost: Option<f64>,
         seed: u64,
     ) -> anyhow::Result<SeedResult> {
         let size = self.sizes[arm];
-        let taught = matches!(self.config.arms[arm].teacher, TeacherConfig::Optimal);
-        let truth = Conjunction {
-            positive: lock.required_bits() & lock.relevant_mask(),
-            negative: lock.relevant_mask() & !lock.required_bits(),
-        };
         let mut agent = LockAgent::new(size.n, conjunction_learner(learner, size.relevant))?;
-        let (gamma, epsilon) = (self.gamma.get(), self.epsilon);
-        let unlock = lock.unlock_action();
-        let q_star = |s: usize, a: usize| -> anyhow::Result<f64> {
-            let o = lock.outcome(s, a)?;
-            Ok(o.reward + if o.terminal { 0.0 } else { gamma * lock.optimal_value(o.next_state, self.gamma) })
+        if let Some(cost) = safe_cost {
+            agent = agent.with_safe_cost(cost);
+        }
+        let judge = LockJudge::new(lock, self.gamma, self.epsilon);
+        let mut teacher: Box<dyn Teacher> = match self.config.arms[arm].teacher {
+            TeacherConfig::Optimal => {
+                Box::new(LockTeacher { lock, gamma: self.gamma, epsilon: self.epsilon, horizon: self.protocol.horizon })
+            }
+            _ => Box::new(NoTeacher),
         };
         let mut rng = rng_from_seed(seed);
+        let outcome = apprenticeship::run_judged(
+            lock,
+            &mut agent,
+            teacher.as_mut(),
+            &judge,
+            &self.protocol,
+            initiative(self.config.arms[arm].initiative),
+            &[],
+            &mut rng,
+        )?;
         let budget = self.protocol.max_agent_steps;
-        let (mut steps, mut episodes, mut traces, mut teacher_steps) = (0usize, 0usize, 0usize, 0usize);
-        let mut valid_at = Vec::new();
-        let mut first_open = None;
-        let mut to_optimal: Option<(usize, usize)> = agent.knows(&truth).then_some((0, 0));
-        while steps < budget && episodes < self.protocol.max_episodes {
-            let start = lock.reset(&mut rng);
-            let value_at_start =
-                agent.policy_value(start as u64, &truth, gamma, DEFAULT_STEP_REWARD, DEFAULT_UNLOCK_REWARD);
-            let (mut state, mut mistake) = (start, false);
-            for _ in 0..self.protocol.horizon {
-                if steps >= budget {
-                    break;
-                }
-                let action = agent.act(state as u64, &mut rng);
-                mistake |=
-                    q_star(state, action)? < lock.optimal_value(state, self.gamma) - epsilon - help_mdp::TIE_TOLERANCE;
-                let outcome = lock.outcome(state, action)?;
-                steps += 1;
-                if action == unlock {
-                    agent.observe_unlock(state as u64, outcome.terminal)?;
-                }
-                if outcome.terminal {
-                    first_open.get_or_insert(steps);
-                    break;
-                }
-                state = outcome.next_state;
-            }
-            agent.end_episode();
-            episodes += 1;
-            if taught && mistake {
-                let mut s = start;
-                while !lock.is_open(s) {
-                    s = lock.outcome(s, lock.optimal_action(s))?.next_state;
-                    teacher_steps += 1;
-                }
-                teacher_steps += 1;
-                agent.observe_unlock(s as u64, true)?;
-                traces += 1;
-                if lock.optimal_value(start, self.gamma) - epsilon > value_at_start {
-                    valid_at.push(steps);
-                }
-            }
-            if !agent.knows(&truth) {
-                to_optimal = None;
-            } else if to_optimal.is_none() {
-                to_optimal = Some((steps, traces));
-            }
-        }
-        let mut result = SeedResult { seed, reached: to_optimal.is_some(), ..Default::default() };
-        result.insert_to_event("steps_to_optimal", to_optimal.map(|t| t.0 as f64), budget as f64);
-        result.insert_to_event("traces_to_optimal", to_optimal.map(|t| t.1 as f64), traces as f64);
-        result.insert_to_event("steps_to_first_open", first_open.map(|s| s as f64), budget as f64);
+        let mut result = SeedResult { seed, reached: outcome.steps_to_optimal.is_some(), ..Default::default() };
+        result.insert_to_event("steps_to_optimal", outcome.steps_to_optimal.map(|s| s as f64), budget as f64);
+        result.insert_to_event("traces_to_optimal", outcome.traces_to_optimal.map(|t| t as f64), outcome.traces as f64);
+        let first_open = outcome.records.iter().find(|r| r.ended).map(|r| r.agent_steps as f64);
+        result.insert_to_event("steps_to_first_open", first_open, budget as f64);
         for (key, value) in [
-            ("traces", traces as f64),
-            ("valid_traces", valid_at.len() as f64),
-            ("teacher_steps", teacher_steps as f64),
-            ("agent_steps", steps as f64),
-            ("episodes", episodes as f64),
+            ("traces", outcome.traces as f64),
+            ("valid_traces", outcome.valid_traces as f64),
+            ("teacher_steps", outcome.teacher_steps as f64),
+            ("agent_steps", outcome.agent_steps as f64),
+            ("episodes", outcome.episodes as f64),
         ] {
             result.metrics.insert(key.into(), value);
         }
@@ -199,8 +178,27 @@ impl LockStudy {
         if let Some(n) = agent.n_mistakes() {
             result.metrics.insert("mb_mistakes".into(), n as f64);
         }
-        insert_valid_traces(&mut result, &valid_at, steps, &self.grid);
+        if self.asking {
+            self.insert_asking(&mut result, &outcome);
+        }
+        let valid_at: Vec<usize> = outcome.records.iter().filter(|r| r.trace_valid).map(|r| r.agent_steps).collect();
+        insert_valid_traces(&mut result, &valid_at, outcome.agent_steps, &self.grid);
         Ok(result)
+    }
+
+    /// The human-effort counts and the effort figure of an experiment that compares initiatives.
+    fn insert_asking(&self, result: &mut SeedResult, outcome: &apprenticeship::ProtocolOutcome) {
+        insert_effort(result, &outcome.effort, outcome.human_effort_to_optimal);
+        let final_fraction = outcome.records.last().map_or(outcome.initial_fraction_optimal, |r| r.fraction_optimal);
+        result.metrics.insert("final_fraction_optimal".into(), final_fraction);
+        if let Some(grid) = &self.effort_grid {
+            let points: Vec<(f64, f64)> =
+                outcome.records.iter().map(|r| (r.human_effort as f64, r.fraction_optimal)).collect();
+            result.curves.insert(
+                "optimal_by_effort".into(),
+                step_function_on_grid(&points, outcome.initial_fraction_optimal, grid),
+            );
+        }
     }
 
     /// Autonomous flat R-Max through Algorithm 1 on the lock's tabular MDP, judged exactly.
@@ -224,6 +222,203 @@ impl LockStudy {
     }
 }
 
+/// The truth of a lock as a conjunction over its tumbler bits.
+fn truth_of(lock: &CombinationLock) -> Conjunction {
+    Conjunction {
+        positive: lock.required_bits() & lock.relevant_mask(),
+        negative: lock.relevant_mask() & !lock.required_bits(),
+    }
+}
+
+/// The closed-form judge of a [`LockAgent`] on a flip lock: its greedy policy is optimal from
+/// every start exactly when it [`LockAgent::knows`] the combination, its value from a start is
+/// [`LockAgent::policy_value`], V* is [`CombinationLock::optimal_value`], and the evaluation set
+/// is every one of the `2^n` settings (the starts are uniform). The fraction of starts optimal
+/// is [`LockAgent::fraction_optimal`] (NaN where it is too costly to count); the mean regret is
+/// not computed (NaN).
+struct LockJudge<'a> {
+    lock: &'a CombinationLock,
+    truth: Conjunction,
+    gamma: Discount,
+    epsilon: f64,
+    states: Vec<usize>,
+}
+
+/// The [`LockJudge`]'s memo: the value of the agent's policy at the episode's start (taken when
+/// it began), and the last judgement with the agent's [`LockAgent::changes`] then.
+#[derive(Debug, Default)]
+struct LockMemo {
+    at_start: Option<(usize, f64)>,
+    last: Option<(usize, PolicyReport)>,
+}
+
+impl<'a> LockJudge<'a> {
+    fn new(lock: &'a CombinationLock, gamma: Discount, epsilon: f64) -> Self {
+        Self { lock, truth: truth_of(lock), gamma, epsilon, states: (0..lock.n_states()).collect() }
+    }
+
+    fn value(&self, agent: &LockAgent, state: usize) -> f64 {
+        agent.policy_value(state as u64, &self.truth, self.gamma.get(), DEFAULT_STEP_REWARD, DEFAULT_UNLOCK_REWARD)
+    }
+}
+
+impl Judge<LockAgent> for LockJudge<'_> {
+    type Memo = LockMemo;
+
+    fn states(&self) -> &[usize] {
+        &self.states
+    }
+
+    fn in_set(&self, state: usize) -> bool {
+        state < self.states.len()
+    }
+
+    fn n_states(&self) -> usize {
+        self.states.len()
+    }
+
+    fn gamma(&self) -> f64 {
+        self.gamma.get()
+    }
+
+    fn epsilon(&self) -> f64 {
+        self.epsilon
+    }
+
+    fn check_transition(&self, t: &Transition) -> Result<(), MdpError> {
+        let o = self.lock.outcome(t.state, t.action).map_err(|e| MdpError::BadParameter {
+            name: "transition",
+            value: e.to_string(),
+            expected: "a step of the lock",
+        })?;
+        if o.next_state == t.next_state && o.terminal == t.terminal && (o.reward - t.reward).abs() <= 1e-9 {
+            Ok(())
+        } else {
+            Err(MdpError::BadParameter {
+                name: "transition",
+                value: format!("{} --{}--> {} (reward {})", t.state, t.action, t.next_state, t.reward),
+                expected: "a transition the true dynamics can produce",
+            })
+        }
+    }
+
+    fn judge(&self, memo: &mut LockMemo, agent: &LockAgent, probes: &[usize]) -> Result<Judgement, MdpError> {
+        let report = match memo.last {
+            Some((changes, report)) if changes == agent.changes() => report,
+            _ => {
+                let optimal = agent.knows(&self.truth);
+                let fraction_optimal = agent
+                    .fraction_optimal(&self.truth, self.gamma.get(), DEFAULT_STEP_REWARD, DEFAULT_UNLOCK_REWARD)
+                    .unwrap_or(f64::NAN);
+                let report = PolicyReport { optimal, fraction_optimal, mean_regret: f64::NAN };
+                memo.last = Some((agent.changes(), report));
+                report
+            }
+        };
+        let optimal_on_probes =
+            probes.iter().all(|&s| self.value(agent, s) >= self.lock.optimal_value(s, self.gamma) - self.epsilon);
+        Ok(Judgement { report, optimal_on_probes })
+    }
+
+    fn begin_episode(&self, memo: &mut LockMemo, agent: &LockAgent, start: usize) {
+        memo.at_start = Some((start, self.value(agent, start)));
+    }
+
+    fn value_at_episode_start(&self, memo: &mut LockMemo, agent: &LockAgent, state: usize) -> Result<f64, MdpError> {
+        Ok(match memo.at_start {
+            Some((start, value)) if start == state => value,
+            _ => self.value(agent, state),
+        })
+    }
+
+    fn value_now(&self, _memo: &mut LockMemo, agent: &LockAgent, state: usize) -> Result<f64, MdpError> {
+        Ok(self.value(agent, state))
+    }
+}
+
+/// The optimal teacher of a flip lock, in closed form: the test of value on each episode (a
+/// step whose Q* is more than epsilon below V* calls for a trace), and a trace that flips the
+/// wrong relevant tumblers from the start, lowest first, and unlocks. Asked, it declines when
+/// the agent's plan from the start, followed in thought, opens the lock within the horizon with
+/// no such mistake; it gives its trace from that start or, when it may choose, from the start
+/// whose trace covers the most pairs the learner cannot predict (the agent's start on ties).
+struct LockTeacher<'a> {
+    lock: &'a CombinationLock,
+    gamma: Discount,
+    epsilon: f64,
+    horizon: usize,
+}
+
+impl LockTeacher<'_> {
+    fn q_star(&self, state: usize, action: usize) -> f64 {
+        match self.lock.outcome(state, action) {
+            Ok(o) if o.terminal => o.reward,
+            Ok(o) => o.reward + self.gamma.get() * self.lock.optimal_value(o.next_state, self.gamma),
+            Err(_) => f64::NEG_INFINITY,
+        }
+    }
+
+    fn mistake(&self, t: &Transition) -> bool {
+        self.q_star(t.state, t.action)
+            < self.lock.optimal_value(t.state, self.gamma) - self.epsilon - help_mdp::TIE_TOLERANCE
+    }
+
+    fn demonstrate(&self, start: usize, env: &dyn Environment, rng: &mut Rng) -> Trace {
+        let mut trace = Episode::new(start);
+        let mut state = start;
+        loop {
+            let t = env.step(state, self.lock.optimal_action(state), rng);
+            trace.transitions.push(t);
+            if t.terminal {
+                return trace;
+            }
+            state = t.next_state;
+        }
+    }
+}
+
+impl Teacher for LockTeacher<'_> {
+    fn review(&mut self, episode: &Episode, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
+        episode.transitions.iter().any(|t| self.mistake(t)).then(|| self.demonstrate(episode.start, env, rng))
+    }
+
+    fn policy_value(&self, state: usize) -> Option<f64> {
+        Some(self.lock.optimal_value(state, self.gamma))
+    }
+
+    fn answer(&mut self, question: &TraceRequest<'_>, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
+        let mut state = question.start;
+        for _ in 0..self.horizon {
+            let t = env.step(state, question.policy.action(state), rng);
+            if self.mistake(&t) {
+                break;
+            }
+            if t.terminal {
+                return None;
+            }
+            state = t.next_state;
+        }
+        let start = if question.may_choose_start {
+            // A trace's only pair a lock learner may not predict is its last, the unlock.
+            let uncovered = |s: usize| {
+                let opened_at = (s & !(self.lock.relevant_mask() as usize)) | self.lock.required_bits() as usize;
+                usize::from(!(question.can_predict)(opened_at, self.lock.unlock_action()))
+            };
+            let mut best = (uncovered(question.start), question.start);
+            for &s in question.starts.iter().filter(|&&s| s != question.start) {
+                let n = uncovered(s);
+                if n > best.0 {
+                    best = (n, s);
+                }
+            }
+            best.1
+        } else {
+            question.start
+        };
+        Some(self.demonstrate(start, env, rng))
+    }
+}
+
 /// The learner of a `lock-conjunction` agent on a lock with `relevant` relevant tumblers: the
 /// KWIK learners enumerate conjunctions of at most that many literals (at least 1).
 fn conjunction_learner(learner: LockLearner, relevant: usize) -> ConjunctionLearner {
@@ -243,14 +438,20 @@ impl Study for LockStudy {
     fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult> {
         let lock = self.lock(self.sizes[arm], seed)?;
         match self.config.arms[arm].agent {
-            AgentConfig::LockConjunction { learner } => self.run_conjunction(arm, &lock, learner, seed),
+            AgentConfig::LockConjunction { learner, safe_cost } => {
+                self.run_conjunction(arm, &lock, learner, safe_cost, seed)
+            }
             AgentConfig::Rmax { m, rmax } => self.run_rmax(lock, m, rmax, seed),
             _ => unreachable!("checked in LockStudy::new"),
         }
     }
 
     fn curves(&self) -> Vec<CurveSpec> {
-        vec![valid_traces_curve(&self.config.name, &self.grid)]
+        let mut curves = vec![valid_traces_curve(&self.config.name, &self.grid)];
+        if let (true, Some(grid)) = (self.asking, &self.effort_grid) {
+            curves.push(effort_curve(&self.config.name, grid));
+        }
+        curves
     }
 }
 
@@ -304,5 +505,52 @@ mod tests {
         );
         let e = LockStudy::new(&ExperimentConfig::parse(&source, "t", false, &[]).unwrap()).err().unwrap();
         assert!(e.to_string().contains("at most 16 tumblers"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod pinned {
+    use super::*;
+
+    /// The lock through the one `Protocol` gives exactly the numbers the lock study's own
+    /// closed-form loop gave before it (pinned from that loop, seeds 1 and 2, a 10-tumbler lock
+    /// with 3 relevant): a change in the protocol's order of events or counts would move them.
+    #[test]
+    fn the_lock_through_the_machine_gives_the_closed_form_loops_numbers() {
+        let arms = "[[arms]]\nname = \"mb+t\"\nagent = { type = \"lock-conjunction\", learner = \"mb\" }\n\
+                    teacher = { type = \"optimal\" }\ndomain = { name = \"lock\", gamma = 0.95, n = 10, k = 3 }\n\
+                    [[arms]]\nname = \"kwik+t\"\nagent = { type = \"lock-conjunction\", learner = \"kwik-to-mbp\" }\n\
+                    teacher = { type = \"optimal\" }\ndomain = { name = \"lock\", gamma = 0.95, n = 10, k = 3 }\n\
+                    [[arms]]\nname = \"kwik\"\nagent = { type = \"lock-conjunction\", learner = \"kwik-optimistic\" }\n\
+                    domain = { name = \"lock\", gamma = 0.95, n = 10, k = 3 }\n\
+                    [[arms]]\nname = \"mb\"\nagent = { type = \"lock-conjunction\", learner = \"mb\" }\n\
+                    domain = { name = \"lock\", gamma = 0.95, n = 10, k = 3 }\n";
+        let source = format!(
+            "name = \"t\"\ntitle = \"t\"\ndescription = \"t\"\nkind = \"lock\"\nseeds = 1\n\
+             [domain]\nname = \"lock\"\ngamma = 0.95\n\
+             [protocol]\nhorizon = 60\nmax_agent_steps = 20000\nmax_episodes = 20000\nepsilon = 0.01\n{arms}"
+        );
+        let s = LockStudy::new(&ExperimentConfig::parse(&source, "t", false, &[]).unwrap()).unwrap();
+        // (arm, seed): episodes, steps_to_first_open, steps_to_optimal, traces, teacher_steps,
+        // and the learner's own count (mb_mistakes or dont_knows).
+        let pinned: [((usize, u64), [f64; 6]); 8] = [
+            ((0, 1), [7937.0, 68.0, 76.0, 4.0, 12.0, 4.0]),
+            ((0, 2), [7959.0, 67.0, 71.0, 3.0, 6.0, 3.0]),
+            ((1, 1), [7937.0, 68.0, 76.0, 4.0, 12.0, 10.0]),
+            ((1, 2), [7959.0, 67.0, 71.0, 3.0, 6.0, 7.0]),
+            ((2, 1), [7956.0, 17.0, 34.0, 0.0, 0.0, 16.0]),
+            ((2, 2), [7961.0, 53.0, 61.0, 0.0, 0.0, 31.0]),
+            ((3, 1), [3283.0, 210.0, 20000.0, 0.0, 0.0, 1.0]),
+            ((3, 2), [3341.0, 77.0, 20000.0, 0.0, 0.0, 1.0]),
+        ];
+        for ((arm, seed), expected) in pinned {
+            let r = s.run_seed(arm, seed).unwrap();
+            let own = r.metrics.get("mb_mistakes").or(r.metrics.get("dont_knows")).copied().unwrap();
+            let got = ["episodes", "steps_to_first_open", "steps_to_optimal", "traces", "teacher_steps"]
+                .map(|k| r.metrics[k]);
+            assert_eq!([got[0], got[1], got[2], got[3], got[4], own], expected, "arm {arm}, seed {seed}");
+            assert_eq!(r.metrics["valid_traces"], r.metrics["traces"], "every trace beat the agent");
+            assert_eq!(r.reached, arm != 3, "arm {arm}, seed {seed}");
+        }
     }
 }

@@ -5,8 +5,13 @@
 //! episode's start, a chain of steps the true dynamics can produce), when it is valid
 //! (Definition 1), the judgement of the greedy policy after each review, `steps_to_optimal`
 //! and its companions, and when the run is over. It holds none of the roles: each call is
-//! handed the [`World`] (environment, agent, evaluator), so a simulation's loop
+//! handed the [`World`] (environment, agent, judge), so a simulation's loop
 //! ([`super::run_with_probes`]) and a person's session (help-teach) drive the same machine.
+//!
+//! The judge is whatever values the agent's policy on the true MDP ([`Judge`]): the exact
+//! [`Evaluator`] of a tabular MDP for any [`Agent`], or a closed-form judge for an agent whose
+//! policy has a value in closed form (the combination lock's conjunction agents, on locks far
+//! too large to tabulate), so one implementation of the protocol serves both.
 //!
 //! The phases: [`Phase::Acting`] (the agent is to take its next step; the first step of an
 //! episode draws its start), [`Phase::Review`] (an episode has ended; the teacher gives a trace
@@ -18,17 +23,118 @@
 //! question (answered or declined).
 
 use super::{EpisodeRecord, HumanEffort, Initiative, ProtocolConfig, ProtocolOutcome};
-use crate::{Agent, Environment, Episode, Evaluator, MdpError, Policy, Rng, Teacher, Trace, TraceRequest};
+use crate::{
+    Agent, Environment, Episode, Evaluator, MdpError, Policy, PolicyReport, Rng, Teacher, Trace, TraceRequest,
+    Transition,
+};
 
 /// The roles a [`Protocol`] is driven with: the environment the agent acts in, the agent, and
-/// the evaluator of the environment's true MDP.
-pub struct World<'a> {
+/// the judge of the agent's policy on the environment's true MDP (by default the exact
+/// [`Evaluator`] of its tabular MDP).
+pub struct World<'a, A: ?Sized + Agent = dyn Agent + 'a, J: ?Sized = Evaluator> {
     /// The environment (pure: the same dynamics for the agent's episodes and the teacher's traces).
     pub env: &'a dyn Environment,
     /// The learning agent.
-    pub agent: &'a mut dyn Agent,
+    pub agent: &'a mut A,
     /// The judge of the agent's greedy policy, and of the trace steps.
-    pub evaluator: &'a Evaluator,
+    pub evaluator: &'a J,
+}
+
+/// The judgement of the agent's greedy policy after an episode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Judgement {
+    /// Over the evaluation set.
+    pub report: PolicyReport,
+    /// Whether it is optimal on the probe states (true without probes).
+    pub optimal_on_probes: bool,
+}
+
+/// What the protocol needs to know of the true MDP: the evaluation set, the discount and
+/// epsilon, whether a trace step is possible, and the value of the agent's policy (now, and as
+/// it was when the episode began). `Memo` is the judge's own state, kept by the protocol
+/// between calls (e.g. the last policy evaluated).
+pub trait Judge<A: ?Sized> {
+    /// Kept by the [`Protocol`] for the judge between calls.
+    type Memo: Default + std::fmt::Debug;
+
+    /// The evaluation set (the states a policy must be optimal from; where a trace may start
+    /// when the teacher chooses).
+    fn states(&self) -> &[usize];
+
+    /// Whether `state` is in the evaluation set.
+    fn in_set(&self, state: usize) -> bool {
+        self.states().contains(&state)
+    }
+
+    /// The number of states of the true MDP.
+    fn n_states(&self) -> usize;
+
+    /// The discount.
+    fn gamma(&self) -> f64;
+
+    /// Epsilon of epsilon-optimality and of Definition 1.
+    fn epsilon(&self) -> f64;
+
+    /// An error unless `transition` is a step the true dynamics can produce.
+    fn check_transition(&self, transition: &Transition) -> Result<(), MdpError>;
+
+    /// Judges the agent's greedy policy over the evaluation set and on `probes`.
+    fn judge(&self, memo: &mut Self::Memo, agent: &A, probes: &[usize]) -> Result<Judgement, MdpError>;
+
+    /// An episode from `start` begins: remember the policy the agent holds now.
+    fn begin_episode(&self, memo: &mut Self::Memo, agent: &A, start: usize);
+
+    /// The value from `state` of the policy remembered by [`Judge::begin_episode`] (of the
+    /// greedy policy now if none is).
+    fn value_at_episode_start(&self, memo: &mut Self::Memo, agent: &A, state: usize) -> Result<f64, MdpError>;
+
+    /// The value from `state` of the agent's greedy policy now.
+    fn value_now(&self, memo: &mut Self::Memo, agent: &A, state: usize) -> Result<f64, MdpError>;
+}
+
+/// A shared judge judges as the judge it shares (a session keeps its evaluator in an `Arc`).
+impl<A: ?Sized, J: Judge<A> + ?Sized> Judge<A> for std::sync::Arc<J> {
+    type Memo = J::Memo;
+
+    fn states(&self) -> &[usize] {
+        (**self).states()
+    }
+
+    fn in_set(&self, state: usize) -> bool {
+        (**self).in_set(state)
+    }
+
+    fn n_states(&self) -> usize {
+        (**self).n_states()
+    }
+
+    fn gamma(&self) -> f64 {
+        (**self).gamma()
+    }
+
+    fn epsilon(&self) -> f64 {
+        (**self).epsilon()
+    }
+
+    fn check_transition(&self, transition: &Transition) -> Result<(), MdpError> {
+        (**self).check_transition(transition)
+    }
+
+    fn judge(&self, memo: &mut Self::Memo, agent: &A, probes: &[usize]) -> Result<Judgement, MdpError> {
+        (**self).judge(memo, agent, probes)
+    }
+
+    fn begin_episode(&self, memo: &mut Self::Memo, agent: &A, start: usize) {
+        (**self).begin_episode(memo, agent, start)
+    }
+
+    fn value_at_episode_start(&self, memo: &mut Self::Memo, agent: &A, state: usize) -> Result<f64, MdpError> {
+        (**self).value_at_episode_start(memo, agent, state)
+    }
+
+    fn value_now(&self, memo: &mut Self::Memo, agent: &A, state: usize) -> Result<f64, MdpError> {
+        (**self).value_now(memo, agent, state)
+    }
 }
 
 /// Where a [`Protocol`] stands.
@@ -61,10 +167,14 @@ impl Phase {
     }
 }
 
-/// The values of the last policy evaluated.
+/// The [`Evaluator`]'s memo: the last policy evaluated and its values, and the agent's policy
+/// when the episode began. The policy at an episode's start is the one judged after the
+/// previous episode, and once the model stops changing every judged policy is the same, so
+/// most exact evaluations (the loop's main cost on large stochastic MDPs) are skipped.
 #[derive(Debug, Default)]
-struct PolicyMemo {
+pub struct PolicyMemo {
     last: Option<(Policy, Vec<f64>)>,
+    at_start: Option<Policy>,
 }
 
 impl PolicyMemo {
@@ -82,22 +192,62 @@ impl PolicyMemo {
     }
 }
 
+/// The exact judge of any agent's greedy policy ([`Agent::greedy_policy`]) on a tabular MDP.
+impl<A: Agent + ?Sized> Judge<A> for Evaluator {
+    type Memo = PolicyMemo;
+
+    fn states(&self) -> &[usize] {
+        Evaluator::states(self)
+    }
+
+    fn n_states(&self) -> usize {
+        self.mdp().n_states()
+    }
+
+    fn gamma(&self) -> f64 {
+        Evaluator::gamma(self).get()
+    }
+
+    fn epsilon(&self) -> f64 {
+        Evaluator::epsilon(self)
+    }
+
+    fn check_transition(&self, transition: &Transition) -> Result<(), MdpError> {
+        Evaluator::check_transition(self, transition)
+    }
+
+    fn judge(&self, memo: &mut PolicyMemo, agent: &A, probes: &[usize]) -> Result<Judgement, MdpError> {
+        let values = memo.values(self, agent.greedy_policy())?;
+        let optimal_on_probes = probes.is_empty() || self.report_on(values, probes).optimal;
+        Ok(Judgement { report: self.report(values), optimal_on_probes })
+    }
+
+    fn begin_episode(&self, memo: &mut PolicyMemo, agent: &A, _start: usize) {
+        memo.at_start = Some(agent.greedy_policy());
+    }
+
+    fn value_at_episode_start(&self, memo: &mut PolicyMemo, agent: &A, state: usize) -> Result<f64, MdpError> {
+        let policy = memo.at_start.clone().unwrap_or_else(|| agent.greedy_policy());
+        Ok(memo.values(self, policy)?[state])
+    }
+
+    fn value_now(&self, memo: &mut PolicyMemo, agent: &A, state: usize) -> Result<f64, MdpError> {
+        Ok(memo.values(self, agent.greedy_policy())?[state])
+    }
+}
+
 /// Algorithm 1, stepped (module doc).
 #[derive(Debug)]
-pub struct Protocol {
+pub struct Protocol<M = PolicyMemo> {
     config: ProtocolConfig,
     probes: Vec<usize>,
     stop_when_optimal: bool,
     phase: Phase,
     /// The episode being played or reviewed; `None` between episodes.
     episode: Option<Episode>,
-    /// The agent's greedy policy when the episode began.
-    policy_at_start: Option<Policy>,
-    // The last policy evaluated and its values: the policy at an episode's start is the one
-    // judged after the previous episode, and once the model stops changing every judged policy
-    // is the same, so most exact evaluations (the loop's main cost on large stochastic MDPs)
-    // are skipped.
-    memo: PolicyMemo,
+    /// The judge's memo (for the [`Evaluator`]: the last policy evaluated, the policy at the
+    /// episode's start).
+    memo: M,
     outcome: ProtocolOutcome,
     initiative: Initiative,
     /// The start of the next episode when a question drew it already.
@@ -106,19 +256,23 @@ pub struct Protocol {
     answered: Option<bool>,
 }
 
-impl Protocol {
+impl<M: Default + std::fmt::Debug> Protocol<M> {
     /// Checks the configuration and the probe states, and judges the agent's greedy policy
     /// before any step; the protocol then waits for the agent's first step.
-    pub fn new(world: &mut World<'_>, config: &ProtocolConfig, probes: &[usize]) -> Result<Self, MdpError> {
+    pub fn new<A, J>(world: &mut World<'_, A, J>, config: &ProtocolConfig, probes: &[usize]) -> Result<Self, MdpError>
+    where
+        A: Agent + ?Sized,
+        J: Judge<A, Memo = M> + ?Sized,
+    {
         config.check()?;
-        let n_states = world.evaluator.mdp().n_states();
+        let n_states = world.evaluator.n_states();
         if let Some(&state) = probes.iter().find(|&&s| s >= n_states) {
             return Err(MdpError::StateOutOfRange { state, n_states });
         }
-        let mut memo = PolicyMemo::default();
-        let values = memo.values(world.evaluator, world.agent.greedy_policy())?;
-        let first = world.evaluator.report(values);
-        let first_on_probes = world.evaluator.report_on(values, probes).optimal;
+        let mut memo = M::default();
+        let judgement = world.evaluator.judge(&mut memo, world.agent, probes)?;
+        let first = judgement.report;
+        let first_on_probes = judgement.optimal_on_probes;
         let outcome = ProtocolOutcome {
             agent_steps: 0,
             teacher_steps: 0,
@@ -141,7 +295,6 @@ impl Protocol {
             stop_when_optimal: false,
             phase: Phase::Acting,
             episode: None,
-            policy_at_start: None,
             memo,
             outcome,
             initiative: Initiative::Teacher,
@@ -208,7 +361,11 @@ impl Protocol {
     /// The agent's next step: starts an episode (drawing its start) if none is running, lets the
     /// agent act and learn from the step, and ends the episode at a terminal step, the horizon
     /// or the step budget (then the phase is [`Phase::Review`]).
-    pub fn step(&mut self, world: &mut World<'_>, rng: &mut Rng) -> Result<Phase, MdpError> {
+    pub fn step<A, J>(&mut self, world: &mut World<'_, A, J>, rng: &mut Rng) -> Result<Phase, MdpError>
+    where
+        A: Agent + ?Sized,
+        J: Judge<A, Memo = M> + ?Sized,
+    {
         if self.phase != Phase::Acting {
             return Err(self.wrong("step"));
         }
@@ -228,7 +385,7 @@ impl Protocol {
                         start
                     }
                 };
-                self.policy_at_start = Some(world.agent.greedy_policy());
+                world.evaluator.begin_episode(&mut self.memo, world.agent, start);
                 self.episode.insert(Episode::new(start))
             }
         };
@@ -256,7 +413,11 @@ impl Protocol {
     }
 
     /// Steps until the episode ends.
-    pub fn play_episode(&mut self, world: &mut World<'_>, rng: &mut Rng) -> Result<Phase, MdpError> {
+    pub fn play_episode<A, J>(&mut self, world: &mut World<'_, A, J>, rng: &mut Rng) -> Result<Phase, MdpError>
+    where
+        A: Agent + ?Sized,
+        J: Judge<A, Memo = M> + ?Sized,
+    {
         while self.phase == Phase::Acting {
             self.step(world, rng)?;
         }
@@ -264,7 +425,11 @@ impl Protocol {
     }
 
     /// The teacher lets the episode pass without a trace.
-    pub fn decline(&mut self, world: &mut World<'_>) -> Result<Phase, MdpError> {
+    pub fn decline<A, J>(&mut self, world: &mut World<'_, A, J>) -> Result<Phase, MdpError>
+    where
+        A: Agent + ?Sized,
+        J: Judge<A, Memo = M> + ?Sized,
+    {
         if self.phase != Phase::Review {
             return Err(self.wrong("decline"));
         }
@@ -278,12 +443,16 @@ impl Protocol {
     /// teacher does not know its value, as a person does not) beats by more than epsilon the
     /// value of the policy the agent held when the episode began. The agent learns from it.
     /// A refused trace leaves the protocol unchanged.
-    pub fn give_trace(
+    pub fn give_trace<A, J>(
         &mut self,
-        world: &mut World<'_>,
+        world: &mut World<'_, A, J>,
         trace: &Trace,
         teacher_value: Option<f64>,
-    ) -> Result<Phase, MdpError> {
+    ) -> Result<Phase, MdpError>
+    where
+        A: Agent + ?Sized,
+        J: Judge<A, Memo = M> + ?Sized,
+    {
         let (Phase::Review, Some(episode)) = (self.phase, &self.episode) else {
             return Err(self.wrong("give_trace"));
         };
@@ -295,28 +464,36 @@ impl Protocol {
                 expected: "a trace from the episode's own start state",
             });
         }
-        let policy_at_start = self.policy_at_start.clone().unwrap_or_else(|| world.agent.greedy_policy());
-        let valid = self.teach(world, trace, teacher_value, policy_at_start)?;
+        let valid = self.teach(world, trace, teacher_value, true)?;
         self.outcome.effort.episodes_reviewed += 1;
         self.after_review(world, Some(valid))
     }
 
-    /// Counts a checked trace, judges it by Definition 1 against `policy`'s value at the
-    /// trace's start, and lets the agent learn from it; returns whether it was valid.
-    fn teach(
+    /// Counts a checked trace, judges it by Definition 1 against the value at the trace's start
+    /// of the agent's policy (as it was when the episode began if `at_episode_start`, else
+    /// now), and lets the agent learn from it; returns whether it was valid.
+    fn teach<A, J>(
         &mut self,
-        world: &mut World<'_>,
+        world: &mut World<'_, A, J>,
         trace: &Trace,
         teacher_value: Option<f64>,
-        policy: Policy,
-    ) -> Result<bool, MdpError> {
+        at_episode_start: bool,
+    ) -> Result<bool, MdpError>
+    where
+        A: Agent + ?Sized,
+        J: Judge<A, Memo = M> + ?Sized,
+    {
         trace.check_chain()?;
         for transition in &trace.transitions {
             world.evaluator.check_transition(transition)?;
         }
-        let gamma = world.evaluator.gamma().get();
+        let gamma = world.evaluator.gamma();
         let teacher_value = teacher_value.unwrap_or_else(|| trace.discounted_return(gamma));
-        let agent_value = self.memo.values(world.evaluator, policy)?[trace.start];
+        let agent_value = if at_episode_start {
+            world.evaluator.value_at_episode_start(&mut self.memo, world.agent, trace.start)?
+        } else {
+            world.evaluator.value_now(&mut self.memo, world.agent, trace.start)?
+        };
         let valid = teacher_value - world.evaluator.epsilon() > agent_value;
         self.outcome.traces += 1;
         self.outcome.valid_traces += usize::from(valid);
@@ -332,20 +509,24 @@ impl Protocol {
     /// [`Protocol::give_trace`], against the agent's policy now) or `None` to decline. Either
     /// way the question counts one; the episode from the question's start plays next. A refused
     /// trace leaves the protocol unchanged.
-    pub fn answer(
+    pub fn answer<A, J>(
         &mut self,
-        world: &mut World<'_>,
+        world: &mut World<'_, A, J>,
         trace: Option<&Trace>,
         teacher_value: Option<f64>,
-    ) -> Result<Phase, MdpError> {
+    ) -> Result<Phase, MdpError>
+    where
+        A: Agent + ?Sized,
+        J: Judge<A, Memo = M> + ?Sized,
+    {
         let Phase::Question { start } = self.phase else {
             return Err(self.wrong("answer"));
         };
         match trace {
             None => self.outcome.effort.questions_declined += 1,
             Some(trace) => {
-                let chosen = self.initiative == Initiative::AgentTeacherChoosesStart
-                    && world.evaluator.states().contains(&trace.start);
+                let chosen =
+                    self.initiative == Initiative::AgentTeacherChoosesStart && world.evaluator.in_set(trace.start);
                 if trace.start != start && !chosen {
                     return Err(MdpError::BadParameter {
                         name: "trace start",
@@ -354,7 +535,7 @@ impl Protocol {
                             "a trace from the start the agent asked about (or, if the teacher chooses, a start state)",
                     });
                 }
-                let valid = self.teach(world, trace, teacher_value, world.agent.greedy_policy())?;
+                let valid = self.teach(world, trace, teacher_value, false)?;
                 self.answered = Some(valid);
             }
         }
@@ -365,13 +546,22 @@ impl Protocol {
     }
 
     /// The question put to a simulated (or any) [`Teacher`] through [`Teacher::answer`].
-    pub fn ask(&mut self, teacher: &mut dyn Teacher, world: &mut World<'_>, rng: &mut Rng) -> Result<Phase, MdpError> {
+    pub fn ask<A, J>(
+        &mut self,
+        teacher: &mut dyn Teacher,
+        world: &mut World<'_, A, J>,
+        rng: &mut Rng,
+    ) -> Result<Phase, MdpError>
+    where
+        A: Agent + ?Sized,
+        J: Judge<A, Memo = M> + ?Sized,
+    {
         let Phase::Question { start } = self.phase else {
             return Err(self.wrong("ask"));
         };
         let policy = world.agent.greedy_policy();
         let trace = {
-            let agent: &dyn Agent = &*world.agent;
+            let agent: &A = &*world.agent;
             let can_predict = |s: usize, a: usize| agent.can_predict(s, a).unwrap_or(false);
             let question = TraceRequest {
                 start,
@@ -388,12 +578,16 @@ impl Protocol {
 
     /// The review by a simulated (or any) [`Teacher`]: its trace if it gives one, with its own
     /// value from the start when it knows it.
-    pub fn review_by(
+    pub fn review_by<A, J>(
         &mut self,
         teacher: &mut dyn Teacher,
-        world: &mut World<'_>,
+        world: &mut World<'_, A, J>,
         rng: &mut Rng,
-    ) -> Result<Phase, MdpError> {
+    ) -> Result<Phase, MdpError>
+    where
+        A: Agent + ?Sized,
+        J: Judge<A, Memo = M> + ?Sized,
+    {
         let Some(episode) = self.episode.as_ref().filter(|_| self.phase == Phase::Review) else {
             return Err(self.wrong("review"));
         };
@@ -411,13 +605,17 @@ impl Protocol {
 
     /// Judges the greedy policy, keeps the optimality counts and the episode's record, and
     /// decides whether the run goes on.
-    fn after_review(&mut self, world: &mut World<'_>, trace_valid: Option<bool>) -> Result<Phase, MdpError> {
+    fn after_review<A, J>(&mut self, world: &mut World<'_, A, J>, trace_valid: Option<bool>) -> Result<Phase, MdpError>
+    where
+        A: Agent + ?Sized,
+        J: Judge<A, Memo = M> + ?Sized,
+    {
         let episode = self.episode.take().expect("a reviewed episode");
-        let values = self.memo.values(world.evaluator, world.agent.greedy_policy())?;
-        let report = world.evaluator.report(values);
+        let judgement = world.evaluator.judge(&mut self.memo, world.agent, &self.probes)?;
+        let report = judgement.report;
         let outcome = &mut self.outcome;
         if !self.probes.is_empty() {
-            if !world.evaluator.report_on(values, &self.probes).optimal {
+            if !judgement.optimal_on_probes {
                 outcome.steps_to_optimal_on_probes = None;
             } else if outcome.steps_to_optimal_on_probes.is_none() {
                 outcome.steps_to_optimal_on_probes = Some(outcome.agent_steps);

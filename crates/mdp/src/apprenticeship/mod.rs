@@ -13,7 +13,7 @@
 
 mod machine;
 
-pub use machine::{Phase, Protocol, World};
+pub use machine::{Judge, Judgement, Phase, PolicyMemo, Protocol, World};
 
 use crate::{Agent, Environment, Evaluator, MdpError, Rng, Teacher};
 
@@ -193,7 +193,28 @@ pub fn run_with_initiative(
     probes: &[usize],
     rng: &mut Rng,
 ) -> Result<ProtocolOutcome, MdpError> {
-    let mut world = World { env, agent, evaluator };
+    run_judged(env, agent, teacher, evaluator, config, initiative, probes, rng)
+}
+
+/// [`run_with_initiative`] with any [`Judge`] of the agent's policy in place of the exact
+/// evaluator of a tabular MDP (e.g. a closed-form judge of an agent on a lock too large to
+/// tabulate): the same [`Protocol`], driven the same way.
+#[allow(clippy::too_many_arguments)]
+pub fn run_judged<A, J>(
+    env: &dyn Environment,
+    agent: &mut A,
+    teacher: &mut dyn Teacher,
+    judge: &J,
+    config: &ProtocolConfig,
+    initiative: Initiative,
+    probes: &[usize],
+    rng: &mut Rng,
+) -> Result<ProtocolOutcome, MdpError>
+where
+    A: Agent + ?Sized,
+    J: Judge<A> + ?Sized,
+{
+    let mut world = World { env, agent, evaluator: judge };
     let mut protocol = Protocol::new(&mut world, config, probes)?.with_initiative(initiative);
     loop {
         match protocol.phase() {
