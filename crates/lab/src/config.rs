@@ -345,6 +345,19 @@ pub enum AgentConfig {
         /// The reward predicted where none was seen (e.g. -1 in Taxi).
         default_reward: f64,
     },
+    /// `mbp-doormax` blending autonomous exploration with asking (Walsh, Hewlett and Morrison
+    /// 2011; `help_rl::ModelAgent::blending`): a pair its model cannot predict is worth
+    /// rmax / (1 - gamma) where exploring it is safe (every reward its action gave so far was at
+    /// least `-safe_cost`), and keeps the pessimistic default where it is not.
+    MbpDoormaxBlend {
+        /// The reward predicted where none was seen (e.g. -1 in Taxi).
+        default_reward: f64,
+        /// The cost a wrong guess may have: the safe actions are those that never gave less than
+        /// `-safe_cost` (1 in Taxi: a move, never an illegal pickup or dropoff).
+        safe_cost: f64,
+        /// The largest reward, so a safe unknown pair is worth rmax / (1 - gamma).
+        rmax: f64,
+    },
     /// The thesis's MBP-Agent: Algorithm 2 with DOORmax's own (most specific) hypotheses,
     /// pessimistic where unseen. (`mbp-doormax` is our extension, `help_rl::GeneralConditions`.)
     MbpDoormaxThesis {
@@ -618,6 +631,17 @@ fn check_agent(experiment: &str, arm: &str, agent: &AgentConfig) -> anyhow::Resu
         | AgentConfig::MbpDoormaxThesis { default_reward }
         | AgentConfig::MbpLock { default_reward, .. } => (!default_reward.is_finite())
             .then(|| format!("agent.default_reward = {default_reward}: use a finite number")),
+        AgentConfig::MbpDoormaxBlend { default_reward, safe_cost, rmax } => {
+            if !default_reward.is_finite() {
+                Some(format!("agent.default_reward = {default_reward}: use a finite number"))
+            } else if !(safe_cost.is_finite() && safe_cost >= 0.0) {
+                Some(format!("agent.safe_cost = {safe_cost}: use a cost of at least 0"))
+            } else if !(rmax.is_finite() && rmax > 0.0) {
+                Some(format!("agent.rmax = {rmax}: use the largest reward, a positive number"))
+            } else {
+                None
+            }
+        }
         AgentConfig::MbpRobot { m, default_reward, .. } => {
             if m == 0 {
                 Some("agent.m = 0: a condition needs at least 1 sample".to_string())

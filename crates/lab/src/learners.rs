@@ -45,6 +45,11 @@ pub fn apprentice(agent: &AgentConfig, domain: &Domain, gamma: f64) -> anyhow::R
             let params = DoormaxParams::new(gamma, rmax).k(k).check()?;
             Box::new(DoormaxAgent::new(view(domain)?, n_states, n_actions, &params)?)
         }
+        AgentConfig::MbpDoormaxBlend { default_reward, safe_cost, rmax } => {
+            let params = MbpParams::new(gamma, default_reward).check()?;
+            let agent = MbpAgent::doormax(view(domain)?, n_states, n_actions, &params)?;
+            Box::new(agent.blending(safe_cost, help_rl::optimistic_value(rmax, gamma)?)?)
+        }
         AgentConfig::MbpDoormax { default_reward } | AgentConfig::MbpDoormaxThesis { default_reward } => {
             let conditions = match agent {
                 AgentConfig::MbpDoormaxThesis { .. } => help_rl::MbpConditions::MostSpecific,

@@ -29,6 +29,7 @@ pub const BUILT_IN: &[BuiltIn] = built_in![
     "taxi-asking",
     "taxi10-asking",
     "robot-taxi-asking",
+    "lock-asking",
     "highway-motivational",
     "highway-directive",
     "highway-associative",

@@ -98,6 +98,27 @@ pub struct ModelAgent<M> {
     scratch: Vec<Outcome>,
     n_replans: usize,
     n_pair_updates: usize,
+    blend: Option<Blend>,
+}
+
+/// The blend of autonomous exploration with asking (Walsh, Hewlett and Morrison 2011): a pair
+/// the model cannot predict (it knows only its default) is explored optimistically, worth the
+/// planner's optimistic value, where that is safe, and keeps the model's pessimistic default
+/// where it is not. Safe: the agent has seen the pair's action at least once and every reward
+/// it gave (own steps and traces, any state) was at least `-safe_cost`, so a wrong guess costs
+/// at most that, as far as the agent has seen. An empirical bound, re-judged as it learns: an
+/// action that once gives less stops being explored.
+#[derive(Debug, Clone)]
+struct Blend {
+    safe_cost: f64,
+    /// The lowest reward each action has given.
+    worst: Vec<Option<f64>>,
+}
+
+impl Blend {
+    fn safe(&self, action: usize) -> bool {
+        self.worst.get(action).copied().flatten().is_some_and(|w| w >= -self.safe_cost)
+    }
 }
 
 impl<M: ModelLearner> ModelAgent<M> {
@@ -121,6 +142,7 @@ impl<M: ModelLearner> ModelAgent<M> {
             scratch: Vec::new(),
             n_replans: 0,
             n_pair_updates: 0,
+            blend: None,
         };
         agent.refresh(ModelChange::All)?;
         agent.n_replans = 0;
@@ -150,7 +172,57 @@ impl<M: ModelLearner> ModelAgent<M> {
             });
         }
         let change = self.model.learn(transition)?;
-        self.refresh(change)
+        let Some(blend) = &mut self.blend else { return self.refresh(change) };
+        let action = transition.action;
+        let was_safe = blend.safe(action);
+        let worst = blend.worst[action].map_or(transition.reward, |w| w.min(transition.reward));
+        blend.worst[action] = Some(worst);
+        // The visited pair may be known now with its prediction unchanged (an explored pair
+        // must stop being worth the optimistic value); a change of safety re-judges the action.
+        let also = if blend.safe(action) != was_safe {
+            ModelChange::Action(action)
+        } else {
+            ModelChange::Pair(transition.state, action)
+        };
+        let replanned = self.refresh(change)?;
+        Ok(self.refresh(also)? || replanned)
+    }
+
+    /// The same agent blending exploration with asking (see [`Blend`]): pairs its model cannot
+    /// predict are worth `optimistic_value` (Rmax/(1-gamma)) where exploring them is safe,
+    /// that is where every reward their action gave so far was at least `-safe_cost`; the
+    /// others keep the model's pessimistic default. Meant for an MBP model (one that knows
+    /// which of its predictions are defaults, [`ModelLearner::knows`]).
+    ///
+    /// # Errors
+    /// A negative or non-finite `safe_cost`, or a bad `optimistic_value`.
+    pub fn blending(mut self, safe_cost: f64, optimistic_value: f64) -> Result<Self, RlError> {
+        if !(safe_cost.is_finite() && safe_cost >= 0.0) {
+            return Err(RlError::BadParameter {
+                name: "safe_cost",
+                value: safe_cost.to_string(),
+                expected: "a finite cost of at least 0",
+            });
+        }
+        let (n_states, n_actions) = (self.model.n_states(), self.model.n_actions());
+        let tolerance = self.planner.tolerance();
+        check_tolerance(tolerance, optimistic_value)?;
+        let gamma = Discount::new(self.planner.gamma()).map_err(|e| RlError::BadParameter {
+            name: "gamma",
+            value: e.to_string(),
+            expected: "the planner's discount",
+        })?;
+        self.planner = OptimisticPlanner::new(n_states, n_actions, gamma, optimistic_value, tolerance)?;
+        self.cache = vec![None; n_states * n_actions];
+        self.blend = Some(Blend { safe_cost, worst: vec![None; n_actions] });
+        self.refresh(ModelChange::All)?;
+        self.n_replans = 0;
+        Ok(self)
+    }
+
+    /// Whether the agent explores the pair optimistically (blending, safe, not known).
+    fn explores(&self, state: usize, action: usize) -> bool {
+        self.blend.as_ref().is_some_and(|b| b.safe(action)) && !self.model.knows(state, action)
     }
 
     fn refresh(&mut self, change: ModelChange) -> Result<bool, RlError> {
@@ -181,7 +253,7 @@ impl<M: ModelLearner> ModelAgent<M> {
     }
 
     fn refresh_pair(&mut self, state: usize, action: usize) -> Result<bool, RlError> {
-        let known = self.model.predict(state, action, &mut self.scratch);
+        let known = self.model.predict(state, action, &mut self.scratch) && !self.explores(state, action);
         let pair = state * self.model.n_actions() + action;
         let unchanged = match &self.cache[pair] {
             None => !known,
@@ -282,6 +354,10 @@ impl<M: ModelLearner> Agent for ModelAgent<M> {
                 return Some(false);
             }
             let action = self.greedy_action(state);
+            if self.explores(state, action) {
+                // Blending: a pair it may explore safely, so it goes on its own.
+                return Some(true);
+            }
             if !self.model.knows(state, action) {
                 return Some(false);
             }
