@@ -426,6 +426,37 @@ mod tests {
     /// Tumblers 1 and 3 must read 1 and 0 of a 6-tumbler lock.
     const TRUTH: Conjunction = Conjunction { positive: 0b000010, negative: 0b001000 };
 
+    /// The optimistic KWIK agent with a safe cost tries an unlock it cannot predict once every
+    /// unlock it has seen cost at most that (here a failed one, -1), and asks otherwise: before
+    /// any unlock, without a safe cost, or after an unlock that cost more.
+    #[test]
+    fn the_blend_tries_an_unknown_unlock_it_deems_safe_and_asks_for_one_it_does_not() {
+        let optimistic = || LockAgent::new(4, ConjunctionLearner::KwikOptimistic { k: 2 }).unwrap();
+        let mut blend = optimistic().with_safe_cost(1.0);
+        let mut asker = optimistic();
+        let mut costly = optimistic().with_safe_cost(1.0);
+        let unknown_ends = |agent: &LockAgent| -> Vec<usize> {
+            (0..16usize)
+                .filter(|&s| {
+                    let t = agent.target(s as u64).unwrap();
+                    agent.can_predict_unlock(s as u64 ^ violated(&t, s as u64)) == Some(false)
+                })
+                .collect()
+        };
+        assert!(unknown_ends(&blend).iter().all(|&s| blend.confident_from(s, 10) == Some(false)), "nothing seen");
+        let failed = Transition { state: 0, action: 4, reward: -1.0, next_state: 0, terminal: false };
+        blend.observe(&failed);
+        asker.observe(&failed);
+        costly.observe(&Transition { reward: -5.0, ..failed });
+        let starts = unknown_ends(&blend);
+        assert!(!starts.is_empty(), "one failed unlock leaves most conjunctions unknown");
+        for s in starts {
+            assert_eq!(blend.confident_from(s, 10), Some(true), "start {s:#b}: safe, it tries");
+            assert_eq!(asker.confident_from(s, 10), Some(false), "start {s:#b}: no safe cost, it asks");
+            assert_eq!(costly.confident_from(s, 10), Some(false), "start {s:#b}: an unlock cost 5 > 1, it asks");
+        }
+    }
+
     #[test]
     fn one_positive_example_gives_the_mb_agent_a_plan_that_opens_but_flips_irrelevant_tumblers() {
         let mut agent = LockAgent::new(6, ConjunctionLearner::Mb).unwrap();

@@ -528,3 +528,41 @@ pub(crate) fn check_k(k: usize) -> Result<(), RlError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The blend explores an unknown pair whose action has only ever cost one step, without
+    /// asking, and keeps the pessimistic default (so asks) where the action once cost more.
+    #[test]
+    fn the_blend_explores_a_pair_it_deems_safe_without_asking_and_asks_for_one_it_does_not() {
+        use crate::test_worlds::GridTaxi;
+        use crate::{MbpAgent, MbpParams};
+        let world = GridTaxi::tiny();
+        let params = MbpParams::new(0.95, -1.0).check().unwrap();
+        let plain = || MbpAgent::doormax(&world, world.n_states(), 6, &params).unwrap();
+        let mut blend = plain().blending(1.0, 20.0 / 0.05).unwrap();
+        let mut asker = plain();
+        let starts = world.start_states();
+        let asks = |agent: &MbpAgent| starts.iter().filter(|&&s| agent.confident_from(s, 50) == Some(false)).count();
+        assert_eq!(asks(&blend), starts.len(), "nothing seen: no action is known to be safe, it asks everywhere");
+        // One move south (-1) and one illegal dropoff (-10), from the first start.
+        let s0 = starts[0];
+        for action in [0, 5] {
+            let (next, reward, terminal) = world.step(s0, action);
+            let t = Transition { state: s0, action, reward, next_state: next, terminal };
+            blend.observe(&t);
+            asker.observe(&t);
+        }
+        let rules = blend.blend.as_ref().unwrap();
+        assert!(rules.safe(0) && !rules.safe(5), "{:?}", rules.worst);
+        let unknown_south = (0..world.n_states()).find(|&s| !blend.model().knows(s, 0)).unwrap();
+        assert!(blend.prediction(unknown_south, 0).is_none(), "a safe unknown pair is worth the optimistic value");
+        let unknown_dropoff = (0..world.n_states()).find(|&s| !blend.model().knows(s, 5)).unwrap();
+        assert!(blend.prediction(unknown_dropoff, 5).is_some(), "an unsafe one keeps the pessimistic default");
+        let explores = starts.iter().filter(|&&s| blend.confident_from(s, 50) == Some(true)).count();
+        assert!(explores > 0, "some start's plan leads to a safe unknown pair: it goes on its own");
+        assert_eq!(asks(&asker), starts.len(), "without the blend the same agent still asks everywhere");
+    }
+}

@@ -494,6 +494,46 @@ mod tests {
         assert_eq!(alone.metrics["traces"], 0.0);
     }
 
+    fn asking_study() -> LockStudy {
+        let source = crate::registry::find("lock-asking").unwrap().source;
+        let sets = ["protocol.max_agent_steps=3000".to_string()];
+        LockStudy::new(&ExperimentConfig::parse(source, "lock-asking", false, &sets).unwrap()).unwrap()
+    }
+
+    /// Once the learner knows the combination (the greedy policy is optimal from every start)
+    /// an asking arm asks no more: the human effort at the end is the effort when it became
+    /// optimal. And every arm's counts add up: traces + episodes reviewed + questions.
+    #[test]
+    fn an_asking_lock_agent_never_asks_once_it_knows_and_the_counts_add_up() {
+        let s = asking_study();
+        let names = s.arm_names();
+        let mut asked_and_learned = 0;
+        for (arm, name) in names.iter().enumerate() {
+            for seed in 0..4 {
+                let r = s.run_seed(arm, seed).unwrap();
+                let m = &r.metrics;
+                assert_eq!(
+                    m["human_effort"],
+                    m["traces"] + m["episodes_reviewed"] + m["questions"],
+                    "{name}, seed {seed}: {m:?}"
+                );
+                assert!(m["questions_declined"] <= m["questions"]);
+                let asks = s.config.arms[arm].initiative != ConfigInitiative::Teacher;
+                if asks && r.reached {
+                    asked_and_learned += 1;
+                    assert_eq!(
+                        m["human_effort"], m["human_effort_to_optimal"],
+                        "{name}, seed {seed}: asked after knowing"
+                    );
+                }
+                if !asks {
+                    assert_eq!(m["questions"], 0.0, "{name}: the teacher's initiative asks nothing");
+                }
+            }
+        }
+        assert!(asked_and_learned >= 8, "the blend and the optimistic asker learn the lock: {asked_and_learned}");
+    }
+
     #[test]
     fn rmax_beyond_its_tabular_limit_is_refused() {
         let arms = "[[arms]]\nname = \"r\"\nagent = { type = \"rmax\", m = 1, rmax = 100.0 }\n\
