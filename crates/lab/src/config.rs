@@ -395,6 +395,14 @@ pub enum AgentConfig {
         counting: EffectCounting,
         /// The reward predicted where none was seen.
         default_reward: f64,
+        /// Blend exploring with asking (as `mbp-doormax-blend`): a condition it cannot predict
+        /// yet is explored optimistically where every reward its action gave was at least
+        /// `-safe_cost`. Absent: the plain MBP-Agent.
+        #[serde(default)]
+        safe_cost: Option<f64>,
+        /// The largest reward, for the blend's optimism (rmax / (1 - gamma)); needed with `safe_cost`.
+        #[serde(default)]
+        rmax: Option<f64>,
     },
 }
 
@@ -642,9 +650,13 @@ fn check_agent(experiment: &str, arm: &str, agent: &AgentConfig) -> anyhow::Resu
                 None
             }
         }
-        AgentConfig::MbpRobot { m, default_reward, .. } => {
+        AgentConfig::MbpRobot { m, default_reward, safe_cost, rmax, .. } => {
             if m == 0 {
                 Some("agent.m = 0: a condition needs at least 1 sample".to_string())
+            } else if safe_cost.is_some_and(|c| !(c.is_finite() && c >= 0.0)) {
+                Some("agent.safe_cost: use a cost of at least 0".to_string())
+            } else if safe_cost.is_some() && !rmax.is_some_and(|r| r.is_finite() && r > 0.0) {
+                Some("agent.safe_cost needs agent.rmax, the largest reward (a positive number)".to_string())
             } else if !default_reward.is_finite() {
                 Some(format!("agent.default_reward = {default_reward}: use a finite number"))
             } else {

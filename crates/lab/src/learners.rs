@@ -72,7 +72,7 @@ pub fn apprentice(agent: &AgentConfig, domain: &Domain, gamma: f64) -> anyhow::R
         AgentConfig::LockConjunction { .. } => {
             anyhow::bail!("lock-conjunction agents run in experiments of kind lock, which draw a lock per seed")
         }
-        AgentConfig::MbpRobot { setting, m, default_reward, counting } => {
+        AgentConfig::MbpRobot { setting, m, default_reward, counting, safe_cost, rmax } => {
             if domain.extra != Extra::RobotTaxi {
                 anyhow::bail!("agent mbp-robot needs the robot-taxi domain, not {}", domain.name);
             }
@@ -102,7 +102,11 @@ pub fn apprentice(agent: &AgentConfig, domain: &Domain, gamma: f64) -> anyhow::R
                 EffectCounting::Frozen => model,
                 EffectCounting::KeepCounting => model.keep_counting(),
             };
-            Box::new(MbpAgent::with_effects(model, &params)?)
+            let agent = MbpAgent::with_effects(model, &params)?;
+            match (safe_cost, rmax) {
+                (Some(cost), Some(rmax)) => Box::new(agent.blending(cost, help_rl::optimistic_value(rmax, gamma)?)?),
+                _ => Box::new(agent),
+            }
         }
     })
 }
