@@ -345,6 +345,19 @@ pub enum AgentConfig {
         /// The reward predicted where none was seen (e.g. -1 in Taxi).
         default_reward: f64,
     },
+    /// `mbp-doormax` blending autonomous exploration with asking (Walsh, Hewlett and Morrison
+    /// 2011; `help_rl::ModelAgent::blending`): a pair its model cannot predict is worth
+    /// rmax / (1 - gamma) where exploring it is safe (every reward its action gave so far was at
+    /// least `-safe_cost`), and keeps the pessimistic default where it is not.
+    MbpDoormaxBlend {
+        /// The reward predicted where none was seen (e.g. -1 in Taxi).
+        default_reward: f64,
+        /// The cost a wrong guess may have: the safe actions are those that never gave less than
+        /// `-safe_cost` (1 in Taxi: a move, never an illegal pickup or dropoff).
+        safe_cost: f64,
+        /// The largest reward, so a safe unknown pair is worth rmax / (1 - gamma).
+        rmax: f64,
+    },
     /// The thesis's MBP-Agent: Algorithm 2 with DOORmax's own (most specific) hypotheses,
     /// pessimistic where unseen. (`mbp-doormax` is our extension, `help_rl::GeneralConditions`.)
     MbpDoormaxThesis {
@@ -364,6 +377,11 @@ pub enum AgentConfig {
         /// `mb`, `kwik-to-mbp` or `kwik-optimistic`; the KWIK learners enumerate conjunctions of
         /// at most the lock's number of relevant tumblers.
         learner: LockLearner,
+        /// The blend of exploring and asking (with `initiative = "agent"`): an unlock the
+        /// learner cannot predict is tried on its own when every reward the unlock gave so far
+        /// was at least `-safe_cost` (`help_rl::LockAgent::is_safe`); absent: it asks instead.
+        #[serde(default)]
+        safe_cost: Option<f64>,
     },
     /// The MBP-Agent on the robot taxi: given conditions, learned stochastic effects.
     MbpRobot {
@@ -377,6 +395,14 @@ pub enum AgentConfig {
         counting: EffectCounting,
         /// The reward predicted where none was seen.
         default_reward: f64,
+        /// Blend exploring with asking (as `mbp-doormax-blend`): a condition it cannot predict
+        /// yet is explored optimistically where every reward its action gave was at least
+        /// `-safe_cost`. Absent: the plain MBP-Agent.
+        #[serde(default)]
+        safe_cost: Option<f64>,
+        /// The largest reward, for the blend's optimism (rmax / (1 - gamma)); needed with `safe_cost`.
+        #[serde(default)]
+        rmax: Option<f64>,
     },
 }
 
@@ -613,16 +639,33 @@ fn check_agent(experiment: &str, arm: &str, agent: &AgentConfig) -> anyhow::Resu
         | AgentConfig::MbpDoormaxThesis { default_reward }
         | AgentConfig::MbpLock { default_reward, .. } => (!default_reward.is_finite())
             .then(|| format!("agent.default_reward = {default_reward}: use a finite number")),
-        AgentConfig::MbpRobot { m, default_reward, .. } => {
+        AgentConfig::MbpDoormaxBlend { default_reward, safe_cost, rmax } => {
+            if !default_reward.is_finite() {
+                Some(format!("agent.default_reward = {default_reward}: use a finite number"))
+            } else if !(safe_cost.is_finite() && safe_cost >= 0.0) {
+                Some(format!("agent.safe_cost = {safe_cost}: use a cost of at least 0"))
+            } else if !(rmax.is_finite() && rmax > 0.0) {
+                Some(format!("agent.rmax = {rmax}: use the largest reward, a positive number"))
+            } else {
+                None
+            }
+        }
+        AgentConfig::MbpRobot { m, default_reward, safe_cost, rmax, .. } => {
             if m == 0 {
                 Some("agent.m = 0: a condition needs at least 1 sample".to_string())
+            } else if safe_cost.is_some_and(|c| !(c.is_finite() && c >= 0.0)) {
+                Some("agent.safe_cost: use a cost of at least 0".to_string())
+            } else if safe_cost.is_some() && !rmax.is_some_and(|r| r.is_finite() && r > 0.0) {
+                Some("agent.safe_cost needs agent.rmax, the largest reward (a positive number)".to_string())
             } else if !default_reward.is_finite() {
                 Some(format!("agent.default_reward = {default_reward}: use a finite number"))
             } else {
                 None
             }
         }
-        AgentConfig::LockConjunction { .. } => None,
+        AgentConfig::LockConjunction { safe_cost, .. } => safe_cost
+            .filter(|c| !(c.is_finite() && *c >= 0.0))
+            .map(|c| format!("agent.safe_cost = {c}: use a cost of at least 0")),
         AgentConfig::Rmax { m, rmax } | AgentConfig::FactoredRmax { m, rmax } => {
             if m == 0 {
                 Some("agent.m = 0: a pair (or DBN entry) needs at least 1 visit to become known".to_string())
