@@ -45,6 +45,14 @@ pub trait Agent {
         let _ = (start, horizon);
         None
     }
+
+    /// The outcome its own model finds likeliest for `action` in `state`, as (next state,
+    /// terminal), where its learner can predict the pair. `None`: it cannot predict the pair,
+    /// or cannot say (the default).
+    fn likeliest_outcome(&self, state: usize, action: usize) -> Option<(usize, bool)> {
+        let _ = (state, action);
+        None
+    }
 }
 
 /// The agent's question to its teacher in the agent-initiated protocol: it cannot act with

@@ -296,6 +296,14 @@ impl<M: ModelLearner> Agent for ModelAgent<M> {
         }
         Some(false)
     }
+
+    fn likeliest_outcome(&self, state: usize, action: usize) -> Option<(usize, bool)> {
+        if state >= self.model.n_states() || action >= self.model.n_actions() || !self.model.knows(state, action) {
+            return None;
+        }
+        let outcomes = self.prediction(state, action)?;
+        outcomes.iter().max_by(|a, b| a.probability.total_cmp(&b.probability)).map(|o| (o.next_state, o.terminal))
+    }
 }
 
 /// The MBP-Agent of thesis Algorithm 2 with any MBP model (boxed, so the Taxi, lock and robot

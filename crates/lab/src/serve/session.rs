@@ -278,8 +278,13 @@ fn practice_seed(seed: u64) -> u64 {
 pub enum WireEvent {
     /// Apprenticeship: no trace for this episode.
     Decline,
-    /// Apprenticeship: begin a trace.
-    StartTrace,
+    /// Apprenticeship: begin a trace, from the episode's (or the question's) start; answering a
+    /// question of a `teacher-chooses-start` condition, from `start` if given.
+    StartTrace {
+        /// The state the trace starts in (a start state of the task), where the person may choose.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        start: Option<usize>,
+    },
     /// Apprenticeship: one action of the trace.
     Move {
         /// 0 south, 1 north, 2 east, 3 west, 4 pickup, 5 dropoff.
@@ -537,9 +542,9 @@ impl LiveSession {
                     initiative: match initiative {
                         crate::config::Initiative::Teacher => help_mdp::apprenticeship::Initiative::Teacher,
                         crate::config::Initiative::Agent => help_mdp::apprenticeship::Initiative::Agent,
-                        crate::config::Initiative::TeacherChoosesStart => anyhow::bail!(
-                            "initiative = \"teacher-chooses-start\" is for simulated teachers: the page has no way yet to pick a start; use \"teacher\" or \"agent\""
-                        ),
+                        crate::config::Initiative::TeacherChoosesStart => {
+                            help_mdp::apprenticeship::Initiative::AgentTeacherChoosesStart
+                        }
                     },
                 };
                 Machine::Apprenticeship(Box::new(
@@ -649,7 +654,8 @@ impl LiveSession {
             Machine::Apprenticeship(s) => {
                 let e = match *event {
                     W::Decline => ApprenticeshipEvent::Decline,
-                    W::StartTrace => ApprenticeshipEvent::StartTrace,
+                    W::StartTrace { start: None } => ApprenticeshipEvent::StartTrace,
+                    W::StartTrace { start: Some(start) } => ApprenticeshipEvent::StartTraceFrom(start),
                     W::Move { action } => ApprenticeshipEvent::Move(action),
                     W::FinishTrace => ApprenticeshipEvent::FinishTrace,
                     W::AbandonTrace => ApprenticeshipEvent::AbandonTrace,
@@ -876,6 +882,8 @@ impl LiveSession {
                     "state": s.current_state(),
                     "horizon": s.config().horizon,
                     "question": s.question(),
+                    "suggestion": s.suggestion().map(|g| json!({"start": g.start, "unknown_pairs": g.unknown_pairs, "unknown_pairs_from_asked": g.unknown_pairs_from_asked})),
+                    "may_choose_start": s.config().initiative == help_mdp::apprenticeship::Initiative::AgentTeacherChoosesStart,
                 })
             }
             Machine::Instruction(s) => {
@@ -1147,27 +1155,59 @@ mod tests {
     }
 
     #[test]
-    fn a_condition_where_the_person_would_choose_the_start_is_refused_with_a_reason() {
-        for (json, words) in [
-            (
-                r#"{"study":"apprenticeship","learner":"mbp-doormax","initiative":"teacher-chooses-start"}"#,
-                "no way yet to pick a start",
-            ),
-            (
-                r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"teacher-chooses-start"}"#,
-                "is for apprenticeship",
-            ),
-        ] {
-            let config: SessionConfig = serde_json::from_str(json).unwrap();
-            let Err(error) = LiveSession::build(&config, 1) else { panic!("{json} must be refused") };
-            assert!(error.to_string().contains(words), "{error}");
-        }
+    fn instruction_refuses_the_teacher_chooses_start_initiative_with_a_reason() {
+        let config: SessionConfig = serde_json::from_str(
+            r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"teacher-chooses-start"}"#,
+        )
+        .unwrap();
+        let Err(error) = LiveSession::build(&config, 1) else { panic!("instruction must refuse it") };
+        assert!(error.to_string().contains("is for apprenticeship"), "{error}");
         // "instructor" is the person's initiative under its chapter-4 name.
         let config: SessionConfig = serde_json::from_str(
             r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"instructor"}"#,
         )
         .unwrap();
         assert!(LiveSession::build(&config, 1).is_ok());
+    }
+
+    /// A `teacher-chooses-start` condition: the view shows the start asked about and the one the
+    /// agent suggests; the person's start travels in the event (stored as sent), is checked with
+    /// the reason on refusal, and replay is exact; an event without a start answers from the
+    /// asked start, and the old log format (no `start`) still parses.
+    #[test]
+    fn a_teacher_chooses_start_session_takes_the_persons_start_and_replays_exactly() {
+        let config: SessionConfig = serde_json::from_str(
+            r#"{"study":"apprenticeship","learner":"mbp-doormax","max_episodes":20,"initiative":"teacher-chooses-start"}"#,
+        )
+        .unwrap();
+        let live = LiveSession::build(&config, 3).unwrap();
+        let world = live.view()["world"].clone();
+        assert_eq!(world["may_choose_start"], true);
+        let asked = world["question"].as_u64().expect("it asks first");
+        let suggested = world["suggestion"]["start"].as_u64().expect("and suggests a start");
+        assert_eq!(world["state"], asked, "the asked start is shown");
+        let chosen = format!(r#"{{"type":"start_trace","start":{suggested}}}"#);
+        assert_eq!(serde_json::to_string(&parse_message(&chosen).unwrap()).unwrap(), chosen, "stored as sent");
+        assert_eq!(parse_message(r#"{"type":"start_trace"}"#).unwrap(), WireEvent::StartTrace { start: None });
+        let live = replayed_equals_live(
+            &config,
+            3,
+            &[
+                r#"{"type":"start_trace","start":500}"#,
+                &chosen,
+                r#"{"type":"move","action":1}"#,
+                r#"{"type":"finish_trace"}"#,
+                r#"{"type":"start_trace"}"#,
+                r#"{"type":"move","action":0}"#,
+                r#"{"type":"finish_trace"}"#,
+            ],
+        );
+        assert_eq!(live.n_refused, 1, "the start out of range");
+        let m = live.metrics();
+        assert!(m["traces"].as_u64().unwrap() >= 1, "{m}");
+        let mut out = LiveSession::build(&config, 3).unwrap();
+        let err = out.apply(&parse_message(r#"{"type":"start_trace","start":500}"#).unwrap()).unwrap_err();
+        assert!(err.contains("start = 500 is out of range: 0 to 499"), "{err}");
     }
 
     #[test]

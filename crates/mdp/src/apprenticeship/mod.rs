@@ -12,8 +12,10 @@
 //! teacher goes through.
 
 mod machine;
+mod suggest;
 
 pub use machine::{Phase, Protocol, World};
+pub use suggest::{suggest_start, unknown_pairs_on_plan, StartSuggestion};
 
 use crate::{Agent, Environment, Evaluator, MdpError, Rng, Teacher};
 

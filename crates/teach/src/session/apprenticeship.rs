@@ -15,7 +15,9 @@
 //! the return of the trace they gave, as in `help_mdp::apprenticeship`.
 
 use super::{check_below, Budget, SessionError};
-use help_mdp::apprenticeship::{Initiative, Phase, Protocol, ProtocolConfig, ProtocolOutcome, World};
+use help_mdp::apprenticeship::{
+    suggest_start, Initiative, Phase, Protocol, ProtocolConfig, ProtocolOutcome, StartSuggestion, World,
+};
 use help_mdp::{rng_from_seed, Agent, Environment, Episode, Evaluator, MdpError, Policy, Rng, Trace};
 use std::sync::Arc;
 
@@ -79,8 +81,14 @@ impl ApprenticeshipConfig {
 pub enum ApprenticeshipEvent {
     /// Give no trace for this episode.
     Decline,
-    /// Begin a trace from the episode's start state.
+    /// Begin a trace from the episode's start state (or, answering a question, from the start
+    /// the agent asked about).
     StartTrace,
+    /// Answering a question when the person may choose the start
+    /// ([`Initiative::AgentTeacherChoosesStart`]): begin a trace from this state, a start state of
+    /// the task (the one the agent suggests, [`ApprenticeshipSession::suggestion`], the one it
+    /// asked about, or any other).
+    StartTraceFrom(usize),
     /// One action of the trace (Taxi: 0 south, 1 north, 2 east, 3 west, 4 pickup, 5 dropoff).
     Move(usize),
     /// Hand over the trace as it is (it has at least one step).
@@ -95,7 +103,7 @@ impl ApprenticeshipEvent {
     fn name(&self) -> &'static str {
         match self {
             Self::Decline => "decline",
-            Self::StartTrace => "start_trace",
+            Self::StartTrace | Self::StartTraceFrom(_) => "start_trace",
             Self::Move(_) => "move",
             Self::FinishTrace => "finish_trace",
             Self::AbandonTrace => "abandon_trace",
@@ -367,6 +375,17 @@ impl ApprenticeshipSession {
                 self.phase = P::Tracing;
                 Ok(())
             }
+            (P::Question, E::StartTraceFrom(start)) => {
+                if self.config.initiative != Initiative::AgentTeacherChoosesStart {
+                    return Err(SessionError::NotAllowed("a trace from a start of the person's choice"));
+                }
+                self.check_start(*start)?;
+                self.counters.traces.check()?;
+                self.trace = Some(Trace::new(*start));
+                self.before_trace = P::Question;
+                self.phase = P::Tracing;
+                Ok(())
+            }
             (P::Question, _) => Err(self.wrong(event, "give a trace from this start, or decline")),
             (P::Review, E::Decline) => {
                 let mut world =
@@ -382,6 +401,10 @@ impl ApprenticeshipSession {
                 self.phase = P::Tracing;
                 Ok(())
             }
+            (P::Review, E::StartTraceFrom(_)) => Err(self.wrong(
+                event,
+                "a trace after an episode starts from the episode's own start (Algorithm 1): start it without a state",
+            )),
             (P::Review, _) => Err(self.wrong(event, "decline, or start a trace")),
             (P::Tracing, E::Move(action)) => {
                 check_below("action", *action, self.env.n_actions())?;
@@ -413,6 +436,43 @@ impl ApprenticeshipSession {
             }
             (P::Tracing, _) => Err(self.wrong(event, "move, finish the trace, or abandon it")),
         }
+    }
+
+    /// A start the person chose: a state of the task, not terminal, and one of the start states
+    /// of the evaluation set (the states a trace answering a question may begin in).
+    fn check_start(&self, start: usize) -> Result<(), SessionError> {
+        check_below("start", start, self.env.n_states())?;
+        if self.evaluator.states().contains(&start) {
+            return Ok(());
+        }
+        let mdp = self.evaluator.mdp();
+        let terminal = (0..mdp.n_states()).any(|s| {
+            (0..mdp.n_actions()).any(|a| mdp.outcomes(s, a).iter().any(|o| o.terminal && o.next_state == start))
+        });
+        Err(SessionError::OutOfRange {
+            what: "start",
+            value: start.to_string(),
+            expected: if terminal {
+                "not a terminal state (the episode has ended there, there is nothing to show): one of the task's start states".into()
+            } else {
+                format!(
+                    "one of the task's {} start states (this state is never a start)",
+                    self.evaluator.states().len()
+                )
+            },
+        })
+    }
+
+    /// The start the agent suggests for the trace answering its question, where the person may
+    /// choose the start ([`Initiative::AgentTeacherChoosesStart`]): its own choice by its own
+    /// model ([`suggest_start`]); `None` otherwise.
+    pub fn suggestion(&self) -> Option<StartSuggestion> {
+        let asked = self.question()?;
+        if self.config.initiative != Initiative::AgentTeacherChoosesStart {
+            return None;
+        }
+        let agent: &dyn Agent = self.agent.as_ref();
+        Some(suggest_start(agent, self.evaluator.states(), asked, self.config.horizon, self.env.n_actions()))
     }
 
     /// Hands the person's trace to the protocol, which checks it, counts it, judges whether it
@@ -742,6 +802,86 @@ mod tests {
             let _ = first.apply(&e);
         }
         assert_eq!(first.snapshot(), again.snapshot(), "replay is exact");
+    }
+
+    /// Where the person may choose the start, the agent suggests one by its own model; the
+    /// person's trace starts at the state they pick (suggested, asked, or any start state), costs
+    /// one trace and one question whatever its start, and replaying the events rebuilds the
+    /// session. A start out of range, a terminal state or a state that is never a start is
+    /// refused with the reason and changes nothing.
+    #[test]
+    fn the_person_may_start_the_trace_where_the_agent_suggests_or_anywhere() {
+        let build = |initiative| {
+            let taxi = Arc::new(Taxi::classic());
+            let evaluator = Arc::new(
+                Evaluator::new(taxi.tabular_mdp(), Discount::new(0.95).unwrap(), EvaluationSet::StartStates, 0.01)
+                    .unwrap(),
+            );
+            let config = ApprenticeshipConfig { initiative, ..config() };
+            ApprenticeshipSession::new(taxi.clone(), Box::new(mbp_agent(&taxi)), evaluator, config, 4).unwrap()
+        };
+        let mut s = build(Initiative::AgentTeacherChoosesStart);
+        assert_eq!(s.phase(), ApprenticeshipPhase::Question);
+        let asked = s.question().unwrap();
+        let suggestion = s.suggestion().expect("the agent suggests a start when the person may choose");
+        assert!(s.evaluator.states().contains(&suggestion.start));
+        assert!(suggestion.unknown_pairs >= suggestion.unknown_pairs_from_asked);
+        let before = s.snapshot();
+        let mdp = Taxi::classic().tabular_mdp();
+        let terminal = (0..mdp.n_states())
+            .flat_map(|st| (0..mdp.n_actions()).map(move |a| (st, a)))
+            .find_map(|(st, a)| mdp.outcomes(st, a).iter().find(|o| o.terminal).map(|o| o.next_state))
+            .unwrap();
+        let never_a_start =
+            (0..mdp.n_states()).find(|st| !s.evaluator.states().contains(st) && *st != terminal).unwrap();
+        for (bad, words) in [(500, "0 to 499"), (terminal, "terminal"), (never_a_start, "never a start")] {
+            let err = s.apply(&ApprenticeshipEvent::StartTraceFrom(bad)).unwrap_err();
+            assert!(err.to_string().contains(words), "{bad}: {err}");
+            assert_eq!(s.snapshot(), before, "a refused start changes nothing");
+        }
+        let chosen = *s.evaluator.states().iter().find(|&&st| st != asked && st != suggestion.start).unwrap();
+        s.apply(&ApprenticeshipEvent::StartTraceFrom(chosen)).unwrap();
+        assert_eq!(s.trace().unwrap().start, chosen, "the trace starts where the person picked");
+        assert_eq!(s.current_state(), chosen);
+        s.apply(&ApprenticeshipEvent::Move(1)).unwrap();
+        assert_eq!(s.trace().unwrap().transitions[0].state, chosen);
+        s.apply(&ApprenticeshipEvent::FinishTrace).unwrap();
+        let effort = s.outcome().effort;
+        assert_eq!((effort.traces, effort.questions, effort.trace_steps), (1, 1, 1), "a trace costs one");
+        assert_eq!(s.counters().traces.used, 1);
+
+        let script = [
+            ApprenticeshipEvent::StartTraceFrom(suggestion.start),
+            ApprenticeshipEvent::Move(0),
+            ApprenticeshipEvent::Move(2),
+            ApprenticeshipEvent::FinishTrace,
+            ApprenticeshipEvent::StartTraceFrom(9_999),
+            ApprenticeshipEvent::StartTrace,
+            ApprenticeshipEvent::Move(3),
+            ApprenticeshipEvent::FinishTrace,
+        ];
+        let play = || {
+            let mut s = build(Initiative::AgentTeacherChoosesStart);
+            for e in &script {
+                let _ = s.apply(e);
+            }
+            s
+        };
+        let (a, b) = (play(), play());
+        assert_eq!(a.snapshot(), b.snapshot(), "replay is exact");
+        assert_eq!(a.outcome(), b.outcome());
+
+        // Only where the person may choose, and never after an episode (Algorithm 1).
+        let mut s = build(Initiative::Agent);
+        assert_eq!(s.suggestion(), None);
+        let start = s.question().unwrap();
+        assert_eq!(
+            s.apply(&ApprenticeshipEvent::StartTraceFrom(start)),
+            Err(SessionError::NotAllowed("a trace from a start of the person's choice"))
+        );
+        let mut s = build(Initiative::Teacher);
+        let start = s.episode().start;
+        assert!(matches!(s.apply(&ApprenticeshipEvent::StartTraceFrom(start)), Err(SessionError::WrongPhase { .. })));
     }
 
     #[test]
