@@ -36,6 +36,16 @@ study = "apprenticeship"
 learner = "mbp-doormax"
 initiative = "agent"
 [[conditions]]
+name = "taxi-choose"
+study = "apprenticeship"
+learner = "mbp-doormax"
+initiative = "teacher-chooses-start"
+[[conditions]]
+name = "taxi-practice"
+study = "apprenticeship"
+learner = "mbp-doormax"
+practice = true
+[[conditions]]
 name = "highway-motivational"
 study = "instruction"
 learner = "q-learning"
@@ -177,7 +187,13 @@ before(async () => {
   await context.addInitScript(() => {
     window.__sent = [];
     const send = WebSocket.prototype.send;
-    WebSocket.prototype.send = function (data) { window.__sent.push(String(data)); return send.call(this, data); };
+    WebSocket.prototype.send = function (data) { window.__sent.push(String(data)); window.__ws = this; return send.call(this, data); };
+    // Every caption the page shows, in order (what the person saw).
+    window.__captions = [];
+    document.addEventListener("DOMContentLoaded", () => {
+      const el = document.getElementById("phase");
+      if (el) new MutationObserver(() => window.__captions.push(el.textContent)).observe(el, { childList: true, characterData: true, subtree: true });
+    });
   });
 });
 
@@ -247,6 +263,171 @@ test("apprenticeship, agent-initiated: the agent asks before its episode, the pe
   }
   await page.screenshot({ path: path.join(shots, "apprenticeship-asking.png") });
   await finish(s, "apprenticeship-asking");
+});
+
+/** Opens a participant page of `condition` that is not one of the sessions checked at the end. */
+async function openExtra(condition) {
+  const created = await api("POST", "/api/r/participants", { condition });
+  extraSessions += 1;
+  const page = await context.newPage();
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(String(e)));
+  await page.goto(base + created.path);
+  await page.waitForFunction(() => document.querySelector("#counters dd") !== null);
+  return { id: created.session, token: created.token, condition, page, errors };
+}
+
+/** The state drawn on the grid. */
+const drawn = (page) => page.locator("#grid").evaluate((el) => Number(el.dataset.state));
+/** The page's captions since `from` (what the person saw, in order). */
+const captions = (page, from = 0) => page.evaluate((f) => window.__captions.slice(f), from);
+const reviewing = (page) => page.waitForFunction(() => /^Step \d+ of \d+/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
+
+test("apprenticeship review: step through the episode; the screen stays on the step chosen whatever the server sends; a trace starts from the episode's start and says so", async () => {
+  const s = await openExtra("taxi-mbp");
+  const { page } = s;
+  await setSpeed(page, 30);
+  await reviewing(page);
+  let v = await view(s);
+  const n = v.world.episode.length;
+  const stateAt = (i) => (i === 0 ? v.world.episode_start : v.world.episode[i - 1][3]);
+  assert.equal(await page.locator("#step-label").textContent(), `step ${n} of ${n}`, "the review opens at the episode's end");
+  assert.equal(await drawn(page), v.world.state);
+  for (let k = 0; k < 3; k++) await page.keyboard.press("ArrowLeft");
+  assert.equal(await page.locator("#step-label").textContent(), `step ${n - 3} of ${n}`);
+  assert.equal(await drawn(page), stateAt(n - 3), "the state after the step chosen");
+  // Whatever comes from the server now, the screen stays where the person put it: a view sent
+  // to the page unasked, the answer to a refused click, the speed control, a resize.
+  const sentBefore = (await sent(s)).length;
+  await page.evaluate(() => window.__ws.send('{"type":"view"}'));
+  await page.locator("#finish").click();
+  await page.waitForFunction(() => /not possible now/.test(document.getElementById("message").textContent));
+  await setSpeed(page, 3);
+  await page.setViewportSize({ width: 700, height: 900 });
+  await sleep(1500);
+  assert.equal((await sent(s)).length, sentBefore + 1, "the refused click reached the server");
+  assert.equal(await drawn(page), stateAt(n - 3), "the screen stayed on the chosen step");
+  assert.equal(await page.locator("#step-label").textContent(), `step ${n - 3} of ${n}`);
+  assert.match(await page.locator("#phase").textContent(), new RegExp(`^Step ${n - 3} of ${n}`));
+  // The slider goes anywhere; Home to the start.
+  await page.locator("#step").evaluate((el) => { el.value = "1"; el.dispatchEvent(new Event("input", { bubbles: true })); });
+  assert.equal(await drawn(page), stateAt(1));
+  await page.keyboard.press("Home");
+  assert.equal(await drawn(page), v.world.episode_start);
+  await page.keyboard.press("End");
+  assert.equal(await drawn(page), v.world.state);
+  await page.keyboard.press("ArrowLeft");
+  // A trace starts from the episode's start, whatever step is shown, and the page says so.
+  await page.keyboard.press("t");
+  v = await settle(s, (v) => v.metrics.phase === "tracing", "the trace");
+  assert.equal(v.world.trace.start, v.world.episode_start);
+  await page.waitForFunction(() => /Your trace from the episode's start/.test(document.getElementById("phase").textContent));
+  assert.equal(await drawn(page), v.world.episode_start);
+  assert.equal(await page.locator("#stepper").isVisible(), false, "no stepping while tracing");
+  // Thrown away: back to the review, on the step the person had chosen.
+  await page.keyboard.press("Escape");
+  await settle(s, (v) => v.metrics.phase === "review", "the review again");
+  await reviewing(page);
+  assert.equal(await page.locator("#step-label").textContent(), `step ${n - 1} of ${n}`);
+  assert.equal(await drawn(page), stateAt(n - 1));
+  assert.deepEqual(s.errors, []);
+  await page.close();
+});
+
+test("practice ending: the study's first episode is played even when it has the practice's number, and starting the study during an animation plays one animation", async () => {
+  // Right after watching practice episode 1: the study's episode 1 is a new episode (another
+  // seed); the old page took it for the one watched and showed its end without playing it.
+  const a = await openExtra("taxi-practice");
+  await setSpeed(a.page, 30);
+  await reviewing(a.page);
+  const practiced = await view(a);
+  assert.equal(practiced.world.episode_number, 1);
+  let from = (await captions(a.page)).length;
+  await a.page.locator("#start-study").click();
+  let v = await settle(a, (v) => v.metrics.practice === false, "the start of the study");
+  assert.equal(v.world.episode_number, 1, "the same episode number as the practice's");
+  await reviewing(a.page);
+  let seen = await captions(a.page, from);
+  assert.ok(seen.some((c) => new RegExp(`^The agent's episode 1: \\w+ \\(${v.world.episode.length}/${v.world.episode.length}\\)`).test(c)), `the study's episode was played: ${JSON.stringify(seen.slice(0, 3))}`);
+  assert.equal(await drawn(a.page), v.world.state);
+  await a.page.close();
+
+  // During the animation of practice episode 2: one animation, the study's, and once the review
+  // is shown nothing redraws it.
+  const b = await openExtra("taxi-practice");
+  await setSpeed(b.page, 30);
+  await reviewing(b.page);
+  await b.page.keyboard.press("n");
+  await b.page.waitForFunction(() => /^The agent's episode 2: /.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
+  from = (await captions(b.page)).length;
+  await b.page.locator("#start-study").click();
+  v = await settle(b, (v) => v.metrics.practice === false, "the start of the study");
+  await reviewing(b.page);
+  const reviewAt = (await captions(b.page)).length;
+  await sleep(3000);
+  seen = await captions(b.page, from);
+  const after = await captions(b.page, reviewAt);
+  assert.ok(after.every((c) => /^Step /.test(c)), `nothing but the review after it is shown: ${JSON.stringify(after.slice(0, 3))}`);
+  const frames = seen.filter((c) => /^The agent's episode \d+: /.test(c));
+  const firstStudy = frames.findIndex((c) => /^The agent's episode 1: /.test(c));
+  assert.ok(firstStudy >= 0, "the study's episode was played");
+  assert.ok(frames.slice(firstStudy).every((c) => /^The agent's episode 1: /.test(c)), "the practice's animation stopped: no two animations at once");
+  assert.equal(await drawn(b.page), v.world.state);
+  assert.deepEqual([...a.errors, ...b.errors], []);
+  await b.page.close();
+});
+
+test("apprenticeship, teacher-chooses-start: the question shows the agent's suggestion; the person picks a start; the trace starts there; the log and replay show it", async () => {
+  const s = await open("taxi-choose");
+  const { page } = s;
+  await setSpeed(page, 30);
+  await page.waitForFunction(() => /suggests another/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
+  let v = await settle(s, (v) => v.metrics.phase === "question", "the question");
+  assert.equal(v.world.may_choose_start, true);
+  const asked = v.world.question, suggested = v.world.suggestion.start;
+  assert.equal(await page.locator("#choose").isVisible(), true);
+  assert.match(await page.locator("#suggested-start").textContent(), /^taxi at row \d, column \d; passenger at [RGYB]; destination [RGYB] \(its plan from there meets \d+ moves/);
+  assert.equal(await drawn(page), suggested, "the suggested start is shown first");
+  await page.locator('input[name="start-choice"][value="asked"]').check();
+  assert.equal(await drawn(page), asked, "then the start it asks about");
+  // Pick a terminal state (taxi at R, passenger delivered at R): refused, with the reason.
+  const grid = page.locator("#grid");
+  await grid.click({ position: { x: 40, y: 40 } });
+  await page.locator("#pick-pass").selectOption("0");
+  await page.locator("#pick-dest").selectOption("0");
+  assert.equal(await drawn(page), 0);
+  await page.keyboard.press("t");
+  await page.waitForFunction(() => /terminal/.test(document.getElementById("message").textContent));
+  v = await settle(s, (v) => v.metrics.refused === 1, "the refused start");
+  assert.equal(v.metrics.phase, "question", "a refused start changes nothing");
+  // A start of one's own: taxi at row 3, column 3, passenger at R, destination G.
+  await page.locator("#pick-dest").selectOption("1");
+  await grid.click({ position: { x: 200, y: 200 } });
+  const picked = ((2 * 5 + 2) * 5 + 0) * 4 + 1;
+  assert.equal(await drawn(page), picked);
+  await page.locator("#trace").click();
+  v = await settle(s, (v) => v.metrics.phase === "tracing", "the trace");
+  assert.equal(v.world.trace.start, picked, "the trace starts where the person picked");
+  await page.waitForFunction(() => /^Your trace from taxi at row 3, column 3; passenger at R; destination G/.test(document.getElementById("phase").textContent));
+  for (const k of ["ArrowUp", "ArrowLeft"]) await page.keyboard.press(k);
+  v = await settle(s, (v) => v.world.trace && v.world.trace.steps.length === 2, "the trace's moves");
+  assert.equal(v.world.trace.steps[0][0], picked);
+  await page.keyboard.press("Enter");
+  v = await settle(s, (v) => v.metrics.traces === 1 && v.metrics.phase !== "tracing", "the answer");
+  assert.equal(v.metrics.questions, 1, "one question, one trace, whatever the start");
+  await finish(s, "apprenticeship-choose");
+  const starts = s.sent.filter((e) => e.type === "start_trace");
+  assert.deepEqual(starts, [{ type: "start_trace", start: 0 }, { type: "start_trace", start: picked }], "the event carries the start");
+  // The log: the start as sent, the terminal one refused with its reason.
+  const [, ...events] = helplab("sessions", "export", String(s.id)).trim().split("\n").map((l) => JSON.parse(l));
+  const logged = events.filter((e) => e.event.type === "start_trace");
+  assert.deepEqual(logged.map((e) => [e.event.start, e.accepted]), [[0, false], [picked, true]]);
+  assert.match(logged[0].error, /terminal/);
+  // The researcher's replay at the event after the start: the trace from the picked start.
+  const at = events.findIndex((e) => e.event.start === picked) + 1;
+  const replayed = await api("GET", `/api/r/sessions/${s.id}/view?at=${at}`);
+  assert.equal(replayed.world.trace.start, picked);
+  assert.equal(replayed.metrics.phase, "tracing");
 });
 
 /** Runs the highway for a few steps (space, wait, space) and waits for the page to settle. */
@@ -651,7 +832,7 @@ test("researcher page: performance against interactions by kind, one band per co
 
 test("the database holds every input given, and replaying each session rebuilds it", async () => {
   const studies = Object.values(sessions);
-  assert.equal(studies.filter((s) => s.sent).length, 6, "every study's test passed");
+  assert.equal(studies.filter((s) => s.sent).length, 7, "every study's test passed");
   // The live metrics, as the researcher sees them, before the server stops.
   const listed = await api("GET", "/api/r/sessions");
   const live = Object.fromEntries(listed.sessions.map((r) => [r.id, r.metrics]));
@@ -675,9 +856,11 @@ test("the database holds every input given, and replaying each session rebuilds 
     assert.equal(header.trial, 1, "each page's session is its participant's first");
     assert.deepEqual(events.map((e) => e.seq), events.map((_, i) => i));
     assert.deepEqual(events.map((e) => e.event), s.sent, `${s.condition}: the stored events are the ones given, in order`);
-    // Only the motivational session's second reward in one pause was refused.
+    // Only the motivational session's second reward in one pause was refused,
     const refused = events.filter((e) => !e.accepted).map((e) => e.seq);
-    const expected = s.condition === "highway-motivational" ? [s.sent.findIndex((e) => e.type === "reward") + 1] : [];
+    // and the terminal start picked in the teacher-chooses-start session.
+    const expected = s.condition === "highway-motivational" ? [s.sent.findIndex((e) => e.type === "reward") + 1]
+      : s.condition === "taxi-choose" ? [s.sent.findIndex((e) => e.type === "start_trace")] : [];
     assert.deepEqual(refused, expected, `${s.condition}: the refused inputs`);
 
     const replayed = JSON.parse(helplab("sessions", "replay", String(s.id)));

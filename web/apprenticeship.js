@@ -1,4 +1,13 @@
-// HELP studio, apprenticeship page: plays the agent's Taxi episode, then lets the person give a trace.
+// HELP studio, apprenticeship page: plays the agent's Taxi episode, lets the person step through
+// it (the review screen), then give a trace; answering the agent's question, the person may pick
+// the trace's start where the condition allows it.
+//
+// What the screen shows is the page's own decision, never a side effect of a view arriving: an
+// episode is animated once (one animation at a time; a new episode cancels the old animation),
+// and in the review the screen stays on the step the person chose (left/right keys or the
+// slider) whatever the server answers, until the person acts. An episode is known by the phase
+// of the session (practice or study), its number, start and length, so the study's first
+// episode after the practice is played even when it has the practice's episode number.
 "use strict";
 (() => {
   const { connect, send, $, message, speed } = HELP;
@@ -7,16 +16,29 @@
   // Walls east of (row, col).
   const WALLS = [[0, 1], [1, 1], [3, 0], [3, 2], [4, 0], [4, 2]];
   const ACTIONS = ["south", "north", "east", "west", "pickup", "dropoff"];
-  let view = null, shownEpisode = -1, animating = false;
+  let view = null;
+  // The episode on screen: its key, and the step shown (0: its start, n: its end).
+  let shownKey = null, cursor = 0;
+  // The running animation (one at most).
+  let timer = null, animating = false;
+  // Answering a question where the person may choose the start: which start is chosen
+  // ("suggested", "asked" or "picked") and the picked one's parts.
+  let choice = "suggested", picked = { row: 0, col: 0, pass: 0, dest: 1 };
 
   function decode(s) {
     const dest = s % 4; s = Math.floor(s / 4);
     const pass = s % 5; s = Math.floor(s / 5);
     return { row: Math.floor(s / 5), col: s % 5, pass, dest };
   }
+  const encode = (p) => ((p.row * 5 + p.col) * 5 + p.pass) * 4 + p.dest;
+  const describe = (state) => {
+    const s = decode(state);
+    return "taxi at row " + (s.row + 1) + ", column " + (s.col + 1) + "; passenger " +
+      (s.pass === 4 ? "in the taxi" : "at " + NAMES[s.pass]) + "; destination " + NAMES[s.dest];
+  };
 
   function draw(state, caption) {
-    const g = $("grid").getContext("2d"), C = 80;
+    const canvas = $("grid"), g = canvas.getContext("2d"), C = 80;
     g.clearRect(0, 0, 400, 400);
     g.font = "20px sans-serif";
     STANDS.forEach(([r, c], i) => { g.fillStyle = "#e8eaf6"; g.fillRect(c * C, r * C, C, C); g.fillStyle = "#555"; g.fillText(NAMES[i], c * C + 5, r * C + 22); });
@@ -32,64 +54,167 @@
     g.fillRect(s.col * C + 18, s.row * C + 18, C - 36, C - 36);
     if (s.pass < 4) { const [pr, pc] = STANDS[s.pass]; g.fillStyle = "#2e7d32"; g.fillText("P", pc * C + C / 2 - 6, pr * C + C / 2 + 8); }
     else { g.fillStyle = "#fff"; g.fillText("P", s.col * C + C / 2 - 6, s.row * C + C / 2 + 8); }
+    // What is on screen, for the person's assistive tools and for the end-to-end test.
+    canvas.dataset.state = String(state);
+    canvas.setAttribute("aria-label", describe(state));
     $("phase").textContent = caption;
   }
 
-  function animate(v, done) {
-    const steps = v.world.episode;
-    let i = 0;
-    animating = true;
+  const episodeKey = (v) => [v.metrics.practice ? "practice" : "study", v.world.episode_number, v.world.episode_start, v.world.episode.length].join(" ");
+  // The state after `i` steps of the episode on view.
+  const stateAt = (v, i) => (i <= 0 ? v.world.episode_start : v.world.episode[i - 1][3]);
+
+  function stopAnimation() {
+    if (timer !== null) clearTimeout(timer);
+    timer = null; animating = false;
+  }
+
+  // Plays the episode on view from its start, then shows the review at its end.
+  function animate(v) {
+    stopAnimation();
+    const n = v.world.episode.length;
+    animating = true; cursor = 0;
     draw(v.world.episode_start, "The agent's episode " + v.world.episode_number);
+    stepper();
     const tick = () => {
-      if (i >= steps.length) { animating = false; done(); return; }
-      const t = steps[i++];
-      draw(t[3], "The agent's episode " + v.world.episode_number + ": " + ACTIONS[t[1]] + " (" + i + "/" + steps.length + ")");
-      setTimeout(tick, 1000 / speed());
+      if (cursor >= n) { stopAnimation(); show(view); return; }
+      const t = v.world.episode[cursor++];
+      draw(t[3], "The agent's episode " + v.world.episode_number + ": " + ACTIONS[t[1]] + " (" + cursor + "/" + n + ")");
+      stepper();
+      timer = setTimeout(tick, 1000 / speed());
     };
-    setTimeout(tick, 1000 / speed());
+    timer = setTimeout(tick, 1000 / speed());
+  }
+
+  // The review's stepper: "step i of n" and the slider, in the review only.
+  function stepper() {
+    const box = $("stepper");
+    const n = view ? view.world.episode.length : 0;
+    const on = view && view.metrics.phase === "review" && !HELP.replaying;
+    box.style.display = on ? "block" : "none";
+    if (!on) return;
+    const slider = $("step");
+    slider.max = String(n); slider.value = String(cursor);
+    $("step-label").textContent = "step " + cursor + " of " + n;
+  }
+
+  function showReview(v) {
+    const n = v.world.episode.length;
+    const i = Math.max(0, Math.min(n, cursor));
+    const what = i === 0 ? "the episode's start" : ACTIONS[v.world.episode[i - 1][1]] + (v.world.episode[i - 1][4] ? ", the episode ended" : "");
+    draw(stateAt(v, i), "Step " + i + " of " + n + " (" + what + "). Did the agent do well? Give a trace (T): it starts from the episode's start, as Algorithm 1 says. Or let it go on (N). \u2190 \u2192 step through the episode.");
+    stepper();
+    if (v.metrics.interactions_left === 0) message("No traces left: let the agent go on, or end the session.");
+  }
+
+  // The start the person's trace answering the question would begin in.
+  function chosenStart(v) {
+    if (!v.world.may_choose_start) return v.world.question;
+    if (choice === "suggested" && v.world.suggestion) return v.world.suggestion.start;
+    if (choice === "picked") return encode(picked);
+    return v.world.question;
+  }
+
+  function chooser(v) {
+    const box = $("choose");
+    const on = v.metrics.phase === "question" && v.world.may_choose_start && !HELP.replaying;
+    box.style.display = on ? "block" : "none";
+    if (!on) return;
+    const g = v.world.suggestion;
+    $("asked-start").textContent = describe(v.world.question);
+    $("suggested-start").textContent = g ? describe(g.start) + " (its plan from there meets " + g.unknown_pairs +
+      " moves it cannot predict; " + g.unknown_pairs_from_asked + " from the start it asks about)" : "none";
+    $("picked-start").textContent = describe(encode(picked));
+    for (const r of document.querySelectorAll('input[name="start-choice"]')) r.checked = r.value === choice;
+    $("pick-pass").value = String(picked.pass); $("pick-dest").value = String(picked.dest);
+  }
+
+  function showQuestion(v) {
+    chooser(v);
+    if (!v.world.may_choose_start) {
+      draw(v.world.question, "The agent asks: it is not sure what to do from here. Show it (T: give a trace from this start) or decline (N).");
+    } else {
+      const start = chosenStart(v);
+      const which = { suggested: "the start it suggests", asked: "the start it asks about", picked: "the start you picked" }[choice];
+      draw(start, "The agent asks about a start it is not sure of, and suggests another. Shown: " + which + ". Give a trace from it (T), choose another start below, or decline (N).");
+    }
+    if (v.metrics.interactions_left === 0) message("No traces left: decline, or end the session.");
   }
 
   function show(v) {
     const phase = v.metrics.phase;
-    if (phase === "tracing") draw(v.world.state, "Your trace: drive with the arrow keys, P and D (" + v.world.trace.steps.length + " steps)");
-    else if (phase === "question") {
-      draw(v.world.question, "The agent asks: it is not sure what to do from here. Show it (T: give a trace from this start) or decline (N).");
-      if (v.metrics.interactions_left === 0) message("No traces left: decline, or end the session.");
-    } else if (phase === "review") {
-      draw(v.world.state, "Did the agent do well? Give a trace (T) or let it go on (N).");
-      if (v.metrics.interactions_left === 0) message("No traces left: let the agent go on, or end the session.");
-    } else draw(v.world.state, ""); // the banner says the session has ended
+    stepper(); chooser(v);
+    if (phase === "tracing") {
+      const t = v.world.trace;
+      const from = v.world.question === null ? "from the episode's start (Algorithm 1)" : "from " + describe(t.start);
+      draw(v.world.state, "Your trace " + from + ": drive with the arrow keys, P and D (" + t.steps.length + " steps)");
+    } else if (phase === "question") showQuestion(v);
+    else if (phase === "review") showReview(v);
+    else draw(v.world.state, ""); // the banner says the session has ended
   }
 
   function onView(v) {
     view = v;
     // A replay shows the state at the chosen event at once: no animation to lag behind it.
-    if (HELP.replaying) { shownEpisode = v.world.episode_number; show(v); return; }
-    if (v.world.episode_number !== shownEpisode && v.metrics.phase !== "tracing" && v.world.episode.length > 0) {
-      shownEpisode = v.world.episode_number;
-      animate(v, () => show(view));
+    if (HELP.replaying) { shownKey = episodeKey(v); cursor = v.world.episode.length; show(v); return; }
+    const key = episodeKey(v);
+    if (key !== shownKey && v.metrics.phase !== "tracing" && v.world.episode.length > 0) {
+      shownKey = key;
+      animate(v);
     } else if (!animating) show(v);
+  }
+
+  // The person steps through the review (an animation still playing stops where it is).
+  function stepTo(i) {
+    if (!view || view.metrics.phase !== "review") return;
+    stopAnimation();
+    cursor = Math.max(0, Math.min(view.world.episode.length, i));
+    show(view);
+  }
+
+  function startTrace() {
+    if (!view || animating) return;
+    const phase = view.metrics.phase;
+    if (phase === "question" && view.world.may_choose_start) send({ type: "start_trace", start: chosenStart(view) });
+    else if (phase === "review" || phase === "question") send({ type: "start_trace" });
   }
 
   const KEYS = { ArrowDown: 0, ArrowUp: 1, ArrowRight: 2, ArrowLeft: 3, p: 4, P: 4, d: 5, D: 5 };
   document.addEventListener("keydown", (e) => {
-    if (!view || animating) return;
+    if (!view) return;
     const phase = view.metrics.phase;
-    if (phase === "tracing" && e.key in KEYS) send({ type: "move", action: KEYS[e.key] });
+    if (phase === "review" && (e.key === "ArrowLeft" || e.key === "ArrowRight" || e.key === "Home" || e.key === "End")) {
+      const n = view.world.episode.length;
+      stepTo({ ArrowLeft: cursor - 1, ArrowRight: cursor + 1, Home: 0, End: n }[e.key]);
+    } else if (animating) return;
+    else if (phase === "tracing" && e.key in KEYS) send({ type: "move", action: KEYS[e.key] });
     else if (phase === "tracing" && e.key === "Enter") send({ type: "finish_trace" });
     else if (phase === "tracing" && e.key === "Escape") send({ type: "abandon_trace" });
-    else if ((phase === "review" || phase === "question") && (e.key === "t" || e.key === "T")) send({ type: "start_trace" });
+    else if ((phase === "review" || phase === "question") && (e.key === "t" || e.key === "T")) startTrace();
     else if ((phase === "review" || phase === "question") && (e.key === "n" || e.key === "N")) send({ type: "decline" });
     else return;
     // The key is handled here and nowhere else: Enter or space must not also click the button
-    // that has the focus (the one clicked last).
+    // that has the focus (the one clicked last), nor an arrow move the focused slider.
     e.preventDefault();
     message("");
   });
-  $("trace").onclick = () => !animating && send({ type: "start_trace" });
+  $("step").oninput = (e) => stepTo(Number(e.target.value));
+  $("trace").onclick = startTrace;
   $("decline").onclick = () => !animating && send({ type: "decline" });
   $("finish").onclick = () => send({ type: "finish_trace" });
   $("abandon").onclick = () => send({ type: "abandon_trace" });
   $("end").onclick = () => { if (confirm("End the session?")) send({ type: "end" }); };
+  // Choosing the start: a radio button, or a click on the grid (the taxi's cell) and the two lists.
+  for (const r of document.querySelectorAll('input[name="start-choice"]')) r.onchange = () => { choice = r.value; if (view) show(view); };
+  $("pick-pass").onchange = (e) => { picked.pass = Number(e.target.value); choice = "picked"; if (view) show(view); };
+  $("pick-dest").onchange = (e) => { picked.dest = Number(e.target.value); choice = "picked"; if (view) show(view); };
+  $("grid").addEventListener("click", (e) => {
+    if (!view || view.metrics.phase !== "question" || !view.world.may_choose_start || HELP.replaying) return;
+    const r = $("grid").getBoundingClientRect();
+    const col = Math.floor((e.clientX - r.left) * 5 / r.width), row = Math.floor((e.clientY - r.top) * 5 / r.height);
+    if (row < 0 || row > 4 || col < 0 || col > 4) return;
+    picked.row = row; picked.col = col; choice = "picked";
+    show(view);
+  });
   connect(onView);
 })();
