@@ -274,7 +274,7 @@ async function openExtra(condition) {
   page.on("pageerror", (e) => errors.push(String(e)));
   await page.goto(base + created.path);
   await page.waitForFunction(() => document.querySelector("#counters dd") !== null);
-  return { id: created.session, token: created.token, condition, page, errors };
+  return { id: created.session, token: created.token, path: created.path, condition, page, errors };
 }
 
 /** The state drawn on the grid. */
@@ -334,19 +334,44 @@ test("apprenticeship review: step through the episode; the screen stays on the s
   await page.close();
 });
 
+test("two tabs of one session: a decision about an episode the session has left is refused, said, and the page plays the current one", async () => {
+  const a = await openExtra("taxi-mbp");
+  const b = { ...a, page: await context.newPage() };
+  await b.page.goto(base + a.path);
+  for (const p of [a.page, b.page]) { await setSpeed(p, 30); await reviewing(p); }
+  await b.page.keyboard.press("n");
+  let v = await settle(b, (v) => v.metrics.declined === 1, "the other tab's decline");
+  assert.equal(v.world.episode_number, 2);
+  // Tab a still shows episode 1; its decline names it, and is refused.
+  await a.page.keyboard.press("n");
+  await a.page.waitForFunction(() => /another page of this session moved on/.test(document.getElementById("message").textContent));
+  await a.page.waitForFunction(() => /^The agent's episode 2/.test(document.getElementById("phase").textContent), null, { timeout: 10_000 });
+  await reviewing(a.page);
+  v = await view(a);
+  assert.deepEqual([v.metrics.declined, v.metrics.episodes, v.metrics.refused], [1, 2, 1], "nothing declined that was not seen");
+  assert.equal(await drawn(a.page), v.world.state);
+  const sentA = (await sent(a)).filter((e) => e.type === "decline");
+  assert.deepEqual(sentA, [{ type: "decline", episode: 1 }]);
+  await a.page.close(); await b.page.close();
+});
+
+// (Waits for the review's words as the old page said them too, so that this test fails on the
+// old page for what it did, not for the words.)
+const waitReview = (page) => page.waitForFunction(() => /Did the agent do well/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
+
 test("practice ending: the study's first episode is played even when it has the practice's number, and starting the study during an animation plays one animation", async () => {
   // Right after watching practice episode 1: the study's episode 1 is a new episode (another
   // seed); the old page took it for the one watched and showed its end without playing it.
   const a = await openExtra("taxi-practice");
   await setSpeed(a.page, 30);
-  await reviewing(a.page);
+  await waitReview(a.page);
   const practiced = await view(a);
   assert.equal(practiced.world.episode_number, 1);
   let from = (await captions(a.page)).length;
   await a.page.locator("#start-study").click();
   let v = await settle(a, (v) => v.metrics.practice === false, "the start of the study");
   assert.equal(v.world.episode_number, 1, "the same episode number as the practice's");
-  await reviewing(a.page);
+  await waitReview(a.page);
   let seen = await captions(a.page, from);
   assert.ok(seen.some((c) => new RegExp(`^The agent's episode 1: \\w+ \\(${v.world.episode.length}/${v.world.episode.length}\\)`).test(c)), `the study's episode was played: ${JSON.stringify(seen.slice(0, 3))}`);
   assert.equal(await drawn(a.page), v.world.state);
@@ -356,18 +381,18 @@ test("practice ending: the study's first episode is played even when it has the 
   // is shown nothing redraws it.
   const b = await openExtra("taxi-practice");
   await setSpeed(b.page, 30);
-  await reviewing(b.page);
+  await waitReview(b.page);
   await b.page.keyboard.press("n");
   await b.page.waitForFunction(() => /^The agent's episode 2: /.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
   from = (await captions(b.page)).length;
   await b.page.locator("#start-study").click();
   v = await settle(b, (v) => v.metrics.practice === false, "the start of the study");
-  await reviewing(b.page);
+  await waitReview(b.page);
   const reviewAt = (await captions(b.page)).length;
   await sleep(3000);
   seen = await captions(b.page, from);
   const after = await captions(b.page, reviewAt);
-  assert.ok(after.every((c) => /^Step /.test(c)), `nothing but the review after it is shown: ${JSON.stringify(after.slice(0, 3))}`);
+  assert.ok(after.every((c) => /Did the agent do well/.test(c)), `nothing but the review after it is shown: ${JSON.stringify(after.slice(0, 3))}`);
   const frames = seen.filter((c) => /^The agent's episode \d+: /.test(c));
   const firstStudy = frames.findIndex((c) => /^The agent's episode 1: /.test(c));
   assert.ok(firstStudy >= 0, "the study's episode was played");
@@ -417,7 +442,7 @@ test("apprenticeship, teacher-chooses-start: the question shows the agent's sugg
   assert.equal(v.metrics.questions, 1, "one question, one trace, whatever the start");
   await finish(s, "apprenticeship-choose");
   const starts = s.sent.filter((e) => e.type === "start_trace");
-  assert.deepEqual(starts, [{ type: "start_trace", start: 0 }, { type: "start_trace", start: picked }], "the event carries the start");
+  assert.deepEqual(starts, [{ type: "start_trace", start: 0, episode: 0 }, { type: "start_trace", start: picked, episode: 0 }], "the event carries the start (and the episode shown: none yet)");
   // The log: the start as sent, the terminal one refused with its reason.
   const [, ...events] = helplab("sessions", "export", String(s.id)).trim().split("\n").map((l) => JSON.parse(l));
   const logged = events.filter((e) => e.event.type === "start_trace");

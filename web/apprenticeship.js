@@ -172,11 +172,18 @@
     show(view);
   }
 
+  // A decision names the episode on screen: the server refuses it if the session has moved on
+  // (in another tab of the same session), and the page then plays the episode the session is at.
   function startTrace() {
     if (!view || animating) return;
+    const phase = view.metrics.phase, episode = view.world.episode_number;
+    if (phase === "question" && view.world.may_choose_start) send({ type: "start_trace", start: chosenStart(view), episode });
+    else if (phase === "review" || phase === "question") send({ type: "start_trace", episode });
+  }
+  function decline() {
+    if (!view || animating) return;
     const phase = view.metrics.phase;
-    if (phase === "question" && view.world.may_choose_start) send({ type: "start_trace", start: chosenStart(view) });
-    else if (phase === "review" || phase === "question") send({ type: "start_trace" });
+    if (phase === "review" || phase === "question") send({ type: "decline", episode: view.world.episode_number });
   }
 
   const KEYS = { ArrowDown: 0, ArrowUp: 1, ArrowRight: 2, ArrowLeft: 3, p: 4, P: 4, d: 5, D: 5 };
@@ -191,7 +198,7 @@
     else if (phase === "tracing" && e.key === "Enter") send({ type: "finish_trace" });
     else if (phase === "tracing" && e.key === "Escape") send({ type: "abandon_trace" });
     else if ((phase === "review" || phase === "question") && (e.key === "t" || e.key === "T")) startTrace();
-    else if ((phase === "review" || phase === "question") && (e.key === "n" || e.key === "N")) send({ type: "decline" });
+    else if ((phase === "review" || phase === "question") && (e.key === "n" || e.key === "N")) decline();
     else return;
     // The key is handled here and nowhere else: Enter or space must not also click the button
     // that has the focus (the one clicked last), nor an arrow move the focused slider.
@@ -200,7 +207,7 @@
   });
   $("step").oninput = (e) => stepTo(Number(e.target.value));
   $("trace").onclick = startTrace;
-  $("decline").onclick = () => !animating && send({ type: "decline" });
+  $("decline").onclick = decline;
   $("finish").onclick = () => send({ type: "finish_trace" });
   $("abandon").onclick = () => send({ type: "abandon_trace" });
   $("end").onclick = () => { if (confirm("End the session?")) send({ type: "end" }); };

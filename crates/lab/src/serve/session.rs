@@ -276,14 +276,23 @@ fn practice_seed(seed: u64) -> u64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum WireEvent {
-    /// Apprenticeship: no trace for this episode.
-    Decline,
+    /// Apprenticeship: no trace for this episode (or, answering the agent's question, none for
+    /// this start); instruction: decline the agent's question.
+    Decline {
+        /// Apprenticeship: the episode number the page shows (refused if the session has moved
+        /// on, e.g. in another tab of the same session).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        episode: Option<usize>,
+    },
     /// Apprenticeship: begin a trace, from the episode's (or the question's) start; answering a
     /// question of a `teacher-chooses-start` condition, from `start` if given.
     StartTrace {
         /// The state the trace starts in (a start state of the task), where the person may choose.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         start: Option<usize>,
+        /// The episode number the page shows (refused if the session has moved on).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        episode: Option<usize>,
     },
     /// Apprenticeship: one action of the trace.
     Move {
@@ -652,10 +661,22 @@ impl LiveSession {
         let not_here = || Err(format!("{} is not an input of this session's study", wire_name(event)));
         match &mut self.machine {
             Machine::Apprenticeship(s) => {
+                // A decision about the episode the page shows: refused if the session is at
+                // another one (another page of the session moved on), so that no one declines,
+                // or traces after, an episode they have not seen.
+                if let W::Decline { episode: Some(shown) } | W::StartTrace { episode: Some(shown), .. } = *event {
+                    let now = s.counters().episodes;
+                    if shown != now {
+                        return Err(format!(
+                            "{}: this page showed episode {shown}, but the session is at episode {now} (another page of this session moved on): here it is",
+                            wire_name(event)
+                        ));
+                    }
+                }
                 let e = match *event {
-                    W::Decline => ApprenticeshipEvent::Decline,
-                    W::StartTrace { start: None } => ApprenticeshipEvent::StartTrace,
-                    W::StartTrace { start: Some(start) } => ApprenticeshipEvent::StartTraceFrom(start),
+                    W::Decline { .. } => ApprenticeshipEvent::Decline,
+                    W::StartTrace { start: None, .. } => ApprenticeshipEvent::StartTrace,
+                    W::StartTrace { start: Some(start), .. } => ApprenticeshipEvent::StartTraceFrom(start),
                     W::Move { action } => ApprenticeshipEvent::Move(action),
                     W::FinishTrace => ApprenticeshipEvent::FinishTrace,
                     W::AbandonTrace => ApprenticeshipEvent::AbandonTrace,
@@ -670,7 +691,7 @@ impl LiveSession {
                     W::Reward { value } => InstructionEvent::Give(Intervention::Reward(value)),
                     W::Action { action } => InstructionEvent::Give(Intervention::Action(action)),
                     W::Cluster { cluster } => InstructionEvent::Give(Intervention::Cluster(cluster)),
-                    W::Decline => InstructionEvent::Decline,
+                    W::Decline { episode: None } => InstructionEvent::Decline,
                     W::End => InstructionEvent::End,
                     _ => return not_here(),
                 };
@@ -1154,6 +1175,38 @@ mod tests {
         assert!(error.contains("motivational"), "{error}");
     }
 
+    /// A decision carries the episode the page shows: one about an episode the session has left
+    /// (another tab moved on) is refused with the reason and changes nothing; the current one is
+    /// taken; replay is exact.
+    #[test]
+    fn a_decision_about_an_episode_the_session_has_left_is_refused() {
+        let config: SessionConfig =
+            serde_json::from_str(r#"{"study":"apprenticeship","learner":"mbp-doormax","max_episodes":20}"#).unwrap();
+        let live = replayed_equals_live(
+            &config,
+            5,
+            &[
+                r#"{"type":"decline","episode":1}"#,
+                r#"{"type":"decline","episode":1}"#,
+                r#"{"type":"start_trace","episode":1}"#,
+                r#"{"type":"start_trace","episode":2}"#,
+            ],
+        );
+        assert_eq!(live.n_refused, 2, "the second page's decline and trace about episode 1");
+        assert_eq!(live.metrics()["declined"], 1);
+        assert_eq!(live.metrics()["phase"], "tracing");
+        let mut again = LiveSession::build(&config, 5).unwrap();
+        again.apply(&parse_message(r#"{"type":"decline","episode":1}"#).unwrap()).unwrap();
+        let err = again.apply(&parse_message(r#"{"type":"decline","episode":1}"#).unwrap()).unwrap_err();
+        assert!(err.contains("this page showed episode 1, but the session is at episode 2"), "{err}");
+        // Instruction has no episodes on review: a decline there names none.
+        let instruction: SessionConfig =
+            serde_json::from_str(r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"agent"}"#)
+                .unwrap();
+        let mut hw = LiveSession::build(&instruction, 1).unwrap();
+        assert!(hw.apply(&parse_message(r#"{"type":"decline","episode":3}"#).unwrap()).unwrap_err().contains("not an input"));
+    }
+
     #[test]
     fn instruction_refuses_the_teacher_chooses_start_initiative_with_a_reason() {
         let config: SessionConfig = serde_json::from_str(
@@ -1188,7 +1241,7 @@ mod tests {
         assert_eq!(world["state"], asked, "the asked start is shown");
         let chosen = format!(r#"{{"type":"start_trace","start":{suggested}}}"#);
         assert_eq!(serde_json::to_string(&parse_message(&chosen).unwrap()).unwrap(), chosen, "stored as sent");
-        assert_eq!(parse_message(r#"{"type":"start_trace"}"#).unwrap(), WireEvent::StartTrace { start: None });
+        assert_eq!(parse_message(r#"{"type":"start_trace"}"#).unwrap(), WireEvent::StartTrace { start: None, episode: None });
         let live = replayed_equals_live(
             &config,
             3,
