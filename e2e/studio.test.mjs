@@ -187,7 +187,12 @@ before(async () => {
   await context.addInitScript(() => {
     window.__sent = [];
     const send = WebSocket.prototype.send;
-    WebSocket.prototype.send = function (data) { window.__sent.push(String(data)); window.__ws = this; return send.call(this, data); };
+    WebSocket.prototype.send = function (data) {
+      window.__sent.push(String(data)); window.__ws = this;
+      const r = send.call(this, data);
+      if (window.__afterSend) window.__afterSend(String(data));
+      return r;
+    };
     // Every caption the page shows, in order (what the person saw).
     window.__captions = [];
     document.addEventListener("DOMContentLoaded", () => {
@@ -499,6 +504,27 @@ test("instruction, motivational: pause with space, reward with + and - and a dig
   assert.deepEqual(rewards, [5, -1, -1, -3]);
   assert.ok(s.sent.filter((e) => e.type === "advance").every((e) => e.steps === 1));
   assert.equal(s.view.metrics.steps, s.sent.filter((e) => e.type === "advance").length);
+});
+
+test("instruction: a pause while a step is on its way says that the world moved once more", async () => {
+  const s = await openExtra("highway-directive");
+  const { page } = s;
+  await setSpeed(page, 30);
+  // The person presses space just as the page sends a step: the step's answer still comes.
+  await page.evaluate(() => {
+    window.__afterSend = (d) => {
+      if (!d.includes('"advance"')) return;
+      window.__afterSend = null;
+      document.dispatchEvent(new KeyboardEvent("keydown", { key: " " }));
+    };
+  });
+  await page.keyboard.press(" ");
+  await page.waitForFunction(() => /one more step as you paused/.test(document.getElementById("message").textContent), null, { timeout: 10_000 });
+  assert.match(await page.locator("#phase").textContent(), /PAUSED/);
+  const v = await view(s);
+  assert.equal(v.metrics.steps, 1, "the step on its way was taken, and no other");
+  assert.deepEqual(s.errors, []);
+  await page.close();
 });
 
 test("instruction, directive: pause with space, give an action with an arrow", async () => {

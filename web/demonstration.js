@@ -65,7 +65,8 @@
     const was = view && view.metrics.phase;
     const newRun = !view || v.metrics.reproductions !== view.metrics.reproductions || was !== "reproducing";
     view = v;
-    objects = null;
+    // An object being dragged stays under the mouse whatever arrives meanwhile.
+    if (!moving) objects = null;
     // A replay shows the reproduction as it stood at the chosen event, whole: no animation.
     if (v.metrics.phase === "reproducing" && HELP.replaying) { index = v.world.reproduction.length - 1; draw(); }
     else if (v.metrics.phase === "reproducing") { if (newRun) { index = 0; if (v.ok !== false && !v.notice) message(""); } play(); }

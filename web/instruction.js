@@ -4,6 +4,8 @@
   const { connect, send, busy, $, message, speed } = HELP;
   const ACTION_NAMES = ["left", "stay", "right"];
   let view = null, paused = true, sign = 0, timer = null;
+  // Paused while a step was on its way to the server: its answer moves the world once more.
+  let stepInFlight = false;
 
   function draw(v) {
     const road = v.world.road;
@@ -38,13 +40,20 @@
 
   function onView(v) {
     if (!view) keysHelp(v);
+    const moved = view && v.metrics.steps !== view.metrics.steps;
     view = v;
     draw(v);
+    if (stepInFlight && paused && moved) message("The world took one more step as you paused (it was already on its way): the last move is the one shown now.");
+    stepInFlight = false;
     if (v.world.question && !paused) { paused = true; message("The agent asks: answer, or press d to decline."); draw(v); }
     if (v.metrics.phase === "episode_over" && !paused) { paused = true; message("The episode ended: judge the last move, or press space for the next."); draw(v); }
   }
 
-  function togglePause() { paused = !paused; sign = 0; if (view) draw(view); }
+  function togglePause() {
+    paused = !paused; sign = 0;
+    stepInFlight = paused && busy();
+    if (view) draw(view);
+  }
 
   document.addEventListener("keydown", (e) => {
     if (!view) return;
