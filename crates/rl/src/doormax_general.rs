@@ -350,5 +350,19 @@ mod tests {
         }
         assert!(ended, "the plan it is sure of ends the episode");
         assert_eq!(agent.confident_from(start, 2), Some(false), "but not within 2 steps");
+        // Its model's likeliest outcome is given for the pairs it can predict, and is the truth
+        // there (Taxi is deterministic); none for a pair it cannot.
+        for state in 0..world.n_states() {
+            for action in 0..6 {
+                let likeliest = agent.likeliest_outcome(state, action);
+                if agent.can_predict(state, action) == Some(true) {
+                    let (next, _, terminal) = world.step(state, action);
+                    assert_eq!(likeliest, Some((next, terminal)), "({state}, {action})");
+                } else {
+                    assert_eq!(likeliest, None, "({state}, {action})");
+                }
+            }
+        }
+        assert_eq!(agent.likeliest_outcome(world.n_states(), 0), None, "out of range");
     }
 }

@@ -184,7 +184,8 @@ pub enum SessionConfig {
         #[serde(default = "d_true")]
         stop_when_optimal: bool,
         /// Who takes the initiative: `teacher` (the person reviews every episode, the thesis's
-        /// protocol) or `agent` (the agent asks for a trace before an episode it is unsure of).
+        /// protocol), `agent` (the agent asks for a trace before an episode it is unsure of) or
+        /// `teacher-chooses-start` (it asks, suggests a start, and the person may pick any).
         #[serde(default)]
         initiative: crate::config::Initiative,
         /// A practice phase first: its inputs are logged, not counted (the page's "Start the
@@ -1200,11 +1201,15 @@ mod tests {
         let err = again.apply(&parse_message(r#"{"type":"decline","episode":1}"#).unwrap()).unwrap_err();
         assert!(err.contains("this page showed episode 1, but the session is at episode 2"), "{err}");
         // Instruction has no episodes on review: a decline there names none.
-        let instruction: SessionConfig =
-            serde_json::from_str(r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"agent"}"#)
-                .unwrap();
+        let instruction: SessionConfig = serde_json::from_str(
+            r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"agent"}"#,
+        )
+        .unwrap();
         let mut hw = LiveSession::build(&instruction, 1).unwrap();
-        assert!(hw.apply(&parse_message(r#"{"type":"decline","episode":3}"#).unwrap()).unwrap_err().contains("not an input"));
+        assert!(hw
+            .apply(&parse_message(r#"{"type":"decline","episode":3}"#).unwrap())
+            .unwrap_err()
+            .contains("not an input"));
     }
 
     #[test]
@@ -1241,7 +1246,10 @@ mod tests {
         assert_eq!(world["state"], asked, "the asked start is shown");
         let chosen = format!(r#"{{"type":"start_trace","start":{suggested}}}"#);
         assert_eq!(serde_json::to_string(&parse_message(&chosen).unwrap()).unwrap(), chosen, "stored as sent");
-        assert_eq!(parse_message(r#"{"type":"start_trace"}"#).unwrap(), WireEvent::StartTrace { start: None, episode: None });
+        assert_eq!(
+            parse_message(r#"{"type":"start_trace"}"#).unwrap(),
+            WireEvent::StartTrace { start: None, episode: None }
+        );
         let live = replayed_equals_live(
             &config,
             3,

@@ -10,6 +10,10 @@
 //! ([`Agent::learn_from_trace`]). After each review the greedy policy is judged exactly (the one
 //! definition of DESIGN section 5) and the next episode plays, until the step or episode budget
 //! is spent, the person ends the session, or (if configured) the policy is optimal.
+//! With the agent's initiative the session asks instead ([`ApprenticeshipPhase::Question`]); where the
+//! person may choose the start ([`Initiative::AgentTeacherChoosesStart`]), the agent suggests one
+//! ([`ApprenticeshipSession::suggestion`]) and [`ApprenticeshipEvent::StartTraceFrom`] takes the
+//! person's (a trace costs one whatever its start, as in the simulations).
 //! A trace is valid (Definition 1) when its discounted return beats, by more than epsilon, the
 //! value from `s0` of the policy the agent held when the episode began: a person's value is
 //! the return of the trace they gave, as in `help_mdp::apprenticeship`.
