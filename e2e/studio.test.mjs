@@ -335,6 +335,18 @@ test("apprenticeship review: step through the episode; the screen stays on the s
   await reviewing(page);
   assert.equal(await page.locator("#step-label").textContent(), `step ${n - 1} of ${n}`);
   assert.equal(await drawn(page), stateAt(n - 1));
+  // Ending the session mid-trace: the screen stays on the trace, not the episode's end.
+  await page.keyboard.press("t");
+  await settle(s, (v) => v.metrics.phase === "tracing", "another trace");
+  await page.keyboard.press("ArrowUp");
+  v = await settle(s, (v) => v.world.trace && v.world.trace.steps.length === 1, "its move");
+  const traced = v.world.state;
+  await page.waitForFunction((st) => document.getElementById("grid").dataset.state === String(st), traced);
+  page.once("dialog", (d) => d.accept());
+  await page.locator("#end").click();
+  v = await settle(s, (v) => v.metrics.ended, "the end");
+  await page.waitForFunction(() => document.getElementById("ended").style.display === "block");
+  assert.equal(await drawn(page), traced, "the end keeps the state the person was looking at");
   assert.deepEqual(s.errors, []);
   await page.close();
 });

@@ -150,7 +150,11 @@
       draw(v.world.state, "Your trace " + from + ": drive with the arrow keys, P and D (" + t.steps.length + " steps)");
     } else if (phase === "question") showQuestion(v);
     else if (phase === "review") showReview(v);
-    else draw(v.world.state, ""); // the banner says the session has ended
+    // The end (the banner says it): the screen keeps what the person was looking at (a trace, a
+    // step of the review), not the end of the last episode; a page opened after the end draws
+    // the session's state.
+    else if ($("grid").dataset.state === undefined) draw(v.world.state, "");
+    else $("phase").textContent = "";
   }
 
   function onView(v) {
