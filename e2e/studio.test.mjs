@@ -457,6 +457,11 @@ test("apprenticeship, teacher-chooses-start: the question shows the agent's sugg
   await page.keyboard.press("Enter");
   v = await settle(s, (v) => v.metrics.traces === 1 && v.metrics.phase !== "tracing", "the answer");
   assert.equal(v.metrics.questions, 1, "one question, one trace, whatever the start");
+  if (v.metrics.phase === "question") {
+    // The next question opens on the start the agent suggests, not on the one picked before.
+    await page.waitForFunction((st) => document.getElementById("grid").dataset.state === String(st), v.world.suggestion.start, { timeout: 10_000 });
+    assert.equal(await page.locator('input[name="start-choice"][value="suggested"]').isChecked(), true);
+  }
   await finish(s, "apprenticeship-choose");
   const starts = s.sent.filter((e) => e.type === "start_trace");
   assert.deepEqual(starts, [{ type: "start_trace", start: 0, episode: 0 }, { type: "start_trace", start: picked, episode: 0 }], "the event carries the start (and the episode shown: none yet)");

@@ -23,7 +23,7 @@
   let timer = null, animating = false;
   // Answering a question where the person may choose the start: which start is chosen
   // ("suggested", "asked" or "picked") and the picked one's parts.
-  let choice = "suggested", picked = { row: 0, col: 0, pass: 0, dest: 1 };
+  let choice = "suggested", picked = { row: 0, col: 0, pass: 0, dest: 1 }, askedKey = null;
 
   function decode(s) {
     const dest = s % 4; s = Math.floor(s / 4);
@@ -130,6 +130,9 @@
   }
 
   function showQuestion(v) {
+    // Each new question opens on the start the agent suggests.
+    const key = v.world.episode_number + " " + v.world.question;
+    if (key !== askedKey) { askedKey = key; choice = "suggested"; }
     chooser(v);
     if (!v.world.may_choose_start) {
       draw(v.world.question, "The agent asks: it is not sure what to do from here. Show it (T: give a trace from this start) or decline (N).");
