@@ -83,8 +83,8 @@ let server = null, base = "", researcher = "", context = null, extraSessions = 0
 const sessions = {};
 
 /** Starts `helplab serve` on a free loopback port and reads its address and researcher token. */
-function startServer() {
-  const child = spawn(HELPLAB, ["serve", "--addr", "127.0.0.1:0", "--db", db, "--study", studyFile], { stdio: ["ignore", "pipe", "pipe"] });
+function startServer(database = db) {
+  const child = spawn(HELPLAB, ["serve", "--addr", "127.0.0.1:0", "--db", database, "--study", studyFile], { stdio: ["ignore", "pipe", "pipe"] });
   let stderr = "";
   child.stderr.on("data", (d) => { stderr += d; });
   return new Promise((resolve, reject) => {
@@ -348,6 +348,37 @@ test("apprenticeship review: step through the episode; the screen stays on the s
   await page.waitForFunction(() => document.getElementById("ended").style.display === "block");
   assert.equal(await drawn(page), traced, "the end keeps the state the person was looking at");
   assert.deepEqual(s.errors, []);
+  await page.close();
+});
+
+test("the server killed (kill -9) during the review: the screen stays on the step chosen, and a key pressed says the page is disconnected", async () => {
+  // A server of its own (another database), so that the other tests' server runs on.
+  const own = await startServer(path.join(work, "killed.db"));
+  const created = await (await fetch(own.addr + "/api/r/participants", {
+    method: "POST", body: JSON.stringify({ condition: "taxi-mbp" }), headers: { Authorization: "Bearer " + own.token },
+  })).json();
+  const page = await context.newPage();
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(String(e)));
+  await page.goto(own.addr + created.path);
+  await setSpeed(page, 30);
+  await reviewing(page);
+  for (let k = 0; k < 4; k++) await page.keyboard.press("ArrowLeft");
+  const label = await page.locator("#step-label").textContent(), state = await drawn(page);
+  const exited = new Promise((r) => own.child.once("exit", r));
+  own.child.kill("SIGKILL");
+  await exited;
+  await page.waitForFunction(() => /Disconnected/.test(document.getElementById("message").textContent), null, { timeout: 10_000 });
+  assert.deepEqual([await page.locator("#step-label").textContent(), await drawn(page)], [label, state], "the screen stays");
+  // A key that would go to the server: nothing is sent, and the page says why.
+  await page.keyboard.press("n");
+  await sleep(300);
+  assert.match(await page.locator("#message").textContent(), /Disconnected: reload the page/);
+  assert.deepEqual([await page.locator("#step-label").textContent(), await drawn(page)], [label, state]);
+  // Stepping still works: it is the page's own.
+  await page.keyboard.press("ArrowRight");
+  assert.notEqual(await page.locator("#step-label").textContent(), label);
+  assert.deepEqual(errors, []);
   await page.close();
 });
 

@@ -198,19 +198,26 @@
     if (!view) return;
     const phase = view.metrics.phase;
     if (phase === "review" && (e.key === "ArrowLeft" || e.key === "ArrowRight" || e.key === "Home" || e.key === "End")) {
+      // Stepping is the page's own: nothing is sent, no message changes.
       const n = view.world.episode.length;
       stepTo({ ArrowLeft: cursor - 1, ArrowRight: cursor + 1, Home: 0, End: n }[e.key]);
-    } else if (animating) return;
-    else if (phase === "tracing" && e.key in KEYS) send({ type: "move", action: KEYS[e.key] });
-    else if (phase === "tracing" && e.key === "Enter") send({ type: "finish_trace" });
-    else if (phase === "tracing" && e.key === "Escape") send({ type: "abandon_trace" });
-    else if ((phase === "review" || phase === "question") && (e.key === "t" || e.key === "T")) startTrace();
-    else if ((phase === "review" || phase === "question") && (e.key === "n" || e.key === "N")) decline();
+      e.preventDefault();
+      return;
+    }
+    if (animating) return;
+    let act = null;
+    if (phase === "tracing" && e.key in KEYS) act = () => send({ type: "move", action: KEYS[e.key] });
+    else if (phase === "tracing" && e.key === "Enter") act = () => send({ type: "finish_trace" });
+    else if (phase === "tracing" && e.key === "Escape") act = () => send({ type: "abandon_trace" });
+    else if ((phase === "review" || phase === "question") && (e.key === "t" || e.key === "T")) act = startTrace;
+    else if ((phase === "review" || phase === "question") && (e.key === "n" || e.key === "N")) act = decline;
     else return;
     // The key is handled here and nowhere else: Enter or space must not also click the button
-    // that has the focus (the one clicked last), nor an arrow move the focused slider.
+    // that has the focus (the one clicked last), nor an arrow move the focused slider. An old
+    // message goes first, so that what the action says (e.g. that the page is disconnected) stays.
     e.preventDefault();
     message("");
+    act();
   });
   $("step").oninput = (e) => stepTo(Number(e.target.value));
   $("trace").onclick = startTrace;

@@ -94,7 +94,11 @@ const HELP = (() => {
 
   function send(event) {
     if (replay) { message("Replay: inputs are not taken here."); return false; }
-    if (!ws || ws.readyState !== 1) return false;
+    if (!ws || ws.readyState !== 1) {
+      // Nothing is sent: say so again (a key pressed must not silently do nothing).
+      if (ws && ws.readyState > 1) message("Disconnected: reload the page to resume where you stopped.", true);
+      return false;
+    }
     // The person acts again: an error about an earlier input no longer applies.
     const el = $("message");
     if (el && event.type !== "advance" && el.classList.contains("error")) message("");

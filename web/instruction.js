@@ -60,18 +60,18 @@
     const k = view.world.allowed;
     if (e.key === " ") { togglePause(); e.preventDefault(); return; }
     if (!paused) return;
-    if (e.key === "d" && view.world.question) { send({ type: "decline" }); message("Question declined."); paused = false; draw(view); return; }
+    if (e.key === "d" && view.world.question) { if (send({ type: "decline" })) message("Question declined."); paused = false; draw(view); return; }
     if (k.reward && (e.key === "+" || e.key === "-")) { sign = e.key === "+" ? 1 : -1; draw(view); return; }
-    if (k.reward && e.key === "Enter" && sign) { send({ type: "reward", value: sign }); sign = 0; message("Reward given."); e.preventDefault(); return; }
+    if (k.reward && e.key === "Enter" && sign) { if (send({ type: "reward", value: sign })) message("Reward given."); sign = 0; e.preventDefault(); return; }
     if (/^[0-9]$/.test(e.key)) {
       const d = Number(e.key);
-      if (sign && k.reward) { send({ type: "reward", value: sign * d }); message("Reward " + sign * d + " given."); sign = 0; }
-      else if (k.cluster) { send({ type: "cluster", cluster: d }); message("Cluster " + d + " named."); }
-      else if (k.reward) { send({ type: "reward", value: d }); message("Reward " + d + " given."); }
+      if (sign && k.reward) { if (send({ type: "reward", value: sign * d })) message("Reward " + sign * d + " given."); sign = 0; }
+      else if (k.cluster) { if (send({ type: "cluster", cluster: d })) message("Cluster " + d + " named."); }
+      else if (k.reward) { if (send({ type: "reward", value: d })) message("Reward " + d + " given."); }
       return;
     }
     const arrows = { ArrowLeft: 0, ArrowDown: 1, ArrowUp: 1, ArrowRight: 2 };
-    if (k.action && e.key in arrows) { send({ type: "action", action: arrows[e.key] }); message("Action " + ACTION_NAMES[arrows[e.key]] + " given."); e.preventDefault(); }
+    if (k.action && e.key in arrows) { if (send({ type: "action", action: arrows[e.key] })) message("Action " + ACTION_NAMES[arrows[e.key]] + " given."); e.preventDefault(); }
   });
   $("road").onclick = togglePause;
   $("pause").onclick = togglePause;
