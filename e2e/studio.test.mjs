@@ -406,6 +406,8 @@ test("two tabs of one session: a decision about an episode the session has left 
 // (Waits for the review's words as the old page said them too, so that this test fails on the
 // old page for what it did, not for the words.)
 const waitReview = (page) => page.waitForFunction(() => /Did the agent do well/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
+/** Waits until the page has shown the review since caption `from` (not the review shown before). */
+const reviewSince = (page, from) => page.waitForFunction((f) => window.__captions.slice(f).some((c) => /Did the agent do well/.test(c)), from, { timeout: 30_000 });
 
 test("practice ending: the study's first episode is played even when it has the practice's number, and starting the study during an animation plays one animation", async () => {
   // Right after watching practice episode 1: the study's episode 1 is a new episode (another
@@ -419,7 +421,7 @@ test("practice ending: the study's first episode is played even when it has the 
   await a.page.locator("#start-study").click();
   let v = await settle(a, (v) => v.metrics.practice === false, "the start of the study");
   assert.equal(v.world.episode_number, 1, "the same episode number as the practice's");
-  await waitReview(a.page);
+  await reviewSince(a.page, from);
   let seen = await captions(a.page, from);
   assert.ok(seen.some((c) => new RegExp(`^The agent's episode 1: \\w+ \\(${v.world.episode.length}/${v.world.episode.length}\\)`).test(c)), `the study's episode was played: ${JSON.stringify(seen.slice(0, 3))}`);
   assert.equal(await drawn(a.page), v.world.state);
@@ -435,7 +437,7 @@ test("practice ending: the study's first episode is played even when it has the 
   from = (await captions(b.page)).length;
   await b.page.locator("#start-study").click();
   v = await settle(b, (v) => v.metrics.practice === false, "the start of the study");
-  await waitReview(b.page);
+  await reviewSince(b.page, from);
   const reviewAt = (await captions(b.page)).length;
   await sleep(3000);
   seen = await captions(b.page, from);

@@ -216,6 +216,9 @@ pub struct ApprenticeshipSession {
     trace: Option<Trace>,
     /// The phase a trace returns to when abandoned (the review or the question it answers).
     before_trace: ApprenticeshipPhase,
+    /// The state last put before the person (a question's start, a trace's state, an episode's
+    /// end): what the session shows once it has ended.
+    last_shown: usize,
     counters: ApprenticeshipCounters,
     curve: Vec<ApprenticeshipPoint>,
 }
@@ -268,6 +271,7 @@ impl ApprenticeshipSession {
             episode: Episode::new(0),
             trace: None,
             before_trace: ApprenticeshipPhase::Review,
+            last_shown: 0,
             counters: ApprenticeshipCounters {
                 episodes: 0,
                 agent_steps: 0,
@@ -290,6 +294,7 @@ impl ApprenticeshipSession {
             }],
         };
         session.play_episode()?;
+        session.last_shown = session.current_state();
         Ok(session)
     }
 
@@ -319,11 +324,14 @@ impl ApprenticeshipSession {
     }
 
     /// The state the taxi is in for the person: the trace's current state while tracing, the
-    /// end of the agent's episode otherwise.
+    /// start asked about during a question, the end of the agent's episode in a review, and once
+    /// the session has ended, the state it last showed (the trace's last state if it ended on a
+    /// trace, not the end of an episode the person was not looking at).
     pub fn current_state(&self) -> usize {
         match (&self.trace, self.question()) {
             (Some(t), _) => t.transitions.last().map_or(t.start, |s| s.next_state),
             (None, Some(start)) => start,
+            (None, None) if self.phase == ApprenticeshipPhase::Ended => self.last_shown,
             (None, None) => self.episode.transitions.last().map_or(self.episode.start, |s| s.next_state),
         }
     }
@@ -356,6 +364,14 @@ impl ApprenticeshipSession {
 
     /// Applies one input of the person; a refused one leaves the session unchanged.
     pub fn apply(&mut self, event: &ApprenticeshipEvent) -> Result<(), SessionError> {
+        self.apply_event(event)?;
+        if self.phase != ApprenticeshipPhase::Ended {
+            self.last_shown = self.current_state();
+        }
+        Ok(())
+    }
+
+    fn apply_event(&mut self, event: &ApprenticeshipEvent) -> Result<(), SessionError> {
         use ApprenticeshipEvent as E;
         use ApprenticeshipPhase as P;
         match (self.phase, event) {
@@ -416,6 +432,7 @@ impl ApprenticeshipSession {
                 let transition = self.env.step(state, *action, &mut self.rng);
                 let trace = self.trace.as_mut().expect("tracing has a trace");
                 trace.transitions.push(transition);
+                self.last_shown = transition.next_state;
                 if transition.terminal || trace.len() >= self.config.max_trace_steps {
                     self.finish_trace()
                 } else {
@@ -886,6 +903,28 @@ mod tests {
         let mut s = build(Initiative::Teacher);
         let start = s.episode().start;
         assert!(matches!(s.apply(&ApprenticeshipEvent::StartTraceFrom(start)), Err(SessionError::WrongPhase { .. })));
+    }
+
+    /// Once ended, the session shows the state it last showed: the trace's state when the person
+    /// ends it mid-trace, the question's start with the agent's initiative (not the end of an
+    /// episode no one was looking at, nor a placeholder).
+    #[test]
+    fn the_ended_session_shows_the_state_last_shown() {
+        let mut s = session(5, config());
+        s.apply(&ApprenticeshipEvent::StartTrace).unwrap();
+        s.apply(&ApprenticeshipEvent::Move(1)).unwrap();
+        let traced = s.current_state();
+        s.apply(&ApprenticeshipEvent::End).unwrap();
+        assert_eq!(s.current_state(), traced);
+        let taxi = Arc::new(Taxi::classic());
+        let evaluator = Arc::new(
+            Evaluator::new(taxi.tabular_mdp(), Discount::new(0.95).unwrap(), EvaluationSet::StartStates, 0.01).unwrap(),
+        );
+        let config = ApprenticeshipConfig { initiative: Initiative::Agent, ..config() };
+        let mut s = ApprenticeshipSession::new(taxi.clone(), Box::new(mbp_agent(&taxi)), evaluator, config, 4).unwrap();
+        let asked = s.question().unwrap();
+        s.apply(&ApprenticeshipEvent::End).unwrap();
+        assert_eq!(s.current_state(), asked);
     }
 
     #[test]
