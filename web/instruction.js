@@ -4,6 +4,8 @@
   const { connect, send, busy, $, message, speed } = HELP;
   const ACTION_NAMES = ["left", "stay", "right"];
   let view = null, paused = true, sign = 0, timer = null;
+  // Paused while a step was on its way to the server: its answer moves the world once more.
+  let stepInFlight = false;
 
   function draw(v) {
     const road = v.world.road;
@@ -38,31 +40,38 @@
 
   function onView(v) {
     if (!view) keysHelp(v);
+    const moved = view && v.metrics.steps !== view.metrics.steps;
     view = v;
     draw(v);
+    if (stepInFlight && paused && moved) message("The world took one more step as you paused (it was already on its way): the last move is the one shown now.");
+    stepInFlight = false;
     if (v.world.question && !paused) { paused = true; message("The agent asks: answer, or press d to decline."); draw(v); }
     if (v.metrics.phase === "episode_over" && !paused) { paused = true; message("The episode ended: judge the last move, or press space for the next."); draw(v); }
   }
 
-  function togglePause() { paused = !paused; sign = 0; if (view) draw(view); }
+  function togglePause() {
+    paused = !paused; sign = 0;
+    stepInFlight = paused && busy();
+    if (view) draw(view);
+  }
 
   document.addEventListener("keydown", (e) => {
     if (!view) return;
     const k = view.world.allowed;
     if (e.key === " ") { togglePause(); e.preventDefault(); return; }
     if (!paused) return;
-    if (e.key === "d" && view.world.question) { send({ type: "decline" }); message("Question declined."); paused = false; draw(view); return; }
+    if (e.key === "d" && view.world.question) { if (send({ type: "decline" })) message("Question declined."); paused = false; draw(view); return; }
     if (k.reward && (e.key === "+" || e.key === "-")) { sign = e.key === "+" ? 1 : -1; draw(view); return; }
-    if (k.reward && e.key === "Enter" && sign) { send({ type: "reward", value: sign }); sign = 0; message("Reward given."); e.preventDefault(); return; }
+    if (k.reward && e.key === "Enter" && sign) { if (send({ type: "reward", value: sign })) message("Reward given."); sign = 0; e.preventDefault(); return; }
     if (/^[0-9]$/.test(e.key)) {
       const d = Number(e.key);
-      if (sign && k.reward) { send({ type: "reward", value: sign * d }); message("Reward " + sign * d + " given."); sign = 0; }
-      else if (k.cluster) { send({ type: "cluster", cluster: d }); message("Cluster " + d + " named."); }
-      else if (k.reward) { send({ type: "reward", value: d }); message("Reward " + d + " given."); }
+      if (sign && k.reward) { if (send({ type: "reward", value: sign * d })) message("Reward " + sign * d + " given."); sign = 0; }
+      else if (k.cluster) { if (send({ type: "cluster", cluster: d })) message("Cluster " + d + " named."); }
+      else if (k.reward) { if (send({ type: "reward", value: d })) message("Reward " + d + " given."); }
       return;
     }
     const arrows = { ArrowLeft: 0, ArrowDown: 1, ArrowUp: 1, ArrowRight: 2 };
-    if (k.action && e.key in arrows) { send({ type: "action", action: arrows[e.key] }); message("Action " + ACTION_NAMES[arrows[e.key]] + " given."); e.preventDefault(); }
+    if (k.action && e.key in arrows) { if (send({ type: "action", action: arrows[e.key] })) message("Action " + ACTION_NAMES[arrows[e.key]] + " given."); e.preventDefault(); }
   });
   $("road").onclick = togglePause;
   $("pause").onclick = togglePause;

@@ -184,7 +184,8 @@ pub enum SessionConfig {
         #[serde(default = "d_true")]
         stop_when_optimal: bool,
         /// Who takes the initiative: `teacher` (the person reviews every episode, the thesis's
-        /// protocol) or `agent` (the agent asks for a trace before an episode it is unsure of).
+        /// protocol), `agent` (the agent asks for a trace before an episode it is unsure of) or
+        /// `teacher-chooses-start` (it asks, suggests a start, and the person may pick any).
         #[serde(default)]
         initiative: crate::config::Initiative,
         /// A practice phase first: its inputs are logged, not counted (the page's "Start the
@@ -276,10 +277,24 @@ fn practice_seed(seed: u64) -> u64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum WireEvent {
-    /// Apprenticeship: no trace for this episode.
-    Decline,
-    /// Apprenticeship: begin a trace.
-    StartTrace,
+    /// Apprenticeship: no trace for this episode (or, answering the agent's question, none for
+    /// this start); instruction: decline the agent's question.
+    Decline {
+        /// Apprenticeship: the episode number the page shows (refused if the session has moved
+        /// on, e.g. in another tab of the same session).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        episode: Option<usize>,
+    },
+    /// Apprenticeship: begin a trace, from the episode's (or the question's) start; answering a
+    /// question of a `teacher-chooses-start` condition, from `start` if given.
+    StartTrace {
+        /// The state the trace starts in (a start state of the task), where the person may choose.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        start: Option<usize>,
+        /// The episode number the page shows (refused if the session has moved on).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        episode: Option<usize>,
+    },
     /// Apprenticeship: one action of the trace.
     Move {
         /// 0 south, 1 north, 2 east, 3 west, 4 pickup, 5 dropoff.
@@ -537,9 +552,9 @@ impl LiveSession {
                     initiative: match initiative {
                         crate::config::Initiative::Teacher => help_mdp::apprenticeship::Initiative::Teacher,
                         crate::config::Initiative::Agent => help_mdp::apprenticeship::Initiative::Agent,
-                        crate::config::Initiative::TeacherChoosesStart => anyhow::bail!(
-                            "initiative = \"teacher-chooses-start\" is for simulated teachers: the page has no way yet to pick a start; use \"teacher\" or \"agent\""
-                        ),
+                        crate::config::Initiative::TeacherChoosesStart => {
+                            help_mdp::apprenticeship::Initiative::AgentTeacherChoosesStart
+                        }
                     },
                 };
                 Machine::Apprenticeship(Box::new(
@@ -647,9 +662,22 @@ impl LiveSession {
         let not_here = || Err(format!("{} is not an input of this session's study", wire_name(event)));
         match &mut self.machine {
             Machine::Apprenticeship(s) => {
+                // A decision about the episode the page shows: refused if the session is at
+                // another one (another page of the session moved on), so that no one declines,
+                // or traces after, an episode they have not seen.
+                if let W::Decline { episode: Some(shown) } | W::StartTrace { episode: Some(shown), .. } = *event {
+                    let now = s.counters().episodes;
+                    if shown != now {
+                        return Err(format!(
+                            "{}: this page showed episode {shown}, but the session is at episode {now} (another page of this session moved on): here it is",
+                            wire_name(event)
+                        ));
+                    }
+                }
                 let e = match *event {
-                    W::Decline => ApprenticeshipEvent::Decline,
-                    W::StartTrace => ApprenticeshipEvent::StartTrace,
+                    W::Decline { .. } => ApprenticeshipEvent::Decline,
+                    W::StartTrace { start: None, .. } => ApprenticeshipEvent::StartTrace,
+                    W::StartTrace { start: Some(start), .. } => ApprenticeshipEvent::StartTraceFrom(start),
                     W::Move { action } => ApprenticeshipEvent::Move(action),
                     W::FinishTrace => ApprenticeshipEvent::FinishTrace,
                     W::AbandonTrace => ApprenticeshipEvent::AbandonTrace,
@@ -664,7 +692,7 @@ impl LiveSession {
                     W::Reward { value } => InstructionEvent::Give(Intervention::Reward(value)),
                     W::Action { action } => InstructionEvent::Give(Intervention::Action(action)),
                     W::Cluster { cluster } => InstructionEvent::Give(Intervention::Cluster(cluster)),
-                    W::Decline => InstructionEvent::Decline,
+                    W::Decline { episode: None } => InstructionEvent::Decline,
                     W::End => InstructionEvent::End,
                     _ => return not_here(),
                 };
@@ -876,6 +904,8 @@ impl LiveSession {
                     "state": s.current_state(),
                     "horizon": s.config().horizon,
                     "question": s.question(),
+                    "suggestion": s.suggestion().map(|g| json!({"start": g.start, "unknown_pairs": g.unknown_pairs, "unknown_pairs_from_asked": g.unknown_pairs_from_asked})),
+                    "may_choose_start": s.config().initiative == help_mdp::apprenticeship::Initiative::AgentTeacherChoosesStart,
                 })
             }
             Machine::Instruction(s) => {
@@ -1146,28 +1176,99 @@ mod tests {
         assert!(error.contains("motivational"), "{error}");
     }
 
+    /// A decision carries the episode the page shows: one about an episode the session has left
+    /// (another tab moved on) is refused with the reason and changes nothing; the current one is
+    /// taken; replay is exact.
     #[test]
-    fn a_condition_where_the_person_would_choose_the_start_is_refused_with_a_reason() {
-        for (json, words) in [
-            (
-                r#"{"study":"apprenticeship","learner":"mbp-doormax","initiative":"teacher-chooses-start"}"#,
-                "no way yet to pick a start",
-            ),
-            (
-                r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"teacher-chooses-start"}"#,
-                "is for apprenticeship",
-            ),
-        ] {
-            let config: SessionConfig = serde_json::from_str(json).unwrap();
-            let Err(error) = LiveSession::build(&config, 1) else { panic!("{json} must be refused") };
-            assert!(error.to_string().contains(words), "{error}");
-        }
+    fn a_decision_about_an_episode_the_session_has_left_is_refused() {
+        let config: SessionConfig =
+            serde_json::from_str(r#"{"study":"apprenticeship","learner":"mbp-doormax","max_episodes":20}"#).unwrap();
+        let live = replayed_equals_live(
+            &config,
+            5,
+            &[
+                r#"{"type":"decline","episode":1}"#,
+                r#"{"type":"decline","episode":1}"#,
+                r#"{"type":"start_trace","episode":1}"#,
+                r#"{"type":"start_trace","episode":2}"#,
+            ],
+        );
+        assert_eq!(live.n_refused, 2, "the second page's decline and trace about episode 1");
+        assert_eq!(live.metrics()["declined"], 1);
+        assert_eq!(live.metrics()["phase"], "tracing");
+        let mut again = LiveSession::build(&config, 5).unwrap();
+        again.apply(&parse_message(r#"{"type":"decline","episode":1}"#).unwrap()).unwrap();
+        let err = again.apply(&parse_message(r#"{"type":"decline","episode":1}"#).unwrap()).unwrap_err();
+        assert!(err.contains("this page showed episode 1, but the session is at episode 2"), "{err}");
+        // Instruction has no episodes on review: a decline there names none.
+        let instruction: SessionConfig = serde_json::from_str(
+            r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"agent"}"#,
+        )
+        .unwrap();
+        let mut hw = LiveSession::build(&instruction, 1).unwrap();
+        assert!(hw
+            .apply(&parse_message(r#"{"type":"decline","episode":3}"#).unwrap())
+            .unwrap_err()
+            .contains("not an input"));
+    }
+
+    #[test]
+    fn instruction_refuses_the_teacher_chooses_start_initiative_with_a_reason() {
+        let config: SessionConfig = serde_json::from_str(
+            r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"teacher-chooses-start"}"#,
+        )
+        .unwrap();
+        let Err(error) = LiveSession::build(&config, 1) else { panic!("instruction must refuse it") };
+        assert!(error.to_string().contains("is for apprenticeship"), "{error}");
         // "instructor" is the person's initiative under its chapter-4 name.
         let config: SessionConfig = serde_json::from_str(
             r#"{"study":"instruction","learner":"rmax","instructor":"directive","initiative":"instructor"}"#,
         )
         .unwrap();
         assert!(LiveSession::build(&config, 1).is_ok());
+    }
+
+    /// A `teacher-chooses-start` condition: the view shows the start asked about and the one the
+    /// agent suggests; the person's start travels in the event (stored as sent), is checked with
+    /// the reason on refusal, and replay is exact; an event without a start answers from the
+    /// asked start, and the old log format (no `start`) still parses.
+    #[test]
+    fn a_teacher_chooses_start_session_takes_the_persons_start_and_replays_exactly() {
+        let config: SessionConfig = serde_json::from_str(
+            r#"{"study":"apprenticeship","learner":"mbp-doormax","max_episodes":20,"initiative":"teacher-chooses-start"}"#,
+        )
+        .unwrap();
+        let live = LiveSession::build(&config, 3).unwrap();
+        let world = live.view()["world"].clone();
+        assert_eq!(world["may_choose_start"], true);
+        let asked = world["question"].as_u64().expect("it asks first");
+        let suggested = world["suggestion"]["start"].as_u64().expect("and suggests a start");
+        assert_eq!(world["state"], asked, "the asked start is shown");
+        let chosen = format!(r#"{{"type":"start_trace","start":{suggested}}}"#);
+        assert_eq!(serde_json::to_string(&parse_message(&chosen).unwrap()).unwrap(), chosen, "stored as sent");
+        assert_eq!(
+            parse_message(r#"{"type":"start_trace"}"#).unwrap(),
+            WireEvent::StartTrace { start: None, episode: None }
+        );
+        let live = replayed_equals_live(
+            &config,
+            3,
+            &[
+                r#"{"type":"start_trace","start":500}"#,
+                &chosen,
+                r#"{"type":"move","action":1}"#,
+                r#"{"type":"finish_trace"}"#,
+                r#"{"type":"start_trace"}"#,
+                r#"{"type":"move","action":0}"#,
+                r#"{"type":"finish_trace"}"#,
+            ],
+        );
+        assert_eq!(live.n_refused, 1, "the start out of range");
+        let m = live.metrics();
+        assert!(m["traces"].as_u64().unwrap() >= 1, "{m}");
+        let mut out = LiveSession::build(&config, 3).unwrap();
+        let err = out.apply(&parse_message(r#"{"type":"start_trace","start":500}"#).unwrap()).unwrap_err();
+        assert!(err.contains("start = 500 is out of range: 0 to 499"), "{err}");
     }
 
     #[test]
