@@ -170,25 +170,41 @@ impl Phase {
 /// The [`Evaluator`]'s memo: the last policy evaluated and its values, and the agent's policy
 /// when the episode began. The policy at an episode's start is the one judged after the
 /// previous episode, and once the model stops changing every judged policy is the same, so
-/// most exact evaluations (the loop's main cost on large stochastic MDPs) are skipped.
+/// most exact evaluations (the loop's main cost on large stochastic MDPs) are skipped. Values
+/// are computed only on the states the policy reaches from the evaluation set and the probes
+/// ([`Evaluator::reached_values`]); a state outside them is evaluated in full when asked for.
 #[derive(Debug, Default)]
 pub struct PolicyMemo {
     last: Option<(Policy, Vec<f64>)>,
     at_start: Option<Policy>,
+    probes: Vec<usize>,
 }
 
 impl PolicyMemo {
-    /// V^policy, evaluated unless `policy` is the last one evaluated.
+    /// V^policy on the states it reaches from the set and the probes, evaluated unless
+    /// `policy` is the last one evaluated.
     fn values(&mut self, evaluator: &Evaluator, policy: Policy) -> Result<&[f64], MdpError> {
         let fresh = match &self.last {
             Some((last, _)) => *last != policy,
             None => true,
         };
         if fresh {
-            let values = evaluator.policy_values(&policy)?;
+            let values = evaluator.reached_values(&policy, &self.probes)?;
             self.last = Some((policy, values));
         }
         Ok(self.last.as_ref().map_or(&[][..], |(_, values)| &values[..]))
+    }
+
+    /// V^policy(state), exactly, wherever `state` is.
+    fn value_at(&mut self, evaluator: &Evaluator, policy: Policy, state: usize) -> Result<f64, MdpError> {
+        let value = self.values(evaluator, policy.clone())?[state];
+        if !value.is_nan() {
+            return Ok(value);
+        }
+        let all = evaluator.policy_values(&policy)?;
+        let value = all[state];
+        self.last = Some((policy, all));
+        Ok(value)
     }
 }
 
@@ -217,6 +233,10 @@ impl<A: Agent + ?Sized> Judge<A> for Evaluator {
     }
 
     fn judge(&self, memo: &mut PolicyMemo, agent: &A, probes: &[usize]) -> Result<Judgement, MdpError> {
+        if memo.probes != probes {
+            memo.probes = probes.to_vec();
+            memo.last = None;
+        }
         let values = memo.values(self, agent.greedy_policy())?;
         let optimal_on_probes = probes.is_empty() || self.report_on(values, probes).optimal;
         Ok(Judgement { report: self.report(values), optimal_on_probes })
@@ -228,11 +248,11 @@ impl<A: Agent + ?Sized> Judge<A> for Evaluator {
 
     fn value_at_episode_start(&self, memo: &mut PolicyMemo, agent: &A, state: usize) -> Result<f64, MdpError> {
         let policy = memo.at_start.clone().unwrap_or_else(|| agent.greedy_policy());
-        Ok(memo.values(self, policy)?[state])
+        memo.value_at(self, policy, state)
     }
 
     fn value_now(&self, memo: &mut PolicyMemo, agent: &A, state: usize) -> Result<f64, MdpError> {
-        Ok(memo.values(self, agent.greedy_policy())?[state])
+        memo.value_at(self, agent.greedy_policy(), state)
     }
 }
 
