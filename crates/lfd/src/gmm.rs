@@ -9,7 +9,9 @@
 //!   parameters handed in ([`GmmValidParams::fit_from`]).
 //! * **E-step**, in log space: `ln p(x, k) = ln w_k - D/2 ln 2pi - 1/2 ln|S_k| - 1/2 |L_k^-1 (x - mu_k)|^2`
 //!   with `L_k` the Cholesky factor of `S_k`, precomputed once per iteration; responsibilities
-//!   by log-sum-exp.
+//!   by log-sum-exp. The pass runs by blocks of 64 samples, each step a loop across the block
+//!   that the compiler vectorises on baseline x86-64, with an exponential of our own within
+//!   2 ulp of `f64::exp` (`linalg::exp_nonpositive`).
 //! * **M-step**: `N_k = sum r_ik (+ 10 eps)`, `w_k = N_k / N`, `mu_k = sum r_ik x_i / N_k`,
 //!   `S_k = sum r_ik (x_i - mu_k)(x_i - mu_k)^T / N_k + reg_covar I`. The statistics are
 //!   accumulated around the previous means in the same pass as the E-step, which keeps
@@ -635,14 +637,27 @@ pub(crate) fn log_sum_exp(v: &[f64]) -> f64 {
     m + v.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
 }
 
-/// Sufficient statistics of one E-step, accumulated around the current means.
+/// Samples per block of the E-step: the block's values, log-probabilities and weighted
+/// differences stay in L1 cache, and every inner loop runs over a fixed-length array.
+const BLOCK: usize = 64;
+
+/// Samples handled together in the Mahalanobis step (two SSE2 registers per value).
+const WIDTH: usize = 4;
+
+/// One value per sample of a block.
+type Lane = [f64; BLOCK];
+
+/// Sufficient statistics of one E-step, accumulated around the current means, and the
+/// block buffers of the pass (allocated once per fit).
 struct Stats {
     nk: Vec<f64>,
     s1: Vec<f64>,
     /// Lower triangles of `sum r (x - mu)(x - mu)^T`.
     s2: Vec<f64>,
-    lp: Vec<f64>,
-    diffs: Vec<f64>,
+    /// The block transposed: column `j` holds value `j` of every sample.
+    cols: Vec<Lane>,
+    /// `ln p(x, k)`, then `exp(ln p(x, k) - max_k)`, per component.
+    lp: Vec<Lane>,
 }
 
 impl Stats {
@@ -651,8 +666,88 @@ impl Stats {
             nk: vec![0.0; k],
             s1: vec![0.0; k * d],
             s2: vec![0.0; k * d * d],
-            lp: vec![0.0; k],
-            diffs: vec![0.0; k * d],
+            cols: vec![[0.0; BLOCK]; d],
+            lp: vec![[0.0; BLOCK]; k],
+        }
+    }
+
+    fn clear(&mut self) {
+        self.nk.iter_mut().for_each(|v| *v = 0.0);
+        self.s1.iter_mut().for_each(|v| *v = 0.0);
+        self.s2.iter_mut().for_each(|v| *v = 0.0);
+    }
+}
+
+/// Dimensions per tile of [`accumulate`]: a tile's differences and sums fit in registers.
+const TILE: usize = 8;
+
+/// Adds one block's statistics of one component, with `r` its responsibilities (0 for padding):
+/// `nk += sum r`, `s1_j += sum r (x_j - mu_j)`, `s2_jl += sum r (x_j - mu_j)(x_l - mu_l)` for
+/// `l <= j`. Two samples at a time, the dimensions in tiles of [`TILE`] (one tile when
+/// `d <= 8`), so the differences and partial sums stay in registers (the sums are two-lane, and
+/// their lanes are added at the end of the block).
+#[inline(always)]
+fn accumulate(d: usize, cols: &[Lane], mu: &[f64], r: &Lane, nk: &mut f64, s1: &mut [f64], s2: &mut [f64]) {
+    for j0 in (0..d).step_by(TILE) {
+        let jn = (d - j0).min(TILE);
+        for l0 in (0..=j0).step_by(TILE) {
+            let ln = (d - l0).min(TILE);
+            let diag = l0 == j0;
+            let mut acc2 = [[0.0; 2]; TILE * TILE];
+            let mut acc1 = [[0.0; 2]; TILE];
+            let mut acc0 = [0.0; 2];
+            for i in (0..BLOCK).step_by(2) {
+                let rr = [r[i], r[i + 1]];
+                let mut wj = [[0.0; 2]; TILE];
+                let mut dl = [[0.0; 2]; TILE];
+                for a in 0..jn {
+                    let (col, m) = (&cols[j0 + a], mu[j0 + a]);
+                    for q in 0..2 {
+                        wj[a][q] = rr[q] * (col[i + q] - m);
+                    }
+                }
+                for b in 0..ln {
+                    let (col, m) = (&cols[l0 + b], mu[l0 + b]);
+                    for q in 0..2 {
+                        dl[b][q] = col[i + q] - m;
+                    }
+                }
+                for a in 0..jn {
+                    for b in 0..ln {
+                        if !diag || b <= a {
+                            for q in 0..2 {
+                                acc2[a * TILE + b][q] += wj[a][q] * dl[b][q];
+                            }
+                        }
+                    }
+                }
+                if l0 == 0 {
+                    for a in 0..jn {
+                        for q in 0..2 {
+                            acc1[a][q] += wj[a][q];
+                        }
+                    }
+                }
+                for q in 0..2 {
+                    acc0[q] += rr[q];
+                }
+            }
+            for a in 0..jn {
+                for b in 0..ln {
+                    if !diag || b <= a {
+                        let v = &acc2[a * TILE + b];
+                        s2[(j0 + a) * d + l0 + b] += v[0] + v[1];
+                    }
+                }
+            }
+            if l0 == 0 {
+                for a in 0..jn {
+                    s1[j0 + a] += acc1[a][0] + acc1[a][1];
+                }
+                if j0 == 0 {
+                    *nk += acc0[0] + acc0[1];
+                }
+            }
         }
     }
 }
@@ -677,60 +772,97 @@ fn em_pass_fixed<const D: usize, const ACC: bool>(k: usize, data: &[f64], derive
     em_pass_impl::<ACC>(D, k, data, derived, stats)
 }
 
+/// The pass by blocks of [`BLOCK`] samples, each step a loop across the block's samples (which
+/// the compiler vectorises): transpose the block; per component the differences to the mean,
+/// the Mahalanobis term through `L_k^-1` and `ln p(x, k)`; the maximum over components; the
+/// exponentials ([`linalg::exp_nonpositive`]) and their sum; `ln p(x)`; then (if `ACC`) the
+/// responsibilities and the statistics ([`accumulate`]). A last, partial block is padded with
+/// copies of its first sample that get responsibility 0. The sums run in another order than
+/// sample by sample, so results differ from a per-sample pass in the last digits only.
 #[inline(always)]
 fn em_pass_impl<const ACC: bool>(d: usize, k: usize, data: &[f64], derived: &Derived, stats: &mut Stats) -> f64 {
-    let Stats { nk, s1, s2, lp, diffs } = stats;
+    let Stats { nk, s1, s2, cols, lp } = stats;
     let means = &derived.means[..k * d];
     let prec = &derived.prec_chol[..k * d * d];
     let log_norm = &derived.log_norm[..k];
-    let lp = &mut lp[..k];
-    let diffs = &mut diffs[..k * d];
+    let (cols, lp) = (&mut cols[..d], &mut lp[..k]);
     let mut total = 0.0;
-    for x in data.chunks_exact(d) {
-        let mut max_lp = f64::NEG_INFINITY;
+    let mut max = [0.0; BLOCK];
+    let mut sum = [0.0; BLOCK];
+    let mut inv = [0.0; BLOCK];
+    let mut r = [0.0; BLOCK];
+    for block in data.chunks(BLOCK * d) {
+        let n_block = block.len() / d;
+        for (i, x) in block.chunks_exact(d).enumerate() {
+            for j in 0..d {
+                cols[j][i] = x[j];
+            }
+        }
+        for i in n_block..BLOCK {
+            for j in 0..d {
+                cols[j][i] = block[j];
+            }
+        }
         for c in 0..k {
             let mu = &means[c * d..c * d + d];
             let p = &prec[c * d * d..c * d * d + d * d];
-            let diff = &mut diffs[c * d..c * d + d];
-            for j in 0..d {
-                diff[j] = x[j] - mu[j];
-            }
-            let mut maha = 0.0;
-            for i in 0..d {
-                let row = &p[i * d..i * d + d];
-                let mut y = 0.0;
-                for j in 0..=i {
-                    y += row[j] * diff[j];
-                }
-                maha += y * y;
-            }
-            let v = log_norm[c] - 0.5 * maha;
-            lp[c] = v;
-            if v > max_lp {
-                max_lp = v;
-            }
-        }
-        let mut sum = 0.0;
-        for v in lp.iter_mut() {
-            *v = (*v - max_lp).exp();
-            sum += *v;
-        }
-        total += max_lp + sum.ln();
-        if ACC {
-            let inv = 1.0 / sum;
-            for c in 0..k {
-                let r = lp[c] * inv;
-                nk[c] += r;
-                let diff = &diffs[c * d..c * d + d];
-                let s1c = &mut s1[c * d..c * d + d];
-                let s2c = &mut s2[c * d * d..c * d * d + d * d];
-                for i in 0..d {
-                    let rd = r * diff[i];
-                    s1c[i] += rd;
-                    for j in 0..=i {
-                        s2c[i * d + j] += rd * diff[j];
+            let (out, norm) = (&mut lp[c], log_norm[c]);
+            // Four samples at a time with the loops over d innermost: once d is a constant
+            // they unroll, and the four lanes become vector operations held in registers.
+            for i0 in (0..BLOCK).step_by(WIDTH) {
+                let mut maha = [0.0; WIDTH];
+                for row in 0..d {
+                    let mut y = [0.0; WIDTH];
+                    for j in 0..=row {
+                        let (a, m) = (p[row * d + j], mu[j]);
+                        let x = &cols[j][i0..i0 + WIDTH];
+                        for l in 0..WIDTH {
+                            y[l] += a * (x[l] - m);
+                        }
+                    }
+                    for l in 0..WIDTH {
+                        maha[l] += y[l] * y[l];
                     }
                 }
+                for l in 0..WIDTH {
+                    out[i0 + l] = norm - 0.5 * maha[l];
+                }
+            }
+        }
+        max.copy_from_slice(&lp[0]);
+        for l in lp[1..].iter() {
+            for i in 0..BLOCK {
+                max[i] = if l[i] > max[i] { l[i] } else { max[i] };
+            }
+        }
+        sum.iter_mut().for_each(|v| *v = 0.0);
+        for l in lp.iter_mut() {
+            for i in 0..BLOCK {
+                l[i] = linalg::exp_nonpositive(l[i] - max[i]);
+                sum[i] += l[i];
+            }
+        }
+        for i in 0..n_block {
+            total += max[i] + sum[i].ln();
+        }
+        if ACC {
+            for i in 0..BLOCK {
+                inv[i] = if i < n_block { 1.0 / sum[i] } else { 0.0 };
+            }
+            for c in 0..k {
+                let e = &lp[c];
+                for i in 0..BLOCK {
+                    r[i] = e[i] * inv[i];
+                }
+                accumulate(
+                    d,
+                    cols,
+                    &means[c * d..c * d + d],
+                    &r,
+                    &mut nk[c],
+                    &mut s1[c * d..c * d + d],
+                    &mut s2[c * d * d..c * d * d + d * d],
+                );
             }
         }
     }
@@ -799,9 +931,7 @@ impl GmmValidParams {
         let mut n_iter = 0;
         for _ in 0..self.0.max_iter {
             n_iter += 1;
-            stats.nk.iter_mut().for_each(|v| *v = 0.0);
-            stats.s1.iter_mut().for_each(|v| *v = 0.0);
-            stats.s2.iter_mut().for_each(|v| *v = 0.0);
+            stats.clear();
             let ll =
                 em_pass::<true>(model.n_dims, model.n_components(), samples.as_slice(), &model.derived, &mut stats)
                     / n as f64;

@@ -1,6 +1,7 @@
 //! Small dense linear algebra on flat row-major buffers: Cholesky, triangular inverse and solves.
 //! `gmm` and `gmr` call these in their hot loops, where nalgebra's dynamic matrices
-//! would allocate; sizes here are a handful of dimensions.
+//! would allocate; sizes here are a handful of dimensions. Also [`exp_nonpositive`], the
+//! exponential of the E-step's log-sum-exp, written so that a loop of it vectorises.
 
 /// Cholesky factor `L` (lower, row-major `d x d`) of the symmetric matrix `a`, so `a = L L^T`.
 /// Returns `false` (and leaves `l` partly written) when `a` is not positive definite.
@@ -89,9 +90,84 @@ pub(crate) fn spd_inverse(a: &[f64], d: usize) -> Option<Vec<f64>> {
     Some(out)
 }
 
+/// Below this, [`exp_nonpositive`] returns 0 (`e^-708` is 3.3e-308, next to the smallest
+/// normal number; a term this small cannot change a sum that contains 1).
+pub(crate) const EXP_MIN_ARG: f64 = -708.0;
+
+/// `e^x` for `x <= 0` (the argument of log-sum-exp, `ln p_k - max ln p`), within 2 ulp of
+/// `f64::exp` on `[-708, 0]` (the test below measures 1 ulp at most on a dense grid), and exactly 0
+/// below -708 or for NaN. Branch-free and without calls, so the compiler vectorises a loop of it
+/// on baseline x86-64 (SSE2, two lanes) where glibc's `exp` is one call per value.
+///
+/// Cody-Waite reduction `x = k ln 2 + r`, `|r| <= ln 2 / 2`, with `ln 2` split in a high part
+/// whose last 32 bits are zero (so `k * LN2_HI` is exact) and a low part; `e^r` by its Taylor
+/// polynomial of degree 13 (truncation below 0.06 ulp); `2^k` built in the
+/// exponent bits. `k` is rounded with the `1.5 * 2^52` shift, which needs no rounding instruction.
+#[inline(always)]
+pub(crate) fn exp_nonpositive(x: f64) -> f64 {
+    const LOG2E: f64 = std::f64::consts::LOG2_E;
+    const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    let xc = if x > EXP_MIN_ARG { x } else { EXP_MIN_ARG };
+    let t = xc * LOG2E + SHIFT;
+    let k = t - SHIFT;
+    let r = (xc - k * LN2_HI) - k * LN2_LO;
+    // The small tail `sum_{n=4}^{13} r^(n-4) / n!` by Estrin's scheme (short dependency chains,
+    // its rounding is far below an ulp of the result), then the leading terms by Horner's rule.
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let q0 = 1.0 / 24.0 + r * (1.0 / 120.0);
+    let q1 = 1.0 / 720.0 + r * (1.0 / 5_040.0);
+    let q2 = 1.0 / 40_320.0 + r * (1.0 / 362_880.0);
+    let q3 = 1.0 / 3_628_800.0 + r * (1.0 / 39_916_800.0);
+    let q4 = 1.0 / 479_001_600.0 + r * (1.0 / 6_227_020_800.0);
+    let tail = (q0 + q1 * r2) + (q2 + q3 * r2) * r4 + q4 * (r4 * r4);
+    let p = 1.0 + r * (1.0 + r * (0.5 + r * (1.0 / 6.0 + r * tail)));
+    // The low bits of `t` hold `k` (two's complement in the mantissa); shifted into the
+    // exponent field with the bias they make `2^k` (k is in [-1022, 0] here).
+    let scale = f64::from_bits(t.to_bits().wrapping_add(1023) << 52);
+    if x > EXP_MIN_ARG {
+        p * scale
+    } else {
+        0.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn ulps(a: f64, b: f64) -> u64 {
+        a.to_bits().abs_diff(b.to_bits())
+    }
+
+    #[test]
+    fn exp_is_within_two_ulp_of_std_on_the_range_used() {
+        // Every point of a dense grid over [-708, 0], and a finer one near 0 where most
+        // responsibilities live, must be within 2 ulp of std's exp (1 ulp is what we measure);
+        // below the range and for -inf the result is exactly 0.
+        let mut worst = 0;
+        let n = 2_000_000;
+        for i in 0..=n {
+            let x = EXP_MIN_ARG * (i as f64 / n as f64) + 1e-9;
+            let x = x.min(0.0);
+            worst = worst.max(ulps(exp_nonpositive(x), x.exp()));
+        }
+        for i in 0..=200_000 {
+            let x = -(i as f64) * 1e-5;
+            worst = worst.max(ulps(exp_nonpositive(x), x.exp()));
+        }
+        for x in [0.0, -0.0, -f64::MIN_POSITIVE, -1e-300, -0.5 * std::f64::consts::LN_2, -700.0, -707.999] {
+            worst = worst.max(ulps(exp_nonpositive(x), x.exp()));
+        }
+        eprintln!("exp_nonpositive: worst error {worst} ulp");
+        assert!(worst <= 2, "worst error {worst} ulp");
+        assert_eq!(exp_nonpositive(-709.0), 0.0);
+        assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
+        assert_eq!(exp_nonpositive(f64::NAN), 0.0);
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+    }
 
     #[test]
     fn cholesky_inverse_matches_nalgebra() {
