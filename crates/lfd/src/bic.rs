@@ -8,7 +8,7 @@
 use rand::Rng;
 
 use crate::gmm::{GaussianMixture, GmmError, GmmParams};
-use crate::samples::Samples;
+use crate::samples::{Samples, SamplesView};
 
 /// Number of free parameters of a full-covariance mixture: `(K-1) + K D + K D(D+1)/2`.
 pub fn n_parameters(n_components: usize, n_dims: usize) -> usize {
@@ -115,13 +115,14 @@ pub struct KSelection {
 /// with more parameters than the effective samples carry ([`max_components`]; the smallest
 /// K of the range is always tried), and K whose fit fails when a smaller K already fitted)
 /// with the settings of `template` and picks the smallest BIC under `effective`.
-pub fn select_k(
-    samples: &Samples,
+pub fn select_k<'a>(
+    samples: impl Into<SamplesView<'a>>,
     k_range: std::ops::RangeInclusive<usize>,
     template: &GmmParams,
     effective: EffectiveSamples,
     rng: &mut impl Rng,
 ) -> Result<KSelection, GmmError> {
+    let samples = samples.into();
     let n_eff = effective.count(samples.n_samples());
     let mut scores = Vec::new();
     let mut best: Option<(f64, usize, GaussianMixture)> = None;

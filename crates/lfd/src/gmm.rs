@@ -30,7 +30,7 @@ use thiserror::Error;
 
 use crate::kmeans::{KMeansError, KMeansParams};
 use crate::linalg;
-use crate::samples::Samples;
+use crate::samples::{Samples, SamplesView};
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
@@ -328,12 +328,13 @@ impl GaussianMixture {
     /// The hard-assignment M-step: one component per label value, as the k-means start uses.
     /// `reg_covar` is added to each covariance diagonal; an empty label gets the overall
     /// mean, a tiny weight and `reg_covar I`.
-    pub fn from_labels(
-        samples: &Samples,
+    pub fn from_labels<'a>(
+        samples: impl Into<SamplesView<'a>>,
         labels: &[usize],
         n_components: usize,
         reg_covar: f64,
     ) -> Result<Self, GmmError> {
+        let samples = samples.into();
         let d = samples.n_dims();
         let n = samples.n_samples();
         if labels.len() != n {
@@ -472,7 +473,7 @@ impl GaussianMixture {
         self.fit
     }
 
-    fn check_dims(&self, samples: &Samples) -> Result<(), GmmError> {
+    fn check_dims(&self, samples: SamplesView<'_>) -> Result<(), GmmError> {
         if samples.n_dims() != self.n_dims {
             return Err(GmmError::DimensionMismatch { expected: self.n_dims, got: samples.n_dims() });
         }
@@ -498,7 +499,8 @@ impl GaussianMixture {
     }
 
     /// `ln p(x)` of every sample.
-    pub fn score_samples(&self, samples: &Samples) -> Result<Vec<f64>, GmmError> {
+    pub fn score_samples<'a>(&self, samples: impl Into<SamplesView<'a>>) -> Result<Vec<f64>, GmmError> {
+        let samples = samples.into();
         self.check_dims(samples)?;
         let mut lp = vec![0.0; self.n_components()];
         Ok(samples
@@ -511,31 +513,32 @@ impl GaussianMixture {
     }
 
     /// Mean log-likelihood per sample.
-    pub fn log_likelihood(&self, samples: &Samples) -> Result<f64, GmmError> {
+    pub fn log_likelihood<'a>(&self, samples: impl Into<SamplesView<'a>>) -> Result<f64, GmmError> {
+        let samples = samples.into();
         self.check_dims(samples)?;
         let mut stats = Stats::new(self.n_components(), self.n_dims);
         let sum = em_pass::<false>(self.n_dims, self.n_components(), samples.as_slice(), &self.derived, &mut stats);
         Ok(sum / samples.n_samples() as f64)
     }
 
-    /// Responsibilities `p(k | x)`, one row per sample, each row summing to 1.
-    pub fn predict_proba(&self, samples: &Samples) -> Result<DMatrix<f64>, GmmError> {
+    /// Responsibilities `p(k | x)`, row-major `n_samples x K` (one row per sample, each
+    /// summing to 1), in the layout numpy and `Samples` use.
+    pub fn predict_proba<'a>(&self, samples: impl Into<SamplesView<'a>>) -> Result<Vec<f64>, GmmError> {
+        let samples = samples.into();
         self.check_dims(samples)?;
         let k = self.n_components();
-        let mut out = DMatrix::zeros(samples.n_samples(), k);
-        let mut lp = vec![0.0; k];
-        for (i, x) in samples.rows().enumerate() {
-            self.joint_log_prob(x, &mut lp);
-            let lse = log_sum_exp(&lp);
-            for c in 0..k {
-                out[(i, c)] = (lp[c] - lse).exp();
-            }
+        let mut out = vec![0.0; samples.n_samples() * k];
+        for (x, row) in samples.rows().zip(out.chunks_exact_mut(k)) {
+            self.joint_log_prob(x, row);
+            let lse = log_sum_exp(row);
+            row.iter_mut().for_each(|v| *v = (*v - lse).exp());
         }
         Ok(out)
     }
 
     /// Most responsible component of every sample.
-    pub fn predict(&self, samples: &Samples) -> Result<Vec<usize>, GmmError> {
+    pub fn predict<'a>(&self, samples: impl Into<SamplesView<'a>>) -> Result<Vec<usize>, GmmError> {
+        let samples = samples.into();
         self.check_dims(samples)?;
         let mut lp = vec![0.0; self.n_components()];
         Ok(samples
@@ -580,7 +583,12 @@ impl GaussianMixture {
 
     /// One EM iteration from this model on `samples`: returns the updated model and the
     /// mean log-likelihood of *this* model (the value the stopping rule compares).
-    pub fn em_step(&self, samples: &Samples, reg_covar: f64) -> Result<(GaussianMixture, f64), GmmError> {
+    pub fn em_step<'a>(
+        &self,
+        samples: impl Into<SamplesView<'a>>,
+        reg_covar: f64,
+    ) -> Result<(GaussianMixture, f64), GmmError> {
+        let samples = samples.into();
         self.check_dims(samples)?;
         if !(reg_covar.is_finite() && reg_covar >= 0.0) {
             return Err(GmmError::InvalidRegCovar(reg_covar));
@@ -875,7 +883,7 @@ impl GmmValidParams {
         &self.0
     }
 
-    fn check_data(&self, samples: &Samples) -> Result<(), GmmError> {
+    fn check_data(&self, samples: SamplesView<'_>) -> Result<(), GmmError> {
         if self.0.n_components > samples.n_samples() {
             return Err(GmmError::TooManyComponents {
                 n_components: self.0.n_components,
@@ -886,7 +894,12 @@ impl GmmValidParams {
     }
 
     /// Fits with `n_init` k-means++ starts (seeds drawn from `rng`), keeping the best.
-    pub fn fit(&self, samples: &Samples, rng: &mut impl Rng) -> Result<GaussianMixture, GmmError> {
+    pub fn fit<'a>(
+        &self,
+        samples: impl Into<SamplesView<'a>>,
+        rng: &mut impl Rng,
+    ) -> Result<GaussianMixture, GmmError> {
+        let samples = samples.into();
         self.check_data(samples)?;
         let kmeans = KMeansParams::new(self.0.n_components).check()?;
         let mut best: Option<GaussianMixture> = None;
@@ -918,7 +931,12 @@ impl GmmValidParams {
 
     /// Runs EM from the given initial mixture (its weights, means and covariances are used
     /// as they are; `reg_covar` applies from the first M-step on).
-    pub fn fit_from(&self, samples: &Samples, init: &GaussianMixture) -> Result<GaussianMixture, GmmError> {
+    pub fn fit_from<'a>(
+        &self,
+        samples: impl Into<SamplesView<'a>>,
+        init: &GaussianMixture,
+    ) -> Result<GaussianMixture, GmmError> {
+        let samples = samples.into();
         if init.n_dims != samples.n_dims() {
             return Err(GmmError::DimensionMismatch { expected: init.n_dims, got: samples.n_dims() });
         }
@@ -1101,8 +1119,9 @@ mod tests {
             let s = two_blobs(120, seed);
             let model = GmmParams::new(k).check().unwrap().fit(&s, &mut ChaCha8Rng::seed_from_u64(seed)).unwrap();
             let r = model.predict_proba(&s).unwrap();
-            for row in r.row_iter() {
-                prop_assert!((row.sum() - 1.0).abs() < 1e-9);
+            prop_assert_eq!(r.len(), s.n_samples() * k);
+            for row in r.chunks_exact(k) {
+                prop_assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-9);
                 prop_assert!(row.iter().all(|v| *v >= 0.0));
             }
         }

@@ -5,7 +5,7 @@
 use rand::Rng;
 use thiserror::Error;
 
-use crate::samples::Samples;
+use crate::samples::SamplesView;
 
 /// Why k-means refused its parameters or data.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -103,7 +103,12 @@ impl KMeansValidParams {
     /// k-means++ seeding: the first centre uniformly, then each next centre drawn with
     /// probability proportional to the squared distance to the nearest centre so far,
     /// keeping the best of `2 + ln k` candidates (the greedy variant).
-    pub fn seed_centroids(&self, samples: &Samples, rng: &mut impl Rng) -> Result<Vec<f64>, KMeansError> {
+    pub fn seed_centroids<'a>(
+        &self,
+        samples: impl Into<SamplesView<'a>>,
+        rng: &mut impl Rng,
+    ) -> Result<Vec<f64>, KMeansError> {
+        let samples = samples.into();
         let k = self.0.n_clusters;
         let n = samples.n_samples();
         let d = samples.n_dims();
@@ -157,7 +162,8 @@ impl KMeansValidParams {
 
     /// Seeds with k-means++ and runs Lloyd iterations until the centroids stop moving.
     /// An empty cluster is moved to the sample farthest from its centroid.
-    pub fn fit(&self, samples: &Samples, rng: &mut impl Rng) -> Result<KMeans, KMeansError> {
+    pub fn fit<'a>(&self, samples: impl Into<SamplesView<'a>>, rng: &mut impl Rng) -> Result<KMeans, KMeansError> {
+        let samples = samples.into();
         let mut centroids = self.seed_centroids(samples, rng)?;
         let k = self.0.n_clusters;
         let n = samples.n_samples();
@@ -203,7 +209,7 @@ impl KMeansValidParams {
 }
 
 /// Assigns every sample to its nearest centroid; returns the inertia.
-fn assign(samples: &Samples, centroids: &[f64], k: usize, labels: &mut [usize], dist: &mut [f64]) -> f64 {
+fn assign(samples: SamplesView<'_>, centroids: &[f64], k: usize, labels: &mut [usize], dist: &mut [f64]) -> f64 {
     let d = samples.n_dims();
     let mut inertia = 0.0;
     for (i, x) in samples.rows().enumerate() {
@@ -226,6 +232,7 @@ fn assign(samples: &Samples, centroids: &[f64], k: usize, labels: &mut [usize], 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::samples::Samples;
     use proptest::prelude::{prop_assert, prop_assert_eq, proptest};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;

@@ -57,7 +57,7 @@ pub use gmm::{FitInfo, GaussianMixture, GmmError, GmmParams, GmmRecord, GmmValid
 pub use gmr::{Gmr, GmrCovariance, GmrError, GmrOutput};
 pub use kinematics::{IkParams, IkSolution, JointRecording, KinematicsError, Playback, Pose, ServoParams};
 pub use kmeans::{KMeans, KMeansError, KMeansParams};
-pub use samples::{Samples, SamplesError};
+pub use samples::{Samples, SamplesError, SamplesView};
 pub use task::{
     Components, FrameKind, KChoice, KeyPoint, LearnParams, ModelSize, MotionLimits, ObjectPositions, ReproduceParams,
     Reproduction, RunState, TaskError, TaskModel, TaskModelRecord,

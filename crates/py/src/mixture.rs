@@ -5,25 +5,55 @@
 use crate::{value_error, Np1, Np2};
 use help_lfd::{
     Alignment, Components, Demonstrations, GaussianMixture, GmmParams, Gmr, GmrCovariance, LearnParams,
-    ReproduceParams, Samples, TaskModel,
+    ReproduceParams, Samples, SamplesView, TaskModel,
 };
 use nalgebra::{DMatrix, DVector};
 use numpy::ndarray::{Array2, Array3};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayLike3};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayLike3,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyAttributeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rand::{Rng as _, SeedableRng};
 
-/// Samples from a 2-D array, one copy (help-lfd's `Samples` owns its row-major buffer).
-fn samples(x: &PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<Samples> {
-    let view = x.as_array();
-    let (_, d) = view.dim();
-    let values = match view.as_slice() {
-        Some(s) => s.to_vec(),
-        None => view.iter().copied().collect(),
-    };
-    Samples::new(d, values).map_err(value_error)
+/// The samples of a 2-D array, read in place or copied once.
+enum Data<'a> {
+    /// A C-contiguous float64 array: help-lfd reads numpy's buffer itself.
+    Borrowed(SamplesView<'a>),
+    /// Any other layout (Fortran order, a strided slice), copied into row-major order.
+    Owned(Samples),
+}
+
+impl Data<'_> {
+    fn view(&self) -> SamplesView<'_> {
+        match self {
+            Data::Borrowed(view) => *view,
+            Data::Owned(samples) => samples.view(),
+        }
+    }
+}
+
+/// The samples of `x` without a copy when it is C-contiguous float64 (numpy's default layout);
+/// otherwise one copy into row-major order. Arrays of another dtype (float32, int) are converted
+/// to float64 by numpy before this, which is a copy too.
+fn samples<'a>(x: &'a PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<Data<'a>> {
+    let (_, d) = x.as_array().dim();
+    if x.is_c_contiguous() {
+        if let Ok(values) = x.as_slice() {
+            return SamplesView::new(d, values).map(Data::Borrowed).map_err(value_error);
+        }
+    }
+    Samples::new(d, x.as_array().iter().copied().collect()).map(Data::Owned).map_err(value_error)
+}
+
+/// Test hook: the address of the buffer a fit of `x` would read, and whether it is `x`'s own
+/// (True) or a copy (False). The tests compare it with numpy's `x.ctypes.data`.
+#[pyfunction]
+fn _samples_address(x: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<(usize, bool)> {
+    let data = samples(&x)?;
+    Ok((data.view().as_slice().as_ptr() as usize, matches!(data, Data::Borrowed(_))))
 }
 
 fn not_fitted() -> PyErr {
@@ -37,73 +67,146 @@ fn not_fitted() -> PyErr {
 /// the same model. `lower_bound_` is the mean log-likelihood of the final parameters.
 #[pyclass(module = "helplab._core", name = "GaussianMixture", subclass)]
 pub struct PyGaussianMixture {
-    /// Number of components K.
+    /// Number of components K (default 1).
     #[pyo3(get, set)]
-    n_components: usize,
+    n_components: Py<PyAny>,
     /// Only "full".
     #[pyo3(get, set)]
-    covariance_type: String,
-    /// Stop when the mean log-likelihood changes by less than this.
+    covariance_type: Py<PyAny>,
+    /// Stop when the mean log-likelihood changes by less than this (default 1e-3).
     #[pyo3(get, set)]
-    tol: f64,
-    /// Added to every covariance's diagonal.
+    tol: Py<PyAny>,
+    /// Added to every covariance's diagonal (default 1e-6).
     #[pyo3(get, set)]
-    reg_covar: f64,
-    /// EM iterations at most.
+    reg_covar: Py<PyAny>,
+    /// EM iterations at most (default 100).
     #[pyo3(get, set)]
-    max_iter: usize,
-    /// Restarts; the best log-likelihood is kept.
+    max_iter: Py<PyAny>,
+    /// Restarts; the best log-likelihood is kept (default 1).
     #[pyo3(get, set)]
-    n_init: usize,
+    n_init: Py<PyAny>,
     /// Only "kmeans" (k-means++ then Lloyd).
     #[pyo3(get, set)]
-    init_params: String,
+    init_params: Py<PyAny>,
     /// Seed of the starts (None: a fresh one per fit).
     #[pyo3(get, set)]
-    random_state: Option<u64>,
+    random_state: Py<PyAny>,
     /// Initial weights (K), or None.
     #[pyo3(get, set)]
-    weights_init: Option<Py<PyAny>>,
+    weights_init: Py<PyAny>,
     /// Initial means (K, D), or None.
     #[pyo3(get, set)]
-    means_init: Option<Py<PyAny>>,
+    means_init: Py<PyAny>,
     /// Initial precisions (K, D, D), or None.
     #[pyo3(get, set)]
-    precisions_init: Option<Py<PyAny>>,
+    precisions_init: Py<PyAny>,
     model: Option<GaussianMixture>,
 }
 
+/// The constructor's parameters in scikit-learn's order (sorted by name), each with its default
+/// (None for those whose default is None).
+const PARAMETERS: [&str; 11] = [
+    "covariance_type",
+    "init_params",
+    "max_iter",
+    "means_init",
+    "n_components",
+    "n_init",
+    "precisions_init",
+    "random_state",
+    "reg_covar",
+    "tol",
+    "weights_init",
+];
+
+/// A parameter's value as `T`, or a ValueError naming it.
+fn parameter<'py, T: pyo3::conversion::FromPyObjectOwned<'py>>(
+    py: Python<'py>,
+    name: &str,
+    value: &Py<PyAny>,
+) -> PyResult<T> {
+    let value = value.bind(py);
+    value.extract::<T>().map_err(|e| {
+        let e: PyErr = e.into();
+        value_error(format!("{name} = {value}: {e}"))
+    })
+}
+
 impl PyGaussianMixture {
+    /// EM on `data` with the interpreter released; the fitted model replaces the previous one.
+    fn fit_view(slf: &Bound<'_, Self>, data: SamplesView<'_>) -> PyResult<()> {
+        let py = slf.py();
+        let (params, initial, seed) = {
+            let this = slf.borrow();
+            (this.params(py)?, this.initial(py)?, this.seed(py)?)
+        };
+        let valid = params.check().map_err(value_error)?;
+        let model = py
+            .detach(|| match &initial {
+                Some(init) => valid.fit_from(data, init),
+                None => valid.fit(data, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed)),
+            })
+            .map_err(value_error)?;
+        slf.borrow_mut().model = Some(model);
+        Ok(())
+    }
+
     fn model(&self) -> PyResult<&GaussianMixture> {
         self.model.as_ref().ok_or_else(not_fitted)
     }
 
-    fn params(&self) -> PyResult<GmmParams> {
-        if self.covariance_type != "full" {
+    fn params(&self, py: Python<'_>) -> PyResult<GmmParams> {
+        let covariance_type: String = parameter(py, "covariance_type", &self.covariance_type)?;
+        if covariance_type != "full" {
+            return Err(value_error(format!("covariance_type {covariance_type:?} is not supported: use \"full\"")));
+        }
+        let init_params: String = parameter(py, "init_params", &self.init_params)?;
+        if init_params != "kmeans" {
             return Err(value_error(format!(
-                "covariance_type {:?} is not supported: use \"full\"",
-                self.covariance_type
+                "init_params {init_params:?} is not supported: use \"kmeans\" (k-means++ then Lloyd), or give weights_init, means_init and precisions_init"
             )));
         }
-        if self.init_params != "kmeans" {
-            return Err(value_error(format!(
-                "init_params {:?} is not supported: use \"kmeans\" (k-means++ then Lloyd), or give weights_init, means_init and precisions_init",
-                self.init_params
-            )));
-        }
-        let params = GmmParams::new(self.n_components)
-            .tol(self.tol)
-            .reg_covar(self.reg_covar)
-            .max_iter(self.max_iter)
-            .n_init(self.n_init);
+        let params = GmmParams::new(parameter(py, "n_components", &self.n_components)?)
+            .tol(parameter(py, "tol", &self.tol)?)
+            .reg_covar(parameter(py, "reg_covar", &self.reg_covar)?)
+            .max_iter(parameter(py, "max_iter", &self.max_iter)?)
+            .n_init(parameter(py, "n_init", &self.n_init)?);
         params.check().map_err(value_error)?;
         Ok(params)
     }
 
+    /// The seed of `random_state`, or a fresh one when it is None.
+    fn seed(&self, py: Python<'_>) -> PyResult<u64> {
+        let seed: Option<u64> = parameter(py, "random_state", &self.random_state)?;
+        Ok(seed.unwrap_or_else(|| rand::thread_rng().gen()))
+    }
+
+    /// The parameters by name, in [`PARAMETERS`]' order.
+    fn parameter_values(&self) -> [&Py<PyAny>; 11] {
+        [
+            &self.covariance_type,
+            &self.init_params,
+            &self.max_iter,
+            &self.means_init,
+            &self.n_components,
+            &self.n_init,
+            &self.precisions_init,
+            &self.random_state,
+            &self.reg_covar,
+            &self.tol,
+            &self.weights_init,
+        ]
+    }
+
     /// The user's initial mixture, when all three of weights, means and precisions are given.
     fn initial(&self, py: Python<'_>) -> PyResult<Option<GaussianMixture>> {
-        let (Some(w), Some(m), Some(p)) = (&self.weights_init, &self.means_init, &self.precisions_init) else {
-            if self.weights_init.is_some() || self.means_init.is_some() || self.precisions_init.is_some() {
+        fn given<'a>(py: Python<'_>, v: &'a Py<PyAny>) -> Option<&'a Py<PyAny>> {
+            (!v.is_none(py)).then_some(v)
+        }
+        let (Some(w), Some(m), Some(p)) =
+            (given(py, &self.weights_init), given(py, &self.means_init), given(py, &self.precisions_init))
+        else {
+            if [&self.weights_init, &self.means_init, &self.precisions_init].iter().any(|v| !v.is_none(py)) {
                 return Err(value_error(
                     "give weights_init, means_init and precisions_init together (or none of them)",
                 ));
@@ -136,41 +239,47 @@ impl PyGaussianMixture {
 
 #[pymethods]
 impl PyGaussianMixture {
+    /// The parameters are kept as the objects given (scikit-learn's `clone` checks that
+    /// `get_params` returns them unchanged) and checked by `fit`; None stands for the default.
     #[new]
-    #[pyo3(signature = (n_components=1, *, covariance_type="full".to_string(), tol=1e-3, reg_covar=1e-6,
-        max_iter=100, n_init=1, init_params="kmeans".to_string(), weights_init=None, means_init=None,
+    #[pyo3(signature = (n_components=None, *, covariance_type=None, tol=None, reg_covar=None,
+        max_iter=None, n_init=None, init_params=None, weights_init=None, means_init=None,
         precisions_init=None, random_state=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        n_components: usize,
-        covariance_type: String,
-        tol: f64,
-        reg_covar: f64,
-        max_iter: usize,
-        n_init: usize,
-        init_params: String,
+        py: Python<'_>,
+        n_components: Option<Py<PyAny>>,
+        covariance_type: Option<Py<PyAny>>,
+        tol: Option<Py<PyAny>>,
+        reg_covar: Option<Py<PyAny>>,
+        max_iter: Option<Py<PyAny>>,
+        n_init: Option<Py<PyAny>>,
+        init_params: Option<Py<PyAny>>,
         weights_init: Option<Py<PyAny>>,
         means_init: Option<Py<PyAny>>,
         precisions_init: Option<Py<PyAny>>,
-        random_state: Option<u64>,
-    ) -> Self {
-        Self {
-            n_components,
-            covariance_type,
-            tol,
-            reg_covar,
-            max_iter,
-            n_init,
-            init_params,
-            random_state,
-            weights_init,
-            means_init,
-            precisions_init,
+        random_state: Option<Py<PyAny>>,
+    ) -> PyResult<Self> {
+        let or = |value: Option<Py<PyAny>>, default: Bound<'_, PyAny>| value.unwrap_or_else(|| default.unbind());
+        let none = || py.None();
+        Ok(Self {
+            n_components: or(n_components, 1usize.into_pyobject(py)?.into_any()),
+            covariance_type: or(covariance_type, "full".into_pyobject(py)?.into_any()),
+            tol: or(tol, 1e-3f64.into_pyobject(py)?.into_any()),
+            reg_covar: or(reg_covar, 1e-6f64.into_pyobject(py)?.into_any()),
+            max_iter: or(max_iter, 100usize.into_pyobject(py)?.into_any()),
+            n_init: or(n_init, 1usize.into_pyobject(py)?.into_any()),
+            init_params: or(init_params, "kmeans".into_pyobject(py)?.into_any()),
+            random_state: random_state.unwrap_or_else(none),
+            weights_init: weights_init.unwrap_or_else(none),
+            means_init: means_init.unwrap_or_else(none),
+            precisions_init: precisions_init.unwrap_or_else(none),
             model: None,
-        }
+        })
     }
 
-    /// Fits by EM (the interpreter is released meanwhile); returns self.
+    /// Fits by EM (the interpreter is released meanwhile); returns self. A C-contiguous float64
+    /// `x` is read in place; other layouts and dtypes are copied once (see `_samples_address`).
     #[pyo3(signature = (x, y=None))]
     fn fit<'py>(
         slf: Bound<'py, Self>,
@@ -178,20 +287,7 @@ impl PyGaussianMixture {
         y: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, Self>> {
         let _ = y;
-        let py = slf.py();
-        let data = samples(&x)?;
-        let (params, initial, seed) = {
-            let this = slf.borrow();
-            (this.params()?, this.initial(py)?, this.random_state.unwrap_or_else(|| rand::thread_rng().gen()))
-        };
-        let valid = params.check().map_err(value_error)?;
-        let model = py
-            .detach(|| match &initial {
-                Some(init) => valid.fit_from(&data, init),
-                None => valid.fit(&data, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed)),
-            })
-            .map_err(value_error)?;
-        slf.borrow_mut().model = Some(model);
+        Self::fit_view(&slf, samples(&x)?.view())?;
         Ok(slf)
     }
 
@@ -202,12 +298,12 @@ impl PyGaussianMixture {
         x: PyArrayLike2<'py, f64, AllowTypeChange>,
         y: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let _ = y;
         let data = samples(&x)?;
-        let py = slf.py();
-        let fitted = Self::fit(slf, x, y)?;
-        let this = fitted.borrow();
-        let labels = this.model()?.predict(&data).map_err(value_error)?;
-        Ok(labels.into_iter().map(|l| l as i64).collect::<Vec<_>>().into_pyarray(py))
+        Self::fit_view(&slf, data.view())?;
+        let this = slf.borrow();
+        let labels = this.model()?.predict(data.view()).map_err(value_error)?;
+        Ok(labels.into_iter().map(|l| l as i64).collect::<Vec<_>>().into_pyarray(slf.py()))
     }
 
     /// The most responsible component of every sample.
@@ -218,7 +314,7 @@ impl PyGaussianMixture {
     ) -> PyResult<Bound<'py, PyArray1<i64>>> {
         let data = samples(&x)?;
         let model = self.model()?;
-        let labels = py.detach(|| model.predict(&data)).map_err(value_error)?;
+        let labels = py.detach(|| model.predict(data.view())).map_err(value_error)?;
         Ok(labels.into_iter().map(|l| l as i64).collect::<Vec<_>>().into_pyarray(py))
     }
 
@@ -230,9 +326,10 @@ impl PyGaussianMixture {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let data = samples(&x)?;
         let model = self.model()?;
-        let proba = py.detach(|| model.predict_proba(&data)).map_err(value_error)?;
-        let (n, k) = proba.shape();
-        Ok(Array2::from_shape_fn((n, k), |(i, c)| proba[(i, c)]).into_pyarray(py))
+        let n = data.view().n_samples();
+        let proba = py.detach(|| model.predict_proba(data.view())).map_err(value_error)?;
+        // The row-major buffer becomes the array's own: no copy.
+        Ok(Array2::from_shape_vec((n, model.n_components()), proba).map_err(value_error)?.into_pyarray(py))
     }
 
     /// `ln p(x)` of every sample.
@@ -243,7 +340,7 @@ impl PyGaussianMixture {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let data = samples(&x)?;
         let model = self.model()?;
-        Ok(py.detach(|| model.score_samples(&data)).map_err(value_error)?.into_pyarray(py))
+        Ok(py.detach(|| model.score_samples(data.view())).map_err(value_error)?.into_pyarray(py))
     }
 
     /// Mean log-likelihood per sample.
@@ -257,24 +354,24 @@ impl PyGaussianMixture {
         let _ = y;
         let data = samples(&x)?;
         let model = self.model()?;
-        py.detach(|| model.log_likelihood(&data)).map_err(value_error)
+        py.detach(|| model.log_likelihood(data.view())).map_err(value_error)
     }
 
     /// Bayesian information criterion on `x` (lower is better), scikit-learn's definition.
     fn bic(&self, py: Python<'_>, x: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<f64> {
         let data = samples(&x)?;
         let model = self.model()?;
-        let ll = py.detach(|| model.log_likelihood(&data)).map_err(value_error)?;
-        Ok(help_lfd::bic::bic(ll, data.n_samples() as f64, model.n_components(), model.n_dims()))
+        let ll = py.detach(|| model.log_likelihood(data.view())).map_err(value_error)?;
+        Ok(help_lfd::bic::bic(ll, data.view().n_samples() as f64, model.n_components(), model.n_dims()))
     }
 
     /// Akaike information criterion on `x` (lower is better), scikit-learn's definition.
     fn aic(&self, py: Python<'_>, x: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<f64> {
         let data = samples(&x)?;
         let model = self.model()?;
-        let ll = py.detach(|| model.log_likelihood(&data)).map_err(value_error)?;
+        let ll = py.detach(|| model.log_likelihood(data.view())).map_err(value_error)?;
         let p = help_lfd::bic::n_parameters(model.n_components(), model.n_dims()) as f64;
-        Ok(-2.0 * ll * data.n_samples() as f64 + 2.0 * p)
+        Ok(-2.0 * ll * data.view().n_samples() as f64 + 2.0 * p)
     }
 
     /// `(X, y)`: `n_samples` draws and their components, grouped by component as scikit-learn
@@ -285,7 +382,7 @@ impl PyGaussianMixture {
             return Err(value_error("n_samples must be at least 1"));
         }
         let model = self.model()?;
-        let seed = self.random_state.unwrap_or_else(|| rand::thread_rng().gen());
+        let seed = self.seed(py)?;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let (k, d) = (model.n_components(), model.n_dims());
         let mut counts = vec![0usize; k];
@@ -378,47 +475,62 @@ impl PyGaussianMixture {
         Ok(self.model()?.n_dims())
     }
 
+    /// Whether `fit` has run: what scikit-learn's `check_is_fitted` asks.
+    fn __sklearn_is_fitted__(&self) -> bool {
+        self.model.is_some()
+    }
+
     /// The model as `helplab gmm fit --json` prints it.
     fn to_json(&self) -> PyResult<String> {
         let record = self.model()?.to_record();
         serde_json::to_string(&record).map_err(value_error)
     }
 
-    /// The constructor's parameters, as scikit-learn's `get_params`.
+    /// The constructor's parameters, as scikit-learn's `get_params`: the objects given (or the
+    /// defaults), sorted by name.
     #[pyo3(signature = (deep=true))]
     fn get_params<'py>(&self, py: Python<'py>, deep: bool) -> PyResult<Bound<'py, PyDict>> {
         let _ = deep;
         let d = PyDict::new(py);
-        d.set_item("n_components", self.n_components)?;
-        d.set_item("covariance_type", &self.covariance_type)?;
-        d.set_item("tol", self.tol)?;
-        d.set_item("reg_covar", self.reg_covar)?;
-        d.set_item("max_iter", self.max_iter)?;
-        d.set_item("n_init", self.n_init)?;
-        d.set_item("init_params", &self.init_params)?;
-        d.set_item("weights_init", self.weights_init.as_ref().map(|o| o.clone_ref(py)))?;
-        d.set_item("means_init", self.means_init.as_ref().map(|o| o.clone_ref(py)))?;
-        d.set_item("precisions_init", self.precisions_init.as_ref().map(|o| o.clone_ref(py)))?;
-        d.set_item("random_state", self.random_state)?;
+        for (name, value) in PARAMETERS.iter().zip(self.parameter_values()) {
+            d.set_item(name, value.clone_ref(py))?;
+        }
         Ok(d)
     }
 
     /// Sets constructor parameters by name, as scikit-learn's `set_params`; returns self.
     #[pyo3(signature = (**params))]
     fn set_params<'py>(slf: Bound<'py, Self>, params: Option<Bound<'py, PyDict>>) -> PyResult<Bound<'py, Self>> {
-        let known = slf.borrow().get_params(slf.py(), false)?;
         for (key, value) in params.iter().flat_map(|p| p.iter()) {
-            if !known.contains(&key)? {
-                return Err(value_error(format!("GaussianMixture has no parameter {key}")));
+            let name: String = key.extract()?;
+            if !PARAMETERS.contains(&name.as_str()) {
+                return Err(value_error(format!(
+                    "GaussianMixture has no parameter {name}: the parameters are {}",
+                    PARAMETERS.join(", ")
+                )));
             }
-            slf.setattr(key.cast::<pyo3::types::PyString>()?, value)?;
+            slf.setattr(name.as_str(), value)?;
         }
         Ok(slf)
     }
 
-    fn __repr__(&self) -> String {
-        let seed = self.random_state.map_or_else(|| "None".to_string(), |s| s.to_string());
-        format!("GaussianMixture(n_components={}, random_state={seed})", self.n_components)
+    /// scikit-learn's style: the parameters that differ from their defaults, sorted by name.
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let defaults = Self::new(py, None, None, None, None, None, None, None, None, None, None, None)?;
+        let mut parts = Vec::new();
+        for ((name, value), default) in PARAMETERS.iter().zip(self.parameter_values()).zip(defaults.parameter_values())
+        {
+            let (value, default) = (value.bind(py), default.bind(py));
+            let same = if default.is_none() {
+                value.is_none()
+            } else {
+                value.eq(default).unwrap_or(false) && value.get_type().is(&default.get_type())
+            };
+            if !same {
+                parts.push(format!("{name}={}", value.repr()?));
+            }
+        }
+        Ok(format!("GaussianMixture({})", parts.join(", ")))
     }
 }
 
@@ -612,5 +724,6 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGaussianMixture>()?;
     m.add_class::<PyGmr>()?;
     m.add_class::<PyTaskModel>()?;
+    m.add_function(wrap_pyfunction!(_samples_address, m)?)?;
     Ok(())
 }

@@ -84,7 +84,10 @@ def test_scikit_learn_names_and_shapes():
         gm.set_params(colour="blue")
     copy = helplab.GaussianMixture(**gm.get_params())
     assert copy.get_params() == gm.get_params()
-    assert repr(gm) == "GaussianMixture(n_components=3, random_state=0)"
+    sklearn_mixture = pytest.importorskip("sklearn.mixture")
+    # scikit-learn's style: the parameters that differ from the defaults, sorted by name.
+    assert repr(gm) == repr(sklearn_mixture.GaussianMixture(n_components=3, max_iter=7, random_state=0))
+    assert repr(helplab.GaussianMixture()) == "GaussianMixture()"
     labels = helplab.GaussianMixture(3, random_state=0).fit_predict(x)
     np.testing.assert_array_equal(labels, gm.predict(x))
     # Lists and Fortran-ordered arrays are accepted as well.
@@ -165,3 +168,58 @@ def test_task_model_learns_and_reproduces():
     assert again.objects == model.objects
     with pytest.raises(ValueError):
         helplab.TaskModel.learn(text, alignment="sideways")
+
+
+def test_a_c_contiguous_float64_array_is_fitted_in_place_and_other_layouts_are_copied():
+    # The address help-lfd reads is numpy's own buffer for a C-contiguous float64 array; a
+    # Fortran-ordered, strided or float32 array is copied (once) and fits the same model.
+    x = np.ascontiguousarray(blobs(n=400, seed=3))
+    address, borrowed = helplab._core._samples_address(x)
+    assert borrowed and address == x.ctypes.data
+    reference = helplab.GaussianMixture(3, random_state=5).fit(x)
+    for other in [np.asfortranarray(x), np.repeat(x, 2, axis=0)[::2]]:
+        address, borrowed = helplab._core._samples_address(other)
+        assert not borrowed and address != other.ctypes.data
+        again = helplab.GaussianMixture(3, random_state=5).fit(other)
+        np.testing.assert_array_equal(again.means_, reference.means_)
+    # A float32 array is converted to float64 by numpy (a copy), which is then read in place.
+    single = x.astype(np.float32)
+    address, _ = helplab._core._samples_address(single)
+    assert address != single.ctypes.data
+    fitted = helplab.GaussianMixture(3, random_state=5).fit(single)
+    exact = helplab.GaussianMixture(3, random_state=5).fit(single.astype(np.float64))
+    np.testing.assert_array_equal(fitted.means_, exact.means_)
+    proba = reference.predict_proba(x)
+    assert proba.shape == (400, 3) and proba.flags.c_contiguous and proba.dtype == np.float64
+
+
+def test_scikit_learn_clone_pipeline_and_grid_search():
+    sklearn = pytest.importorskip("sklearn")
+    from sklearn.base import clone
+    from sklearn.model_selection import GridSearchCV
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    x = blobs(n=600, seed=7)
+    weights = np.full(3, 1 / 3)
+    gm = helplab.GaussianMixture(3, tol=1e-4, random_state=2, weights_init=None)
+    copy = clone(gm)
+    assert type(copy) is type(gm) and copy is not gm
+    assert copy.get_params() == gm.get_params()
+    with pytest.raises(AttributeError, match="not fitted"):
+        copy.means_
+    # Arrays among the parameters are deep-copied by clone, as for scikit-learn's estimators.
+    init = dict(weights_init=weights, means_init=x[:3], precisions_init=np.stack([np.eye(3)] * 3))
+    cloned = clone(helplab.GaussianMixture(3, **init))
+    assert cloned.means_init is not init["means_init"]
+    np.testing.assert_array_equal(cloned.means_init, init["means_init"])
+
+    pipe = make_pipeline(StandardScaler(), helplab.GaussianMixture(3, random_state=0)).fit(x)
+    scaled = StandardScaler().fit_transform(x)
+    assert pipe.score(x) == pytest.approx(helplab.GaussianMixture(3, random_state=0).fit(scaled).score(scaled))
+
+    search = GridSearchCV(helplab.GaussianMixture(random_state=0), {"n_components": [1, 2, 3, 4]}, cv=3).fit(x)
+    assert search.best_params_["n_components"] >= 3, search.cv_results_["mean_test_score"]
+    assert isinstance(search.best_estimator_, helplab.GaussianMixture)
+    assert np.isfinite(search.score(x))
+    assert sklearn.base.is_outlier_detector(gm) is False

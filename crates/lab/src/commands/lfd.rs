@@ -88,19 +88,15 @@ fn read_numeric_csv(path: &Path) -> anyhow::Result<Samples> {
     let (_, header) =
         lines.next().ok_or_else(|| bad_input(format!("{} is empty: give a header row and samples", path.display())))?;
     let n_columns = header.split(',').count();
-    let mut rows: Vec<Vec<f64>> = Vec::new();
+    // One flat buffer, parsed in place: no allocation per row or per cell.
+    let mut values: Vec<f64> = Vec::with_capacity(text.len() / 8);
     for (index, line) in lines {
-        let cells: Vec<&str> = line.split(',').collect();
-        if cells.len() != n_columns {
-            return Err(bad_input(format!(
-                "{}:{}: {} columns where the header has {n_columns}",
-                path.display(),
-                index + 1,
-                cells.len()
-            )));
-        }
-        let mut row = Vec::with_capacity(n_columns);
-        for (column, cell) in cells.iter().enumerate() {
+        let mut n_cells = 0;
+        for (column, cell) in line.split(',').enumerate() {
+            n_cells += 1;
+            if column >= n_columns {
+                continue;
+            }
             let value: f64 = cell.trim().parse().map_err(|_| {
                 bad_input(format!("{}:{}:{}: {:?} is not a number", path.display(), index + 1, column + 1, cell.trim()))
             })?;
@@ -112,14 +108,20 @@ fn read_numeric_csv(path: &Path) -> anyhow::Result<Samples> {
                     column + 1
                 )));
             }
-            row.push(value);
+            values.push(value);
         }
-        rows.push(row);
+        if n_cells != n_columns {
+            return Err(bad_input(format!(
+                "{}:{}: {n_cells} columns where the header has {n_columns}",
+                path.display(),
+                index + 1,
+            )));
+        }
     }
-    if rows.is_empty() {
+    if values.is_empty() {
         return Err(bad_input(format!("{} has a header but no samples", path.display())));
     }
-    Samples::from_rows(&rows).map_err(|e| bad_input(format!("{}: {e}", path.display())))
+    Samples::new(n_columns, values).map_err(|e| bad_input(format!("{}: {e}", path.display())))
 }
 
 /// `helplab gmm fit`.

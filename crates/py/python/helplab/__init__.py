@@ -9,7 +9,9 @@ The environments, learners, protocols and mixtures of the HELP workspace, compil
   ``act`` and ``observe``; ``solve`` for V* and the optimal policy.
 * Protocols: ``run_apprenticeship`` (thesis Algorithm 1, with a ``SimulatedTeacher`` or any object
   with ``review(episode)``) and ``run_instruction`` (chapter 4, with an ``Instructor``).
-* Mixtures: ``GaussianMixture`` (scikit-learn's names), ``GMR``, ``TaskModel``.
+* Mixtures: ``GaussianMixture`` (scikit-learn's names, usable with ``clone``, ``Pipeline`` and
+  ``GridSearchCV``; a C-contiguous float64 array is fitted in place, without a copy), ``GMR``,
+  ``TaskModel``.
 """
 
 from helplab._core import (
@@ -18,7 +20,6 @@ from helplab._core import (
     DoormaxAgent,
     Domain,
     FactoredRMax,
-    GaussianMixture,
     Instructor,
     MBPAgent,
     QLearning,
@@ -31,6 +32,7 @@ from helplab._core import (
     solve,
 )
 from helplab import envs
+from helplab.mixture import GaussianMixture
 
 __all__ = [
     "GMR",
