@@ -7,6 +7,25 @@ use thiserror::Error;
 
 use crate::samples::SamplesView;
 
+/// Calls `$f::<D>(args)` with `D` the number of dimensions `$d` when it is 1 to 8, so that the
+/// loops over dimensions unroll, and `$f::<0>` (dimensions read at run time) otherwise. The
+/// arithmetic is the same in every copy, so results are bit for bit those of the generic one.
+macro_rules! by_dims {
+    ($d:expr, $f:ident($($arg:expr),*)) => {
+        match $d {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            7 => $f::<7>($($arg),*),
+            8 => $f::<8>($($arg),*),
+            _ => $f::<0>($($arg),*),
+        }
+    };
+}
+
 /// Why k-means refused its parameters or data.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum KMeansError {
@@ -90,6 +109,7 @@ impl KMeans {
     }
 }
 
+#[inline(always)]
 fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
@@ -141,12 +161,7 @@ impl KMeansValidParams {
                     rng.gen_range(0..n)
                 };
                 let c = samples.row(candidate);
-                let mut potential = 0.0;
-                for (i, x) in samples.rows().enumerate() {
-                    let dist = squared_distance(x, c).min(closest[i]);
-                    candidate_dist[i] = dist;
-                    potential += dist;
-                }
+                let potential = by_dims!(d, capped_distances(samples, c, &closest, &mut candidate_dist));
                 if potential < best_potential {
                     best_potential = potential;
                     best_candidate = Some(candidate);
@@ -208,22 +223,47 @@ impl KMeansValidParams {
     }
 }
 
+/// `out[i] = min(|x_i - centre|^2, bound[i])` for every sample; returns the sum (the potential
+/// of a k-means++ candidate). `D` as in [`by_dims`].
+fn capped_distances<const D: usize>(samples: SamplesView<'_>, centre: &[f64], bound: &[f64], out: &mut [f64]) -> f64 {
+    let d = if D == 0 { samples.n_dims() } else { D };
+    let centre = &centre[..d];
+    let mut potential = 0.0;
+    for ((x, b), o) in samples.as_slice().chunks_exact(d).zip(bound).zip(out.iter_mut()) {
+        let dist = squared_distance(x, centre).min(*b);
+        *o = dist;
+        potential += dist;
+    }
+    potential
+}
+
 /// Assigns every sample to its nearest centroid; returns the inertia.
 fn assign(samples: SamplesView<'_>, centroids: &[f64], k: usize, labels: &mut [usize], dist: &mut [f64]) -> f64 {
-    let d = samples.n_dims();
+    by_dims!(samples.n_dims(), assign_dims(samples, centroids, k, labels, dist))
+}
+
+fn assign_dims<const D: usize>(
+    samples: SamplesView<'_>,
+    centroids: &[f64],
+    k: usize,
+    labels: &mut [usize],
+    dist: &mut [f64],
+) -> f64 {
+    let d = if D == 0 { samples.n_dims() } else { D };
+    let centroids = &centroids[..k * d];
     let mut inertia = 0.0;
-    for (i, x) in samples.rows().enumerate() {
+    for ((x, label), best_dist) in samples.as_slice().chunks_exact(d).zip(labels.iter_mut()).zip(dist.iter_mut()) {
         let mut best = f64::INFINITY;
         let mut best_c = 0;
-        for c in 0..k {
-            let dd = squared_distance(x, &centroids[c * d..(c + 1) * d]);
+        for (c, centre) in centroids.chunks_exact(d).enumerate() {
+            let dd = squared_distance(x, centre);
             if dd < best {
                 best = dd;
                 best_c = c;
             }
         }
-        labels[i] = best_c;
-        dist[i] = best;
+        *label = best_c;
+        *best_dist = best;
         inertia += best;
     }
     inertia
