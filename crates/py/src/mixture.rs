@@ -524,7 +524,7 @@ impl PyGaussianMixture {
             let same = if default.is_none() {
                 value.is_none()
             } else {
-                value.eq(default).unwrap_or(false) && value.get_type().is(&default.get_type())
+                value.eq(default).unwrap_or(false) && value.get_type().is(default.get_type())
             };
             if !same {
                 parts.push(format!("{name}={}", value.repr()?));
