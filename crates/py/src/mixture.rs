@@ -65,6 +65,13 @@ fn not_fitted() -> PyErr {
 /// `lower_bound_`). EM is help-lfd's (k-means++ then Lloyd starts, log space, Cholesky factors);
 /// `random_state` seeds the same generator as `helplab gmm fit --seed`, so equal settings give
 /// the same model. `lower_bound_` is the mean log-likelihood of the final parameters.
+///
+/// Inputs: a C-contiguous float64 array (numpy's default) is read in place, without a copy; a
+/// Fortran-ordered or strided array is copied once into row-major order, and another dtype is
+/// converted to float64 by numpy first (also a copy). The interpreter is released during a fit,
+/// so do not write to the array from another thread meanwhile. Outputs are new numpy arrays
+/// that take over help-lfd's buffers. Works with scikit-learn's `clone`, `Pipeline` and
+/// `GridSearchCV` (the parameters are kept as the objects given and checked by `fit`).
 #[pyclass(module = "helplab._core", name = "GaussianMixture", subclass)]
 pub struct PyGaussianMixture {
     /// Number of components K (default 1).
