@@ -9,7 +9,9 @@
 //!   parameters handed in ([`GmmValidParams::fit_from`]).
 //! * **E-step**, in log space: `ln p(x, k) = ln w_k - D/2 ln 2pi - 1/2 ln|S_k| - 1/2 |L_k^-1 (x - mu_k)|^2`
 //!   with `L_k` the Cholesky factor of `S_k`, precomputed once per iteration; responsibilities
-//!   by log-sum-exp.
+//!   by log-sum-exp. The pass runs by blocks of 64 samples, each step a loop across the block
+//!   that the compiler vectorises on baseline x86-64, with an exponential of our own within
+//!   2 ulp of `f64::exp` (`linalg::exp_nonpositive`).
 //! * **M-step**: `N_k = sum r_ik (+ 10 eps)`, `w_k = N_k / N`, `mu_k = sum r_ik x_i / N_k`,
 //!   `S_k = sum r_ik (x_i - mu_k)(x_i - mu_k)^T / N_k + reg_covar I`. The statistics are
 //!   accumulated around the previous means in the same pass as the E-step, which keeps
@@ -28,7 +30,7 @@ use thiserror::Error;
 
 use crate::kmeans::{KMeansError, KMeansParams};
 use crate::linalg;
-use crate::samples::Samples;
+use crate::samples::{Samples, SamplesView};
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
@@ -326,12 +328,13 @@ impl GaussianMixture {
     /// The hard-assignment M-step: one component per label value, as the k-means start uses.
     /// `reg_covar` is added to each covariance diagonal; an empty label gets the overall
     /// mean, a tiny weight and `reg_covar I`.
-    pub fn from_labels(
-        samples: &Samples,
+    pub fn from_labels<'a>(
+        samples: impl Into<SamplesView<'a>>,
         labels: &[usize],
         n_components: usize,
         reg_covar: f64,
     ) -> Result<Self, GmmError> {
+        let samples = samples.into();
         let d = samples.n_dims();
         let n = samples.n_samples();
         if labels.len() != n {
@@ -470,7 +473,7 @@ impl GaussianMixture {
         self.fit
     }
 
-    fn check_dims(&self, samples: &Samples) -> Result<(), GmmError> {
+    fn check_dims(&self, samples: SamplesView<'_>) -> Result<(), GmmError> {
         if samples.n_dims() != self.n_dims {
             return Err(GmmError::DimensionMismatch { expected: self.n_dims, got: samples.n_dims() });
         }
@@ -496,7 +499,8 @@ impl GaussianMixture {
     }
 
     /// `ln p(x)` of every sample.
-    pub fn score_samples(&self, samples: &Samples) -> Result<Vec<f64>, GmmError> {
+    pub fn score_samples<'a>(&self, samples: impl Into<SamplesView<'a>>) -> Result<Vec<f64>, GmmError> {
+        let samples = samples.into();
         self.check_dims(samples)?;
         let mut lp = vec![0.0; self.n_components()];
         Ok(samples
@@ -509,31 +513,32 @@ impl GaussianMixture {
     }
 
     /// Mean log-likelihood per sample.
-    pub fn log_likelihood(&self, samples: &Samples) -> Result<f64, GmmError> {
+    pub fn log_likelihood<'a>(&self, samples: impl Into<SamplesView<'a>>) -> Result<f64, GmmError> {
+        let samples = samples.into();
         self.check_dims(samples)?;
         let mut stats = Stats::new(self.n_components(), self.n_dims);
         let sum = em_pass::<false>(self.n_dims, self.n_components(), samples.as_slice(), &self.derived, &mut stats);
         Ok(sum / samples.n_samples() as f64)
     }
 
-    /// Responsibilities `p(k | x)`, one row per sample, each row summing to 1.
-    pub fn predict_proba(&self, samples: &Samples) -> Result<DMatrix<f64>, GmmError> {
+    /// Responsibilities `p(k | x)`, row-major `n_samples x K` (one row per sample, each
+    /// summing to 1), in the layout numpy and `Samples` use.
+    pub fn predict_proba<'a>(&self, samples: impl Into<SamplesView<'a>>) -> Result<Vec<f64>, GmmError> {
+        let samples = samples.into();
         self.check_dims(samples)?;
         let k = self.n_components();
-        let mut out = DMatrix::zeros(samples.n_samples(), k);
-        let mut lp = vec![0.0; k];
-        for (i, x) in samples.rows().enumerate() {
-            self.joint_log_prob(x, &mut lp);
-            let lse = log_sum_exp(&lp);
-            for c in 0..k {
-                out[(i, c)] = (lp[c] - lse).exp();
-            }
+        let mut out = vec![0.0; samples.n_samples() * k];
+        for (x, row) in samples.rows().zip(out.chunks_exact_mut(k)) {
+            self.joint_log_prob(x, row);
+            let lse = log_sum_exp(row);
+            row.iter_mut().for_each(|v| *v = (*v - lse).exp());
         }
         Ok(out)
     }
 
     /// Most responsible component of every sample.
-    pub fn predict(&self, samples: &Samples) -> Result<Vec<usize>, GmmError> {
+    pub fn predict<'a>(&self, samples: impl Into<SamplesView<'a>>) -> Result<Vec<usize>, GmmError> {
+        let samples = samples.into();
         self.check_dims(samples)?;
         let mut lp = vec![0.0; self.n_components()];
         Ok(samples
@@ -578,7 +583,12 @@ impl GaussianMixture {
 
     /// One EM iteration from this model on `samples`: returns the updated model and the
     /// mean log-likelihood of *this* model (the value the stopping rule compares).
-    pub fn em_step(&self, samples: &Samples, reg_covar: f64) -> Result<(GaussianMixture, f64), GmmError> {
+    pub fn em_step<'a>(
+        &self,
+        samples: impl Into<SamplesView<'a>>,
+        reg_covar: f64,
+    ) -> Result<(GaussianMixture, f64), GmmError> {
+        let samples = samples.into();
         self.check_dims(samples)?;
         if !(reg_covar.is_finite() && reg_covar >= 0.0) {
             return Err(GmmError::InvalidRegCovar(reg_covar));
@@ -635,14 +645,27 @@ pub(crate) fn log_sum_exp(v: &[f64]) -> f64 {
     m + v.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
 }
 
-/// Sufficient statistics of one E-step, accumulated around the current means.
+/// Samples per block of the E-step: the block's values, log-probabilities and weighted
+/// differences stay in L1 cache, and every inner loop runs over a fixed-length array.
+const BLOCK: usize = 64;
+
+/// Samples handled together in the Mahalanobis step (two SSE2 registers per value).
+const WIDTH: usize = 4;
+
+/// One value per sample of a block.
+type Lane = [f64; BLOCK];
+
+/// Sufficient statistics of one E-step, accumulated around the current means, and the
+/// block buffers of the pass (allocated once per fit).
 struct Stats {
     nk: Vec<f64>,
     s1: Vec<f64>,
     /// Lower triangles of `sum r (x - mu)(x - mu)^T`.
     s2: Vec<f64>,
-    lp: Vec<f64>,
-    diffs: Vec<f64>,
+    /// The block transposed: column `j` holds value `j` of every sample.
+    cols: Vec<Lane>,
+    /// `ln p(x, k)`, then `exp(ln p(x, k) - max_k)`, per component.
+    lp: Vec<Lane>,
 }
 
 impl Stats {
@@ -651,8 +674,88 @@ impl Stats {
             nk: vec![0.0; k],
             s1: vec![0.0; k * d],
             s2: vec![0.0; k * d * d],
-            lp: vec![0.0; k],
-            diffs: vec![0.0; k * d],
+            cols: vec![[0.0; BLOCK]; d],
+            lp: vec![[0.0; BLOCK]; k],
+        }
+    }
+
+    fn clear(&mut self) {
+        self.nk.iter_mut().for_each(|v| *v = 0.0);
+        self.s1.iter_mut().for_each(|v| *v = 0.0);
+        self.s2.iter_mut().for_each(|v| *v = 0.0);
+    }
+}
+
+/// Dimensions per tile of [`accumulate`]: a tile's differences and sums fit in registers.
+const TILE: usize = 8;
+
+/// Adds one block's statistics of one component, with `r` its responsibilities (0 for padding):
+/// `nk += sum r`, `s1_j += sum r (x_j - mu_j)`, `s2_jl += sum r (x_j - mu_j)(x_l - mu_l)` for
+/// `l <= j`. Two samples at a time, the dimensions in tiles of [`TILE`] (one tile when
+/// `d <= 8`), so the differences and partial sums stay in registers (the sums are two-lane, and
+/// their lanes are added at the end of the block).
+#[inline(always)]
+fn accumulate(d: usize, cols: &[Lane], mu: &[f64], r: &Lane, nk: &mut f64, s1: &mut [f64], s2: &mut [f64]) {
+    for j0 in (0..d).step_by(TILE) {
+        let jn = (d - j0).min(TILE);
+        for l0 in (0..=j0).step_by(TILE) {
+            let ln = (d - l0).min(TILE);
+            let diag = l0 == j0;
+            let mut acc2 = [[0.0; 2]; TILE * TILE];
+            let mut acc1 = [[0.0; 2]; TILE];
+            let mut acc0 = [0.0; 2];
+            for i in (0..BLOCK).step_by(2) {
+                let rr = [r[i], r[i + 1]];
+                let mut wj = [[0.0; 2]; TILE];
+                let mut dl = [[0.0; 2]; TILE];
+                for a in 0..jn {
+                    let (col, m) = (&cols[j0 + a], mu[j0 + a]);
+                    for q in 0..2 {
+                        wj[a][q] = rr[q] * (col[i + q] - m);
+                    }
+                }
+                for b in 0..ln {
+                    let (col, m) = (&cols[l0 + b], mu[l0 + b]);
+                    for q in 0..2 {
+                        dl[b][q] = col[i + q] - m;
+                    }
+                }
+                for a in 0..jn {
+                    for b in 0..ln {
+                        if !diag || b <= a {
+                            for q in 0..2 {
+                                acc2[a * TILE + b][q] += wj[a][q] * dl[b][q];
+                            }
+                        }
+                    }
+                }
+                if l0 == 0 {
+                    for a in 0..jn {
+                        for q in 0..2 {
+                            acc1[a][q] += wj[a][q];
+                        }
+                    }
+                }
+                for q in 0..2 {
+                    acc0[q] += rr[q];
+                }
+            }
+            for a in 0..jn {
+                for b in 0..ln {
+                    if !diag || b <= a {
+                        let v = &acc2[a * TILE + b];
+                        s2[(j0 + a) * d + l0 + b] += v[0] + v[1];
+                    }
+                }
+            }
+            if l0 == 0 {
+                for a in 0..jn {
+                    s1[j0 + a] += acc1[a][0] + acc1[a][1];
+                }
+                if j0 == 0 {
+                    *nk += acc0[0] + acc0[1];
+                }
+            }
         }
     }
 }
@@ -677,60 +780,97 @@ fn em_pass_fixed<const D: usize, const ACC: bool>(k: usize, data: &[f64], derive
     em_pass_impl::<ACC>(D, k, data, derived, stats)
 }
 
+/// The pass by blocks of [`BLOCK`] samples, each step a loop across the block's samples (which
+/// the compiler vectorises): transpose the block; per component the differences to the mean,
+/// the Mahalanobis term through `L_k^-1` and `ln p(x, k)`; the maximum over components; the
+/// exponentials ([`linalg::exp_nonpositive`]) and their sum; `ln p(x)`; then (if `ACC`) the
+/// responsibilities and the statistics ([`accumulate`]). A last, partial block is padded with
+/// copies of its first sample that get responsibility 0. The sums run in another order than
+/// sample by sample, so results differ from a per-sample pass in the last digits only.
 #[inline(always)]
 fn em_pass_impl<const ACC: bool>(d: usize, k: usize, data: &[f64], derived: &Derived, stats: &mut Stats) -> f64 {
-    let Stats { nk, s1, s2, lp, diffs } = stats;
+    let Stats { nk, s1, s2, cols, lp } = stats;
     let means = &derived.means[..k * d];
     let prec = &derived.prec_chol[..k * d * d];
     let log_norm = &derived.log_norm[..k];
-    let lp = &mut lp[..k];
-    let diffs = &mut diffs[..k * d];
+    let (cols, lp) = (&mut cols[..d], &mut lp[..k]);
     let mut total = 0.0;
-    for x in data.chunks_exact(d) {
-        let mut max_lp = f64::NEG_INFINITY;
+    let mut max = [0.0; BLOCK];
+    let mut sum = [0.0; BLOCK];
+    let mut inv = [0.0; BLOCK];
+    let mut r = [0.0; BLOCK];
+    for block in data.chunks(BLOCK * d) {
+        let n_block = block.len() / d;
+        for (i, x) in block.chunks_exact(d).enumerate() {
+            for j in 0..d {
+                cols[j][i] = x[j];
+            }
+        }
+        for i in n_block..BLOCK {
+            for j in 0..d {
+                cols[j][i] = block[j];
+            }
+        }
         for c in 0..k {
             let mu = &means[c * d..c * d + d];
             let p = &prec[c * d * d..c * d * d + d * d];
-            let diff = &mut diffs[c * d..c * d + d];
-            for j in 0..d {
-                diff[j] = x[j] - mu[j];
-            }
-            let mut maha = 0.0;
-            for i in 0..d {
-                let row = &p[i * d..i * d + d];
-                let mut y = 0.0;
-                for j in 0..=i {
-                    y += row[j] * diff[j];
-                }
-                maha += y * y;
-            }
-            let v = log_norm[c] - 0.5 * maha;
-            lp[c] = v;
-            if v > max_lp {
-                max_lp = v;
-            }
-        }
-        let mut sum = 0.0;
-        for v in lp.iter_mut() {
-            *v = (*v - max_lp).exp();
-            sum += *v;
-        }
-        total += max_lp + sum.ln();
-        if ACC {
-            let inv = 1.0 / sum;
-            for c in 0..k {
-                let r = lp[c] * inv;
-                nk[c] += r;
-                let diff = &diffs[c * d..c * d + d];
-                let s1c = &mut s1[c * d..c * d + d];
-                let s2c = &mut s2[c * d * d..c * d * d + d * d];
-                for i in 0..d {
-                    let rd = r * diff[i];
-                    s1c[i] += rd;
-                    for j in 0..=i {
-                        s2c[i * d + j] += rd * diff[j];
+            let (out, norm) = (&mut lp[c], log_norm[c]);
+            // Four samples at a time with the loops over d innermost: once d is a constant
+            // they unroll, and the four lanes become vector operations held in registers.
+            for i0 in (0..BLOCK).step_by(WIDTH) {
+                let mut maha = [0.0; WIDTH];
+                for row in 0..d {
+                    let mut y = [0.0; WIDTH];
+                    for j in 0..=row {
+                        let (a, m) = (p[row * d + j], mu[j]);
+                        let x = &cols[j][i0..i0 + WIDTH];
+                        for l in 0..WIDTH {
+                            y[l] += a * (x[l] - m);
+                        }
+                    }
+                    for l in 0..WIDTH {
+                        maha[l] += y[l] * y[l];
                     }
                 }
+                for l in 0..WIDTH {
+                    out[i0 + l] = norm - 0.5 * maha[l];
+                }
+            }
+        }
+        max.copy_from_slice(&lp[0]);
+        for l in lp[1..].iter() {
+            for i in 0..BLOCK {
+                max[i] = if l[i] > max[i] { l[i] } else { max[i] };
+            }
+        }
+        sum.iter_mut().for_each(|v| *v = 0.0);
+        for l in lp.iter_mut() {
+            for i in 0..BLOCK {
+                l[i] = linalg::exp_nonpositive(l[i] - max[i]);
+                sum[i] += l[i];
+            }
+        }
+        for i in 0..n_block {
+            total += max[i] + sum[i].ln();
+        }
+        if ACC {
+            for i in 0..BLOCK {
+                inv[i] = if i < n_block { 1.0 / sum[i] } else { 0.0 };
+            }
+            for c in 0..k {
+                let e = &lp[c];
+                for i in 0..BLOCK {
+                    r[i] = e[i] * inv[i];
+                }
+                accumulate(
+                    d,
+                    cols,
+                    &means[c * d..c * d + d],
+                    &r,
+                    &mut nk[c],
+                    &mut s1[c * d..c * d + d],
+                    &mut s2[c * d * d..c * d * d + d * d],
+                );
             }
         }
     }
@@ -743,7 +883,7 @@ impl GmmValidParams {
         &self.0
     }
 
-    fn check_data(&self, samples: &Samples) -> Result<(), GmmError> {
+    fn check_data(&self, samples: SamplesView<'_>) -> Result<(), GmmError> {
         if self.0.n_components > samples.n_samples() {
             return Err(GmmError::TooManyComponents {
                 n_components: self.0.n_components,
@@ -754,7 +894,12 @@ impl GmmValidParams {
     }
 
     /// Fits with `n_init` k-means++ starts (seeds drawn from `rng`), keeping the best.
-    pub fn fit(&self, samples: &Samples, rng: &mut impl Rng) -> Result<GaussianMixture, GmmError> {
+    pub fn fit<'a>(
+        &self,
+        samples: impl Into<SamplesView<'a>>,
+        rng: &mut impl Rng,
+    ) -> Result<GaussianMixture, GmmError> {
+        let samples = samples.into();
         self.check_data(samples)?;
         let kmeans = KMeansParams::new(self.0.n_components).check()?;
         let mut best: Option<GaussianMixture> = None;
@@ -786,7 +931,12 @@ impl GmmValidParams {
 
     /// Runs EM from the given initial mixture (its weights, means and covariances are used
     /// as they are; `reg_covar` applies from the first M-step on).
-    pub fn fit_from(&self, samples: &Samples, init: &GaussianMixture) -> Result<GaussianMixture, GmmError> {
+    pub fn fit_from<'a>(
+        &self,
+        samples: impl Into<SamplesView<'a>>,
+        init: &GaussianMixture,
+    ) -> Result<GaussianMixture, GmmError> {
+        let samples = samples.into();
         if init.n_dims != samples.n_dims() {
             return Err(GmmError::DimensionMismatch { expected: init.n_dims, got: samples.n_dims() });
         }
@@ -799,9 +949,7 @@ impl GmmValidParams {
         let mut n_iter = 0;
         for _ in 0..self.0.max_iter {
             n_iter += 1;
-            stats.nk.iter_mut().for_each(|v| *v = 0.0);
-            stats.s1.iter_mut().for_each(|v| *v = 0.0);
-            stats.s2.iter_mut().for_each(|v| *v = 0.0);
+            stats.clear();
             let ll =
                 em_pass::<true>(model.n_dims, model.n_components(), samples.as_slice(), &model.derived, &mut stats)
                     / n as f64;
@@ -971,8 +1119,9 @@ mod tests {
             let s = two_blobs(120, seed);
             let model = GmmParams::new(k).check().unwrap().fit(&s, &mut ChaCha8Rng::seed_from_u64(seed)).unwrap();
             let r = model.predict_proba(&s).unwrap();
-            for row in r.row_iter() {
-                prop_assert!((row.sum() - 1.0).abs() < 1e-9);
+            prop_assert_eq!(r.len(), s.n_samples() * k);
+            for row in r.chunks_exact(k) {
+                prop_assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-9);
                 prop_assert!(row.iter().all(|v| *v >= 0.0));
             }
         }
