@@ -56,7 +56,36 @@ pub fn claims() -> Vec<Claim> {
             ));
         }
     }
-    for arm in ["agent-initiated", "teacher-chooses-start"] {
+    for experiment in ["taxi-asking", "taxi10-asking"] {
+        let map = if experiment == "taxi-asking" { "5x5" } else { "10x10" };
+        claims.push(effort_claim(
+            experiment,
+            "agent-initiated-blend".into(),
+            "teacher-initiated".into(),
+            format!(
+                "In {map} Taxi, when the agent explores on its own where a wrong guess is cheap and asks elsewhere (the \
+                 blend), the MBP-Agent needs at most 0.7 of the thesis protocol's human effort to an optimal policy, at a \
+                 final policy as good"
+            ),
+        ));
+    }
+    for (arm, who) in [
+        ("agent-initiated", "the MB agent asks for traces"),
+        ("teacher-chooses-start", "the MB agent asks and the teacher chooses the start"),
+        ("KWIK optimistic agent-initiated", "the optimistic KWIK agent asks for traces"),
+        ("agent-initiated-blend", "the agent explores where a failed unlock is cheap and asks elsewhere (the blend)"),
+    ] {
+        claims.push(effort_claim(
+            "lock-asking",
+            arm.into(),
+            "teacher-initiated".into(),
+            format!(
+                "On a random 12-tumbler lock, when {who}, it needs at most 0.7 of the thesis protocol's human effort to \
+                 an optimal policy, at a final policy as good"
+            ),
+        ));
+    }
+    for arm in ["agent-initiated", "teacher-chooses-start", "agent-initiated-blend"] {
         claims.push(
             Claim::new(
                 Chapter::Asking,
@@ -70,6 +99,7 @@ pub fn claims() -> Vec<Claim> {
     for (arm, who) in [
         ("agent-initiated", "the agent asks for traces"),
         ("teacher-chooses-start", "the teacher also chooses the start"),
+        ("agent-initiated-blend", "the agent explores where a wrong guess is cheap and asks elsewhere (the blend)"),
     ] {
         claims.push(effort_claim_on(
             "robot-taxi-asking",
