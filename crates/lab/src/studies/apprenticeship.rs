@@ -183,6 +183,15 @@ pub(crate) fn initiative(setting: ConfigInitiative) -> Initiative {
     }
 }
 
+/// The `optimal_by_effort` curve of one seed: the fraction of start states where the greedy
+/// policy is optimal against cumulative human effort, on `grid`.
+pub(crate) fn insert_effort_curve(result: &mut SeedResult, outcome: &apprenticeship::ProtocolOutcome, grid: &[f64]) {
+    let points: Vec<(f64, f64)> = outcome.records.iter().map(|r| (r.human_effort as f64, r.fraction_optimal)).collect();
+    result
+        .curves
+        .insert("optimal_by_effort".into(), step_function_on_grid(&points, outcome.initial_fraction_optimal, grid));
+}
+
 /// The human-effort counts of one seed (DESIGN section 5, each input one; `traces` is recorded
 /// beside them): `trace_steps`, `episodes_reviewed`, `questions`, `questions_declined`, the total
 /// `human_effort` and `human_effort_to_optimal` (capped at the total when never optimal).
@@ -316,12 +325,7 @@ impl Study for ApprenticeshipStudy {
             result.curves.insert("episode_return".into(), step_function_on_grid(&points, first, grid));
         }
         if let Some(grid) = &self.effort_grid {
-            let points: Vec<(f64, f64)> =
-                outcome.records.iter().map(|r| (r.human_effort as f64, r.fraction_optimal)).collect();
-            result.curves.insert(
-                "optimal_by_effort".into(),
-                step_function_on_grid(&points, outcome.initial_fraction_optimal, grid),
-            );
+            insert_effort_curve(&mut result, &outcome, grid);
         }
         let points: Vec<(f64, f64)> =
             outcome.records.iter().map(|r| (r.agent_steps as f64, r.fraction_optimal)).collect();

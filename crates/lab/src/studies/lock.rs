@@ -17,9 +17,9 @@
 
 use crate::bad_input::bad_input;
 use crate::config::{AgentConfig, ExperimentConfig, Initiative as ConfigInitiative, LockLearner, TeacherConfig};
-use crate::runner::{step_function_on_grid, CurveSpec, SeedResult, Study};
+use crate::runner::{CurveSpec, SeedResult, Study};
 use crate::studies::apprenticeship::{
-    effort_curve, initiative, insert_effort, insert_valid_traces, step_grid, valid_traces_curve,
+    effort_curve, initiative, insert_effort, insert_effort_curve, insert_valid_traces, step_grid, valid_traces_curve,
 };
 use help_domains::combination_lock::{
     CombinationLock, LockConfig, LockStart, DEFAULT_STEP_REWARD, DEFAULT_UNLOCK_REWARD,
@@ -192,12 +192,7 @@ impl LockStudy {
         let final_fraction = outcome.records.last().map_or(outcome.initial_fraction_optimal, |r| r.fraction_optimal);
         result.metrics.insert("final_fraction_optimal".into(), final_fraction);
         if let Some(grid) = &self.effort_grid {
-            let points: Vec<(f64, f64)> =
-                outcome.records.iter().map(|r| (r.human_effort as f64, r.fraction_optimal)).collect();
-            result.curves.insert(
-                "optimal_by_effort".into(),
-                step_function_on_grid(&points, outcome.initial_fraction_optimal, grid),
-            );
+            insert_effort_curve(result, outcome, grid);
         }
     }
 
