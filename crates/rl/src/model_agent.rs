@@ -188,7 +188,7 @@ impl<M: ModelLearner> ModelAgent<M> {
         Ok(self.refresh(also)? || replanned)
     }
 
-    /// The same agent blending exploration with asking (see [`Blend`]): pairs its model cannot
+    /// The same agent blending exploration with asking: pairs its model cannot
     /// predict are worth `optimistic_value` (Rmax/(1-gamma)) where exploring them is safe,
     /// that is where every reward their action gave so far was at least `-safe_cost`; the
     /// others keep the model's pessimistic default. Meant for an MBP model (one that knows
