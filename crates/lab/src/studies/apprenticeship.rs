@@ -151,14 +151,6 @@ impl ApprenticeshipStudy {
     fn criterion(&self) -> ReachedCriterion {
         self.config.protocol.as_ref().map_or_else(ReachedCriterion::default, |p| p.reached)
     }
-
-    /// Whether the valid traces stop (thesis Definition 2 and Theorem 1: an MBP-Agent receives
-    /// a bounded number): the cumulative curve, the agent step of the last valid trace (0 when
-    /// there was none) and the valid traces received in the second half of the agent's steps.
-    fn insert_valid_traces(&self, result: &mut SeedResult, outcome: &apprenticeship::ProtocolOutcome) {
-        let steps: Vec<usize> = outcome.records.iter().filter(|r| r.trace_valid).map(|r| r.agent_steps).collect();
-        insert_valid_traces(result, &steps, outcome.agent_steps, &self.grid);
-    }
 }
 
 /// The valid-trace measures of one seed from the agent steps at which each valid trace came
@@ -172,6 +164,39 @@ pub(crate) fn insert_valid_traces(result: &mut SeedResult, valid_at: &[usize], a
     result.metrics.insert("valid_traces_second_half".into(), second_half as f64);
     let points: Vec<(f64, f64)> = valid_at.iter().enumerate().map(|(i, &s)| (s as f64, (i + 1) as f64)).collect();
     result.curves.insert("valid_traces".into(), step_function_on_grid(&points, 0.0, grid));
+}
+
+/// What every run of Algorithm 1 reports, whatever its domain: `steps_to_optimal` (capped at
+/// `budget`) and `traces_to_optimal` (capped at the traces given), the counts of traces, valid
+/// traces, teacher steps, agent steps and episodes, and whether the valid traces stop (thesis
+/// Definition 2 and Theorem 1: [`insert_valid_traces`] on the steps at which each came).
+pub(crate) fn insert_protocol_counts(
+    result: &mut SeedResult,
+    outcome: &apprenticeship::ProtocolOutcome,
+    budget: f64,
+    grid: &[f64],
+) {
+    result.insert_to_event("steps_to_optimal", outcome.steps_to_optimal.map(|s| s as f64), budget);
+    result.insert_to_event("traces_to_optimal", outcome.traces_to_optimal.map(|t| t as f64), outcome.traces as f64);
+    for (key, value) in [
+        ("traces", outcome.traces),
+        ("valid_traces", outcome.valid_traces),
+        ("teacher_steps", outcome.teacher_steps),
+        ("agent_steps", outcome.agent_steps),
+        ("episodes", outcome.episodes),
+    ] {
+        result.metrics.insert(key.into(), value as f64);
+    }
+    let valid_at: Vec<usize> = outcome.records.iter().filter(|r| r.trace_valid).map(|r| r.agent_steps).collect();
+    insert_valid_traces(result, &valid_at, outcome.agent_steps, grid);
+}
+
+/// The human-effort counts of one seed ([`insert_effort`]) and the fraction of start states
+/// where the final greedy policy is optimal, `final_fraction_optimal`.
+pub(crate) fn insert_effort_and_final_fraction(result: &mut SeedResult, outcome: &apprenticeship::ProtocolOutcome) {
+    let final_fraction = outcome.records.last().map_or(outcome.initial_fraction_optimal, |r| r.fraction_optimal);
+    result.metrics.insert("final_fraction_optimal".into(), final_fraction);
+    insert_effort(result, &outcome.effort, outcome.human_effort_to_optimal);
 }
 
 /// The protocol's initiative for an arm's `initiative` setting.
@@ -269,28 +294,13 @@ impl Study for ApprenticeshipStudy {
         )?;
         let budget = self.protocol.max_agent_steps as f64;
         let mut result = SeedResult { seed, ..Default::default() };
-        result.insert_to_event("steps_to_optimal", outcome.steps_to_optimal.map(|s| s as f64), budget);
+        insert_protocol_counts(&mut result, &outcome, budget, &self.grid);
         result.insert_to_event(
             "episodes_to_optimal",
             outcome.episodes_to_optimal.map(|e| e as f64),
             outcome.episodes as f64,
         );
-        result.insert_to_event("traces_to_optimal", outcome.traces_to_optimal.map(|t| t as f64), outcome.traces as f64);
-        let metrics = [
-            ("traces", outcome.traces as f64),
-            ("valid_traces", outcome.valid_traces as f64),
-            ("teacher_steps", outcome.teacher_steps as f64),
-            ("agent_steps", outcome.agent_steps as f64),
-            ("episodes", outcome.episodes as f64),
-            (
-                "final_fraction_optimal",
-                outcome.records.last().map_or(outcome.initial_fraction_optimal, |r| r.fraction_optimal),
-            ),
-        ];
-        for (key, value) in metrics {
-            result.metrics.insert(key.to_string(), value);
-        }
-        insert_effort(&mut result, &outcome.effort, outcome.human_effort_to_optimal);
+        insert_effort_and_final_fraction(&mut result, &outcome);
         if !probes.is_empty() {
             let on_probes = outcome.steps_to_optimal_on_probes.map(|s| s as f64);
             result.insert_to_event("steps_to_optimal_probes", on_probes, budget);
@@ -305,7 +315,6 @@ impl Study for ApprenticeshipStudy {
             ReachedCriterion::Optimal => outcome.steps_to_optimal.is_some(),
             ReachedCriterion::TwoSuccesses => two_in_a_row.is_some(),
         };
-        self.insert_valid_traces(&mut result, &outcome);
         // Values over the start states: the agent's final greedy policy, the teacher's, the optimum.
         let starts = world.evaluator.states();
         let mean_over_starts =

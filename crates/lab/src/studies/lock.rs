@@ -19,7 +19,8 @@ use crate::bad_input::bad_input;
 use crate::config::{AgentConfig, ExperimentConfig, Initiative as ConfigInitiative, LockLearner, TeacherConfig};
 use crate::runner::{CurveSpec, SeedResult, Study};
 use crate::studies::apprenticeship::{
-    effort_curve, initiative, insert_effort, insert_effort_curve, insert_valid_traces, step_grid, valid_traces_curve,
+    effort_curve, initiative, insert_effort_and_final_fraction, insert_effort_curve, insert_protocol_counts,
+    insert_valid_traces, step_grid, valid_traces_curve,
 };
 use help_domains::combination_lock::{
     CombinationLock, LockConfig, LockStart, DEFAULT_STEP_REWARD, DEFAULT_UNLOCK_REWARD,
@@ -157,43 +158,25 @@ impl LockStudy {
             &[],
             &mut rng,
         )?;
-        let budget = self.protocol.max_agent_steps;
+        let budget = self.protocol.max_agent_steps as f64;
         let mut result = SeedResult { seed, reached: outcome.steps_to_optimal.is_some(), ..Default::default() };
-        result.insert_to_event("steps_to_optimal", outcome.steps_to_optimal.map(|s| s as f64), budget as f64);
-        result.insert_to_event("traces_to_optimal", outcome.traces_to_optimal.map(|t| t as f64), outcome.traces as f64);
+        insert_protocol_counts(&mut result, &outcome, budget, &self.grid);
         let first_open = outcome.records.iter().find(|r| r.ended).map(|r| r.agent_steps as f64);
-        result.insert_to_event("steps_to_first_open", first_open, budget as f64);
-        for (key, value) in [
-            ("traces", outcome.traces as f64),
-            ("valid_traces", outcome.valid_traces as f64),
-            ("teacher_steps", outcome.teacher_steps as f64),
-            ("agent_steps", outcome.agent_steps as f64),
-            ("episodes", outcome.episodes as f64),
-        ] {
-            result.metrics.insert(key.into(), value);
-        }
+        result.insert_to_event("steps_to_first_open", first_open, budget);
         if let Some(n) = agent.n_dont_know() {
             result.metrics.insert("dont_knows".into(), n as f64);
         }
         if let Some(n) = agent.n_mistakes() {
             result.metrics.insert("mb_mistakes".into(), n as f64);
         }
+        // An experiment that compares initiatives reports the human effort and its figure.
         if self.asking {
-            self.insert_asking(&mut result, &outcome);
+            insert_effort_and_final_fraction(&mut result, &outcome);
+            if let Some(grid) = &self.effort_grid {
+                insert_effort_curve(&mut result, &outcome, grid);
+            }
         }
-        let valid_at: Vec<usize> = outcome.records.iter().filter(|r| r.trace_valid).map(|r| r.agent_steps).collect();
-        insert_valid_traces(&mut result, &valid_at, outcome.agent_steps, &self.grid);
         Ok(result)
-    }
-
-    /// The human-effort counts and the effort figure of an experiment that compares initiatives.
-    fn insert_asking(&self, result: &mut SeedResult, outcome: &apprenticeship::ProtocolOutcome) {
-        insert_effort(result, &outcome.effort, outcome.human_effort_to_optimal);
-        let final_fraction = outcome.records.last().map_or(outcome.initial_fraction_optimal, |r| r.fraction_optimal);
-        result.metrics.insert("final_fraction_optimal".into(), final_fraction);
-        if let Some(grid) = &self.effort_grid {
-            insert_effort_curve(result, outcome, grid);
-        }
     }
 
     /// Autonomous flat R-Max through Algorithm 1 on the lock's tabular MDP, judged exactly.
