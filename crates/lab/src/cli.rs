@@ -138,9 +138,10 @@ pub enum SessionsCommand {
 pub struct RunArgs {
     /// A built-in experiment's name, or a path to a TOML file.
     pub experiment: String,
-    /// Number of seeds (overrides the file).
-    #[arg(long)]
-    pub seeds: Option<usize>,
+    /// Seeds per arm: a number (overrides the file), or `auto`: the file's count, and more for the
+    /// arms of claims still undecided (doubling, up to the file's `max_seeds`). Default: the file's.
+    #[arg(long, value_name = "N|auto")]
+    pub seeds: Option<crate::sequential::Seeds>,
     /// First seed (overrides the file).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -166,6 +167,10 @@ pub struct RunArgs {
     /// `helplab merge` combines the shards (e.g. a Slurm job array: --shard $SLURM_ARRAY_TASK_ID/N).
     #[arg(long, value_name = "I/N")]
     pub shard: Option<crate::shard::Shard>,
+    /// With --shard: run the extra seeds of the next look of `--seeds auto`, as the `helplab merge`
+    /// whose --out folder this is asked (its next-look.json).
+    #[arg(long = "continue", value_name = "MERGE_DIR", requires = "shard")]
+    pub continue_from: Option<PathBuf>,
 }
 
 /// Options of `helplab reproduce`.
@@ -174,9 +179,11 @@ pub struct ReproduceArgs {
     /// Output folder: report.md, figures/*.svg, results/*.json.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
-    /// Seeds per experiment (overrides each file).
-    #[arg(long)]
-    pub seeds: Option<usize>,
+    /// Seeds per arm: `auto` (the default) starts at each file's count and gives the arms of
+    /// claims still undecided more seeds (doubling, up to each file's `max_seeds`, every verdict
+    /// at 5% split over the looks); a number fixes every experiment's seeds. `--quick` never adds.
+    #[arg(long, value_name = "N|auto", default_value = "auto")]
+    pub seeds: crate::sequential::Seeds,
     /// Small settings for every experiment (a smoke run in about a minute).
     #[arg(long)]
     pub quick: bool,
@@ -190,6 +197,10 @@ pub struct ReproduceArgs {
     /// `helplab merge` combines the shards (e.g. a Slurm job array: --shard $SLURM_ARRAY_TASK_ID/N).
     #[arg(long, value_name = "I/N")]
     pub shard: Option<crate::shard::Shard>,
+    /// With --shard: run the extra seeds of the next look of `--seeds auto`, as the `helplab merge`
+    /// whose --out folder this is asked (its next-look.json).
+    #[arg(long = "continue", value_name = "MERGE_DIR", requires = "shard")]
+    pub continue_from: Option<PathBuf>,
 }
 
 /// Options of `helplab merge`.

@@ -25,6 +25,10 @@ pub struct ExperimentConfig {
     pub kind: StudyKind,
     /// Number of seeds.
     pub seeds: usize,
+    /// The most seeds `--seeds auto` may give an arm behind an undecided claim (default four
+    /// times `seeds`; see `crate::sequential`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_seeds: Option<usize>,
     /// The first seed; seed i is `seed + i`.
     #[serde(default)]
     pub seed: u64,
@@ -454,6 +458,11 @@ pub enum RobotSetting {
 }
 
 impl ExperimentConfig {
+    /// The most seeds `--seeds auto` may give an arm: `max_seeds`, or four times `seeds`.
+    pub fn max_seeds(&self) -> usize {
+        self.max_seeds.unwrap_or(4 * self.seeds).max(self.seeds)
+    }
+
     /// Parses a TOML document, applies `--quick` overrides (if `quick`) and then `--set` overrides.
     pub fn parse(source: &str, origin: &str, quick: bool, sets: &[String]) -> anyhow::Result<Self> {
         let mut value: toml::Value =
@@ -482,6 +491,15 @@ impl ExperimentConfig {
         let name = &self.name;
         if self.seeds == 0 {
             return Err(bad_input(format!("{name}: seeds = 0: use at least 1 seed")));
+        }
+        if let Some(max) = self.max_seeds {
+            if max < self.seeds {
+                return Err(bad_input(format!(
+                    "{name}: max_seeds = {max} is below seeds = {}: --seeds auto only adds seeds; set max_seeds to at \
+                     least seeds",
+                    self.seeds
+                )));
+            }
         }
         match self.kind {
             StudyKind::Apprenticeship | StudyKind::Lock => {

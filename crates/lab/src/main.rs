@@ -7,6 +7,7 @@
 mod bad_input;
 mod cli;
 mod commands;
+mod confidence;
 mod config;
 mod domains;
 mod files;
@@ -17,6 +18,7 @@ mod plot;
 mod registry;
 mod report;
 mod runner;
+mod sequential;
 mod serve;
 mod shard;
 mod stats;

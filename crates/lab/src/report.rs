@@ -26,7 +26,12 @@ pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(St
         let svg = plot::learning_curves(spec, &arms)?;
         let relative = format!("figures/{}-{}.svg", summary.experiment, spec.name);
         write_atomic(&out.join(&relative), svg.as_bytes())?;
-        figures.push((format!("{} (median over seeds, band p25-p75)", spec.title), relative));
+        let band = if arms.iter().all(|(_, b)| b.median_lo.len() == b.median.len()) {
+            "band: the median's 95% interval"
+        } else {
+            "band p25-p75"
+        };
+        figures.push((format!("{} (median over seeds, {band})", spec.title), relative));
     }
     let scaled: Vec<&crate::config::ArmConfig> = summary.config.arms.iter().filter(|a| a.group.is_some()).collect();
     if !scaled.is_empty() {
@@ -42,7 +47,8 @@ pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(St
                 let Some(s) = a.metrics.get(*metric) else { continue };
                 let lower_bound = lower_bound(a, metric, s);
                 any_capped |= lower_bound;
-                let point = plot::ScalingPoint { x, median: s.median, p25: s.p25, p75: s.p75, lower_bound };
+                let (lo, hi) = median_whisker(a, metric, s);
+                let point = plot::ScalingPoint { x, median: s.median, p25: lo, p75: hi, lower_bound };
                 match groups.iter_mut().find(|(g, _)| g == group) {
                     Some((_, points)) => points.push(point),
                     None => groups.push((group.clone(), vec![point])),
@@ -52,7 +58,7 @@ pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(St
                 points.sort_by(|a, b| a.x.total_cmp(&b.x));
             }
             let x_label = summary.config.scaling_x_label.as_deref().unwrap_or("x");
-            let title = format!("{}: {metric} (median, p25-p75)", summary.experiment);
+            let title = format!("{}: {metric} (median, its 95% interval)", summary.experiment);
             let svg = plot::scaling_lines(&title, x_label, &format!("{metric} (log scale)"), &groups)?;
             let relative = format!("figures/{}-scaling-{metric}.svg", summary.experiment);
             write_atomic(&out.join(&relative), svg.as_bytes())?;
@@ -67,11 +73,12 @@ pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(St
             let s = arm.metrics.get("steps_to_optimal")?;
             let anchor =
                 summary.config.arms.iter().find(|a| &a.name == name).and_then(|a| a.published_steps_to_optimal);
+            let (lo, hi) = median_whisker(arm, "steps_to_optimal", s);
             Some(plot::Bar {
                 name: name.clone(),
                 median: s.median,
-                p25: s.p25,
-                p75: s.p75,
+                p25: lo,
+                p75: hi,
                 anchor,
                 lower_bound: lower_bound(arm, "steps_to_optimal", s),
             })
@@ -84,13 +91,22 @@ pub fn write_figures(summary: &RunSummary, out: &Path) -> anyhow::Result<Vec<(St
         write_atomic(&out.join(&relative), svg.as_bytes())?;
         figures.push((
             format!(
-                "Steps to an optimal policy: median bar, p25-p75 whisker, published value as a triangle{}",
+                "Steps to an optimal policy: median bar, whisker the median's 95% interval (to the largest seed where \
+                 its top is open), published value as a triangle{}",
                 capped_caption(bars.iter().any(|b| b.lower_bound))
             ),
             relative,
         ));
     }
     Ok(figures)
+}
+
+/// The whisker of a median: its 95% interval, an open end drawn to the extreme seed.
+fn median_whisker(arm: &ArmSummary, metric: &str, s: &Summary) -> (f64, f64) {
+    match arm.median_ci95.get(metric) {
+        Some([lo, hi]) => (lo.unwrap_or(s.min), hi.unwrap_or(s.max)),
+        None => (s.p25, s.p75),
+    }
 }
 
 /// Whether `arm`'s median of `metric` is only a lower bound (it falls among budget-capped seeds).
@@ -119,10 +135,23 @@ pub fn section(summary: &RunSummary, figures: &[(String, String)], findings: &st
     let c = &summary.config;
     let _ = writeln!(md, "## {}: {}\n", summary.experiment, c.title);
     let _ = writeln!(md, "{}\n", c.description);
+    let grown: Vec<String> = summary
+        .arm_order
+        .iter()
+        .filter_map(|a| summary.arm_seeds.get(a).filter(|&&n| n > summary.seeds).map(|n| format!("{a} {n}")))
+        .collect();
     let _ = writeln!(
         md,
-        "{} seeds per arm (first seed {}), {:.1} s wall clock. Command: `helplab run {}`.\n",
-        summary.seeds, c.seed, summary.elapsed_seconds, summary.experiment
+        "{} seeds per arm (first seed {}){}, {:.1} s wall clock. Command: `helplab run {}`.\n",
+        summary.seeds,
+        c.seed,
+        if grown.is_empty() {
+            String::new()
+        } else {
+            format!("; more for undecided claims (`--seeds auto`, at most {}): {}", c.max_seeds(), grown.join(", "))
+        },
+        summary.elapsed_seconds,
+        summary.experiment
     );
     let has_steps = summary.arms.values().any(|a| a.metrics.contains_key("steps_to_optimal"));
     if has_steps {
@@ -203,7 +232,7 @@ pub fn section(summary: &RunSummary, figures: &[(String, String)], findings: &st
             md,
             "| {name} | {} / {} ({}) | {} |",
             arm.n_reached,
-            summary.seeds,
+            summary.arm_seeds.get(name).copied().unwrap_or(summary.seeds),
             arm.reached_criterion,
             cells.join(" | ")
         );

@@ -4,6 +4,7 @@
 //! A study (see `studies`) says how to run one seed of one arm; the runner knows nothing of
 //! domains or learners. Results are plain data for `report` and the JSON outputs.
 
+use crate::confidence::{self, Combine, Obs, Statistic};
 use crate::config::ExperimentConfig;
 use crate::stats::Summary;
 use anyhow::Context;
@@ -105,13 +106,21 @@ pub struct ArmSummary {
     /// Per metric, how many seeds' values are capped by the budget (lower bounds, not
     /// measurements); metrics with none are left out.
     pub capped: BTreeMap<String, usize>,
+    /// Per metric, the 95% percentile-bootstrap interval of the median over seeds
+    /// (`crate::confidence`; capped seeds stay lower bounds, so an open end is `null`).
+    pub median_ci95: BTreeMap<String, [Option<f64>; 2]>,
 }
 
-/// A curve's median and quartile band across seeds.
+/// A curve's median, its interval and quartile band across seeds.
 #[derive(Debug, Clone, Serialize)]
 pub struct CurveBand {
     /// Median at each grid point.
     pub median: Vec<f64>,
+    /// Low end of the median's 95% distribution-free interval at each grid point
+    /// ([`confidence::median_order_interval`]).
+    pub median_lo: Vec<f64>,
+    /// High end of that interval.
+    pub median_hi: Vec<f64>,
     /// 25th percentile at each grid point.
     pub p25: Vec<f64>,
     /// 75th percentile at each grid point.
@@ -123,8 +132,10 @@ pub struct CurveBand {
 pub struct RunSummary {
     /// The experiment's name.
     pub experiment: String,
-    /// Seeds per arm.
+    /// Seeds configured per arm (each arm ran at least these).
     pub seeds: usize,
+    /// Seeds each arm ran: more than `seeds` where `--seeds auto` added some.
+    pub arm_seeds: BTreeMap<String, usize>,
     /// The configuration that ran (after overrides).
     pub config: ExperimentConfig,
     /// Per arm, its metric summaries (ordered by the config's arm order in `arm_order`).
@@ -157,6 +168,53 @@ pub type Job = (usize, u64);
 /// per-seed results are kept in, and the order a sharded run is split in.
 pub fn jobs(config: &ExperimentConfig, n_arms: usize) -> Vec<Job> {
     (0..n_arms).flat_map(|arm| (0..config.seeds as u64).map(move |i| (arm, config.seed + i))).collect()
+}
+
+/// The jobs of `config` when arm `a` runs `counts[a]` seeds (its first seeds, `seed + 0..`).
+pub fn jobs_for(config: &ExperimentConfig, counts: &[usize]) -> Vec<Job> {
+    counts.iter().enumerate().flat_map(|(arm, &n)| (0..n as u64).map(move |i| (arm, config.seed + i))).collect()
+}
+
+/// Every job of `summary` as its per-seed results hold them, with the results.
+pub fn jobs_of(summary: &RunSummary) -> Vec<(Job, SeedResult)> {
+    let mut out = Vec::new();
+    for (arm, name) in summary.arm_order.iter().enumerate() {
+        for r in summary.per_seed.get(name).map(Vec::as_slice).unwrap_or_default() {
+            out.push(((arm, r.seed), r.clone()));
+        }
+    }
+    out
+}
+
+/// The seeds each arm of `summary` ran, in arm order.
+pub fn seed_counts(summary: &RunSummary) -> Vec<usize> {
+    summary.arm_order.iter().map(|name| summary.per_seed.get(name).map_or(0, Vec::len)).collect()
+}
+
+/// `summary` with arm `a` grown to `counts[a]` seeds (never fewer than it has): the new seeds
+/// run, the old results kept, and everything aggregated again.
+pub fn extend(
+    summary: RunSummary,
+    config: &ExperimentConfig,
+    study: &dyn Study,
+    options: RunOptions,
+    counts: &[usize],
+) -> anyhow::Result<RunSummary> {
+    let started = Instant::now();
+    let have = seed_counts(&summary);
+    let extra: Vec<Job> = have
+        .iter()
+        .zip(counts)
+        .enumerate()
+        .flat_map(|(arm, (&from, &to))| (from as u64..to.max(from) as u64).map(move |i| (arm, config.seed + i)))
+        .collect();
+    if extra.is_empty() {
+        return Ok(summary);
+    }
+    let results = run_jobs(config, study, options, &extra)?;
+    let mut all = jobs_of(&summary);
+    all.extend(extra.into_iter().zip(results));
+    assemble(config, study, all, summary.elapsed_seconds + started.elapsed().as_secs_f64())
 }
 
 /// Runs every arm for every seed of `config` and aggregates.
@@ -214,7 +272,11 @@ pub fn assemble(
 ) -> anyhow::Result<RunSummary> {
     let arm_names = study.arm_names();
     results.sort_by_key(|(job, _)| *job);
-    let expected = jobs(config, arm_names.len());
+    // Each arm runs its first seeds, at least the configured count (more after `--seeds auto`).
+    let counts: Vec<usize> = (0..arm_names.len())
+        .map(|arm| results.iter().filter(|((a, _), _)| *a == arm).count().max(config.seeds))
+        .collect();
+    let expected = jobs_for(config, &counts);
     let got: Vec<Job> = results.iter().map(|(job, _)| *job).collect();
     if got != expected {
         let missing: Vec<String> = expected
@@ -227,7 +289,7 @@ pub fn assemble(
             config.name,
             expected.len(),
             got.len(),
-            if missing.is_empty() { "none, some given twice".to_string() } else { missing.join(", ") }
+            if missing.is_empty() { "none, some given twice or out of range".to_string() } else { missing.join(", ") }
         );
     }
     let mut per_seed: BTreeMap<String, Vec<SeedResult>> = BTreeMap::new();
@@ -239,14 +301,16 @@ pub fn assemble(
     let mut curves: BTreeMap<String, BTreeMap<String, CurveBand>> = BTreeMap::new();
     for (index, name) in arm_names.iter().enumerate() {
         let seeds = &per_seed[name];
-        arms.insert(name.clone(), summarise_arm(seeds, study.reached_criterion(index)));
+        arms.insert(name.clone(), summarise_arm(name, seeds, study.reached_criterion(index)));
         for spec in &curve_specs {
             curves.entry(spec.name.clone()).or_default().insert(name.clone(), band(seeds, spec));
         }
     }
+    let arm_seeds = arm_names.iter().map(|name| (name.clone(), per_seed[name].len())).collect();
     Ok(RunSummary {
         experiment: config.name.clone(),
         seeds: config.seeds,
+        arm_seeds,
         config: config.clone(),
         arms,
         arm_order: arm_names,
@@ -257,11 +321,12 @@ pub fn assemble(
     })
 }
 
-fn summarise_arm(seeds: &[SeedResult], reached_criterion: String) -> ArmSummary {
+/// One arm's summary over its seeds.
+pub fn summarise_arm(arm_name: &str, seeds: &[SeedResult], reached_criterion: String) -> ArmSummary {
     let mut keys: Vec<&String> = seeds.iter().flat_map(|s| s.metrics.keys()).collect();
     keys.sort();
     keys.dedup();
-    let metrics = keys
+    let metrics: BTreeMap<String, Summary> = keys
         .into_iter()
         .filter_map(|key| {
             let values: Vec<f64> = seeds.iter().filter_map(|s| s.metrics.get(key).copied()).collect();
@@ -272,11 +337,35 @@ fn summarise_arm(seeds: &[SeedResult], reached_criterion: String) -> ArmSummary 
     for key in seeds.iter().flat_map(|s| s.capped.iter()) {
         *capped.entry(key.clone()).or_default() += 1;
     }
-    ArmSummary { metrics, n_reached: seeds.iter().filter(|s| s.reached).count(), reached_criterion, capped }
+    let median_ci95 = metrics
+        .keys()
+        .filter_map(|key: &String| {
+            let obs: Vec<Obs> = seeds
+                .iter()
+                .filter_map(|s| s.metrics.get(key).map(|&v| Obs { value: v, capped: s.capped.contains(key) }))
+                .collect();
+            let seed = confidence::seed_of(&format!("{arm_name}/{key}"));
+            let (_, ci) = confidence::bootstrap(&[&obs], false, Statistic::Median, Combine::One, 0.05, seed)?;
+            Some((key.clone(), ci.ends()))
+        })
+        .collect();
+    ArmSummary {
+        metrics,
+        n_reached: seeds.iter().filter(|s| s.reached).count(),
+        reached_criterion,
+        capped,
+        median_ci95,
+    }
 }
 
 fn band(seeds: &[SeedResult], spec: &CurveSpec) -> CurveBand {
-    let mut out = CurveBand { median: Vec::new(), p25: Vec::new(), p75: Vec::new() };
+    let mut out = CurveBand {
+        median: Vec::new(),
+        median_lo: Vec::new(),
+        median_hi: Vec::new(),
+        p25: Vec::new(),
+        p75: Vec::new(),
+    };
     for i in 0..spec.grid.len() {
         let mut column: Vec<f64> =
             seeds.iter().filter_map(|s| s.curves.get(&spec.name).and_then(|c| c.get(i)).copied()).collect();
@@ -284,11 +373,16 @@ fn band(seeds: &[SeedResult], spec: &CurveSpec) -> CurveBand {
         column.sort_by(f64::total_cmp);
         if column.is_empty() {
             out.median.push(f64::NAN);
+            out.median_lo.push(f64::NAN);
+            out.median_hi.push(f64::NAN);
             out.p25.push(f64::NAN);
             out.p75.push(f64::NAN);
             continue;
         }
         out.median.push(crate::stats::quantile(&column, 0.5));
+        let (lo, hi) = confidence::median_order_interval(&column, 0.05);
+        out.median_lo.push(lo);
+        out.median_hi.push(hi);
         out.p25.push(crate::stats::quantile(&column, 0.25));
         out.p75.push(crate::stats::quantile(&column, 0.75));
     }

@@ -43,9 +43,13 @@ impl Shard {
         k % self.count == self.index - 1
     }
 
-    /// The shard file's name for a run called `name`.
-    pub fn file_name(&self, name: &str) -> String {
-        format!("{name}-{}-of-{}.json", self.index, self.count)
+    /// The shard file's name for look `look` (0-based) of a run called `name`.
+    pub fn file_name(&self, name: &str, look: usize) -> String {
+        if look == 0 {
+            format!("{name}-{}-of-{}.json", self.index, self.count)
+        } else {
+            format!("{name}-{}-of-{}-look-{}.json", self.index, self.count, look + 1)
+        }
     }
 }
 
@@ -150,8 +154,148 @@ pub struct ShardFile {
     pub count: usize,
     /// Whether the run used the experiments' `[quick]` settings.
     pub quick: bool,
+    /// Whether the run chose its seeds by the sequential rule (`--seeds auto`).
+    #[serde(default)]
+    pub auto: bool,
+    /// Which look of the rule these jobs belong to (0: the configured seeds).
+    #[serde(default)]
+    pub look: usize,
     /// Its experiments, in the run's order.
     pub experiments: Vec<ExperimentPart>,
+}
+
+/// Checks that `files` are one split: every look's shards 1..=N each once, all with the same N,
+/// `--quick` and `--seeds` mode, and the looks 0, 1, ... without a gap.
+pub fn check_split(files: &[ShardFile]) -> anyhow::Result<()> {
+    let first = &files[0];
+    let count = first.count;
+    if files.iter().any(|f| f.count != count || f.quick != first.quick || f.auto != first.auto) {
+        return Err(crate::bad_input::bad_input(
+            "the shard files are not one split: they differ in N, --quick or --seeds auto; every shard I/N of one \
+             run is needed",
+        ));
+    }
+    let looks = files.iter().map(|f| f.look).max().unwrap_or(0);
+    for look in 0..=looks {
+        let mut indices: Vec<usize> = files.iter().filter(|f| f.look == look).map(|f| f.index).collect();
+        indices.sort_unstable();
+        let expected: Vec<usize> = (1..=count).collect();
+        if indices != expected {
+            let missing: Vec<String> =
+                expected.iter().filter(|i| !indices.contains(i)).map(|i| format!("{i}/{count}")).collect();
+            return Err(crate::bad_input::bad_input(format!(
+                "the shard files are not one split: found shards {indices:?} of {count} for look {}{}; every shard \
+                 I/N of one run, each once, with the same --quick, is needed",
+                look + 1,
+                if missing.is_empty() { String::new() } else { format!(" (missing {})", missing.join(", ")) }
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The file `merge` writes when the sequential rule asks for seeds no shard has run.
+pub const PLAN_FILE: &str = "next-look.json";
+
+/// A look of the sequential rule for sharded runs: per experiment, the seeds each arm has and the
+/// seeds it must have.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// The look (0-based; 1 is the first that adds seeds).
+    pub look: usize,
+    /// Per experiment that grows: its name, and per arm (in order) the seeds it has and wants.
+    pub experiments: Vec<PlanExperiment>,
+}
+
+/// One experiment's part of a [`Plan`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanExperiment {
+    /// The experiment.
+    pub name: String,
+    /// Seeds each arm has.
+    pub from: Vec<usize>,
+    /// Seeds each arm must have after this look.
+    pub to: Vec<usize>,
+}
+
+impl Plan {
+    /// The plan that takes `summaries` to `counts` at `look`.
+    pub fn new(look: usize, summaries: &[crate::runner::RunSummary], counts: &[Vec<usize>]) -> Self {
+        let experiments = summaries
+            .iter()
+            .zip(counts)
+            .filter_map(|(s, to)| {
+                let from = crate::runner::seed_counts(s);
+                (&from != to).then(|| PlanExperiment { name: s.experiment.clone(), from, to: to.clone() })
+            })
+            .collect();
+        Self { look, experiments }
+    }
+
+    /// The new jobs of `config` (none when it does not grow), arm by arm, seeds in order.
+    pub fn jobs_of(&self, config: &ExperimentConfig) -> anyhow::Result<Vec<Job>> {
+        let Some(e) = self.experiments.iter().find(|e| e.name == config.name) else { return Ok(Vec::new()) };
+        anyhow::ensure!(e.from.len() == e.to.len(), "the plan of {} is damaged", e.name);
+        Ok(e.from
+            .iter()
+            .zip(&e.to)
+            .enumerate()
+            .flat_map(|(arm, (&from, &to))| (from as u64..to as u64).map(move |i| (arm, config.seed + i)))
+            .collect())
+    }
+
+    /// How many jobs the look runs.
+    pub fn n_jobs(&self) -> usize {
+        self.experiments.iter().map(|e| e.from.iter().zip(&e.to).map(|(f, t)| t - f).sum::<usize>()).sum()
+    }
+
+    /// Checks that `gathered` (a look's shard results) holds exactly this plan's jobs.
+    pub fn check(&self, gathered: &[Gathered]) -> anyhow::Result<()> {
+        for (config, results, _) in gathered {
+            let mut got: Vec<Job> = results.iter().map(|(job, _)| *job).collect();
+            got.sort_unstable();
+            let mut want = self.jobs_of(config)?;
+            want.sort_unstable();
+            anyhow::ensure!(
+                got == want,
+                "the shards of look {} ran other seeds of {} than the sequential rule asks for ({} jobs given, {} \
+                 asked): were they run with --continue on this merge's plan?",
+                self.look + 1,
+                config.name,
+                got.len(),
+                want.len()
+            );
+        }
+        let named: BTreeSet<&str> = gathered.iter().map(|(c, _, _)| c.name.as_str()).collect();
+        for e in &self.experiments {
+            anyhow::ensure!(
+                named.contains(e.name.as_str()),
+                "no shard of look {} ran {}: run every shard with --continue on this merge's plan",
+                self.look + 1,
+                e.name
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Writes `plan` into `out` and returns its path.
+pub fn write_plan(out: &Path, plan: &Plan) -> anyhow::Result<PathBuf> {
+    let path = out.join(PLAN_FILE);
+    crate::files::write_atomic(&path, &serde_json::to_vec_pretty(plan)?)?;
+    Ok(path)
+}
+
+/// Reads the plan `merge` wrote into `dir`.
+pub fn read_plan(dir: &Path) -> anyhow::Result<Plan> {
+    let path = if dir.is_file() { dir.to_path_buf() } else { dir.join(PLAN_FILE) };
+    let bytes = std::fs::read(&path).map_err(|e| {
+        crate::bad_input::bad_input(format!(
+            "cannot read {}: {e}; --continue takes the --out folder of a `helplab merge` that asked for another look",
+            path.display()
+        ))
+    })?;
+    serde_json::from_slice(&bytes).with_context(|| format!("{} is not a helplab plan", path.display()))
 }
 
 /// Every shard file under `dirs` (each a folder holding `shards/`, a `shards/` folder itself, or
@@ -189,7 +333,7 @@ pub type Gathered = (ExperimentConfig, Vec<(Job, SeedResult)>, f64);
 
 /// The shards' parts gathered per experiment (in the order first seen), each experiment's
 /// configurations checked equal across shards, with the shards' seconds summed.
-pub fn gather(files: &[ShardFile]) -> anyhow::Result<Vec<Gathered>> {
+pub fn gather<'a>(files: impl IntoIterator<Item = &'a ShardFile>) -> anyhow::Result<Vec<Gathered>> {
     let mut out: Vec<Gathered> = Vec::new();
     for file in files {
         for part in &file.experiments {
@@ -227,7 +371,8 @@ mod tests {
         for bad in ["0/3", "4/3", "1/0", "3", "a/b", ""] {
             assert!(bad.parse::<Shard>().is_err(), "{bad:?} accepted");
         }
-        assert_eq!("2/8".parse::<Shard>().unwrap().file_name("reproduce"), "reproduce-2-of-8.json");
+        assert_eq!("2/8".parse::<Shard>().unwrap().file_name("reproduce", 0), "reproduce-2-of-8.json");
+        assert_eq!("2/8".parse::<Shard>().unwrap().file_name("reproduce", 1), "reproduce-2-of-8-look-2.json");
     }
 
     #[test]

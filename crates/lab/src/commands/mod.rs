@@ -10,8 +10,10 @@ use crate::bad_input::bad_input;
 use crate::cli::{MergeArgs, ReproduceArgs, RunArgs};
 use crate::config::ExperimentConfig;
 use crate::files::write_atomic;
+use crate::findings::Level;
 use crate::format::number;
 use crate::runner::{self, RunOptions, RunSummary, Study};
+use crate::sequential::{self, Seeds};
 use crate::shard::{self, ExperimentPart, Shard, ShardFile};
 use crate::{domains, findings, registry, report, studies};
 use help_mdp::{greedy_policy, value_iteration, Discount, ValueIterationConfig};
@@ -96,23 +98,38 @@ fn overwrite_warning(path: &Path, summary: &RunSummary) -> Option<String> {
     })
 }
 
+/// The `--set` overrides that `--seeds` stands for: a fixed count is also the cap, so the rule
+/// never adds seeds to it.
+fn seed_sets(seeds: Option<Seeds>) -> Vec<String> {
+    match seeds {
+        Some(Seeds::Fixed(n)) => vec![format!("seeds={n}"), format!("max_seeds={n}")],
+        Some(Seeds::Auto) | None => Vec::new(),
+    }
+}
+
 /// `helplab run`.
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let mut sets = args.sets.clone();
-    if let Some(seeds) = args.seeds {
-        sets.push(format!("seeds={seeds}"));
-    }
+    sets.extend(seed_sets(args.seeds));
     if let Some(seed) = args.seed {
         sets.push(format!("seed={seed}"));
     }
     let config = load(&args.experiment, args.quick, &sets)?;
     let study = studies::build(&config)?;
     let options = RunOptions { threads: args.threads, progress: !(args.quiet || args.json) };
+    let auto = args.seeds == Some(Seeds::Auto) && !args.quick;
+    let prepared = vec![(config, study)];
     if let Some(shard) = args.shard {
-        let name = config.name.clone();
-        return run_shard(&name, &[(config, study)], shard, args.quick, options, &args.out);
+        let name = prepared[0].0.name.clone();
+        return run_shard(&name, &prepared, shard, args, options, auto);
     }
-    let summary = runner::run(&config, study.as_ref(), options)?;
+    let (config, study) = &prepared[0];
+    let mut summaries = vec![runner::run(config, study.as_ref(), options)?];
+    let level = sequential::level([config], auto);
+    if auto {
+        run_looks(&prepared, &mut summaries, level, options, |_, _| Ok(()))?;
+    }
+    let summary = summaries.pop().expect("one summary");
     write_run(&summary, study.as_ref(), &args.out, args.quiet || args.json)?;
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
@@ -120,6 +137,37 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         print_table(&summary);
     }
     Ok(())
+}
+
+/// Looks 1, 2, ... of the sequential rule on `summaries` (one per prepared experiment, in
+/// order): while a claim is undecided and its arms below their caps, their extra seeds run, and
+/// `changed` hears of every summary that grew. Returns the looks run (1 when none was needed).
+fn run_looks(
+    prepared: &[(ExperimentConfig, Box<dyn Study>)],
+    summaries: &mut [RunSummary],
+    level: Level,
+    options: RunOptions,
+    mut changed: impl FnMut(usize, &RunSummary) -> anyhow::Result<()>,
+) -> anyhow::Result<usize> {
+    let mut looks_run = 1;
+    for look in 1..level.looks {
+        let rows = findings::judge_all(summaries, level);
+        let Some(counts) = sequential::next_counts(summaries, &rows, look) else { break };
+        looks_run += 1;
+        for (i, ((config, study), want)) in prepared.iter().zip(&counts).enumerate() {
+            if *want == runner::seed_counts(&summaries[i]) {
+                continue;
+            }
+            if options.progress {
+                let most = want.iter().max().copied().unwrap_or(0);
+                eprintln!("look {}: {} gets more seeds for undecided claims (up to {most})", look + 1, config.name);
+            }
+            let grown = runner::extend(summaries[i].clone(), config, study.as_ref(), options, want)?;
+            summaries[i] = grown;
+            changed(i, &summaries[i])?;
+        }
+    }
+    Ok(looks_run)
 }
 
 fn print_table(summary: &RunSummary) {
@@ -134,29 +182,37 @@ fn print_table(summary: &RunSummary) {
         println!(
             "  {name}: reached {}/{} ({}); {}",
             arm.n_reached,
-            summary.seeds,
+            summary.arm_seeds.get(name).copied().unwrap_or(summary.seeds),
             arm.reached_criterion,
             cells.join("; ")
         );
     }
 }
 
-/// `helplab reproduce`.
-pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
-    let started = Instant::now();
-    let sets: Vec<String> = args.seeds.map(|s| format!("seeds={s}")).into_iter().collect();
-    // Check every experiment before running any, so a bad file costs nothing.
+/// Every built-in experiment, checked before any runs, with the command line's overrides.
+fn prepare_built_in(quick: bool, sets: &[String]) -> anyhow::Result<Vec<(ExperimentConfig, Box<dyn Study>)>> {
     let mut prepared = Vec::new();
     for built_in in registry::BUILT_IN {
-        let config = ExperimentConfig::parse(built_in.source, built_in.name, args.quick, &sets)?;
+        let config = ExperimentConfig::parse(built_in.source, built_in.name, quick, sets)?;
         let study = studies::build(&config)?;
         prepared.push((config, study));
     }
+    Ok(prepared)
+}
+
+/// `helplab reproduce`.
+pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
+    let started = Instant::now();
+    // Check every experiment before running any, so a bad file costs nothing.
+    let prepared = prepare_built_in(args.quick, &seed_sets(Some(args.seeds)))?;
     let options = RunOptions { threads: args.threads, progress: !args.quiet };
+    // The quick smoke run never adds seeds: its budgets are too small for verdicts to mean much.
+    let auto = args.seeds == Seeds::Auto && !args.quick;
     if let Some(shard) = args.shard {
-        return run_shard("reproduce", &prepared, shard, args.quick, options, &args.out);
+        return run_shard("reproduce", &prepared, shard, args, options, auto);
     }
-    let mut report = Report::new(&args.out, args.quick, started);
+    let level = sequential::level(prepared.iter().map(|(c, _)| c), auto);
+    let mut report = Report::new(&args.out, args.quick, started, level, auto);
     for (config, study) in &prepared {
         if !args.quiet {
             eprintln!("running {} ({} seeds)", config.name, config.seeds);
@@ -173,6 +229,11 @@ pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
         }
         report.add(summary, study.as_ref())?;
     }
+    if auto {
+        let mut summaries = std::mem::take(&mut report.summaries);
+        let looks = run_looks(&prepared, &mut summaries, level, options, |_, _| Ok(()))?;
+        report.replace_all(summaries, &prepared, looks)?;
+    }
     if !args.quiet {
         eprintln!("wrote {}", args.out.join("report.md").display());
     }
@@ -185,13 +246,16 @@ struct Report<'a> {
     out: &'a Path,
     quick: bool,
     started: Instant,
+    level: Level,
+    auto: bool,
+    looks_run: usize,
     sections: Vec<String>,
     summaries: Vec<RunSummary>,
 }
 
 impl<'a> Report<'a> {
-    fn new(out: &'a Path, quick: bool, started: Instant) -> Self {
-        Self { out, quick, started, sections: Vec::new(), summaries: Vec::new() }
+    fn new(out: &'a Path, quick: bool, started: Instant, level: Level, auto: bool) -> Self {
+        Self { out, quick, started, level, auto, looks_run: 1, sections: Vec::new(), summaries: Vec::new() }
     }
 
     /// Writes one experiment's results and figures, and the report so far.
@@ -199,30 +263,100 @@ impl<'a> Report<'a> {
         let figures = write_run(&summary, study, self.out, true)?;
         self.sections.push(report::section(&summary, &figures, &study.findings(&summary)));
         self.summaries.push(summary);
+        self.write()
+    }
+
+    /// Every experiment's results, figures and section again (after the sequential rule's looks).
+    fn replace_all(
+        &mut self,
+        summaries: Vec<RunSummary>,
+        prepared: &[(ExperimentConfig, Box<dyn Study>)],
+        looks_run: usize,
+    ) -> anyhow::Result<()> {
+        self.looks_run = looks_run;
+        self.sections.clear();
+        for (summary, (_, study)) in summaries.iter().zip(prepared) {
+            let figures = write_run(summary, study.as_ref(), self.out, true)?;
+            self.sections.push(report::section(summary, &figures, &study.findings(summary)));
+        }
+        self.summaries = summaries;
+        self.write()
+    }
+
+    /// report.md and claims.json from what has run so far.
+    fn write(&self) -> anyhow::Result<()> {
+        let rows = findings::judge_all(&self.summaries, self.level);
+        let note = sequential::note(&rows, &self.summaries, self.auto, self.looks_run);
         let document = report::document(
-            &findings::section(&self.summaries),
+            &findings::section(&rows, self.level, &note),
             &self.sections,
             self.quick,
             self.started.elapsed().as_secs_f64(),
         );
+        write_atomic(
+            &self.out.join("claims.json"),
+            &serde_json::to_vec_pretty(&findings::claims_json(&rows, self.level))?,
+        )?;
         write_atomic(&self.out.join("report.md"), document.as_bytes())
     }
 }
 
-/// Runs this shard's share of the prepared experiments' jobs and writes its shard file.
+/// What a shard run needs from its command line.
+trait ShardArgs {
+    fn quick(&self) -> bool;
+    fn out(&self) -> &Path;
+    fn continue_from(&self) -> Option<&Path>;
+}
+
+impl ShardArgs for RunArgs {
+    fn quick(&self) -> bool {
+        self.quick
+    }
+    fn out(&self) -> &Path {
+        &self.out
+    }
+    fn continue_from(&self) -> Option<&Path> {
+        self.continue_from.as_deref()
+    }
+}
+
+impl ShardArgs for ReproduceArgs {
+    fn quick(&self) -> bool {
+        self.quick
+    }
+    fn out(&self) -> &Path {
+        &self.out
+    }
+    fn continue_from(&self) -> Option<&Path> {
+        self.continue_from.as_deref()
+    }
+}
+
+/// Runs this shard's share of the prepared experiments' jobs and writes its shard file: the
+/// configured seeds (look 1), or with `--continue DIR` the extra seeds of the look that
+/// `DIR/next-look.json` (written by `merge`) asks for.
 fn run_shard(
     name: &str,
     prepared: &[(ExperimentConfig, Box<dyn Study>)],
     shard: Shard,
-    quick: bool,
+    args: &dyn ShardArgs,
     options: RunOptions,
-    out: &Path,
+    auto: bool,
 ) -> anyhow::Result<()> {
+    let plan = match args.continue_from() {
+        Some(dir) => Some(shard::read_plan(dir)?),
+        None => None,
+    };
+    let look = plan.as_ref().map_or(0, |p| p.look);
     let (mut k, mut taken) = (0, 0);
     let mut experiments = Vec::new();
     for (config, study) in prepared {
+        let all = match &plan {
+            None => runner::jobs(config, study.arm_names().len()),
+            Some(p) => p.jobs_of(config)?,
+        };
         let mut mine: Vec<runner::Job> = Vec::new();
-        for job in runner::jobs(config, study.arm_names().len()) {
+        for job in all {
             if shard.takes(k) {
                 mine.push(job);
             }
@@ -234,16 +368,19 @@ fn run_shard(
         let results: Vec<_> = mine.into_iter().zip(results).collect();
         experiments.push(ExperimentPart::new(config, &results, started.elapsed().as_secs_f64()));
     }
-    let file = ShardFile { index: shard.index, count: shard.count, quick, experiments };
-    let path = out.join("shards").join(shard.file_name(name));
+    let file = ShardFile { index: shard.index, count: shard.count, quick: args.quick(), auto, look, experiments };
+    let path = args.out().join("shards").join(shard.file_name(name, look));
     write_atomic(&path, &serde_json::to_vec(&file)?)?;
     if options.progress {
-        eprintln!("wrote {} ({taken} of the {k} jobs)", path.display());
+        eprintln!("wrote {} ({taken} of the {k} jobs of look {})", path.display(), look + 1);
     }
     Ok(())
 }
 
 /// `helplab merge`: the shards' results, figures and report, as one run would have written them.
+/// Under `--seeds auto` it replays the sequential rule on the gathered results; when the rule
+/// asks for seeds no shard has run yet, it writes the report so far and `next-look.json`, and
+/// says how to run that look.
 pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let paths = shard::find_files(&args.dirs)?;
@@ -251,27 +388,74 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
         return Err(bad_input("no shard files found: give the --out folders of the `--shard I/N` runs"));
     }
     let files: Vec<ShardFile> = paths.iter().map(|p| shard::read(p)).collect::<anyhow::Result<_>>()?;
-    let count = files[0].count;
-    let mut indices: Vec<usize> = files.iter().map(|f| f.index).collect();
-    indices.sort_unstable();
-    let expected: Vec<usize> = (1..=count).collect();
-    if files.iter().any(|f| f.count != count || f.quick != files[0].quick) || indices != expected {
-        let missing: Vec<String> =
-            expected.iter().filter(|i| !indices.contains(i)).map(|i| format!("{i}/{count}")).collect();
-        return Err(bad_input(format!(
-            "the shard files are not one split: found shards {indices:?} of {count}{}; every shard I/N of one run, \
-             each once, with the same --quick, is needed",
-            if missing.is_empty() { String::new() } else { format!(" (missing {})", missing.join(", ")) }
-        )));
-    }
-    let mut report = Report::new(&args.out, files[0].quick, started);
-    for (config, results, seconds) in shard::gather(&files)? {
+    shard::check_split(&files)?;
+    let (quick, auto) = (files[0].quick, files[0].auto);
+    let looks_given = files.iter().map(|f| f.look).max().unwrap_or(0) + 1;
+    // Look 1: the configured seeds of every experiment.
+    let gathered = shard::gather(files.iter().filter(|f| f.look == 0))?;
+    let mut prepared = Vec::new();
+    let mut summaries = Vec::new();
+    for (config, results, seconds) in gathered {
         let study = studies::build(&config)?;
-        let summary = runner::assemble(&config, study.as_ref(), results, seconds)?;
+        summaries.push(runner::assemble(&config, study.as_ref(), results, seconds)?);
+        prepared.push((config, study));
+    }
+    let level = sequential::level(prepared.iter().map(|(c, _)| c), auto);
+    let mut looks_run = 1;
+    let mut pending = None;
+    if auto {
+        for look in 1..level.looks {
+            let rows = findings::judge_all(&summaries, level);
+            let Some(counts) = sequential::next_counts(&summaries, &rows, look) else { break };
+            let plan = shard::Plan::new(look, &summaries, &counts);
+            if look >= looks_given {
+                pending = Some(plan);
+                break;
+            }
+            let extra = shard::gather(files.iter().filter(|f| f.look == look))?;
+            plan.check(&extra)?;
+            for (config, results, seconds) in extra {
+                let i = prepared.iter().position(|(c, _)| c.name == config.name).expect("checked by the plan");
+                let mut all = runner::jobs_of(&summaries[i]);
+                all.extend(results);
+                let elapsed = summaries[i].elapsed_seconds + seconds;
+                summaries[i] = runner::assemble(&prepared[i].0, prepared[i].1.as_ref(), all, elapsed)?;
+            }
+            looks_run += 1;
+        }
+        if pending.is_none() && looks_given > looks_run {
+            return Err(bad_input(format!(
+                "the shard files hold look {looks_given} but the sequential rule stopped after look {looks_run}: were \
+                 they made by another run?"
+            )));
+        }
+    }
+    let mut report = Report::new(&args.out, quick, started, level, auto);
+    report.looks_run = looks_run;
+    for (summary, (_, study)) in summaries.into_iter().zip(&prepared) {
         report.add(summary, study.as_ref())?;
     }
-    if !args.quiet {
-        eprintln!("merged {} shards; wrote {}", files.len(), args.out.join("report.md").display());
+    match pending {
+        Some(plan) => {
+            let path = shard::write_plan(&args.out, &plan)?;
+            eprintln!(
+                "merged {} shards; wrote {} as of look {looks_run}. The sequential rule (--seeds auto) asks for {} more \
+                 jobs at look {}: run each shard again with `--continue {}` (same --shard I/N, its own --out), then \
+                 merge all the shard folders again. The plan is {}.",
+                files.len(),
+                args.out.join("report.md").display(),
+                plan.n_jobs(),
+                plan.look + 1,
+                args.out.display(),
+                path.display()
+            );
+        }
+        None => {
+            let _ = std::fs::remove_file(args.out.join(shard::PLAN_FILE));
+            if !args.quiet {
+                eprintln!("merged {} shards; wrote {}", files.len(), args.out.join("report.md").display());
+            }
+        }
     }
     Ok(())
 }

@@ -1,13 +1,21 @@
 //! The claims the report checks: the thesis's findings, the published numbers it compares with,
-//! and the issues' targets, each declared as data and judged against this run's summaries.
+//! and the issues' targets, each declared as data and judged against this run's seeds.
 //!
 //! A [`Claim`] names what it compares ([`Measure`]s: experiment, arm, metric) and how ([`Test`]);
-//! [`section`] judges every claim and prints one table per chapter. Nothing is left out: a claim
-//! whose experiment, arm or metric is missing, or whose seeds gave no finite value, is a row that
-//! says `not measured` and why. A median that falls among seeds capped by their budget is a lower
-//! bound, not a measurement: it is printed as `>= budget` and judged only where a lower bound
-//! decides the comparison (a capped value can show that something is large, never that it is
-//! small).
+//! [`judge_all`] judges every claim and [`section`] prints one table per chapter, [`claims_json`]
+//! the same rows for a program. Every comparison is a statistic over seeds with a bootstrap
+//! interval (`crate::confidence`): a median against a reference, the paired difference or ratio
+//! of two arms' medians, a fraction of seeds with its exact interval, a growth rate fitted over
+//! sizes. A comparison **holds** when its whole interval is on the claimed side, **does not
+//! hold** when it is wholly on the other side, and is **undecided** at its number of seeds when
+//! the interval straddles the reference. Nothing is left out: a claim whose experiment, arm or
+//! metric is missing, or whose seeds gave no value, is a row that says `not measured` and why.
+//! A seed capped by its budget stays a lower bound inside the resampling, so it can show that
+//! something is large, never that it is small.
+//!
+//! Universal claims ("in every seed", "never") are read as rates: at least (at most)
+//! [`UNIVERSAL_RATE`] of runs, judged on the Clopper-Pearson interval, since no number of seeds
+//! can show a rate of exactly 1.
 
 mod apprenticeship;
 mod asking;
@@ -15,9 +23,24 @@ mod baselines;
 mod demonstration;
 mod instruction;
 
+use crate::confidence::{self, Combine, Estimate, Interval, Obs, Statistic};
+use crate::config::ArmConfig;
 use crate::format::number;
 use crate::runner::{ArmSummary, RunSummary};
+use serde::Serialize;
 use std::fmt::Write as _;
+
+/// The rate a universal claim is read as: "every seed" means at least this fraction of runs,
+/// "no seed" at most one minus it.
+pub const UNIVERSAL_RATE: f64 = 0.8;
+
+/// The most a "no seed" claim allows: `1 - UNIVERSAL_RATE`, rounded so that it prints as 0.2.
+pub fn universal_none() -> f64 {
+    ((1.0 - UNIVERSAL_RATE) * 1e9).round() / 1e9
+}
+
+/// The error rate of every verdict: 5%, split evenly across the looks of a sequential run.
+pub const ALPHA: f64 = 0.05;
 
 /// The part of the thesis (or the literature) a claim belongs to; the report has one table each.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -47,10 +70,21 @@ impl Chapter {
             Chapter::Asking => "Beyond the thesis: the agent asks, the teacher chooses",
         }
     }
+
+    /// Its short name in claim ids and JSON.
+    fn key(self) -> &'static str {
+        match self {
+            Chapter::Baselines => "baselines",
+            Chapter::Demonstration => "ch2",
+            Chapter::Apprenticeship => "ch3",
+            Chapter::Instruction => "ch4",
+            Chapter::Asking => "asking",
+        }
+    }
 }
 
 /// One metric of one arm of one experiment.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Serialize)]
 pub struct Measure {
     /// The experiment's name.
     pub experiment: &'static str,
@@ -88,9 +122,14 @@ impl Cmp {
         }
     }
 
-    /// Whether `left cmp right` is established, given which side is only a lower bound: a lower
-    /// bound on the left can only show the left is large, one on the right only that it is small.
-    fn decides(self, left: &Value, right: f64, right_is_lower_bound: bool) -> bool {
+    /// Whether the claim wants the left side small (so a smaller seed is an improvement).
+    fn wants_small(self) -> bool {
+        matches!(self, Cmp::Less | Cmp::AtMost)
+    }
+
+    /// Whether `left cmp right` is established on medians alone, given which side is only a lower
+    /// bound (for [`Test::Rule`]s, which judge medians without an interval).
+    pub fn decides(self, left: &Value, right: f64, right_is_lower_bound: bool) -> bool {
         match self {
             Cmp::Less => !left.lower_bound && left.median < right,
             Cmp::AtMost => !left.lower_bound && left.median <= right,
@@ -98,7 +137,66 @@ impl Cmp {
             Cmp::AtLeast => !right_is_lower_bound && left.median >= right,
         }
     }
+
+    /// The verdict on "statistic cmp reference" from the statistic's interval: holds when the
+    /// whole interval is on the claimed side, does not hold when it is wholly on the other side.
+    pub fn verdict(self, ci: Interval, reference: f64) -> Outcome {
+        let (holds, fails) = match self {
+            Cmp::Less => (ci.hi < reference, ci.lo >= reference),
+            Cmp::AtMost => (ci.hi <= reference, ci.lo > reference),
+            Cmp::Greater => (ci.lo > reference, ci.hi <= reference),
+            Cmp::AtLeast => (ci.lo >= reference, ci.hi < reference),
+        };
+        if holds {
+            Outcome::Holds
+        } else if fails {
+            Outcome::DoesNotHold
+        } else {
+            Outcome::Undecided
+        }
+    }
 }
+
+/// A row's verdict: the four outcomes of issue 20.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Outcome {
+    /// The whole interval is on the claimed side.
+    Holds,
+    /// The whole interval is on the other side.
+    DoesNotHold,
+    /// The interval straddles the reference at this many seeds.
+    Undecided,
+    /// The claim's experiment, arm or metric gave no value.
+    NotMeasured,
+}
+
+impl Outcome {
+    /// Several comparisons that must all hold: holds when every one does, does not hold when
+    /// any does not, undecided otherwise.
+    fn all(outcomes: impl IntoIterator<Item = Outcome>) -> Outcome {
+        let mut result = Outcome::Holds;
+        for o in outcomes {
+            match o {
+                Outcome::DoesNotHold => return Outcome::DoesNotHold,
+                Outcome::Undecided | Outcome::NotMeasured => result = Outcome::Undecided,
+                Outcome::Holds => {}
+            }
+        }
+        result
+    }
+}
+
+/// Which arms of an experiment a pooled test reads.
+pub enum Arms {
+    /// These arms, by name.
+    Named(Vec<String>),
+    /// Every arm whose `group` starts with this prefix, in the experiment's order.
+    Group(&'static str),
+}
+
+/// One seed's pass or fail for a [`Test::Fraction`]: `None` when the seed did not measure it.
+pub type SeedTest = dyn Fn(&ArmConfig, &crate::runner::SeedResult) -> Option<bool> + Send + Sync;
 
 /// What a claim compares, and how.
 pub enum Test {
@@ -111,7 +209,8 @@ pub enum Test {
         /// The reference value.
         reference: f64,
     },
-    /// The medians of two measures compared.
+    /// The medians of two measures compared, through the difference `left - right` (paired over
+    /// the seeds both ran when they are arms of one experiment) against 0.
     Between {
         /// The left side.
         left: Measure,
@@ -121,8 +220,8 @@ pub enum Test {
         right: Measure,
     },
     /// The ratio of two medians at most a bound (e.g. human effort with asking against the
-    /// thesis's protocol). A capped numerator cannot show the ratio is small; a capped
-    /// denominator only makes the true ratio smaller, so it can.
+    /// thesis's protocol), paired like [`Test::Between`]. A capped numerator leaves the ratio's
+    /// top open; a capped denominator only makes the true ratio smaller.
     Ratio {
         /// The numerator.
         of: Measure,
@@ -131,9 +230,10 @@ pub enum Test {
         /// The largest ratio for which the claim holds.
         at_most: f64,
     },
-    /// Medians strictly increasing in the order given.
+    /// Medians strictly increasing in the order given (each neighbour a [`Test::Between`]).
     Ascending(Vec<Measure>),
-    /// How many seeds reached the arm's own criterion: all of them (`all`) or none.
+    /// A universal claim on the arm's own criterion: reached in every seed (`all`) or in none,
+    /// read as a rate of at least (at most) [`UNIVERSAL_RATE`] of runs (1 - it).
     Reached {
         /// The experiment.
         experiment: &'static str,
@@ -142,9 +242,39 @@ pub enum Test {
         /// All seeds (true) or no seed (false).
         all: bool,
     },
+    /// The fraction of seeds, pooled over arms, that pass a per-seed test, with its exact
+    /// interval, against a reference rate.
+    Fraction {
+        /// The experiment.
+        experiment: &'static str,
+        /// The arms pooled.
+        arms: Arms,
+        /// What a passing seed is, in words ("no valid trace in the second half").
+        passing: &'static str,
+        /// The per-seed test.
+        test: Box<SeedTest>,
+        /// How the rate must compare with the reference.
+        cmp: Cmp,
+        /// The reference rate.
+        reference: f64,
+    },
+    /// A growth claim: the factor per unit of the arms' `x` (exp of the fitted slope of the log
+    /// median over the sizes run, seeds resampled within each size) at least `at_least`.
+    Growth {
+        /// The experiment.
+        experiment: &'static str,
+        /// The arms, a group with an `x` each.
+        group: &'static str,
+        /// The metric.
+        metric: &'static str,
+        /// What a unit of x is ("extra tumbler").
+        unit: &'static str,
+        /// The smallest factor per unit for which the claim holds.
+        at_least: f64,
+    },
     /// Every one of these tests (a claim with several conditions).
     All(Vec<Test>),
-    /// A rule too particular for the forms above (e.g. a fit over a scaling experiment's arms).
+    /// A rule too particular for the forms above. It gives no interval, so its row says so.
     Rule(Box<RuleFn>),
 }
 
@@ -178,7 +308,7 @@ impl Claim {
     }
 }
 
-/// A judged claim's outcome.
+/// A rule's outcome (a [`Test::Rule`]): what was measured, and whether it holds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Verdict {
     /// What was measured, in words with the numbers.
@@ -187,7 +317,7 @@ pub struct Verdict {
     pub holds: bool,
 }
 
-/// A metric's median across seeds, with how far it can be trusted.
+/// A metric's median across seeds, with how far it can be trusted (for rules and context).
 #[derive(Debug, Clone, Copy)]
 pub struct Value {
     /// The median over the finite values.
@@ -237,6 +367,63 @@ pub fn median_is_lower_bound(n: usize, capped: usize) -> bool {
     capped > 0 && 2 * capped >= n
 }
 
+/// An estimate as the tables print it: a number, `>= x` when it rests on capped seeds that
+/// could only make it larger, `<= x` when they could only make it smaller.
+pub fn show_estimate(e: &Estimate) -> String {
+    if e.is_exact() {
+        number(e.low)
+    } else if e.high == f64::INFINITY || !e.high.is_finite() {
+        format!(">= {}", number(e.low))
+    } else if !e.low.is_finite() {
+        format!("<= {}", number(e.high))
+    } else {
+        format!("{} to {}", number(e.low), number(e.high))
+    }
+}
+
+/// An interval as the tables print it: `[4,650, >= 30,000]` when its top is open (capped seeds).
+pub fn show_interval(i: &Interval) -> String {
+    let lo = if i.lo.is_finite() {
+        number(i.lo)
+    } else if i.lo_known.is_finite() {
+        format!("<= {}", number(i.lo_known))
+    } else {
+        "-inf".to_string()
+    };
+    let hi = if i.hi.is_finite() {
+        number(i.hi)
+    } else if i.hi_known.is_finite() {
+        format!(">= {}", number(i.hi_known))
+    } else {
+        "+inf".to_string()
+    };
+    format!("[{lo}, {hi}]")
+}
+
+/// One metric's seeds: their numbers, and each value as measured or as a lower bound.
+#[derive(Debug, Clone)]
+pub struct Sample {
+    /// The seeds, in the run's order.
+    pub seeds: Vec<u64>,
+    /// Their values.
+    pub obs: Vec<Obs>,
+}
+
+impl Sample {
+    /// The values of the seeds both samples ran, in this sample's order (for paired tests).
+    fn common(&self, other: &Sample) -> (Vec<Obs>, Vec<Obs>) {
+        let mut mine = Vec::new();
+        let mut theirs = Vec::new();
+        for (seed, obs) in self.seeds.iter().zip(&self.obs) {
+            if let Some(j) = other.seeds.iter().position(|s| s == seed) {
+                mine.push(*obs);
+                theirs.push(other.obs[j]);
+            }
+        }
+        (mine, theirs)
+    }
+}
+
 /// This run's summaries, looked up with reasons for what is missing.
 pub struct Runs<'a>(pub &'a [RunSummary]);
 
@@ -249,6 +436,16 @@ impl<'a> Runs<'a> {
     /// The summary of `arm` in `experiment`.
     pub fn arm(&self, experiment: &str, arm: &str) -> Result<&'a ArmSummary, String> {
         self.run(experiment)?.arms.get(arm).ok_or_else(|| format!("{experiment} has no arm \"{arm}\""))
+    }
+
+    /// The per-seed results of `arm` in `experiment`.
+    pub fn seeds(&self, experiment: &str, arm: &str) -> Result<&'a [crate::runner::SeedResult], String> {
+        self.arm(experiment, arm)?;
+        self.run(experiment)?
+            .per_seed
+            .get(arm)
+            .map(Vec::as_slice)
+            .ok_or_else(|| format!("{experiment} kept no per-seed results of {arm}"))
     }
 
     /// The median of a measure, with its capped and finite counts.
@@ -271,102 +468,508 @@ impl<'a> Runs<'a> {
         })
     }
 
+    /// A measure's seeds, each measured or a lower bound. Errors as [`Runs::value`] does.
+    pub fn sample(&self, m: &Measure) -> Result<Sample, String> {
+        self.value(m)?;
+        let seeds = self.seeds(m.experiment, &m.arm)?;
+        let mut sample = Sample { seeds: Vec::new(), obs: Vec::new() };
+        for s in seeds {
+            let value = s.metrics.get(m.metric).copied().unwrap_or(f64::NAN);
+            sample.seeds.push(s.seed);
+            sample.obs.push(Obs { value, capped: s.capped.contains(m.metric) });
+        }
+        Ok(sample)
+    }
+
     /// Seeds that reached the arm's criterion, seeds, and the criterion's name.
     pub fn reached(&self, experiment: &str, arm: &str) -> Result<(usize, usize, &'a str), String> {
-        let run = self.run(experiment)?;
         let a = self.arm(experiment, arm)?;
-        Ok((a.n_reached, run.seeds, a.reached_criterion.as_str()))
+        let seeds = self.seeds(experiment, arm)?;
+        Ok((seeds.iter().filter(|s| s.reached).count(), seeds.len(), a.reached_criterion.as_str()))
+    }
+
+    /// The arms of `experiment` that `arms` names, with their configurations.
+    fn arms(&self, experiment: &str, arms: &Arms) -> Result<Vec<&'a ArmConfig>, String> {
+        let run = self.run(experiment)?;
+        let chosen: Vec<&ArmConfig> = match arms {
+            Arms::Named(names) => names
+                .iter()
+                .map(|n| {
+                    self.arm(experiment, n)?;
+                    run.config
+                        .arms
+                        .iter()
+                        .find(|a| &a.name == n)
+                        .ok_or_else(|| format!("{experiment} has no arm \"{n}\""))
+                })
+                .collect::<Result<_, _>>()?,
+            Arms::Group(prefix) => {
+                run.config.arms.iter().filter(|a| a.group.as_deref().is_some_and(|g| g.starts_with(prefix))).collect()
+            }
+        };
+        if chosen.is_empty() {
+            let Arms::Group(prefix) = arms else { unreachable!("named arms are never empty here") };
+            return Err(format!("{experiment} has no arm in a group starting {prefix:?}"));
+        }
+        Ok(chosen)
     }
 }
 
-fn judge(test: &Test, runs: &Runs) -> Result<Verdict, String> {
+/// The significance of the run's verdicts: `alpha` for each, the 5% split over the looks of a
+/// sequential run (`--seeds auto`), so that the chance that any look errs stays within 5%.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Level {
+    /// The error rate each verdict is decided at.
+    pub alpha: f64,
+    /// The looks it was split over (1 for a fixed number of seeds).
+    pub looks: usize,
+}
+
+impl Level {
+    /// The level of a run with `looks` planned looks.
+    pub fn with_looks(looks: usize) -> Self {
+        let looks = looks.max(1);
+        Self { alpha: ALPHA / looks as f64, looks }
+    }
+
+    /// The confidence of the decision intervals, as a percentage.
+    fn percent(&self) -> String {
+        let p = 100.0 * (1.0 - self.alpha);
+        if (p - p.round()).abs() < 1e-9 {
+            format!("{p:.0}%")
+        } else {
+            format!("{p:.2}%")
+        }
+    }
+}
+
+/// What a comparison is against: a number, or another measure.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Reference {
+    /// A fixed value (a published number, a target, a rate).
+    Value(f64),
+    /// Another arm's statistic.
+    Measure(Measure),
+}
+
+/// One comparison of a claim, judged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Part {
+    /// What it reads.
+    pub measures: Vec<Measure>,
+    /// The statistic judged, in words.
+    pub statistic: String,
+    /// What the statistic is compared with.
+    pub reference: Reference,
+    /// How.
+    pub cmp: Cmp,
+    /// The number the statistic is compared with (the reference value, or 0 for a difference).
+    pub threshold: f64,
+    /// The statistic on the seeds run.
+    pub estimate: Estimate,
+    /// Its 95% interval.
+    pub ci95: Interval,
+    /// Its interval at the run's decision level (equal to `ci95` with one look).
+    pub ci: Interval,
+    /// Seeds behind it (pooled units for a fraction; the fewest of a size for a growth).
+    pub n_seeds: usize,
+    /// Its verdict, on `ci`.
+    pub verdict: Outcome,
+    /// For two arms: the probability that a seed of the left improves on one of the right, with
+    /// its 95% interval.
+    pub poi: Option<(f64, Interval)>,
+    /// In words, with the numbers.
+    pub text: String,
+}
+
+/// A claim's comparisons, judged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Judged {
+    /// Each comparison (empty for a rule).
+    pub parts: Vec<Part>,
+    /// What was measured, in words.
+    pub text: String,
+    /// The verdict.
+    pub verdict: Outcome,
+}
+
+impl Judged {
+    fn of_parts(parts: Vec<Part>) -> Self {
+        let verdict = Outcome::all(parts.iter().map(|p| p.verdict));
+        let text = parts.iter().map(|p| p.text.as_str()).collect::<Vec<_>>().join("; ");
+        Self { parts, text, verdict }
+    }
+
+    /// The fewest seeds behind any comparison (0 for a rule).
+    pub fn n_seeds(&self) -> usize {
+        self.parts.iter().map(|p| p.n_seeds).min().unwrap_or(0)
+    }
+}
+
+/// The interval at `alpha` and at 5% of a bootstrap, or why there is none.
+fn intervals(
+    groups: &[&[Obs]],
+    paired: bool,
+    combine: Combine,
+    level: Level,
+    seed: u64,
+) -> Result<(Estimate, Interval, Interval), String> {
+    let boot = |alpha| confidence::bootstrap(groups, paired, Statistic::Median, combine, alpha, seed);
+    let (estimate, ci95) = boot(ALPHA).ok_or("no seed gave a value")?;
+    let ci = if level.alpha == ALPHA { ci95 } else { boot(level.alpha).ok_or("no seed gave a value")?.1 };
+    Ok((estimate, ci95, ci))
+}
+
+/// The level note printed after an interval when it is not the plain 95%.
+fn level_note(level: Level) -> String {
+    if level.looks > 1 {
+        format!(" ({}, {} looks)", level.percent(), level.looks)
+    } else {
+        String::new()
+    }
+}
+
+fn median_part(runs: &Runs, of: &Measure, cmp: Cmp, reference: f64, level: Level, seed: u64) -> Result<Part, String> {
+    let sample = runs.sample(of)?;
+    let (estimate, ci95, ci) = intervals(&[&sample.obs], false, Combine::One, level, seed)?;
+    let value = runs.value(of)?;
+    let mut text = format!(
+        "{} / {}: median {} = {} {}{} over {} seeds",
+        of.experiment,
+        of.arm,
+        of.metric,
+        show_estimate(&estimate),
+        show_interval(&ci),
+        level_note(level),
+        sample.obs.len()
+    );
+    if value.capped > 0 {
+        let _ = write!(text, " ({} capped at the budget)", value.capped);
+    }
+    if value.n_finite < value.n {
+        let _ = write!(text, " ({}/{} finite)", value.n_finite, value.n);
+    }
+    text.push_str(&probe_note(runs, of));
+    let _ = write!(text, " (claim: {} {})", cmp.symbol(), number(reference));
+    Ok(Part {
+        measures: vec![of.clone()],
+        statistic: "median".into(),
+        reference: Reference::Value(reference),
+        cmp,
+        threshold: reference,
+        estimate,
+        ci95,
+        ci,
+        n_seeds: sample.obs.len(),
+        verdict: cmp.verdict(ci, reference),
+        poi: None,
+        text,
+    })
+}
+
+/// Two measures' samples, paired over their common seeds when they are arms of one experiment.
+fn two_samples(runs: &Runs, left: &Measure, right: &Measure) -> Result<(Vec<Obs>, Vec<Obs>, bool), String> {
+    let (l, r) = (runs.sample(left)?, runs.sample(right)?);
+    if left.experiment == right.experiment {
+        let (a, b) = l.common(&r);
+        if a.is_empty() {
+            return Err(format!("{} / {} and {} share no seed", left.experiment, left.arm, right.arm));
+        }
+        Ok((a, b, true))
+    } else {
+        Ok((l.obs, r.obs, false))
+    }
+}
+
+fn between_part(
+    runs: &Runs,
+    left: &Measure,
+    cmp: Cmp,
+    right: &Measure,
+    level: Level,
+    seed: u64,
+) -> Result<Part, String> {
+    let (l, r, paired) = two_samples(runs, left, right)?;
+    let (estimate, ci95, ci) = intervals(&[&l, &r], paired, Combine::Difference, level, seed)?;
+    let name = |m: &Measure| {
+        if left.experiment == right.experiment {
+            m.arm.clone()
+        } else {
+            format!("{} / {}", m.experiment, m.arm)
+        }
+    };
+    let metric = if left.metric == right.metric {
+        left.metric.to_string()
+    } else {
+        format!("{} against {}", left.metric, right.metric)
+    };
+    let poi = confidence::probability_of_improvement(&l, &r, cmp.wants_small(), ALPHA, seed ^ 1);
+    let (lv, rv) = (runs.value(left)?, runs.value(right)?);
+    let mut text = format!(
+        "median {metric}: {} {} {} {} {}; difference {} {}{} over {} seeds{}",
+        name(left),
+        lv.show(),
+        cmp.symbol(),
+        name(right),
+        rv.show(),
+        show_estimate(&estimate),
+        show_interval(&ci),
+        level_note(level),
+        l.len().min(r.len()),
+        if paired { ", paired" } else { "" }
+    );
+    if let Some((p, pi)) = poi {
+        let _ = write!(
+            text,
+            ", P(left {} right) {:.2} [{:.2}, {:.2}]",
+            if cmp.wants_small() { "<" } else { ">" },
+            p,
+            pi.lo,
+            pi.hi
+        );
+    }
+    Ok(Part {
+        measures: vec![left.clone(), right.clone()],
+        statistic: format!("difference of medians (left - right{})", if paired { ", paired" } else { "" }),
+        reference: Reference::Measure(right.clone()),
+        cmp,
+        threshold: 0.0,
+        estimate,
+        ci95,
+        ci,
+        n_seeds: l.len().min(r.len()),
+        verdict: cmp.verdict(ci, 0.0),
+        poi,
+        text,
+    })
+}
+
+fn ratio_part(runs: &Runs, of: &Measure, to: &Measure, at_most: f64, level: Level, seed: u64) -> Result<Part, String> {
+    let d = runs.value(to)?;
+    if d.median <= 0.0 {
+        return Err(format!(
+            "the median {} of {} / {} is {}: no ratio",
+            to.metric,
+            to.experiment,
+            to.arm,
+            number(d.median)
+        ));
+    }
+    let (l, r, paired) = two_samples(runs, of, to)?;
+    let (estimate, ci95, ci) = intervals(&[&l, &r], paired, Combine::Ratio, level, seed)?;
+    let n = runs.value(of)?;
+    let ratio = |v: f64| if v.is_finite() { format!("{v:.2}") } else { v.to_string() };
+    let shown_ratio = if estimate.is_exact() {
+        ratio(estimate.low)
+    } else if !estimate.high.is_finite() {
+        format!(">= {}", ratio(estimate.low))
+    } else if estimate.low <= 0.0 {
+        format!("<= {}", ratio(estimate.high))
+    } else {
+        format!("{} to {}", ratio(estimate.low), ratio(estimate.high))
+    };
+    let text = format!(
+        "median {}: {} {} against {} {}, ratio {shown_ratio} {}{} over {} seeds{} (claim: <= {at_most})",
+        of.metric,
+        of.arm,
+        n.show(),
+        to.arm,
+        d.show(),
+        show_interval(&ci),
+        level_note(level),
+        l.len().min(r.len()),
+        if paired { ", paired" } else { "" }
+    );
+    Ok(Part {
+        measures: vec![of.clone(), to.clone()],
+        statistic: format!("ratio of medians{}", if paired { " (paired)" } else { "" }),
+        reference: Reference::Value(at_most),
+        cmp: Cmp::AtMost,
+        threshold: at_most,
+        estimate,
+        ci95,
+        ci,
+        n_seeds: l.len().min(r.len()),
+        verdict: Cmp::AtMost.verdict(ci, at_most),
+        poi: None,
+        text,
+    })
+}
+
+/// A fraction's part: `k` of `n` units passing, against `reference`.
+fn fraction_part(
+    measures: Vec<Measure>,
+    what: String,
+    (k, n): (usize, usize),
+    cmp: Cmp,
+    reference: f64,
+    level: Level,
+) -> Result<Part, String> {
+    if n == 0 {
+        return Err(format!("no seed measured {what}"));
+    }
+    let ci95 = confidence::clopper_pearson(k, n, ALPHA);
+    let ci = confidence::clopper_pearson(k, n, level.alpha);
+    let rate = k as f64 / n as f64;
+    let text = format!(
+        "{what}: {k}/{n} = {rate:.2} [{:.2}, {:.2}]{} (claim: rate {} {reference})",
+        ci.lo,
+        ci.hi,
+        level_note(level),
+        cmp.symbol()
+    );
+    Ok(Part {
+        measures,
+        statistic: "fraction of seeds (Clopper-Pearson interval)".into(),
+        reference: Reference::Value(reference),
+        cmp,
+        threshold: reference,
+        estimate: Estimate { low: rate, high: rate },
+        ci95,
+        ci,
+        n_seeds: n,
+        verdict: cmp.verdict(ci, reference),
+        poi: None,
+        text,
+    })
+}
+
+fn growth_part(
+    runs: &Runs,
+    experiment: &'static str,
+    group: &'static str,
+    metric: &'static str,
+    unit: &str,
+    at_least: f64,
+    level: Level,
+    seed: u64,
+) -> Result<Part, String> {
+    let arms = runs.arms(experiment, &Arms::Group(group))?;
+    let mut points: Vec<(f64, Sample, Measure)> = Vec::new();
+    for arm in arms {
+        let Some(x) = arm.x else { continue };
+        let m = at(experiment, arm.name.clone(), metric);
+        let sample = runs.sample(&m)?;
+        points.push((x, sample, m));
+    }
+    if points.len() < 3 {
+        return Err(format!("fewer than 3 sizes of {group} in {experiment} ({})", points.len()));
+    }
+    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let fit = |alpha| {
+        let views: Vec<(f64, &[Obs])> = points.iter().map(|(x, s, _)| (*x, s.obs.as_slice())).collect();
+        confidence::growth_rate(&views, Statistic::Median, alpha, seed)
+    };
+    let (slope, ci95) = fit(ALPHA).ok_or("no seed gave a value")?;
+    let ci = if level.alpha == ALPHA { ci95 } else { fit(level.alpha).ok_or("no seed gave a value")?.1 };
+    let factor = |i: Interval| i.map(f64::exp);
+    let estimate = Estimate { low: slope.low.exp(), high: slope.high.exp() };
+    let (ci95, ci) = (factor(ci95), factor(ci));
+    let medians: Vec<String> = points
+        .iter()
+        .map(|(x, _, m)| format!("{} {}", number(*x), runs.value(m).map_or("?".into(), |v| v.show())))
+        .collect();
+    let n_seeds = points.iter().map(|(_, s, _)| s.obs.len()).min().unwrap_or(0);
+    let text = format!(
+        "median {metric} by size: {}; fitted growth factor per {unit} {} {}{} (claim: >= {})",
+        medians.join(", "),
+        show_estimate(&estimate),
+        show_interval(&ci),
+        level_note(level),
+        number(at_least)
+    );
+    Ok(Part {
+        measures: points.into_iter().map(|(_, _, m)| m).collect(),
+        statistic: format!("growth factor per {unit}: exp of the least-squares slope of ln(median) on size"),
+        reference: Reference::Value(at_least),
+        cmp: Cmp::AtLeast,
+        threshold: at_least,
+        estimate,
+        ci95,
+        ci,
+        n_seeds,
+        verdict: Cmp::AtLeast.verdict(ci, at_least),
+        poi: None,
+        text,
+    })
+}
+
+/// Judges `test`; `id` seeds its resampling, so the same results give the same intervals.
+fn judge(test: &Test, runs: &Runs, level: Level, id: &str) -> Result<Judged, String> {
+    let seed = |k: usize| confidence::seed_of(&format!("{id}#{k}"));
     match test {
         Test::Median { of, cmp, reference } => {
-            let v = runs.value(of)?;
-            let mut measured = format!("{} / {}: median {} = {}", of.experiment, of.arm, of.metric, v.show());
-            measured.push_str(&probe_note(runs, of));
-            let _ = write!(measured, " (claim: {} {})", cmp.symbol(), number(*reference));
-            Ok(Verdict { measured, holds: cmp.decides(&v, *reference, false) })
+            Ok(Judged::of_parts(vec![median_part(runs, of, *cmp, *reference, level, seed(0))?]))
         }
         Test::Between { left, cmp, right } => {
-            let (l, r) = (runs.value(left)?, runs.value(right)?);
-            let name = |m: &Measure| {
-                if left.experiment == right.experiment {
-                    m.arm.clone()
-                } else {
-                    format!("{} / {}", m.experiment, m.arm)
-                }
-            };
-            let metric = if left.metric == right.metric {
-                left.metric.to_string()
-            } else {
-                format!("{} against {}", left.metric, right.metric)
-            };
-            Ok(Verdict {
-                measured: format!(
-                    "median {metric}: {} {} {} {} {}",
-                    name(left),
-                    l.show(),
-                    cmp.symbol(),
-                    name(right),
-                    r.show()
-                ),
-                holds: cmp.decides(&l, r.median, r.lower_bound),
-            })
+            Ok(Judged::of_parts(vec![between_part(runs, left, *cmp, right, level, seed(0))?]))
         }
         Test::Ratio { of, to, at_most } => {
-            let (n, d) = (runs.value(of)?, runs.value(to)?);
-            if d.median <= 0.0 {
-                return Err(format!(
-                    "the median {} of {} / {} is {}: no ratio",
-                    to.metric,
-                    to.experiment,
-                    to.arm,
-                    number(d.median)
-                ));
-            }
-            let ratio = n.median / d.median;
-            let bound = if n.lower_bound {
-                ">= "
-            } else if d.lower_bound {
-                "<= "
-            } else {
-                ""
-            };
-            Ok(Verdict {
-                measured: format!(
-                    "median {}: {} {} against {} {}, ratio {bound}{ratio:.2} (claim: <= {at_most})",
-                    of.metric,
-                    of.arm,
-                    n.show(),
-                    to.arm,
-                    d.show()
-                ),
-                holds: !n.lower_bound && ratio <= *at_most,
-            })
+            Ok(Judged::of_parts(vec![ratio_part(runs, of, to, *at_most, level, seed(0))?]))
         }
         Test::Ascending(measures) => {
-            let values: Vec<Value> = measures.iter().map(|m| runs.value(m)).collect::<Result<_, _>>()?;
-            let shown: Vec<String> =
-                measures.iter().zip(&values).map(|(m, v)| format!("{} {}", m.arm, v.show())).collect();
-            let holds = values.windows(2).all(|w| Cmp::Less.decides(&w[0], w[1].median, w[1].lower_bound));
-            Ok(Verdict { measured: format!("medians: {}", shown.join(" < ")), holds })
+            let parts = measures
+                .windows(2)
+                .enumerate()
+                .map(|(k, w)| between_part(runs, &w[0], Cmp::Less, &w[1], level, seed(k)))
+                .collect::<Result<Vec<_>, _>>()?;
+            let mut judged = Judged::of_parts(parts);
+            let shown: Vec<String> = measures
+                .iter()
+                .map(|m| runs.value(m).map_or("?".into(), |v| format!("{} {}", m.arm, v.show())))
+                .collect();
+            let differences: Vec<String> = judged
+                .parts
+                .iter()
+                .map(|p| format!("{} {}", show_estimate(&p.estimate), show_interval(&p.ci)))
+                .collect();
+            judged.text = format!("medians: {}; differences {}", shown.join(" < "), differences.join(", "));
+            Ok(judged)
         }
         Test::Reached { experiment, arm, all } => {
             let (n, seeds, criterion) = runs.reached(experiment, arm)?;
-            Ok(Verdict {
-                measured: format!("{experiment} / {arm}: {n}/{seeds} seeds reached {criterion}"),
-                holds: if *all { n == seeds } else { n == 0 },
-            })
+            let (cmp, reference) = if *all { (Cmp::AtLeast, UNIVERSAL_RATE) } else { (Cmp::AtMost, universal_none()) };
+            let what = format!("{experiment} / {arm}: seeds that reached {criterion}");
+            let part =
+                fraction_part(vec![at(experiment, arm.clone(), "reached")], what, (n, seeds), cmp, reference, level)?;
+            Ok(Judged::of_parts(vec![part]))
+        }
+        Test::Fraction { experiment, arms, passing, test, cmp, reference } => {
+            let chosen = runs.arms(experiment, arms)?;
+            let (mut k, mut n) = (0, 0);
+            let mut shown = Vec::new();
+            let mut measures = Vec::new();
+            for arm in chosen {
+                let seeds = runs.seeds(experiment, &arm.name)?;
+                let verdicts: Vec<bool> = seeds.iter().filter_map(|s| test(arm, s)).collect();
+                let passed = verdicts.iter().filter(|v| **v).count();
+                shown.push(format!("{} {passed}/{}", arm.name, verdicts.len()));
+                k += passed;
+                n += verdicts.len();
+                measures.push(at(experiment, arm.name.clone(), "per-seed test"));
+            }
+            let what = format!("{experiment}, seeds with {passing} ({})", shown.join(", "));
+            Ok(Judged::of_parts(vec![fraction_part(measures, what, (k, n), *cmp, *reference, level)?]))
+        }
+        Test::Growth { experiment, group, metric, unit, at_least } => {
+            Ok(Judged::of_parts(vec![growth_part(runs, experiment, group, metric, unit, *at_least, level, seed(0))?]))
         }
         Test::All(tests) => {
-            let verdicts: Vec<Verdict> = tests.iter().map(|t| judge(t, runs)).collect::<Result<_, _>>()?;
-            Ok(Verdict {
-                measured: verdicts.iter().map(|v| v.measured.as_str()).collect::<Vec<_>>().join("; "),
-                holds: verdicts.iter().all(|v| v.holds),
+            let mut parts = Vec::new();
+            for (k, t) in tests.iter().enumerate() {
+                parts.extend(judge(t, runs, level, &format!("{id}/{k}"))?.parts);
+            }
+            Ok(Judged::of_parts(parts))
+        }
+        Test::Rule(rule) => {
+            let v = rule(runs)?;
+            Ok(Judged {
+                parts: Vec::new(),
+                text: format!("{} (a rule on medians: no interval)", v.measured),
+                verdict: if v.holds { Outcome::Holds } else { Outcome::DoesNotHold },
             })
         }
-        Test::Rule(rule) => rule(runs),
     }
 }
 
@@ -387,6 +990,8 @@ fn probe_note(runs: &Runs, m: &Measure) -> String {
 /// A judged claim, as one row of the report.
 #[derive(Debug, Clone)]
 pub struct Row {
+    /// A stable id: the chapter, the statement's first words and a hash of all of it.
+    pub id: String,
     /// The claim's chapter.
     pub chapter: Chapter,
     /// Its source.
@@ -394,7 +999,30 @@ pub struct Row {
     /// The statement.
     pub statement: String,
     /// The verdict, or why it could not be measured.
-    pub outcome: Result<Verdict, String>,
+    pub outcome: Result<Judged, String>,
+}
+
+impl Row {
+    /// The row's verdict.
+    pub fn verdict(&self) -> Outcome {
+        self.outcome.as_ref().map_or(Outcome::NotMeasured, |j| j.verdict)
+    }
+}
+
+/// A claim's id: its chapter, a slug of its statement's first words, and a hash of the whole.
+fn claim_id(chapter: Chapter, statement: &str) -> String {
+    let mut slug = String::new();
+    for c in statement.chars() {
+        if c.is_ascii_alphanumeric() {
+            slug.push(c.to_ascii_lowercase());
+        } else if !slug.ends_with('-') {
+            slug.push('-');
+        }
+        if slug.len() >= 48 {
+            break;
+        }
+    }
+    format!("{}-{}-{:06x}", chapter.key(), slug.trim_matches('-'), confidence::seed_of(statement) & 0xff_ffff)
 }
 
 /// Every claim the report checks, in the order of the tables.
@@ -407,14 +1035,15 @@ pub fn claims() -> Vec<Claim> {
     all
 }
 
-/// Judges every claim on this run's summaries.
-pub fn judge_all(summaries: &[RunSummary]) -> Vec<Row> {
+/// Judges every claim on this run's seeds at `level`.
+pub fn judge_all(summaries: &[RunSummary], level: Level) -> Vec<Row> {
     let runs = Runs(summaries);
     claims()
         .into_iter()
         .map(|c| {
-            let mut outcome = judge(&c.test, &runs);
-            if let Ok(verdict) = &mut outcome {
+            let id = claim_id(c.chapter, &c.statement);
+            let mut outcome = judge(&c.test, &runs, level, &id);
+            if let Ok(judged) = &mut outcome {
                 let beside: Vec<String> = c
                     .beside
                     .iter()
@@ -424,27 +1053,89 @@ pub fn judge_all(summaries: &[RunSummary]) -> Vec<Row> {
                     })
                     .collect();
                 if !beside.is_empty() {
-                    let _ = write!(verdict.measured, "; beside: {}", beside.join(", "));
+                    let _ = write!(judged.text, "; beside: {}", beside.join(", "));
                 }
             }
-            Row { chapter: c.chapter, source: c.source, statement: c.statement, outcome }
+            Row { id, chapter: c.chapter, source: c.source, statement: c.statement, outcome }
         })
         .collect()
 }
 
-/// The findings section of the report: one table per chapter, every claim a row.
-pub fn section(summaries: &[RunSummary]) -> String {
-    let rows = judge_all(summaries);
-    let measured = rows.iter().filter(|r| r.outcome.is_ok()).count();
-    let held = rows.iter().filter(|r| r.outcome.as_ref().is_ok_and(|v| v.holds)).count();
+/// The (experiment, arm) pairs behind an undecided comparison: the arms more seeds would help.
+pub fn undecided_arms(rows: &[Row]) -> std::collections::BTreeSet<(String, String)> {
+    let mut out = std::collections::BTreeSet::new();
+    for row in rows {
+        let Ok(judged) = &row.outcome else { continue };
+        if judged.verdict != Outcome::Undecided {
+            continue;
+        }
+        for part in judged.parts.iter().filter(|p| p.verdict == Outcome::Undecided) {
+            out.extend(part.measures.iter().map(|m| (m.experiment.to_string(), m.arm.clone())));
+        }
+    }
+    out
+}
+
+/// How many rows have each outcome: holds, does not hold, undecided, not measured.
+pub fn counts(rows: &[Row]) -> [usize; 4] {
+    let mut c = [0; 4];
+    for r in rows {
+        c[match r.verdict() {
+            Outcome::Holds => 0,
+            Outcome::DoesNotHold => 1,
+            Outcome::Undecided => 2,
+            Outcome::NotMeasured => 3,
+        }] += 1;
+    }
+    c
+}
+
+/// The one line that counts the verdicts, as the report and README open with it.
+pub fn count_line(rows: &[Row]) -> String {
+    let [h, d, u, m] = counts(rows);
+    format!("{} claims: {h} hold, {d} do not hold, {u} undecided, {m} not measured", rows.len())
+}
+
+/// The verdict as a table cell.
+fn verdict_cell(row: &Row) -> String {
+    match &row.outcome {
+        Ok(j) => match j.verdict {
+            Outcome::Holds => "holds".into(),
+            Outcome::DoesNotHold => "**does not hold**".into(),
+            Outcome::Undecided => format!("undecided at {} seeds", j.n_seeds()),
+            Outcome::NotMeasured => "not measured".into(),
+        },
+        Err(_) => "not measured".into(),
+    }
+}
+
+/// The findings section of the report: the verdict counts, then one table per chapter, every
+/// claim a row.
+pub fn section(rows: &[Row], level: Level, seeds_note: &str) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "## Findings and targets\n");
+    let _ = writeln!(md, "**{}.**\n", count_line(rows));
     let _ = writeln!(
         md,
         "Each claim of the thesis, of the papers it compares with, or target of this project, measured in this \
-         run: {held} of {measured} measured claims hold; {} not measured. A median written `>= x` fell among \
-         seeds that ran out of budget: it is a lower bound, and a claim that needs it to be small does not hold.\n",
-        rows.len() - measured
+         run. Every comparison is a statistic over seeds with a percentile-bootstrap interval (2,000 resamples; \
+         two arms of one experiment resampled together, paired over their common seeds; a fraction of seeds with \
+         its exact Clopper-Pearson interval). A claim **holds** when its whole interval is on the claimed side, \
+         **does not hold** when it is wholly on the other side, and is **undecided** when the interval straddles \
+         the reference. A value written `>= x` rests on seeds that ran out of budget: they stay lower bounds in \
+         the resampling, so they can show that something is large, never that it is small. A universal claim \
+         (\"every seed\", \"never\") is read as at least (at most) {:.0}% of runs. {}{}\n",
+        100.0 * UNIVERSAL_RATE,
+        if level.looks > 1 {
+            format!(
+                "Intervals are at {} ({} looks of the sequential rule share the 5% error rate). ",
+                level.percent(),
+                level.looks
+            )
+        } else {
+            "Intervals are at 95%. ".to_string()
+        },
+        seeds_note
     );
     for chapter in Chapter::ALL {
         let mine: Vec<&Row> = rows.iter().filter(|r| r.chapter == chapter).collect();
@@ -452,18 +1143,98 @@ pub fn section(summaries: &[RunSummary]) -> String {
             continue;
         }
         let _ = writeln!(md, "### {}\n", chapter.title());
-        let _ = writeln!(md, "| claim | source | measured | holds |");
+        let _ = writeln!(md, "| claim | source | measured: estimate [interval], seeds | verdict |");
         let _ = writeln!(md, "| --- | --- | --- | --- |");
         for r in mine {
-            let (measured, holds) = match &r.outcome {
-                Ok(v) => (v.measured.clone(), if v.holds { "yes".to_string() } else { "**no**".to_string() }),
-                Err(reason) => (format!("not measured: {reason}"), "not measured".to_string()),
+            let measured = match &r.outcome {
+                Ok(j) => j.text.clone(),
+                Err(reason) => format!("not measured: {reason}"),
             };
-            let _ = writeln!(md, "| {} | {} | {} | {} |", r.statement, r.source, measured, holds);
+            let _ = writeln!(md, "| {} | {} | {} | {} |", r.statement, r.source, measured, verdict_cell(r));
         }
         let _ = writeln!(md);
     }
     md
+}
+
+/// An interval as JSON: `[lo, hi]`, `null` for an open end.
+fn interval_json(i: &Interval) -> serde_json::Value {
+    serde_json::json!(i.ends())
+}
+
+fn part_json(p: &Part) -> serde_json::Value {
+    serde_json::json!({
+        "measures": p.measures,
+        "statistic": p.statistic,
+        "reference": p.reference,
+        "cmp": p.cmp.symbol(),
+        "threshold": p.threshold,
+        "estimate": if p.estimate.is_exact() { serde_json::json!(p.estimate.low) } else { serde_json::Value::Null },
+        "estimate_range": interval_json(&Interval::new(p.estimate.low, p.estimate.high)),
+        "ci95": interval_json(&p.ci95),
+        "ci_decision": interval_json(&p.ci),
+        "n_seeds": p.n_seeds,
+        "verdict": p.verdict,
+        "probability_of_improvement": p.poi.map(|(v, i)| serde_json::json!({ "estimate": v, "ci95": interval_json(&i) })),
+    })
+}
+
+/// `claims.json`: one object per row (DESIGN section 6 and issue 20's fields), the parts of a
+/// claim with several comparisons under `parts`.
+pub fn claims_json(rows: &[Row], level: Level) -> serde_json::Value {
+    let objects: Vec<serde_json::Value> = rows
+        .iter()
+        .map(|r| {
+            let mut o = serde_json::json!({
+                "id": r.id,
+                "chapter": r.chapter.key(),
+                "source": r.source,
+                "statement": r.statement,
+                "verdict": r.verdict(),
+            });
+            let map = o.as_object_mut().expect("an object");
+            match &r.outcome {
+                Err(reason) => {
+                    for key in ["measures", "statistic", "reference", "cmp", "estimate", "ci95", "n_seeds"] {
+                        map.insert(key.into(), serde_json::Value::Null);
+                    }
+                    map.insert("reason".into(), reason.clone().into());
+                }
+                Ok(j) => {
+                    if let [only] = j.parts.as_slice() {
+                        if let serde_json::Value::Object(fields) = part_json(only) {
+                            map.extend(fields);
+                        }
+                    } else {
+                        let measures: Vec<&Measure> = j.parts.iter().flat_map(|p| &p.measures).collect();
+                        map.insert("measures".into(), serde_json::json!(measures));
+                        map.insert(
+                            "statistic".into(),
+                            if j.parts.is_empty() {
+                                "a rule on medians (no interval)".into()
+                            } else {
+                                format!("all of {} comparisons", j.parts.len()).into()
+                            },
+                        );
+                        for key in ["reference", "cmp", "estimate", "ci95"] {
+                            map.insert(key.into(), serde_json::Value::Null);
+                        }
+                        map.insert("n_seeds".into(), j.n_seeds().into());
+                        map.insert("parts".into(), j.parts.iter().map(part_json).collect());
+                    }
+                    map.insert("reason".into(), j.text.clone().into());
+                }
+            }
+            o
+        })
+        .collect();
+    let [h, d, u, m] = counts(rows);
+    serde_json::json!({
+        "alpha": level.alpha,
+        "looks": level.looks,
+        "counts": { "holds": h, "does-not-hold": d, "undecided": u, "not-measured": m },
+        "claims": objects,
+    })
 }
 
 #[cfg(test)]

@@ -28,7 +28,8 @@ pub fn arm_colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
-/// Draws one learning curve per arm: the median as a line, the p25-p75 band shaded. When the
+/// Draws one learning curve per arm: the median as a line, its 95% interval shaded (the p25-p75
+/// band where a curve has no interval, as the studio's conditions). When the
 /// arms settle at x values an order of magnitude or more apart, the x axis is logarithmic, so the
 /// fast arms are not pressed against the y axis.
 pub fn learning_curves(spec: &CurveSpec, arms: &[(String, &CurveBand)]) -> anyhow::Result<String> {
@@ -38,7 +39,11 @@ pub fn learning_curves(spec: &CurveSpec, arms: &[(String, &CurveBand)]) -> anyho
         root.fill(&WHITE).map_err(plot_error)?;
         let finite = |v: &f64| v.is_finite();
         let x_max = spec.grid.iter().copied().filter(finite).fold(1.0, f64::max);
-        let all_y = arms.iter().flat_map(|(_, b)| b.p25.iter().chain(&b.p75).chain(&b.median)).copied().filter(finite);
+        let all_y = arms
+            .iter()
+            .flat_map(|(_, b)| b.p25.iter().chain(&b.p75).chain(&b.median).chain(&b.median_lo).chain(&b.median_hi))
+            .copied()
+            .filter(finite);
         let (y_min, y_max) = all_y.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
         let (y_min, y_max) = if y_min.is_finite() { pad(y_min, y_max) } else { (0.0, 1.0) };
         let mut builder = ChartBuilder::on(&root);
@@ -115,8 +120,10 @@ where
                 .map(|(x, y)| (*x, *y))
                 .collect()
         };
-        let mut outline = points(&band.p75);
-        let mut lower = points(&band.p25);
+        let with_interval = band.median_lo.len() == band.median.len() && !band.median.is_empty();
+        let (top, bottom) = if with_interval { (&band.median_hi, &band.median_lo) } else { (&band.p75, &band.p25) };
+        let mut outline = points(top);
+        let mut lower = points(bottom);
         lower.reverse();
         outline.extend(lower);
         if outline.len() >= 3 {
@@ -361,7 +368,13 @@ mod tests {
             y_label: "fraction".into(),
             grid: vec![1.0, 10.0, 100.0],
         };
-        let band = CurveBand { median: vec![0.1, 0.5, 1.0], p25: vec![0.0, 0.4, 0.9], p75: vec![0.2, 0.6, 1.0] };
+        let band = CurveBand {
+            median: vec![0.1, 0.5, 1.0],
+            median_lo: vec![0.05, 0.45, 0.95],
+            median_hi: vec![0.15, 0.55, 1.0],
+            p25: vec![0.0, 0.4, 0.9],
+            p75: vec![0.2, 0.6, 1.0],
+        };
         let svg = learning_curves(&spec, &[("alpha".into(), &band), ("beta".into(), &band)]).unwrap();
         assert!(svg.contains("<svg"));
         assert!(svg.contains("alpha") && svg.contains("beta") && svg.contains("Learning"));
@@ -380,7 +393,13 @@ mod tests {
         };
         // Settles at the first positive step (1,000) against 60,000: a log axis.
         let step_at = |at: f64| -> Vec<f64> { grid.iter().map(|&x| if x >= at { 1.0 } else { 0.0 }).collect() };
-        let band = |median: Vec<f64>| CurveBand { p25: median.clone(), p75: median.clone(), median };
+        let band = |median: Vec<f64>| CurveBand {
+            p25: median.clone(),
+            p75: median.clone(),
+            median_lo: median.clone(),
+            median_hi: median.clone(),
+            median,
+        };
         let (fast, slow, middling) = (band(step_at(500.0)), band(step_at(60_000.0)), band(step_at(20_000.0)));
         let far = learning_curves(&spec, &[("fast".into(), &fast), ("slow".into(), &slow)]).unwrap();
         assert!(far.contains("agent steps (log scale)"), "arms 60x apart need a log axis");
@@ -398,7 +417,13 @@ mod tests {
             y_label: "fraction".into(),
             grid: (0..50).map(f64::from).collect(),
         };
-        let band = CurveBand { median: vec![0.5; 50], p25: vec![0.4; 50], p75: vec![0.6; 50] };
+        let band = CurveBand {
+            median: vec![0.5; 50],
+            median_lo: Vec::new(),
+            median_hi: Vec::new(),
+            p25: vec![0.4; 50],
+            p75: vec![0.6; 50],
+        };
         let names: Vec<String> = (0..=PALETTE.len()).map(|i| format!("arm {i}")).collect();
         let lines = |n: usize| {
             let arms: Vec<(String, &CurveBand)> = names[..n].iter().map(|a| (a.clone(), &band)).collect();

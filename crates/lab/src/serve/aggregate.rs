@@ -291,7 +291,13 @@ pub fn to_svg(chart: &KindChart) -> anyhow::Result<String> {
         .map(|b| {
             (
                 format!("{} (n = {})", b.condition, b.sessions),
-                CurveBand { median: b.median.clone(), p25: b.p25.clone(), p75: b.p75.clone() },
+                CurveBand {
+                    median: b.median.clone(),
+                    median_lo: Vec::new(),
+                    median_hi: Vec::new(),
+                    p25: b.p25.clone(),
+                    p75: b.p75.clone(),
+                },
             )
         })
         .collect();
