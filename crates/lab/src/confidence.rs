@@ -41,11 +41,13 @@ pub struct Obs {
 
 impl Obs {
     /// A measured value.
+    #[cfg(test)]
     pub fn measured(value: f64) -> Self {
         Self { value, capped: false }
     }
 
     /// A lower bound.
+    #[cfg(test)]
     pub fn at_least(value: f64) -> Self {
         Self { value, capped: true }
     }
@@ -72,20 +74,9 @@ pub enum Statistic {
     /// The interquartile mean: the mean of the middle half, as rliable computes it (scipy's
     /// `trim_mean(x, 0.25)`: `floor(n/4)` values cut from each end).
     Iqm,
-    /// The arithmetic mean.
-    Mean,
 }
 
 impl Statistic {
-    /// Its name in tables and JSON.
-    pub fn name(self) -> &'static str {
-        match self {
-            Statistic::Median => "median",
-            Statistic::Iqm => "interquartile mean",
-            Statistic::Mean => "mean",
-        }
-    }
-
     /// The statistic of `values`, sorted in place first. Non-decreasing in every value.
     pub fn of(self, values: &mut [f64]) -> f64 {
         if values.is_empty() {
@@ -99,13 +90,6 @@ impl Statistic {
                     values[n / 2]
                 } else {
                     middle_mean(values[n / 2 - 1], values[n / 2])
-                }
-            }
-            Statistic::Mean => {
-                if values[n - 1] == f64::INFINITY {
-                    f64::INFINITY
-                } else {
-                    values.iter().sum::<f64>() / n as f64
                 }
             }
             Statistic::Iqm => {

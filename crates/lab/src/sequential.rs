@@ -104,14 +104,19 @@ pub fn note(rows: &[Row], summaries: &[RunSummary], auto: bool, looks_run: usize
             (max > s.seeds).then(|| format!("{} (up to {max} of at most {})", s.experiment, s.config.max_seeds()))
         })
         .collect();
-    let undecided = rows.iter().filter(|r| r.verdict() == findings::Outcome::Undecided).count();
+    let undecided: Vec<&Row> = rows.iter().filter(|r| r.verdict() == findings::Outcome::Undecided).collect();
+    let budget_bound =
+        undecided.iter().filter(|r| r.outcome.as_ref().is_ok_and(|j| j.parts.iter().any(|p| p.budget_bound))).count();
     format!(
         "Seeds were chosen by `--seeds auto` in {looks_run} look(s): arms behind an undecided claim got more seeds \
-         (doubling, up to each experiment's `max_seeds`). {} {undecided} row(s) stayed undecided at their caps.",
+         (doubling, up to each experiment's `max_seeds`; none for a comparison held open by capped seeds, which \
+         only a larger budget could decide). {} {} row(s) stayed undecided, {budget_bound} of them held open by \
+         capped seeds.",
         if grown.is_empty() {
             "No experiment needed more seeds than configured.".to_string()
         } else {
             format!("Experiments that got more seeds: {}.", grown.join(", "))
-        }
+        },
+        undecided.len(),
     )
 }

@@ -117,6 +117,90 @@ fn three_shards_merged_equal_one_run_apart_from_timings() {
 }
 
 #[test]
+fn seeds_auto_adds_new_seeds_to_undecided_claims_the_same_way_on_one_machine_or_three() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ok = |args: &[&str]| {
+        let output = helplab(d, args);
+        assert!(output.status.success(), "{args:?}: {}", stderr(&output));
+        output
+    };
+    let experiment = ["taxi-apprenticeship", "--quick", "--seeds", "auto", "--set", "seeds=3", "--set", "max_seeds=12"];
+    ok(&[&["run"], &experiment[..], &["--out", "whole", "--quiet"]].concat());
+    ok(&[&["run"], &experiment[..], &["--out", "again", "--quiet"]].concat());
+    let results = |root: &str| {
+        let text = std::fs::read_to_string(d.join(root).join("results/taxi-apprenticeship.json")).unwrap();
+        let mut json: Value = serde_json::from_str(&text).unwrap();
+        json.as_object_mut().unwrap().remove("elapsed_seconds");
+        json
+    };
+    let whole = results("whole");
+    assert_eq!(whole, results("again"), "the same command gives the same seeds and results");
+    // Some claim was undecided at 3 seeds, so its arms grew, with new seeds 3, 4, ... (never reruns).
+    let arm_seeds = whole["arm_seeds"].as_object().unwrap();
+    assert!(arm_seeds.values().any(|n| n.as_u64().unwrap() > 3), "{arm_seeds:?}");
+    for (arm, n) in arm_seeds {
+        let seeds: Vec<u64> =
+            whole["per_seed"][arm].as_array().unwrap().iter().map(|s| s["seed"].as_u64().unwrap()).collect();
+        assert_eq!(seeds, (0..n.as_u64().unwrap()).collect::<Vec<_>>(), "{arm}");
+        assert!([3, 6, 12].contains(&seeds.len()), "{arm}: doubling to the cap: {}", seeds.len());
+    }
+    // Three shards: merge replays the rule, asks for each look, and ends equal to the one run.
+    let shard_run = |i: usize, continue_from: Option<&str>| {
+        let (shard, out) = (format!("{i}/3"), format!("part{i}"));
+        let mut args: Vec<&str> = vec!["run"];
+        args.extend(experiment);
+        args.extend(["--shard", &shard, "--out", &out, "--quiet"]);
+        if let Some(c) = continue_from {
+            args.extend(["--continue", c]);
+        }
+        ok(&args);
+    };
+    for i in 1..=3 {
+        shard_run(i, None);
+    }
+    let mut asked = 0;
+    loop {
+        let merged = ok(&["merge", "part1", "part2", "part3", "--out", "merged"]);
+        if !d.join("merged/next-look.json").exists() {
+            break;
+        }
+        assert!(stderr(&merged).contains("--continue"), "{}", stderr(&merged));
+        asked += 1;
+        assert!(asked <= 3, "more looks than the rule plans");
+        for i in 1..=3 {
+            shard_run(i, Some("merged"));
+        }
+    }
+    assert!(asked >= 1, "the sharded run needed a look as the single one did");
+    assert_eq!(results("merged"), whole, "a merged run equals one run");
+    let claims: Value = serde_json::from_str(&std::fs::read_to_string(d.join("merged/claims.json")).unwrap()).unwrap();
+    let row = claims["claims"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["statement"].as_str().unwrap().starts_with("DOORmax needs at most 529 steps"))
+        .unwrap();
+    for key in [
+        "id",
+        "chapter",
+        "source",
+        "measures",
+        "statistic",
+        "reference",
+        "cmp",
+        "estimate",
+        "ci95",
+        "n_seeds",
+        "verdict",
+        "reason",
+    ] {
+        assert!(row.get(key).is_some(), "{key} missing: {row}");
+    }
+    assert!(["holds", "does-not-hold", "undecided"].contains(&row["verdict"].as_str().unwrap()), "{row}");
+}
+
+#[test]
 fn solve_taxi_json_is_one_document_with_optimal_values() {
     let dir = tempfile::tempdir().unwrap();
     let output = helplab(dir.path(), &["solve", "taxi", "--json"]);

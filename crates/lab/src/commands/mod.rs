@@ -117,7 +117,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let config = load(&args.experiment, args.quick, &sets)?;
     let study = studies::build(&config)?;
     let options = RunOptions { threads: args.threads, progress: !(args.quiet || args.json) };
-    let auto = args.seeds == Some(Seeds::Auto) && !args.quick;
+    let auto = args.seeds == Some(Seeds::Auto);
     let prepared = vec![(config, study)];
     if let Some(shard) = args.shard {
         let name = prepared[0].0.name.clone();
@@ -251,11 +251,22 @@ struct Report<'a> {
     looks_run: usize,
     sections: Vec<String>,
     summaries: Vec<RunSummary>,
+    judged: findings::Cache,
 }
 
 impl<'a> Report<'a> {
     fn new(out: &'a Path, quick: bool, started: Instant, level: Level, auto: bool) -> Self {
-        Self { out, quick, started, level, auto, looks_run: 1, sections: Vec::new(), summaries: Vec::new() }
+        Self {
+            out,
+            quick,
+            started,
+            level,
+            auto,
+            looks_run: 1,
+            sections: Vec::new(),
+            summaries: Vec::new(),
+            judged: findings::Cache::default(),
+        }
     }
 
     /// Writes one experiment's results and figures, and the report so far.
@@ -284,8 +295,8 @@ impl<'a> Report<'a> {
     }
 
     /// report.md and claims.json from what has run so far.
-    fn write(&self) -> anyhow::Result<()> {
-        let rows = findings::judge_all(&self.summaries, self.level);
+    fn write(&mut self) -> anyhow::Result<()> {
+        let rows = findings::judge_all_cached(&self.summaries, self.level, &mut self.judged);
         let note = sequential::note(&rows, &self.summaries, self.auto, self.looks_run);
         let document = report::document(
             &findings::section(&rows, self.level, &note),

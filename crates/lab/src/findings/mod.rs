@@ -370,7 +370,9 @@ pub fn median_is_lower_bound(n: usize, capped: usize) -> bool {
 /// An estimate as the tables print it: a number, `>= x` when it rests on capped seeds that
 /// could only make it larger, `<= x` when they could only make it smaller.
 pub fn show_estimate(e: &Estimate) -> String {
-    if e.is_exact() {
+    if !e.low.is_finite() && !e.high.is_finite() {
+        "unknown (capped on both sides)".to_string()
+    } else if e.is_exact() {
         number(e.low)
     } else if e.high == f64::INFINITY || !e.high.is_finite() {
         format!(">= {}", number(e.low))
@@ -576,9 +578,16 @@ pub struct Part {
     pub n_seeds: usize,
     /// Its verdict, on `ci`.
     pub verdict: Outcome,
+    /// Whether the seeds' own estimate already straddles the reference because of capped seeds:
+    /// more seeds of the same budget cannot decide it (a larger budget could), so the sequential
+    /// rule does not add any.
+    pub budget_bound: bool,
     /// For two arms: the probability that a seed of the left improves on one of the right, with
     /// its 95% interval.
     pub poi: Option<(f64, Interval)>,
+    /// The same comparison on interquartile means (rliable's IQM), with its 95% interval, shown
+    /// beside the median's (not judged).
+    pub iqm: Option<(Estimate, Interval)>,
     /// In words, with the numbers.
     pub text: String,
 }
@@ -595,7 +604,18 @@ pub struct Judged {
 }
 
 impl Judged {
-    fn of_parts(parts: Vec<Part>) -> Self {
+    fn of_parts(mut parts: Vec<Part>) -> Self {
+        for p in &mut parts {
+            let own = Interval::new(p.estimate.low, p.estimate.high);
+            p.budget_bound = p.verdict == Outcome::Undecided
+                && !p.estimate.is_exact()
+                && p.cmp.verdict(own, p.threshold) == Outcome::Undecided;
+            if p.budget_bound {
+                p.text.push_str(
+                    " (capped seeds leave the estimate itself open: a larger budget, not more seeds, would decide it)",
+                );
+            }
+        }
         let verdict = Outcome::all(parts.iter().map(|p| p.verdict));
         let text = parts.iter().map(|p| p.text.as_str()).collect::<Vec<_>>().join("; ");
         Self { parts, text, verdict }
@@ -619,6 +639,11 @@ fn intervals(
     let (estimate, ci95) = boot(ALPHA).ok_or("no seed gave a value")?;
     let ci = if level.alpha == ALPHA { ci95 } else { boot(level.alpha).ok_or("no seed gave a value")?.1 };
     Ok((estimate, ci95, ci))
+}
+
+/// The interquartile means' comparison at 95%, beside the medians'.
+fn iqm(groups: &[&[Obs]], paired: bool, combine: Combine, seed: u64) -> Option<(Estimate, Interval)> {
+    confidence::bootstrap(groups, paired, Statistic::Iqm, combine, ALPHA, seed ^ 2)
 }
 
 /// The level note printed after an interval when it is not the plain 95%.
@@ -663,7 +688,9 @@ fn median_part(runs: &Runs, of: &Measure, cmp: Cmp, reference: f64, level: Level
         ci,
         n_seeds: sample.obs.len(),
         verdict: cmp.verdict(ci, reference),
+        budget_bound: false,
         poi: None,
+        iqm: iqm(&[&sample.obs], false, Combine::One, seed),
         text,
     })
 }
@@ -740,7 +767,9 @@ fn between_part(
         ci,
         n_seeds: l.len().min(r.len()),
         verdict: cmp.verdict(ci, 0.0),
+        budget_bound: false,
         poi,
+        iqm: iqm(&[&l, &r], paired, Combine::Difference, seed),
         text,
     })
 }
@@ -792,7 +821,9 @@ fn ratio_part(runs: &Runs, of: &Measure, to: &Measure, at_most: f64, level: Leve
         ci,
         n_seeds: l.len().min(r.len()),
         verdict: Cmp::AtMost.verdict(ci, at_most),
+        budget_bound: false,
         poi: None,
+        iqm: iqm(&[&l, &r], paired, Combine::Ratio, seed),
         text,
     })
 }
@@ -830,16 +861,16 @@ fn fraction_part(
         ci,
         n_seeds: n,
         verdict: cmp.verdict(ci, reference),
+        budget_bound: false,
         poi: None,
+        iqm: None,
         text,
     })
 }
 
 fn growth_part(
     runs: &Runs,
-    experiment: &'static str,
-    group: &'static str,
-    metric: &'static str,
+    (experiment, group, metric): (&'static str, &'static str, &'static str),
     unit: &str,
     at_least: f64,
     level: Level,
@@ -847,9 +878,17 @@ fn growth_part(
 ) -> Result<Part, String> {
     let arms = runs.arms(experiment, &Arms::Group(group))?;
     let mut points: Vec<(f64, Sample, Measure)> = Vec::new();
+    let mut left_out = Vec::new();
     for arm in arms {
         let Some(x) = arm.x else { continue };
         let m = at(experiment, arm.name.clone(), metric);
+        // A size whose median is a lower bound (half its seeds capped) says only "at least the
+        // budget": shown, not fitted.
+        let value = runs.value(&m)?;
+        if value.lower_bound {
+            left_out.push(format!("{} {}", number(x), value.show()));
+            continue;
+        }
         let sample = runs.sample(&m)?;
         points.push((x, sample, m));
     }
@@ -872,8 +911,13 @@ fn growth_part(
         .collect();
     let n_seeds = points.iter().map(|(_, s, _)| s.obs.len()).min().unwrap_or(0);
     let text = format!(
-        "median {metric} by size: {}; fitted growth factor per {unit} {} {}{} (claim: >= {})",
+        "median {metric} by size: {}{}; fitted growth factor per {unit} {} {}{} (claim: >= {})",
         medians.join(", "),
+        if left_out.is_empty() {
+            String::new()
+        } else {
+            format!(" (not fitted, medians capped: {})", left_out.join(", "))
+        },
         show_estimate(&estimate),
         show_interval(&ci),
         level_note(level),
@@ -890,7 +934,9 @@ fn growth_part(
         ci,
         n_seeds,
         verdict: Cmp::AtLeast.verdict(ci, at_least),
+        budget_bound: false,
         poi: None,
+        iqm: None,
         text,
     })
 }
@@ -953,7 +999,7 @@ fn judge(test: &Test, runs: &Runs, level: Level, id: &str) -> Result<Judged, Str
             Ok(Judged::of_parts(vec![fraction_part(measures, what, (k, n), *cmp, *reference, level)?]))
         }
         Test::Growth { experiment, group, metric, unit, at_least } => {
-            Ok(Judged::of_parts(vec![growth_part(runs, experiment, group, metric, unit, *at_least, level, seed(0))?]))
+            Ok(Judged::of_parts(vec![growth_part(runs, (experiment, group, metric), unit, *at_least, level, seed(0))?]))
         }
         Test::All(tests) => {
             let mut parts = Vec::new();
@@ -988,7 +1034,7 @@ fn probe_note(runs: &Runs, m: &Measure) -> String {
 }
 
 /// A judged claim, as one row of the report.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Row {
     /// A stable id: the chapter, the statement's first words and a hash of all of it.
     pub id: String,
@@ -1037,11 +1083,40 @@ pub fn claims() -> Vec<Claim> {
 
 /// Judges every claim on this run's seeds at `level`.
 pub fn judge_all(summaries: &[RunSummary], level: Level) -> Vec<Row> {
+    judge_all_cached(summaries, level, &mut Cache::default())
+}
+
+/// Rows judged before, kept with the seed counts of the experiments they read: a report rewritten
+/// after every experiment judges again only the rows whose experiments changed.
+#[derive(Default)]
+pub struct Cache {
+    rows: std::collections::HashMap<String, (Level, Vec<(String, Vec<usize>)>, Row)>,
+}
+
+/// The experiments a judged row read, each with its arms' seed counts (`None` when one is gone).
+fn fingerprint(judged: &Judged, runs: &Runs) -> Option<Vec<(String, Vec<usize>)>> {
+    let mut names: Vec<&str> = judged.parts.iter().flat_map(|p| p.measures.iter().map(|m| m.experiment)).collect();
+    names.sort_unstable();
+    names.dedup();
+    if names.is_empty() {
+        return None;
+    }
+    names.into_iter().map(|n| runs.run(n).ok().map(|r| (n.to_string(), crate::runner::seed_counts(r)))).collect()
+}
+
+/// [`judge_all`], reusing the rows of `cache` whose experiments have not changed.
+pub fn judge_all_cached(summaries: &[RunSummary], level: Level, cache: &mut Cache) -> Vec<Row> {
     let runs = Runs(summaries);
     claims()
         .into_iter()
         .map(|c| {
             let id = claim_id(c.chapter, &c.statement);
+            if let Some((cached_level, print, row)) = cache.rows.get(&id) {
+                let still = row.outcome.as_ref().ok().and_then(|j| fingerprint(j, &runs));
+                if *cached_level == level && still.as_ref() == Some(print) {
+                    return row.clone();
+                }
+            }
             let mut outcome = judge(&c.test, &runs, level, &id);
             if let Ok(judged) = &mut outcome {
                 let beside: Vec<String> = c
@@ -1056,12 +1131,25 @@ pub fn judge_all(summaries: &[RunSummary], level: Level) -> Vec<Row> {
                     let _ = write!(judged.text, "; beside: {}", beside.join(", "));
                 }
             }
-            Row { id, chapter: c.chapter, source: c.source, statement: c.statement, outcome }
+            let row = Row { id: id.clone(), chapter: c.chapter, source: c.source, statement: c.statement, outcome };
+            // Rows whose beside measures name other experiments are not cached (they may change).
+            let beside_elsewhere = c.beside.iter().any(|m| {
+                row.outcome
+                    .as_ref()
+                    .map_or(true, |j| j.parts.iter().all(|p| p.measures.iter().all(|x| x.experiment != m.experiment)))
+            });
+            if let Some(print) = row.outcome.as_ref().ok().and_then(|j| fingerprint(j, &runs)) {
+                if !beside_elsewhere {
+                    cache.rows.insert(id, (level, print, row.clone()));
+                }
+            }
+            row
         })
         .collect()
 }
 
-/// The (experiment, arm) pairs behind an undecided comparison: the arms more seeds would help.
+/// The (experiment, arm) pairs behind an undecided comparison that more seeds could decide (not
+/// one held open by capped seeds).
 pub fn undecided_arms(rows: &[Row]) -> std::collections::BTreeSet<(String, String)> {
     let mut out = std::collections::BTreeSet::new();
     for row in rows {
@@ -1069,7 +1157,7 @@ pub fn undecided_arms(rows: &[Row]) -> std::collections::BTreeSet<(String, Strin
         if judged.verdict != Outcome::Undecided {
             continue;
         }
-        for part in judged.parts.iter().filter(|p| p.verdict == Outcome::Undecided) {
+        for part in judged.parts.iter().filter(|p| p.verdict == Outcome::Undecided && !p.budget_bound) {
             out.extend(part.measures.iter().map(|m| (m.experiment.to_string(), m.arm.clone())));
         }
     }
@@ -1176,6 +1264,10 @@ fn part_json(p: &Part) -> serde_json::Value {
         "n_seeds": p.n_seeds,
         "verdict": p.verdict,
         "probability_of_improvement": p.poi.map(|(v, i)| serde_json::json!({ "estimate": v, "ci95": interval_json(&i) })),
+        "interquartile_mean": p.iqm.map(|(e, i)| serde_json::json!({
+            "estimate_range": interval_json(&Interval::new(e.low, e.high)),
+            "ci95": interval_json(&i),
+        })),
     })
 }
 

@@ -504,3 +504,21 @@ fn growth_claims_are_fitted_slopes_and_pooled_fractions_count_every_seed() {
     let some = verdict(&half, within_n);
     assert_eq!(some.verdict, Outcome::DoesNotHold, "half the seeds over the bound: {}", some.text);
 }
+
+#[test]
+fn cached_rows_equal_fresh_ones_and_change_when_their_experiment_grows() {
+    let with = |n: usize| {
+        let values: Vec<f64> = (0..n).map(|i| 400.0 + 13.0 * i as f64).collect();
+        run(
+            "taxi-apprenticeship",
+            vec![FakeArm { name: "DOORmax".into(), n_reached: n, metrics: vec![("steps_to_optimal", values, 0)] }],
+        )
+    };
+    let mut cache = Cache::default();
+    let first = judge_all_cached(&[with(10)], FIXED, &mut cache);
+    assert_eq!(first, judge_fixed(&[with(10)]));
+    assert_eq!(judge_all_cached(&[with(10)], FIXED, &mut cache), first, "a cached row is the fresh row");
+    let grown = judge_all_cached(&[with(30)], FIXED, &mut cache);
+    assert_eq!(grown, judge_fixed(&[with(30)]), "more seeds: judged again");
+    assert_ne!(grown, first);
+}
