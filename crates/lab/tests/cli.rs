@@ -37,7 +37,9 @@ fn bad_input_exits_2_with_one_line_and_writes_nothing() {
     let d = dir.path();
     assert_bad_input(d, &["run", "no-such-experiment"], "helplab list");
     assert_bad_input(d, &["run", "taxi-autonomous", "--set", "domain.gamma=1.5"], "domain.gamma = 1.5");
-    assert_bad_input(d, &["run", "taxi-autonomous", "--seeds", "0"], "seeds = 0");
+    assert_bad_input(d, &["run", "taxi-autonomous", "--seeds", "0"], "a positive number of seeds, or `auto`");
+    assert_bad_input(d, &["run", "taxi-autonomous", "--set", "seeds=0"], "seeds = 0");
+    assert_bad_input(d, &["run", "taxi-autonomous", "--set", "max_seeds=3"], "max_seeds = 3 is below seeds = 20");
     assert_bad_input(d, &["run", "taxi-autonomous", "--set", "arms.Q-learning.agent.epsilon=-0.5"], "epsilon = -0.5");
     std::fs::write(d.join("bad.toml"), "name = \"x\"\nseeds = [").unwrap();
     assert_bad_input(d, &["run", "bad.toml"], "not valid TOML");

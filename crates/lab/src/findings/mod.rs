@@ -1190,6 +1190,9 @@ fn verdict_cell(row: &Row) -> String {
         Ok(j) => match j.verdict {
             Outcome::Holds => "holds".into(),
             Outcome::DoesNotHold => "**does not hold**".into(),
+            Outcome::Undecided if j.parts.iter().any(|p| p.budget_bound) => {
+                format!("undecided at {} seeds (held open by capped seeds)", j.n_seeds())
+            }
             Outcome::Undecided => format!("undecided at {} seeds", j.n_seeds()),
             Outcome::NotMeasured => "not measured".into(),
         },
