@@ -194,6 +194,15 @@ pub struct InstructionSection {
     pub check_every: usize,
     /// Accuracy epsilon of the optimality check.
     pub epsilon: f64,
+    /// A second accuracy, reported beside the first (`steps_to_optimal_sensitivity`), to show
+    /// how the results move with epsilon.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensitivity_epsilon: Option<f64>,
+    /// A seed reaches the optimum when its greedy policy is optimal and stays so for this many
+    /// steps (`help_mdp::instruction::stable_optimum`); default none: optimal at every check to
+    /// the end of the run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stable_window: Option<usize>,
     /// Points on the learning-curve grid.
     #[serde(default = "default_curve_points")]
     pub curve_points: usize,
@@ -224,8 +233,12 @@ pub enum InstructorConfig {
         #[serde(default)]
         human: HumanConfig,
     },
-    /// Actions: it pauses before a bad action and gives the optimal one.
+    /// Actions: it pauses the world when it notices a bad proposal and gives the optimal action.
     Directive {
+        /// Steps between noticing a bad proposal and the world stopping (default 0: it steps in
+        /// before the bad action; with attention 1, the every-step overrule).
+        #[serde(default)]
+        reaction: usize,
         /// At its first this-many interventions it directs the worst action instead, so the
         /// learner is shown a negative reward (thesis section 4.3.2.2; default 0: never).
         #[serde(default)]
@@ -316,6 +329,13 @@ pub enum AgentConfig {
         /// Initial Q-value (a high value is the optimistic start).
         #[serde(default)]
         q_init: f64,
+        /// Learning-rate schedule: the n-th update of a pair uses alpha / n^alpha_power
+        /// (default 0: a constant rate).
+        #[serde(default)]
+        alpha_power: f64,
+        /// Per-episode factor of epsilon (default 1: no decay).
+        #[serde(default = "default_epsilon_decay")]
+        epsilon_decay: f64,
     },
     /// Flat R-Max.
     Rmax {
@@ -563,6 +583,16 @@ impl ExperimentConfig {
                 if section.effort_axis == Some(0) {
                     return Err(bad_input(format!("{name}: instruction.effort_axis must be at least 1")));
                 }
+                if let Some(e) = section.sensitivity_epsilon.filter(|e| !(e.is_finite() && *e >= 0.0)) {
+                    return Err(bad_input(format!(
+                        "{name}: instruction.sensitivity_epsilon = {e}: use a finite number >= 0"
+                    )));
+                }
+                if section.stable_window.is_some_and(|w| w > section.max_steps) {
+                    return Err(bad_input(format!(
+                        "{name}: instruction.stable_window is longer than max_steps: no seed could reach the optimum"
+                    )));
+                }
                 if !(section.epsilon.is_finite() && section.epsilon >= 0.0) {
                     return Err(bad_input(format!(
                         "{name}: instruction.epsilon = {}: use a finite number >= 0",
@@ -613,9 +643,13 @@ impl ExperimentConfig {
     }
 }
 
+fn default_epsilon_decay() -> f64 {
+    1.0
+}
+
 fn check_agent(experiment: &str, arm: &str, agent: &AgentConfig) -> anyhow::Result<()> {
     let problem = match *agent {
-        AgentConfig::QLearning { alpha, epsilon, q_init } => {
+        AgentConfig::QLearning { alpha, epsilon, q_init, .. } => {
             if !(alpha > 0.0 && alpha <= 1.0) {
                 Some(format!("agent.alpha = {alpha}: use a learning rate in (0, 1]"))
             } else if !(0.0..=1.0).contains(&epsilon) {

@@ -26,8 +26,13 @@ fn view(domain: &Domain) -> anyhow::Result<&dyn ObjectView> {
 pub fn apprentice(agent: &AgentConfig, domain: &Domain, gamma: f64) -> anyhow::Result<Box<dyn Agent + Send>> {
     let (n_states, n_actions) = (domain.mdp.n_states(), domain.mdp.n_actions());
     Ok(match *agent {
-        AgentConfig::QLearning { alpha, epsilon, q_init } => {
-            let params = QLearningParams::new(n_states, n_actions, gamma).alpha(alpha).epsilon(epsilon).q_init(q_init);
+        AgentConfig::QLearning { alpha, epsilon, q_init, alpha_power, epsilon_decay } => {
+            let params = QLearningParams::new(n_states, n_actions, gamma)
+                .alpha(alpha)
+                .alpha_power(alpha_power)
+                .epsilon(epsilon)
+                .epsilon_decay(epsilon_decay)
+                .q_init(q_init);
             Box::new(help_rl::QLearning::new(params.check()?))
         }
         AgentConfig::Rmax { m, rmax } => {
@@ -127,10 +132,12 @@ pub fn instructed(
     };
     options.veto_overridden = veto;
     Ok(match *agent {
-        AgentConfig::QLearning { alpha, epsilon, q_init } => {
+        AgentConfig::QLearning { alpha, epsilon, q_init, alpha_power, epsilon_decay } => {
             let params = QLearningParams::new(n_states, n_actions, gamma)
                 .alpha(alpha)
+                .alpha_power(alpha_power)
                 .epsilon(epsilon)
+                .epsilon_decay(epsilon_decay)
                 .q_init(q_init)
                 .check()?;
             Box::new(InstructedQLearning::new(params, options)?)
@@ -167,10 +174,10 @@ mod tests {
     #[test]
     fn a_learner_parameter_out_of_range_is_refused_by_its_own_check() {
         let taxi = crate::domains::build("taxi", &toml::Table::new()).unwrap();
-        let bad = AgentConfig::QLearning { alpha: 0.0, epsilon: 0.1, q_init: 0.0 };
+        let bad = AgentConfig::QLearning { alpha: 0.0, epsilon: 0.1, q_init: 0.0, alpha_power: 0.0, epsilon_decay: 1.0 };
         assert!(apprentice(&bad, &taxi, 0.95).is_err());
         assert!(instructed(&bad, &taxi, 0.95, true).is_err());
-        let good = AgentConfig::QLearning { alpha: 0.5, epsilon: 0.1, q_init: 0.0 };
+        let good = AgentConfig::QLearning { alpha: 0.5, epsilon: 0.1, q_init: 0.0, alpha_power: 0.0, epsilon_decay: 1.0 };
         let agent = apprentice(&good, &taxi, 0.95).unwrap();
         // A fresh Q-learner with q_init 0 is greedy on the lowest action everywhere.
         assert_eq!(agent.greedy_policy().action(0), 0);

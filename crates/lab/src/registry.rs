@@ -30,6 +30,7 @@ pub const BUILT_IN: &[BuiltIn] = built_in![
     "taxi10-asking",
     "robot-taxi-asking",
     "lock-asking",
+    "highway-learners",
     "highway-motivational",
     "highway-directive",
     "highway-associative",

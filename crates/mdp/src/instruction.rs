@@ -388,6 +388,10 @@ pub struct CheckRecord {
     /// The mean over the set of V^pi(s) - V*(s): the value the greedy policy loses (0 when
     /// optimal; graded where `fraction_optimal` is all or nothing, as on the continuing highway).
     pub mean_regret: f64,
+    /// The largest loss over the set, max of V*(s) - V^pi(s) (infinite where a value is): the
+    /// policy is optimal at any accuracy at least this, so one run tells how `steps_to_optimal`
+    /// moves with the evaluator's epsilon ([`stable_optimum`] at another accuracy).
+    pub worst_loss: f64,
 }
 
 /// The result of a whole run.
@@ -478,7 +482,7 @@ struct Pending {
 /// must pass the same one.
 #[derive(Debug, Clone)]
 pub(crate) struct Judge {
-    last: Option<(Policy, PolicyReport)>,
+    last: Option<(Policy, Judged)>,
     /// Evaluations run (the other checks reused the last report).
     pub(crate) evaluations: usize,
     seen: Vec<bool>,
@@ -487,6 +491,32 @@ pub(crate) struct Judge {
     order: Vec<usize>,
     /// The values of the last evaluation on its reachable states (0 elsewhere).
     values: Vec<f64>,
+}
+
+/// One judgement: the evaluator's report and the largest loss over its set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Judged {
+    pub(crate) report: PolicyReport,
+    pub(crate) worst_loss: f64,
+}
+
+impl Judged {
+    fn of(evaluator: &Evaluator, values: &[f64]) -> Self {
+        let optimal = evaluator.optimal_values();
+        let worst_loss = evaluator
+            .states()
+            .iter()
+            .map(|&s| {
+                let v = values.get(s).copied().unwrap_or(f64::NEG_INFINITY);
+                if v.is_nan() {
+                    f64::INFINITY
+                } else {
+                    optimal[s] - v
+                }
+            })
+            .fold(0.0, f64::max);
+        Self { report: evaluator.report(values), worst_loss }
+    }
 }
 
 /// The residual at which a sweep counts as converged (as in [`crate::evaluate_policy`]).
@@ -506,24 +536,24 @@ impl Judge {
         }
     }
 
-    pub(crate) fn judge(&mut self, evaluator: &Evaluator, policy: Policy) -> Result<PolicyReport, MdpError> {
-        if let Some((last, report)) = self.last.take() {
+    pub(crate) fn judge(&mut self, evaluator: &Evaluator, policy: Policy) -> Result<Judged, MdpError> {
+        if let Some((last, judged)) = self.last.take() {
             if !self.differs_where_reachable(evaluator, last.actions(), policy.actions()) {
-                self.last = Some((policy, report));
-                return Ok(report);
+                self.last = Some((policy, judged));
+                return Ok(judged);
             }
         }
-        let report = self.evaluate(evaluator, &policy)?;
+        let judged = self.evaluate(evaluator, &policy)?;
         self.evaluations += 1;
-        self.last = Some((policy, report));
-        Ok(report)
+        self.last = Some((policy, judged));
+        Ok(judged)
     }
 
-    fn evaluate(&mut self, evaluator: &Evaluator, policy: &Policy) -> Result<PolicyReport, MdpError> {
+    fn evaluate(&mut self, evaluator: &Evaluator, policy: &Policy) -> Result<Judged, MdpError> {
         let mdp = evaluator.mdp();
         let gamma = evaluator.gamma().get();
         if mdp.is_deterministic() || gamma >= 1.0 {
-            return evaluator.judge(policy);
+            return Ok(Judged::of(evaluator, &evaluator.reached_values(policy, &[])?));
         }
         policy.check_against(mdp)?;
         let actions = policy.actions();
@@ -538,7 +568,7 @@ impl Judge {
                 self.values[s] = v;
             }
             if residual <= EVALUATION_TOLERANCE {
-                return Ok(evaluator.report(&self.values));
+                return Ok(Judged::of(evaluator, &self.values));
             }
         }
         Err(MdpError::NotConverged { what: "policy evaluation", sweeps: MAX_SWEEPS, residual })
@@ -624,6 +654,55 @@ pub fn run(
     Ok(machine.into_outcome())
 }
 
+/// When a run's greedy policy became optimal for good enough: the first check after which it was
+/// optimal at every check for `window` steps, with what followed (relapses, time spent optimal).
+/// Unlike [`InstructionOutcome::steps_to_optimal`] ("optimal at every later check"), it does not
+/// depend on the budget beyond the window: a learner that relapses late keeps its first stable
+/// optimum, and the relapses are counted instead.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StableOptimum {
+    /// The check at which the window started (its steps, collisions, interactions, effort).
+    pub at: CheckRecord,
+    /// Times the policy went from optimal to not optimal after `at`.
+    pub relapses: usize,
+    /// The fraction of the steps from `at` to the end of the run during which the policy was
+    /// optimal (each check's verdict holding until the next check; 1 when `at` is the end).
+    pub fraction_after: f64,
+}
+
+/// The first stable optimum of `records` (checks in step order, as in
+/// [`InstructionOutcome::records`]): a check optimal at every check within `window` steps after it,
+/// the window ending within the run. `accuracy`: judge optimality as `worst_loss <= accuracy`
+/// instead of each record's `optimal` (the evaluator's epsilon); `None` uses `optimal`. `None`
+/// when no check qualifies (the run ended before a window fitted, or the policy kept relapsing).
+pub fn stable_optimum(records: &[CheckRecord], window: usize, accuracy: Option<f64>) -> Option<StableOptimum> {
+    let ok = |r: &CheckRecord| accuracy.map_or(r.optimal, |eps| r.worst_loss <= eps);
+    let end = records.last()?.step;
+    let mut i = 0;
+    let first = loop {
+        let r = records.get(i)?;
+        if !ok(r) {
+            i += 1;
+            continue;
+        }
+        let window_end = r.step.checked_add(window)?;
+        if window_end > end {
+            return None;
+        }
+        let relapse = records[i..].iter().take_while(|later| later.step <= window_end).position(|later| !ok(later));
+        match relapse {
+            None => break i,
+            Some(k) => i += k + 1,
+        }
+    };
+    let after = &records[first..];
+    let relapses = after.windows(2).filter(|w| ok(&w[0]) && !ok(&w[1])).count();
+    let span = end - records[first].step;
+    let optimal_steps: usize = after.windows(2).filter(|w| ok(&w[0])).map(|w| w[1].step - w[0].step).sum();
+    let fraction_after = if span == 0 { 1.0 } else { optimal_steps as f64 / span as f64 };
+    Some(StableOptimum { at: records[first], relapses, fraction_after })
+}
+
 /// Hands a step to the learner, unless nobody judged it while the instructor is the reward
 /// function (module doc, "When the budget is spent"): such a step has no reward at all.
 fn hand_over(
@@ -653,7 +732,8 @@ fn to_step(p: Pending, human_reward: Option<f64>, asked: bool, config: &Instruct
     }
 }
 
-fn record(out: &mut InstructionOutcome, report: &PolicyReport) {
+fn record(out: &mut InstructionOutcome, judged: &Judged) {
+    let report = &judged.report;
     let (optimal, fraction) = (report.optimal, report.fraction_optimal);
     if !optimal {
         out.steps_to_optimal = None;
@@ -676,6 +756,7 @@ fn record(out: &mut InstructionOutcome, report: &PolicyReport) {
         fraction_optimal: fraction,
         optimal,
         mean_regret: report.mean_regret,
+        worst_loss: judged.worst_loss,
     });
 }
 

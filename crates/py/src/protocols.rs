@@ -373,7 +373,7 @@ impl PyInstructor {
                 .map_err(value_error)?,
             ),
             "directive" => Box::new(
-                DirectiveInstructor::new(optimal, DirectiveParams { epsilon, show_negative, human })
+                DirectiveInstructor::new(optimal, DirectiveParams { epsilon, reaction: 0, show_negative, human })
                     .map_err(value_error)?,
             ),
             "associative" => Box::new(

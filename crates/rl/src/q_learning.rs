@@ -19,6 +19,7 @@ pub struct ValidQLearningParams {
     n_actions: usize,
     gamma: f64,
     alpha: f64,
+    alpha_power: f64,
     epsilon: f64,
     epsilon_decay: f64,
     q_init: f64,
@@ -37,9 +38,22 @@ impl ValidQLearningParams {
     pub fn gamma(&self) -> Discount {
         Discount::new(self.gamma).expect("checked by QLearningParams::check")
     }
-    /// The learning rate alpha, in (0, 1].
+    /// The learning rate alpha, in (0, 1]: the rate of a pair's first update.
     pub fn alpha(&self) -> f64 {
         self.alpha
+    }
+    /// The learning-rate schedule's power omega, in [0, 1]: the `n`-th update of a pair uses
+    /// `alpha / n^omega` (0: a constant rate; see [`QLearningParams::alpha_power`]).
+    pub fn alpha_power(&self) -> f64 {
+        self.alpha_power
+    }
+    /// The learning rate of a pair's `n`-th update (`n >= 1`): `alpha / n^omega`.
+    pub fn rate(&self, n: u32) -> f64 {
+        if self.alpha_power == 0.0 || n <= 1 {
+            self.alpha
+        } else {
+            self.alpha / f64::from(n).powf(self.alpha_power)
+        }
     }
     /// The initial exploration rate epsilon, in [0, 1].
     pub fn epsilon(&self) -> f64 {
@@ -57,8 +71,17 @@ impl ValidQLearningParams {
 
 /// Hyperparameters of [`QLearning`], unchecked until [`QLearningParams::check`].
 ///
-/// Required: the sizes and the discount. Defaults: `alpha = 0.1`, `epsilon = 0.1`,
-/// `epsilon_decay = 1.0` (no decay), `q_init = 0.0`.
+/// Required: the sizes and the discount. Defaults: `alpha = 0.1`, `alpha_power = 0` (a constant
+/// rate), `epsilon = 0.1`, `epsilon_decay = 1.0` (no decay), `q_init = 0.0`.
+///
+/// ## A learning-rate schedule for stochastic domains
+/// With a constant rate the Q-table keeps moving with every sample of a stochastic outcome (on
+/// the highway, the lane a car re-enters in), by about `alpha` times the spread of the targets,
+/// so action values closer than that keep swapping and the greedy policy never settles. Watkins
+/// and Dayan's convergence needs rates whose sum diverges and whose squares sum; the polynomial
+/// schedule `alpha / n^omega` of a pair's `n`-th update satisfies both for omega in (1/2, 1]
+/// (Even-Dar and Mansour 2003 find omega near 0.8 fastest: omega = 1, the sample mean, forgets
+/// the optimistic start too slowly when the targets themselves are still moving).
 ///
 /// ## Choosing an optimistic `q_init`
 /// An optimistic start needs `q_init >= Q*(s, a)` everywhere. The generic bound is
@@ -83,6 +106,7 @@ impl QLearningParams {
             n_actions,
             gamma,
             alpha: 0.1,
+            alpha_power: 0.0,
             epsilon: 0.1,
             epsilon_decay: 1.0,
             q_init: 0.0,
@@ -92,6 +116,13 @@ impl QLearningParams {
     /// Sets the learning rate alpha (in (0, 1]; default 0.1).
     pub fn alpha(mut self, alpha: f64) -> Self {
         self.0.alpha = alpha;
+        self
+    }
+
+    /// Sets the learning-rate schedule's power omega (in [0, 1]; default 0, a constant rate): the
+    /// `n`-th update of a pair uses `alpha / n^omega`.
+    pub fn alpha_power(mut self, alpha_power: f64) -> Self {
+        self.0.alpha_power = alpha_power;
         self
     }
 
@@ -114,7 +145,8 @@ impl QLearningParams {
         self
     }
 
-    /// Checks every rule once: sizes >= 1, alpha in (0, 1], gamma in [0, 1], epsilon in [0, 1],
+    /// Checks every rule once: sizes >= 1, alpha in (0, 1], alpha_power in [0, 1], gamma in
+    /// [0, 1], epsilon in [0, 1],
     /// epsilon_decay in (0, 1], q_init finite.
     pub fn check(&self) -> Result<ValidQLearningParams, RlError> {
         let p = &self.0;
@@ -127,6 +159,13 @@ impl QLearningParams {
             });
         }
         check_closed("gamma", p.gamma, 0.0, 1.0, "a discount in [0, 1], such as 0.95")?;
+        check_closed(
+            "alpha_power",
+            p.alpha_power,
+            0.0,
+            1.0,
+            "a schedule power in [0, 1]: 0 for a constant rate, 0.5 to 1 for a decaying one, such as 0.8",
+        )?;
         check_closed("epsilon", p.epsilon, 0.0, 1.0, "an exploration probability in [0, 1], such as 0.1")?;
         if !(p.epsilon_decay > 0.0 && p.epsilon_decay <= 1.0) {
             return Err(RlError::BadParameter {
@@ -152,8 +191,10 @@ impl QLearningParams {
 /// After each transition `(s, a, r, s', terminal)` (thesis eq. 4.1; eq. 4.3 when `r` is a
 /// human's reward):
 ///
-/// `Q(s, a) += alpha * (r + gamma * max_a' Q(s', a') - Q(s, a))`,
+/// `Q(s, a) += alpha_n * (r + gamma * max_a' Q(s', a') - Q(s, a))`,
 ///
+/// with `alpha_n = alpha / n^omega` at the pair's `n`-th update (a constant `alpha` by default;
+/// see [`QLearningParams`]),
 /// with the bootstrap term `gamma * max_a' Q(s', a')` replaced by 0 when the transition ended the
 /// episode. The greedy policy is `argmax_a Q(s, a)` (eq. 4.2), the lowest action index winning
 /// ties. `act` explores: with probability epsilon it takes a uniformly random action, otherwise
@@ -171,6 +212,8 @@ pub struct QLearning {
     /// `argmax_lowest` of each state's Q-row, updated with the row (a greedy policy is asked for
     /// after every episode; recomputing it costs a pass over the whole table).
     greedy: Vec<usize>,
+    /// Updates applied to each pair (the learning-rate schedule's `n`).
+    visits: Vec<u32>,
     epsilon: f64,
     n_updates: usize,
 }
@@ -181,7 +224,8 @@ impl QLearning {
         let q = vec![params.q_init; params.n_states * params.n_actions];
         let greedy = q.chunks(params.n_actions).map(argmax_lowest).collect();
         let epsilon = params.epsilon;
-        Self { params, q, greedy, epsilon, n_updates: 0 }
+        let visits = vec![0; q.len()];
+        Self { params, q, greedy, visits, epsilon, n_updates: 0 }
     }
 
     /// The hyperparameters it was built with.
@@ -253,9 +297,12 @@ impl QLearning {
         } else {
             self.params.gamma * self.q_row(next_state).iter().copied().fold(f64::NEG_INFINITY, f64::max)
         };
-        let slot = &mut self.q[state * n_actions + action];
+        let pair = state * n_actions + action;
+        self.visits[pair] = self.visits[pair].saturating_add(1);
+        let rate = self.params.rate(self.visits[pair]);
+        let slot = &mut self.q[pair];
         let td_error = reward + bootstrap - *slot;
-        *slot += self.params.alpha * td_error;
+        *slot += rate * td_error;
         self.greedy[state] = argmax_lowest(self.q_row(state));
         self.n_updates += 1;
         Ok(td_error)

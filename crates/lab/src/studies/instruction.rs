@@ -126,9 +126,9 @@ impl InstructionStudy {
                 };
                 Box::new(MotivationalInstructor::new(optimal, params)?)
             }
-            InstructorConfig::Directive { show_negative, human: h } => Box::new(DirectiveInstructor::new(
+            InstructorConfig::Directive { reaction, show_negative, human: h } => Box::new(DirectiveInstructor::new(
                 optimal,
-                DirectiveParams { epsilon, show_negative: *show_negative, human: human(h) },
+                DirectiveParams { epsilon, reaction: *reaction, show_negative: *show_negative, human: human(h) },
             )?),
             InstructorConfig::Associative { human: h } => {
                 Box::new(AssociativeInstructor::new(optimal, AssociativeParams { epsilon, human: human(h) })?)
@@ -160,14 +160,30 @@ impl InstructionStudy {
     /// A seed's metrics and curves from the loop's outcome.
     fn seed_result(&self, seed: u64, config: &InstructionConfig, outcome: &InstructionOutcome) -> SeedResult {
         let budget = config.max_steps as f64;
-        let mut result = SeedResult { seed, reached: outcome.steps_to_optimal.is_some(), ..Default::default() };
-        result.insert_to_event("steps_to_optimal", outcome.steps_to_optimal.map(|s| s as f64), budget);
-        result.insert_to_event(
-            "collisions_to_optimal",
-            outcome.collisions_to_optimal.map(|c| c as f64),
-            outcome.collisions as f64,
-        );
-        let to_optimal = outcome.interactions_to_optimal;
+        let section = self.config.instruction.as_ref().expect("checked in new");
+        // Where the seed reached the optimum: the loop's "optimal at every later check", or the
+        // first check after which it stayed optimal for the stated window.
+        let (at, stable) = match section.stable_window {
+            None => {
+                let at = (|| {
+                    Some(ToOptimal {
+                        step: outcome.steps_to_optimal?,
+                        collisions: outcome.collisions_to_optimal?,
+                        counts: outcome.interactions_to_optimal?,
+                        human_effort: outcome.human_effort_to_optimal?,
+                    })
+                })();
+                (at, None)
+            }
+            Some(window) => {
+                let stable = instruction::stable_optimum(&outcome.records, window, None);
+                (stable.map(|s| ToOptimal::from(&s.at)), stable)
+            }
+        };
+        let mut result = SeedResult { seed, reached: at.is_some(), ..Default::default() };
+        result.insert_to_event("steps_to_optimal", at.map(|r| r.step as f64), budget);
+        result.insert_to_event("collisions_to_optimal", at.map(|r| r.collisions as f64), outcome.collisions as f64);
+        let to_optimal = at.map(|r| r.counts);
         let spent = outcome.interactions;
         type Count = fn(&InteractionCounts) -> usize;
         let kinds: [(&str, Count); 4] = [
@@ -179,10 +195,28 @@ impl InstructionStudy {
         for (key, count) in kinds {
             result.insert_to_event(key, to_optimal.as_ref().map(|c| count(c) as f64), count(&spent) as f64);
         }
+        if let Some(window) = section.stable_window {
+            // After the stable optimum: how often the policy relapsed, and the share of the
+            // remaining steps it spent optimal (NaN for a seed that never got there).
+            let (relapses, after) = stable.map_or((f64::NAN, f64::NAN), |s| (s.relapses as f64, s.fraction_after));
+            result.metrics.insert("relapses".into(), relapses);
+            result.metrics.insert("fraction_optimal_after".into(), after);
+            // The loop's own definition, for comparison: optimal at every check to the end.
+            result.insert_to_event("steps_to_final_optimum", outcome.steps_to_optimal.map(|s| s as f64), budget);
+            if let Some(eps) = section.sensitivity_epsilon {
+                let at = instruction::stable_optimum(&outcome.records, window, Some(eps)).map(|s| s.at.step as f64);
+                result.insert_to_event("steps_to_optimal_sensitivity", at, budget);
+                result.metrics.insert("reached_sensitivity".into(), if at.is_some() { 1.0 } else { 0.0 });
+            }
+        }
+        result.metrics.insert(
+            "final_worst_loss".into(),
+            outcome.records.last().map_or(f64::NAN, |r| r.worst_loss),
+        );
         // Human effort (DESIGN section 5): each pause the instructor made, each input, each
         // question asked (answered or declined).
         let effort = outcome.human_effort() as f64;
-        result.insert_to_event("human_effort_to_optimal", outcome.human_effort_to_optimal.map(|e| e as f64), effort);
+        result.insert_to_event("human_effort_to_optimal", at.map(|r| r.human_effort as f64), effort);
         let metrics = [
             ("human_effort", effort),
             ("instructor_pauses", outcome.instructor_pauses as f64),
@@ -222,6 +256,21 @@ impl InstructionStudy {
             );
         }
         result
+    }
+}
+
+/// Where a seed stood when it reached the optimum.
+#[derive(Debug, Clone, Copy)]
+struct ToOptimal {
+    step: usize,
+    collisions: usize,
+    counts: InteractionCounts,
+    human_effort: usize,
+}
+
+impl From<&instruction::CheckRecord> for ToOptimal {
+    fn from(r: &instruction::CheckRecord) -> Self {
+        Self { step: r.step, collisions: r.collisions, counts: r.counts, human_effort: r.human_effort }
     }
 }
 

@@ -132,7 +132,7 @@ impl InstructionLoop {
         config.check()?;
         let mut judge = Judge::new(world.evaluator);
         let first = judge.judge(world.evaluator, world.learner.greedy_policy())?;
-        let (optimal, fraction) = (first.optimal, first.fraction_optimal);
+        let (optimal, fraction) = (first.report.optimal, first.report.fraction_optimal);
         let out = InstructionOutcome {
             steps: 0,
             episodes: 1,
@@ -156,7 +156,8 @@ impl InstructionLoop {
                 human_effort: 0,
                 fraction_optimal: fraction,
                 optimal,
-                mean_regret: first.mean_regret,
+                mean_regret: first.report.mean_regret,
+                worst_loss: first.worst_loss,
             }],
             evaluations: judge.evaluations,
             instructor_pauses: 0,

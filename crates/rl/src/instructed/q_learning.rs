@@ -15,7 +15,9 @@ use rand::Rng as _;
 /// `q_init + carried-over human reward` (0 if none). After each step `(s, a, r, s')` the pair's
 /// entry (the cluster's if `s` is linked) moves towards `r + gamma * max_a' Q(s', a')`, the
 /// maximum taken over the actions not vetoed in `s'` (eq. 4.1; eq. 4.3 when `r` is the human's).
-/// Acting is epsilon-greedy over the actions not vetoed in `s`; the greedy policy (eq. 4.2) is the
+/// The step size of an entry's `n`-th update is `alpha / n^omega` ([`crate::QLearningParams`]'s
+/// schedule; a cluster's entry counts the updates of all its members). Acting is epsilon-greedy
+/// over the actions not vetoed in `s`; the greedy policy (eq. 4.2) is the
 /// best non-vetoed action, lowest index on ties. Epsilon decays by `epsilon_decay` per episode.
 #[derive(Debug, Clone)]
 pub struct InstructedQLearning {
@@ -25,6 +27,9 @@ pub struct InstructedQLearning {
     touched: Vec<bool>,
     cluster_q: Vec<f64>,
     cluster_started: Vec<bool>,
+    /// Updates of each own entry and each cluster entry (the learning-rate schedule's `n`).
+    visits: Vec<u32>,
+    cluster_visits: Vec<u32>,
     epsilon: f64,
     n_updates: usize,
 }
@@ -44,6 +49,8 @@ impl InstructedQLearning {
             touched: vec![false; n_states * n_actions],
             cluster_q: vec![params.q_init(); n_clusters * n_actions],
             cluster_started: vec![false; n_clusters],
+            visits: vec![0; n_states * n_actions],
+            cluster_visits: vec![0; n_clusters * n_actions],
             epsilon: params.epsilon(),
             n_updates: 0,
             params,
@@ -134,19 +141,22 @@ impl InstructedQLearning {
             self.params.gamma().get() * self.guidance.max_allowed(t.next_state, |a| self.q(t.next_state, a))
         };
         let target = t.reward + bootstrap;
-        let alpha = self.params.alpha();
-        let slot = match self.guidance.cluster_of[t.state] {
-            Some(c) => &mut self.cluster_q[c as usize * n + t.action],
+        let (slot, visits) = match self.guidance.cluster_of[t.state] {
+            Some(c) => {
+                let entry = c as usize * n + t.action;
+                (&mut self.cluster_q[entry], &mut self.cluster_visits[entry])
+            }
             None => {
                 let pair = t.state * n + t.action;
                 if !self.touched[pair] {
                     self.q[pair] = self.params.q_init() + self.guidance.prior(t.state, t.action).unwrap_or(0.0);
                     self.touched[pair] = true;
                 }
-                &mut self.q[pair]
+                (&mut self.q[pair], &mut self.visits[pair])
             }
         };
-        *slot += alpha * (target - *slot);
+        *visits = visits.saturating_add(1);
+        *slot += self.params.rate(*visits) * (target - *slot);
         self.n_updates += 1;
         Ok(())
     }

@@ -61,7 +61,7 @@ mod tests;
 pub use error::InstructorError;
 
 use help_mdp::{
-    argmax_lowest, q_values, value_iteration, ClusterId, Discount, InstructionView, Instructor, Intervention, Rng,
+    argmax_lowest, q_values, value_iteration, ClusterId, Discount, InstructionView, Instructor, Intervention, Question, Rng,
     TabularMdp, Transition, ValueIterationConfig,
 };
 use rand::Rng as _;
@@ -394,11 +394,15 @@ impl Instructor for MotivationalInstructor {
 }
 
 /// Settings of a [`DirectiveInstructor`]. Defaults: `epsilon = 1e-6`, `show_negative = 0` (never
-/// shows a negative on purpose), a perfect person.
+/// shows a negative on purpose), `reaction = 0`, a perfect person: the every-step overrule.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DirectiveParams {
     /// How much worse than optimal a proposed action must be to be overridden (>= 0).
     pub epsilon: f64,
+    /// Steps between noticing a bad proposal and the world stopping ([`DirectiveInstructor`],
+    /// "A watcher"): 0 steps in before the bad action; 1 or more lets it happen, and the
+    /// learner meets its outcome, before the instructor's click pauses the world.
+    pub reaction: usize,
     /// How many times, at its first interventions, the instructor purposefully directs the worst
     /// action instead of the best, so that the learner experiences a negative outcome (see
     /// [`DirectiveInstructor`], "Purposefully showing a negative reward"). 0 is off.
@@ -409,12 +413,35 @@ pub struct DirectiveParams {
 
 impl Default for DirectiveParams {
     fn default() -> Self {
-        Self { epsilon: 1e-6, show_negative: 0, human: HumanLike::default() }
+        Self { epsilon: 1e-6, reaction: 0, show_negative: 0, human: HumanLike::default() }
     }
 }
 
-/// The directive instructor of section 4.3.2: it pauses before an action worse than optimal by
-/// more than epsilon and gives the optimal action instead.
+/// The directive instructor of section 4.3.2: it pauses the world when it sees the learner about
+/// to go wrong (an action worse than optimal by more than epsilon) and gives an action.
+///
+/// # A watcher, or the every-step overrule
+/// The thesis's instructor watches the simulator, "steps in by clicking on the simulator
+/// window", and gives the action to take; "for all states where there has been no human
+/// intervention, the agent takes actions autonomously" and learns from the environment's reward
+/// (section 4.3.2). Two human limits decide when that click comes:
+/// - `human.attention`: the probability that the instructor notices a given bad proposal (one
+///   draw per step while nothing is pending);
+/// - `reaction`: the steps between noticing and the world stopping. With `reaction = r >= 1`
+///   the bad action is taken (the learner receives its environment reward, a collision or a
+///   step off the road) and the world stops `r` steps later; the instructor then directs the
+///   best action of the state the world stopped in if the learner is about to go wrong there,
+///   and otherwise lets its proposal stand (an input that changes nothing, still an
+///   interaction and a pause: the cost of a late click). While a click is pending the
+///   instructor notices nothing else; an episode's end cancels it.
+///
+/// With attention 1 and reaction 0 the instructor overrules every bad proposal before it is
+/// taken, exploration included: our every-step overrule, kept as a labelled variant. A learner
+/// under it never takes a bad action, so it never learns what one costs (experiment
+/// highway-directive).
+///
+/// Asked by the learner (agent initiative), the instructor answers at once: reaction is the
+/// time a watcher takes to stop a running world, and a question has stopped it already.
 ///
 /// # Purposefully showing a negative reward (`show_negative = K`)
 /// The thesis's author, teaching as a directive expert, observed (section 4.3.2.2) that "it is
@@ -444,6 +471,8 @@ pub struct DirectiveInstructor {
     params: DirectiveParams,
     person: Person,
     shown: usize,
+    /// Pauses left until a noticed mistake's click stops the world.
+    pending: Option<usize>,
 }
 
 impl DirectiveInstructor {
@@ -454,7 +483,7 @@ impl DirectiveInstructor {
     pub fn new(optimal: OptimalQ, params: DirectiveParams) -> Result<Self, InstructorError> {
         check_epsilon(params.epsilon)?;
         let person = Person::new(params.human)?;
-        Ok(Self { optimal, params, person, shown: 0 })
+        Ok(Self { optimal, params, person, shown: 0, pending: None })
     }
 
     /// Interactions given so far.
@@ -466,17 +495,13 @@ impl DirectiveInstructor {
     pub fn negatives_shown(&self) -> usize {
         self.shown
     }
-}
 
-impl Instructor for DirectiveInstructor {
-    fn intervene(&mut self, view: &InstructionView, rng: &mut Rng) -> Option<Intervention> {
-        if !self.optimal.check_view(view) || !self.person.looks(rng) {
-            return None;
-        }
-        if !self.optimal.is_bad(view.state, view.proposed_action, self.params.epsilon) {
-            return None;
-        }
-        let target = if self.shown < self.params.show_negative {
+    /// The action given with the world stopped: at a bad proposal the best action (the worst
+    /// while negatives are still to be shown), at a good one the proposal itself.
+    fn direct(&mut self, view: &InstructionView, rng: &mut Rng) -> Option<Intervention> {
+        let target = if !self.optimal.is_bad(view.state, view.proposed_action, self.params.epsilon) {
+            view.proposed_action
+        } else if self.shown < self.params.show_negative {
             self.shown += 1;
             self.optimal.worst_action(view.state)
         } else {
@@ -484,6 +509,46 @@ impl Instructor for DirectiveInstructor {
         };
         let action = if self.person.errs(rng) { wrong_action(target, self.optimal.n_actions, rng) } else { target };
         self.person.give(Intervention::Action(action))
+    }
+
+    /// Whether the instructor notices a bad proposal at this pause.
+    fn notices(&self, view: &InstructionView, rng: &mut Rng) -> bool {
+        self.optimal.check_view(view)
+            && self.person.looks(rng)
+            && self.optimal.is_bad(view.state, view.proposed_action, self.params.epsilon)
+    }
+}
+
+impl Instructor for DirectiveInstructor {
+    fn intervene(&mut self, view: &InstructionView, rng: &mut Rng) -> Option<Intervention> {
+        if let Some(left) = self.pending {
+            if left > 1 {
+                self.pending = Some(left - 1);
+                return None;
+            }
+            self.pending = None;
+            let budget_left = self.params.human.budget.is_none_or(|b| self.person.given < b);
+            return (self.optimal.check_view(view) && budget_left).then(|| self.direct(view, rng)).flatten();
+        }
+        if !self.notices(view, rng) {
+            return None;
+        }
+        if self.params.reaction == 0 {
+            return self.direct(view, rng);
+        }
+        self.pending = Some(self.params.reaction);
+        None
+    }
+
+    fn answer(&mut self, _question: &Question, view: &InstructionView, rng: &mut Rng) -> Option<Intervention> {
+        if !self.notices(view, rng) {
+            return None;
+        }
+        self.direct(view, rng)
+    }
+
+    fn end_episode(&mut self) {
+        self.pending = None;
     }
 }
 

@@ -209,7 +209,7 @@ fn bad_parameters_are_refused() {
     assert_eq!(m(MotivationalParams { epsilon: -1.0, ..Default::default() }), "epsilon");
     let human = |h: HumanLike| {
         rule(
-            DirectiveInstructor::new(q.clone(), DirectiveParams { human: h, epsilon: 0.0, show_negative: 0 })
+            DirectiveInstructor::new(q.clone(), DirectiveParams { human: h, epsilon: 0.0, reaction: 0, show_negative: 0 })
                 .unwrap_err(),
         )
     };
