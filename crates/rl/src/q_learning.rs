@@ -341,6 +341,24 @@ impl Agent for QLearning {
 mod tests {
     use super::*;
 
+    #[test]
+    fn the_rate_one_over_n_makes_each_value_the_mean_of_its_targets() {
+        let params = QLearningParams::new(2, 1, 0.9).alpha(1.0).alpha_power(1.0).check().unwrap();
+        let mut q = QLearning::new(params);
+        for (i, r) in [-3.0, 0.0, -6.0, -1.0].into_iter().enumerate() {
+            q.update(0, 0, r, 1, true).unwrap();
+            let mean = [-3.0, 0.0, -6.0, -1.0][..=i].iter().sum::<f64>() / (i + 1) as f64;
+            assert!((q.q(0, 0) - mean).abs() < 1e-12, "after {} updates: {} not {mean}", i + 1, q.q(0, 0));
+        }
+        // A constant rate weighs the last target by alpha instead.
+        let params = QLearningParams::new(2, 1, 0.9).alpha(0.5).check().unwrap();
+        let mut q = QLearning::new(params);
+        q.update(0, 0, -4.0, 1, true).unwrap();
+        q.update(0, 0, 0.0, 1, true).unwrap();
+        assert_eq!(q.q(0, 0), -1.0);
+        assert!(QLearningParams::new(2, 1, 0.9).alpha_power(1.5).check().is_err());
+    }
+
     proptest::proptest! {
         /// The greedy action kept with each row is `argmax_lowest` of the row after any sequence
         /// of updates (ties included: q_init 0 and rewards 0 make many), so a stale cache shows.

@@ -26,10 +26,20 @@ impl Mode {
     }
 }
 
+/// The learners alone, at the parameters every instructed highway experiment uses
+/// (`highway-learners`, arm, in sentences).
+const CHOSEN_ALONE: [(&str, &str); 2] = [
+    ("R-Max alone, m = 10 (chosen)", "R-Max (m = 10)"),
+    ("Q-learning alone, alpha = 1/n (chosen)", "Q-learning (learning rate 1/n, epsilon 0.05)"),
+];
+
 const MOTIVATIONAL: Mode =
     Mode { label: "motivational", experiment: "highway-motivational", suffix: "motivational", thesis: true };
+/// The thesis's directive instructor: a watcher who notices a bad proposal with probability 0.5
+/// and stops the world one step later (the every-step overrule is a labelled arm of
+/// highway-directive, judged by no row: its learners never take a bad action, see the notes).
 const DIRECTIVE: Mode =
-    Mode { label: "directive", experiment: "highway-directive", suffix: "directive (thesis)", thesis: true };
+    Mode { label: "directive (a watcher)", experiment: "highway-directive", suffix: "directive (thesis)", thesis: true };
 const DIRECTIVE_VETO: Mode = Mode {
     label: "directive with our veto (extension)",
     experiment: "highway-directive",
@@ -49,6 +59,17 @@ fn between(left: super::Measure, cmp: Cmp, right: super::Measure) -> Test {
 /// The chapter's claims.
 pub fn claims() -> Vec<Claim> {
     let mut claims = Vec::new();
+    for (arm, label) in CHOSEN_ALONE {
+        claims.push(Claim::new(
+            Chapter::Instruction,
+            "project (parameter choice)",
+            format!(
+                "{label} alone, with no instructor, reaches the optimal policy (epsilon 0.2, stable for 5,000 steps) \
+                 in every seed within the 40,000-step budget of the instructed experiments"
+            ),
+            Test::Reached { experiment: "highway-learners", arm: arm.to_string(), all: true },
+        ));
+    }
     for mode in [MOTIVATIONAL, DIRECTIVE, DIRECTIVE_VETO, ASSOCIATIVE] {
         let e = mode.experiment;
         let source = if mode.thesis { "thesis 4.3, figures 4.7-4.10" } else { "extension (veto)" };
@@ -86,13 +107,15 @@ pub fn claims() -> Vec<Claim> {
         ]),
     ));
     // With the veto both learners need exactly the domain's count of bad pairs on the optimal
-    // policy's reachable states (463), so corrections cannot tell them apart there: this claim is
-    // judged in the thesis's setting, on every correction of the run.
+    // policy's reachable states, and under the every-step overrule both are corrected at almost
+    // every step: corrections tell them apart only with the watching instructor, who stops
+    // speaking once the learner stops proposing bad actions.
     let dir = |mode: Mode, learner: &str, metric: &'static str| at(mode.experiment, mode.arm(learner), metric);
     claims.push(Claim::new(
         Chapter::Instruction,
         "thesis 4.3.2.1",
-        "R-Max's exploration costs extra directive corrections (thesis setting, corrections over the whole run)",
+        "R-Max's exploration costs extra directive corrections (the watching instructor, corrections over the \
+         whole 40,000-step run)",
         between(dir(DIRECTIVE, "R-Max", "interactions"), Cmp::Greater, dir(DIRECTIVE, "Q-learning", "interactions")),
     ));
     claims.push(Claim::new(
@@ -185,43 +208,39 @@ pub fn claims() -> Vec<Claim> {
             "thesis 4.3.2.2",
             format!(
                 "Purposefully showing a negative reward helps: {learner} needs fewer steps to optimal when the \
-                 directive instructor first directs the worst action K times"
+                 watching directive instructor (the thesis's setting, no veto) first directs the worst action K times"
             ),
             against_none("steps_to_optimal", Cmp::Less),
         ));
         claims.push(Claim::new(
             Chapter::Instruction,
             "thesis 4.3.2.2",
-            format!("Purposefully shown negatives cost no extra interactions ({learner}; each shown negative is one)"),
+            format!(
+                "Purposefully shown negatives cost no extra interactions to optimal ({learner}, the watching \
+                 directive instructor, no veto; each shown negative is one)"
+            ),
             against_none("interactions_to_optimal", Cmp::AtMost),
         ));
     }
     for learner in LEARNERS {
-        claims.push(Claim::new(
-            Chapter::Instruction,
-            "thesis 4.3.2.2",
-            format!(
-                "A learner only ever steered to good actions never learns what is bad ({learner}, directive, no veto)"
-            ),
-            Test::All(vec![
-                Test::Reached { experiment: "highway-negative", arm: format!("{learner}, no veto, K = 0"), all: false },
-                Test::Reached { experiment: "highway-negative", arm: format!("{learner}, K = 0"), all: true },
-            ]),
-        ));
-    }
-    for learner in LEARNERS {
         let arm = |timing: &str| format!("{learner}, motivational, human {timing}");
+        // Judged on the value lost over the whole run, which is graded whether or not an arm
+        // reaches the optimum (arms that spend the interaction budget unoptimal all cap their
+        // steps to optimal at the run's length, which would decide a comparison of steps).
         let slower = |timing: &str| {
             between(
-                at("highway-human-like", arm(timing), "steps_to_optimal"),
+                at("highway-human-like", arm(timing), "mean_value_lost"),
                 Cmp::Greater,
-                at("highway-human-like", arm("on time"), "steps_to_optimal"),
+                at("highway-human-like", arm("on time"), "mean_value_lost"),
             )
         };
         claims.push(Claim::new(
             Chapter::Instruction,
             "project (human timing)",
-            format!("Rewards given early or late (human timing) slow learning ({learner}, motivational)"),
+            format!(
+                "Rewards given early or late (human timing) slow learning ({learner}, motivational): more value \
+                 lost over the run than with rewards on time"
+            ),
             Test::All(vec![slower("early"), slower("late")]),
         ));
     }

@@ -315,7 +315,11 @@ proptest::proptest! {
         for actions in policies {
             let policy = Policy::new(actions);
             let fresh = evaluator.judge(&policy).unwrap();
-            let reused = judge.judge(&evaluator, policy).unwrap();
+            let values = evaluator.policy_values(&policy).unwrap();
+            let worst = evaluator.states().iter().map(|&s| evaluator.optimal_values()[s] - values[s]).fold(0.0, f64::max);
+            let judged = judge.judge(&evaluator, policy).unwrap();
+            proptest::prop_assert!((judged.worst_loss - worst).abs() < 1e-9, "worst loss {} not {worst}", judged.worst_loss);
+            let reused = judged.report;
             proptest::prop_assert_eq!((reused.optimal, reused.fraction_optimal), (fresh.optimal, fresh.fraction_optimal));
             proptest::prop_assert!((reused.mean_regret - fresh.mean_regret).abs() < 1e-9, "{:?} {:?}", reused, fresh);
         }
@@ -434,4 +438,39 @@ fn with_the_instructors_initiative_each_pause_it_uses_counts_once() {
     let mut config = InstructionConfig::new(3);
     config.initiative = Initiative::Agent(InterventionKind::Cluster);
     assert!(config.check().is_err(), "clusters are named on the instructor's initiative");
+}
+
+/// Checks at these steps, optimal where `ok` says so, with a worst loss of 0 or 1.
+fn checks(ok: &[(usize, bool)]) -> Vec<CheckRecord> {
+    ok.iter()
+        .map(|&(step, optimal)| CheckRecord {
+            step,
+            collisions: step / 10,
+            interactions: 0,
+            counts: InteractionCounts::default(),
+            human_effort: 0,
+            fraction_optimal: if optimal { 1.0 } else { 0.0 },
+            optimal,
+            mean_regret: 0.0,
+            worst_loss: if optimal { 0.0 } else { 1.0 },
+        })
+        .collect()
+}
+
+#[test]
+fn a_stable_optimum_needs_the_whole_window_and_counts_the_relapses_after_it() {
+    use super::stable_optimum;
+    // Optimal at 100 but not at 200; optimal from 300 to 600, relapsing at 700, back at 800.
+    let records = checks(&[(0, false), (100, true), (200, false), (300, true), (400, true), (500, true), (600, true), (700, false), (800, true), (900, true)]);
+    let s = stable_optimum(&records, 300, None).unwrap();
+    assert_eq!((s.at.step, s.at.collisions, s.relapses), (300, 30, 1));
+    // Optimal for 500 of the 600 steps from 300 to 900.
+    assert!((s.fraction_after - 500.0 / 600.0).abs() < 1e-12, "{}", s.fraction_after);
+    // A window longer than any optimal stretch, or running past the end, is never met.
+    assert_eq!(stable_optimum(&records, 400, None), None);
+    assert_eq!(stable_optimum(&checks(&[(0, false), (100, true)]), 100, None), None);
+    // The loop's own definition (optimal to the end) would say 800; a window of 0 says 100.
+    assert_eq!(stable_optimum(&records, 0, None).map(|s| s.at.step), Some(100));
+    // Another accuracy judges the worst loss instead of the evaluator's verdict.
+    assert_eq!(stable_optimum(&records, 300, Some(1.0)).map(|s| (s.at.step, s.relapses)), Some((0, 0)));
 }

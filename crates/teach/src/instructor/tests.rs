@@ -295,3 +295,85 @@ fn bad_pairs_on_the_optimal_path_count_only_the_states_the_optimal_policy_reache
     // No start, nothing reached.
     assert_eq!(q.bad_pairs_on_optimal_path(&mdp, &[], 1e-6), 0);
 }
+
+/// A learner that proposes `left` everywhere and records every step the loop hands it.
+struct AlwaysLeft {
+    n_states: usize,
+    steps: Vec<help_mdp::InstructedStep>,
+}
+
+impl help_mdp::InstructedLearner for AlwaysLeft {
+    fn propose(&mut self, _state: usize, _rng: &mut Rng) -> usize {
+        LEFT
+    }
+    fn learn(&mut self, step: &help_mdp::InstructedStep) {
+        self.steps.push(*step);
+    }
+    fn link(&mut self, _state: usize, _cluster: ClusterId, _named: bool) {}
+    fn greedy_policy(&self) -> help_mdp::Policy {
+        help_mdp::Policy::new(vec![LEFT; self.n_states])
+    }
+}
+
+#[test]
+fn a_watcher_lets_the_noticed_mistake_happen_and_stops_the_world_after_its_reaction() {
+    let h = highway();
+    let params = DirectiveParams { reaction: 2, ..Default::default() };
+    let mut d = DirectiveInstructor::new(optimal(&h), params).unwrap();
+    let mut rng = rng_from_seed(1);
+    // Noticed: the bad action goes ahead, and the world stops two pauses later.
+    assert_eq!(d.intervene(&view(danger(&h), STAY, None), &mut rng), None);
+    assert_eq!(d.intervene(&view(danger(&h), STAY, None), &mut rng), None, "still reacting");
+    assert_eq!(d.intervene(&view(danger(&h), STAY, None), &mut rng), Some(Intervention::Action(LEFT)));
+    // A late click on a good proposal lets it stand: an input, not an override.
+    assert_eq!(d.intervene(&view(calm(&h), LEFT, None), &mut rng), None);
+    assert_eq!(d.intervene(&view(calm(&h), LEFT, None), &mut rng), None);
+    assert_eq!(d.intervene(&view(calm(&h), STAY, None), &mut rng), Some(Intervention::Action(STAY)));
+    // An episode's end cancels a pending click; asked, it answers at once.
+    assert_eq!(d.intervene(&view(danger(&h), STAY, None), &mut rng), None);
+    d.end_episode();
+    assert_eq!(d.intervene(&view(calm(&h), STAY, None), &mut rng), None, "nothing pending, nothing to notice");
+    let question = Question { kind: help_mdp::InterventionKind::Action, state: danger(&h), action: STAY };
+    assert_eq!(d.answer(&question, &view(danger(&h), STAY, None), &mut rng), Some(Intervention::Action(LEFT)));
+    assert_eq!(d.interactions(), 3);
+}
+
+#[test]
+fn the_watched_learner_meets_bad_actions_and_learns_the_environments_reward_for_the_instructed_one() {
+    let h = highway();
+    let mdp = h.tabular_mdp();
+    let gamma = Discount::new(0.9).unwrap();
+    let evaluator = help_mdp::Evaluator::new(mdp.clone(), gamma, help_mdp::EvaluationSet::StartStates, 1e-6).unwrap();
+    let q = optimal(&h);
+    let run = |params: DirectiveParams| {
+        let mut learner = AlwaysLeft { n_states: h.n_states(), steps: Vec::new() };
+        let mut d = DirectiveInstructor::new(q.clone(), params).unwrap();
+        let mut config = help_mdp::instruction::InstructionConfig::new(3_000);
+        config.horizon = 100;
+        let outcome =
+            help_mdp::instruction::run(&h, &mut learner, &mut d, &evaluator, &config, &mut rng_from_seed(4)).unwrap();
+        (learner.steps, outcome)
+    };
+    let watcher = DirectiveParams { reaction: 1, human: HumanLike { attention: 0.5, ..HumanLike::default() }, ..Default::default() };
+    let (steps, outcome) = run(watcher);
+    let bad_proposals = steps.iter().filter(|s| q.is_bad(s.transition.state, s.proposed_action, 1e-6)).count();
+    let bad_taken = steps.iter().filter(|s| q.is_bad(s.transition.state, s.transition.action, 1e-6)).count();
+    assert!(outcome.interactions.actions > 0 && outcome.overrides > 0);
+    assert!(
+        2 * outcome.instructor_pauses < bad_proposals,
+        "the watcher stopped the world {} times at {bad_proposals} bad proposals",
+        outcome.instructor_pauses
+    );
+    assert!(bad_taken > bad_proposals / 3, "the learner takes bad actions: {bad_taken} of {bad_proposals}");
+    for s in steps.iter().filter(|s| s.overridden) {
+        let t = s.transition;
+        let outcomes = h.outcomes(t.state, t.action).unwrap();
+        let (_, _, reward) = outcomes.iter().find(|o| o.1 == t.next_state).copied().unwrap();
+        assert_eq!(s.human_reward, None);
+        assert_eq!(t.reward, reward, "the environment's reward for the instructed action {}", t.action);
+    }
+    // The every-step overrule stops the world before every bad proposal: none is taken.
+    let (steps, outcome) = run(DirectiveParams::default());
+    assert!(steps.iter().all(|s| !q.is_bad(s.transition.state, s.transition.action, 1e-6)));
+    assert_eq!(outcome.overrides, steps.iter().filter(|s| q.is_bad(s.transition.state, s.proposed_action, 1e-6)).count());
+}
