@@ -669,4 +669,63 @@ mod tests {
         assert_eq!(h.action_name(0), "left");
         assert_eq!(h.action_name(7), "a7");
     }
+
+    /// What the chapter-4 experiments' accuracy epsilon = 0.2 rests on (highway-learners' notes):
+    /// on the two-car highway at gamma = 0.95 the start states' optimal values spread over 1.46,
+    /// the smallest gap between a state's best and second-best action is 0.05, and an exact
+    /// planner on a model estimated from m = 10 samples of every pair (what R-Max with m = 10
+    /// knows once it has tried everything) loses more than 0.001 on some start state in every
+    /// one of 10 draws, and at most 0.2 in at least 8 of them.
+    #[test]
+    fn an_exact_planner_on_ten_samples_a_pair_meets_epsilon_two_tenths_but_not_a_thousandth() {
+        use help_mdp::{evaluate_policy, greedy_policy, q_values};
+        let h = Highway::new(2).unwrap();
+        let mdp = h.tabular_mdp();
+        let gamma = Discount::new(0.95).unwrap();
+        let v = value_iteration(&mdp, &ValueIterationConfig::new(gamma)).unwrap().values;
+        let q = q_values(&mdp, &v, gamma).unwrap();
+        let starts = h.start_states();
+        let (lo, hi) = starts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &s| (a.min(v[s]), b.max(v[s])));
+        assert!((lo + 3.2096).abs() < 1e-3 && (hi + 1.7447).abs() < 1e-3, "V* on the starts from {lo} to {hi}");
+        let smallest_gap = q
+            .chunks(N_ACTIONS)
+            .map(|row| {
+                let mut row = row.to_vec();
+                row.sort_by(|a, b| b.total_cmp(a));
+                row[0] - row[1]
+            })
+            .filter(|&gap| gap > 1e-9)
+            .fold(f64::INFINITY, f64::min);
+        assert!((smallest_gap - 0.05).abs() < 1e-9, "smallest gap {smallest_gap}");
+        let m = 10;
+        let losses: Vec<f64> = (0..10)
+            .map(|draw| {
+                let mut rng = rng_from_seed(draw);
+                let mut model = TabularMdpBuilder::new(mdp.n_states(), N_ACTIONS);
+                for s in 0..mdp.n_states() {
+                    for a in 0..N_ACTIONS {
+                        let mut seen: Vec<(usize, f64, usize)> = Vec::new();
+                        for _ in 0..m {
+                            let t = h.step(s, a, &mut rng);
+                            match seen.iter_mut().find(|o| o.0 == t.next_state) {
+                                Some(o) => o.2 += 1,
+                                None => seen.push((t.next_state, t.reward, 1)),
+                            }
+                        }
+                        for (next, reward, count) in seen {
+                            model.outcome(s, a, count as f64 / m as f64, next, reward, false).unwrap();
+                        }
+                    }
+                }
+                model.uniform_start(starts);
+                let model = model.build().unwrap();
+                let planned = value_iteration(&model, &ValueIterationConfig::new(gamma)).unwrap().values;
+                let policy = greedy_policy(&model, &planned, gamma).unwrap();
+                let values = evaluate_policy(&mdp, &policy, gamma).unwrap();
+                starts.iter().map(|&s| v[s] - values[s]).fold(0.0, f64::max)
+            })
+            .collect();
+        assert!(losses.iter().all(|&l| l > 1e-3), "{losses:?}");
+        assert!(losses.iter().filter(|&&l| l <= 0.2).count() >= 8, "{losses:?}");
+    }
 }

@@ -216,10 +216,28 @@ pub fn claims() -> Vec<Claim> {
             Chapter::Instruction,
             "thesis 4.3.2.2",
             format!(
-                "Purposefully shown negatives cost no extra interactions to optimal ({learner}, the watching \
+                "Purposefully shown negatives cost no extra interactions ({learner}, to optimal, the watching \
                  directive instructor, no veto; each shown negative is one)"
             ),
             against_none("interactions_to_optimal", Cmp::AtMost),
+        ));
+    }
+    // Its first half is true by construction (a learner overruled before every bad proposal
+    // never takes a bad action, so it can learn nothing about one: highway-negative's notes); the
+    // row can fail on its second half, the same learner let to meet bad actions by the watcher.
+    for learner in LEARNERS {
+        claims.push(Claim::new(
+            Chapter::Instruction,
+            "thesis 4.3.2.2",
+            format!(
+                "A learner only ever steered to good actions never learns what is bad ({learner}: none of the seeds \
+                 under the every-step overrule, no veto, reaches the optimum; every seed under the watcher, who lets \
+                 it meet bad actions, does)"
+            ),
+            Test::All(vec![
+                Test::Reached { experiment: "highway-negative", arm: format!("{learner}, no veto, K = 0"), all: false },
+                Test::Reached { experiment: "highway-negative", arm: format!("{learner}, K = 0"), all: true },
+            ]),
         ));
     }
     for learner in LEARNERS {
