@@ -50,6 +50,11 @@ pub enum Command {
     Lfd(LfdCommand),
     /// Gaussian mixture regression: the conditional mean and covariance of a model's other
     /// dimensions given values of some (a `gmm fit` model, or every frame of an `lfd learn` one).
+    ///
+    /// A task model's frame answers in its own coordinates, not the world's: `x - o`, the offset
+    /// from the object along the world axes, for translation-only frames; `R^T (x - o)`, the
+    /// offset along the object's turned axes, for oriented frames (map back with `o + R m` and
+    /// `R S R^T`). Each answer's `coordinates` (JSON) or header line says which.
     Gmr(GmrArgs),
     /// Write a domain's tabular MDP as JSON.
     #[command(after_help = crate::domains::listing())]
@@ -268,9 +273,9 @@ pub enum LfdCommand {
         /// Where to write the model.
         #[arg(long, default_value = "task-model.json")]
         out: PathBuf,
-        /// Gaussian components per object frame (default 3), or `auto` to choose 1..10 by
-        /// leave-one-demonstration-out likelihood (BIC with one demonstration), capped by the
-        /// effective sample count.
+        /// Gaussian components per object frame (default 3), or `auto` to choose 1..10 by BIC
+        /// under a cap from the effective sample count (stderr says, per frame, the K chosen,
+        /// N_eff and the cap, and warns when the cap decided).
         #[arg(long)]
         components: Option<crate::commands::lfd::ComponentChoice>,
         /// Temporal alignment: `resample`, `dtw` or `landmarks` (default landmarks).
@@ -281,12 +286,15 @@ pub enum LfdCommand {
         #[arg(long)]
         key_points: bool,
     },
-    /// Reproduce a learned task for objects at new positions; writes the trajectory as CSV.
+    /// Reproduce a learned task for objects at new positions; writes the trajectory as CSV
+    /// (its `settled` column is 1 when the path settled on its final target; a warning on
+    /// stderr says when it did not). Coordinates must lie within ±1e9.
     Reproduce {
         /// The model written by `lfd learn`.
         model: PathBuf,
         /// An object's position, `NAME=x,y[,z]`, turned by `@ANGLE` radians for a model with oriented
-        /// frames (`NAME=x,y@1.57`); give every object the model knows.
+        /// frames (`NAME=x,y@1.57`; refused for translation-only ones); give every object the
+        /// model knows, once.
         #[arg(long = "object", value_name = "NAME=x,y[,z][@ANGLE]", allow_hyphen_values = true)]
         objects: Vec<String>,
         /// Start position `x,y[,z]` (default: where the demonstrations started relative to the

@@ -515,3 +515,146 @@ fn sessions_commands_refuse_bad_input_with_status_2() {
     assert_bad_input(dir.path(), &["sessions", "replay", "3", "--db", "missing.db"], "no database");
     assert_bad_input(dir.path(), &["serve", "--addr", "nowhere"], "invalid");
 }
+
+// ---- Chapter 2 (learning by demonstration), issue 22: what `lfd learn --components auto` chose,
+// ---- and no silent wrong results from `lfd reproduce`, `lfd learn` and `gmr`.
+
+/// `n` demonstrations of the mouse task as CSV (seeded as the `mouse-task` experiment seeds
+/// them), and a new layout drawn after them.
+fn mouse_demonstrations(n: usize, seed: u64) -> (String, help_lfd::tasks::mouse::Config) {
+    use rand::SeedableRng as _;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed + n as u64 * 1000);
+    let (demos, _) =
+        help_lfd::tasks::mouse::demonstrations(n, &help_lfd::tasks::HumanMotion::default(), &mut rng);
+    (demos.to_csv_string(), help_lfd::tasks::mouse::random_config(&mut rng))
+}
+
+/// A column of `lfd reproduce`'s CSV, by name.
+fn csv_column(csv: &str, name: &str) -> Vec<f64> {
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let i = header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name} in {header:?}"));
+    csv.lines().skip(1).map(|l| l.split(',').nth(i).unwrap().parse().unwrap()).collect()
+}
+
+/// Asserts a refusal as bad input: status 2 and `expected` on stderr.
+fn assert_refused(output: &Output, expected: &str) {
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(output));
+    assert!(stderr(output).contains(expected), "{:?} does not mention {expected:?}", stderr(output));
+}
+
+#[test]
+fn lfd_learn_auto_chooses_k_by_bic_under_its_cap_says_so_and_reproduces_the_mouse_task() {
+    // Four mouse-task demonstrations: `--components auto` prints, per frame, the K chosen, the
+    // aligned samples BIC counted, N_eff and the cap; BIC on the 400 correlated samples wants
+    // more components than N_eff allows, so the cap decided, and a warning says so. The model
+    // stores the K printed and reproduces a new layout: within 2 units of the File, then of
+    // the Bin. (Leave-one-demonstration-out, `auto` before, chose K = 1 and missed both.)
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, c) = mouse_demonstrations(4, 0);
+    std::fs::write(dir.path().join("demos.csv"), csv).unwrap();
+    let learn = helplab(dir.path(), &["lfd", "learn", "demos.csv", "--components", "auto", "--out", "model.json"]);
+    assert!(learn.status.success(), "{}", stderr(&learn));
+    let err = stderr(&learn);
+    let model: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("model.json")).unwrap()).unwrap();
+    for (frame, mixture) in ["file", "bin"].iter().zip(model["frames"].as_array().unwrap()) {
+        let k = mixture["weights"].as_array().unwrap().len();
+        let line = err.lines().find(|l| l.starts_with(&format!("frame {frame}: K = "))).unwrap_or_else(|| panic!("{err}"));
+        assert!(line.starts_with(&format!("frame {frame}: K = {k} by BIC over K = 1..10 on 400 aligned samples")), "{line}");
+        assert!(line.contains("N_eff = ") && line.contains(&format!("cap K at {k}")), "{line}");
+        assert!(err.contains(&format!("warning: frame {frame}: the cap, not the data, decided K = {k}")), "{err}");
+    }
+    let at = |name: &str, p: [f64; 2]| format!("{name}={},{}", p[0], p[1]);
+    let (file, bin, start) = (at("file", c.file), at("bin", c.bin), format!("{},{}", c.start[0], c.start[1]));
+    let out = helplab(dir.path(), &["lfd", "reproduce", "model.json", "--object", &file, "--object", &bin, "--start", &start]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = stdout(&out);
+    let (x, y) = (csv_column(&csv, "x"), csv_column(&csv, "y"));
+    let to = |p: [f64; 2], i: usize| (x[i] - p[0]).hypot(y[i] - p[1]);
+    let file_distance = (0..x.len()).map(|i| to(c.file, i)).fold(f64::INFINITY, f64::min);
+    let bin_distance = to(c.bin, x.len() - 1);
+    assert!(file_distance < 2.0 && bin_distance < 2.0, "File missed by {file_distance}, Bin by {bin_distance}");
+}
+
+#[test]
+fn lfd_learn_refuses_more_components_than_the_unpadded_samples_carry_and_values_out_of_range() {
+    // One demonstration aligned to 100 points (120 with the rest padding): 120 components are
+    // refused, by the aligned samples' count. A value of 1e200 is refused as out of range, at
+    // its line and column, not with advice about reg_covar.
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, _) = mouse_demonstrations(1, 0);
+    std::fs::write(dir.path().join("one.csv"), &csv).unwrap();
+    let out = helplab(dir.path(), &["lfd", "learn", "one.csv", "--components", "120", "--out", "model.json"]);
+    assert_refused(&out, "300 numbers of the 100 aligned samples");
+    assert!(!dir.path().join("model.json").exists());
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[5].split(',').map(String::from).collect();
+    cells[2] = "1e200".into();
+    lines[5] = cells.join(",");
+    std::fs::write(dir.path().join("huge.csv"), lines.join("\n")).unwrap();
+    let out = helplab(dir.path(), &["lfd", "learn", "huge.csv", "--out", "model.json"]);
+    assert_refused(&out, "line 6, column 3: 1e200 is out of range");
+    assert!(!stderr(&out).contains("reg_covar"), "{}", stderr(&out));
+}
+
+#[test]
+fn lfd_reproduce_refuses_far_coordinates_repeated_objects_and_ignored_angles_and_says_if_it_settled() {
+    // Objects or a start beyond ±1e9 are refused (at 1e160 the old norm overflowed and the path
+    // never moved, exit 0). An object given twice, and an angle for a translation-only model,
+    // are refused rather than silently dropped. A reproduction far from the demonstrations'
+    // workspace (objects 1e6 away, within range) cannot get there: settled is 0 and stderr
+    // warns; an ordinary one settles (settled 1 in every row) without a warning.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("demos.csv"), demonstrations_csv()).unwrap();
+    assert!(helplab(dir.path(), &["lfd", "learn", "demos.csv", "--out", "model.json"]).status.success());
+    let reproduce = |args: &[&str]| {
+        let mut all = vec!["lfd", "reproduce", "model.json"];
+        all.extend(args);
+        helplab(dir.path(), &all)
+    };
+    assert_refused(&reproduce(&["--object", "file=1e160,1e160", "--object", "bin=70,30"]), "out of range");
+    assert_refused(&reproduce(&["--object", "file=30,70", "--object", "bin=70,30", "--start", "2e9,0"]), "out of range");
+    assert_refused(&reproduce(&["--object", "file=30,70", "--object", "bin=70,30", "--object", "file=40,40"]), "given twice");
+    assert_refused(&reproduce(&["--object", "file=30,70@1.2", "--object", "bin=70,30"]), "translation-only");
+    let far = reproduce(&["--object", "file=1e6,1e6", "--object", "bin=1e6,-1e6", "--start", "0,0"]);
+    assert!(far.status.success(), "{}", stderr(&far));
+    assert!(stderr(&far).contains("warning: the reproduction did not settle"), "{}", stderr(&far));
+    assert!(csv_column(&stdout(&far), "settled").iter().all(|&s| s == 0.0));
+    let near = reproduce(&["--object", "file=30,70", "--object", "bin=70,30", "--start", "20,20"]);
+    assert!(near.status.success() && !stderr(&near).contains("warning"), "{}", stderr(&near));
+    assert!(csv_column(&stdout(&near), "settled").iter().all(|&s| s == 1.0));
+}
+
+#[test]
+fn gmr_says_which_coordinates_each_frame_answers_in() {
+    // A translation-only frame answers in x - o (the offset along the world axes), an oriented
+    // frame in R^T (x - o) (the object's turned axes), a `gmm fit` model in its data's columns;
+    // the JSON says which for each, the text output and `--help` too.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("demos.csv"), demonstrations_csv()).unwrap();
+    assert!(helplab(dir.path(), &["lfd", "learn", "demos.csv", "--out", "plain.json"]).status.success());
+    let oriented = demonstrations_csv()
+        .lines()
+        .enumerate()
+        .map(|(i, l)| if i == 0 { format!("{l},bin_angle") } else { format!("{l},0.3") })
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(dir.path().join("oriented.csv"), oriented).unwrap();
+    let learn = helplab(dir.path(), &["lfd", "learn", "oriented.csv", "--out", "oriented.json"]);
+    assert!(learn.status.success(), "{}", stderr(&learn));
+    std::fs::write(dir.path().join("points.csv"), two_clusters_csv()).unwrap();
+    assert!(helplab(dir.path(), &["gmm", "fit", "points.csv", "--k", "2", "--out", "gmm.json"]).status.success());
+    for (model, expected) in
+        [("plain.json", "object offset"), ("oriented.json", "object turned"), ("gmm.json", "data")]
+    {
+        let out = helplab(dir.path(), &["gmr", model, "--in", "0", "--at", "0.5", "--json"]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let doc: Value = serde_json::from_str(&stdout(&out)).unwrap();
+        for m in doc["models"].as_array().unwrap() {
+            assert_eq!(m["coordinates"], expected, "{model}: {m}");
+        }
+    }
+    let text = helplab(dir.path(), &["gmr", "oriented.json", "--in", "0", "--at", "0.5"]);
+    assert!(stdout(&text).contains("the object's turned axes"), "{}", stdout(&text));
+    let help = helplab(dir.path(), &["gmr", "--help"]);
+    assert!(stdout(&help).contains("R^T (x - o)") && stdout(&help).contains("turned axes"), "{}", stdout(&help));
+}

@@ -16,10 +16,11 @@ pub fn n_parameters(n_components: usize, n_dims: usize) -> usize {
     (k - 1) + k * d + k * d * (d + 1) / 2
 }
 
-/// `BIC = -2 ln L + p ln N_eff` where `ln L = N_eff x mean log-likelihood`: each effective
-/// sample carries the mean log-likelihood of the data it stands for.
-pub fn bic(mean_log_likelihood: f64, n_effective: f64, n_components: usize, n_dims: usize) -> f64 {
-    -2.0 * mean_log_likelihood * n_effective + n_parameters(n_components, n_dims) as f64 * n_effective.ln()
+/// `BIC = -2 ln L + p ln N` where `ln L = N x mean log-likelihood`, for `n_samples` samples
+/// (the samples themselves, or an effective count, each standing for the mean log-likelihood
+/// of the data it stands for).
+pub fn bic(mean_log_likelihood: f64, n_samples: f64, n_components: usize, n_dims: usize) -> f64 {
+    -2.0 * mean_log_likelihood * n_samples + n_parameters(n_components, n_dims) as f64 * n_samples.ln()
 }
 
 /// How many independent samples a data set counts as in BIC and in the parameter cap.

@@ -22,7 +22,9 @@
 //!   written before orientations existed read as they always did. Oriented object frames
 //!   ([`crate::task::FrameKind::Oriented`]) learn in the object's turned coordinates.
 //!
-//! Every value must be a finite number and every demonstration needs at least 2 samples.
+//! Every value must be a finite number within `±1e9` ([`COORDINATE_LIMIT`]: squared
+//! distances and covariances of such values stay far from overflow, and their sums keep
+//! sub-unit precision) and every demonstration needs at least 2 samples.
 //! The first bad value is reported with its 1-based line and column.
 //!
 //! ## JSON format
@@ -46,6 +48,10 @@
 use std::collections::BTreeMap;
 
 use thiserror::Error;
+
+/// The largest magnitude of any value (time, coordinate, angle) a demonstration, an object
+/// position or a start may have: `1e9`. Rescale the units of larger data.
+pub const COORDINATE_LIMIT: f64 = 1e9;
 
 /// Why demonstrations were refused or could not be aligned.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -143,6 +149,11 @@ impl Demonstrations {
             if d.times.iter().chain(&d.positions).chain(&d.objects).any(|v| !v.is_finite()) {
                 return Err(bad("contains a value that is not finite".into()));
             }
+            if let Some(v) = d.times.iter().chain(&d.positions).chain(&d.objects).find(|v| v.abs() > COORDINATE_LIMIT) {
+                return Err(bad(format!(
+                    "the value {v:e} is out of range: values must lie within ±{COORDINATE_LIMIT:e}; rescale the units"
+                )));
+            }
             if let Some(j) = d.times.windows(2).position(|w| w[1] <= w[0]) {
                 return Err(bad(format!(
                     "time does not increase at sample {}: times must be strictly increasing",
@@ -184,6 +195,9 @@ impl Demonstrations {
             }
             if a.iter().any(|v| !v.is_finite()) {
                 return Err(bad("an object angle is not finite".into()));
+            }
+            if a.iter().any(|v| v.abs() > COORDINATE_LIMIT) {
+                return Err(bad(format!("an object angle is out of range: angles must lie within ±{COORDINATE_LIMIT:e}")));
             }
         }
         self.angles = angles;
@@ -280,6 +294,15 @@ impl Demonstrations {
                         line,
                         col + 1,
                         &format!("{text} is not finite: every value must be a finite number"),
+                    ));
+                }
+                if v.abs() > COORDINATE_LIMIT {
+                    return Err(at(
+                        line,
+                        col + 1,
+                        &format!(
+                            "{text} is out of range: values must lie within ±{COORDINATE_LIMIT:e}; rescale the units"
+                        ),
                     ));
                 }
                 values.push(v);
@@ -1028,6 +1051,21 @@ mod tests {
             Err(DemoError::InJson { path, .. }) => assert_eq!(path, "demonstrations[0].samples[1].position"),
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn values_beyond_the_coordinate_limit_are_out_of_range() {
+        // A CSV value of 1e200 is refused at its line and column as out of range; so is one in
+        // JSON, by its demonstration; the limit itself is accepted.
+        let csv = "demo,t,x,y\na,0,0,0\na,1,1e200,0\n";
+        match Demonstrations::from_csv_str(csv) {
+            Err(DemoError::At { line: 3, column: 3, problem }) => assert!(problem.contains("out of range"), "{problem}"),
+            other => panic!("{other:?}"),
+        }
+        assert!(Demonstrations::from_csv_str("demo,t,x,y\na,0,0,0\na,1,1e9,-1e9\n").is_ok());
+        let json = r#"{"dims":2,"demonstrations":[{"id":"a","samples":[{"t":0,"position":[0,0]},{"t":1,"position":[0,-2e9]}]}]}"#;
+        let err = Demonstrations::from_json_str(json).unwrap_err().to_string();
+        assert!(err.contains("out of range"), "{err}");
     }
 
     #[test]

@@ -51,7 +51,7 @@ pub mod task;
 pub mod tasks;
 
 pub use bic::{effective_sample_count, max_components, select_k, EffectiveSamples, KSelection};
-pub use demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstration, Demonstrations};
+pub use demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstration, Demonstrations, COORDINATE_LIMIT};
 pub use frame::FramePose;
 pub use gmm::{FitInfo, GaussianMixture, GmmError, GmmParams, GmmRecord, GmmValidParams};
 pub use gmr::{Gmr, GmrCovariance, GmrError, GmrOutput};

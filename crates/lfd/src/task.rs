@@ -47,7 +47,7 @@
 use thiserror::Error;
 
 use crate::bic::bic;
-use crate::demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstrations};
+use crate::demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstrations, COORDINATE_LIMIT};
 use crate::frame::FramePose;
 use crate::gmm::{GaussianMixture, GmmError, GmmParams, GmmRecord};
 use crate::gmr::{Gmr, GmrCovariance, GmrError, GmrOutput};
@@ -103,6 +103,9 @@ pub enum TaskError {
     /// A value that is NaN or infinite.
     #[error("{0} is not finite: give finite positions")]
     NotFinite(String),
+    /// A position beyond [`crate::demo::COORDINATE_LIMIT`].
+    #[error("{0} is out of range: coordinates must lie within ±1e9 (help_lfd::demo::COORDINATE_LIMIT); rescale the units")]
+    OutOfRange(String),
     /// A bad learning or reproduction setting.
     #[error("{0}")]
     Setting(String),
@@ -119,10 +122,15 @@ pub enum TaskError {
 pub enum Components {
     /// Exactly this many.
     Fixed(usize),
-    /// The K in `min..=max` with the smallest BIC (the thesis's rule, 2.1.3.2), with the
-    /// likelihood of the aligned samples in `[0, 1]` (not the rest padding) and the sample count
-    /// estimated from their autocorrelation ([`crate::bic::effective_sample_count`]); K is capped
-    /// so no mixture has more parameters than the effective samples carry ([`crate::bic::max_components`]).
+    /// BIC (the thesis's rule, 2.1.3.2, as Calinon & Billard 2008 use it): every K in
+    /// `min..=max` is fitted and scored `-2 N mean_ll + p ln N` with `N` the aligned samples in
+    /// `[0, 1]` and `mean_ll` their mean log-likelihood (the rest padding only repeats the end
+    /// samples: it is fitted on but neither counted nor scored). The K chosen is the smallest
+    /// BIC among the K allowed by the parameter cap: `p <= N_eff x (D + 1)`, with `N_eff` the
+    /// effective sample count of the same `D + 1` columns (time and constraint,
+    /// [`crate::bic::effective_sample_count`], [`crate::bic::max_components`]). Samples along a
+    /// trajectory are near copies of their neighbours, so BIC on `N` alone favours large K; when
+    /// its best K is above the cap, the cap decided ([`KChoice::cap_decided`]).
     Bic {
         /// Smallest K tried.
         min: usize,
@@ -144,20 +152,39 @@ pub enum Components {
 /// How a frame's K was chosen, when it was ([`Components::Bic`], [`Components::CrossValidated`]).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct KChoice {
-    /// Effective samples of the frame's aligned constraints ([`crate::bic::effective_sample_count`]).
+    /// Aligned samples of the frame in `[0, 1]` (the `N` of BIC; rest padding not counted).
+    pub n_samples: usize,
+    /// Effective samples of the frame's aligned `(s, c)` samples in `[0, 1]`, estimated on
+    /// the same `D + 1` columns the cap counts ([`crate::bic::effective_sample_count`]).
     pub n_effective: f64,
-    /// The largest K the parameter cap allows.
+    /// The largest K the parameter cap allows ([`crate::bic::max_components`] of `n_effective`
+    /// in `D + 1` dimensions); the smallest K of the range is tried even above it.
     pub max_k: usize,
-    /// `(K, BIC)` of every K tried (smaller is better).
+    /// Columns of the frame's samples, `D + 1` (time and constraint): the cap allows no mixture
+    /// with more parameters than `n_effective x n_columns` numbers.
+    pub n_columns: usize,
+    /// `(K, BIC)` of every K in the range that fitted (smaller is better), above the cap too.
     pub bic: Vec<(usize, f64)>,
     /// `(K, mean held-out log-likelihood)` of every K tried (larger is better; empty with one demonstration).
     pub cross_validated: Vec<(usize, f64)>,
 }
 
 impl KChoice {
-    /// The K BIC picks.
+    /// The K BIC picks among those the cap allows (the smallest K scored is always allowed).
     pub fn bic_k(&self) -> Option<usize> {
+        let lowest = self.bic.first()?.0;
+        let allowed = self.max_k.max(lowest);
+        self.bic.iter().filter(|(k, _)| *k <= allowed).min_by(|a, b| a.1.total_cmp(&b.1)).map(|(k, _)| *k)
+    }
+
+    /// The K BIC picks over the whole range, cap or no cap.
+    pub fn bic_k_uncapped(&self) -> Option<usize> {
         self.bic.iter().min_by(|a, b| a.1.total_cmp(&b.1)).map(|(k, _)| *k)
+    }
+
+    /// Whether the cap, not the data, decided BIC's K: BIC's best K over the range is above it.
+    pub fn cap_decided(&self) -> bool {
+        self.bic_k_uncapped() > self.bic_k()
     }
 
     /// The K cross-validation picks.
@@ -652,9 +679,11 @@ pub struct Reproduction {
 
 impl Reproduction {
     /// CSV: `step,t,phase,x,y[,z],target_x,target_y[,target_z],target_cov_xx,target_cov_xy,...
-    /// [,<object>_x,...[,<object>_angle]]`: per step the clock time, the task phase the model
-    /// was queried at, the position, the fused target and its covariance (row-major), and the
-    /// objects (with their angles when the model's frames are oriented).
+    /// [,<object>_x,...[,<object>_angle]],settled`: per step the clock time, the task phase the
+    /// model was queried at, the position, the fused target and its covariance (row-major), the
+    /// objects (with their angles when the model's frames are oriented), and whether the
+    /// reproduction settled on its final target ([`Reproduction::settled`], 1 or 0, the same
+    /// in every row).
     pub fn to_csv_string(&self) -> String {
         let axes = &["x", "y", "z"][..self.dims];
         let mut out = String::from("step,t,phase");
@@ -678,7 +707,8 @@ impl Reproduction {
                 out.push_str(&format!(",{o}_angle"));
             }
         }
-        out.push('\n');
+        out.push_str(",settled\n");
+        let settled = u8::from(self.settled);
         for j in 0..self.times.len() {
             out.push_str(&format!("{j},{},{}", self.times[j], self.phases[j]));
             let row = self.positions[j].iter().chain(&self.targets[j]).chain(&self.target_covariances[j]);
@@ -693,7 +723,7 @@ impl Reproduction {
                     out.push_str(&format!(",{}", self.object_angles[j][o]));
                 }
             }
-            out.push('\n');
+            out.push_str(&format!(",{settled}\n"));
         }
         out
     }
@@ -849,10 +879,10 @@ fn landmark_indices(aligned: &AlignedDemonstrations) -> Vec<usize> {
         .collect()
 }
 
-/// Scores every K in `min..=max` (up to the parameter cap of the frame's effective samples)
-/// for frame `object` by BIC and by leave-one-demonstration-out log-likelihood; the
-/// likelihoods are of the aligned samples in `[0, 1]`, the fits on the padded ones. A K whose
-/// fit fails is left out.
+/// Scores every K in `min..=max` for frame `object` by BIC (on the aligned sample count) and,
+/// up to the parameter cap of the frame's effective samples, by leave-one-demonstration-out
+/// log-likelihood; the likelihoods are of the aligned samples in `[0, 1]`, the fits on the
+/// padded ones. A K whose fit fails is left out.
 fn choose_k(
     aligned: &AlignedDemonstrations,
     kind: FrameKind,
@@ -864,27 +894,22 @@ fn choose_k(
 ) -> KChoice {
     let n_demos = aligned.positions.len();
     let d = aligned.dims;
-    // The constraint columns of each demonstration in [0, 1] (the phase is the same ramp in
-    // every demonstration and carries no information).
-    let sequences: Vec<Samples> = (0..n_demos)
-        .map(|i| {
-            let s = frame_samples_of(aligned, kind, object, 0.0, &[i]);
-            let values: Vec<f64> = s.rows().flat_map(|r| r[1..].to_vec()).collect();
-            Samples::new(d, values).expect("finite")
-        })
-        .collect();
+    // Each demonstration's (s, c) samples in [0, 1], every column the mixture models: the
+    // effective count is of the same D + 1 columns the cap counts numbers of.
+    let sequences: Vec<Samples> = (0..n_demos).map(|i| frame_samples_of(aligned, kind, object, 0.0, &[i])).collect();
     let n_effective = crate::bic::effective_sample_count(&sequences);
-    let max_k = crate::bic::max_components(n_effective, d + 1).max(min).min(max);
+    let max_k = crate::bic::max_components(n_effective, d + 1);
     let all = frame_samples(aligned, kind, object, pad);
     let unpadded = frame_samples(aligned, kind, object, 0.0);
-    let mut choice = KChoice { n_effective, max_k, bic: vec![], cross_validated: vec![] };
-    for k in min..=max_k {
+    let n_samples = unpadded.n_samples();
+    let mut choice = KChoice { n_samples, n_effective, max_k, n_columns: d + 1, bic: vec![], cross_validated: vec![] };
+    for k in min..=max.min(n_samples) {
         if let Ok(m) = fit(&all, k) {
             if let Ok(ll) = m.log_likelihood(&unpadded) {
-                choice.bic.push((k, bic(ll, n_effective, k, d + 1)));
+                choice.bic.push((k, bic(ll, n_samples as f64, k, d + 1)));
             }
         }
-        if n_demos >= 2 {
+        if n_demos >= 2 && k <= max_k.max(min) {
             let mut total = 0.0;
             for held in 0..n_demos {
                 let rest: Vec<usize> = (0..n_demos).filter(|&i| i != held).collect();
@@ -943,6 +968,21 @@ impl TaskModel {
                 }
             })
             .collect();
+        // Rest padding repeats the end samples: only the aligned samples count as data.
+        if let Components::Fixed(k) = params.components {
+            let (n_aligned, cols) = (aligned.positions.len() * aligned.n_points(), aligned.dims + 1);
+            let p = crate::bic::n_parameters(k, cols);
+            if p > n_aligned * cols {
+                return Err(TaskError::Setting(format!(
+                    "K = {k} needs {p} parameters per frame, more than the {} numbers of the {n_aligned} aligned \
+                     samples ({} demonstrations x {} points; rest padding repeats samples and does not count): \
+                     use fewer components or more demonstrations",
+                    n_aligned * cols,
+                    aligned.positions.len(),
+                    aligned.n_points()
+                )));
+            }
+        }
         let mut frames = Vec::new();
         for (o, name) in aligned.object_names.iter().enumerate() {
             let samples = frame_samples(&aligned, params.frame_kind, o, params.rest_padding);
@@ -1135,6 +1175,12 @@ impl TaskModel {
             if pos.iter().any(|v| !v.is_finite()) {
                 return Err(TaskError::NotFinite(format!("the position of {name:?}")));
             }
+            if pos.iter().any(|v| v.abs() > COORDINATE_LIMIT) {
+                return Err(TaskError::OutOfRange(format!("the position of {name:?}")));
+            }
+            if seen[idx] {
+                return Err(TaskError::Setting(format!("object {name:?} is given twice: give each object once")));
+            }
             values[idx * self.dims..(idx + 1) * self.dims].copy_from_slice(pos);
             seen[idx] = true;
         }
@@ -1152,6 +1198,9 @@ impl TaskModel {
         }
         if values.iter().any(|v| !v.is_finite()) {
             return Err(TaskError::NotFinite("an object position".into()));
+        }
+        if values.iter().any(|v| v.abs() > COORDINATE_LIMIT) {
+            return Err(TaskError::OutOfRange("an object position".into()));
         }
         Ok(ObjectPositions { dims: self.dims, values: values.to_vec(), angles: vec![0.0; self.frames.len()] })
     }
@@ -1318,6 +1367,9 @@ impl TaskModel {
         if start.iter().any(|v| !v.is_finite()) {
             return Err(TaskError::NotFinite("the start position".into()));
         }
+        if start.iter().any(|v| v.abs() > COORDINATE_LIMIT) {
+            return Err(TaskError::OutOfRange("the start position".into()));
+        }
         let dt = 1.0 / (params.n_steps - 1) as f64;
         let omega = params.stiffness;
         let (kx, kv) = (omega / 4.0, omega);
@@ -1469,8 +1521,19 @@ fn mahalanobis(cov: &[f64], e: &[f64], d: usize) -> f64 {
     linalg::squared_mahalanobis(&cov[..d * d], e, d, &mut [0.0; 9], &mut [0.0; 3])
 }
 
+/// Scales `v` down to norm `max` if it is longer, without overflow: where the sum of squares
+/// overflows (components beyond about 1e154), the norm is taken as `m |v / m|` with `m` the
+/// largest magnitude, instead of infinity (which would scale the vector to 0); in the
+/// ordinary range it is the plain `sqrt(sum x^2)`, bit for bit.
 fn clamp_norm(v: &mut [f64], max: f64) {
-    let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if norm.is_infinite() {
+        let m = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        if !m.is_finite() {
+            return;
+        }
+        norm = m * v.iter().map(|x| (x / m) * (x / m)).sum::<f64>().sqrt();
+    }
     if norm > max {
         let scale = max / norm;
         v.iter_mut().for_each(|x| *x *= scale);
@@ -1902,7 +1965,113 @@ mod tests {
         let objs = m.object_positions(&[("start", &[10.0, 10.0]), ("dock", &[50.0, 50.0])]).unwrap();
         let rep = m.reproduce(&ReproduceParams::for_model(&m), &[10.0, 10.0], &objs.with_angles(&[0.0, 0.5]).unwrap());
         let csv = rep.unwrap().to_csv_string();
-        assert!(csv.lines().next().unwrap().ends_with("start_x,start_y,start_angle,dock_x,dock_y,dock_angle"));
-        assert!(csv.lines().nth(1).unwrap().ends_with(",50,50,0.5"), "{}", csv.lines().nth(1).unwrap());
+        assert!(csv.lines().next().unwrap().ends_with("start_x,start_y,start_angle,dock_x,dock_y,dock_angle,settled"));
+        assert!(csv.lines().nth(1).unwrap().ends_with(",50,50,0.5,1"), "{}", csv.lines().nth(1).unwrap());
+    }
+
+    /// `n` mouse-task demonstrations and `n_tests` new configurations, seeded as `mouse-task` seeds them.
+    fn mouse_task(n: usize, seed: u64, n_tests: usize) -> (Demonstrations, Vec<crate::tasks::mouse::Config>) {
+        use rand::SeedableRng as _;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed.wrapping_add(n as u64 * 1000));
+        let (demos, _) = crate::tasks::mouse::demonstrations(n, &crate::tasks::HumanMotion::default(), &mut rng);
+        let tests = (0..n_tests).map(|_| crate::tasks::mouse::random_config(&mut rng)).collect();
+        (demos, tests)
+    }
+
+    fn mouse_success_rate(model: &TaskModel, tests: &[crate::tasks::mouse::Config]) -> f64 {
+        let rp = ReproduceParams::for_model(model);
+        let ok = tests
+            .iter()
+            .filter(|c| {
+                let objs = model.object_positions(&[("file", &c.file), ("bin", &c.bin)]).unwrap();
+                crate::tasks::mouse::evaluate(&model.reproduce(&rp, &c.start, &objs).unwrap()).success
+            })
+            .count();
+        ok as f64 / tests.len() as f64
+    }
+
+    #[test]
+    fn bic_scores_its_whole_range_and_the_cap_counts_the_columns_it_estimated() {
+        // Three mouse-task demonstrations, K by BIC over 1..=8: BIC scores every K of the range
+        // (the search is what it says, not 1..=cap), on the 300 aligned samples (not the 360 with
+        // rest padding); N_eff is the effective count of the same (s, c) columns the cap counts,
+        // and the cap is the largest K with no more parameters than N_eff x 3 numbers.
+        let (demos, _) = mouse_task(3, 0, 0);
+        let p = LearnParams { components: Components::Bic { min: 1, max: 8 }, ..LearnParams::default() };
+        let model = TaskModel::learn(&demos, &p.check().unwrap()).unwrap();
+        let aligned = align(&demos, p.alignment).unwrap();
+        for (o, frame) in model.frames().iter().enumerate() {
+            let c = frame.choice.as_ref().unwrap();
+            assert_eq!(c.bic.iter().map(|b| b.0).collect::<Vec<_>>(), (1..=8).collect::<Vec<_>>(), "{c:?}");
+            assert_eq!((c.n_samples, c.n_columns), (300, 3));
+            let sequences: Vec<Samples> =
+                (0..3).map(|i| frame_samples_of(&aligned, FrameKind::Translation, o, 0.0, &[i])).collect();
+            assert_eq!(c.n_effective, crate::bic::effective_sample_count(&sequences));
+            let numbers = 3.0 * c.n_effective;
+            assert!(crate::bic::n_parameters(c.max_k, 3) as f64 <= numbers, "{c:?}");
+            assert!(crate::bic::n_parameters(c.max_k + 1, 3) as f64 > numbers, "{c:?}");
+            assert_eq!(Some(frame.gmm.n_components()), c.bic_k());
+            assert!(c.bic_k().unwrap() <= c.max_k);
+            assert_eq!(c.cap_decided(), c.bic_k_uncapped() > c.bic_k());
+        }
+    }
+
+    #[test]
+    fn bic_under_its_cap_chooses_a_k_that_reproduces_the_mouse_task() {
+        // With 3 and 4 demonstrations, the K BIC chooses under the cap reproduces new layouts:
+        // at least 90% of 20 reach the File and then the Bin. (BIC on N_eff picked K = 2 for the
+        // Bin frame on these seeds, and leave-one-out K = 1: both reproduced nothing.)
+        for (n, seed) in [(3, 0), (3, 1), (4, 0), (4, 1)] {
+            let (demos, tests) = mouse_task(n, seed, 20);
+            let p = LearnParams { components: Components::Bic { min: 1, max: 8 }, ..LearnParams::default() };
+            let model = TaskModel::learn(&demos, &p.check().unwrap()).unwrap();
+            let ks: Vec<usize> = model.frames().iter().map(|f| f.gmm.n_components()).collect();
+            let rate = mouse_success_rate(&model, &tests);
+            assert!(rate >= 0.9, "{n} demonstrations, seed {seed}: K {ks:?} succeeds on {rate}");
+        }
+    }
+
+    #[test]
+    fn rest_padding_does_not_count_as_samples() {
+        // One demonstration aligned to 100 points is fitted on 120 samples with the rest padding,
+        // but only 100 are data: 120 components (1,199 parameters against 300 numbers) are
+        // refused, and BIC scores no K above the 100 samples.
+        let (one, _) = mouse_task(1, 0, 0);
+        assert_eq!(one.len(), 1);
+        let p = LearnParams { components: Components::Fixed(120), ..LearnParams::default() };
+        let err = TaskModel::learn(&one, &p.check().unwrap()).unwrap_err().to_string();
+        assert!(err.contains("300 numbers of the 100 aligned samples"), "{err}");
+        let p = LearnParams { components: Components::Fixed(30), ..LearnParams::default() };
+        assert!(TaskModel::learn(&one, &p.check().unwrap()).is_ok(), "K = 30 (299 parameters) fits 300 numbers");
+        let p = LearnParams { components: Components::Fixed(31), ..LearnParams::default() };
+        assert!(TaskModel::learn(&one, &p.check().unwrap()).is_err());
+    }
+
+    #[test]
+    fn clamp_norm_does_not_overflow_and_keeps_ordinary_norms_bit_for_bit() {
+        // At 1e160 the squares overflow: the old norm was infinite and scaled the vector to 0;
+        // now it is clamped to length 10 along its own direction. In the ordinary range the
+        // result is the plain formula's, bit for bit.
+        let mut v = [1e160, -1e160];
+        clamp_norm(&mut v, 10.0);
+        assert!((v[0] - 10.0 / 2f64.sqrt()).abs() < 1e-12 && (v[1] + 10.0 / 2f64.sqrt()).abs() < 1e-12, "{v:?}");
+        let mut w = [3.0, 4.0, 12.0];
+        clamp_norm(&mut w, 6.5);
+        assert_eq!(w, [3.0 * (6.5 / 13.0), 4.0 * (6.5 / 13.0), 12.0 * (6.5 / 13.0)]);
+    }
+
+    #[test]
+    fn coordinates_beyond_the_limit_and_objects_given_twice_are_refused() {
+        let m = model();
+        let ok: &[f64] = &[50.0, 10.0];
+        let far: &[f64] = &[2e9, 0.0];
+        assert!(matches!(m.object_positions(&[("start", ok), ("goal", far)]), Err(TaskError::OutOfRange(_))));
+        assert!(matches!(m.object_positions_flat(&[0.0, 0.0, 1e160, 0.0]), Err(TaskError::OutOfRange(_))));
+        let twice = m.object_positions(&[("start", ok), ("goal", ok), ("start", ok)]).unwrap_err().to_string();
+        assert!(twice.contains("given twice"), "{twice}");
+        let objs = m.object_positions(&[("start", ok), ("goal", ok)]).unwrap();
+        let rp = ReproduceParams::for_model(&m);
+        assert!(matches!(m.reproduce(&rp, &[1e160, 0.0], &objs), Err(TaskError::OutOfRange(_))));
+        assert!(m.reproduce(&rp, &[1e9, 0.0], &objs).is_ok(), "the limit itself is in range");
     }
 }

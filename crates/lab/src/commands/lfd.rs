@@ -205,13 +205,10 @@ pub fn lfd_learn(
     let n_points = params.alignment.n_points();
     match components {
         Some(ComponentChoice::Fixed(k)) => params.components = Components::Fixed(k),
-        Some(ComponentChoice::Auto { max }) => {
-            params.components = if demos.len() >= 2 {
-                Components::CrossValidated { min: 1, max }
-            } else {
-                Components::Bic { min: 1, max }
-            };
-        }
+        // BIC, the thesis's rule, under the effective-sample cap (`Components::Bic`); the
+        // leave-one-demonstration-out rule picked K = 1 on every seed of the mouse task, which
+        // reproduces nothing (experiments/gmm-components.toml).
+        Some(ComponentChoice::Auto { max }) => params.components = Components::Bic { min: 1, max },
         None => {}
     }
     match alignment {
@@ -223,6 +220,20 @@ pub fn lfd_learn(
     let params = params.check().map_err(|e| bad_input(e.to_string()))?;
     let model = TaskModel::learn(&demos, &params).map_err(|e| bad_input(e.to_string()))?;
     write_atomic(out, model.to_json().as_bytes())?;
+    for frame in model.frames() {
+        if let Some(choice) = &frame.choice {
+            eprintln!("{}", describe_k_choice(&frame.object, frame.gmm.n_components(), choice));
+            if choice.cap_decided() {
+                eprintln!(
+                    "warning: frame {}: the cap, not the data, decided K = {}: BIC's best K over the range is {} \
+                     (samples along a demonstration are correlated; more demonstrations raise the cap)",
+                    frame.object,
+                    frame.gmm.n_components(),
+                    choice.bic_k_uncapped().unwrap_or(0)
+                );
+            }
+        }
+    }
     let size = model.numbers_stored();
     eprintln!(
         "learned a task model of {} demonstrations, {} dimensions, {} frames {}, {} numbers stored ({} in key points): wrote {}",
@@ -238,6 +249,23 @@ pub fn lfd_learn(
         out.display()
     );
     Ok(())
+}
+
+/// One line on what `--components auto` chose for a frame: K, the samples BIC counted, the
+/// effective samples and the cap they allow, and the range BIC scored.
+fn describe_k_choice(frame: &str, k: usize, choice: &help_lfd::KChoice) -> String {
+    let range = match (choice.bic.first(), choice.bic.last()) {
+        (Some(lo), Some(hi)) => format!("{}..{}", lo.0, hi.0),
+        _ => "nothing".into(),
+    };
+    format!(
+        "frame {frame}: K = {k} by BIC over K = {range} on {} aligned samples; N_eff = {:.1} effective samples \
+         cap K at {} (no more parameters than N_eff x {} numbers)",
+        choice.n_samples,
+        choice.n_effective,
+        choice.max_k,
+        choice.n_columns,
+    )
 }
 
 /// Parses `x,y[,z]`.
@@ -276,6 +304,19 @@ pub fn lfd_reproduce(
         let point = parse_point(point).map_err(|e| bad_input(format!("--object {name}: {e}")))?;
         named.push((name.to_string(), point, angle));
     }
+    for (i, (name, ..)) in named.iter().enumerate() {
+        if named[..i].iter().any(|m| &m.0 == name) {
+            return Err(bad_input(format!("--object {name} is given twice: give each object once")));
+        }
+    }
+    if model.frame_kind() == FrameKind::Translation {
+        if let Some(spec) = objects.iter().find(|s| s.contains('@')) {
+            return Err(bad_input(format!(
+                "--object {spec}: the model's frames are translation-only and would ignore the angle: drop @ANGLE, \
+                 or learn from demonstrations with <object>_angle columns (oriented frames)"
+            )));
+        }
+    }
     let refs: Vec<(&str, &[f64])> = named.iter().map(|(n, p, _)| (n.as_str(), p.as_slice())).collect();
     let mut angles = vec![0.0; model.object_names().len()];
     for (name, _, angle) in &named {
@@ -309,6 +350,15 @@ pub fn lfd_reproduce(
     let reproduction = model
         .reproduce(&ReproduceParams::for_model(&model), &start, &positions)
         .map_err(|e| bad_input(e.to_string()))?;
+    if !reproduction.settled {
+        let (x, target) = (reproduction.positions.last(), reproduction.targets.last());
+        let gap = x.zip(target).map_or(f64::NAN, |(x, t)| x.iter().zip(t).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt());
+        eprintln!(
+            "warning: the reproduction did not settle: after {} steps it is {gap:.6} from its final target \
+             (settled = 0 in the CSV); are the objects and the start far outside the demonstrations' workspace?",
+            reproduction.positions.len()
+        );
+    }
     let csv = reproduction.to_csv_string();
     match out {
         Some(path) => {
@@ -349,6 +399,10 @@ struct GmrQuery {
 #[derive(Debug, serde::Serialize)]
 struct GmrAnswers {
     frame: Option<String>,
+    /// Which coordinates the answers are in: `data` (a `gmm fit` model's own columns),
+    /// `object offset` (`x - o` along the world axes: a translation-only frame) or
+    /// `object turned` (`R^T (x - o)` along the object's turned axes: an oriented frame).
+    coordinates: &'static str,
     input_dims: Vec<usize>,
     output_dims: Vec<usize>,
     queries: Vec<GmrQuery>,
@@ -362,14 +416,18 @@ pub fn gmr(args: &crate::cli::GmrArgs) -> anyhow::Result<()> {
     let value: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| bad_input(format!("{}: not JSON: {e}", path.display())))?;
     // A task model has frames; a `gmm fit` model is one mixture.
-    let models: Vec<(Option<String>, GmmRecord)> = if value.get("frames").is_some() {
+    let (models, coordinates): (Vec<(Option<String>, GmmRecord)>, _) = if value.get("frames").is_some() {
         let record: TaskModelRecord = serde_json::from_value(value)
             .map_err(|e| bad_input(format!("{}: not an `lfd learn` model: {e}", path.display())))?;
-        record.objects.into_iter().map(Some).zip(record.frames).collect()
+        let coordinates = match record.frame_kind {
+            FrameKind::Translation => "object offset",
+            FrameKind::Oriented => "object turned",
+        };
+        (record.objects.into_iter().map(Some).zip(record.frames).collect(), coordinates)
     } else {
         let record: GmmRecord = serde_json::from_value(value)
             .map_err(|e| bad_input(format!("{}: not a `gmm fit` model: {e}", path.display())))?;
-        vec![(None, record)]
+        (vec![(None, record)], "data")
     };
     let input_dims: Vec<usize> = args
         .input_dims
@@ -409,6 +467,7 @@ pub fn gmr(args: &crate::cli::GmrArgs) -> anyhow::Result<()> {
         }
         answers.push(GmrAnswers {
             frame,
+            coordinates,
             input_dims: regression.input_dims().to_vec(),
             output_dims: regression.output_dims().to_vec(),
             queries,
@@ -421,7 +480,12 @@ pub fn gmr(args: &crate::cli::GmrArgs) -> anyhow::Result<()> {
     let list = |v: &[f64]| v.iter().map(|x| format!("{x:.6}")).collect::<Vec<_>>().join(", ");
     for a in &answers {
         let frame = a.frame.as_deref().map(|f| format!("frame {f}: ")).unwrap_or_default();
-        println!("{frame}dimensions {:?} given {:?}", a.output_dims, a.input_dims);
+        let coordinates = match a.coordinates {
+            "object offset" => " (in x - o, the offset from the object along the world axes)",
+            "object turned" => " (in R^T (x - o), the offset along the object's turned axes)",
+            _ => "",
+        };
+        println!("{frame}dimensions {:?} given {:?}{coordinates}", a.output_dims, a.input_dims);
         for q in &a.queries {
             println!("  at [{}]: mean [{}]", list(&q.at), list(&q.mean));
             println!("    covariance, moment-matched [{}]", list(&q.covariance_moment_matched));
@@ -453,10 +517,10 @@ mod tests {
         let objects = ["start=20,20".to_string(), "dock=50,50@1.25".to_string()];
         lfd_reproduce(&model, &objects, Some("20,20"), Some(&path)).unwrap();
         let out = std::fs::read_to_string(&path).unwrap();
-        assert!(out.lines().next().unwrap().ends_with("dock_x,dock_y,dock_angle"));
+        assert!(out.lines().next().unwrap().ends_with("dock_x,dock_y,dock_angle,settled"));
         let last: Vec<f64> = out.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
         assert!(((last[3] - 50.0).hypot(last[4] - 50.0)) < 2.0, "ends at {:?}", &last[3..5]);
-        assert_eq!(*last.last().unwrap(), 1.25);
+        assert_eq!(last[last.len() - 2..], [1.25, 1.0]);
         let bad = ["start=20,20".to_string(), "dock=50,50@north".to_string()];
         assert!(lfd_reproduce(&model, &bad, None, Some(&path)).is_err());
     }

@@ -317,6 +317,10 @@ impl DemonstrationStudy {
                             for (i, c) in result.k_choices.iter().enumerate() {
                                 metrics.insert(format!("n_effective_frame{i}"), c.n_effective);
                                 metrics.insert(format!("max_k_frame{i}"), c.max_k as f64);
+                                // BIC's best K over the whole range, and whether the cap decided.
+                                let uncapped = c.bic_k_uncapped().unwrap_or(0);
+                                metrics.insert(format!("bic_k_uncapped_frame{i}"), uncapped as f64);
+                                metrics.insert(format!("cap_decided_frame{i}"), f64::from(u8::from(c.cap_decided())));
                             }
                         }
                         let mut scene = scene_of(&result.demonstrations, &[], &["File", "Bin"]);
