@@ -1605,3 +1605,4 @@ mod tests {
         assert!(rotated_objects(&RotatedObjectsParams { rotations_degrees: vec![], ..p }).is_err());
     }
 }
+

@@ -219,7 +219,12 @@ pub struct LearnParams {
     /// K is task specific: the obstacle tasks use 8; `Components::Bic` and
     /// `Components::CrossValidated` choose it from the data instead).
     pub components: Components,
-    /// EM settings (its `n_components` is ignored; defaults: 200 iterations, tol 1e-5, reg_covar 1e-6).
+    /// EM settings (its `n_components` is ignored; defaults: at most 1000 iterations, tol 1e-9,
+    /// reg_covar 1e-6). EM stops when the mean log-likelihood per sample changes by less than
+    /// `tol`: at 1e-9 the fused targets of the mouse and dock tasks lie within 0.005 units of
+    /// EM run on to 1e-13, against a 2-unit success radius (at the former 1e-5 they moved by
+    /// up to 0.85 units: EM stopped on a plateau); the dock frames take up to about 230
+    /// iterations, the mouse frames about 70.
     pub gmm: GmmParams,
     /// Rest padding (default 0.1): a demonstration starts and ends at rest, so each aligned
     /// demonstration is extended by holding its first sample over `s in [-pad, 0)` and its
@@ -270,7 +275,7 @@ impl Default for LearnParams {
         Self {
             alignment: Alignment::Landmarks { n_points: 100 },
             components: Components::Fixed(3),
-            gmm: GmmParams::new(1).max_iter(200).tol(1e-5).reg_covar(1e-6),
+            gmm: GmmParams::new(1).max_iter(1000).tol(1e-9).reg_covar(1e-6),
             rest_padding: 0.1,
             kmeans_starts: 0,
             seed: 0,
@@ -2073,5 +2078,64 @@ mod tests {
         let rp = ReproduceParams::for_model(&m);
         assert!(matches!(m.reproduce(&rp, &[1e160, 0.0], &objs), Err(TaskError::OutOfRange(_))));
         assert!(m.reproduce(&rp, &[1e9, 0.0], &objs).is_ok(), "the limit itself is in range");
+    }
+
+    /// The largest distance between two models' fused targets at 51 phases, for `objects`.
+    fn fused_gap(a: &TaskModel, b: &TaskModel, objects: &[(&str, &[f64])], angles: &[f64]) -> f64 {
+        let (oa, ob) = (a.object_positions(objects).unwrap(), b.object_positions(objects).unwrap());
+        let (oa, ob) = (oa.with_angles(angles).unwrap(), ob.with_angles(angles).unwrap());
+        let (mut ba, mut bb) = (a.new_buffers(), b.new_buffers());
+        let (mut ta, mut tb, mut c) = (vec![0.0; 2], vec![0.0; 2], vec![0.0; 4]);
+        (0..=50)
+            .map(|j| {
+                let s = j as f64 / 50.0;
+                a.fused_target(s, &oa, &mut ba, &mut ta, &mut c).unwrap();
+                b.fused_target(s, &ob, &mut bb, &mut tb, &mut c).unwrap();
+                (ta[0] - tb[0]).hypot(ta[1] - tb[1])
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn em_runs_until_tightening_its_tolerance_no_longer_moves_the_task() {
+        // The default EM rule (tol 1e-9 on the mean log-likelihood, at most 1000 iterations)
+        // against EM run on to 1e-13: on the mouse task (3 demonstrations) and the dock task
+        // (8 demonstrations, K = 5, oriented frames) every frame converged, the fused targets
+        // lie within 0.01 units of each other (against a 2-unit success radius; at the former
+        // tol 1e-5 they were 0.85 and 0.51 apart on these seeds), and the mouse task's 20 new
+        // layouts succeed or fail alike.
+        use rand::SeedableRng as _;
+        let tight = |p: &LearnParams| LearnParams { gmm: p.gmm.clone().tol(1e-13).max_iter(100_000), ..p.clone() };
+        let (demos, tests) = mouse_task(3, 0, 20);
+        let p = LearnParams::default();
+        let (m, r) = (TaskModel::learn(&demos, &p.check().unwrap()).unwrap(), TaskModel::learn(&demos, &tight(&p).check().unwrap()).unwrap());
+        assert!(m.frames().iter().all(|f| f.gmm.fit_info().unwrap().converged));
+        for c in &tests {
+            let gap = fused_gap(&m, &r, &[("file", &c.file), ("bin", &c.bin)], &[0.0, 0.0]);
+            assert!(gap < 0.01, "mouse: fused targets {gap} apart");
+        }
+        let verdicts = |model: &TaskModel| {
+            let rp = ReproduceParams::for_model(model);
+            tests
+                .iter()
+                .map(|c| {
+                    let objs = model.object_positions(&[("file", &c.file), ("bin", &c.bin)]).unwrap();
+                    crate::tasks::mouse::evaluate(&model.reproduce(&rp, &c.start, &objs).unwrap()).success
+                })
+                .collect::<Vec<bool>>()
+        };
+        assert_eq!(verdicts(&m), verdicts(&r));
+        for seed in [0, 2] {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let motion = crate::tasks::HumanMotion::default();
+            let (demos, _) = crate::tasks::dock::demonstrations(8, 10f64.to_radians(), &motion, &mut rng);
+            let p = LearnParams { components: Components::Fixed(5), frame_kind: FrameKind::Oriented, ..LearnParams::default() };
+            let (m, r) = (TaskModel::learn(&demos, &p.check().unwrap()).unwrap(), TaskModel::learn(&demos, &tight(&p).check().unwrap()).unwrap());
+            assert!(m.frames().iter().all(|f| f.gmm.fit_info().unwrap().converged));
+            for angle in [0.0, 1.0, 2.5] {
+                let gap = fused_gap(&m, &r, &[("start", &[20.0, 20.0]), ("dock", &[60.0, 50.0])], &[0.0, angle]);
+                assert!(gap < 0.01, "dock seed {seed}, angle {angle}: fused targets {gap} apart");
+            }
+        }
     }
 }
