@@ -524,8 +524,7 @@ fn sessions_commands_refuse_bad_input_with_status_2() {
 fn mouse_demonstrations(n: usize, seed: u64) -> (String, help_lfd::tasks::mouse::Config) {
     use rand::SeedableRng as _;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed + n as u64 * 1000);
-    let (demos, _) =
-        help_lfd::tasks::mouse::demonstrations(n, &help_lfd::tasks::HumanMotion::default(), &mut rng);
+    let (demos, _) = help_lfd::tasks::mouse::demonstrations(n, &help_lfd::tasks::HumanMotion::default(), &mut rng);
     (demos.to_csv_string(), help_lfd::tasks::mouse::random_config(&mut rng))
 }
 
@@ -558,14 +557,21 @@ fn lfd_learn_auto_chooses_k_by_bic_under_its_cap_says_so_and_reproduces_the_mous
     let model: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("model.json")).unwrap()).unwrap();
     for (frame, mixture) in ["file", "bin"].iter().zip(model["frames"].as_array().unwrap()) {
         let k = mixture["weights"].as_array().unwrap().len();
-        let line = err.lines().find(|l| l.starts_with(&format!("frame {frame}: K = "))).unwrap_or_else(|| panic!("{err}"));
-        assert!(line.starts_with(&format!("frame {frame}: K = {k} by BIC over K = 1..10 on 400 aligned samples")), "{line}");
+        let line =
+            err.lines().find(|l| l.starts_with(&format!("frame {frame}: K = "))).unwrap_or_else(|| panic!("{err}"));
+        assert!(
+            line.starts_with(&format!("frame {frame}: K = {k} by BIC over K = 1..10 on 400 aligned samples")),
+            "{line}"
+        );
         assert!(line.contains("N_eff = ") && line.contains(&format!("cap K at {k}")), "{line}");
         assert!(err.contains(&format!("warning: frame {frame}: the cap, not the data, decided K = {k}")), "{err}");
     }
     let at = |name: &str, p: [f64; 2]| format!("{name}={},{}", p[0], p[1]);
     let (file, bin, start) = (at("file", c.file), at("bin", c.bin), format!("{},{}", c.start[0], c.start[1]));
-    let out = helplab(dir.path(), &["lfd", "reproduce", "model.json", "--object", &file, "--object", &bin, "--start", &start]);
+    let out = helplab(
+        dir.path(),
+        &["lfd", "reproduce", "model.json", "--object", &file, "--object", &bin, "--start", &start],
+    );
     assert!(out.status.success(), "{}", stderr(&out));
     let csv = stdout(&out);
     let (x, y) = (csv_column(&csv, "x"), csv_column(&csv, "y"));
@@ -612,8 +618,14 @@ fn lfd_reproduce_refuses_far_coordinates_repeated_objects_and_ignored_angles_and
         helplab(dir.path(), &all)
     };
     assert_refused(&reproduce(&["--object", "file=1e160,1e160", "--object", "bin=70,30"]), "out of range");
-    assert_refused(&reproduce(&["--object", "file=30,70", "--object", "bin=70,30", "--start", "2e9,0"]), "out of range");
-    assert_refused(&reproduce(&["--object", "file=30,70", "--object", "bin=70,30", "--object", "file=40,40"]), "given twice");
+    assert_refused(
+        &reproduce(&["--object", "file=30,70", "--object", "bin=70,30", "--start", "2e9,0"]),
+        "out of range",
+    );
+    assert_refused(
+        &reproduce(&["--object", "file=30,70", "--object", "bin=70,30", "--object", "file=40,40"]),
+        "given twice",
+    );
     assert_refused(&reproduce(&["--object", "file=30,70@1.2", "--object", "bin=70,30"]), "translation-only");
     let far = reproduce(&["--object", "file=1e6,1e6", "--object", "bin=1e6,-1e6", "--start", "0,0"]);
     assert!(far.status.success(), "{}", stderr(&far));
@@ -643,8 +655,7 @@ fn gmr_says_which_coordinates_each_frame_answers_in() {
     assert!(learn.status.success(), "{}", stderr(&learn));
     std::fs::write(dir.path().join("points.csv"), two_clusters_csv()).unwrap();
     assert!(helplab(dir.path(), &["gmm", "fit", "points.csv", "--k", "2", "--out", "gmm.json"]).status.success());
-    for (model, expected) in
-        [("plain.json", "object offset"), ("oriented.json", "object turned"), ("gmm.json", "data")]
+    for (model, expected) in [("plain.json", "object offset"), ("oriented.json", "object turned"), ("gmm.json", "data")]
     {
         let out = helplab(dir.path(), &["gmr", model, "--in", "0", "--at", "0.5", "--json"]);
         assert!(out.status.success(), "{}", stderr(&out));

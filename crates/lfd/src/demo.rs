@@ -197,7 +197,9 @@ impl Demonstrations {
                 return Err(bad("an object angle is not finite".into()));
             }
             if a.iter().any(|v| v.abs() > COORDINATE_LIMIT) {
-                return Err(bad(format!("an object angle is out of range: angles must lie within ±{COORDINATE_LIMIT:e}")));
+                return Err(bad(format!(
+                    "an object angle is out of range: angles must lie within ±{COORDINATE_LIMIT:e}"
+                )));
             }
         }
         self.angles = angles;
@@ -1059,7 +1061,9 @@ mod tests {
         // JSON, by its demonstration; the limit itself is accepted.
         let csv = "demo,t,x,y\na,0,0,0\na,1,1e200,0\n";
         match Demonstrations::from_csv_str(csv) {
-            Err(DemoError::At { line: 3, column: 3, problem }) => assert!(problem.contains("out of range"), "{problem}"),
+            Err(DemoError::At { line: 3, column: 3, problem }) => {
+                assert!(problem.contains("out of range"), "{problem}")
+            }
             other => panic!("{other:?}"),
         }
         assert!(Demonstrations::from_csv_str("demo,t,x,y\na,0,0,0\na,1,1e9,-1e9\n").is_ok());

@@ -1605,4 +1605,3 @@ mod tests {
         assert!(rotated_objects(&RotatedObjectsParams { rotations_degrees: vec![], ..p }).is_err());
     }
 }
-

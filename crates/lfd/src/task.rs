@@ -104,7 +104,9 @@ pub enum TaskError {
     #[error("{0} is not finite: give finite positions")]
     NotFinite(String),
     /// A position beyond [`crate::demo::COORDINATE_LIMIT`].
-    #[error("{0} is out of range: coordinates must lie within ±1e9 (help_lfd::demo::COORDINATE_LIMIT); rescale the units")]
+    #[error(
+        "{0} is out of range: coordinates must lie within ±1e9 (help_lfd::demo::COORDINATE_LIMIT); rescale the units"
+    )]
     OutOfRange(String),
     /// A bad learning or reproduction setting.
     #[error("{0}")]
@@ -2108,7 +2110,10 @@ mod tests {
         let tight = |p: &LearnParams| LearnParams { gmm: p.gmm.clone().tol(1e-13).max_iter(100_000), ..p.clone() };
         let (demos, tests) = mouse_task(3, 0, 20);
         let p = LearnParams::default();
-        let (m, r) = (TaskModel::learn(&demos, &p.check().unwrap()).unwrap(), TaskModel::learn(&demos, &tight(&p).check().unwrap()).unwrap());
+        let (m, r) = (
+            TaskModel::learn(&demos, &p.check().unwrap()).unwrap(),
+            TaskModel::learn(&demos, &tight(&p).check().unwrap()).unwrap(),
+        );
         assert!(m.frames().iter().all(|f| f.gmm.fit_info().unwrap().converged));
         for c in &tests {
             let gap = fused_gap(&m, &r, &[("file", &c.file), ("bin", &c.bin)], &[0.0, 0.0]);
@@ -2129,8 +2134,15 @@ mod tests {
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let motion = crate::tasks::HumanMotion::default();
             let (demos, _) = crate::tasks::dock::demonstrations(8, 10f64.to_radians(), &motion, &mut rng);
-            let p = LearnParams { components: Components::Fixed(5), frame_kind: FrameKind::Oriented, ..LearnParams::default() };
-            let (m, r) = (TaskModel::learn(&demos, &p.check().unwrap()).unwrap(), TaskModel::learn(&demos, &tight(&p).check().unwrap()).unwrap());
+            let p = LearnParams {
+                components: Components::Fixed(5),
+                frame_kind: FrameKind::Oriented,
+                ..LearnParams::default()
+            };
+            let (m, r) = (
+                TaskModel::learn(&demos, &p.check().unwrap()).unwrap(),
+                TaskModel::learn(&demos, &tight(&p).check().unwrap()).unwrap(),
+            );
             assert!(m.frames().iter().all(|f| f.gmm.fit_info().unwrap().converged));
             for angle in [0.0, 1.0, 2.5] {
                 let gap = fused_gap(&m, &r, &[("start", &[20.0, 20.0]), ("dock", &[60.0, 50.0])], &[0.0, angle]);

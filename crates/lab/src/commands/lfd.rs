@@ -261,10 +261,7 @@ fn describe_k_choice(frame: &str, k: usize, choice: &help_lfd::KChoice) -> Strin
     format!(
         "frame {frame}: K = {k} by BIC over K = {range} on {} aligned samples; N_eff = {:.1} effective samples \
          cap K at {} (no more parameters than N_eff x {} numbers)",
-        choice.n_samples,
-        choice.n_effective,
-        choice.max_k,
-        choice.n_columns,
+        choice.n_samples, choice.n_effective, choice.max_k, choice.n_columns,
     )
 }
 
@@ -352,7 +349,8 @@ pub fn lfd_reproduce(
         .map_err(|e| bad_input(e.to_string()))?;
     if !reproduction.settled {
         let (x, target) = (reproduction.positions.last(), reproduction.targets.last());
-        let gap = x.zip(target).map_or(f64::NAN, |(x, t)| x.iter().zip(t).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt());
+        let gap =
+            x.zip(target).map_or(f64::NAN, |(x, t)| x.iter().zip(t).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt());
         eprintln!(
             "warning: the reproduction did not settle: after {} steps it is {gap:.6} from its final target \
              (settled = 0 in the CSV); are the objects and the start far outside the demonstrations' workspace?",

@@ -39,11 +39,19 @@ pub fn claims() -> Vec<Claim> {
             .with_beside(vec![at("mouse-perturbation", format!("4 demos: {scenario}"), "success_rate")]),
         );
     }
+    // Heights between the training walls (interpolation) and outside them (extrapolation),
+    // each judged on its own smallest clearance.
     claims.push(Claim::new(
         Chapter::Demonstration,
         "thesis 2.1.4, experiment 3",
-        "The obstacle paths clear every untrained height",
-        Test::Rule(Box::new(clearance)),
+        "The obstacle paths clear every untrained height between the training heights (interpolation)",
+        Test::Rule(Box::new(|runs| clearance(runs, true))),
+    ));
+    claims.push(Claim::new(
+        Chapter::Demonstration,
+        "thesis 2.1.4, experiment 3",
+        "The obstacle paths clear every untrained height below or above the training heights (extrapolation)",
+        Test::Rule(Box::new(|runs| clearance(runs, false))),
     ));
     // Thesis 2.1.5, "Choice of Gaussian Components" (figures 2.19 and 2.20): with K = 3 the
     // regressed model is "too narrow and constricted", while K = 2 "accounts for all the training
@@ -106,8 +114,8 @@ pub fn claims() -> Vec<Claim> {
             Claim::new(
                 Chapter::Demonstration,
                 "thesis 2.1.4, experiment 5, figure 2.18",
-                format!("The Nao's forearm and hand pass the obstacle without touching it ({arm})"),
-                Test::Median { of: at("nao-obstacle", arm, "arm_collision_rate"), cmp: Cmp::AtMost, reference: 0.0 },
+                format!("The Nao's forearm and hand pass the obstacle without touching it ({arm}, on every seed)"),
+                Test::Rule(Box::new(move |runs| worst_seed_collisions(runs, arm))),
             )
             .with_beside(vec![at("nao-obstacle", arm, "success_rate"), at("nao-obstacle", arm, "clearance_min_mm")]),
         );
@@ -189,12 +197,21 @@ pub fn claims() -> Vec<Claim> {
 }
 
 /// The smallest clearance over every arm and seed of obstacle-avoidance, above zero.
-fn clearance(runs: &Runs) -> Result<Verdict, String> {
+/// The smallest clearance over every seed and run of the heights inside the training range
+/// (`inside`) or outside it, by each arm's `within_training_range`.
+fn clearance(runs: &Runs, inside: bool) -> Result<Verdict, String> {
     let run = runs.run("obstacle-avoidance")?;
     let mut lowest: Option<(String, f64)> = None;
     for name in &run.arm_order {
-        let c = runs
-            .arm("obstacle-avoidance", name)?
+        let arm = runs.arm("obstacle-avoidance", name)?;
+        let within = arm
+            .metrics
+            .get("within_training_range")
+            .ok_or_else(|| format!("obstacle-avoidance / {name} has no within_training_range"))?;
+        if (within.median > 0.5) != inside {
+            continue;
+        }
+        let c = arm
             .metrics
             .get("clearance_min")
             .ok_or_else(|| format!("obstacle-avoidance / {name} has no clearance_min"))?;
@@ -205,9 +222,35 @@ fn clearance(runs: &Runs) -> Result<Verdict, String> {
             lowest = Some((name.clone(), c.min));
         }
     }
-    let (arm, v) = lowest.ok_or("obstacle-avoidance has no arm")?;
+    let (arm, v) = lowest.ok_or(if inside {
+        "obstacle-avoidance has no height inside the training range"
+    } else {
+        "obstacle-avoidance has no height outside the training range"
+    })?;
     Ok(Verdict {
         measured: format!("smallest clearance over all seeds and runs: {} ({arm})", number(v)),
         holds: v > 0.0,
+    })
+}
+
+/// "Without touching" on the worst seed: the largest `arm_collision_rate` over the seeds of
+/// nao-obstacle's `arm` must be 0 (a median would let 2 of 5 seeds collide on every run).
+fn worst_seed_collisions(runs: &Runs, arm: &str) -> Result<Verdict, String> {
+    let c = runs
+        .arm("nao-obstacle", arm)?
+        .metrics
+        .get("arm_collision_rate")
+        .ok_or_else(|| format!("nao-obstacle / {arm} has no arm_collision_rate"))?;
+    if !c.all_finite() {
+        return Err(format!("nao-obstacle / {arm}: arm_collision_rate finite in {}/{} seeds", c.n_finite, c.n));
+    }
+    Ok(Verdict {
+        measured: format!(
+            "nao-obstacle / {arm}: worst seed's arm_collision_rate = {} (median {}, {} seeds; claim: <= 0)",
+            number(c.max),
+            number(c.median),
+            c.n
+        ),
+        holds: c.max <= 0.0,
     })
 }

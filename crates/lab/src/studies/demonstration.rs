@@ -278,6 +278,12 @@ impl DemonstrationStudy {
                         metrics.insert("clearance_mean".into(), mean(&h.clearance));
                         metrics.insert("goal_distance_mean".into(), mean(&h.goal_distance));
                         metrics.insert("success_rate".into(), h.success_rate);
+                        // 1 for a height between the lowest and the highest training wall
+                        // (interpolation), 0 outside them (extrapolation).
+                        let lowest = p.training_heights.iter().copied().fold(f64::INFINITY, f64::min);
+                        let highest = p.training_heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                        let inside = (lowest..=highest).contains(&h.height);
+                        metrics.insert("within_training_range".into(), f64::from(u8::from(inside)));
                         size_metrics(&mut metrics, &result.model_size);
                         let mut scene = scene_of(
                             &result.demonstrations,
