@@ -278,6 +278,12 @@ impl DemonstrationStudy {
                         metrics.insert("clearance_mean".into(), mean(&h.clearance));
                         metrics.insert("goal_distance_mean".into(), mean(&h.goal_distance));
                         metrics.insert("success_rate".into(), h.success_rate);
+                        // 1 for a height between the lowest and the highest training wall
+                        // (interpolation), 0 outside them (extrapolation).
+                        let lowest = p.training_heights.iter().copied().fold(f64::INFINITY, f64::min);
+                        let highest = p.training_heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                        let inside = (lowest..=highest).contains(&h.height);
+                        metrics.insert("within_training_range".into(), f64::from(u8::from(inside)));
                         size_metrics(&mut metrics, &result.model_size);
                         let mut scene = scene_of(
                             &result.demonstrations,
@@ -317,6 +323,10 @@ impl DemonstrationStudy {
                             for (i, c) in result.k_choices.iter().enumerate() {
                                 metrics.insert(format!("n_effective_frame{i}"), c.n_effective);
                                 metrics.insert(format!("max_k_frame{i}"), c.max_k as f64);
+                                // BIC's best K over the whole range, and whether the cap decided.
+                                let uncapped = c.bic_k_uncapped().unwrap_or(0);
+                                metrics.insert(format!("bic_k_uncapped_frame{i}"), uncapped as f64);
+                                metrics.insert(format!("cap_decided_frame{i}"), f64::from(u8::from(c.cap_decided())));
                             }
                         }
                         let mut scene = scene_of(&result.demonstrations, &[], &["File", "Bin"]);
