@@ -10,7 +10,7 @@
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { spawn, execFileSync } from "node:child_process";
-import { mkdtempSync, rmSync, writeFileSync } from "node:fs";
+import { mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
@@ -83,8 +83,8 @@ let server = null, base = "", researcher = "", context = null, extraSessions = 0
 const sessions = {};
 
 /** Starts `helplab serve` on a free loopback port and reads its address and researcher token. */
-function startServer(database = db) {
-  const child = spawn(HELPLAB, ["serve", "--addr", "127.0.0.1:0", "--db", database, "--study", studyFile], { stdio: ["ignore", "pipe", "pipe"] });
+function startServer(database = db, study = studyFile) {
+  const child = spawn(HELPLAB, ["serve", "--addr", "127.0.0.1:0", "--db", database, "--study", study], { stdio: ["ignore", "pipe", "pipe"] });
   let stderr = "";
   child.stderr.on("data", (d) => { stderr += d; });
   return new Promise((resolve, reject) => {
@@ -305,12 +305,14 @@ test("apprenticeship review: step through the episode; the screen stays on the s
   // to the page unasked, the answer to a refused click, the speed control, a resize.
   const sentBefore = (await sent(s)).length;
   await page.evaluate(() => window.__ws.send('{"type":"view"}'));
-  await page.locator("#finish").click();
+  // A button that does nothing in the review is disabled; the same input sent anyway is refused.
+  assert.equal(await page.locator("#finish").isDisabled(), true, "no trace to hand over in the review");
+  await page.evaluate(() => window.__ws.send('{"type":"finish_trace"}'));
   await page.waitForFunction(() => /not possible now/.test(document.getElementById("message").textContent));
   await setSpeed(page, 3);
   await page.setViewportSize({ width: 700, height: 900 });
   await sleep(1500);
-  assert.equal((await sent(s)).length, sentBefore + 1, "the refused click reached the server");
+  assert.equal((await sent(s)).length, sentBefore + 1, "the refused input reached the server");
   assert.equal(await drawn(page), stateAt(n - 3), "the screen stayed on the chosen step");
   assert.equal(await page.locator("#step-label").textContent(), `step ${n - 3} of ${n}`);
   assert.match(await page.locator("#phase").textContent(), new RegExp(`^Step ${n - 3} of ${n}`));
@@ -591,7 +593,10 @@ test("instruction, directive: pause with space, give an action with an arrow", a
   await page.keyboard.press("ArrowRight");
   await settle(s, (v) => v.metrics.actions === 2, "the second action");
   await finish(s, "instruction-directive");
-  assert.deepEqual(s.sent.filter((e) => e.type !== "advance"), [{ type: "action", action: 0 }, { type: "action", action: 2 }]);
+  const inputs = s.sent.filter((e) => e.type !== "advance");
+  assert.deepEqual(inputs.map(({ at, ...e }) => e), [{ type: "action", action: 0 }, { type: "action", action: 2 }]);
+  // Each names the step it was given on: the steps advanced before it.
+  assert.deepEqual(inputs.map((e) => e.at), inputs.map((e) => s.sent.slice(0, s.sent.indexOf(e)).filter((x) => x.type === "advance").length));
   assert.equal(s.view.metrics.rewards, 0);
 });
 
@@ -614,20 +619,227 @@ test("instruction, associative: name a cluster with a digit, end (said once, con
   await page.waitForSelector("#questionnaire fieldset");
   assert.equal(await page.locator("#questionnaire fieldset").count(), 8);
   await page.locator('#questionnaire input[name="experience/clear"][value="6"]').check();
-  await page.locator('#questionnaire fieldset[data-item="mental"] input').evaluate((el) => {
-    el.value = "75";
-    el.dispatchEvent(new Event("input", { bubbles: true }));
-  });
+  for (const [item, value] of [["mental", 75], ["physical", 50], ["temporal", 50], ["performance", 50], ["effort", 50], ["frustration", 50]]) {
+    await page.locator(`#questionnaire fieldset[data-item="${item}"] input`).evaluate((el, v) => {
+      el.value = String(v);
+      el.dispatchEvent(new Event("input", { bubbles: true }));
+    }, value);
+  }
   await page.locator('#questionnaire fieldset[data-item="comments"] textarea').fill("The clusters were hard to name.");
   await page.locator("#questionnaire-submit").click();
   const answered = await settle(s, (v) => v.metrics.answers === 8, "the answers");
   assert.equal(answered.answered.length, 8);
   await page.waitForFunction(() => /Thank you for your answers/.test(document.getElementById("questionnaire").textContent));
+  assert.equal(await page.locator("#ended").textContent(), "The session has ended. Thank you!", "thanked once every answer is stored");
   await finish(s, "instruction-associative");
-  assert.deepEqual(s.sent.filter((e) => e.type !== "advance" && e.type !== "answer"), [{ type: "cluster", cluster: 2 }, { type: "end" }]);
+  assert.deepEqual(s.sent.filter((e) => e.type !== "advance" && e.type !== "answer").map(({ at, ...e }) => e), [{ type: "cluster", cluster: 2 }, { type: "end" }]);
   const answers = Object.fromEntries(s.sent.filter((e) => e.type === "answer").map((e) => [e.questionnaire + "/" + e.item, e.value]));
   assert.deepEqual([answers["experience/clear"], answers["workload/mental"], answers["workload/effort"], answers["experience/comments"]],
     [6, 75, 50, "The clusters were hard to name."]);
+});
+
+test("consent first: the agent's first episode plays only after the person agrees", async () => {
+  const study = path.join(work, "consent.toml");
+  writeFileSync(study, `name = "consent"\nconsent = "I agree that my key presses are recorded."\n[[conditions]]\nname = "taxi"\nstudy = "apprenticeship"\nlearner = "mbp-doormax"\n`);
+  const other = await startServer(path.join(work, "consent.db"), study);
+  try {
+    const r = await fetch(other.addr + "/api/r/participants", { method: "POST", body: JSON.stringify({ condition: "taxi" }), headers: { Authorization: "Bearer " + other.token } });
+    const created = await r.json();
+    const page = await context.newPage();
+    const errors = [];
+    page.on("pageerror", (e) => errors.push(String(e)));
+    await page.goto(other.addr + created.path);
+    await page.waitForSelector("#overlay", { state: "visible" });
+    await setSpeed(page, 30);
+    await sleep(1500);
+    assert.deepEqual((await captions(page)).filter((c) => /The agent's episode/.test(c)), [], "nothing plays behind the consent form");
+    assert.equal(await page.locator("#grid").evaluate((el) => el.dataset.state), undefined, "nothing is drawn behind it");
+    await page.locator("#consent-accept").click();
+    await reviewing(page);
+    assert.ok((await captions(page)).some((c) => /^The agent's episode 1: /.test(c)), "the first episode plays once agreed");
+    assert.deepEqual(errors, []);
+    await page.close();
+  } finally {
+    const exited = new Promise((r) => other.child.once("exit", r));
+    other.child.kill("SIGINT");
+    await exited;
+  }
+});
+
+test("a reload during the review reopens on the step chosen, without playing the episode again", async () => {
+  const s = await openExtra("taxi-mbp");
+  const { page } = s;
+  await setSpeed(page, 30);
+  await reviewing(page);
+  const v = await view(s);
+  const n = v.world.episode.length, back = Math.min(3, n);
+  for (let k = 0; k < back; k++) await page.keyboard.press("ArrowLeft");
+  assert.equal(await page.locator("#step-label").textContent(), `step ${n - back} of ${n}`);
+  await page.reload();
+  await page.waitForFunction(() => /^step \d+ of \d+$/.test(document.getElementById("step-label").textContent), null, { timeout: 10_000 });
+  await sleep(500);
+  assert.equal(await page.locator("#step-label").textContent(), `step ${n - back} of ${n}`, "the step chosen");
+  assert.deepEqual((await captions(page)).filter((c) => /^The agent's episode \d+: /.test(c)), [], "no animation after the reload");
+  const at = n - back, state = at === 0 ? v.world.episode_start : v.world.episode[at - 1][3];
+  assert.equal(await drawn(page), state);
+  assert.deepEqual(s.errors, []);
+  await page.close();
+});
+
+test("two tabs of an instruction session: an input given on a step the session has left is refused, said, and the page shows where it is", async () => {
+  const s = await openExtra("highway-directive");
+  const { page } = s;
+  const other = await context.newPage();
+  await other.goto(base + s.path);
+  await other.waitForFunction(() => document.querySelector("#counters dd") !== null);
+  await setSpeed(page, 30);
+  await drive(s, 5);
+  const steps = (await view(s)).metrics.steps;
+  await other.keyboard.press("ArrowLeft");
+  await other.waitForFunction(() => /this page showed step 0, but the session is at step/.test(document.getElementById("message").textContent), null, { timeout: 10_000 });
+  assert.equal((await view(s)).metrics.actions, 0, "the stale tab's action is not applied");
+  assert.equal(await other.locator('#counters dd[data-key="steps"]').textContent(), String(steps), "the stale tab now shows where the session is");
+  await page.keyboard.press("ArrowRight");
+  const deadline = Date.now() + 10_000;
+  while ((await view(s)).metrics.actions !== 1 && Date.now() < deadline) await sleep(50);
+  const events = helplab("sessions", "export", String(s.id)).trim().split("\n").slice(1).map((l) => JSON.parse(l)).filter((e) => e.event.type === "action");
+  assert.deepEqual(events.map((e) => [e.event.action, e.event.at, e.accepted]), [[0, 0, false], [2, steps, true]]);
+  assert.deepEqual(s.errors, []);
+  await other.close();
+  await page.close();
+});
+
+test("apprenticeship, agent-initiated: between questions the person steps through the agent's own episodes; help and buttons fit the condition", async () => {
+  const s = await openExtra("taxi-asking");
+  const { page } = s;
+  await setSpeed(page, 30);
+  await page.waitForFunction(() => /The agent asks/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
+  assert.match(await page.locator("#help").textContent(), /asks when it is not sure/);
+  assert.doesNotMatch(await page.locator("#help").textContent(), /Watch the agent's episode/);
+  assert.equal(await page.locator("#decline").textContent(), "Decline: no trace from this start (N)");
+  assert.equal(await page.locator("#finish").isDisabled(), true, "no trace to hand over");
+  assert.equal(await page.locator("#played").isVisible(), false, "nothing played yet");
+  await page.keyboard.press("n");
+  const v = await settle(s, (v) => v.metrics.declined === 1 && v.metrics.phase !== "tracing", "the decline");
+  if (v.metrics.phase !== "question") return; // the session ended on its budget: nothing to step through
+  const played = v.world.played;
+  assert.ok(played.length >= 1, "the agent played from the start it asked about");
+  assert.equal(played.reduce((n, e) => n + e.steps.length, 0), v.metrics.agent_steps);
+  await page.waitForSelector("#played", { state: "visible" });
+  assert.match(await page.locator("#played-title").textContent(), new RegExp(`played ${played.length === 1 ? "1 episode" : played.length + " episodes"} on its own \\(${v.metrics.agent_steps} steps`));
+  // Step into the first episode: its start, then its first step; back to the question.
+  await page.keyboard.press("ArrowRight");
+  assert.equal(await drawn(page), played[0].start);
+  await page.keyboard.press("ArrowRight");
+  assert.equal(await drawn(page), played[0].steps[0][3]);
+  assert.match(await page.locator("#phase").textContent(), /The agent's own episode 1: step 1 of/);
+  await page.locator("#played-question").click();
+  assert.equal(await drawn(page), v.world.question, "back to the start it asks about");
+  assert.deepEqual((await sent(s)).map((e) => e.type), ["decline"], "stepping sends nothing");
+  assert.deepEqual(s.errors, []);
+  await page.close();
+});
+
+/** Ends a session from its page (the confirm accepted) and waits for its questionnaire. */
+async function endForQuestions(page) {
+  page.once("dialog", (d) => d.accept());
+  await page.locator("#end").click();
+  await page.waitForSelector("#questionnaire fieldset");
+}
+/** The answer events a session's log holds, from `sessions export`. */
+const storedAnswers = (s) => helplab("sessions", "export", String(s.id)).trim().split("\n").slice(1).map((l) => JSON.parse(l))
+  .filter((e) => e.event.type === "answer");
+
+test("questionnaire keys belong to the form: space and digits in a text box, arrows on a slider, nothing sent to the paused world", async () => {
+  const s = await openExtra("highway-directive");
+  const { page } = s;
+  await endForQuestions(page);
+  await page.locator('#questionnaire fieldset[data-item="comments"] textarea').click();
+  await page.keyboard.type("go 2 left");
+  await page.locator('#questionnaire fieldset[data-item="mental"] input').focus();
+  for (let k = 0; k < 3; k++) await page.keyboard.press("ArrowRight");
+  await page.locator('#questionnaire fieldset[data-item="physical"] input').focus();
+  for (let k = 0; k < 2; k++) await page.keyboard.press("ArrowLeft");
+  await page.locator('#questionnaire input[name="experience/clear"][value="3"]').focus();
+  await page.keyboard.press("Space");
+  assert.equal(await page.locator('#questionnaire fieldset[data-item="comments"] textarea').inputValue(), "go 2 left", "space and digits go into the text box");
+  assert.equal(await page.locator('#questionnaire fieldset[data-item="mental"] input').inputValue(), "65", "arrows move the slider");
+  // Send (the form names the three scales left, and sends without them when asked again).
+  await page.locator("#questionnaire-submit").click();
+  await page.locator("#questionnaire-submit").click();
+  await page.waitForFunction(() => /Stored \(4 of 8\)/.test(document.getElementById("questionnaire-status").textContent), null, { timeout: 10_000 });
+  const types = (await sent(s)).map((e) => e.type);
+  assert.deepEqual(types, ["end", "answer", "answer", "answer", "answer"], "no key became an action of the world");
+  const v = await view(s);
+  assert.deepEqual(v.stored_answers, { "experience/clear": 3, "experience/comments": "go 2 left", "workload/mental": 65, "workload/physical": 40 });
+  assert.equal(v.metrics.refused, 0, "nothing was refused");
+  assert.deepEqual(s.errors, []);
+  await page.close();
+});
+
+test("questionnaire: an untouched slider is unanswered, a resend stores nothing twice, a reload shows what is stored, a change is a logged revision", async () => {
+  const s = await openExtra("highway-associative");
+  const { page } = s;
+  await page.setViewportSize({ width: 1400, height: 950 });
+  await endForQuestions(page);
+  // The end says the questions are below, and the page shows them; the midpoint is no answer.
+  assert.equal(await page.locator("#ended").textContent(), "The session has ended. Please answer the questions below.");
+  const top = await page.locator("#questionnaire").evaluate((el) => [el.getBoundingClientRect().top, innerHeight]);
+  assert.ok(top[0] >= 0 && top[0] < top[1] / 2, `the questionnaire is in view: its top at ${top[0]} of ${top[1]}`);
+  const mental = page.locator('#questionnaire fieldset[data-item="mental"]');
+  assert.doesNotMatch(await mental.innerText(), /very high\s*50/);
+  assert.match(await mental.innerText(), /not answered yet/);
+  // Two answers; the form names the six left and sends nothing until asked again.
+  await mental.locator("input").focus();
+  for (let k = 0; k < 5; k++) await page.keyboard.press("ArrowRight");
+  await page.locator('#questionnaire input[name="experience/clear"][value="6"]').check();
+  await page.locator("#questionnaire-submit").click();
+  assert.match(await page.locator("#questionnaire-status").textContent(), /6 of 8 questions are not answered: Physical demand; Temporal demand/);
+  assert.equal((await sent(s)).filter((e) => e.type === "answer").length, 0, "nothing sent yet");
+  await page.locator("#questionnaire-submit").click();
+  await page.waitForFunction(() => /Stored \(2 of 8\): Mental demand: 75; The task was clear\.: 6\./.test(document.getElementById("questionnaire-status").textContent), null, { timeout: 10_000 });
+  // A resend (a lost reply, a second click on an old page) stores nothing more.
+  const before = (await view(s)).seq;
+  const replies = await page.evaluate(() => new Promise((resolve) => {
+    const got = [];
+    const on = (m) => { got.push(JSON.parse(m.data)); if (got.length === 2) { window.__ws.removeEventListener("message", on); resolve(got); } };
+    window.__ws.addEventListener("message", on);
+    const again = JSON.stringify({ type: "answer", questionnaire: "workload", item: "mental", value: 75 });
+    window.__ws.send(again); window.__ws.send(again);
+  }));
+  assert.deepEqual(replies.map((r) => [r.ok, r.unchanged]), [[true, true], [true, true]]);
+  assert.equal((await view(s)).seq, before, "a resend is not stored");
+  // Without "revise", another value for a stored item is refused (a stale form never overwrites).
+  const refused = await page.evaluate(() => new Promise((resolve) => {
+    window.__ws.addEventListener("message", (m) => resolve(JSON.parse(m.data)), { once: true });
+    window.__ws.send(JSON.stringify({ type: "answer", questionnaire: "workload", item: "mental", value: 50 }));
+  }));
+  assert.equal(refused.ok, false);
+  assert.match(refused.error, /already answered \(75\); a change is sent as a revision/);
+  // A reload shows what is stored, and the untouched sliders still unanswered.
+  await page.reload();
+  await page.waitForSelector("#questionnaire fieldset");
+  assert.equal(await mental.locator("input").inputValue(), "75");
+  assert.match(await mental.innerText(), /your answer: 75/);
+  assert.equal(await page.locator('#questionnaire input[name="experience/clear"][value="6"]').isChecked(), true);
+  assert.match(await page.locator('#questionnaire fieldset[data-item="physical"]').innerText(), /not answered yet/);
+  // A change of answer: sent as a revision, logged, and the stored answer is the new one.
+  await mental.locator("input").focus();
+  await page.keyboard.press("ArrowRight");
+  await page.locator("#questionnaire-submit").click();
+  await page.locator("#questionnaire-submit").click();
+  await page.waitForFunction(() => /Mental demand: 80/.test(document.getElementById("questionnaire-status").textContent), null, { timeout: 10_000 });
+  const v = await view(s);
+  assert.deepEqual(v.stored_answers, { "experience/clear": 6, "workload/mental": 80 });
+  assert.deepEqual([v.metrics.answers, v.metrics.revisions], [2, 1]);
+  assert.deepEqual(storedAnswers(s).map((e) => [e.event.item, e.event.value, e.event.revise === true, e.accepted]),
+    [["mental", 75, false, true], ["clear", 6, false, true], ["mental", 50, false, false], ["mental", 80, true, true]],
+    "one answer per item, the refused overwrite and the revision in the log");
+  // No raw TLX for a form with four scales unanswered.
+  const rows = (await api("GET", "/api/r/aggregate")).questionnaires.filter((r) => r.session === s.id);
+  assert.deepEqual(rows.map((r) => [r.item, r.answers, r.value]), [["raw_tlx", 1, null]]);
+  assert.deepEqual(s.errors, []);
+  await page.close();
 });
 
 /** Drags the mouse from `a` to `b` (canvas coordinates) in `ms`, smoothly, in real time. */
@@ -975,6 +1187,13 @@ test("the database holds every input given, and replaying each session rebuilds 
   }
   // The researcher's aggregate, rebuilt from the stored logs alone, is the one the live server showed.
   assert.equal(helplab("sessions", "aggregate"), liveCsv);
+  // questionnaires.csv: the summary per condition, and each session's raw TLX.
+  const out = path.join(work, "aggregate");
+  helplab("sessions", "aggregate", "--out", out);
+  const qcsv = readFileSync(path.join(out, "questionnaires.csv"), "utf8");
+  assert.ok(qcsv.startsWith("condition,session,questionnaire,item,answers,value,median,p25,p75\n"), qcsv);
+  const assoc = sessions["highway-associative"];
+  assert.ok(qcsv.includes(`"highway-associative",${assoc.id},"workload","raw_tlx",6,54.16666666666`), qcsv);
   const kept = process.env.E2E_SHOTS || process.env.E2E_KEEP;
   console.log("# stored and replayed:\n#   " + summary.join("\n#   ") +
     (kept ? "\n# screenshots: " + shots : "\n# (E2E_SHOTS=DIR keeps the screenshots)"));

@@ -10,7 +10,7 @@
 // episode after the practice is played even when it has the practice's episode number.
 "use strict";
 (() => {
-  const { connect, send, $, message, speed } = HELP;
+  const { connect, send, $, message, speed, formKey } = HELP;
   const STANDS = [[0, 0], [0, 4], [4, 0], [4, 3]];
   const NAMES = ["R", "G", "Y", "B"];
   // Walls east of (row, col).
@@ -74,10 +74,11 @@
     stopAnimation();
     const n = v.world.episode.length;
     animating = true; cursor = 0;
+    controls(v);
     draw(v.world.episode_start, "The agent's episode " + v.world.episode_number);
     stepper();
     const tick = () => {
-      if (cursor >= n) { stopAnimation(); show(view); return; }
+      if (cursor >= n) { stopAnimation(); remember(); show(view); return; }
       const t = v.world.episode[cursor++];
       draw(t[3], "The agent's episode " + v.world.episode_number + ": " + ACTIONS[t[1]] + " (" + cursor + "/" + n + ")");
       stepper();
@@ -144,9 +145,76 @@
     if (v.metrics.interactions_left === 0) message("No traces left: decline, or end the session.");
   }
 
+  // What the help and the buttons say, by who takes the initiative (the condition's protocol).
+  const HELP_TEXT = {
+    teacher: "Watch the agent's episode, and step through it with <kbd>&larr;</kbd><kbd>&rarr;</kbd> or the slider to see where it went wrong. " +
+      "If you can do better, give a trace (T): it starts from the episode's start. Or let the agent go on (N).",
+    agent: "The agent plays on its own and asks when it is not sure what to do from a start: give a trace from that start (T), or decline (N), and it plays on. " +
+      "When it asks, you can step through the episodes it played on its own since your last answer (the buttons and the slider under the grid, or <kbd>&larr;</kbd><kbd>&rarr;</kbd>).",
+    "teacher-chooses-start": "The agent plays on its own and asks when it is not sure what to do from a start. You may give your trace (T) from the start it asks about, " +
+      "the one it suggests, or any start you pick; or decline (N), and it plays on. When it asks, you can step through the episodes it played on its own " +
+      "since your last answer (the buttons and the slider under the grid, or <kbd>&larr;</kbd><kbd>&rarr;</kbd>).",
+  };
+  let helpFor = null;
+  function controls(v) {
+    const initiative = v.world.initiative || "teacher", phase = v.metrics.phase;
+    if (helpFor !== initiative) { helpFor = initiative; $("help-condition").innerHTML = HELP_TEXT[initiative]; }
+    $("decline").textContent = initiative === "teacher" ? "Let it go on (N)" : "Decline: no trace from this start (N)";
+    if (HELP.replaying) return;
+    // A button that does nothing in this phase is disabled.
+    const deciding = phase === "review" || phase === "question";
+    $("trace").disabled = !deciding || animating;
+    $("decline").disabled = !deciding || animating;
+    $("finish").disabled = phase !== "tracing";
+    $("abandon").disabled = phase !== "tracing";
+  }
+
+  // The agent's own episodes since the person's last input (with the agent's initiative): a
+  // summary the person steps through while it asks. `played.at` is the episode shown (-1: the
+  // question), `played.cursor` its step.
+  const played = { key: null, at: -1, cursor: 0 };
+  function playedPanel(v) {
+    const box = $("played"), list = v.world.played || [];
+    const on = v.metrics.phase === "question" && (v.world.initiative || "teacher") !== "teacher" && list.length > 0;
+    box.style.display = on ? "block" : "none";
+    if (!on) return false;
+    const key = v.world.episode_number + " " + v.world.question + " " + list.length;
+    if (key !== played.key) { played.key = key; played.at = -1; played.cursor = 0; }
+    const steps = list.reduce((n, e) => n + e.steps.length, 0);
+    const first = v.world.episode_number - list.length + 1;
+    $("played-title").textContent = "Since your last input the agent played " + (list.length === 1 ? "1 episode" : list.length + " episodes") +
+      " on its own (" + steps + " steps; episode" + (list.length === 1 ? " " + first : "s " + first + " to " + v.world.episode_number) + ").";
+    $("played-prev").disabled = played.at === 0;
+    $("played-next").disabled = played.at === list.length - 1;
+    $("played-question").disabled = played.at === -1;
+    const slider = $("played-step");
+    slider.disabled = played.at === -1;
+    if (played.at === -1) { slider.max = "0"; slider.value = "0"; $("played-label").textContent = "(showing the start it asks about)"; return false; }
+    const e = list[played.at], n = e.steps.length;
+    played.cursor = Math.max(0, Math.min(n, played.cursor));
+    slider.max = String(n); slider.value = String(played.cursor);
+    $("played-label").textContent = "episode " + (first + played.at) + ", step " + played.cursor + " of " + n;
+    const i = played.cursor;
+    const state = i === 0 ? e.start : e.steps[i - 1][3];
+    const what = i === 0 ? "its start" : ACTIONS[e.steps[i - 1][1]] + (e.steps[i - 1][4] ? ", the episode ended" : "");
+    draw(state, "The agent's own episode " + (first + played.at) + ": step " + i + " of " + n + " (" + what + "). " +
+      "It now asks about another start (back to the question): give a trace (T) or decline (N).");
+    return true;
+  }
+  function playedGo(at, cursor) {
+    if (!view || view.metrics.phase !== "question") return;
+    const list = view.world.played || [];
+    played.at = Math.max(-1, Math.min(list.length - 1, at));
+    played.cursor = cursor;
+    show(view);
+  }
+
   function show(v) {
     const phase = v.metrics.phase;
+    controls(v);
     stepper(); chooser(v);
+    if (phase === "question" && playedPanel(v)) return;
+    if (phase !== "question") playedPanel(v);
     if (phase === "tracing") {
       const t = v.world.trace;
       const from = v.world.question === null ? "from the episode's start (Algorithm 1)" : "from " + describe(t.start);
@@ -160,11 +228,25 @@
     else $("phase").textContent = "";
   }
 
+  // The episode this tab has shown, and the step chosen in its review, kept across a reload
+  // (the disconnection notice asks for one): a reloaded review reopens there, with no replay.
+  const memoryKey = "help-review:" + location.pathname;
+  function remember() {
+    try { sessionStorage.setItem(memoryKey, JSON.stringify({ key: shownKey, cursor })); } catch (e) { /* storage off: nothing kept */ }
+  }
+  function recalled() {
+    try { return JSON.parse(sessionStorage.getItem(memoryKey) || "null"); } catch (e) { return null; }
+  }
+
   function onView(v) {
     view = v;
     // A replay shows the state at the chosen event at once: no animation to lag behind it.
     if (HELP.replaying) { shownKey = episodeKey(v); cursor = v.world.episode.length; show(v); return; }
     const key = episodeKey(v);
+    if (shownKey === null) {
+      const r = recalled();
+      if (r && r.key === key) { shownKey = key; cursor = r.cursor; }
+    }
     if (key !== shownKey && v.metrics.phase !== "tracing" && v.world.episode.length > 0) {
       shownKey = key;
       animate(v);
@@ -176,6 +258,7 @@
     if (!view || view.metrics.phase !== "review") return;
     stopAnimation();
     cursor = Math.max(0, Math.min(view.world.episode.length, i));
+    remember();
     show(view);
   }
 
@@ -195,12 +278,31 @@
 
   const KEYS = { ArrowDown: 0, ArrowUp: 1, ArrowRight: 2, ArrowLeft: 3, p: 4, P: 4, d: 5, D: 5 };
   document.addEventListener("keydown", (e) => {
-    if (!view) return;
+    // Keys typed into a form (the questionnaire) are the form's; after the end no key is an input.
+    if (!view || formKey(e) || view.metrics.ended) return;
     const phase = view.metrics.phase;
     if (phase === "review" && (e.key === "ArrowLeft" || e.key === "ArrowRight" || e.key === "Home" || e.key === "End")) {
       // Stepping is the page's own: nothing is sent, no message changes.
       const n = view.world.episode.length;
       stepTo({ ArrowLeft: cursor - 1, ArrowRight: cursor + 1, Home: 0, End: n }[e.key]);
+      e.preventDefault();
+      return;
+    }
+    const list = view.world.played || [];
+    if (phase === "question" && list.length && (view.world.initiative || "teacher") !== "teacher" &&
+        (e.key === "ArrowLeft" || e.key === "ArrowRight")) {
+      // Stepping through the agent's own episodes: across their ends, and back to the question.
+      let { at, cursor } = played;
+      if (e.key === "ArrowRight") {
+        if (at === -1) { at = 0; cursor = 0; }
+        else if (cursor < list[at].steps.length) cursor++;
+        else if (at < list.length - 1) { at++; cursor = 0; }
+      } else if (at >= 0) {
+        if (cursor > 0) cursor--;
+        else if (at > 0) { at--; cursor = list[at].steps.length; }
+        else at = -1;
+      }
+      playedGo(at, cursor);
       e.preventDefault();
       return;
     }
@@ -220,6 +322,10 @@
     act();
   });
   $("step").oninput = (e) => stepTo(Number(e.target.value));
+  $("played-prev").onclick = () => playedGo(played.at === -1 ? 0 : played.at - 1, 0);
+  $("played-next").onclick = () => playedGo(played.at + 1, 0);
+  $("played-question").onclick = () => playedGo(-1, 0);
+  $("played-step").oninput = (e) => playedGo(played.at, Number(e.target.value));
   $("trace").onclick = startTrace;
   $("decline").onclick = decline;
   $("finish").onclick = () => send({ type: "finish_trace" });

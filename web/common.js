@@ -14,7 +14,7 @@ const HELP = (() => {
   function render(v) {
     if (v.ok === false && v.error) message(v.error, true);
     if (v.notice) message(v.notice, true);
-    if (v.world) { counters(v.metrics); drawCurve($("curve"), v.curve, v.study); handler(v); practice(v.metrics); ended(v.metrics); questionnaires(v); }
+    if (v.world) { counters(v.metrics); drawCurve($("curve"), v.curve, v.study); handler(v); practice(v.metrics); questionnaires(v); ended(v); }
   }
 
   // A practice phase: said, and ended by the person when ready (it is logged, not counted).
@@ -86,7 +86,9 @@ const HELP = (() => {
       waiting = Math.max(0, waiting - 1);
       let v;
       try { v = JSON.parse(m.data); } catch (e) { return; }
-      if (v.consent_required) { showConsent(v.consent_text); }
+      // Nothing of the study starts behind the consent form: the page draws (and animates)
+      // only once the person has agreed.
+      if (v.consent_required) { showConsent(v.consent_text); return; }
       render(v);
     };
     ws.onclose = () => message("Disconnected: reload the page to resume where you stopped.", true);
@@ -160,67 +162,171 @@ const HELP = (() => {
 
   // After the end, the study's questionnaires (if it has any): Likert items as radio buttons,
   // scales (NASA-TLX) as sliders, free text; each answer goes to the session's log as an event.
-  function questionnaires(v) {
-    if (replay || !v.questionnaires) return;
-    const answered = new Set(v.answered || []);
-    let box = $("questionnaire");
-    const open = v.questionnaires.some((q) => q.items.some((i) => !answered.has(q.name + "/" + i.id)));
-    if (!open) { if (box) box.innerHTML = "<p class=\"phase\">Thank you for your answers.</p>"; return; }
-    if (box) return;
-    box = document.createElement("section");
+  // One answer per item: the form shows what is stored (also after a reload), sends only what
+  // the person gave and the server does not hold yet, and a change of a stored answer as an
+  // explicit revision. A slider nobody moved is unanswered (never a 50 nobody chose): the form
+  // names the unanswered items and sends without them only when asked twice.
+  const Q = { stored: {}, confirm: false, sent: false, items: [] };
+  const short = (item) => {
+    const p = item.prompt.split(":")[0];
+    return p.length > 48 ? p.slice(0, 45) + "..." : p;
+  };
+  const shown = (value) => (typeof value === "string" ? "\u201c" + (value.length > 40 ? value.slice(0, 37) + "..." : value) + "\u201d" : String(value));
+
+  // The value a field holds now, or null if the person gave none.
+  function fieldValue(field) {
+    const kind = field.dataset.kind;
+    if (kind === "likert") { const c = field.querySelector("input:checked"); return c ? Number(c.value) : null; }
+    if (kind === "scale") { const i = field.querySelector("input"); return i.dataset.touched ? Number(i.value) : null; }
+    const t = field.querySelector("textarea").value.trim();
+    return t ? t : null;
+  }
+
+  function scaleShown(input) {
+    input.closest("fieldset").querySelector("output").textContent = input.dataset.touched ? "your answer: " + input.value : "not answered yet (move the slider)";
+  }
+
+  // Shows a stored answer in its field.
+  function setField(field, value) {
+    const kind = field.dataset.kind;
+    if (kind === "likert") { for (const r of field.querySelectorAll("input")) r.checked = Number(r.value) === value; }
+    else if (kind === "scale") { const i = field.querySelector("input"); i.value = String(value); i.dataset.touched = "1"; scaleShown(i); }
+    else field.querySelector("textarea").value = value;
+  }
+
+  function buildForm(list) {
+    const box = document.createElement("section");
     box.id = "questionnaire"; box.style.flexBasis = "100%";
     const form = document.createElement("form");
-    for (const q of v.questionnaires) {
-      const h = document.createElement("h3"); h.textContent = "Questionnaire: " + q.name; form.append(h);
+    for (const q of list) {
+      const h = document.createElement("h2"); h.textContent = "Questionnaire: " + q.name; form.append(h);
       for (const item of q.items) {
+        const key = q.name + "/" + item.id;
+        Q.items.push({ key, item });
         const field = document.createElement("fieldset");
-        field.dataset.questionnaire = q.name; field.dataset.item = item.id; field.dataset.kind = item.kind;
+        field.dataset.questionnaire = q.name; field.dataset.item = item.id; field.dataset.kind = item.kind; field.dataset.key = key;
         const legend = document.createElement("legend"); legend.textContent = item.prompt; field.append(legend);
+        const edited = () => { field.dataset.edited = "1"; field.classList.remove("unanswered"); };
         if (item.kind === "likert") {
           for (let k = 1; k <= item.points; k++) {
             const label = document.createElement("label"), input = document.createElement("input");
-            input.type = "radio"; input.name = q.name + "/" + item.id; input.value = String(k);
+            input.type = "radio"; input.name = key; input.value = String(k);
+            input.onchange = edited;
             label.append(input, " " + k + " "); field.append(label);
           }
           field.append(" (1: disagree, " + item.points + ": agree)");
         } else if (item.kind === "scale") {
           const input = document.createElement("input");
           input.type = "range"; input.min = item.min; input.max = item.max; input.step = item.step; input.value = String((item.min + item.max) / 2);
-          const out = document.createElement("output"); out.textContent = input.value;
-          input.oninput = () => { out.textContent = input.value; };
-          field.append(item.low + " ", input, " " + item.high + " ", out);
+          input.setAttribute("aria-label", item.prompt + " (" + item.min + ": " + item.low + ", " + item.max + ": " + item.high + ")");
+          const line = document.createElement("div");
+          line.append(item.low + " ", input, " " + item.high);
+          const out = document.createElement("output"); out.className = "answer";
+          const value = document.createElement("div"); value.append(out);
+          input.oninput = input.onchange = () => { input.dataset.touched = "1"; edited(); scaleShown(input); };
+          field.append(line, value);
+          scaleShown(input);
         } else {
-          const input = document.createElement("textarea"); input.rows = 2; input.cols = 50; input.maxLength = 2000; field.append(input);
+          const input = document.createElement("textarea"); input.rows = 2; input.cols = 50; input.maxLength = 2000;
+          input.setAttribute("aria-label", item.prompt);
+          input.oninput = edited;
+          field.append(input);
         }
         form.append(field);
       }
     }
+    const status = document.createElement("div"); status.id = "questionnaire-status"; status.setAttribute("role", "status");
     const submit = document.createElement("button"); submit.type = "submit"; submit.id = "questionnaire-submit"; submit.textContent = "Send my answers";
-    form.append(submit);
-    form.onsubmit = (e) => {
-      e.preventDefault();
-      for (const field of form.querySelectorAll("fieldset")) {
-        const { questionnaire, item, kind } = field.dataset;
-        let value = null;
-        if (kind === "likert") { const c = field.querySelector("input:checked"); if (c) value = Number(c.value); }
-        else if (kind === "scale") value = Number(field.querySelector("input").value);
-        else { const t = field.querySelector("textarea").value.trim(); if (t) value = t; }
-        if (value !== null) send({ type: "answer", questionnaire, item, value });
-      }
-    };
+    form.append(status, submit);
+    form.onsubmit = (e) => { e.preventDefault(); submitForm(form); };
     box.append(form);
-    document.querySelector("main").append(box);
+    return box;
   }
 
-  // After the end: the end is said once (the banner), and the controls are disabled.
-  function ended(m) {
-    const el = $("ended");
+  function submitForm(form) {
+    const missing = [], out = [];
+    for (const field of form.querySelectorAll("fieldset")) {
+      const { questionnaire, item, key } = field.dataset;
+      const value = fieldValue(field), old = Q.stored[key];
+      if (value === null) { if (old === undefined) missing.push(field); continue; }
+      if (old === undefined) out.push({ type: "answer", questionnaire, item, value });
+      else if (old !== value) out.push({ type: "answer", questionnaire, item, value, revise: true });
+    }
+    for (const f of form.querySelectorAll("fieldset")) f.classList.toggle("unanswered", missing.includes(f));
+    const status = $("questionnaire-status"), submit = $("questionnaire-submit");
+    if (missing.length && !Q.confirm) {
+      Q.confirm = true;
+      status.className = "message error";
+      status.textContent = missing.length + " of " + Q.items.length + " questions are not answered: " +
+        missing.map((f) => short(Q.items.find((i) => i.key === f.dataset.key).item)).join("; ") +
+        ". Answer them, or press the button again to send without them (they are stored as not answered).";
+      submit.textContent = "Send, leaving " + missing.length + " unanswered";
+      missing[0].scrollIntoView({ block: "center" });
+      return;
+    }
+    Q.confirm = false; Q.sent = true;
+    submit.textContent = "Send my answers";
+    if (out.length === 0) { questionnaireStatus(); return; }
+    for (const e of out) if (!send(e)) return;
+    status.className = "message"; status.textContent = "Sending " + out.length + (out.length === 1 ? " answer..." : " answers...");
+  }
+
+  // What the server holds: said under the form, with what is still unanswered.
+  function questionnaireStatus(error) {
+    const status = $("questionnaire-status");
+    if (!status) return;
+    const stored = Q.items.filter((i) => Q.stored[i.key] !== undefined);
+    const open = Q.items.filter((i) => Q.stored[i.key] === undefined);
+    status.className = error ? "message error" : "message";
+    const parts = [];
+    if (error) parts.push(error);
+    if (stored.length === 0) parts.push("Nothing is stored yet.");
+    else parts.push("Stored (" + stored.length + " of " + Q.items.length + "): " + stored.map((i) => short(i.item) + ": " + shown(Q.stored[i.key])).join("; ") + ".");
+    if (open.length && Q.sent) parts.push("Not answered: " + open.map((i) => short(i.item)).join("; ") + ".");
+    if (!open.length) parts.push("Thank you for your answers.");
+    status.textContent = parts.join(" ");
+  }
+
+  function questionnaires(v) {
+    if (replay || !v.questionnaires) return;
+    Q.stored = v.stored_answers || {};
+    let box = $("questionnaire");
+    const fresh = !box;
+    if (fresh) {
+      box = buildForm(v.questionnaires);
+      document.querySelector("main").append(box);
+    }
+    // A field the person has not changed shows what is stored; one they changed keeps their
+    // value until it is stored (or sent as a revision).
+    for (const field of box.querySelectorAll("fieldset")) {
+      const key = field.dataset.key, stored = Q.stored[key];
+      if (stored !== undefined && (!field.dataset.edited || fieldValue(field) === stored)) { setField(field, stored); delete field.dataset.edited; }
+    }
+    questionnaireStatus(v.ok === false && v.error ? v.error : null);
+    if (fresh && Q.items.some((i) => Q.stored[i.key] === undefined)) box.scrollIntoView({ block: "start" });
+  }
+
+  // After the end: the end is said once (the banner: where questions are still open, that they
+  // are below, and the page scrolls to them), and the controls are disabled.
+  function ended(v) {
+    const el = $("ended"), m = v.metrics;
     if (!el || !m) return;
     el.style.display = m.ended ? "block" : "none";
     if (m.ended) {
-      if (!replay) message("");
+      const open = !replay && v.questionnaires && !Q.sent && Q.items.some((i) => Q.stored[i.key] === undefined);
+      el.textContent = open ? "The session has ended. Please answer the questions below." : "The session has ended. Thank you!";
+      if (!replay && !Q.endSaid) { Q.endSaid = true; message(""); }
       document.querySelectorAll("main button, main input").forEach((b) => { if (!b.closest("#replay-bar") && !b.closest("#questionnaire")) b.disabled = true; });
     }
+  }
+
+  // A key pressed in a form field (the questionnaire, a text box) belongs to the field: the
+  // page's own keys (space to pause, arrows to act, letters) must not take it.
+  function formKey(e) {
+    const t = e.target;
+    if (!(t instanceof Element)) return false;
+    return t.closest("#questionnaire") !== null || t.tagName === "TEXTAREA" || t.tagName === "SELECT" ||
+      (t.tagName === "INPUT" && !["range", "radio", "checkbox", "button"].includes(t.type));
   }
 
   // The learning curve: performance (0-1) against the x of the study.
@@ -251,5 +357,5 @@ const HELP = (() => {
     return el ? Number(el.value) : 5;
   }
 
-  return { connect, send, busy, message, speed, $, replaying: replay !== null };
+  return { connect, send, busy, message, speed, formKey, $, replaying: replay !== null };
 })();

@@ -1,7 +1,7 @@
 // HELP studio, instruction page: the highway runs at the chosen speed; the person pauses it and instructs.
 "use strict";
 (() => {
-  const { connect, send, busy, $, message, speed } = HELP;
+  const { connect, send, busy, $, message, speed, formKey } = HELP;
   const ACTION_NAMES = ["left", "stay", "right"];
   let view = null, paused = true, sign = 0, timer = null;
   // Paused while a step was on its way to the server: its answer moves the world once more.
@@ -35,7 +35,7 @@
   function tick() {
     timer = setTimeout(tick, 1000 / speed());
     if (paused || busy() || !view || view.metrics.phase === "ended") return;
-    send({ type: "advance", steps: 1 });
+    send({ type: "advance", steps: 1, at: view.metrics.steps });
   }
 
   function onView(v) {
@@ -56,22 +56,26 @@
   }
 
   document.addEventListener("keydown", (e) => {
-    if (!view) return;
+    // Keys typed into a form (the questionnaire) are the form's; after the end no key is an input.
+    if (!view || formKey(e) || view.metrics.ended) return;
     const k = view.world.allowed;
     if (e.key === " ") { togglePause(); e.preventDefault(); return; }
     if (!paused) return;
-    if (e.key === "d" && view.world.question) { if (send({ type: "decline" })) message("Question declined."); paused = false; draw(view); return; }
+    // Every input names the step the page shows: the server refuses it if the session is at
+    // another (another tab of this session moved on), and this page then shows where it is.
+    const at = view.metrics.steps;
+    if (e.key === "d" && view.world.question) { if (send({ type: "decline", at })) message("Question declined."); paused = false; draw(view); return; }
     if (k.reward && (e.key === "+" || e.key === "-")) { sign = e.key === "+" ? 1 : -1; draw(view); return; }
-    if (k.reward && e.key === "Enter" && sign) { if (send({ type: "reward", value: sign })) message("Reward given."); sign = 0; e.preventDefault(); return; }
+    if (k.reward && e.key === "Enter" && sign) { if (send({ type: "reward", value: sign, at })) message("Reward given."); sign = 0; e.preventDefault(); return; }
     if (/^[0-9]$/.test(e.key)) {
       const d = Number(e.key);
-      if (sign && k.reward) { if (send({ type: "reward", value: sign * d })) message("Reward " + sign * d + " given."); sign = 0; }
-      else if (k.cluster) { if (send({ type: "cluster", cluster: d })) message("Cluster " + d + " named."); }
-      else if (k.reward) { if (send({ type: "reward", value: d })) message("Reward " + d + " given."); }
+      if (sign && k.reward) { if (send({ type: "reward", value: sign * d, at })) message("Reward " + sign * d + " given."); sign = 0; }
+      else if (k.cluster) { if (send({ type: "cluster", cluster: d, at })) message("Cluster " + d + " named."); }
+      else if (k.reward) { if (send({ type: "reward", value: d, at })) message("Reward " + d + " given."); }
       return;
     }
     const arrows = { ArrowLeft: 0, ArrowDown: 1, ArrowUp: 1, ArrowRight: 2 };
-    if (k.action && e.key in arrows) { if (send({ type: "action", action: arrows[e.key] })) message("Action " + ACTION_NAMES[arrows[e.key]] + " given."); e.preventDefault(); }
+    if (k.action && e.key in arrows) { if (send({ type: "action", action: arrows[e.key], at })) message("Action " + ACTION_NAMES[arrows[e.key]] + " given."); e.preventDefault(); }
   });
   $("road").onclick = togglePause;
   $("pause").onclick = togglePause;

@@ -94,8 +94,9 @@
     if (!a.ok) { $("message").textContent = a.error; return; }
     if (!a.charts.length) $("charts").textContent = "No human interaction yet.";
     a.charts.forEach(chart);
-    // The questionnaires' answers per condition: how many, and the median and quartiles of numbers.
-    const rows = a.questionnaires || [];
+    // The questionnaires' answers per condition: how many, and the median and quartiles of numbers
+    // (each session's own raw TLX is in questionnaires.csv of `helplab sessions aggregate`).
+    const rows = (a.questionnaires || []).filter((r) => r.session === null);
     const t = $("answers"); t.tBodies[0].innerHTML = "";
     t.style.display = rows.length ? "" : "none";
     const fmt = (x) => (x === null || x === undefined ? "" : String(Math.round(100 * x) / 100));

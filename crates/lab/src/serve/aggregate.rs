@@ -28,6 +28,8 @@ pub struct Progress {
 /// A session as the aggregate sees it.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SessionProgress {
+    /// Its id in the store.
+    pub session: i64,
     /// Its condition.
     pub condition: String,
     /// Its case study (apprenticeship, instruction, demonstration).
@@ -48,6 +50,7 @@ impl SessionProgress {
     /// A stored session and its live (or replayed) state.
     pub fn of(row: &crate::store::SessionRow, live: &super::session::LiveSession) -> Self {
         Self {
+            session: row.id,
             condition: row.condition.clone(),
             study: row.kind.clone(),
             ended: live.ended(),
@@ -305,6 +308,7 @@ mod tests {
 
     fn session(condition: &str, ended: bool, points: &[(usize, f64)]) -> SessionProgress {
         SessionProgress {
+            session: 0,
             condition: condition.into(),
             study: "apprenticeship".into(),
             ended,

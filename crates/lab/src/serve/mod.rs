@@ -326,12 +326,14 @@ impl App {
         Ok(view)
     }
 
-    /// Once a session has ended: the study's questionnaires, and which items it has answered.
+    /// Once a session has ended: the study's questionnaires, which items it has answered, and
+    /// the answer stored for each (what a reloaded form shows, and what the page confirms).
     fn add_questionnaires(&self, view: &mut Value, live: &LiveSession) {
         if live.ended() && !self.questionnaires.is_empty() {
-            let answered: Vec<String> = live.answers.iter().map(|(q, i, _)| format!("{q}/{i}")).collect();
+            let stored = live.stored_answers();
             view["questionnaires"] = json!(self.questionnaires);
-            view["answered"] = json!(answered);
+            view["answered"] = json!(stored.keys().collect::<Vec<_>>());
+            view["stored_answers"] = Value::Object(stored);
         }
     }
 
@@ -431,7 +433,7 @@ impl App {
         if self.consent.is_some() && !row.consent {
             return Err(error(StatusCode::FORBIDDEN, "accept the consent form first"));
         }
-        if let WireEvent::Answer { questionnaire, item, value } = &wire {
+        if let WireEvent::Answer { questionnaire, item, value, .. } = &wire {
             questionnaire::check_answer(&self.questionnaires, questionnaire, item, value)
                 .map_err(|e| error(StatusCode::BAD_REQUEST, e))?;
         }
@@ -439,6 +441,19 @@ impl App {
         let mut live = lock(&live);
         if live.session.ended() && !matches!(wire, WireEvent::Answer { .. }) {
             return Err(error(StatusCode::CONFLICT, "the session has ended: nothing more is taken"));
+        }
+        // An answer already stored, sent again (a double click, a resend after a lost reply):
+        // nothing changes and nothing is stored, so an item has one answer however often it is
+        // sent; the reply says so.
+        if let WireEvent::Answer { questionnaire, item, value, .. } = &wire {
+            if live.session.ended() && live.session.stored_answer(questionnaire, item) == Some(value) {
+                let mut view = live.session.view();
+                self.add_questionnaires(&mut view, &live.session);
+                view["ok"] = json!(true);
+                view["unchanged"] = json!(true);
+                view["seq"] = json!(live.session.n_events);
+                return Ok(view);
+            }
         }
         // A demonstration belongs to the page that began it: input of another page (a reload,
         // a second tab) cuts it off first, so two drags are never joined.

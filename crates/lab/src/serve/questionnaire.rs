@@ -172,6 +172,18 @@ pub enum AnswerValue {
     Text(String),
 }
 
+impl AnswerValue {
+    /// The value as a person reads it in a message: a number as written, text quoted (cut
+    /// after 40 characters).
+    pub fn shown(&self) -> String {
+        match self {
+            Self::Number(v) => v.to_string(),
+            Self::Text(t) if t.chars().count() > 40 => format!("{:?}...", t.chars().take(40).collect::<String>()),
+            Self::Text(t) => format!("{t:?}"),
+        }
+    }
+}
+
 /// Checks an answer against the study's questionnaires: the item exists and the value fits it.
 pub fn check_answer(all: &[Questionnaire], questionnaire: &str, item: &str, value: &AnswerValue) -> Result<(), String> {
     let q = all
@@ -212,60 +224,77 @@ pub fn check_answer(all: &[Questionnaire], questionnaire: &str, item: &str, valu
     }
 }
 
+/// The ids of the NASA-TLX scales.
+fn is_tlx_scale(item: &str) -> bool {
+    nasa_tlx().iter().any(|i| i.id == item)
+}
+
 /// Per condition, questionnaire and item: how many answered, and for numbers their median and
-/// quartiles (the last answer of each session counts). With NASA-TLX, also the raw TLX (the mean
-/// of the six scales) of each session that answered all six.
+/// quartiles (the stored answer of each session counts: its last revision). With NASA-TLX, also
+/// the raw TLX (the mean of the six scales) of each session that answered all six, summarised
+/// per condition; and one row per session that answered any scale, with its raw TLX (none when
+/// a scale is unanswered: the TLX of an incomplete form is not computed). Summary rows have
+/// `session` null and no `value`; a session's row has its `session`, the scales it answered as
+/// `answers` and its raw TLX as `value`.
 pub fn summarise(sessions: &[SessionProgress]) -> Vec<Value> {
     use std::collections::BTreeMap;
     // (condition, questionnaire, item) -> the numbers, and the count of answers.
     let mut numbers: BTreeMap<(String, String, String), (Vec<f64>, usize)> = BTreeMap::new();
+    let mut per_session = Vec::new();
     for s in sessions {
         let mut last: BTreeMap<(&str, &str), &AnswerValue> = BTreeMap::new();
         for (q, item, value) in &s.answers {
             last.insert((q.as_str(), item.as_str()), value);
         }
-        let mut tlx: Vec<(&str, f64)> = Vec::new();
+        let mut tlx: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
         for ((q, item), value) in &last {
             let entry = numbers.entry((s.condition.clone(), q.to_string(), item.to_string())).or_default();
             entry.1 += 1;
             if let AnswerValue::Number(v) = value {
                 entry.0.push(*v);
-                if nasa_tlx().iter().any(|i| i.id == *item) {
-                    tlx.push((q, *v));
+                if is_tlx_scale(item) {
+                    tlx.entry(q).or_default().push(*v);
                 }
             }
         }
-        let mut by_q: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
-        for (q, v) in tlx {
-            by_q.entry(q).or_default().push(v);
-        }
-        for (q, values) in by_q.into_iter().filter(|(_, v)| v.len() == 6) {
-            let entry = numbers.entry((s.condition.clone(), q.to_string(), "raw_tlx".to_string())).or_default();
-            entry.1 += 1;
-            entry.0.push(values.iter().sum::<f64>() / 6.0);
+        for (q, values) in tlx {
+            let raw = (values.len() == 6).then(|| values.iter().sum::<f64>() / 6.0);
+            if let Some(raw) = raw {
+                let entry = numbers.entry((s.condition.clone(), q.to_string(), "raw_tlx".to_string())).or_default();
+                entry.1 += 1;
+                entry.0.push(raw);
+            }
+            per_session
+                .push(json!({"condition": s.condition, "session": s.session, "questionnaire": q, "item": "raw_tlx",
+                                    "answers": values.len(), "value": raw}));
         }
     }
-    numbers
+    let mut rows: Vec<Value> = numbers
         .into_iter()
         .map(|((condition, questionnaire, item), (values, n))| {
             let s = Summary::of(&values);
-            json!({"condition": condition, "questionnaire": questionnaire, "item": item, "answers": n,
+            json!({"condition": condition, "session": null, "questionnaire": questionnaire, "item": item, "answers": n,
                    "median": s.map(|s| s.median), "p25": s.map(|s| s.p25), "p75": s.map(|s| s.p75)})
         })
-        .collect()
+        .collect();
+    rows.extend(per_session);
+    rows
 }
 
-/// [`summarise`] as CSV.
+/// [`summarise`] as CSV: the summary rows (session empty), then each session's raw TLX.
 pub fn to_csv(rows: &[Value]) -> String {
-    let mut out = String::from("condition,questionnaire,item,answers,median,p25,p75\n");
+    let mut out = String::from("condition,session,questionnaire,item,answers,value,median,p25,p75\n");
     let num = |v: &Value| v.as_f64().map_or(String::new(), |x| x.to_string());
+    let text = |v: &Value| v.as_str().unwrap_or("").replace('"', "\"\"");
     for r in rows {
         out.push_str(&format!(
-            "\"{}\",\"{}\",\"{}\",{},{},{},{}\n",
-            r["condition"].as_str().unwrap_or("").replace('"', "\"\""),
-            r["questionnaire"].as_str().unwrap_or("").replace('"', "\"\""),
-            r["item"].as_str().unwrap_or("").replace('"', "\"\""),
+            "\"{}\",{},\"{}\",\"{}\",{},{},{},{},{}\n",
+            text(&r["condition"]),
+            r["session"].as_i64().map_or(String::new(), |s| s.to_string()),
+            text(&r["questionnaire"]),
+            text(&r["item"]),
             r["answers"],
+            num(&r["value"]),
             num(&r["median"]),
             num(&r["p25"]),
             num(&r["p75"])
@@ -314,14 +343,36 @@ mod tests {
             list.push(("w".into(), "note".into(), AnswerValue::Text("ok".into())));
             list
         };
-        let session = |answers| SessionProgress { condition: "a".into(), answers, ..SessionProgress::default() };
-        let rows = summarise(&[session(answers(90.0)), session(answers(30.0))]);
-        let find = |item: &str| rows.iter().find(|r| r["item"] == item).unwrap().clone();
+        let session = |session, answers| SessionProgress {
+            session,
+            condition: "a".into(),
+            answers,
+            ..SessionProgress::default()
+        };
+        let mut incomplete = answers(60.0);
+        incomplete.remove(1);
+        let rows = summarise(&[session(1, answers(90.0)), session(2, answers(30.0)), session(3, incomplete)]);
+        let find = |item: &str| rows.iter().find(|r| r["item"] == item && r["session"].is_null()).unwrap().clone();
         assert_eq!(find("mental")["median"], 60.0);
-        assert_eq!(find("note")["answers"], 2);
+        assert_eq!(find("note")["answers"], 3);
         assert_eq!(find("note")["median"], Value::Null);
         assert_eq!(find("raw_tlx")["answers"], 2);
         assert_eq!(find("raw_tlx")["median"], 35.0, "(40 + 30) / 2: the mean of six scales, per session");
-        assert!(to_csv(&rows).starts_with("condition,questionnaire,item,answers,median,p25,p75\n\"a\",\"w\","));
+        let mine: Vec<(i64, u64, Option<f64>)> = rows
+            .iter()
+            .filter(|r| !r["session"].is_null())
+            .map(|r| (r["session"].as_i64().unwrap(), r["answers"].as_u64().unwrap(), r["value"].as_f64()))
+            .collect();
+        assert_eq!(
+            mine,
+            vec![(1, 6, Some(40.0)), (2, 6, Some(30.0)), (3, 5, None)],
+            "each session's raw TLX, none for five scales of six"
+        );
+        let csv = to_csv(&rows);
+        assert!(
+            csv.starts_with("condition,session,questionnaire,item,answers,value,median,p25,p75\n\"a\",,\"w\","),
+            "{csv}"
+        );
+        assert!(csv.contains("\n\"a\",1,\"w\",\"raw_tlx\",6,40,,,\n\"a\",2,\"w\",\"raw_tlx\",6,30,,,\n\"a\",3,\"w\",\"raw_tlx\",5,,,,\n"), "{csv}");
     }
 }

@@ -284,6 +284,9 @@ pub enum WireEvent {
         /// on, e.g. in another tab of the same session).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         episode: Option<usize>,
+        /// Instruction: the step the page shows (as `at` of a reward).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
     },
     /// Apprenticeship: begin a trace, from the episode's (or the question's) start; answering a
     /// question of a `teacher-chooses-start` condition, from `start` if given.
@@ -308,21 +311,35 @@ pub enum WireEvent {
     Advance {
         /// 1 to 50.
         steps: usize,
+        /// The step the page shows (as `at` of a reward).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
     },
     /// Instruction: a reward for the previous step.
     Reward {
         /// In [-10, 10].
         value: f64,
+        /// The step the page shows (the session's steps so far): refused if the session is at
+        /// another (another page of the session moved it on), so that no input is applied to a
+        /// state the person did not see.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
     },
     /// Instruction: the action to take now.
     Action {
         /// 0 left, 1 stay, 2 right.
         action: usize,
+        /// The step the page shows (as `at` of a reward).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
     },
     /// Instruction: the cluster this state joins.
     Cluster {
         /// 0 to 9.
         cluster: usize,
+        /// The step the page shows (as `at` of a reward).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
     },
     /// Demonstration: the cursor's position at the next sample time.
     Sample {
@@ -368,6 +385,11 @@ pub enum WireEvent {
         item: String,
         /// The answer.
         value: AnswerValue,
+        /// A change of an answer already stored (refused without it, so that a page reloaded
+        /// with an old form never overwrites an answer unasked; refused with it where there is
+        /// nothing to change).
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        revise: bool,
     },
 }
 
@@ -414,8 +436,11 @@ pub struct LiveSession {
     pub n_events: usize,
     /// Events refused.
     pub n_refused: usize,
-    /// Questionnaire answers given after the end: (questionnaire, item, value), in order.
+    /// Questionnaire answers given after the end: (questionnaire, item, value), in order, a
+    /// revision after the answer it changes (the last one of an item is its answer).
     pub answers: Vec<(String, String, AnswerValue)>,
+    /// How many of [`Self::answers`] are revisions.
+    pub revisions: usize,
     /// Whether the session is in its practice phase (its machine then is the practice's).
     pub practicing: bool,
     seed: u64,
@@ -511,6 +536,7 @@ impl LiveSession {
             n_events: 0,
             n_refused: 0,
             answers: Vec::new(),
+            revisions: 0,
             practicing,
             practice_events: 0,
             seed,
@@ -652,9 +678,22 @@ impl LiveSession {
         if self.practicing && *event == W::End {
             return Err("end: this is the practice; start the study first".into());
         }
-        if let W::Answer { questionnaire, item, value } = event {
+        if let W::Answer { questionnaire, item, value, revise } = event {
             if !self.ended() {
                 return Err("answer: the questionnaires come once the session has ended".into());
+            }
+            match (self.stored_answer(questionnaire, item), revise) {
+                (Some(old), false) => {
+                    return Err(format!(
+                        "answer: {questionnaire}/{item} is already answered ({}); a change is sent as a revision (\"revise\": true)",
+                        old.shown()
+                    ))
+                }
+                (None, true) => {
+                    return Err(format!("answer: {questionnaire}/{item} has no answer to revise: send it as an answer"))
+                }
+                (Some(_), true) => self.revisions += 1,
+                (None, false) => {}
             }
             self.answers.push((questionnaire.clone(), item.clone(), value.clone()));
             return Ok(());
@@ -665,7 +704,7 @@ impl LiveSession {
                 // A decision about the episode the page shows: refused if the session is at
                 // another one (another page of the session moved on), so that no one declines,
                 // or traces after, an episode they have not seen.
-                if let W::Decline { episode: Some(shown) } | W::StartTrace { episode: Some(shown), .. } = *event {
+                if let W::Decline { episode: Some(shown), .. } | W::StartTrace { episode: Some(shown), .. } = *event {
                     let now = s.counters().episodes;
                     if shown != now {
                         return Err(format!(
@@ -687,12 +726,28 @@ impl LiveSession {
                 s.apply(&e).map_err(|e| e.to_string())
             }
             Machine::Instruction(s) => {
+                // An input names the step the page shows: refused if the session is at another
+                // (another page of this session moved on), so none lands on a state not seen.
+                if let W::Advance { at: Some(shown), .. }
+                | W::Reward { at: Some(shown), .. }
+                | W::Action { at: Some(shown), .. }
+                | W::Cluster { at: Some(shown), .. }
+                | W::Decline { at: Some(shown), .. } = *event
+                {
+                    let now = s.counters().steps;
+                    if shown != now {
+                        return Err(format!(
+                            "{}: this page showed step {shown}, but the session is at step {now} (another page of this session moved on): here it is",
+                            wire_name(event)
+                        ));
+                    }
+                }
                 let e = match *event {
-                    W::Advance { steps } => InstructionEvent::Advance(steps),
-                    W::Reward { value } => InstructionEvent::Give(Intervention::Reward(value)),
-                    W::Action { action } => InstructionEvent::Give(Intervention::Action(action)),
-                    W::Cluster { cluster } => InstructionEvent::Give(Intervention::Cluster(cluster)),
-                    W::Decline { episode: None } => InstructionEvent::Decline,
+                    W::Advance { steps, .. } => InstructionEvent::Advance(steps),
+                    W::Reward { value, .. } => InstructionEvent::Give(Intervention::Reward(value)),
+                    W::Action { action, .. } => InstructionEvent::Give(Intervention::Action(action)),
+                    W::Cluster { cluster, .. } => InstructionEvent::Give(Intervention::Cluster(cluster)),
+                    W::Decline { episode: None, .. } => InstructionEvent::Decline,
                     W::End => InstructionEvent::End,
                     _ => return not_here(),
                 };
@@ -733,6 +788,20 @@ impl LiveSession {
         }
     }
 
+    /// The answer stored for an item (its last revision), if any.
+    pub fn stored_answer(&self, questionnaire: &str, item: &str) -> Option<&AnswerValue> {
+        self.answers.iter().rev().find(|(q, i, _)| q == questionnaire && i == item).map(|(_, _, v)| v)
+    }
+
+    /// Each answered item's stored answer, keyed `questionnaire/item`.
+    pub fn stored_answers(&self) -> serde_json::Map<String, Value> {
+        let mut out = serde_json::Map::new();
+        for (q, i, v) in &self.answers {
+            out.insert(format!("{q}/{i}"), json!(v));
+        }
+        out
+    }
+
     /// Whether the session has ended.
     pub fn ended(&self) -> bool {
         !self.practicing && self.machine_ended()
@@ -756,14 +825,14 @@ impl LiveSession {
             Machine::Demonstration(s) => format!("{:?}", s.snapshot()),
         };
         format!(
-            "events={} refused={} practicing={} practice_events={} answers={:?} {state}",
-            self.n_events, self.n_refused, self.practicing, self.practice_events, self.answers
+            "events={} refused={} practicing={} practice_events={} answers={:?} revisions={} {state}",
+            self.n_events, self.n_refused, self.practicing, self.practice_events, self.answers, self.revisions
         )
     }
 
     /// The session's metrics: counters, interactions used and left, the result so far.
     pub fn metrics(&self) -> Value {
-        let base = json!({"study": self.config.kind(), "events": self.n_events, "refused": self.n_refused, "ended": self.ended(), "answers": self.answers.len(),
+        let base = json!({"study": self.config.kind(), "events": self.n_events, "refused": self.n_refused, "ended": self.ended(), "answers": self.answers.len() - self.revisions, "revisions": self.revisions,
             "practice": self.practicing, "practice_events": self.practice_events});
         let mut m = match &self.machine {
             Machine::Apprenticeship(s) => {
@@ -906,6 +975,14 @@ impl LiveSession {
                     "question": s.question(),
                     "suggestion": s.suggestion().map(|g| json!({"start": g.start, "unknown_pairs": g.unknown_pairs, "unknown_pairs_from_asked": g.unknown_pairs_from_asked})),
                     "may_choose_start": s.config().initiative == help_mdp::apprenticeship::Initiative::AgentTeacherChoosesStart,
+                    "initiative": match s.config().initiative {
+                        help_mdp::apprenticeship::Initiative::Teacher => "teacher",
+                        help_mdp::apprenticeship::Initiative::Agent => "agent",
+                        help_mdp::apprenticeship::Initiative::AgentTeacherChoosesStart => "teacher-chooses-start",
+                    },
+                    // The agent's own episodes since the person's last input (with the agent's
+                    // initiative, those it played before asking again), for the page to show.
+                    "played": s.played().iter().map(|e| json!({"start": e.start, "steps": steps(e)})).collect::<Vec<_>>(),
                 })
             }
             Machine::Instruction(s) => {
@@ -1313,7 +1390,7 @@ mod tests {
         let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5, practice: false };
         let mut live = LiveSession::build(&config, 1).unwrap();
         let before = live.fingerprint();
-        assert!(live.apply(&WireEvent::Advance { steps: 1 }).unwrap_err().contains("not an input"));
+        assert!(live.apply(&WireEvent::Advance { steps: 1, at: None }).unwrap_err().contains("not an input"));
         assert_eq!(live.n_refused, 1);
         assert!(live.fingerprint().ends_with(before.split_once(' ').unwrap().1.split_once(' ').unwrap().1));
     }

@@ -195,6 +195,8 @@ pub struct ApprenticeshipSnapshot {
     pub curve: Vec<ApprenticeshipPoint>,
     /// The last agent episode.
     pub episode: Episode,
+    /// The agent's own episodes since the person's last input.
+    pub played: Vec<Episode>,
     /// The trace being driven, if any.
     pub trace: Option<Trace>,
     /// The agent's greedy policy.
@@ -213,6 +215,8 @@ pub struct ApprenticeshipSession {
     protocol: Box<Protocol>,
     phase: ApprenticeshipPhase,
     episode: Episode,
+    /// The agent's own episodes since the person's last input ([`Self::played`]).
+    played: Vec<Episode>,
     trace: Option<Trace>,
     /// The phase a trace returns to when abandoned (the review or the question it answers).
     before_trace: ApprenticeshipPhase,
@@ -226,6 +230,36 @@ pub struct ApprenticeshipSession {
 impl std::fmt::Debug for ApprenticeshipSession {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ApprenticeshipSession").field("phase", &self.phase).field("counters", &self.counters).finish()
+    }
+}
+
+/// The environment as the agent's own episodes see it: the same dynamics, every step kept (the
+/// protocol keeps no episode it does not put up for review).
+struct Recording<'a> {
+    env: &'a (dyn Environment + Send + Sync),
+    steps: std::cell::RefCell<Vec<help_mdp::Transition>>,
+}
+
+impl Environment for Recording<'_> {
+    fn n_states(&self) -> usize {
+        self.env.n_states()
+    }
+    fn n_actions(&self) -> usize {
+        self.env.n_actions()
+    }
+    fn reset(&self, rng: &mut Rng) -> usize {
+        self.env.reset(rng)
+    }
+    fn step(&self, state: usize, action: usize, rng: &mut Rng) -> help_mdp::Transition {
+        let t = self.env.step(state, action, rng);
+        self.steps.borrow_mut().push(t);
+        t
+    }
+    fn action_name(&self, action: usize) -> String {
+        self.env.action_name(action)
+    }
+    fn check(&self, state: usize, action: usize) -> Result<(), MdpError> {
+        self.env.check(state, action)
     }
 }
 
@@ -269,6 +303,7 @@ impl ApprenticeshipSession {
             protocol: Box::new(protocol),
             phase: ApprenticeshipPhase::Review,
             episode: Episode::new(0),
+            played: Vec::new(),
             trace: None,
             before_trace: ApprenticeshipPhase::Review,
             last_shown: 0,
@@ -313,6 +348,13 @@ impl ApprenticeshipSession {
         &self.curve
     }
 
+    /// The agent's own episodes since the person's last input, in order: with the agent's
+    /// initiative, those it played (judged, not reviewed) before it asked again or the session
+    /// ended; with the thesis's, the episode under review.
+    pub fn played(&self) -> &[Episode] {
+        &self.played
+    }
+
     /// The last episode the agent played (what the person reviews).
     pub fn episode(&self) -> &Episode {
         &self.episode
@@ -353,6 +395,7 @@ impl ApprenticeshipSession {
             counters: self.counters,
             curve: self.curve.clone(),
             episode: self.episode.clone(),
+            played: self.played.clone(),
             trace: self.trace.clone(),
             policy: self.agent.greedy_policy(),
         }
@@ -518,11 +561,28 @@ impl ApprenticeshipSession {
     }
 
     /// Plays one agent episode and waits for the review, or ends when the protocol is done.
+    /// With the agent's initiative the agent plays on (every episode judged, none reviewed)
+    /// until it asks or the protocol is done; the episodes it played are kept ([`Self::played`]).
     fn play_episode(&mut self) -> Result<(), SessionError> {
-        let mut world = World { env: self.env.as_ref(), agent: self.agent.as_mut(), evaluator: &self.evaluator };
+        let recording = Recording { env: self.env.as_ref(), steps: std::cell::RefCell::default() };
+        let records_before = self.protocol.outcome().records.len();
+        let mut world = World { env: &recording, agent: self.agent.as_mut(), evaluator: &self.evaluator };
         let mut phase = self.protocol.phase();
         while phase == Phase::Acting {
             phase = self.protocol.play_episode(&mut world, &mut self.rng).map_err(learner_error)?;
+        }
+        // The agent's steps, cut into episodes by the protocol's own records of those it played
+        // (their starts and lengths); steps left over are the episode waiting for review.
+        let steps = recording.steps.into_inner();
+        let mut rest = steps.as_slice();
+        self.played.clear();
+        for record in &self.protocol.outcome().records[records_before..] {
+            let (these, after) = rest.split_at(record.length.min(rest.len()));
+            self.played.push(Episode { start: record.start, transitions: these.to_vec() });
+            rest = after;
+        }
+        if let (false, Some(e)) = (rest.is_empty(), self.protocol.episode()) {
+            self.played.push(Episode { start: e.start, transitions: rest.to_vec() });
         }
         match phase {
             Phase::Done => self.phase = ApprenticeshipPhase::Ended,
@@ -637,6 +697,7 @@ mod tests {
         let s = session(3, config());
         assert_eq!(s.phase(), ApprenticeshipPhase::Review);
         assert_eq!(s.counters().episodes, 1);
+        assert_eq!(s.played(), std::slice::from_ref(s.episode()), "the episode under review");
         assert_eq!(s.counters().agent_steps, s.episode().len());
         assert!(s.episode().len() <= 10);
     }
@@ -799,6 +860,18 @@ mod tests {
         assert_eq!(s.outcome().effort.traces, 1);
         assert_eq!(s.outcome().effort.episodes_reviewed, 0, "no episode is reviewed");
         assert!(s.counters().episodes >= 1, "the episode from that start played");
+        // The episodes the agent played on its own after the answer are kept, whole: the first
+        // from the start asked about, each a chain of steps, as many steps as the agent took.
+        let played = s.played();
+        assert_eq!(played.len(), s.counters().episodes);
+        assert_eq!(played[0].start, start);
+        assert_eq!(played.iter().map(Episode::len).sum::<usize>(), s.counters().agent_steps);
+        for (e, r) in played.iter().zip(&s.outcome().records) {
+            assert_eq!((e.start, e.len(), e.total_reward()), (r.start, r.length, r.total_reward));
+            for w in e.transitions.windows(2) {
+                assert_eq!(w[0].next_state, w[1].state);
+            }
+        }
         if s.phase() == ApprenticeshipPhase::Question {
             s.apply(&ApprenticeshipEvent::Decline).unwrap();
             assert_eq!(s.outcome().effort.questions_declined, 1);
