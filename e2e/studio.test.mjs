@@ -10,7 +10,8 @@
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { spawn, execFileSync } from "node:child_process";
-import { mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
+import { mkdtempSync, readFileSync, rmSync, symlinkSync, writeFileSync } from "node:fs";
+import { createServer } from "node:http";
 import { tmpdir } from "node:os";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
@@ -405,6 +406,30 @@ test("two tabs of one session: a decision about an episode the session has left 
   await a.page.close(); await b.page.close();
 });
 
+test("two tabs of one session: a move of a trace the session has left is refused, never added to the next trace", async () => {
+  const a = await openExtra("taxi-mbp");
+  const b = { ...a, page: await context.newPage() };
+  await setSpeed(a.page, 30);
+  await reviewing(a.page);
+  await a.page.keyboard.press("t");
+  await settle(a, (v) => v.metrics.phase === "tracing", "a's trace");
+  // Tab b opens on a's trace of episode 1; a hands it over and begins a trace of episode 2.
+  await b.page.goto(base + a.path);
+  await b.page.waitForFunction(() => /Your trace/.test(document.getElementById("phase").textContent), null, { timeout: 10_000 });
+  await a.page.keyboard.press("ArrowUp");
+  await a.page.keyboard.press("Enter");
+  await settle(a, (v) => v.metrics.traces === 1 && v.metrics.phase === "review", "the next episode");
+  await reviewing(a.page);
+  await a.page.keyboard.press("t");
+  let v = await settle(a, (v) => v.metrics.phase === "tracing" && v.world.episode_number === 2, "a's second trace");
+  // b still shows the first trace: its move names episode 1 and is refused.
+  await b.page.keyboard.press("ArrowDown");
+  await b.page.waitForFunction(() => /this page showed episode 1, but the session is at episode 2/.test(document.getElementById("message").textContent), null, { timeout: 10_000 });
+  v = await view(a);
+  assert.equal(v.world.trace.steps.length, 0, "nothing added to the second trace");
+  await a.page.close(); await b.page.close();
+});
+
 // (Waits for the review's words as the old page said them too, so that this test fails on the
 // old page for what it did, not for the words.)
 const waitReview = (page) => page.waitForFunction(() => /Did the agent do well/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
@@ -592,6 +617,7 @@ test("instruction, directive: pause with space, give an action with an arrow", a
   await drive(s, 4);
   await page.keyboard.press("ArrowRight");
   await settle(s, (v) => v.metrics.actions === 2, "the second action");
+  assert.equal(await page.locator('#counters dd[data-key="practice_events"]').count(), 0, "no practice, no practice counter");
   await finish(s, "instruction-directive");
   const inputs = s.sent.filter((e) => e.type !== "advance");
   assert.deepEqual(inputs.map(({ at, ...e }) => e), [{ type: "action", action: 0 }, { type: "action", action: 2 }]);
@@ -1010,7 +1036,51 @@ test("websocket errors use the HTTP API's words; an over-long message gets a JSO
   const r = await fetch(base + `/api/s/${created.token}/event`, { method: "POST", body: over });
   assert.equal(r.status, 413);
   assert.match((await r.json()).error, /too long/);
+  // Over 64 KB (more than the websocket layer reads): the same JSON error and close 1009.
+  const huge = await page.evaluate((size) => new Promise((resolve) => {
+    const ws = new WebSocket("ws://" + location.host + "/ws/" + location.pathname.split("/").pop());
+    const replies = [];
+    ws.onopen = () => ws.send(JSON.stringify({ type: "advance", steps: 1, pad: "x".repeat(size) }));
+    ws.onmessage = (m) => replies.push(JSON.parse(m.data));
+    ws.onclose = (e) => resolve({ replies, code: e.code, reason: e.reason });
+  }), 100_000);
+  assert.equal(huge.replies.length, 1, JSON.stringify(huge));
+  assert.match(huge.replies[0].error, /too long: at most 4096/);
+  assert.equal(huge.code, 1009);
   await page.close();
+});
+
+test("the server: no page of another site opens a session's websocket; a symlink to the database is the same database", async () => {
+  const created = await api("POST", "/api/r/participants", { condition: "highway-directive" });
+  extraSessions += 1;
+  // A page of another origin (a web server of its own on another port) tries the session's socket.
+  const foreign = createServer((req, res) => { res.writeHead(200, { "content-type": "text/html" }); res.end("<!doctype html><title>elsewhere</title>"); });
+  await new Promise((r) => foreign.listen(0, "127.0.0.1", r));
+  const page = await context.newPage();
+  await page.goto(`http://127.0.0.1:${foreign.address().port}/`);
+  const attempt = (p, url) => p.evaluate((u) => new Promise((resolve) => {
+    const ws = new WebSocket(u);
+    // The view asked for with spaces in the JSON (valid JSON, so no error).
+    ws.onopen = () => { ws.send('{ "type" : "view" }'); };
+    ws.onmessage = (m) => { const v = JSON.parse(m.data); resolve(v.world ? "open" : "error: " + v.error); ws.close(); };
+    ws.onclose = (e) => resolve("closed " + e.code);
+  }), url);
+  const url = base.replace("http://", "ws://") + "/ws/" + created.token;
+  assert.equal(await attempt(page, url), "closed 1006", "refused before the upgrade");
+  foreign.close();
+  // The studio's own page opens it.
+  await page.goto(base + created.path);
+  await page.waitForFunction(() => document.querySelector("#counters dd") !== null);
+  assert.equal(await attempt(page, url), "open");
+  await page.close();
+  // A second server on a symlink to the database refuses to start, as on the database's own path.
+  const link = path.join(work, "link.db");
+  symlinkSync(db, link);
+  let refused = "";
+  try {
+    execFileSync(HELPLAB, ["serve", "--addr", "127.0.0.1:0", "--db", link, "--study", studyFile], { encoding: "utf8", stdio: "pipe", timeout: 20_000 });
+  } catch (e) { refused = String(e.stderr); }
+  assert.match(refused, /in use by another studio server/);
 });
 
 test("practice: a practice phase is said, logged and not counted; the person starts the study", async () => {
@@ -1034,6 +1104,7 @@ test("practice: a practice phase is said, logged and not counted; the person sta
   await page.keyboard.press("ArrowRight");
   v = await settle(s, (v) => v.metrics.actions === 1, "the counted action");
   assert.ok(v.metrics.practice_events >= 5, `${v.metrics.practice_events} practice events`);
+  assert.equal(await counter(s, "practice_events", String(v.metrics.practice_events - 1)), String(v.metrics.practice_events - 1), "start_study is not a practice input");
   const [, ...events] = helplab("sessions", "export", String(created.session)).trim().split("\n").map((l) => JSON.parse(l));
   const marks = events.map((e) => e.practice);
   assert.equal(marks.indexOf(false), events.findIndex((e) => e.event.type === "start_study") + 1, "every event marked practice or not");

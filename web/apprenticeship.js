@@ -140,7 +140,9 @@
     } else {
       const start = chosenStart(v);
       const which = { suggested: "the start it suggests", asked: "the start it asks about", picked: "the start you picked" }[choice];
-      draw(start, "The agent asks about a start it is not sure of, and suggests another. Shown: " + which + ". Give a trace from it (T), choose another start below, or decline (N).");
+      const g = v.world.suggestion;
+      const suggests = !g ? "" : g.start === v.world.question ? ", and suggests a trace from that start itself" : ", and suggests another";
+      draw(start, "The agent asks about a start it is not sure of" + suggests + ". Shown: " + which + ". Give a trace from it (T), choose another start below, or decline (N).");
     }
     if (v.metrics.interactions_left === 0) message("No traces left: decline, or end the session.");
   }
@@ -182,8 +184,10 @@
     if (key !== played.key) { played.key = key; played.at = -1; played.cursor = 0; }
     const steps = list.reduce((n, e) => n + e.steps.length, 0);
     const first = v.world.episode_number - list.length + 1;
-    $("played-title").textContent = "Since your last input the agent played " + (list.length === 1 ? "1 episode" : list.length + " episodes") +
-      " on its own (" + steps + " steps; episode" + (list.length === 1 ? " " + first : "s " + first + " to " + v.world.episode_number) + ").";
+    const count = v.world.played_count || list.length;
+    $("played-title").textContent = "Since your last input the agent played " + (count === 1 ? "1 episode" : count + " episodes") +
+      " on its own (" + (count > list.length ? "the last " + list.length + " here, " : "") + steps + " steps; episode" +
+      (list.length === 1 ? " " + first : "s " + first + " to " + v.world.episode_number) + ").";
     $("played-prev").disabled = played.at === 0;
     $("played-next").disabled = played.at === list.length - 1;
     $("played-question").disabled = played.at === -1;
@@ -308,9 +312,11 @@
     }
     if (animating) return;
     let act = null;
-    if (phase === "tracing" && e.key in KEYS) act = () => send({ type: "move", action: KEYS[e.key] });
-    else if (phase === "tracing" && e.key === "Enter") act = () => send({ type: "finish_trace" });
-    else if (phase === "tracing" && e.key === "Escape") act = () => send({ type: "abandon_trace" });
+    // Every input names the episode on screen (refused if the session has moved on in another tab).
+    const episode = view.world.episode_number;
+    if (phase === "tracing" && e.key in KEYS) act = () => send({ type: "move", action: KEYS[e.key], episode });
+    else if (phase === "tracing" && e.key === "Enter") act = () => send({ type: "finish_trace", episode });
+    else if (phase === "tracing" && e.key === "Escape") act = () => send({ type: "abandon_trace", episode });
     else if ((phase === "review" || phase === "question") && (e.key === "t" || e.key === "T")) act = startTrace;
     else if ((phase === "review" || phase === "question") && (e.key === "n" || e.key === "N")) act = decline;
     else return;
@@ -328,8 +334,8 @@
   $("played-step").oninput = (e) => playedGo(played.at, Number(e.target.value));
   $("trace").onclick = startTrace;
   $("decline").onclick = decline;
-  $("finish").onclick = () => send({ type: "finish_trace" });
-  $("abandon").onclick = () => send({ type: "abandon_trace" });
+  $("finish").onclick = () => { if (view) send({ type: "finish_trace", episode: view.world.episode_number }); };
+  $("abandon").onclick = () => { if (view) send({ type: "abandon_trace", episode: view.world.episode_number }); };
   $("end").onclick = () => { if (confirm("End the session?")) send({ type: "end" }); };
   // Choosing the start: a radio button, or a click on the grid (the taxi's cell) and the two lists.
   for (const r of document.querySelectorAll('input[name="start-choice"]')) r.onchange = () => { choice = r.value; if (view) show(view); };

@@ -151,6 +151,12 @@ const HELP = (() => {
     for (const key of Object.keys(LABELS)) {
       if (!(key in m)) continue;
       let v = m[key];
+      if (key === "practice_events") {
+        // Only where there is a practice: its inputs so far, or (after it) those before
+        // start_study, which is not one of them.
+        if (!m.practice && !m.practice_events) continue;
+        v = m.practice ? m.events : Math.max(0, m.practice_events - 1);
+      }
       if (v === null) v = "no limit";
       if (key === "fraction_optimal") v = Math.round(100 * v) + "% of starts";
       const dt = document.createElement("dt"); dt.textContent = LABELS[key];

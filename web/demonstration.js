@@ -99,14 +99,16 @@
     if (moving) {
       const p = pos(e);
       const last = view.world.moves.length ? view.world.moves[view.world.moves.length - 1].step : 0;
-      send({ type: "move_object", object: moving, x: p[0], y: p[1], step: Math.max(last, Math.min(movedAt, view.world.reproduction.length)) });
+      send({ type: "move_object", object: moving, x: p[0], y: p[1], step: Math.max(last, Math.min(movedAt, view.world.reproduction.length)), at: view.metrics.reproductions });
       moving = null;
     }
   });
-  $("discard").onclick = () => send({ type: "discard_demo" });
-  $("learn").onclick = () => { message("Learning..."); send({ type: "learn" }); };
-  $("again").onclick = () => send({ type: "reproduce" });
-  $("more").onclick = () => send({ type: "demonstrate" });
+  // Every input names what the page shows (the demonstrations recorded, or the reproductions
+  // run): the server refuses it if the session has moved on in another tab.
+  $("discard").onclick = () => { if (view) send({ type: "discard_demo", at: view.metrics.demos }); };
+  $("learn").onclick = () => { if (!view) return; message("Learning..."); send({ type: "learn", at: view.metrics.demos }); };
+  $("again").onclick = () => { if (view) send({ type: "reproduce", at: view.metrics.reproductions }); };
+  $("more").onclick = () => { if (view) send({ type: "demonstrate", at: view.metrics.reproductions }); };
   $("end").onclick = () => { if (confirm("End the session?")) send({ type: "end" }); };
   connect(onView);
 })();

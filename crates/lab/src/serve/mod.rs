@@ -100,6 +100,8 @@ struct App {
     consent: Option<String>,
     conditions: Vec<ConditionEntry>,
     questionnaires: Vec<questionnaire::Questionnaire>,
+    /// Origins besides the server's own whose pages may open a websocket.
+    allowed_origins: Vec<String>,
     /// Held while the server runs: a second server on the same database refuses to start.
     _lock: Mutex<rusqlite::Connection>,
 }
@@ -145,9 +147,18 @@ fn internal(e: impl std::fmt::Display) -> ApiError {
     error(StatusCode::INTERNAL_SERVER_ERROR, format!("server error: {e}"))
 }
 
-/// The lock file beside a database.
+/// The lock file beside a database: beside the database's own file, whatever path names it (a
+/// symlink, a relative path, `..`), so that every path to one database names one lock.
 pub fn lock_path(db: &Path) -> PathBuf {
-    let mut name = db.as_os_str().to_owned();
+    let real = std::fs::canonicalize(db).unwrap_or_else(|_| {
+        // Not created yet: its directory resolved, its name as given.
+        let dir = db.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        match (std::fs::canonicalize(dir), db.file_name()) {
+            (Ok(dir), Some(name)) => dir.join(name),
+            _ => db.to_path_buf(),
+        }
+    });
+    let mut name = real.into_os_string();
     name.push(".lock");
     PathBuf::from(name)
 }
@@ -224,6 +235,7 @@ impl App {
                 consent: options.study.consent.clone(),
                 conditions,
                 questionnaires: options.study.questionnaires.clone(),
+                allowed_origins: options.study.allowed_origins.clone(),
                 _lock: Mutex::new(lock),
             },
             token,
@@ -457,7 +469,7 @@ impl App {
         }
         // A demonstration belongs to the page that began it: input of another page (a reload,
         // a second tab) cuts it off first, so two drags are never joined.
-        let demo_input = matches!(wire, WireEvent::Sample { .. } | WireEvent::EndDemo | WireEvent::DiscardDemo);
+        let demo_input = matches!(wire, WireEvent::Sample { .. } | WireEvent::EndDemo | WireEvent::DiscardDemo { .. });
         let notice = if conn != 0 && demo_input { self.interrupt(row, &mut live, conn)? } else { None };
         let stored = serde_json::to_string(&wire).map_err(internal)?;
         let seq = live.session.n_events;
@@ -657,7 +669,32 @@ async fn participant_page(State(app): State<Shared>, UrlPath(token): UrlPath<Str
     }
 }
 
-async fn ws_handler(State(app): State<Shared>, UrlPath(token): UrlPath<String>, ws: WebSocketUpgrade) -> Response {
+/// Whether a websocket request comes from a page the studio serves: no `Origin` (not a
+/// browser), or one whose host is the request's own `Host`, or one of the study's
+/// `allowed_origins`. A page of another site cannot open a session's socket.
+fn origin_allowed(headers: &HeaderMap, allowed: &[String]) -> bool {
+    let Some(origin) = headers.get(header::ORIGIN) else { return true };
+    let Ok(origin) = origin.to_str() else { return false };
+    let host = headers.get(header::HOST).and_then(|h| h.to_str().ok());
+    let own = origin.split_once("://").is_some_and(|(scheme, rest)| {
+        matches!(scheme, "http" | "https") && host.is_some_and(|h| h.eq_ignore_ascii_case(rest))
+    });
+    own || allowed.iter().any(|a| a.eq_ignore_ascii_case(origin))
+}
+
+async fn ws_handler(
+    State(app): State<Shared>,
+    UrlPath(token): UrlPath<String>,
+    headers: HeaderMap,
+    ws: WebSocketUpgrade,
+) -> Response {
+    if !origin_allowed(&headers, &app.allowed_origins) {
+        return error(
+            StatusCode::FORBIDDEN,
+            "this page's origin may not open a studio session: open the participant's link itself (or add the origin to allowed_origins in the study file)",
+        )
+        .into_response();
+    }
     let check = {
         let app = app.clone();
         let token = token.clone();
@@ -682,7 +719,27 @@ async fn ws_loop(app: Shared, token: String, mut socket: WebSocket) {
         let (app, token) = (app.clone(), token.clone());
         tokio::task::spawn_blocking(move || app.connected(&token, conn)).await.ok().and_then(Result::ok).flatten()
     };
-    while let Some(Ok(message)) = socket.recv().await {
+    while let Some(received) = socket.recv().await {
+        let message = match received {
+            Ok(message) => message,
+            // Over [`MAX_FRAME_BYTES`]: the websocket layer stops reading it; the page still gets
+            // the error and the close with code 1009 that a message over the 4 KB limit gets.
+            Err(e) if is_too_long(&e) => {
+                let reply = error(
+                    StatusCode::PAYLOAD_TOO_LARGE,
+                    format!("message of more than {MAX_FRAME_BYTES} bytes is too long: at most {MAX_MESSAGE_BYTES}"),
+                )
+                .json();
+                let _ = socket.send(Message::Text(reply.to_string())).await;
+                let close = CloseFrame {
+                    code: close_code::SIZE,
+                    reason: format!("message too long: at most {MAX_MESSAGE_BYTES} bytes").into(),
+                };
+                let _ = socket.send(Message::Close(Some(close))).await;
+                break;
+            }
+            Err(_) => break,
+        };
         let text = match message {
             Message::Text(t) => t,
             Message::Close(_) => break,
@@ -708,7 +765,8 @@ async fn ws_loop(app: Shared, token: String, mut socket: WebSocket) {
         }
         let (app, token) = (app.clone(), token.clone());
         let reply = tokio::task::spawn_blocking(move || {
-            if text.trim() == r#"{"type":"view"}"# {
+            // `{"type":"view"}` asks for the view (in any JSON spelling: spaces are no error).
+            if text.len() < 64 && serde_json::from_str::<Value>(&text).is_ok_and(|v| v == json!({"type": "view"})) {
                 app.view(&token)
             } else {
                 app.event(&token, &text, conn)
@@ -727,6 +785,19 @@ async fn ws_loop(app: Shared, token: String, mut socket: WebSocket) {
             break;
         }
     }
+}
+
+/// Whether a websocket error is a message or frame over the size limit.
+fn is_too_long(e: &axum::Error) -> bool {
+    let mut source: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(err) = source {
+        let text = err.to_string();
+        if text.contains("Space limit exceeded") || text.contains("too long") || text.contains("too big") {
+            return true;
+        }
+        source = err.source();
+    }
+    false
 }
 
 /// The routes.

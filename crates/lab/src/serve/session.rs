@@ -268,6 +268,9 @@ impl SessionConfig {
     }
 }
 
+/// The most of the agent's own episodes a view carries (the last ones played).
+const MAX_PLAYED_SHOWN: usize = 50;
+
 /// The practice phase's seed, so that the practice is not a rehearsal of the counted session.
 fn practice_seed(seed: u64) -> u64 {
     (seed ^ 0x5052_4143_5449_4345) >> 1
@@ -302,11 +305,22 @@ pub enum WireEvent {
     Move {
         /// 0 south, 1 north, 2 east, 3 west, 4 pickup, 5 dropoff.
         action: usize,
+        /// The episode number the page shows (refused if the session has moved on).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        episode: Option<usize>,
     },
     /// Apprenticeship: hand over the trace.
-    FinishTrace,
+    FinishTrace {
+        /// The episode number the page shows (refused if the session has moved on).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        episode: Option<usize>,
+    },
     /// Apprenticeship: throw the trace away.
-    AbandonTrace,
+    AbandonTrace {
+        /// The episode number the page shows (refused if the session has moved on).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        episode: Option<usize>,
+    },
     /// Instruction: run this many steps.
     Advance {
         /// 1 to 50.
@@ -351,12 +365,22 @@ pub enum WireEvent {
     /// Demonstration: the demonstration is complete.
     EndDemo,
     /// Demonstration: throw the current demonstration away.
-    DiscardDemo,
+    DiscardDemo {
+        /// What the page shows: the demonstrations recorded for `discard_demo` and `learn`, the
+        /// reproductions run for the others (refused if the session is at another, e.g. moved
+        /// on in another tab of the same session).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
+    },
     /// Demonstration: the demonstration in progress was cut off (a reload, a lost connection, a
     /// restart) and is thrown away. Recorded by the server when a page connects, never sent.
     Interrupted,
     /// Demonstration: learn and reproduce.
-    Learn,
+    Learn {
+        /// What the page shows (as `at` of `discard_demo`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
+    },
     /// Demonstration: move an object while the reproduction runs.
     MoveObject {
         /// `file` or `bin`.
@@ -367,11 +391,22 @@ pub enum WireEvent {
         y: f64,
         /// The reproduction step it is moved at.
         step: usize,
+        /// What the page shows (as `at` of `discard_demo`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
     },
     /// Demonstration: another reproduction.
-    Reproduce,
+    Reproduce {
+        /// What the page shows (as `at` of `discard_demo`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
+    },
     /// Demonstration: back to demonstrating.
-    Demonstrate,
+    Demonstrate {
+        /// What the page shows (as `at` of `discard_demo`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
+    },
     /// Any study: end the session.
     End,
     /// Any study with a practice phase: the practice is over, the counted session starts.
@@ -704,7 +739,12 @@ impl LiveSession {
                 // A decision about the episode the page shows: refused if the session is at
                 // another one (another page of the session moved on), so that no one declines,
                 // or traces after, an episode they have not seen.
-                if let W::Decline { episode: Some(shown), .. } | W::StartTrace { episode: Some(shown), .. } = *event {
+                if let W::Decline { episode: Some(shown), .. }
+                | W::StartTrace { episode: Some(shown), .. }
+                | W::Move { episode: Some(shown), .. }
+                | W::FinishTrace { episode: Some(shown) }
+                | W::AbandonTrace { episode: Some(shown) } = *event
+                {
                     let now = s.counters().episodes;
                     if shown != now {
                         return Err(format!(
@@ -717,9 +757,9 @@ impl LiveSession {
                     W::Decline { .. } => ApprenticeshipEvent::Decline,
                     W::StartTrace { start: None, .. } => ApprenticeshipEvent::StartTrace,
                     W::StartTrace { start: Some(start), .. } => ApprenticeshipEvent::StartTraceFrom(start),
-                    W::Move { action } => ApprenticeshipEvent::Move(action),
-                    W::FinishTrace => ApprenticeshipEvent::FinishTrace,
-                    W::AbandonTrace => ApprenticeshipEvent::AbandonTrace,
+                    W::Move { action, .. } => ApprenticeshipEvent::Move(action),
+                    W::FinishTrace { .. } => ApprenticeshipEvent::FinishTrace,
+                    W::AbandonTrace { .. } => ApprenticeshipEvent::AbandonTrace,
                     W::End => ApprenticeshipEvent::End,
                     _ => return not_here(),
                 };
@@ -754,13 +794,31 @@ impl LiveSession {
                 s.apply(&e).map_err(|e| e.to_string())
             }
             Machine::Demonstration(s) => {
+                // An input names what the page shows (the demonstrations recorded, or the
+                // reproductions run): refused if the session is elsewhere (another tab moved on).
+                let c = s.counters();
+                let named = match *event {
+                    W::DiscardDemo { at: Some(at) } | W::Learn { at: Some(at) } => {
+                        Some((at, c.demos.used, "demonstrations recorded"))
+                    }
+                    W::MoveObject { at: Some(at), .. }
+                    | W::Reproduce { at: Some(at) }
+                    | W::Demonstrate { at: Some(at) } => Some((at, c.reproductions, "reproductions run")),
+                    _ => None,
+                };
+                if let Some((shown, now, what)) = named.filter(|(shown, now, _)| shown != now) {
+                    return Err(format!(
+                        "{}: this page showed {shown} {what}, but the session is at {now} (another page of this session moved on): here it is",
+                        wire_name(event)
+                    ));
+                }
                 let e = match *event {
                     W::Sample { x, y } => DemonstrationEvent::Sample { x, y },
                     W::EndDemo => DemonstrationEvent::EndDemo,
-                    W::DiscardDemo => DemonstrationEvent::DiscardDemo,
+                    W::DiscardDemo { .. } => DemonstrationEvent::DiscardDemo,
                     W::Interrupted => DemonstrationEvent::Interrupted,
-                    W::Learn => DemonstrationEvent::Learn,
-                    W::MoveObject { object, x, y, step } => DemonstrationEvent::MoveObject {
+                    W::Learn { .. } => DemonstrationEvent::Learn,
+                    W::MoveObject { object, x, y, step, .. } => DemonstrationEvent::MoveObject {
                         object: match object {
                             WireObject::File => DemoObject::File,
                             WireObject::Bin => DemoObject::Bin,
@@ -769,8 +827,8 @@ impl LiveSession {
                         y,
                         step,
                     },
-                    W::Reproduce => DemonstrationEvent::Reproduce,
-                    W::Demonstrate => DemonstrationEvent::Demonstrate,
+                    W::Reproduce { .. } => DemonstrationEvent::Reproduce,
+                    W::Demonstrate { .. } => DemonstrationEvent::Demonstrate,
                     W::End => DemonstrationEvent::End,
                     _ => return not_here(),
                 };
@@ -980,9 +1038,16 @@ impl LiveSession {
                         help_mdp::apprenticeship::Initiative::Agent => "agent",
                         help_mdp::apprenticeship::Initiative::AgentTeacherChoosesStart => "teacher-chooses-start",
                     },
-                    // The agent's own episodes since the person's last input (with the agent's
-                    // initiative, those it played before asking again), for the page to show.
-                    "played": s.played().iter().map(|e| json!({"start": e.start, "steps": steps(e)})).collect::<Vec<_>>(),
+                    // While the agent asks: its own episodes since the person's last input (the
+                    // last MAX_PLAYED_SHOWN of them), for the page to show; `played_count` says
+                    // how many it played.
+                    "played": if s.phase() == help_teach::session::ApprenticeshipPhase::Question {
+                        let all = s.played();
+                        all[all.len().saturating_sub(MAX_PLAYED_SHOWN)..].iter().map(|e| json!({"start": e.start, "steps": steps(e)})).collect::<Vec<_>>()
+                    } else {
+                        Vec::new()
+                    },
+                    "played_count": s.played().len(),
                 })
             }
             Machine::Instruction(s) => {
@@ -1109,7 +1174,10 @@ mod tests {
         assert!(parse_message(r#"{"type":"move"}"#).is_err());
         assert!(parse_message(r#"{"type":"move","action":-1}"#).is_err());
         assert!(parse_message(r#"{"type":"move","action":1,"extra":2}"#).is_err());
-        assert_eq!(parse_message(r#"{"type":"move","action":1}"#).unwrap(), WireEvent::Move { action: 1 });
+        assert_eq!(
+            parse_message(r#"{"type":"move","action":1}"#).unwrap(),
+            WireEvent::Move { action: 1, episode: None }
+        );
     }
 
     #[test]
@@ -1289,6 +1357,49 @@ mod tests {
             .contains("not an input"));
     }
 
+    /// Every input names the state the page shows: an instruction input its step, a
+    /// demonstration click the demonstrations or reproductions so far, a trace's move its
+    /// episode; one naming a state the session has left is refused and changes nothing, and the
+    /// replay refuses it too.
+    #[test]
+    fn an_input_naming_a_state_the_session_has_left_is_refused_on_every_page() {
+        let highway: SessionConfig =
+            serde_json::from_str(r#"{"study":"instruction","learner":"rmax","instructor":"directive"}"#).unwrap();
+        let live = replayed_equals_live(
+            &highway,
+            2,
+            &[
+                r#"{"type":"advance","steps":1,"at":0}"#,
+                r#"{"type":"advance","steps":1,"at":0}"#,
+                r#"{"type":"action","action":0,"at":0}"#,
+                r#"{"type":"action","action":2,"at":1}"#,
+            ],
+        );
+        assert_eq!(
+            (live.n_refused, live.metrics()["steps"].clone(), live.metrics()["actions"].clone()),
+            (2, json!(1), json!(1))
+        );
+        let mut again = LiveSession::build(&highway, 2).unwrap();
+        again.apply(&parse_message(r#"{"type":"advance","steps":3}"#).unwrap()).unwrap();
+        let err = again.apply(&parse_message(r#"{"type":"reward","value":1,"at":0}"#).unwrap()).unwrap_err();
+        assert!(err.contains("this page showed step 0, but the session is at step 3"), "{err}");
+        let mouse: SessionConfig = serde_json::from_str(r#"{"study":"demonstration"}"#).unwrap();
+        let mut m = LiveSession::build(&mouse, 1).unwrap();
+        let err = m.apply(&parse_message(r#"{"type":"learn","at":2}"#).unwrap()).unwrap_err();
+        assert!(err.contains("this page showed 2 demonstrations recorded, but the session is at 0"), "{err}");
+        let err = m.apply(&parse_message(r#"{"type":"reproduce","at":1}"#).unwrap()).unwrap_err();
+        assert!(err.contains("1 reproductions run, but the session is at 0"), "{err}");
+        let taxi: SessionConfig =
+            serde_json::from_str(r#"{"study":"apprenticeship","learner":"mbp-doormax","max_episodes":5}"#).unwrap();
+        let mut t = LiveSession::build(&taxi, 3).unwrap();
+        t.apply(&parse_message(r#"{"type":"start_trace","episode":1}"#).unwrap()).unwrap();
+        let err = t.apply(&parse_message(r#"{"type":"move","action":1,"episode":0}"#).unwrap()).unwrap_err();
+        assert!(err.contains("this page showed episode 0, but the session is at episode 1"), "{err}");
+        t.apply(&parse_message(r#"{"type":"move","action":1,"episode":1}"#).unwrap()).unwrap();
+        assert!(t.apply(&parse_message(r#"{"type":"finish_trace","episode":2}"#).unwrap()).is_err());
+        t.apply(&parse_message(r#"{"type":"finish_trace","episode":1}"#).unwrap()).unwrap();
+    }
+
     #[test]
     fn instruction_refuses_the_teacher_chooses_start_initiative_with_a_reason() {
         let config: SessionConfig = serde_json::from_str(
@@ -1374,7 +1485,7 @@ mod tests {
             live.apply(&WireEvent::EndDemo).unwrap();
         }
         list.push(r#"{"type":"learn"}"#.into());
-        live.apply(&WireEvent::Learn).unwrap();
+        live.apply(&WireEvent::Learn { at: None }).unwrap();
         list.push(r#"{"type":"move_object","object":"bin","x":320,"y":240,"step":100}"#.into());
         live.apply(&parse_message(list.last().unwrap()).unwrap()).unwrap();
         let again = replay(&serde_json::to_string(&config).unwrap(), 4, &list).unwrap();

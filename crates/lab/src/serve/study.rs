@@ -5,6 +5,7 @@
 //! ```toml
 //! name = "pilot"
 //! consent = "I agree that my key presses are recorded under a pseudonym."
+//! allowed_origins = ["https://studio.example.org"]   # besides the server's own (e.g. a proxy's)
 //! [[conditions]]
 //! name = "taxi-mbp"
 //! study = "apprenticeship"
@@ -42,6 +43,9 @@ pub struct StudyFile {
     pub name: String,
     /// The consent form participants accept before they start, if any.
     pub consent: Option<String>,
+    /// Origins (`scheme://host:port`) besides the server's own whose pages may open a session's
+    /// websocket (e.g. the address a reverse proxy serves the studio at).
+    pub allowed_origins: Vec<String>,
     /// The conditions, at least one.
     pub conditions: Vec<Condition>,
     /// The questionnaires shown when a session ends (none if not declared).
@@ -54,6 +58,8 @@ struct RawStudy {
     name: String,
     #[serde(default)]
     consent: Option<String>,
+    #[serde(default)]
+    allowed_origins: Vec<String>,
     conditions: Vec<toml::Table>,
     #[serde(default)]
     questionnaires: Vec<super::questionnaire::RawQuestionnaire>,
@@ -125,7 +131,23 @@ study = "demonstration"
             }
             questionnaires.push(q);
         }
-        Ok(Self { name: raw.name, consent: raw.consent.filter(|c| !c.trim().is_empty()), conditions, questionnaires })
+        for origin in &raw.allowed_origins {
+            let ok = origin.split_once("://").is_some_and(|(scheme, host)| {
+                matches!(scheme, "http" | "https") && !host.is_empty() && !host.contains('/')
+            });
+            if !ok {
+                return Err(bad_input(format!(
+                    "study file: allowed_origins: {origin:?} is not an origin: give scheme://host[:port], e.g. \"https://studio.example.org\""
+                )));
+            }
+        }
+        Ok(Self {
+            name: raw.name,
+            consent: raw.consent.filter(|c| !c.trim().is_empty()),
+            allowed_origins: raw.allowed_origins,
+            conditions,
+            questionnaires,
+        })
     }
 }
 

@@ -485,6 +485,18 @@ fn a_second_server_on_the_same_database_refuses_to_start_and_the_first_carries_o
     let refused = start(&options(&db, study(HIGHWAY))).err().expect("the second server refuses");
     let text = refused.to_string();
     assert!(text.contains("in use by another studio server") && text.contains("s.db.lock"), "{text}");
+    // Another path to the same file (a symlink, a path through `..`) is the same database.
+    #[cfg(unix)]
+    {
+        let link = dir.path().join("link.db");
+        std::os::unix::fs::symlink(&db, &link).unwrap();
+        let refused = start(&options(&link, study(HIGHWAY))).err().expect("a symlink to the database is refused");
+        assert!(refused.to_string().contains("in use by another studio server"), "{refused}");
+    }
+    let sub = dir.path().join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    let dotted = sub.join("..").join("s.db");
+    assert!(start(&options(&dotted, study(HIGHWAY))).is_err(), "a path through .. is refused");
     let (status, v) = event(&first, &token, r#"{"type":"advance","steps":2}"#);
     assert_eq!((status, v["ok"].clone()), (200, json!(true)), "the first one is unharmed: {v}");
     drop(first);
@@ -598,18 +610,50 @@ fn questionnaire_answers_come_after_the_end_are_checked_stored_replayed_and_summ
     for item in ["mental", "physical", "temporal", "performance", "effort", "frustration"] {
         assert_eq!(event(&server, &token, &answer(item, "40")).1["ok"], true);
     }
+    // One answer per item: the same answer sent again is not stored; another value is refused
+    // unless it is a revision, which is stored and logged.
+    let (_, v) = event(&server, &token, &answer("mental", "40"));
+    assert_eq!((v["ok"].clone(), v["unchanged"].clone()), (json!(true), json!(true)), "{v}");
+    let (_, v) = event(&server, &token, &answer("mental", "60"));
+    assert_eq!(v["ok"], false);
+    assert!(
+        v["error"].as_str().unwrap().contains("w/mental is already answered (40); a change is sent as a revision"),
+        "{v}"
+    );
+    let revise = r#"{"type":"answer","questionnaire":"w","item":"mental","value":70,"revise":true}"#;
+    let (_, v) = event(&server, &token, revise);
+    assert_eq!(
+        (
+            v["ok"].clone(),
+            v["stored_answers"]["w/mental"].clone(),
+            v["metrics"]["answers"].clone(),
+            v["metrics"]["revisions"].clone()
+        ),
+        (json!(true), json!(70.0), json!(7), json!(1)),
+        "{v}"
+    );
     assert_eq!(event(&server, &token, r#"{"type":"sample","x":1,"y":1}"#).0, 409, "nothing else after the end");
     let (_, a) = http(server.addr, "GET", "/api/r/aggregate", Some(&server.researcher_token), "");
     let rows = a["questionnaires"].as_array().unwrap();
-    let tlx = rows.iter().find(|r| r["item"] == "raw_tlx").unwrap();
-    assert_eq!((tlx["answers"].clone(), tlx["median"].clone()), (json!(1), json!(40.0)));
+    let tlx = rows.iter().find(|r| r["item"] == "raw_tlx" && r["session"].is_null()).unwrap();
+    assert_eq!(
+        (tlx["answers"].clone(), tlx["median"].clone()),
+        (json!(1), json!(45.0)),
+        "(70 + 5 x 40) / 6, the revision counted"
+    );
+    let mine = rows.iter().find(|r| r["session"] == json!(id)).unwrap();
+    assert_eq!((mine["answers"].clone(), mine["value"].clone()), (json!(6), json!(45.0)), "the session's own raw TLX");
     let store = Store::open(&db).unwrap();
-    assert_eq!(store.events(id).unwrap().len(), 9, "a refused answer, the end, seven answers");
+    assert_eq!(
+        store.events(id).unwrap().len(),
+        11,
+        "a refused answer, the end, seven answers, a refused change, a revision"
+    );
     let replayed = crate::commands::sessions::rebuild(&store, id).unwrap();
     assert_eq!(replayed.fingerprint(), live_fingerprint(&server, id));
-    assert_eq!(replayed.metrics()["answers"], 7);
+    assert_eq!((replayed.metrics()["answers"].clone(), replayed.metrics()["revisions"].clone()), (json!(7), json!(1)));
     let csv = crate::commands::sessions::render(&store, id, "csv").unwrap();
-    assert_eq!(csv.lines().filter(|l| l.contains(",answer,false,true,")).count(), 7, "{csv}");
+    assert_eq!(csv.lines().filter(|l| l.contains(",answer,false,true,")).count(), 8, "{csv}");
 }
 
 #[test]
@@ -653,4 +697,28 @@ fn a_practice_phase_is_logged_but_not_counted() {
         .collect();
     assert_eq!(practice, [true, true, true, true, false, false], "each event marked");
     assert_eq!(crate::commands::sessions::rebuild(&store, id).unwrap().fingerprint(), live_fingerprint(&server, id));
+}
+
+#[test]
+fn a_websocket_opens_only_from_the_studio_s_own_pages_or_an_allowed_origin() {
+    use axum::http::{header, HeaderMap, HeaderValue};
+    let headers = |origin: Option<&str>| {
+        let mut h = HeaderMap::new();
+        h.insert(header::HOST, HeaderValue::from_static("127.0.0.1:8080"));
+        if let Some(o) = origin {
+            h.insert(header::ORIGIN, HeaderValue::from_str(o).unwrap());
+        }
+        h
+    };
+    let allowed = vec!["https://studio.example.org".to_string()];
+    assert!(super::origin_allowed(&headers(None), &allowed), "not a browser: no origin to check");
+    assert!(super::origin_allowed(&headers(Some("http://127.0.0.1:8080")), &allowed), "the studio's own page");
+    assert!(super::origin_allowed(&headers(Some("https://studio.example.org")), &allowed), "a configured origin");
+    assert!(!super::origin_allowed(&headers(Some("http://127.0.0.1:9090")), &allowed), "another port is another site");
+    assert!(!super::origin_allowed(&headers(Some("https://evil.example")), &allowed));
+    assert!(!super::origin_allowed(&headers(Some("null")), &allowed), "a sandboxed or file page");
+    assert!(StudyFile::parse("name = \"x\"\nallowed_origins = [\"studio.example.org\"]\n[[conditions]]\nname = \"a\"\nstudy = \"demonstration\"\n")
+        .unwrap_err()
+        .to_string()
+        .contains("is not an origin"));
 }

@@ -536,7 +536,10 @@ impl DemonstrationSession {
                     });
                 }
                 if self.counters.reproductions >= self.config.max_reproductions {
-                    return Err(SessionError::BudgetSpent { budget: self.config.max_reproductions });
+                    return Err(SessionError::CapReached {
+                        what: "reproductions in a session",
+                        cap: self.config.max_reproductions,
+                    });
                 }
                 let seed = self.seed ^ (self.demos.len() as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
                 let model = self.learner.learn(&self.demos, seed).map_err(SessionError::Learner)?;
@@ -563,7 +566,10 @@ impl DemonstrationSession {
                     });
                 }
                 if self.moves.len() >= self.config.max_moves {
-                    return Err(SessionError::BudgetSpent { budget: self.config.max_moves });
+                    return Err(SessionError::CapReached {
+                        what: "object moves in one reproduction",
+                        cap: self.config.max_moves,
+                    });
                 }
                 let mut moves = self.moves.clone();
                 moves.push(ObjectMove { object, position, step });
@@ -580,7 +586,10 @@ impl DemonstrationSession {
             }
             (P::Reproducing, E::Reproduce) => {
                 if self.counters.reproductions >= self.config.max_reproductions {
-                    return Err(SessionError::BudgetSpent { budget: self.config.max_reproductions });
+                    return Err(SessionError::CapReached {
+                        what: "reproductions in a session",
+                        cap: self.config.max_reproductions,
+                    });
                 }
                 let mut trial_rng = self.rng.clone();
                 let layout = Self::draw_layout(&self.config, &mut trial_rng);
@@ -800,5 +809,17 @@ mod tests {
         );
         s.apply(&DemonstrationEvent::Learn).unwrap();
         assert_eq!(s.apply(&DemonstrationEvent::Demonstrate), Err(SessionError::BudgetSpent { budget: 1 }));
+    }
+
+    /// The cap on reproductions is its own, not the interaction budget (demonstrations).
+    #[test]
+    fn the_cap_on_reproductions_is_not_called_the_interaction_budget() {
+        let config = DemonstrationConfig { min_demos: 1, max_reproductions: 1, ..DemonstrationConfig::default() };
+        let mut s = DemonstrationSession::new(Box::new(StraightLearner), config, 1).unwrap();
+        demo(&mut s);
+        s.apply(&DemonstrationEvent::Learn).unwrap();
+        let e = s.apply(&DemonstrationEvent::Reproduce).unwrap_err();
+        assert_eq!(e, SessionError::CapReached { what: "reproductions in a session", cap: 1 });
+        assert!(!e.to_string().contains("interaction budget"), "{e}");
     }
 }

@@ -57,6 +57,15 @@ pub enum SessionError {
     /// This session's condition does not allow that kind of input.
     #[error("{0} is not allowed in this session's condition")]
     NotAllowed(&'static str),
+    /// A cap that is not the interaction budget (the reproductions, the object moves of one
+    /// reproduction) is reached.
+    #[error("at most {cap} {what}, and all are used: end the session, or go on with what is left")]
+    CapReached {
+        /// What is capped.
+        what: &'static str,
+        /// The cap.
+        cap: usize,
+    },
     /// The interaction budget is spent.
     #[error("the interaction budget of {budget} is spent: let the agent carry on on its own, or end the session")]
     BudgetSpent {
