@@ -483,10 +483,12 @@ test("apprenticeship, teacher-chooses-start: the question shows the agent's sugg
   const s = await open("taxi-choose");
   const { page } = s;
   await setSpeed(page, 30);
-  await page.waitForFunction(() => /suggests another/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
+  await page.waitForFunction(() => /The agent asks about a start it is not sure of/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
   let v = await settle(s, (v) => v.metrics.phase === "question", "the question");
   assert.equal(v.world.may_choose_start, true);
   const asked = v.world.question, suggested = v.world.suggestion.start;
+  // The caption says "another" start only when the suggestion is another.
+  assert.match(await page.locator("#phase").textContent(), suggested === asked ? /suggests a trace from that start itself/ : /, and suggests another\./);
   assert.equal(await page.locator("#choose").isVisible(), true);
   assert.match(await page.locator("#suggested-start").textContent(), /^taxi at row \d, column \d; passenger at [RGYB]; destination [RGYB] \(its plan from there meets \d+ moves/);
   assert.equal(await drawn(page), suggested, "the suggested start is shown first");

@@ -50,10 +50,13 @@ pub const MAX_REFUSALS: usize = 30;
 /// The window of [`MAX_REFUSALS`].
 pub const REFUSAL_WINDOW: Duration = Duration::from_secs(60);
 
-/// The largest websocket message or request body read; a message between [`MAX_MESSAGE_BYTES`]
-/// and this gets a JSON error (over the websocket, then a close with code 1009: too big). A body
-/// over it is refused with 413 in JSON too.
+/// The largest request body read; a body over [`MAX_MESSAGE_BYTES`] gets a JSON error (413), as
+/// one over this does.
 const MAX_FRAME_BYTES: usize = 64 * 1024;
+/// The largest websocket message read whole: one up to this size (over [`MAX_MESSAGE_BYTES`])
+/// is read to its end, so the error and the close with code 1009 reach the page before the
+/// socket closes (a message cut off unread would reset the connection, code 1006).
+const MAX_WS_READ_BYTES: usize = 1024 * 1024;
 
 /// What `helplab serve` was asked for.
 #[derive(Debug, Clone)]
@@ -702,8 +705,8 @@ async fn ws_handler(
     };
     match check {
         Ok(Ok(())) => ws
-            .max_message_size(MAX_FRAME_BYTES)
-            .max_frame_size(MAX_FRAME_BYTES)
+            .max_message_size(MAX_WS_READ_BYTES)
+            .max_frame_size(MAX_WS_READ_BYTES)
             .on_upgrade(move |socket| ws_loop(app, token, socket)),
         Ok(Err(e)) => e.into_response(),
         Err(e) => internal(e).into_response(),
@@ -722,12 +725,12 @@ async fn ws_loop(app: Shared, token: String, mut socket: WebSocket) {
     while let Some(received) = socket.recv().await {
         let message = match received {
             Ok(message) => message,
-            // Over [`MAX_FRAME_BYTES`]: the websocket layer stops reading it; the page still gets
+            // Over [`MAX_WS_READ_BYTES`]: the websocket layer stops reading it; the page still gets
             // the error and the close with code 1009 that a message over the 4 KB limit gets.
             Err(e) if is_too_long(&e) => {
                 let reply = error(
                     StatusCode::PAYLOAD_TOO_LARGE,
-                    format!("message of more than {MAX_FRAME_BYTES} bytes is too long: at most {MAX_MESSAGE_BYTES}"),
+                    format!("message of more than {MAX_WS_READ_BYTES} bytes is too long: at most {MAX_MESSAGE_BYTES}"),
                 )
                 .json();
                 let _ = socket.send(Message::Text(reply.to_string())).await;
