@@ -50,10 +50,13 @@ pub const MAX_REFUSALS: usize = 30;
 /// The window of [`MAX_REFUSALS`].
 pub const REFUSAL_WINDOW: Duration = Duration::from_secs(60);
 
-/// The largest websocket message or request body read; a message between [`MAX_MESSAGE_BYTES`]
-/// and this gets a JSON error (over the websocket, then a close with code 1009: too big). A body
-/// over it is refused with 413 in JSON too.
+/// The largest request body read; a body over [`MAX_MESSAGE_BYTES`] gets a JSON error (413), as
+/// one over this does.
 const MAX_FRAME_BYTES: usize = 64 * 1024;
+/// The largest websocket message read whole: one up to this size (over [`MAX_MESSAGE_BYTES`])
+/// is read to its end, so the error and the close with code 1009 reach the page before the
+/// socket closes (a message cut off unread would reset the connection, code 1006).
+const MAX_WS_READ_BYTES: usize = 1024 * 1024;
 
 /// What `helplab serve` was asked for.
 #[derive(Debug, Clone)]
@@ -100,6 +103,8 @@ struct App {
     consent: Option<String>,
     conditions: Vec<ConditionEntry>,
     questionnaires: Vec<questionnaire::Questionnaire>,
+    /// Origins besides the server's own whose pages may open a websocket.
+    allowed_origins: Vec<String>,
     /// Held while the server runs: a second server on the same database refuses to start.
     _lock: Mutex<rusqlite::Connection>,
 }
@@ -145,9 +150,18 @@ fn internal(e: impl std::fmt::Display) -> ApiError {
     error(StatusCode::INTERNAL_SERVER_ERROR, format!("server error: {e}"))
 }
 
-/// The lock file beside a database.
+/// The lock file beside a database: beside the database's own file, whatever path names it (a
+/// symlink, a relative path, `..`), so that every path to one database names one lock.
 pub fn lock_path(db: &Path) -> PathBuf {
-    let mut name = db.as_os_str().to_owned();
+    let real = std::fs::canonicalize(db).unwrap_or_else(|_| {
+        // Not created yet: its directory resolved, its name as given.
+        let dir = db.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        match (std::fs::canonicalize(dir), db.file_name()) {
+            (Ok(dir), Some(name)) => dir.join(name),
+            _ => db.to_path_buf(),
+        }
+    });
+    let mut name = real.into_os_string();
     name.push(".lock");
     PathBuf::from(name)
 }
@@ -224,6 +238,7 @@ impl App {
                 consent: options.study.consent.clone(),
                 conditions,
                 questionnaires: options.study.questionnaires.clone(),
+                allowed_origins: options.study.allowed_origins.clone(),
                 _lock: Mutex::new(lock),
             },
             token,
@@ -326,12 +341,14 @@ impl App {
         Ok(view)
     }
 
-    /// Once a session has ended: the study's questionnaires, and which items it has answered.
+    /// Once a session has ended: the study's questionnaires, which items it has answered, and
+    /// the answer stored for each (what a reloaded form shows, and what the page confirms).
     fn add_questionnaires(&self, view: &mut Value, live: &LiveSession) {
         if live.ended() && !self.questionnaires.is_empty() {
-            let answered: Vec<String> = live.answers.iter().map(|(q, i, _)| format!("{q}/{i}")).collect();
+            let stored = live.stored_answers();
             view["questionnaires"] = json!(self.questionnaires);
-            view["answered"] = json!(answered);
+            view["answered"] = json!(stored.keys().collect::<Vec<_>>());
+            view["stored_answers"] = Value::Object(stored);
         }
     }
 
@@ -431,7 +448,7 @@ impl App {
         if self.consent.is_some() && !row.consent {
             return Err(error(StatusCode::FORBIDDEN, "accept the consent form first"));
         }
-        if let WireEvent::Answer { questionnaire, item, value } = &wire {
+        if let WireEvent::Answer { questionnaire, item, value, .. } = &wire {
             questionnaire::check_answer(&self.questionnaires, questionnaire, item, value)
                 .map_err(|e| error(StatusCode::BAD_REQUEST, e))?;
         }
@@ -440,9 +457,22 @@ impl App {
         if live.session.ended() && !matches!(wire, WireEvent::Answer { .. }) {
             return Err(error(StatusCode::CONFLICT, "the session has ended: nothing more is taken"));
         }
+        // An answer already stored, sent again (a double click, a resend after a lost reply):
+        // nothing changes and nothing is stored, so an item has one answer however often it is
+        // sent; the reply says so.
+        if let WireEvent::Answer { questionnaire, item, value, .. } = &wire {
+            if live.session.ended() && live.session.stored_answer(questionnaire, item) == Some(value) {
+                let mut view = live.session.view();
+                self.add_questionnaires(&mut view, &live.session);
+                view["ok"] = json!(true);
+                view["unchanged"] = json!(true);
+                view["seq"] = json!(live.session.n_events);
+                return Ok(view);
+            }
+        }
         // A demonstration belongs to the page that began it: input of another page (a reload,
         // a second tab) cuts it off first, so two drags are never joined.
-        let demo_input = matches!(wire, WireEvent::Sample { .. } | WireEvent::EndDemo | WireEvent::DiscardDemo);
+        let demo_input = matches!(wire, WireEvent::Sample { .. } | WireEvent::EndDemo | WireEvent::DiscardDemo { .. });
         let notice = if conn != 0 && demo_input { self.interrupt(row, &mut live, conn)? } else { None };
         let stored = serde_json::to_string(&wire).map_err(internal)?;
         let seq = live.session.n_events;
@@ -642,7 +672,32 @@ async fn participant_page(State(app): State<Shared>, UrlPath(token): UrlPath<Str
     }
 }
 
-async fn ws_handler(State(app): State<Shared>, UrlPath(token): UrlPath<String>, ws: WebSocketUpgrade) -> Response {
+/// Whether a websocket request comes from a page the studio serves: no `Origin` (not a
+/// browser), or one whose host is the request's own `Host`, or one of the study's
+/// `allowed_origins`. A page of another site cannot open a session's socket.
+fn origin_allowed(headers: &HeaderMap, allowed: &[String]) -> bool {
+    let Some(origin) = headers.get(header::ORIGIN) else { return true };
+    let Ok(origin) = origin.to_str() else { return false };
+    let host = headers.get(header::HOST).and_then(|h| h.to_str().ok());
+    let own = origin.split_once("://").is_some_and(|(scheme, rest)| {
+        matches!(scheme, "http" | "https") && host.is_some_and(|h| h.eq_ignore_ascii_case(rest))
+    });
+    own || allowed.iter().any(|a| a.eq_ignore_ascii_case(origin))
+}
+
+async fn ws_handler(
+    State(app): State<Shared>,
+    UrlPath(token): UrlPath<String>,
+    headers: HeaderMap,
+    ws: WebSocketUpgrade,
+) -> Response {
+    if !origin_allowed(&headers, &app.allowed_origins) {
+        return error(
+            StatusCode::FORBIDDEN,
+            "this page's origin may not open a studio session: open the participant's link itself (or add the origin to allowed_origins in the study file)",
+        )
+        .into_response();
+    }
     let check = {
         let app = app.clone();
         let token = token.clone();
@@ -650,8 +705,8 @@ async fn ws_handler(State(app): State<Shared>, UrlPath(token): UrlPath<String>, 
     };
     match check {
         Ok(Ok(())) => ws
-            .max_message_size(MAX_FRAME_BYTES)
-            .max_frame_size(MAX_FRAME_BYTES)
+            .max_message_size(MAX_WS_READ_BYTES)
+            .max_frame_size(MAX_WS_READ_BYTES)
             .on_upgrade(move |socket| ws_loop(app, token, socket)),
         Ok(Err(e)) => e.into_response(),
         Err(e) => internal(e).into_response(),
@@ -667,7 +722,27 @@ async fn ws_loop(app: Shared, token: String, mut socket: WebSocket) {
         let (app, token) = (app.clone(), token.clone());
         tokio::task::spawn_blocking(move || app.connected(&token, conn)).await.ok().and_then(Result::ok).flatten()
     };
-    while let Some(Ok(message)) = socket.recv().await {
+    while let Some(received) = socket.recv().await {
+        let message = match received {
+            Ok(message) => message,
+            // Over [`MAX_WS_READ_BYTES`]: the websocket layer stops reading it; the page still gets
+            // the error and the close with code 1009 that a message over the 4 KB limit gets.
+            Err(e) if is_too_long(&e) => {
+                let reply = error(
+                    StatusCode::PAYLOAD_TOO_LARGE,
+                    format!("message of more than {MAX_WS_READ_BYTES} bytes is too long: at most {MAX_MESSAGE_BYTES}"),
+                )
+                .json();
+                let _ = socket.send(Message::Text(reply.to_string())).await;
+                let close = CloseFrame {
+                    code: close_code::SIZE,
+                    reason: format!("message too long: at most {MAX_MESSAGE_BYTES} bytes").into(),
+                };
+                let _ = socket.send(Message::Close(Some(close))).await;
+                break;
+            }
+            Err(_) => break,
+        };
         let text = match message {
             Message::Text(t) => t,
             Message::Close(_) => break,
@@ -693,7 +768,8 @@ async fn ws_loop(app: Shared, token: String, mut socket: WebSocket) {
         }
         let (app, token) = (app.clone(), token.clone());
         let reply = tokio::task::spawn_blocking(move || {
-            if text.trim() == r#"{"type":"view"}"# {
+            // `{"type":"view"}` asks for the view (in any JSON spelling: spaces are no error).
+            if text.len() < 64 && serde_json::from_str::<Value>(&text).is_ok_and(|v| v == json!({"type": "view"})) {
                 app.view(&token)
             } else {
                 app.event(&token, &text, conn)
@@ -712,6 +788,19 @@ async fn ws_loop(app: Shared, token: String, mut socket: WebSocket) {
             break;
         }
     }
+}
+
+/// Whether a websocket error is a message or frame over the size limit.
+fn is_too_long(e: &axum::Error) -> bool {
+    let mut source: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(err) = source {
+        let text = err.to_string();
+        if text.contains("Space limit exceeded") || text.contains("too long") || text.contains("too big") {
+            return true;
+        }
+        source = err.source();
+    }
+    false
 }
 
 /// The routes.

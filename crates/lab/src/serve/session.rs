@@ -268,6 +268,9 @@ impl SessionConfig {
     }
 }
 
+/// The most of the agent's own episodes a view carries (the last ones played).
+const MAX_PLAYED_SHOWN: usize = 50;
+
 /// The practice phase's seed, so that the practice is not a rehearsal of the counted session.
 fn practice_seed(seed: u64) -> u64 {
     (seed ^ 0x5052_4143_5449_4345) >> 1
@@ -284,6 +287,9 @@ pub enum WireEvent {
         /// on, e.g. in another tab of the same session).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         episode: Option<usize>,
+        /// Instruction: the step the page shows (as `at` of a reward).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
     },
     /// Apprenticeship: begin a trace, from the episode's (or the question's) start; answering a
     /// question of a `teacher-chooses-start` condition, from `start` if given.
@@ -299,30 +305,55 @@ pub enum WireEvent {
     Move {
         /// 0 south, 1 north, 2 east, 3 west, 4 pickup, 5 dropoff.
         action: usize,
+        /// The episode number the page shows (refused if the session has moved on).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        episode: Option<usize>,
     },
     /// Apprenticeship: hand over the trace.
-    FinishTrace,
+    FinishTrace {
+        /// The episode number the page shows (refused if the session has moved on).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        episode: Option<usize>,
+    },
     /// Apprenticeship: throw the trace away.
-    AbandonTrace,
+    AbandonTrace {
+        /// The episode number the page shows (refused if the session has moved on).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        episode: Option<usize>,
+    },
     /// Instruction: run this many steps.
     Advance {
         /// 1 to 50.
         steps: usize,
+        /// The step the page shows (as `at` of a reward).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
     },
     /// Instruction: a reward for the previous step.
     Reward {
         /// In [-10, 10].
         value: f64,
+        /// The step the page shows (the session's steps so far): refused if the session is at
+        /// another (another page of the session moved it on), so that no input is applied to a
+        /// state the person did not see.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
     },
     /// Instruction: the action to take now.
     Action {
         /// 0 left, 1 stay, 2 right.
         action: usize,
+        /// The step the page shows (as `at` of a reward).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
     },
     /// Instruction: the cluster this state joins.
     Cluster {
         /// 0 to 9.
         cluster: usize,
+        /// The step the page shows (as `at` of a reward).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
     },
     /// Demonstration: the cursor's position at the next sample time.
     Sample {
@@ -334,12 +365,22 @@ pub enum WireEvent {
     /// Demonstration: the demonstration is complete.
     EndDemo,
     /// Demonstration: throw the current demonstration away.
-    DiscardDemo,
+    DiscardDemo {
+        /// What the page shows: the demonstrations recorded for `discard_demo` and `learn`, the
+        /// reproductions run for the others (refused if the session is at another, e.g. moved
+        /// on in another tab of the same session).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
+    },
     /// Demonstration: the demonstration in progress was cut off (a reload, a lost connection, a
     /// restart) and is thrown away. Recorded by the server when a page connects, never sent.
     Interrupted,
     /// Demonstration: learn and reproduce.
-    Learn,
+    Learn {
+        /// What the page shows (as `at` of `discard_demo`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
+    },
     /// Demonstration: move an object while the reproduction runs.
     MoveObject {
         /// `file` or `bin`.
@@ -350,11 +391,22 @@ pub enum WireEvent {
         y: f64,
         /// The reproduction step it is moved at.
         step: usize,
+        /// What the page shows (as `at` of `discard_demo`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
     },
     /// Demonstration: another reproduction.
-    Reproduce,
+    Reproduce {
+        /// What the page shows (as `at` of `discard_demo`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
+    },
     /// Demonstration: back to demonstrating.
-    Demonstrate,
+    Demonstrate {
+        /// What the page shows (as `at` of `discard_demo`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<usize>,
+    },
     /// Any study: end the session.
     End,
     /// Any study with a practice phase: the practice is over, the counted session starts.
@@ -368,6 +420,11 @@ pub enum WireEvent {
         item: String,
         /// The answer.
         value: AnswerValue,
+        /// A change of an answer already stored (refused without it, so that a page reloaded
+        /// with an old form never overwrites an answer unasked; refused with it where there is
+        /// nothing to change).
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        revise: bool,
     },
 }
 
@@ -414,8 +471,11 @@ pub struct LiveSession {
     pub n_events: usize,
     /// Events refused.
     pub n_refused: usize,
-    /// Questionnaire answers given after the end: (questionnaire, item, value), in order.
+    /// Questionnaire answers given after the end: (questionnaire, item, value), in order, a
+    /// revision after the answer it changes (the last one of an item is its answer).
     pub answers: Vec<(String, String, AnswerValue)>,
+    /// How many of [`Self::answers`] are revisions.
+    pub revisions: usize,
     /// Whether the session is in its practice phase (its machine then is the practice's).
     pub practicing: bool,
     seed: u64,
@@ -511,6 +571,7 @@ impl LiveSession {
             n_events: 0,
             n_refused: 0,
             answers: Vec::new(),
+            revisions: 0,
             practicing,
             practice_events: 0,
             seed,
@@ -652,9 +713,22 @@ impl LiveSession {
         if self.practicing && *event == W::End {
             return Err("end: this is the practice; start the study first".into());
         }
-        if let W::Answer { questionnaire, item, value } = event {
+        if let W::Answer { questionnaire, item, value, revise } = event {
             if !self.ended() {
                 return Err("answer: the questionnaires come once the session has ended".into());
+            }
+            match (self.stored_answer(questionnaire, item), revise) {
+                (Some(old), false) => {
+                    return Err(format!(
+                        "answer: {questionnaire}/{item} is already answered ({}); a change is sent as a revision (\"revise\": true)",
+                        old.shown()
+                    ))
+                }
+                (None, true) => {
+                    return Err(format!("answer: {questionnaire}/{item} has no answer to revise: send it as an answer"))
+                }
+                (Some(_), true) => self.revisions += 1,
+                (None, false) => {}
             }
             self.answers.push((questionnaire.clone(), item.clone(), value.clone()));
             return Ok(());
@@ -665,7 +739,12 @@ impl LiveSession {
                 // A decision about the episode the page shows: refused if the session is at
                 // another one (another page of the session moved on), so that no one declines,
                 // or traces after, an episode they have not seen.
-                if let W::Decline { episode: Some(shown) } | W::StartTrace { episode: Some(shown), .. } = *event {
+                if let W::Decline { episode: Some(shown), .. }
+                | W::StartTrace { episode: Some(shown), .. }
+                | W::Move { episode: Some(shown), .. }
+                | W::FinishTrace { episode: Some(shown) }
+                | W::AbandonTrace { episode: Some(shown) } = *event
+                {
                     let now = s.counters().episodes;
                     if shown != now {
                         return Err(format!(
@@ -678,34 +757,68 @@ impl LiveSession {
                     W::Decline { .. } => ApprenticeshipEvent::Decline,
                     W::StartTrace { start: None, .. } => ApprenticeshipEvent::StartTrace,
                     W::StartTrace { start: Some(start), .. } => ApprenticeshipEvent::StartTraceFrom(start),
-                    W::Move { action } => ApprenticeshipEvent::Move(action),
-                    W::FinishTrace => ApprenticeshipEvent::FinishTrace,
-                    W::AbandonTrace => ApprenticeshipEvent::AbandonTrace,
+                    W::Move { action, .. } => ApprenticeshipEvent::Move(action),
+                    W::FinishTrace { .. } => ApprenticeshipEvent::FinishTrace,
+                    W::AbandonTrace { .. } => ApprenticeshipEvent::AbandonTrace,
                     W::End => ApprenticeshipEvent::End,
                     _ => return not_here(),
                 };
                 s.apply(&e).map_err(|e| e.to_string())
             }
             Machine::Instruction(s) => {
+                // An input names the step the page shows: refused if the session is at another
+                // (another page of this session moved on), so none lands on a state not seen.
+                if let W::Advance { at: Some(shown), .. }
+                | W::Reward { at: Some(shown), .. }
+                | W::Action { at: Some(shown), .. }
+                | W::Cluster { at: Some(shown), .. }
+                | W::Decline { at: Some(shown), .. } = *event
+                {
+                    let now = s.counters().steps;
+                    if shown != now {
+                        return Err(format!(
+                            "{}: this page showed step {shown}, but the session is at step {now} (another page of this session moved on): here it is",
+                            wire_name(event)
+                        ));
+                    }
+                }
                 let e = match *event {
-                    W::Advance { steps } => InstructionEvent::Advance(steps),
-                    W::Reward { value } => InstructionEvent::Give(Intervention::Reward(value)),
-                    W::Action { action } => InstructionEvent::Give(Intervention::Action(action)),
-                    W::Cluster { cluster } => InstructionEvent::Give(Intervention::Cluster(cluster)),
-                    W::Decline { episode: None } => InstructionEvent::Decline,
+                    W::Advance { steps, .. } => InstructionEvent::Advance(steps),
+                    W::Reward { value, .. } => InstructionEvent::Give(Intervention::Reward(value)),
+                    W::Action { action, .. } => InstructionEvent::Give(Intervention::Action(action)),
+                    W::Cluster { cluster, .. } => InstructionEvent::Give(Intervention::Cluster(cluster)),
+                    W::Decline { episode: None, .. } => InstructionEvent::Decline,
                     W::End => InstructionEvent::End,
                     _ => return not_here(),
                 };
                 s.apply(&e).map_err(|e| e.to_string())
             }
             Machine::Demonstration(s) => {
+                // An input names what the page shows (the demonstrations recorded, or the
+                // reproductions run): refused if the session is elsewhere (another tab moved on).
+                let c = s.counters();
+                let named = match *event {
+                    W::DiscardDemo { at: Some(at) } | W::Learn { at: Some(at) } => {
+                        Some((at, c.demos.used, "demonstrations recorded"))
+                    }
+                    W::MoveObject { at: Some(at), .. }
+                    | W::Reproduce { at: Some(at) }
+                    | W::Demonstrate { at: Some(at) } => Some((at, c.reproductions, "reproductions run")),
+                    _ => None,
+                };
+                if let Some((shown, now, what)) = named.filter(|(shown, now, _)| shown != now) {
+                    return Err(format!(
+                        "{}: this page showed {shown} {what}, but the session is at {now} (another page of this session moved on): here it is",
+                        wire_name(event)
+                    ));
+                }
                 let e = match *event {
                     W::Sample { x, y } => DemonstrationEvent::Sample { x, y },
                     W::EndDemo => DemonstrationEvent::EndDemo,
-                    W::DiscardDemo => DemonstrationEvent::DiscardDemo,
+                    W::DiscardDemo { .. } => DemonstrationEvent::DiscardDemo,
                     W::Interrupted => DemonstrationEvent::Interrupted,
-                    W::Learn => DemonstrationEvent::Learn,
-                    W::MoveObject { object, x, y, step } => DemonstrationEvent::MoveObject {
+                    W::Learn { .. } => DemonstrationEvent::Learn,
+                    W::MoveObject { object, x, y, step, .. } => DemonstrationEvent::MoveObject {
                         object: match object {
                             WireObject::File => DemoObject::File,
                             WireObject::Bin => DemoObject::Bin,
@@ -714,8 +827,8 @@ impl LiveSession {
                         y,
                         step,
                     },
-                    W::Reproduce => DemonstrationEvent::Reproduce,
-                    W::Demonstrate => DemonstrationEvent::Demonstrate,
+                    W::Reproduce { .. } => DemonstrationEvent::Reproduce,
+                    W::Demonstrate { .. } => DemonstrationEvent::Demonstrate,
                     W::End => DemonstrationEvent::End,
                     _ => return not_here(),
                 };
@@ -731,6 +844,20 @@ impl LiveSession {
             Machine::Demonstration(s) => s.current().len(),
             _ => 0,
         }
+    }
+
+    /// The answer stored for an item (its last revision), if any.
+    pub fn stored_answer(&self, questionnaire: &str, item: &str) -> Option<&AnswerValue> {
+        self.answers.iter().rev().find(|(q, i, _)| q == questionnaire && i == item).map(|(_, _, v)| v)
+    }
+
+    /// Each answered item's stored answer, keyed `questionnaire/item`.
+    pub fn stored_answers(&self) -> serde_json::Map<String, Value> {
+        let mut out = serde_json::Map::new();
+        for (q, i, v) in &self.answers {
+            out.insert(format!("{q}/{i}"), json!(v));
+        }
+        out
     }
 
     /// Whether the session has ended.
@@ -756,14 +883,14 @@ impl LiveSession {
             Machine::Demonstration(s) => format!("{:?}", s.snapshot()),
         };
         format!(
-            "events={} refused={} practicing={} practice_events={} answers={:?} {state}",
-            self.n_events, self.n_refused, self.practicing, self.practice_events, self.answers
+            "events={} refused={} practicing={} practice_events={} answers={:?} revisions={} {state}",
+            self.n_events, self.n_refused, self.practicing, self.practice_events, self.answers, self.revisions
         )
     }
 
     /// The session's metrics: counters, interactions used and left, the result so far.
     pub fn metrics(&self) -> Value {
-        let base = json!({"study": self.config.kind(), "events": self.n_events, "refused": self.n_refused, "ended": self.ended(), "answers": self.answers.len(),
+        let base = json!({"study": self.config.kind(), "events": self.n_events, "refused": self.n_refused, "ended": self.ended(), "answers": self.answers.len() - self.revisions, "revisions": self.revisions,
             "practice": self.practicing, "practice_events": self.practice_events});
         let mut m = match &self.machine {
             Machine::Apprenticeship(s) => {
@@ -906,6 +1033,21 @@ impl LiveSession {
                     "question": s.question(),
                     "suggestion": s.suggestion().map(|g| json!({"start": g.start, "unknown_pairs": g.unknown_pairs, "unknown_pairs_from_asked": g.unknown_pairs_from_asked})),
                     "may_choose_start": s.config().initiative == help_mdp::apprenticeship::Initiative::AgentTeacherChoosesStart,
+                    "initiative": match s.config().initiative {
+                        help_mdp::apprenticeship::Initiative::Teacher => "teacher",
+                        help_mdp::apprenticeship::Initiative::Agent => "agent",
+                        help_mdp::apprenticeship::Initiative::AgentTeacherChoosesStart => "teacher-chooses-start",
+                    },
+                    // While the agent asks: its own episodes since the person's last input (the
+                    // last MAX_PLAYED_SHOWN of them), for the page to show; `played_count` says
+                    // how many it played.
+                    "played": if s.phase() == help_teach::session::ApprenticeshipPhase::Question {
+                        let all = s.played();
+                        all[all.len().saturating_sub(MAX_PLAYED_SHOWN)..].iter().map(|e| json!({"start": e.start, "steps": steps(e)})).collect::<Vec<_>>()
+                    } else {
+                        Vec::new()
+                    },
+                    "played_count": s.played().len(),
                 })
             }
             Machine::Instruction(s) => {
@@ -1032,7 +1174,10 @@ mod tests {
         assert!(parse_message(r#"{"type":"move"}"#).is_err());
         assert!(parse_message(r#"{"type":"move","action":-1}"#).is_err());
         assert!(parse_message(r#"{"type":"move","action":1,"extra":2}"#).is_err());
-        assert_eq!(parse_message(r#"{"type":"move","action":1}"#).unwrap(), WireEvent::Move { action: 1 });
+        assert_eq!(
+            parse_message(r#"{"type":"move","action":1}"#).unwrap(),
+            WireEvent::Move { action: 1, episode: None }
+        );
     }
 
     #[test]
@@ -1212,6 +1357,49 @@ mod tests {
             .contains("not an input"));
     }
 
+    /// Every input names the state the page shows: an instruction input its step, a
+    /// demonstration click the demonstrations or reproductions so far, a trace's move its
+    /// episode; one naming a state the session has left is refused and changes nothing, and the
+    /// replay refuses it too.
+    #[test]
+    fn an_input_naming_a_state_the_session_has_left_is_refused_on_every_page() {
+        let highway: SessionConfig =
+            serde_json::from_str(r#"{"study":"instruction","learner":"rmax","instructor":"directive"}"#).unwrap();
+        let live = replayed_equals_live(
+            &highway,
+            2,
+            &[
+                r#"{"type":"advance","steps":1,"at":0}"#,
+                r#"{"type":"advance","steps":1,"at":0}"#,
+                r#"{"type":"action","action":0,"at":0}"#,
+                r#"{"type":"action","action":2,"at":1}"#,
+            ],
+        );
+        assert_eq!(
+            (live.n_refused, live.metrics()["steps"].clone(), live.metrics()["actions"].clone()),
+            (2, json!(1), json!(1))
+        );
+        let mut again = LiveSession::build(&highway, 2).unwrap();
+        again.apply(&parse_message(r#"{"type":"advance","steps":3}"#).unwrap()).unwrap();
+        let err = again.apply(&parse_message(r#"{"type":"reward","value":1,"at":0}"#).unwrap()).unwrap_err();
+        assert!(err.contains("this page showed step 0, but the session is at step 3"), "{err}");
+        let mouse: SessionConfig = serde_json::from_str(r#"{"study":"demonstration"}"#).unwrap();
+        let mut m = LiveSession::build(&mouse, 1).unwrap();
+        let err = m.apply(&parse_message(r#"{"type":"learn","at":2}"#).unwrap()).unwrap_err();
+        assert!(err.contains("this page showed 2 demonstrations recorded, but the session is at 0"), "{err}");
+        let err = m.apply(&parse_message(r#"{"type":"reproduce","at":1}"#).unwrap()).unwrap_err();
+        assert!(err.contains("1 reproductions run, but the session is at 0"), "{err}");
+        let taxi: SessionConfig =
+            serde_json::from_str(r#"{"study":"apprenticeship","learner":"mbp-doormax","max_episodes":5}"#).unwrap();
+        let mut t = LiveSession::build(&taxi, 3).unwrap();
+        t.apply(&parse_message(r#"{"type":"start_trace","episode":1}"#).unwrap()).unwrap();
+        let err = t.apply(&parse_message(r#"{"type":"move","action":1,"episode":0}"#).unwrap()).unwrap_err();
+        assert!(err.contains("this page showed episode 0, but the session is at episode 1"), "{err}");
+        t.apply(&parse_message(r#"{"type":"move","action":1,"episode":1}"#).unwrap()).unwrap();
+        assert!(t.apply(&parse_message(r#"{"type":"finish_trace","episode":2}"#).unwrap()).is_err());
+        t.apply(&parse_message(r#"{"type":"finish_trace","episode":1}"#).unwrap()).unwrap();
+    }
+
     #[test]
     fn instruction_refuses_the_teacher_chooses_start_initiative_with_a_reason() {
         let config: SessionConfig = serde_json::from_str(
@@ -1297,7 +1485,7 @@ mod tests {
             live.apply(&WireEvent::EndDemo).unwrap();
         }
         list.push(r#"{"type":"learn"}"#.into());
-        live.apply(&WireEvent::Learn).unwrap();
+        live.apply(&WireEvent::Learn { at: None }).unwrap();
         list.push(r#"{"type":"move_object","object":"bin","x":320,"y":240,"step":100}"#.into());
         live.apply(&parse_message(list.last().unwrap()).unwrap()).unwrap();
         let again = replay(&serde_json::to_string(&config).unwrap(), 4, &list).unwrap();
@@ -1313,7 +1501,7 @@ mod tests {
         let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5, practice: false };
         let mut live = LiveSession::build(&config, 1).unwrap();
         let before = live.fingerprint();
-        assert!(live.apply(&WireEvent::Advance { steps: 1 }).unwrap_err().contains("not an input"));
+        assert!(live.apply(&WireEvent::Advance { steps: 1, at: None }).unwrap_err().contains("not an input"));
         assert_eq!(live.n_refused, 1);
         assert!(live.fingerprint().ends_with(before.split_once(' ').unwrap().1.split_once(' ').unwrap().1));
     }
