@@ -179,6 +179,8 @@ pub enum Combine {
     Difference,
     /// The first group's statistic over the second's.
     Ratio,
+    /// How much wider the first gap is than the second: `(s0 - s1) - (s2 - s3)`.
+    GapChange,
 }
 
 impl Combine {
@@ -186,6 +188,7 @@ impl Combine {
         match self {
             Combine::One => &[1.0],
             Combine::Difference | Combine::Ratio => &[1.0, -1.0],
+            Combine::GapChange => &[1.0, -1.0, -1.0, 1.0],
         }
     }
 
@@ -194,6 +197,7 @@ impl Combine {
             Combine::One => s[0],
             Combine::Difference => s[0] - s[1],
             Combine::Ratio => s[0] / s[1],
+            Combine::GapChange => (s[0] - s[1]) - (s[2] - s[3]),
         }
     }
 }

@@ -1,8 +1,7 @@
 //! Chapter 2's claims: reproduction of the mouse task, perturbations, obstacles, the choice of
 //! components and of demonstrations.
 
-use super::{at, Chapter, Claim, Cmp, Runs, Test, Verdict};
-use crate::format::number;
+use super::{at, Arms, Chapter, Claim, Cmp, Test, UNIVERSAL_RATE};
 
 /// The chapter's claims.
 pub fn claims() -> Vec<Claim> {
@@ -45,13 +44,13 @@ pub fn claims() -> Vec<Claim> {
         Chapter::Demonstration,
         "thesis 2.1.4, experiment 3",
         "The obstacle paths clear every untrained height between the training heights (interpolation)",
-        Test::Rule(Box::new(|runs| clearance(runs, true))),
+        clearance(true),
     ));
     claims.push(Claim::new(
         Chapter::Demonstration,
         "thesis 2.1.4, experiment 3",
         "The obstacle paths clear every untrained height below or above the training heights (extrapolation)",
-        Test::Rule(Box::new(|runs| clearance(runs, false))),
+        clearance(false),
     ));
     // Thesis 2.1.5, "Choice of Gaussian Components" (figures 2.19 and 2.20): with K = 3 the
     // regressed model is "too narrow and constricted", while K = 2 "accounts for all the training
@@ -115,7 +114,14 @@ pub fn claims() -> Vec<Claim> {
                 Chapter::Demonstration,
                 "thesis 2.1.4, experiment 5, figure 2.18",
                 format!("The Nao's forearm and hand pass the obstacle without touching it ({arm}, on every seed)"),
-                Test::Rule(Box::new(move |runs| worst_seed_collisions(runs, arm))),
+                Test::Fraction {
+                    experiment: "nao-obstacle",
+                    arms: Arms::Named(vec![arm.to_string()]),
+                    passing: "no touch of the box by the forearm or hand (arm_collision_rate 0)",
+                    test: Box::new(|_, seed| seed.metrics.get("arm_collision_rate").map(|v| *v == 0.0)),
+                    cmp: Cmp::AtLeast,
+                    reference: UNIVERSAL_RATE,
+                },
             )
             .with_beside(vec![at("nao-obstacle", arm, "success_rate"), at("nao-obstacle", arm, "clearance_min_mm")]),
         );
@@ -196,61 +202,26 @@ pub fn claims() -> Vec<Claim> {
     claims
 }
 
-/// The smallest clearance over every arm and seed of obstacle-avoidance, above zero.
-/// The smallest clearance over every seed and run of the heights inside the training range
-/// (`inside`) or outside it, by each arm's `within_training_range`.
-fn clearance(runs: &Runs, inside: bool) -> Result<Verdict, String> {
-    let run = runs.run("obstacle-avoidance")?;
-    let mut lowest: Option<(String, f64)> = None;
-    for name in &run.arm_order {
-        let arm = runs.arm("obstacle-avoidance", name)?;
-        let within = arm
-            .metrics
-            .get("within_training_range")
-            .ok_or_else(|| format!("obstacle-avoidance / {name} has no within_training_range"))?;
-        if (within.median > 0.5) != inside {
-            continue;
-        }
-        let c = arm
-            .metrics
-            .get("clearance_min")
-            .ok_or_else(|| format!("obstacle-avoidance / {name} has no clearance_min"))?;
-        if !c.all_finite() {
-            return Err(format!("obstacle-avoidance / {name}: clearance_min finite in {}/{} seeds", c.n_finite, c.n));
-        }
-        if lowest.as_ref().is_none_or(|(_, v)| c.min < *v) {
-            lowest = Some((name.clone(), c.min));
-        }
+/// The fraction of obstacle-avoidance's seeds, over the heights inside the training range
+/// (`inside`) or outside it, whose every reproduction clears the obstacle (`clearance_min > 0`),
+/// read as a universal claim.
+fn clearance(inside: bool) -> Test {
+    Test::Fraction {
+        experiment: "obstacle-avoidance",
+        arms: Arms::All,
+        passing: if inside {
+            "every run clearing the obstacle, heights inside the training range"
+        } else {
+            "every run clearing the obstacle, heights outside the training range"
+        },
+        test: Box::new(move |_, seed| {
+            let within = *seed.metrics.get("within_training_range")? > 0.5;
+            if within != inside {
+                return None;
+            }
+            seed.metrics.get("clearance_min").filter(|c| c.is_finite()).map(|c| *c > 0.0)
+        }),
+        cmp: Cmp::AtLeast,
+        reference: UNIVERSAL_RATE,
     }
-    let (arm, v) = lowest.ok_or(if inside {
-        "obstacle-avoidance has no height inside the training range"
-    } else {
-        "obstacle-avoidance has no height outside the training range"
-    })?;
-    Ok(Verdict {
-        measured: format!("smallest clearance over all seeds and runs: {} ({arm})", number(v)),
-        holds: v > 0.0,
-    })
-}
-
-/// "Without touching" on the worst seed: the largest `arm_collision_rate` over the seeds of
-/// nao-obstacle's `arm` must be 0 (a median would let 2 of 5 seeds collide on every run).
-fn worst_seed_collisions(runs: &Runs, arm: &str) -> Result<Verdict, String> {
-    let c = runs
-        .arm("nao-obstacle", arm)?
-        .metrics
-        .get("arm_collision_rate")
-        .ok_or_else(|| format!("nao-obstacle / {arm} has no arm_collision_rate"))?;
-    if !c.all_finite() {
-        return Err(format!("nao-obstacle / {arm}: arm_collision_rate finite in {}/{} seeds", c.n_finite, c.n));
-    }
-    Ok(Verdict {
-        measured: format!(
-            "nao-obstacle / {arm}: worst seed's arm_collision_rate = {} (median {}, {} seeds; claim: <= 0)",
-            number(c.max),
-            number(c.median),
-            c.n
-        ),
-        holds: c.max <= 0.0,
-    })
 }

@@ -1,6 +1,6 @@
 //! Chapter 4's claims: the learners and the modes of instruction on the highway.
 
-use super::{at, Chapter, Claim, Cmp, Runs, Test, Verdict};
+use super::{at, Chapter, Claim, Cmp, Test};
 
 const LEARNERS: [&str; 2] = ["Q-learning", "R-Max"];
 
@@ -38,8 +38,12 @@ const MOTIVATIONAL: Mode =
 /// The thesis's directive instructor: a watcher who notices a bad proposal with probability 0.5
 /// and stops the world one step later (the every-step overrule is a labelled arm of
 /// highway-directive, judged by no row: its learners never take a bad action, see the notes).
-const DIRECTIVE: Mode =
-    Mode { label: "directive (a watcher)", experiment: "highway-directive", suffix: "directive (thesis)", thesis: true };
+const DIRECTIVE: Mode = Mode {
+    label: "directive (a watcher)",
+    experiment: "highway-directive",
+    suffix: "directive (thesis)",
+    thesis: true,
+};
 const DIRECTIVE_VETO: Mode = Mode {
     label: "directive with our veto (extension)",
     experiment: "highway-directive",
@@ -144,7 +148,7 @@ pub fn claims() -> Vec<Claim> {
         Chapter::Instruction,
         "thesis 4.4",
         "R-Max with the associative instructor is the best pairing (fewest interactions to optimal)",
-        Test::Rule(Box::new(best_pairing)),
+        best_pairing(),
     ));
     claims.push(Claim::new(
         Chapter::Instruction,
@@ -188,7 +192,7 @@ pub fn claims() -> Vec<Claim> {
                 "As the number of cars grows, Q-learning falls further behind R-Max ({label}): more steps to optimal \
                  at every N, and a gap in {gap} that grows with N"
             ),
-            Test::Rule(Box::new(move |runs| scaling_gap(runs, &arm, gap))),
+            scaling_gap(&arm, gap),
         ));
     }
     for learner in LEARNERS {
@@ -266,46 +270,39 @@ pub fn claims() -> Vec<Claim> {
 }
 
 /// highway-scaling: Q-learning needs more steps than R-Max at every N, and its excess in `gap`
-/// grows strictly with N.
-fn scaling_gap(runs: &Runs, arm: &dyn Fn(&str, usize) -> String, gap: &'static str) -> Result<Verdict, String> {
+/// widens from each N to the next.
+fn scaling_gap(arm: &dyn Fn(&str, usize) -> String, gap: &'static str) -> Test {
     let e = "highway-scaling";
-    let mut shown = Vec::new();
-    let mut slower_everywhere = true;
-    let mut gaps = Vec::new();
-    for n in 1..=3 {
-        let value = |l: &str, metric: &'static str| runs.value(&at(e, arm(l, n), metric));
-        let (qs, rs) = (value("Q-learning", "steps_to_optimal")?, value("R-Max", "steps_to_optimal")?);
-        let (qg, rg) = (value("Q-learning", gap)?, value("R-Max", gap)?);
-        slower_everywhere &= Cmp::Greater.decides(&qs, rs.median, rs.lower_bound);
-        // A gap is a measurement only when neither side is a lower bound.
-        gaps.push((qg.median - rg.median, rg.lower_bound || qg.lower_bound));
-        shown.push(format!(
-            "N = {n}: steps Q {} / R-Max {}, {gap} Q {} / R-Max {}",
-            qs.show(),
-            rs.show(),
-            qg.show(),
-            rg.show()
-        ));
+    let mut tests: Vec<Test> = (1..=3)
+        .map(|n| {
+            between(
+                at(e, arm("Q-learning", n), "steps_to_optimal"),
+                Cmp::Greater,
+                at(e, arm("R-Max", n), "steps_to_optimal"),
+            )
+        })
+        .collect();
+    for n in 1..3 {
+        tests.push(Test::WiderGap {
+            wide: [at(e, arm("Q-learning", n + 1), gap), at(e, arm("R-Max", n + 1), gap)],
+            narrow: [at(e, arm("Q-learning", n), gap), at(e, arm("R-Max", n), gap)],
+        });
     }
-    let growing = gaps.windows(2).all(|w| !w[0].1 && !w[1].1 && w[1].0 > w[0].0);
-    Ok(Verdict { measured: format!("medians: {}", shown.join("; ")), holds: slower_everywhere && growing })
+    Test::All(tests)
 }
 
-/// The six (learner, mode) pairings ranked by median interactions to optimal.
-fn best_pairing(runs: &Runs) -> Result<Verdict, String> {
-    let mut pairings: Vec<(String, super::Value)> = Vec::new();
+/// R-Max with the associative instructor needs fewer interactions to optimal than each of the
+/// other five (learner, mode) pairings.
+fn best_pairing() -> Test {
+    let best = at(ASSOCIATIVE.experiment, ASSOCIATIVE.arm("R-Max"), "interactions_to_optimal");
+    let mut others = Vec::new();
     for mode in THESIS_MODES {
         for learner in LEARNERS {
             let arm = mode.arm(learner);
-            let v = runs.value(&at(mode.experiment, arm.clone(), "interactions_to_optimal"))?;
-            pairings.push((arm, v));
+            if mode.experiment != ASSOCIATIVE.experiment || learner != "R-Max" {
+                others.push(between(best.clone(), Cmp::Less, at(mode.experiment, arm, "interactions_to_optimal")));
+            }
         }
     }
-    pairings.sort_by(|a, b| a.1.median.total_cmp(&b.1.median));
-    let ranking: Vec<String> = pairings.iter().map(|(a, v)| format!("{a} {}", v.show())).collect();
-    let (best, value) = &pairings[0];
-    Ok(Verdict {
-        measured: format!("median interactions to optimal, fewest first: {}", ranking.join("; ")),
-        holds: best == "R-Max + associative" && !value.lower_bound && pairings[1].1.median > value.median,
-    })
+    Test::All(others)
 }

@@ -127,17 +127,6 @@ impl Cmp {
         matches!(self, Cmp::Less | Cmp::AtMost)
     }
 
-    /// Whether `left cmp right` is established on medians alone, given which side is only a lower
-    /// bound (for [`Test::Rule`]s, which judge medians without an interval).
-    pub fn decides(self, left: &Value, right: f64, right_is_lower_bound: bool) -> bool {
-        match self {
-            Cmp::Less => !left.lower_bound && left.median < right,
-            Cmp::AtMost => !left.lower_bound && left.median <= right,
-            Cmp::Greater => !right_is_lower_bound && left.median > right,
-            Cmp::AtLeast => !right_is_lower_bound && left.median >= right,
-        }
-    }
-
     /// The verdict on "statistic cmp reference" from the statistic's interval: holds when the
     /// whole interval is on the claimed side, does not hold when it is wholly on the other side.
     pub fn verdict(self, ci: Interval, reference: f64) -> Outcome {
@@ -193,6 +182,8 @@ pub enum Arms {
     Named(Vec<String>),
     /// Every arm whose `group` starts with this prefix, in the experiment's order.
     Group(&'static str),
+    /// Every arm of the experiment (the per-seed test leaves out the seeds it does not judge).
+    All,
 }
 
 /// One seed's pass or fail for a [`Test::Fraction`]: `None` when the seed did not measure it.
@@ -272,14 +263,18 @@ pub enum Test {
         /// The smallest factor per unit for which the claim holds.
         at_least: f64,
     },
+    /// A gap that widens: `wide[0] - wide[1]` larger than `narrow[0] - narrow[1]` (medians; the
+    /// four arms paired over their common seeds when they are arms of one experiment), e.g. one
+    /// learner falling further behind another as a domain grows.
+    WiderGap {
+        /// The gap that must be wider (left minus right).
+        wide: [Measure; 2],
+        /// The gap it is compared with.
+        narrow: [Measure; 2],
+    },
     /// Every one of these tests (a claim with several conditions).
     All(Vec<Test>),
-    /// A rule too particular for the forms above. It gives no interval, so its row says so.
-    Rule(Box<RuleFn>),
 }
-
-/// A rule's judgement: the verdict, or why the claim could not be measured.
-pub type RuleFn = dyn Fn(&Runs) -> Result<Verdict, String> + Send + Sync;
 
 /// A claim: a statement, where it comes from, and the test that decides it.
 pub struct Claim {
@@ -308,16 +303,7 @@ impl Claim {
     }
 }
 
-/// A rule's outcome (a [`Test::Rule`]): what was measured, and whether it holds.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Verdict {
-    /// What was measured, in words with the numbers.
-    pub measured: String,
-    /// Whether the claim holds.
-    pub holds: bool,
-}
-
-/// A metric's median across seeds, with how far it can be trusted (for rules and context).
+/// A metric's median across seeds, with how far it can be trusted (for text and context).
 #[derive(Debug, Clone, Copy)]
 pub struct Value {
     /// The median over the finite values.
@@ -508,10 +494,13 @@ impl<'a> Runs<'a> {
             Arms::Group(prefix) => {
                 run.config.arms.iter().filter(|a| a.group.as_deref().is_some_and(|g| g.starts_with(prefix))).collect()
             }
+            Arms::All => run.config.arms.iter().filter(|a| run.arms.contains_key(&a.name)).collect(),
         };
         if chosen.is_empty() {
-            let Arms::Group(prefix) = arms else { unreachable!("named arms are never empty here") };
-            return Err(format!("{experiment} has no arm in a group starting {prefix:?}"));
+            return Err(match arms {
+                Arms::Group(prefix) => format!("{experiment} has no arm in a group starting {prefix:?}"),
+                _ => format!("{experiment} has no arm"),
+            });
         }
         Ok(chosen)
     }
@@ -595,7 +584,7 @@ pub struct Part {
 /// A claim's comparisons, judged.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Judged {
-    /// Each comparison (empty for a rule).
+    /// Each comparison.
     pub parts: Vec<Part>,
     /// What was measured, in words.
     pub text: String,
@@ -621,7 +610,7 @@ impl Judged {
         Self { parts, text, verdict }
     }
 
-    /// The fewest seeds behind any comparison (0 for a rule).
+    /// The fewest seeds behind any comparison.
     pub fn n_seeds(&self) -> usize {
         self.parts.iter().map(|p| p.n_seeds).min().unwrap_or(0)
     }
@@ -828,6 +817,64 @@ fn ratio_part(runs: &Runs, of: &Measure, to: &Measure, at_most: f64, level: Leve
     })
 }
 
+fn wider_gap_part(
+    runs: &Runs,
+    wide: &[Measure; 2],
+    narrow: &[Measure; 2],
+    level: Level,
+    seed: u64,
+) -> Result<Part, String> {
+    let measures = [&wide[0], &wide[1], &narrow[0], &narrow[1]];
+    let samples: Vec<Sample> = measures.iter().map(|m| runs.sample(m)).collect::<Result<_, _>>()?;
+    let paired = measures.iter().all(|m| m.experiment == wide[0].experiment);
+    let groups: Vec<Vec<Obs>> = if paired {
+        // The seeds all four ran, in the first's order.
+        let common: Vec<u64> =
+            samples[0].seeds.iter().copied().filter(|s| samples.iter().all(|x| x.seeds.contains(s))).collect();
+        if common.is_empty() {
+            return Err(format!("the arms of {} share no seed", wide[0].experiment));
+        }
+        samples
+            .iter()
+            .map(|x| common.iter().map(|s| x.obs[x.seeds.iter().position(|t| t == s).expect("common")]).collect())
+            .collect()
+    } else {
+        samples.iter().map(|x| x.obs.clone()).collect()
+    };
+    let views: Vec<&[Obs]> = groups.iter().map(Vec::as_slice).collect();
+    let (estimate, ci95, ci) = intervals(&views, paired, Combine::GapChange, level, seed)?;
+    let shown = |m: &Measure| runs.value(m).map_or("?".into(), |v| format!("{} {}", m.arm, v.show()));
+    let n_seeds = groups.iter().map(Vec::len).min().unwrap_or(0);
+    let text = format!(
+        "median {}: gap {} - {} against {} - {}; widening {} {}{} over {n_seeds} seeds{} (claim: > 0)",
+        wide[0].metric,
+        shown(&wide[0]),
+        shown(&wide[1]),
+        shown(&narrow[0]),
+        shown(&narrow[1]),
+        show_estimate(&estimate),
+        show_interval(&ci),
+        level_note(level),
+        if paired { ", paired" } else { "" }
+    );
+    Ok(Part {
+        measures: measures.iter().map(|m| (*m).clone()).collect(),
+        statistic: "change of a difference of medians: (wide left - wide right) - (narrow left - narrow right)".into(),
+        reference: Reference::Value(0.0),
+        cmp: Cmp::Greater,
+        threshold: 0.0,
+        estimate,
+        ci95,
+        ci,
+        n_seeds,
+        verdict: Cmp::Greater.verdict(ci, 0.0),
+        budget_bound: false,
+        poi: None,
+        iqm: None,
+        text,
+    })
+}
+
 /// A fraction's part: `k` of `n` units passing, against `reference`.
 fn fraction_part(
     measures: Vec<Measure>,
@@ -990,6 +1037,9 @@ fn judge(test: &Test, runs: &Runs, level: Level, id: &str) -> Result<Judged, Str
                 let seeds = runs.seeds(experiment, &arm.name)?;
                 let verdicts: Vec<bool> = seeds.iter().filter_map(|s| test(arm, s)).collect();
                 let passed = verdicts.iter().filter(|v| **v).count();
+                if verdicts.is_empty() {
+                    continue;
+                }
                 shown.push(format!("{} {passed}/{}", arm.name, verdicts.len()));
                 k += passed;
                 n += verdicts.len();
@@ -1001,20 +1051,15 @@ fn judge(test: &Test, runs: &Runs, level: Level, id: &str) -> Result<Judged, Str
         Test::Growth { experiment, group, metric, unit, at_least } => {
             Ok(Judged::of_parts(vec![growth_part(runs, (experiment, group, metric), unit, *at_least, level, seed(0))?]))
         }
+        Test::WiderGap { wide, narrow } => {
+            Ok(Judged::of_parts(vec![wider_gap_part(runs, wide, narrow, level, seed(0))?]))
+        }
         Test::All(tests) => {
             let mut parts = Vec::new();
             for (k, t) in tests.iter().enumerate() {
                 parts.extend(judge(t, runs, level, &format!("{id}/{k}"))?.parts);
             }
             Ok(Judged::of_parts(parts))
-        }
-        Test::Rule(rule) => {
-            let v = rule(runs)?;
-            Ok(Judged {
-                parts: Vec::new(),
-                text: format!("{} (a rule on medians: no interval)", v.measured),
-                verdict: if v.holds { Outcome::Holds } else { Outcome::DoesNotHold },
-            })
         }
     }
 }
@@ -1303,14 +1348,7 @@ pub fn claims_json(rows: &[Row], level: Level) -> serde_json::Value {
                     } else {
                         let measures: Vec<&Measure> = j.parts.iter().flat_map(|p| &p.measures).collect();
                         map.insert("measures".into(), serde_json::json!(measures));
-                        map.insert(
-                            "statistic".into(),
-                            if j.parts.is_empty() {
-                                "a rule on medians (no interval)".into()
-                            } else {
-                                format!("all of {} comparisons", j.parts.len()).into()
-                            },
-                        );
+                        map.insert("statistic".into(), format!("all of {} comparisons", j.parts.len()).into());
                         for key in ["reference", "cmp", "estimate", "ci95"] {
                             map.insert(key.into(), serde_json::Value::Null);
                         }

@@ -32,8 +32,9 @@ fn measures(test: &Test, out: &mut Vec<Measure>) {
         Test::Fraction { experiment, arms: Arms::Named(names), .. } => {
             out.extend(names.iter().map(|n| at(experiment, n.clone(), "")))
         }
+        Test::WiderGap { wide, narrow } => out.extend(wide.iter().chain(narrow).cloned()),
         Test::All(tests) => tests.iter().for_each(|t| measures(t, out)),
-        Test::Fraction { .. } | Test::Growth { .. } | Test::Rule(_) => {}
+        Test::Fraction { .. } | Test::Growth { .. } => {}
     }
 }
 
@@ -125,10 +126,6 @@ fn a_capped_median_is_a_lower_bound_that_cannot_show_a_value_is_small() {
     // With 4 of 10 capped, 4 in 10 resamples have a capped median: the top is open, undecided.
     let rows = doormax(values[6..].to_vec(), 4);
     assert_eq!(verdict(&rows, "DOORmax needs at most 529").verdict, Outcome::Undecided);
-    // The legacy check rules use on medians.
-    let l = Value { median: 10.0, n: 2, n_finite: 2, capped: 2, lower_bound: true };
-    assert!(Cmp::Greater.decides(&l, 5.0, false));
-    assert!(!Cmp::Less.decides(&l, 50.0, false));
     assert!(median_is_lower_bound(10, 5) && !median_is_lower_bound(10, 4) && !median_is_lower_bound(3, 0));
 }
 
