@@ -182,8 +182,8 @@ fn lock_traces(bound: Bound) -> Test {
             Bound::Relevant => "an optimal policy within r traces",
             Bound::Tumblers => "an optimal policy within n traces",
         },
-        test: Box::new(move |arm: &ArmConfig, seed: &SeedResult| {
-            let params = arm.domain.as_ref().map(|d| &d.params);
+        test: Box::new(move |arm: Option<&ArmConfig>, seed: &SeedResult| {
+            let params = arm?.domain.as_ref().map(|d| &d.params);
             let get = |key: &str| params.and_then(|p| p.get(key)).and_then(|v| v.as_integer()).map(|v| v as f64);
             let n = get("n")?;
             let limit = match bound {

@@ -187,7 +187,8 @@ pub enum Arms {
 }
 
 /// One seed's pass or fail for a [`Test::Fraction`]: `None` when the seed did not measure it.
-pub type SeedTest = dyn Fn(&ArmConfig, &crate::runner::SeedResult) -> Option<bool> + Send + Sync;
+/// The arm's configuration is given where the experiment file lists its arms.
+pub type SeedTest = dyn Fn(Option<&ArmConfig>, &crate::runner::SeedResult) -> Option<bool> + Send + Sync;
 
 /// What a claim compares, and how.
 pub enum Test {
@@ -476,25 +477,28 @@ impl<'a> Runs<'a> {
         Ok((seeds.iter().filter(|s| s.reached).count(), seeds.len(), a.reached_criterion.as_str()))
     }
 
-    /// The arms of `experiment` that `arms` names, with their configurations.
-    fn arms(&self, experiment: &str, arms: &Arms) -> Result<Vec<&'a ArmConfig>, String> {
+    /// The arms of `experiment` that `arms` names, in the run's order, with their configurations
+    /// where the experiment file lists its arms (a demonstration study builds its own).
+    fn arms(&self, experiment: &str, arms: &Arms) -> Result<Vec<(&'a str, Option<&'a ArmConfig>)>, String> {
         let run = self.run(experiment)?;
-        let chosen: Vec<&ArmConfig> = match arms {
+        let config_of = |name: &str| run.config.arms.iter().find(|a| a.name == name);
+        let chosen: Vec<(&str, Option<&ArmConfig>)> = match arms {
             Arms::Named(names) => names
                 .iter()
                 .map(|n| {
                     self.arm(experiment, n)?;
-                    run.config
-                        .arms
-                        .iter()
-                        .find(|a| &a.name == n)
-                        .ok_or_else(|| format!("{experiment} has no arm \"{n}\""))
+                    let name = run.arm_order.iter().find(|a| *a == n).expect("the arm exists").as_str();
+                    Ok((name, config_of(n)))
                 })
-                .collect::<Result<_, _>>()?,
-            Arms::Group(prefix) => {
-                run.config.arms.iter().filter(|a| a.group.as_deref().is_some_and(|g| g.starts_with(prefix))).collect()
-            }
-            Arms::All => run.config.arms.iter().filter(|a| run.arms.contains_key(&a.name)).collect(),
+                .collect::<Result<_, String>>()?,
+            Arms::Group(prefix) => run
+                .config
+                .arms
+                .iter()
+                .filter(|a| a.group.as_deref().is_some_and(|g| g.starts_with(prefix)))
+                .map(|a| (a.name.as_str(), Some(a)))
+                .collect(),
+            Arms::All => run.arm_order.iter().map(|a| (a.as_str(), config_of(a))).collect(),
         };
         if chosen.is_empty() {
             return Err(match arms {
@@ -926,9 +930,9 @@ fn growth_part(
     let arms = runs.arms(experiment, &Arms::Group(group))?;
     let mut points: Vec<(f64, Sample, Measure)> = Vec::new();
     let mut left_out = Vec::new();
-    for arm in arms {
-        let Some(x) = arm.x else { continue };
-        let m = at(experiment, arm.name.clone(), metric);
+    for (name, config) in arms {
+        let Some(x) = config.and_then(|c| c.x) else { continue };
+        let m = at(experiment, name, metric);
         // A size whose median is a lower bound (half its seeds capped) says only "at least the
         // budget": shown, not fitted.
         let value = runs.value(&m)?;
@@ -1033,17 +1037,17 @@ fn judge(test: &Test, runs: &Runs, level: Level, id: &str) -> Result<Judged, Str
             let (mut k, mut n) = (0, 0);
             let mut shown = Vec::new();
             let mut measures = Vec::new();
-            for arm in chosen {
-                let seeds = runs.seeds(experiment, &arm.name)?;
-                let verdicts: Vec<bool> = seeds.iter().filter_map(|s| test(arm, s)).collect();
+            for (name, config) in chosen {
+                let seeds = runs.seeds(experiment, name)?;
+                let verdicts: Vec<bool> = seeds.iter().filter_map(|s| test(config, s)).collect();
                 let passed = verdicts.iter().filter(|v| **v).count();
                 if verdicts.is_empty() {
                     continue;
                 }
-                shown.push(format!("{} {passed}/{}", arm.name, verdicts.len()));
+                shown.push(format!("{name} {passed}/{}", verdicts.len()));
                 k += passed;
                 n += verdicts.len();
-                measures.push(at(experiment, arm.name.clone(), "per-seed test"));
+                measures.push(at(experiment, name, "per-seed test"));
             }
             let what = format!("{experiment}, seeds with {passing} ({})", shown.join(", "));
             Ok(Judged::of_parts(vec![fraction_part(measures, what, (k, n), *cmp, *reference, level)?]))

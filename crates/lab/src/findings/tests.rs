@@ -296,8 +296,16 @@ fn the_demonstration_rows_come_from_real_quick_runs() {
         let study = crate::studies::build(&config).unwrap();
         crate::runner::run(&config, study.as_ref(), crate::runner::RunOptions { threads: 1, progress: false }).unwrap()
     };
-    let rows = judge_fixed(&[quick("gmm-components"), quick("demo-outlier")]);
+    let rows = judge_fixed(&[
+        quick("gmm-components"),
+        quick("demo-outlier"),
+        quick("obstacle-avoidance"),
+        quick("nao-obstacle"),
+    ]);
     for start in [
+        "The obstacle paths clear every untrained height between",
+        "The obstacle paths clear every untrained height below or above",
+        "The Nao's forearm and hand pass the obstacle without touching it (box 100 mm",
         "With K = 2 the regressed band accounts",
         "With K = 3 the band is narrower",
         "Reproductions for new object positions",
