@@ -267,19 +267,36 @@ pub enum Trigger {
     Phase(f64),
     /// At the first step within [`mouse::SUCCESS_RADIUS`] of the File.
     FileReached,
+    /// At the very last step of the thesis's fixed-length reproduction: the phase advances by
+    /// the clock (no phase stopping) over `n_steps` steps and the run ends one step after it
+    /// reaches 1 (no settling steps), so one step of motion is left after the jump.
+    LastStep,
+}
+
+/// How a scenario's run is reproduced: [`Trigger::LastStep`] runs the thesis's fixed-length
+/// reproduction, every other trigger the default one (phase stopping, up to
+/// `max_settle_steps` settling steps after the phase reaches 1).
+fn scenario_params(rp: &ReproduceParams, trigger: Trigger) -> ReproduceParams {
+    match trigger {
+        Trigger::LastStep => ReproduceParams { phase_stopping: 0.0, max_settle_steps: 1, ..*rp },
+        _ => *rp,
+    }
 }
 
 /// The perturbation scenarios, in order: name, the object that jumps (0 File, 1 Bin), and
 /// when. The File jumps before it is reached (figure 2.12); the Bin jumps at phase 0.5,
-/// once the File is reached, at phase 0.95 and when the phase reaches 1 (figure 2.13's
-/// "very last time step": only the settling steps are left).
-pub fn perturbation_scenarios(file_move_phase: f64) -> [(&'static str, usize, Trigger); 5] {
+/// once the File is reached, at phase 0.95, when the phase reaches 1 (with up to
+/// `max_settle_steps` settling steps still to come: not the thesis's setting), and at the
+/// last step of the thesis's fixed-length reproduction (figure 2.13's "very last time
+/// step", [`Trigger::LastStep`]).
+pub fn perturbation_scenarios(file_move_phase: f64) -> [(&'static str, usize, Trigger); 6] {
     [
         ("file-moved-midway", 0, Trigger::Phase(file_move_phase)),
         ("bin-moved-at-phase-0.5", 1, Trigger::Phase(0.5)),
         ("bin-moved-after-file", 1, Trigger::FileReached),
         ("bin-moved-at-phase-0.95", 1, Trigger::Phase(0.95)),
         ("bin-moved-at-phase-1", 1, Trigger::Phase(1.0)),
+        ("bin-moved-at-the-last-step", 1, Trigger::LastStep),
     ]
 }
 
@@ -361,10 +378,11 @@ pub fn mouse_perturbation(params: &MousePerturbationParams) -> Result<MousePertu
                 *o = [(o[0] + shift[0]).clamp(5.0, 95.0), (o[1] + shift[1]).clamp(5.0, 95.0)];
                 let after = model.object_positions(&[("file", &places[0]), ("bin", &places[1])])?;
                 let mut jumped: Option<(usize, f64)> = None;
-                let rep = model.reproduce_watching(&rp, &c.start, &mut |now| {
+                let rep = model.reproduce_watching(&scenario_params(&rp, trigger), &c.start, &mut |now| {
                     if jumped.is_none() {
                         let fire = match trigger {
                             Trigger::Phase(p) => now.phase >= p - 1e-12,
+                            Trigger::LastStep => now.phase >= 1.0 - 1e-12,
                             Trigger::FileReached => {
                                 (now.position[0] - c.file[0]).hypot(now.position[1] - c.file[1])
                                     <= mouse::SUCCESS_RADIUS
@@ -1386,7 +1404,7 @@ mod tests {
         let p =
             MousePerturbationParams { n_tests: 4, demonstration_counts: vec![3], ..MousePerturbationParams::default() };
         let r = mouse_perturbation(&p).unwrap();
-        assert_eq!(r.scenarios.len(), 5);
+        assert_eq!(r.scenarios.len(), 6);
         let median_left = |sc: &PerturbationScenario| {
             let mut v: Vec<usize> = sc.steps_after_jump.iter().flatten().copied().collect();
             v.sort_unstable();
@@ -1401,8 +1419,13 @@ mod tests {
                 }
                 assert_eq!(phase.is_some(), left.is_some());
             }
-            if matches!(trigger, Trigger::Phase(_)) {
+            if matches!(trigger, Trigger::Phase(_) | Trigger::LastStep) {
                 assert!(sc.jump_phase.iter().all(Option::is_some), "{name}");
+            }
+            if trigger == Trigger::LastStep {
+                // The fixed-length run records the jump's step and one more: one step of motion
+                // towards the moved Bin, as the thesis's leaves.
+                assert!(sc.steps_after_jump.iter().all(|l| *l == Some(2)), "{:?}", sc.steps_after_jump);
             }
         }
         let by = |n: &str| r.scenarios.iter().find(|s| s.name == n).unwrap();

@@ -22,7 +22,14 @@ pub fn claims() -> Vec<Claim> {
     }
     for (scenario, source) in [
         ("file-moved-midway", "thesis 2.1.4, figure 2.12"),
-        ("bin-moved-at-phase-1", "thesis 2.1.4, figure 2.13 (the Bin moves at the last time step)"),
+        (
+            "bin-moved-at-the-last-step",
+            "thesis 2.1.4, figure 2.13 (the Bin moves at the last step of a fixed-length run)",
+        ),
+        (
+            "bin-moved-at-phase-1",
+            "extension of figure 2.13: the Bin moves when the phase reaches 1, with up to 100 settling steps after",
+        ),
         ("bin-moved-after-file", "thesis 2.1.4, figure 2.13"),
     ] {
         claims.push(
