@@ -168,14 +168,9 @@ pub struct RunArgs {
     /// Override a value of the file, e.g. --set protocol.max_agent_steps=5000 or --set arms.rmax.agent.m=2.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
-    /// Run only shard I of N of the (experiment, arm, seed) jobs and write OUT/shards/NAME-I-of-N.json;
-    /// `helplab merge` combines the shards (e.g. a Slurm job array: --shard $SLURM_ARRAY_TASK_ID/N).
-    #[arg(long, value_name = "I/N")]
-    pub shard: Option<crate::shard::Shard>,
-    /// With --shard: run the extra seeds of the next look of `--seeds auto`, as the `helplab merge`
-    /// whose --out folder this is asked (its next-look.json).
-    #[arg(long = "continue", value_name = "MERGE_DIR", requires = "shard")]
-    pub continue_from: Option<PathBuf>,
+    /// Sharded runs.
+    #[command(flatten)]
+    pub sharding: ShardArgs,
 }
 
 /// Options of `helplab reproduce`.
@@ -198,6 +193,14 @@ pub struct ReproduceArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Sharded runs.
+    #[command(flatten)]
+    pub sharding: ShardArgs,
+}
+
+/// `--shard I/N` and `--continue DIR`, shared by `run` and `reproduce`.
+#[derive(Debug, Args)]
+pub struct ShardArgs {
     /// Run only shard I of N of the (experiment, arm, seed) jobs and write OUT/shards/NAME-I-of-N.json;
     /// `helplab merge` combines the shards (e.g. a Slurm job array: --shard $SLURM_ARRAY_TASK_ID/N).
     #[arg(long, value_name = "I/N")]

@@ -119,9 +119,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let options = RunOptions { threads: args.threads, progress: !(args.quiet || args.json) };
     let auto = args.seeds == Some(Seeds::Auto);
     let prepared = vec![(config, study)];
-    if let Some(shard) = args.shard {
+    if let Some(shard) = args.sharding.shard {
         let name = prepared[0].0.name.clone();
-        return run_shard(&name, &prepared, shard, args, options, auto);
+        let target =
+            ShardTarget { quick: args.quick, out: &args.out, continue_from: args.sharding.continue_from.as_deref() };
+        return run_shard(&name, &prepared, shard, target, options, auto);
     }
     let (config, study) = &prepared[0];
     let mut summaries = vec![runner::run(config, study.as_ref(), options)?];
@@ -208,8 +210,10 @@ pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
     let options = RunOptions { threads: args.threads, progress: !args.quiet };
     // The quick smoke run never adds seeds: its budgets are too small for verdicts to mean much.
     let auto = args.seeds == Seeds::Auto && !args.quick;
-    if let Some(shard) = args.shard {
-        return run_shard("reproduce", &prepared, shard, args, options, auto);
+    if let Some(shard) = args.sharding.shard {
+        let target =
+            ShardTarget { quick: args.quick, out: &args.out, continue_from: args.sharding.continue_from.as_deref() };
+        return run_shard("reproduce", &prepared, shard, target, options, auto);
     }
     let level = sequential::level(prepared.iter().map(|(c, _)| c), auto);
     let mut report = Report::new(&args.out, args.quick, started, level, auto);
@@ -312,35 +316,11 @@ impl<'a> Report<'a> {
     }
 }
 
-/// What a shard run needs from its command line.
-trait ShardArgs {
-    fn quick(&self) -> bool;
-    fn out(&self) -> &Path;
-    fn continue_from(&self) -> Option<&Path>;
-}
-
-impl ShardArgs for RunArgs {
-    fn quick(&self) -> bool {
-        self.quick
-    }
-    fn out(&self) -> &Path {
-        &self.out
-    }
-    fn continue_from(&self) -> Option<&Path> {
-        self.continue_from.as_deref()
-    }
-}
-
-impl ShardArgs for ReproduceArgs {
-    fn quick(&self) -> bool {
-        self.quick
-    }
-    fn out(&self) -> &Path {
-        &self.out
-    }
-    fn continue_from(&self) -> Option<&Path> {
-        self.continue_from.as_deref()
-    }
+/// Where a shard run writes, and what it continues.
+struct ShardTarget<'a> {
+    quick: bool,
+    out: &'a Path,
+    continue_from: Option<&'a Path>,
 }
 
 /// Runs this shard's share of the prepared experiments' jobs and writes its shard file: the
@@ -350,11 +330,11 @@ fn run_shard(
     name: &str,
     prepared: &[(ExperimentConfig, Box<dyn Study>)],
     shard: Shard,
-    args: &dyn ShardArgs,
+    args: ShardTarget,
     options: RunOptions,
     auto: bool,
 ) -> anyhow::Result<()> {
-    let plan = match args.continue_from() {
+    let plan = match args.continue_from {
         Some(dir) => Some(shard::read_plan(dir)?),
         None => None,
     };
@@ -379,8 +359,8 @@ fn run_shard(
         let results: Vec<_> = mine.into_iter().zip(results).collect();
         experiments.push(ExperimentPart::new(config, &results, started.elapsed().as_secs_f64()));
     }
-    let file = ShardFile { index: shard.index, count: shard.count, quick: args.quick(), auto, look, experiments };
-    let path = args.out().join("shards").join(shard.file_name(name, look));
+    let file = ShardFile { index: shard.index, count: shard.count, quick: args.quick, auto, look, experiments };
+    let path = args.out.join("shards").join(shard.file_name(name, look));
     write_atomic(&path, &serde_json::to_vec(&file)?)?;
     if options.progress {
         eprintln!("wrote {} ({taken} of the {k} jobs of look {})", path.display(), look + 1);
