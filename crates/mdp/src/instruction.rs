@@ -57,6 +57,10 @@
 //! the run"); stopping a run some steps after the first optimal check would hide a later relapse
 //! (Q-learning with the associative instructor on the highway: a median of 4,650 steps to
 //! optimal with a stop 2,000 steps after it, 27,375 over the whole 30,000-step run, 6 seeds).
+//! Because that definition moves with the budget for a learner that relapses late,
+//! [`stable_optimum`] gives the budget-free one from the records: the first check after which the
+//! policy stayed optimal for a stated window, with the relapses that followed and the share of the
+//! remaining steps spent optimal (each record's `worst_loss` lets it judge at another accuracy).
 //! Full runs stay cheap because a check reuses the last report when the greedy policy has not
 //! changed in any state it can reach from the evaluation set (the report cannot differ then;
 //! see `Judge`).

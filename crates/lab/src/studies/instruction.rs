@@ -3,8 +3,11 @@
 //!
 //! Each arm pairs a learner with an instructor; help-mdp's instruction loop runs it for the whole
 //! step budget and counts steps, collisions and interactions by kind up to the step after which
-//! the greedy policy stays optimal (the same definition as everywhere: exact evaluation on the
-//! true MDP over the start states); a seed that never gets there has those metrics marked capped.
+//! the greedy policy stays optimal (exact evaluation on the true MDP over the start states): to the
+//! end of the run, or, with `stable_window`, for that many steps (`relapses` and
+//! `fraction_optimal_after` then say what followed, and `steps_to_optimal_sensitivity` judges the
+//! same records at `sensitivity_epsilon`); a seed that never gets there has those metrics marked
+//! capped.
 //! `mean_value_lost` averages the value the greedy policy loses over the run, which tells arms
 //! apart that never reach the optimum or all reach it with the same number of interactions.
 
