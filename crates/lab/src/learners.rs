@@ -174,10 +174,12 @@ mod tests {
     #[test]
     fn a_learner_parameter_out_of_range_is_refused_by_its_own_check() {
         let taxi = crate::domains::build("taxi", &toml::Table::new()).unwrap();
-        let bad = AgentConfig::QLearning { alpha: 0.0, epsilon: 0.1, q_init: 0.0, alpha_power: 0.0, epsilon_decay: 1.0 };
+        let bad =
+            AgentConfig::QLearning { alpha: 0.0, epsilon: 0.1, q_init: 0.0, alpha_power: 0.0, epsilon_decay: 1.0 };
         assert!(apprentice(&bad, &taxi, 0.95).is_err());
         assert!(instructed(&bad, &taxi, 0.95, true).is_err());
-        let good = AgentConfig::QLearning { alpha: 0.5, epsilon: 0.1, q_init: 0.0, alpha_power: 0.0, epsilon_decay: 1.0 };
+        let good =
+            AgentConfig::QLearning { alpha: 0.5, epsilon: 0.1, q_init: 0.0, alpha_power: 0.0, epsilon_decay: 1.0 };
         let agent = apprentice(&good, &taxi, 0.95).unwrap();
         // A fresh Q-learner with q_init 0 is greedy on the lowest action everywhere.
         assert_eq!(agent.greedy_policy().action(0), 0);

@@ -38,8 +38,12 @@ const MOTIVATIONAL: Mode =
 /// The thesis's directive instructor: a watcher who notices a bad proposal with probability 0.5
 /// and stops the world one step later (the every-step overrule is a labelled arm of
 /// highway-directive, judged by no row: its learners never take a bad action, see the notes).
-const DIRECTIVE: Mode =
-    Mode { label: "directive (a watcher)", experiment: "highway-directive", suffix: "directive (thesis)", thesis: true };
+const DIRECTIVE: Mode = Mode {
+    label: "directive (a watcher)",
+    experiment: "highway-directive",
+    suffix: "directive (thesis)",
+    thesis: true,
+};
 const DIRECTIVE_VETO: Mode = Mode {
     label: "directive with our veto (extension)",
     experiment: "highway-directive",

@@ -48,7 +48,9 @@ impl ApprenticeLearner {
             Self::MbpDoormax => AgentConfig::MbpDoormax { default_reward: -1.0 },
             Self::Doormax => AgentConfig::Doormax { rmax: 20.0, k: 3 },
             Self::Rmax => AgentConfig::Rmax { m: 1, rmax: 20.0 },
-            Self::QLearning => AgentConfig::QLearning { alpha: 0.5, epsilon: 0.1, q_init: 0.0, alpha_power: 0.0, epsilon_decay: 1.0 },
+            Self::QLearning => {
+                AgentConfig::QLearning { alpha: 0.5, epsilon: 0.1, q_init: 0.0, alpha_power: 0.0, epsilon_decay: 1.0 }
+            }
         }
     }
 }
@@ -67,7 +69,9 @@ impl InstructionLearner {
     /// The learner and parameters this short name stands for.
     pub fn agent(self) -> AgentConfig {
         match self {
-            Self::QLearning => AgentConfig::QLearning { alpha: 0.5, epsilon: 0.05, q_init: 0.0, alpha_power: 0.0, epsilon_decay: 1.0 },
+            Self::QLearning => {
+                AgentConfig::QLearning { alpha: 0.5, epsilon: 0.05, q_init: 0.0, alpha_power: 0.0, epsilon_decay: 1.0 }
+            }
             Self::Rmax => AgentConfig::Rmax { m: 1, rmax: 1.0 },
         }
     }

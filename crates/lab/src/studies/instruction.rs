@@ -212,10 +212,7 @@ impl InstructionStudy {
                 result.metrics.insert("reached_sensitivity".into(), if at.is_some() { 1.0 } else { 0.0 });
             }
         }
-        result.metrics.insert(
-            "final_worst_loss".into(),
-            outcome.records.last().map_or(f64::NAN, |r| r.worst_loss),
-        );
+        result.metrics.insert("final_worst_loss".into(), outcome.records.last().map_or(f64::NAN, |r| r.worst_loss));
         // Human effort (DESIGN section 5): each pause the instructor made, each input, each
         // question asked (answered or declined).
         let effort = outcome.human_effort() as f64;

@@ -461,7 +461,18 @@ fn checks(ok: &[(usize, bool)]) -> Vec<CheckRecord> {
 fn a_stable_optimum_needs_the_whole_window_and_counts_the_relapses_after_it() {
     use super::stable_optimum;
     // Optimal at 100 but not at 200; optimal from 300 to 600, relapsing at 700, back at 800.
-    let records = checks(&[(0, false), (100, true), (200, false), (300, true), (400, true), (500, true), (600, true), (700, false), (800, true), (900, true)]);
+    let records = checks(&[
+        (0, false),
+        (100, true),
+        (200, false),
+        (300, true),
+        (400, true),
+        (500, true),
+        (600, true),
+        (700, false),
+        (800, true),
+        (900, true),
+    ]);
     let s = stable_optimum(&records, 300, None).unwrap();
     assert_eq!((s.at.step, s.at.collisions, s.relapses), (300, 30, 1));
     // Optimal for 500 of the 600 steps from 300 to 900.

@@ -61,8 +61,8 @@ mod tests;
 pub use error::InstructorError;
 
 use help_mdp::{
-    argmax_lowest, q_values, value_iteration, ClusterId, Discount, InstructionView, Instructor, Intervention, Question, Rng,
-    TabularMdp, Transition, ValueIterationConfig,
+    argmax_lowest, q_values, value_iteration, ClusterId, Discount, InstructionView, Instructor, Intervention, Question,
+    Rng, TabularMdp, Transition, ValueIterationConfig,
 };
 use rand::Rng as _;
 

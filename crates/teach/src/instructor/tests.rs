@@ -209,8 +209,11 @@ fn bad_parameters_are_refused() {
     assert_eq!(m(MotivationalParams { epsilon: -1.0, ..Default::default() }), "epsilon");
     let human = |h: HumanLike| {
         rule(
-            DirectiveInstructor::new(q.clone(), DirectiveParams { human: h, epsilon: 0.0, reaction: 0, show_negative: 0 })
-                .unwrap_err(),
+            DirectiveInstructor::new(
+                q.clone(),
+                DirectiveParams { human: h, epsilon: 0.0, reaction: 0, show_negative: 0 },
+            )
+            .unwrap_err(),
         )
     };
     assert_eq!(human(HumanLike { attention: 0.0, ..Default::default() }), "attention");
@@ -354,7 +357,11 @@ fn the_watched_learner_meets_bad_actions_and_learns_the_environments_reward_for_
             help_mdp::instruction::run(&h, &mut learner, &mut d, &evaluator, &config, &mut rng_from_seed(4)).unwrap();
         (learner.steps, outcome)
     };
-    let watcher = DirectiveParams { reaction: 1, human: HumanLike { attention: 0.5, ..HumanLike::default() }, ..Default::default() };
+    let watcher = DirectiveParams {
+        reaction: 1,
+        human: HumanLike { attention: 0.5, ..HumanLike::default() },
+        ..Default::default()
+    };
     let (steps, outcome) = run(watcher);
     let bad_proposals = steps.iter().filter(|s| q.is_bad(s.transition.state, s.proposed_action, 1e-6)).count();
     let bad_taken = steps.iter().filter(|s| q.is_bad(s.transition.state, s.transition.action, 1e-6)).count();
@@ -375,5 +382,8 @@ fn the_watched_learner_meets_bad_actions_and_learns_the_environments_reward_for_
     // The every-step overrule stops the world before every bad proposal: none is taken.
     let (steps, outcome) = run(DirectiveParams::default());
     assert!(steps.iter().all(|s| !q.is_bad(s.transition.state, s.transition.action, 1e-6)));
-    assert_eq!(outcome.overrides, steps.iter().filter(|s| q.is_bad(s.transition.state, s.proposed_action, 1e-6)).count());
+    assert_eq!(
+        outcome.overrides,
+        steps.iter().filter(|s| q.is_bad(s.transition.state, s.proposed_action, 1e-6)).count()
+    );
 }
