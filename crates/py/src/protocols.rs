@@ -330,7 +330,9 @@ fn human(attention: f64, timing: &str, error: f64, fatigue: f64, max_error: f64)
 }
 
 /// A simulated instructor of thesis section 4.3: `Instructor(env, "motivational" | "directive" |
-/// "associative", ...)`, knowing Q*, with human-like attention, timing, errors and fatigue.
+/// "associative", ...)`, knowing Q*, with human-like attention, timing, errors and fatigue; a
+/// directive one with `reaction = r >= 1` is a watcher who stops the world `r` steps after noticing
+/// a bad proposal (0, the default: before it).
 #[pyclass(frozen, module = "helplab._core", name = "Instructor")]
 pub struct PyInstructor {
     instructor: Mutex<Box<dyn Instructor + Send>>,
@@ -341,7 +343,7 @@ pub struct PyInstructor {
 impl PyInstructor {
     #[new]
     #[pyo3(signature = (env, kind, *, gamma=None, epsilon=0.01, punishment=-1.0, praise=1.0, praise_probability=0.0,
-        show_negative=0, attention=1.0, timing="on-time", error=0.0, fatigue=0.0, max_error=0.5))]
+        show_negative=0, reaction=0, attention=1.0, timing="on-time", error=0.0, fatigue=0.0, max_error=0.5))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -353,6 +355,7 @@ impl PyInstructor {
         praise: f64,
         praise_probability: f64,
         show_negative: usize,
+        reaction: usize,
         attention: f64,
         timing: &str,
         error: f64,
@@ -373,7 +376,7 @@ impl PyInstructor {
                 .map_err(value_error)?,
             ),
             "directive" => Box::new(
-                DirectiveInstructor::new(optimal, DirectiveParams { epsilon, reaction: 0, show_negative, human })
+                DirectiveInstructor::new(optimal, DirectiveParams { epsilon, reaction, show_negative, human })
                     .map_err(value_error)?,
             ),
             "associative" => Box::new(
