@@ -1082,7 +1082,7 @@ test("the server: no page of another site opens a session's websocket; a symlink
   try {
     execFileSync(HELPLAB, ["serve", "--addr", "127.0.0.1:0", "--db", link, "--study", studyFile], { encoding: "utf8", stdio: "pipe", timeout: 20_000 });
   } catch (e) { refused = String(e.stderr); }
-  assert.match(refused, /in use by another studio server/);
+  assert.match(refused, new RegExp(`in use by another studio server \\(helplab serve, process ${server.pid}, holds the lock`));
 });
 
 test("practice: a practice phase is said, logged and not counted; the person starts the study", async () => {

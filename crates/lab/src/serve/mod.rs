@@ -169,11 +169,20 @@ pub fn lock_path(db: &Path) -> PathBuf {
 /// Takes the database's lock file, or says that another server holds it. The lock is a small
 /// SQLite file kept exclusively locked (`locking_mode = EXCLUSIVE`, after one write) by an open
 /// connection for as long as the server runs; it goes with the process, even on kill -9.
+/// The holder writes its process id beside the lock (`DB.lock.pid`), so that a refused second
+/// server can name it (the locked file itself cannot be read).
 fn take_lock(db: &Path) -> anyhow::Result<rusqlite::Connection> {
     let path = lock_path(db);
+    let mut pid_name = path.clone().into_os_string();
+    pid_name.push(".pid");
+    let pid_path = PathBuf::from(pid_name);
     let held = || {
+        let holder = std::fs::read_to_string(&pid_path)
+            .ok()
+            .and_then(|t| t.trim().parse::<u32>().ok())
+            .map_or_else(|| "helplab serve".to_string(), |pid| format!("helplab serve, process {pid},"));
         bad_input(format!(
-            "the database {} is in use by another studio server (helplab serve holds the lock {}): stop it first, or give another --db",
+            "the database {} is in use by another studio server ({holder} holds the lock {}): stop it first, or give another --db",
             db.display(),
             path.display()
         ))
@@ -188,7 +197,10 @@ fn take_lock(db: &Path) -> anyhow::Result<rusqlite::Connection> {
         std::process::id()
     ));
     match taken {
-        Ok(()) => Ok(conn),
+        Ok(()) => {
+            crate::files::write_atomic(&pid_path, format!("{}\n", std::process::id()).as_bytes())?;
+            Ok(conn)
+        }
         Err(rusqlite::Error::SqliteFailure(e, _))
             if matches!(e.code, rusqlite::ErrorCode::DatabaseBusy | rusqlite::ErrorCode::DatabaseLocked) =>
         {

@@ -485,6 +485,7 @@ fn a_second_server_on_the_same_database_refuses_to_start_and_the_first_carries_o
     let refused = start(&options(&db, study(HIGHWAY))).err().expect("the second server refuses");
     let text = refused.to_string();
     assert!(text.contains("in use by another studio server") && text.contains("s.db.lock"), "{text}");
+    assert!(text.contains(&format!("process {},", std::process::id())), "the holder is named: {text}");
     // Another path to the same file (a symlink, a path through `..`) is the same database.
     #[cfg(unix)]
     {
