@@ -42,7 +42,7 @@ fn the_interquartile_mean_is_scipys_trim_mean_and_its_interval_is_scipys() {
     let data = [12.0, 15.0, 3.0, 44.0, 9.0, 27.0, 31.0, 8.0, 19.0, 22.0, 5.0];
     // scipy.stats.trim_mean(x, 0.25) = 16.0: two values cut from each end of 11.
     assert_eq!(Statistic::Iqm.of(&mut data.to_vec()), 16.0);
-    assert_eq!(Statistic::Iqm.of(&mut vec![1.0, 2.0, 3.0, 4.0]), 2.5);
+    assert_eq!(Statistic::Iqm.of(&mut [1.0, 2.0, 3.0, 4.0]), 2.5);
     let (_, interval) = bootstrap(&[&measured(&data)], false, Statistic::Iqm, Combine::One, 0.05, 3).unwrap();
     // scipy 1.17.1, percentile bootstrap of trim_mean(., 0.25), 200,000 resamples:
     // (9.142857, 25.142857); ours has 2,000, so Monte Carlo error of a few tenths.

@@ -1139,11 +1139,14 @@ pub fn judge_all(summaries: &[RunSummary], level: Level) -> Vec<Row> {
 /// after every experiment judges again only the rows whose experiments changed.
 #[derive(Default)]
 pub struct Cache {
-    rows: std::collections::HashMap<String, (Level, Vec<(String, Vec<usize>)>, Row)>,
+    rows: std::collections::HashMap<String, (Level, Fingerprint, Row)>,
 }
 
+/// The experiments a row read, each with its arms' seed counts.
+type Fingerprint = Vec<(String, Vec<usize>)>;
+
 /// The experiments a judged row read, each with its arms' seed counts (`None` when one is gone).
-fn fingerprint(judged: &Judged, runs: &Runs) -> Option<Vec<(String, Vec<usize>)>> {
+fn fingerprint(judged: &Judged, runs: &Runs) -> Option<Fingerprint> {
     let mut names: Vec<&str> = judged.parts.iter().flat_map(|p| p.measures.iter().map(|m| m.experiment)).collect();
     names.sort_unstable();
     names.dedup();
