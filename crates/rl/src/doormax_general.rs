@@ -11,7 +11,6 @@ use crate::model_agent::{check_k, ModelChange, ModelLearner};
 use crate::oo_table::OoTable;
 use crate::RlError;
 use help_mdp::{ObjectView, Outcome, Transition};
-use std::collections::HashSet;
 
 /// The most-general-condition model, pessimistic (an MBP learner).
 ///
@@ -40,8 +39,8 @@ pub struct GeneralConditions {
     all_terms: u64,
     rewards: Rewards,
     default_reward: f64,
-    /// Per action, the states it was seen in (one example each).
-    seen: Vec<HashSet<usize>>,
+    /// Per action, whether it was seen in each state (one example each).
+    seen: Vec<Vec<bool>>,
     /// Per action, `(terms, state, next_state)` of every example.
     examples: Vec<Vec<(u64, usize, usize)>>,
     /// Hypotheses with their most general conditions, per (action, attribute, type).
@@ -71,7 +70,7 @@ impl GeneralConditions {
         Ok(Self {
             all_terms: all_terms(&table),
             rewards: Rewards::new(rewards, n_actions, &table)?,
-            seen: vec![HashSet::new(); n_actions],
+            seen: vec![vec![false; table.n_states()]; n_actions],
             examples: vec![Vec::new(); n_actions],
             general: vec![TypeHypotheses::default(); n_actions * table.n_attributes() * 2],
             table,
@@ -148,7 +147,7 @@ impl GeneralConditions {
     /// Records the example (once per state) and rebuilds the action's hypotheses; returns
     /// whether any changed.
     fn learn_transition(&mut self, state: usize, action: usize, next_state: usize) -> bool {
-        if !self.seen[action].insert(state) {
+        if std::mem::replace(&mut self.seen[action][state], true) {
             return false;
         }
         let terms = self.table.terms(state);
@@ -175,7 +174,8 @@ impl GeneralConditions {
             .iter()
             .map(|&(terms, s, n)| {
                 let (old, new) = (self.table.attributes(s)[attribute], self.table.attributes(n)[attribute]);
-                (terms, effect_type.effect(old, new), self.table.attributes(s) == self.table.attributes(n))
+                // Distinct states have distinct attributes (the table checks it).
+                (terms, effect_type.effect(old, new), s == n)
             })
             .collect();
         let mut effects: Vec<i64> = examples.iter().filter(|x| !x.2).map(|x| x.1).collect();

@@ -10,7 +10,7 @@
 use crate::greedy::check_sizes;
 use crate::planner::check_tolerance;
 use crate::{OptimisticPlanner, RlError};
-use help_mdp::{Agent, Discount, Outcome, Policy, Rng, Transition};
+use help_mdp::{Agent, Discount, Outcome, Policy, Rng, Trace, Transition};
 
 /// Which predictions a learning step may have changed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -99,6 +99,9 @@ pub struct ModelAgent<M> {
     n_replans: usize,
     n_pair_updates: usize,
     blend: Option<Blend>,
+    /// Inside [`Agent::learn_from_trace`]: changes go to the planner, the re-plan waits for
+    /// the trace's end (no action is chosen in between, so one re-plan gives the same plan).
+    deferring: bool,
 }
 
 /// The blend of autonomous exploration with asking (Walsh, Hewlett and Morrison 2011): a pair
@@ -143,6 +146,7 @@ impl<M: ModelLearner> ModelAgent<M> {
             n_replans: 0,
             n_pair_updates: 0,
             blend: None,
+            deferring: false,
         };
         agent.refresh(ModelChange::All)?;
         agent.n_replans = 0;
@@ -150,7 +154,7 @@ impl<M: ModelLearner> ModelAgent<M> {
     }
 
     /// Learns from one transition and re-plans if the model's predictions changed; returns
-    /// whether it re-planned.
+    /// whether they changed (whether it re-planned, outside a trace).
     ///
     /// # Errors
     /// An index out of range or a non-finite reward; the agent is then unchanged.
@@ -245,10 +249,10 @@ impl<M: ModelLearner> ModelAgent<M> {
                 }
             }
         }
-        if any {
+        if any && !self.deferring {
             self.planner.replan();
+            self.n_replans += 1;
         }
-        self.n_replans += usize::from(any);
         Ok(any)
     }
 
@@ -326,6 +330,33 @@ impl<M: ModelLearner> Agent for ModelAgent<M> {
     fn observe(&mut self, transition: &Transition) {
         if let Err(error) = self.try_observe(transition) {
             panic!("the model-based agent cannot learn from {transition:?}: {error}");
+        }
+    }
+
+    /// Learns from every transition of the trace, as Algorithm 2 does, handing each changed
+    /// prediction to the planner, and re-plans once at the end: no action is chosen during a
+    /// trace, so one re-plan gives the plan of re-planning after every transition (within the
+    /// planner's tolerance) at a fraction of the cost.
+    ///
+    /// # Panics
+    /// As [`Agent::observe`].
+    fn learn_from_trace(&mut self, trace: &Trace) {
+        self.deferring = true;
+        let mut changed = false;
+        for transition in &trace.transitions {
+            match self.try_observe(transition) {
+                Ok(c) => changed |= c,
+                Err(error) => {
+                    self.deferring = false;
+                    self.planner.replan();
+                    panic!("the model-based agent cannot learn from {transition:?}: {error}");
+                }
+            }
+        }
+        self.deferring = false;
+        if changed {
+            self.planner.replan();
+            self.n_replans += 1;
         }
     }
 
@@ -572,5 +603,42 @@ mod tests {
         let explores = starts.iter().filter(|&&s| blend.confident_from(s, 50) == Some(true)).count();
         assert!(explores > 0, "some start's plan leads to a safe unknown pair: it goes on its own");
         assert_eq!(asks(&asker), starts.len(), "without the blend the same agent still asks everywhere");
+    }
+
+    /// A trace is learned with one re-plan at its end, and the plan is the one re-planning
+    /// after every transition gives (values within the planner's accuracy, same greedy policy).
+    #[test]
+    fn a_trace_is_learned_with_one_replan_and_the_plan_of_replanning_after_every_step() {
+        use crate::test_worlds::GridTaxi;
+        use crate::{MbpAgent, MbpParams};
+        let world = GridTaxi::tiny();
+        let params = MbpParams::new(0.95, -1.0).check().unwrap();
+        let mut deferred = MbpAgent::doormax(&world, world.n_states(), 6, &params).unwrap();
+        let mut stepwise = MbpAgent::doormax(&world, world.n_states(), 6, &params).unwrap();
+        // A walk through every action from a start, as a teacher's trace of 30 steps.
+        let mut state = world.start_states()[0];
+        let mut trace = Trace { start: state, transitions: Vec::new() };
+        for step in 0..30 {
+            let action = [0, 2, 1, 3, 4, 5][step % 6];
+            let (next_state, reward, terminal) = world.step(state, action);
+            trace.transitions.push(Transition { state, action, reward, next_state, terminal });
+            if terminal {
+                break;
+            }
+            state = next_state;
+        }
+        deferred.learn_from_trace(&trace);
+        let mut replans = 0;
+        for t in &trace.transitions {
+            replans += usize::from(stepwise.try_observe(t).unwrap());
+        }
+        assert!(replans > 1, "the trace changes the model several times: {replans}");
+        assert_eq!(deferred.n_replans(), 1);
+        assert_eq!(deferred.n_pair_updates(), stepwise.n_pair_updates(), "the same predictions are handed over");
+        let accuracy = 1e-6 / (1.0 - 0.95) * 4.0;
+        for (a, b) in deferred.planner().values().iter().zip(stepwise.planner().values()) {
+            assert!((a - b).abs() < accuracy, "{a} vs {b}");
+        }
+        assert_eq!(deferred.greedy_policy(), stepwise.greedy_policy());
     }
 }

@@ -3,7 +3,8 @@
 //! ([`OoTable`]); plus the KWIK reward table keyed by (term bits, action) that DOORmax and its
 //! MBP counterpart share ([`TermRewards`]).
 //!
-//! Precomputing the view makes a model's prediction a few array reads and one hash lookup, which
+//! Precomputing the view makes a model's prediction a few array reads and one index lookup
+//! (a dense mixed-radix table where the attributes' ranges allow, a hash map otherwise), which
 //! is what keeps a DOORmax step (re-planning included) far below a millisecond; the learners
 //! then hold no reference to the domain.
 
@@ -19,7 +20,90 @@ pub struct OoTable {
     n_terms: usize,
     attributes: Vec<i64>,
     terms: Vec<u64>,
-    index: HashMap<Box<[i64]>, usize>,
+    index: AttributeIndex,
+}
+
+/// The way back from attributes to a state.
+#[derive(Debug, Clone, PartialEq)]
+enum AttributeIndex {
+    /// Every attribute within `low[i] .. low[i] + radix[i]`: the state of a combination is one
+    /// read at its mixed-radix offset (`u32::MAX`: no state has it).
+    Dense { low: Vec<i64>, radix: Vec<u64>, cells: Vec<u32> },
+    /// For views whose attribute ranges span too many combinations for a dense table.
+    Hashed(HashMap<Box<[i64]>, usize>),
+}
+
+/// A dense index is used when it has at most this many cells per state (and at most
+/// [`MAX_DENSE_CELLS`], 64 MiB): the 5 x 5 Taxi's view fills 1 in 62 cells of its box, the
+/// 10 x 10 Taxi's 1 in 280 (2 million cells, 8 MiB).
+const DENSE_CELLS_PER_STATE: u64 = 512;
+const MAX_DENSE_CELLS: u64 = 1 << 24;
+
+impl AttributeIndex {
+    fn new(attributes: &[i64], n_attributes: usize, n_states: usize) -> Self {
+        let mut low = vec![i64::MAX; n_attributes];
+        let mut high = vec![i64::MIN; n_attributes];
+        for values in attributes.chunks(n_attributes.max(1)).take(n_states) {
+            for (i, &v) in values.iter().enumerate() {
+                low[i] = low[i].min(v);
+                high[i] = high[i].max(v);
+            }
+        }
+        let limit = (DENSE_CELLS_PER_STATE * n_states as u64).clamp(1 << 16, MAX_DENSE_CELLS);
+        let mut radix = Vec::with_capacity(n_attributes);
+        let mut cells = 1u64;
+        for (&l, &h) in low.iter().zip(&high) {
+            let r = (h as i128 - l as i128 + 1) as u128;
+            cells = match u64::try_from(r).ok().and_then(|r| cells.checked_mul(r)) {
+                Some(c) if c <= limit && n_states < u32::MAX as usize => c,
+                _ => return Self::hashed(attributes, n_attributes, n_states),
+            };
+            radix.push(r as u64);
+        }
+        let mut index = Self::Dense { low, radix, cells: vec![u32::MAX; cells as usize] };
+        for state in 0..n_states {
+            let offset = index.offset(&attributes[state * n_attributes..(state + 1) * n_attributes]);
+            if let (Self::Dense { cells, .. }, Some(offset)) = (&mut index, offset) {
+                cells[offset] = state as u32;
+            }
+        }
+        index
+    }
+
+    fn hashed(attributes: &[i64], n_attributes: usize, n_states: usize) -> Self {
+        let mut index = HashMap::with_capacity(n_states);
+        for state in 0..n_states {
+            index.insert(attributes[state * n_attributes..(state + 1) * n_attributes].into(), state);
+        }
+        Self::Hashed(index)
+    }
+
+    /// The dense offset of `values`, `None` if one is outside its range (or the index is hashed).
+    fn offset(&self, values: &[i64]) -> Option<usize> {
+        let Self::Dense { low, radix, .. } = self else { return None };
+        if values.len() != low.len() {
+            return None;
+        }
+        let mut offset = 0u64;
+        for ((&v, &l), &r) in values.iter().zip(low).zip(radix) {
+            let digit = v.wrapping_sub(l) as u64;
+            if digit >= r {
+                return None;
+            }
+            offset = offset * r + digit;
+        }
+        Some(offset as usize)
+    }
+
+    fn state(&self, values: &[i64]) -> Option<usize> {
+        match self {
+            Self::Dense { cells, .. } => {
+                let cell = cells[self.offset(values)?];
+                (cell != u32::MAX).then_some(cell as usize)
+            }
+            Self::Hashed(index) => index.get(values).copied(),
+        }
+    }
 }
 
 impl OoTable {
@@ -48,7 +132,6 @@ impl OoTable {
         }
         let mut attributes = Vec::with_capacity(n_states * n_attributes);
         let mut terms = Vec::with_capacity(n_states);
-        let mut index = HashMap::with_capacity(n_states);
         for state in 0..n_states {
             let values = view.attributes(state);
             if values.len() != n_attributes {
@@ -71,8 +154,8 @@ impl OoTable {
             }
             attributes.extend_from_slice(&values);
             terms.push(view.terms(state));
-            index.insert(values.into_boxed_slice(), state);
         }
+        let index = AttributeIndex::new(&attributes, n_attributes, n_states);
         Ok(Self { n_states, n_attributes, n_terms, attributes, terms, index })
     }
 
@@ -103,7 +186,7 @@ impl OoTable {
 
     /// The state with these attributes, if any.
     pub fn state(&self, attributes: &[i64]) -> Option<usize> {
-        self.index.get(attributes).copied()
+        self.index.state(attributes)
     }
 }
 
@@ -295,4 +378,48 @@ impl ConditionRewards {
 
 fn same_value(r1: f64, t1: bool, r2: f64, t2: bool) -> bool {
     t1 == t2 && (r1 - r2).abs() <= 1e-9 * (1.0 + r1.abs().max(r2.abs()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use std::collections::BTreeSet;
+
+    proptest! {
+        /// The dense index finds exactly the states the hash map finds, for the states' own
+        /// attributes and for combinations next to them or far outside every range.
+        #[test]
+        fn the_dense_index_answers_as_the_hash_map(
+            rows in proptest::collection::btree_set(proptest::collection::vec(-3i64..4, 3), 1..60),
+            queries in proptest::collection::vec(proptest::collection::vec(-6i64..7, 3), 0..80),
+        ) {
+            let rows: Vec<Vec<i64>> = rows.into_iter().collect();
+            let flat: Vec<i64> = rows.concat();
+            let dense = AttributeIndex::new(&flat, 3, rows.len());
+            let is_dense = matches!(dense, AttributeIndex::Dense { .. });
+            prop_assert!(is_dense, "small ranges give a dense index");
+            let hashed = AttributeIndex::hashed(&flat, 3, rows.len());
+            for (state, row) in rows.iter().enumerate() {
+                prop_assert_eq!(dense.state(row), Some(state));
+            }
+            let far = [vec![i64::MIN, 0, 0], vec![0, i64::MAX, 0], vec![0, 0]];
+            for q in queries.iter().chain(&far) {
+                prop_assert_eq!(dense.state(q), hashed.state(q), "{:?}", q);
+            }
+        }
+    }
+
+    /// Attributes spread over a range too wide for a dense table fall back to the hash map.
+    #[test]
+    fn wide_ranges_use_the_hash_map() {
+        let rows: BTreeSet<[i64; 2]> = [[0, 0], [1 << 40, 5], [-(1 << 40), 7]].into_iter().collect();
+        let flat: Vec<i64> = rows.iter().flatten().copied().collect();
+        let index = AttributeIndex::new(&flat, 2, rows.len());
+        assert!(matches!(index, AttributeIndex::Hashed(_)));
+        for (state, row) in rows.iter().enumerate() {
+            assert_eq!(index.state(row), Some(state));
+        }
+        assert_eq!(index.state(&[1, 0]), None);
+    }
 }
