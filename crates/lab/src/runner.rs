@@ -453,7 +453,7 @@ mod tests {
             vec!["a".into(), "b".into()]
         }
         fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult> {
-            let mut r = SeedResult { seed, reached: seed % 2 == 0, ..Default::default() };
+            let mut r = SeedResult { seed, reached: seed.is_multiple_of(2), ..Default::default() };
             r.metrics.insert("x".into(), (arm as f64) * 100.0 + seed as f64);
             r.curves.insert("c".into(), vec![seed as f64, 2.0 * seed as f64]);
             Ok(r)

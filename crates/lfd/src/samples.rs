@@ -67,7 +67,7 @@ fn check(n_dims: usize, values: &[f64]) -> Result<(), SamplesError> {
     if n_dims == 0 || values.is_empty() {
         return Err(SamplesError::Empty);
     }
-    if values.len() % n_dims != 0 {
+    if !values.len().is_multiple_of(n_dims) {
         return Err(SamplesError::Ragged { n_values: values.len(), n_dims });
     }
     if let Some(index) = values.iter().position(|v| !v.is_finite()) {

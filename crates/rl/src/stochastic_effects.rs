@@ -642,7 +642,7 @@ mod tests {
     const TURN: usize = 2;
 
     fn shuttle_parts(state: usize) -> (i64, i64) {
-        ((state / 2) as i64, if state % 2 == 0 { 1 } else { -1 })
+        ((state / 2) as i64, if state.is_multiple_of(2) { 1 } else { -1 })
     }
 
     fn shuttle_state(x: i64, dir: i64) -> Option<usize> {

@@ -106,7 +106,16 @@ struct App {
     /// Origins besides the server's own whose pages may open a websocket.
     allowed_origins: Vec<String>,
     /// Held while the server runs: a second server on the same database refuses to start.
-    _lock: Mutex<rusqlite::Connection>,
+    _lock: Mutex<DatabaseLock>,
+}
+
+/// What a running server holds on its database: the lock file beside it (which names the
+/// holder for every path that resolves to the same name) and an OS lock on the database file
+/// itself (which catches every other path to the same file, a hard link included).
+#[derive(Debug)]
+struct DatabaseLock {
+    _beside: rusqlite::Connection,
+    _file: std::fs::File,
 }
 
 /// A live session and the connection that began its demonstration in progress, if any (kept in
@@ -171,7 +180,7 @@ pub fn lock_path(db: &Path) -> PathBuf {
 /// connection for as long as the server runs; it goes with the process, even on kill -9.
 /// The holder writes its process id beside the lock (`DB.lock.pid`), so that a refused second
 /// server can name it (the locked file itself cannot be read).
-fn take_lock(db: &Path) -> anyhow::Result<rusqlite::Connection> {
+fn take_lock(db: &Path) -> anyhow::Result<DatabaseLock> {
     let path = lock_path(db);
     let mut pid_name = path.clone().into_os_string();
     pid_name.push(".pid");
@@ -198,8 +207,9 @@ fn take_lock(db: &Path) -> anyhow::Result<rusqlite::Connection> {
     ));
     match taken {
         Ok(()) => {
+            let file = lock_database_file(db)?;
             crate::files::write_atomic(&pid_path, format!("{}\n", std::process::id()).as_bytes())?;
-            Ok(conn)
+            Ok(DatabaseLock { _beside: conn, _file: file })
         }
         Err(rusqlite::Error::SqliteFailure(e, _))
             if matches!(e.code, rusqlite::ErrorCode::DatabaseBusy | rusqlite::ErrorCode::DatabaseLocked) =>
@@ -207,6 +217,54 @@ fn take_lock(db: &Path) -> anyhow::Result<rusqlite::Connection> {
             Err(held())
         }
         Err(e) => Err(bad_input(format!("cannot lock {}: {e}", path.display()))),
+    }
+}
+
+/// Takes an exclusive OS lock (`flock`) on the database file itself, creating it if it is not
+/// there (an empty file is an empty SQLite database). It is advisory and separate from SQLite's
+/// own byte-range locks, so the store works as before; it goes with the process, even on kill -9.
+fn lock_database_file(db: &Path) -> anyhow::Result<std::fs::File> {
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(db)
+        .map_err(|e| bad_input(format!("cannot open the database {}: {e}", db.display())))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let holder = lock_holder(&file)
+                .map_or_else(|| "helplab serve".to_string(), |pid| format!("helplab serve, process {pid},"));
+            Err(bad_input(format!(
+                "the database {} is in use by another studio server ({holder} holds an OS lock on the same file under \
+                 another name, e.g. a hard link): stop it first, or give another --db",
+                db.display()
+            )))
+        }
+        Err(std::fs::TryLockError::Error(e)) => Err(bad_input(format!("cannot lock {}: {e}", db.display()))),
+    }
+}
+
+/// The process holding a `flock` on `file`, read from Linux's /proc/locks (`None` elsewhere, or
+/// if the holder is not listed).
+fn lock_holder(file: &std::fs::File) -> Option<u32> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let inode = file.metadata().ok()?.ino();
+        let locks = std::fs::read_to_string("/proc/locks").ok()?;
+        // "1: FLOCK  ADVISORY  WRITE 4242 fd:01:123456 0 EOF": the holder, then major:minor:inode.
+        locks.lines().find_map(|line| {
+            let fields: Vec<&str> = line.split_whitespace().collect();
+            let (kind, pid, id) = (fields.get(1)?, fields.get(4)?, fields.get(5)?);
+            (*kind == "FLOCK" && id.rsplit(':').next()?.parse::<u64>().ok()? == inode).then(|| pid.parse().ok())?
+        })
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = file;
+        None
     }
 }
 

@@ -452,6 +452,15 @@ pub fn parse_message(text: &str) -> Result<WireEvent, String> {
     if event == WireEvent::Interrupted {
         return Err("bad message: interrupted is recorded by the server, not sent".into());
     }
+    // serde's deny_unknown_fields does not reach the variants without fields: check them here.
+    if matches!(event, WireEvent::EndDemo | WireEvent::End | WireEvent::StartStudy) {
+        let object: serde_json::Map<String, serde_json::Value> =
+            serde_json::from_str(text).map_err(|e| format!("bad message: {e}"))?;
+        if let Some(extra) = object.keys().find(|k| *k != "type") {
+            let kind = object.get("type").and_then(|t| t.as_str()).unwrap_or("this");
+            return Err(format!("bad message: unknown field `{extra}`: a {kind} message has no fields"));
+        }
+    }
     Ok(event)
 }
 
@@ -1150,6 +1159,24 @@ pub fn replay(config_json: &str, seed: u64, events: &[String]) -> anyhow::Result
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Unknown fields are refused on every message, those without fields included; white space
+    /// in valid JSON is not a reason to refuse.
+    #[test]
+    fn unknown_fields_are_refused_on_every_message_and_spaced_json_is_accepted() {
+        for text in [
+            r#"{"type":"end","pad":1}"#,
+            r#"{"type":"end_demo","x":true}"#,
+            r#"{"type":"start_study","condition":"a"}"#,
+            r#"{"type":"advance","steps":1,"pad":1}"#,
+        ] {
+            let refused = parse_message(text).expect_err(text);
+            assert!(refused.contains("unknown field"), "{text}: {refused}");
+        }
+        assert_eq!(parse_message(r#"{ "type" : "end" }"#), Ok(WireEvent::End));
+        assert_eq!(parse_message(" {\n\t\"type\": \"start_study\"\n} "), Ok(WireEvent::StartStudy));
+        assert!(parse_message(r#"{"type":"interrupted"}"#).is_err(), "recorded by the server only");
+    }
 
     fn events(list: &[&str]) -> Vec<WireEvent> {
         list.iter().map(|t| parse_message(t).unwrap()).collect()

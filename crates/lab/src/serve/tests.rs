@@ -493,6 +493,14 @@ fn a_second_server_on_the_same_database_refuses_to_start_and_the_first_carries_o
         std::os::unix::fs::symlink(&db, &link).unwrap();
         let refused = start(&options(&link, study(HIGHWAY))).err().expect("a symlink to the database is refused");
         assert!(refused.to_string().contains("in use by another studio server"), "{refused}");
+        // A hard link has its own name, so its own lock file: the OS lock on the file refuses it.
+        let hard = dir.path().join("hard.db");
+        std::fs::hard_link(&db, &hard).unwrap();
+        let refused = start(&options(&hard, study(HIGHWAY))).err().expect("a hard link to the database is refused");
+        let text = refused.to_string();
+        assert!(text.contains("in use by another studio server") && text.contains("hard link"), "{text}");
+        #[cfg(target_os = "linux")]
+        assert!(text.contains(&format!("process {},", std::process::id())), "the holder is named: {text}");
     }
     let sub = dir.path().join("sub");
     std::fs::create_dir(&sub).unwrap();

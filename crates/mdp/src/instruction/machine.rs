@@ -488,7 +488,7 @@ impl InstructionLoop {
 
     /// Judges the greedy policy every `check_every` steps (and when `now`).
     fn check_if_due(&mut self, world: &mut World<'_>, now: bool) -> Result<(), MdpError> {
-        if now || self.out.steps % self.config.check_every == 0 {
+        if now || self.out.steps.is_multiple_of(self.config.check_every) {
             let report = self.judge.judge(world.evaluator, world.learner.greedy_policy())?;
             record(&mut self.out, &report);
             self.out.evaluations = self.judge.evaluations;

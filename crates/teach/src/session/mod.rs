@@ -119,9 +119,19 @@ pub(crate) fn check_in(what: &'static str, value: f64, low: f64, high: f64) -> R
     } else {
         Err(SessionError::OutOfRange {
             what,
-            value: value.to_string(),
+            value: short_number(value),
             expected: format!("a number in [{low}, {high}]"),
         })
+    }
+}
+
+/// A number as a person would read it in a refusal: `1e308` rather than its 309 digits.
+fn short_number(value: f64) -> String {
+    let magnitude = value.abs();
+    if value.is_finite() && magnitude != 0.0 && !(1e-4..1e6).contains(&magnitude) {
+        format!("{value:e}")
+    } else {
+        value.to_string()
     }
 }
 
@@ -160,5 +170,16 @@ mod tests {
         assert!(check_in("x", 1.0, 0.0, 1.0).is_ok());
         assert!(check_below("a", 3, 3).is_err());
         assert!(check_below("a", 2, 3).is_ok());
+    }
+
+    /// A refusal quotes a huge or tiny number in a few characters, an ordinary one as typed.
+    #[test]
+    fn refused_numbers_are_quoted_short() {
+        let text = check_in("reward", 1e308, -10.0, 10.0).unwrap_err().to_string();
+        assert!(text.contains("1e308") && text.len() < 120, "{text}");
+        let text = check_in("reward", -2.5e-9, 0.0, 1.0).unwrap_err().to_string();
+        assert!(text.contains("-2.5e-9"), "{text}");
+        let text = check_in("reward", 12.5, -10.0, 10.0).unwrap_err().to_string();
+        assert!(text.contains("12.5") && !text.contains("1.25e1"), "{text}");
     }
 }
