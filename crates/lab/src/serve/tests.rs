@@ -731,3 +731,49 @@ fn a_websocket_opens_only_from_the_studio_s_own_pages_or_an_allowed_origin() {
         .to_string()
         .contains("is not an origin"));
 }
+
+/// A 10 MB body is answered with its 413 in JSON, read by a client that is still sending (as a
+/// browser or curl would be), not a connection reset before the answer.
+#[test]
+fn a_ten_megabyte_body_gets_its_413_before_the_connection_closes() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, study(HIGHWAY))).unwrap();
+    let (_, token) = new_participant(&server, None);
+    let body_len = 10 * 1024 * 1024;
+    let mut stream = TcpStream::connect(server.addr).unwrap();
+    stream.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    let head = format!(
+        "POST /api/s/{token}/event HTTP/1.1\r\nHost: {}\r\nContent-Type: application/json\r\nContent-Length: {body_len}\r\n\r\n",
+        server.addr
+    );
+    stream.write_all(head.as_bytes()).unwrap();
+    let mut writer = stream.try_clone().unwrap();
+    let sender = std::thread::spawn(move || {
+        let chunk = vec![b'x'; 64 * 1024];
+        for _ in 0..body_len / chunk.len() {
+            if writer.write_all(&chunk).is_err() {
+                break; // the server has answered and closed: the rest is not wanted
+            }
+        }
+    });
+    let mut response = Vec::new();
+    let mut buf = [0u8; 4096];
+    loop {
+        match stream.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => {
+                response.extend_from_slice(&buf[..n]);
+                if String::from_utf8_lossy(&response).contains("too long") {
+                    break;
+                }
+            }
+            Err(e) => panic!("the connection failed before the answer ({} bytes read): {e}", response.len()),
+        }
+    }
+    let _ = stream.shutdown(std::net::Shutdown::Both);
+    sender.join().unwrap();
+    let text = String::from_utf8_lossy(&response);
+    assert!(text.starts_with("HTTP/1.1 413"), "{text}");
+    assert!(text.contains("too long"), "{text}");
+}
