@@ -39,6 +39,18 @@ pub fn claims() -> Vec<Claim> {
         "The thesis's MBP-Agent reaches an optimal policy in 10x10 Taxi in every seed",
         Test::Reached { experiment: "taxi-scaling", arm: "MBP-Agent (thesis) 10x10".into(), all: true },
     ));
+    // Diuk 2008 judged optimality on a few probe states, not on every start: the same agent on
+    // that criterion, so the row above (every start) and this one show where its tail is.
+    claims.push(Claim::new(
+        Chapter::Apprenticeship,
+        "thesis 3.4.1, on Diuk 2008's probe states",
+        "On Diuk's probe states, the thesis's MBP-Agent needs fewer of its own steps than DOORmax in 10x10 Taxi",
+        Test::Between {
+            left: at("taxi-scaling", "MBP-Agent (thesis) 10x10", "steps_to_optimal_probes"),
+            cmp: Cmp::Less,
+            right: at("taxi-scaling", "DOORmax 10x10", "steps_to_optimal_probes"),
+        },
+    ));
     claims.push(Claim::new(
         Chapter::Apprenticeship,
         "extension, off its tuning map",
