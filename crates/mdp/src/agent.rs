@@ -67,7 +67,8 @@ pub struct TraceRequest<'a> {
     /// The start states a trace may begin in when the teacher chooses.
     pub starts: &'a [usize],
     /// Whether the agent's learner can predict a (state, action) pair (`false` where it cannot
-    /// say).
+    /// say). No person in the studio sees this, and the simulated teacher does not read it; a
+    /// teacher that does is an oracle, an upper bound on what choosing the start can give.
     pub can_predict: &'a dyn Fn(usize, usize) -> bool,
 }
 

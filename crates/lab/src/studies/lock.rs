@@ -142,9 +142,13 @@ impl LockStudy {
         }
         let judge = LockJudge::new(lock, self.gamma, self.epsilon);
         let mut teacher: Box<dyn Teacher> = match self.config.arms[arm].teacher {
-            TeacherConfig::Optimal => {
-                Box::new(LockTeacher { lock, gamma: self.gamma, epsilon: self.epsilon, horizon: self.protocol.horizon })
-            }
+            TeacherConfig::Optimal => Box::new(LockTeacher {
+                lock,
+                gamma: self.gamma,
+                epsilon: self.epsilon,
+                horizon: self.protocol.horizon,
+                tried: Default::default(),
+            }),
             _ => Box::new(NoTeacher),
         };
         let mut rng = rng_from_seed(seed);
@@ -325,9 +329,18 @@ struct LockTeacher<'a> {
     gamma: Discount,
     epsilon: f64,
     horizon: usize,
+    /// The settings it has seen the lock tried in (in episodes it reviewed and its own traces):
+    /// what a person could know of what the agent was shown; it never reads the learner.
+    tried: std::collections::HashSet<usize>,
 }
 
 impl LockTeacher<'_> {
+    /// Notes the settings the unlock was tried in.
+    fn remember(&mut self, episode: &Episode) {
+        let unlock = self.lock.unlock_action();
+        self.tried.extend(episode.transitions.iter().filter(|t| t.action == unlock).map(|t| t.state));
+    }
+
     fn q_star(&self, state: usize, action: usize) -> f64 {
         match self.lock.outcome(state, action) {
             Ok(o) if o.terminal => o.reward,
@@ -357,7 +370,13 @@ impl LockTeacher<'_> {
 
 impl Teacher for LockTeacher<'_> {
     fn review(&mut self, episode: &Episode, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
-        episode.transitions.iter().any(|t| self.mistake(t)).then(|| self.demonstrate(episode.start, env, rng))
+        self.remember(episode);
+        let trace =
+            episode.transitions.iter().any(|t| self.mistake(t)).then(|| self.demonstrate(episode.start, env, rng));
+        if let Some(t) = &trace {
+            self.remember(t);
+        }
+        trace
     }
 
     fn policy_value(&self, state: usize) -> Option<f64> {
@@ -377,10 +396,12 @@ impl Teacher for LockTeacher<'_> {
             state = t.next_state;
         }
         let start = if question.may_choose_start {
-            // A trace's only pair a lock learner may not predict is its last, the unlock.
+            // A trace's only pair a lock learner may not predict is its last, the unlock: the
+            // teacher prefers a start whose unlock it has not seen tried (not the learner's
+            // `can_predict`, which no person sees).
             let uncovered = |s: usize| {
                 let opened_at = (s & !(self.lock.relevant_mask() as usize)) | self.lock.required_bits() as usize;
-                usize::from(!(question.can_predict)(opened_at, self.lock.unlock_action()))
+                usize::from(!self.tried.contains(&opened_at))
             };
             let mut best = (uncovered(question.start), question.start);
             for &s in question.starts.iter().filter(|&&s| s != question.start) {
@@ -393,7 +414,9 @@ impl Teacher for LockTeacher<'_> {
         } else {
             question.start
         };
-        Some(self.demonstrate(start, env, rng))
+        let trace = self.demonstrate(start, env, rng);
+        self.remember(&trace);
+        Some(trace)
     }
 }
 
@@ -436,6 +459,11 @@ impl Study for LockStudy {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A one-arm study of a 6-tumbler lock with 2 relevant, for the teacher's tests.
+    pub(super) fn study_for_teacher() -> LockStudy {
+        study("[[arms]]\nname = \"a\"\nagent = { type = \"lock-conjunction\", learner = \"mb\" }\nteacher = { type = \"optimal\" }\ndomain = { name = \"lock\", gamma = 0.95, n = 6, k = 2 }\n")
+    }
 
     fn study(arms: &str) -> LockStudy {
         let source = format!(
@@ -570,5 +598,54 @@ mod pinned {
             assert_eq!(r.metrics["valid_traces"], r.metrics["traces"], "every trace beat the agent");
             assert_eq!(r.reached, arm != 3, "arm {arm}, seed {seed}");
         }
+    }
+}
+
+#[cfg(test)]
+mod teacher_tests {
+    use super::*;
+    use help_mdp::{rng_from_seed, Policy};
+
+    /// Choosing the start, the lock teacher prefers one whose unlock it has not seen tried, and
+    /// never reads the learner's `can_predict`.
+    #[test]
+    fn the_lock_teacher_chooses_a_start_by_what_it_has_seen_tried() {
+        let study = super::tests::study_for_teacher();
+        let lock = study.lock(study.sizes[0], 0).unwrap();
+        let mut teacher = LockTeacher {
+            lock: &lock,
+            gamma: study.gamma,
+            epsilon: study.epsilon,
+            horizon: 100,
+            tried: Default::default(),
+        };
+        let starts: Vec<usize> = (0..lock.n_states()).collect();
+        // A plan that never unlocks: a mistake the teacher answers.
+        let flip = Policy::new(vec![0; lock.n_states()]);
+        let knows_all = |_: usize, _: usize| true;
+        let asked = 0;
+        let question = TraceRequest {
+            start: asked,
+            policy: &flip,
+            may_choose_start: true,
+            starts: &starts,
+            can_predict: &knows_all,
+        };
+        let mut rng = rng_from_seed(1);
+        let first = teacher.answer(&question, &lock, &mut rng).unwrap();
+        assert_eq!(first.start, asked, "nothing tried yet: every start ties, the agent's is kept");
+        let opened = |t: &Trace| t.transitions.last().map(|t| t.state).unwrap();
+        let second = teacher.answer(&question, &lock, &mut rng).unwrap();
+        assert_ne!(opened(&second), opened(&first), "the next trace opens the lock in a setting not yet seen");
+        let knows_nothing = |_: usize, _: usize| false;
+        let q2 = TraceRequest { can_predict: &knows_nothing, ..question };
+        let mut other = LockTeacher {
+            lock: &lock,
+            gamma: study.gamma,
+            epsilon: study.epsilon,
+            horizon: 100,
+            tried: Default::default(),
+        };
+        assert_eq!(other.answer(&q2, &lock, &mut rng_from_seed(1)).unwrap().start, asked, "the learner is not read");
     }
 }

@@ -120,6 +120,10 @@ pub struct SimulatedTeacher {
     /// The true MDP, to follow a policy in thought (the agent's plan, its own traces).
     mdp: Arc<TabularMdp>,
     questions_answered: usize,
+    /// The (state, action) pairs this teacher has seen taken, at `s * n_actions + a`: in the
+    /// episodes it reviewed and in its own traces. What a person in the studio could know of
+    /// what the agent has been shown; it never reads the agent's learner.
+    seen: Vec<bool>,
 }
 
 impl SimulatedTeacher {
@@ -158,6 +162,7 @@ impl SimulatedTeacher {
             successes_in_a_row: 0,
             mdp: Arc::new(mdp.clone()),
             questions_answered: 0,
+            seen: vec![false; n_states * n_actions],
         })
     }
 
@@ -292,6 +297,30 @@ impl SimulatedTeacher {
     pub fn questions_answered(&self) -> usize {
         self.questions_answered
     }
+
+    /// Whether this teacher has seen `action` taken in `state` (in an episode it reviewed or a
+    /// trace it gave). Panics if an index is out of range.
+    pub fn has_seen(&self, state: usize, action: usize) -> bool {
+        assert!(state < self.n_states && action < self.n_actions, "pair ({state}, {action}) is out of range");
+        self.seen[state * self.n_actions + action]
+    }
+
+    /// Notes every pair taken in `episode` as seen.
+    fn remember(&mut self, episode: &Episode) {
+        for t in &episode.transitions {
+            if t.state < self.n_states && t.action < self.n_actions {
+                self.seen[t.state * self.n_actions + t.action] = true;
+            }
+        }
+    }
+
+    /// A trace from `start`, remembered as seen.
+    fn give_trace(&mut self, start: usize, env: &dyn Environment, rng: &mut Rng) -> Trace {
+        self.traces_given += 1;
+        let trace = self.demonstrate(start, env, rng);
+        self.remember(&trace);
+        trace
+    }
 }
 
 impl Teacher for SimulatedTeacher {
@@ -304,6 +333,7 @@ impl Teacher for SimulatedTeacher {
         if env.n_states() != self.n_states || env.n_actions() != self.n_actions || episode.start >= self.n_states {
             return None;
         }
+        self.remember(episode);
         match self.config.when {
             TraceWhen::OnMistake => {
                 self.first_mistake(episode)?;
@@ -318,8 +348,7 @@ impl Teacher for SimulatedTeacher {
                 }
             }
         }
-        self.traces_given += 1;
-        Some(self.demonstrate(episode.start, env, rng))
+        Some(self.give_trace(episode.start, env, rng))
     }
 
     fn policy_value(&self, state: usize) -> Option<f64> {
@@ -329,7 +358,10 @@ impl Teacher for SimulatedTeacher {
     /// Declines when the agent's plan from the start (its greedy policy followed in thought on
     /// the true MDP) ends the episode with no mistake by the test of value: the agent already
     /// does as well as the teacher from there. Otherwise a trace from the question's start, or,
-    /// when it may choose, from [`SimulatedTeacher::most_informative_start`].
+    /// when it may choose, from [`SimulatedTeacher::most_informative_start`] judged on what this
+    /// teacher has seen ([`SimulatedTeacher::has_seen`]: the pairs of the episodes it reviewed
+    /// and of its own traces), as a person in the studio would judge; it does not read the
+    /// learner's `can_predict` that the question carries (no person sees it).
     fn answer(&mut self, question: &TraceRequest<'_>, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
         self.questions_answered += 1;
         let fits = env.n_states() == self.n_states && env.n_actions() == self.n_actions;
@@ -344,11 +376,10 @@ impl Teacher for SimulatedTeacher {
             return None;
         }
         let start = if question.may_choose_start {
-            self.most_informative_start(question.starts, question.start, question.can_predict)
+            self.most_informative_start(question.starts, question.start, &|s, a| self.has_seen(s, a))
         } else {
             question.start
         };
-        self.traces_given += 1;
-        Some(self.demonstrate(start, env, rng))
+        Some(self.give_trace(start, env, rng))
     }
 }

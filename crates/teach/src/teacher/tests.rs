@@ -315,15 +315,14 @@ fn a_question_is_declined_when_the_agents_plan_is_as_good_and_answered_from_its_
 }
 
 #[test]
-fn a_teacher_that_chooses_starts_where_its_trace_shows_the_most_the_learner_cannot_predict() {
+fn the_most_informative_start_is_where_the_trace_shows_the_most_the_predicate_calls_unknown() {
     let taxi = Taxi::classic();
-    let mut teacher = optimal_teacher(&taxi);
-    let stuck = Policy::new(vec![TaxiAction::Pickup as usize; taxi.n_states()]);
+    let teacher = optimal_teacher(&taxi);
     let asked = start_away_from_passenger(&taxi);
     // The learner can predict everything but the dropoff: every optimal trace ends with one,
-    // so no start shows more than one unknown pair, and the teacher keeps the agent's start.
+    // so no start shows more than one unknown pair, and the agent's start is kept.
     let all_but_dropoff = |_: usize, a: usize| a != TaxiAction::Dropoff as usize;
-    assert_eq!(ask(&mut teacher, &taxi, asked, &stuck, true, &all_but_dropoff).unwrap().start, asked);
+    assert_eq!(teacher.most_informative_start(taxi.start_states(), asked, &all_but_dropoff), asked);
     // It cannot predict anything west: the chosen start's trace goes west most often.
     let no_west = |_: usize, a: usize| a != TaxiAction::West as usize;
     let chosen = teacher.most_informative_start(taxi.start_states(), asked, &no_west);
@@ -339,6 +338,45 @@ fn a_teacher_that_chooses_starts_where_its_trace_shows_the_most_the_learner_cann
     let fewest = *taxi.start_states().iter().min_by_key(|&&s| wests(s)).unwrap();
     assert!(wests(chosen) > wests(fewest));
     assert_eq!(teacher.most_informative_start(taxi.start_states(), fewest, &no_west), chosen);
-    let trace = ask(&mut teacher, &taxi, fewest, &stuck, true, &no_west).unwrap();
-    assert_eq!(trace.start, chosen, "and that is where its trace starts");
+}
+
+/// Choosing the start, the simulated teacher judges by what it has seen (the episodes it
+/// reviewed, its own traces), as a person would, never by the learner's `can_predict`.
+#[test]
+fn a_teacher_that_chooses_starts_judges_by_what_it_has_seen_not_by_the_learner() {
+    let taxi = Taxi::classic();
+    let stuck = Policy::new(vec![TaxiAction::Pickup as usize; taxi.n_states()]);
+    let asked = start_away_from_passenger(&taxi);
+    let knows_all = |_: usize, _: usize| true;
+    let knows_nothing = |_: usize, _: usize| false;
+    let (mut a, mut b) = (optimal_teacher(&taxi), optimal_teacher(&taxi));
+    let first = ask(&mut a, &taxi, asked, &stuck, true, &knows_all).unwrap();
+    assert_eq!(
+        ask(&mut b, &taxi, asked, &stuck, true, &knows_nothing).unwrap().start,
+        first.start,
+        "the learner is not read"
+    );
+    // Nothing seen yet: the start whose trace shows the most pairs.
+    let distinct = |t: &Trace| {
+        let mut pairs: Vec<(usize, usize)> = t.transitions.iter().map(|t| (t.state, t.action)).collect();
+        pairs.sort_unstable();
+        pairs.dedup();
+        pairs.len()
+    };
+    let longest = taxi.start_states().iter().map(|&s| distinct(&a.plan(a.policy(), s))).max().unwrap();
+    assert_eq!(distinct(&a.plan(a.policy(), first.start)), longest);
+    assert!(first.transitions.iter().all(|t| a.has_seen(t.state, t.action)), "its own trace is remembered");
+    // Next time a start that shows something it has not shown yet.
+    let second = ask(&mut a, &taxi, asked, &stuck, true, &knows_all).unwrap();
+    assert_ne!(second.start, first.start);
+    let new_pairs = |t: &Trace, seen: &dyn Fn(usize, usize) -> bool| {
+        t.transitions.iter().filter(|t| !seen(t.state, t.action)).count()
+    };
+    let fresh = optimal_teacher(&taxi);
+    let seen_after_first = |s: usize, act: usize| first.transitions.iter().any(|t| (t.state, t.action) == (s, act));
+    assert!(new_pairs(&fresh.plan(fresh.policy(), second.start), &seen_after_first) > 0);
+    // An episode it reviews counts as seen too.
+    let mut watcher = optimal_teacher(&taxi);
+    let _ = watcher.review(&first, &taxi, &mut rng_from_seed(1));
+    assert!(first.transitions.iter().all(|t| watcher.has_seen(t.state, t.action)));
 }
