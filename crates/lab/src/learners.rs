@@ -22,18 +22,32 @@ fn view(domain: &Domain) -> anyhow::Result<&dyn ObjectView> {
     }
 }
 
+/// The checked Q-learning parameters of a `q-learning` agent (for both loops). Panics on another
+/// kind of agent.
+fn q_learning_params(
+    agent: &AgentConfig,
+    n_states: usize,
+    n_actions: usize,
+    gamma: f64,
+) -> anyhow::Result<help_rl::ValidQLearningParams> {
+    let AgentConfig::QLearning { alpha, epsilon, q_init, alpha_power, epsilon_decay } = *agent else {
+        unreachable!("q_learning_params is called for q-learning agents only")
+    };
+    Ok(QLearningParams::new(n_states, n_actions, gamma)
+        .alpha(alpha)
+        .alpha_power(alpha_power)
+        .epsilon(epsilon)
+        .epsilon_decay(epsilon_decay)
+        .q_init(q_init)
+        .check()?)
+}
+
 /// An agent for Algorithm 1 on `domain` with discount `gamma`.
 pub fn apprentice(agent: &AgentConfig, domain: &Domain, gamma: f64) -> anyhow::Result<Box<dyn Agent + Send>> {
     let (n_states, n_actions) = (domain.mdp.n_states(), domain.mdp.n_actions());
     Ok(match *agent {
-        AgentConfig::QLearning { alpha, epsilon, q_init, alpha_power, epsilon_decay } => {
-            let params = QLearningParams::new(n_states, n_actions, gamma)
-                .alpha(alpha)
-                .alpha_power(alpha_power)
-                .epsilon(epsilon)
-                .epsilon_decay(epsilon_decay)
-                .q_init(q_init);
-            Box::new(help_rl::QLearning::new(params.check()?))
+        AgentConfig::QLearning { .. } => {
+            Box::new(help_rl::QLearning::new(q_learning_params(agent, n_states, n_actions, gamma)?))
         }
         AgentConfig::Rmax { m, rmax } => {
             let params = RMaxParams::new(n_states, n_actions, gamma, rmax).m(m);
@@ -132,15 +146,8 @@ pub fn instructed(
     };
     options.veto_overridden = veto;
     Ok(match *agent {
-        AgentConfig::QLearning { alpha, epsilon, q_init, alpha_power, epsilon_decay } => {
-            let params = QLearningParams::new(n_states, n_actions, gamma)
-                .alpha(alpha)
-                .alpha_power(alpha_power)
-                .epsilon(epsilon)
-                .epsilon_decay(epsilon_decay)
-                .q_init(q_init)
-                .check()?;
-            Box::new(InstructedQLearning::new(params, options)?)
+        AgentConfig::QLearning { .. } => {
+            Box::new(InstructedQLearning::new(q_learning_params(agent, n_states, n_actions, gamma)?, options)?)
         }
         AgentConfig::Rmax { m, rmax } => {
             let params = RMaxParams::new(n_states, n_actions, gamma, rmax).m(m).check()?;

@@ -346,11 +346,7 @@ impl<M: ModelLearner> Agent for ModelAgent<M> {
         for transition in &trace.transitions {
             match self.try_observe(transition) {
                 Ok(c) => changed |= c,
-                Err(error) => {
-                    self.deferring = false;
-                    self.planner.replan();
-                    panic!("the model-based agent cannot learn from {transition:?}: {error}");
-                }
+                Err(error) => panic!("the model-based agent cannot learn from {transition:?}: {error}"),
             }
         }
         self.deferring = false;

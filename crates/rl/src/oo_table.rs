@@ -49,13 +49,16 @@ impl AttributeIndex {
                 high[i] = high[i].max(v);
             }
         }
+        if n_states >= u32::MAX as usize {
+            return Self::hashed(attributes, n_attributes, n_states);
+        }
         let limit = (DENSE_CELLS_PER_STATE * n_states as u64).clamp(1 << 16, MAX_DENSE_CELLS);
         let mut radix = Vec::with_capacity(n_attributes);
         let mut cells = 1u64;
         for (&l, &h) in low.iter().zip(&high) {
             let r = (h as i128 - l as i128 + 1) as u128;
             cells = match u64::try_from(r).ok().and_then(|r| cells.checked_mul(r)) {
-                Some(c) if c <= limit && n_states < u32::MAX as usize => c,
+                Some(c) if c <= limit => c,
                 _ => return Self::hashed(attributes, n_attributes, n_states),
             };
             radix.push(r as u64);

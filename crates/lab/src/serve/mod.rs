@@ -798,17 +798,9 @@ async fn ws_loop(app: Shared, token: String, mut socket: WebSocket) {
             // Over [`MAX_WS_READ_BYTES`]: the websocket layer stops reading it; the page still gets
             // the error and the close with code 1009 that a message over the 4 KB limit gets.
             Err(e) if is_too_long(&e) => {
-                let reply = error(
-                    StatusCode::PAYLOAD_TOO_LARGE,
-                    format!("message of more than {MAX_WS_READ_BYTES} bytes is too long: at most {MAX_MESSAGE_BYTES}"),
-                )
-                .json();
-                let _ = socket.send(Message::Text(reply.to_string())).await;
-                let close = CloseFrame {
-                    code: close_code::SIZE,
-                    reason: format!("message too long: at most {MAX_MESSAGE_BYTES} bytes").into(),
-                };
-                let _ = socket.send(Message::Close(Some(close))).await;
+                let too_long =
+                    format!("message of more than {MAX_WS_READ_BYTES} bytes is too long: at most {MAX_MESSAGE_BYTES}");
+                refuse_too_long(&mut socket, too_long).await;
                 break;
             }
             Err(_) => break,
@@ -827,13 +819,7 @@ async fn ws_loop(app: Shared, token: String, mut socket: WebSocket) {
         };
         if text.len() > MAX_MESSAGE_BYTES {
             let too_long = format!("message of {} bytes is too long: at most {MAX_MESSAGE_BYTES}", text.len());
-            let reply = error(StatusCode::PAYLOAD_TOO_LARGE, too_long).json();
-            let _ = socket.send(Message::Text(reply.to_string())).await;
-            let close = CloseFrame {
-                code: close_code::SIZE,
-                reason: format!("message too long: at most {MAX_MESSAGE_BYTES} bytes").into(),
-            };
-            let _ = socket.send(Message::Close(Some(close))).await;
+            refuse_too_long(&mut socket, too_long).await;
             break;
         }
         let (app, token) = (app.clone(), token.clone());
@@ -858,6 +844,17 @@ async fn ws_loop(app: Shared, token: String, mut socket: WebSocket) {
             break;
         }
     }
+}
+
+/// Answers an over-long websocket message with its JSON error (413) and closes with 1009.
+async fn refuse_too_long(socket: &mut WebSocket, message: String) {
+    let reply = error(StatusCode::PAYLOAD_TOO_LARGE, message).json();
+    let _ = socket.send(Message::Text(reply.to_string())).await;
+    let close = CloseFrame {
+        code: close_code::SIZE,
+        reason: format!("message too long: at most {MAX_MESSAGE_BYTES} bytes").into(),
+    };
+    let _ = socket.send(Message::Close(Some(close))).await;
 }
 
 /// Whether a websocket error is a message or frame over the size limit.
