@@ -318,6 +318,12 @@ pub enum TeacherConfig {
         /// Probability of a random action, in [0, 1].
         p: f64,
     },
+    /// A deterministic suboptimal teacher: pi* except in a `fraction` of the states, drawn per
+    /// seed, where it always takes one other action (`help_teach::SimulatedTeacher::with_wrong_actions`).
+    WrongActions {
+        /// Fraction of the states with a wrong action, in [0, 1].
+        fraction: f64,
+    },
 }
 
 /// A learner and its hyperparameters.
@@ -555,10 +561,14 @@ impl ExperimentConfig {
                 }
                 for arm in &self.arms {
                     check_agent(name, &arm.name, &arm.agent)?;
-                    if let TeacherConfig::Noisy { p } = arm.teacher {
-                        if !(0.0..=1.0).contains(&p) {
+                    if let TeacherConfig::Noisy { p: value } | TeacherConfig::WrongActions { fraction: value } =
+                        arm.teacher
+                    {
+                        if !(0.0..=1.0).contains(&value) {
+                            let field =
+                                if matches!(arm.teacher, TeacherConfig::Noisy { .. }) { "p" } else { "fraction" };
                             return Err(bad_input(format!(
-                                "{name}: arm {:?}: teacher.p = {p}: use a probability in [0, 1]",
+                                "{name}: arm {:?}: teacher.{field} = {value}: use a value in [0, 1]",
                                 arm.name
                             )));
                         }

@@ -520,4 +520,34 @@ mod tests {
         agent.observe_unlock(0b111, true).unwrap();
         assert!(agent.knows(&truth), "{:?}", agent.target(0));
     }
+
+    #[test]
+    fn the_mb_and_kwik_to_mbp_agents_believe_the_same_on_positive_examples_and_differ_after_negatives() {
+        // Positive examples only (what a pessimistic agent taught by the optimal teacher sees):
+        // the KWIK survivors are the subsets of at most k of the MB learner's kept literals, and
+        // their union is those literals, so both agents have the same target after every example.
+        let n = 6;
+        let mut mb = LockAgent::new(n, ConjunctionLearner::Mb).unwrap();
+        let mut kwik = LockAgent::new(n, ConjunctionLearner::KwikToMbp { k: 2 }).unwrap();
+        let truth = Conjunction { positive: 0b000001, negative: 0b000010 }; // x0 and not x1
+        for state in [0b111101u64, 0b010101, 0b101001, 0b000001, 0b110101] {
+            assert!(truth.holds(state));
+            mb.observe_unlock(state, true).unwrap();
+            kwik.observe_unlock(state, true).unwrap();
+            assert_eq!(mb.target(0), kwik.target(0), "after {state:#b}");
+        }
+        // Negatives can make them differ: each removes the survivors that hold where it failed, and
+        // once every survivor with an extra literal is gone the KWIK union is the truth, while the
+        // mistake-bound learner, which learns only from positives, keeps its extra literals.
+        let mut mb = LockAgent::new(n, ConjunctionLearner::Mb).unwrap();
+        let mut kwik = LockAgent::new(n, ConjunctionLearner::KwikToMbp { k: 2 }).unwrap();
+        for agent in [&mut mb, &mut kwik] {
+            agent.observe_unlock(0b111101, true).unwrap();
+            agent.observe_unlock(0b111100, false).unwrap(); // x0 wrong: every survivor without x0 goes
+            agent.observe_unlock(0b111111, false).unwrap(); // x1 wrong: every survivor without "not x1" goes
+        }
+        assert!(kwik.knows(&truth), "{:?}", kwik.target(0));
+        assert!(!mb.knows(&truth));
+        assert_ne!(mb.target(0), kwik.target(0));
+    }
 }

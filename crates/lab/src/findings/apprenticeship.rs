@@ -89,6 +89,41 @@ pub fn claims() -> Vec<Claim> {
             at_least: 2f64.powf(0.25),
         },
     ));
+    // The thesis's own setting of 3.3.3: a conjunction of size O(n), every tumbler may matter,
+    // so the learner "has no idea which of the 2^n settings" opens the lock and must say "I don't
+    // know" at each new one: about 2^(n-1) of them before it finds the one. Judged at half that
+    // rate on a log scale (2 times more per two extra tumblers), which a polynomial count over
+    // n = 4..10 (n^3 grows 1.58 times per tumbler there) would not reach by much.
+    claims.push(Claim::new(
+        Chapter::Apprenticeship,
+        "thesis 3.3.3 (every tumbler may matter)",
+        "With every tumbler relevant (2^n combinations), the KWIK conjunction learner alone says \"I don't know\" \
+         exponentially often in n: at least 2 times more per two extra tumblers",
+        Test::Growth {
+            experiment: "lock-scaling",
+            group: "Thesis setting (r = n): KWIK",
+            metric: "dont_knows",
+            unit: "extra tumbler",
+            at_least: std::f64::consts::SQRT_2,
+        },
+    ));
+    claims.push(Claim::new(
+        Chapter::Apprenticeship,
+        "thesis 3.3.3 (every tumbler may matter)",
+        "With every tumbler relevant, the MBP-Agent (KWIK conjunctions) is optimal after one trace: \"if it does see \
+         this one positive example it will have learned the correct combination\", for every n and seed",
+        Test::Fraction {
+            experiment: "lock-scaling",
+            arms: Arms::Group("Thesis setting (r = n): MBP-Agent"),
+            passing: "an optimal policy within one trace",
+            test: Box::new(|_, seed| {
+                let traces = seed.metrics.get("traces_to_optimal")?;
+                Some(seed.reached && !seed.capped.contains("traces_to_optimal") && *traces <= 1.0)
+            }),
+            cmp: Cmp::AtLeast,
+            reference: UNIVERSAL_RATE,
+        },
+    ));
     claims.push(Claim::new(
         Chapter::Apprenticeship,
         "thesis 3.3.1",
@@ -158,19 +193,30 @@ pub fn claims() -> Vec<Claim> {
             ]),
         ));
     }
-    for p in ["0.1", "0.2", "0.3"] {
-        claims.push(Claim::new(
-            Chapter::Apprenticeship,
-            "thesis 3.5",
-            format!(
-                "The agent ends with a better policy than its noisy teacher (p = {p}): final value above the teacher's"
-            ),
-            Test::Median {
-                of: at("noisy-teacher", format!("p = {p}"), "value_over_teacher"),
-                cmp: Cmp::Greater,
-                reference: 0.0,
-            },
-        ));
+    // Valid traces let an agent outperform its teacher (thesis 3.2, after Definition 1). Judged on
+    // a teacher with a fixed flaw: with a noisy one the agent learns the deterministic model from
+    // any transition and ends at pi*, so its margin is V* minus the mixed teacher's value in every
+    // seed, true by construction (the noisy arms stay in the experiment, reported, not judged).
+    for (agent, arm) in [("thesis", THESIS_MBP), ("extension", EXTENSION_MBP)] {
+        for percent in [10, 30] {
+            claims.push(Claim::new(
+                Chapter::Apprenticeship,
+                if agent == "thesis" {
+                    "thesis 3.2.1 (valid traces)"
+                } else {
+                    "thesis 3.2.1 (valid traces; extension)"
+                },
+                format!(
+                    "{arm} ends with a better policy than a teacher who takes a fixed wrong action in {percent}% of \
+                     states: final value above the teacher's"
+                ),
+                Test::Median {
+                    of: at("noisy-teacher", format!("{agent}, wrong in {percent}% of states"), "value_over_teacher"),
+                    cmp: Cmp::Greater,
+                    reference: 0.0,
+                },
+            ));
+        }
     }
     claims
 }

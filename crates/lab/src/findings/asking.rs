@@ -69,9 +69,10 @@ pub fn claims() -> Vec<Claim> {
             ),
         ));
     }
+    // The lock's teacher-chooses-start arm is not judged: it equals agent-initiated by
+    // construction (lock-asking's notes say why), so a row on it would test nothing.
     for (arm, who) in [
         ("agent-initiated", "the MB agent asks for traces"),
-        ("teacher-chooses-start", "the MB agent asks and the teacher chooses the start"),
         ("KWIK optimistic agent-initiated", "the optimistic KWIK agent asks for traces"),
         ("agent-initiated-blend", "the agent explores where a failed unlock is cheap and asks elsewhere (the blend)"),
     ] {

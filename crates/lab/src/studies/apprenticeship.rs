@@ -102,7 +102,7 @@ impl ApprenticeshipStudy {
         }
         for (i, arm) in config.arms.iter().enumerate() {
             study.make_agent(i).map_err(|e| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name)))?;
-            study.make_teacher(i).map_err(|e| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name)))?;
+            study.make_teacher(i, 0).map_err(|e| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name)))?;
         }
         Ok(study)
     }
@@ -112,11 +112,13 @@ impl ApprenticeshipStudy {
         Ok(crate::learners::apprentice(&self.config.arms[arm].agent, &world.domain, world.gamma)?)
     }
 
-    fn make_teacher(&self, arm: usize) -> anyhow::Result<Box<dyn Teacher>> {
+    /// The arm's teacher for `seed` (a teacher with wrong actions draws them from stream 2 of
+    /// the seed's generator, so the run's own randomness is the same as with any other teacher).
+    fn make_teacher(&self, arm: usize, seed: u64) -> anyhow::Result<Box<dyn Teacher>> {
         let world = &self.worlds[arm];
         let (noise, when) = match self.config.arms[arm].teacher {
             TeacherConfig::None => return Ok(Box::new(NoTeacher)),
-            TeacherConfig::Optimal => (0.0, TraceWhen::OnMistake),
+            TeacherConfig::Optimal | TeacherConfig::WrongActions { .. } => (0.0, TraceWhen::OnMistake),
             TeacherConfig::UntilTwoSuccesses => (0.0, TraceWhen::UntilTwoSuccesses),
             TeacherConfig::Noisy { p } => (p, TraceWhen::OnMistake),
         };
@@ -125,6 +127,11 @@ impl ApprenticeshipStudy {
                 .with_noise(noise)
                 .with_traces(when);
         config.check()?;
+        if let TeacherConfig::WrongActions { fraction } = self.config.arms[arm].teacher {
+            let mut rng = rng_from_seed(seed);
+            rng.set_stream(2);
+            return Ok(Box::new(SimulatedTeacher::with_wrong_actions(&world.domain.mdp, &config, fraction, &mut rng)?));
+        }
         Ok(Box::new(SimulatedTeacher::new(&world.domain.mdp, &config)?))
     }
 }
@@ -278,7 +285,7 @@ impl Study for ApprenticeshipStudy {
     fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult> {
         let world = &self.worlds[arm];
         let mut agent = self.make_agent(arm)?;
-        let mut teacher = self.make_teacher(arm)?;
+        let mut teacher = self.make_teacher(arm, seed)?;
         let probes = self.probes(arm, seed);
         let mut rng = rng_from_seed(seed);
         let initiative = initiative(self.config.arms[arm].initiative);

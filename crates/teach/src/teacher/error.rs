@@ -16,6 +16,9 @@ pub enum TeacherError {
     /// The noise probability is outside [0, 1].
     #[error("teacher noise p = {0} is not a probability: use a value in [0, 1] (0 is the noiseless teacher)")]
     BadNoise(f64),
+    /// The fraction of states with a wrong action is outside [0, 1].
+    #[error("the fraction of states where the teacher takes a wrong action is {0}: use a value in [0, 1] (0 is the optimal teacher)")]
+    BadWrongFraction(f64),
     /// A trace horizon of 0 steps.
     #[error("the teacher's trace horizon is 0: give at least 1 step (usually the protocol's horizon H)")]
     ZeroHorizon,

@@ -126,6 +126,29 @@ pub struct SimulatedTeacher {
     seen: Vec<bool>,
 }
 
+/// Whether following `actions` from `start` can end the episode: some terminal outcome is
+/// reachable with positive probability (a breadth-first search of the policy's outcomes).
+fn ends_from(mdp: &TabularMdp, actions: &[usize], start: usize) -> bool {
+    let mut visited = vec![false; mdp.n_states()];
+    let mut queue = std::collections::VecDeque::from([start]);
+    visited[start] = true;
+    while let Some(state) = queue.pop_front() {
+        for outcome in mdp.outcomes(state, actions[state]) {
+            if outcome.probability <= 0.0 {
+                continue;
+            }
+            if outcome.terminal {
+                return true;
+            }
+            if !visited[outcome.next_state] {
+                visited[outcome.next_state] = true;
+                queue.push_back(outcome.next_state);
+            }
+        }
+    }
+    false
+}
+
 impl SimulatedTeacher {
     /// The optimal teacher of `mdp` (noisy if `config.noise > 0`): piT is greedy in V*, found by
     /// value iteration, with the lowest action index winning ties.
@@ -134,6 +157,44 @@ impl SimulatedTeacher {
         let optimal = value_iteration(mdp, &ValueIterationConfig::new(config.gamma))?;
         let policy = greedy_policy(mdp, &optimal.values, config.gamma)?;
         Self::with_policy(mdp, policy, config)
+    }
+
+    /// The optimal teacher with a fixed flaw, a detour: in each state, with probability
+    /// `fraction` (drawn once, in state order, from `rng`), piT takes one fixed action other than
+    /// pi*'s, drawn uniformly, unless that action would leave piT unable to end the episode from
+    /// that state with positive probability (then pi*'s is kept): a teacher who knows the task, takes it the long way round in
+    /// places and still finishes it. Elsewhere pi*'s. Deterministic (noisy too if
+    /// `config.noise > 0`), it judges by its own policy's Q-values: the teacher an agent can end
+    /// up better than (thesis section 3.5).
+    ///
+    /// # Errors
+    /// `fraction` outside [0, 1], or what [`SimulatedTeacher::with_policy`] refuses.
+    pub fn with_wrong_actions(
+        mdp: &TabularMdp,
+        config: &TeacherConfig,
+        fraction: f64,
+        rng: &mut Rng,
+    ) -> Result<Self, TeacherError> {
+        if !(0.0..=1.0).contains(&fraction) {
+            return Err(TeacherError::BadWrongFraction(fraction));
+        }
+        config.check()?;
+        let optimal = value_iteration(mdp, &ValueIterationConfig::new(config.gamma))?;
+        let mut actions = greedy_policy(mdp, &optimal.values, config.gamma)?.actions().to_vec();
+        let n_actions = mdp.n_actions();
+        for state in 0..mdp.n_states() {
+            if n_actions < 2 || rng.gen::<f64>() >= fraction {
+                continue;
+            }
+            // One of the other n_actions - 1 actions, uniformly.
+            let best = actions[state];
+            let other = rng.gen_range(0..n_actions - 1);
+            actions[state] = if other >= best { other + 1 } else { other };
+            if !ends_from(mdp, &actions, state) {
+                actions[state] = best;
+            }
+        }
+        Self::with_policy(mdp, Policy::new(actions), config)
     }
 
     /// A teacher following the fixed (maybe suboptimal) `policy` (noisy if `config.noise > 0`);

@@ -147,6 +147,34 @@ fn a_fixed_teacher_judges_by_its_own_q_values() {
 }
 
 #[test]
+fn a_teacher_with_wrong_actions_differs_from_pi_star_in_about_that_fraction_of_states_and_is_worse() {
+    let taxi = Taxi::classic();
+    let mdp = taxi.tabular_mdp();
+    let config = TeacherConfig::new(Discount::new(0.95).unwrap(), 1e-6, 50);
+    let optimal = SimulatedTeacher::new(&mdp, &config).unwrap();
+    let flawed = SimulatedTeacher::with_wrong_actions(&mdp, &config, 0.3, &mut rng_from_seed(4)).unwrap();
+    let changed = (0..mdp.n_states()).filter(|&s| flawed.policy().action(s) != optimal.policy().action(s)).count();
+    // 500 states, each drawn with probability 0.3 (about 150); in Taxi most wrong actions are
+    // undone by pi* at the next step (a loop that never ends the episode), so most are refused
+    // and about one in eight is kept.
+    assert!((5..=60).contains(&changed), "{changed} states changed");
+    // Every start still ends the episode: the flaw costs value, never the task.
+    assert!(taxi.start_states().iter().all(|&s| ends_from(&mdp, flawed.policy().actions(), s)));
+    let starts = taxi.start_states();
+    let mean = |t: &SimulatedTeacher| starts.iter().map(|&s| t.values()[s]).sum::<f64>() / starts.len() as f64;
+    assert!(mean(&flawed) < mean(&optimal) - 0.01, "{} against {}", mean(&flawed), mean(&optimal));
+    // The same draw gives the same teacher; fraction 0 is the optimal teacher; out of range is an error.
+    let again = SimulatedTeacher::with_wrong_actions(&mdp, &config, 0.3, &mut rng_from_seed(4)).unwrap();
+    assert_eq!(again.policy(), flawed.policy());
+    let none = SimulatedTeacher::with_wrong_actions(&mdp, &config, 0.0, &mut rng_from_seed(4)).unwrap();
+    assert_eq!(none.policy(), optimal.policy());
+    assert!(matches!(
+        SimulatedTeacher::with_wrong_actions(&mdp, &config, 1.5, &mut rng_from_seed(4)),
+        Err(TeacherError::BadWrongFraction(_))
+    ));
+}
+
+#[test]
 fn the_noisy_teachers_value_is_below_the_optimal_one_and_matches_monte_carlo() {
     let taxi = Taxi::classic();
     let mdp = taxi.tabular_mdp();
