@@ -180,6 +180,10 @@ pub struct ArmConfig {
     /// (section 4.3.2.1): the learner only takes the directed action and learns from its outcome.
     #[serde(default)]
     pub veto: bool,
+    /// Apprenticeship only: the accuracy epsilon of this arm's judge and teacher's test of value
+    /// instead of the protocol's (for a sweep of epsilon in one experiment).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub epsilon: Option<f64>,
     /// For scaling figures: the line this arm belongs to (e.g. "MBP-Agent") ...
     pub group: Option<String>,
     /// ... and its position on the x axis (e.g. the number of tumblers).
@@ -420,9 +424,14 @@ pub enum AgentConfig {
         /// Samples after which a condition's effect distribution is trusted.
         m: usize,
         /// Whether each condition's counts stop at `m` samples (`frozen`, default) or go on with
-        /// every label, replanning at each doubling (`keep-counting`).
+        /// every label (`keep-counting`), re-planning when an estimate moves by more than
+        /// `replan_tolerance`.
         #[serde(default)]
         counting: EffectCounting,
+        /// With `keep-counting`: the change of an outcome probability that makes the planner
+        /// re-plan (default 0.01).
+        #[serde(default = "default_replan_tolerance")]
+        replan_tolerance: f64,
         /// The reward predicted where none was seen.
         default_reward: f64,
         /// Blend exploring with asking (as `mbp-doormax-blend`): a condition it cannot predict
@@ -440,6 +449,10 @@ fn default_k() -> usize {
     3
 }
 
+fn default_replan_tolerance() -> f64 {
+    0.01
+}
+
 /// How the robot's MBP-Agent counts effect samples (see `help_rl::StochasticEffects::keep_counting`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -447,7 +460,8 @@ pub enum EffectCounting {
     /// A condition's distribution is frozen after `m` samples.
     #[default]
     Frozen,
-    /// Every sample is counted; the planner is refreshed at the first `m` and at each doubling.
+    /// Every sample is counted; the planner is refreshed at each of the first `m` and whenever an
+    /// estimate moves by more than the agent's `replan_tolerance`.
     KeepCounting,
 }
 
@@ -527,6 +541,14 @@ impl ExperimentConfig {
                 )));
             }
         }
+        if self.kind != StudyKind::Apprenticeship {
+            if let Some(arm) = self.arms.iter().find(|a| a.epsilon.is_some()) {
+                return Err(bad_input(format!(
+                    "{name}: arm {:?}: an arm's own epsilon is for apprenticeship experiments; set protocol.epsilon",
+                    arm.name
+                )));
+            }
+        }
         match self.kind {
             StudyKind::Apprenticeship | StudyKind::Lock => {
                 let domain = self.domain.as_ref().ok_or_else(|| bad_input(format!("{name}: missing [domain]")))?;
@@ -569,6 +591,14 @@ impl ExperimentConfig {
                                 if matches!(arm.teacher, TeacherConfig::Noisy { .. }) { "p" } else { "fraction" };
                             return Err(bad_input(format!(
                                 "{name}: arm {:?}: teacher.{field} = {value}: use a value in [0, 1]",
+                                arm.name
+                            )));
+                        }
+                    }
+                    if let Some(epsilon) = arm.epsilon {
+                        if !(epsilon.is_finite() && epsilon >= 0.0) {
+                            return Err(bad_input(format!(
+                                "{name}: arm {:?}: epsilon = {epsilon} is invalid: use a finite number >= 0",
                                 arm.name
                             )));
                         }
@@ -849,6 +879,26 @@ seeds = 1
         assert!(error_of(&["protocol.epsilon=-1"]).contains("protocol.epsilon"));
         assert!(error_of(&["arms.r.agent.m=0"]).contains("agent.m = 0"));
         assert!(error_of(&["protocol.horizon=0"]).contains("protocol.horizon = 0"));
+    }
+
+    #[test]
+    fn an_arms_own_epsilon_and_a_flawed_teacher_are_checked() {
+        let c = ExperimentConfig::parse(EXAMPLE, "t.toml", false, &["arms.q.epsilon=0.2".into()]).unwrap();
+        assert_eq!((c.arms[0].epsilon, c.arms[1].epsilon), (Some(0.2), None));
+        assert!(error_of(&["arms.q.epsilon=-0.2"]).contains("epsilon = -0.2"));
+        let flawed = EXAMPLE.replace(
+            "agent = { type = \"rmax\", m = 1, rmax = 20.0 }",
+            "agent = { type = \"rmax\", m = 1, rmax = 20.0 }\nteacher = { type = \"wrong-actions\", fraction = 0.3 }",
+        );
+        let c = ExperimentConfig::parse(&flawed, "t.toml", false, &[]).unwrap();
+        assert!(matches!(c.arms[1].teacher, TeacherConfig::WrongActions { fraction } if fraction == 0.3));
+        let err =
+            ExperimentConfig::parse(&flawed, "t.toml", false, &["arms.r.teacher.fraction=1.5".into()]).unwrap_err();
+        assert!(err.to_string().contains("teacher.fraction = 1.5"), "{err}");
+        // Other kinds judge at their own section's epsilon.
+        let err =
+            ExperimentConfig::parse(INSTRUCTION, "h.toml", false, &["arms.plain.epsilon=0.1".into()]).unwrap_err();
+        assert!(err.to_string().contains("apprenticeship experiments"), "{err}");
     }
 
     const INSTRUCTION: &str = r#"

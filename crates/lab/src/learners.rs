@@ -91,7 +91,7 @@ pub fn apprentice(agent: &AgentConfig, domain: &Domain, gamma: f64) -> anyhow::R
         AgentConfig::LockConjunction { .. } => {
             anyhow::bail!("lock-conjunction agents run in experiments of kind lock, which draw a lock per seed")
         }
-        AgentConfig::MbpRobot { setting, m, default_reward, counting, safe_cost, rmax } => {
+        AgentConfig::MbpRobot { setting, m, default_reward, counting, replan_tolerance, safe_cost, rmax } => {
             if domain.extra != Extra::RobotTaxi {
                 anyhow::bail!("agent mbp-robot needs the robot-taxi domain, not {}", domain.name);
             }
@@ -119,7 +119,7 @@ pub fn apprentice(agent: &AgentConfig, domain: &Domain, gamma: f64) -> anyhow::R
                 help_rl::StochasticEffects::mbp_named(view(domain)?, n_states, n_actions, named, m, default_reward)?;
             let model = match counting {
                 EffectCounting::Frozen => model,
-                EffectCounting::KeepCounting => model.keep_counting(),
+                EffectCounting::KeepCounting => model.keep_counting(replan_tolerance)?,
             };
             let agent = MbpAgent::with_effects(model, &params)?;
             match (safe_cost, rmax) {

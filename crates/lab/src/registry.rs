@@ -25,6 +25,7 @@ pub const BUILT_IN: &[BuiltIn] = built_in![
     "taxi-scaling",
     "lock-scaling",
     "robot-taxi",
+    "robot-taxi-accuracy",
     "noisy-teacher",
     "taxi-asking",
     "taxi10-asking",

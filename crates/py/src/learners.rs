@@ -296,7 +296,8 @@ impl PyDoormax {
 /// The MBP-Agent (thesis Algorithm 2): pessimistic, taught by traces. On Taxi its model is
 /// DOORmax's conditions (`conditions="general"`, our extension, or `"thesis"`, the most specific
 /// ones); on a combination lock, the conjunction learner with the flips learned; on the robot
-/// taxi, effect distributions per condition (`setting`, `m`, `keep_counting`), as `mbp-robot`.
+/// taxi, effect distributions per condition (`setting`, `m`, `keep_counting`, re-planning when an
+/// estimate moves by more than `replan_tolerance`), as `mbp-robot`.
 #[pyclass(extends = PyAgent, module = "helplab._core", name = "MBPAgent")]
 pub struct PyMbpAgent;
 
@@ -304,7 +305,7 @@ pub struct PyMbpAgent;
 impl PyMbpAgent {
     #[new]
     #[pyo3(signature = (env, *, gamma=None, default_reward=-1.0, conditions="general", setting="walls-given", m=5,
-        keep_counting=false, seed=0))]
+        keep_counting=false, replan_tolerance=0.01, seed=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         env: &Bound<'_, PyAny>,
@@ -314,11 +315,13 @@ impl PyMbpAgent {
         setting: &str,
         m: usize,
         keep_counting: bool,
+        replan_tolerance: f64,
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let d = domain_of(env)?;
         if let Some(help_domains::registry::World::RobotTaxi(robot)) = &d.world {
-            let agent = robot_mbp(&d, robot, gamma, default_reward, setting, m, keep_counting)?;
+            let agent =
+                robot_mbp(&d, robot, gamma, default_reward, setting, m, keep_counting.then_some(replan_tolerance))?;
             let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
             return Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed)).add_subclass(Self));
         }
@@ -345,7 +348,8 @@ impl PyMbpAgent {
 
 /// The robot taxi's MBP-Agent (thesis section 3.4.2): effect distributions of the robot's named
 /// motions per condition, `setting` "walls-given" (6 conditions) or "walls-learned" (54), trusted
-/// after `m` samples (or counted on, `keep_counting`). The same learner as `helplab`'s
+/// after `m` samples (or counted on, `keep_counting`: re-planned when an estimate moves by more than
+/// that tolerance). The same learner as `helplab`'s
 /// `mbp-robot` agent.
 fn robot_mbp(
     d: &DomainInner,
@@ -354,7 +358,7 @@ fn robot_mbp(
     default_reward: f64,
     setting: &str,
     m: usize,
-    keep_counting: bool,
+    keep_counting: Option<f64>,
 ) -> PyResult<MbpAgent> {
     use help_domains::robot_taxi::RobotTaxiSetting;
     let setting = match setting {
@@ -379,7 +383,10 @@ fn robot_mbp(
     let named = NamedEffects { effects: robot.clone(), conditions, obstacles_given: setting.walls_given() };
     let params = MbpParams::new(gamma.unwrap_or(d.default_gamma), default_reward).check().map_err(value_error)?;
     let model = StochasticEffects::mbp_named(view_of(d)?, n, a, named, m, default_reward).map_err(value_error)?;
-    let model = if keep_counting { model.keep_counting() } else { model };
+    let model = match keep_counting {
+        Some(tolerance) => model.keep_counting(tolerance).map_err(value_error)?,
+        None => model,
+    };
     MbpAgent::with_effects(model, &params).map_err(value_error)
 }
 

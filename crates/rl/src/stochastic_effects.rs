@@ -51,6 +51,30 @@ pub struct EffectOutcome {
 struct EffectCounts {
     n: usize,
     outcomes: Vec<EffectOutcome>,
+    /// Keep-counting only: each outcome's count (in `outcomes`' order, missing ones 0) and the
+    /// total when the planner was last told this key changed.
+    planned: Vec<usize>,
+    planned_n: usize,
+}
+
+impl EffectCounts {
+    /// The largest change of an outcome's probability since the planner was last told.
+    fn drift(&self) -> f64 {
+        let n = self.n as f64;
+        let before = self.planned_n.max(1) as f64;
+        self.outcomes
+            .iter()
+            .enumerate()
+            .map(|(i, o)| (o.count as f64 / n - self.planned.get(i).copied().unwrap_or(0) as f64 / before).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Records that the planner now uses these counts.
+    fn mark_planned(&mut self) {
+        self.planned.clear();
+        self.planned.extend(self.outcomes.iter().map(|o| o.count));
+        self.planned_n = self.n;
+    }
 }
 
 /// Whether unknown predictions are "I don't know" (KWIK) or "no change" (MBP).
@@ -157,9 +181,9 @@ pub struct StochasticEffects {
     m: usize,
     mode: Mode,
     counts: HashMap<(usize, u64), EffectCounts>,
-    /// MBP only: count every sample instead of freezing a key after `m` (see
-    /// [`StochasticEffects::keep_counting`]).
-    keep_counting: bool,
+    /// MBP only: count every sample instead of freezing a key after `m`, and tell the planner
+    /// when an estimate moved by more than this tolerance (see [`StochasticEffects::keep_counting`]).
+    keep_counting: Option<f64>,
 }
 
 impl StochasticEffects {
@@ -283,7 +307,7 @@ impl StochasticEffects {
                 }
             }
         }
-        Ok(Self { table, n_actions, representation, m, mode, counts: HashMap::new(), keep_counting: false })
+        Ok(Self { table, n_actions, representation, m, mode, counts: HashMap::new(), keep_counting: None })
     }
 
     /// The condition of `action` in `state`: the value of `terms & mask`, or the index of the
@@ -300,13 +324,25 @@ impl StochasticEffects {
     }
 
     /// The same MBP learner, never frozen: it counts every sample, so its estimates keep
-    /// improving with every label (an MBP learner is shown one after every prediction), and it
-    /// reports a change to its planner at each of the first `m` samples of a key and then at
-    /// every doubling of its count (16, 32, 64, ... samples), so a key costs O(log n) replans.
-    /// The KWIK learner stays frozen after `m` (its "known" predictions must not change).
-    pub fn keep_counting(mut self) -> Self {
-        self.keep_counting = matches!(self.mode, Mode::Mbp { .. });
-        self
+    /// improving with every label (an MBP learner is shown one after every prediction). It
+    /// reports a change to its planner at each of the first `m` samples of a key, and after that
+    /// whenever one of the key's outcome probabilities has moved by more than `tolerance` from
+    /// what the planner last used: the planner's model stays within `tolerance` of the learner's
+    /// estimates, and a key whose estimate has settled costs no more re-plans. The KWIK learner
+    /// stays frozen after `m` (its "known" predictions must not change).
+    ///
+    /// # Errors
+    /// A tolerance that is not a positive finite number.
+    pub fn keep_counting(mut self, tolerance: f64) -> Result<Self, RlError> {
+        if !(tolerance.is_finite() && tolerance > 0.0) {
+            return Err(RlError::BadParameter {
+                name: "replan_tolerance",
+                value: tolerance.to_string(),
+                expected: "a positive probability change, e.g. 0.01",
+            });
+        }
+        self.keep_counting = matches!(self.mode, Mode::Mbp { .. }).then_some(tolerance);
+        Ok(self)
     }
 
     /// Samples recorded for a key (at most `m` unless it keeps counting).
@@ -402,7 +438,7 @@ impl ModelLearner for StochasticEffects {
             return Ok(ModelChange::Unchanged);
         };
         let counts = self.counts.entry(key).or_default();
-        if counts.n >= self.m && !self.keep_counting {
+        if counts.n >= self.m && self.keep_counting.is_none() {
             return Ok(ModelChange::Unchanged);
         }
         counts.n += 1;
@@ -415,10 +451,14 @@ impl ModelLearner for StochasticEffects {
                 counts.outcomes.push(EffectOutcome { effect, terminal: t.terminal, count: 1, reward_sum: t.reward })
             }
         }
-        let changed = match self.mode {
-            Mode::Kwik => counts.n == self.m,
-            Mode::Mbp { .. } => counts.n <= self.m || counts.n.is_power_of_two(),
+        let changed = match (self.mode, self.keep_counting) {
+            (Mode::Kwik, _) => counts.n == self.m,
+            (Mode::Mbp { .. }, None) => counts.n <= self.m,
+            (Mode::Mbp { .. }, Some(tolerance)) => counts.n <= self.m || counts.drift() > tolerance,
         };
+        if changed && self.keep_counting.is_some() {
+            counts.mark_planned();
+        }
         Ok(if changed { ModelChange::Action(t.action) } else { ModelChange::Unchanged })
     }
 
@@ -593,30 +633,45 @@ mod tests {
     }
 
     #[test]
-    fn a_learner_that_keeps_counting_improves_past_m_and_replans_at_doublings_only() {
+    fn a_learner_that_keeps_counting_improves_past_m_and_replans_only_when_an_estimate_moves() {
         let env = env();
         let mut rng = rng_from_seed(5);
         let mut frozen = StochasticEffects::mbp(&Line, 5, 2, &[1, 1], 4, -1.0).unwrap();
-        let mut counting = StochasticEffects::mbp(&Line, 5, 2, &[1, 1], 4, -1.0).unwrap().keep_counting();
+        let tolerance = 0.05;
+        let mut counting =
+            StochasticEffects::mbp(&Line, 5, 2, &[1, 1], 4, -1.0).unwrap().keep_counting(tolerance).unwrap();
         let mut changes = Vec::new();
         for i in 1..=2000usize {
             let t = env.step((i - 1) % 4, 0, &mut rng);
             let _ = frozen.learn(&t).unwrap();
+            let before = counting.counts.get(&(0, 0)).map(|c| (c.planned.clone(), c.planned_n));
             if counting.learn(&t).unwrap() == ModelChange::Action(0) {
                 changes.push(i);
+            } else if i > 4 {
+                // No report: the planner's counts stayed as they were, within the tolerance.
+                let c = &counting.counts[&(0, 0)];
+                assert_eq!(Some((c.planned.clone(), c.planned_n)), before);
+                assert!(c.drift() <= tolerance, "step {i}: drift {}", c.drift());
             }
         }
-        assert_eq!(changes, [1, 2, 3, 4, 8, 16, 32, 64, 128, 256, 512, 1024]);
+        assert_eq!(changes[..4], [1, 2, 3, 4], "every one of the first m samples");
+        // Later reports come while the estimate still moves by 0.05 and stop once it settles
+        // (a probability estimated from n samples moves by about 1/n per sample).
+        assert!(changes.len() > 4 && changes.len() < 40, "{changes:?}");
+        assert!(*changes.last().unwrap() < 500, "{changes:?}");
         assert_eq!((frozen.n_samples(0, 0), counting.n_samples(0, 0)), (4, 2000));
         let mut outcomes = Vec::new();
         assert!(counting.predict(2, 0, &mut outcomes));
         let right: f64 = outcomes.iter().filter(|o| o.next_state == 3).map(|o| o.probability).sum();
         assert!((right - 0.75).abs() < 0.04, "2,000 samples estimate 0.75: {right}");
-        let mut kwik = StochasticEffects::kwik(&Line, 5, 2, &[1, 1], 4).unwrap().keep_counting();
+        let mut kwik = StochasticEffects::kwik(&Line, 5, 2, &[1, 1], 4).unwrap().keep_counting(tolerance).unwrap();
         for i in 0..10 {
             let _ = kwik.learn(&env.step(i % 4, 0, &mut rng)).unwrap();
         }
         assert_eq!(kwik.n_samples(0, 0), 4, "a KWIK learner's known prediction stays frozen");
+        for bad in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+            assert!(StochasticEffects::mbp(&Line, 5, 2, &[1, 1], 4, -1.0).unwrap().keep_counting(bad).is_err());
+        }
     }
 
     #[test]

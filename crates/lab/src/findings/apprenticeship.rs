@@ -86,7 +86,8 @@ pub fn claims() -> Vec<Claim> {
             group: "KWIK conjunctions",
             metric: "dont_knows",
             unit: "extra tumbler",
-            at_least: 2f64.powf(0.25),
+            cmp: Cmp::AtLeast,
+            factor: 2f64.powf(0.25),
         },
     ));
     // The thesis's own setting of 3.3.3: a conjunction of size O(n), every tumbler may matter,
@@ -104,7 +105,8 @@ pub fn claims() -> Vec<Claim> {
             group: "Thesis setting (r = n): KWIK",
             metric: "dont_knows",
             unit: "extra tumbler",
-            at_least: std::f64::consts::SQRT_2,
+            cmp: Cmp::AtLeast,
+            factor: std::f64::consts::SQRT_2,
         },
     ));
     claims.push(Claim::new(
@@ -134,7 +136,8 @@ pub fn claims() -> Vec<Claim> {
             group: "R-Max",
             metric: "steps_to_optimal",
             unit: "extra tumbler",
-            at_least: 2.0,
+            cmp: Cmp::AtLeast,
+            factor: 2.0,
         },
     ));
     claims.push(Claim::new(
@@ -153,26 +156,55 @@ pub fn claims() -> Vec<Claim> {
     // Definition 2 and Theorem 1: valid traces are bounded, so in a long run they stop. Judged on
     // the arms whose teacher decides by the agent's value (the Q test); the thesis protocol's
     // "a trace after every episode until two successes" stops by construction and is left out.
-    for (experiment, arms) in [
-        ("taxi-apprenticeship", vec![THESIS_MBP, EXTENSION_MBP]),
-        ("robot-taxi", vec!["walls given (6 conditions)", "walls learned (54 conditions)"]),
-        ("robot-taxi", vec!["walls given, keep counting", "walls learned, keep counting"]),
-    ] {
-        claims.push(Claim::new(
-            Chapter::Apprenticeship,
-            "thesis Definition 2, Theorem 1",
-            format!(
-                "Valid traces stop: none in the second half of the run in at least 90% of seeds ({experiment}: {})",
-                arms.join("; ")
-            ),
-            valid_traces_stop(experiment, Arms::Named(arms.iter().map(|a| a.to_string()).collect())),
-        ));
-    }
+    // The robot taxi's m = 5 arms freeze each condition, so they are not the epsilon-accurate
+    // learner the theorem is about: judged instead in robot-taxi-accuracy, below.
+    claims.push(Claim::new(
+        Chapter::Apprenticeship,
+        "thesis Definition 2, Theorem 1",
+        format!(
+            "Valid traces stop: none in the second half of the run in at least 90% of seeds (taxi-apprenticeship: \
+             {THESIS_MBP}; {EXTENSION_MBP})"
+        ),
+        valid_traces_stop("taxi-apprenticeship", Arms::Named(vec![THESIS_MBP.into(), EXTENSION_MBP.into()])),
+    ));
     claims.push(Claim::new(
         Chapter::Apprenticeship,
         "thesis Definition 2, Theorem 1",
         "Valid traces stop in the lock: none in the second half of the run in at least 90% of seeds (every MBP-Agent arm)",
         valid_traces_stop("lock-scaling", Arms::Group("MBP-Agent")),
+    ));
+    // Theorem 1 on a learner whose accuracy matches epsilon (robot-taxi-accuracy): bounded valid
+    // traces fall with the run and grow at most polynomially in 1/epsilon.
+    let accuracy_arms = ["epsilon = 0.2", "epsilon = 0.1", "epsilon = 0.05"];
+    claims.push(Claim::new(
+        Chapter::Apprenticeship,
+        "thesis Definition 2, Theorem 1",
+        "Robot taxi, an epsilon-accurate MBP-Agent: its valid traces fall with the run, fewer in the second half \
+         than in the first (median), at every epsilon",
+        Test::All(
+            accuracy_arms
+                .iter()
+                .map(|arm| Test::Between {
+                    left: at("robot-taxi-accuracy", *arm, "valid_traces_second_half"),
+                    cmp: Cmp::Less,
+                    right: at("robot-taxi-accuracy", *arm, "valid_traces_first_half"),
+                })
+                .collect(),
+        ),
+    ));
+    claims.push(Claim::new(
+        Chapter::Apprenticeship,
+        "our reading of thesis Theorem 1 (polynomial in 1/epsilon, degree 2)",
+        "Robot taxi, an epsilon-accurate MBP-Agent: its valid traces grow at most polynomially in 1/epsilon, at \
+         most 4 times more per halving of epsilon",
+        Test::Growth {
+            experiment: "robot-taxi-accuracy",
+            group: "MBP-Agent, keep counting",
+            metric: "valid_traces",
+            unit: "halving of epsilon",
+            cmp: Cmp::AtMost,
+            factor: 4.0,
+        },
     ));
     for (arm, source) in [
         ("walls given, thesis protocol", "thesis 3.4.2"),

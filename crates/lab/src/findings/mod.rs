@@ -251,7 +251,8 @@ pub enum Test {
         reference: f64,
     },
     /// A growth claim: the factor per unit of the arms' `x` (exp of the fitted slope of the log
-    /// median over the sizes run, seeds resampled within each size) at least `at_least`.
+    /// median over the sizes run, seeds resampled within each size) compared by `cmp` with
+    /// `factor` (at least a rate for "exponential", at most one for "at most polynomial").
     Growth {
         /// The experiment.
         experiment: &'static str,
@@ -261,8 +262,10 @@ pub enum Test {
         metric: &'static str,
         /// What a unit of x is ("extra tumbler").
         unit: &'static str,
-        /// The smallest factor per unit for which the claim holds.
-        at_least: f64,
+        /// How the fitted factor must compare with `factor`.
+        cmp: Cmp,
+        /// The factor per unit the claim names.
+        factor: f64,
     },
     /// A gap that widens: `wide[0] - wide[1]` larger than `narrow[0] - narrow[1]` (medians; the
     /// four arms paired over their common seeds when they are arms of one experiment), e.g. one
@@ -923,7 +926,7 @@ fn growth_part(
     runs: &Runs,
     (experiment, group, metric): (&'static str, &'static str, &'static str),
     unit: &str,
-    at_least: f64,
+    (cmp, claimed): (Cmp, f64),
     level: Level,
     seed: u64,
 ) -> Result<Part, String> {
@@ -962,7 +965,7 @@ fn growth_part(
         .collect();
     let n_seeds = points.iter().map(|(_, s, _)| s.obs.len()).min().unwrap_or(0);
     let text = format!(
-        "median {metric} by size: {}{}; fitted growth factor per {unit} {} {}{} (claim: >= {})",
+        "median {metric} by size: {}{}; fitted growth factor per {unit} {} {}{} (claim: {} {})",
         medians.join(", "),
         if left_out.is_empty() {
             String::new()
@@ -972,19 +975,20 @@ fn growth_part(
         show_estimate(&estimate),
         show_interval(&ci),
         level_note(level),
-        number(at_least)
+        cmp.symbol(),
+        number(claimed)
     );
     Ok(Part {
         measures: points.into_iter().map(|(_, _, m)| m).collect(),
         statistic: format!("growth factor per {unit}: exp of the least-squares slope of ln(median) on size"),
-        reference: Reference::Value(at_least),
-        cmp: Cmp::AtLeast,
-        threshold: at_least,
+        reference: Reference::Value(claimed),
+        cmp,
+        threshold: claimed,
         estimate,
         ci95,
         ci,
         n_seeds,
-        verdict: Cmp::AtLeast.verdict(ci, at_least),
+        verdict: cmp.verdict(ci, claimed),
         budget_bound: false,
         poi: None,
         iqm: None,
@@ -1052,9 +1056,14 @@ fn judge(test: &Test, runs: &Runs, level: Level, id: &str) -> Result<Judged, Str
             let what = format!("{experiment}, seeds with {passing} ({})", shown.join(", "));
             Ok(Judged::of_parts(vec![fraction_part(measures, what, (k, n), *cmp, *reference, level)?]))
         }
-        Test::Growth { experiment, group, metric, unit, at_least } => {
-            Ok(Judged::of_parts(vec![growth_part(runs, (experiment, group, metric), unit, *at_least, level, seed(0))?]))
-        }
+        Test::Growth { experiment, group, metric, unit, cmp, factor } => Ok(Judged::of_parts(vec![growth_part(
+            runs,
+            (experiment, group, metric),
+            unit,
+            (*cmp, *factor),
+            level,
+            seed(0),
+        )?])),
         Test::WiderGap { wide, narrow } => {
             Ok(Judged::of_parts(vec![wider_gap_part(runs, wide, narrow, level, seed(0))?]))
         }

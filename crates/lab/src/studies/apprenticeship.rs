@@ -49,8 +49,9 @@ impl ApprenticeshipStudy {
         let mut worlds = Vec::with_capacity(config.arms.len());
         for arm in &config.arms {
             let domain_config = arm.domain.as_ref().unwrap_or(default_domain);
+            let epsilon = arm.epsilon.unwrap_or(protocol.epsilon);
             let key = format!(
-                "{}|{}|{}",
+                "{}|{}|{}|{epsilon}",
                 domain_config.name,
                 domain_config.gamma,
                 toml::Value::Table(domain_config.params.clone())
@@ -63,12 +64,8 @@ impl ApprenticeshipStudy {
                     let domain = Arc::new(domains::build(&domain_config.name, &domain_config.params)?);
                     let gamma = domain_config.gamma;
                     let discount = Discount::new(gamma).map_err(|e| bad_input(format!("{}: {e}", config.name)))?;
-                    let evaluator = Arc::new(Evaluator::new(
-                        domain.mdp.clone(),
-                        discount,
-                        EvaluationSet::StartStates,
-                        protocol.epsilon,
-                    )?);
+                    let evaluator =
+                        Arc::new(Evaluator::new(domain.mdp.clone(), discount, EvaluationSet::StartStates, epsilon)?);
                     solved.push((key, domain.clone(), gamma, evaluator.clone()));
                     ArmWorld { domain, gamma, evaluator }
                 }
@@ -162,12 +159,13 @@ impl ApprenticeshipStudy {
 
 /// The valid-trace measures of one seed from the agent steps at which each valid trace came
 /// (in order) and the agent's steps in all: `last_valid_trace_step` (0 without any),
-/// `valid_traces_second_half` (those after half the agent's steps) and the cumulative curve
-/// `valid_traces` on `grid`.
+/// `valid_traces_first_half` and `valid_traces_second_half` (those up to and after half the
+/// agent's steps) and the cumulative curve `valid_traces` on `grid`.
 pub(crate) fn insert_valid_traces(result: &mut SeedResult, valid_at: &[usize], agent_steps: usize, grid: &[f64]) {
     let last = valid_at.last().map_or(0.0, |&s| s as f64);
     let second_half = valid_at.iter().filter(|&&s| s > agent_steps / 2).count();
     result.metrics.insert("last_valid_trace_step".into(), last);
+    result.metrics.insert("valid_traces_first_half".into(), (valid_at.len() - second_half) as f64);
     result.metrics.insert("valid_traces_second_half".into(), second_half as f64);
     let points: Vec<(f64, f64)> = valid_at.iter().enumerate().map(|(i, &s)| (s as f64, (i + 1) as f64)).collect();
     result.curves.insert("valid_traces".into(), step_function_on_grid(&points, 0.0, grid));
