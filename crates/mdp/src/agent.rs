@@ -99,6 +99,14 @@ pub trait Teacher {
         let _ = (question, env, rng);
         None
     }
+
+    /// Sees an episode the agent played on its own, with no review asked of the teacher (the
+    /// agent-initiated protocols: the studio shows a person these episodes between questions).
+    /// It costs no effort and gives nothing back; a simulated teacher remembers what it saw, so
+    /// that it knows what a person watching the same screen would. The default ignores it.
+    fn watch(&mut self, episode: &Episode) {
+        let _ = episode;
+    }
 }
 
 /// The absent teacher of autonomous learning: it never gives a trace.

@@ -329,7 +329,8 @@ struct LockTeacher<'a> {
     gamma: Discount,
     epsilon: f64,
     horizon: usize,
-    /// The settings it has seen the lock tried in (in episodes it reviewed and its own traces):
+    /// The settings it has seen the lock tried in (in episodes it reviewed or watched, and its
+    /// own traces):
     /// what a person could know of what the agent was shown; it never reads the learner.
     tried: std::collections::HashSet<usize>,
 }
@@ -369,6 +370,12 @@ impl LockTeacher<'_> {
 }
 
 impl Teacher for LockTeacher<'_> {
+    /// Remembers where the agent tried the lock in an episode it played on its own (shown
+    /// between questions, as the studio shows a person).
+    fn watch(&mut self, episode: &Episode) {
+        self.remember(episode);
+    }
+
     fn review(&mut self, episode: &Episode, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
         self.remember(episode);
         let trace =

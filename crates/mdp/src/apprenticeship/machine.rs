@@ -274,6 +274,9 @@ pub struct Protocol<M = PolicyMemo> {
     next_start: Option<usize>,
     /// Whether the answer to this episode's question was a trace, and a valid one.
     answered: Option<bool>,
+    /// The episodes the agent played with no review (agent-initiated protocols) since the
+    /// driver last took them to show the teacher ([`Protocol::take_unreviewed`]).
+    unreviewed: Vec<Episode>,
 }
 
 impl<M: Default + std::fmt::Debug> Protocol<M> {
@@ -320,6 +323,7 @@ impl<M: Default + std::fmt::Debug> Protocol<M> {
             initiative: Initiative::Teacher,
             next_start: None,
             answered: None,
+            unreviewed: Vec::new(),
         })
     }
 
@@ -368,6 +372,13 @@ impl<M: Default + std::fmt::Debug> Protocol<M> {
     /// The episode being played or waiting for review; `None` before the first step of an episode.
     pub fn episode(&self) -> Option<&Episode> {
         self.episode.as_ref()
+    }
+
+    /// Takes the episodes the agent played with no review since the last call (agent-initiated
+    /// protocols; in order), to show the teacher ([`Teacher::watch`]). Empty under the teacher's
+    /// initiative, where every episode is reviewed.
+    pub fn take_unreviewed(&mut self) -> Vec<Episode> {
+        std::mem::take(&mut self.unreviewed)
     }
 
     fn wrong(&self, event: &'static str) -> MdpError {
@@ -667,6 +678,9 @@ impl<M: Default + std::fmt::Debug> Protocol<M> {
             optimal: report.optimal,
             human_effort: outcome.effort.total(),
         });
+        if self.initiative != Initiative::Teacher {
+            self.unreviewed.push(episode);
+        }
         let over = outcome.agent_steps >= self.config.max_agent_steps
             || outcome.episodes >= self.config.max_episodes
             || (report.optimal && self.stop_when_optimal);

@@ -220,7 +220,13 @@ where
     let mut protocol = Protocol::new(&mut world, config, probes)?.with_initiative(initiative);
     loop {
         match protocol.phase() {
-            Phase::Acting => protocol.play_episode(&mut world, rng)?,
+            Phase::Acting => {
+                let phase = protocol.play_episode(&mut world, rng)?;
+                for episode in protocol.take_unreviewed() {
+                    teacher.watch(&episode);
+                }
+                phase
+            }
             Phase::Review => protocol.review_by(teacher, &mut world, rng)?,
             Phase::Question { .. } => protocol.ask(teacher, &mut world, rng)?,
             Phase::Done => return Ok(protocol.into_outcome()),
@@ -285,6 +291,8 @@ mod tests {
     struct Scripted {
         remaining: usize,
         invent: bool,
+        /// (start, length) of each episode it watched.
+        watched: Vec<(usize, usize)>,
     }
 
     impl Teacher for Scripted {
@@ -300,6 +308,9 @@ mod tests {
             // When it may choose, it starts one step from the goal (state 3).
             let start = if question.may_choose_start { 3 } else { question.start };
             self.right_from(start, env, rng)
+        }
+        fn watch(&mut self, episode: &Episode) {
+            self.watched.push((episode.start, episode.len()));
         }
     }
 
@@ -337,7 +348,7 @@ mod tests {
     fn one_trace_teaches_the_copycat_and_is_counted_valid() {
         let env = TabularEnvironment::new(corridor());
         let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
-        let mut teacher = Scripted { remaining: 1, invent: false };
+        let mut teacher = Scripted { remaining: 1, invent: false, watched: Vec::new() };
         let mut rng = rng_from_seed(1);
         let out = run(&env, &mut agent, &mut teacher, &evaluator(), &config(), &mut rng).unwrap();
         // Episode 1: 5 steps left (cut by the horizon), then a 4-step trace.
@@ -361,7 +372,7 @@ mod tests {
         // Knows the last step only: optimal from state 3, not from the start state 0.
         let knows_the_end = || Copycat { learned: vec![None, None, None, Some(0)], observed: 0 };
         let probed = |probes: &[usize]| {
-            let mut teacher = Scripted { remaining: 1, invent: false };
+            let mut teacher = Scripted { remaining: 1, invent: false, watched: Vec::new() };
             let mut rng = rng_from_seed(1);
             run_with_probes(&env, &mut knows_the_end(), &mut teacher, &evaluator(), &config(), probes, &mut rng)
         };
@@ -372,7 +383,7 @@ mod tests {
         let plain = run(
             &env,
             &mut knows_the_end(),
-            &mut Scripted { remaining: 1, invent: false },
+            &mut Scripted { remaining: 1, invent: false, watched: Vec::new() },
             &evaluator(),
             &config(),
             &mut rng_from_seed(1),
@@ -388,7 +399,7 @@ mod tests {
         let env = TabularEnvironment::new(corridor());
         // The agent already knows the way; the teacher insists anyway.
         let mut agent = Copycat { learned: vec![Some(0); 4], observed: 0 };
-        let mut teacher = Scripted { remaining: 3, invent: false };
+        let mut teacher = Scripted { remaining: 3, invent: false, watched: Vec::new() };
         let mut rng = rng_from_seed(1);
         let out = run(&env, &mut agent, &mut teacher, &evaluator(), &config(), &mut rng).unwrap();
         assert_eq!(out.traces, 3);
@@ -424,7 +435,7 @@ mod tests {
     fn an_invented_trace_is_an_error() {
         let env = TabularEnvironment::new(corridor());
         let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
-        let mut teacher = Scripted { remaining: 1, invent: true };
+        let mut teacher = Scripted { remaining: 1, invent: true, watched: Vec::new() };
         let mut rng = rng_from_seed(1);
         let err = run(&env, &mut agent, &mut teacher, &evaluator(), &config(), &mut rng).unwrap_err();
         assert!(err.to_string().contains("dynamics"), "{err}");
@@ -434,13 +445,14 @@ mod tests {
     fn the_teacher_reviewing_every_episode_costs_one_per_review_and_one_per_trace() {
         let env = TabularEnvironment::new(corridor());
         let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
-        let mut teacher = Scripted { remaining: 1, invent: false };
+        let mut teacher = Scripted { remaining: 1, invent: false, watched: Vec::new() };
         let out = run(&env, &mut agent, &mut teacher, &evaluator(), &config(), &mut rng_from_seed(1)).unwrap();
         assert_eq!(out.effort.episodes_reviewed, 6, "every episode reviewed");
         assert_eq!((out.effort.traces, out.effort.trace_steps, out.effort.questions), (1, 4, 0));
         assert_eq!(out.effort.total(), 7);
         assert_eq!(out.human_effort_to_optimal, Some(2), "one review and its trace");
         assert_eq!(out.records.iter().map(|r| r.human_effort).collect::<Vec<_>>(), [2, 3, 4, 5, 6, 7]);
+        assert!(teacher.watched.is_empty(), "reviewed episodes are not shown again");
         let mut alone = Copycat { learned: vec![None; 4], observed: 0 };
         let out = run(&env, &mut alone, &mut NoTeacher, &evaluator(), &config(), &mut rng_from_seed(1)).unwrap();
         assert_eq!(out.effort.total(), 0, "autonomous learning costs no one anything");
@@ -450,7 +462,7 @@ mod tests {
     fn the_agent_asks_before_an_episode_it_is_unsure_of_and_is_never_reviewed() {
         let env = TabularEnvironment::new(corridor());
         let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
-        let mut teacher = Scripted { remaining: 5, invent: false };
+        let mut teacher = Scripted { remaining: 5, invent: false, watched: Vec::new() };
         let out = run_with_initiative(
             &env,
             &mut agent,
@@ -471,13 +483,16 @@ mod tests {
         assert!(out.records[0].trace_given && out.records[0].trace_valid);
         assert!(out.records[1..].iter().all(|r| !r.trace_given));
         assert_eq!(out.human_effort_to_optimal, Some(2));
+        // Every episode it played on its own was shown to the teacher, in order, at no cost.
+        let played: Vec<(usize, usize)> = out.records.iter().map(|r| (r.start, r.length)).collect();
+        assert_eq!(teacher.watched, played);
     }
 
     #[test]
     fn a_declined_question_still_costs_one_and_the_agent_asks_again() {
         let env = TabularEnvironment::new(corridor());
         let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
-        let mut teacher = Scripted { remaining: 0, invent: false };
+        let mut teacher = Scripted { remaining: 0, invent: false, watched: Vec::new() };
         let cfg = ProtocolConfig { horizon: 5, max_agent_steps: 1000, max_episodes: 3 };
         let out = run_with_initiative(
             &env,
@@ -505,13 +520,14 @@ mod tests {
         let mut world = World { env: &env, agent: &mut agent, evaluator: &evaluator };
         let mut protocol = Protocol::new(&mut world, &config(), &[]).unwrap().with_initiative(Initiative::Agent);
         assert_eq!(protocol.step(&mut world, &mut rng).unwrap(), Phase::Question { start: 0 });
-        let from_three = Scripted { remaining: 1, invent: false }.right_from(3, &env, &mut rng).unwrap();
+        let from_three =
+            Scripted { remaining: 1, invent: false, watched: Vec::new() }.right_from(3, &env, &mut rng).unwrap();
         assert!(protocol.answer(&mut world, Some(&from_three), None).is_err(), "the agent asked about state 0");
         assert_eq!(protocol.phase(), Phase::Question { start: 0 }, "a refused answer changes nothing");
         assert_eq!(protocol.outcome().effort, HumanEffort::default());
 
         let mut agent = Copycat { learned: vec![None; 4], observed: 0 };
-        let mut teacher = Scripted { remaining: 1, invent: false };
+        let mut teacher = Scripted { remaining: 1, invent: false, watched: Vec::new() };
         let out = run_with_initiative(
             &env,
             &mut agent,

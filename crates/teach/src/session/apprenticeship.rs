@@ -233,36 +233,6 @@ impl std::fmt::Debug for ApprenticeshipSession {
     }
 }
 
-/// The environment as the agent's own episodes see it: the same dynamics, every step kept (the
-/// protocol keeps no episode it does not put up for review).
-struct Recording<'a> {
-    env: &'a (dyn Environment + Send + Sync),
-    steps: std::cell::RefCell<Vec<help_mdp::Transition>>,
-}
-
-impl Environment for Recording<'_> {
-    fn n_states(&self) -> usize {
-        self.env.n_states()
-    }
-    fn n_actions(&self) -> usize {
-        self.env.n_actions()
-    }
-    fn reset(&self, rng: &mut Rng) -> usize {
-        self.env.reset(rng)
-    }
-    fn step(&self, state: usize, action: usize, rng: &mut Rng) -> help_mdp::Transition {
-        let t = self.env.step(state, action, rng);
-        self.steps.borrow_mut().push(t);
-        t
-    }
-    fn action_name(&self, action: usize) -> String {
-        self.env.action_name(action)
-    }
-    fn check(&self, state: usize, action: usize) -> Result<(), MdpError> {
-        self.env.check(state, action)
-    }
-}
-
 /// A protocol error as the session reports it.
 fn learner_error(e: MdpError) -> SessionError {
     SessionError::Learner(e.to_string())
@@ -564,25 +534,17 @@ impl ApprenticeshipSession {
     /// With the agent's initiative the agent plays on (every episode judged, none reviewed)
     /// until it asks or the protocol is done; the episodes it played are kept ([`Self::played`]).
     fn play_episode(&mut self) -> Result<(), SessionError> {
-        let recording = Recording { env: self.env.as_ref(), steps: std::cell::RefCell::default() };
-        let records_before = self.protocol.outcome().records.len();
-        let mut world = World { env: &recording, agent: self.agent.as_mut(), evaluator: &self.evaluator };
+        let mut world = World { env: self.env.as_ref(), agent: self.agent.as_mut(), evaluator: &self.evaluator };
         let mut phase = self.protocol.phase();
+        self.played.clear();
         while phase == Phase::Acting {
             phase = self.protocol.play_episode(&mut world, &mut self.rng).map_err(learner_error)?;
+            // The episodes the agent played on its own, as the protocol hands them to a teacher.
+            self.played.extend(self.protocol.take_unreviewed());
         }
-        // The agent's steps, cut into episodes by the protocol's own records of those it played
-        // (their starts and lengths); steps left over are the episode waiting for review.
-        let steps = recording.steps.into_inner();
-        let mut rest = steps.as_slice();
-        self.played.clear();
-        for record in &self.protocol.outcome().records[records_before..] {
-            let (these, after) = rest.split_at(record.length.min(rest.len()));
-            self.played.push(Episode { start: record.start, transitions: these.to_vec() });
-            rest = after;
-        }
-        if let (false, Some(e)) = (rest.is_empty(), self.protocol.episode()) {
-            self.played.push(Episode { start: e.start, transitions: rest.to_vec() });
+        // The episode waiting for review (teacher-initiated).
+        if let Some(e) = self.protocol.episode().filter(|e| !e.transitions.is_empty()) {
+            self.played.push(e.clone());
         }
         match phase {
             Phase::Done => self.phase = ApprenticeshipPhase::Ended,

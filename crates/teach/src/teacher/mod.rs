@@ -121,7 +121,7 @@ pub struct SimulatedTeacher {
     mdp: Arc<TabularMdp>,
     questions_answered: usize,
     /// The (state, action) pairs this teacher has seen taken, at `s * n_actions + a`: in the
-    /// episodes it reviewed and in its own traces. What a person in the studio could know of
+    /// episodes it reviewed or watched and in its own traces. What a person in the studio could know of
     /// what the agent has been shown; it never reads the agent's learner.
     seen: Vec<bool>,
 }
@@ -385,6 +385,12 @@ impl SimulatedTeacher {
 }
 
 impl Teacher for SimulatedTeacher {
+    /// Remembers the pairs the agent took in an episode it played on its own (what the studio
+    /// shows a person between questions), for choosing a start.
+    fn watch(&mut self, episode: &Episode) {
+        self.remember(episode);
+    }
+
     /// A trace from the episode's start when [`SimulatedTeacher::first_mistake`] finds a mistake
     /// (or, with [`TraceWhen::UntilTwoSuccesses`], after every episode until two in a row ended).
     /// `None` as well when `env` does not have the MDP's sizes or the start is out of range (the

@@ -407,4 +407,11 @@ fn a_teacher_that_chooses_starts_judges_by_what_it_has_seen_not_by_the_learner()
     let mut watcher = optimal_teacher(&taxi);
     let _ = watcher.review(&first, &taxi, &mut rng_from_seed(1));
     assert!(first.transitions.iter().all(|t| watcher.has_seen(t.state, t.action)));
+    // So does one it is only shown (the agent's own episode between questions), at no cost.
+    let mut shown = optimal_teacher(&taxi);
+    shown.watch(&first);
+    assert!(first.transitions.iter().all(|t| shown.has_seen(t.state, t.action)));
+    assert_eq!(shown.episodes_reviewed(), 0);
+    // Having seen the longest start's pairs, it chooses another.
+    assert_ne!(ask(&mut shown, &taxi, asked, &stuck, true, &knows_all).unwrap().start, first.start);
 }
