@@ -142,7 +142,7 @@ pub fn section(summary: &RunSummary, figures: &[(String, String)], findings: &st
         .collect();
     let _ = writeln!(
         md,
-        "{} seeds per arm (first seed {}){}, {:.1} s wall clock. Command: `helplab run {}`.\n",
+        "{} seeds per arm (first seed {}){}, {:.1} s wall clock (in `reproduce`, experiments run back to back on one pool of workers and share the cores where they meet). Command: `helplab run {}`.\n",
         summary.seeds,
         c.seed,
         if grown.is_empty() {

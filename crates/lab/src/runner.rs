@@ -1,5 +1,7 @@
-//! The experiment runner: every (arm, seed) job in parallel with rayon, a progress bar on a
-//! terminal, and the aggregation of DESIGN section 5 into a [`RunSummary`].
+//! The experiment runner: every (arm, seed) job in parallel on a pool of worker threads that
+//! take the jobs in order (of one experiment, or of several pooled, so no core waits at one
+//! experiment's tail), a progress bar on a terminal, and the aggregation of DESIGN section 5
+//! into a [`RunSummary`].
 //!
 //! A study (see `studies`) says how to run one seed of one arm; the runner knows nothing of
 //! domains or learners. Results are plain data for `report` and the JSON outputs.
@@ -9,10 +11,10 @@ use crate::config::ExperimentConfig;
 use crate::stats::Summary;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{mpsc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 /// How often a run without a terminal prints a progress line.
@@ -191,30 +193,30 @@ pub fn seed_counts(summary: &RunSummary) -> Vec<usize> {
     summary.arm_order.iter().map(|name| summary.per_seed.get(name).map_or(0, Vec::len)).collect()
 }
 
-/// `summary` with arm `a` grown to `counts[a]` seeds (never fewer than it has): the new seeds
-/// run, the old results kept, and everything aggregated again.
-pub fn extend(
-    summary: RunSummary,
-    config: &ExperimentConfig,
-    study: &dyn Study,
-    options: RunOptions,
-    counts: &[usize],
-) -> anyhow::Result<RunSummary> {
-    let started = Instant::now();
-    let have = seed_counts(&summary);
-    let extra: Vec<Job> = have
-        .iter()
+/// The jobs that grow `summary` so that arm `a` has `counts[a]` seeds (never fewer than it has):
+/// its next seeds, in arm order.
+pub fn extra_jobs(summary: &RunSummary, config: &ExperimentConfig, counts: &[usize]) -> Vec<Job> {
+    let have = seed_counts(summary);
+    have.iter()
         .zip(counts)
         .enumerate()
         .flat_map(|(arm, (&from, &to))| (from as u64..to.max(from) as u64).map(move |i| (arm, config.seed + i)))
-        .collect();
-    if extra.is_empty() {
-        return Ok(summary);
-    }
-    let results = run_jobs(config, study, options, &extra)?;
-    let mut all = jobs_of(&summary);
-    all.extend(extra.into_iter().zip(results));
-    assemble(config, study, all, summary.elapsed_seconds + started.elapsed().as_secs_f64())
+        .collect()
+}
+
+/// `summary` with the results of `extra` jobs (from [`extra_jobs`]) added, everything aggregated
+/// again, and `seconds` more of run time.
+pub fn grow(
+    summary: &RunSummary,
+    config: &ExperimentConfig,
+    study: &dyn Study,
+    extra: &[Job],
+    results: Vec<SeedResult>,
+    seconds: f64,
+) -> anyhow::Result<RunSummary> {
+    let mut all = jobs_of(summary);
+    all.extend(extra.iter().copied().zip(results));
+    assemble(config, study, all, summary.elapsed_seconds + seconds)
 }
 
 /// Runs every arm for every seed of `config` and aggregates.
@@ -232,34 +234,130 @@ pub fn run_jobs(
     options: RunOptions,
     jobs: &[Job],
 ) -> anyhow::Result<Vec<SeedResult>> {
+    let batch = [Batch { config, study, jobs: jobs.to_vec() }];
+    let mut results = Vec::new();
+    run_batches(&batch, options, &config.name, |done| {
+        results = done.results;
+        Ok(())
+    })?;
+    Ok(results)
+}
+
+/// One experiment's jobs in a pooled run ([`run_batches`]).
+pub struct Batch<'a> {
+    /// The experiment.
+    pub config: &'a ExperimentConfig,
+    /// Its study.
+    pub study: &'a dyn Study,
+    /// The jobs to run.
+    pub jobs: Vec<Job>,
+}
+
+/// A batch whose jobs have all finished.
+pub struct BatchDone {
+    /// Its index in the batches given.
+    pub index: usize,
+    /// Its results, in its jobs' order.
+    pub results: Vec<SeedResult>,
+    /// Seconds from its first job's start to its last job's end (neighbouring batches share
+    /// the cores at the edges of that window).
+    pub seconds: f64,
+}
+
+/// Runs the jobs of every batch on one pool of `options.threads` workers, which take the jobs in
+/// order (batch by batch), so a batch's last jobs run beside the next batch's first ones and no
+/// core waits at a tail. `done` is called on the calling thread as each batch finishes (in the
+/// order they finish, about the batches' order), while the workers go on. The first job that
+/// fails stops the workers and is the error returned; so is the first error of `done`.
+pub fn run_batches(
+    batches: &[Batch<'_>],
+    options: RunOptions,
+    label: &str,
+    mut done: impl FnMut(BatchDone) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
     let started = Instant::now();
-    let arm_names = study.arm_names();
-    let bar = progress_bar(&config.name, jobs.len() as u64, options.progress);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build().context("cannot start threads")?;
-    let done = AtomicUsize::new(0);
-    let finished = AtomicBool::new(false);
-    let results: Vec<anyhow::Result<SeedResult>> = std::thread::scope(|scope| {
+    let order: Vec<(usize, usize)> =
+        batches.iter().enumerate().flat_map(|(b, batch)| (0..batch.jobs.len()).map(move |j| (b, j))).collect();
+    let total = order.len();
+    let slots: Vec<Vec<Mutex<Option<anyhow::Result<SeedResult>>>>> =
+        batches.iter().map(|b| b.jobs.iter().map(|_| Mutex::new(None)).collect()).collect();
+    let remaining: Vec<AtomicUsize> = batches.iter().map(|b| AtomicUsize::new(b.jobs.len())).collect();
+    let first_start: Vec<OnceLock<Instant>> = batches.iter().map(|_| OnceLock::new()).collect();
+    let threads = match options.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    };
+    let bar = progress_bar(label, total as u64, options.progress);
+    let (next, finished_jobs, stop, finished) =
+        (AtomicUsize::new(0), AtomicUsize::new(0), AtomicBool::new(false), AtomicBool::new(false));
+    let (sender, finished_batches) = mpsc::channel::<(usize, Instant)>();
+    for (b, batch) in batches.iter().enumerate() {
+        if batch.jobs.is_empty() {
+            let _ = sender.send((b, Instant::now()));
+        }
+    }
+    let outcome = std::thread::scope(|scope| {
         // Without a terminal there is no bar: a line every PROGRESS_EVERY instead.
         if options.progress && bar.is_hidden() {
-            scope.spawn(|| progress_lines(&config.name, jobs.len(), &done, &finished, started));
+            scope.spawn(|| progress_lines(label, total, &finished_jobs, &finished, started));
         }
-        let results = pool.install(|| {
-            jobs.par_iter()
-                .map(|&(arm, seed)| {
-                    let result = study
-                        .run_seed(arm, seed)
-                        .with_context(|| format!("{}: arm {:?}, seed {seed}", config.name, arm_names[arm]));
-                    bar.inc(1);
-                    done.fetch_add(1, Ordering::Relaxed);
-                    result
+        for _ in 0..threads.min(total) {
+            let sender = sender.clone();
+            let (order, slots, remaining, first_start) = (&order, &slots, &remaining, &first_start);
+            let (next, finished_jobs, stop, bar) = (&next, &finished_jobs, &stop, &bar);
+            scope.spawn(move || loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                if i >= total || stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                let (b, j) = order[i];
+                let batch = &batches[b];
+                first_start[b].get_or_init(Instant::now);
+                let (arm, seed) = batch.jobs[j];
+                let result = batch.study.run_seed(arm, seed).with_context(|| {
+                    format!("{}: arm {:?}, seed {seed}", batch.config.name, batch.study.arm_names()[arm])
+                });
+                if result.is_err() {
+                    stop.store(true, Ordering::Relaxed);
+                }
+                *slots[b][j].lock().unwrap_or_else(|e| e.into_inner()) = Some(result);
+                bar.inc(1);
+                finished_jobs.fetch_add(1, Ordering::Relaxed);
+                if remaining[b].fetch_sub(1, Ordering::AcqRel) == 1 {
+                    let _ = sender.send((b, Instant::now()));
+                }
+            });
+        }
+        drop(sender);
+        let mut outcome = Ok(());
+        for (b, ended) in finished_batches {
+            if outcome.is_err() {
+                continue;
+            }
+            let results: anyhow::Result<Vec<SeedResult>> = slots[b]
+                .iter()
+                .map(|slot| {
+                    slot.lock().unwrap_or_else(|e| e.into_inner()).take().expect("every job of a finished batch")
                 })
-                .collect()
-        });
+                .collect();
+            let seconds = first_start[b].get().map_or(0.0, |s| ended.duration_since(*s).as_secs_f64());
+            outcome = results.and_then(|results| done(BatchDone { index: b, results, seconds }));
+            if outcome.is_err() {
+                stop.store(true, Ordering::Relaxed);
+            }
+        }
         finished.store(true, Ordering::Relaxed);
-        results
+        outcome
     });
     bar.finish_and_clear();
-    results.into_iter().collect()
+    outcome?;
+    // A failed job stopped the workers before its batch finished: its error is in its slot.
+    for slot in slots.into_iter().flatten() {
+        if let Some(Err(e)) = slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            return Err(e);
+        }
+    }
+    Ok(())
 }
 
 /// Aggregates the results of every job of `config` (in any order) into its summary; an error
@@ -469,9 +567,7 @@ mod tests {
         }
     }
 
-    #[test]
-    fn aggregates_per_arm_over_seeds() {
-        let source = r#"
+    const FAKE: &str = r#"
 name = "fake"
 title = "F"
 description = "d"
@@ -490,7 +586,10 @@ epsilon = 0.0
 name = "a"
 agent = { type = "rmax", m = 1, rmax = 1.0 }
 "#;
-        let config = ExperimentConfig::parse(source, "fake", false, &[]).unwrap();
+
+    #[test]
+    fn aggregates_per_arm_over_seeds() {
+        let config = ExperimentConfig::parse(FAKE, "fake", false, &[]).unwrap();
         let summary = run(&config, &Fake, RunOptions { threads: 2, progress: false }).unwrap();
         let a = &summary.arms["a"];
         assert_eq!(a.n_reached, 2);
@@ -498,5 +597,54 @@ agent = { type = "rmax", m = 1, rmax = 1.0 }
         assert_eq!(summary.arms["b"].metrics["x"].min, 110.0);
         assert_eq!(summary.per_seed["a"].iter().map(|s| s.seed).collect::<Vec<_>>(), vec![10, 11, 12, 13]);
         assert_eq!(summary.curves["c"]["a"].median, vec![11.5, 23.0]);
+    }
+
+    /// Fails one job: arm 1, seed 12.
+    struct Failing;
+    impl Study for Failing {
+        fn arm_names(&self) -> Vec<String> {
+            Fake.arm_names()
+        }
+        fn run_seed(&self, arm: usize, seed: u64) -> anyhow::Result<SeedResult> {
+            anyhow::ensure!((arm, seed) != (1, 12), "this job fails");
+            Fake.run_seed(arm, seed)
+        }
+        fn curves(&self) -> Vec<CurveSpec> {
+            Fake.curves()
+        }
+    }
+
+    #[test]
+    fn pooled_batches_give_each_experiment_its_own_results_in_order_and_the_first_error() {
+        let config = ExperimentConfig::parse(FAKE, "fake", false, &[]).unwrap();
+        let alone = run(&config, &Fake, RunOptions { threads: 1, progress: false }).unwrap();
+        let sizes = [3usize, 0, 5, 1];
+        let batches: Vec<Batch> = sizes
+            .iter()
+            .map(|&n| Batch { config: &config, study: &Fake, jobs: jobs(&config, 2).into_iter().take(n).collect() })
+            .collect();
+        for threads in [1, 2, 5] {
+            let mut seen = Vec::new();
+            run_batches(&batches, RunOptions { threads, progress: false }, "t", |done| {
+                let expected: Vec<u64> = batches[done.index].jobs.iter().map(|j| j.1).collect();
+                assert_eq!(done.results.iter().map(|r| r.seed).collect::<Vec<_>>(), expected);
+                for (job, r) in batches[done.index].jobs.iter().zip(&done.results) {
+                    let same = &alone.per_seed[&alone.arm_order[job.0]][(job.1 - config.seed) as usize];
+                    assert_eq!(r.metrics, same.metrics);
+                }
+                seen.push(done.index);
+                Ok(())
+            })
+            .unwrap();
+            seen.sort_unstable();
+            assert_eq!(seen, [0, 1, 2, 3], "every batch, the empty one too, once ({threads} threads)");
+        }
+        // A failing job is the error, whichever batch it is in; so is an error of the callback.
+        let failing = [Batch { config: &config, study: &Failing, jobs: jobs(&config, 2) }];
+        let err = run_batches(&failing, RunOptions { threads: 2, progress: false }, "t", |_| Ok(())).unwrap_err();
+        assert!(format!("{err:#}").contains("this job fails"), "{err:#}");
+        let err = run_batches(&batches, RunOptions { threads: 2, progress: false }, "t", |_| anyhow::bail!("no room"))
+            .unwrap_err();
+        assert!(err.to_string().contains("no room"));
     }
 }

@@ -156,18 +156,29 @@ fn run_looks(
         let rows = findings::judge_all(summaries, level);
         let Some(counts) = sequential::next_counts(summaries, &rows, look) else { break };
         looks_run += 1;
+        // Every experiment's extra seeds of this look on one pool of workers.
+        let mut batches = Vec::new();
+        let mut growing = Vec::new();
         for (i, ((config, study), want)) in prepared.iter().zip(&counts).enumerate() {
-            if *want == runner::seed_counts(&summaries[i]) {
+            let extra = runner::extra_jobs(&summaries[i], config, want);
+            if extra.is_empty() {
                 continue;
             }
             if options.progress {
                 let most = want.iter().max().copied().unwrap_or(0);
                 eprintln!("look {}: {} gets more seeds for undecided claims (up to {most})", look + 1, config.name);
             }
-            let grown = runner::extend(summaries[i].clone(), config, study.as_ref(), options, want)?;
-            summaries[i] = grown;
-            changed(i, &summaries[i])?;
+            batches.push(runner::Batch { config, study: study.as_ref(), jobs: extra });
+            growing.push(i);
         }
+        runner::run_batches(&batches, options, &format!("look {}", look + 1), |done| {
+            let i = growing[done.index];
+            let (config, study) = &prepared[i];
+            let batch = &batches[done.index];
+            summaries[i] =
+                runner::grow(&summaries[i], config, study.as_ref(), &batch.jobs, done.results, done.seconds)?;
+            changed(i, &summaries[i])
+        })?;
     }
     Ok(looks_run)
 }
@@ -217,11 +228,26 @@ pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
     }
     let level = sequential::level(prepared.iter().map(|(c, _)| c), auto);
     let mut report = Report::new(&args.out, args.quick, started, level, auto);
-    for (config, study) in &prepared {
-        if !args.quiet {
-            eprintln!("running {} ({} seeds)", config.name, config.seeds);
-        }
-        let summary = runner::run(config, study.as_ref(), options)?;
+    // Every experiment's jobs on one pool of workers, in order; each experiment's results, and
+    // the report so far, are written as soon as it and every experiment before it have finished.
+    let batches: Vec<runner::Batch> = prepared
+        .iter()
+        .map(|(config, study)| runner::Batch {
+            config,
+            study: study.as_ref(),
+            jobs: runner::jobs(config, study.arm_names().len()),
+        })
+        .collect();
+    if !args.quiet {
+        let runs: usize = batches.iter().map(|b| b.jobs.len()).sum();
+        eprintln!("running {} experiments ({runs} runs)", batches.len());
+    }
+    let mut finished: Vec<Option<RunSummary>> = prepared.iter().map(|_| None).collect();
+    let mut written = 0;
+    runner::run_batches(&batches, options, "reproduce", |done| {
+        let (config, study) = &prepared[done.index];
+        let jobs = batches[done.index].jobs.iter().copied();
+        let summary = runner::assemble(config, study.as_ref(), jobs.zip(done.results).collect(), done.seconds)?;
         if !args.quiet {
             eprintln!(
                 "finished {}: {} seeds x {} arms in {:.1} s",
@@ -231,8 +257,13 @@ pub fn reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
                 summary.elapsed_seconds
             );
         }
-        report.add(summary, study.as_ref())?;
-    }
+        finished[done.index] = Some(summary);
+        while let Some(summary) = finished.get_mut(written).and_then(Option::take) {
+            report.add(summary, prepared[written].1.as_ref())?;
+            written += 1;
+        }
+        Ok(())
+    })?;
     if auto {
         let mut summaries = std::mem::take(&mut report.summaries);
         let looks = run_looks(&prepared, &mut summaries, level, options, |_, _| Ok(()))?;
