@@ -1127,9 +1127,9 @@ test("researcher page: performance against interactions by kind, one band per co
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
   await page.goto(base + "/researcher#" + researcher);
-  await page.waitForFunction(() => document.querySelectorAll("#charts h4").length > 0, null, { timeout: 20_000 });
+  await page.waitForFunction(() => document.querySelectorAll("#charts h3").length > 0, null, { timeout: 20_000 });
   assert.equal(await page.locator("header #study").textContent(), "study studio", "the study's name in the header");
-  const titles = await page.locator("#charts h4").allTextContents();
+  const titles = await page.locator("#charts h3").allTextContents();
   // What the studies above gave: a trace, rewards, actions, clusters and demonstrations.
   for (const t of ["apprenticeship: performance against traces", "instruction: performance against rewards",
     "instruction: performance against actions", "instruction: performance against clusters",

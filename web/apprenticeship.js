@@ -10,7 +10,8 @@
 // episode after the practice is played even when it has the practice's episode number.
 "use strict";
 (() => {
-  const { connect, send, $, message, speed, formKey } = HELP;
+  const { connect, send, $, message, speed, formKey, buttonKey } = HELP;
+  const COLOURS = HELP.COLOURS.taxi;
   const STANDS = [[0, 0], [0, 4], [4, 0], [4, 3]];
   const NAMES = ["R", "G", "Y", "B"];
   // Walls east of (row, col).
@@ -38,22 +39,24 @@
   };
 
   function draw(state, caption) {
-    const canvas = $("grid"), g = canvas.getContext("2d"), C = 80;
-    g.clearRect(0, 0, 400, 400);
+    const canvas = $("grid"), g = canvas.getContext("2d"), C = 80, P = COLOURS;
+    g.fillStyle = P.cell; g.fillRect(0, 0, 400, 400);
     g.font = "20px sans-serif";
-    STANDS.forEach(([r, c], i) => { g.fillStyle = "#e8eaf6"; g.fillRect(c * C, r * C, C, C); g.fillStyle = "#555"; g.fillText(NAMES[i], c * C + 5, r * C + 22); });
-    g.strokeStyle = "#ddd";
+    STANDS.forEach(([r, c], i) => { g.fillStyle = P.stand; g.fillRect(c * C, r * C, C, C); g.fillStyle = P.standText; g.fillText(NAMES[i], c * C + 5, r * C + 22); });
+    g.strokeStyle = P.grid;
     for (let i = 0; i <= 5; i++) { g.beginPath(); g.moveTo(i * C, 0); g.lineTo(i * C, 400); g.moveTo(0, i * C); g.lineTo(400, i * C); g.stroke(); }
-    g.strokeStyle = "#222"; g.lineWidth = 6;
+    g.strokeStyle = P.wall; g.lineWidth = 6;
     WALLS.forEach(([r, c]) => { g.beginPath(); g.moveTo((c + 1) * C, r * C); g.lineTo((c + 1) * C, (r + 1) * C); g.stroke(); });
     g.strokeRect(0, 0, 400, 400); g.lineWidth = 1;
     const s = decode(state);
     const [dr, dc] = STANDS[s.dest];
-    g.fillStyle = "#c62828"; g.fillText("D", dc * C + C - 22, dr * C + C - 8);
-    g.fillStyle = s.pass === 4 ? "#2e7d32" : "#f9a825";
+    g.fillStyle = P.destination; g.fillText("D", dc * C + C - 22, dr * C + C - 8);
+    g.fillStyle = s.pass === 4 ? P.taxiFull : P.taxi;
     g.fillRect(s.col * C + 18, s.row * C + 18, C - 36, C - 36);
-    if (s.pass < 4) { const [pr, pc] = STANDS[s.pass]; g.fillStyle = "#2e7d32"; g.fillText("P", pc * C + C / 2 - 6, pr * C + C / 2 + 8); }
-    else { g.fillStyle = "#fff"; g.fillText("P", s.col * C + C / 2 - 6, s.row * C + C / 2 + 8); }
+    // The passenger's P: on its stand, or (on the taxi, waiting there or carried) in the taxi's light letter.
+    const [pr, pc] = s.pass < 4 ? STANDS[s.pass] : [s.row, s.col];
+    g.fillStyle = pr === s.row && pc === s.col ? P.onTaxi : P.passenger;
+    g.fillText("P", pc * C + C / 2 - 6, pr * C + C / 2 + 8);
     // What is on screen, for the person's assistive tools and for the end-to-end test.
     canvas.dataset.state = String(state);
     canvas.setAttribute("aria-label", describe(state));
@@ -283,7 +286,8 @@
   const KEYS = { ArrowDown: 0, ArrowUp: 1, ArrowRight: 2, ArrowLeft: 3, p: 4, P: 4, d: 5, D: 5 };
   document.addEventListener("keydown", (e) => {
     // Keys typed into a form (the questionnaire) are the form's; after the end no key is an input.
-    if (!view || formKey(e) || view.metrics.ended) return;
+    // Enter or space on a focused button presses that button, and only that.
+    if (!view || formKey(e) || buttonKey(e) || view.metrics.ended) return;
     const phase = view.metrics.phase;
     if (phase === "review" && (e.key === "ArrowLeft" || e.key === "ArrowRight" || e.key === "Home" || e.key === "End")) {
       // Stepping is the page's own: nothing is sent, no message changes.
@@ -320,8 +324,8 @@
     else if ((phase === "review" || phase === "question") && (e.key === "t" || e.key === "T")) act = startTrace;
     else if ((phase === "review" || phase === "question") && (e.key === "n" || e.key === "N")) act = decline;
     else return;
-    // The key is handled here and nowhere else: Enter or space must not also click the button
-    // that has the focus (the one clicked last), nor an arrow move the focused slider. An old
+    // The key is handled here and nowhere else: a letter or an arrow must not also act on the
+    // control that has the focus (an arrow would move the focused slider). An old
     // message goes first, so that what the action says (e.g. that the page is disconnected) stays.
     e.preventDefault();
     message("");

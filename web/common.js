@@ -11,6 +11,22 @@ const HELP = (() => {
   let waiting = 0;
   const $ = (id) => document.getElementById(id);
 
+  // The colours the pages draw with, one place for every canvas (the end-to-end test reads them
+  // here and checks WCAG's contrast: 3:1 for a graphic, 4.5:1 for text, against what each is
+  // drawn on).
+  const COLOURS = Object.freeze({
+    taxi: Object.freeze({ cell: "#fafafa", stand: "#e8eaf6", standText: "#555555", grid: "#8a8a8a", wall: "#222222",
+      taxi: "#a15c00", taxiFull: "#2e7d32", passenger: "#1b5e20", onTaxi: "#ffffff", destination: "#b71c1c" }),
+    // The road's cells by code: 0 off-road, 1 lane, 2 an oncoming car, 3 your car, 4 a crash.
+    highway: Object.freeze({ offRoad: "#8d6e63", lane: "#212121", car: "#64b5f6", agent: "#ffd54f", crash: "#ff6e6e",
+      gap: "#fafafa", text: "#ffffff", textBackground: "#000000" }),
+    mouse: Object.freeze({ background: "#fafafa", file: "#1565c0", fileText: "#ffffff", bin: "#6d4c41", binText: "#ffffff",
+      cursor: "#616161", trail: "#888888", reproduction: "#2e7d32" }),
+    curve: Object.freeze({ background: "#fafafa", axis: "#888888", text: "#333333", line: "#1565c0" }),
+    chart: Object.freeze({ background: "#fafafa", grid: "#e3e3e3", axis: "#888888", tickText: "#555555", text: "#333333",
+      conditions: Object.freeze(["#1565c0", "#c62828", "#2e7d32", "#8a6d00", "#6a1b9a", "#00796b", "#5d4037"]) }),
+  });
+
   function render(v) {
     if (v.ok === false && v.error) message(v.error, true);
     if (v.notice) message(v.notice, true);
@@ -49,9 +65,9 @@ const HELP = (() => {
   function replayBar() {
     const bar = document.createElement("section");
     bar.id = "replay-bar"; bar.style.flexBasis = "100%";
-    bar.innerHTML = '<strong id="replay-title"></strong> <button id="replay-first">|&#9664;</button> <button id="replay-back">&#9664;</button> ' +
-      '<button id="replay-play">play</button> <button id="replay-next">&#9654;</button> <button id="replay-last">&#9654;|</button> ' +
-      '<input id="replay-at" type="range" min="0" max="0" value="0" style="width: 20em"> <span id="replay-event"></span>';
+    bar.innerHTML = '<strong id="replay-title"></strong> <button id="replay-first" aria-label="first event">|&#9664;</button> <button id="replay-back" aria-label="previous event">&#9664;</button> ' +
+      '<button id="replay-play">play</button> <button id="replay-next" aria-label="next event">&#9654;</button> <button id="replay-last" aria-label="last event">&#9654;|</button> ' +
+      '<input id="replay-at" type="range" min="0" max="0" value="0" style="width: 20em" aria-label="the event shown"> <span id="replay-event"></span>';
     // The participant's own controls stay visible but do nothing here.
     document.querySelectorAll("main button").forEach((b) => { b.disabled = true; });
     document.querySelector("main").prepend(bar);
@@ -111,18 +127,63 @@ const HELP = (() => {
 
   function busy() { return waiting > 0; }
 
-  // A clicked button gives the focus back at once, so that a later Enter or space goes to the
-  // page's own key handling only, never also to the button clicked last (one key, one action).
+  // The keyboard's focus. A button clicked with the mouse gives the focus back at once, so that a
+  // later Enter or space goes to the page's own key handling only, never also to the button
+  // clicked last (one key, one action). A control used with the keyboard keeps the focus, and
+  // the pages leave Enter and space on a focused button to the button (`buttonKey`). When the
+  // control with the focus is disabled, hidden or redrawn, the focus goes to its replacement (the
+  // same id, or the same data-focus-key), else to the next usable control of its group (its
+  // parent element; never one marked data-focus-skip, such as "End the session"), else to the
+  // page's home (the questionnaire once it is shown, or the element marked data-focus-home, the
+  // task's canvas): never to the page's body.
+  let lastControl = null;
+  const usable = (el) => el instanceof HTMLElement && el.isConnected && !el.disabled && el.getClientRects().length > 0 && el.closest("[inert]") === null;
+  const CONTROLS = "button, input, select, textarea, a[href], [tabindex]";
   document.addEventListener("click", (e) => {
     const b = e.target instanceof Element ? e.target.closest("button") : null;
-    if (b) b.blur();
+    // A click of the keyboard (Enter or space on the button) has no mouse button count.
+    if (b && e.detail > 0) { b.blur(); lastControl = null; }
   });
+  document.addEventListener("focusin", (e) => { if (e.target instanceof HTMLElement && e.target !== document.body) lastControl = e.target; });
+  // The person moved the focus away themselves (a click elsewhere): nothing to give back. Told
+  // apart once the page's own code has run (the focus may leave a control that is being removed).
+  document.addEventListener("focusout", (e) => {
+    const el = e.target;
+    if (el !== lastControl) return;
+    setTimeout(() => { if (lastControl === el && usable(el) && document.activeElement !== el && document.hasFocus()) lastControl = null; }, 0);
+  });
+  function nextInGroup(el) {
+    const group = el.closest("[data-focus-group]") || el.parentElement;
+    if (!group) return null;
+    const all = [...group.querySelectorAll(CONTROLS)].filter((c) => c === el || (usable(c) && !c.hasAttribute("data-focus-skip") && c.tabIndex >= 0));
+    const at = all.indexOf(el);
+    return all.slice(at + 1).concat(all.slice(0, Math.max(0, at)).reverse()).find((c) => c !== el) || null;
+  }
+  function refocus() {
+    const el = lastControl, active = document.activeElement;
+    // Still usable: if the focus is elsewhere, the person moved it there.
+    if (!el || usable(el)) return;
+    if (active && active !== document.body && active !== el) { lastControl = null; return; }
+    let next = null;
+    if (!el.isConnected) {
+      const key = el.dataset.focusKey;
+      next = (el.id && document.getElementById(el.id)) || (key && document.querySelector('[data-focus-key="' + CSS.escape(key) + '"]')) || null;
+      if (!usable(next)) next = null;
+    } else next = nextInGroup(el);
+    if (!next) next = [...document.querySelectorAll("#questionnaire input, #questionnaire textarea, [data-focus-home]")].find(usable) || null;
+    lastControl = null;
+    if (next) next.focus({ preventScroll: true });
+  }
+  new MutationObserver(refocus).observe(document.documentElement, { subtree: true, childList: true, attributes: true, attributeFilter: ["disabled", "style", "class", "hidden"] });
+  // Enter or space on a focused button (or link) is the button's: the page's keys leave it be.
+  const buttonKey = (e) => (e.key === "Enter" || e.key === " ") && e.target instanceof Element && e.target.closest("button, a[href]") !== null;
 
   function showConsent(text) {
     const o = $("overlay");
     if (!o) return;
     $("consent-text").textContent = text || "";
     o.style.display = "flex";
+    $("consent-accept").focus();
     $("consent-accept").onclick = async () => {
       const r = await fetch("/api/s/" + token + "/consent", { method: "POST" });
       if (r.ok) { o.style.display = "none"; waiting++; ws.send('{"type":"view"}'); }
@@ -335,27 +396,33 @@ const HELP = (() => {
       (t.tagName === "INPUT" && !["range", "radio", "checkbox", "button"].includes(t.type));
   }
 
-  // The learning curve: performance (0-1) against the x of the study.
+  // The learning curve: performance (0-1) against the x of the study, and the same in words
+  // (the canvas's text alternative).
   function drawCurve(canvas, points, study) {
     if (!canvas || !points) return;
-    const g = canvas.getContext("2d");
+    const g = canvas.getContext("2d"), P = COLOURS.curve;
     const W = canvas.width, H = canvas.height, pad = 30;
-    g.clearRect(0, 0, W, H);
-    g.strokeStyle = "#888"; g.beginPath(); g.moveTo(pad, 5); g.lineTo(pad, H - pad); g.lineTo(W - 5, H - pad); g.stroke();
+    g.fillStyle = P.background; g.fillRect(0, 0, W, H);
+    g.strokeStyle = P.axis; g.beginPath(); g.moveTo(pad, 5); g.lineTo(pad, H - pad); g.lineTo(W - 5, H - pad); g.stroke();
     const xKey = study === "apprenticeship" ? "agent_steps" : study === "instruction" ? "step" : "demos";
     const xLabel = study === "apprenticeship" ? "agent steps" : study === "instruction" ? "steps" : "demonstrations";
-    g.fillStyle = "#333"; g.font = "11px sans-serif";
+    g.fillStyle = P.text; g.font = "11px sans-serif";
     g.fillText(xLabel, W / 2 - 20, H - 8); g.fillText("1", 15, 12); g.fillText("0", 15, H - pad);
+    const pct = (p) => Math.round(100 * p.fraction_optimal) + "%";
+    canvas.setAttribute("role", "img");
+    canvas.setAttribute("aria-label", "Learning curve: " + points.length + (points.length === 1 ? " point" : " points") +
+      (points.length === 0 ? " yet" : ", the policy optimal in " + pct(points[points.length - 1]) + " of starts after " +
+        points[points.length - 1][xKey] + " " + xLabel + " (" + pct(points[0]) + " after " + points[0][xKey] + ")"));
     if (points.length === 0) return;
     const xs = points.map((p) => p[xKey]);
     const xmax = Math.max(1, ...xs);
     const X = (x) => pad + (W - pad - 10) * x / xmax, Y = (y) => (H - pad) - (H - pad - 8) * y;
-    g.strokeStyle = "#1565c0"; g.lineWidth = 2; g.beginPath();
+    g.strokeStyle = P.line; g.lineWidth = 2; g.beginPath();
     points.forEach((p, i) => { const x = X(p[xKey]), y = Y(p.fraction_optimal); if (i === 0) g.moveTo(x, y); else g.lineTo(x, y); });
     g.stroke(); g.lineWidth = 1;
-    g.fillStyle = "#1565c0";
+    g.fillStyle = P.line;
     points.forEach((p) => { g.beginPath(); g.arc(X(p[xKey]), Y(p.fraction_optimal), 2.5, 0, 7); g.fill(); });
-    g.fillStyle = "#333"; g.fillText(String(xmax), W - 40, H - pad + 12);
+    g.fillStyle = P.text; g.fillText(String(xmax), W - 40, H - pad + 12);
   }
 
   function speed() {
@@ -363,5 +430,5 @@ const HELP = (() => {
     return el ? Number(el.value) : 5;
   }
 
-  return { connect, send, busy, message, speed, formKey, $, replaying: replay !== null };
+  return { connect, send, busy, message, speed, formKey, buttonKey, $, COLOURS, replaying: replay !== null };
 })();

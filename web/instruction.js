@@ -1,7 +1,7 @@
 // HELP studio, instruction page: the highway runs at the chosen speed; the person pauses it and instructs.
 "use strict";
 (() => {
-  const { connect, send, busy, $, message, speed, formKey } = HELP;
+  const { connect, send, busy, $, message, speed, formKey, buttonKey } = HELP;
   const ACTION_NAMES = ["left", "stay", "right"];
   let view = null, paused = true, sign = 0, timer = null;
   // Paused while a step was on its way to the server: its answer moves the world once more.
@@ -10,12 +10,18 @@
   function draw(v) {
     const road = v.world.road;
     if (!road) return;
-    const g = $("road").getContext("2d"), W = 60, H = 400 / road.length;
-    const COLORS = ["#8d6e63", "#9e9e9e", "#1565c0", "#f9a825", "#c62828"];
+    const canvas = $("road"), g = canvas.getContext("2d"), W = 60, H = 400 / road.length, P = HELP.COLOURS.highway;
+    const COLORS = [P.offRoad, P.lane, P.car, P.agent, P.crash];
+    g.fillStyle = P.gap; g.fillRect(0, 0, canvas.width, canvas.height);
     road.forEach((row, r) => row.forEach((cell, c) => { g.fillStyle = COLORS[cell]; g.fillRect(c * W, r * H, W - 1, H - 1); }));
-    g.fillStyle = "#fff"; g.font = "14px sans-serif";
+    g.font = "14px sans-serif";
     const a = v.world.active_cluster;
-    if (a !== null && a !== undefined) g.fillText("cluster " + a, 5, 16);
+    if (a !== null && a !== undefined) {
+      const text = "cluster " + a;
+      g.fillStyle = P.textBackground; g.fillRect(2, 2, g.measureText(text).width + 8, 19);
+      g.fillStyle = P.text; g.fillText(text, 6, 16);
+    }
+    canvas.setAttribute("aria-label", describeRoad(road) + (a !== null && a !== undefined ? " The agent sees cluster " + a + "." : ""));
     const q = v.world.question;
     const state = v.metrics.phase === "ended" ? "" :
       q ? "THE AGENT ASKS: " + (q.kind === "action" ? "what should I do here? I would go " + ACTION_NAMES[q.action] + "." : "how was my last move?") + " Answer, or press d to decline." :
@@ -24,12 +30,30 @@
     $("phase").textContent = state + (sign ? "  reward " + (sign > 0 ? "+" : "-") + "_" : "");
   }
 
+  // The road in words (the canvas's text alternative): where your car is, and each car ahead by
+  // lane and distance in rows. Columns 1-3 are lanes 1-3; 0 and 4 are off the road.
+  function describeRoad(road) {
+    const bottom = road.length - 1;
+    const column = road[bottom].findIndex((c) => c === 3 || c === 4);
+    const where = column === 0 ? "off the road on the left" : column === 4 ? "off the road on the right" : "in lane " + column;
+    const first = road[bottom][column] === 4 ? "Crash: a car hit your car " + where + "." : "Your car " + where + ".";
+    const cars = [];
+    road.forEach((row, r) => row.forEach((c, lane) => {
+      if (c !== 2) return;
+      const ahead = bottom - r;
+      cars.push(ahead === 0 ? "a car in lane " + lane + " level with yours" : "a car ahead in lane " + lane + " at " + ahead + (ahead === 1 ? " row" : " rows"));
+    }));
+    // Nearest first.
+    cars.reverse();
+    return first + " " + (cars.length ? cars.join("; ") : "no car ahead") + ".";
+  }
+
   function keysHelp(v) {
     const k = v.world.allowed, parts = [];
     if (k.reward) parts.push("a reward for the last move: <kbd>+</kbd> or <kbd>-</kbd> then a digit (Enter alone gives &plusmn;1)" + (k.cluster ? "" : "; a digit alone is a positive reward"));
     if (k.action) parts.push("the action to take now: <kbd>&larr;</kbd> left, <kbd>&darr;</kbd> stay, <kbd>&rarr;</kbd> right");
     if (k.cluster) parts.push("the kind of situation this is: a digit <kbd>0</kbd>-<kbd>" + (v.world.max_clusters - 1) + "</kbd>");
-    $("keys").innerHTML = "Your car is yellow; oncoming cars are blue. Press <kbd>space</kbd> (or click the road) to pause, then give " + parts.join("; ") + ".";
+    $("keys").innerHTML = "Your car is yellow; oncoming cars are light blue; a crash is red. What the road shows is also said in words. Press <kbd>space</kbd> (or click the road) to pause, then give " + parts.join("; ") + ".";
   }
 
   function tick() {
@@ -59,6 +83,10 @@
     // Keys typed into a form (the questionnaire) are the form's; after the end no key is an input.
     if (!view || formKey(e) || view.metrics.ended) return;
     const k = view.world.allowed;
+    // Enter after + or - gives the reward wherever the focus is; otherwise Enter or space on a
+    // focused button presses that button, and only that.
+    if (k.reward && e.key === "Enter" && sign && paused) { if (send({ type: "reward", value: sign, at: view.metrics.steps })) message("Reward given."); sign = 0; e.preventDefault(); return; }
+    if (buttonKey(e)) return;
     if (e.key === " ") { togglePause(); e.preventDefault(); return; }
     if (!paused) return;
     // Every input names the step the page shows: the server refuses it if the session is at
@@ -66,7 +94,6 @@
     const at = view.metrics.steps;
     if (e.key === "d" && view.world.question) { if (send({ type: "decline", at })) message("Question declined."); paused = false; draw(view); return; }
     if (k.reward && (e.key === "+" || e.key === "-")) { sign = e.key === "+" ? 1 : -1; draw(view); return; }
-    if (k.reward && e.key === "Enter" && sign) { if (send({ type: "reward", value: sign, at })) message("Reward given."); sign = 0; e.preventDefault(); return; }
     if (/^[0-9]$/.test(e.key)) {
       const d = Number(e.key);
       if (sign && k.reward) { if (send({ type: "reward", value: sign * d, at })) message("Reward " + sign * d + " given."); sign = 0; }

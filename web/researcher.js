@@ -8,37 +8,48 @@
   // Participant links this page created or reissued, by session id: only their SHA-256 is stored,
   // so a link is shown while this page is open, and "new link" makes another (revoking the old).
   const links = {};
-  const COLORS = ["#1565c0", "#c62828", "#2e7d32", "#f9a825", "#6a1b9a", "#00838f", "#5d4037"];
+  const P = HELP.COLOURS.chart, COLORS = P.conditions;
+
+  const fmtNumber = (x) => String(Math.round(100 * x) / 100);
 
   // One chart per case study and kind of interaction: per condition, the median across its
   // participants as a line and the quartiles as a band (the server's aggregate).
   function chart(c) {
     const box = document.createElement("div"); box.className = "chart";
-    const h = document.createElement("h4");
+    const h = document.createElement("h3");
     h.textContent = c.kind === "trial" ? c.study + ": interactions to the goal by trial" : c.study + ": performance against " + c.kind;
     const cv = document.createElement("canvas"); cv.width = 460; cv.height = 240;
+    // The chart in words: per condition, its participants and the median at the first and last counts.
+    const said = c.conditions.map((b) => {
+      const idx = c.grid.map((_, k) => k).filter((k) => b.median[k] !== null);
+      const at = (k) => fmtNumber(b.median[k]) + " at " + c.grid[k];
+      return b.condition + " (n = " + b.sessions + "): " + (idx.length ? "median " + at(idx[0]) + (idx.length > 1 ? " to " + at(idx[idx.length - 1]) : "") : "no points");
+    });
+    cv.setAttribute("role", "img");
+    cv.setAttribute("aria-label", h.textContent + ". x: " + c.x_label + "; y: " + c.performance + ". " + said.join("; ") + ".");
     const note = document.createElement("div"); note.className = "note"; note.textContent = "y: " + c.performance + "; line: median across participants, band: quartiles";
     box.append(h, cv, note); $("charts").append(box);
     const g = cv.getContext("2d"), L = 40, B = 34, R = 150, T = 10, W = cv.width, H = cv.height;
     const xmax = Math.max(1, ...c.grid);
     const ymax = c.y_max || 1;
     const X = (x) => L + (W - L - R) * x / xmax, Y = (y) => (H - B) - (H - B - T) * y / ymax;
+    g.fillStyle = P.background; g.fillRect(0, 0, W, H);
     g.font = "11px sans-serif"; g.lineWidth = 1;
     // Grid and ticks: y in quarters, x at up to six round counts.
     for (const q of [0, 0.25, 0.5, 0.75, 1]) {
       const y = q * ymax, label = ymax === 1 ? String(y) : String(Math.round(y));
-      g.strokeStyle = "#e3e3e3"; g.beginPath(); g.moveTo(L, Y(y)); g.lineTo(W - R, Y(y)); g.stroke();
-      g.fillStyle = "#555"; g.textAlign = "right"; g.fillText(label, L - 5, Y(y) + 4);
+      g.strokeStyle = P.grid; g.beginPath(); g.moveTo(L, Y(y)); g.lineTo(W - R, Y(y)); g.stroke();
+      g.fillStyle = P.tickText; g.textAlign = "right"; g.fillText(label, L - 5, Y(y) + 4);
     }
     const raw = xmax / 5, magnitude = Math.pow(10, Math.floor(Math.log10(raw)));
     const step = Math.max(1, Math.ceil(raw / magnitude) * magnitude);
     g.textAlign = "center";
     for (let x = 0; x <= xmax + 1e-9; x += step) {
-      g.strokeStyle = "#888"; g.beginPath(); g.moveTo(X(x), H - B); g.lineTo(X(x), H - B + 4); g.stroke();
+      g.strokeStyle = P.axis; g.beginPath(); g.moveTo(X(x), H - B); g.lineTo(X(x), H - B + 4); g.stroke();
       g.fillText(String(Math.round(x)), X(x), H - B + 15);
     }
-    g.strokeStyle = "#888"; g.beginPath(); g.moveTo(L, T); g.lineTo(L, H - B); g.lineTo(W - R, H - B); g.stroke();
-    g.fillStyle = "#333"; g.fillText(c.x_label, L + (W - L - R) / 2, H - 4); g.textAlign = "left";
+    g.strokeStyle = P.axis; g.beginPath(); g.moveTo(L, T); g.lineTo(L, H - B); g.lineTo(W - R, H - B); g.stroke();
+    g.fillStyle = P.text; g.fillText(c.x_label, L + (W - L - R) / 2, H - 4); g.textAlign = "left";
     c.conditions.forEach((b, i) => {
       const colour = COLORS[i % COLORS.length];
       const idx = c.grid.map((_, k) => k).filter((k) => b.median[k] !== null);
@@ -79,11 +90,14 @@
         again.textContent = links[s.id] ? "reissue" : "new link"; again.className = "reissue";
         again.title = "A new link for this session; the old link stops working.";
         again.onclick = () => reissue(s);
+        // The table is redrawn after it: the focus comes back to this session's button.
+        again.dataset.focusKey = "reissue " + s.id;
         cell.append(again);
       } else if (!links[s.id]) cell.append("(ended)");
       tr.append(cell);
       const td = document.createElement("td"), next = document.createElement("button");
       next.textContent = "Next trial"; next.className = "next-trial"; next.onclick = () => create({ participant: s.participant });
+      next.dataset.focusKey = "next-trial " + s.id;
       const watch = document.createElement("a");
       watch.textContent = "replay"; watch.className = "replay"; watch.href = "/researcher/replay/" + s.id + "#" + token; watch.target = "_blank";
       td.append(next, " ", watch); tr.append(td);
