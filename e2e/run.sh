@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The studio's end-to-end test: builds helplab in release and runs e2e/studio.test.mjs with
+# The studio's end-to-end test: builds helplab in release and runs e2e/studio.test.mjs and
+# e2e/a11y.test.mjs (the pages' accessibility, with a server of its own) with
 # node --test (it starts `helplab serve` on a free loopback port, drives each study's page in
 # headless Chromium, stops the server and checks the database through `helplab sessions`).
 # Needs Node 20+, `npm ci` done in e2e/, and Chromium at $CHROMIUM (default /usr/bin/chromium).
@@ -21,4 +22,5 @@ fi
 cargo build --release -q -p helplab --manifest-path "$root/Cargo.toml"
 export HELPLAB="${HELPLAB:-$root/target/release/helplab}"
 export CHROMIUM="$chromium"
-exec node --test --test-reporter=spec studio.test.mjs
+# One file at a time (each starts its own server and Chromium; timing matters on 2 cores).
+exec node --test --test-concurrency=1 --test-reporter=spec studio.test.mjs a11y.test.mjs

@@ -36,7 +36,7 @@
     const bottom = road.length - 1;
     const column = road[bottom].findIndex((c) => c === 3 || c === 4);
     const where = column === 0 ? "off the road on the left" : column === 4 ? "off the road on the right" : "in lane " + column;
-    const first = road[bottom][column] === 4 ? "Crash: a car hit your car " + where + "." : "Your car " + where + ".";
+    const first = road[bottom][column] === 4 ? "Crash: a car hit your car " + where : "Your car " + where;
     const cars = [];
     road.forEach((row, r) => row.forEach((c, lane) => {
       if (c !== 2) return;
@@ -45,7 +45,7 @@
     }));
     // Nearest first.
     cars.reverse();
-    return first + " " + (cars.length ? cars.join("; ") : "no car ahead") + ".";
+    return first + "; " + (cars.length ? cars.join("; ") : "no car ahead") + ".";
   }
 
   function keysHelp(v) {
