@@ -403,6 +403,35 @@ test("the canvases have a text alternative kept up to date: the road, the grid, 
   await d.page.close();
 });
 
+/** Moves a point from `from` to within 10 px of `to` with the arrow keys (10 px a press, 40 with
+ * Shift), a press every 40 ms; returns where it ends. */
+async function arrowsTo(page, from, to, w) {
+  let at = from.slice();
+  for (let guard = 0; guard < 200; guard++) {
+    const dx = to[0] - at[0], dy = to[1] - at[1];
+    if (Math.abs(dx) < 10 && Math.abs(dy) < 10) break;
+    const horizontal = Math.abs(dx) >= Math.abs(dy);
+    const far = Math.abs(horizontal ? dx : dy) >= 40;
+    const key = horizontal ? (dx > 0 ? "ArrowRight" : "ArrowLeft") : (dy > 0 ? "ArrowDown" : "ArrowUp");
+    await page.keyboard.press((far ? "Shift+" : "") + key);
+    const step = far ? 40 : 10;
+    if (horizontal) at[0] += Math.sign(dx) * step; else at[1] += Math.sign(dy) * step;
+    at = [Math.max(0, Math.min(w.width, at[0])), Math.max(0, Math.min(w.height, at[1]))];
+    await sleep(40);
+  }
+  return at;
+}
+
+/** One demonstration with the keyboard on the focused task: space, to the File, to the Bin, space. */
+async function keyboardDemo(page, w) {
+  await page.keyboard.press(" ");
+  const at = await arrowsTo(page, w.start, w.file, w);
+  await sleep(100);
+  await arrowsTo(page, at, w.bin, w);
+  await sleep(100);
+  await page.keyboard.press(" ");
+}
+
 test("the demonstration by keyboard: focus the task, space starts, the arrows move the cursor, space ends; the same messages as a drag", async () => {
   const d = await open("mouse-task");
   const { page } = d;
@@ -411,28 +440,7 @@ test("the demonstration by keyboard: focus the task, space starts, the arrows mo
   const canvas = page.locator("#canvas");
   assert.equal(await canvas.evaluate((el) => el.tabIndex), 0, "the task takes the focus with Tab");
   await canvas.focus();
-  await page.keyboard.press(" ");
-  // Cursor steps: 10 px an arrow press, 40 with Shift; towards the File, then the Bin.
-  let at = w.start.slice();
-  const go = async (to) => {
-    for (let guard = 0; guard < 200; guard++) {
-      const dx = to[0] - at[0], dy = to[1] - at[1];
-      if (Math.abs(dx) < 10 && Math.abs(dy) < 10) return;
-      const horizontal = Math.abs(dx) >= Math.abs(dy);
-      const far = Math.abs(horizontal ? dx : dy) >= 40;
-      const key = horizontal ? (dx > 0 ? "ArrowRight" : "ArrowLeft") : (dy > 0 ? "ArrowDown" : "ArrowUp");
-      await page.keyboard.press((far ? "Shift+" : "") + key);
-      const step = far ? 40 : 10;
-      if (horizontal) at[0] += Math.sign(dx) * step; else at[1] += Math.sign(dy) * step;
-      at = [Math.max(0, Math.min(w.width, at[0])), Math.max(0, Math.min(w.height, at[1]))];
-      await sleep(40);
-    }
-  };
-  await go(w.file);
-  await sleep(100);
-  await go(w.bin);
-  await sleep(100);
-  await page.keyboard.press(" ");
+  await keyboardDemo(page, w);
   const v = await settle(d, (v) => v.metrics.demos === 1, "the keyboard's demonstration");
   const types = (await sent(page)).map((e) => e.type);
   assert.deepEqual([...new Set(types)], ["sample", "end_demo"], "samples then end_demo, as a drag sends");
@@ -510,4 +518,35 @@ test("contrast: the colours the pages draw with reach 3:1 for graphics and 4.5:1
   const lane = road[0].findIndex((x, k) => x === 1 && k > 0);
   assert.equal(await px(i.page, "road", lane * 60 + 30, Math.round(H / 2)), h.lane, "a lane is drawn in the lane's colour");
   await i.page.close();
+});
+
+test("the reproduction by keyboard: three keyboard demonstrations, Learn with Enter, then B, the arrows and space move the Bin (one move_object, as a drag sends)", async () => {
+  const d = await open("mouse-task");
+  const { page } = d;
+  for (let demo = 1; demo <= 3; demo++) {
+    const w = (await view(d)).world;
+    await page.locator("#canvas").focus();
+    await keyboardDemo(page, w);
+    await settle(d, (v) => v.metrics.demos === demo, `keyboard demonstration ${demo}`);
+  }
+  await setSpeed(page, 1);
+  await page.locator("#learn").focus();
+  await page.keyboard.press("Enter");
+  let v = await settle(d, (v) => v.metrics.phase === "reproducing", "the reproduction");
+  const bin = v.world.bin, to = [bin[0] < 320 ? bin[0] + 120 : bin[0] - 120, bin[1]];
+  await page.locator("#canvas").focus();
+  await page.keyboard.press("b");
+  assert.match(await page.locator("#canvas").getAttribute("aria-label"), /You are moving the Bin/);
+  const end = await arrowsTo(page, bin, to, v.world);
+  await page.keyboard.press(" ");
+  v = await settle(d, (v) => v.metrics.moves === 1, "the moved Bin");
+  const moves = (await sent(page)).filter((e) => e.type === "move_object");
+  assert.equal(moves.length, 1);
+  assert.equal(moves[0].object, "bin");
+  const dist = (p, q) => Math.hypot(p[0] - q[0], p[1] - q[1]);
+  assert.ok(dist([moves[0].x, moves[0].y], end) < 1e-6, `put down where the arrows took it: ${moves[0].x}, ${moves[0].y} for ${end}`);
+  assert.ok(dist(v.world.moves[0].position, end) < 1e-6, "and stored there");
+  assert.deepEqual((await sent(page)).map((e) => e.type).filter((t) => t !== "sample"), ["end_demo", "end_demo", "end_demo", "learn", "move_object"]);
+  assert.deepEqual(d.errors, []);
+  await page.close();
 });
