@@ -68,6 +68,8 @@ const HELP = (() => {
     bar.innerHTML = '<strong id="replay-title"></strong> <button id="replay-first" aria-label="first event">|&#9664;</button> <button id="replay-back" aria-label="previous event">&#9664;</button> ' +
       '<button id="replay-play">play</button> <button id="replay-next" aria-label="next event">&#9654;</button> <button id="replay-last" aria-label="last event">&#9654;|</button> ' +
       '<input id="replay-at" type="range" min="0" max="0" value="0" style="width: 20em" aria-label="the event shown"> <span id="replay-event"></span>';
+    // The note for participants on a phone is not the researcher's.
+    document.querySelectorAll(".needs-computer").forEach((n) => n.remove());
     // The participant's own controls stay visible but do nothing here.
     document.querySelectorAll("main button").forEach((b) => { b.disabled = true; });
     document.querySelector("main").prepend(bar);
