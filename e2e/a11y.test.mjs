@@ -222,18 +222,20 @@ for (const [name, openPage] of pageStates({ width: 1400, height: 900 })) {
   });
 }
 
-test("a phone's width (390 x 844): no page scrolls sideways, and each participant page says its study needs a computer", async () => {
-  const wide = [], unsaid = [];
+test("a phone's width (390 x 844): no page scrolls sideways, axe finds nothing critical or serious, and each participant page says its study needs a computer", async () => {
+  const wide = [], unsaid = [], flagged = [];
   for (const [name, openPage] of pageStates({ width: 390, height: 844 })) {
     const page = await openPage();
     const width = await page.evaluate(() => document.documentElement.scrollWidth);
     if (width > 390) wide.push(`${name}: ${width} px`);
+    for (const v of await axeViolations(page)) flagged.push(`${name}: ${v}`);
     // A participant page says that its study needs a keyboard or a mouse, and so a computer.
     if (/apprenticeship|demonstration|instruction/.test(name) && !(await page.locator(".needs-computer").isVisible())) unsaid.push(name);
     await page.close();
   }
   assert.deepEqual(wide, [], "pages wider than the 390 px viewport (scrollWidth)");
   assert.deepEqual(unsaid, [], "participant pages that do not say their study needs a larger screen and a keyboard");
+  assert.deepEqual(flagged, [], "axe-core's critical and serious violations at a phone's width");
   // On a computer's screen the note is not shown.
   const s = await open("taxi-mbp");
   assert.equal(await s.page.locator(".needs-computer").isVisible(), false);
