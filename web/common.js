@@ -410,11 +410,13 @@ const HELP = (() => {
     const xLabel = study === "apprenticeship" ? "agent steps" : study === "instruction" ? "steps" : "demonstrations";
     g.fillStyle = P.text; g.font = "11px sans-serif";
     g.fillText(xLabel, W / 2 - 20, H - 8); g.fillText("1", 15, 12); g.fillText("0", 15, H - pad);
-    const pct = (p) => Math.round(100 * p.fraction_optimal) + "%";
+    // A point in words: a reproduction's success (the mouse task), else the policy's optimality.
+    const said = (p) => (study === "demonstration" ? (p.fraction_optimal >= 1 ? "reached the Bin" : "missed the Bin")
+      : "the policy optimal in " + Math.round(100 * p.fraction_optimal) + "% of starts") + " after " + p[xKey] + " " + xLabel;
+    const n = points.length;
     canvas.setAttribute("role", "img");
-    canvas.setAttribute("aria-label", "Learning curve: " + points.length + (points.length === 1 ? " point" : " points") +
-      (points.length === 0 ? " yet" : ", the policy optimal in " + pct(points[points.length - 1]) + " of starts after " +
-        points[points.length - 1][xKey] + " " + xLabel + " (" + pct(points[0]) + " after " + points[0][xKey] + ")"));
+    canvas.setAttribute("aria-label", (study === "demonstration" ? "Reproductions: " : "Learning curve: ") + n + (n === 1 ? " point" : " points") +
+      (n === 0 ? " yet" : ", the last " + said(points[n - 1]) + (n > 1 ? "; the first " + said(points[0]) : "")));
     if (points.length === 0) return;
     const xs = points.map((p) => p[xKey]);
     const xmax = Math.max(1, ...xs);
