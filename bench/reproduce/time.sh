@@ -5,6 +5,7 @@
 # gives the same seeds).
 #
 # Usage: bench/reproduce/time.sh [RUNS]   (default 3; builds the release binary first)
+# With KEEP=DIR the last run's outputs are copied to DIR (e.g. for bench/readme/results.py).
 # The issue-20 budget is 180 s a run on the 2-core machine; a loaded host can take twice as long,
 # so read the load averages beside the times.
 set -euo pipefail
@@ -54,4 +55,7 @@ print("yes" if same else "no")
 PY
 )"
 echo "results/*.json and claims.json identical across runs (but for elapsed_seconds): $same"
+if [ -n "${KEEP:-}" ]; then
+  rm -rf "$KEEP" && cp -r "$work/run$runs" "$KEEP" && echo "kept run $runs in $KEEP"
+fi
 [ "$same" = yes ]
