@@ -682,9 +682,18 @@ test("consent first: the agent's first episode plays only after the person agree
     await sleep(1500);
     assert.deepEqual((await captions(page)).filter((c) => /The agent's episode/.test(c)), [], "nothing plays behind the consent form");
     assert.equal(await page.locator("#grid").evaluate((el) => el.dataset.state), undefined, "nothing is drawn behind it");
-    await page.locator("#consent-accept").click();
+    // Agreed with the keyboard (the form puts the focus on its button): the focus then goes on to a
+    // control of the page, not to the page's body behind the closed form.
+    assert.equal(await page.evaluate(() => document.activeElement?.id), "consent-accept");
+    await page.keyboard.press("Enter");
     await reviewing(page);
     assert.ok((await captions(page)).some((c) => /^The agent's episode 1: /.test(c)), "the first episode plays once agreed");
+    const focus = await page.evaluate(() => {
+      const el = document.activeElement;
+      const visible = !!el && el.getClientRects().length > 0 && getComputedStyle(el).visibility !== "hidden";
+      return { tag: el?.tagName, id: el?.id, visible, inOverlay: !!el?.closest("#overlay") };
+    });
+    assert.ok(focus.tag !== "BODY" && focus.visible && !focus.inOverlay, `after agreeing the focus is on a control of the page: ${JSON.stringify(focus)}`);
     assert.deepEqual(errors, []);
     await page.close();
   } finally {
@@ -761,8 +770,16 @@ test("apprenticeship, agent-initiated: between questions the person steps throug
   await page.keyboard.press("ArrowRight");
   assert.equal(await drawn(page), played[0].steps[0][3]);
   assert.match(await page.locator("#phase").textContent(), /The agent's own episode 1: step 1 of/);
-  await page.locator("#played-question").click();
+  // Back to the question with the keyboard: Enter on the focused button, and the focus stays on a
+  // control of the page (the button, or the next one if it is disabled now), never the body.
+  await page.locator("#played-question").focus();
+  await page.keyboard.press("Enter");
   assert.equal(await drawn(page), v.world.question, "back to the start it asks about");
+  const focus = await page.evaluate(() => {
+    const el = document.activeElement;
+    return { tag: el?.tagName, id: el?.id, visible: !!el && el.getClientRects().length > 0, disabled: !!el?.disabled };
+  });
+  assert.ok(focus.tag !== "BODY" && focus.visible && !focus.disabled, `after Enter on "back to the question": ${JSON.stringify(focus)}`);
   assert.deepEqual((await sent(s)).map((e) => e.type), ["decline"], "stepping sends nothing");
   assert.deepEqual(s.errors, []);
   await page.close();
