@@ -10,13 +10,12 @@
 
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
-import { spawn } from "node:child_process";
 import { mkdtempSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
-import { createInterface } from "node:readline";
 import { chromium } from "playwright-core";
+import { reviewing, request, setSpeed, sleep, startServer as startHelplab } from "./harness.mjs";
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const HELPLAB = path.resolve(process.env.HELPLAB || path.join(here, "..", "target", "release", "helplab"));
@@ -49,32 +48,11 @@ nasa_tlx = true
 name = "experience"
 items = [{ id = "clear", likert = "The task was clear.", points = 7 }, { id = "comments", text = "Anything else?" }]
 `);
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 let server = null, base = "", researcher = "", context = null;
 
-function startServer() {
-  const child = spawn(HELPLAB, ["serve", "--addr", "127.0.0.1:0", "--db", path.join(work, "a11y.db"), "--study", studyFile], { stdio: ["ignore", "pipe", "pipe"] });
-  let stderr = "";
-  child.stderr.on("data", (d) => { stderr += d; });
-  return new Promise((resolve, reject) => {
-    const timer = setTimeout(() => reject(new Error("helplab serve printed no token in 30 s: " + stderr)), 30_000);
-    child.on("exit", (code) => reject(new Error(`helplab serve exited (${code}): ${stderr}`)));
-    let addr = "";
-    createInterface({ input: child.stdout }).on("line", (line) => {
-      const a = line.match(/^helplab studio listening on (http:\/\/[^/]+)\//);
-      if (a) addr = a[1];
-      const t = line.match(/^researcher token: ([0-9a-f]{32})$/);
-      if (t && addr) { clearTimeout(timer); resolve({ child, addr, token: t[1] }); }
-    });
-  });
-}
+const startServer = () => startHelplab(HELPLAB, path.join(work, "a11y.db"), studyFile);
 
-async function api(method, url, body, auth = true) {
-  const r = await fetch(base + url, { method, body: body === undefined ? undefined : JSON.stringify(body), headers: auth ? { Authorization: "Bearer " + researcher } : {} });
-  const json = await r.json();
-  assert.equal(r.status, 200, `${method} ${url}: ${JSON.stringify(json)}`);
-  return json;
-}
+const api = (method, url, body, auth = true) => request(base, researcher, method, url, body, auth);
 
 /** A new participant of `condition`, their page open (at `viewport` if given). */
 async function open(condition, viewport) {
@@ -100,8 +78,6 @@ async function settle(s, pred, what) {
     await sleep(50);
   }
 }
-const setSpeed = (page, value) => page.locator("#speed").evaluate((el, v) => { el.value = String(v); el.dispatchEvent(new Event("input", { bubbles: true })); }, value);
-const reviewing = (page) => page.waitForFunction(() => /^Step \d+ of \d+/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
 const caption = (page, re) => page.waitForFunction((r) => new RegExp(r).test(document.getElementById("phase").textContent), re.source, { timeout: 30_000 });
 
 /** axe-core's violations rated critical or serious on the page as it is now (of `rules` if

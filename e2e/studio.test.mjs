@@ -9,14 +9,14 @@
 
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
-import { spawn, execFileSync } from "node:child_process";
+import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync, rmSync, symlinkSync, writeFileSync } from "node:fs";
 import { createServer } from "node:http";
 import { tmpdir } from "node:os";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
-import { createInterface } from "node:readline";
 import { chromium } from "playwright-core";
+import { reviewing, request, setSpeed, sleep, startServer as startHelplab } from "./harness.mjs";
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const HELPLAB = path.resolve(process.env.HELPLAB || path.join(here, "..", "target", "release", "helplab"));
@@ -77,29 +77,13 @@ nasa_tlx = true
 name = "experience"
 items = [{ id = "clear", likert = "The task was clear.", points = 7 }, { id = "comments", text = "Anything else?" }]
 `);
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 let server = null, base = "", researcher = "", context = null, extraSessions = 0, wsSession = null;
 // Per study: the session id, its token, what the page sent, the live metrics, the page's errors.
 const sessions = {};
 
 /** Starts `helplab serve` on a free loopback port and reads its address and researcher token. */
-function startServer(database = db, study = studyFile) {
-  const child = spawn(HELPLAB, ["serve", "--addr", "127.0.0.1:0", "--db", database, "--study", study], { stdio: ["ignore", "pipe", "pipe"] });
-  let stderr = "";
-  child.stderr.on("data", (d) => { stderr += d; });
-  return new Promise((resolve, reject) => {
-    const timer = setTimeout(() => reject(new Error("helplab serve printed no token in 30 s: " + stderr)), 30_000);
-    child.on("exit", (code) => reject(new Error(`helplab serve exited (${code}): ${stderr}`)));
-    let addr = "";
-    createInterface({ input: child.stdout }).on("line", (line) => {
-      const a = line.match(/^helplab studio listening on (http:\/\/[^/]+)\//);
-      if (a) addr = a[1];
-      const t = line.match(/^researcher token: ([0-9a-f]{32})$/);
-      if (t && addr) { clearTimeout(timer); resolve({ child, addr, token: t[1] }); }
-    });
-  });
-}
+const startServer = (database = db, study = studyFile) => startHelplab(HELPLAB, database, study);
 
 /** Stops the server with Ctrl-C (SIGINT), then SIGKILL if it lingers. */
 async function stopServer() {
@@ -110,15 +94,7 @@ async function stopServer() {
   if (!done) { server.kill("SIGKILL"); await exited; }
 }
 
-async function api(method, url, body, auth = true) {
-  const r = await fetch(base + url, {
-    method, body: body === undefined ? undefined : JSON.stringify(body),
-    headers: auth ? { Authorization: "Bearer " + researcher } : {},
-  });
-  const json = await r.json();
-  assert.equal(r.status, 200, `${method} ${url}: ${JSON.stringify(json)}`);
-  return json;
-}
+const api = (method, url, body, auth = true) => request(base, researcher, method, url, body, auth);
 
 const helplab = (...args) => execFileSync(HELPLAB, [...args, "--db", db], { encoding: "utf8" });
 
@@ -156,10 +132,6 @@ async function settle(s, pred = () => true, what = "the expected state") {
 }
 
 /** Sets the page's speed slider as a person would (an input event). */
-const setSpeed = (page, value) => page.locator("#speed").evaluate((el, v) => {
-  el.value = String(v);
-  el.dispatchEvent(new Event("input", { bubbles: true }));
-}, value);
 
 /** The page's counter `key` once it shows `want` (the page redraws after the server answers), or what it shows after 10 s. */
 async function counter(s, key, want) {
@@ -287,7 +259,6 @@ async function openExtra(condition) {
 const drawn = (page) => page.locator("#grid").evaluate((el) => Number(el.dataset.state));
 /** The page's captions since `from` (what the person saw, in order). */
 const captions = (page, from = 0) => page.evaluate((f) => window.__captions.slice(f), from);
-const reviewing = (page) => page.waitForFunction(() => /^Step \d+ of \d+/.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
 
 test("apprenticeship review: step through the episode; the screen stays on the step chosen whatever the server sends; a trace starts from the episode's start and says so", async () => {
   const s = await openExtra("taxi-mbp");

@@ -42,16 +42,22 @@ pub struct Evaluator {
     states: Vec<usize>,
 }
 
+/// An error unless `epsilon` is a finite number >= 0.
+fn check_epsilon(epsilon: f64) -> Result<(), MdpError> {
+    if epsilon.is_finite() && epsilon >= 0.0 {
+        return Ok(());
+    }
+    Err(MdpError::BadParameter {
+        name: "epsilon",
+        value: epsilon.to_string(),
+        expected: "a finite number >= 0, such as 1e-6",
+    })
+}
+
 impl Evaluator {
     /// Solves `mdp` exactly and prepares to judge policies over `set` with accuracy `epsilon`.
     pub fn new(mdp: TabularMdp, gamma: Discount, set: EvaluationSet, epsilon: f64) -> Result<Self, MdpError> {
-        if !(epsilon.is_finite() && epsilon >= 0.0) {
-            return Err(MdpError::BadParameter {
-                name: "epsilon",
-                value: epsilon.to_string(),
-                expected: "a finite number >= 0, such as 1e-6",
-            });
-        }
+        check_epsilon(epsilon)?;
         let states = match set {
             EvaluationSet::StartStates => mdp.start_states(),
             EvaluationSet::AllStates => (0..mdp.n_states()).collect(),
@@ -86,6 +92,15 @@ impl Evaluator {
     /// The accuracy epsilon.
     pub fn epsilon(&self) -> f64 {
         self.epsilon
+    }
+
+    /// The same judge with accuracy `epsilon` instead, without solving the MDP again.
+    ///
+    /// # Errors
+    /// An epsilon that is negative or not finite.
+    pub fn with_epsilon(&self, epsilon: f64) -> Result<Self, MdpError> {
+        check_epsilon(epsilon)?;
+        Ok(Self { epsilon, ..self.clone() })
     }
 
     /// V*(s) for every state.
@@ -213,6 +228,19 @@ mod tests {
         assert!(!report.optimal);
         assert_eq!(report.fraction_optimal, 0.5);
         assert!((report.mean_regret - (-1.5)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn another_epsilon_changes_the_verdict_not_the_solution() {
+        let gamma = Discount::new(1.0).unwrap();
+        let strict = Evaluator::new(two_way(), gamma, EvaluationSet::StartStates, 1e-6).unwrap();
+        let loose = strict.with_epsilon(0.6).unwrap();
+        assert_eq!((loose.epsilon(), loose.optimal_values()), (0.6, strict.optimal_values()));
+        // Action 1 from the start loses 0.5: a mistake at 1e-6, within 0.6.
+        let second_best = Policy::new(vec![1, 0]);
+        assert!(!strict.judge(&second_best).unwrap().optimal);
+        assert!(loose.judge(&second_best).unwrap().optimal);
+        assert!(strict.with_epsilon(-1.0).is_err() && strict.with_epsilon(f64::NAN).is_err());
     }
 
     #[test]

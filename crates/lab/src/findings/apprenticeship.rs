@@ -65,13 +65,13 @@ pub fn claims() -> Vec<Claim> {
         Chapter::Apprenticeship,
         "our reading of thesis 3.3.2",
         "The MBP-Agent is optimal in a lock after at most r traces, one per relevant tumbler, for every n and seed",
-        lock_traces(Bound::Relevant),
+        lock_traces("MBP-Agent", Bound::Relevant),
     ));
     claims.push(Claim::new(
         Chapter::Apprenticeship,
         "thesis 3.3.2",
         "The MBP-Agent is optimal in a lock after at most n traces (n tumblers), for every n and seed",
-        lock_traces(Bound::Tumblers),
+        lock_traces("MBP-Agent", Bound::Tumblers),
     ));
     // "Exponential in r": the learner cannot tell the 2^r settings of the relevant tumblers
     // apart, and r = n/4 in lock-scaling, so the rate the claim names is 2 per relevant tumbler,
@@ -114,17 +114,7 @@ pub fn claims() -> Vec<Claim> {
         "thesis 3.3.3 (every tumbler may matter)",
         "With every tumbler relevant, the MBP-Agent (KWIK conjunctions) is optimal after one trace: \"if it does see \
          this one positive example it will have learned the correct combination\", for every n and seed",
-        Test::Fraction {
-            experiment: "lock-scaling",
-            arms: Arms::Group("Thesis setting (r = n): MBP-Agent"),
-            passing: "an optimal policy within one trace",
-            test: Box::new(|_, seed| {
-                let traces = seed.metrics.get("traces_to_optimal")?;
-                Some(seed.reached && !seed.capped.contains("traces_to_optimal") && *traces <= 1.0)
-            }),
-            cmp: Cmp::AtLeast,
-            reference: UNIVERSAL_RATE,
-        },
+        lock_traces("Thesis setting (r = n): MBP-Agent", Bound::One),
     ));
     claims.push(Claim::new(
         Chapter::Apprenticeship,
@@ -260,17 +250,20 @@ enum Bound {
     Relevant,
     /// n, all tumblers.
     Tumblers,
+    /// One trace (one positive example).
+    One,
 }
 
-/// The lock's MBP-Agent arms: the fraction of seeds optimal within the bound on traces, every
-/// size pooled, read as a universal claim.
-fn lock_traces(bound: Bound) -> Test {
+/// The lock's MBP-Agent arms of `group`: the fraction of seeds optimal within the bound on
+/// traces, every size pooled, read as a universal claim.
+fn lock_traces(group: &'static str, bound: Bound) -> Test {
     Test::Fraction {
         experiment: "lock-scaling",
-        arms: Arms::Group("MBP-Agent"),
+        arms: Arms::Group(group),
         passing: match bound {
             Bound::Relevant => "an optimal policy within r traces",
             Bound::Tumblers => "an optimal policy within n traces",
+            Bound::One => "an optimal policy within one trace",
         },
         test: Box::new(move |arm: Option<&ArmConfig>, seed: &SeedResult| {
             let params = arm?.domain.as_ref().map(|d| &d.params);
@@ -279,6 +272,7 @@ fn lock_traces(bound: Bound) -> Test {
             let limit = match bound {
                 Bound::Relevant => get("k").unwrap_or(n),
                 Bound::Tumblers => n,
+                Bound::One => 1.0,
             };
             let traces = seed.metrics.get("traces_to_optimal")?;
             Some(seed.reached && !seed.capped.contains("traces_to_optimal") && *traces <= limit)

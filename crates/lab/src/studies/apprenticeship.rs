@@ -51,14 +51,20 @@ impl ApprenticeshipStudy {
             let domain_config = arm.domain.as_ref().unwrap_or(default_domain);
             let epsilon = arm.epsilon.unwrap_or(protocol.epsilon);
             let key = format!(
-                "{}|{}|{}|{epsilon}",
+                "{}|{}|{}",
                 domain_config.name,
                 domain_config.gamma,
                 toml::Value::Table(domain_config.params.clone())
             );
+            // A domain is built and solved once; an arm with its own epsilon judges with a copy.
             let world = match solved.iter().find(|(k, ..)| *k == key) {
                 Some((_, domain, gamma, evaluator)) => {
-                    ArmWorld { domain: domain.clone(), gamma: *gamma, evaluator: evaluator.clone() }
+                    let evaluator = if evaluator.epsilon() == epsilon {
+                        evaluator.clone()
+                    } else {
+                        Arc::new(evaluator.with_epsilon(epsilon)?)
+                    };
+                    ArmWorld { domain: domain.clone(), gamma: *gamma, evaluator }
                 }
                 None => {
                     let domain = Arc::new(domains::build(&domain_config.name, &domain_config.params)?);

@@ -24,8 +24,8 @@ pub use scripted::{PolicyTeacher, TraceRule};
 
 use evaluation::{check_policy, q_value};
 use help_mdp::{
-    greedy_policy, value_iteration, Discount, Environment, Episode, Policy, Rng, TabularMdp, Teacher, Trace,
-    TraceRequest, Transition, ValueIterationConfig, TIE_TOLERANCE,
+    greedy_policy, improper_states, value_iteration, Discount, Environment, Episode, Policy, Rng, TabularMdp, Teacher,
+    Trace, TraceRequest, Transition, ValueIterationConfig, TIE_TOLERANCE,
 };
 use rand::Rng as _;
 use std::sync::Arc;
@@ -126,29 +126,6 @@ pub struct SimulatedTeacher {
     seen: Vec<bool>,
 }
 
-/// Whether following `actions` from `start` can end the episode: some terminal outcome is
-/// reachable with positive probability (a breadth-first search of the policy's outcomes).
-fn ends_from(mdp: &TabularMdp, actions: &[usize], start: usize) -> bool {
-    let mut visited = vec![false; mdp.n_states()];
-    let mut queue = std::collections::VecDeque::from([start]);
-    visited[start] = true;
-    while let Some(state) = queue.pop_front() {
-        for outcome in mdp.outcomes(state, actions[state]) {
-            if outcome.probability <= 0.0 {
-                continue;
-            }
-            if outcome.terminal {
-                return true;
-            }
-            if !visited[outcome.next_state] {
-                visited[outcome.next_state] = true;
-                queue.push_back(outcome.next_state);
-            }
-        }
-    }
-    false
-}
-
 impl SimulatedTeacher {
     /// The optimal teacher of `mdp` (noisy if `config.noise > 0`): piT is greedy in V*, found by
     /// value iteration, with the lowest action index winning ties.
@@ -161,11 +138,11 @@ impl SimulatedTeacher {
 
     /// The optimal teacher with a fixed flaw, a detour: in each state, with probability
     /// `fraction` (drawn once, in state order, from `rng`), piT takes one fixed action other than
-    /// pi*'s, drawn uniformly, unless that action would leave piT unable to end the episode from
-    /// that state with positive probability (then pi*'s is kept): a teacher who knows the task, takes it the long way round in
-    /// places and still finishes it. Elsewhere pi*'s. Deterministic (noisy too if
-    /// `config.noise > 0`), it judges by its own policy's Q-values: the teacher an agent can end
-    /// up better than (thesis section 3.5).
+    /// pi*'s, drawn uniformly, unless that action would make piT improper from that state (able to
+    /// fail to end the episode, [`help_mdp::improper_states`]; then pi*'s is kept): a teacher who
+    /// knows the task, takes it the long way round in places and still finishes it. Elsewhere
+    /// pi*'s. Deterministic (noisy too if `config.noise > 0`), it judges by its own policy's
+    /// Q-values: the teacher an agent can end up better than (thesis section 3.2.1).
     ///
     /// # Errors
     /// `fraction` outside [0, 1], or what [`SimulatedTeacher::with_policy`] refuses.
@@ -190,7 +167,7 @@ impl SimulatedTeacher {
             let best = actions[state];
             let other = rng.gen_range(0..n_actions - 1);
             actions[state] = if other >= best { other + 1 } else { other };
-            if !ends_from(mdp, &actions, state) {
+            if improper_states(mdp, &|s, a| actions[s] == a)[state] {
                 actions[state] = best;
             }
         }

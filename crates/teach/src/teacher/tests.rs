@@ -159,7 +159,8 @@ fn a_teacher_with_wrong_actions_differs_from_pi_star_in_about_that_fraction_of_s
     // and about one in eight is kept.
     assert!((5..=60).contains(&changed), "{changed} states changed");
     // Every start still ends the episode: the flaw costs value, never the task.
-    assert!(taxi.start_states().iter().all(|&s| ends_from(&mdp, flawed.policy().actions(), s)));
+    let improper = help_mdp::improper_states(&mdp, &|s, a| flawed.policy().action(s) == a);
+    assert!(taxi.start_states().iter().all(|&s| !improper[s]));
     let starts = taxi.start_states();
     let mean = |t: &SimulatedTeacher| starts.iter().map(|&s| t.values()[s]).sum::<f64>() / starts.len() as f64;
     assert!(mean(&flawed) < mean(&optimal) - 0.01, "{} against {}", mean(&flawed), mean(&optimal));
