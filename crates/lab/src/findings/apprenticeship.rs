@@ -164,7 +164,9 @@ pub fn claims() -> Vec<Claim> {
         valid_traces_stop("lock-scaling", Arms::Group("MBP-Agent")),
     ));
     // Theorem 1 on a learner whose accuracy matches epsilon (robot-taxi-accuracy): bounded valid
-    // traces fall with the run and grow at most polynomially in 1/epsilon.
+    // traces fall with the run. Their growth in 1/epsilon is not judged: within the budget a seed
+    // has about 340 episodes, so its count cannot grow 4 times per halving over the sweep whatever
+    // the learner does (robot-taxi-accuracy's notes).
     let accuracy_arms = ["epsilon = 0.2", "epsilon = 0.1", "epsilon = 0.05"];
     claims.push(Claim::new(
         Chapter::Apprenticeship,
@@ -181,20 +183,6 @@ pub fn claims() -> Vec<Claim> {
                 })
                 .collect(),
         ),
-    ));
-    claims.push(Claim::new(
-        Chapter::Apprenticeship,
-        "our reading of thesis Theorem 1 (polynomial in 1/epsilon, degree 2)",
-        "Robot taxi, an epsilon-accurate MBP-Agent: its valid traces grow at most polynomially in 1/epsilon, at \
-         most 4 times more per halving of epsilon",
-        Test::Growth {
-            experiment: "robot-taxi-accuracy",
-            group: "MBP-Agent, keep counting",
-            metric: "valid_traces",
-            unit: "halving of epsilon",
-            cmp: Cmp::AtMost,
-            factor: 4.0,
-        },
     ));
     for (arm, source) in [
         ("walls given, thesis protocol", "thesis 3.4.2"),
