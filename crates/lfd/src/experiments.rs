@@ -1128,6 +1128,11 @@ pub struct NaoHeightResult {
 pub struct NaoObstacleResult {
     /// The demonstrations.
     pub demonstrations: DemoPlot,
+    /// Demonstrations the careful demonstrator refused and gave again because a link came
+    /// within `nao::obstacle::DEMONSTRATION_MARGIN` of the box.
+    pub demonstrations_refused: usize,
+    /// The smallest link clearance of a kept demonstration, in mm.
+    pub demonstration_arm_clearance: f64,
     /// One entry per test height.
     pub heights: Vec<NaoHeightResult>,
     /// Each frame's mixture and regression.
@@ -1148,12 +1153,13 @@ pub fn nao_obstacle(params: &NaoObstacleParams) -> Result<NaoObstacleResult, Tas
     let learn = params.learn.check()?;
     let ik = params.ik.check()?;
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-    let (demos, _) = nao::obstacle::demonstrations(
+    let given = nao::obstacle::demonstrations(
         params.n_demonstrations,
         &params.training_heights,
         &params.kinesthetic,
         &mut rng,
     )?;
+    let demos = given.demos;
     let model = TaskModel::learn(&demos, &learn)?;
     let rp = ReproduceParams::for_model(&model);
     let mut heights = Vec::new();
@@ -1199,6 +1205,8 @@ pub fn nao_obstacle(params: &NaoObstacleParams) -> Result<NaoObstacleResult, Tas
     }
     Ok(NaoObstacleResult {
         demonstrations: demo_plot(&demos),
+        demonstrations_refused: given.refused,
+        demonstration_arm_clearance: given.least_clearance,
         heights,
         frames: frame_plots(&model)?,
         model_size: model.numbers_stored(),
@@ -1493,20 +1501,22 @@ mod tests {
     }
 
     #[test]
-    fn nao_obstacle_hand_clears_the_untrained_10_cm_box_but_the_links_do_not() {
+    fn nao_obstacle_arm_clears_the_untrained_10_cm_box() {
         // The thesis's experiment 5, played through the servo with the wrist locked: trained on
-        // 5, 8, 12 and 15 cm, the hand point clears the 10 cm box and ends at the goal on every
-        // run, the servo lags the plan (by more than the IK tolerance, by less than 2 cm), and
-        // the forearm and hand capsules, thicker than the hand point's clearance, hit the box,
-        // so no run succeeds once the links are checked.
+        // 5, 8, 12 and 15 cm by a demonstrator whose whole arm clears each box, the reproduction
+        // over the untrained 10 cm box keeps the hand point and the forearm and hand capsules
+        // off the box and ends at the goal on every run; the servo lags the plan (by more than
+        // the IK tolerance, by less than 2 cm). With the demonstrator of before, which lifted
+        // only the hand point 25-40 mm over the top, the links went through the box on every run.
         let p = NaoObstacleParams { test_heights: vec![100.0], runs_per_height: 4, ..NaoObstacleParams::default() };
         let r = nao_obstacle(&p).unwrap();
+        assert!(r.demonstration_arm_clearance >= nao::obstacle::DEMONSTRATION_MARGIN);
         let h = &r.heights[0];
         assert!(h.clearance.iter().all(|c| *c > 0.0), "{:?}", h.clearance);
         assert!(h.goal_distance.iter().all(|d| *d <= nao::obstacle::GOAL_RADIUS), "{:?}", h.goal_distance);
         assert!(h.ik_error.max > 0.1 && h.ik_error.max < 20.0, "{:?}", h.ik_error);
-        assert!(h.arm_clearance.iter().all(|c| *c < 0.0), "{:?}", h.arm_clearance);
-        assert!(h.success.iter().all(|s| !s));
+        assert!(h.arm_clearance.iter().all(|c| *c > 0.0), "{:?}", h.arm_clearance);
+        assert!(h.success.iter().all(|s| *s));
     }
 
     #[test]

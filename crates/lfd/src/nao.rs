@@ -250,7 +250,9 @@ pub mod obstacle {
     /// Object names, in column order: the start, the top centre of the box, the goal.
     pub const OBJECTS: [&str; 3] = ["start", "top", "goal"];
     /// Half the box's size along x (depth), in mm.
-    pub const HALF_DEPTH: f64 = 25.0;
+    pub const HALF_DEPTH: f64 = 15.0;
+    /// How much further from the robot than the start and goal the box's centre stands, in mm.
+    pub const BOX_SET_BACK: f64 = 12.0;
     /// Half the box's size along y (the sweep direction), in mm.
     pub const HALF_WIDTH: f64 = 15.0;
     /// Heights demonstrated in the thesis, in mm (5, 8, 12, 15 cm).
@@ -280,70 +282,137 @@ pub mod obstacle {
 
     /// A random placement for a box of `height` (mm).
     pub fn random_config(height: f64, rng: &mut impl Rng) -> Config {
-        let x = rng.gen_range(150.0..165.0);
+        let x = rng.gen_range(145.0..155.0);
         Config {
-            start: [x + rng.gen_range(-5.0..5.0), rng.gen_range(-170.0..-160.0), TABLE_Z + rng.gen_range(15.0..25.0)],
-            goal: [x + rng.gen_range(-5.0..5.0), rng.gen_range(-50.0..-40.0), TABLE_Z + rng.gen_range(15.0..25.0)],
-            centre: [x, rng.gen_range(-112.0..-98.0)],
+            start: [x + rng.gen_range(-5.0..5.0), rng.gen_range(-180.0..-172.0), TABLE_Z + rng.gen_range(30.0..40.0)],
+            goal: [x + rng.gen_range(-5.0..5.0), rng.gen_range(-36.0..-28.0), TABLE_Z + rng.gen_range(30.0..40.0)],
+            centre: [x + BOX_SET_BACK, rng.gen_range(-124.0..-116.0)],
             height,
         }
     }
 
-    /// One kinesthetic demonstration: a single smooth sweep that lifts the hand 25-40 mm
-    /// above the box's top while passing it.
+    /// One kinesthetic demonstration as a careful person gives it: the hand is lifted straight
+    /// up from the start to an apex [`LIFT`] above the box's top, carried across, and lowered
+    /// straight onto the goal (three minimum-jerk legs of [`human_path`], with its bow, tremor
+    /// and timing variation). Lifting before moving across keeps the elbow up, so the forearm
+    /// and hand links, not only the hand point, pass over the box; [`demonstrations`] checks
+    /// every recording and asks again when a link comes within [`DEMONSTRATION_MARGIN`].
     pub fn demonstrate(
         id: &str,
         config: &Config,
         kinesthetic: &Kinesthetic,
         rng: &mut impl Rng,
     ) -> Result<(Demonstration, JointRecording), KinematicsError> {
-        let motion = &kinesthetic.motion;
-        let apex = TABLE_Z + config.height + rng.gen_range(25.0..40.0);
-        let jitter = Normal::new(0.0, motion.timing_variation.max(0.0)).expect("finite sd");
-        let tremor = Normal::new(0.0, motion.tremor.max(0.0)).expect("finite sd");
-        let dwell = 0.2 * (1.0 + jitter.sample(rng)).max(0.2);
-        let span = dist3(&config.start, &config.goal);
-        let duration = ((0.35 + span / 120.0) * (1.0 + jitter.sample(rng))).max(0.3) + 0.6;
-        let total = 2.0 * dwell + duration;
-        let n = (total * motion.sample_rate).ceil() as usize + 1;
-        let spread = rng.gen_range(30.0..35.0);
-        let (mut times, mut path) = (Vec::with_capacity(n), Vec::with_capacity(3 * n));
-        for j in 0..n {
-            let t = total * j as f64 / (n - 1) as f64;
-            let u = ((t - dwell) / duration).clamp(0.0, 1.0);
-            let e = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
-            let p: Vec<f64> = (0..3).map(|c| config.start[c] + e * (config.goal[c] - config.start[c])).collect();
-            let bump = (-((p[1] - config.centre[1]) / spread).powi(6)).exp();
-            times.push(t);
-            path.extend([
-                p[0] + tremor.sample(rng),
-                p[1] + tremor.sample(rng),
-                p[2] + (apex - p[2]) * bump + tremor.sample(rng),
-            ]);
-        }
+        let apex = TABLE_Z + config.height + rng.gen_range(LIFT.0..LIFT.1);
+        let above = |p: &[f64; 3]| vec![p[0], p[1], apex.max(p[2])];
+        let waypoints = [
+            Waypoint { position: config.start.to_vec(), dwell: 0.2 },
+            Waypoint { position: above(&config.start), dwell: 0.0 },
+            Waypoint { position: above(&config.goal), dwell: 0.0 },
+            Waypoint { position: config.goal.to_vec(), dwell: 0.2 },
+        ];
+        let (times, path) = human_path(&waypoints, &kinesthetic.motion, rng);
         let (recording, hand) = record(&times, &path, kinesthetic, rng)?;
+        let stray = hand.iter().zip(path.chunks_exact(3)).map(|(h, p)| dist3(h, p)).fold(0.0, f64::max);
+        if stray > REACH_TOLERANCE {
+            return Err(KinematicsError::Setting(format!(
+                "the {} mm box is out of the arm's reach: carried {:.0} mm over its top, the hand strays {stray:.0} mm \
+                 from the path (at most {REACH_TOLERANCE} mm)",
+                config.height,
+                apex - config.top()[2]
+            )));
+        }
         let objects = [config.start, config.top(), config.goal].concat();
         Ok((demonstration(id, times, &hand, &objects), recording))
     }
 
-    /// Demonstrations cycling through `heights`, `n` in all.
+    /// How far above the box's top the careful demonstrator carries the hand, in mm (drawn
+    /// uniformly per demonstration): enough for the sloping hand link and its 20 mm radius.
+    pub const LIFT: (f64, f64) = (90.0, 110.0);
+    /// The least clearance of the links a kept demonstration has, in mm: a demonstration
+    /// whose forearm or hand comes closer to the box is given again.
+    pub const DEMONSTRATION_MARGIN: f64 = 5.0;
+    /// How many times the demonstrator tries one configuration before giving up.
+    pub const MAX_ATTEMPTS: usize = 20;
+    /// How far the recorded hand may stray from the path the person meant, in mm, before the
+    /// placement is called out of reach. The arm stops a bent hand about 146 mm in front of the
+    /// shoulder, so a carry bowing towards the body strays by up to about 20 mm and is kept as
+    /// the arm recorded it; a box too tall to reach over strays by far more.
+    pub const REACH_TOLERANCE: f64 = 40.0;
+
+    /// One demonstration the careful demonstrator kept.
+    #[derive(Debug, Clone)]
+    pub struct Kept {
+        /// The demonstration.
+        pub demo: Demonstration,
+        /// Its recorded arm's least link clearance ([`arm_clearance`]), in mm.
+        pub clearance: f64,
+        /// How many attempts in this placement were refused before it.
+        pub refused: usize,
+    }
+
+    /// Demonstrates in `config` until the recorded forearm and hand clear the box by
+    /// [`DEMONSTRATION_MARGIN`] ([`arm_clearance`] on the angles the servos read), at most
+    /// [`MAX_ATTEMPTS`] times. An error when no attempt clears it, or when the recorded hand
+    /// strays more than [`REACH_TOLERANCE`] from the path the person meant (the placement is
+    /// out of the arm's reach).
+    pub fn demonstrate_carefully(
+        id: &str,
+        config: &Config,
+        kinesthetic: &Kinesthetic,
+        rng: &mut impl Rng,
+    ) -> Result<Kept, KinematicsError> {
+        for refused in 0..MAX_ATTEMPTS {
+            let (demo, recording) = demonstrate(id, config, kinesthetic, rng)?;
+            let clearance = arm_clearance(&recording.right_arm(), config);
+            if clearance >= DEMONSTRATION_MARGIN {
+                return Ok(Kept { demo, clearance, refused });
+            }
+        }
+        Err(KinematicsError::Setting(format!(
+            "demonstration {id} over the {} mm box: the arm came within {DEMONSTRATION_MARGIN} mm of the box in all \
+             {MAX_ATTEMPTS} attempts",
+            config.height
+        )))
+    }
+
+    /// The demonstrations of the obstacle task, as the careful demonstrator gave them.
+    #[derive(Debug, Clone)]
+    pub struct Demonstrated {
+        /// The kept demonstrations.
+        pub demos: Demonstrations,
+        /// Each kept demonstration's placement.
+        pub configs: Vec<Config>,
+        /// Demonstrations given and then refused because a link came within
+        /// [`DEMONSTRATION_MARGIN`] of the box (the person gave each again).
+        pub refused: usize,
+        /// The smallest link clearance ([`arm_clearance`]) of a kept demonstration's recorded arm, in mm.
+        pub least_clearance: f64,
+    }
+
+    /// Demonstrations cycling through `heights`, `n` in all, each given by
+    /// [`demonstrate_carefully`]: one whose forearm or hand comes within
+    /// [`DEMONSTRATION_MARGIN`] of the box is refused and given again in the same placement.
     pub fn demonstrations(
         n: usize,
         heights: &[f64],
         kinesthetic: &Kinesthetic,
         rng: &mut impl Rng,
-    ) -> Result<(Demonstrations, Vec<Config>), KinematicsError> {
+    ) -> Result<Demonstrated, KinematicsError> {
         if heights.is_empty() {
             return Err(KinematicsError::Setting("no training heights: give at least one".into()));
         }
         let configs: Vec<Config> = (0..n.max(1)).map(|i| random_config(heights[i % heights.len()], rng)).collect();
-        let mut demos = Vec::new();
+        let (mut demos, mut refused, mut least_clearance) = (Vec::new(), 0, f64::INFINITY);
         for (i, c) in configs.iter().enumerate() {
-            demos.push(demonstrate(&(i + 1).to_string(), c, kinesthetic, rng)?.0);
+            let kept = demonstrate_carefully(&(i + 1).to_string(), c, kinesthetic, rng)?;
+            refused += kept.refused;
+            least_clearance = least_clearance.min(kept.clearance);
+            demos.push(kept.demo);
         }
         let demos = Demonstrations::new(3, OBJECTS.iter().map(|s| s.to_string()).collect(), demos)
             .expect("simulated demonstrations are valid");
-        Ok((demos, configs))
+        Ok(Demonstrated { demos, configs, refused, least_clearance })
     }
 
     /// Radius of the forearm capsule (elbow to wrist), in mm (assumed from the Nao's forearm, about 50 mm across).
@@ -440,7 +509,7 @@ mod tests {
         for _ in 0..30 {
             let c = reach::random_config(&mut rng);
             let o = obstacle::random_config(150.0, &mut rng);
-            for t in [c.object, c.target, o.start, o.goal, [o.top()[0], o.top()[1], o.top()[2] + 40.0]] {
+            for t in [c.object, c.target, o.start, o.goal, [o.start[0], o.start[1], o.top()[2] + obstacle::LIFT.1]] {
                 let sol = kinematics::inverse(&t, None, &REST_ANGLES, &ik).unwrap();
                 assert!(sol.position_error < 1.0, "{t:?}: {sol:?}");
             }
@@ -448,16 +517,38 @@ mod tests {
     }
 
     #[test]
-    fn obstacle_demonstrations_clear_the_box() {
-        // The simulated person lifts the hand over every training height, with room to spare.
+    fn obstacle_demonstrations_clear_the_box_with_the_whole_arm() {
+        // The careful demonstrator lifts the hand point over every training height with room
+        // to spare, and the recorded forearm and hand (as capsules) clear the box by the margin.
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let (demos, configs) =
-            obstacle::demonstrations(4, &obstacle::TRAINING_HEIGHTS, &Kinesthetic::default(), &mut rng).unwrap();
-        for (d, c) in demos.demos().iter().zip(&configs) {
+        let given =
+            obstacle::demonstrations(8, &obstacle::TRAINING_HEIGHTS, &Kinesthetic::default(), &mut rng).unwrap();
+        assert!(given.least_clearance >= obstacle::DEMONSTRATION_MARGIN, "{}", given.least_clearance);
+        for (d, c) in given.demos.demos().iter().zip(&given.configs) {
             let path: Vec<[f64; 3]> = d.positions.chunks(3).map(|p| [p[0], p[1], p[2]]).collect();
             let out = obstacle::evaluate(&path, c);
-            assert!(out.clearance > 5.0 && out.goal_distance < 5.0, "{out:?}");
+            assert!(out.clearance > 25.0 && out.goal_distance < 5.0, "{out:?}");
         }
+    }
+
+    #[test]
+    fn a_demonstration_whose_arm_touches_the_box_is_refused() {
+        // A box standing where the hand starts cannot be cleared: every attempt is refused and
+        // the error names the demonstration and the height.
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut c = obstacle::random_config(50.0, &mut rng);
+        c.centre = [c.start[0], c.start[1]];
+        let err = obstacle::demonstrate_carefully("7", &c, &Kinesthetic::default(), &mut rng).unwrap_err();
+        assert!(err.to_string().contains("demonstration 7 over the 50 mm box"), "{err}");
+    }
+
+    #[test]
+    fn a_box_beyond_the_arms_reach_is_an_error_not_a_demonstration() {
+        // Over a 400 mm box the hand cannot follow the lift: refused as out of reach, where the
+        // arm would otherwise pass in front of the box and be kept as clearing it.
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let err = obstacle::demonstrations(1, &[400.0], &Kinesthetic::default(), &mut rng).unwrap_err();
+        assert!(err.to_string().contains("out of the arm's reach"), "{err}");
     }
 
     #[test]

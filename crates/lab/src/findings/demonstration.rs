@@ -130,7 +130,11 @@ pub fn claims() -> Vec<Claim> {
                     reference: UNIVERSAL_RATE,
                 },
             )
-            .with_beside(vec![at("nao-obstacle", arm, "success_rate"), at("nao-obstacle", arm, "clearance_min_mm")]),
+            .with_beside(vec![
+                at("nao-obstacle", arm, "success_rate"),
+                at("nao-obstacle", arm, "arm_clearance_min_mm"),
+                at("nao-obstacle", arm, "demonstrations_refused"),
+            ]),
         );
     }
     // Thesis 2.1.5, "Choice of Demonstrations" (figure 2.21), measured by `demo-outlier`: band

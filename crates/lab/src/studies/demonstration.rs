@@ -393,6 +393,8 @@ impl DemonstrationStudy {
                         metrics.insert("success_rate".into(), h.success_rate);
                         metrics.insert("ik_error_max_mm".into(), h.ik_error.max);
                         metrics.insert("ik_error_mean_mm".into(), h.ik_error.mean);
+                        metrics.insert("demonstrations_refused".into(), result.demonstrations_refused as f64);
+                        metrics.insert("demonstration_arm_clearance_min_mm".into(), result.demonstration_arm_clearance);
                         size_metrics(&mut metrics, &result.model_size);
                         let mut scene = scene_of(
                             &result.demonstrations,
