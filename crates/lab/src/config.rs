@@ -184,6 +184,10 @@ pub struct ArmConfig {
     /// instead of the protocol's (for a sweep of epsilon in one experiment).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub epsilon: Option<f64>,
+    /// Apprenticeship only: this arm's budget of agent steps instead of the protocol's (for a
+    /// sweep whose budget grows with 1/epsilon).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_agent_steps: Option<usize>,
     /// For scaling figures: the line this arm belongs to (e.g. "MBP-Agent") ...
     pub group: Option<String>,
     /// ... and its position on the x axis (e.g. the number of tumblers).
@@ -548,6 +552,13 @@ impl ExperimentConfig {
                     arm.name
                 )));
             }
+            if let Some(arm) = self.arms.iter().find(|a| a.max_agent_steps.is_some()) {
+                return Err(bad_input(format!(
+                    "{name}: arm {:?}: an arm's own max_agent_steps is for apprenticeship experiments; set \
+                     protocol.max_agent_steps",
+                    arm.name
+                )));
+            }
         }
         match self.kind {
             StudyKind::Apprenticeship | StudyKind::Lock => {
@@ -602,6 +613,12 @@ impl ExperimentConfig {
                                 arm.name
                             )));
                         }
+                    }
+                    if arm.max_agent_steps == Some(0) {
+                        return Err(bad_input(format!(
+                            "{name}: arm {:?}: max_agent_steps = 0: give the arm at least one step",
+                            arm.name
+                        )));
                     }
                     if let Some(domain) = &arm.domain {
                         if !(0.0..=1.0).contains(&domain.gamma) {
@@ -899,6 +916,10 @@ seeds = 1
         let err =
             ExperimentConfig::parse(INSTRUCTION, "h.toml", false, &["arms.plain.epsilon=0.1".into()]).unwrap_err();
         assert!(err.to_string().contains("apprenticeship experiments"), "{err}");
+        // So does an arm's own budget.
+        let err = ExperimentConfig::parse(INSTRUCTION, "h.toml", false, &["arms.plain.max_agent_steps=10".into()])
+            .unwrap_err();
+        assert!(err.to_string().contains("own max_agent_steps is for apprenticeship"), "{err}");
     }
 
     const INSTRUCTION: &str = r#"

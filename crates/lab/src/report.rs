@@ -191,11 +191,20 @@ pub fn section(summary: &RunSummary, figures: &[(String, String)], findings: &st
                 if lower_bound(arm, "steps_to_optimal", s) { String::new() } else { ratio(s.median) },
             );
         }
+        let own: Vec<String> = c
+            .arms
+            .iter()
+            .filter_map(|a| a.max_agent_steps.map(|b| format!("{} {}", a.name, number(b as f64))))
+            .collect();
+        let budgets = if own.is_empty() {
+            format!("the budget of {} agent steps", number(budget as f64))
+        } else {
+            format!("its arm's budget of agent steps ({}; otherwise {})", own.join(", "), number(budget as f64))
+        };
         let _ = writeln!(
             md,
-            "\nA seed that did not reach an optimal policy within the budget of {} agent steps is capped: its value is \
-             the budget, a lower bound. A median written `>= x` falls among capped seeds.\n",
-            number(budget as f64)
+            "\nA seed that did not reach an optimal policy within {budgets} is capped: its value is the budget, a \
+             lower bound. A median written `>= x` falls among capped seeds.\n"
         );
     }
     let mut keys: Vec<&String> = summary.arms.values().flat_map(|a| a.metrics.keys()).collect();

@@ -482,19 +482,26 @@ impl ModelLearner for StochasticEffects {
         }
         let Some(counts) = counts else { return false };
         let mut scratch = Vec::new();
+        // Effects that lead to the same state (e.g. two blocked movements) are merged by their
+        // counts, so a merged probability is one count over n, never a sum of rounded quotients
+        // (which can exceed 1).
+        let mut merged: Vec<(usize, bool, usize, f64)> = Vec::new();
         for o in &counts.outcomes {
             let next_state = self.successor(state, &o.effect, &mut scratch);
-            let probability = o.count as f64 / n as f64;
-            let reward = o.reward_sum / o.count as f64;
-            // Effects that lead to the same state (e.g. two blocked movements) are merged.
-            match outcomes.iter_mut().find(|p| p.next_state == next_state && p.terminal == o.terminal) {
-                Some(p) => {
-                    p.reward = (p.reward * p.probability + reward * probability) / (p.probability + probability);
-                    p.probability += probability;
+            match merged.iter_mut().find(|m| m.0 == next_state && m.1 == o.terminal) {
+                Some(m) => {
+                    m.2 += o.count;
+                    m.3 += o.reward_sum;
                 }
-                None => outcomes.push(Outcome { probability, next_state, reward, terminal: o.terminal }),
+                None => merged.push((next_state, o.terminal, o.count, o.reward_sum)),
             }
         }
+        outcomes.extend(merged.into_iter().map(|(next_state, terminal, count, reward_sum)| Outcome {
+            probability: count as f64 / n as f64,
+            next_state,
+            reward: reward_sum / count as f64,
+            terminal,
+        }));
         true
     }
 }
@@ -610,6 +617,31 @@ mod tests {
         assert!((right - 0.75).abs() < 0.06, "{right}");
         assert!(!model.predict(4, 0, &mut outcomes), "the other condition is unknown");
         assert_eq!(model.n_conditions_seen(), 1);
+    }
+
+    #[test]
+    fn effects_merged_into_one_state_have_probability_at_most_one() {
+        // A learner that keeps counting, at the line's end, where the effects +1, 0 and +2 all stay
+        // put, so they merge into one outcome, whose probability must be exactly 1 for every split of the samples. Summed as
+        // quotients it is not: 9/28 + 18/28 + 1/28 is 1.0000000000000002, which the planner refuses.
+        let mut outcomes = Vec::new();
+        for n in 3..=30 {
+            for a in 1..n - 1 {
+                for b in 1..n - a {
+                    let mut model =
+                        StochasticEffects::mbp(&Line, 5, 2, &[0, 0], 1, -1.0).unwrap().keep_counting(0.01).unwrap();
+                    for (next_state, times) in [(2, a), (1, b), (3, n - a - b)] {
+                        let t = help_mdp::Transition { state: 1, action: 0, reward: -1.0, next_state, terminal: false };
+                        for _ in 0..times {
+                            let _ = model.learn(&t);
+                        }
+                    }
+                    assert!(model.predict(4, 0, &mut outcomes));
+                    assert_eq!(outcomes.len(), 1, "{outcomes:?}");
+                    assert_eq!((outcomes[0].next_state, outcomes[0].probability), (4, 1.0), "{a}, {b} of {n}");
+                }
+            }
+        }
     }
 
     #[test]

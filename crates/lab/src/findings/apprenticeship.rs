@@ -164,9 +164,8 @@ pub fn claims() -> Vec<Claim> {
         valid_traces_stop("lock-scaling", Arms::Group("MBP-Agent")),
     ));
     // Theorem 1 on a learner whose accuracy matches epsilon (robot-taxi-accuracy): bounded valid
-    // traces fall with the run. Their growth in 1/epsilon is not judged: within the budget a seed
-    // has about 340 episodes, so its count cannot grow 4 times per halving over the sweep whatever
-    // the learner does (robot-taxi-accuracy's notes).
+    // traces fall with the run, and grow with 1/epsilon more slowly than the budget, which grows
+    // 4 times per halving of epsilon there (a learner that never learned would grow as fast).
     let accuracy_arms = ["epsilon = 0.2", "epsilon = 0.1", "epsilon = 0.05"];
     claims.push(Claim::new(
         Chapter::Apprenticeship,
@@ -183,6 +182,20 @@ pub fn claims() -> Vec<Claim> {
                 })
                 .collect(),
         ),
+    ));
+    claims.push(Claim::new(
+        Chapter::Apprenticeship,
+        "thesis Definition 3, Theorem 1 (degree ours)",
+        "Robot taxi, an epsilon-accurate MBP-Agent: its valid traces grow at most polynomially in 1/epsilon, by less \
+         than 4 times per halving of epsilon (its budget grows 4 times)",
+        Test::Growth {
+            experiment: "robot-taxi-accuracy",
+            group: "MBP-Agent, keep counting, planner within epsilon",
+            metric: "valid_traces",
+            unit: "halving of epsilon",
+            cmp: Cmp::Less,
+            factor: 4.0,
+        },
     ));
     for (arm, source) in [
         ("walls given, thesis protocol", "thesis 3.4.2"),

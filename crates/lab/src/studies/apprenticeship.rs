@@ -86,7 +86,10 @@ impl ApprenticeshipStudy {
                 max_agent_steps: protocol.max_agent_steps,
                 max_episodes: protocol.max_episodes,
             },
-            grid: step_grid(protocol.max_agent_steps as f64, protocol.curve_points),
+            grid: step_grid(
+                config.arms.iter().filter_map(|a| a.max_agent_steps).fold(protocol.max_agent_steps, usize::max) as f64,
+                protocol.curve_points,
+            ),
             episode_grid: (protocol.return_curve_episodes > 0)
                 .then(|| (1..=protocol.return_curve_episodes).map(|e| e as f64).collect()),
             effort_grid: (protocol.effort_curve_max > 0)
@@ -108,6 +111,12 @@ impl ApprenticeshipStudy {
             study.make_teacher(i, 0).map_err(|e| bad_input(format!("{}: arm {:?}: {e}", config.name, arm.name)))?;
         }
         Ok(study)
+    }
+
+    /// The protocol's limits for `arm`: its own step budget, if it has one.
+    fn arm_protocol(&self, arm: usize) -> ProtocolConfig {
+        let max_agent_steps = self.config.arms[arm].max_agent_steps.unwrap_or(self.protocol.max_agent_steps);
+        ProtocolConfig { max_agent_steps, ..self.protocol }
     }
 
     fn make_agent(&self, arm: usize) -> anyhow::Result<Box<dyn Agent>> {
@@ -293,17 +302,18 @@ impl Study for ApprenticeshipStudy {
         let probes = self.probes(arm, seed);
         let mut rng = rng_from_seed(seed);
         let initiative = initiative(self.config.arms[arm].initiative);
+        let protocol = self.arm_protocol(arm);
         let outcome = apprenticeship::run_with_initiative(
             world.domain.env.as_ref(),
             agent.as_mut(),
             teacher.as_mut(),
             &world.evaluator,
-            &self.protocol,
+            &protocol,
             initiative,
             &probes,
             &mut rng,
         )?;
-        let budget = self.protocol.max_agent_steps as f64;
+        let budget = protocol.max_agent_steps as f64;
         let mut result = SeedResult { seed, ..Default::default() };
         insert_protocol_counts(&mut result, &outcome, budget, &self.grid);
         result.insert_to_event(
@@ -430,6 +440,20 @@ mod tests {
         assert!(drawn.windows(2).all(|w| w[0] < w[1]), "distinct");
         assert!(drawn.iter().all(|p| s.worlds[0].evaluator.states().contains(p)), "start states");
         assert_ne!(drawn, s.probes(0, 4), "each seed draws its own");
+    }
+
+    #[test]
+    fn an_arm_with_its_own_budget_runs_that_many_agent_steps_and_the_others_the_protocols() {
+        // Arm 0 gets 1,500 steps of its own, arm 1 keeps the protocol's 4,000; both are DOORmax-
+        // or MBP-Agent runs that use their whole budget in Taxi at this size.
+        let s = study(&["arms.0.max_agent_steps=1500"]).unwrap();
+        assert_eq!((s.arm_protocol(0).max_agent_steps, s.arm_protocol(1).max_agent_steps), (1_500, 4_000));
+        let own = s.run_seed(0, 1).unwrap();
+        assert!(own.metrics["agent_steps"] <= 1_500.0, "{}", own.metrics["agent_steps"]);
+        let same = study(&[]).unwrap().run_seed(0, 1).unwrap();
+        assert!(same.metrics["agent_steps"] > 1_500.0, "{}", same.metrics["agent_steps"]);
+        let err = study(&["arms.0.max_agent_steps=0"]).err().unwrap().to_string();
+        assert!(err.contains("max_agent_steps = 0"), "{err}");
     }
 
     #[test]
