@@ -391,6 +391,87 @@ impl GaussianMixture {
         Ok(Self { n_dims: d, weights, covs, derived, fit: None })
     }
 
+    /// The soft M-step: component `c` of the result has weight `N_c / N`, mean
+    /// `sum_n r_nc x_n / N_c` and covariance `sum_n r_nc (x_n - mu_c)(x_n - mu_c)^T / N_c`
+    /// plus `reg_covar` on the diagonal, with `N_c = sum_n r_nc` (plus `10 eps`, as the
+    /// hard-assignment start has it). `responsibilities` is row-major `n_samples x K`: the
+    /// joint EM of a task-parameterised GMM ([`crate::tpgmm`]) updates every frame's mixture
+    /// from the same responsibilities through this.
+    pub(crate) fn from_responsibilities(
+        samples: SamplesView<'_>,
+        responsibilities: &[f64],
+        n_components: usize,
+        reg_covar: f64,
+    ) -> Result<Self, GmmError> {
+        let (d, n, k) = (samples.n_dims(), samples.n_samples(), n_components);
+        if responsibilities.len() != n * k {
+            return Err(GmmError::InconsistentShapes {
+                what: format!("{} responsibilities for {n} samples and {k} components", responsibilities.len()),
+            });
+        }
+        let eps10 = 10.0 * f64::EPSILON;
+        let mut nk = vec![eps10; k];
+        let mut means = vec![0.0; k * d];
+        for (x, r) in samples.rows().zip(responsibilities.chunks_exact(k)) {
+            for c in 0..k {
+                nk[c] += r[c];
+                for (m, v) in means[c * d..(c + 1) * d].iter_mut().zip(x) {
+                    *m += r[c] * v;
+                }
+            }
+        }
+        for c in 0..k {
+            means[c * d..(c + 1) * d].iter_mut().for_each(|m| *m /= nk[c]);
+        }
+        let mut covs = vec![0.0; k * d * d];
+        for (x, r) in samples.rows().zip(responsibilities.chunks_exact(k)) {
+            for c in 0..k {
+                let m = &means[c * d..(c + 1) * d];
+                let s = &mut covs[c * d * d..(c + 1) * d * d];
+                for i in 0..d {
+                    let di = r[c] * (x[i] - m[i]);
+                    for j in 0..=i {
+                        s[i * d + j] += di * (x[j] - m[j]);
+                    }
+                }
+            }
+        }
+        for c in 0..k {
+            let s = &mut covs[c * d * d..(c + 1) * d * d];
+            for i in 0..d {
+                for j in 0..=i {
+                    let v = s[i * d + j] / nk[c];
+                    s[i * d + j] = v;
+                    s[j * d + i] = v;
+                }
+                s[i * d + i] += reg_covar;
+            }
+        }
+        let total: f64 = nk.iter().sum();
+        let weights: Vec<f64> = nk.iter().map(|v| v / total).collect();
+        if means.iter().chain(&covs).any(|v| !v.is_finite()) {
+            return Err(GmmError::NotFinite);
+        }
+        let derived = Derived::new(&weights, &means, &covs, d)
+            .map_err(|component| GmmError::IllDefinedCovariance { component })?;
+        Ok(Self { n_dims: d, weights, covs, derived, fit: None })
+    }
+
+    /// `ln N(x | mu_k, S_k)` of every component for one sample (the weights left out), into
+    /// `out` (length K).
+    pub(crate) fn component_log_densities(&self, x: &[f64], out: &mut [f64]) {
+        self.joint_log_prob(x, out);
+        for (o, w) in out.iter_mut().zip(&self.weights) {
+            *o -= w.ln();
+        }
+    }
+
+    /// The same mixture recording how its fit went (a fit made outside [`GmmValidParams`]).
+    pub(crate) fn with_fit(mut self, fit: FitInfo) -> Self {
+        self.fit = Some(fit);
+        self
+    }
+
     /// Rebuilds a model from its JSON record.
     pub fn from_record(record: &GmmRecord) -> Result<Self, GmmError> {
         let means = record.means.iter().map(|m| DVector::from_row_slice(m)).collect();

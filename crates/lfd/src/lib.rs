@@ -34,7 +34,8 @@
 //! ```
 //!
 //! `help_lfd::task::TaskModel` builds on these: one mixture per object frame, fused, and
-//! reproduced for new and moving objects.
+//! reproduced for new and moving objects; or (`ModelKind::TpGmm`, `tpgmm`) one joint
+//! task-parameterised mixture, multiplied per component for the objects' poses.
 
 pub mod bic;
 pub mod demo;
@@ -49,6 +50,7 @@ pub mod nao;
 pub mod samples;
 pub mod task;
 pub mod tasks;
+pub mod tpgmm;
 
 pub use bic::{effective_sample_count, max_components, select_k, EffectiveSamples, KSelection};
 pub use demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstration, Demonstrations, COORDINATE_LIMIT};
@@ -59,6 +61,6 @@ pub use kinematics::{IkParams, IkSolution, JointRecording, KinematicsError, Play
 pub use kmeans::{KMeans, KMeansError, KMeansParams};
 pub use samples::{Samples, SamplesError, SamplesView};
 pub use task::{
-    Components, FrameKind, KChoice, KeyPoint, LearnParams, ModelSize, MotionLimits, ObjectPositions, ReproduceParams,
-    Reproduction, RunState, TaskError, TaskModel, TaskModelRecord,
+    Components, FrameKind, KChoice, KeyPoint, LearnParams, ModelKind, ModelSize, MotionLimits, ObjectPositions,
+    ReproduceParams, Reproduction, RunState, TaskError, TaskModel, TaskModelRecord,
 };

@@ -76,6 +76,60 @@ pub(crate) fn inverse_from_inv_cholesky(m: &[f64], d: usize, out: &mut [f64]) {
     }
 }
 
+/// A product of Gaussians in information form, `prod_n N(m_n, S_n)` proportional to
+/// `N(m, S)` with `S = (sum S_n^-1)^-1` and `m = S sum S_n^-1 m_n`, for up to 4 dimensions:
+/// the fusion of the task model's frames (`task`) and the per-component product of a
+/// task-parameterised GMM (`tpgmm`) both accumulate through it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct GaussianProduct {
+    d: usize,
+    precision: [f64; 16],
+    weighted: [f64; 4],
+}
+
+impl GaussianProduct {
+    /// The empty product in `d <= 4` dimensions (no factor yet).
+    pub(crate) fn new(d: usize) -> Self {
+        debug_assert!(d <= 4);
+        Self { d, precision: [0.0; 16], weighted: [0.0; 4] }
+    }
+
+    /// Multiplies in `N(mean, covariance)`; `false` (nothing added) when the covariance is not
+    /// positive definite.
+    pub(crate) fn add(&mut self, mean: &[f64], covariance: &[f64]) -> bool {
+        let d = self.d;
+        let (mut l, mut inv_l, mut inv) = ([0.0; 16], [0.0; 16], [0.0; 16]);
+        if !cholesky(&covariance[..d * d], d, &mut l) {
+            return false;
+        }
+        invert_lower(&l, d, &mut inv_l);
+        inverse_from_inv_cholesky(&inv_l, d, &mut inv);
+        for i in 0..d {
+            for j in 0..d {
+                self.precision[i * d + j] += inv[i * d + j];
+                self.weighted[i] += inv[i * d + j] * mean[j];
+            }
+        }
+        true
+    }
+
+    /// The product's mean and covariance into `mean` (`d`) and `covariance` (`d x d`);
+    /// `false` when the summed precision is not positive definite (no factor, or singular).
+    pub(crate) fn finish(&self, mean: &mut [f64], covariance: &mut [f64]) -> bool {
+        let d = self.d;
+        let (mut l, mut inv_l) = ([0.0; 16], [0.0; 16]);
+        if !cholesky(&self.precision[..d * d], d, &mut l) {
+            return false;
+        }
+        invert_lower(&l, d, &mut inv_l);
+        inverse_from_inv_cholesky(&inv_l, d, &mut covariance[..d * d]);
+        for i in 0..d {
+            mean[i] = (0..d).map(|j| covariance[i * d + j] * self.weighted[j]).sum();
+        }
+        true
+    }
+}
+
 /// Inverse of a symmetric positive-definite `a`; `None` when it is not positive definite.
 #[allow(dead_code)]
 pub(crate) fn spd_inverse(a: &[f64], d: usize) -> Option<Vec<f64>> {

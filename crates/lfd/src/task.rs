@@ -209,6 +209,21 @@ pub enum FrameKind {
     Oriented,
 }
 
+/// Which mixture a task model learns and how its frames are combined.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelKind {
+    /// The thesis's model (2.1.3): one GMM per object frame, each fitted on its own, GMR per
+    /// frame, then the product of the frames' GMR Gaussians.
+    #[default]
+    PerFrame,
+    /// pbdlib's task-parameterised GMM (Calinon 2016; [`crate::tpgmm`]): one mixture whose
+    /// components have a Gaussian in every frame, fitted by one EM over all frames' data; for
+    /// new object poses each component's frames are multiplied into a global Gaussian, then GMR
+    /// on time. Needs a fixed K and no key points.
+    TpGmm,
+}
+
 /// Settings of [`TaskModel::learn`]; check with [`LearnParams::check`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LearnParams {
@@ -262,6 +277,10 @@ pub struct LearnParams {
     /// objects ([`FrameKind`]).
     #[serde(default)]
     pub frame_kind: FrameKind,
+    /// The thesis's model (default) or the joint TP-GMM ([`ModelKind`]); the TP-GMM uses the
+    /// same alignment, padding, EM settings, start partitions and reproduction.
+    #[serde(default)]
+    pub model: ModelKind,
 }
 
 fn default_frame_covariance() -> GmrCovariance {
@@ -284,6 +303,7 @@ impl Default for LearnParams {
             frame_covariance: default_frame_covariance(),
             key_points: default_key_points(),
             frame_kind: FrameKind::Translation,
+            model: ModelKind::PerFrame,
         }
     }
 }
@@ -313,6 +333,20 @@ impl LearnParams {
             return Err(TaskError::Setting(format!("rest_padding must be in [0, 0.5], got {}", self.rest_padding)));
         }
         self.gmm.check().map_err(|source| TaskError::Gmm { frame: "(settings)".into(), source })?;
+        if self.model == ModelKind::TpGmm {
+            if !matches!(self.components, Components::Fixed(_)) {
+                return Err(TaskError::Setting(
+                    "the TP-GMM takes a fixed number of components (e.g. 3): BIC and cross-validation choose K per frame, \
+                     which a joint mixture does not have"
+                        .into(),
+                ));
+            }
+            if self.key_points {
+                return Err(TaskError::Setting(
+                    "key points are an option of the per-frame model only: learn the TP-GMM without them".into(),
+                ));
+            }
+        }
         Ok(ValidLearnParams(self.clone()))
     }
 }
@@ -466,6 +500,11 @@ pub struct TaskModelRecord {
     /// reads each object's angle beside its position.
     #[serde(default)]
     pub frame_kind: FrameKind,
+    /// `per-frame` (the thesis's model; absent in older files) or `tp-gmm`: with `tp-gmm` the
+    /// frames' mixtures are the components of one joint mixture (the same K and weights in
+    /// every frame), multiplied per component before GMR.
+    #[serde(default)]
+    pub model: ModelKind,
 }
 
 /// How many numbers a task model stores ([`TaskModel::numbers_stored`]).
@@ -475,6 +514,10 @@ pub struct ModelSize {
     pub mixtures: usize,
     /// The key points (0 unless learned with [`LearnParams::key_points`]).
     pub key_points: usize,
+    /// Free parameters of the mixtures (what BIC counts): per frame `(K-1) + K D + K D (D+1) / 2`
+    /// for the thesis's model, `(K-1) + J K (D + D (D+1) / 2)` for the TP-GMM (one set of
+    /// priors), `D` the columns `(s, c)`; key points not counted.
+    pub parameters: usize,
 }
 
 impl ModelSize {
@@ -495,6 +538,7 @@ pub struct TaskModel {
     /// Per frame, its key points (each inner list may be empty).
     key_points: Vec<Vec<KeyPoint>>,
     frame_kind: FrameKind,
+    model: ModelKind,
 }
 
 /// Positions (and orientations) of every object of a model, checked against it.
@@ -817,6 +861,38 @@ fn fit_frame(
     seed: u64,
 ) -> Result<GaussianMixture, GmmError> {
     let params = GmmParams { n_components: k, ..gmm.clone() }.check()?;
+    let partitions = start_partitions(samples, k, lo, hi, n_starts, seed)?;
+    let mut best: Option<GaussianMixture> = None;
+    let mut first_err = None;
+    for labels in partitions {
+        let fitted = GaussianMixture::from_labels(samples, &labels, k, gmm.reg_covar)
+            .and_then(|init| params.fit_from(samples, &init));
+        match fitted {
+            Ok(m) => {
+                let ll = m.fit_info().map_or(f64::NEG_INFINITY, |f| f.log_likelihood);
+                if best.as_ref().is_none_or(|b| ll > b.fit_info().map_or(f64::NEG_INFINITY, |f| f.log_likelihood)) {
+                    best = Some(m);
+                }
+            }
+            Err(e) => {
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    best.ok_or_else(|| first_err.unwrap_or(GmmError::ZeroInit))
+}
+
+/// The start partitions of EM with K components (shared by [`fit_frame`] and the TP-GMM):
+/// time split into K equal slices over `[lo, hi]` (column 0 is `s`), then `n_starts`
+/// k-means++ partitions of the standardised samples, seeded by `seed` and K.
+pub(crate) fn start_partitions(
+    samples: &Samples,
+    k: usize,
+    lo: f64,
+    hi: f64,
+    n_starts: usize,
+    seed: u64,
+) -> Result<Vec<Vec<usize>>, GmmError> {
     let mut partitions: Vec<Vec<usize>> = vec![samples
         .rows()
         .map(|r| (((r[0] - lo) / (hi - lo) * k as f64).floor().max(0.0) as usize).min(k - 1))
@@ -836,24 +912,7 @@ fn fit_frame(
             partitions.push(kmeans.fit(&standard, &mut rng)?.labels);
         }
     }
-    let mut best: Option<GaussianMixture> = None;
-    let mut first_err = None;
-    for labels in partitions {
-        let fitted = GaussianMixture::from_labels(samples, &labels, k, gmm.reg_covar)
-            .and_then(|init| params.fit_from(samples, &init));
-        match fitted {
-            Ok(m) => {
-                let ll = m.fit_info().map_or(f64::NEG_INFINITY, |f| f.log_likelihood);
-                if best.as_ref().is_none_or(|b| ll > b.fit_info().map_or(f64::NEG_INFINITY, |f| f.log_likelihood)) {
-                    best = Some(m);
-                }
-            }
-            Err(e) => {
-                first_err.get_or_insert(e);
-            }
-        }
-    }
-    best.ok_or_else(|| first_err.unwrap_or(GmmError::ZeroInit))
+    Ok(partitions)
 }
 
 /// Aligned sample index of each object's landmark (the demonstrations' mean time of closest
@@ -932,6 +991,37 @@ fn choose_k(
     choice
 }
 
+/// Learns the joint TP-GMM of K components ([`ModelKind::TpGmm`], [`crate::tpgmm`]) on every
+/// frame's padded `(s, c_j)` samples, from the same start partitions the per-frame mixtures
+/// use (time slices, and `kmeans_starts` k-means++ partitions of the stacked samples
+/// `(s, c_1, .., c_J)`), and returns one frame per object holding its share of the mixture.
+fn learn_joint(aligned: &AlignedDemonstrations, params: &LearnParams, k: usize) -> Result<Vec<Frame>, TaskError> {
+    let wrap = |source| TaskError::Gmm { frame: "(joint TP-GMM)".into(), source };
+    let samples: Vec<Samples> = (0..aligned.object_names.len())
+        .map(|o| frame_samples(aligned, params.frame_kind, o, params.rest_padding))
+        .collect();
+    let d = aligned.dims;
+    let stacked: Vec<f64> = (0..samples[0].n_samples())
+        .flat_map(|i| {
+            let row = samples[0].row(i);
+            std::iter::once(row[0]).chain(samples.iter().flat_map(move |f| f.row(i)[1..].iter().copied()))
+        })
+        .collect();
+    let stacked = Samples::new(1 + d * samples.len(), stacked).expect("aligned demonstrations are finite");
+    let (lo, hi) = (-params.rest_padding, 1.0 + params.rest_padding);
+    let starts = start_partitions(&stacked, k, lo, hi, params.kmeans_starts, params.seed).map_err(wrap)?;
+    let mixtures = crate::tpgmm::fit(&samples, &starts, k, &params.gmm).map_err(wrap)?;
+    aligned
+        .object_names
+        .iter()
+        .zip(mixtures)
+        .map(|(name, gmm)| {
+            let gmr = Gmr::new(&gmm, &[0]).map_err(|source| TaskError::Gmr { frame: name.clone(), source })?;
+            Ok(Frame { object: name.clone(), gmm, gmr, choice: None })
+        })
+        .collect()
+}
+
 fn path_length(positions: &[f64], dims: usize) -> f64 {
     positions
         .chunks_exact(dims)
@@ -991,7 +1081,13 @@ impl TaskModel {
             }
         }
         let mut frames = Vec::new();
+        if let (ModelKind::TpGmm, Components::Fixed(k)) = (params.model, params.components) {
+            frames = learn_joint(&aligned, params, k)?;
+        }
         for (o, name) in aligned.object_names.iter().enumerate() {
+            if params.model == ModelKind::TpGmm {
+                break;
+            }
             let samples = frame_samples(&aligned, params.frame_kind, o, params.rest_padding);
             let (lo, hi) = (-params.rest_padding, 1.0 + params.rest_padding);
             let wrap = |source| TaskError::Gmm { frame: name.clone(), source };
@@ -1028,7 +1124,13 @@ impl TaskModel {
             frame_covariance: params.frame_covariance,
             key_points,
             frame_kind: params.frame_kind,
+            model: params.model,
         })
+    }
+
+    /// Which kind of model this is: the thesis's per-frame mixtures or the joint TP-GMM.
+    pub fn model_kind(&self) -> ModelKind {
+        self.model
     }
 
     /// Whether the frames turn with their objects.
@@ -1061,17 +1163,20 @@ impl TaskModel {
     /// The size of the model in numbers stored (thesis 2.1.3.2 and 2.1.7 stress that the
     /// model is small): the mixtures' weights, means and full covariances, and the key points
     /// if any. The motion scale and the counts are left out.
+    /// The TP-GMM's weights are shared by its frames and counted once.
     pub fn numbers_stored(&self) -> ModelSize {
-        let mixtures = self
-            .frames
-            .iter()
-            .map(|f| {
+        let (mixtures, parameters) = match self.model {
+            ModelKind::PerFrame => self.frames.iter().fold((0, 0), |(numbers, parameters), f| {
                 let (k, d) = (f.gmm.n_components(), f.gmm.n_dims());
-                k * (1 + d + d * d)
-            })
-            .sum();
+                (numbers + k * (1 + d + d * d), parameters + crate::bic::n_parameters(k, d))
+            }),
+            ModelKind::TpGmm => {
+                let (k, d) = (self.frames[0].gmm.n_components(), self.frames[0].gmm.n_dims());
+                (k + self.frames.len() * k * (d + d * d), crate::tpgmm::n_parameters(k, self.frames.len(), d))
+            }
+        };
         let key_points = self.key_points.iter().flatten().map(KeyPoint::numbers_stored).sum();
-        ModelSize { mixtures, key_points }
+        ModelSize { mixtures, key_points, parameters }
     }
 
     /// Object names, in frame order.
@@ -1095,6 +1200,7 @@ impl TaskModel {
             frame_covariance: self.frame_covariance,
             key_points: self.key_points.clone(),
             frame_kind: self.frame_kind,
+            model: self.model,
         }
     }
 
@@ -1139,6 +1245,23 @@ impl TaskModel {
                 frames.len()
             )));
         };
+        if record.model == ModelKind::TpGmm {
+            let first = &frames[0].gmm;
+            let shared = frames.iter().all(|f| {
+                f.gmm.n_components() == first.n_components()
+                    && f.gmm.weights().iter().zip(first.weights()).all(|(a, b)| (a - b).abs() <= 1e-9)
+            });
+            if !shared {
+                return Err(TaskError::Setting(
+                    "a tp-gmm model needs the same number of components and the same weights in every frame \
+                     (one joint mixture): relearn it with `lfd learn --model tp-gmm`"
+                        .into(),
+                ));
+            }
+            if key_points.iter().any(|k| !k.is_empty()) {
+                return Err(TaskError::Setting("a tp-gmm model has no key points: remove them or relearn".into()));
+            }
+        }
         Ok(TaskModel {
             dims: record.dims,
             frames,
@@ -1147,6 +1270,7 @@ impl TaskModel {
             frame_covariance: record.frame_covariance,
             key_points,
             frame_kind: record.frame_kind,
+            model: record.model,
         })
     }
 
@@ -1234,11 +1358,10 @@ impl TaskModel {
         if target.len() != d || covariance.len() != d * d || outputs.len() != self.frames.len() {
             return Err(TaskError::WrongDimension { what: "an output buffer".into(), expected: d, got: target.len() });
         }
-        let mut precision = [0.0; 9];
-        let mut weighted = [0.0; 3];
-        let mut l = [0.0; 9];
-        let mut inv_l = [0.0; 9];
-        let mut inv = [0.0; 9];
+        if self.model == ModelKind::TpGmm {
+            return self.joint_target(s, objects, outputs, target, covariance);
+        }
+        let mut product = linalg::GaussianProduct::new(d);
         // A frame's prediction in the world: `o + m` and `S` for translation-only frames,
         // `o + R m` and `R S R^T` for oriented ones.
         let mut world_mean = [0.0; 3];
@@ -1251,49 +1374,51 @@ impl TaskModel {
             let o = objects.get(n);
             let pose = self.pose(objects, n);
             self.to_world(pose.as_ref(), o, &out.mean, &out.covariance, &mut world_mean, &mut world_cov);
-            if !linalg::cholesky(&world_cov[..d * d], d, &mut l) {
+            if !product.add(&world_mean[..d], &world_cov[..d * d]) {
                 return Err(TaskError::Gmr { frame: frame.object.clone(), source: GmrError::SingularInputBlock(0) });
-            }
-            linalg::invert_lower(&l, d, &mut inv_l);
-            linalg::inverse_from_inv_cholesky(&inv_l, d, &mut inv);
-            for i in 0..d {
-                for j in 0..d {
-                    precision[i * d + j] += inv[i * d + j];
-                    weighted[i] += inv[i * d + j] * world_mean[j];
-                }
             }
             for key in self.key_points(n) {
                 let mut local_cov = [0.0; 9];
                 key.covariance_at(s, &mut local_cov[..d * d]);
                 self.to_world(pose.as_ref(), o, &key.mean, &local_cov[..d * d], &mut world_mean, &mut world_cov);
-                let cov = world_cov;
-                if !linalg::cholesky(&cov[..d * d], d, &mut l) {
+                if !product.add(&world_mean[..d], &world_cov[..d * d]) {
                     return Err(TaskError::Setting(format!(
                         "object frame {:?}: a key point covariance is not positive definite: relearn the model",
                         frame.object
                     )));
                 }
-                linalg::invert_lower(&l, d, &mut inv_l);
-                linalg::inverse_from_inv_cholesky(&inv_l, d, &mut inv);
-                for i in 0..d {
-                    for j in 0..d {
-                        precision[i * d + j] += inv[i * d + j];
-                        weighted[i] += inv[i * d + j] * world_mean[j];
-                    }
-                }
             }
         }
-        if !linalg::cholesky(&precision[..d * d], d, &mut l) {
+        if !product.finish(target, covariance) {
             return Err(TaskError::Setting("the fused precision is singular: refit with a larger reg_covar".into()));
         }
-        linalg::invert_lower(&l, d, &mut inv_l);
-        linalg::inverse_from_inv_cholesky(&inv_l, d, &mut inv);
-        for i in 0..d {
-            target[i] = (0..d).map(|j| inv[i * d + j] * weighted[j]).sum();
-            for j in 0..d {
-                covariance[i * d + j] = inv[i * d + j];
-            }
-        }
+        Ok(())
+    }
+
+    /// The joint model's target ([`ModelKind::TpGmm`], [`crate::tpgmm`]): every component's
+    /// frames mapped into the world by the objects' poses and multiplied, then GMR on `s` of
+    /// that global mixture, with the model's [`GmrCovariance`] rule (`outputs[0]` is the buffer).
+    fn joint_target(
+        &self,
+        s: f64,
+        objects: &ObjectPositions,
+        outputs: &mut [GmrOutput],
+        target: &mut [f64],
+        covariance: &mut [f64],
+    ) -> Result<(), TaskError> {
+        let d = self.dims;
+        let poses: Vec<FramePose> = (0..self.frames.len())
+            .map(|n| self.pose(objects, n).unwrap_or_else(|| FramePose::planar(objects.get(n), 0.0)))
+            .collect();
+        let mixtures: Vec<&GaussianMixture> = self.frames.iter().map(|f| &f.gmm).collect();
+        let global = crate::tpgmm::global_mixture(&mixtures, &poses)
+            .map_err(|source| TaskError::Gmm { frame: "(joint product)".into(), source })?;
+        let wrap = |source| TaskError::Gmr { frame: "(joint product)".into(), source };
+        let gmr = Gmr::new(&global, &[0]).map_err(wrap)?;
+        let out = &mut outputs[0];
+        gmr.predict_into_with(&[s], self.frame_covariance, out).map_err(wrap)?;
+        target[..d].copy_from_slice(&out.mean);
+        covariance[..d * d].copy_from_slice(&out.covariance);
         Ok(())
     }
 
@@ -1663,9 +1788,9 @@ mod tests {
         // mixtures alone, 2 frames x 3 components x (1 + 3 + 9) numbers.
         let off = TaskModel::learn(&straight_stroke_demos(), &LearnParams::default().check().unwrap()).unwrap();
         assert!(off.key_points(0).is_empty() && off.key_points(1).is_empty());
-        assert_eq!(off.numbers_stored(), ModelSize { mixtures: 78, key_points: 0 });
+        assert_eq!(off.numbers_stored(), ModelSize { mixtures: 78, key_points: 0, parameters: 58 });
         // With them: 3 key points per frame, each 1 + 2 + 100 x 4 numbers.
-        assert_eq!(m.numbers_stored(), ModelSize { mixtures: 78, key_points: 2 * 3 * 403 });
+        assert_eq!(m.numbers_stored(), ModelSize { mixtures: 78, key_points: 2 * 3 * 403, parameters: 58 });
         assert_eq!(m.numbers_stored().total(), 78 + 2418);
     }
 
@@ -2149,5 +2274,101 @@ mod tests {
                 assert!(gap < 0.01, "dock seed {seed}, angle {angle}: fused targets {gap} apart");
             }
         }
+    }
+
+    fn tp_gmm(k: usize) -> LearnParams {
+        LearnParams { model: ModelKind::TpGmm, components: Components::Fixed(k), ..LearnParams::default() }
+    }
+
+    #[test]
+    fn the_joint_tp_gmm_reproduces_the_mouse_task() {
+        // The joint TP-GMM with K = 4 learned from the simulated person's 3 and 4 demonstrations
+        // must, for a fixed seed, reach the File and then the Bin (within 2 units each) on at
+        // least 90% of 20 new layouts. (With K = 3, the per-frame model's K and about its
+        // number of parameters, the joint model missed the File by 7.9 units on average on the
+        // 3-demonstration seed: its three components cannot hold the start, the File and the
+        // Bin phases in both frames at once; mouse-task's TP-GMM arms measure both K.)
+        for (n, seed) in [(3, 0), (4, 0)] {
+            let (demos, tests) = mouse_task(n, seed, 20);
+            let model = TaskModel::learn(&demos, &tp_gmm(4).check().unwrap()).unwrap();
+            assert_eq!(model.model_kind(), ModelKind::TpGmm);
+            let rate = mouse_success_rate(&model, &tests);
+            assert!(rate >= 0.9, "{n} demonstrations, seed {seed}: the TP-GMM succeeds on {rate}");
+        }
+    }
+
+    #[test]
+    fn with_one_frame_the_tp_gmm_is_the_per_frame_model() {
+        // With a single object frame the joint EM is the frame's own EM (the product over one
+        // frame is that frame's Gaussian, and GMR of it is the frame's GMR), from the same
+        // time-sliced start with the same stopping rule: both models' targets must agree to 1e-6
+        // at every phase. Their parameter counts agree too: (K-1) + K D + K D (D+1) / 2 either way.
+        let two = line_demos();
+        let demos: Vec<Demonstration> = two
+            .demos()
+            .iter()
+            .map(|d| Demonstration {
+                objects: d.objects.chunks(4).flat_map(|o| o[2..].to_vec()).collect(),
+                ..d.clone()
+            })
+            .collect();
+        let demos = Demonstrations::new(2, vec!["goal".into()], demos).unwrap();
+        let per_frame = TaskModel::learn(&demos, &LearnParams::default().check().unwrap()).unwrap();
+        let joint = TaskModel::learn(&demos, &tp_gmm(3).check().unwrap()).unwrap();
+        assert_eq!(per_frame.numbers_stored().parameters, joint.numbers_stored().parameters);
+        let objs = per_frame.object_positions(&[("goal", &[60.0, 0.0])]).unwrap();
+        let (mut a, mut b) = (per_frame.new_buffers(), joint.new_buffers());
+        let (mut ta, mut tb, mut ca, mut cb) = ([0.0; 2], [0.0; 2], [0.0; 4], [0.0; 4]);
+        for j in 0..=50 {
+            let s = j as f64 / 50.0;
+            per_frame.fused_target(s, &objs, &mut a, &mut ta, &mut ca).unwrap();
+            joint.fused_target(s, &objs, &mut b, &mut tb, &mut cb).unwrap();
+            for (x, y) in ta.iter().chain(&ca).zip(tb.iter().chain(&cb)) {
+                assert!((x - y).abs() < 1e-6 * (1.0 + x.abs()), "phase {s}: {ta:?} {ca:?} against {tb:?} {cb:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_tp_gmm_shares_its_weights_states_its_kind_in_json_and_counts_its_parameters() {
+        // Every frame of the joint model holds the same K and weights; the JSON says
+        // "model": "tp-gmm" and reads back to the same path; the count is (K-1) + J K (D + D(D+1)/2)
+        // = 2 + 2 * 3 * 9 = 56 free parameters and K + J K (D + D^2) = 3 + 6 * 12 = 75 numbers;
+        // a file whose frames disagree on the weights is refused.
+        let m = TaskModel::learn(&line_demos(), &tp_gmm(3).check().unwrap()).unwrap();
+        assert_eq!(m.frames()[0].gmm.weights(), m.frames()[1].gmm.weights());
+        assert_eq!(m.numbers_stored(), ModelSize { mixtures: 75, key_points: 0, parameters: 56 });
+        let json = m.to_json();
+        assert!(json.contains("\"model\": \"tp-gmm\""), "{json}");
+        let back = TaskModel::from_json(&json).unwrap();
+        assert_eq!(back.model_kind(), ModelKind::TpGmm);
+        let objs = m.object_positions(&[("start", &[10.0, 10.0]), ("goal", &[60.0, 0.0])]).unwrap();
+        let rp = ReproduceParams::for_model(&m);
+        let (p, q) =
+            (m.reproduce(&rp, &[10.0, 10.0], &objs).unwrap(), back.reproduce(&rp, &[10.0, 10.0], &objs).unwrap());
+        assert_eq!(p.positions, q.positions);
+        let end = p.positions.last().unwrap();
+        assert!((end[0] - 60.0).hypot(end[1]) < 1.0, "the TP-GMM reaches the new goal: {end:?}");
+        // The thesis's model is `per-frame` in its file, and older files without the key read so.
+        let thesis = model().to_json();
+        assert!(thesis.contains("\"model\": \"per-frame\""));
+        let old = thesis.replace(",\n  \"model\": \"per-frame\"", "");
+        assert!(!old.contains("per-frame"));
+        assert_eq!(TaskModel::from_json(&old).unwrap().model_kind(), ModelKind::PerFrame);
+        let mut record = m.to_record();
+        record.frames[1] = model().to_record().frames[1].clone();
+        record.frames[1].weights = vec![0.2, 0.3, 0.5];
+        assert!(matches!(TaskModel::from_record(&record), Err(TaskError::Setting(e)) if e.contains("same weights")));
+    }
+
+    #[test]
+    fn the_tp_gmm_refuses_a_k_rule_and_key_points() {
+        // A joint mixture has one K: BIC per frame and key points are the per-frame model's.
+        for components in [Components::Bic { min: 1, max: 8 }, Components::CrossValidated { min: 1, max: 8 }] {
+            let p = LearnParams { components, ..tp_gmm(3) };
+            assert!(matches!(p.check(), Err(TaskError::Setting(e)) if e.contains("fixed number of components")));
+        }
+        let p = LearnParams { key_points: true, ..tp_gmm(3) };
+        assert!(matches!(p.check(), Err(TaskError::Setting(e)) if e.contains("key points")));
     }
 }
