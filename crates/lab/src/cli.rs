@@ -299,6 +299,12 @@ pub enum LfdCommand {
         /// thesis's model, and about 400 numbers per key point (see help-lfd `LearnParams::key_points`).
         #[arg(long)]
         key_points: bool,
+        /// The task model: `per-frame` (default, the thesis's: one GMM per object frame, the
+        /// frames' GMR outputs multiplied) or `tp-gmm` (pbdlib's task-parameterised GMM: one
+        /// mixture fitted jointly over every frame, multiplied per component for the objects'
+        /// poses before GMR; needs a fixed `--components`, default 3; no `--key-points`).
+        #[arg(long, value_name = "per-frame|tp-gmm")]
+        model: Option<crate::commands::lfd::ModelChoice>,
     },
     /// Reproduce a learned task for objects at new positions; writes the trajectory as CSV
     /// (its `settled` column is 1 when the path settled on its final target; a warning on

@@ -78,8 +78,8 @@ fn main() -> ExitCode {
             };
             commands::lfd::gmm_fit(data, &options, out.as_deref(), *json)
         }
-        Command::Lfd(LfdCommand::Learn { demos, out, components, alignment, key_points }) => {
-            commands::lfd::lfd_learn(demos, out, *components, *alignment, *key_points)
+        Command::Lfd(LfdCommand::Learn { demos, out, components, alignment, key_points, model }) => {
+            commands::lfd::lfd_learn(demos, out, *components, *alignment, *key_points, model.unwrap_or_default())
         }
         Command::Lfd(LfdCommand::Reproduce { model, objects, start, out }) => {
             commands::lfd::lfd_reproduce(model, objects, start.as_deref(), out.as_deref())

@@ -11,7 +11,9 @@ use crate::demo::{align, AlignedDemonstrations, Alignment, Demonstrations};
 use crate::gmr::GmrCovariance;
 use crate::kinematics::{IkParams, ServoParams};
 use crate::nao::{self, ErrorStats, Kinesthetic};
-use crate::task::{Components, FrameKind, KChoice, LearnParams, ModelSize, ReproduceParams, TaskError, TaskModel};
+use crate::task::{
+    Components, FrameKind, KChoice, LearnParams, ModelKind, ModelSize, ReproduceParams, TaskError, TaskModel,
+};
 use crate::tasks::{dock, mouse, obstacle, HumanMotion};
 
 /// A mixture of one object frame, for drawing its ellipses and its regression.
@@ -126,10 +128,47 @@ pub struct MouseTaskParams {
     /// configurations.
     #[serde(default = "yes")]
     pub key_point_arms: bool,
+    /// The joint TP-GMM arms ([`ModelKind::TpGmm`], our comparison, not the
+    /// thesis's): for each K here and each count, an arm learns the TP-GMM with K components
+    /// from the same demonstrations and is tested on the same configurations (default `[3, 4]`:
+    /// K = 3 has about the thesis model's number of parameters, 56 against 58; K = 4 has 75).
+    #[serde(default = "default_tp_gmm_components")]
+    pub tp_gmm_components: Vec<usize>,
 }
 
 fn yes() -> bool {
     true
+}
+
+fn default_tp_gmm_components() -> Vec<usize> {
+    vec![3, 4]
+}
+
+/// Which model an arm of `mouse-task` or `mouse-perturbation` learns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum ArmModel {
+    /// The thesis's model ([`LearnParams`] as given).
+    Thesis,
+    /// The same with [`LearnParams::key_points`].
+    KeyPoints,
+    /// The joint TP-GMM with this many components ([`ModelKind::TpGmm`]).
+    TpGmm(usize),
+}
+
+impl ArmModel {
+    /// `learn` changed to this arm's model.
+    pub fn learn_params(self, learn: &LearnParams) -> LearnParams {
+        match self {
+            ArmModel::Thesis => learn.clone(),
+            ArmModel::KeyPoints => LearnParams { key_points: true, ..learn.clone() },
+            ArmModel::TpGmm(k) => LearnParams {
+                model: ModelKind::TpGmm,
+                components: Components::Fixed(k),
+                key_points: false,
+                ..learn.clone()
+            },
+        }
+    }
 }
 
 impl Default for MouseTaskParams {
@@ -142,17 +181,23 @@ impl Default for MouseTaskParams {
             learn: LearnParams::default(),
             motion: HumanMotion::default(),
             key_point_arms: true,
+            tp_gmm_components: default_tp_gmm_components(),
         }
     }
 }
 
 impl MouseTaskParams {
-    /// The arms in the order [`mouse_task`] returns them: `(demonstrations, key points)`,
-    /// every count without key points, then (with `key_point_arms`) every count with them.
-    pub fn arms(&self) -> Vec<(usize, bool)> {
-        let mut arms: Vec<(usize, bool)> = self.demonstration_counts.iter().map(|&n| (n, false)).collect();
+    /// The arms in the order [`mouse_task`] returns them: `(demonstrations, model)`, every
+    /// count with the thesis's model, then (with `key_point_arms`) every count with key points,
+    /// then every count with the TP-GMM of each K of `tp_gmm_components`.
+    pub fn arms(&self) -> Vec<(usize, ArmModel)> {
+        let mut arms: Vec<(usize, ArmModel)> =
+            self.demonstration_counts.iter().map(|&n| (n, ArmModel::Thesis)).collect();
         if self.key_point_arms {
-            arms.extend(self.demonstration_counts.iter().map(|&n| (n, true)));
+            arms.extend(self.demonstration_counts.iter().map(|&n| (n, ArmModel::KeyPoints)));
+        }
+        for &k in &self.tp_gmm_components {
+            arms.extend(self.demonstration_counts.iter().map(|&n| (n, ArmModel::TpGmm(k))));
         }
         arms
     }
@@ -163,8 +208,8 @@ impl MouseTaskParams {
 pub struct MouseArm {
     /// Demonstrations used.
     pub n_demonstrations: usize,
-    /// Whether the model learned key points ([`LearnParams::key_points`]).
-    pub key_points: bool,
+    /// The model the arm learned.
+    pub model: ArmModel,
     /// The model's size in numbers stored ([`TaskModel::numbers_stored`]).
     pub model_size: ModelSize,
     /// Per test: closest approach to the File.
@@ -191,20 +236,21 @@ pub struct MouseTaskResult {
 }
 
 /// `mouse-task`: learn from 3 and 4 demonstrations, reproduce in many new configurations;
-/// with `key_point_arms`, the same demonstrations and configurations again with key points.
+/// with `key_point_arms`, the same demonstrations and configurations again with key points,
+/// and again with the TP-GMM of each K of `tp_gmm_components`.
 pub fn mouse_task(params: &MouseTaskParams) -> Result<MouseTaskResult, TaskError> {
     params.learn.check()?;
     let mut arms = Vec::new();
-    for (n_demos, key_points) in params.arms() {
+    for (n_demos, arm_model) in params.arms() {
         // The same seed per count in both arms: same demonstrations, same tests.
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed.wrapping_add(n_demos as u64 * 1000));
         let (demos, _) = mouse::demonstrations(n_demos, &params.motion, &mut rng);
         let tests: Vec<mouse::Config> = (0..params.n_tests).map(|_| mouse::random_config(&mut rng)).collect();
-        let learn = LearnParams { key_points, ..params.learn.clone() }.check()?;
+        let learn = arm_model.learn_params(&params.learn).check()?;
         let model = TaskModel::learn(&demos, &learn)?;
         let mut arm = MouseArm {
             n_demonstrations: n_demos,
-            key_points,
+            model: arm_model,
             model_size: model.numbers_stored(),
             file_distance: vec![],
             bin_distance: vec![],
@@ -245,6 +291,19 @@ pub struct MousePerturbationParams {
     pub jump: f64,
     /// Learning settings.
     pub learn: LearnParams,
+    /// The joint TP-GMM arms (our comparison, not the thesis's): for each K here, every
+    /// count's scenarios again with the TP-GMM of K components, learned from the same
+    /// demonstrations and run on the same configurations and jumps (default `[3, 4]`, as
+    /// `mouse-task`).
+    #[serde(default = "default_tp_gmm_components")]
+    pub tp_gmm_components: Vec<usize>,
+}
+
+impl MousePerturbationParams {
+    /// The models of each count, in order: the thesis's, then the TP-GMM of each K.
+    pub fn models(&self) -> Vec<ArmModel> {
+        std::iter::once(ArmModel::Thesis).chain(self.tp_gmm_components.iter().map(|&k| ArmModel::TpGmm(k))).collect()
+    }
 }
 
 impl Default for MousePerturbationParams {
@@ -256,6 +315,7 @@ impl Default for MousePerturbationParams {
             file_move_phase: 0.25,
             jump: 20.0,
             learn: LearnParams::default(),
+            tp_gmm_components: default_tp_gmm_components(),
         }
     }
 }
@@ -307,6 +367,8 @@ pub struct PerturbationScenario {
     pub name: String,
     /// Demonstrations the model learned from.
     pub n_demonstrations: usize,
+    /// The model the runs reproduce.
+    pub model: ArmModel,
     /// The model's size in numbers stored.
     pub model_size: ModelSize,
     /// Per run: closest approach to the File (where it was at each step).
@@ -332,7 +394,8 @@ pub struct PerturbationScenario {
 pub struct MousePerturbationResult {
     /// The demonstrations, per count.
     pub demonstrations: Vec<DemoPlot>,
-    /// Per count in order, every scenario of [`perturbation_scenarios`].
+    /// Per count in order, per model of [`MousePerturbationParams::models`], every scenario of
+    /// [`perturbation_scenarios`].
     pub scenarios: Vec<PerturbationScenario>,
 }
 
@@ -341,7 +404,7 @@ pub struct MousePerturbationResult {
 /// every step. The jumps are triggered by the task phase, not the step: phase stopping
 /// stretches a run to 2 or 3 times its nominal steps.
 pub fn mouse_perturbation(params: &MousePerturbationParams) -> Result<MousePerturbationResult, TaskError> {
-    let learn = params.learn.check()?;
+    params.learn.check()?;
     if !(params.file_move_phase.is_finite() && (0.0..=1.0).contains(&params.file_move_phase)) {
         return Err(TaskError::Setting(format!("file_move_phase = {}: use a phase in [0, 1]", params.file_move_phase)));
     }
@@ -349,8 +412,6 @@ pub fn mouse_perturbation(params: &MousePerturbationParams) -> Result<MousePertu
     for &n_demos in &params.demonstration_counts {
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed.wrapping_add(n_demos as u64 * 1000));
         let (demos, _) = mouse::demonstrations(n_demos, &HumanMotion::default(), &mut rng);
-        let model = TaskModel::learn(&demos, &learn)?;
-        let rp = ReproduceParams::for_model(&model);
         let tests: Vec<(mouse::Config, [f64; 2])> = (0..params.n_tests)
             .map(|_| {
                 let c = mouse::random_config(&mut rng);
@@ -358,58 +419,63 @@ pub fn mouse_perturbation(params: &MousePerturbationParams) -> Result<MousePertu
                 (c, [params.jump * angle.cos(), params.jump * angle.sin()])
             })
             .collect();
-        for (name, moved, trigger) in perturbation_scenarios(params.file_move_phase) {
-            let mut sc = PerturbationScenario {
-                name: name.into(),
-                n_demonstrations: n_demos,
-                model_size: model.numbers_stored(),
-                file_distance: vec![],
-                bin_distance: vec![],
-                success: vec![],
-                jump_phase: vec![],
-                steps_after_jump: vec![],
-                success_rate: 0.0,
-                example: RunPlot { path: vec![], objects_initial: vec![], objects_final: vec![] },
-            };
-            for (t, (c, shift)) in tests.iter().enumerate() {
-                let mut places = [c.file, c.bin];
-                let before = model.object_positions(&[("file", &places[0]), ("bin", &places[1])])?;
-                let o = &mut places[moved];
-                *o = [(o[0] + shift[0]).clamp(5.0, 95.0), (o[1] + shift[1]).clamp(5.0, 95.0)];
-                let after = model.object_positions(&[("file", &places[0]), ("bin", &places[1])])?;
-                let mut jumped: Option<(usize, f64)> = None;
-                let rep = model.reproduce_watching(&scenario_params(&rp, trigger), &c.start, &mut |now| {
-                    if jumped.is_none() {
-                        let fire = match trigger {
-                            Trigger::Phase(p) => now.phase >= p - 1e-12,
-                            Trigger::LastStep => now.phase >= 1.0 - 1e-12,
-                            Trigger::FileReached => {
-                                (now.position[0] - c.file[0]).hypot(now.position[1] - c.file[1])
-                                    <= mouse::SUCCESS_RADIUS
+        for arm_model in params.models() {
+            let model = TaskModel::learn(&demos, &arm_model.learn_params(&params.learn).check()?)?;
+            let rp = ReproduceParams::for_model(&model);
+            for (name, moved, trigger) in perturbation_scenarios(params.file_move_phase) {
+                let mut sc = PerturbationScenario {
+                    name: name.into(),
+                    n_demonstrations: n_demos,
+                    model: arm_model,
+                    model_size: model.numbers_stored(),
+                    file_distance: vec![],
+                    bin_distance: vec![],
+                    success: vec![],
+                    jump_phase: vec![],
+                    steps_after_jump: vec![],
+                    success_rate: 0.0,
+                    example: RunPlot { path: vec![], objects_initial: vec![], objects_final: vec![] },
+                };
+                for (t, (c, shift)) in tests.iter().enumerate() {
+                    let mut places = [c.file, c.bin];
+                    let before = model.object_positions(&[("file", &places[0]), ("bin", &places[1])])?;
+                    let o = &mut places[moved];
+                    *o = [(o[0] + shift[0]).clamp(5.0, 95.0), (o[1] + shift[1]).clamp(5.0, 95.0)];
+                    let after = model.object_positions(&[("file", &places[0]), ("bin", &places[1])])?;
+                    let mut jumped: Option<(usize, f64)> = None;
+                    let rep = model.reproduce_watching(&scenario_params(&rp, trigger), &c.start, &mut |now| {
+                        if jumped.is_none() {
+                            let fire = match trigger {
+                                Trigger::Phase(p) => now.phase >= p - 1e-12,
+                                Trigger::LastStep => now.phase >= 1.0 - 1e-12,
+                                Trigger::FileReached => {
+                                    (now.position[0] - c.file[0]).hypot(now.position[1] - c.file[1])
+                                        <= mouse::SUCCESS_RADIUS
+                                }
+                            };
+                            if fire {
+                                jumped = Some((now.step, now.phase));
                             }
-                        };
-                        if fire {
-                            jumped = Some((now.step, now.phase));
                         }
+                        if jumped.is_some() {
+                            after.clone()
+                        } else {
+                            before.clone()
+                        }
+                    })?;
+                    let out = mouse::evaluate(&rep);
+                    sc.file_distance.push(out.file_distance);
+                    sc.bin_distance.push(out.bin_distance);
+                    sc.success.push(out.success);
+                    sc.jump_phase.push(jumped.map(|(_, p)| p));
+                    sc.steps_after_jump.push(jumped.map(|(j, _)| rep.positions.len() - j));
+                    if t == 0 {
+                        sc.example = run_plot(&rep);
                     }
-                    if jumped.is_some() {
-                        after.clone()
-                    } else {
-                        before.clone()
-                    }
-                })?;
-                let out = mouse::evaluate(&rep);
-                sc.file_distance.push(out.file_distance);
-                sc.bin_distance.push(out.bin_distance);
-                sc.success.push(out.success);
-                sc.jump_phase.push(jumped.map(|(_, p)| p));
-                sc.steps_after_jump.push(jumped.map(|(j, _)| rep.positions.len() - j));
-                if t == 0 {
-                    sc.example = run_plot(&rep);
                 }
+                sc.success_rate = sc.success.iter().filter(|s| **s).count() as f64 / params.n_tests.max(1) as f64;
+                result.scenarios.push(sc);
             }
-            sc.success_rate = sc.success.iter().filter(|s| **s).count() as f64 / params.n_tests.max(1) as f64;
-            result.scenarios.push(sc);
         }
         result.demonstrations.push(demo_plot(&demos));
     }
@@ -1250,10 +1316,13 @@ impl Default for RotatedObjectsParams {
 }
 
 /// The arms of `rotated-objects`, in order: the thesis's translation-only frames, then
-/// frames that turn with their objects.
-pub const ROTATED_OBJECTS_ARMS: [(&str, FrameKind); 2] = [
-    ("translation-only frames (thesis)", FrameKind::Translation),
-    ("oriented frames (TP-GMM, extension)", FrameKind::Oriented),
+/// frames that turn with their objects (the thesis's per-frame mixtures), then the joint
+/// TP-GMM on the same oriented frames (our comparison, [`ModelKind::TpGmm`], with the
+/// learning settings' K).
+pub const ROTATED_OBJECTS_ARMS: [(&str, FrameKind, ModelKind); 3] = [
+    ("translation-only frames (thesis)", FrameKind::Translation, ModelKind::PerFrame),
+    ("oriented frames (TP-GMM, extension)", FrameKind::Oriented, ModelKind::PerFrame),
+    ("joint TP-GMM, oriented frames (ours)", FrameKind::Oriented, ModelKind::TpGmm),
 ];
 
 /// One arm's runs at one rotation of the dock.
@@ -1330,8 +1399,8 @@ pub fn rotated_objects(params: &RotatedObjectsParams) -> Result<RotatedObjectsRe
     );
     let tests: Vec<dock::Config> = (0..params.n_tests).map(|_| dock::random_config(0.0, &mut rng)).collect();
     let mut arms = Vec::new();
-    for (label, frame_kind) in ROTATED_OBJECTS_ARMS {
-        let learn = LearnParams { frame_kind, ..params.learn.clone() }.check()?;
+    for (label, frame_kind, model) in ROTATED_OBJECTS_ARMS {
+        let learn = LearnParams { frame_kind, model, ..params.learn.clone() }.check()?;
         let model = TaskModel::learn(&demos, &learn)?;
         let rp = ReproduceParams::for_model(&model);
         let mut arm = RotatedArm {

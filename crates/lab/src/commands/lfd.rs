@@ -9,7 +9,7 @@ use crate::bad_input::bad_input;
 use crate::files::write_atomic;
 use help_lfd::{
     select_k, Alignment, Components, Demonstrations, EffectiveSamples, FrameKind, GaussianMixture, GmmParams,
-    GmmRecord, Gmr, GmrCovariance, LearnParams, ReproduceParams, Samples, TaskModel, TaskModelRecord,
+    GmmRecord, Gmr, GmrCovariance, LearnParams, ModelKind, ReproduceParams, Samples, TaskModel, TaskModelRecord,
 };
 use rand::SeedableRng;
 use std::path::Path;
@@ -36,6 +36,21 @@ impl std::str::FromStr for ComponentChoice {
             Ok(0) => Err("K = 0: use at least 1 component, or auto".into()),
             Ok(k) => Ok(Self::Fixed(k)),
             Err(_) => Err(format!("{s:?} is neither a number of components nor auto")),
+        }
+    }
+}
+
+/// Which task model `lfd learn` fits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ModelChoice(pub ModelKind);
+
+impl std::str::FromStr for ModelChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "per-frame" => Ok(Self(ModelKind::PerFrame)),
+            "tp-gmm" => Ok(Self(ModelKind::TpGmm)),
+            _ => Err(format!("{s:?} is not a task model: use per-frame (the thesis's) or tp-gmm")),
         }
     }
 }
@@ -196,12 +211,13 @@ pub fn lfd_learn(
     components: Option<ComponentChoice>,
     alignment: Option<AlignmentChoice>,
     key_points: bool,
+    model: ModelChoice,
 ) -> anyhow::Result<()> {
     let demos = read_demonstrations(demos_path)?;
     // Demonstrations that give objects' orientations (`<object>_angle` columns) learn frames
     // that turn with the objects; without, the thesis's translation-only frames.
     let frame_kind = if demos.has_angles() { FrameKind::Oriented } else { FrameKind::Translation };
-    let mut params = LearnParams { key_points, frame_kind, ..LearnParams::default() };
+    let mut params = LearnParams { key_points, frame_kind, model: model.0, ..LearnParams::default() };
     let n_points = params.alignment.n_points();
     match components {
         Some(ComponentChoice::Fixed(k)) => params.components = Components::Fixed(k),
@@ -235,8 +251,12 @@ pub fn lfd_learn(
         }
     }
     let size = model.numbers_stored();
+    let kind = match model.model_kind() {
+        ModelKind::PerFrame => "per-frame".to_string(),
+        ModelKind::TpGmm => format!("joint TP-GMM of K = {}", model.frames()[0].gmm.n_components()),
+    };
     eprintln!(
-        "learned a task model of {} demonstrations, {} dimensions, {} frames {}, {} numbers stored ({} in key points): wrote {}",
+        "learned a {kind} task model of {} demonstrations, {} dimensions, {} frames {}, {} numbers stored ({} in key points), {} free parameters: wrote {}",
         demos.len(),
         demos.dims(),
         match frame_kind {
@@ -246,6 +266,7 @@ pub fn lfd_learn(
         model.object_names().join(", "),
         size.total(),
         size.key_points,
+        size.parameters,
         out.display()
     );
     Ok(())

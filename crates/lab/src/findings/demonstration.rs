@@ -1,5 +1,6 @@
 //! Chapter 2's claims: reproduction of the mouse task, perturbations, obstacles, the choice of
-//! components and of demonstrations.
+//! components and of demonstrations; and our comparison of pbdlib's joint TP-GMM with the
+//! thesis's per-frame model on new object poses.
 
 use super::{at, Arms, Chapter, Claim, Cmp, Test, UNIVERSAL_RATE};
 
@@ -205,6 +206,41 @@ pub fn claims() -> Vec<Claim> {
         // Both arms fit 5 components per frame, so their sizes are equal by construction: shown, not
         // claimed.
         .with_beside(vec![rotated(ORIENTED, "model_numbers"), rotated(TRANSLATION, "model_numbers")]),
+    );
+    // Our comparison (issue 22), not a thesis claim: pbdlib's joint TP-GMM against the thesis's
+    // per-frame mixtures on new object poses, with about the same number of free parameters
+    // (`model_parameters` shown beside), on the same demonstrations and test placements.
+    const JOINT: &str = "joint TP-GMM, oriented frames (ours)";
+    claims.push(
+        Claim::new(
+            Chapter::Demonstration,
+            "our comparison (issue 22): pbdlib's TP-GMM, Calinon 2016",
+            "With about the same number of parameters (K = 3: 56 against 58), the joint TP-GMM succeeds on more new mouse-task configurations than the thesis's per-frame model (3 demonstrations)",
+            Test::Between {
+                left: at("mouse-task", "3 demonstrations, TP-GMM K=3", "success_rate"),
+                cmp: Cmp::Greater,
+                right: at("mouse-task", "3 demonstrations", "success_rate"),
+            },
+        )
+        .with_beside(vec![
+            at("mouse-task", "3 demonstrations, TP-GMM K=3", "model_parameters"),
+            at("mouse-task", "3 demonstrations", "model_parameters"),
+            at("mouse-task", "3 demonstrations, TP-GMM K=4", "success_rate"),
+            at("mouse-task", "3 demonstrations, TP-GMM K=4", "model_parameters"),
+        ]),
+    );
+    claims.push(
+        Claim::new(
+            Chapter::Demonstration,
+            "our comparison (issue 22): pbdlib's TP-GMM, Calinon 2016",
+            "With about the same number of parameters (K = 5: 94 against 98), the joint TP-GMM on oriented frames succeeds more often than the per-frame oriented model at its worst rotation of the dock",
+            Test::Between {
+                left: rotated(JOINT, "success_rate_worst_angle"),
+                cmp: Cmp::Greater,
+                right: rotated(ORIENTED, "success_rate_worst_angle"),
+            },
+        )
+        .with_beside(vec![rotated(JOINT, "model_parameters"), rotated(ORIENTED, "model_parameters")]),
     );
     claims
 }

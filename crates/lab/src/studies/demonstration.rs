@@ -10,8 +10,8 @@ use crate::config::ExperimentConfig;
 use crate::plot::demonstration::{self as lfd_plot, Scene};
 use crate::runner::{CurveSpec, RunSummary, SeedResult, Study};
 use help_lfd::experiments::{
-    self, DemoOutlierParams, DemoPlot, FramePlot, GmmComponentsParams, MousePerturbationParams, MouseTaskParams,
-    NaoObstacleParams, NaoReachParams, ObstacleParams, RotatedObjectsParams, RunPlot,
+    self, ArmModel, DemoOutlierParams, DemoPlot, FramePlot, GmmComponentsParams, MousePerturbationParams,
+    MouseTaskParams, NaoObstacleParams, NaoReachParams, ObstacleParams, RotatedObjectsParams, RunPlot,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
@@ -111,7 +111,10 @@ impl DemonstrationStudy {
                 if p.demonstration_counts.is_empty() || p.demonstration_counts.contains(&0) {
                     return Err(bad_input(format!("{origin}: demonstration_counts needs counts of at least 1")));
                 }
-                let names = p.arms().into_iter().map(|(n, key_points)| mouse_arm_name(n, key_points)).collect();
+                if p.tp_gmm_components.contains(&0) {
+                    return Err(bad_input(format!("{origin}: tp_gmm_components has K = 0: use at least 1 component")));
+                }
+                let names = p.arms().into_iter().map(|(n, model)| mouse_arm_name(n, model)).collect();
                 (Experiment::MouseTask(p), names)
             }
             "mouse-perturbation" => {
@@ -126,10 +129,15 @@ impl DemonstrationStudy {
                         p.file_move_phase
                     )));
                 }
+                if p.tp_gmm_components.contains(&0) {
+                    return Err(bad_input(format!("{origin}: tp_gmm_components has K = 0: use at least 1 component")));
+                }
                 let mut names = Vec::new();
                 for n in &p.demonstration_counts {
-                    for (scenario, _, _) in experiments::perturbation_scenarios(p.file_move_phase) {
-                        names.push(perturbation_arm_name(*n, scenario));
+                    for model in p.models() {
+                        for (scenario, _, _) in experiments::perturbation_scenarios(p.file_move_phase) {
+                            names.push(perturbation_arm_name(*n, model, scenario));
+                        }
                     }
                 }
                 (Experiment::Perturbation(p), names)
@@ -196,7 +204,7 @@ impl DemonstrationStudy {
                         p.demo_heading_spread_degrees
                     )));
                 }
-                let names = experiments::ROTATED_OBJECTS_ARMS.iter().map(|(name, _)| name.to_string()).collect();
+                let names = experiments::ROTATED_OBJECTS_ARMS.iter().map(|(name, _, _)| name.to_string()).collect();
                 (Experiment::Rotated(p), names)
             }
             other => {
@@ -246,7 +254,7 @@ impl DemonstrationStudy {
                 let mut outcomes = Vec::new();
                 let per_count = result.scenarios.len() / result.demonstrations.len().max(1);
                 for (i, (scenario, expected)) in result.scenarios.iter().zip(&self.arm_names).enumerate() {
-                    let name = perturbation_arm_name(scenario.n_demonstrations, &scenario.name);
+                    let name = perturbation_arm_name(scenario.n_demonstrations, scenario.model, &scenario.name);
                     if &name != expected {
                         anyhow::bail!("help-lfd named a scenario {name:?} where {expected:?} was expected");
                     }
@@ -441,12 +449,18 @@ impl DemonstrationStudy {
     }
 }
 
-/// A mouse-task arm's name: `3 demonstrations` (the thesis's model) or `3 demonstrations + key points`.
-fn mouse_arm_name(n: usize, key_points: bool) -> String {
-    if key_points {
-        format!("{n} demonstrations + key points")
-    } else {
-        format!("{n} demonstrations")
+/// A mouse-task arm's name: `3 demonstrations` (the thesis's model), `3 demonstrations + key
+/// points` or `3 demonstrations, TP-GMM K=4` (the joint model, our comparison).
+fn mouse_arm_name(n: usize, model: ArmModel) -> String {
+    format!("{n} demonstrations{}", model_suffix(model))
+}
+
+/// What an arm's name adds for its model: nothing for the thesis's.
+fn model_suffix(model: ArmModel) -> String {
+    match model {
+        ArmModel::Thesis => String::new(),
+        ArmModel::KeyPoints => " + key points".into(),
+        ArmModel::TpGmm(k) => format!(", TP-GMM K={k}"),
     }
 }
 
@@ -460,16 +474,19 @@ fn rotation_label(degrees: f64) -> String {
     }
 }
 
-/// A mouse-perturbation arm's name: `3 demos: file-moved-midway`.
-fn perturbation_arm_name(n: usize, scenario: &str) -> String {
-    format!("{n} demos: {scenario}")
+/// A mouse-perturbation arm's name: `3 demos: file-moved-midway` (the thesis's model) or
+/// `3 demos, TP-GMM K=4: file-moved-midway`.
+fn perturbation_arm_name(n: usize, model: ArmModel, scenario: &str) -> String {
+    format!("{n} demos{}: {scenario}", model_suffix(model))
 }
 
-/// A model's size as metrics: `model_numbers` (everything it stores) and, when it has key
-/// points, `key_point_numbers`.
+/// A model's size as metrics: `model_numbers` (everything it stores), `key_point_numbers`
+/// (the key points' share) and `model_parameters` (the mixtures' free parameters, what BIC
+/// counts; the TP-GMM's priors once, [`help_lfd::ModelSize::parameters`]).
 fn size_metrics(metrics: &mut BTreeMap<String, f64>, size: &help_lfd::ModelSize) {
     metrics.insert("model_numbers".into(), size.total() as f64);
     metrics.insert("key_point_numbers".into(), size.key_points as f64);
+    metrics.insert("model_parameters".into(), size.parameters as f64);
 }
 
 fn check_count(origin: &str, key: &str, value: usize) -> anyhow::Result<()> {
