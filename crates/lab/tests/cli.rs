@@ -668,6 +668,50 @@ fn lfd_learn_auto_chooses_k_by_bic_under_its_cap_says_so_and_reproduces_the_mous
 }
 
 #[test]
+fn lfd_learn_model_tp_gmm_states_its_type_and_reproduces_the_mouse_task() {
+    // `--model tp-gmm --components 4` writes a model whose JSON says "model": "tp-gmm", with the
+    // same weights in both frames (one joint mixture); `lfd reproduce` runs it through the same
+    // reproduction: within 2 units of the File, then of the Bin. The default stays the thesis's
+    // model ("per-frame"); a bad model name, a K rule or key points with the TP-GMM are refused
+    // as bad input.
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, c) = mouse_demonstrations(4, 0);
+    std::fs::write(dir.path().join("demos.csv"), csv).unwrap();
+    let args = ["lfd", "learn", "demos.csv", "--model", "tp-gmm", "--components", "4", "--out", "tp.json"];
+    let learn = helplab(dir.path(), &args);
+    assert!(learn.status.success(), "{}", stderr(&learn));
+    assert!(stderr(&learn).contains("joint TP-GMM of K = 4") && stderr(&learn).contains("75 free parameters"));
+    let model: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("tp.json")).unwrap()).unwrap();
+    assert_eq!(model["model"], "tp-gmm");
+    let frames = model["frames"].as_array().unwrap();
+    assert_eq!(frames[0]["weights"], frames[1]["weights"]);
+    let at = |name: &str, p: [f64; 2]| format!("{name}={},{}", p[0], p[1]);
+    let (file, bin, start) = (at("file", c.file), at("bin", c.bin), format!("{},{}", c.start[0], c.start[1]));
+    let out =
+        helplab(dir.path(), &["lfd", "reproduce", "tp.json", "--object", &file, "--object", &bin, "--start", &start]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = stdout(&out);
+    let (x, y) = (csv_column(&csv, "x"), csv_column(&csv, "y"));
+    let to = |p: [f64; 2], i: usize| (x[i] - p[0]).hypot(y[i] - p[1]);
+    let file_distance = (0..x.len()).map(|i| to(c.file, i)).fold(f64::INFINITY, f64::min);
+    let bin_distance = to(c.bin, x.len() - 1);
+    assert!(file_distance < 2.0 && bin_distance < 2.0, "File missed by {file_distance}, Bin by {bin_distance}");
+    assert!(helplab(dir.path(), &["lfd", "learn", "demos.csv", "--out", "plain.json"]).status.success());
+    let plain: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("plain.json")).unwrap()).unwrap();
+    assert_eq!(plain["model"], "per-frame");
+    let refused = helplab(dir.path(), &["lfd", "learn", "demos.csv", "--model", "pbd", "--out", "x.json"]);
+    assert_refused(&refused, "is not a task model");
+    let refused = helplab(
+        dir.path(),
+        &["lfd", "learn", "demos.csv", "--model", "tp-gmm", "--components", "auto", "--out", "x.json"],
+    );
+    assert_refused(&refused, "fixed number of components");
+    let refused =
+        helplab(dir.path(), &["lfd", "learn", "demos.csv", "--model", "tp-gmm", "--key-points", "--out", "x.json"]);
+    assert_refused(&refused, "key points");
+}
+
+#[test]
 fn lfd_learn_refuses_more_components_than_the_unpadded_samples_carry_and_values_out_of_range() {
     // One demonstration aligned to 100 points (120 with the rest padding): 120 components are
     // refused, by the aligned samples' count. A value of 1e200 is refused as out of range, at

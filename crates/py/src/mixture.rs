@@ -608,9 +608,10 @@ pub struct PyTaskModel {
 #[pymethods]
 impl PyTaskModel {
     /// Learns from demonstrations as text (the CSV or JSON of `helplab lfd learn`);
-    /// `components`: a number, or "auto"; `alignment`: "resample", "dtw" or "landmarks".
+    /// `components`: a number, or "auto"; `alignment`: "resample", "dtw" or "landmarks";
+    /// `model`: "per-frame" (the thesis's) or "tp-gmm" (the joint TP-GMM, a fixed K).
     #[staticmethod]
-    #[pyo3(signature = (demonstrations, format="csv", components=None, alignment=None, key_points=false))]
+    #[pyo3(signature = (demonstrations, format="csv", components=None, alignment=None, key_points=false, model="per-frame"))]
     fn learn(
         py: Python<'_>,
         demonstrations: &str,
@@ -618,6 +619,7 @@ impl PyTaskModel {
         components: Option<Bound<'_, PyAny>>,
         alignment: Option<&str>,
         key_points: bool,
+        model: &str,
     ) -> PyResult<Self> {
         let demos = match format {
             "csv" => Demonstrations::from_csv_str(demonstrations),
@@ -625,7 +627,12 @@ impl PyTaskModel {
             other => return Err(value_error(format!("format {other:?}: use \"csv\" or \"json\""))),
         }
         .map_err(value_error)?;
-        let mut params = LearnParams { key_points, ..LearnParams::default() };
+        let model = match model {
+            "per-frame" => help_lfd::ModelKind::PerFrame,
+            "tp-gmm" => help_lfd::ModelKind::TpGmm,
+            other => return Err(value_error(format!("model {other:?}: use \"per-frame\" or \"tp-gmm\""))),
+        };
+        let mut params = LearnParams { key_points, model, ..LearnParams::default() };
         let n_points = params.alignment.n_points();
         if let Some(c) = components {
             if let Ok(k) = c.extract::<usize>() {
