@@ -240,7 +240,12 @@ pub fn claims() -> Vec<Claim> {
                 right: rotated(ORIENTED, "success_rate_worst_angle"),
             },
         )
-        .with_beside(vec![rotated(JOINT, "model_parameters"), rotated(ORIENTED, "model_parameters")]),
+        .with_beside(vec![
+            rotated(JOINT, "model_parameters"),
+            rotated(ORIENTED, "model_parameters"),
+            rotated(JOINT, "gate_distance_mean_at_090deg"),
+            rotated(ORIENTED, "gate_distance_mean_at_090deg"),
+        ]),
     );
     claims
 }
