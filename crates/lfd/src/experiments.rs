@@ -1462,6 +1462,15 @@ mod tests {
         assert_eq!(r.arms[0].runs.len(), 3);
         assert_eq!(r.arms[0].frames.len(), 2);
         assert_eq!(r.arms[0].demonstrations.paths.len(), 4);
+        // The thesis's arm, the key points, then the TP-GMM of K = 3 and 4, on the same
+        // demonstrations and tests; the TP-GMM's frames share one set of weights.
+        let models: Vec<ArmModel> = r.arms.iter().map(|a| a.model).collect();
+        assert_eq!(models, [ArmModel::Thesis, ArmModel::KeyPoints, ArmModel::TpGmm(3), ArmModel::TpGmm(4)]);
+        for arm in &r.arms {
+            assert_eq!((arm.success.len(), &arm.demonstrations), (4, &r.arms[0].demonstrations));
+        }
+        assert_eq!(r.arms[3].frames[0].weights, r.arms[3].frames[1].weights);
+        assert_eq!(r.arms.iter().map(|a| a.model_size.parameters).collect::<Vec<_>>(), [58, 58, 56, 75]);
     }
 
     #[test]
@@ -1470,8 +1479,12 @@ mod tests {
         // before the path is near it), the steps left after it are counted, and a jump at
         // phase 1 leaves only settling steps (at most max_settle_steps = 100) while one at
         // phase 0.5 leaves more than the one at 0.95.
-        let p =
-            MousePerturbationParams { n_tests: 4, demonstration_counts: vec![3], ..MousePerturbationParams::default() };
+        let p = MousePerturbationParams {
+            n_tests: 4,
+            demonstration_counts: vec![3],
+            tp_gmm_components: vec![],
+            ..MousePerturbationParams::default()
+        };
         let r = mouse_perturbation(&p).unwrap();
         assert_eq!(r.scenarios.len(), 6);
         let median_left = |sc: &PerturbationScenario| {
@@ -1506,13 +1519,19 @@ mod tests {
     fn perturbed_runs_follow_the_moved_objects() {
         // With 4 demonstrations, when the File jumps midway or the Bin halfway through the
         // task, every run reaches the File where it is then and ends within two success radii
-        // (4 units) of where the Bin is at the end (the success rates are the experiment's).
+        // (4 units) of where the Bin is at the end (the success rates are the experiment's),
+        // with the thesis's model and with the joint TP-GMM of K = 4, whose scenarios follow the
+        // thesis's in order.
         let p = MousePerturbationParams {
             n_tests: 10,
             demonstration_counts: vec![4],
+            tp_gmm_components: vec![4],
             ..MousePerturbationParams::default()
         };
         let r = mouse_perturbation(&p).unwrap();
+        assert_eq!(r.scenarios.len(), 12);
+        assert!(r.scenarios[..6].iter().all(|s| s.model == ArmModel::Thesis));
+        assert!(r.scenarios[6..].iter().all(|s| s.model == ArmModel::TpGmm(4) && s.model_size.parameters == 75));
         for sc in
             r.scenarios.iter().filter(|s| ["file-moved-midway", "bin-moved-at-phase-0.5"].contains(&s.name.as_str()))
         {
@@ -1684,9 +1703,15 @@ mod tests {
             ..RotatedObjectsParams::default()
         };
         let r = rotated_objects(&p).unwrap();
-        assert_eq!(r.arms.len(), 2);
-        let (t, o) = (&r.arms[0], &r.arms[1]);
+        assert_eq!(r.arms.len(), 3);
+        let (t, o, joint) = (&r.arms[0], &r.arms[1], &r.arms[2]);
         assert_eq!((t.frame_kind, o.frame_kind), (FrameKind::Translation, FrameKind::Oriented));
+        // The third arm is the joint TP-GMM on oriented frames: K = 5, (K-1) + 2 K 9 = 94
+        // parameters against the per-frame model's 2 (4 + 15 + 30) = 98; it follows the turned
+        // dock's gate as the per-frame oriented arm does (within 1 unit at 90 degrees).
+        assert_eq!(joint.frame_kind, FrameKind::Oriented);
+        assert_eq!((joint.model_size.parameters, o.model_size.parameters), (94, 98));
+        assert!(mean_of(&joint.rotations[1].gate_distance) < 1.0, "{:?}", joint.rotations[1].gate_distance);
         for arm in &r.arms {
             assert!(arm.rotations.iter().all(|x| x.success.len() == 4));
             assert_eq!(arm.runs.len(), 3);
@@ -1695,5 +1720,9 @@ mod tests {
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
         assert!(mean(&t.rotations[1].gate_distance) > mean(&o.rotations[1].gate_distance) + 5.0);
         assert!(rotated_objects(&RotatedObjectsParams { rotations_degrees: vec![], ..p }).is_err());
+    }
+
+    fn mean_of(v: &[f64]) -> f64 {
+        v.iter().sum::<f64>() / v.len() as f64
     }
 }

@@ -530,7 +530,7 @@ mod tests {
         let (csv, model, path) = (dir.path().join("d.csv"), dir.path().join("m.json"), dir.path().join("p.csv"));
         std::fs::write(&csv, demos.to_csv_string()).unwrap();
         assert!(demos.to_csv_string().starts_with("demo,t,x,y,start_x,start_y,start_angle,dock_x,dock_y,dock_angle\n"));
-        lfd_learn(&csv, &model, Some(ComponentChoice::Fixed(5)), None, false).unwrap();
+        lfd_learn(&csv, &model, Some(ComponentChoice::Fixed(5)), None, false, ModelChoice::default()).unwrap();
         let text = std::fs::read_to_string(&model).unwrap();
         assert_eq!(TaskModel::from_json(&text).unwrap().frame_kind(), FrameKind::Oriented);
         let objects = ["start=20,20".to_string(), "dock=50,50@1.25".to_string()];
