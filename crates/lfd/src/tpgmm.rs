@@ -10,7 +10,7 @@
 //! * **E-step**: `h_nk = pi_k prod_j N(X_n^(j) | mu_k^(j), S_k^(j)) / sum_i (...)`, in logs
 //!   (log-sum-exp), `X_n^(j)` the n-th sample seen from frame j (the same demonstration point).
 //! * **M-step**: `pi_k = sum_n h_nk / N`; in every frame the `h`-weighted mean and covariance
-//!   of that frame's samples, plus `reg_covar` ([`GaussianMixture::from_responsibilities`]).
+//!   of that frame's samples, plus `reg_covar` (`GaussianMixture::from_responsibilities`).
 //! * **Stop**: when the mean log-likelihood per sample, `mean_n ln sum_k pi_k prod_j N(..)`,
 //!   changes by less than `tol`, or after `max_iter` iterations: the same rule and settings as
 //!   the thesis model's per-frame EM (`LearnParams::gmm`: tol 1e-9, at most 1000).
@@ -20,7 +20,7 @@
 //! * **Retrieval** for new object poses `(A_j, b_j)`: component k's Gaussian of frame j in the
 //!   world is `N(A_j mu + b_j, A_j S A_j^T)` with `A_j = diag(1, R_j)` and `b_j = (0, o_j)` (time
 //!   is not moved), and the component's global Gaussian is the product over frames
-//!   ([`global_mixture`]); GMR on `s` of that global mixture gives the target `task` reproduces.
+//!   (`global_mixture`); GMR on `s` of that global mixture gives the target `task` reproduces.
 
 use crate::frame::FramePose;
 use crate::gmm::{log_sum_exp, FitInfo, GaussianMixture, GmmError, GmmParams};
