@@ -1084,10 +1084,9 @@ impl TaskModel {
         if let (ModelKind::TpGmm, Components::Fixed(k)) = (params.model, params.components) {
             frames = learn_joint(&aligned, params, k)?;
         }
-        for (o, name) in aligned.object_names.iter().enumerate() {
-            if params.model == ModelKind::TpGmm {
-                break;
-            }
+        // The thesis's model: each frame's mixture on its own.
+        let per_frame = if params.model == ModelKind::PerFrame { aligned.object_names.len() } else { 0 };
+        for (o, name) in aligned.object_names.iter().enumerate().take(per_frame) {
             let samples = frame_samples(&aligned, params.frame_kind, o, params.rest_padding);
             let (lo, hi) = (-params.rest_padding, 1.0 + params.rest_padding);
             let wrap = |source| TaskError::Gmm { frame: name.clone(), source };
@@ -2359,6 +2358,19 @@ mod tests {
         record.frames[1] = model().to_record().frames[1].clone();
         record.frames[1].weights = vec![0.2, 0.3, 0.5];
         assert!(matches!(TaskModel::from_record(&record), Err(TaskError::Setting(e)) if e.contains("same weights")));
+    }
+
+    #[test]
+    fn k_means_starts_of_the_tp_gmm_on_the_stacked_data_only_raise_its_likelihood() {
+        // The joint EM from the time-sliced start and 3 k-means++ partitions of the stacked
+        // (s, c_start, c_goal) samples keeps the best: its likelihood is at least the time-sliced
+        // start's alone, and the same seed gives the same model.
+        let one = TaskModel::learn(&line_demos(), &tp_gmm(3).check().unwrap()).unwrap();
+        let p = LearnParams { kmeans_starts: 3, seed: 5, ..tp_gmm(3) }.check().unwrap();
+        let best = TaskModel::learn(&line_demos(), &p).unwrap();
+        let ll = |m: &TaskModel| m.frames()[0].gmm.fit_info().unwrap().log_likelihood;
+        assert!(ll(&best) >= ll(&one), "{} < {}", ll(&best), ll(&one));
+        assert_eq!(TaskModel::learn(&line_demos(), &p).unwrap(), best);
     }
 
     #[test]
