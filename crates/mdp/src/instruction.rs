@@ -632,9 +632,27 @@ pub fn run(
     config: &InstructionConfig,
     rng: &mut Rng,
 ) -> Result<InstructionOutcome, MdpError> {
+    run_until(env, learner, instructor, evaluator, config, rng, &mut || true)
+}
+
+/// [`run`], stopped early as soon as `keep_going` returns false (asked before every step): the
+/// outcome then holds what was measured so far. The Python binding stops a run this way when
+/// Ctrl-C is pressed.
+///
+/// # Errors
+/// Those of [`run`].
+pub fn run_until(
+    env: &dyn Environment,
+    learner: &mut dyn InstructedLearner,
+    instructor: &mut dyn Instructor,
+    evaluator: &Evaluator,
+    config: &InstructionConfig,
+    rng: &mut Rng,
+    keep_going: &mut dyn FnMut() -> bool,
+) -> Result<InstructionOutcome, MdpError> {
     let mut world = World { env, learner, evaluator, rng };
     let mut machine = InstructionLoop::start(config, &mut world)?;
-    while machine.phase() != LoopPhase::Done {
+    while machine.phase() != LoopPhase::Done && keep_going() {
         if let Some(view) = machine.view() {
             let given = match machine.question() {
                 Some(question) => instructor.answer(&question, &view, world.rng),

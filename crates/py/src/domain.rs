@@ -44,6 +44,23 @@ impl DomainInner {
         self.factored.as_deref().map(|v| v as &dyn FactoredView)
     }
 
+    /// A ValueError unless `other` is this domain (the same object, or the same true MDP):
+    /// what a teacher or instructor made for one domain checks before a run on another.
+    pub fn check_same(&self, other: &DomainInner, what: &str) -> PyResult<()> {
+        if std::ptr::eq(self, other) || self.mdp == other.mdp {
+            return Ok(());
+        }
+        Err(value_error(format!(
+            "this {what} was made for {} ({} states, {} actions), not for the run's domain {} ({} states, {} actions): make it with the run's domain",
+            self.name,
+            self.mdp.n_states(),
+            self.mdp.n_actions(),
+            other.name,
+            other.mdp.n_states(),
+            other.mdp.n_actions()
+        )))
+    }
+
     fn check(&self, state: usize, action: usize) -> PyResult<()> {
         self.env().check(state, action).map_err(value_error)
     }
@@ -349,6 +366,8 @@ impl VectorStepper {
         if num_envs == 0 {
             return Err(value_error("num_envs must be at least 1"));
         }
+        // A state, a step count and an end flag per copy, and the arrays a step returns.
+        crate::check_allocation(num_envs, 40, &format!("VectorStepper with {num_envs} environments"))?;
         Ok(Self {
             domain: domain.inner.clone(),
             rng: rng_from_seed(seed),

@@ -10,8 +10,21 @@ use help_rl::{
     MbpConditions, MbpParams, NamedEffects, QLearningParams, RMax, RMaxParams, StochasticEffects, ValidQLearningParams,
 };
 use numpy::{IntoPyArray, PyArray1};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
+
+/// `mutex` locked, or a RuntimeError naming `what` when it is in use (a run holds it, or a call
+/// from another thread). Never waits, so no call blocks with the interpreter held.
+pub(crate) fn try_lock<'a, T: ?Sized>(mutex: &'a Mutex<T>, what: &str) -> PyResult<MutexGuard<'a, T>> {
+    match mutex.try_lock() {
+        Ok(guard) => Ok(guard),
+        Err(TryLockError::Poisoned(e)) => Ok(e.into_inner()),
+        Err(TryLockError::WouldBlock) => Err(PyRuntimeError::new_err(format!(
+            "this {what} is in use by a run or by another thread: wait for it to return, or give each thread its own {what}"
+        ))),
+    }
+}
 
 /// The domain behind `env`: a `Domain`, a helplab Gymnasium environment (its `unwrapped.domain`)
 /// or anything with a `domain` attribute.
@@ -58,9 +71,11 @@ impl PyAgent {
         Self { agent: Mutex::new(agent), rng: Mutex::new(rng_from_seed(seed)), n_states, n_actions }
     }
 
-    /// The learner, locked for one call or one run.
-    pub(crate) fn lock(&self) -> MutexGuard<'_, Box<dyn Agent + Send>> {
-        self.agent.lock().unwrap_or_else(|e| e.into_inner())
+    /// The learner, locked for one call or one run; a RuntimeError if a run (or a call from
+    /// another thread) has it, never a wait: a wait with the interpreter held would deadlock
+    /// against a run that calls back into Python.
+    pub(crate) fn lock(&self) -> PyResult<MutexGuard<'_, Box<dyn Agent + Send>>> {
+        try_lock(&self.agent, "agent")
     }
 
     fn check(&self, state: usize, action: Option<usize>) -> PyResult<()> {
@@ -79,8 +94,8 @@ impl PyAgent {
     /// The action the learner takes in `state`.
     fn act(&self, state: usize) -> PyResult<usize> {
         self.check(state, None)?;
-        let mut rng = self.rng.lock().unwrap_or_else(|e| e.into_inner());
-        Ok(self.lock().act(state, &mut rng))
+        let mut rng = try_lock(&self.rng, "agent")?;
+        Ok(self.lock()?.act(state, &mut rng))
     }
 
     /// Learns from one step.
@@ -91,24 +106,26 @@ impl PyAgent {
         if !reward.is_finite() {
             return Err(value_error(format!("reward {reward} is not finite")));
         }
-        self.lock().observe(&Transition { state, action, reward, next_state, terminal: terminated });
+        self.lock()?.observe(&Transition { state, action, reward, next_state, terminal: terminated });
         Ok(())
     }
 
     /// Tells the learner an episode ended.
-    fn end_episode(&self) {
-        self.lock().end_episode();
+    fn end_episode(&self) -> PyResult<()> {
+        self.lock()?.end_episode();
+        Ok(())
     }
 
     /// The greedy policy, one action per state.
-    fn greedy_policy<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        let policy = self.lock().greedy_policy();
-        policy.actions().iter().map(|&a| a as i64).collect::<Vec<_>>().into_pyarray(py)
+    fn greedy_policy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let policy = self.lock()?.greedy_policy();
+        Ok(policy.actions().iter().map(|&a| a as i64).collect::<Vec<_>>().into_pyarray(py))
     }
 
     /// Restarts the learner's generator from `seed`.
-    fn seed(&self, seed: u64) {
-        *self.rng.lock().unwrap_or_else(|e| e.into_inner()) = rng_from_seed(seed);
+    fn seed(&self, seed: u64) -> PyResult<()> {
+        *try_lock(&self.rng, "agent")? = rng_from_seed(seed);
+        Ok(())
     }
 
     /// Number of states.
@@ -194,6 +211,8 @@ impl PyQLearning {
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let (n, m, domain) = sizes(env, n_actions)?;
+        // A value and a visit count per pair.
+        crate::check_allocation(n.saturating_mul(m), 16, &format!("QLearning({n}, {m})"))?;
         let agent = help_rl::QLearning::new(q_learning_params(n, m, gamma_of(gamma, &domain), alpha, epsilon, q_init)?);
         Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, m, seed)).add_subclass(Self))
     }
@@ -216,6 +235,8 @@ impl PyRMax {
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let (n, actions, domain) = sizes(env, n_actions)?;
+        // Counts, outcome lists, planner slots and values per pair.
+        crate::check_allocation(n.saturating_mul(actions), 64, &format!("RMax({n}, {actions})"))?;
         let rmax = match (rmax, &domain) {
             (Some(r), _) => r,
             (None, Some(d)) => max_reward(d),

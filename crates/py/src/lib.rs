@@ -9,7 +9,7 @@
 //! run with the interpreter released (`Python::detach`); a Python teacher called from inside
 //! one re-attaches for its own call.
 
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 
 mod domain;
@@ -27,6 +27,21 @@ pub(crate) type Np3<'py, T> = Bound<'py, numpy::PyArray3<T>>;
 /// A Python `ValueError` carrying a Rust error's message.
 pub(crate) fn value_error(error: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(error.to_string())
+}
+
+/// A `MemoryError` unless `count` items of `bytes_each` bytes (what a constructor is about to
+/// allocate, at least) can be had: asked of the allocator before building, so that a size too
+/// large raises instead of aborting the interpreter (Rust aborts when an allocation fails).
+pub(crate) fn check_allocation(count: usize, bytes_each: usize, what: &str) -> PyResult<()> {
+    let refuse = |bytes: String| {
+        PyMemoryError::new_err(format!("{what} needs {bytes} bytes of memory, more than can be allocated"))
+    };
+    let bytes = count
+        .checked_mul(bytes_each)
+        .filter(|&b| b <= isize::MAX as usize)
+        .ok_or_else(|| refuse(format!("{count} x {bytes_each}")))?;
+    let mut probe: Vec<u8> = Vec::new();
+    probe.try_reserve_exact(bytes).map_err(|_| refuse(bytes.to_string()))
 }
 
 /// The native module.

@@ -17,6 +17,7 @@ use pyo3::exceptions::PyAttributeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rand::{Rng as _, SeedableRng};
+use std::sync::Arc;
 
 /// The samples of a 2-D array, read in place or copied once.
 enum Data<'a> {
@@ -107,7 +108,8 @@ pub struct PyGaussianMixture {
     /// Initial precisions (K, D, D), or None.
     #[pyo3(get, set)]
     precisions_init: Py<PyAny>,
-    model: Option<GaussianMixture>,
+    /// The fitted model, shared with the calls using it (a fit replaces it, never changes it).
+    model: Option<Arc<GaussianMixture>>,
 }
 
 /// The constructor's parameters in scikit-learn's order (sorted by name), each with its default
@@ -144,7 +146,7 @@ impl PyGaussianMixture {
     fn fit_view(slf: &Bound<'_, Self>, data: SamplesView<'_>) -> PyResult<()> {
         let py = slf.py();
         let (params, initial, seed) = {
-            let this = slf.borrow();
+            let this = slf.try_borrow()?;
             (this.params(py)?, this.initial(py)?, this.seed(py)?)
         };
         let valid = params.check().map_err(value_error)?;
@@ -154,12 +156,19 @@ impl PyGaussianMixture {
                 None => valid.fit(data, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed)),
             })
             .map_err(value_error)?;
-        slf.borrow_mut().model = Some(model);
+        slf.try_borrow_mut()?.model = Some(Arc::new(model));
         Ok(())
     }
 
     fn model(&self) -> PyResult<&GaussianMixture> {
-        self.model.as_ref().ok_or_else(not_fitted)
+        self.model.as_deref().ok_or_else(not_fitted)
+    }
+
+    /// The fitted model, borrowed from `slf` only for the moment of cloning its `Arc`: a call
+    /// that releases the interpreter holds no borrow, so another thread may fit or set
+    /// parameters meanwhile.
+    fn fitted(slf: &Bound<'_, Self>) -> PyResult<Arc<GaussianMixture>> {
+        slf.try_borrow()?.model.clone().ok_or_else(not_fitted)
     }
 
     fn params(&self, py: Python<'_>) -> PyResult<GmmParams> {
@@ -308,31 +317,30 @@ impl PyGaussianMixture {
         let _ = y;
         let data = samples(&x)?;
         Self::fit_view(&slf, data.view())?;
-        let this = slf.borrow();
-        let labels = this.model()?.predict(data.view()).map_err(value_error)?;
+        let labels = Self::fitted(&slf)?.predict(data.view()).map_err(value_error)?;
         Ok(labels.into_iter().map(|l| l as i64).collect::<Vec<_>>().into_pyarray(slf.py()))
     }
 
     /// The most responsible component of every sample.
     fn predict<'py>(
-        &self,
-        py: Python<'py>,
+        slf: &Bound<'py, Self>,
         x: PyArrayLike2<'py, f64, AllowTypeChange>,
     ) -> PyResult<Bound<'py, PyArray1<i64>>> {
         let data = samples(&x)?;
-        let model = self.model()?;
+        let py = slf.py();
+        let model = Self::fitted(slf)?;
         let labels = py.detach(|| model.predict(data.view())).map_err(value_error)?;
         Ok(labels.into_iter().map(|l| l as i64).collect::<Vec<_>>().into_pyarray(py))
     }
 
     /// Responsibilities `p(k | x)`, shape (n_samples, n_components).
     fn predict_proba<'py>(
-        &self,
-        py: Python<'py>,
+        slf: &Bound<'py, Self>,
         x: PyArrayLike2<'py, f64, AllowTypeChange>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let data = samples(&x)?;
-        let model = self.model()?;
+        let py = slf.py();
+        let model = Self::fitted(slf)?;
         let n = data.view().n_samples();
         let proba = py.detach(|| model.predict_proba(data.view())).map_err(value_error)?;
         // The row-major buffer becomes the array's own: no copy.
@@ -341,41 +349,43 @@ impl PyGaussianMixture {
 
     /// `ln p(x)` of every sample.
     fn score_samples<'py>(
-        &self,
-        py: Python<'py>,
+        slf: &Bound<'py, Self>,
         x: PyArrayLike2<'py, f64, AllowTypeChange>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let data = samples(&x)?;
-        let model = self.model()?;
+        let py = slf.py();
+        let model = Self::fitted(slf)?;
         Ok(py.detach(|| model.score_samples(data.view())).map_err(value_error)?.into_pyarray(py))
     }
 
     /// Mean log-likelihood per sample.
     #[pyo3(signature = (x, y=None))]
     fn score(
-        &self,
-        py: Python<'_>,
+        slf: &Bound<'_, Self>,
         x: PyArrayLike2<'_, f64, AllowTypeChange>,
         y: Option<Bound<'_, PyAny>>,
     ) -> PyResult<f64> {
         let _ = y;
         let data = samples(&x)?;
-        let model = self.model()?;
+        let py = slf.py();
+        let model = Self::fitted(slf)?;
         py.detach(|| model.log_likelihood(data.view())).map_err(value_error)
     }
 
     /// Bayesian information criterion on `x` (lower is better), scikit-learn's definition.
-    fn bic(&self, py: Python<'_>, x: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<f64> {
+    fn bic(slf: &Bound<'_, Self>, x: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<f64> {
         let data = samples(&x)?;
-        let model = self.model()?;
+        let py = slf.py();
+        let model = Self::fitted(slf)?;
         let ll = py.detach(|| model.log_likelihood(data.view())).map_err(value_error)?;
         Ok(help_lfd::bic::bic(ll, data.view().n_samples() as f64, model.n_components(), model.n_dims()))
     }
 
     /// Akaike information criterion on `x` (lower is better), scikit-learn's definition.
-    fn aic(&self, py: Python<'_>, x: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<f64> {
+    fn aic(slf: &Bound<'_, Self>, x: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<f64> {
         let data = samples(&x)?;
-        let model = self.model()?;
+        let py = slf.py();
+        let model = Self::fitted(slf)?;
         let ll = py.detach(|| model.log_likelihood(data.view())).map_err(value_error)?;
         let p = help_lfd::bic::n_parameters(model.n_components(), model.n_dims()) as f64;
         Ok(-2.0 * ll * data.view().n_samples() as f64 + 2.0 * p)
@@ -384,14 +394,17 @@ impl PyGaussianMixture {
     /// `(X, y)`: `n_samples` draws and their components, grouped by component as scikit-learn
     /// does (the counts drawn by weight, then each component's draws).
     #[pyo3(signature = (n_samples=1))]
-    fn sample<'py>(&self, py: Python<'py>, n_samples: usize) -> PyResult<(Np2<'py, f64>, Np1<'py, i64>)> {
+    fn sample<'py>(slf: &Bound<'py, Self>, n_samples: usize) -> PyResult<(Np2<'py, f64>, Np1<'py, i64>)> {
         if n_samples == 0 {
             return Err(value_error("n_samples must be at least 1"));
         }
-        let model = self.model()?;
-        let seed = self.seed(py)?;
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let py = slf.py();
+        let model = Self::fitted(slf)?;
+        // The draws and their labels, asked for before drawing.
         let (k, d) = (model.n_components(), model.n_dims());
+        crate::check_allocation(n_samples, 8 * (d + 1), &format!("sample({n_samples})"))?;
+        let seed = slf.try_borrow()?.seed(py)?;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut counts = vec![0usize; k];
         for _ in 0..n_samples {
             let u: f64 = rng.gen();
@@ -544,7 +557,7 @@ impl PyGaussianMixture {
 /// Gaussian mixture regression: `GMR(gmm).predict(X, in_dims)` conditions the mixture on the
 /// input dimensions and returns the conditional means (n, n_out) and covariances (n, n_out, n_out)
 /// of the others.
-#[pyclass(module = "helplab._core", name = "GMR")]
+#[pyclass(module = "helplab._core", name = "GMR", frozen)]
 pub struct PyGmr {
     model: GaussianMixture,
 }

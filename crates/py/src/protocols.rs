@@ -3,7 +3,7 @@
 //! paused-world loop of chapter 4), returning the metrics the command line reports.
 
 use crate::domain::DomainInner;
-use crate::learners::{domain_of, PyAgent};
+use crate::learners::{domain_of, try_lock, PyAgent};
 use crate::{value_error, Np1};
 use help_mdp::apprenticeship::{self, ProtocolConfig};
 use help_mdp::instruction::{self, InstructionConfig, RewardSource};
@@ -20,6 +20,34 @@ use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// The first error of a run (a Python teacher's exception, or the `KeyboardInterrupt` of a
+/// Ctrl-C), kept until the run returns and then raised.
+type FirstError = Mutex<Option<PyErr>>;
+
+fn keep_first(first: &FirstError, error: PyErr) {
+    let mut slot = first.lock().unwrap_or_else(|e| e.into_inner());
+    if slot.is_none() {
+        *slot = Some(error);
+    }
+}
+
+/// What a run asks between episodes or steps (help-mdp's `run_until`): false once `first` holds
+/// an error. Every 20 ms it re-attaches to the interpreter for a moment to look for signals, so
+/// Ctrl-C stops a long run with `KeyboardInterrupt`.
+fn keep_going(first: &FirstError) -> impl FnMut() -> bool + Send + '_ {
+    let mut last = Instant::now();
+    move || {
+        if last.elapsed() >= Duration::from_millis(20) {
+            last = Instant::now();
+            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                keep_first(first, e);
+            }
+        }
+        first.lock().unwrap_or_else(|e| e.into_inner()).is_none()
+    }
+}
 
 fn discount(gamma: Option<f64>, domain: &DomainInner) -> PyResult<Discount> {
     Discount::new(gamma.unwrap_or(domain.default_gamma)).map_err(value_error)
@@ -89,7 +117,7 @@ impl PySimulatedTeacher {
     #[pyo3(signature = (episode, seed=0))]
     fn review<'py>(&self, py: Python<'py>, episode: &Bound<'py, PyAny>, seed: u64) -> PyResult<Bound<'py, PyAny>> {
         let episode = episode_from_py(episode, &self.domain, &mut rng_from_seed(seed))?;
-        let mut teacher = self.teacher.lock().unwrap_or_else(|e| e.into_inner());
+        let mut teacher = try_lock(&self.teacher, "teacher")?;
         match teacher.review(&episode, self.domain.env(), &mut rng_from_seed(seed)) {
             Some(trace) => Ok(episode_to_py(py, &trace)?.into_any()),
             None => Ok(py.None().into_bound(py)),
@@ -165,18 +193,15 @@ fn episode_from_py(value: &Bound<'_, PyAny>, domain: &DomainInner, rng: &mut Rng
 }
 
 /// A Python object with `review(episode) -> trace or None`, as a help-mdp [`Teacher`]. Its
-/// first exception (or malformed trace) is kept and raised when the run returns; from then on
-/// it gives no more traces.
-struct PythonTeacher {
+/// first exception (or malformed trace) is kept in `error`, which stops the run and is raised
+/// when it returns.
+struct PythonTeacher<'a> {
     object: Py<PyAny>,
-    error: Option<PyErr>,
+    error: &'a FirstError,
 }
 
-impl Teacher for PythonTeacher {
+impl Teacher for PythonTeacher<'_> {
     fn review(&mut self, episode: &Episode, env: &dyn Environment, rng: &mut Rng) -> Option<Trace> {
-        if self.error.is_some() {
-            return None;
-        }
         Python::attach(|py| {
             let result =
                 episode_to_py(py, episode).and_then(|e| self.object.bind(py).call_method1("review", (e,))).and_then(
@@ -185,7 +210,7 @@ impl Teacher for PythonTeacher {
             match result {
                 Ok(trace) => trace,
                 Err(e) => {
-                    self.error = Some(e);
+                    keep_first(self.error, e);
                     None
                 }
             }
@@ -197,7 +222,7 @@ impl Teacher for PythonTeacher {
 enum TeacherArg<'a> {
     None,
     Simulated(&'a mut SimulatedTeacher),
-    Python(PythonTeacher),
+    Python(PythonTeacher<'a>),
 }
 
 /// A dict of metrics; `None` values for events that did not happen.
@@ -228,7 +253,11 @@ fn run_apprenticeship<'py>(
     let domain = domain_of(env)?;
     let gamma = discount(gamma, &domain)?;
     let simulated = teacher.and_then(|t| t.cast::<PySimulatedTeacher>().ok()).cloned();
-    let mut simulated_guard = simulated.as_ref().map(|t| t.get().teacher.lock().unwrap_or_else(|e| e.into_inner()));
+    if let Some(t) = &simulated {
+        t.get().domain.check_same(&domain, "teacher")?;
+    }
+    let mut simulated_guard = simulated.as_ref().map(|t| try_lock(&t.get().teacher, "teacher")).transpose()?;
+    let first_error = FirstError::default();
     let mut teacher_arg = match (teacher, simulated_guard.as_deref_mut()) {
         (None, _) => TeacherArg::None,
         (Some(_), Some(t)) => TeacherArg::Simulated(t),
@@ -240,11 +269,11 @@ fn run_apprenticeship<'py>(
                     t.repr()?
                 )));
             }
-            TeacherArg::Python(PythonTeacher { object: t.clone().unbind(), error: None })
+            TeacherArg::Python(PythonTeacher { object: t.clone().unbind(), error: &first_error })
         }
     };
     let protocol = ProtocolConfig { horizon, max_agent_steps, max_episodes };
-    let mut guard = agent.lock();
+    let mut guard = agent.lock()?;
     let agent_box: &mut Box<dyn help_mdp::Agent + Send> = &mut guard;
     let result = py.detach(|| {
         let evaluator = Evaluator::new(domain.mdp.clone(), gamma, EvaluationSet::StartStates, epsilon)?;
@@ -255,7 +284,16 @@ fn run_apprenticeship<'py>(
             TeacherArg::Python(t) => t,
         };
         let mut rng = rng_from_seed(seed);
-        let outcome = apprenticeship::run(domain.env(), agent_box.as_mut(), teacher, &evaluator, &protocol, &mut rng)?;
+        let mut keep_going = keep_going(&first_error);
+        let outcome = apprenticeship::run_until(
+            domain.env(),
+            agent_box.as_mut(),
+            teacher,
+            &evaluator,
+            &protocol,
+            &mut rng,
+            &mut keep_going,
+        )?;
         let starts = evaluator.states().to_vec();
         let agent_values = evaluator.policy_values(&agent_box.greedy_policy())?;
         let mean = |f: &dyn Fn(usize) -> f64| starts.iter().map(|&s| f(s)).sum::<f64>() / starts.len() as f64;
@@ -267,10 +305,8 @@ fn run_apprenticeship<'py>(
             .then(|| mean(&|s| teacher.policy_value(s).unwrap_or(f64::NAN)));
         Ok::<_, help_mdp::MdpError>((outcome, final_value, optimal_value, teacher_value))
     });
-    if let TeacherArg::Python(t) = &mut teacher_arg {
-        if let Some(e) = t.error.take() {
-            return Err(e);
-        }
+    if let Some(e) = first_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        return Err(e);
     }
     let (outcome, final_value, optimal_value, teacher_value) = result.map_err(value_error)?;
     let d = PyDict::new(py);
@@ -337,6 +373,7 @@ fn human(attention: f64, timing: &str, error: f64, fatigue: f64, max_error: f64)
 pub struct PyInstructor {
     instructor: Mutex<Box<dyn Instructor + Send>>,
     motivational: bool,
+    domain: Arc<DomainInner>,
 }
 
 #[pymethods]
@@ -388,7 +425,7 @@ impl PyInstructor {
                 )))
             }
         };
-        Ok(Self { instructor: Mutex::new(instructor), motivational: kind == "motivational" })
+        Ok(Self { instructor: Mutex::new(instructor), motivational: kind == "motivational", domain })
     }
 }
 
@@ -453,20 +490,35 @@ fn run_instruction<'py>(
         config.reward_source = RewardSource::Instructor;
     }
     config.check().map_err(value_error)?;
-    let mut guard = instructor.as_ref().map(|i| i.instructor.lock().unwrap_or_else(|e| e.into_inner()));
+    if let Some(i) = &instructor {
+        i.domain.check_same(&domain, "instructor")?;
+    }
+    let mut guard = instructor.as_ref().map(|i| try_lock(&i.instructor, "instructor")).transpose()?;
+    let first_error = FirstError::default();
     let mut instructor_box: Option<&mut Box<dyn Instructor + Send>> = guard.as_deref_mut();
-    let outcome = py
-        .detach(|| {
-            let evaluator = Evaluator::new(domain.mdp.clone(), discount, EvaluationSet::StartStates, epsilon)?;
-            let mut none = NoInstructor;
-            let instructor: &mut dyn Instructor = match &mut instructor_box {
-                Some(g) => g.as_mut(),
-                None => &mut none,
-            };
-            let mut rng = rng_from_seed(seed);
-            instruction::run(domain.env(), learner.as_mut(), instructor, &evaluator, &config, &mut rng)
-        })
-        .map_err(value_error)?;
+    let outcome = py.detach(|| {
+        let evaluator = Evaluator::new(domain.mdp.clone(), discount, EvaluationSet::StartStates, epsilon)?;
+        let mut none = NoInstructor;
+        let instructor: &mut dyn Instructor = match &mut instructor_box {
+            Some(g) => g.as_mut(),
+            None => &mut none,
+        };
+        let mut rng = rng_from_seed(seed);
+        let mut keep_going = keep_going(&first_error);
+        instruction::run_until(
+            domain.env(),
+            learner.as_mut(),
+            instructor,
+            &evaluator,
+            &config,
+            &mut rng,
+            &mut keep_going,
+        )
+    });
+    if let Some(e) = first_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        return Err(e);
+    }
+    let outcome = outcome.map_err(value_error)?;
     let d = PyDict::new(py);
     put(&d, "steps_to_optimal", outcome.steps_to_optimal)?;
     put(&d, "collisions_to_optimal", outcome.collisions_to_optimal)?;

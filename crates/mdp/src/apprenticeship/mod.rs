@@ -216,9 +216,47 @@ where
     A: Agent + ?Sized,
     J: Judge<A> + ?Sized,
 {
+    drive(env, agent, teacher, judge, config, initiative, probes, rng, &mut || true)
+}
+
+/// [`run`], stopped early as soon as `keep_going` returns false (asked before every episode and
+/// every review): the outcome then holds what was measured so far. The Python binding stops a
+/// run this way when Ctrl-C is pressed.
+pub fn run_until(
+    env: &dyn Environment,
+    agent: &mut dyn Agent,
+    teacher: &mut dyn Teacher,
+    evaluator: &Evaluator,
+    config: &ProtocolConfig,
+    rng: &mut Rng,
+    keep_going: &mut dyn FnMut() -> bool,
+) -> Result<ProtocolOutcome, MdpError> {
+    drive(env, agent, teacher, evaluator, config, Initiative::Teacher, &[], rng, keep_going)
+}
+
+/// The driver of [`run_judged`] and [`run_until`].
+#[allow(clippy::too_many_arguments)]
+fn drive<A, J>(
+    env: &dyn Environment,
+    agent: &mut A,
+    teacher: &mut dyn Teacher,
+    judge: &J,
+    config: &ProtocolConfig,
+    initiative: Initiative,
+    probes: &[usize],
+    rng: &mut Rng,
+    keep_going: &mut dyn FnMut() -> bool,
+) -> Result<ProtocolOutcome, MdpError>
+where
+    A: Agent + ?Sized,
+    J: Judge<A> + ?Sized,
+{
     let mut world = World { env, agent, evaluator: judge };
     let mut protocol = Protocol::new(&mut world, config, probes)?.with_initiative(initiative);
     loop {
+        if protocol.phase() != Phase::Done && !keep_going() {
+            return Ok(protocol.into_outcome());
+        }
         match protocol.phase() {
             Phase::Acting => {
                 let phase = protocol.play_episode(&mut world, rng)?;
