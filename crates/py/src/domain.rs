@@ -129,14 +129,20 @@ fn build(name: &str, params: &Option<Bound<'_, PyDict>>) -> PyResult<DomainInner
 #[pyclass(frozen, module = "helplab._core")]
 pub struct Domain {
     pub(crate) inner: Arc<DomainInner>,
+    /// The constructor call (`Domain(name, **params)` or `Domain.from_arrays(...)` with copies
+    /// of the arrays): a domain is pickled and copied as it.
+    recipe: Py<PyAny>,
 }
 
 #[pymethods]
 impl Domain {
     #[new]
     #[pyo3(signature = (name, **params))]
-    fn new(name: &str, params: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
-        Ok(Self { inner: Arc::new(build(name, &params)?) })
+    fn new(py: Python<'_>, name: &str, params: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
+        let inner = Arc::new(build(name, &params)?);
+        let kwargs = params.unwrap_or_else(|| PyDict::new(py)).copy()?;
+        let recipe = crate::partial(py.get_type::<Self>().as_any(), PyTuple::new(py, [name])?, &kwargs)?;
+        Ok(Self { inner, recipe })
     }
 
     /// A user's own MDP: `transitions[s, a, s2]` probabilities, `rewards[s, a]` (or
@@ -145,6 +151,7 @@ impl Domain {
     #[staticmethod]
     #[pyo3(signature = (transitions, rewards, terminal=None, start=None, gamma=0.95, name="tabular".to_string()))]
     fn from_arrays(
+        py: Python<'_>,
         transitions: PyReadonlyArray3<'_, f64>,
         rewards: &Bound<'_, PyAny>,
         terminal: Option<PyReadonlyArray1<'_, bool>>,
@@ -191,7 +198,7 @@ impl Domain {
                 }
             }
         }
-        match start {
+        match &start {
             Some(start) => {
                 for (s, &prob) in start.as_array().iter().enumerate() {
                     if prob != 0.0 {
@@ -206,7 +213,15 @@ impl Domain {
         }
         let mdp = builder.build().map_err(value_error)?;
         help_mdp::Discount::new(gamma).map_err(value_error)?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("terminal", terminal.into_pyarray(py))?;
+        kwargs.set_item("start", start.map(|s| s.as_array().to_owned().into_pyarray(py)))?;
+        kwargs.set_item("gamma", gamma)?;
+        kwargs.set_item("name", &name)?;
+        let args = PyTuple::new(py, [p.to_owned().into_pyarray(py).into_any(), rewards.call_method0("copy")?])?;
+        let recipe = crate::partial(&py.get_type::<Self>().getattr("from_arrays")?, args, &kwargs)?;
         Ok(Self {
+            recipe,
             inner: Arc::new(DomainInner {
                 name,
                 world: None,
@@ -340,6 +355,11 @@ impl Domain {
         Ok(self.inner.action_mask(state).into_pyarray(py))
     }
 
+    /// Pickling and copying: the domain is rebuilt by its constructor call.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> (Py<PyAny>, Bound<'py, PyTuple>) {
+        (self.recipe.clone_ref(py), PyTuple::empty(py))
+    }
+
     fn __repr__(&self) -> String {
         format!("Domain({:?}: {} states, {} actions)", self.inner.name, self.n_states(), self.n_actions())
     }
@@ -350,6 +370,8 @@ impl Domain {
 /// action for it is ignored and whose reward for it is 0.
 #[pyclass(module = "helplab._core")]
 pub struct VectorStepper {
+    /// The Domain object (pickled with the stepper).
+    domain_object: Py<Domain>,
     domain: Arc<DomainInner>,
     rng: Rng,
     states: Vec<usize>,
@@ -362,14 +384,15 @@ pub struct VectorStepper {
 impl VectorStepper {
     #[new]
     #[pyo3(signature = (domain, num_envs, max_episode_steps=None, seed=0))]
-    fn new(domain: &Domain, num_envs: usize, max_episode_steps: Option<usize>, seed: u64) -> PyResult<Self> {
+    fn new(domain: &Bound<'_, Domain>, num_envs: usize, max_episode_steps: Option<usize>, seed: u64) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(value_error("num_envs must be at least 1"));
         }
         // A state, a step count and an end flag per copy, and the arrays a step returns.
         crate::check_allocation(num_envs, 40, &format!("VectorStepper with {num_envs} environments"))?;
         Ok(Self {
-            domain: domain.inner.clone(),
+            domain_object: domain.clone().unbind(),
+            domain: domain.get().inner.clone(),
             rng: rng_from_seed(seed),
             states: vec![0; num_envs],
             elapsed: vec![0; num_envs],
@@ -382,6 +405,40 @@ impl VectorStepper {
     #[getter]
     fn num_envs(&self) -> usize {
         self.states.len()
+    }
+
+    /// Pickling and copying: rebuilt with the same domain, then `__setstate__` restores the
+    /// generator's position and every copy's state.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Py<Domain>, usize, Option<usize>), Bound<'py, PyTuple>)> {
+        let rng = (self.rng.get_seed().to_vec(), self.rng.get_stream(), self.rng.get_word_pos());
+        let state = (rng, self.states.clone(), self.elapsed.clone(), self.ended.clone()).into_pyobject(py)?;
+        let args = (self.domain_object.clone_ref(py), self.states.len(), self.max_episode_steps);
+        Ok((py.get_type::<Self>().into_any(), args, state))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn __setstate__(&mut self, state: ((Vec<u8>, u64, u128), Vec<usize>, Vec<usize>, Vec<bool>)) -> PyResult<()> {
+        let ((seed, stream, word_pos), states, elapsed, ended) = state;
+        let n = self.states.len();
+        let seed: [u8; 32] = seed.try_into().map_err(|_| value_error("a VectorStepper state has a 32-byte seed"))?;
+        if states.len() != n || elapsed.len() != n || ended.len() != n {
+            return Err(value_error(format!("a VectorStepper state for {n} environments has {} states", states.len())));
+        }
+        if let Some(&bad) = states.iter().find(|&&s| s >= self.domain.mdp.n_states()) {
+            return Err(value_error(help_mdp::MdpError::StateOutOfRange {
+                state: bad,
+                n_states: self.domain.mdp.n_states(),
+            }));
+        }
+        self.rng = <Rng as rand::SeedableRng>::from_seed(seed);
+        self.rng.set_stream(stream);
+        self.rng.set_word_pos(word_pos);
+        (self.states, self.elapsed, self.ended) = (states, elapsed, ended);
+        Ok(())
     }
 
     /// Resets every copy (restarting the generator from `seed` when one is given); returns the states.

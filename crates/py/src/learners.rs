@@ -12,6 +12,8 @@ use help_rl::{
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
 
 /// `mutex` locked, or a RuntimeError naming `what` when it is in use (a run holds it, or a call
@@ -64,18 +66,25 @@ pub struct PyAgent {
     rng: Mutex<Rng>,
     n_states: usize,
     n_actions: usize,
+    /// The constructor call (see [`crate::recipe`]): an agent not used yet is pickled as it.
+    recipe: Py<PyAny>,
+    /// Whether the agent has acted or learned (then it cannot be pickled).
+    used: AtomicBool,
 }
 
 impl PyAgent {
-    fn new(agent: Box<dyn Agent + Send>, n_states: usize, n_actions: usize, seed: u64) -> Self {
-        Self { agent: Mutex::new(agent), rng: Mutex::new(rng_from_seed(seed)), n_states, n_actions }
+    fn new(agent: Box<dyn Agent + Send>, n_states: usize, n_actions: usize, seed: u64, recipe: Py<PyAny>) -> Self {
+        let (agent, rng, used) = (Mutex::new(agent), Mutex::new(rng_from_seed(seed)), AtomicBool::new(false));
+        Self { agent, rng, n_states, n_actions, recipe, used }
     }
 
     /// The learner, locked for one call or one run; a RuntimeError if a run (or a call from
     /// another thread) has it, never a wait: a wait with the interpreter held would deadlock
     /// against a run that calls back into Python.
     pub(crate) fn lock(&self) -> PyResult<MutexGuard<'_, Box<dyn Agent + Send>>> {
-        try_lock(&self.agent, "agent")
+        let guard = try_lock(&self.agent, "agent")?;
+        self.used.store(true, Ordering::Relaxed);
+        Ok(guard)
     }
 
     fn check(&self, state: usize, action: Option<usize>) -> PyResult<()> {
@@ -125,6 +134,7 @@ impl PyAgent {
     /// Restarts the learner's generator from `seed`.
     fn seed(&self, seed: u64) -> PyResult<()> {
         *try_lock(&self.rng, "agent")? = rng_from_seed(seed);
+        self.used.store(true, Ordering::Relaxed);
         Ok(())
     }
 
@@ -132,6 +142,16 @@ impl PyAgent {
     #[getter]
     fn n_states(&self) -> usize {
         self.n_states
+    }
+
+    /// Pickling and copying: an agent that has not acted or learned yet is rebuilt from its
+    /// constructor's arguments; a used one raises TypeError (help-rl's learners have no
+    /// serialized form).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Py<PyAny>, Bound<'py, PyTuple>)> {
+        if self.used.load(Ordering::Relaxed) {
+            return Err(crate::not_picklable("agent"));
+        }
+        Ok((self.recipe.clone_ref(py), PyTuple::empty(py)))
     }
 
     /// Number of actions.
@@ -210,11 +230,12 @@ impl PyQLearning {
         q_init: Option<f64>,
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
+        let recipe = crate::recipe!(env.py(), Self, (env), {n_actions, gamma, alpha, epsilon, q_init, seed});
         let (n, m, domain) = sizes(env, n_actions)?;
         // A value and a visit count per pair.
         crate::check_allocation(n.saturating_mul(m), 16, &format!("QLearning({n}, {m})"))?;
         let agent = help_rl::QLearning::new(q_learning_params(n, m, gamma_of(gamma, &domain), alpha, epsilon, q_init)?);
-        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, m, seed)).add_subclass(Self))
+        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, m, seed, recipe)).add_subclass(Self))
     }
 }
 
@@ -234,6 +255,7 @@ impl PyRMax {
         m: Option<usize>,
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
+        let recipe = crate::recipe!(env.py(), Self, (env), {n_actions, gamma, rmax, m, seed});
         let (n, actions, domain) = sizes(env, n_actions)?;
         // Counts, outcome lists, planner slots and values per pair.
         crate::check_allocation(n.saturating_mul(actions), 64, &format!("RMax({n}, {actions})"))?;
@@ -247,7 +269,7 @@ impl PyRMax {
             params = params.m(m);
         }
         let agent = RMax::new(params.check().map_err(value_error)?);
-        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, actions, seed)).add_subclass(Self))
+        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, actions, seed, recipe)).add_subclass(Self))
     }
 }
 
@@ -266,6 +288,7 @@ impl PyFactoredRMax {
         m: Option<usize>,
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
+        let recipe = crate::recipe!(env.py(), Self, (env), {gamma, rmax, m, seed});
         let d = domain_of(env)?;
         let factored = d
             .factored()
@@ -278,7 +301,7 @@ impl PyFactoredRMax {
         let params = params.check().map_err(value_error)?;
         let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
         let agent = FactoredRmaxAgent::factored_rmax(factored, n, a, &params).map_err(value_error)?;
-        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed)).add_subclass(Self))
+        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed, recipe)).add_subclass(Self))
     }
 }
 
@@ -301,6 +324,7 @@ impl PyDoormax {
         k: Option<usize>,
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
+        let recipe = crate::recipe!(env.py(), Self, (env), {gamma, rmax, k, seed});
         let d = domain_of(env)?;
         let view = view_of(&d)?;
         let mut params = DoormaxParams::new(gamma_of(gamma, &Some(d.clone())), rmax.unwrap_or_else(|| max_reward(&d)));
@@ -310,7 +334,7 @@ impl PyDoormax {
         let params = params.check().map_err(value_error)?;
         let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
         let agent = DoormaxAgent::new(view, n, a, &params).map_err(value_error)?;
-        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed)).add_subclass(Self))
+        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed, recipe)).add_subclass(Self))
     }
 }
 
@@ -339,12 +363,14 @@ impl PyMbpAgent {
         replan_tolerance: f64,
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
+        let recipe = crate::recipe!(env.py(), Self, (env), {gamma, default_reward, conditions, setting, m, keep_counting,
+            replan_tolerance, seed});
         let d = domain_of(env)?;
         if let Some(help_domains::registry::World::RobotTaxi(robot)) = &d.world {
             let agent =
                 robot_mbp(&d, robot, gamma, default_reward, setting, m, keep_counting.then_some(replan_tolerance))?;
             let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
-            return Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed)).add_subclass(Self));
+            return Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed, recipe)).add_subclass(Self));
         }
         let conditions = match conditions {
             "general" => MbpConditions::MostGeneral,
@@ -363,7 +389,7 @@ impl PyMbpAgent {
             _ => MbpAgent::doormax(view_of(&d)?, n, a, &params),
         }
         .map_err(value_error)?;
-        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed)).add_subclass(Self))
+        Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed, recipe)).add_subclass(Self))
     }
 }
 

@@ -9,8 +9,10 @@
 //! run with the interpreter released (`Python::detach`); a Python teacher called from inside
 //! one re-attaches for its own call.
 
+use pyo3::exceptions::PyTypeError;
 use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
 
 mod domain;
 mod learners;
@@ -42,6 +44,39 @@ pub(crate) fn check_allocation(count: usize, bytes_each: usize, what: &str) -> P
         .ok_or_else(|| refuse(format!("{count} x {bytes_each}")))?;
     let mut probe: Vec<u8> = Vec::new();
     probe.try_reserve_exact(bytes).map_err(|_| refuse(bytes.to_string()))
+}
+
+/// `functools.partial(callable, *args, **kwargs)`: how an object is rebuilt when it is unpickled
+/// or deep-copied (its `__reduce__` returns `(partial, ())`).
+pub(crate) fn partial<'py>(
+    callable: &Bound<'py, PyAny>,
+    args: Bound<'py, PyTuple>,
+    kwargs: &Bound<'py, PyDict>,
+) -> PyResult<Py<PyAny>> {
+    let py = callable.py();
+    let mut all = vec![callable.clone()];
+    all.extend(args.iter());
+    let partial = py.import("functools")?.getattr("partial")?;
+    Ok(partial.call(PyTuple::new(py, all)?, Some(kwargs))?.unbind())
+}
+
+/// The recipe of a constructor call, `partial(Class, positional..., keyword=value, ...)` with
+/// each keyword argument named as the variable holding it.
+macro_rules! recipe {
+    ($py:expr, $class:ty, ($($arg:expr),*), {$($key:ident),*}) => {{
+        let kwargs = pyo3::types::PyDict::new($py);
+        $(kwargs.set_item(stringify!($key), $key)?;)*
+        let args = pyo3::types::PyTuple::new($py, [$(pyo3::IntoPyObjectExt::into_bound_py_any($arg, $py)?),*])?;
+        crate::partial($py.get_type::<$class>().as_any(), args, &kwargs)?
+    }};
+}
+pub(crate) use recipe;
+
+/// The TypeError of pickling or copying an object whose learned state has no serialized form.
+pub(crate) fn not_picklable(what: &str) -> PyErr {
+    PyTypeError::new_err(format!(
+        "this {what} has been used, and what it learned or remembers has no serialized form: pickle or copy it before its first use (it is then rebuilt from its constructor's arguments)"
+    ))
 }
 
 /// The native module.

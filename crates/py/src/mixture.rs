@@ -502,8 +502,31 @@ impl PyGaussianMixture {
 
     /// The model as `helplab gmm fit --json` prints it.
     fn to_json(&self) -> PyResult<String> {
-        let record = self.model()?.to_record();
-        serde_json::to_string(&record).map_err(value_error)
+        model_json(self.model()?)
+    }
+
+    /// Pickling and copying: the parameters (the objects given) and the fitted model as the JSON
+    /// of `helplab gmm fit` (help-lfd's `GmmRecord`), exact to the last bit.
+    fn __getstate__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let state = self.get_params(py, false)?;
+        state.set_item("_model", self.model.as_ref().map(|m| model_json(m)).transpose()?)?;
+        Ok(state)
+    }
+
+    fn __setstate__(slf: &Bound<'_, Self>, state: &Bound<'_, PyDict>) -> PyResult<()> {
+        for (key, value) in state.iter() {
+            let name: String = key.extract()?;
+            if name == "_model" {
+                let model = match value.extract::<Option<String>>()? {
+                    Some(json) => Some(Arc::new(model_from_json(&json)?)),
+                    None => None,
+                };
+                slf.try_borrow_mut()?.model = model;
+            } else {
+                slf.setattr(name.as_str(), value)?;
+            }
+        }
+        Ok(())
     }
 
     /// The constructor's parameters, as scikit-learn's `get_params`: the objects given (or the
@@ -554,6 +577,17 @@ impl PyGaussianMixture {
     }
 }
 
+/// A fitted mixture as `helplab gmm fit --json` prints it.
+fn model_json(model: &GaussianMixture) -> PyResult<String> {
+    serde_json::to_string(&model.to_record()).map_err(value_error)
+}
+
+/// The mixture of [`model_json`]'s text.
+fn model_from_json(json: &str) -> PyResult<GaussianMixture> {
+    let record: help_lfd::GmmRecord = serde_json::from_str(json).map_err(value_error)?;
+    GaussianMixture::from_record(&record).map_err(value_error)
+}
+
 /// Gaussian mixture regression: `GMR(gmm).predict(X, in_dims)` conditions the mixture on the
 /// input dimensions and returns the conditional means (n, n_out) and covariances (n, n_out, n_out)
 /// of the others.
@@ -567,6 +601,17 @@ impl PyGmr {
     #[new]
     fn new(gmm: PyRef<'_, PyGaussianMixture>) -> PyResult<Self> {
         Ok(Self { model: gmm.model()?.clone() })
+    }
+
+    /// A GMR of the mixture in `json` (what pickling stores).
+    #[staticmethod]
+    fn _from_json(json: &str) -> PyResult<Self> {
+        Ok(Self { model: model_from_json(json)? })
+    }
+
+    /// Pickling and copying: the mixture as JSON.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        Ok((py.get_type::<Self>().getattr("_from_json")?, (model_json(&self.model)?,)))
     }
 
     /// Conditional means and covariances; `covariance="moment"` (the default) or `"sum_h2"`
@@ -679,6 +724,11 @@ impl PyTaskModel {
     /// The model as JSON (what `helplab lfd learn` writes).
     fn to_json(&self) -> String {
         self.model.to_json()
+    }
+
+    /// Pickling and copying: the model as JSON.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        Ok((py.get_type::<Self>().getattr("from_json")?, (self.model.to_json(),)))
     }
 
     /// The object names, in the model's order.

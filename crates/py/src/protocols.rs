@@ -19,6 +19,7 @@ use help_teach::{
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -81,6 +82,10 @@ fn solve<'py>(
 pub struct PySimulatedTeacher {
     teacher: Mutex<SimulatedTeacher>,
     domain: Arc<DomainInner>,
+    /// The constructor call: a teacher not used yet is pickled as it.
+    recipe: Py<PyAny>,
+    /// Whether the teacher has reviewed an episode (then it cannot be pickled).
+    used: AtomicBool,
 }
 
 #[pymethods]
@@ -96,6 +101,7 @@ impl PySimulatedTeacher {
         noise: f64,
         traces: &str,
     ) -> PyResult<Self> {
+        let recipe = crate::recipe!(py, Self, (env), {gamma, epsilon, horizon, noise, traces});
         let domain = domain_of(env)?;
         let when = match traces {
             "on-mistake" => TraceWhen::OnMistake,
@@ -109,7 +115,16 @@ impl PySimulatedTeacher {
             .with_traces(when);
         config.check().map_err(value_error)?;
         let teacher = py.detach(|| SimulatedTeacher::new(&domain.mdp, &config)).map_err(value_error)?;
-        Ok(Self { teacher: Mutex::new(teacher), domain })
+        Ok(Self { teacher: Mutex::new(teacher), domain, recipe, used: AtomicBool::new(false) })
+    }
+
+    /// Pickling and copying: a teacher that has not reviewed an episode yet is rebuilt from its
+    /// constructor's arguments; a used one raises TypeError.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Py<PyAny>, Bound<'py, PyTuple>)> {
+        if self.used.load(Ordering::Relaxed) {
+            return Err(crate::not_picklable("teacher"));
+        }
+        Ok((self.recipe.clone_ref(py), PyTuple::empty(py)))
     }
 
     /// What the teacher does after `episode` (see `review` of a Python teacher): a trace as a
@@ -118,6 +133,7 @@ impl PySimulatedTeacher {
     fn review<'py>(&self, py: Python<'py>, episode: &Bound<'py, PyAny>, seed: u64) -> PyResult<Bound<'py, PyAny>> {
         let episode = episode_from_py(episode, &self.domain, &mut rng_from_seed(seed))?;
         let mut teacher = try_lock(&self.teacher, "teacher")?;
+        self.used.store(true, Ordering::Relaxed);
         match teacher.review(&episode, self.domain.env(), &mut rng_from_seed(seed)) {
             Some(trace) => Ok(episode_to_py(py, &trace)?.into_any()),
             None => Ok(py.None().into_bound(py)),
@@ -257,6 +273,9 @@ fn run_apprenticeship<'py>(
         t.get().domain.check_same(&domain, "teacher")?;
     }
     let mut simulated_guard = simulated.as_ref().map(|t| try_lock(&t.get().teacher, "teacher")).transpose()?;
+    if let Some(t) = &simulated {
+        t.get().used.store(true, Ordering::Relaxed);
+    }
     let first_error = FirstError::default();
     let mut teacher_arg = match (teacher, simulated_guard.as_deref_mut()) {
         (None, _) => TeacherArg::None,
@@ -374,6 +393,10 @@ pub struct PyInstructor {
     instructor: Mutex<Box<dyn Instructor + Send>>,
     motivational: bool,
     domain: Arc<DomainInner>,
+    /// The constructor call: an instructor not used yet is pickled as it.
+    recipe: Py<PyAny>,
+    /// Whether the instructor has taken part in a run (then it cannot be pickled).
+    used: AtomicBool,
 }
 
 #[pymethods]
@@ -399,6 +422,8 @@ impl PyInstructor {
         fatigue: f64,
         max_error: f64,
     ) -> PyResult<Self> {
+        let recipe = crate::recipe!(py, Self, (env, kind), {gamma, epsilon, punishment, praise, praise_probability,
+            show_negative, reaction, attention, timing, error, fatigue, max_error});
         let domain = domain_of(env)?;
         let gamma = discount(gamma, &domain)?;
         let human = human(attention, timing, error, fatigue, max_error)?;
@@ -425,7 +450,17 @@ impl PyInstructor {
                 )))
             }
         };
-        Ok(Self { instructor: Mutex::new(instructor), motivational: kind == "motivational", domain })
+        let motivational = kind == "motivational";
+        Ok(Self { instructor: Mutex::new(instructor), motivational, domain, recipe, used: AtomicBool::new(false) })
+    }
+
+    /// Pickling and copying: an instructor that has not taken part in a run yet is rebuilt from
+    /// its constructor's arguments; a used one raises TypeError.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Py<PyAny>, Bound<'py, PyTuple>)> {
+        if self.used.load(Ordering::Relaxed) {
+            return Err(crate::not_picklable("instructor"));
+        }
+        Ok((self.recipe.clone_ref(py), PyTuple::empty(py)))
     }
 }
 
@@ -494,6 +529,9 @@ fn run_instruction<'py>(
         i.domain.check_same(&domain, "instructor")?;
     }
     let mut guard = instructor.as_ref().map(|i| try_lock(&i.instructor, "instructor")).transpose()?;
+    if let Some(i) = &instructor {
+        i.used.store(true, Ordering::Relaxed);
+    }
     let first_error = FirstError::default();
     let mut instructor_box: Option<&mut Box<dyn Instructor + Send>> = guard.as_deref_mut();
     let outcome = py.detach(|| {

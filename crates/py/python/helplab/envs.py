@@ -13,6 +13,7 @@ vector environments do by default).
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import gymnasium as gym
@@ -165,24 +166,43 @@ class HelpVectorEnv(VectorEnv):
         return obs, rewards, terminated, truncated, {}
 
 
-def _vector(make_domain, max_episode_steps):
-    def entry(num_envs: int = 1, max_episode_steps: int | None = max_episode_steps, **kwargs):
-        return HelpVectorEnv(make_domain(**kwargs), num_envs, max_episode_steps)
+def _vector_entry(make_domain, default_steps, num_envs: int = 1, **kwargs):
+    steps = kwargs.pop("max_episode_steps", default_steps)
+    return HelpVectorEnv(make_domain(**kwargs), num_envs, steps)
 
-    return entry
+
+def _vector(make_domain, max_episode_steps):
+    # A partial of module-level functions, so that an environment's spec pickles.
+    return functools.partial(_vector_entry, make_domain, max_episode_steps)
 
 
 def _lock_domain(n: int = 6, k: int | None = None, combination=None) -> Domain:
     return CombinationLockEnv(n=n, k=k, combination=combination).domain
 
 
+def _taxi_domain() -> Domain:
+    return Domain("taxi")
+
+
+def _taxi10_domain() -> Domain:
+    return Domain("taxi10")
+
+
+def _robot_taxi_domain(heading_slip: float = 0.0) -> Domain:
+    return Domain("robot-taxi", heading_slip=heading_slip)
+
+
+def _highway_domain(n_cars: int = 2) -> Domain:
+    return Domain("highway", n_cars=n_cars)
+
+
 # id, environment class, domain for the vectorised form, steps before truncation
 _ENVS = [
-    ("helplab/Taxi-v3", TaxiEnv, lambda: Domain("taxi"), 200),
-    ("helplab/Taxi10x10-v0", Taxi10x10Env, lambda: Domain("taxi10"), 500),
+    ("helplab/Taxi-v3", TaxiEnv, _taxi_domain, 200),
+    ("helplab/Taxi10x10-v0", Taxi10x10Env, _taxi10_domain, 500),
     ("helplab/CombinationLock-v0", CombinationLockEnv, _lock_domain, 200),
-    ("helplab/RobotTaxi-v0", RobotTaxiEnv, lambda heading_slip=0.0: Domain("robot-taxi", heading_slip=heading_slip), 200),
-    ("helplab/Highway-v0", HighwayEnv, lambda n_cars=2: Domain("highway", n_cars=n_cars), 200),
+    ("helplab/RobotTaxi-v0", RobotTaxiEnv, _robot_taxi_domain, 200),
+    ("helplab/Highway-v0", HighwayEnv, _highway_domain, 200),
 ]
 
 for _id, _cls, _domain, _steps in _ENVS:
