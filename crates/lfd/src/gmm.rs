@@ -877,6 +877,47 @@ fn em_pass_impl<const ACC: bool>(d: usize, k: usize, data: &[f64], derived: &Der
     total
 }
 
+/// How an EM start partitions the samples before its first M-step (scikit-learn's
+/// `init_params`; each start then is [`GaussianMixture::from_labels`] of the partition).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GmmInit {
+    /// k-means (k-means++ seeds, then Lloyd iterations): "kmeans".
+    #[default]
+    KMeans,
+    /// The nearest of k-means++ seeds, without Lloyd iterations: "k-means++".
+    KMeansPlusPlus,
+    /// A uniformly random component for every sample: "random".
+    Random,
+    /// The nearest of `n_components` distinct samples drawn uniformly: "random_from_data".
+    RandomFromData,
+}
+
+impl GmmInit {
+    /// The component of every sample at the start.
+    pub fn labels<'a>(
+        self,
+        samples: impl Into<SamplesView<'a>>,
+        n_components: usize,
+        rng: &mut impl Rng,
+    ) -> Result<Vec<usize>, GmmError> {
+        let samples = samples.into();
+        let kmeans = KMeansParams::new(n_components).check()?;
+        Ok(match self {
+            GmmInit::KMeans => kmeans.fit(samples, rng)?.labels,
+            GmmInit::KMeansPlusPlus => crate::kmeans::nearest(samples, &kmeans.seed_centroids(samples, rng)?),
+            GmmInit::Random => (0..samples.n_samples()).map(|_| rng.gen_range(0..n_components)).collect(),
+            GmmInit::RandomFromData => {
+                if n_components > samples.n_samples() {
+                    return Err(GmmError::TooManyComponents { n_components, n_samples: samples.n_samples() });
+                }
+                let picked = rand::seq::index::sample(rng, samples.n_samples(), n_components);
+                let centroids: Vec<f64> = picked.iter().flat_map(|i| samples.row(i).iter().copied()).collect();
+                crate::kmeans::nearest(samples, &centroids)
+            }
+        })
+    }
+}
+
 impl GmmValidParams {
     /// The checked parameters.
     pub fn params(&self) -> &GmmParams {
@@ -899,17 +940,25 @@ impl GmmValidParams {
         samples: impl Into<SamplesView<'a>>,
         rng: &mut impl Rng,
     ) -> Result<GaussianMixture, GmmError> {
+        self.fit_init(samples, GmmInit::KMeans, rng)
+    }
+
+    /// [`Self::fit`] with `n_init` starts of the kind `init`.
+    pub fn fit_init<'a>(
+        &self,
+        samples: impl Into<SamplesView<'a>>,
+        init: GmmInit,
+        rng: &mut impl Rng,
+    ) -> Result<GaussianMixture, GmmError> {
         let samples = samples.into();
         self.check_data(samples)?;
-        let kmeans = KMeansParams::new(self.0.n_components).check()?;
         let mut best: Option<GaussianMixture> = None;
         let mut last_err = None;
         for _ in 0..self.0.n_init {
             let mut init_rng: ChaCha8Rng = rand::SeedableRng::seed_from_u64(rng.gen());
-            let partition = kmeans.fit(samples, &mut init_rng)?;
-            let result =
-                GaussianMixture::from_labels(samples, &partition.labels, self.0.n_components, self.0.reg_covar)
-                    .and_then(|init| self.fit_from(samples, &init));
+            let labels = init.labels(samples, self.0.n_components, &mut init_rng)?;
+            let result = GaussianMixture::from_labels(samples, &labels, self.0.n_components, self.0.reg_covar)
+                .and_then(|init| self.fit_from(samples, &init));
             match result {
                 Ok(model) => {
                     let better = best.as_ref().is_none_or(|b| {

@@ -223,6 +223,16 @@ impl KMeansValidParams {
     }
 }
 
+/// The nearest of `centroids` (row-major, `samples.n_dims()` values each) for every sample.
+pub fn nearest<'a>(samples: impl Into<SamplesView<'a>>, centroids: &[f64]) -> Vec<usize> {
+    let samples = samples.into();
+    let k = centroids.len() / samples.n_dims().max(1);
+    let mut labels = vec![0; samples.n_samples()];
+    let mut dist = vec![0.0; samples.n_samples()];
+    assign(samples, centroids, k, &mut labels, &mut dist);
+    labels
+}
+
 /// `out[i] = min(|x_i - centre|^2, bound[i])` for every sample; returns the sum (the potential
 /// of a k-means++ candidate). `D` as in [`by_dims`].
 fn capped_distances<const D: usize>(samples: SamplesView<'_>, centre: &[f64], bound: &[f64], out: &mut [f64]) -> f64 {

@@ -350,7 +350,9 @@ pub struct PyMbpAgent;
 impl PyMbpAgent {
     #[new]
     #[pyo3(signature = (env, *, gamma=None, default_reward=-1.0, conditions="general", setting="walls-given", m=5,
-        keep_counting=false, replan_tolerance=0.01, seed=0))]
+        keep_counting=false, replan_tolerance=0.01, seed=0),
+        text_signature = "(env, *, gamma=None, default_reward=-1.0, conditions='general', setting='walls-given', m=5, \
+        keep_counting=False, replan_tolerance=0.01, seed=0)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         env: &Bound<'_, PyAny>,

@@ -3,6 +3,7 @@
 //! demonstrations, reproduce it for new object positions).
 
 use crate::{value_error, Np1, Np2};
+use help_lfd::gmm::GmmInit;
 use help_lfd::{
     Alignment, Components, Demonstrations, GaussianMixture, GmmParams, Gmr, GmrCovariance, LearnParams,
     ReproduceParams, Samples, SamplesView, TaskModel,
@@ -93,12 +94,24 @@ pub struct PyGaussianMixture {
     /// Restarts; the best log-likelihood is kept (default 1).
     #[pyo3(get, set)]
     n_init: Py<PyAny>,
-    /// Only "kmeans" (k-means++ then Lloyd).
+    /// How a start partitions the data: "kmeans" (k-means++ then Lloyd, the default),
+    /// "k-means++" (the nearest k-means++ seed), "random" (a random component per sample) or
+    /// "random_from_data" (the nearest of K random samples).
     #[pyo3(get, set)]
     init_params: Py<PyAny>,
-    /// Seed of the starts (None: a fresh one per fit).
+    /// Seed of the starts: None (a fresh one per fit), an int, a numpy `RandomState` or
+    /// `Generator` (one draw from it per fit).
     #[pyo3(get, set)]
     random_state: Py<PyAny>,
+    /// Start a fit from the previous fit's model (one start, default False).
+    #[pyo3(get, set)]
+    warm_start: Py<PyAny>,
+    /// 1: print whether the fit converged; 2: also its time and log-likelihood (default 0).
+    #[pyo3(get, set)]
+    verbose: Py<PyAny>,
+    /// Kept for scikit-learn's signature: help-lfd's EM reports no iterations (default 10).
+    #[pyo3(get, set)]
+    verbose_interval: Py<PyAny>,
     /// Initial weights (K), or None.
     #[pyo3(get, set)]
     weights_init: Py<PyAny>,
@@ -114,7 +127,7 @@ pub struct PyGaussianMixture {
 
 /// The constructor's parameters in scikit-learn's order (sorted by name), each with its default
 /// (None for those whose default is None).
-const PARAMETERS: [&str; 11] = [
+const PARAMETERS: [&str; 14] = [
     "covariance_type",
     "init_params",
     "max_iter",
@@ -125,6 +138,9 @@ const PARAMETERS: [&str; 11] = [
     "random_state",
     "reg_covar",
     "tol",
+    "verbose",
+    "verbose_interval",
+    "warm_start",
     "weights_init",
 ];
 
@@ -145,18 +161,46 @@ impl PyGaussianMixture {
     /// EM on `data` with the interpreter released; the fitted model replaces the previous one.
     fn fit_view(slf: &Bound<'_, Self>, data: SamplesView<'_>) -> PyResult<()> {
         let py = slf.py();
-        let (params, initial, seed) = {
+        let started = std::time::Instant::now();
+        let (params, init, seed, warm, verbose) = {
             let this = slf.try_borrow()?;
-            (this.params(py)?, this.initial(py)?, this.seed(py)?)
+            let warm: bool = parameter(py, "warm_start", &this.warm_start)?;
+            let warm = this.model.clone().filter(|m| warm && m.n_dims() == data.n_dims());
+            let verbose: usize = parameter(py, "verbose", &this.verbose)?;
+            let _: usize = parameter(py, "verbose_interval", &this.verbose_interval)?;
+            let (params, init) = this.params(py)?;
+            (params, init, this.seed(py)?, warm, verbose)
         };
         let valid = params.check().map_err(value_error)?;
+        let initial = match warm {
+            Some(model) => Some((*model).clone()),
+            None => slf.try_borrow()?.initial(py, data, &params, init, seed)?,
+        };
         let model = py
             .detach(|| match &initial {
-                Some(init) => valid.fit_from(data, init),
-                None => valid.fit(data, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed)),
+                Some(start) => valid.fit_from(data, start),
+                None => valid.fit_init(data, init, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed)),
             })
             .map_err(value_error)?;
+        let info = model.fit_info();
         slf.try_borrow_mut()?.model = Some(Arc::new(model));
+        let converged = info.is_some_and(|f| f.converged);
+        if verbose >= 1 {
+            let mut line = format!("Initialization {}.", if converged { "converged" } else { "did not converge" });
+            if verbose >= 2 {
+                let ll = info.map_or(f64::NAN, |f| f.log_likelihood);
+                line = format!("{line} time lapse {:.5}s\t lower bound {ll:.5}.", started.elapsed().as_secs_f64());
+            }
+            py.import("builtins")?.getattr("print")?.call1((line,))?;
+        }
+        if !converged {
+            let category = match py.import("sklearn.exceptions") {
+                Ok(m) => m.getattr("ConvergenceWarning")?,
+                Err(_) => py.get_type::<pyo3::exceptions::PyUserWarning>().into_any(),
+            };
+            let message = c"Best performing initialization did not converge. Try different init parameters, or increase max_iter, tol, or check for degenerate data.";
+            PyErr::warn(py, &category, message, 1)?;
+        }
         Ok(())
     }
 
@@ -171,34 +215,48 @@ impl PyGaussianMixture {
         slf.try_borrow()?.model.clone().ok_or_else(not_fitted)
     }
 
-    fn params(&self, py: Python<'_>) -> PyResult<GmmParams> {
+    fn params(&self, py: Python<'_>) -> PyResult<(GmmParams, GmmInit)> {
         let covariance_type: String = parameter(py, "covariance_type", &self.covariance_type)?;
         if covariance_type != "full" {
             return Err(value_error(format!("covariance_type {covariance_type:?} is not supported: use \"full\"")));
         }
         let init_params: String = parameter(py, "init_params", &self.init_params)?;
-        if init_params != "kmeans" {
-            return Err(value_error(format!(
-                "init_params {init_params:?} is not supported: use \"kmeans\" (k-means++ then Lloyd), or give weights_init, means_init and precisions_init"
-            )));
-        }
+        let init = match init_params.as_str() {
+            "kmeans" => GmmInit::KMeans,
+            "k-means++" => GmmInit::KMeansPlusPlus,
+            "random" => GmmInit::Random,
+            "random_from_data" => GmmInit::RandomFromData,
+            other => {
+                return Err(value_error(format!(
+                    "init_params {other:?}: use \"kmeans\", \"k-means++\", \"random\" or \"random_from_data\""
+                )))
+            }
+        };
         let params = GmmParams::new(parameter(py, "n_components", &self.n_components)?)
             .tol(parameter(py, "tol", &self.tol)?)
             .reg_covar(parameter(py, "reg_covar", &self.reg_covar)?)
             .max_iter(parameter(py, "max_iter", &self.max_iter)?)
             .n_init(parameter(py, "n_init", &self.n_init)?);
         params.check().map_err(value_error)?;
-        Ok(params)
+        Ok((params, init))
     }
 
-    /// The seed of `random_state`, or a fresh one when it is None.
+    /// The seed of `random_state`: the int given, one draw from a numpy `Generator` or
+    /// `RandomState`, or a fresh one when it is None.
     fn seed(&self, py: Python<'_>) -> PyResult<u64> {
+        let state = self.random_state.bind(py);
+        if state.hasattr("integers")? {
+            return state.call_method1("integers", (0u64, 1u64 << 63))?.extract();
+        }
+        if state.hasattr("randint")? {
+            return state.call_method1("randint", (0u64, i32::MAX))?.extract();
+        }
         let seed: Option<u64> = parameter(py, "random_state", &self.random_state)?;
         Ok(seed.unwrap_or_else(|| rand::thread_rng().gen()))
     }
 
     /// The parameters by name, in [`PARAMETERS`]' order.
-    fn parameter_values(&self) -> [&Py<PyAny>; 11] {
+    fn parameter_values(&self) -> [&Py<PyAny>; 14] {
         [
             &self.covariance_type,
             &self.init_params,
@@ -210,46 +268,84 @@ impl PyGaussianMixture {
             &self.random_state,
             &self.reg_covar,
             &self.tol,
+            &self.verbose,
+            &self.verbose_interval,
+            &self.warm_start,
             &self.weights_init,
         ]
     }
 
-    /// The user's initial mixture, when all three of weights, means and precisions are given.
-    fn initial(&self, py: Python<'_>) -> PyResult<Option<GaussianMixture>> {
-        fn given<'a>(py: Python<'_>, v: &'a Py<PyAny>) -> Option<&'a Py<PyAny>> {
-            (!v.is_none(py)).then_some(v)
-        }
-        let (Some(w), Some(m), Some(p)) =
-            (given(py, &self.weights_init), given(py, &self.means_init), given(py, &self.precisions_init))
-        else {
-            if [&self.weights_init, &self.means_init, &self.precisions_init].iter().any(|v| !v.is_none(py)) {
-                return Err(value_error(
-                    "give weights_init, means_init and precisions_init together (or none of them)",
-                ));
-            }
+    /// The start the user gave, if any of weights_init, means_init and precisions_init is: as
+    /// scikit-learn does, a partition by `init` gives the rest, and the given ones replace theirs.
+    fn initial(
+        &self,
+        py: Python<'_>,
+        data: SamplesView<'_>,
+        params: &GmmParams,
+        init: GmmInit,
+        seed: u64,
+    ) -> PyResult<Option<GaussianMixture>> {
+        let given = |v: &Py<PyAny>| (!v.is_none(py)).then(|| v.bind(py).clone());
+        let (w, m, p) = (given(&self.weights_init), given(&self.means_init), given(&self.precisions_init));
+        if w.is_none() && m.is_none() && p.is_none() {
             return Ok(None);
+        }
+        let (k, d) = (params.n_components, data.n_dims());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let start = py
+            .detach(|| {
+                let labels = init.labels(data, k, &mut rng)?;
+                GaussianMixture::from_labels(data, &labels, k, params.reg_covar)
+            })
+            .map_err(value_error)?;
+        let weights = match w {
+            Some(w) => {
+                let w: PyArrayLike1<'_, f64, AllowTypeChange> = w.extract()?;
+                let w = w.as_array().to_vec();
+                if w.len() != k {
+                    return Err(value_error(format!("weights_init has {} values for n_components = {k}", w.len())));
+                }
+                w
+            }
+            None => start.weights().to_vec(),
         };
-        let w: PyArrayLike1<'_, f64, AllowTypeChange> = w.bind(py).extract()?;
-        let m: PyArrayLike2<'_, f64, AllowTypeChange> = m.bind(py).extract()?;
-        let p: PyArrayLike3<'_, f64, AllowTypeChange> = p.bind(py).extract()?;
-        let (m, p) = (m.as_array(), p.as_array());
-        let (k, d) = m.dim();
-        if p.dim() != (k, d, d) {
-            return Err(value_error(format!(
-                "precisions_init has shape {:?}: give (n_components, n_features, n_features) = ({k}, {d}, {d})",
-                p.dim()
-            )));
-        }
-        let means = (0..k).map(|c| DVector::from_iterator(d, m.row(c).iter().copied())).collect();
-        let mut covariances = Vec::with_capacity(k);
-        for c in 0..k {
-            let precision = DMatrix::from_fn(d, d, |i, j| p[[c, i, j]]);
-            let covariance = precision
-                .try_inverse()
-                .ok_or_else(|| value_error(help_lfd::GmmError::NotPositiveDefinite { component: c }))?;
-            covariances.push((&covariance + covariance.transpose()) * 0.5);
-        }
-        GaussianMixture::new(w.as_array().to_vec(), means, covariances).map(Some).map_err(value_error)
+        let means = match m {
+            Some(m) => {
+                let m: PyArrayLike2<'_, f64, AllowTypeChange> = m.extract()?;
+                let m = m.as_array();
+                if m.dim() != (k, d) {
+                    return Err(value_error(format!(
+                        "means_init has shape {:?}: give (n_components, n_features) = ({k}, {d})",
+                        m.dim()
+                    )));
+                }
+                (0..k).map(|c| DVector::from_iterator(d, m.row(c).iter().copied())).collect()
+            }
+            None => start.means(),
+        };
+        let covariances = match p {
+            Some(p) => {
+                let p: PyArrayLike3<'_, f64, AllowTypeChange> = p.extract()?;
+                let p = p.as_array();
+                if p.dim() != (k, d, d) {
+                    return Err(value_error(format!(
+                        "precisions_init has shape {:?}: give (n_components, n_features, n_features) = ({k}, {d}, {d})",
+                        p.dim()
+                    )));
+                }
+                let mut covariances = Vec::with_capacity(k);
+                for c in 0..k {
+                    let precision = DMatrix::from_fn(d, d, |i, j| p[[c, i, j]]);
+                    let covariance = precision
+                        .try_inverse()
+                        .ok_or_else(|| value_error(help_lfd::GmmError::NotPositiveDefinite { component: c }))?;
+                    covariances.push((&covariance + covariance.transpose()) * 0.5);
+                }
+                covariances
+            }
+            None => start.covariances(),
+        };
+        GaussianMixture::new(weights, means, covariances).map(Some).map_err(value_error)
     }
 }
 
@@ -260,7 +356,10 @@ impl PyGaussianMixture {
     #[new]
     #[pyo3(signature = (n_components=None, *, covariance_type=None, tol=None, reg_covar=None,
         max_iter=None, n_init=None, init_params=None, weights_init=None, means_init=None,
-        precisions_init=None, random_state=None))]
+        precisions_init=None, random_state=None, warm_start=None, verbose=None, verbose_interval=None),
+        text_signature = "(n_components=1, *, covariance_type='full', tol=0.001, reg_covar=1e-06, max_iter=100, \
+        n_init=1, init_params='kmeans', weights_init=None, means_init=None, precisions_init=None, random_state=None, \
+        warm_start=False, verbose=0, verbose_interval=10)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -275,6 +374,9 @@ impl PyGaussianMixture {
         means_init: Option<Py<PyAny>>,
         precisions_init: Option<Py<PyAny>>,
         random_state: Option<Py<PyAny>>,
+        warm_start: Option<Py<PyAny>>,
+        verbose: Option<Py<PyAny>>,
+        verbose_interval: Option<Py<PyAny>>,
     ) -> PyResult<Self> {
         let or = |value: Option<Py<PyAny>>, default: Bound<'_, PyAny>| value.unwrap_or_else(|| default.unbind());
         let none = || py.None();
@@ -290,6 +392,9 @@ impl PyGaussianMixture {
             weights_init: weights_init.unwrap_or_else(none),
             means_init: means_init.unwrap_or_else(none),
             precisions_init: precisions_init.unwrap_or_else(none),
+            warm_start: or(warm_start, pyo3::types::PyBool::new(py, false).to_owned().into_any()),
+            verbose: or(verbose, 0usize.into_pyobject(py)?.into_any()),
+            verbose_interval: or(verbose_interval, 10usize.into_pyobject(py)?.into_any()),
             model: None,
         })
     }
@@ -489,12 +594,6 @@ impl PyGaussianMixture {
         Ok(self.model()?.fit_info().map_or(f64::NAN, |f| f.log_likelihood))
     }
 
-    /// Number of features seen by fit.
-    #[getter]
-    fn n_features_in_(&self) -> PyResult<usize> {
-        Ok(self.model()?.n_dims())
-    }
-
     /// Whether `fit` has run: what scikit-learn's `check_is_fitted` asks.
     fn __sklearn_is_fitted__(&self) -> bool {
         self.model.is_some()
@@ -507,9 +606,17 @@ impl PyGaussianMixture {
 
     /// Pickling and copying: the parameters (the objects given) and the fitted model as the JSON
     /// of `helplab gmm fit` (help-lfd's `GmmRecord`), exact to the last bit.
-    fn __getstate__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let state = self.get_params(py, false)?;
-        state.set_item("_model", self.model.as_ref().map(|m| model_json(m)).transpose()?)?;
+    /// A subclass's own attributes (its `__dict__`: `n_features_in_`, `feature_names_in_`) are
+    /// kept too.
+    fn __getstate__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
+        let py = slf.py();
+        let state = PyDict::new(py);
+        if let Ok(own) = slf.getattr("__dict__") {
+            state.update(own.cast::<pyo3::types::PyMapping>()?)?;
+        }
+        let this = slf.try_borrow()?;
+        state.update(this.get_params(py, false)?.as_mapping())?;
+        state.set_item("_model", this.model.as_ref().map(|m| model_json(m)).transpose()?)?;
         Ok(state)
     }
 
@@ -559,7 +666,8 @@ impl PyGaussianMixture {
 
     /// scikit-learn's style: the parameters that differ from their defaults, sorted by name.
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        let defaults = Self::new(py, None, None, None, None, None, None, None, None, None, None, None)?;
+        let defaults =
+            Self::new(py, None, None, None, None, None, None, None, None, None, None, None, None, None, None)?;
         let mut parts = Vec::new();
         for ((name, value), default) in PARAMETERS.iter().zip(self.parameter_values()).zip(defaults.parameter_values())
         {

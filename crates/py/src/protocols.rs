@@ -403,7 +403,9 @@ pub struct PyInstructor {
 impl PyInstructor {
     #[new]
     #[pyo3(signature = (env, kind, *, gamma=None, epsilon=0.01, punishment=-1.0, praise=1.0, praise_probability=0.0,
-        show_negative=0, reaction=0, attention=1.0, timing="on-time", error=0.0, fatigue=0.0, max_error=0.5))]
+        show_negative=0, reaction=0, attention=1.0, timing="on-time", error=0.0, fatigue=0.0, max_error=0.5),
+        text_signature = "(env, kind, *, gamma=None, epsilon=0.01, punishment=-1.0, praise=1.0, praise_probability=0.0, \
+        show_negative=0, reaction=0, attention=1.0, timing='on-time', error=0.0, fatigue=0.0, max_error=0.5)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
