@@ -236,6 +236,11 @@ pub fn build(name: &str, params: &Params) -> Result<NamedDomain, DomainError> {
         "lock" => {
             let n = whole(name, "n", get("n"), 6)?;
             let config = match get("combination") {
+                Some(ParamValue::Pairs(_)) if get("k").is_some() => {
+                    return Err(DomainError(format!(
+                        "domain {name:?}: give k (the first k tumblers at 1) or combination, not both"
+                    )))
+                }
                 Some(ParamValue::Pairs(pairs)) => LockConfig::new(n, pairs.clone()),
                 Some(other) => {
                     return Err(DomainError(format!(

@@ -388,6 +388,9 @@ impl VectorStepper {
         if num_envs == 0 {
             return Err(value_error("num_envs must be at least 1"));
         }
+        if max_episode_steps == Some(0) {
+            return Err(value_error("max_episode_steps must be at least 1 (or None: no limit)"));
+        }
         // A state, a step count and an end flag per copy, and the arrays a step returns.
         crate::check_allocation(num_envs, 40, &format!("VectorStepper with {num_envs} environments"))?;
         Ok(Self {

@@ -430,6 +430,10 @@ impl PyInstructor {
         let gamma = discount(gamma, &domain)?;
         let human = human(attention, timing, error, fatigue, max_error)?;
         let optimal = py.detach(|| OptimalQ::new(&domain.mdp, gamma)).map_err(value_error)?;
+        if !(epsilon.is_finite() && epsilon >= 0.0) {
+            return Err(value_error(format!("epsilon = {epsilon}: give a finite value >= 0")));
+        }
+        // The instructors judge with a strict margin: 0 stands for the smallest one.
         let epsilon = epsilon.max(1e-9);
         let instructor: Box<dyn Instructor + Send> = match kind {
             "motivational" => Box::new(

@@ -154,8 +154,10 @@ def test_bad_arguments_are_value_errors():
         helplab.Domain("taxi", n=3)
     venv = gym.make_vec("helplab/Taxi-v3", num_envs=2, vectorization_mode="vector_entry_point")
     venv.reset(seed=0)
-    with pytest.raises(ValueError, match="2 environments"):
+    with pytest.raises(ValueError, match=r"invalid: the actions must be in MultiDiscrete\(\[6 6\]\)"):
         venv.step(np.zeros(3, dtype=np.int64))
+    with pytest.raises(ValueError, match="3 actions for 2 environments"):
+        venv.unwrapped._core.step(np.zeros(3, dtype=np.int64))
 
 
 def test_user_tabular_mdp_from_arrays():
@@ -175,3 +177,40 @@ def test_user_tabular_mdp_from_arrays():
     check_env(env)
     with pytest.raises(ValueError, match="sum"):
         helplab.Domain.from_arrays(P * 0.5, R)
+
+
+def test_the_vector_environment_keeps_gymnasiums_conventions():
+    venv = gym.make_vec("helplab/Taxi-v3", num_envs=3, vectorization_mode="vector_entry_point")
+    with pytest.raises(gym.error.ResetNeeded):
+        venv.step(np.zeros(3, dtype=np.int64))
+    # An unseeded first reset draws fresh entropy: two environments start apart.
+    starts = [
+        tuple(gym.make_vec("helplab/Taxi-v3", num_envs=5, vectorization_mode="vector_entry_point").reset()[0])
+        for _ in range(4)
+    ]
+    assert len(set(starts)) > 1
+    venv.reset(seed=0)
+    for bad in [np.array([-1, 0, 0]), np.array([0.0, 1.0, 2.7]), ["1", "0", "0"], np.array([6, 0, 0])]:
+        with pytest.raises(ValueError, match="invalid"):
+            venv.step(bad)
+    venv.step([0, 1, 2])
+    with pytest.raises(ValueError, match="max_episode_steps must be at least 1"):
+        gym.make_vec("helplab/Taxi-v3", num_envs=2, vectorization_mode="vector_entry_point", max_episode_steps=0)
+
+
+def test_a_single_environment_refuses_actions_outside_its_space():
+    env = gym.make("helplab/Taxi-v3").unwrapped
+    env.reset(seed=0)
+    for bad in [-1, 2.7, "1", 6]:
+        with pytest.raises(ValueError, match="invalid"):
+            env.step(bad)
+    env.step(np.int64(1))
+
+
+def test_contradictory_or_out_of_range_arguments_are_refused():
+    with pytest.raises(ValueError, match="not both"):
+        helplab.Domain("lock", n=4, k=2, combination=[(0, True)])
+    with pytest.raises(ValueError, match="not both"):
+        gym.make("helplab/CombinationLock-v0", n=4, k=2, combination=[(0, True)])
+    with pytest.raises(ValueError, match="epsilon = -1"):
+        helplab.Instructor(helplab.Domain("highway"), "directive", epsilon=-1)

@@ -82,6 +82,8 @@ class HelpEnv(gym.Env):
         return self.s, self._info(1.0)
 
     def step(self, action):
+        if not self.action_space.contains(action):
+            raise ValueError(f"{action!r} ({type(action)}) invalid: the action must be in {self.action_space}")
         s, reward, terminated, prob = self.domain.step(self.s, int(action), self.np_random.random())
         self.s = s
         self.lastaction = int(action)
@@ -116,7 +118,7 @@ class CombinationLockEnv(HelpEnv):
         params: dict[str, Any] = {"n": n}
         if combination is not None:
             params["combination"] = [(int(i), bool(v)) for i, v in combination]
-        elif k is not None:
+        if k is not None:
             params["k"] = k
         super().__init__(Domain("lock", **params), render_mode)
 
@@ -153,15 +155,23 @@ class HelpVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._core = VectorStepper(domain, num_envs, max_episode_steps)
+        self._was_reset = False
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if seed is not None:
             self._np_random, self._np_random_seed = gym.utils.seeding.np_random(seed)
             self.action_space.seed(seed)
-        draw = None if seed is None else int(self.np_random.integers(2**63))
+        # The first reset without a seed draws one from fresh entropy (`np_random` is seeded so);
+        # later unseeded resets carry on with the generator.
+        draw = int(self.np_random.integers(2**63)) if seed is not None or not self._was_reset else None
+        self._was_reset = True
         return self._core.reset(draw), {}
 
     def step(self, actions):
+        if not self._was_reset:
+            raise gym.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
+        if not self.action_space.contains(actions):
+            raise ValueError(f"{actions!r} ({type(actions)}) invalid: the actions must be in {self.action_space}")
         obs, rewards, terminated, truncated = self._core.step(np.asarray(actions, dtype=np.int64))
         return obs, rewards, terminated, truncated, {}
 
