@@ -214,3 +214,12 @@ def test_contradictory_or_out_of_range_arguments_are_refused():
         gym.make("helplab/CombinationLock-v0", n=4, k=2, combination=[(0, True)])
     with pytest.raises(ValueError, match="epsilon = -1"):
         helplab.Instructor(helplab.Domain("highway"), "directive", epsilon=-1)
+
+
+def test_taxi_v4_is_registered_with_gymnasiums_table_and_v3_stays_an_alias():
+    theirs = gymnasium_taxi().unwrapped.P
+    for env_id in ["helplab/Taxi-v4", "helplab/Taxi-v3"]:
+        ours = gym.make(env_id).unwrapped.P
+        assert ours == theirs, env_id
+    with pytest.raises(ValueError, match="is_rainy and fickle_passenger are not modelled"):
+        gym.make("helplab/Taxi-v4", is_rainy=True)

@@ -2,7 +2,8 @@
 
 The environments, learners, protocols and mixtures of the HELP workspace, compiled from Rust:
 
-* ``helplab.envs``: Gymnasium environments (``helplab/Taxi-v3``, ``helplab/Taxi10x10-v0``,
+* ``helplab.envs``: Gymnasium environments (``helplab/Taxi-v4`` and its alias ``helplab/Taxi-v3``,
+  ``helplab/Taxi10x10-v0``,
   ``helplab/CombinationLock-v0``, ``helplab/RobotTaxi-v0``, ``helplab/Highway-v0``), registered
   when ``helplab`` is imported, each with a vectorised form (``gymnasium.make_vec``).
 * Learners: ``QLearning``, ``RMax``, ``FactoredRMax``, ``DoormaxAgent``, ``MBPAgent`` with

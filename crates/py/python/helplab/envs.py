@@ -97,9 +97,23 @@ class HelpEnv(gym.Env):
 
 
 class TaxiEnv(HelpEnv):
-    """The 5x5 Taxi with Gymnasium Taxi-v3's dynamics, state encoding, ``P`` and action mask."""
+    """The 5x5 Taxi with Gymnasium Taxi-v4's (and the retired Taxi-v3's) deterministic dynamics,
+    state encoding, ``P`` and action mask. Taxi-v4's ``is_rainy`` and ``fickle_passenger`` are
+    not modelled: asking for them raises ValueError rather than giving other dynamics."""
 
-    def __init__(self, render_mode: str | None = None):
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        is_rainy: bool = False,
+        fickle_passenger: bool = False,
+        rainy_probability: float = 0.8,
+        fickle_probability: float = 0.3,
+    ):
+        if is_rainy or fickle_passenger:
+            raise ValueError(
+                "is_rainy and fickle_passenger are not modelled by helplab's Taxi (deterministic): "
+                "use Gymnasium's own Taxi-v4 for them"
+            )
         super().__init__(Domain("taxi"), render_mode, action_mask=True)
 
 
@@ -208,6 +222,7 @@ def _highway_domain(n_cars: int = 2) -> Domain:
 
 # id, environment class, domain for the vectorised form, steps before truncation
 _ENVS = [
+    ("helplab/Taxi-v4", TaxiEnv, _taxi_domain, 200),
     ("helplab/Taxi-v3", TaxiEnv, _taxi_domain, 200),
     ("helplab/Taxi10x10-v0", Taxi10x10Env, _taxi10_domain, 500),
     ("helplab/CombinationLock-v0", CombinationLockEnv, _lock_domain, 200),
