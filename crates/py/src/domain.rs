@@ -9,7 +9,9 @@ use help_mdp::{
     rng_from_seed, Environment, FactoredView, FeatureTable, ObjectView, Rng, TabularEnvironment, TabularMdp,
     TabularMdpBuilder,
 };
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1, PyArrayLike2, PyArrayLike3, PyReadonlyArray1,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyTuple};
 use std::sync::Arc;
@@ -152,10 +154,10 @@ impl Domain {
     #[pyo3(signature = (transitions, rewards, terminal=None, start=None, gamma=0.95, name="tabular".to_string()))]
     fn from_arrays(
         py: Python<'_>,
-        transitions: PyReadonlyArray3<'_, f64>,
+        transitions: PyArrayLike3<'_, f64, AllowTypeChange>,
         rewards: &Bound<'_, PyAny>,
-        terminal: Option<PyReadonlyArray1<'_, bool>>,
-        start: Option<PyReadonlyArray1<'_, f64>>,
+        terminal: Option<PyArrayLike1<'_, bool, AllowTypeChange>>,
+        start: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
         gamma: f64,
         name: String,
     ) -> PyResult<Self> {
@@ -167,14 +169,14 @@ impl Domain {
             )));
         }
         let reward_at: Box<dyn Fn(usize, usize, usize) -> f64> =
-            if let Ok(r) = rewards.extract::<PyReadonlyArray2<'_, f64>>() {
+            if let Ok(r) = rewards.extract::<PyArrayLike2<'_, f64, AllowTypeChange>>() {
                 let r = r.as_array().to_owned();
                 if r.dim() != (n_states, n_actions) {
                     return Err(value_error(format!("rewards has shape {:?}: give (S, A) or (S, A, S)", r.dim())));
                 }
                 Box::new(move |s, a, _| r[[s, a]])
             } else {
-                let r = rewards.extract::<PyReadonlyArray3<'_, f64>>()?.as_array().to_owned();
+                let r = rewards.extract::<PyArrayLike3<'_, f64, AllowTypeChange>>()?.as_array().to_owned();
                 if r.dim() != (n_states, n_actions, n_states) {
                     return Err(value_error(format!("rewards has shape {:?}: give (S, A) or (S, A, S)", r.dim())));
                 }

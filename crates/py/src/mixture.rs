@@ -751,12 +751,17 @@ impl PyGmr {
                 let mut out = gmr.new_output();
                 let mut means = Vec::with_capacity(n * d_out);
                 let mut covs = Vec::with_capacity(n * d_out * d_out);
-                for row in rows.chunks(d_in.max(1)).take(n) {
-                    gmr.predict_into_with(row, rule, &mut out)?;
+                for (i, row) in rows.chunks(d_in.max(1)).take(n).enumerate() {
+                    gmr.predict_into_with(row, rule, &mut out).map_err(|e| e.to_string())?;
+                    if out.mean.iter().chain(&out.covariance).any(|v| !v.is_finite()) {
+                        return Err(format!(
+                            "row {i} of X ({row:?}) is too far from every component: its conditional mean or covariance is not finite in float64"
+                        ));
+                    }
                     means.extend_from_slice(&out.mean);
                     covs.extend_from_slice(&out.covariance);
                 }
-                Ok::<_, help_lfd::GmrError>((means, covs))
+                Ok((means, covs))
             })
             .map_err(value_error)?;
         let means = Array2::from_shape_vec((n, d_out), means).map_err(value_error)?;

@@ -223,3 +223,19 @@ def test_taxi_v4_is_registered_with_gymnasiums_table_and_v3_stays_an_alias():
         assert ours == theirs, env_id
     with pytest.raises(ValueError, match="is_rainy and fickle_passenger are not modelled"):
         gym.make("helplab/Taxi-v4", is_rainy=True)
+
+
+def test_from_arrays_takes_what_numpy_converts():
+    p = np.zeros((2, 2, 2))
+    p[0, :, 1] = 1.0
+    p[1, :, 1] = 1.0
+    r = np.array([[0.0, 1.0], [0.0, 0.0]])
+    reference = helplab.Domain.from_arrays(p, r, terminal=np.array([False, True]))
+    for args in [
+        (p.tolist(), r.tolist(), [False, True]),
+        (p.astype(np.int64), r.astype(np.int64), np.array([0, 1])),
+        (p.astype(np.float32), r.astype(np.float32), np.array([False, True])),
+    ]:
+        other = helplab.Domain.from_arrays(args[0], args[1], terminal=args[2])
+        for a, b in zip(other.to_arrays(), reference.to_arrays()):
+            np.testing.assert_array_equal(a, b)

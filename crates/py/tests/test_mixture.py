@@ -223,3 +223,12 @@ def test_scikit_learn_clone_pipeline_and_grid_search():
     assert isinstance(search.best_estimator_, helplab.GaussianMixture)
     assert np.isfinite(search.score(x))
     assert sklearn.base.is_outlier_detector(gm) is False
+
+
+def test_gmr_far_from_every_component_raises_instead_of_returning_nan():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(200, 2))
+    gmr = helplab.GMR(helplab.GaussianMixture(2, random_state=0).fit(x))
+    gmr.predict(np.array([[0.5]]), [0])
+    with pytest.raises(ValueError, match="too far from every component"):
+        gmr.predict(np.array([[0.5], [1e300]]), [0])
