@@ -232,3 +232,16 @@ def test_the_robot_taxis_mbp_agent_runs_as_on_the_command_line(helplab_cli, tmp_
         assert ours["final_value"] == pytest.approx(theirs["final_value"], abs=1e-9)
     with pytest.raises(ValueError, match="walls-given"):
         helplab.MBPAgent(env, setting="no-walls")
+
+
+def test_the_readmes_teacher_example_shows_learning(capsys):
+    import pathlib
+    import re
+
+    readme = (pathlib.Path(__file__).resolve().parents[3] / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", readme, re.S)
+    example = next(b for b in blocks if "class MyTeacher" in b)
+    exec(compile("import gymnasium as gym\nimport helplab\n" + example, "README.md", "exec"), {})
+    steps, traces = capsys.readouterr().out.split()[:2]
+    assert steps != "None" and int(steps) <= 5000 and int(traces) >= 1
+    assert f"{steps} {traces}: optimal after {steps} steps and {traces} traces" in example
