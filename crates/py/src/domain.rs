@@ -9,9 +9,7 @@ use help_mdp::{
     rng_from_seed, Environment, FactoredView, FeatureTable, ObjectView, Rng, TabularEnvironment, TabularMdp,
     TabularMdpBuilder,
 };
-use numpy::{
-    AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1, PyArrayLike2, PyArrayLike3, PyReadonlyArray1,
-};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1, PyArrayLike2, PyArrayLike3, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyTuple};
 use std::sync::Arc;
