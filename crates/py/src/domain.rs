@@ -9,7 +9,7 @@ use help_mdp::{
     rng_from_seed, Environment, FactoredView, FeatureTable, ObjectView, Rng, TabularEnvironment, TabularMdp,
     TabularMdpBuilder,
 };
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1, PyArrayLike2, PyArrayLike3, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyTuple};
 use std::sync::Arc;
@@ -42,6 +42,23 @@ impl DomainInner {
     /// The factored (DBN) view, for Factored R-Max.
     pub fn factored(&self) -> Option<&dyn FactoredView> {
         self.factored.as_deref().map(|v| v as &dyn FactoredView)
+    }
+
+    /// A ValueError unless `other` is this domain (the same object, or the same true MDP):
+    /// what a teacher or instructor made for one domain checks before a run on another.
+    pub fn check_same(&self, other: &DomainInner, what: &str) -> PyResult<()> {
+        if std::ptr::eq(self, other) || self.mdp == other.mdp {
+            return Ok(());
+        }
+        Err(value_error(format!(
+            "this {what} was made for {} ({} states, {} actions), not for the run's domain {} ({} states, {} actions): make it with the run's domain",
+            self.name,
+            self.mdp.n_states(),
+            self.mdp.n_actions(),
+            other.name,
+            other.mdp.n_states(),
+            other.mdp.n_actions()
+        )))
     }
 
     fn check(&self, state: usize, action: usize) -> PyResult<()> {
@@ -112,14 +129,20 @@ fn build(name: &str, params: &Option<Bound<'_, PyDict>>) -> PyResult<DomainInner
 #[pyclass(frozen, module = "helplab._core")]
 pub struct Domain {
     pub(crate) inner: Arc<DomainInner>,
+    /// The constructor call (`Domain(name, **params)` or `Domain.from_arrays(...)` with copies
+    /// of the arrays): a domain is pickled and copied as it.
+    recipe: Py<PyAny>,
 }
 
 #[pymethods]
 impl Domain {
     #[new]
     #[pyo3(signature = (name, **params))]
-    fn new(name: &str, params: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
-        Ok(Self { inner: Arc::new(build(name, &params)?) })
+    fn new(py: Python<'_>, name: &str, params: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
+        let inner = Arc::new(build(name, &params)?);
+        let kwargs = params.unwrap_or_else(|| PyDict::new(py)).copy()?;
+        let recipe = crate::partial(py.get_type::<Self>().as_any(), PyTuple::new(py, [name])?, &kwargs)?;
+        Ok(Self { inner, recipe })
     }
 
     /// A user's own MDP: `transitions[s, a, s2]` probabilities, `rewards[s, a]` (or
@@ -128,10 +151,11 @@ impl Domain {
     #[staticmethod]
     #[pyo3(signature = (transitions, rewards, terminal=None, start=None, gamma=0.95, name="tabular".to_string()))]
     fn from_arrays(
-        transitions: PyReadonlyArray3<'_, f64>,
+        py: Python<'_>,
+        transitions: PyArrayLike3<'_, f64, AllowTypeChange>,
         rewards: &Bound<'_, PyAny>,
-        terminal: Option<PyReadonlyArray1<'_, bool>>,
-        start: Option<PyReadonlyArray1<'_, f64>>,
+        terminal: Option<PyArrayLike1<'_, bool, AllowTypeChange>>,
+        start: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
         gamma: f64,
         name: String,
     ) -> PyResult<Self> {
@@ -143,14 +167,14 @@ impl Domain {
             )));
         }
         let reward_at: Box<dyn Fn(usize, usize, usize) -> f64> =
-            if let Ok(r) = rewards.extract::<PyReadonlyArray2<'_, f64>>() {
+            if let Ok(r) = rewards.extract::<PyArrayLike2<'_, f64, AllowTypeChange>>() {
                 let r = r.as_array().to_owned();
                 if r.dim() != (n_states, n_actions) {
                     return Err(value_error(format!("rewards has shape {:?}: give (S, A) or (S, A, S)", r.dim())));
                 }
                 Box::new(move |s, a, _| r[[s, a]])
             } else {
-                let r = rewards.extract::<PyReadonlyArray3<'_, f64>>()?.as_array().to_owned();
+                let r = rewards.extract::<PyArrayLike3<'_, f64, AllowTypeChange>>()?.as_array().to_owned();
                 if r.dim() != (n_states, n_actions, n_states) {
                     return Err(value_error(format!("rewards has shape {:?}: give (S, A) or (S, A, S)", r.dim())));
                 }
@@ -174,7 +198,7 @@ impl Domain {
                 }
             }
         }
-        match start {
+        match &start {
             Some(start) => {
                 for (s, &prob) in start.as_array().iter().enumerate() {
                     if prob != 0.0 {
@@ -189,7 +213,15 @@ impl Domain {
         }
         let mdp = builder.build().map_err(value_error)?;
         help_mdp::Discount::new(gamma).map_err(value_error)?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("terminal", terminal.into_pyarray(py))?;
+        kwargs.set_item("start", start.map(|s| s.as_array().to_owned().into_pyarray(py)))?;
+        kwargs.set_item("gamma", gamma)?;
+        kwargs.set_item("name", &name)?;
+        let args = PyTuple::new(py, [p.to_owned().into_pyarray(py).into_any(), rewards.call_method0("copy")?])?;
+        let recipe = crate::partial(&py.get_type::<Self>().getattr("from_arrays")?, args, &kwargs)?;
         Ok(Self {
+            recipe,
             inner: Arc::new(DomainInner {
                 name,
                 world: None,
@@ -323,6 +355,11 @@ impl Domain {
         Ok(self.inner.action_mask(state).into_pyarray(py))
     }
 
+    /// Pickling and copying: the domain is rebuilt by its constructor call.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> (Py<PyAny>, Bound<'py, PyTuple>) {
+        (self.recipe.clone_ref(py), PyTuple::empty(py))
+    }
+
     fn __repr__(&self) -> String {
         format!("Domain({:?}: {} states, {} actions)", self.inner.name, self.n_states(), self.n_actions())
     }
@@ -333,6 +370,8 @@ impl Domain {
 /// action for it is ignored and whose reward for it is 0.
 #[pyclass(module = "helplab._core")]
 pub struct VectorStepper {
+    /// The Domain object (pickled with the stepper).
+    domain_object: Py<Domain>,
     domain: Arc<DomainInner>,
     rng: Rng,
     states: Vec<usize>,
@@ -345,12 +384,18 @@ pub struct VectorStepper {
 impl VectorStepper {
     #[new]
     #[pyo3(signature = (domain, num_envs, max_episode_steps=None, seed=0))]
-    fn new(domain: &Domain, num_envs: usize, max_episode_steps: Option<usize>, seed: u64) -> PyResult<Self> {
+    fn new(domain: &Bound<'_, Domain>, num_envs: usize, max_episode_steps: Option<usize>, seed: u64) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(value_error("num_envs must be at least 1"));
         }
+        if max_episode_steps == Some(0) {
+            return Err(value_error("max_episode_steps must be at least 1 (or None: no limit)"));
+        }
+        // A state, a step count and an end flag per copy, and the arrays a step returns.
+        crate::check_allocation(num_envs, 40, &format!("VectorStepper with {num_envs} environments"))?;
         Ok(Self {
-            domain: domain.inner.clone(),
+            domain_object: domain.clone().unbind(),
+            domain: domain.get().inner.clone(),
             rng: rng_from_seed(seed),
             states: vec![0; num_envs],
             elapsed: vec![0; num_envs],
@@ -363,6 +408,40 @@ impl VectorStepper {
     #[getter]
     fn num_envs(&self) -> usize {
         self.states.len()
+    }
+
+    /// Pickling and copying: rebuilt with the same domain, then `__setstate__` restores the
+    /// generator's position and every copy's state.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Py<Domain>, usize, Option<usize>), Bound<'py, PyTuple>)> {
+        let rng = (self.rng.get_seed().to_vec(), self.rng.get_stream(), self.rng.get_word_pos());
+        let state = (rng, self.states.clone(), self.elapsed.clone(), self.ended.clone()).into_pyobject(py)?;
+        let args = (self.domain_object.clone_ref(py), self.states.len(), self.max_episode_steps);
+        Ok((py.get_type::<Self>().into_any(), args, state))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn __setstate__(&mut self, state: ((Vec<u8>, u64, u128), Vec<usize>, Vec<usize>, Vec<bool>)) -> PyResult<()> {
+        let ((seed, stream, word_pos), states, elapsed, ended) = state;
+        let n = self.states.len();
+        let seed: [u8; 32] = seed.try_into().map_err(|_| value_error("a VectorStepper state has a 32-byte seed"))?;
+        if states.len() != n || elapsed.len() != n || ended.len() != n {
+            return Err(value_error(format!("a VectorStepper state for {n} environments has {} states", states.len())));
+        }
+        if let Some(&bad) = states.iter().find(|&&s| s >= self.domain.mdp.n_states()) {
+            return Err(value_error(help_mdp::MdpError::StateOutOfRange {
+                state: bad,
+                n_states: self.domain.mdp.n_states(),
+            }));
+        }
+        self.rng = <Rng as rand::SeedableRng>::from_seed(seed);
+        self.rng.set_stream(stream);
+        self.rng.set_word_pos(word_pos);
+        (self.states, self.elapsed, self.ended) = (states, elapsed, ended);
+        Ok(())
     }
 
     /// Resets every copy (restarting the generator from `seed` when one is given); returns the states.

@@ -13,6 +13,7 @@ vector environments do by default).
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import gymnasium as gym
@@ -81,6 +82,8 @@ class HelpEnv(gym.Env):
         return self.s, self._info(1.0)
 
     def step(self, action):
+        if not self.action_space.contains(action):
+            raise ValueError(f"{action!r} ({type(action)}) invalid: the action must be in {self.action_space}")
         s, reward, terminated, prob = self.domain.step(self.s, int(action), self.np_random.random())
         self.s = s
         self.lastaction = int(action)
@@ -94,9 +97,23 @@ class HelpEnv(gym.Env):
 
 
 class TaxiEnv(HelpEnv):
-    """The 5x5 Taxi with Gymnasium Taxi-v3's dynamics, state encoding, ``P`` and action mask."""
+    """The 5x5 Taxi with Gymnasium Taxi-v4's (and the retired Taxi-v3's) deterministic dynamics,
+    state encoding, ``P`` and action mask. Taxi-v4's ``is_rainy`` and ``fickle_passenger`` are
+    not modelled: asking for them raises ValueError rather than giving other dynamics."""
 
-    def __init__(self, render_mode: str | None = None):
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        is_rainy: bool = False,
+        fickle_passenger: bool = False,
+        rainy_probability: float = 0.8,
+        fickle_probability: float = 0.3,
+    ):
+        if is_rainy or fickle_passenger:
+            raise ValueError(
+                "is_rainy and fickle_passenger are not modelled by helplab's Taxi (deterministic): "
+                "use Gymnasium's own Taxi-v4 for them"
+            )
         super().__init__(Domain("taxi"), render_mode, action_mask=True)
 
 
@@ -115,7 +132,7 @@ class CombinationLockEnv(HelpEnv):
         params: dict[str, Any] = {"n": n}
         if combination is not None:
             params["combination"] = [(int(i), bool(v)) for i, v in combination]
-        elif k is not None:
+        if k is not None:
             params["k"] = k
         super().__init__(Domain("lock", **params), render_mode)
 
@@ -152,37 +169,65 @@ class HelpVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._core = VectorStepper(domain, num_envs, max_episode_steps)
+        self._was_reset = False
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if seed is not None:
             self._np_random, self._np_random_seed = gym.utils.seeding.np_random(seed)
             self.action_space.seed(seed)
-        draw = None if seed is None else int(self.np_random.integers(2**63))
+        # The first reset without a seed draws one from fresh entropy (`np_random` is seeded so);
+        # later unseeded resets carry on with the generator.
+        draw = int(self.np_random.integers(2**63)) if seed is not None or not self._was_reset else None
+        self._was_reset = True
         return self._core.reset(draw), {}
 
     def step(self, actions):
+        if not self._was_reset:
+            raise gym.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
+        if not self.action_space.contains(actions):
+            raise ValueError(f"{actions!r} ({type(actions)}) invalid: the actions must be in {self.action_space}")
         obs, rewards, terminated, truncated = self._core.step(np.asarray(actions, dtype=np.int64))
         return obs, rewards, terminated, truncated, {}
 
 
-def _vector(make_domain, max_episode_steps):
-    def entry(num_envs: int = 1, max_episode_steps: int | None = max_episode_steps, **kwargs):
-        return HelpVectorEnv(make_domain(**kwargs), num_envs, max_episode_steps)
+def _vector_entry(make_domain, default_steps, num_envs: int = 1, **kwargs):
+    steps = kwargs.pop("max_episode_steps", default_steps)
+    return HelpVectorEnv(make_domain(**kwargs), num_envs, steps)
 
-    return entry
+
+def _vector(make_domain, max_episode_steps):
+    # A partial of module-level functions, so that an environment's spec pickles.
+    return functools.partial(_vector_entry, make_domain, max_episode_steps)
 
 
 def _lock_domain(n: int = 6, k: int | None = None, combination=None) -> Domain:
     return CombinationLockEnv(n=n, k=k, combination=combination).domain
 
 
+def _taxi_domain() -> Domain:
+    return Domain("taxi")
+
+
+def _taxi10_domain() -> Domain:
+    return Domain("taxi10")
+
+
+def _robot_taxi_domain(heading_slip: float = 0.0) -> Domain:
+    return Domain("robot-taxi", heading_slip=heading_slip)
+
+
+def _highway_domain(n_cars: int = 2) -> Domain:
+    return Domain("highway", n_cars=n_cars)
+
+
 # id, environment class, domain for the vectorised form, steps before truncation
 _ENVS = [
-    ("helplab/Taxi-v3", TaxiEnv, lambda: Domain("taxi"), 200),
-    ("helplab/Taxi10x10-v0", Taxi10x10Env, lambda: Domain("taxi10"), 500),
+    ("helplab/Taxi-v4", TaxiEnv, _taxi_domain, 200),
+    ("helplab/Taxi-v3", TaxiEnv, _taxi_domain, 200),
+    ("helplab/Taxi10x10-v0", Taxi10x10Env, _taxi10_domain, 500),
     ("helplab/CombinationLock-v0", CombinationLockEnv, _lock_domain, 200),
-    ("helplab/RobotTaxi-v0", RobotTaxiEnv, lambda heading_slip=0.0: Domain("robot-taxi", heading_slip=heading_slip), 200),
-    ("helplab/Highway-v0", HighwayEnv, lambda n_cars=2: Domain("highway", n_cars=n_cars), 200),
+    ("helplab/RobotTaxi-v0", RobotTaxiEnv, _robot_taxi_domain, 200),
+    ("helplab/Highway-v0", HighwayEnv, _highway_domain, 200),
 ]
 
 for _id, _cls, _domain, _steps in _ENVS:
