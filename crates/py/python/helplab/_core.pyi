@@ -264,6 +264,7 @@ class TaskModel:
         components: int | Literal["auto"] | None = None,
         alignment: Literal["resample", "dtw", "landmarks"] | None = None,
         key_points: bool = False,
+        model: Literal["per-frame", "tp-gmm"] = "per-frame",
     ) -> TaskModel: ...
     @staticmethod
     def from_json(text: str) -> TaskModel: ...
