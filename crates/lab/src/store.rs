@@ -46,6 +46,15 @@ pub struct SessionRow {
     pub consent: bool,
     /// Which of the participant's sessions this is, from 1 (repeated trials).
     pub trial: usize,
+    /// The recruitment platform's identifiers of the participant, as stored (given or hashed;
+    /// a JSON object, null when they came without any).
+    pub identifiers: serde_json::Value,
+    /// Where the participant is: active, completed, withdrawn or failed-check.
+    pub status: String,
+    /// A within-subject participant's conditions in their order (empty between subjects).
+    pub order: Vec<String>,
+    /// Where this session's condition is in `order`, from 1 (none between subjects).
+    pub position: Option<usize>,
 }
 
 /// One stored event.
@@ -113,6 +122,14 @@ CREATE TABLE IF NOT EXISTS settings (
     key TEXT PRIMARY KEY,
     value TEXT NOT NULL
 );
+CREATE TABLE IF NOT EXISTS deletions (
+    id INTEGER PRIMARY KEY,
+    study_id INTEGER NOT NULL REFERENCES studies(id),
+    reason TEXT NOT NULL,
+    sessions INTEGER NOT NULL,
+    events INTEGER NOT NULL,
+    deleted_at_ms INTEGER NOT NULL
+);
 CREATE TABLE IF NOT EXISTS events (
     session_id INTEGER NOT NULL REFERENCES sessions(id),
     seq INTEGER NOT NULL,
@@ -126,7 +143,8 @@ const SESSION_SELECT: &str = "
 SELECT s.id, p.pseudonym, p.id, st.name, c.name, s.kind, s.config, s.seed, s.created_at_ms, s.ended_at_ms,
        (SELECT COUNT(*) FROM events e WHERE e.session_id = s.id),
        EXISTS (SELECT 1 FROM consents k WHERE k.participant_id = p.id),
-       (SELECT COUNT(*) FROM sessions t WHERE t.participant_id = s.participant_id AND t.id <= s.id)
+       (SELECT COUNT(*) FROM sessions t WHERE t.participant_id = s.participant_id AND t.id <= s.id),
+       p.identifiers, p.status, p.condition_order
 FROM sessions s
 JOIN participants p ON p.id = s.participant_id
 JOIN conditions c ON c.id = s.condition_id
@@ -148,7 +166,58 @@ fn session_row(row: &rusqlite::Row<'_>) -> rusqlite::Result<SessionRow> {
         n_events: row.get(10)?,
         consent: row.get(11)?,
         trial: row.get::<_, i64>(12)? as usize,
+        identifiers: json_column(row.get::<_, Option<String>>(13)?)?,
+        status: row.get(14)?,
+        order: match json_column(row.get::<_, Option<String>>(15)?)? {
+            serde_json::Value::Null => Vec::new(),
+            v => serde_json::from_value(v).map_err(|e| {
+                rusqlite::Error::FromSqlConversionFailure(15, rusqlite::types::Type::Text, Box::new(e))
+            })?,
+        },
+        position: None,
     })
+    .map(|mut r: SessionRow| {
+        r.position = r.order.iter().position(|c| *c == r.condition).map(|i| i + 1);
+        r
+    })
+}
+
+fn json_column(text: Option<String>) -> rusqlite::Result<serde_json::Value> {
+    match text {
+        None => Ok(serde_json::Value::Null),
+        Some(t) => serde_json::from_str(&t)
+            .map_err(|e| rusqlite::Error::FromSqlConversionFailure(0, rusqlite::types::Type::Text, Box::new(e))),
+    }
+}
+
+/// Columns added to `participants` after its first version, added to an older database on open.
+const PARTICIPANT_COLUMNS: &[(&str, &str)] = &[
+    ("platform_id", "TEXT"),
+    ("identifiers", "TEXT"),
+    ("status", "TEXT NOT NULL DEFAULT 'active'"),
+    ("condition_order", "TEXT"),
+];
+
+/// A new participant as the store takes it.
+#[derive(Debug, Clone, Default)]
+pub struct NewParticipant<'a> {
+    /// The pseudonym.
+    pub pseudonym: &'a str,
+    /// The identifier that makes a platform's participant unique in the study, as stored.
+    pub platform_id: Option<&'a str>,
+    /// Every identifier the platform gave, as stored (a JSON object).
+    pub identifiers: Option<&'a serde_json::Value>,
+    /// A within-subject participant's conditions in order.
+    pub order: &'a [String],
+}
+
+/// What a deletion removed (and what its record keeps: counts, never who).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Deleted {
+    /// Sessions removed.
+    pub sessions: i64,
+    /// Events (inputs and answers) removed.
+    pub events: i64,
 }
 
 impl Store {
@@ -169,6 +238,20 @@ impl Store {
         // commits on power loss). Human inputs come a few a second; the sync costs nothing there.
         conn.execute_batch("PRAGMA synchronous = FULL; PRAGMA foreign_keys = ON;")?;
         conn.execute_batch(SCHEMA)?;
+        for (column, kind) in PARTICIPANT_COLUMNS {
+            let present: bool = conn.query_row(
+                "SELECT EXISTS (SELECT 1 FROM pragma_table_info('participants') WHERE name = ?1)",
+                [column],
+                |r| r.get(0),
+            )?;
+            if !present {
+                conn.execute_batch(&format!("ALTER TABLE participants ADD COLUMN {column} {kind}"))?;
+            }
+        }
+        conn.execute_batch(
+            "CREATE UNIQUE INDEX IF NOT EXISTS participants_platform ON participants (study_id, platform_id)
+             WHERE platform_id IS NOT NULL",
+        )?;
         Ok(Self { conn })
     }
 
@@ -216,11 +299,146 @@ impl Store {
 
     /// A new participant of a study with the given pseudonym; returns its id.
     pub fn create_participant(&self, study_id: i64, pseudonym: &str) -> anyhow::Result<i64> {
+        self.add_participant(study_id, &NewParticipant { pseudonym, ..NewParticipant::default() })
+    }
+
+    /// A new participant with a platform's identifiers and a within-subject order; returns its id.
+    pub fn add_participant(&self, study_id: i64, p: &NewParticipant<'_>) -> anyhow::Result<i64> {
+        let order = if p.order.is_empty() { None } else { Some(serde_json::to_string(p.order)?) };
         self.conn.execute(
-            "INSERT INTO participants (pseudonym, study_id, created_at_ms) VALUES (?1, ?2, ?3)",
-            params![pseudonym, study_id, now_ms()],
+            "INSERT INTO participants (pseudonym, study_id, created_at_ms, platform_id, identifiers, condition_order)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+            params![p.pseudonym, study_id, now_ms(), p.platform_id, p.identifiers.map(|v| v.to_string()), order],
         )?;
         Ok(self.conn.last_insert_rowid())
+    }
+
+    /// The participant of a study whose platform identifier (as stored) is `platform_id`.
+    pub fn participant_by_platform_id(&self, study_id: i64, platform_id: &str) -> anyhow::Result<Option<i64>> {
+        Ok(self
+            .conn
+            .query_row(
+                "SELECT id FROM participants WHERE study_id = ?1 AND platform_id = ?2",
+                params![study_id, platform_id],
+                |r| r.get(0),
+            )
+            .optional()?)
+    }
+
+    /// A participant's sessions, oldest first.
+    pub fn sessions_of(&self, participant_id: i64) -> anyhow::Result<Vec<SessionRow>> {
+        let sql = format!("{SESSION_SELECT} WHERE s.participant_id = ?1 ORDER BY s.id");
+        let mut stmt = self.conn.prepare(&sql)?;
+        let rows = stmt.query_map([participant_id], session_row)?.collect::<Result<Vec<_>, _>>()?;
+        Ok(rows)
+    }
+
+    /// Sets where a participant is (active, completed, withdrawn, failed-check).
+    pub fn set_status(&self, participant_id: i64, status: &str) -> anyhow::Result<()> {
+        self.conn.execute("UPDATE participants SET status = ?2 WHERE id = ?1", params![participant_id, status])?;
+        Ok(())
+    }
+
+    /// Participants of a study so far, and of them those with a session in each given condition.
+    pub fn participants_per_condition(&self, study_id: i64, condition_ids: &[i64]) -> anyhow::Result<(i64, Vec<i64>)> {
+        let all = self.conn.query_row("SELECT COUNT(*) FROM participants WHERE study_id = ?1", [study_id], |r| r.get(0))?;
+        let mut stmt =
+            self.conn.prepare_cached("SELECT COUNT(DISTINCT participant_id) FROM sessions WHERE condition_id = ?1")?;
+        let per = condition_ids.iter().map(|id| Ok(stmt.query_row([id], |r| r.get(0))?)).collect::<anyhow::Result<_>>()?;
+        Ok((all, per))
+    }
+
+    /// Participants of a study given a within-subject order so far.
+    pub fn ordered_participants(&self, study_id: i64) -> anyhow::Result<i64> {
+        Ok(self.conn.query_row(
+            "SELECT COUNT(*) FROM participants WHERE study_id = ?1 AND condition_order IS NOT NULL",
+            [study_id],
+            |r| r.get(0),
+        )?)
+    }
+
+    /// Removes a participant and everything of theirs (consent, sessions, every event and answer)
+    /// and records that a deletion happened (the study, the reason, the counts: nothing of who).
+    /// Then the WAL is checkpointed and truncated and the file vacuumed, so the removed rows are
+    /// left neither in the database file's free pages nor in the -wal file (`secure_delete`
+    /// also overwrites them as they are freed). Nobody else's rows are touched.
+    pub fn delete_participant(&mut self, participant_id: i64, reason: &str) -> anyhow::Result<Deleted> {
+        self.conn.execute_batch("PRAGMA secure_delete = ON")?;
+        let tx = self.conn.transaction()?;
+        let study_id: i64 = tx
+            .query_row("SELECT study_id FROM participants WHERE id = ?1", [participant_id], |r| r.get(0))
+            .optional()?
+            .ok_or_else(|| anyhow::anyhow!("no participant {participant_id}"))?;
+        let sessions = "SELECT id FROM sessions WHERE participant_id = ?1";
+        let events = tx.execute(&format!("DELETE FROM events WHERE session_id IN ({sessions})"), [participant_id])?;
+        let n_sessions = tx.execute("DELETE FROM sessions WHERE participant_id = ?1", [participant_id])?;
+        tx.execute("DELETE FROM consents WHERE participant_id = ?1", [participant_id])?;
+        tx.execute("DELETE FROM participants WHERE id = ?1", [participant_id])?;
+        let deleted = Deleted { sessions: n_sessions as i64, events: events as i64 };
+        tx.execute(
+            "INSERT INTO deletions (study_id, reason, sessions, events, deleted_at_ms) VALUES (?1, ?2, ?3, ?4, ?5)",
+            params![study_id, reason, deleted.sessions, deleted.events, now_ms()],
+        )?;
+        tx.commit()?;
+        self.compact()?;
+        Ok(deleted)
+    }
+
+    /// Copies every WAL frame into the database file and truncates the WAL, rebuilds the file
+    /// without free pages (VACUUM), and truncates the WAL VACUUM wrote again. Fails if a reader
+    /// kept a frame from being checkpointed.
+    fn compact(&self) -> anyhow::Result<()> {
+        let checkpoint = || -> anyhow::Result<()> {
+            let busy: i64 = self.conn.query_row("PRAGMA wal_checkpoint(TRUNCATE)", [], |r| r.get(0))?;
+            if busy != 0 {
+                anyhow::bail!("the WAL could not be checkpointed (another connection is reading): try again");
+            }
+            Ok(())
+        };
+        checkpoint()?;
+        self.conn.execute_batch("VACUUM")?;
+        checkpoint()
+    }
+
+    /// The deletions recorded: (study, reason, sessions, events, when), oldest first.
+    pub fn deletions(&self) -> anyhow::Result<Vec<serde_json::Value>> {
+        let mut stmt = self.conn.prepare(
+            "SELECT st.name, d.reason, d.sessions, d.events, d.deleted_at_ms FROM deletions d
+             JOIN studies st ON st.id = d.study_id ORDER BY d.id",
+        )?;
+        let rows = stmt
+            .query_map([], |r| {
+                Ok(serde_json::json!({"study": r.get::<_, String>(0)?, "reason": r.get::<_, String>(1)?,
+                    "sessions": r.get::<_, i64>(2)?, "events": r.get::<_, i64>(3)?, "deleted_at_ms": r.get::<_, i64>(4)?}))
+            })?
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(rows)
+    }
+
+    /// Copies the database to `out` with SQLite's online backup (a consistent copy while a
+    /// server writes to it), through a temporary file renamed into place.
+    pub fn backup(&self, out: &Path) -> anyhow::Result<()> {
+        let dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let name = out.file_name().ok_or_else(|| anyhow::anyhow!("{} names no file", out.display()))?;
+        let tmp = dir.join(format!(".{}.{}.tmp", name.to_string_lossy(), std::process::id()));
+        let _ = std::fs::remove_file(&tmp);
+        let copied = (|| -> anyhow::Result<()> {
+            let mut dst = Connection::open(&tmp)?;
+            {
+                let backup = rusqlite::backup::Backup::new(&self.conn, &mut dst)?;
+                backup.run_to_completion(256, std::time::Duration::from_millis(5), None)?;
+            }
+            // One file, no journal beside it: the copy is whole when renamed.
+            dst.query_row("PRAGMA journal_mode = DELETE", [], |_| Ok(()))?;
+            drop(dst);
+            std::fs::File::open(&tmp)?.sync_all()?;
+            std::fs::rename(&tmp, out)?;
+            Ok(())
+        })();
+        if copied.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        copied.with_context(|| format!("cannot back up the database to {}", out.display()))
     }
 
     /// The participant of a study with this pseudonym, and the condition of their latest session.

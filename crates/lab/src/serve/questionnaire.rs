@@ -60,6 +60,9 @@ pub struct Item {
     /// What it takes.
     #[serde(flatten)]
     pub kind: ItemKind,
+    /// An attention check's required answer (never sent to the page): another answer fails it.
+    #[serde(skip)]
+    pub required: Option<AnswerValue>,
 }
 
 /// A questionnaire: a name and its items.
@@ -91,6 +94,9 @@ struct RawItem {
     points: Option<u32>,
     #[serde(default)]
     text: Option<String>,
+    /// An attention check: the one answer that passes (a Likert point, or a text).
+    #[serde(default)]
+    required: Option<AnswerValue>,
 }
 
 /// The six scales of the NASA Task Load Index (Hart and Staveland 1988), as raw TLX: each 0 to
@@ -100,6 +106,7 @@ fn nasa_tlx() -> Vec<Item> {
         id: id.into(),
         prompt: prompt.into(),
         kind: ItemKind::Scale { min: 0.0, max: 100.0, step: 5.0, low: low.into(), high: high.into() },
+        required: None,
     };
     vec![
         scale("mental", "Mental demand: how mentally demanding was the task?", "very low", "very high"),
@@ -153,7 +160,12 @@ impl RawQuestionnaire {
             if raw.id.trim().is_empty() || items.iter().any(|i: &Item| i.id == raw.id) {
                 return Err(bad(format!("item ids must be given and unique ({:?})", raw.id)));
             }
-            items.push(Item { id: raw.id, prompt, kind });
+            let item = Item { id: raw.id, prompt, kind, required: None };
+            if let Some(required) = &raw.required {
+                check_answer(&[Questionnaire { name: name.clone(), items: vec![item.clone()] }], &name, &item.id, required)
+                    .map_err(|e| bad(format!("item {:?}: required = {required:?}: {e}", item.id)))?;
+            }
+            items.push(Item { required: raw.required, ..item });
         }
         if items.is_empty() {
             return Err(bad("give items = [...] or nasa_tlx = true".into()));
@@ -222,6 +234,14 @@ pub fn check_answer(all: &[Questionnaire], questionnaire: &str, item: &str, valu
         (ItemKind::Text, _) => out("text".into()),
         (_, _) => out("a number".into()),
     }
+}
+
+/// Whether an answer fails an attention check: the item requires another answer.
+pub fn fails_check(all: &[Questionnaire], questionnaire: &str, item: &str, value: &AnswerValue) -> bool {
+    all.iter()
+        .filter(|q| q.name == questionnaire)
+        .flat_map(|q| &q.items)
+        .any(|i| i.id == item && i.required.as_ref().is_some_and(|r| r != value))
 }
 
 /// The ids of the NASA-TLX scales.

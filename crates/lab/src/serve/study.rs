@@ -20,6 +20,24 @@
 //! interaction_budget = 300
 //! ```
 //!
+//! An online study adds (every table optional):
+//!
+//! ```toml
+//! [recruitment]                      # the study link /join/KEY that a platform posts
+//! id_parameter = "pid"               # the URL parameter naming a participant (default PROLIFIC_PID, then workerId)
+//! hash_identifiers = true            # store the platform's identifiers as SHA-256, not as given
+//! cap_per_condition = 20             # participants per condition; then the link says the study is full
+//! [completion]
+//! code = "C1234ABC"                  # shown when the participant has finished
+//! redirect = "https://app.prolific.com/submissions/complete?cc={code}"   # a link there instead, {code} filled in
+//! withdrawn_code = "CWITHDRAWN"      # for a withdrawal (none if not given)
+//! failed_check_code = "CFAILED"      # for a failed attention check (none if not given)
+//! end_on_failed_check = true         # a failed attention check ends the participation
+//! [design]
+//! within = true                      # each participant does every condition, in an order from:
+//! counterbalance = "latin-square"    # a balanced Latin square, or "permutations" (all orders)
+//! ```
+//!
 //! Every key of a condition is a field of [`SessionConfig`]; unknown keys are refused.
 //! `[[questionnaires]]` (module `questionnaire`) are shown when a session ends.
 
@@ -50,6 +68,104 @@ pub struct StudyFile {
     pub conditions: Vec<Condition>,
     /// The questionnaires shown when a session ends (none if not declared).
     pub questionnaires: Vec<super::questionnaire::Questionnaire>,
+    /// How the study link takes arrivals.
+    pub recruitment: Recruitment,
+    /// What a participant is given at the end.
+    pub completion: Completion,
+    /// A within-subject design's orders of conditions (empty: between subjects).
+    pub orders: Vec<Vec<usize>>,
+}
+
+/// `[recruitment]` (module doc).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Recruitment {
+    /// The URL parameter naming a participant besides Prolific's and MTurk's.
+    #[serde(default)]
+    pub id_parameter: Option<String>,
+    /// Whether identifiers are stored as SHA-256.
+    #[serde(default)]
+    pub hash_identifiers: bool,
+    /// Participants per condition at most.
+    #[serde(default)]
+    pub cap_per_condition: Option<u32>,
+}
+
+/// `[completion]` (module doc).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Completion {
+    /// The code of a participant who finished.
+    #[serde(default)]
+    pub code: Option<String>,
+    /// The platform's completion address, `{code}` replaced by the code.
+    #[serde(default)]
+    pub redirect: Option<String>,
+    /// The code of a participant who withdrew.
+    #[serde(default)]
+    pub withdrawn_code: Option<String>,
+    /// The code of a participant who failed an attention check.
+    #[serde(default)]
+    pub failed_check_code: Option<String>,
+    /// Whether a failed attention check ends the participation.
+    #[serde(default)]
+    pub end_on_failed_check: bool,
+}
+
+impl Completion {
+    /// What the page shows for an outcome (`completed`, `withdrawn`, `failed-check`): the code,
+    /// and the redirect address with it, if the study names them.
+    pub fn for_outcome(&self, outcome: &str) -> serde_json::Value {
+        let code = match outcome {
+            "completed" => self.code.as_ref(),
+            "withdrawn" => self.withdrawn_code.as_ref(),
+            _ => self.failed_check_code.as_ref(),
+        };
+        let redirect = match (code, &self.redirect) {
+            (Some(code), Some(url)) => Some(url.replace("{code}", code)),
+            _ => None,
+        };
+        serde_json::json!({"outcome": outcome, "code": code, "redirect": redirect})
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDesign {
+    #[serde(default)]
+    within: bool,
+    #[serde(default)]
+    counterbalance: Option<String>,
+}
+
+/// Every order of `n` conditions, in lexicographic order.
+pub fn permutations(n: usize) -> Vec<Vec<usize>> {
+    if n == 0 {
+        return vec![Vec::new()];
+    }
+    let mut out = Vec::new();
+    for first in 0..n {
+        for rest in permutations(n - 1) {
+            let mut order = vec![first];
+            order.extend(rest.into_iter().map(|c| if c >= first { c + 1 } else { c }));
+            out.push(order);
+        }
+    }
+    out
+}
+
+/// A balanced Latin square of `n` conditions (Williams 1949): every condition once at each
+/// position and, across the rows, every condition immediately followed by every other equally
+/// often. Its rows are 0, 1, n-1, 2, n-2, ... shifted by the row; for an odd `n` they are
+/// followed by their reverses (2n rows), which balances the carry-over.
+pub fn balanced_latin_square(n: usize) -> Vec<Vec<usize>> {
+    let first: Vec<usize> = (0..n).map(|j| if j % 2 == 1 { j.div_ceil(2) } else { (n - j / 2) % n }).collect();
+    let mut rows: Vec<Vec<usize>> = (0..n).map(|r| first.iter().map(|c| (c + r) % n).collect()).collect();
+    if n % 2 == 1 {
+        let reversed: Vec<Vec<usize>> = rows.iter().map(|r| r.iter().rev().copied().collect()).collect();
+        rows.extend(reversed);
+    }
+    rows
 }
 
 #[derive(Deserialize)]
@@ -63,6 +179,12 @@ struct RawStudy {
     conditions: Vec<toml::Table>,
     #[serde(default)]
     questionnaires: Vec<super::questionnaire::RawQuestionnaire>,
+    #[serde(default)]
+    recruitment: Recruitment,
+    #[serde(default)]
+    completion: Completion,
+    #[serde(default)]
+    design: Option<RawDesign>,
 }
 
 impl StudyFile {
@@ -141,12 +263,44 @@ study = "demonstration"
                 )));
             }
         }
+        let orders = match raw.design {
+            Some(RawDesign { within: true, counterbalance }) => match counterbalance.as_deref() {
+                Some("latin-square") | None => balanced_latin_square(conditions.len()),
+                Some("permutations") if conditions.len() <= 6 => permutations(conditions.len()),
+                Some("permutations") => {
+                    return Err(bad_input(
+                        "study file: design: all permutations of more than 6 conditions are too many: use counterbalance = \"latin-square\"",
+                    ))
+                }
+                Some(other) => {
+                    return Err(bad_input(format!(
+                        "study file: design: counterbalance = {other:?}: give \"latin-square\" or \"permutations\""
+                    )))
+                }
+            },
+            Some(RawDesign { within: false, counterbalance: Some(_) }) => {
+                return Err(bad_input("study file: design: counterbalance needs within = true"))
+            }
+            _ => Vec::new(),
+        };
+        if raw.recruitment.cap_per_condition == Some(0) {
+            return Err(bad_input("study file: recruitment: cap_per_condition = 0 admits nobody: give 1 or more"));
+        }
+        if raw.recruitment.id_parameter.as_ref().is_some_and(|p| p.trim().is_empty()) {
+            return Err(bad_input("study file: recruitment: id_parameter must name a URL parameter"));
+        }
+        if raw.completion.redirect.as_ref().is_some_and(|r| !r.starts_with("https://") && !r.starts_with("http://")) {
+            return Err(bad_input("study file: completion: redirect must be an http(s) address"));
+        }
         Ok(Self {
             name: raw.name,
             consent: raw.consent.filter(|c| !c.trim().is_empty()),
             allowed_origins: raw.allowed_origins,
             conditions,
             questionnaires,
+            recruitment: raw.recruitment,
+            completion: raw.completion,
+            orders,
         })
     }
 }
@@ -154,6 +308,48 @@ study = "demonstration"
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each condition once per position, and every ordered pair of neighbours equally often.
+    #[test]
+    fn the_latin_square_is_balanced_and_permutations_are_every_order() {
+        for n in 2..=5 {
+            let rows = balanced_latin_square(n);
+            assert_eq!(rows.len(), if n % 2 == 0 { n } else { 2 * n });
+            for pos in 0..n {
+                let mut seen: Vec<usize> = rows.iter().map(|r| r[pos]).collect();
+                seen.sort_unstable();
+                seen.dedup();
+                assert_eq!(seen.len(), n, "n = {n}: every condition at position {pos}");
+            }
+            let mut pairs = std::collections::HashMap::new();
+            for r in &rows {
+                for w in r.windows(2) {
+                    *pairs.entry((w[0], w[1])).or_insert(0) += 1;
+                }
+            }
+            assert_eq!(pairs.len(), n * (n - 1), "n = {n}: every ordered pair follows once or twice");
+            assert!(pairs.values().all(|&k| k == pairs[&(0, 1)]), "n = {n}: {pairs:?}");
+        }
+        assert_eq!(permutations(3), [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]]);
+    }
+
+    #[test]
+    fn online_study_keys_are_read_and_checked() {
+        let base = "name = \"x\"\n[[conditions]]\nname = \"a\"\nstudy = \"demonstration\"\n[[conditions]]\nname = \"b\"\nstudy = \"demonstration\"\n";
+        let s = StudyFile::parse(&format!(
+            "{base}[recruitment]\nhash_identifiers = true\ncap_per_condition = 2\n[completion]\ncode = \"C1\"\nredirect = \"https://p.example/done?cc={{code}}\"\n[design]\nwithin = true\ncounterbalance = \"permutations\"\n"
+        ))
+        .unwrap();
+        assert!(s.recruitment.hash_identifiers);
+        assert_eq!(s.orders, [[0, 1], [1, 0]]);
+        assert_eq!(s.completion.for_outcome("completed")["redirect"], "https://p.example/done?cc=C1");
+        assert_eq!(s.completion.for_outcome("withdrawn")["code"], serde_json::Value::Null);
+        assert!(StudyFile::parse(base).unwrap().orders.is_empty(), "between subjects by default");
+        for bad in ["[design]\ncounterbalance = \"latin-square\"\n", "[design]\nwithin = true\ncounterbalance = \"magic\"\n",
+                    "[recruitment]\ncap_per_condition = 0\n", "[completion]\nredirect = \"ftp://x\"\n", "[recruitment]\nidparam = \"x\"\n"] {
+            assert!(StudyFile::parse(&format!("{base}{bad}")).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn the_built_in_study_has_a_condition_per_study() {
