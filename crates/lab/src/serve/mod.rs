@@ -43,6 +43,24 @@ use study::StudyFile;
 /// The setting under which the SHA-256 of the researcher token is stored.
 pub const RESEARCHER_TOKEN_KEY: &str = "researcher_token_sha256";
 
+/// The setting (then the study's name) holding the key of a study's link `/join/KEY`: not a
+/// secret (a platform posts it), so it is kept as it is and printed at every start.
+pub const JOIN_KEY_PREFIX: &str = "join_key:";
+/// The setting (then the study's name) holding whether the study link takes arrivals: open,
+/// paused or closed (open when never set).
+pub const STUDY_STATE_PREFIX: &str = "study_state:";
+/// What a study can be.
+pub const STUDY_STATES: [&str; 3] = ["open", "paused", "closed"];
+
+/// The recruitment platforms' URL parameters stored with a participant (Prolific's, then
+/// MTurk's); the first of `PROLIFIC_PID` and `workerId` given names the participant.
+pub const PLATFORM_PARAMETERS: [&str; 6] = ["PROLIFIC_PID", "STUDY_ID", "SESSION_ID", "workerId", "assignmentId", "hitId"];
+
+/// Whether a study link takes arrivals now (`open`, `paused`, `closed`).
+pub fn study_state(store: &Store, study: &str) -> anyhow::Result<String> {
+    Ok(store.setting(&format!("{STUDY_STATE_PREFIX}{study}"))?.unwrap_or_else(|| "open".into()))
+}
+
 /// Refused messages (bad JSON, unknown type, out of range, out of place) a session may send in
 /// [`REFUSAL_WINDOW`] before the server refuses everything it sends, unstored, until the window
 /// has passed: a page stuck in a loop cannot fill the log.
@@ -105,6 +123,12 @@ struct App {
     questionnaires: Vec<questionnaire::Questionnaire>,
     /// Origins besides the server's own whose pages may open a websocket.
     allowed_origins: Vec<String>,
+    recruitment: study::Recruitment,
+    completion: study::Completion,
+    /// A within-subject design's orders (indices into `conditions`); empty between subjects.
+    orders: Vec<Vec<usize>>,
+    /// The key of the study link `/join/KEY`.
+    join_key: String,
     /// Held while the server runs: a second server on the same database refuses to start.
     _lock: Mutex<DatabaseLock>,
 }
@@ -298,6 +322,15 @@ impl App {
         if let Some(token) = &token {
             store.set_setting(RESEARCHER_TOKEN_KEY, &token_hash(token))?;
         }
+        let key_setting = format!("{JOIN_KEY_PREFIX}{}", options.study.name);
+        let join_key = match store.setting(&key_setting)? {
+            Some(key) => key,
+            None => {
+                let key = new_token()[..16].to_string();
+                store.set_setting(&key_setting, &key)?;
+                key
+            }
+        };
         Ok((
             Self {
                 store: Mutex::new(store),
@@ -309,6 +342,10 @@ impl App {
                 conditions,
                 questionnaires: options.study.questionnaires.clone(),
                 allowed_origins: options.study.allowed_origins.clone(),
+                recruitment: options.study.recruitment.clone(),
+                completion: options.study.completion.clone(),
+                orders: options.study.orders.clone(),
+                join_key,
                 _lock: Mutex::new(lock),
             },
             token,
@@ -348,15 +385,20 @@ impl App {
                 (0..counts.len()).min_by_key(|&i| (counts[i], i)).unwrap_or(0)
             }
         };
-        let condition = &self.conditions[index];
         let (pseudonym, participant) = match returning {
             Some((pseudonym, id, _)) => (pseudonym, id),
             None => {
-                let pseudonym = format!("P-{}", &new_token()[..10]);
+                let pseudonym = new_pseudonym();
                 let id = store.create_participant(self.study_id, &pseudonym).map_err(internal)?;
                 (pseudonym, id)
             }
         };
+        self.open_session(&store, index, participant, &pseudonym)
+    }
+
+    /// A new session of a participant in condition `index`, with a new link.
+    fn open_session(&self, store: &Store, index: usize, participant: i64, pseudonym: &str) -> Result<Value, ApiError> {
+        let condition = &self.conditions[index];
         let token = new_token();
         let seed = rand::rngs::OsRng.next_u64() >> 1;
         let config = serde_json::to_string(&condition.config).map_err(internal)?;
@@ -408,6 +450,7 @@ impl App {
         view["consent_text"] = json!(self.consent);
         view["seq"] = json!(live.session.n_events);
         self.add_questionnaires(&mut view, &live.session);
+        self.add_participation(&mut view, row.id, live.session.ended());
         Ok(view)
     }
 
@@ -550,6 +593,11 @@ impl App {
         // Commit before apply: the event is in the database before anything sees its effect.
         lock(&self.store).append_event(row.id, seq as i64, &stored).map_err(internal)?;
         let result = live.session.apply(&wire);
+        if let (Ok(()), WireEvent::Answer { questionnaire, item, value, .. }) = (&result, &wire) {
+            if questionnaire::fails_check(&self.questionnaires, questionnaire, item, value) && row.status == "active" {
+                lock(&self.store).set_status(row.participant_id, "failed-check").map_err(internal)?;
+            }
+        }
         if before == 0 && live.session.in_progress() > 0 {
             live.owner = Some(conn);
         }
@@ -558,6 +606,7 @@ impl App {
         }
         let mut view = live.session.view();
         self.add_questionnaires(&mut view, &live.session);
+        self.add_participation(&mut view, row.id, live.session.ended());
         view["ok"] = json!(result.is_ok());
         view["seq"] = json!(seq);
         if let Err(e) = result {
@@ -611,11 +660,14 @@ impl App {
                 "id": row.id, "participant": row.participant, "study_name": row.study, "condition": row.condition,
                 "study": row.kind, "created_at_ms": row.created_at_ms, "ended_at_ms": row.ended_at_ms,
                 "events": row.n_events, "consent": row.consent, "trial": row.trial,
+                "identifiers": row.identifiers, "status": row.status, "order": row.order, "position": row.position,
                 "metrics": live.metrics(), "curve": live.curve(),
             }));
         }
         let conditions: Vec<&str> = self.conditions.iter().map(|c| c.name.as_str()).collect();
-        Ok(json!({"ok": true, "study": self.study_name, "sessions": list, "conditions": conditions}))
+        let state = study_state(&lock(&self.store), &self.study_name).map_err(internal)?;
+        Ok(json!({"ok": true, "study": self.study_name, "sessions": list, "conditions": conditions,
+                  "state": state, "join_path": format!("/join/{}", self.join_key)}))
     }
 
     /// Performance against interactions by kind, across the participants of each condition,
@@ -685,6 +737,235 @@ impl App {
     }
 }
 
+/// What an arrival through the study link gets.
+#[derive(Debug)]
+enum Joined {
+    /// A new participant and session: go to its page.
+    Start(String),
+    /// The participant had begun: a page saying so, with a new link to their unfinished session.
+    Resume(String),
+    /// A page saying why not (the study is paused, closed or full; the participant took part).
+    Refused(StatusCode, &'static str, String),
+}
+
+fn new_pseudonym() -> String {
+    format!("P-{}", &new_token()[..10])
+}
+
+impl App {
+    /// The platform's identifiers in a study link's parameters, as stored (given, or SHA-256
+    /// when the study says so), and the one naming the participant (`PARAM:value`).
+    fn identifiers(&self, query: &HashMap<String, String>) -> Result<(Option<String>, Value), ApiError> {
+        let custom = self.recruitment.id_parameter.as_deref();
+        let mut stored = serde_json::Map::new();
+        for name in PLATFORM_PARAMETERS.iter().copied().chain(custom) {
+            let Some(value) = query.get(name).map(|v| v.trim()).filter(|v| !v.is_empty()) else { continue };
+            if value.len() > 128 || value.chars().any(char::is_control) {
+                return Err(error(StatusCode::BAD_REQUEST, format!("the link's {name} is not an identifier")));
+            }
+            let value = if self.recruitment.hash_identifiers { token_hash(value) } else { value.to_string() };
+            stored.insert(name.to_string(), json!(value));
+        }
+        let id = custom
+            .into_iter()
+            .chain(["PROLIFIC_PID", "workerId"])
+            .find_map(|name| stored.get(name).and_then(Value::as_str).map(|v| format!("{name}:{v}")));
+        Ok((id, if stored.is_empty() { Value::Null } else { Value::Object(stored) }))
+    }
+
+    /// An arrival through the study link `/join/KEY` with the platform's parameters.
+    fn join(&self, key: &str, query: &HashMap<String, String>) -> Result<Joined, ApiError> {
+        if key != self.join_key {
+            return Err(error(StatusCode::NOT_FOUND, "no study has this link"));
+        }
+        let (platform_id, identifiers) = self.identifiers(query)?;
+        let store = lock(&self.store);
+        if let Some(id) = &platform_id {
+            if let Some(participant) = store.participant_by_platform_id(self.study_id, id).map_err(internal)? {
+                return self.rejoin(&store, participant);
+            }
+        }
+        match study_state(&store, &self.study_name).map_err(internal)?.as_str() {
+            "paused" => {
+                return Ok(Joined::Refused(
+                    StatusCode::SERVICE_UNAVAILABLE,
+                    "The study is paused",
+                    "The study takes no new participants at the moment. Please try again later.".into(),
+                ))
+            }
+            "closed" => {
+                return Ok(Joined::Refused(
+                    StatusCode::GONE,
+                    "The study is over",
+                    "The study is closed: it takes no more participants. Thank you for your interest.".into(),
+                ))
+            }
+            _ => {}
+        }
+        let full = || {
+            Joined::Refused(
+                StatusCode::GONE,
+                "The study is full",
+                "The study has all the participants it needs. Thank you for your interest.".into(),
+            )
+        };
+        let cap = self.recruitment.cap_per_condition.map(i64::from);
+        let ids: Vec<i64> = self.conditions.iter().map(|c| c.id).collect();
+        let (everyone, per_condition) = store.participants_per_condition(self.study_id, &ids).map_err(internal)?;
+        let (index, order) = if self.orders.is_empty() {
+            let counts = store.sessions_per_condition(&ids).map_err(internal)?;
+            let room = (0..counts.len()).filter(|&i| cap.is_none_or(|cap| per_condition[i] < cap));
+            match room.min_by_key(|&i| (counts[i], i)) {
+                Some(i) => (i, Vec::new()),
+                None => return Ok(full()),
+            }
+        } else {
+            // Every participant does every condition: the cap is on participants.
+            if cap.is_some_and(|cap| everyone >= cap) {
+                return Ok(full());
+            }
+            let k = store.ordered_participants(self.study_id).map_err(internal)? as usize;
+            let order = &self.orders[k % self.orders.len()];
+            (order[0], order.iter().map(|&i| self.conditions[i].name.clone()).collect::<Vec<_>>())
+        };
+        let pseudonym = new_pseudonym();
+        let participant = store
+            .add_participant(
+                self.study_id,
+                &crate::store::NewParticipant {
+                    pseudonym: &pseudonym,
+                    platform_id: platform_id.as_deref(),
+                    identifiers: Some(&identifiers).filter(|v| !v.is_null()),
+                    order: &order,
+                },
+            )
+            .map_err(internal)?;
+        let started = self.open_session(&store, index, participant, &pseudonym)?;
+        Ok(Joined::Start(started["path"].as_str().unwrap_or_default().to_string()))
+    }
+
+    /// A participant arriving again: their unfinished session (with a new link: the old one
+    /// stops working), their next condition, or a page saying they have taken part.
+    fn rejoin(&self, store: &Store, participant: i64) -> Result<Joined, ApiError> {
+        let sessions = store.sessions_of(participant).map_err(internal)?;
+        let Some(last) = sessions.last() else {
+            return Err(error(StatusCode::CONFLICT, "this participant has no session: ask the researcher"));
+        };
+        let path = if let Some(unfinished) = sessions.iter().find(|r| r.ended_at_ms.is_none()) {
+            let token = new_token();
+            store.replace_session_token(unfinished.id, &token_hash(&token)).map_err(internal)?;
+            format!("/s/{token}")
+        } else if self.next_condition(last).is_some() {
+            self.next_session(store, last)?
+        } else {
+            return Ok(Joined::Refused(
+                StatusCode::CONFLICT,
+                "You have already taken part",
+                "This study has already been done under your identifier, and each person takes part once. Thank you!"
+                    .into(),
+            ));
+        };
+        Ok(Joined::Resume(path))
+    }
+
+    /// The condition a within-subject participant does after `row`'s (its index), if any: none
+    /// between subjects, at the end of the order, or after a failed check that ends the study.
+    fn next_condition(&self, row: &crate::store::SessionRow) -> Option<anyhow::Result<usize>> {
+        let failed = row.status == "failed-check" && self.completion.end_on_failed_check;
+        let next = row.order.get(row.position?).filter(|_| !failed)?;
+        Some(
+            self.conditions
+                .iter()
+                .position(|c| &c.name == next)
+                .ok_or_else(|| anyhow::anyhow!("the condition {next:?} of this participant is not in the study file")),
+        )
+    }
+
+    /// The page of the participant's session in the condition after `row`'s: made now, or, if
+    /// it was made already, given a new link.
+    fn next_session(&self, store: &Store, row: &crate::store::SessionRow) -> Result<String, ApiError> {
+        let index = match self.next_condition(row) {
+            Some(index) => index.map_err(internal)?,
+            None => return Err(error(StatusCode::CONFLICT, "this participant has no condition after this one")),
+        };
+        let existing = store.sessions_of(row.participant_id).map_err(internal)?;
+        let name = &self.conditions[index].name;
+        if let Some(made) = existing.iter().find(|r| &r.condition == name) {
+            let token = new_token();
+            store.replace_session_token(made.id, &token_hash(&token)).map_err(internal)?;
+            return Ok(format!("/s/{token}"));
+        }
+        let started = self.open_session(store, index, row.participant_id, &row.participant)?;
+        Ok(started["path"].as_str().unwrap_or_default().to_string())
+    }
+
+    /// `POST /api/s/TOKEN/next`: once a session has ended, the page of the next condition.
+    fn next(&self, token: &str) -> Result<Value, ApiError> {
+        let row = self.session_row(token)?;
+        if row.ended_at_ms.is_none() {
+            return Err(error(StatusCode::CONFLICT, "this part of the study has not ended yet"));
+        }
+        let path = self.next_session(&lock(&self.store), &row)?;
+        Ok(json!({"ok": true, "path": path}))
+    }
+
+    /// Where the participant is in the study, for the page: the part (`position` of `of`),
+    /// whether a next part follows, and, once they are done, the completion code and address.
+    fn add_participation(&self, view: &mut Value, row_id: i64, ended: bool) {
+        let Ok(Some(row)) = lock(&self.store).session(row_id) else { return };
+        let failed_end = row.status == "failed-check" && self.completion.end_on_failed_check;
+        let next = self.next_condition(&row).is_some();
+        let done = (ended && !next) || failed_end;
+        if done && row.status == "active" {
+            let _ = lock(&self.store).set_status(row.participant_id, "completed");
+        }
+        let outcome = if row.status == "failed-check" { "failed-check" } else { "completed" };
+        view["participation"] = json!({
+            "position": row.position, "of": row.order.len(), "next": ended && next,
+            "completion": if done { self.completion.for_outcome(outcome) } else { Value::Null },
+        });
+    }
+
+    /// Deletes a participant and all of their data; their live sessions are dropped.
+    fn delete_participant(&self, participant: i64, reason: &str) -> Result<crate::store::Deleted, ApiError> {
+        let mut store = lock(&self.store);
+        let ids: Vec<i64> = store.sessions_of(participant).map_err(internal)?.iter().map(|r| r.id).collect();
+        let deleted = store.delete_participant(participant, reason).map_err(internal)?;
+        let mut live = lock(&self.live);
+        for id in ids {
+            live.remove(&id);
+            lock(&self.refusals).remove(&id);
+        }
+        Ok(deleted)
+    }
+
+    /// `POST /api/s/TOKEN/withdraw`: the participant leaves; everything of theirs is deleted.
+    fn withdraw(&self, token: &str) -> Result<Value, ApiError> {
+        let row = self.session_row(token)?;
+        let deleted = self.delete_participant(row.participant_id, "withdrawn")?;
+        Ok(json!({"ok": true, "withdrawn": true, "deleted": deleted, "completion": self.completion.for_outcome("withdrawn")}))
+    }
+
+    /// The researcher deletes the participant of session `id`.
+    fn delete_of_session(&self, id: i64) -> Result<Value, ApiError> {
+        let row = lock(&self.store)
+            .session(id)
+            .map_err(internal)?
+            .ok_or_else(|| error(StatusCode::NOT_FOUND, "no such session"))?;
+        let deleted = self.delete_participant(row.participant_id, "researcher")?;
+        Ok(json!({"ok": true, "deleted": deleted}))
+    }
+
+    /// Opens, pauses or closes the study link.
+    fn set_study_state(&self, state: &str) -> Result<Value, ApiError> {
+        if !STUDY_STATES.contains(&state) {
+            return Err(error(StatusCode::BAD_REQUEST, format!("state = {state:?}: give open, paused or closed")));
+        }
+        lock(&self.store).set_setting(&format!("{STUDY_STATE_PREFIX}{}", self.study_name), state).map_err(internal)?;
+        Ok(json!({"ok": true, "state": state}))
+    }
+}
+
 async fn blocking<F>(f: F) -> Response
 where
     F: FnOnce() -> Result<Value, ApiError> + Send + 'static,
@@ -725,6 +1006,39 @@ fn page(html: &'static str) -> Response {
 /// A page for a person that says what went wrong (a mistyped link, a missing page).
 fn message_page(status: StatusCode, title: &str, text: &str) -> Response {
     (status, [(header::CACHE_CONTROL, "no-store")], Html(web::message_page(title, text))).into_response()
+}
+
+/// The study link: a new participant and their first session (a redirect to its page), their
+/// unfinished session again, or a page saying why not.
+async fn join_page(
+    State(app): State<Shared>,
+    UrlPath(key): UrlPath<String>,
+    Query(query): Query<HashMap<String, String>>,
+) -> Response {
+    match tokio::task::spawn_blocking(move || app.join(&key, &query)).await {
+        Ok(Ok(Joined::Start(path))) => {
+            (StatusCode::SEE_OTHER, [(header::LOCATION, path), (header::CACHE_CONTROL, "no-store".into())])
+                .into_response()
+        }
+        Ok(Ok(Joined::Resume(path))) => (
+            StatusCode::OK,
+            [(header::CACHE_CONTROL, "no-store")],
+            Html(web::message_page_with_link(
+                "You have already started this study",
+                "You began this study before, and each person takes part once. You can carry on where you left off.",
+                Some((&path, "Continue where I left off")),
+            )),
+        )
+            .into_response(),
+        Ok(Ok(Joined::Refused(status, title, text))) => message_page(status, title, &text),
+        Ok(Err(e)) if e.status == StatusCode::NOT_FOUND => message_page(
+            StatusCode::NOT_FOUND,
+            "This link does not lead to a study",
+            "No study has this link. Check that the whole link was copied.",
+        ),
+        Ok(Err(e)) => message_page(e.status, "This link cannot be used", &e.message),
+        Err(e) => internal(e).into_response(),
+    }
 }
 
 async fn participant_page(State(app): State<Shared>, UrlPath(token): UrlPath<String>) -> Response {
@@ -899,7 +1213,32 @@ fn router(app: Shared) -> Router {
                 },
             ),
         )
+        .route("/join/:key", get(join_page))
+        .route(
+            "/api/s/:token/next",
+            post(|State(app): State<Shared>, UrlPath(token): UrlPath<String>| async move {
+                blocking(move || app.next(&token)).await
+            }),
+        )
+        .route(
+            "/api/s/:token/withdraw",
+            post(|State(app): State<Shared>, UrlPath(token): UrlPath<String>| async move {
+                blocking(move || app.withdraw(&token)).await
+            }),
+        )
         .route("/researcher", get(|| async { page(web::RESEARCHER) }))
+        .route(
+            "/api/r/sessions/:id/delete",
+            post(|State(app): State<Shared>, headers: HeaderMap, UrlPath(id): UrlPath<i64>| async move {
+                as_researcher(app, headers, move |app| app.delete_of_session(id)).await
+            }),
+        )
+        .route(
+            "/api/r/study/:state",
+            post(|State(app): State<Shared>, headers: HeaderMap, UrlPath(state): UrlPath<String>| async move {
+                as_researcher(app, headers, move |app| app.set_study_state(&state)).await
+            }),
+        )
         .route(
             "/api/r/sessions",
             get(|State(app): State<Shared>, headers: HeaderMap| async move {
@@ -1022,6 +1361,8 @@ pub struct Running {
     pub addr: SocketAddr,
     /// The researcher token (empty when the database already had one).
     pub researcher_token: String,
+    /// The key of the study link `/join/KEY`.
+    pub join_key: String,
     app: Shared,
     shutdown: Option<tokio::sync::oneshot::Sender<()>>,
     thread: Option<std::thread::JoinHandle<()>>,
@@ -1064,7 +1405,8 @@ pub fn start(options: &ServeOptions) -> anyhow::Result<Running> {
                 .await;
         });
     });
-    Ok(Running { addr, researcher_token: token.unwrap_or_default(), app, shutdown: Some(tx), thread: Some(thread) })
+    let join_key = app.join_key.clone();
+    Ok(Running { addr, researcher_token: token.unwrap_or_default(), join_key, app, shutdown: Some(tx), thread: Some(thread) })
 }
 
 /// `helplab serve`: runs until Ctrl-C.
@@ -1082,6 +1424,10 @@ pub fn serve(options: &ServeOptions) -> anyhow::Result<()> {
         "helplab studio listening on http://{addr}/ (study {:?}, database {})",
         options.study.name,
         options.db.display()
+    );
+    println!(
+        "study link: http://{addr}/join/{} (for a platform, e.g. ?PROLIFIC_PID={{{{%PROLIFIC_PID%}}}}&STUDY_ID={{{{%STUDY_ID%}}}}&SESSION_ID={{{{%SESSION_ID%}}}})",
+        app.join_key
     );
     match &token {
         Some(token) => {

@@ -44,8 +44,16 @@ pub fn study_page(kind: &str) -> Option<&'static str> {
 
 /// A page for a person saying what went wrong: `title` and `text`, HTML-escaped.
 pub fn message_page(title: &str, text: &str) -> String {
-    let escape = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
-    MESSAGE.replace("{title}", &escape(title)).replace("{text}", &escape(text))
+    message_page_with_link(title, text, None)
+}
+
+/// [`message_page`] with a link under the text (`(address, label)`, e.g. to resume a session).
+pub fn message_page_with_link(title: &str, text: &str, link: Option<(&str, &str)>) -> String {
+    let escape = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;");
+    let link = link.map_or(String::new(), |(href, label)| {
+        format!("<p><a id=\"continue\" href=\"{}\">{}</a></p>", escape(href), escape(label))
+    });
+    MESSAGE.replace("{title}", &escape(title)).replace("{text}", &escape(text)).replace("{link}", &link)
 }
 
 /// A stylesheet or script by file name.
