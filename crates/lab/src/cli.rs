@@ -70,6 +70,31 @@ pub enum Command {
     /// The studio's stored sessions: list, export, replay.
     #[command(subcommand)]
     Sessions(SessionsCommand),
+    /// Open, pause or close a study's link (`/join/KEY`), also for a running server.
+    #[command(subcommand)]
+    Study(StudyCommand),
+}
+
+/// `helplab study open|pause|close`.
+#[derive(Debug, Subcommand)]
+pub enum StudyCommand {
+    /// The study link takes new participants.
+    Open(StudyStateArgs),
+    /// The study link says the study is paused (people who started carry on).
+    Pause(StudyStateArgs),
+    /// The study link says the study is over (people who started carry on).
+    Close(StudyStateArgs),
+}
+
+/// Options of `helplab study open|pause|close`.
+#[derive(Debug, Args)]
+pub struct StudyStateArgs {
+    /// The SQLite database.
+    #[arg(long, default_value = "helplab.db")]
+    pub db: PathBuf,
+    /// The study's name (needed when the database holds more than one).
+    #[arg(long)]
+    pub name: Option<String>,
 }
 
 /// Options of `helplab serve`.
@@ -127,6 +152,34 @@ pub enum SessionsCommand {
         /// The SQLite database.
         #[arg(long, default_value = "helplab.db")]
         db: PathBuf,
+    },
+    /// Delete the participant of session ID: every session, event and answer of theirs (the file
+    /// is vacuumed and its WAL truncated); a record that a deletion happened is kept.
+    Delete {
+        /// A session of the participant (see `sessions list`).
+        id: i64,
+        /// The SQLite database.
+        #[arg(long, default_value = "helplab.db")]
+        db: PathBuf,
+    },
+    /// Copy the database with SQLite's online backup (safe while `helplab serve` runs).
+    Backup {
+        /// The SQLite database.
+        #[arg(long, default_value = "helplab.db")]
+        db: PathBuf,
+        /// The copy.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Write the study's tidy tables for analysis: DIR/participants.csv (one row per participant
+    /// and condition), DIR/answers.csv (every answer) and DIR/codebook.csv.
+    ExportStudy {
+        /// The SQLite database.
+        #[arg(long, default_value = "helplab.db")]
+        db: PathBuf,
+        /// The directory to write to.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Rebuild a session from its event log and print its metrics as JSON.
     Replay {

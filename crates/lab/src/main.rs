@@ -67,6 +67,10 @@ fn main() -> ExitCode {
         Command::Sessions(SessionsCommand::Replay { id, db }) => commands::sessions::replay(db, *id),
         Command::Sessions(SessionsCommand::RotateToken { db }) => commands::sessions::rotate_token(db),
         Command::Sessions(SessionsCommand::Aggregate { db, out }) => commands::sessions::aggregate(db, out.as_deref()),
+        Command::Sessions(SessionsCommand::Delete { id, db }) => commands::sessions::delete(db, *id),
+        Command::Sessions(SessionsCommand::Backup { db, out }) => commands::sessions::backup(db, out),
+        Command::Sessions(SessionsCommand::ExportStudy { db, out }) => commands::sessions::export_study(db, out),
+        Command::Study(c) => commands::sessions::set_study_state(c),
         Command::Gmm(GmmCommand::Fit { data, k, max_iter, tol, restarts, reg_covar, seed, out, json }) => {
             let options = commands::lfd::GmmFitOptions {
                 k: *k,

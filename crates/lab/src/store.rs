@@ -170,9 +170,8 @@ fn session_row(row: &rusqlite::Row<'_>) -> rusqlite::Result<SessionRow> {
         status: row.get(14)?,
         order: match json_column(row.get::<_, Option<String>>(15)?)? {
             serde_json::Value::Null => Vec::new(),
-            v => serde_json::from_value(v).map_err(|e| {
-                rusqlite::Error::FromSqlConversionFailure(15, rusqlite::types::Type::Text, Box::new(e))
-            })?,
+            v => serde_json::from_value(v)
+                .map_err(|e| rusqlite::Error::FromSqlConversionFailure(15, rusqlite::types::Type::Text, Box::new(e)))?,
         },
         position: None,
     })
@@ -277,6 +276,13 @@ impl Store {
         Ok(self.conn.query_row("SELECT id FROM studies WHERE name = ?1", [name], |r| r.get(0))?)
     }
 
+    /// The names of the studies stored, oldest first.
+    pub fn study_names(&self) -> anyhow::Result<Vec<String>> {
+        let mut stmt = self.conn.prepare("SELECT name FROM studies ORDER BY id")?;
+        let names = stmt.query_map([], |r| r.get(0))?.collect::<Result<Vec<String>, _>>()?;
+        Ok(names)
+    }
+
     /// Creates a condition of a study, or updates its configuration; returns its id.
     pub fn upsert_condition(&self, study_id: i64, name: &str, config: &str) -> anyhow::Result<i64> {
         self.conn.execute(
@@ -341,10 +347,12 @@ impl Store {
 
     /// Participants of a study so far, and of them those with a session in each given condition.
     pub fn participants_per_condition(&self, study_id: i64, condition_ids: &[i64]) -> anyhow::Result<(i64, Vec<i64>)> {
-        let all = self.conn.query_row("SELECT COUNT(*) FROM participants WHERE study_id = ?1", [study_id], |r| r.get(0))?;
+        let all =
+            self.conn.query_row("SELECT COUNT(*) FROM participants WHERE study_id = ?1", [study_id], |r| r.get(0))?;
         let mut stmt =
             self.conn.prepare_cached("SELECT COUNT(DISTINCT participant_id) FROM sessions WHERE condition_id = ?1")?;
-        let per = condition_ids.iter().map(|id| Ok(stmt.query_row([id], |r| r.get(0))?)).collect::<anyhow::Result<_>>()?;
+        let per =
+            condition_ids.iter().map(|id| Ok(stmt.query_row([id], |r| r.get(0))?)).collect::<anyhow::Result<_>>()?;
         Ok((all, per))
     }
 

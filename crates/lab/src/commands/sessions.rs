@@ -1,7 +1,11 @@
-//! `helplab sessions list|export ID|replay ID|aggregate|rotate-token`: the studio's stored
-//! sessions, read from the SQLite store (`rotate-token` replaces the researcher token's hash); `replay` rebuilds a session from its configuration, seed and event log (the
-//! same `serve::session::replay` a restarted server uses) and prints its metrics; `aggregate`
-//! replays them all and writes performance against interactions by kind, across participants.
+//! `helplab sessions list|export ID|replay ID|aggregate|export-study|delete ID|backup|rotate-token`
+//! and `helplab study open|pause|close`: the studio's stored sessions, read from the SQLite store
+//! (`rotate-token` replaces the researcher token's hash); `replay` rebuilds a session from its
+//! configuration, seed and event log (the same `serve::session::replay` a restarted server uses)
+//! and prints its metrics; `aggregate` replays them all and writes performance against
+//! interactions by kind, across participants; `export-study` writes the same replayed sessions
+//! as tidy tables with a codebook; `delete` removes a participant's data; `backup` copies the
+//! database while a server runs.
 
 use crate::bad_input::bad_input;
 use crate::serve::session;
@@ -27,16 +31,20 @@ pub fn list(db: &Path, as_json: bool) -> anyhow::Result<()> {
     let rows = store.sessions()?;
     let mut out = std::io::stdout().lock();
     if as_json {
-        writeln!(out, "{}", serde_json::to_string(&json!({"sessions": rows}))?)?;
+        writeln!(out, "{}", serde_json::to_string(&json!({"sessions": rows, "deletions": store.deletions()?}))?)?;
         return Ok(());
     }
     if rows.is_empty() {
         writeln!(out, "no sessions yet")?;
     }
+    let deletions = store.deletions()?.len();
+    if deletions > 0 {
+        writeln!(out, "({deletions} participants' data deleted: withdrawn or by the researcher)")?;
+    }
     for r in rows {
         writeln!(
             out,
-            "{:>4}  {:<14} trial {:<3} {:<10} {:<24} {:<15} {:>6} events  {}",
+            "{:>4}  {:<14} trial {:<3} {:<10} {:<24} {:<15} {:>6} events  {}{}{}",
             r.id,
             r.participant,
             r.trial,
@@ -44,8 +52,297 @@ pub fn list(db: &Path, as_json: bool) -> anyhow::Result<()> {
             r.condition,
             r.kind,
             r.n_events,
-            if r.ended_at_ms.is_some() { "ended" } else { "open" }
+            if r.ended_at_ms.is_some() { "ended" } else { "open" },
+            match r.position {
+                Some(p) => format!("  part {p} of {} ({})", r.order.len(), r.order.join(" > ")),
+                None => String::new(),
+            },
+            identifiers_shown(&r.identifiers),
         )?;
+    }
+    Ok(())
+}
+
+/// A participant's platform identifiers as `  NAME=value ...` (nothing when there are none).
+fn identifiers_shown(identifiers: &serde_json::Value) -> String {
+    let Some(map) = identifiers.as_object() else { return String::new() };
+    map.iter().map(|(k, v)| format!("  {k}={}", v.as_str().unwrap_or_default())).collect()
+}
+
+/// `sessions delete ID`: removes the participant of session ID and all of their data.
+pub fn delete(db: &Path, id: i64) -> anyhow::Result<()> {
+    let mut store = open(db)?;
+    let r = row(&store, id)?;
+    let deleted = store.delete_participant(r.participant_id, "researcher")?;
+    println!(
+        "deleted participant {} of session {id}: {} sessions, {} events and answers (the database is vacuumed; a record of the deletion is kept)",
+        r.participant, deleted.sessions, deleted.events
+    );
+    Ok(())
+}
+
+/// `sessions backup --out FILE`: SQLite's online backup of the database.
+pub fn backup(db: &Path, out: &Path) -> anyhow::Result<()> {
+    let store = open(db)?;
+    store.backup(out)?;
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+/// `study open|pause|close`: whether the study link takes new participants (a running server
+/// reads it at every arrival).
+pub fn set_study_state(command: &crate::cli::StudyCommand) -> anyhow::Result<()> {
+    use crate::cli::StudyCommand;
+    let (args, state) = match command {
+        StudyCommand::Open(a) => (a, "open"),
+        StudyCommand::Pause(a) => (a, "paused"),
+        StudyCommand::Close(a) => (a, "closed"),
+    };
+    let store = open(&args.db)?;
+    let names = store.study_names()?;
+    let name = match (&args.name, names.as_slice()) {
+        (Some(n), _) if names.contains(n) => n.clone(),
+        (Some(n), _) => return Err(bad_input(format!("no study {n:?} in {}: it has {names:?}", args.db.display()))),
+        (None, [one]) => one.clone(),
+        (None, []) => return Err(bad_input("the database has no study yet: run helplab serve --study FILE first")),
+        (None, _) => return Err(bad_input(format!("the database has several studies ({names:?}): give --name"))),
+    };
+    store.set_setting(&format!("{}{name}", crate::serve::STUDY_STATE_PREFIX), state)?;
+    println!("study {name:?} is {state}");
+    Ok(())
+}
+
+/// Every stored session replayed, as the aggregate sees it.
+fn progress(
+    store: &Store,
+) -> anyhow::Result<Vec<(crate::store::SessionRow, crate::serve::aggregate::SessionProgress)>> {
+    let mut sessions = Vec::new();
+    for r in store.sessions()? {
+        let live = rebuild(store, r.id)?;
+        let p = crate::serve::aggregate::SessionProgress::of(&r, &live);
+        sessions.push((r, p));
+    }
+    Ok(sessions)
+}
+
+/// The tidy tables of `sessions export-study`: (file name, CSV text), codebook last.
+pub fn study_tables(store: &Store) -> anyhow::Result<Vec<(&'static str, String)>> {
+    use crate::serve::questionnaire::AnswerValue;
+    use std::collections::BTreeMap;
+    let sessions = progress(store)?;
+    let progress: Vec<_> = sessions.iter().map(|(_, p)| p.clone()).collect();
+    // The columns found in the data: identifiers (the platforms' first), kinds, answered items.
+    let mut ids: Vec<String> = crate::serve::PLATFORM_PARAMETERS.iter().map(|s| s.to_string()).collect();
+    let mut kinds: Vec<&'static str> = Vec::new();
+    let mut items: Vec<(String, String)> = Vec::new();
+    for (r, p) in &sessions {
+        for key in r.identifiers.as_object().into_iter().flat_map(|m| m.keys()) {
+            if !ids.contains(key) {
+                ids.push(key.clone());
+            }
+        }
+        for (kind, _) in p.points.iter().flat_map(|pt| &pt.counts) {
+            if !kinds.contains(kind) {
+                kinds.push(kind);
+            }
+        }
+        for (q, item, _) in &p.answers {
+            if !items.iter().any(|(a, b)| a == q && b == item) {
+                items.push((q.clone(), item.clone()));
+            }
+        }
+    }
+    // Raw TLX per session and questionnaire, as `questionnaires.csv` computes it.
+    let mut tlx: BTreeMap<(i64, String), Option<f64>> = BTreeMap::new();
+    let mut tlx_questionnaires: Vec<String> = Vec::new();
+    for r in crate::serve::questionnaire::summarise(&progress) {
+        if let (Some(session), Some(q)) = (r["session"].as_i64(), r["questionnaire"].as_str()) {
+            tlx.insert((session, q.to_string()), r["value"].as_f64());
+            if !tlx_questionnaires.iter().any(|t| t == q) {
+                tlx_questionnaires.push(q.to_string());
+            }
+        }
+    }
+    let shown = |v: &AnswerValue| match v {
+        AnswerValue::Number(x) => x.to_string(),
+        AnswerValue::Text(t) => t.clone(),
+    };
+    let mut table = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = ["session", "participant"].iter().map(|s| s.to_string()).collect();
+    header.extend(ids.iter().cloned());
+    header.extend(
+        ["status", "condition", "study", "order", "position", "trial", "ended", "events", "refused", "practice"]
+            .map(String::from),
+    );
+    header.extend(kinds.iter().map(|k| format!("n_{k}")));
+    header.extend(["performance", "interactions_to_goal"].map(String::from));
+    header.extend(items.iter().map(|(q, i)| format!("{q}_{i}")));
+    header.extend(tlx_questionnaires.iter().map(|q| format!("{q}_raw_tlx")));
+    table.write_record(&header)?;
+    let mut answers = csv::Writer::from_writer(Vec::new());
+    answers.write_record([
+        "session",
+        "participant",
+        "condition",
+        "position",
+        "questionnaire",
+        "item",
+        "value",
+        "revision",
+        "final",
+    ])?;
+    for (r, p) in &sessions {
+        let live = rebuild(store, r.id)?;
+        let metrics = live.metrics();
+        let last = p.points.last();
+        let mut line = vec![r.id.to_string(), r.participant.clone()];
+        line.extend(ids.iter().map(|k| r.identifiers.get(k).and_then(|v| v.as_str()).unwrap_or("").to_string()));
+        let opt = |v: Option<usize>| v.map_or(String::new(), |v| v.to_string());
+        line.extend([
+            r.status.clone(),
+            r.condition.clone(),
+            r.kind.clone(),
+            r.order.join(">"),
+            opt(r.position),
+            r.trial.to_string(),
+            p.ended.to_string(),
+            metrics["events"].to_string(),
+            metrics["refused"].to_string(),
+            metrics["practice"].to_string(),
+        ]);
+        line.extend(kinds.iter().map(|k| {
+            last.and_then(|pt| pt.counts.iter().find(|(kind, _)| kind == k))
+                .map_or(String::new(), |(_, n)| n.to_string())
+        }));
+        line.push(last.map_or(String::new(), |pt| pt.performance.to_string()));
+        line.push(opt(p.to_goal));
+        let mut final_answer: BTreeMap<(&str, &str), &AnswerValue> = BTreeMap::new();
+        let mut revision: BTreeMap<(&str, &str), usize> = BTreeMap::new();
+        for (q, item, v) in &p.answers {
+            final_answer.insert((q, item), v);
+        }
+        for (q, item, v) in &p.answers {
+            let n = revision.entry((q, item)).or_insert(0);
+            let is_final = *n + 1 == p.answers.iter().filter(|(a, b, _)| a == q && b == item).count();
+            answers.write_record([
+                r.id.to_string(),
+                r.participant.clone(),
+                r.condition.clone(),
+                opt(r.position),
+                q.clone(),
+                item.clone(),
+                shown(v),
+                n.to_string(),
+                is_final.to_string(),
+            ])?;
+            *n += 1;
+        }
+        line.extend(
+            items.iter().map(|(q, i)| final_answer.get(&(q.as_str(), i.as_str())).map_or(String::new(), |v| shown(v))),
+        );
+        line.extend(
+            tlx_questionnaires
+                .iter()
+                .map(|q| tlx.get(&(r.id, q.clone())).copied().flatten().map_or(String::new(), |v| v.to_string())),
+        );
+        table.write_record(&line)?;
+    }
+    let mut codebook = csv::Writer::from_writer(Vec::new());
+    codebook.write_record(["file", "column", "meaning", "unit", "range"])?;
+    let mut entry = |file: &str, column: &str, meaning: &str, unit: &str, range: &str| {
+        codebook.write_record([file, column, meaning, unit, range])
+    };
+    let f = "participants.csv";
+    entry(f, "session", "the session's id (one row per participant and condition)", "id", "1 or more")?;
+    entry(f, "participant", "the participant's pseudonym", "text", "P- and 10 hex digits")?;
+    for k in &ids {
+        entry(
+            f,
+            k,
+            "the recruitment platform's identifier, as given or as its SHA-256 (hex), as the study file said",
+            "text",
+            "empty when not given",
+        )?;
+    }
+    entry(f, "status", "where the participant is", "category", "active, completed, failed-check")?;
+    entry(f, "condition", "the condition of this session", "category", "the study file's condition names")?;
+    entry(f, "study", "the case study", "category", "apprenticeship, instruction, demonstration")?;
+    entry(
+        f,
+        "order",
+        "a within-subject participant's conditions in order, joined by >",
+        "text",
+        "empty between subjects",
+    )?;
+    entry(
+        f,
+        "position",
+        "where this condition is in the order",
+        "count",
+        "1 to the number of conditions; empty between subjects",
+    )?;
+    entry(f, "trial", "which of the participant's sessions this is", "count", "1 or more")?;
+    entry(f, "ended", "whether the session has ended", "boolean", "true, false")?;
+    entry(f, "events", "inputs stored in the session's log (practice and answers included)", "count", "0 or more")?;
+    entry(f, "refused", "inputs the session refused", "count", "0 or more")?;
+    entry(f, "practice", "whether the session is still in its practice phase", "boolean", "true, false")?;
+    for k in &kinds {
+        entry(
+            f,
+            &format!("n_{k}"),
+            &format!("{k} given when the session was last measured (practice not counted)"),
+            "count",
+            "0 or more; empty if the case study has no such kind",
+        )?;
+    }
+    entry(f, "performance", "the final performance: the fraction of start states where the greedy policy is optimal (demonstrations: 1 if the reproduction reached the File then the Bin)", "fraction", "0 to 1; empty before any measure")?;
+    entry(
+        f,
+        "interactions_to_goal",
+        "interactions used when the performance first reached its goal",
+        "count",
+        "empty if never",
+    )?;
+    for (q, i) in &items {
+        entry(
+            f,
+            &format!("{q}_{i}"),
+            &format!("the answer to item {i} of questionnaire {q} (its last revision)"),
+            "as the item (Likert point, scale value, text)",
+            "empty when unanswered",
+        )?;
+    }
+    for q in &tlx_questionnaires {
+        entry(
+            f,
+            &format!("{q}_raw_tlx"),
+            &format!("raw NASA-TLX of questionnaire {q}: the mean of its six scales"),
+            "points",
+            "0 to 100; empty if a scale is unanswered",
+        )?;
+    }
+    let a = "answers.csv";
+    entry(a, "session", "the session's id", "id", "1 or more")?;
+    entry(a, "participant", "the participant's pseudonym", "text", "P- and 10 hex digits")?;
+    entry(a, "condition", "the session's condition", "category", "the study file's condition names")?;
+    entry(a, "position", "where the condition is in the participant's order", "count", "empty between subjects")?;
+    entry(a, "questionnaire", "the questionnaire", "category", "the study file's questionnaire names")?;
+    entry(a, "item", "the item", "category", "the questionnaire's item ids")?;
+    entry(a, "value", "the answer", "as the item (Likert point, scale value, text)", "as the item declares")?;
+    entry(a, "revision", "0 for the first answer to the item, then 1, 2, ... for each revision", "count", "0 or more")?;
+    entry(a, "final", "whether this is the item's stored answer (its last revision)", "boolean", "true, false")?;
+    let text = |w: csv::Writer<Vec<u8>>| -> anyhow::Result<String> { Ok(String::from_utf8(w.into_inner()?)?) };
+    Ok(vec![("participants.csv", text(table)?), ("answers.csv", text(answers)?), ("codebook.csv", text(codebook)?)])
+}
+
+/// `sessions export-study --out DIR`: the tidy tables and their codebook.
+pub fn export_study(db: &Path, dir: &Path) -> anyhow::Result<()> {
+    let store = open(db)?;
+    std::fs::create_dir_all(dir).map_err(|e| bad_input(format!("cannot create {}: {e}", dir.display())))?;
+    for (name, text) in study_tables(&store)? {
+        let path = dir.join(name);
+        crate::files::write_atomic(&path, text.as_bytes())?;
+        println!("wrote {}", path.display());
     }
     Ok(())
 }
@@ -152,11 +449,7 @@ pub fn rotate_token(db: &Path) -> anyhow::Result<()> {
 pub fn aggregate(db: &Path, out_dir: Option<&Path>) -> anyhow::Result<()> {
     use crate::serve::aggregate;
     let store = open(db)?;
-    let mut sessions = Vec::new();
-    for r in store.sessions()? {
-        let live = rebuild(&store, r.id)?;
-        sessions.push(aggregate::SessionProgress::of(&r, &live));
-    }
+    let sessions: Vec<_> = progress(&store)?.into_iter().map(|(_, p)| p).collect();
     let charts = aggregate::aggregate(&sessions);
     let answers = crate::serve::questionnaire::summarise(&sessions);
     let Some(dir) = out_dir else {
@@ -166,7 +459,12 @@ pub fn aggregate(db: &Path, out_dir: Option<&Path>) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| bad_input(format!("cannot create {}: {e}", dir.display())))?;
     let mut written = vec![dir.join("aggregate.csv"), dir.join("aggregate.json"), dir.join("questionnaires.csv")];
     crate::files::write_atomic(&written[0], aggregate::to_csv(&charts).as_bytes())?;
-    let doc = json!({"charts": charts, "questionnaires": answers});
+    let orders: Vec<_> = sessions
+        .iter()
+        .filter(|s| s.position.is_some())
+        .map(|s| json!({"session": s.session, "condition": s.condition, "order": s.order, "position": s.position}))
+        .collect();
+    let doc = json!({"charts": charts, "questionnaires": answers, "by_position": aggregate::by_position(&sessions), "orders": orders});
     crate::files::write_atomic(&written[1], serde_json::to_string_pretty(&doc)?.as_bytes())?;
     crate::files::write_atomic(&written[2], crate::serve::questionnaire::to_csv(&answers).as_bytes())?;
     for c in &charts {

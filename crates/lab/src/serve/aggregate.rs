@@ -44,6 +44,10 @@ pub struct SessionProgress {
     pub to_goal: Option<usize>,
     /// Its questionnaire answers: (questionnaire, item, value), in order.
     pub answers: Vec<(String, String, super::questionnaire::AnswerValue)>,
+    /// Its participant's conditions in order (within subjects; empty between).
+    pub order: Vec<String>,
+    /// Where its condition is in `order`, from 1.
+    pub position: Option<usize>,
 }
 
 impl SessionProgress {
@@ -59,8 +63,35 @@ impl SessionProgress {
             trial: row.trial,
             to_goal: if live.practicing { None } else { live.interactions_to_goal() },
             answers: live.answers.clone(),
+            order: row.order.clone(),
+            position: row.position,
         }
     }
+
+    /// Its performance at its last point (0 before any).
+    pub fn final_performance(&self) -> f64 {
+        self.points.last().map_or(0.0, |p| p.performance)
+    }
+}
+
+/// For a within-subject design, per condition and position in the order: the sessions there
+/// and the median and quartiles of their final performance (carry-over shows as a difference
+/// between positions). Sessions without a position are left out.
+pub fn by_position(sessions: &[SessionProgress]) -> Vec<serde_json::Value> {
+    let mut groups: std::collections::BTreeMap<(String, usize), Vec<f64>> = std::collections::BTreeMap::new();
+    for s in sessions.iter().filter(|s| !s.points.is_empty()) {
+        if let Some(position) = s.position {
+            groups.entry((s.condition.clone(), position)).or_default().push(s.final_performance());
+        }
+    }
+    groups
+        .into_iter()
+        .map(|((condition, position), values)| {
+            let s = Summary::of(&values);
+            serde_json::json!({"condition": condition, "position": position, "sessions": values.len(),
+                "median": s.map(|s| s.median), "p25": s.map(|s| s.p25), "p75": s.map(|s| s.p75)})
+        })
+        .collect()
 }
 
 /// One condition's band on a chart.
@@ -322,6 +353,8 @@ mod tests {
             trial: 1,
             to_goal: points.iter().find(|p| p.1 == 1.0).map(|p| p.0),
             answers: Vec::new(),
+            order: Vec::new(),
+            position: None,
         }
     }
 

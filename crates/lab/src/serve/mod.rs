@@ -54,7 +54,8 @@ pub const STUDY_STATES: [&str; 3] = ["open", "paused", "closed"];
 
 /// The recruitment platforms' URL parameters stored with a participant (Prolific's, then
 /// MTurk's); the first of `PROLIFIC_PID` and `workerId` given names the participant.
-pub const PLATFORM_PARAMETERS: [&str; 6] = ["PROLIFIC_PID", "STUDY_ID", "SESSION_ID", "workerId", "assignmentId", "hitId"];
+pub const PLATFORM_PARAMETERS: [&str; 6] =
+    ["PROLIFIC_PID", "STUDY_ID", "SESSION_ID", "workerId", "assignmentId", "hitId"];
 
 /// Whether a study link takes arrivals now (`open`, `paused`, `closed`).
 pub fn study_state(store: &Store, study: &str) -> anyhow::Result<String> {
@@ -943,7 +944,9 @@ impl App {
     fn withdraw(&self, token: &str) -> Result<Value, ApiError> {
         let row = self.session_row(token)?;
         let deleted = self.delete_participant(row.participant_id, "withdrawn")?;
-        Ok(json!({"ok": true, "withdrawn": true, "deleted": deleted, "completion": self.completion.for_outcome("withdrawn")}))
+        Ok(
+            json!({"ok": true, "withdrawn": true, "deleted": deleted, "completion": self.completion.for_outcome("withdrawn")}),
+        )
     }
 
     /// The researcher deletes the participant of session `id`.
@@ -1406,7 +1409,14 @@ pub fn start(options: &ServeOptions) -> anyhow::Result<Running> {
         });
     });
     let join_key = app.join_key.clone();
-    Ok(Running { addr, researcher_token: token.unwrap_or_default(), join_key, app, shutdown: Some(tx), thread: Some(thread) })
+    Ok(Running {
+        addr,
+        researcher_token: token.unwrap_or_default(),
+        join_key,
+        app,
+        shutdown: Some(tx),
+        thread: Some(thread),
+    })
 }
 
 /// `helplab serve`: runs until Ctrl-C.

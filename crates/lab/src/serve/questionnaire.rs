@@ -162,8 +162,13 @@ impl RawQuestionnaire {
             }
             let item = Item { id: raw.id, prompt, kind, required: None };
             if let Some(required) = &raw.required {
-                check_answer(&[Questionnaire { name: name.clone(), items: vec![item.clone()] }], &name, &item.id, required)
-                    .map_err(|e| bad(format!("item {:?}: required = {required:?}: {e}", item.id)))?;
+                check_answer(
+                    &[Questionnaire { name: name.clone(), items: vec![item.clone()] }],
+                    &name,
+                    &item.id,
+                    required,
+                )
+                .map_err(|e| bad(format!("item {:?}: required = {required:?}: {e}", item.id)))?;
             }
             items.push(Item { required: raw.required, ..item });
         }

@@ -345,8 +345,13 @@ mod tests {
         assert_eq!(s.completion.for_outcome("completed")["redirect"], "https://p.example/done?cc=C1");
         assert_eq!(s.completion.for_outcome("withdrawn")["code"], serde_json::Value::Null);
         assert!(StudyFile::parse(base).unwrap().orders.is_empty(), "between subjects by default");
-        for bad in ["[design]\ncounterbalance = \"latin-square\"\n", "[design]\nwithin = true\ncounterbalance = \"magic\"\n",
-                    "[recruitment]\ncap_per_condition = 0\n", "[completion]\nredirect = \"ftp://x\"\n", "[recruitment]\nidparam = \"x\"\n"] {
+        for bad in [
+            "[design]\ncounterbalance = \"latin-square\"\n",
+            "[design]\nwithin = true\ncounterbalance = \"magic\"\n",
+            "[recruitment]\ncap_per_condition = 0\n",
+            "[completion]\nredirect = \"ftp://x\"\n",
+            "[recruitment]\nidparam = \"x\"\n",
+        ] {
             assert!(StudyFile::parse(&format!("{base}{bad}")).is_err(), "{bad}");
         }
     }

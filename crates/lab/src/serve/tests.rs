@@ -777,3 +777,359 @@ fn a_ten_megabyte_body_gets_its_413_before_the_connection_closes() {
     assert!(text.starts_with("HTTP/1.1 413"), "{text}");
     assert!(text.contains("too long"), "{text}");
 }
+
+/// A request's status, its headers and its body as text.
+fn http_text(addr: SocketAddr, method: &str, path: &str) -> (u16, String, String) {
+    let mut stream = TcpStream::connect(addr).unwrap();
+    stream.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    let request = format!("{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: 0\r\n\r\n");
+    stream.write_all(request.as_bytes()).unwrap();
+    let mut response = Vec::new();
+    stream.read_to_end(&mut response).unwrap();
+    let text = String::from_utf8_lossy(&response).to_string();
+    let status: u16 = text.split_whitespace().nth(1).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let (head, body) = text.split_once("\r\n\r\n").unwrap_or((&text, ""));
+    (status, head.to_string(), body.to_string())
+}
+
+/// The session page an arrival through the study link is sent to (its token).
+fn arrive(server: &Running, query: &str) -> String {
+    let (status, head, body) = http_text(server.addr, "GET", &format!("/join/{}?{query}", server.join_key));
+    assert_eq!(status, 303, "{head}\n{body}");
+    let location = head.lines().find_map(|l| l.strip_prefix("location: ").or(l.strip_prefix("Location: "))).unwrap();
+    location.strip_prefix("/s/").unwrap().trim().to_string()
+}
+
+const ONLINE: &str = r#"
+name = "online"
+[[conditions]]
+name = "a"
+study = "demonstration"
+[[conditions]]
+name = "b"
+study = "demonstration"
+[[questionnaires]]
+name = "workload"
+nasa_tlx = true
+[[questionnaires]]
+name = "check"
+items = [
+  { id = "attention", likert = "Choose 2 to show you read this.", points = 5, required = 2 },
+  { id = "comments", text = "Anything else?" },
+]
+[completion]
+code = "DONE42"
+redirect = "https://app.prolific.com/submissions/complete?cc={code}"
+withdrawn_code = "LEFT7"
+failed_check_code = "FAIL9"
+"#;
+
+fn online(extra: &str) -> StudyFile {
+    study(&format!("{ONLINE}{extra}"))
+}
+
+/// Ends a demonstration session and answers its questionnaires (attention check as given).
+fn finish_part(server: &Running, token: &str, attention: u32, comment: &str) -> Value {
+    assert_eq!(event(server, token, r#"{"type":"end"}"#).1["ok"], true);
+    for item in ["mental", "physical", "temporal", "performance", "effort", "frustration"] {
+        let e = json!({"type": "answer", "questionnaire": "workload", "item": item, "value": 50});
+        assert_eq!(event(server, token, &e.to_string()).1["ok"], true);
+    }
+    let e = json!({"type": "answer", "questionnaire": "check", "item": "comments", "value": comment});
+    assert_eq!(event(server, token, &e.to_string()).1["ok"], true);
+    let e = json!({"type": "answer", "questionnaire": "check", "item": "attention", "value": attention});
+    let (status, v) = event(server, token, &e.to_string());
+    assert_eq!(status, 200, "{v}");
+    v
+}
+
+#[test]
+fn the_study_link_makes_a_participant_with_the_platform_s_identifiers_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, online(""))).unwrap();
+    assert_eq!(server.join_key.len(), 16);
+    let token = arrive(&server, "PROLIFIC_PID=pid-aaa&STUDY_ID=st-1&SESSION_ID=se-1");
+    let (status, v) = http(server.addr, "GET", &format!("/api/s/{token}/view"), None, "");
+    assert_eq!((status, v["condition"].as_str()), (200, Some("a")), "{v}");
+    let other = arrive(&server, "workerId=w-1&assignmentId=as-1&hitId=h-1");
+    assert_eq!(http(server.addr, "GET", &format!("/api/s/{other}/view"), None, "").1["condition"], "b", "balanced");
+    let rows = Store::open(&db).unwrap().sessions().unwrap();
+    assert_eq!(rows.len(), 2, "an arrival is a participant and their first session at once");
+    assert_eq!(rows[0].identifiers, json!({"PROLIFIC_PID": "pid-aaa", "STUDY_ID": "st-1", "SESSION_ID": "se-1"}));
+    assert_eq!(rows[1].identifiers, json!({"workerId": "w-1", "assignmentId": "as-1", "hitId": "h-1"}));
+    // The same Prolific participant again: told so, and given their unfinished session back.
+    let (status, _, page) = http_text(server.addr, "GET", &format!("/join/{}?PROLIFIC_PID=pid-aaa", server.join_key));
+    assert_eq!(status, 200);
+    assert!(page.contains("already started"), "{page}");
+    let resumed = page.split("href=\"/s/").nth(1).unwrap()[..32].to_string();
+    assert_eq!(http(server.addr, "GET", &format!("/api/s/{token}/view"), None, "").0, 404, "the old link is replaced");
+    assert_eq!(http(server.addr, "GET", &format!("/api/s/{resumed}/view"), None, "").1["condition"], "a");
+    assert_eq!(Store::open(&db).unwrap().sessions().unwrap().len(), 2, "no second participant");
+    // Once finished, the same identifier cannot start again.
+    finish_part(&server, &resumed, 2, "");
+    let (status, _, page) = http_text(server.addr, "GET", &format!("/join/{}?PROLIFIC_PID=pid-aaa", server.join_key));
+    assert_eq!(status, 409);
+    assert!(page.contains("already taken part"), "{page}");
+    assert_eq!(http_text(server.addr, "GET", "/join/0123456789abcdef").0, 404, "a wrong key");
+    let (status, ..) = http_text(server.addr, "GET", &format!("/join/{}?PROLIFIC_PID=a%0Ab", server.join_key));
+    assert_eq!(status, 400, "an identifier with a control character is refused");
+}
+
+#[test]
+fn hashed_identifiers_are_stored_as_sha256_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server =
+        start(&options(&db, online("[recruitment]\nhash_identifiers = true\nid_parameter = \"pid\"\n"))).unwrap();
+    arrive(&server, "pid=plain-id-5150&PROLIFIC_PID=also-secret-6161");
+    let rows = Store::open(&db).unwrap().sessions().unwrap();
+    assert_eq!(rows[0].identifiers["pid"], json!(token_hash("plain-id-5150")));
+    assert_eq!(rows[0].identifiers["PROLIFIC_PID"], json!(token_hash("also-secret-6161")));
+    let (status, _, page) = http_text(server.addr, "GET", &format!("/join/{}?pid=plain-id-5150", server.join_key));
+    assert_eq!(status, 200, "the configured parameter names the participant: {page}");
+    drop(server);
+    let bytes = std::fs::read(&db).unwrap();
+    let wal = std::fs::read(dir.path().join("s.db-wal")).unwrap_or_default();
+    for raw in ["plain-id-5150", "also-secret-6161"] {
+        assert!(!contains(&bytes, raw.as_bytes()) && !contains(&wal, raw.as_bytes()), "{raw} is stored as given");
+    }
+}
+
+fn contains(haystack: &[u8], needle: &[u8]) -> bool {
+    haystack.windows(needle.len()).any(|w| w == needle)
+}
+
+#[test]
+fn the_study_link_keeps_to_the_cap_and_to_the_study_s_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, online("[recruitment]\ncap_per_condition = 1\n"))).unwrap();
+    arrive(&server, "PROLIFIC_PID=p1");
+    arrive(&server, "PROLIFIC_PID=p2");
+    let (status, _, page) = http_text(server.addr, "GET", &format!("/join/{}?PROLIFIC_PID=p3", server.join_key));
+    assert_eq!(status, 410);
+    assert!(page.contains("The study is full"), "{page}");
+    let researcher = Some(server.researcher_token.as_str());
+    assert_eq!(http(server.addr, "POST", "/api/r/study/paused", None, "").0, 401);
+    assert_eq!(http(server.addr, "POST", "/api/r/study/paused", researcher, "").0, 200);
+    let (status, _, page) = http_text(server.addr, "GET", &format!("/join/{}?PROLIFIC_PID=p4", server.join_key));
+    assert_eq!(status, 503);
+    assert!(page.contains("paused"), "{page}");
+    let (_, v) = http(server.addr, "GET", "/api/r/sessions", researcher, "");
+    assert_eq!(v["state"], "paused");
+    assert_eq!(v["join_path"], format!("/join/{}", server.join_key));
+    // The command line, on the database of the running server.
+    let args = crate::cli::StudyStateArgs { db: db.clone(), name: None };
+    crate::commands::sessions::set_study_state(&crate::cli::StudyCommand::Close(args)).unwrap();
+    let (status, _, page) = http_text(server.addr, "GET", &format!("/join/{}?PROLIFIC_PID=p4", server.join_key));
+    assert_eq!(status, 410);
+    assert!(page.contains("The study is over"), "{page}");
+    assert_eq!(http(server.addr, "POST", "/api/r/study/ajar", researcher, "").0, 400);
+    let (status, _, page) = http_text(server.addr, "GET", &format!("/join/{}?PROLIFIC_PID=p1", server.join_key));
+    assert_eq!(status, 200, "someone who started may carry on: {page}");
+}
+
+#[test]
+fn a_within_subject_participant_does_every_condition_in_a_counterbalanced_order_then_gets_the_code() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, online("[design]\nwithin = true\ncounterbalance = \"permutations\"\n"))).unwrap();
+    let first = arrive(&server, "PROLIFIC_PID=w1");
+    let second = arrive(&server, "PROLIFIC_PID=w2");
+    let view = |t: &str| http(server.addr, "GET", &format!("/api/s/{t}/view"), None, "").1;
+    assert_eq!((view(&first)["condition"].clone(), view(&second)["condition"].clone()), (json!("a"), json!("b")));
+    assert_eq!(view(&first)["participation"], json!({"position": 1, "of": 2, "next": false, "completion": null}));
+    assert_eq!(http(server.addr, "POST", &format!("/api/s/{first}/next"), None, "").0, 409, "not before the end");
+    let v = finish_part(&server, &first, 2, "fine");
+    assert_eq!(v["participation"]["next"], true, "{v}");
+    assert_eq!(v["participation"]["completion"], Value::Null);
+    let (status, v) = http(server.addr, "POST", &format!("/api/s/{first}/next"), None, "");
+    assert_eq!(status, 200, "{v}");
+    let part2 = v["path"].as_str().unwrap().strip_prefix("/s/").unwrap().to_string();
+    assert_eq!(view(&part2)["condition"], "b");
+    assert_eq!(view(&part2)["participation"]["position"], 2);
+    let v = finish_part(&server, &part2, 2, "");
+    assert_eq!(
+        v["participation"]["completion"],
+        json!({"outcome": "completed", "code": "DONE42", "redirect": "https://app.prolific.com/submissions/complete?cc=DONE42"})
+    );
+    let rows = Store::open(&db).unwrap().sessions().unwrap();
+    let of_w1: Vec<_> = rows.iter().filter(|r| r.identifiers["PROLIFIC_PID"] == "w1").collect();
+    assert_eq!(
+        of_w1.iter().map(|r| (r.condition.as_str(), r.position)).collect::<Vec<_>>(),
+        [("a", Some(1)), ("b", Some(2))]
+    );
+    assert_eq!(of_w1[0].order, ["a", "b"]);
+    assert_eq!(of_w1[1].status, "completed");
+    assert_eq!(rows.iter().find(|r| r.identifiers["PROLIFIC_PID"] == "w2").unwrap().order, ["b", "a"]);
+    let (_, v) = http(server.addr, "GET", "/api/r/sessions", Some(&server.researcher_token), "");
+    assert_eq!(v["sessions"][0]["order"], json!(["a", "b"]));
+    assert_eq!(v["sessions"][0]["position"], 1);
+}
+
+#[test]
+fn a_failed_attention_check_is_recorded_and_may_end_the_participation_with_its_own_code() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let extra = "end_on_failed_check = true\n[design]\nwithin = true\n";
+    let text = ONLINE.replace("failed_check_code = \"FAIL9\"\n", &format!("failed_check_code = \"FAIL9\"\n{extra}"));
+    let server = start(&options(&db, study(&text))).unwrap();
+    let token = arrive(&server, "PROLIFIC_PID=careless");
+    let v = finish_part(&server, &token, 4, "");
+    assert_eq!(v["ok"], true, "a failed check is an answer like any: {v}");
+    assert_eq!(v["participation"]["next"], false, "{v}");
+    assert_eq!(v["participation"]["completion"]["code"], "FAIL9");
+    let row = &Store::open(&db).unwrap().sessions().unwrap()[0];
+    assert_eq!(row.status, "failed-check");
+    assert_eq!(http(server.addr, "POST", &format!("/api/s/{token}/next"), None, "").0, 409);
+    // Items and their required answers never reach the page.
+    let (_, view) = http(server.addr, "GET", &format!("/api/s/{token}/view"), None, "");
+    assert!(!view["questionnaires"].to_string().contains("required"), "{}", view["questionnaires"]);
+}
+
+/// Deletion: a withdrawal from the page or the researcher's deletion removes every row of the
+/// participant, and their identifier's bytes are in neither the database file nor its WAL;
+/// another participant's data are untouched and a non-personal record is kept.
+#[test]
+fn withdrawal_and_deletion_remove_a_participant_s_data_from_the_file_and_the_wal() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, online(""))).unwrap();
+    let leaving = arrive(&server, "PROLIFIC_PID=LEAVER-PID-77123&STUDY_ID=st");
+    let staying = arrive(&server, "PROLIFIC_PID=STAYER-PID-99&STUDY_ID=st");
+    let deleted_later = arrive(&server, "PROLIFIC_PID=DELETED-PID-4242");
+    finish_part(&server, &leaving, 2, "LEAVER-ANSWER-3141");
+    finish_part(&server, &staying, 2, "STAYER-ANSWER");
+    finish_part(&server, &deleted_later, 2, "DELETED-ANSWER-2718");
+    let before = Store::open(&db).unwrap().sessions().unwrap();
+    let stayer = before.iter().find(|r| r.identifiers["PROLIFIC_PID"] == "STAYER-PID-99").unwrap().clone();
+    let stayer_events = Store::open(&db).unwrap().events(stayer.id).unwrap();
+    let (status, v) = http(server.addr, "POST", &format!("/api/s/{leaving}/withdraw"), None, "");
+    assert_eq!(status, 200, "{v}");
+    assert_eq!(v["completion"]["code"], "LEFT7");
+    assert_eq!(v["deleted"]["sessions"], 1);
+    assert_eq!(http(server.addr, "GET", &format!("/api/s/{leaving}/view"), None, "").0, 404);
+    let researcher = Some(server.researcher_token.as_str());
+    let target = before.iter().find(|r| r.identifiers["PROLIFIC_PID"] == "DELETED-PID-4242").unwrap().id;
+    assert_eq!(http(server.addr, "POST", &format!("/api/r/sessions/{target}/delete"), None, "").0, 401);
+    assert_eq!(http(server.addr, "POST", &format!("/api/r/sessions/{target}/delete"), researcher, "").0, 200);
+    // With the server still running, as a researcher would look.
+    let bytes = std::fs::read(&db).unwrap();
+    let wal = std::fs::read(dir.path().join("s.db-wal")).unwrap_or_default();
+    for gone in ["LEAVER-PID-77123", "LEAVER-ANSWER-3141", "DELETED-PID-4242", "DELETED-ANSWER-2718"] {
+        assert!(!contains(&bytes, gone.as_bytes()), "{gone} is still in the database file");
+        assert!(!contains(&wal, gone.as_bytes()), "{gone} is still in the WAL");
+    }
+    assert!(contains(&bytes, b"STAYER-PID-99") || contains(&wal, b"STAYER-PID-99"));
+    let store = Store::open(&db).unwrap();
+    let after = store.sessions().unwrap();
+    assert_eq!(after.len(), 1);
+    assert_eq!(after[0], stayer, "the other participant's session is as it was");
+    assert_eq!(store.events(stayer.id).unwrap(), stayer_events);
+    let records = store.deletions().unwrap();
+    assert_eq!(records.iter().map(|r| r["reason"].as_str().unwrap()).collect::<Vec<_>>(), ["withdrawn", "researcher"]);
+    assert_eq!(records[0]["events"], 9, "the end and 8 answers");
+    assert!(!records[0].to_string().contains("LEAVER"));
+    // A later arrival under a deleted identifier is a new participant.
+    arrive(&server, "PROLIFIC_PID=DELETED-PID-4242");
+}
+
+#[test]
+fn sessions_delete_removes_the_participant_and_vacuums_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, online(""))).unwrap();
+    let token = arrive(&server, "PROLIFIC_PID=CLI-DELETED-5555");
+    finish_part(&server, &token, 2, "CLI-ANSWER-6666");
+    arrive(&server, "PROLIFIC_PID=kept");
+    drop(server);
+    let id = Store::open(&db).unwrap().sessions().unwrap()[0].id;
+    crate::commands::sessions::delete(&db, id).unwrap();
+    let bytes = std::fs::read(&db).unwrap();
+    let wal = std::fs::read(dir.path().join("s.db-wal")).unwrap_or_default();
+    for gone in ["CLI-DELETED-5555", "CLI-ANSWER-6666"] {
+        assert!(!contains(&bytes, gone.as_bytes()) && !contains(&wal, gone.as_bytes()), "{gone} is left");
+    }
+    let store = Store::open(&db).unwrap();
+    assert_eq!(store.sessions().unwrap().len(), 1);
+    assert_eq!(store.deletions().unwrap().len(), 1);
+    assert!(crate::commands::sessions::delete(&db, id).is_err(), "gone");
+}
+
+#[test]
+fn an_online_backup_while_the_server_runs_opens_and_replays() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, study(HIGHWAY))).unwrap();
+    let (id, token) = new_participant(&server, None);
+    for steps in [5, 7] {
+        assert_eq!(event(&server, &token, &json!({"type": "advance", "steps": steps}).to_string()).1["ok"], true);
+    }
+    let copy = dir.path().join("copy.db");
+    crate::commands::sessions::backup(&db, &copy).unwrap();
+    // The server carries on while and after the copy is made.
+    assert_eq!(event(&server, &token, r#"{"type":"advance","steps":3}"#).1["ok"], true);
+    let backup = Store::open(&copy).unwrap();
+    assert_eq!(backup.events(id).unwrap().len(), 2, "the copy is the database when it was made");
+    let replayed = crate::commands::sessions::rebuild(&backup, id).unwrap();
+    let original = Store::open(&db).unwrap();
+    let row = original.session(id).unwrap().unwrap();
+    let first_two: Vec<String> = original.events(id).unwrap().into_iter().take(2).map(|e| e.event).collect();
+    let expected = session::replay(&row.config, row.seed, &first_two).unwrap();
+    assert_eq!(replayed.fingerprint(), expected.fingerprint(), "the copy replays to the state it recorded");
+    assert_eq!(replayed.metrics()["steps"], 12);
+    assert!(
+        !dir.path().join("copy.db-wal").exists()
+            || std::fs::metadata(dir.path().join("copy.db-wal")).unwrap().len() == 0
+    );
+}
+
+#[test]
+fn the_tidy_export_has_a_row_per_participant_and_condition_and_a_codebook() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let server = start(&options(&db, online("[design]\nwithin = true\n"))).unwrap();
+    for pid in ["t1", "t2"] {
+        let token = arrive(&server, &format!("PROLIFIC_PID={pid}&STUDY_ID=st"));
+        finish_part(&server, &token, 2, "a, \"quoted\"\nanswer");
+        let (_, v) = http(server.addr, "POST", &format!("/api/s/{token}/next"), None, "");
+        let part2 = v["path"].as_str().unwrap().strip_prefix("/s/").unwrap().to_string();
+        finish_part(&server, &part2, 2, "");
+    }
+    drop(server);
+    let out = dir.path().join("export");
+    crate::commands::sessions::export_study(&db, &out).unwrap();
+    let read = |name: &str| {
+        let mut r = csv::Reader::from_path(out.join(name)).unwrap();
+        let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+        let rows: Vec<Vec<String>> = r.records().map(|x| x.unwrap().iter().map(String::from).collect()).collect();
+        (header, rows)
+    };
+    let (header, rows) = read("participants.csv");
+    assert_eq!(rows.len(), 4, "two participants, two conditions each");
+    let col =
+        |name: &str| header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}: {header:?}"));
+    for row in &rows {
+        assert!(row[col("session")].parse::<i64>().is_ok());
+        assert!(["1", "2"].contains(&row[col("position")].as_str()));
+        assert_eq!(row[col("STUDY_ID")], "st");
+        assert_eq!(row[col("ended")], "true");
+        assert_eq!(row[col("workload_raw_tlx")].parse::<f64>().unwrap(), 50.0);
+        assert_eq!(row[col("check_attention")].parse::<f64>().unwrap(), 2.0);
+    }
+    let orders: Vec<(&str, &str)> =
+        rows.iter().map(|r| (r[col("PROLIFIC_PID")].as_str(), r[col("order")].as_str())).collect();
+    assert_eq!(orders, [("t1", "a>b"), ("t1", "a>b"), ("t2", "b>a"), ("t2", "b>a")], "a balanced Latin square of two");
+    assert_eq!(rows[0][col("check_comments")], "a, \"quoted\"\nanswer", "text is quoted whole");
+    let (answer_header, answers) = read("answers.csv");
+    assert_eq!(answers.len(), 4 * 8, "six scales, the comment and the check per session");
+    assert!(answers.iter().all(|a| a[answer_header.iter().position(|h| h == "final").unwrap()] == "true"));
+    let (_, codebook) = read("codebook.csv");
+    for h in &header {
+        assert!(codebook.iter().any(|c| c[0] == "participants.csv" && &c[1] == h), "{h} is not in the codebook");
+    }
+    for h in &answer_header {
+        assert!(codebook.iter().any(|c| c[0] == "answers.csv" && &c[1] == h), "{h} is not in the codebook");
+    }
+}
