@@ -23,4 +23,4 @@ cargo build --release -q -p helplab --manifest-path "$root/Cargo.toml"
 export HELPLAB="${HELPLAB:-$root/target/release/helplab}"
 export CHROMIUM="$chromium"
 # One file at a time (each starts its own server and Chromium; timing matters on 2 cores).
-exec node --test --test-concurrency=1 --test-reporter=spec studio.test.mjs a11y.test.mjs
+exec node --test --test-concurrency=1 --test-reporter=spec studio.test.mjs a11y.test.mjs online.test.mjs

@@ -30,7 +30,68 @@ const HELP = (() => {
   function render(v) {
     if (v.ok === false && v.error) message(v.error, true);
     if (v.notice) message(v.notice, true);
-    if (v.world) { counters(v.metrics); drawCurve($("curve"), v.curve, v.study); handler(v); practice(v.metrics); questionnaires(v); ended(v); }
+    if (v.world) { counters(v.metrics); drawCurve($("curve"), v.curve, v.study); handler(v); practice(v.metrics); questionnaires(v); ended(v); participation(v); }
+  }
+
+  // An online study: the withdraw button (always), the next part once a part has ended, and the
+  // completion code (with the platform's address) once the participant is done.
+  function participation(v) {
+    if (replay) return;
+    if (!$("withdraw")) {
+      const w = document.createElement("button");
+      w.id = "withdraw"; w.textContent = "Withdraw from the study";
+      w.onclick = withdraw;
+      document.querySelector("header").append(w);
+    }
+    const p = v.participation;
+    if (!p || (!p.next && !p.completion)) return;
+    let box = $("participation");
+    if (!box) {
+      box = document.createElement("section"); box.id = "participation"; box.style.flexBasis = "100%";
+      box.setAttribute("role", "status");
+      document.querySelector("main").append(box);
+    }
+    const key = JSON.stringify(p);
+    if (box.dataset.key === key) return;
+    box.dataset.key = key; box.innerHTML = "";
+    const h = document.createElement("h2");
+    if (p.completion) {
+      h.textContent = "You have finished the study";
+      box.append(h, completionText(p.completion));
+    } else {
+      h.textContent = "Part " + p.position + " of " + p.of + " is done";
+      const next = document.createElement("button");
+      next.id = "next-part"; next.textContent = "Go on to part " + (p.position + 1) + " of " + p.of;
+      next.onclick = async () => {
+        next.disabled = true;
+        const r = await fetch("/api/s/" + token + "/next", { method: "POST" }).then((x) => x.json());
+        if (r.ok) location.assign(r.path); else { next.disabled = false; message(r.error, true); }
+      };
+      const note = document.createElement("p"); note.textContent = "Answer the questions above first, then go on.";
+      box.append(h, note, next);
+    }
+  }
+
+  // The completion code as a paragraph, with the platform's address if the study gives one.
+  function completionText(c) {
+    const para = document.createElement("p"); para.id = "completion";
+    if (c.code) para.append("Your completion code: ", Object.assign(document.createElement("strong"), { id: "completion-code", textContent: c.code }), ". ");
+    if (c.redirect) para.append(Object.assign(document.createElement("a"), { id: "completion-link", href: c.redirect, textContent: "Return to the study platform with this code" }));
+    if (!c.code && !c.redirect) para.textContent = "Thank you: there is nothing more to do.";
+    return para;
+  }
+
+  async function withdraw() {
+    if (!confirm("Withdraw from the study? Everything you have done and answered is deleted, and you cannot come back to it.")) return;
+    const r = await fetch("/api/s/" + token + "/withdraw", { method: "POST" }).then((x) => x.json());
+    if (!r.ok) { message(r.error, true); return; }
+    if (ws) ws.close();
+    const main = document.querySelector("main"); main.innerHTML = "";
+    const s = document.createElement("section"), h = document.createElement("h2");
+    h.id = "withdrawn"; h.textContent = "You have withdrawn from the study";
+    const p = document.createElement("p"); p.textContent = "Your data have been deleted.";
+    s.append(h, p, completionText(r.completion)); main.append(s);
+    $("withdraw").remove();
   }
 
   // A practice phase: said, and ended by the person when ready (it is logged, not counted).
@@ -385,7 +446,7 @@ const HELP = (() => {
       const open = !replay && v.questionnaires && !Q.sent && Q.items.some((i) => Q.stored[i.key] === undefined);
       el.textContent = open ? "The session has ended. Please answer the questions below." : "The session has ended. Thank you!";
       if (!replay && !Q.endSaid) { Q.endSaid = true; message(""); }
-      document.querySelectorAll("main button, main input").forEach((b) => { if (!b.closest("#replay-bar") && !b.closest("#questionnaire")) b.disabled = true; });
+      document.querySelectorAll("main button, main input").forEach((b) => { if (!b.closest("#replay-bar") && !b.closest("#questionnaire") && !b.closest("#participation")) b.disabled = true; });
     }
   }
 

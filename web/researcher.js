@@ -75,13 +75,17 @@
     const sel = $("condition");
     if (sel.options.length === 1) (r.conditions || []).forEach((c) => { const o = document.createElement("option"); o.value = o.textContent = c; sel.append(o); });
     $("study").textContent = r.study ? "study " + r.study : "";
+    $("join-link").href = $("join-link").textContent = location.origin + r.join_path;
+    $("study-state").textContent = r.state;
     document.title = "HELP studio: researcher" + (r.study ? " (" + r.study + ")" : "");
     const body = $("sessions").tBodies[0]; body.innerHTML = "";
     for (const s of r.sessions) {
       const tr = document.createElement("tr");
       const m = s.metrics;
       const perf = m.fraction_optimal !== undefined ? Math.round(100 * m.fraction_optimal) + "% optimal" : (m.successes + " of " + m.reproductions + " reached");
-      [s.id, s.participant, s.trial, s.condition, s.study, s.events, m.interactions, perf, s.consent ? "yes" : "no", s.ended_at_ms ? "yes" : "no"].forEach((v) => { const td = document.createElement("td"); td.textContent = v; tr.append(td); });
+      [s.id, s.participant, s.trial, s.condition, s.study, s.events, m.interactions, perf, s.consent ? "yes" : "no", s.ended_at_ms ? "yes" : "no",
+        Object.entries(s.identifiers || {}).map(([k, v]) => k + "=" + v).join(" "),
+        s.position ? s.order.join(" > ") + " (" + s.position + ")" : "", s.status].forEach((v) => { const td = document.createElement("td"); td.textContent = v; tr.append(td); });
       const cell = document.createElement("td");
       cell.className = "link";
       if (links[s.id]) { const a = document.createElement("a"); a.href = links[s.id]; a.textContent = links[s.id]; cell.append(a, " "); }
@@ -100,7 +104,9 @@
       next.dataset.focusKey = "next-trial " + s.id;
       const watch = document.createElement("a");
       watch.textContent = "replay"; watch.className = "replay"; watch.href = "/researcher/replay/" + s.id + "#" + token; watch.target = "_blank";
-      td.append(next, " ", watch); tr.append(td);
+      const del = document.createElement("button");
+      del.textContent = "delete"; del.className = "delete"; del.onclick = () => remove(s);
+      td.append(next, " ", watch, " ", del); tr.append(td);
       body.append(tr);
     }
     const a = await api("/api/r/aggregate");
@@ -121,6 +127,22 @@
       });
       t.tBodies[0].append(tr);
     }
+  }
+
+  // Deletes a participant's data (every session, event and answer), after a confirmation.
+  async function remove(s) {
+    if (!confirm("Delete every session, input and answer of " + s.participant + "? This cannot be undone.")) return;
+    const r = await api("/api/r/sessions/" + s.id + "/delete", { method: "POST" });
+    $("message").textContent = r.ok ? "Deleted " + s.participant + ": " + r.deleted.sessions + " sessions, " + r.deleted.events + " events." : r.error;
+    refresh();
+  }
+
+  for (const state of ["open", "paused", "closed"]) {
+    $("state-" + state).onclick = async () => {
+      const r = await api("/api/r/study/" + state, { method: "POST" });
+      if (!r.ok) $("message").textContent = r.error;
+      refresh();
+    };
   }
 
   // A new link for a session (the old one stops working).
