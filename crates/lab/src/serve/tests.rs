@@ -1133,3 +1133,27 @@ fn the_tidy_export_has_a_row_per_participant_and_condition_and_a_codebook() {
         assert!(codebook.iter().any(|c| c[0] == "answers.csv" && &c[1] == h), "{h} is not in the codebook");
     }
 }
+
+/// deploy/studio: a multi-stage image whose last stage runs as a non-root user with the database
+/// on a volume; a unit on the loopback address; proxies that forward the websocket's upgrade.
+#[test]
+fn the_deployment_files_run_the_studio_unprivileged_behind_a_proxy() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/studio");
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let docker = read("Dockerfile");
+    let stages: Vec<&str> = docker.split("\nFROM ").collect();
+    assert!(stages.len() >= 3, "a build stage and a run stage");
+    let last = stages.last().unwrap();
+    assert!(last.contains("COPY --from=build") && last.contains("USER helplab") && last.contains("VOLUME [\"/data\"]"));
+    assert!(!last.contains("cargo"), "the run stage holds the binary only");
+    let unit = read("helplab-studio.service");
+    assert!(unit.contains("User=helplab") && unit.contains("--addr 127.0.0.1:"), "{unit}");
+    assert!(read("nginx.conf").contains("proxy_set_header Upgrade $http_upgrade"));
+    assert!(read("Caddyfile").contains("reverse_proxy 127.0.0.1:7878"));
+    for readme in ["README.md"] {
+        let text = read(readme);
+        for part in ["Dockerfile", "helplab-studio.service", "Caddyfile", "nginx.conf"] {
+            assert!(text.contains(part), "the README says what {part} is");
+        }
+    }
+}
