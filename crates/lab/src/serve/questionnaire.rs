@@ -12,8 +12,12 @@
 //! items = [
 //!   { id = "clear", likert = "The task was clear.", points = 7 },
 //!   { id = "comments", text = "Anything else you would like to tell us?" },
+//!   { id = "attention", likert = "Choose 2.", points = 5, required = 2 },   # an attention check
 //! ]
 //! ```
+//!
+//! An item with `required` is an attention check: another answer is stored like any, and fails
+//! the check (`fails_check`); the required answer is never sent to the page.
 
 use super::aggregate::SessionProgress;
 use crate::bad_input::bad_input;

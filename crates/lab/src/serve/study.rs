@@ -378,6 +378,20 @@ mod tests {
     }
 
     #[test]
+    fn the_readme_s_online_study_file_is_a_valid_study() {
+        let readme = include_str!("../../../../README.md");
+        let section = &readme[readme.find("## Running an online study").expect("the README has the section")..];
+        let start = section.find("```toml\n").expect("with a study file") + "```toml\n".len();
+        let study = StudyFile::parse(&section[start..start + section[start..].find("```").unwrap()]).unwrap();
+        assert_eq!(study.orders, balanced_latin_square(2));
+        assert!(study.recruitment.hash_identifiers && study.completion.end_on_failed_check);
+        assert_eq!(
+            study.questionnaires[1].items[0].required,
+            Some(super::super::questionnaire::AnswerValue::Number(2.0))
+        );
+    }
+
+    #[test]
     fn bad_study_files_are_refused_with_the_reason() {
         let no_name = "name = \"x\"\n[[conditions]]\nstudy = \"demonstration\"\n";
         assert!(StudyFile::parse(no_name).unwrap_err().to_string().contains("needs a name"));
