@@ -594,6 +594,56 @@ fn a_killed_studio_resumes_every_session_from_its_log_and_sessions_replays_it() 
     assert!(csv.lines().nth(2).unwrap().contains(",action,false,true,"), "{csv}");
 }
 
+/// The study link is printed beside the researcher page; an arrival through it is listed with
+/// its platform identifier; the database is backed up while the server runs; `study close` and
+/// `sessions delete` work on the command line.
+#[test]
+fn serve_prints_the_study_link_and_the_sessions_commands_manage_an_online_study() {
+    use std::io::BufRead as _;
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_helplab"))
+        .args(["serve", "--addr", "127.0.0.1:0", "--db", "studio.db"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("helplab serve starts");
+    let mut printed = Vec::new();
+    for line in std::io::BufReader::new(child.stdout.take().unwrap()).lines().take(5) {
+        let line = line.unwrap();
+        let last = line.starts_with("researcher token: ");
+        printed.push(line);
+        if last {
+            break;
+        }
+    }
+    let addr = printed[0].strip_prefix("helplab studio listening on http://").unwrap().split('/').next().unwrap();
+    let link = printed.iter().find_map(|l| l.strip_prefix("study link: ")).expect("the study link is printed");
+    let path = link.split_whitespace().next().unwrap().strip_prefix(&format!("http://{addr}")).unwrap().to_string();
+    assert!(path.starts_with("/join/") && path.len() == "/join/".len() + 16, "{link}");
+    assert!(printed.last().unwrap().starts_with("researcher token: "), "the token's line comes last: {printed:?}");
+    let (status, _) = studio_http(addr, "GET", &format!("{path}?workerId=W-77&assignmentId=A-1&hitId=H-1"), None, "");
+    assert_eq!(status, 303);
+    let backup = helplab(dir.path(), &["sessions", "backup", "--db", "studio.db", "--out", "copy.db"]);
+    assert!(backup.status.success(), "{}", stderr(&backup));
+    let close = helplab(dir.path(), &["study", "close", "--db", "studio.db"]);
+    assert!(close.status.success(), "{}", stderr(&close));
+    assert_eq!(studio_http(addr, "GET", &format!("{path}?workerId=W-78"), None, "").0, 410, "closed, at once");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    for db in ["studio.db", "copy.db"] {
+        let list = helplab(dir.path(), &["sessions", "list", "--db", db]);
+        assert!(stdout(&list).contains("workerId=W-77"), "{db}: {}", stdout(&list));
+    }
+    let delete = helplab(dir.path(), &["sessions", "delete", "1", "--db", "studio.db"]);
+    assert!(delete.status.success(), "{}", stderr(&delete));
+    let list = helplab(dir.path(), &["sessions", "list", "--db", "studio.db", "--json"]);
+    let doc: Value = serde_json::from_str(&stdout(&list)).unwrap();
+    assert_eq!(doc["sessions"].as_array().unwrap().len(), 0);
+    assert_eq!(doc["deletions"][0]["reason"], "researcher");
+    assert_bad_input(dir.path(), &["sessions", "delete", "1", "--db", "studio.db"], "no session 1");
+}
+
 #[test]
 fn sessions_commands_refuse_bad_input_with_status_2() {
     let dir = tempfile::tempdir().unwrap();

@@ -1150,10 +1150,8 @@ fn the_deployment_files_run_the_studio_unprivileged_behind_a_proxy() {
     assert!(unit.contains("User=helplab") && unit.contains("--addr 127.0.0.1:"), "{unit}");
     assert!(read("nginx.conf").contains("proxy_set_header Upgrade $http_upgrade"));
     assert!(read("Caddyfile").contains("reverse_proxy 127.0.0.1:7878"));
-    for readme in ["README.md"] {
-        let text = read(readme);
-        for part in ["Dockerfile", "helplab-studio.service", "Caddyfile", "nginx.conf"] {
-            assert!(text.contains(part), "the README says what {part} is");
-        }
+    let text = read("README.md");
+    for part in ["Dockerfile", "helplab-studio.service", "Caddyfile", "nginx.conf"] {
+        assert!(text.contains(part), "the README says what {part} is");
     }
 }
