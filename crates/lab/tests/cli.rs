@@ -641,7 +641,9 @@ fn serve_prints_the_study_link_and_the_sessions_commands_manage_an_online_study(
     let doc: Value = serde_json::from_str(&stdout(&list)).unwrap();
     assert_eq!(doc["sessions"].as_array().unwrap().len(), 0);
     assert_eq!(doc["deletions"][0]["reason"], "researcher");
-    assert_bad_input(dir.path(), &["sessions", "delete", "1", "--db", "studio.db"], "no session 1");
+    let again = helplab(dir.path(), &["sessions", "delete", "1", "--db", "studio.db"]);
+    assert_eq!(again.status.code(), Some(2), "bad input: {}", stderr(&again));
+    assert!(stderr(&again).contains("no session 1"), "{}", stderr(&again));
 }
 
 #[test]
