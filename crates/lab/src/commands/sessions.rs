@@ -112,30 +112,64 @@ pub fn set_study_state(command: &crate::cli::StudyCommand) -> anyhow::Result<()>
     Ok(())
 }
 
-/// Every stored session replayed, as the aggregate sees it.
-fn progress(
-    store: &Store,
-) -> anyhow::Result<Vec<(crate::store::SessionRow, crate::serve::aggregate::SessionProgress)>> {
+/// A stored session, as the aggregate sees it, and its metrics.
+type Replayed = (crate::store::SessionRow, crate::serve::aggregate::SessionProgress, serde_json::Value);
+
+/// Every stored session replayed.
+fn progress(store: &Store) -> anyhow::Result<Vec<Replayed>> {
     let mut sessions = Vec::new();
     for r in store.sessions()? {
         let live = rebuild(store, r.id)?;
         let p = crate::serve::aggregate::SessionProgress::of(&r, &live);
-        sessions.push((r, p));
+        sessions.push((r, p, live.metrics()));
     }
     Ok(sessions)
 }
+
+/// The fixed columns of participants.csv in order, as the codebook describes them: (column,
+/// meaning, unit, range); the identifiers come after the first two, the interaction counts
+/// before the last two, the questionnaires' columns after them.
+const PARTICIPANT_COLUMNS: &[(&str, &str, &str, &str)] = &[
+    ("session", "the session's id (one row per participant and condition)", "id", "1 or more"),
+    ("participant", "the participant's pseudonym", "text", "P- and 10 hex digits"),
+    ("status", "where the participant is", "category", "active, completed, failed-check"),
+    ("condition", "the condition of this session", "category", "the study file's condition names"),
+    ("study", "the case study", "category", "apprenticeship, instruction, demonstration"),
+    ("order", "a within-subject participant's conditions in order, joined by >", "text", "empty between subjects"),
+    ("position", "where this condition is in the order", "count", "1 to the number of conditions; empty between subjects"),
+    ("trial", "which of the participant's sessions this is", "count", "1 or more"),
+    ("ended", "whether the session has ended", "boolean", "true, false"),
+    ("events", "inputs stored in the session's log (practice and answers included)", "count", "0 or more"),
+    ("refused", "inputs the session refused", "count", "0 or more"),
+    ("practice", "whether the session is still in its practice phase", "boolean", "true, false"),
+    ("performance", "the final performance: the fraction of start states where the greedy policy is optimal (demonstrations: 1 if the reproduction reached the File then the Bin)", "fraction", "0 to 1; empty before any measure"),
+    ("interactions_to_goal", "interactions used when the performance first reached its goal", "count", "empty if never"),
+];
+
+/// The columns of answers.csv, as the codebook describes them.
+const ANSWER_COLUMNS: &[(&str, &str, &str, &str)] = &[
+    ("session", "the session's id", "id", "1 or more"),
+    ("participant", "the participant's pseudonym", "text", "P- and 10 hex digits"),
+    ("condition", "the session's condition", "category", "the study file's condition names"),
+    ("position", "where the condition is in the participant's order", "count", "empty between subjects"),
+    ("questionnaire", "the questionnaire", "category", "the study file's questionnaire names"),
+    ("item", "the item", "category", "the questionnaire's item ids"),
+    ("value", "the answer", "as the item (Likert point, scale value, text)", "as the item declares"),
+    ("revision", "0 for the first answer to the item, then 1, 2, ... for each revision", "count", "0 or more"),
+    ("final", "whether this is the item's stored answer (its last revision)", "boolean", "true, false"),
+];
 
 /// The tidy tables of `sessions export-study`: (file name, CSV text), codebook last.
 pub fn study_tables(store: &Store) -> anyhow::Result<Vec<(&'static str, String)>> {
     use crate::serve::questionnaire::AnswerValue;
     use std::collections::BTreeMap;
     let sessions = progress(store)?;
-    let progress: Vec<_> = sessions.iter().map(|(_, p)| p.clone()).collect();
+    let progress: Vec<_> = sessions.iter().map(|(_, p, _)| p.clone()).collect();
     // The columns found in the data: identifiers (the platforms' first), kinds, answered items.
     let mut ids: Vec<String> = crate::serve::PLATFORM_PARAMETERS.iter().map(|s| s.to_string()).collect();
     let mut kinds: Vec<&'static str> = Vec::new();
     let mut items: Vec<(String, String)> = Vec::new();
-    for (r, p) in &sessions {
+    for (r, p, _) in &sessions {
         for key in r.identifiers.as_object().into_iter().flat_map(|m| m.keys()) {
             if !ids.contains(key) {
                 ids.push(key.clone());
@@ -168,32 +202,19 @@ pub fn study_tables(store: &Store) -> anyhow::Result<Vec<(&'static str, String)>
         AnswerValue::Text(t) => t.clone(),
     };
     let mut table = csv::Writer::from_writer(Vec::new());
-    let mut header: Vec<String> = ["session", "participant"].iter().map(|s| s.to_string()).collect();
+    let fixed: Vec<String> = PARTICIPANT_COLUMNS.iter().map(|c| c.0.to_string()).collect();
+    let mut header: Vec<String> = fixed[..2].to_vec();
     header.extend(ids.iter().cloned());
-    header.extend(
-        ["status", "condition", "study", "order", "position", "trial", "ended", "events", "refused", "practice"]
-            .map(String::from),
-    );
+    header.extend(fixed[2..fixed.len() - 2].iter().cloned());
     header.extend(kinds.iter().map(|k| format!("n_{k}")));
-    header.extend(["performance", "interactions_to_goal"].map(String::from));
+    header.extend(fixed[fixed.len() - 2..].iter().cloned());
     header.extend(items.iter().map(|(q, i)| format!("{q}_{i}")));
     header.extend(tlx_questionnaires.iter().map(|q| format!("{q}_raw_tlx")));
     table.write_record(&header)?;
     let mut answers = csv::Writer::from_writer(Vec::new());
-    answers.write_record([
-        "session",
-        "participant",
-        "condition",
-        "position",
-        "questionnaire",
-        "item",
-        "value",
-        "revision",
-        "final",
-    ])?;
-    for (r, p) in &sessions {
-        let live = rebuild(store, r.id)?;
-        let metrics = live.metrics();
+    answers.write_record(ANSWER_COLUMNS.iter().map(|c| c.0))?;
+
+    for (r, p, metrics) in &sessions {
         let last = p.points.last();
         let mut line = vec![r.id.to_string(), r.participant.clone()];
         line.extend(ids.iter().map(|k| r.identifiers.get(k).and_then(|v| v.as_str()).unwrap_or("").to_string()));
@@ -253,84 +274,42 @@ pub fn study_tables(store: &Store) -> anyhow::Result<Vec<(&'static str, String)>
         codebook.write_record([file, column, meaning, unit, range])
     };
     let f = "participants.csv";
-    entry(f, "session", "the session's id (one row per participant and condition)", "id", "1 or more")?;
-    entry(f, "participant", "the participant's pseudonym", "text", "P- and 10 hex digits")?;
+    let (head, tail) = PARTICIPANT_COLUMNS.split_at(2);
+    for (column, meaning, unit, range) in head {
+        entry(f, column, meaning, unit, range)?;
+    }
+    let platform = "the recruitment platform's identifier, as given or as its SHA-256 (hex), as the study file said";
     for k in &ids {
-        entry(
-            f,
-            k,
-            "the recruitment platform's identifier, as given or as its SHA-256 (hex), as the study file said",
-            "text",
-            "empty when not given",
-        )?;
+        entry(f, k, platform, "text", "empty when not given")?;
     }
-    entry(f, "status", "where the participant is", "category", "active, completed, failed-check")?;
-    entry(f, "condition", "the condition of this session", "category", "the study file's condition names")?;
-    entry(f, "study", "the case study", "category", "apprenticeship, instruction, demonstration")?;
-    entry(
-        f,
-        "order",
-        "a within-subject participant's conditions in order, joined by >",
-        "text",
-        "empty between subjects",
-    )?;
-    entry(
-        f,
-        "position",
-        "where this condition is in the order",
-        "count",
-        "1 to the number of conditions; empty between subjects",
-    )?;
-    entry(f, "trial", "which of the participant's sessions this is", "count", "1 or more")?;
-    entry(f, "ended", "whether the session has ended", "boolean", "true, false")?;
-    entry(f, "events", "inputs stored in the session's log (practice and answers included)", "count", "0 or more")?;
-    entry(f, "refused", "inputs the session refused", "count", "0 or more")?;
-    entry(f, "practice", "whether the session is still in its practice phase", "boolean", "true, false")?;
+    let (middle, last) = tail.split_at(tail.len() - 2);
+    for (column, meaning, unit, range) in middle {
+        entry(f, column, meaning, unit, range)?;
+    }
     for k in &kinds {
-        entry(
-            f,
-            &format!("n_{k}"),
-            &format!("{k} given when the session was last measured (practice not counted)"),
-            "count",
-            "0 or more; empty if the case study has no such kind",
-        )?;
+        let meaning = format!("{k} given when the session was last measured (practice not counted)");
+        entry(f, &format!("n_{k}"), &meaning, "count", "0 or more; empty if the case study has no such kind")?;
     }
-    entry(f, "performance", "the final performance: the fraction of start states where the greedy policy is optimal (demonstrations: 1 if the reproduction reached the File then the Bin)", "fraction", "0 to 1; empty before any measure")?;
-    entry(
-        f,
-        "interactions_to_goal",
-        "interactions used when the performance first reached its goal",
-        "count",
-        "empty if never",
-    )?;
+    for (column, meaning, unit, range) in last {
+        entry(f, column, meaning, unit, range)?;
+    }
     for (q, i) in &items {
+        let meaning = format!("the answer to item {i} of questionnaire {q} (its last revision)");
         entry(
             f,
             &format!("{q}_{i}"),
-            &format!("the answer to item {i} of questionnaire {q} (its last revision)"),
+            &meaning,
             "as the item (Likert point, scale value, text)",
             "empty when unanswered",
         )?;
     }
     for q in &tlx_questionnaires {
-        entry(
-            f,
-            &format!("{q}_raw_tlx"),
-            &format!("raw NASA-TLX of questionnaire {q}: the mean of its six scales"),
-            "points",
-            "0 to 100; empty if a scale is unanswered",
-        )?;
+        let meaning = format!("raw NASA-TLX of questionnaire {q}: the mean of its six scales");
+        entry(f, &format!("{q}_raw_tlx"), &meaning, "points", "0 to 100; empty if a scale is unanswered")?;
     }
-    let a = "answers.csv";
-    entry(a, "session", "the session's id", "id", "1 or more")?;
-    entry(a, "participant", "the participant's pseudonym", "text", "P- and 10 hex digits")?;
-    entry(a, "condition", "the session's condition", "category", "the study file's condition names")?;
-    entry(a, "position", "where the condition is in the participant's order", "count", "empty between subjects")?;
-    entry(a, "questionnaire", "the questionnaire", "category", "the study file's questionnaire names")?;
-    entry(a, "item", "the item", "category", "the questionnaire's item ids")?;
-    entry(a, "value", "the answer", "as the item (Likert point, scale value, text)", "as the item declares")?;
-    entry(a, "revision", "0 for the first answer to the item, then 1, 2, ... for each revision", "count", "0 or more")?;
-    entry(a, "final", "whether this is the item's stored answer (its last revision)", "boolean", "true, false")?;
+    for (column, meaning, unit, range) in ANSWER_COLUMNS {
+        entry("answers.csv", column, meaning, unit, range)?;
+    }
     let text = |w: csv::Writer<Vec<u8>>| -> anyhow::Result<String> { Ok(String::from_utf8(w.into_inner()?)?) };
     Ok(vec![("participants.csv", text(table)?), ("answers.csv", text(answers)?), ("codebook.csv", text(codebook)?)])
 }
@@ -449,7 +428,7 @@ pub fn rotate_token(db: &Path) -> anyhow::Result<()> {
 pub fn aggregate(db: &Path, out_dir: Option<&Path>) -> anyhow::Result<()> {
     use crate::serve::aggregate;
     let store = open(db)?;
-    let sessions: Vec<_> = progress(&store)?.into_iter().map(|(_, p)| p).collect();
+    let sessions: Vec<_> = progress(&store)?.into_iter().map(|(_, p, _)| p).collect();
     let charts = aggregate::aggregate(&sessions);
     let answers = crate::serve::questionnaire::summarise(&sessions);
     let Some(dir) = out_dir else {

@@ -1187,6 +1187,20 @@ fn is_too_long(e: &axum::Error) -> bool {
     false
 }
 
+/// A participant's POST without a body, answered by `f` with the session's token.
+fn participant_action(f: fn(&App, &str) -> Result<Value, ApiError>) -> axum::routing::MethodRouter<Shared> {
+    post(move |State(app): State<Shared>, UrlPath(token): UrlPath<String>| async move {
+        blocking(move || f(&app, &token)).await
+    })
+}
+
+/// A researcher's POST without a body about session `id`, answered by `f`.
+fn researcher_action(f: fn(&App, i64) -> Result<Value, ApiError>) -> axum::routing::MethodRouter<Shared> {
+    post(move |State(app): State<Shared>, headers: HeaderMap, UrlPath(id): UrlPath<i64>| async move {
+        as_researcher(app, headers, move |app| f(app, id)).await
+    })
+}
+
 /// The routes.
 fn router(app: Shared) -> Router {
     Router::new()
@@ -1200,12 +1214,7 @@ fn router(app: Shared) -> Router {
                 blocking(move || app.view(&token)).await
             }),
         )
-        .route(
-            "/api/s/:token/consent",
-            post(|State(app): State<Shared>, UrlPath(token): UrlPath<String>| async move {
-                blocking(move || app.consent(&token)).await
-            }),
-        )
+        .route("/api/s/:token/consent", participant_action(App::consent))
         .route(
             "/api/s/:token/event",
             post(
@@ -1217,25 +1226,10 @@ fn router(app: Shared) -> Router {
             ),
         )
         .route("/join/:key", get(join_page))
-        .route(
-            "/api/s/:token/next",
-            post(|State(app): State<Shared>, UrlPath(token): UrlPath<String>| async move {
-                blocking(move || app.next(&token)).await
-            }),
-        )
-        .route(
-            "/api/s/:token/withdraw",
-            post(|State(app): State<Shared>, UrlPath(token): UrlPath<String>| async move {
-                blocking(move || app.withdraw(&token)).await
-            }),
-        )
+        .route("/api/s/:token/next", participant_action(App::next))
+        .route("/api/s/:token/withdraw", participant_action(App::withdraw))
         .route("/researcher", get(|| async { page(web::RESEARCHER) }))
-        .route(
-            "/api/r/sessions/:id/delete",
-            post(|State(app): State<Shared>, headers: HeaderMap, UrlPath(id): UrlPath<i64>| async move {
-                as_researcher(app, headers, move |app| app.delete_of_session(id)).await
-            }),
-        )
+        .route("/api/r/sessions/:id/delete", researcher_action(App::delete_of_session))
         .route(
             "/api/r/study/:state",
             post(|State(app): State<Shared>, headers: HeaderMap, UrlPath(state): UrlPath<String>| async move {
@@ -1311,12 +1305,7 @@ fn router(app: Shared) -> Router {
                 as_researcher(app, headers, move |app| app.events_of(id)).await
             }),
         )
-        .route(
-            "/api/r/sessions/:id/link",
-            post(|State(app): State<Shared>, headers: HeaderMap, UrlPath(id): UrlPath<i64>| async move {
-                as_researcher(app, headers, move |app| app.reissue(id)).await
-            }),
-        )
+        .route("/api/r/sessions/:id/link", researcher_action(App::reissue))
         .route(
             "/api/r/participants",
             post(|State(app): State<Shared>, headers: HeaderMap, body: Result<String, StringRejection>| async move {
