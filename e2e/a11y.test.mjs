@@ -115,7 +115,10 @@ const assertOnControl = (f, what) => {
 
 before(async () => {
   ({ child: server, addr: base, token: researcher } = await startServer());
+  // bypassCSP: axe-core is added as a script of the test's own, which the studio's
+  // Content-Security-Policy (its own scripts only) would refuse.
   context = await chromium.launchPersistentContext(path.join(work, "profile"), {
+    bypassCSP: true,
     executablePath: CHROMIUM, headless: true, viewport: { width: 1400, height: 900 },
     args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
       "--disable-background-networking", "--disable-component-update", "--disable-sync"],

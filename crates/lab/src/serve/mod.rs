@@ -1201,6 +1201,21 @@ fn researcher_action(f: fn(&App, i64) -> Result<Value, ApiError>) -> axum::routi
     })
 }
 
+/// The Content-Security-Policy of every answer: scripts, styles, connections (the websocket)
+/// only from the studio's own address; inline `style` attributes allowed (the pages set a few),
+/// inline scripts not; no framing, no `<base>`, forms only to the studio.
+pub const CONTENT_SECURITY_POLICY: &str = "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; \
+     img-src 'self' data: blob:; connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; form-action 'self'";
+
+/// The security headers every answer carries (pages, scripts, the API, errors).
+async fn security_headers(mut response: Response) -> Response {
+    let headers = response.headers_mut();
+    headers.insert(header::CONTENT_SECURITY_POLICY, header::HeaderValue::from_static(CONTENT_SECURITY_POLICY));
+    headers.insert(header::REFERRER_POLICY, header::HeaderValue::from_static("no-referrer"));
+    headers.insert(header::X_CONTENT_TYPE_OPTIONS, header::HeaderValue::from_static("nosniff"));
+    response
+}
+
 /// The routes.
 fn router(app: Shared) -> Router {
     Router::new()
@@ -1343,6 +1358,7 @@ fn router(app: Shared) -> Router {
         // Bodies up to a frame are read, so that an over-long message is refused (413, in JSON)
         // by the same check as over the websocket and counts towards its session's refusals.
         .layer(DefaultBodyLimit::max(MAX_FRAME_BYTES))
+        .layer(axum::middleware::map_response(security_headers))
         .with_state(app)
 }
 

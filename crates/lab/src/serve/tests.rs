@@ -1155,3 +1155,21 @@ fn the_deployment_files_run_the_studio_unprivileged_behind_a_proxy() {
         assert!(text.contains(part), "the README says what {part} is");
     }
 }
+
+/// Every answer carries the security headers: a CSP allowing only the studio's own scripts, no
+/// referrer, no MIME sniffing (pages, scripts, the API, an error, the study link's redirect).
+#[test]
+fn every_answer_carries_the_security_headers() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = start(&options(&dir.path().join("s.db"), online(""))).unwrap();
+    let (_, token) = new_participant(&server, None);
+    let join = format!("/join/{}?PROLIFIC_PID=h", server.join_key);
+    for path in ["/", "/researcher", "/static/common.js", "/api/r/sessions", "/nowhere", &format!("/s/{token}"), &join]
+    {
+        let (_, head, _) = http_text(server.addr, "GET", path);
+        let head = head.to_ascii_lowercase();
+        assert!(head.contains("content-security-policy: default-src 'self'; script-src 'self';"), "{path}: {head}");
+        assert!(head.contains("referrer-policy: no-referrer"), "{path}");
+        assert!(head.contains("x-content-type-options: nosniff"), "{path}");
+    }
+}
