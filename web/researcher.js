@@ -75,7 +75,7 @@
     const sel = $("condition");
     if (sel.options.length === 1) (r.conditions || []).forEach((c) => { const o = document.createElement("option"); o.value = o.textContent = c; sel.append(o); });
     $("study").textContent = r.study ? "study " + r.study : "";
-    $("join-link").href = $("join-link").textContent = location.origin + r.join_path;
+    $("join-link").href = $("join-link").textContent = (r.public_url || location.origin) + r.join_path;
     $("study-state").textContent = r.state;
     document.title = "HELP studio: researcher" + (r.study ? " (" + r.study + ")" : "");
     const body = $("sessions").tBodies[0]; body.innerHTML = "";

@@ -130,6 +130,8 @@ struct App {
     orders: Vec<Vec<usize>>,
     /// The key of the study link `/join/KEY`.
     join_key: String,
+    /// The address people reach the studio at, if the study file gives one.
+    public_url: Option<String>,
     /// Held while the server runs: a second server on the same database refuses to start.
     _lock: Mutex<DatabaseLock>,
 }
@@ -342,11 +344,20 @@ impl App {
                 consent: options.study.consent.clone(),
                 conditions,
                 questionnaires: options.study.questionnaires.clone(),
-                allowed_origins: options.study.allowed_origins.clone(),
+                // The public address's pages open websockets too (behind a proxy the Host header
+                // may be the proxy's own).
+                allowed_origins: options
+                    .study
+                    .allowed_origins
+                    .iter()
+                    .chain(&options.study.server.public_url)
+                    .cloned()
+                    .collect(),
                 recruitment: options.study.recruitment.clone(),
                 completion: options.study.completion.clone(),
                 orders: options.study.orders.clone(),
                 join_key,
+                public_url: options.study.server.public_url.clone(),
                 _lock: Mutex::new(lock),
             },
             token,
@@ -668,7 +679,7 @@ impl App {
         let conditions: Vec<&str> = self.conditions.iter().map(|c| c.name.as_str()).collect();
         let state = study_state(&lock(&self.store), &self.study_name).map_err(internal)?;
         Ok(json!({"ok": true, "study": self.study_name, "sessions": list, "conditions": conditions,
-                  "state": state, "join_path": format!("/join/{}", self.join_key)}))
+                  "state": state, "join_path": format!("/join/{}", self.join_key), "public_url": self.public_url}))
     }
 
     /// Performance against interactions by kind, across the participants of each condition,
@@ -1426,8 +1437,12 @@ pub fn start(options: &ServeOptions) -> anyhow::Result<Running> {
 
 /// `helplab serve`: runs until Ctrl-C.
 pub fn serve(options: &ServeOptions) -> anyhow::Result<()> {
-    if !options.addr.ip().is_loopback() {
-        eprintln!("warning: listening on {}, reachable from other machines", options.addr.ip());
+    if !options.addr.ip().is_loopback() && !options.study.server.behind_tls_proxy {
+        eprintln!(
+            "warning: listening on {}, reachable from other machines without TLS (put a TLS proxy in front, see \
+             deploy/studio, and say so in the study file: [server] behind_tls_proxy = true)",
+            options.addr.ip()
+        );
     }
     let (app, token) = App::open(options)?;
     let rt = runtime()?;
@@ -1440,19 +1455,22 @@ pub fn serve(options: &ServeOptions) -> anyhow::Result<()> {
         options.study.name,
         options.db.display()
     );
+    // The links people use: at the public address when the study file gives one (behind a
+    // proxy), never built from a request's Host header.
+    let base = options.study.server.public_url.clone().unwrap_or_else(|| format!("http://{addr}"));
     println!(
-        "study link: http://{addr}/join/{} (for a platform, e.g. ?PROLIFIC_PID={{{{%PROLIFIC_PID%}}}}&STUDY_ID={{{{%STUDY_ID%}}}}&SESSION_ID={{{{%SESSION_ID%}}}})",
+        "study link: {base}/join/{} (for a platform, e.g. ?PROLIFIC_PID={{{{%PROLIFIC_PID%}}}}&STUDY_ID={{{{%STUDY_ID%}}}}&SESSION_ID={{{{%SESSION_ID%}}}})",
         app.join_key
     );
     match &token {
         Some(token) => {
             // The token's line comes last: scripts may stop reading there.
-            println!("researcher page: http://{addr}/researcher#{token}");
+            println!("researcher page: {base}/researcher#{token}");
             println!("(the token is kept hashed in the database: the same one works after a restart; keep it)");
             println!("researcher token: {token}");
         }
         None => {
-            println!("researcher page: http://{addr}/researcher#TOKEN, with the token printed at the first start");
+            println!("researcher page: {base}/researcher#TOKEN, with the token printed at the first start");
             println!(
                 "researcher token: unchanged (lost it? helplab sessions rotate-token --db {} prints a new one)",
                 options.db.display()

@@ -33,6 +33,9 @@
 //! withdrawn_code = "CWITHDRAWN"      # for a withdrawal (none if not given)
 //! failed_check_code = "CFAILED"      # for a failed attention check (none if not given)
 //! end_on_failed_check = true         # a failed attention check ends the participation
+//! [server]
+//! public_url = "https://studio.example.org"   # where people reach it: printed links, websocket origin
+//! behind_tls_proxy = true            # listening beyond loopback is then expected (no warning)
 //! [design]
 //! within = true                      # each participant does every condition, in an order from:
 //! counterbalance = "latin-square"    # a balanced Latin square, or "permutations" (all orders)
@@ -74,6 +77,26 @@ pub struct StudyFile {
     pub completion: Completion,
     /// A within-subject design's orders of conditions (empty: between subjects).
     pub orders: Vec<Vec<usize>>,
+    /// Where the studio is reached.
+    pub server: Server,
+}
+
+/// `[server]` (module doc).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Server {
+    /// The origin people reach the studio at (`https://host[:port]`), behind a proxy.
+    #[serde(default)]
+    pub public_url: Option<String>,
+    /// Whether a TLS proxy is in front (no warning for a non-loopback address).
+    #[serde(default)]
+    pub behind_tls_proxy: bool,
+}
+
+/// Whether `text` is an origin: `http(s)://host[:port]`, no path.
+fn is_origin(text: &str) -> bool {
+    text.split_once("://")
+        .is_some_and(|(scheme, host)| matches!(scheme, "http" | "https") && !host.is_empty() && !host.contains('/'))
 }
 
 /// `[recruitment]` (module doc).
@@ -185,6 +208,8 @@ struct RawStudy {
     completion: Completion,
     #[serde(default)]
     design: Option<RawDesign>,
+    #[serde(default)]
+    server: Server,
 }
 
 impl StudyFile {
@@ -253,11 +278,13 @@ study = "demonstration"
             }
             questionnaires.push(q);
         }
+        if let Some(url) = raw.server.public_url.as_ref().filter(|u| !is_origin(u)) {
+            return Err(bad_input(format!(
+                "study file: server: public_url = {url:?}: give scheme://host[:port] without a path, e.g. \"https://studio.example.org\""
+            )));
+        }
         for origin in &raw.allowed_origins {
-            let ok = origin.split_once("://").is_some_and(|(scheme, host)| {
-                matches!(scheme, "http" | "https") && !host.is_empty() && !host.contains('/')
-            });
-            if !ok {
+            if !is_origin(origin) {
                 return Err(bad_input(format!(
                     "study file: allowed_origins: {origin:?} is not an origin: give scheme://host[:port], e.g. \"https://studio.example.org\""
                 )));
@@ -301,6 +328,7 @@ study = "demonstration"
             recruitment: raw.recruitment,
             completion: raw.completion,
             orders,
+            server: raw.server,
         })
     }
 }
@@ -345,12 +373,18 @@ mod tests {
         assert_eq!(s.completion.for_outcome("completed")["redirect"], "https://p.example/done?cc=C1");
         assert_eq!(s.completion.for_outcome("withdrawn")["code"], serde_json::Value::Null);
         assert!(StudyFile::parse(base).unwrap().orders.is_empty(), "between subjects by default");
+        let proxied = StudyFile::parse(&format!(
+            "{base}[server]\npublic_url = \"https://s.example.org\"\nbehind_tls_proxy = true\n"
+        ))
+        .unwrap();
+        assert_eq!(proxied.server, Server { public_url: Some("https://s.example.org".into()), behind_tls_proxy: true });
         for bad in [
             "[design]\ncounterbalance = \"latin-square\"\n",
             "[design]\nwithin = true\ncounterbalance = \"magic\"\n",
             "[recruitment]\ncap_per_condition = 0\n",
             "[completion]\nredirect = \"ftp://x\"\n",
             "[recruitment]\nidparam = \"x\"\n",
+            "[server]\npublic_url = \"https://studio.example.org/help\"\n",
         ] {
             assert!(StudyFile::parse(&format!("{base}{bad}")).is_err(), "{bad}");
         }
@@ -385,6 +419,7 @@ mod tests {
         let study = StudyFile::parse(&section[start..start + section[start..].find("```").unwrap()]).unwrap();
         assert_eq!(study.orders, balanced_latin_square(2));
         assert!(study.recruitment.hash_identifiers && study.completion.end_on_failed_check);
+        assert!(study.server.behind_tls_proxy);
         assert_eq!(
             study.questionnaires[1].items[0].required,
             Some(super::super::questionnaire::AnswerValue::Number(2.0))

@@ -1173,3 +1173,23 @@ fn every_answer_carries_the_security_headers() {
         assert!(head.contains("x-content-type-options: nosniff"), "{path}");
     }
 }
+
+/// Behind a proxy, the pages come from the public address whatever Host the proxy sends: a
+/// websocket from there is let in, one from another site is not; the researcher API names it.
+#[test]
+fn the_public_address_s_pages_may_open_websockets_and_the_researcher_page_is_told_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let server =
+        start(&options(&dir.path().join("s.db"), online("[server]\npublic_url = \"https://studio.example.org\"\n")))
+            .unwrap();
+    let headers = |origin: &str| {
+        let mut h = HeaderMap::new();
+        h.insert(header::ORIGIN, origin.parse().unwrap());
+        h.insert(header::HOST, "127.0.0.1:7878".parse().unwrap());
+        h
+    };
+    assert!(origin_allowed(&headers("https://studio.example.org"), &server.app.allowed_origins));
+    assert!(!origin_allowed(&headers("https://evil.example.org"), &server.app.allowed_origins));
+    let (_, v) = http(server.addr, "GET", "/api/r/sessions", Some(&server.researcher_token), "");
+    assert_eq!(v["public_url"], "https://studio.example.org");
+}
