@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The studio's end-to-end test: builds helplab in release and runs e2e/studio.test.mjs and
-# e2e/a11y.test.mjs (the pages' accessibility, with a server of its own) with
+# The studio's end-to-end test: builds helplab in release and runs e2e/studio.test.mjs,
+# e2e/a11y.test.mjs (the pages' accessibility, with a server of its own) and e2e/online.test.mjs
+# (an online study through its study link, with a server of its own) with
 # node --test (it starts `helplab serve` on a free loopback port, drives each study's page in
 # headless Chromium, stops the server and checks the database through `helplab sessions`).
 # Needs Node 20+, `npm ci` done in e2e/, and Chromium at $CHROMIUM (default /usr/bin/chromium).
