@@ -138,7 +138,7 @@ test("an unfinished participant arriving again resumes; a withdrawal deletes the
   assert.equal(bytes.includes("pid-two"), false, "the identifier is not left in the database file");
 });
 
-test("the researcher page shows the study link and pauses it", async () => {
+test("the researcher page shows the study link, pauses it, shows order and part, and deletes a participant after a confirmation", async () => {
   const page = await context.newPage();
   await page.goto(base + "/researcher#" + researcher);
   await page.waitForFunction(() => document.getElementById("join-link").textContent.includes("/join/"));
@@ -150,6 +150,20 @@ test("the researcher page shows the study link and pauses it", async () => {
   await page.locator("#state-open").click();
   await page.waitForFunction(() => document.getElementById("study-state").textContent === "open");
   assert.match(await page.locator("#sessions").innerText(), /first > second \(1\)/, "order and part are shown");
+  // A participant deleted from the page, after its confirmation: their rows go, a record stays.
+  assert.equal((await fetch(prolific("pid-four"), { redirect: "manual" })).status, 303);
+  await page.locator("#refresh").click();
+  const row = page.locator("#sessions tbody tr", { hasText: "PROLIFIC_PID=pid-four" });
+  await row.waitFor();
+  let asked = "";
+  page.once("dialog", (d) => { asked = d.message(); d.accept(); });
+  await row.locator("button.delete").click();
+  await page.waitForFunction(() => /^Deleted P-/.test(document.getElementById("message").textContent));
+  assert.match(asked, /cannot be undone/);
+  await page.waitForFunction(() => !document.getElementById("sessions").innerText.includes("pid-four"));
+  const listed = JSON.parse(helplab("sessions", "list", "--json"));
+  assert.equal(listed.sessions.some((s) => s.identifiers?.PROLIFIC_PID === "pid-four"), false);
+  assert.deepEqual(listed.deletions.map((d) => d.reason), ["withdrawn", "researcher"]);
 });
 
 test("the tidy export has a row per participant and condition", () => {
