@@ -932,9 +932,11 @@ impl App {
             let _ = lock(&self.store).set_status(row.participant_id, "completed");
         }
         let outcome = if row.status == "failed-check" { "failed-check" } else { "completed" };
+        // A study with nothing to hand out and no parts says nothing more than its end.
+        let shown = done && (self.completion != study::Completion::default() || !row.order.is_empty());
         view["participation"] = json!({
             "position": row.position, "of": row.order.len(), "next": ended && next,
-            "completion": if done { self.completion.for_outcome(outcome) } else { Value::Null },
+            "completion": if shown { self.completion.for_outcome(outcome) } else { Value::Null },
         });
     }
 

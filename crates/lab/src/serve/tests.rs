@@ -1193,3 +1193,14 @@ fn the_public_address_s_pages_may_open_websockets_and_the_researcher_page_is_tol
     let (_, v) = http(server.addr, "GET", "/api/r/sessions", Some(&server.researcher_token), "");
     assert_eq!(v["public_url"], "https://studio.example.org");
 }
+
+/// A study without completion codes or parts (a lab study) shows no completion at the end.
+#[test]
+fn a_lab_study_s_end_shows_no_completion() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = "name = \"lab\"\n[[conditions]]\nname = \"a\"\nstudy = \"demonstration\"\n";
+    let server = start(&options(&dir.path().join("s.db"), study(text))).unwrap();
+    let (_, token) = new_participant(&server, None);
+    let (_, v) = event(&server, &token, r#"{"type":"end"}"#);
+    assert_eq!(v["participation"], json!({"position": null, "of": 0, "next": false, "completion": null}), "{v}");
+}
