@@ -1329,7 +1329,7 @@ impl Default for RotatedObjectsParams {
 /// learning settings' K).
 pub const ROTATED_OBJECTS_ARMS: [(&str, FrameKind, ModelKind); 3] = [
     ("translation-only frames (thesis)", FrameKind::Translation, ModelKind::PerFrame),
-    ("oriented frames (TP-GMM, extension)", FrameKind::Oriented, ModelKind::PerFrame),
+    ("oriented frames, per-frame GMMs (extension)", FrameKind::Oriented, ModelKind::PerFrame),
     ("joint TP-GMM, oriented frames (ours)", FrameKind::Oriented, ModelKind::TpGmm),
 ];
 

@@ -181,7 +181,7 @@ pub fn claims() -> Vec<Claim> {
     // oriented frames are ours, judged beside them.
     let rotated = |arm: &str, metric: &'static str| at("rotated-objects", arm, metric);
     const TRANSLATION: &str = "translation-only frames (thesis)";
-    const ORIENTED: &str = "oriented frames (TP-GMM, extension)";
+    const ORIENTED: &str = "oriented frames, per-frame GMMs (extension)";
     claims.push(Claim::new(
         Chapter::Demonstration,
         "thesis 2.1.7 item 2",
