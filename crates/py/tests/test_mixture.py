@@ -170,6 +170,32 @@ def test_task_model_learns_and_reproduces():
         helplab.TaskModel.learn(text, alignment="sideways")
 
 
+def test_the_joint_tp_gmm_is_learned_from_python_and_matches_the_command_line(tmp_path, helplab_cli):
+    # model="tp-gmm" gives pbdlib's joint mixture, stated in its JSON, and the same model as
+    # `helplab lfd learn --model tp-gmm` on the same file; a K rule is refused for it.
+    rows = ["demo,t,x,y,goal_x,goal_y"]
+    for demo, (sx, sy, gx, gy) in enumerate([(0, 0, 10, 5), (1, -1, 9, 6), (-1, 1, 11, 4)]):
+        for i in range(40):
+            s = i / 39
+            rows.append(f"d{demo},{s},{sx + (gx - sx) * s},{sy + (gy - sy) * s},{gx},{gy}")
+    text = "\n".join(rows) + "\n"
+    joint = helplab.TaskModel.learn(text, components=2, alignment="resample", model="tp-gmm")
+    record = json.loads(joint.to_json())
+    assert record["model"] == "tp-gmm"
+    per_frame = json.loads(helplab.TaskModel.learn(text, components=2, alignment="resample").to_json())
+    assert per_frame["model"] == "per-frame"
+    (tmp_path / "demos.csv").write_text(text)
+    helplab_cli("lfd", "learn", tmp_path / "demos.csv", "--components", "2", "--alignment", "resample",
+                "--model", "tp-gmm", "--out", tmp_path / "cli.json")
+    assert json.loads((tmp_path / "cli.json").read_text()) == record
+    end = joint.reproduce([("goal", [12.0, 8.0])])["positions"][-1]
+    assert np.linalg.norm(end - np.array([12.0, 8.0])) < 1.0
+    with pytest.raises(ValueError):
+        helplab.TaskModel.learn(text, components="auto", model="tp-gmm")
+    with pytest.raises(ValueError):
+        helplab.TaskModel.learn(text, model="joint")
+
+
 def test_a_c_contiguous_float64_array_is_fitted_in_place_and_other_layouts_are_copied():
     # The address help-lfd reads is numpy's own buffer for a C-contiguous float64 array; a
     # Fortran-ordered, strided or float32 array is copied (once) and fits the same model.
