@@ -9,8 +9,8 @@ export const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 /** Starts `helplab serve` (the binary `helplab`) on a free loopback port with `database` and
  * `study`, and reads its address and researcher token: `{ child, addr, token }`. */
-export function startServer(helplab, database, study) {
-  const child = spawn(helplab, ["serve", "--addr", "127.0.0.1:0", "--db", database, "--study", study], { stdio: ["ignore", "pipe", "pipe"] });
+export function startServer(helplab, database, study, extra = []) {
+  const child = spawn(helplab, ["serve", "--addr", "127.0.0.1:0", "--db", database, "--study", study, ...extra], { stdio: ["ignore", "pipe", "pipe"] });
   let stderr = "";
   child.stderr.on("data", (d) => { stderr += d; });
   return new Promise((resolve, reject) => {

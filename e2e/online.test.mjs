@@ -178,3 +178,31 @@ test("the tidy export has a row per participant and condition", () => {
   const codebook = readFileSync(path.join(out, "codebook.csv"), "utf8");
   for (const h of header) assert.ok(codebook.includes("participants.csv," + h + ","), h);
 });
+
+test("under a path prefix (serve --base-path /help) the study link, the page's API calls and its websocket all work", async () => {
+  const prefixedDb = path.join(work, "prefixed.db");
+  const started = await startServer(HELPLAB, prefixedDb, studyFile, ["--base-path", "/help"]);
+  try {
+    const prefixed = started.addr + "/help";
+    const joinPath = (await request(prefixed, started.token, "GET", "/api/r/sessions")).join_path;
+    assert.match(joinPath, /^\/help\/join\//);
+    const page = await context.newPage();
+    const errors = [];
+    page.on("pageerror", (e) => errors.push(String(e)));
+    await page.goto(`${started.addr}${joinPath}?PROLIFIC_PID=pid-prefix&STUDY_ID=s&SESSION_ID=t`);
+    assert.match(new URL(page.url()).pathname, /^\/help\/s\/[0-9a-f]{32}$/);
+    // Consent (an API call), the practice and the end (websocket messages), the questionnaire.
+    await part(page, "under a prefix");
+    await page.waitForSelector("#next-part");
+    assert.deepEqual(errors, []);
+    const listed = JSON.parse(execFileSync(HELPLAB, ["sessions", "list", "--json", "--db", prefixedDb], { encoding: "utf8" })).sessions;
+    assert.deepEqual(listed.filter((s) => s.identifiers?.PROLIFIC_PID === "pid-prefix").map((s) => s.position), [1]);
+    // The questionnaire's answers reached the server through the prefixed API.
+    const events = execFileSync(HELPLAB, ["sessions", "export", String(listed[0].id), "--db", prefixedDb], { encoding: "utf8" });
+    assert.match(events, /under a prefix/);
+    // Nothing of the studio at the root.
+    assert.equal((await fetch(started.addr + "/static/common.js")).status, 404);
+  } finally {
+    started.child.kill();
+  }
+});

@@ -4,7 +4,7 @@
 "use strict";
 const HELP = (() => {
   const token = location.pathname.split("/").pop();
-  const replayPath = location.pathname.match(/^\/researcher\/replay\/(\d+)\/[a-z]+$/);
+  const replayPath = location.pathname.match(/\/researcher\/replay\/(\d+)\/[a-z]+$/);
   const replay = replayPath ? { id: Number(replayPath[1]), researcher: location.hash.slice(1), at: 0, n: 0, timer: null } : null;
   let ws = null;
   let handler = () => {};
@@ -64,7 +64,7 @@ const HELP = (() => {
       next.id = "next-part"; next.textContent = "Go on to part " + (p.position + 1) + " of " + p.of;
       next.onclick = async () => {
         next.disabled = true;
-        const r = await fetch("/api/s/" + token + "/next", { method: "POST" }).then((x) => x.json());
+        const r = await fetch("api/s/" + token + "/next", { method: "POST" }).then((x) => x.json());
         if (r.ok) location.assign(r.path); else { next.disabled = false; message(r.error, true); }
       };
       const note = document.createElement("p"); note.textContent = "Answer the questions above first, then go on.";
@@ -83,7 +83,7 @@ const HELP = (() => {
 
   async function withdraw() {
     if (!confirm("Withdraw from the study? Everything you have done and answered is deleted, and you cannot come back to it.")) return;
-    const r = await fetch("/api/s/" + token + "/withdraw", { method: "POST" }).then((x) => x.json());
+    const r = await fetch("api/s/" + token + "/withdraw", { method: "POST" }).then((x) => x.json());
     if (!r.ok) { message(r.error, true); return; }
     if (ws) ws.close();
     const main = document.querySelector("main"); main.innerHTML = "";
@@ -112,7 +112,7 @@ const HELP = (() => {
 
   // Replay: the bar, and the view after the first `at` events.
   async function load(at) {
-    const r = await fetch("/api/r/sessions/" + replay.id + "/view?at=" + at, { headers: { Authorization: "Bearer " + replay.researcher } });
+    const r = await fetch("api/r/sessions/" + replay.id + "/view?at=" + at, { headers: { Authorization: "Bearer " + replay.researcher } });
     const v = await r.json();
     if (!r.ok) { message(v.error || "replay refused", true); return; }
     replay.at = v.replay.at; replay.n = v.replay.n_events;
@@ -158,7 +158,10 @@ const HELP = (() => {
   function connect(onView) {
     handler = onView;
     if (replay) { replayBar(); load(0); return; }
-    const url = (location.protocol === "https:" ? "wss://" : "ws://") + location.host + "/ws/" + token;
+    // Relative to the page's <base>, so the studio works under a path prefix (serve --base-path).
+    const address = new URL("ws/" + token, document.baseURI);
+    address.protocol = address.protocol === "https:" ? "wss:" : "ws:";
+    const url = address.href;
     ws = new WebSocket(url);
     ws.onopen = () => { waiting++; ws.send('{"type":"view"}'); };
     ws.onmessage = (m) => {
@@ -248,7 +251,7 @@ const HELP = (() => {
     o.style.display = "flex";
     $("consent-accept").focus();
     $("consent-accept").onclick = async () => {
-      const r = await fetch("/api/s/" + token + "/consent", { method: "POST" });
+      const r = await fetch("api/s/" + token + "/consent", { method: "POST" });
       if (r.ok) { o.style.display = "none"; waiting++; ws.send('{"type":"view"}'); }
     };
   }

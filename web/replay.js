@@ -7,8 +7,8 @@
   const id = location.pathname.split("/").pop();
   const el = document.getElementById("message");
   if (!token) { el.textContent = "Open the replay from the researcher page (the link carries the researcher token)."; return; }
-  const r = await fetch("/api/r/sessions/" + encodeURIComponent(id) + "/view?at=0", { headers: { Authorization: "Bearer " + token } });
+  const r = await fetch("api/r/sessions/" + encodeURIComponent(id) + "/view?at=0", { headers: { Authorization: "Bearer " + token } });
   const v = await r.json().catch(() => ({}));
   if (!r.ok) { el.textContent = v.error || "The replay was refused (" + r.status + ")."; el.className = "message error"; return; }
-  location.replace("/researcher/replay/" + encodeURIComponent(id) + "/" + v.study + "#" + token);
+  location.replace("researcher/replay/" + encodeURIComponent(id) + "/" + v.study + "#" + token);
 })();

@@ -70,7 +70,7 @@
   }
 
   async function refresh() {
-    const r = await api("/api/r/sessions");
+    const r = await api("api/r/sessions");
     if (!r.ok) { $("message").textContent = r.error; return; }
     const sel = $("condition");
     if (sel.options.length === 1) (r.conditions || []).forEach((c) => { const o = document.createElement("option"); o.value = o.textContent = c; sel.append(o); });
@@ -103,13 +103,13 @@
       next.textContent = "Next trial"; next.className = "next-trial"; next.onclick = () => create({ participant: s.participant });
       next.dataset.focusKey = "next-trial " + s.id;
       const watch = document.createElement("a");
-      watch.textContent = "replay"; watch.className = "replay"; watch.href = "/researcher/replay/" + s.id + "#" + token; watch.target = "_blank";
+      watch.textContent = "replay"; watch.className = "replay"; watch.href = "researcher/replay/" + s.id + "#" + token; watch.target = "_blank";
       const del = document.createElement("button");
       del.textContent = "delete"; del.className = "delete"; del.onclick = () => remove(s);
       td.append(next, " ", watch, " ", del); tr.append(td);
       body.append(tr);
     }
-    const a = await api("/api/r/aggregate");
+    const a = await api("api/r/aggregate");
     $("charts").innerHTML = "";
     if (!a.ok) { $("message").textContent = a.error; return; }
     if (!a.charts.length) $("charts").textContent = "No human interaction yet.";
@@ -132,14 +132,14 @@
   // Deletes a participant's data (every session, event and answer), after a confirmation.
   async function remove(s) {
     if (!confirm("Delete every session, input and answer of " + s.participant + "? This cannot be undone.")) return;
-    const r = await api("/api/r/sessions/" + s.id + "/delete", { method: "POST" });
+    const r = await api("api/r/sessions/" + s.id + "/delete", { method: "POST" });
     $("message").textContent = r.ok ? "Deleted " + s.participant + ": " + r.deleted.sessions + " sessions, " + r.deleted.events + " events." : r.error;
     refresh();
   }
 
   for (const state of ["open", "paused", "closed"]) {
     $("state-" + state).onclick = async () => {
-      const r = await api("/api/r/study/" + state, { method: "POST" });
+      const r = await api("api/r/study/" + state, { method: "POST" });
       if (!r.ok) $("message").textContent = r.error;
       refresh();
     };
@@ -148,14 +148,14 @@
   // A new link for a session (the old one stops working).
   async function reissue(s) {
     if (!confirm("Make a new link for " + s.participant + ", trial " + s.trial + "? The old link stops working.")) return;
-    const r = await api("/api/r/sessions/" + s.id + "/link", { method: "POST" });
+    const r = await api("api/r/sessions/" + s.id + "/link", { method: "POST" });
     if (!r.ok) { $("message").textContent = r.error; return; }
     show(r);
   }
 
   // A new participant, or (given their pseudonym) a participant's next trial.
   async function create(request) {
-    const r = await api("/api/r/participants", { method: "POST", body: JSON.stringify(request) });
+    const r = await api("api/r/participants", { method: "POST", body: JSON.stringify(request) });
     if (!r.ok) { $("message").textContent = r.error; return; }
     show(r);
   }
@@ -172,7 +172,7 @@
   $("new").onclick = () => create({ condition: $("condition").value || null });
   $("refresh").onclick = refresh;
   $("csv").onclick = async () => {
-    const r = await fetch("/api/r/aggregate.csv", { headers: { Authorization: "Bearer " + token } });
+    const r = await fetch("api/r/aggregate.csv", { headers: { Authorization: "Bearer " + token } });
     if (!r.ok) { $("message").textContent = "download refused (" + r.status + ")"; return; }
     const url = URL.createObjectURL(await r.blob());
     const link = document.createElement("a"); link.href = url; link.download = "aggregate.csv"; link.click();

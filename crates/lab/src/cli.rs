@@ -109,6 +109,10 @@ pub struct ServeArgs {
     /// A study file (TOML: name, optional consent, `[[conditions]]`); default: one condition per study.
     #[arg(long)]
     pub study: Option<PathBuf>,
+    /// Serve every page, API and websocket under this path prefix (e.g. `/help`, behind a proxy
+    /// that forwards `/help/...` unchanged); overrides the study file's `[server] base_path`.
+    #[arg(long)]
+    pub base_path: Option<String>,
 }
 
 /// `helplab sessions ...`.

@@ -113,5 +113,9 @@ fn serve_command(args: &cli::ServeArgs) -> anyhow::Result<()> {
         }
         None => serve::study::StudyFile::built_in(),
     };
+    let mut study = study;
+    if let Some(path) = &args.base_path {
+        study.server.base_path = serve::study::check_base_path(path)?;
+    }
     serve::serve(&serve::ServeOptions { addr: args.addr, db: args.db.clone(), study, researcher_token: None })
 }

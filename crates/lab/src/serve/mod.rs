@@ -132,6 +132,8 @@ struct App {
     join_key: String,
     /// The address people reach the studio at, if the study file gives one.
     public_url: Option<String>,
+    /// The path prefix everything is served under (empty: the root).
+    base: String,
     /// Held while the server runs: a second server on the same database refuses to start.
     _lock: Mutex<DatabaseLock>,
 }
@@ -358,6 +360,7 @@ impl App {
                 orders: options.study.orders.clone(),
                 join_key,
                 public_url: options.study.server.public_url.clone(),
+                base: options.study.server.base_path.clone(),
                 _lock: Mutex::new(lock),
             },
             token,
@@ -420,7 +423,7 @@ impl App {
         let trial = store.session(id).map_err(internal)?.map_or(1, |r| r.trial);
         Ok(json!({
             "ok": true, "session": id, "participant": pseudonym, "condition": condition.name, "trial": trial,
-            "study": condition.config.kind(), "token": token, "path": format!("/s/{token}"),
+            "study": condition.config.kind(), "token": token, "path": format!("{}/s/{token}", self.base),
         }))
     }
 
@@ -658,7 +661,7 @@ impl App {
         store.replace_session_token(id, &token_hash(&token)).map_err(internal)?;
         Ok(json!({
             "ok": true, "session": id, "participant": row.participant, "condition": row.condition, "trial": row.trial,
-            "study": row.kind, "token": token, "path": format!("/s/{token}"), "reissued": true,
+            "study": row.kind, "token": token, "path": format!("{}/s/{token}", self.base), "reissued": true,
         }))
     }
 
@@ -679,7 +682,7 @@ impl App {
         let conditions: Vec<&str> = self.conditions.iter().map(|c| c.name.as_str()).collect();
         let state = study_state(&lock(&self.store), &self.study_name).map_err(internal)?;
         Ok(json!({"ok": true, "study": self.study_name, "sessions": list, "conditions": conditions,
-                  "state": state, "join_path": format!("/join/{}", self.join_key), "public_url": self.public_url}))
+                  "state": state, "join_path": format!("{}/join/{}", self.base, self.join_key), "public_url": self.public_url}))
     }
 
     /// Performance against interactions by kind, across the participants of each condition,
@@ -866,7 +869,7 @@ impl App {
         let path = if let Some(unfinished) = sessions.iter().find(|r| r.ended_at_ms.is_none()) {
             let token = new_token();
             store.replace_session_token(unfinished.id, &token_hash(&token)).map_err(internal)?;
-            format!("/s/{token}")
+            format!("{}/s/{token}", self.base)
         } else if self.next_condition(last).is_some() {
             self.next_session(store, last)?
         } else {
@@ -905,7 +908,7 @@ impl App {
         if let Some(made) = existing.iter().find(|r| &r.condition == name) {
             let token = new_token();
             store.replace_session_token(made.id, &token_hash(&token)).map_err(internal)?;
-            return Ok(format!("/s/{token}"));
+            return Ok(format!("{}/s/{token}", self.base));
         }
         let started = self.open_session(store, index, row.participant_id, &row.participant)?;
         Ok(started["path"].as_str().unwrap_or_default().to_string())
@@ -1218,7 +1221,7 @@ fn researcher_action(f: fn(&App, i64) -> Result<Value, ApiError>) -> axum::routi
 /// only from the studio's own address; inline `style` attributes allowed (the pages set a few),
 /// inline scripts not; no framing, no `<base>`, forms only to the studio.
 pub const CONTENT_SECURITY_POLICY: &str = "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; \
-     img-src 'self' data: blob:; connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; form-action 'self'";
+     img-src 'self' data: blob:; connect-src 'self'; frame-ancestors 'none'; base-uri 'self'; form-action 'self'";
 
 /// The security headers every answer carries (pages, scripts, the API, errors).
 async fn security_headers(mut response: Response) -> Response {
@@ -1229,8 +1232,42 @@ async fn security_headers(mut response: Response) -> Response {
     response
 }
 
-/// The routes.
+/// The routes, under the study's path prefix when it has one (outside it, nothing is served),
+/// every HTML page told its base address.
 fn router(app: Shared) -> Router {
+    let base = app.base.clone();
+    let routes = routes(app);
+    // Nested, `PREFIX` is the landing page; `PREFIX/` is too, as people type it.
+    let routes = if base.is_empty() {
+        routes
+    } else {
+        Router::new().route(&format!("{base}/"), get(|| async { page(web::INDEX) })).nest(&base, routes)
+    };
+    routes.layer(axum::middleware::map_response_with_state(Arc::<str>::from(format!("{base}/")), add_base))
+}
+
+/// Adds `<base href="PREFIX/">` to an HTML page, so the pages' relative addresses (assets, API,
+/// websocket) resolve under the path prefix from every page's depth.
+async fn add_base(State(href): State<Arc<str>>, response: Response) -> Response {
+    let html = response
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|t| t.starts_with("text/html"));
+    if !html {
+        return response;
+    }
+    let (mut parts, body) = response.into_parts();
+    let Ok(bytes) = axum::body::to_bytes(body, 1 << 20).await else {
+        return StatusCode::INTERNAL_SERVER_ERROR.into_response();
+    };
+    let page = String::from_utf8_lossy(&bytes).replacen("<head>", &format!("<head><base href=\"{href}\">"), 1);
+    parts.headers.remove(header::CONTENT_LENGTH);
+    Response::from_parts(parts, axum::body::Body::from(page))
+}
+
+/// The routes at the root.
+fn routes(app: Shared) -> Router {
     Router::new()
         .route("/", get(|| async { page(web::INDEX) }))
         .route("/static/:file", get(|UrlPath(file): UrlPath<String>| async move { web::asset(&file) }))
@@ -1453,13 +1490,18 @@ pub fn serve(options: &ServeOptions) -> anyhow::Result<()> {
         .map_err(|e| bad_input(format!("cannot listen on {}: {e}", options.addr)))?;
     let addr = listener.local_addr()?;
     println!(
-        "helplab studio listening on http://{addr}/ (study {:?}, database {})",
+        "helplab studio listening on http://{addr}{}/ (study {:?}, database {})",
+        options.study.server.base_path,
         options.study.name,
         options.db.display()
     );
     // The links people use: at the public address when the study file gives one (behind a
     // proxy), never built from a request's Host header.
-    let base = options.study.server.public_url.clone().unwrap_or_else(|| format!("http://{addr}"));
+    let base = format!(
+        "{}{}",
+        options.study.server.public_url.clone().unwrap_or_else(|| format!("http://{addr}")),
+        options.study.server.base_path
+    );
     println!(
         "study link: {base}/join/{} (for a platform, e.g. ?PROLIFIC_PID={{{{%PROLIFIC_PID%}}}}&STUDY_ID={{{{%STUDY_ID%}}}}&SESSION_ID={{{{%SESSION_ID%}}}})",
         app.join_key

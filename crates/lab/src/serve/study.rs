@@ -36,6 +36,7 @@
 //! [server]
 //! public_url = "https://studio.example.org"   # where people reach it: printed links, websocket origin
 //! behind_tls_proxy = true            # listening beyond loopback is then expected (no warning)
+//! base_path = "/help"                # served under this path prefix (default: the root)
 //! [design]
 //! within = true                      # each participant does every condition, in an order from:
 //! counterbalance = "latin-square"    # a balanced Latin square, or "permutations" (all orders)
@@ -91,6 +92,32 @@ pub struct Server {
     /// Whether a TLS proxy is in front (no warning for a non-loopback address).
     #[serde(default)]
     pub behind_tls_proxy: bool,
+    /// The path prefix every page, API and websocket address is served under, e.g. `/help`
+    /// (default none: the root); `serve --base-path` sets it too. Checked by [`check_base_path`].
+    #[serde(default)]
+    pub base_path: String,
+}
+
+/// Checks a path prefix: empty (the root), or `/` followed by segments of letters, digits, `-`,
+/// `_` and `.` separated by single slashes, with no trailing slash and no `.` or `..` segment.
+/// Returns it unchanged.
+pub fn check_base_path(path: &str) -> anyhow::Result<String> {
+    let segments_ok = path.strip_prefix('/').is_some_and(|rest| {
+        rest.split('/').all(|segment| {
+            !segment.is_empty()
+                && segment != "."
+                && segment != ".."
+                && segment.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+        })
+    });
+    if path.is_empty() || segments_ok {
+        Ok(path.to_string())
+    } else {
+        Err(bad_input(format!(
+            "base path {path:?}: give \"/\" and a path without a trailing slash, e.g. \"/help\" or \"/lab/study-1\" \
+             (letters, digits, '-', '_' and '.')"
+        )))
+    }
 }
 
 /// Whether `text` is an origin: `http(s)://host[:port]`, no path.
@@ -278,6 +305,7 @@ study = "demonstration"
             }
             questionnaires.push(q);
         }
+        check_base_path(&raw.server.base_path).map_err(|e| bad_input(format!("study file: server: {e}")))?;
         if let Some(url) = raw.server.public_url.as_ref().filter(|u| !is_origin(u)) {
             return Err(bad_input(format!(
                 "study file: server: public_url = {url:?}: give scheme://host[:port] without a path, e.g. \"https://studio.example.org\""
@@ -377,7 +405,14 @@ mod tests {
             "{base}[server]\npublic_url = \"https://s.example.org\"\nbehind_tls_proxy = true\n"
         ))
         .unwrap();
-        assert_eq!(proxied.server, Server { public_url: Some("https://s.example.org".into()), behind_tls_proxy: true });
+        assert_eq!(
+            proxied.server,
+            Server {
+                public_url: Some("https://s.example.org".into()),
+                behind_tls_proxy: true,
+                base_path: String::new()
+            }
+        );
         for bad in [
             "[design]\ncounterbalance = \"latin-square\"\n",
             "[design]\nwithin = true\ncounterbalance = \"magic\"\n",

@@ -1204,3 +1204,52 @@ fn a_lab_study_s_end_shows_no_completion() {
     let (_, v) = event(&server, &token, r#"{"type":"end"}"#);
     assert_eq!(v["participation"], json!({"position": null, "of": 0, "next": false, "completion": null}), "{v}");
 }
+
+#[test]
+fn under_a_base_path_every_page_api_and_link_carries_the_prefix_and_nothing_is_served_outside_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = start(&options(&dir.path().join("s.db"), online("[server]\nbase_path = \"/lab/help\"\n"))).unwrap();
+    let (status, v) = http(server.addr, "POST", "/lab/help/api/r/participants", Some(&server.researcher_token), "");
+    assert_eq!(status, 200, "{v}");
+    let token = v["token"].as_str().unwrap().to_string();
+    assert_eq!(v["path"], format!("/lab/help/s/{token}"));
+    // The page is there, told its base address, so its relative assets, API calls and websocket
+    // resolve under the prefix; the root serves nothing of the studio.
+    let (status, _, page) = http_text(server.addr, "GET", &format!("/lab/help/s/{token}"));
+    assert_eq!(status, 200);
+    assert!(page.contains("<head><base href=\"/lab/help/\">"), "{page}");
+    assert!(page.contains("src=\"static/common.js\"") && !page.contains("src=\"/static/"), "{page}");
+    for path in ["/lab/help/static/common.js", "/lab/help/researcher", "/lab/help/"] {
+        assert_eq!(http(server.addr, "GET", path, None, "").0, 200, "{path}");
+    }
+    assert_eq!(http(server.addr, "GET", &format!("/lab/help/api/s/{token}/view"), None, "").0, 200);
+    for path in
+        [format!("/s/{token}"), "/static/common.js".into(), format!("/api/s/{token}/view"), "/researcher".into()]
+    {
+        assert_eq!(http(server.addr, "GET", &path, None, "").0, 404, "{path}");
+    }
+    // The study link redirects within the prefix, and the researcher's listing names it.
+    let (status, head, _) =
+        http_text(server.addr, "GET", &format!("/lab/help/join/{}?PROLIFIC_PID=p1", server.join_key));
+    assert_eq!(status, 303);
+    assert!(head.to_lowercase().contains("location: /lab/help/s/"), "{head}");
+    let (_, listed) = http(server.addr, "GET", "/lab/help/api/r/sessions", Some(&server.researcher_token), "");
+    assert_eq!(listed["join_path"], format!("/lab/help/join/{}", server.join_key));
+    // A missing page under the prefix is the studio's own message page, with its base too.
+    let (status, _, missing) = http_text(server.addr, "GET", "/lab/help/nothing-here");
+    assert_eq!(status, 404);
+    assert!(missing.contains("<base href=\"/lab/help/\">") && missing.contains("static/studio.css"), "{missing}");
+}
+
+#[test]
+fn a_base_path_must_be_a_clean_absolute_path() {
+    for good in ["", "/help", "/lab/study-1", "/a_b.c"] {
+        assert_eq!(study::check_base_path(good).unwrap(), good);
+    }
+    for bad in ["help", "/help/", "/", "//help", "/../x", "/a/./b", "/a b", "/a?b", "/a\"b"] {
+        let err = study::check_base_path(bad).unwrap_err().to_string();
+        assert!(err.contains("base path"), "{bad}: {err}");
+    }
+    let err = StudyFile::parse(&format!("{ONLINE}[server]\nbase_path = \"help/\"\n")).unwrap_err().to_string();
+    assert!(err.contains("server: base path \"help/\""), "{err}");
+}
