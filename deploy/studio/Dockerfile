@@ -21,4 +21,4 @@ EXPOSE 7878
 # it; publish it on the host's loopback only (-p 127.0.0.1:7878:7878) and put the TLS proxy in
 # front. Mount the study file at /study/study.toml.
 ENTRYPOINT ["/usr/local/bin/helplab"]
-CMD ["serve", "--addr", "0.0.0.0:7878", "--db", "/data/helplab.db", "--study", "/study/study.toml"]
+CMD ["serve", "--addr", "0.0.0.0:7878", "--db", "/data/helplab.db", "--study", "/study/study.toml", "--token-file", "/data/researcher-token"]

@@ -113,6 +113,10 @@ pub struct ServeArgs {
     /// that forwards `/help/...` unchanged); overrides the study file's `[server] base_path`.
     #[arg(long)]
     pub base_path: Option<String>,
+    /// Write a new researcher token to this file (owner-only) instead of printing it, so that it
+    /// never reaches a service's log (the systemd unit and the container use it).
+    #[arg(long)]
+    pub token_file: Option<PathBuf>,
 }
 
 /// `helplab sessions ...`.

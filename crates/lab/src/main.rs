@@ -117,5 +117,11 @@ fn serve_command(args: &cli::ServeArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.base_path {
         study.server.base_path = serve::study::check_base_path(path)?;
     }
-    serve::serve(&serve::ServeOptions { addr: args.addr, db: args.db.clone(), study, researcher_token: None })
+    serve::serve(&serve::ServeOptions {
+        addr: args.addr,
+        db: args.db.clone(),
+        study,
+        researcher_token: None,
+        token_file: args.token_file.clone(),
+    })
 }

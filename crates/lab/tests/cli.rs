@@ -851,3 +851,43 @@ fn gmr_says_which_coordinates_each_frame_answers_in() {
     let help = helplab(dir.path(), &["gmr", "--help"]);
     assert!(stdout(&help).contains("R^T (x - o)") && stdout(&help).contains("turned axes"), "{}", stdout(&help));
 }
+
+#[test]
+fn serve_with_a_token_file_writes_the_token_there_owner_only_and_never_prints_it() {
+    use std::io::BufRead as _;
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("token"), "old, world-readable\n").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_helplab"))
+        .args(["serve", "--addr", "127.0.0.1:0", "--db", "studio.db", "--token-file", "token", "--base-path", "/help"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("helplab serve starts");
+    let mut printed = Vec::new();
+    for line in std::io::BufReader::new(child.stdout.take().unwrap()).lines().take(6) {
+        let line = line.unwrap();
+        let last = line.starts_with("researcher token: ");
+        printed.push(line);
+        if last {
+            break;
+        }
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let token = std::fs::read_to_string(dir.path().join("token")).unwrap().trim().to_string();
+    assert_eq!(token.len(), 32, "{token}");
+    let all = printed.join("\n");
+    assert!(!all.contains(&token), "the token is not printed: {all}");
+    assert!(printed.last().unwrap().contains("written to token"), "{all}");
+    assert!(all.contains("/help/join/") && all.contains("/help/researcher#TOKEN"), "links carry the prefix: {all}");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        let mode = std::fs::metadata(dir.path().join("token")).unwrap().permissions().mode();
+        assert_eq!(mode & 0o777, 0o600, "{mode:o}");
+    }
+    let bad = helplab(dir.path(), &["serve", "--db", "other.db", "--base-path", "help/"]);
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+    assert!(stderr(&bad).contains("base path \"help/\""), "{}", stderr(&bad));
+}

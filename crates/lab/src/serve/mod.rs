@@ -88,6 +88,25 @@ pub struct ServeOptions {
     pub study: StudyFile,
     /// The researcher token (random when `None`).
     pub researcher_token: Option<String>,
+    /// Where to write a new researcher token (readable by its owner only) instead of printing
+    /// it, so that it never reaches a service's log (`serve --token-file`).
+    pub token_file: Option<PathBuf>,
+}
+
+/// Writes `token` to `path` (replacing it), readable and writable by its owner only.
+pub fn write_token_file(path: &Path, token: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let cannot = |e: std::io::Error| bad_input(format!("cannot write the token file {}: {e}", path.display()));
+    let mut options = std::fs::OpenOptions::new();
+    options.write(true).create(true).truncate(true);
+    #[cfg(unix)]
+    std::os::unix::fs::OpenOptionsExt::mode(&mut options, 0o600);
+    let mut file = options.open(path).map_err(cannot)?;
+    // A file that was there keeps its mode through `open`: set it.
+    #[cfg(unix)]
+    file.set_permissions(std::os::unix::fs::PermissionsExt::from_mode(0o600)).map_err(cannot)?;
+    file.write_all(format!("{token}\n").as_bytes()).map_err(cannot)?;
+    Ok(())
 }
 
 /// 128 random bits from the operating system, as 32 hex digits.
@@ -1507,6 +1526,13 @@ pub fn serve(options: &ServeOptions) -> anyhow::Result<()> {
         app.join_key
     );
     match &token {
+        Some(token) if options.token_file.is_some() => {
+            let path = options.token_file.as_deref().expect("given");
+            write_token_file(path, token)?;
+            println!("researcher page: {base}/researcher#TOKEN, with the token written to {}", path.display());
+            println!("(the token is kept hashed in the database: the same one works after a restart; keep it)");
+            println!("researcher token: written to {} (owner-only), not printed", path.display());
+        }
         Some(token) => {
             // The token's line comes last: scripts may stop reading there.
             println!("researcher page: {base}/researcher#{token}");

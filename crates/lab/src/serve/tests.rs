@@ -42,7 +42,13 @@ check_every = 50
 "#;
 
 fn options(db: &std::path::Path, study: StudyFile) -> ServeOptions {
-    ServeOptions { addr: "127.0.0.1:0".parse().unwrap(), db: db.to_path_buf(), study, researcher_token: None }
+    ServeOptions {
+        addr: "127.0.0.1:0".parse().unwrap(),
+        db: db.to_path_buf(),
+        study,
+        researcher_token: None,
+        token_file: None,
+    }
 }
 
 fn new_participant(server: &Running, condition: Option<&str>) -> (i64, String) {
@@ -1135,7 +1141,8 @@ fn the_tidy_export_has_a_row_per_participant_and_condition_and_a_codebook() {
 }
 
 /// deploy/studio: a multi-stage image whose last stage runs as a non-root user with the database
-/// on a volume; a unit on the loopback address; proxies that forward the websocket's upgrade.
+/// on a volume; a unit on the loopback address; both writing the token to a file, not a log;
+/// proxies that forward the websocket's upgrade.
 #[test]
 fn the_deployment_files_run_the_studio_unprivileged_behind_a_proxy() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/studio");
@@ -1148,6 +1155,8 @@ fn the_deployment_files_run_the_studio_unprivileged_behind_a_proxy() {
     assert!(!last.contains("cargo"), "the run stage holds the binary only");
     let unit = read("helplab-studio.service");
     assert!(unit.contains("User=helplab") && unit.contains("--addr 127.0.0.1:"), "{unit}");
+    // Neither prints the researcher token into a log.
+    assert!(unit.contains("--token-file /var/lib/helplab/") && last.contains("\"--token-file\", \"/data/"), "{unit}");
     assert!(read("nginx.conf").contains("proxy_set_header Upgrade $http_upgrade"));
     assert!(read("Caddyfile").contains("reverse_proxy 127.0.0.1:7878"));
     let text = read("README.md");
