@@ -597,19 +597,20 @@ fn a_killed_studio_resumes_every_session_from_its_log_and_sessions_replays_it() 
 /// The study link is printed beside the researcher page; an arrival through it is listed with
 /// its platform identifier; the database is backed up while the server runs; `study close` and
 /// `sessions delete` work on the command line.
-#[test]
-fn serve_prints_the_study_link_and_the_sessions_commands_manage_an_online_study() {
+/// Starts `helplab serve` on a free loopback port with `studio.db` in `dir` (and `extra`
+/// arguments) and reads what it prints up to the researcher token's line, which comes last.
+fn start_serve(dir: &Path, extra: &[&str]) -> (std::process::Child, Vec<String>) {
     use std::io::BufRead as _;
-    let dir = tempfile::tempdir().unwrap();
     let mut child = Command::new(env!("CARGO_BIN_EXE_helplab"))
         .args(["serve", "--addr", "127.0.0.1:0", "--db", "studio.db"])
-        .current_dir(dir.path())
+        .args(extra)
+        .current_dir(dir)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::null())
         .spawn()
         .expect("helplab serve starts");
     let mut printed = Vec::new();
-    for line in std::io::BufReader::new(child.stdout.take().unwrap()).lines().take(5) {
+    for line in std::io::BufReader::new(child.stdout.take().unwrap()).lines().take(8) {
         let line = line.unwrap();
         let last = line.starts_with("researcher token: ");
         printed.push(line);
@@ -617,6 +618,13 @@ fn serve_prints_the_study_link_and_the_sessions_commands_manage_an_online_study(
             break;
         }
     }
+    (child, printed)
+}
+
+#[test]
+fn serve_prints_the_study_link_and_the_sessions_commands_manage_an_online_study() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut child, printed) = start_serve(dir.path(), &[]);
     let addr = printed[0].strip_prefix("helplab studio listening on http://").unwrap().split('/').next().unwrap();
     let link = printed.iter().find_map(|l| l.strip_prefix("study link: ")).expect("the study link is printed");
     let path = link.split_whitespace().next().unwrap().strip_prefix(&format!("http://{addr}")).unwrap().to_string();
@@ -854,25 +862,9 @@ fn gmr_says_which_coordinates_each_frame_answers_in() {
 
 #[test]
 fn serve_with_a_token_file_writes_the_token_there_owner_only_and_never_prints_it() {
-    use std::io::BufRead as _;
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("token"), "old, world-readable\n").unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_helplab"))
-        .args(["serve", "--addr", "127.0.0.1:0", "--db", "studio.db", "--token-file", "token", "--base-path", "/help"])
-        .current_dir(dir.path())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .expect("helplab serve starts");
-    let mut printed = Vec::new();
-    for line in std::io::BufReader::new(child.stdout.take().unwrap()).lines().take(6) {
-        let line = line.unwrap();
-        let last = line.starts_with("researcher token: ");
-        printed.push(line);
-        if last {
-            break;
-        }
-    }
+    let (mut child, printed) = start_serve(dir.path(), &["--token-file", "token", "--base-path", "/help"]);
     child.kill().unwrap();
     child.wait().unwrap();
     let token = std::fs::read_to_string(dir.path().join("token")).unwrap().trim().to_string();

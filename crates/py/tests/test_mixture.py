@@ -148,14 +148,19 @@ def test_gmr_conditions_on_the_inputs(helplab_cli, tmp_path):
         helplab.GMR(gm).predict(queries, in_dims=[7])
 
 
-def test_task_model_learns_and_reproduces():
-    # Two demonstrations in 2-D reaching an object "goal" from different starts.
+def reaching_demonstrations():
+    """Three demonstrations in 2-D reaching an object "goal" from different starts, as CSV."""
     rows = ["demo,t,x,y,goal_x,goal_y"]
     for demo, (sx, sy, gx, gy) in enumerate([(0, 0, 10, 5), (1, -1, 9, 6), (-1, 1, 11, 4)]):
         for i in range(40):
             s = i / 39
             rows.append(f"d{demo},{s},{sx + (gx - sx) * s},{sy + (gy - sy) * s},{gx},{gy}")
-    text = "\n".join(rows) + "\n"
+    return "\n".join(rows) + "\n"
+
+
+def test_task_model_learns_and_reproduces():
+    # Two demonstrations in 2-D reaching an object "goal" from different starts.
+    text = reaching_demonstrations()
     try:
         model = helplab.TaskModel.learn(text, components=2, alignment="resample")
     except ValueError as e:
@@ -173,12 +178,7 @@ def test_task_model_learns_and_reproduces():
 def test_the_joint_tp_gmm_is_learned_from_python_and_matches_the_command_line(tmp_path, helplab_cli):
     # model="tp-gmm" gives pbdlib's joint mixture, stated in its JSON, and the same model as
     # `helplab lfd learn --model tp-gmm` on the same file; a K rule is refused for it.
-    rows = ["demo,t,x,y,goal_x,goal_y"]
-    for demo, (sx, sy, gx, gy) in enumerate([(0, 0, 10, 5), (1, -1, 9, 6), (-1, 1, 11, 4)]):
-        for i in range(40):
-            s = i / 39
-            rows.append(f"d{demo},{s},{sx + (gx - sx) * s},{sy + (gy - sy) * s},{gx},{gy}")
-    text = "\n".join(rows) + "\n"
+    text = reaching_demonstrations()
     joint = helplab.TaskModel.learn(text, components=2, alignment="resample", model="tp-gmm")
     record = json.loads(joint.to_json())
     assert record["model"] == "tp-gmm"
