@@ -2,7 +2,7 @@
 // study link with Prolific's parameters (consent, practice, part 1, questionnaire, part 2,
 // questionnaire, completion code), a second arrival under the same identifier refused or
 // resumed, a withdrawal that deletes the participant's data, the researcher page's study link and
-// its pause, and the tidy export read back.
+// its pause, the tidy export read back, and a failed attention check ending the participation.
 //
 // Environment: HELPLAB (the binary), CHROMIUM (default /usr/bin/chromium).
 
@@ -72,15 +72,16 @@ async function consent(page) {
   await page.waitForSelector("#start-study", { state: "visible" });
 }
 
-/** Does one part on `page`: consent if asked, the practice, the end, the questionnaire. */
-async function part(page, comment) {
+/** Does one part on `page`: consent if asked, the practice, the end, the questionnaire (the
+ * attention item answered `attention`, 2 being the answer it asks for). */
+async function part(page, comment, attention = "2") {
   await consent(page);
   await page.locator("#start-study").click();
   await page.waitForFunction(() => document.getElementById("start-study") === null);
   page.once("dialog", (d) => d.accept());
   await page.locator("#end").click();
   await page.waitForSelector("#questionnaire fieldset");
-  await page.locator('#questionnaire input[name="check/attention"][value="2"]').check();
+  await page.locator(`#questionnaire input[name="check/attention"][value="${attention}"]`).check();
   await page.locator('#questionnaire fieldset[data-item="comments"] textarea').fill(comment);
   await page.locator("#questionnaire-submit").click();
   await page.waitForFunction(() => /Thank you for your answers/.test(document.getElementById("questionnaire").textContent));
@@ -202,6 +203,39 @@ test("under a path prefix (serve --base-path /help) the study link, the page's A
     assert.match(events, /under a prefix/);
     // Nothing of the studio at the root.
     assert.equal((await fetch(started.addr + "/static/common.js")).status, 404);
+  } finally {
+    started.child.kill();
+  }
+});
+
+test("a failed attention check ends the participation with its own completion code, and is recorded", async () => {
+  // The same study, with a code for a failed check and the participation ending at one.
+  const strictFile = path.join(work, "strict.toml");
+  writeFileSync(strictFile, readFileSync(studyFile, "utf8").replace('withdrawn_code = "E2E-LEFT"',
+    'withdrawn_code = "E2E-LEFT"\nfailed_check_code = "E2E-FAILED"\nend_on_failed_check = true'));
+  const strictDb = path.join(work, "strict.db");
+  const started = await startServer(HELPLAB, strictDb, strictFile);
+  try {
+    const joinPath = (await request(started.addr, started.token, "GET", "/api/r/sessions")).join_path;
+    const page = await context.newPage();
+    const errors = [];
+    page.on("pageerror", (e) => errors.push(String(e)));
+    await page.goto(`${started.addr}${joinPath}?PROLIFIC_PID=pid-careless&STUDY_ID=s&SESSION_ID=t`);
+    await part(page, "not reading", "4");
+    await page.waitForSelector("#completion-code");
+    assert.equal(await page.locator("#completion-code").textContent(), "E2E-FAILED");
+    assert.equal(await page.locator("#completion-link").getAttribute("href"),
+      "https://app.prolific.com/submissions/complete?cc=E2E-FAILED");
+    assert.equal(await page.locator("#next-part").count(), 0, "no second part after a failed check");
+    assert.deepEqual(errors, []);
+    const listed = JSON.parse(execFileSync(HELPLAB, ["sessions", "list", "--json", "--db", strictDb], { encoding: "utf8" })).sessions;
+    assert.deepEqual(listed.map((s) => [s.identifiers?.PROLIFIC_PID, s.condition, s.status]),
+      [["pid-careless", listed[0].condition, "failed-check"]]);
+    // The wrong answer is kept as given, for the researcher to see.
+    const out = path.join(work, "strict-export");
+    execFileSync(HELPLAB, ["sessions", "export-study", "--out", out, "--db", strictDb]);
+    const [header, row] = readFileSync(path.join(out, "participants.csv"), "utf8").trim().split("\n").map((l) => l.split(","));
+    assert.equal(row[header.indexOf("check_attention")], "4");
   } finally {
     started.child.kill();
   }

@@ -897,6 +897,25 @@ test("demonstration: drag the cursor to the File and the Bin three times, learn,
   assert.equal(v.metrics.learned, 1);
   const before = v.world.reproduction;
   assert.ok(before.length > 50, "a reproduction has a path");
+  // What three drags must teach, wherever the session's random layouts put the start, the File
+  // and the Bin: a path that passes the File and ends on the Bin (each within the reach radius:
+  // the session's success) and stays by the canvas. The learned shape may swing past an edge as
+  // the drags swung (by more than 25 px on about one layout in a hundred, more than 100 px on
+  // about one in four thousand of the simulated ones). The thesis's model as learned, which the
+  // studio used before, left the canvas by 50 px or more in 8 of 18 sessions recorded here, by
+  // hundreds in some (two thin frame ellipses multiplied to where their lines cross; help-lfd
+  // `LearnParams::isotropic_prior`), and missed the File or the Bin by more than 25 px in 11.
+  const onCanvas = (path, what) => {
+    const off = Math.max(...path.map(([x, y]) => Math.max(-x, x - v.world.width, -y, y - v.world.height, 0)));
+    assert.ok(off <= 100, `${what} stays within 100 px of the canvas: it leaves it by ${off.toFixed(0)} px`);
+  };
+  const reached = (v, what) => {
+    const p = v.curve[v.curve.length - 1];
+    assert.ok(p.success && p.file_distance <= v.world.reach_radius && p.bin_distance <= v.world.reach_radius,
+      `${what} passes the File and ends on the Bin: File missed by ${p.file_distance}, Bin by ${p.bin_distance}`);
+  };
+  onCanvas(before, "the reproduction");
+  reached(v, "the reproduction");
   await page.waitForFunction(() => /^Reproduction: step ([2-9]\d|\d{3,}) of/.test(document.getElementById("phase").textContent));
   assert.equal(await page.locator("#message").textContent(), "", "the Learning... message is gone");
   // Drag the Bin elsewhere while the reproduction runs; the rest of the path adapts to it.
@@ -924,14 +943,14 @@ test("demonstration: drag the cursor to the File and the Bin three times, learn,
   assert.ok(move.step > 0 && move.step < before.length / 2, `moved at step ${move.step}`);
   const after = v.world.reproduction, end = after[after.length - 1];
   assert.deepEqual(after.slice(0, move.step), before.slice(0, move.step), "the path so far is kept");
-  // The rest of the path follows the Bin: its end moves along the Bin's displacement, by at least a
-  // quarter of it (all of it when the end is wholly constrained relative to the Bin; less where
-  // the model's end also leans on the File). How far it follows, and where it ends, is what three
-  // demonstrations drawn in real time taught the model, which the experiments measure, not this test.
+  // The rest of the path follows the Bin: it stays by the canvas and ends on the Bin where it was
+  // dropped, so its end moves along the Bin's displacement (at least 100 px) by most of it.
+  onCanvas(after, "the path after the Bin moved");
+  reached(v, "the path after the Bin moved");
   const endBefore = before[before.length - 1];
   const shift = [end[0] - endBefore[0], end[1] - endBefore[1]], moved = [to[0] - bin[0], to[1] - bin[1]];
   const along = (shift[0] * moved[0] + shift[1] * moved[1]) / (moved[0] * moved[0] + moved[1] * moved[1]);
-  assert.ok(along > 0.25, `the reproduction's end moves with the Bin: by ${shift} for the Bin's ${moved}, ${along.toFixed(2)} of it (end ${endBefore} -> ${end})`);
+  assert.ok(along > 0.5, `the reproduction's end moves with the Bin: by ${shift} for the Bin's ${moved}, ${along.toFixed(2)} of it (end ${endBefore} -> ${end})`);
   await setSpeed(page, 20);
   await page.waitForFunction(() => /^Reproduction: step (\d+) of \1\./.test(document.getElementById("phase").textContent), null, { timeout: 30_000 });
   // The page draws the Bin where it was dropped, not where it started.

@@ -64,7 +64,7 @@ pub enum LockError {
         n_tumblers: usize,
     },
     /// A relevant tumbler index is not a tumbler of the lock.
-    #[error("relevant tumbler {tumbler} does not exist: the lock's tumblers are 0..{n_tumblers}")]
+    #[error("relevant tumbler {tumbler} does not exist: the lock's tumblers are 0 to {}", .n_tumblers.saturating_sub(1))]
     TumblerOutOfRange {
         /// The index given.
         tumbler: usize,
@@ -93,7 +93,7 @@ pub enum LockError {
         max: usize,
     },
     /// A state index is outside `0..2^n`.
-    #[error("state {state} is out of range: this lock has {n_states} states (indices 0..{n_states})")]
+    #[error("state {state} is out of range: this lock has {n_states} states; valid states are 0 to {}", .n_states.saturating_sub(1))]
     StateOutOfRange {
         /// The index given.
         state: usize,
@@ -109,7 +109,7 @@ pub enum LockError {
         n_tumblers: usize,
     },
     /// An action index is out of range.
-    #[error("action {action} is out of range: this lock has {n_actions} actions (indices 0..{n_actions})")]
+    #[error("action {action} is out of range: this lock has {n_actions} actions; valid actions are 0 to {}", .n_actions.saturating_sub(1))]
     ActionOutOfRange {
         /// The index given.
         action: usize,

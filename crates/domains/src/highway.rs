@@ -102,7 +102,7 @@ pub enum HighwayError {
         value: f64,
     },
     /// A state index is outside `0..n_states`.
-    #[error("state {state} is out of range: this highway has {n_states} states (indices 0..{n_states})")]
+    #[error("state {state} is out of range: this highway has {n_states} states; valid states are 0 to {}", .n_states.saturating_sub(1))]
     StateOutOfRange {
         /// The offending index.
         state: usize,

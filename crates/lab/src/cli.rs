@@ -289,7 +289,8 @@ pub struct MergeArgs {
 /// `helplab gmm ...`.
 #[derive(Debug, Subcommand)]
 pub enum GmmCommand {
-    /// Fit a GMM (full covariances, k-means++ then EM) to a CSV of numeric columns with a header.
+    /// Fit a GMM (k-means++ then EM; full covariances unless --covariance-type says otherwise) to
+    /// a CSV of numeric columns with a header.
     Fit {
         /// The data: one sample a row, numeric columns only, a header row.
         data: PathBuf,
@@ -309,6 +310,11 @@ pub enum GmmCommand {
         /// Added to every covariance's diagonal (keeps components from collapsing).
         #[arg(long, default_value_t = 1e-6)]
         reg_covar: f64,
+        /// The covariances' structure, as scikit-learn names it: full (each component its own),
+        /// tied (one shared by all), diag (each its own diagonal) or spherical (each a single
+        /// variance). BIC counts the parameters of the type.
+        #[arg(long, value_name = "full|tied|diag|spherical", default_value = "full")]
+        covariance_type: help_lfd::CovarianceType,
         /// Seed of the initialisation.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -360,6 +366,13 @@ pub enum LfdCommand {
         /// thesis's model, and about 400 numbers per key point (see help-lfd `LearnParams::key_points`).
         #[arg(long)]
         key_points: bool,
+        /// Pull each frame's covariance towards round, by the weight of one demonstration, before
+        /// the frames are multiplied (not the thesis's model; see help-lfd
+        /// `LearnParams::isotropic_prior`): with few straight, hand-drawn demonstrations a frame
+        /// can look a few units wide across a line through its object, and two such frames
+        /// multiply to where their lines cross, far from anything demonstrated.
+        #[arg(long)]
+        isotropic_prior: bool,
         /// The task model: `per-frame` (default, the thesis's: one GMM per object frame, the
         /// frames' GMR outputs multiplied) or `tp-gmm` (pbdlib's task-parameterised GMM: one
         /// mixture fitted jointly over every frame, multiplied per component for the objects'

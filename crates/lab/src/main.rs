@@ -71,19 +71,39 @@ fn main() -> ExitCode {
         Command::Sessions(SessionsCommand::Backup { db, out }) => commands::sessions::backup(db, out),
         Command::Sessions(SessionsCommand::ExportStudy { db, out }) => commands::sessions::export_study(db, out),
         Command::Study(c) => commands::sessions::set_study_state(c),
-        Command::Gmm(GmmCommand::Fit { data, k, max_iter, tol, restarts, reg_covar, seed, out, json }) => {
+        Command::Gmm(GmmCommand::Fit {
+            data,
+            k,
+            max_iter,
+            tol,
+            restarts,
+            reg_covar,
+            covariance_type,
+            seed,
+            out,
+            json,
+        }) => {
             let options = commands::lfd::GmmFitOptions {
                 k: *k,
                 max_iter: *max_iter,
                 tol: *tol,
                 restarts: *restarts,
                 reg_covar: *reg_covar,
+                covariance_type: *covariance_type,
                 seed: *seed,
             };
             commands::lfd::gmm_fit(data, &options, out.as_deref(), *json)
         }
-        Command::Lfd(LfdCommand::Learn { demos, out, components, alignment, key_points, model }) => {
-            commands::lfd::lfd_learn(demos, out, *components, *alignment, *key_points, model.unwrap_or_default())
+        Command::Lfd(LfdCommand::Learn { demos, out, components, alignment, key_points, isotropic_prior, model }) => {
+            commands::lfd::lfd_learn(
+                demos,
+                out,
+                *components,
+                *alignment,
+                *key_points,
+                *isotropic_prior,
+                model.unwrap_or_default(),
+            )
         }
         Command::Lfd(LfdCommand::Reproduce { model, objects, start, out }) => {
             commands::lfd::lfd_reproduce(model, objects, start.as_deref(), out.as_deref())

@@ -337,6 +337,43 @@ fn gmm_fit_writes_the_model_json_and_auto_picks_two_clusters() {
 }
 
 #[test]
+fn gmm_fit_takes_a_covariance_type_records_it_and_refuses_an_unknown_one() {
+    // --covariance-type diag: diagonal covariances (written as full matrices with zeros off the
+    // diagonal), "covariance_type": "diag" in the JSON, BIC with diag's parameter count; the
+    // default is full, and gmr answers a diag model.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("data.csv"), two_clusters_csv()).unwrap();
+    let full = helplab(dir.path(), &["gmm", "fit", "data.csv", "--k", "2", "--json"]);
+    assert!(full.status.success(), "{}", stderr(&full));
+    let full: Value = serde_json::from_str(&stdout(&full)).unwrap();
+    assert_eq!(full["covariance_type"], "full");
+    for (kind, parameters) in [("tied", 1 + 4 + 3), ("diag", 1 + 4 + 4), ("spherical", 1 + 4 + 2)] {
+        let args = ["gmm", "fit", "data.csv", "--k", "2", "--covariance-type", kind, "--json", "--out", "m.json"];
+        let output = helplab(dir.path(), &args);
+        assert!(output.status.success(), "{kind}: {}", stderr(&output));
+        let doc: Value = serde_json::from_str(&stdout(&output)).unwrap();
+        assert_eq!(doc["covariance_type"], kind);
+        let covariances = doc["covariances"].as_array().unwrap();
+        assert_eq!(covariances.len(), 2);
+        if kind != "tied" {
+            assert_eq!(covariances[0][0][1].as_f64(), Some(0.0), "{kind}: {doc}");
+        } else {
+            assert_eq!(covariances[0], covariances[1]);
+        }
+        let ll = doc["log_likelihood"].as_f64().unwrap();
+        let bic = -2.0 * ll * 200.0 + parameters as f64 * 200f64.ln();
+        assert!((doc["bic"].as_f64().unwrap() - bic).abs() < 1e-9 * bic.abs(), "{kind}: {doc}");
+        let gmr = helplab(dir.path(), &["gmr", "m.json", "--in", "0", "--at", "0;10", "--json"]);
+        assert!(gmr.status.success(), "{kind}: {}", stderr(&gmr));
+        let text = helplab(dir.path(), &["gmm", "fit", "data.csv", "--k", "2", "--covariance-type", kind]);
+        assert!(stdout(&text).contains(&format!("({kind} covariances)")), "{}", stdout(&text));
+    }
+    let bad = helplab(dir.path(), &["gmm", "fit", "data.csv", "--k", "2", "--covariance-type", "diagonal"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(stderr(&bad).contains("use full, tied, diag or spherical"), "{}", stderr(&bad));
+}
+
+#[test]
 fn gmm_fit_refuses_bad_data_with_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("bad.toml"), "a,b\n1,2\n3,NaN\n").unwrap();
@@ -378,12 +415,13 @@ fn final_bin_distance(csv: &str) -> f64 {
 fn lfd_learn_then_reproduce_ends_at_the_new_bin() {
     // The straight, dwell-free strokes of `demonstrations_csv`: the thesis's model (the
     // default) ends within 10 units of the Bin (its linear-in-time components miss the
-    // endpoint), and with `--key-points` within 2.
+    // endpoint), with `--key-points` within 2, and with `--isotropic-prior` too (which writes
+    // itself into the model).
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("demos.csv"), demonstrations_csv()).unwrap();
     let reproduce_args =
         ["lfd", "reproduce", "model.json", "--object", "file=30,70", "--object", "bin=70,30", "--start", "20,20"];
-    for (extra, within) in [(None, 10.0), (Some("--key-points"), 2.0)] {
+    for (extra, within) in [(None, 10.0), (Some("--key-points"), 2.0), (Some("--isotropic-prior"), 10.0)] {
         let mut args = vec!["lfd", "learn", "demos.csv", "--out", "model.json"];
         args.extend(extra);
         let learn = helplab(dir.path(), &args);
@@ -393,6 +431,8 @@ fn lfd_learn_then_reproduce_ends_at_the_new_bin() {
         assert!(reproduce.status.success(), "{}", stderr(&reproduce));
         let distance = final_bin_distance(&stdout(&reproduce));
         assert!(distance < within, "{extra:?}: the reproduction ends {distance} from the bin");
+        let model = std::fs::read_to_string(dir.path().join("model.json")).unwrap();
+        assert_eq!(model.contains("\"isotropic_prior\": true"), extra == Some("--isotropic-prior"));
     }
     let unknown =
         helplab(dir.path(), &["lfd", "reproduce", "model.json", "--object", "cup=1,2", "--object", "bin=1,1"]);

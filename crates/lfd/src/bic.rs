@@ -7,20 +7,35 @@
 
 use rand::Rng;
 
-use crate::gmm::{GaussianMixture, GmmError, GmmParams};
+use crate::gmm::{CovarianceType, GaussianMixture, GmmError, GmmParams};
 use crate::samples::{Samples, SamplesView};
 
-/// Number of free parameters of a full-covariance mixture: `(K-1) + K D + K D(D+1)/2`.
+/// Number of free parameters of a full-covariance mixture: `(K-1) + K D + K D(D+1)/2`
+/// ([`CovarianceType::n_parameters`] counts every type).
 pub fn n_parameters(n_components: usize, n_dims: usize) -> usize {
-    let (k, d) = (n_components, n_dims);
-    (k - 1) + k * d + k * d * (d + 1) / 2
+    CovarianceType::Full.n_parameters(n_components, n_dims)
 }
 
 /// `BIC = -2 ln L + p ln N` where `ln L = N x mean log-likelihood`, for `n_samples` samples
 /// (the samples themselves, or an effective count, each standing for the mean log-likelihood
-/// of the data it stands for).
+/// of the data it stands for), of a full-covariance mixture.
 pub fn bic(mean_log_likelihood: f64, n_samples: f64, n_components: usize, n_dims: usize) -> f64 {
-    -2.0 * mean_log_likelihood * n_samples + n_parameters(n_components, n_dims) as f64 * n_samples.ln()
+    bic_of(mean_log_likelihood, n_samples, n_parameters(n_components, n_dims))
+}
+
+/// `BIC = -2 ln L + p ln N` for a model of `n_parameters` free parameters.
+pub fn bic_of(mean_log_likelihood: f64, n_samples: f64, n_parameters: usize) -> f64 {
+    -2.0 * mean_log_likelihood * n_samples + n_parameters as f64 * n_samples.ln()
+}
+
+/// BIC of `model` (its own covariance type's parameter count) at a mean log-likelihood.
+pub fn mixture_bic(model: &GaussianMixture, mean_log_likelihood: f64, n_samples: f64) -> f64 {
+    bic_of(mean_log_likelihood, n_samples, model.n_parameters())
+}
+
+/// `AIC = -2 ln L + 2 p` of `model` (scikit-learn's definition) at a mean log-likelihood.
+pub fn mixture_aic(model: &GaussianMixture, mean_log_likelihood: f64, n_samples: f64) -> f64 {
+    -2.0 * mean_log_likelihood * n_samples + 2.0 * model.n_parameters() as f64
 }
 
 /// How many independent samples a data set counts as in BIC and in the parameter cap.
@@ -93,9 +108,15 @@ pub fn effective_sample_count(sequences: &[Samples]) -> f64 {
 /// n_dims`); at least 1. A mixture with more parameters than that can fit the noise of each
 /// sample, and BIC's penalty no longer guards against it.
 pub fn max_components(n_effective: f64, n_dims: usize) -> usize {
+    max_components_of(CovarianceType::Full, n_effective, n_dims)
+}
+
+/// [`max_components`] for mixtures of covariance type `kind` (a restricted type has fewer
+/// parameters per component, so its cap is higher).
+pub fn max_components_of(kind: CovarianceType, n_effective: f64, n_dims: usize) -> usize {
     let numbers = n_effective * n_dims as f64;
     let mut k = 1;
-    while n_parameters(k + 1, n_dims) as f64 <= numbers {
+    while kind.n_parameters(k + 1, n_dims) as f64 <= numbers {
         k += 1;
     }
     k
@@ -128,7 +149,7 @@ pub fn select_k<'a>(
     let mut scores = Vec::new();
     let mut best: Option<(f64, usize, GaussianMixture)> = None;
     let mut first_err = None;
-    let cap = max_components(n_eff, samples.n_dims());
+    let cap = max_components_of(template.covariance_type, n_eff, samples.n_dims());
     let lowest = *k_range.start();
     for k in k_range {
         if k > samples.n_samples() || (k > cap && k > lowest) {
@@ -138,7 +159,7 @@ pub fn select_k<'a>(
         match params.fit(samples, rng) {
             Ok(model) => {
                 let ll = model.fit_info().map_or(f64::NEG_INFINITY, |f| f.log_likelihood);
-                let score = bic(ll, n_eff, k, samples.n_dims());
+                let score = mixture_bic(&model, ll, n_eff);
                 scores.push((k, score));
                 if best.as_ref().is_none_or(|(b, _, _)| score < *b) {
                     best = Some((score, k, model));
@@ -186,6 +207,36 @@ mod tests {
         let sel = select_k(&s, 1..=5, &GmmParams::new(1).n_init(2), EffectiveSamples::All, &mut rng).unwrap();
         assert_eq!(sel.best_k, 3, "{:?}", sel.scores);
         assert_eq!(sel.scores.len(), 5);
+    }
+
+    #[test]
+    fn select_k_counts_the_parameters_of_the_templates_covariance_type() {
+        // A spherical template: every K's score is BIC with spherical's parameter count, and
+        // the chosen model is spherical; its cap comes later than full's.
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut values = Vec::new();
+        for i in 0..300 {
+            let c = [(0.0, 0.0), (9.0, 0.0)][i % 2];
+            let a: f64 = StandardNormal.sample(&mut rng);
+            let b: f64 = StandardNormal.sample(&mut rng);
+            values.extend([c.0 + a, c.1 + b]);
+        }
+        let s = Samples::new(2, values).unwrap();
+        let template = GmmParams::new(1).covariance_type(CovarianceType::Spherical);
+        let sel = select_k(&s, 1..=4, &template, EffectiveSamples::All, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+        assert_eq!(sel.best_k, 2, "{:?}", sel.scores);
+        assert_eq!(sel.model.covariance_type(), CovarianceType::Spherical);
+        let ll = sel.model.fit_info().unwrap().log_likelihood;
+        let p = CovarianceType::Spherical.n_parameters(2, 2);
+        assert_eq!(p, 1 + 4 + 2);
+        let (_, score) = sel.scores.iter().find(|(k, _)| *k == 2).copied().unwrap();
+        assert_eq!(score, -2.0 * ll * 300.0 + p as f64 * 300f64.ln());
+        assert_eq!(mixture_bic(&sel.model, ll, 300.0), score);
+        assert_eq!(mixture_aic(&sel.model, ll, 300.0), -2.0 * ll * 300.0 + 2.0 * p as f64);
+        // 4 points in 2-D (8 numbers): full allows K = 1 (5 parameters; 2 would need 11),
+        // spherical K = 2 (7 parameters; 3 would need 11).
+        assert_eq!(max_components_of(CovarianceType::Full, 4.0, 2), 1);
+        assert_eq!(max_components_of(CovarianceType::Spherical, 4.0, 2), 2);
     }
 
     #[test]

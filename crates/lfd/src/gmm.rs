@@ -1,4 +1,6 @@
-//! Gaussian mixture models with full covariances, fitted by expectation-maximisation.
+//! Gaussian mixture models fitted by expectation-maximisation, with full covariances (the
+//! thesis's) or scikit-learn's three restricted kinds ([`CovarianceType`]: one covariance shared
+//! by every component, diagonal ones, or one variance per component).
 //! This is the generalisation step of thesis section 2.1.3.2 (equations 2.1 and 2.2, after
 //! Calinon & Billard 2008): `kmeans` gives the start, `bic` chooses K, `gmr` conditions the result.
 //!
@@ -16,8 +18,18 @@
 //!   `S_k = sum r_ik (x_i - mu_k)(x_i - mu_k)^T / N_k + reg_covar I`. The statistics are
 //!   accumulated around the previous means in the same pass as the E-step, which keeps
 //!   them accurate and reads the data once per iteration.
+//!   A restricted [`CovarianceType`] then keeps only its part of these full covariances
+//!   (scikit-learn's estimates, the same numbers): tied `S = sum_k w_k S_k` (which is
+//!   `sum_k sum_n r_nk (x_n - mu_k)(x_n - mu_k)^T / N + reg_covar I`), diag the diagonal of
+//!   each `S_k`, spherical the mean of that diagonal. Full covariances are kept as they are.
 //! * **Stop** when the mean log-likelihood changes by less than `tol`, or after `max_iter`
-//!   iterations (then `converged` is false).
+//!   iterations (then `converged` is false). A `keep_going` hook ([`GmmValidParams::fit_init_until`])
+//!   is asked before every iteration and every restart and stops the fit when it says no.
+//!
+//! Every kind of covariance is held the same way: `K` full `D x D` matrices, the restricted kinds
+//! with their structure (zeros off the diagonal, equal matrices, equal diagonal values), so the
+//! E-step, scoring, sampling and GMR are one code path for all four; [`GaussianMixture::compact_covariances`]
+//! gives scikit-learn's shapes.
 //!
 //! `reg_covar` is added to the diagonal of every covariance, in the M-step and in the
 //! k-means start: it keeps components of nearly collinear data invertible.
@@ -98,6 +110,122 @@ pub enum GmmError {
     /// The k-means start failed.
     #[error("k-means initialisation failed: {0}")]
     KMeans(#[from] KMeansError),
+    /// A covariance type that is none of the four.
+    #[error("covariance type {0:?} is unknown: use full, tied, diag or spherical")]
+    UnknownCovarianceType(String),
+    /// The `keep_going` hook of a fit said no (a Ctrl-C, a deadline).
+    #[error("the fit was stopped before it finished")]
+    Stopped,
+}
+
+/// The structure of the components' covariances, as scikit-learn's `covariance_type` names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CovarianceType {
+    /// Every component its own symmetric positive definite `D x D` covariance (the thesis's).
+    #[default]
+    Full,
+    /// One full covariance shared by every component.
+    Tied,
+    /// Every component its own diagonal covariance.
+    Diag,
+    /// Every component its own single variance, `s_k I`.
+    Spherical,
+}
+
+impl CovarianceType {
+    /// The four, in scikit-learn's order.
+    pub const ALL: [CovarianceType; 4] =
+        [CovarianceType::Full, CovarianceType::Tied, CovarianceType::Diag, CovarianceType::Spherical];
+
+    /// The name scikit-learn and the command line use: "full", "tied", "diag" or "spherical".
+    pub fn name(self) -> &'static str {
+        match self {
+            CovarianceType::Full => "full",
+            CovarianceType::Tied => "tied",
+            CovarianceType::Diag => "diag",
+            CovarianceType::Spherical => "spherical",
+        }
+    }
+
+    /// Whether this is [`CovarianceType::Full`] (serde's test for leaving the default out).
+    pub fn is_full(&self) -> bool {
+        *self == CovarianceType::Full
+    }
+
+    /// Free parameters of a mixture of `n_components` components in `n_dims` dimensions:
+    /// `K - 1` weights, `K D` mean values and the covariances' values: `K D (D + 1) / 2` full,
+    /// `D (D + 1) / 2` tied, `K D` diag, `K` spherical (scikit-learn's `_n_parameters`).
+    pub fn n_parameters(self, n_components: usize, n_dims: usize) -> usize {
+        let (k, d) = (n_components, n_dims);
+        let covariance = match self {
+            CovarianceType::Full => k * d * (d + 1) / 2,
+            CovarianceType::Tied => d * (d + 1) / 2,
+            CovarianceType::Diag => k * d,
+            CovarianceType::Spherical => k,
+        };
+        (k - 1) + k * d + covariance
+    }
+
+    /// Values in the compact layout of [`GaussianMixture::compact_covariances`]: `K D D`, `D D`,
+    /// `K D` or `K`.
+    pub fn compact_len(self, n_components: usize, n_dims: usize) -> usize {
+        let (k, d) = (n_components, n_dims);
+        match self {
+            CovarianceType::Full => k * d * d,
+            CovarianceType::Tied => d * d,
+            CovarianceType::Diag => k * d,
+            CovarianceType::Spherical => k,
+        }
+    }
+
+    /// Keeps of the full covariances `covs` (`K x D x D`, row-major) the part this type has,
+    /// in place: the weighted mean `sum_k w_k S_k` for tied, the diagonals for diag, the mean of
+    /// each diagonal for spherical; full covariances are left as they are.
+    fn restrict(self, d: usize, weights: &[f64], covs: &mut [f64]) {
+        let dd = d * d;
+        match self {
+            CovarianceType::Full => {}
+            CovarianceType::Tied => {
+                let mut shared = vec![0.0; dd];
+                for (w, s) in weights.iter().zip(covs.chunks_exact(dd)) {
+                    shared.iter_mut().zip(s).for_each(|(t, v)| *t += w * v);
+                }
+                covs.chunks_exact_mut(dd).for_each(|s| s.copy_from_slice(&shared));
+            }
+            CovarianceType::Diag | CovarianceType::Spherical => {
+                for s in covs.chunks_exact_mut(dd) {
+                    let mean = (0..d).map(|i| s[i * d + i]).sum::<f64>() / d as f64;
+                    for i in 0..d {
+                        for j in 0..d {
+                            if i != j {
+                                s[i * d + j] = 0.0;
+                            } else if self == CovarianceType::Spherical {
+                                s[i * d + j] = mean;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for CovarianceType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for CovarianceType {
+    type Err = GmmError;
+
+    fn from_str(name: &str) -> Result<Self, GmmError> {
+        CovarianceType::ALL
+            .into_iter()
+            .find(|t| t.name() == name)
+            .ok_or_else(|| GmmError::UnknownCovarianceType(name.to_string()))
+    }
 }
 
 /// Hyperparameters of a Gaussian mixture fit; check them with [`GmmParams::check`].
@@ -114,12 +242,29 @@ pub struct GmmParams {
     pub reg_covar: f64,
     /// Number of k-means-initialised restarts; the best is kept (default 1).
     pub n_init: usize,
+    /// The structure of the covariances (default full; left out of JSON when full, so the
+    /// records of full fits read and write as before).
+    #[serde(default, skip_serializing_if = "CovarianceType::is_full")]
+    pub covariance_type: CovarianceType,
 }
 
 impl GmmParams {
     /// Parameters for `n_components` components with the documented defaults.
     pub fn new(n_components: usize) -> Self {
-        Self { n_components, max_iter: 100, tol: 1e-3, reg_covar: 1e-6, n_init: 1 }
+        Self {
+            n_components,
+            max_iter: 100,
+            tol: 1e-3,
+            reg_covar: 1e-6,
+            n_init: 1,
+            covariance_type: CovarianceType::Full,
+        }
+    }
+
+    /// Sets `covariance_type`.
+    pub fn covariance_type(mut self, covariance_type: CovarianceType) -> Self {
+        self.covariance_type = covariance_type;
+        self
     }
 
     /// Sets `max_iter`.
@@ -220,15 +365,18 @@ impl Derived {
     }
 }
 
-/// A Gaussian mixture with full covariances: `p(x) = sum_k w_k N(x | mu_k, S_k)`.
+/// A Gaussian mixture `p(x) = sum_k w_k N(x | mu_k, S_k)`, its covariances of one
+/// [`CovarianceType`].
 ///
 /// **Invariant:** weights positive and summing to 1; every covariance symmetric positive
-/// definite; the derived Cholesky factors match the parameters.
+/// definite, with the structure of `kind` (equal for tied, diagonal for diag, a multiple of
+/// the identity for spherical); the derived Cholesky factors match the parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GaussianMixture {
     n_dims: usize,
+    kind: CovarianceType,
     weights: Vec<f64>,
-    /// Row-major covariances, `k x d x d`.
+    /// Row-major covariances, `k x d x d`, of every kind.
     covs: Vec<f64>,
     derived: Derived,
     fit: Option<FitInfo>,
@@ -251,6 +399,10 @@ pub struct GmmRecord {
     pub n_iter: usize,
     /// Whether EM converged (false if not fitted).
     pub converged: bool,
+    /// The structure of the covariances ("full" when absent, as in records written before the
+    /// other types existed). `covariances` holds K full matrices for every type.
+    #[serde(default)]
+    pub covariance_type: CovarianceType,
 }
 
 impl GaussianMixture {
@@ -294,11 +446,19 @@ impl GaussianMixture {
     }
 
     /// Builds a mixture from flat row-major buffers (`k`, `k x d`, `k x d x d`).
-    pub(crate) fn from_flat(
+    pub(crate) fn from_flat(d: usize, weights: Vec<f64>, means: Vec<f64>, covs: Vec<f64>) -> Result<Self, GmmError> {
+        Self::checked(d, weights, means, covs, false)
+    }
+
+    /// [`Self::from_flat`]; with `keep_weights`, weights summing to 1 within 1e-12 (a mixture's
+    /// own, written out) are kept as they are instead of divided by their sum, so a record or
+    /// a weight set back reads as the very same mixture.
+    fn checked(
         d: usize,
         mut weights: Vec<f64>,
         means: Vec<f64>,
         covs: Vec<f64>,
+        keep_weights: bool,
     ) -> Result<Self, GmmError> {
         let k = weights.len();
         if means.iter().chain(&covs).any(|v| !v.is_finite()) {
@@ -308,7 +468,9 @@ impl GaussianMixture {
         if weights.iter().any(|w| !(w.is_finite() && *w > 0.0)) || (sum - 1.0).abs() > 1e-6 {
             return Err(GmmError::InvalidWeights { sum });
         }
-        weights.iter_mut().for_each(|w| *w /= sum);
+        if !(keep_weights && (sum - 1.0).abs() <= 1e-12) {
+            weights.iter_mut().for_each(|w| *w /= sum);
+        }
         for c in 0..k {
             let s = &covs[c * d * d..(c + 1) * d * d];
             for i in 0..d {
@@ -322,7 +484,78 @@ impl GaussianMixture {
         }
         let derived = Derived::new(&weights, &means, &covs, d)
             .map_err(|component| GmmError::NotPositiveDefinite { component })?;
-        Ok(Self { n_dims: d, weights, covs, derived, fit: None })
+        Ok(Self { n_dims: d, kind: CovarianceType::Full, weights, covs, derived, fit: None })
+    }
+
+    /// Builds a mixture of the given covariance type from flat buffers: `weights` (K), `means`
+    /// (`K x D`, row-major) and `covariances` in the compact layout of that type (scikit-learn's
+    /// shapes, row-major: `K x D x D` full, `D x D` tied, `K x D` diag, `K` spherical), checking
+    /// them as [`GaussianMixture::new`] does (weights summing to 1 within 1e-12 are kept as
+    /// given, others within 1e-6 divided by their sum).
+    pub fn with_covariance_type(
+        n_dims: usize,
+        kind: CovarianceType,
+        weights: Vec<f64>,
+        means: Vec<f64>,
+        covariances: &[f64],
+    ) -> Result<Self, GmmError> {
+        let (k, d) = (weights.len(), n_dims);
+        if k == 0 {
+            return Err(GmmError::ZeroComponents);
+        }
+        if d == 0 || means.len() != k * d || covariances.len() != kind.compact_len(k, d) {
+            return Err(GmmError::InconsistentShapes {
+                what: format!(
+                    "{k} weights, {} mean values and {} {kind} covariance values for {d} dimensions \
+                     (expected {} mean values and {} covariance values)",
+                    means.len(),
+                    covariances.len(),
+                    k * d,
+                    kind.compact_len(k, d)
+                ),
+            });
+        }
+        let dd = d * d;
+        let mut covs = vec![0.0; k * dd];
+        for (c, s) in covs.chunks_exact_mut(dd).enumerate() {
+            match kind {
+                CovarianceType::Full => s.copy_from_slice(&covariances[c * dd..(c + 1) * dd]),
+                CovarianceType::Tied => s.copy_from_slice(covariances),
+                CovarianceType::Diag => (0..d).for_each(|i| s[i * d + i] = covariances[c * d + i]),
+                CovarianceType::Spherical => (0..d).for_each(|i| s[i * d + i] = covariances[c]),
+            }
+        }
+        let mut model = Self::checked(d, weights, means, covs, true)?;
+        model.kind = kind;
+        Ok(model)
+    }
+
+    /// The same mixture with covariances of type `kind`: of full covariances, tied keeps their
+    /// mean weighted by the weights, diag their diagonals and spherical the mean of each
+    /// diagonal (what the M-step of that type keeps); a restricted mixture is already full, so
+    /// to full it only changes its type. The record of the fit is dropped.
+    pub fn to_covariance_type(&self, kind: CovarianceType) -> Result<Self, GmmError> {
+        let mut covs = self.covs.clone();
+        if kind != CovarianceType::Full {
+            kind.restrict(self.n_dims, &self.weights, &mut covs);
+        }
+        let derived = Derived::new(&self.weights, &self.derived.means, &covs, self.n_dims)
+            .map_err(|component| GmmError::NotPositiveDefinite { component })?;
+        Ok(Self { n_dims: self.n_dims, kind, weights: self.weights.clone(), covs, derived, fit: None })
+    }
+
+    /// The first component whose covariance lacks the structure of `kind` (full: none).
+    fn lacks_structure(kind: CovarianceType, d: usize, covs: &[f64]) -> Option<usize> {
+        let dd = d * d;
+        covs.chunks_exact(dd).position(|s| {
+            let off_diagonal = (0..dd).any(|i| i / d != i % d && s[i] != 0.0);
+            match kind {
+                CovarianceType::Full => false,
+                CovarianceType::Tied => s != &covs[..dd],
+                CovarianceType::Diag => off_diagonal,
+                CovarianceType::Spherical => off_diagonal || (0..d).any(|i| s[i * d + i] != s[0]),
+            }
+        })
     }
 
     /// The hard-assignment M-step: one component per label value, as the k-means start uses.
@@ -333,6 +566,18 @@ impl GaussianMixture {
         labels: &[usize],
         n_components: usize,
         reg_covar: f64,
+    ) -> Result<Self, GmmError> {
+        Self::from_labels_as(samples, labels, n_components, reg_covar, CovarianceType::Full)
+    }
+
+    /// [`GaussianMixture::from_labels`] with covariances of type `kind` (each label's
+    /// covariance restricted as the M-step of that type restricts it).
+    pub fn from_labels_as<'a>(
+        samples: impl Into<SamplesView<'a>>,
+        labels: &[usize],
+        n_components: usize,
+        reg_covar: f64,
+        kind: CovarianceType,
     ) -> Result<Self, GmmError> {
         let samples = samples.into();
         let d = samples.n_dims();
@@ -386,9 +631,10 @@ impl GaussianMixture {
         }
         let sum: f64 = weights.iter().sum();
         weights.iter_mut().for_each(|w| *w /= sum);
+        kind.restrict(d, &weights, &mut covs);
         let derived = Derived::new(&weights, &means, &covs, d)
             .map_err(|component| GmmError::IllDefinedCovariance { component })?;
-        Ok(Self { n_dims: d, weights, covs, derived, fit: None })
+        Ok(Self { n_dims: d, kind, weights, covs, derived, fit: None })
     }
 
     /// The soft M-step: component `c` of the result has weight `N_c / N`, mean
@@ -454,7 +700,7 @@ impl GaussianMixture {
         }
         let derived = Derived::new(&weights, &means, &covs, d)
             .map_err(|component| GmmError::IllDefinedCovariance { component })?;
-        Ok(Self { n_dims: d, weights, covs, derived, fit: None })
+        Ok(Self { n_dims: d, kind: CovarianceType::Full, weights, covs, derived, fit: None })
     }
 
     /// `ln N(x | mu_k, S_k)` of every component for one sample (the weights left out), into
@@ -466,24 +712,48 @@ impl GaussianMixture {
         }
     }
 
-    /// The same mixture recording how its fit went (a fit made outside [`GmmValidParams`]).
-    pub(crate) fn with_fit(mut self, fit: FitInfo) -> Self {
+    /// The same mixture recording how its fit went (a fit made outside [`GmmValidParams`], or
+    /// parameters changed after one).
+    pub fn with_fit(mut self, fit: FitInfo) -> Self {
         self.fit = Some(fit);
         self
     }
 
-    /// Rebuilds a model from its JSON record.
+    /// Rebuilds a model from its JSON record (its weights as written when they sum to 1 within
+    /// 1e-12, so a model read back is the model written).
     pub fn from_record(record: &GmmRecord) -> Result<Self, GmmError> {
-        let means = record.means.iter().map(|m| DVector::from_row_slice(m)).collect();
-        let mut covs = Vec::with_capacity(record.covariances.len());
-        for (c, rows) in record.covariances.iter().enumerate() {
-            let d = rows.len();
-            if rows.iter().any(|r| r.len() != d) {
-                return Err(GmmError::InconsistentShapes { what: format!("covariance {c} is not square") });
-            }
-            covs.push(DMatrix::from_fn(d, d, |i, j| rows[i][j]));
+        let k = record.weights.len();
+        let d = record.means.first().map_or(0, Vec::len);
+        if record.means.len() != k || record.covariances.len() != k {
+            return Err(GmmError::InconsistentShapes {
+                what: format!("{k} weights, {} means and {} covariances", record.means.len(), record.covariances.len()),
+            });
         }
-        let mut model = Self::new(record.weights.clone(), means, covs)?;
+        if k == 0 {
+            return Err(GmmError::ZeroComponents);
+        }
+        if d == 0 {
+            return Err(GmmError::InconsistentShapes { what: "means have no values".into() });
+        }
+        for (c, (m, rows)) in record.means.iter().zip(&record.covariances).enumerate() {
+            if m.len() != d || rows.len() != d || rows.iter().any(|r| r.len() != d) {
+                return Err(GmmError::InconsistentShapes {
+                    what: format!("component {c} has a mean of {} values or a covariance that is not {d}x{d}", m.len()),
+                });
+            }
+        }
+        let means = record.means.concat();
+        let covs: Vec<f64> = record.covariances.iter().flat_map(|rows| rows.concat()).collect();
+        let mut model = Self::checked(d, record.weights.clone(), means, covs, true)?;
+        if let Some(component) = Self::lacks_structure(record.covariance_type, d, &model.covs) {
+            return Err(GmmError::InconsistentShapes {
+                what: format!(
+                    "covariance {component} does not have the structure of a {} mixture",
+                    record.covariance_type
+                ),
+            });
+        }
+        model.kind = record.covariance_type;
         if let Some(ll) = record.log_likelihood {
             model.fit =
                 Some(FitInfo { log_likelihood: ll, n_iter: record.n_iter, converged: record.converged, n_samples: 0 });
@@ -506,9 +776,10 @@ impl GaussianMixture {
             bic: self
                 .fit
                 .filter(|f| f.n_samples > 0)
-                .map(|f| crate::bic::bic(f.log_likelihood, f.n_samples as f64, self.n_components(), d)),
+                .map(|f| crate::bic::mixture_bic(self, f.log_likelihood, f.n_samples as f64)),
             n_iter: self.fit.map_or(0, |f| f.n_iter),
             converged: self.fit.is_some_and(|f| f.converged),
+            covariance_type: self.kind,
         }
     }
 
@@ -536,6 +807,43 @@ impl GaussianMixture {
     pub fn covariance_slice(&self, k: usize) -> &[f64] {
         let dd = self.n_dims * self.n_dims;
         &self.covs[k * dd..(k + 1) * dd]
+    }
+
+    /// The structure of the covariances.
+    pub fn covariance_type(&self) -> CovarianceType {
+        self.kind
+    }
+
+    /// Free parameters of this mixture ([`CovarianceType::n_parameters`]), what BIC and AIC count.
+    pub fn n_parameters(&self) -> usize {
+        self.kind.n_parameters(self.n_components(), self.n_dims)
+    }
+
+    /// The covariances in scikit-learn's layout for the type (row-major): `K x D x D` full,
+    /// `D x D` tied, `K x D` diag (the diagonals), `K` spherical (the variances).
+    pub fn compact_covariances(&self) -> Vec<f64> {
+        let (k, d) = (self.n_components(), self.n_dims);
+        match self.kind {
+            CovarianceType::Full => self.covs.clone(),
+            CovarianceType::Tied => self.covariance_slice(0).to_vec(),
+            CovarianceType::Diag => (0..k * d).map(|i| self.covariance_slice(i / d)[(i % d) * (d + 1)]).collect(),
+            CovarianceType::Spherical => (0..k).map(|c| self.covariance_slice(c)[0]).collect(),
+        }
+    }
+
+    /// The inverse Cholesky factor `L_k^-1` of component `k`'s covariance (`S_k = L_k L_k^T`),
+    /// row-major `d x d`, lower triangular: the E-step's `|L_k^-1 (x - mu_k)|^2`.
+    pub fn precision_cholesky_slice(&self, k: usize) -> &[f64] {
+        let dd = self.n_dims * self.n_dims;
+        &self.derived.prec_chol[k * dd..(k + 1) * dd]
+    }
+
+    /// The precision `S_k^-1 = L_k^-T L_k^-1` of component `k`, row-major `d x d`.
+    pub fn precision(&self, k: usize) -> Vec<f64> {
+        let d = self.n_dims;
+        let mut out = vec![0.0; d * d];
+        linalg::inverse_from_inv_cholesky(self.precision_cholesky_slice(k), d, &mut out);
+        out
     }
 
     /// Means as vectors.
@@ -708,12 +1016,13 @@ impl GaussianMixture {
         }
         let sum: f64 = weights.iter().sum();
         weights.iter_mut().for_each(|w| *w /= sum);
+        self.kind.restrict(d, &weights, &mut covs);
         if means.iter().chain(&covs).any(|v| !v.is_finite()) {
             return Err(GmmError::NotFinite);
         }
         let derived = Derived::new(&weights, &means, &covs, d)
             .map_err(|component| GmmError::IllDefinedCovariance { component })?;
-        Ok(GaussianMixture { n_dims: d, weights, covs, derived, fit: None })
+        Ok(GaussianMixture { n_dims: d, kind: self.kind, weights, covs, derived, fit: None })
     }
 }
 
@@ -1031,15 +1340,32 @@ impl GmmValidParams {
         init: GmmInit,
         rng: &mut impl Rng,
     ) -> Result<GaussianMixture, GmmError> {
+        self.fit_init_until(samples, init, rng, &|| true)
+    }
+
+    /// [`Self::fit_init`], asking `keep_going` before every restart and every EM iteration:
+    /// once it answers false the fit ends with [`GmmError::Stopped`]. Asking it changes no
+    /// result (a Ctrl-C handler, a deadline).
+    pub fn fit_init_until<'a>(
+        &self,
+        samples: impl Into<SamplesView<'a>>,
+        init: GmmInit,
+        rng: &mut impl Rng,
+        keep_going: &dyn Fn() -> bool,
+    ) -> Result<GaussianMixture, GmmError> {
         let samples = samples.into();
         self.check_data(samples)?;
         let mut best: Option<GaussianMixture> = None;
         let mut last_err = None;
         for _ in 0..self.0.n_init {
+            if !keep_going() {
+                return Err(GmmError::Stopped);
+            }
             let mut init_rng: ChaCha8Rng = rand::SeedableRng::seed_from_u64(rng.gen());
             let labels = init.labels(samples, self.0.n_components, &mut init_rng)?;
-            let result = GaussianMixture::from_labels(samples, &labels, self.0.n_components, self.0.reg_covar)
-                .and_then(|init| self.fit_from(samples, &init));
+            let kind = self.0.covariance_type;
+            let result = GaussianMixture::from_labels_as(samples, &labels, self.0.n_components, self.0.reg_covar, kind)
+                .and_then(|init| self.fit_from_until(samples, &init, keep_going));
             match result {
                 Ok(model) => {
                     let better = best.as_ref().is_none_or(|b| {
@@ -1050,6 +1376,7 @@ impl GmmValidParams {
                         best = Some(model);
                     }
                 }
+                Err(GmmError::Stopped) => return Err(GmmError::Stopped),
                 Err(e) => last_err = Some(e),
             }
         }
@@ -1060,11 +1387,24 @@ impl GmmValidParams {
     }
 
     /// Runs EM from the given initial mixture (its weights, means and covariances are used
-    /// as they are; `reg_covar` applies from the first M-step on).
+    /// as they are, its covariances first restricted to this fit's covariance type as
+    /// [`GaussianMixture::to_covariance_type`] does; `reg_covar` applies from the first
+    /// M-step on).
     pub fn fit_from<'a>(
         &self,
         samples: impl Into<SamplesView<'a>>,
         init: &GaussianMixture,
+    ) -> Result<GaussianMixture, GmmError> {
+        self.fit_from_until(samples, init, &|| true)
+    }
+
+    /// [`Self::fit_from`], asking `keep_going` before every EM iteration (false: the fit ends
+    /// with [`GmmError::Stopped`]).
+    pub fn fit_from_until<'a>(
+        &self,
+        samples: impl Into<SamplesView<'a>>,
+        init: &GaussianMixture,
+        keep_going: &dyn Fn() -> bool,
     ) -> Result<GaussianMixture, GmmError> {
         let samples = samples.into();
         if init.n_dims != samples.n_dims() {
@@ -1072,12 +1412,19 @@ impl GmmValidParams {
         }
         self.check_data(samples)?;
         let n = samples.n_samples();
-        let mut model = init.clone();
+        let mut model = if init.kind == self.0.covariance_type {
+            init.clone()
+        } else {
+            init.to_covariance_type(self.0.covariance_type)?
+        };
         let mut stats = Stats::new(model.n_components(), model.n_dims);
         let mut previous = f64::NEG_INFINITY;
         let mut converged = false;
         let mut n_iter = 0;
         for _ in 0..self.0.max_iter {
+            if !keep_going() {
+                return Err(GmmError::Stopped);
+            }
             n_iter += 1;
             stats.clear();
             let ll =
@@ -1238,6 +1585,361 @@ mod tests {
         let v = s.column_variances();
         assert!((m[0] - 1.0).abs() < 0.05 && (m[1] + 2.0).abs() < 0.05);
         assert!((v[0] - 2.0).abs() < 0.08 && (v[1] - 1.0).abs() < 0.05);
+    }
+
+    /// Three axis-aligned clusters in 3-D with known standard deviations per axis.
+    fn axis_aligned(n: usize, seed: u64) -> (Samples, [[f64; 3]; 3]) {
+        let centres = [[0.0, 0.0, 0.0], [10.0, 0.0, 5.0], [0.0, 12.0, -6.0]];
+        let sds = [[1.0, 0.3, 2.0], [0.5, 1.5, 0.8], [2.5, 0.4, 1.0]];
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut values = Vec::with_capacity(n * 3);
+        for i in 0..n {
+            let c = i % 3;
+            for j in 0..3 {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                values.push(centres[c][j] + sds[c][j] * z);
+            }
+        }
+        (Samples::new(3, values).unwrap(), sds)
+    }
+
+    /// `ln N(x | mu, S)` for a 2 x 2 covariance, written out: `-ln 2pi - 1/2 ln det S - 1/2 e^T S^-1 e`.
+    fn log_normal_2d(x: [f64; 2], mu: [f64; 2], s: [[f64; 2]; 2]) -> f64 {
+        let det = s[0][0] * s[1][1] - s[0][1] * s[1][0];
+        let e = [x[0] - mu[0], x[1] - mu[1]];
+        let q = (s[1][1] * e[0] * e[0] - 2.0 * s[0][1] * e[0] * e[1] + s[0][0] * e[1] * e[1]) / det;
+        -(2.0 * std::f64::consts::PI).ln() - 0.5 * det.ln() - 0.5 * q
+    }
+
+    #[test]
+    fn covariance_type_names_parse_and_unknown_ones_say_what_to_use() {
+        for kind in CovarianceType::ALL {
+            assert_eq!(kind.name().parse::<CovarianceType>(), Ok(kind));
+        }
+        let err = "diagonal".parse::<CovarianceType>().unwrap_err();
+        assert_eq!(err.to_string(), "covariance type \"diagonal\" is unknown: use full, tied, diag or spherical");
+        assert_eq!(CovarianceType::default(), CovarianceType::Full);
+        assert_eq!(GmmParams::new(2).covariance_type, CovarianceType::Full);
+    }
+
+    #[test]
+    fn n_parameters_per_type_is_scikit_learns_formula() {
+        // K = 3 components in D = 4 dimensions: 2 weights and 12 mean values, then the
+        // covariances: 3 x 10 full, 10 tied, 3 x 4 diag, 3 spherical.
+        let (k, d) = (3, 4);
+        assert_eq!(CovarianceType::Full.n_parameters(k, d), 2 + 12 + 30);
+        assert_eq!(CovarianceType::Tied.n_parameters(k, d), 2 + 12 + 10);
+        assert_eq!(CovarianceType::Diag.n_parameters(k, d), 2 + 12 + 12);
+        assert_eq!(CovarianceType::Spherical.n_parameters(k, d), 2 + 12 + 3);
+        assert_eq!(CovarianceType::Full.n_parameters(k, d), crate::bic::n_parameters(k, d));
+        for kind in CovarianceType::ALL {
+            let model = GaussianMixture::with_covariance_type(
+                d,
+                kind,
+                vec![0.2, 0.3, 0.5],
+                (0..k * d).map(|i| i as f64).collect(),
+                &match kind {
+                    CovarianceType::Full => (0..k).flat_map(|_| identity(d)).collect::<Vec<_>>(),
+                    CovarianceType::Tied => identity(d),
+                    CovarianceType::Diag => vec![1.5; k * d],
+                    CovarianceType::Spherical => vec![2.0; k],
+                },
+            )
+            .unwrap();
+            assert_eq!(model.n_parameters(), kind.n_parameters(k, d), "{kind}");
+            assert_eq!(model.compact_covariances().len(), kind.compact_len(k, d), "{kind}");
+        }
+    }
+
+    fn identity(d: usize) -> Vec<f64> {
+        (0..d * d).map(|i| if i / d == i % d { 1.0 } else { 0.0 }).collect()
+    }
+
+    #[test]
+    fn log_likelihood_of_each_type_equals_the_density_written_out() {
+        // Two components in 2-D; each type's covariances expanded by hand into 2 x 2 matrices.
+        let weights = vec![0.3, 0.7];
+        let means = vec![0.0, 1.0, 3.0, -2.0];
+        type Matrices = [[[f64; 2]; 2]; 2];
+        let cases: [(CovarianceType, Vec<f64>, Matrices); 4] = [
+            (
+                CovarianceType::Full,
+                vec![2.0, 0.5, 0.5, 1.0, 0.7, -0.2, -0.2, 0.4],
+                [[[2.0, 0.5], [0.5, 1.0]], [[0.7, -0.2], [-0.2, 0.4]]],
+            ),
+            (CovarianceType::Tied, vec![2.0, 0.5, 0.5, 1.0], [[[2.0, 0.5], [0.5, 1.0]], [[2.0, 0.5], [0.5, 1.0]]]),
+            (CovarianceType::Diag, vec![2.0, 1.0, 0.7, 0.4], [[[2.0, 0.0], [0.0, 1.0]], [[0.7, 0.0], [0.0, 0.4]]]),
+            (CovarianceType::Spherical, vec![1.5, 0.3], [[[1.5, 0.0], [0.0, 1.5]], [[0.3, 0.0], [0.0, 0.3]]]),
+        ];
+        let points = [[0.5, 0.5], [2.0, -1.0], [-1.0, 3.0], [3.5, -2.5]];
+        let data = Samples::from_rows(&points).unwrap();
+        for (kind, compact, full) in cases {
+            let model =
+                GaussianMixture::with_covariance_type(2, kind, weights.clone(), means.clone(), &compact).unwrap();
+            assert_eq!(model.covariance_type(), kind);
+            assert_eq!(model.compact_covariances(), compact);
+            let scores = model.score_samples(&data).unwrap();
+            let mut total = 0.0;
+            for (x, score) in points.iter().zip(&scores) {
+                let p: f64 = (0..2)
+                    .map(|c| weights[c] * log_normal_2d(*x, [means[2 * c], means[2 * c + 1]], full[c]).exp())
+                    .sum();
+                assert!((score - p.ln()).abs() < 1e-12, "{kind}: {score} vs {}", p.ln());
+                total += p.ln();
+            }
+            assert!((model.log_likelihood(&data).unwrap() - total / 4.0).abs() < 1e-12, "{kind}");
+            // predict_proba by hand too.
+            let proba = model.predict_proba(&data).unwrap();
+            for (x, row) in points.iter().zip(proba.chunks_exact(2)) {
+                let joint: Vec<f64> = (0..2)
+                    .map(|c| weights[c] * log_normal_2d(*x, [means[2 * c], means[2 * c + 1]], full[c]).exp())
+                    .collect();
+                let sum: f64 = joint.iter().sum();
+                assert!((row[0] - joint[0] / sum).abs() < 1e-12 && (row[1] - joint[1] / sum).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn a_diag_fit_recovers_the_variances_of_axis_aligned_clusters() {
+        let (s, sds) = axis_aligned(6000, 21);
+        let params = GmmParams::new(3).n_init(2).covariance_type(CovarianceType::Diag).check().unwrap();
+        let model = params.fit(&s, &mut ChaCha8Rng::seed_from_u64(4)).unwrap();
+        assert_eq!(model.covariance_type(), CovarianceType::Diag);
+        let variances = model.compact_covariances();
+        for c in 0..3 {
+            // Which cluster: by the mean's largest coordinate.
+            let m = model.mean(c);
+            let cluster = if m[0] > 5.0 {
+                1
+            } else if m[1] > 6.0 {
+                2
+            } else {
+                0
+            };
+            for j in 0..3 {
+                let truth = sds[cluster][j] * sds[cluster][j];
+                let got = variances[c * 3 + j];
+                assert!((got - truth).abs() < 0.08 * truth, "cluster {cluster} axis {j}: {got} vs {truth}");
+                for i in 0..3 {
+                    if i != j {
+                        assert_eq!(model.covariance_slice(c)[i * 3 + j], 0.0);
+                    }
+                }
+            }
+        }
+        assert!((model.weights().iter().map(|w| (w - 1.0 / 3.0).abs()).sum::<f64>()) < 0.03);
+    }
+
+    #[test]
+    fn each_types_m_step_is_its_formula_over_the_responsibilities() {
+        // One EM step from the same start for every type, against the formulas computed here
+        // from the start's responsibilities: N_k = sum r (+ 10 eps), mu_k, then tied
+        // sum_k sum_n r (x - mu_k)(x - mu_k)^T / sum N_k, diag the diagonal of each component's
+        // covariance, spherical its mean; reg_covar on the diagonal.
+        let s = two_blobs(400, 8);
+        let reg = 1e-3;
+        let full_start = GaussianMixture::with_covariance_type(
+            2,
+            CovarianceType::Full,
+            vec![0.5, 0.5],
+            vec![4.0, 4.0, -1.0, 0.5],
+            &[1.0, 0.2, 0.2, 1.0, 2.0, 0.0, 0.0, 2.0],
+        )
+        .unwrap();
+        let (n, k, d) = (s.n_samples(), 2, 2);
+        let eps10 = 10.0 * f64::EPSILON;
+        for kind in CovarianceType::ALL {
+            let start = full_start.to_covariance_type(kind).unwrap();
+            let r = start.predict_proba(&s).unwrap();
+            let nk: Vec<f64> = (0..k).map(|c| (0..n).map(|i| r[i * k + c]).sum::<f64>() + eps10).collect();
+            let mu: Vec<[f64; 2]> = (0..k)
+                .map(|c| {
+                    let mut m = [0.0; 2];
+                    for (i, x) in s.rows().enumerate() {
+                        m[0] += r[i * k + c] * x[0];
+                        m[1] += r[i * k + c] * x[1];
+                    }
+                    [m[0] / nk[c], m[1] / nk[c]]
+                })
+                .collect();
+            let scatter: Vec<[f64; 4]> = (0..k)
+                .map(|c| {
+                    let mut v = [0.0; 4];
+                    for (i, x) in s.rows().enumerate() {
+                        let e = [x[0] - mu[c][0], x[1] - mu[c][1]];
+                        for a in 0..2 {
+                            for b in 0..2 {
+                                v[a * 2 + b] += r[i * k + c] * e[a] * e[b];
+                            }
+                        }
+                    }
+                    v
+                })
+                .collect();
+            let total: f64 = nk.iter().sum();
+            let (next, _) = start.em_step(&s, reg).unwrap();
+            assert_eq!(next.covariance_type(), kind);
+            let on_diagonal = |i: usize| if i == 0 || i == 3 { reg } else { 0.0 };
+            let expected: Vec<f64> = match kind {
+                CovarianceType::Full => {
+                    (0..k * 4).map(|i| scatter[i / 4][i % 4] / nk[i / 4] + on_diagonal(i % 4)).collect()
+                }
+                CovarianceType::Tied => {
+                    (0..4).map(|i| (scatter[0][i] + scatter[1][i]) / total + on_diagonal(i)).collect()
+                }
+                CovarianceType::Diag => (0..k * d).map(|i| scatter[i / d][(i % d) * 3] / nk[i / d] + reg).collect(),
+                CovarianceType::Spherical => {
+                    (0..k).map(|c| (scatter[c][0] + scatter[c][3]) / (2.0 * nk[c]) + reg).collect()
+                }
+            };
+            let got = next.compact_covariances();
+            assert_eq!(got.len(), expected.len());
+            for (g, e) in got.iter().zip(&expected) {
+                assert!((g - e).abs() < 1e-10 * e.abs().max(1.0), "{kind}: {got:?} vs {expected:?}");
+            }
+            for c in 0..k {
+                assert!((next.weights()[c] - nk[c] / total).abs() < 1e-12);
+                assert!((next.mean(c)[0] - mu[c][0]).abs() < 1e-10 && (next.mean(c)[1] - mu[c][1]).abs() < 1e-10);
+            }
+        }
+    }
+
+    #[test]
+    fn the_full_type_is_the_default_and_unchanged() {
+        // Full with the type given explicitly is the default fit, bit for bit.
+        let s = two_blobs(500, 12);
+        let a = GmmParams::new(3).n_init(2).check().unwrap().fit(&s, &mut ChaCha8Rng::seed_from_u64(6)).unwrap();
+        let b = GmmParams::new(3)
+            .n_init(2)
+            .covariance_type(CovarianceType::Full)
+            .check()
+            .unwrap()
+            .fit(&s, &mut ChaCha8Rng::seed_from_u64(6))
+            .unwrap();
+        assert_eq!(a, b);
+        // The record of a full fit reads "full"; params of a full fit leave the type out of JSON.
+        assert_eq!(serde_json::to_value(a.to_record()).unwrap()["covariance_type"], "full");
+        assert!(serde_json::to_value(GmmParams::new(2)).unwrap().get("covariance_type").is_none());
+    }
+
+    #[test]
+    fn every_type_round_trips_through_its_record_and_a_wrong_structure_is_refused() {
+        let s = two_blobs(300, 15);
+        for kind in CovarianceType::ALL {
+            let model = GmmParams::new(2)
+                .covariance_type(kind)
+                .check()
+                .unwrap()
+                .fit(&s, &mut ChaCha8Rng::seed_from_u64(2))
+                .unwrap();
+            let record = model.to_record();
+            assert_eq!(record.covariance_type, kind);
+            let json = serde_json::to_string(&record).unwrap();
+            let back = GaussianMixture::from_record(&serde_json::from_str(&json).unwrap()).unwrap();
+            assert_eq!(back.covariance_type(), kind);
+            assert_eq!(back.weights(), model.weights());
+            assert_eq!(back.compact_covariances(), model.compact_covariances());
+            assert_eq!(back.score_samples(&s).unwrap(), model.score_samples(&s).unwrap());
+            let bic = crate::bic::bic_of(model.fit_info().unwrap().log_likelihood, 300.0, kind.n_parameters(2, 2));
+            assert_eq!(record.bic, Some(bic));
+        }
+        // Weights that sum to 1 only within rounding are read back as written.
+        let odd = GaussianMixture::with_covariance_type(
+            1,
+            CovarianceType::Spherical,
+            vec![0.7, 0.2, 0.1],
+            vec![0.0, 1.0, 2.0],
+            &[1.0, 1.0, 1.0],
+        )
+        .unwrap();
+        assert_ne!(odd.weights().iter().sum::<f64>(), 1.0);
+        assert_eq!(odd.weights(), &[0.7, 0.2, 0.1]);
+        assert_eq!(GaussianMixture::from_record(&odd.to_record()).unwrap(), odd);
+        // A full record relabelled diag is refused; a record without a type reads as full.
+        let full = GmmParams::new(2).check().unwrap().fit(&s, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
+        let mut record = full.to_record();
+        record.covariance_type = CovarianceType::Diag;
+        assert!(matches!(GaussianMixture::from_record(&record), Err(GmmError::InconsistentShapes { .. })));
+        let mut value = serde_json::to_value(full.to_record()).unwrap();
+        value.as_object_mut().unwrap().remove("covariance_type");
+        let old: GmmRecord = serde_json::from_value(value).unwrap();
+        assert_eq!(GaussianMixture::from_record(&old).unwrap().covariance_type(), CovarianceType::Full);
+    }
+
+    #[test]
+    fn a_restricted_type_fits_where_full_covariances_collapse() {
+        // Samples on a line: with reg_covar = 0 a full covariance is singular, a diag one is not.
+        let rows: Vec<[f64; 2]> = (0..60).map(|i| [i as f64 % 30.0, 2.0 * (i as f64 % 30.0)]).collect();
+        let s = Samples::from_rows(&rows).unwrap();
+        let full = GmmParams::new(1).reg_covar(0.0).check().unwrap().fit(&s, &mut ChaCha8Rng::seed_from_u64(0));
+        assert!(full.is_err());
+        let diag = GmmParams::new(1)
+            .reg_covar(0.0)
+            .covariance_type(CovarianceType::Diag)
+            .check()
+            .unwrap()
+            .fit(&s, &mut ChaCha8Rng::seed_from_u64(0))
+            .unwrap();
+        let v = diag.compact_covariances();
+        assert!((v[1] - 4.0 * v[0]).abs() < 1e-9, "{v:?}");
+    }
+
+    #[test]
+    fn sampling_a_diag_mixture_reproduces_its_variances() {
+        let model =
+            GaussianMixture::with_covariance_type(2, CovarianceType::Diag, vec![1.0], vec![1.0, -2.0], &[4.0, 0.25])
+                .unwrap();
+        let s = model.sample(20_000, &mut ChaCha8Rng::seed_from_u64(3));
+        let v = s.column_variances();
+        assert!((v[0] - 4.0).abs() < 0.15 && (v[1] - 0.25).abs() < 0.01, "{v:?}");
+    }
+
+    #[test]
+    fn precisions_are_the_inverse_covariances() {
+        let model = GaussianMixture::with_covariance_type(
+            2,
+            CovarianceType::Tied,
+            vec![0.4, 0.6],
+            vec![0.0, 0.0, 1.0, 1.0],
+            &[2.0, 0.6, 0.6, 1.0],
+        )
+        .unwrap();
+        for c in 0..2 {
+            let p = model.precision(c);
+            let s = model.covariance_slice(c);
+            for i in 0..2 {
+                for j in 0..2 {
+                    let v: f64 = (0..2).map(|m| s[i * 2 + m] * p[m * 2 + j]).sum();
+                    assert!((v - if i == j { 1.0 } else { 0.0 }).abs() < 1e-12);
+                }
+            }
+            let l = model.precision_cholesky_slice(c);
+            assert_eq!(l[1], 0.0, "lower triangular");
+        }
+    }
+
+    #[test]
+    fn keep_going_stops_a_fit_and_asking_it_changes_nothing() {
+        let s = two_blobs(400, 3);
+        let params = GmmParams::new(2).n_init(3).check().unwrap();
+        let asked = std::cell::Cell::new(0usize);
+        let counting = || {
+            asked.set(asked.get() + 1);
+            true
+        };
+        let a = params.fit_init_until(&s, GmmInit::KMeans, &mut ChaCha8Rng::seed_from_u64(1), &counting).unwrap();
+        let b = params.fit(&s, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+        assert_eq!(a, b);
+        assert!(asked.get() >= 3 + a.fit_info().unwrap().n_iter, "asked {} times", asked.get());
+        let calls = std::cell::Cell::new(0usize);
+        let stop_soon = || {
+            calls.set(calls.get() + 1);
+            calls.get() < 5
+        };
+        let stopped = params.fit_init_until(&s, GmmInit::KMeans, &mut ChaCha8Rng::seed_from_u64(1), &stop_soon);
+        assert_eq!(stopped, Err(GmmError::Stopped));
+        assert_eq!(calls.get(), 5, "nothing runs after the hook says no");
     }
 
     proptest! {

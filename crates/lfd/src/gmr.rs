@@ -414,6 +414,28 @@ mod tests {
     }
 
     #[test]
+    fn a_restricted_mixture_conditions_as_its_full_covariances() {
+        // GMR of a tied, diag or spherical mixture is GMR of the same mixture with its
+        // covariances written out as full matrices, to the last bit.
+        use crate::gmm::CovarianceType;
+        let (weights, means) = (vec![0.4, 0.6], vec![0.0, 1.0, -1.0, 2.0, 0.5, 3.0]);
+        for (kind, compact) in [
+            (CovarianceType::Tied, vec![1.0, 0.3, 0.1, 0.3, 2.0, 0.4, 0.1, 0.4, 1.5]),
+            (CovarianceType::Diag, vec![1.0, 2.0, 0.5, 0.3, 0.7, 1.2]),
+            (CovarianceType::Spherical, vec![0.8, 1.7]),
+        ] {
+            let restricted =
+                GaussianMixture::with_covariance_type(3, kind, weights.clone(), means.clone(), &compact).unwrap();
+            let full = GaussianMixture::new(weights.clone(), restricted.means(), restricted.covariances()).unwrap();
+            assert_eq!(full.covariance_type(), CovarianceType::Full);
+            let (a, b) = (Gmr::new(&restricted, &[0]).unwrap(), Gmr::new(&full, &[0]).unwrap());
+            for t in [-1.0, 0.0, 0.3, 2.0] {
+                assert_eq!(a.predict(&[t]).unwrap(), b.predict(&[t]).unwrap(), "{kind} at {t}");
+            }
+        }
+    }
+
+    #[test]
     fn independent_components_rule_weights_covariances_by_squared_responsibility() {
         // Midway between two equally weighted components the rule gives
         // 0.25 (S_1 + S_2) and no between-component spread; the mean is unchanged.

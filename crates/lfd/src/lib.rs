@@ -55,7 +55,7 @@ pub mod tpgmm;
 pub use bic::{effective_sample_count, max_components, select_k, EffectiveSamples, KSelection};
 pub use demo::{align, AlignedDemonstrations, Alignment, DemoError, Demonstration, Demonstrations, COORDINATE_LIMIT};
 pub use frame::FramePose;
-pub use gmm::{FitInfo, GaussianMixture, GmmError, GmmParams, GmmRecord, GmmValidParams};
+pub use gmm::{CovarianceType, FitInfo, GaussianMixture, GmmError, GmmParams, GmmRecord, GmmValidParams};
 pub use gmr::{Gmr, GmrCovariance, GmrError, GmrOutput};
 pub use kinematics::{IkParams, IkSolution, JointRecording, KinematicsError, Playback, Pose, ServoParams};
 pub use kmeans::{KMeans, KMeansError, KMeansParams};

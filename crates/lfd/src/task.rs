@@ -39,6 +39,12 @@
 //!   13 per mixture component ([`TaskModel::numbers_stored`]), where the thesis stresses a
 //!   small model (2.1.3.2, 2.1.7). The default is the thesis's model, GMR per frame fused
 //!   by a product of Gaussians; `mouse-task` reports the ablation.
+//! * **Isotropic prior** (an option, off by default; not in the thesis): each Gaussian the
+//!   fusion multiplies has its covariance `S` pulled towards the round one of the same trace
+//!   by the weight of one of the `D` demonstrations, `((D - 1) S + (tr S / d) I) / D`
+//!   ([`LearnParams::isotropic_prior`]), so that a direction which only two or three
+//!   demonstrations happened to agree on cannot pin the product far from everything
+//!   demonstrated (three straight drags; the studio learns with it).
 //! * **Phase stopping**: the phase `s` the model is queried at advances more slowly while
 //!   the tracker is far from the target in units of the target's own covariance
 //!   ([`ReproduceParams::phase_stopping`]), so where the task is tight the reproduction waits
@@ -114,6 +120,9 @@ pub enum TaskError {
     /// An unreadable model file.
     #[error("the model JSON is unreadable: {0}")]
     Json(String),
+    /// The `keep_going` hook of [`TaskModel::learn_until`] said no.
+    #[error("learning was stopped before it finished")]
+    Stopped,
     /// Recording or playing back on the Nao arm failed.
     #[error(transparent)]
     Kinematics(#[from] crate::kinematics::KinematicsError),
@@ -281,6 +290,32 @@ pub struct LearnParams {
     /// same alignment, padding, EM settings, start partitions and reproduction.
     #[serde(default)]
     pub model: ModelKind,
+    /// A prior on the shape of every Gaussian the fusion multiplies (default false: the
+    /// thesis's product of the frames' Gaussians as learned; not in the thesis). With it, each
+    /// frame's GMR covariance `S` (and each key point's) enters the product as
+    /// `((D - 1) S + (tr S / d) I) / D`, `D` the demonstrations and `d` the dimensions: the
+    /// posterior mean of a covariance seen through `D` demonstrations under the weakest
+    /// inverse-Wishart prior that has a mean (`d + 2` degrees of freedom) centred on the round
+    /// covariance of the same trace. The trace (the frame's total spread) is kept, and a round
+    /// covariance is unchanged, so a point every demonstration meets exactly stays exact; only
+    /// the ellipse's shape is pulled towards a circle, with the weight of one demonstration
+    /// (1/3 with three).
+    ///
+    /// Why: the product trusts each frame most across its narrowest direction, and with `D`
+    /// demonstrations that direction rests on `D - 1` degrees of freedom (a precision
+    /// estimated from fewer than `d + 3` samples has no finite mean). Three straight drags,
+    /// two of which happen to lie on one line through an object, give that frame a
+    /// covariance a few pixels wide across the line and a hundred along it; two such frames
+    /// at a small angle multiply to their lines' crossing. In the studio's failing run (three
+    /// real-time drags, `help-lab`'s regression test) the File frame at the end of the task
+    /// was 4.3 px wide and 137 long at 63 degrees, the Bin frame 6.8 wide and 32 long at 80
+    /// degrees, their centres 390 px apart: the product, and the path, ended 551 px from the
+    /// Bin, 277 px above the canvas. With the prior the same frames are 56 and 14 px wide (125
+    /// and 29 long) and the path ends 17 px from the Bin. It does not make a mixture hold the
+    /// File where none of its components does: key points do ([`LearnParams::key_points`]); the
+    /// studio learns with both, and with a frame at the cursor's start.
+    #[serde(default)]
+    pub isotropic_prior: bool,
 }
 
 fn default_frame_covariance() -> GmrCovariance {
@@ -304,6 +339,7 @@ impl Default for LearnParams {
             key_points: default_key_points(),
             frame_kind: FrameKind::Translation,
             model: ModelKind::PerFrame,
+            isotropic_prior: false,
         }
     }
 }
@@ -333,6 +369,13 @@ impl LearnParams {
             return Err(TaskError::Setting(format!("rest_padding must be in [0, 0.5], got {}", self.rest_padding)));
         }
         self.gmm.check().map_err(|source| TaskError::Gmm { frame: "(settings)".into(), source })?;
+        if !self.gmm.covariance_type.is_full() {
+            return Err(TaskError::Setting(format!(
+                "a task model's frames have full covariances (the thesis's model), not {}: the other covariance \
+                 types are for a plain mixture (helplab gmm fit, GaussianMixture)",
+                self.gmm.covariance_type
+            )));
+        }
         if self.model == ModelKind::TpGmm {
             if !matches!(self.components, Components::Fixed(_)) {
                 return Err(TaskError::Setting(
@@ -344,6 +387,11 @@ impl LearnParams {
             if self.key_points {
                 return Err(TaskError::Setting(
                     "key points are an option of the per-frame model only: learn the TP-GMM without them".into(),
+                ));
+            }
+            if self.isotropic_prior {
+                return Err(TaskError::Setting(
+                    "the isotropic prior is an option of the per-frame model only: learn the TP-GMM without it".into(),
                 ));
             }
         }
@@ -505,6 +553,14 @@ pub struct TaskModelRecord {
     /// every frame), multiplied per component before GMR.
     #[serde(default)]
     pub model: ModelKind,
+    /// Whether the fusion puts [`LearnParams::isotropic_prior`] on each frame's covariance
+    /// (absent in older files, and written only when true: the thesis's product as learned).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub isotropic_prior: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// How many numbers a task model stores ([`TaskModel::numbers_stored`]).
@@ -539,6 +595,7 @@ pub struct TaskModel {
     key_points: Vec<Vec<KeyPoint>>,
     frame_kind: FrameKind,
     model: ModelKind,
+    isotropic_prior: bool,
 }
 
 /// Positions (and orientations) of every object of a model, checked against it.
@@ -847,18 +904,18 @@ fn frame_samples_of(
     Samples::new(dims + 1, values).expect("aligned demonstrations are finite")
 }
 
-/// Fits one frame's mixture with K components: EM from a time-sliced start over `[lo, hi]`
-/// and from `n_starts` k-means++ partitions of the standardised data (seeded by
+/// Fits one frame's mixture with K components: EM from a time-sliced start over `span`
+/// (`[lo, hi]`) and from `n_starts` k-means++ partitions of the standardised data (seeded by
 /// `seed`), keeping the highest mean log-likelihood. The dense clusters a pause leaves
 /// (at a grasp, at the end) are what k-means on standardised data isolates best.
 fn fit_frame(
     samples: &Samples,
     k: usize,
     gmm: &GmmParams,
-    lo: f64,
-    hi: f64,
+    (lo, hi): (f64, f64),
     n_starts: usize,
     seed: u64,
+    keep_going: &dyn Fn() -> bool,
 ) -> Result<GaussianMixture, GmmError> {
     let params = GmmParams { n_components: k, ..gmm.clone() }.check()?;
     let partitions = start_partitions(samples, k, lo, hi, n_starts, seed)?;
@@ -866,7 +923,7 @@ fn fit_frame(
     let mut first_err = None;
     for labels in partitions {
         let fitted = GaussianMixture::from_labels(samples, &labels, k, gmm.reg_covar)
-            .and_then(|init| params.fit_from(samples, &init));
+            .and_then(|init| params.fit_from_until(samples, &init, keep_going));
         match fitted {
             Ok(m) => {
                 let ll = m.fit_info().map_or(f64::NEG_INFINITY, |f| f.log_likelihood);
@@ -874,6 +931,7 @@ fn fit_frame(
                     best = Some(m);
                 }
             }
+            Err(GmmError::Stopped) => return Err(GmmError::Stopped),
             Err(e) => {
                 first_err.get_or_insert(e);
             }
@@ -948,7 +1006,9 @@ fn landmark_indices(aligned: &AlignedDemonstrations) -> Vec<usize> {
 /// Scores every K in `min..=max` for frame `object` by BIC (on the aligned sample count) and,
 /// up to the parameter cap of the frame's effective samples, by leave-one-demonstration-out
 /// log-likelihood; the likelihoods are of the aligned samples in `[0, 1]`, the fits on the
-/// padded ones. A K whose fit fails is left out.
+/// padded ones. A K whose fit fails is left out. Once `keep_going` says no, the scores so
+/// far are returned.
+#[allow(clippy::too_many_arguments)]
 fn choose_k(
     aligned: &AlignedDemonstrations,
     kind: FrameKind,
@@ -957,6 +1017,7 @@ fn choose_k(
     min: usize,
     max: usize,
     fit: &dyn Fn(&Samples, usize) -> Result<GaussianMixture, GmmError>,
+    keep_going: &dyn Fn() -> bool,
 ) -> KChoice {
     let n_demos = aligned.positions.len();
     let d = aligned.dims;
@@ -970,6 +1031,9 @@ fn choose_k(
     let n_samples = unpadded.n_samples();
     let mut choice = KChoice { n_samples, n_effective, max_k, n_columns: d + 1, bic: vec![], cross_validated: vec![] };
     for k in min..=max.min(n_samples) {
+        if !keep_going() {
+            return choice;
+        }
         if let Ok(m) = fit(&all, k) {
             if let Ok(ll) = m.log_likelihood(&unpadded) {
                 choice.bic.push((k, bic(ll, n_samples as f64, k, d + 1)));
@@ -978,6 +1042,9 @@ fn choose_k(
         if n_demos >= 2 && k <= max_k.max(min) {
             let mut total = 0.0;
             for held in 0..n_demos {
+                if !keep_going() {
+                    return choice;
+                }
                 let rest: Vec<usize> = (0..n_demos).filter(|&i| i != held).collect();
                 let ll = fit(&frame_samples_of(aligned, kind, object, pad, &rest), k)
                     .and_then(|m| m.log_likelihood(&frame_samples_of(aligned, kind, object, 0.0, &[held])));
@@ -995,7 +1062,12 @@ fn choose_k(
 /// frame's padded `(s, c_j)` samples, from the same start partitions the per-frame mixtures
 /// use (time slices, and `kmeans_starts` k-means++ partitions of the stacked samples
 /// `(s, c_1, .., c_J)`), and returns one frame per object holding its share of the mixture.
-fn learn_joint(aligned: &AlignedDemonstrations, params: &LearnParams, k: usize) -> Result<Vec<Frame>, TaskError> {
+fn learn_joint(
+    aligned: &AlignedDemonstrations,
+    params: &LearnParams,
+    k: usize,
+    keep_going: &dyn Fn() -> bool,
+) -> Result<Vec<Frame>, TaskError> {
     let wrap = |source| TaskError::Gmm { frame: "(joint TP-GMM)".into(), source };
     let samples: Vec<Samples> = (0..aligned.object_names.len())
         .map(|o| frame_samples(aligned, params.frame_kind, o, params.rest_padding))
@@ -1010,7 +1082,7 @@ fn learn_joint(aligned: &AlignedDemonstrations, params: &LearnParams, k: usize) 
     let stacked = Samples::new(1 + d * samples.len(), stacked).expect("aligned demonstrations are finite");
     let (lo, hi) = (-params.rest_padding, 1.0 + params.rest_padding);
     let starts = start_partitions(&stacked, k, lo, hi, params.kmeans_starts, params.seed).map_err(wrap)?;
-    let mixtures = crate::tpgmm::fit(&samples, &starts, k, &params.gmm).map_err(wrap)?;
+    let mixtures = crate::tpgmm::fit(&samples, &starts, k, &params.gmm, keep_going).map_err(wrap)?;
     aligned
         .object_names
         .iter()
@@ -1020,6 +1092,14 @@ fn learn_joint(aligned: &AlignedDemonstrations, params: &LearnParams, k: usize) 
             Ok(Frame { object: name.clone(), gmm, gmr, choice: None })
         })
         .collect()
+}
+
+/// A frame's fit stopped by the `keep_going` hook is the whole learning stopped.
+fn stopped(error: TaskError) -> TaskError {
+    match error {
+        TaskError::Gmm { source: GmmError::Stopped, .. } => TaskError::Stopped,
+        other => other,
+    }
 }
 
 fn path_length(positions: &[f64], dims: usize) -> f64 {
@@ -1033,6 +1113,17 @@ fn path_length(positions: &[f64], dims: usize) -> f64 {
 impl TaskModel {
     /// Learns a task model from demonstrations (thesis section 2.1.3).
     pub fn learn(demos: &Demonstrations, params: &ValidLearnParams) -> Result<TaskModel, TaskError> {
+        Self::learn_until(demos, params, &|| true)
+    }
+
+    /// [`TaskModel::learn`], asking `keep_going` before every EM iteration and every start of
+    /// every frame's fits (help-lfd's [`crate::GmmValidParams::fit_from_until`]): once it
+    /// answers false, learning ends with [`TaskError::Stopped`]. Asking it changes no result.
+    pub fn learn_until(
+        demos: &Demonstrations,
+        params: &ValidLearnParams,
+        keep_going: &dyn Fn() -> bool,
+    ) -> Result<TaskModel, TaskError> {
         let params = &params.0;
         if demos.object_names().is_empty() {
             return Err(TaskError::NoObjects);
@@ -1082,7 +1173,7 @@ impl TaskModel {
         }
         let mut frames = Vec::new();
         if let (ModelKind::TpGmm, Components::Fixed(k)) = (params.model, params.components) {
-            frames = learn_joint(&aligned, params, k)?;
+            frames = learn_joint(&aligned, params, k, keep_going).map_err(stopped)?;
         }
         // The thesis's model: each frame's mixture on its own.
         let per_frame = if params.model == ModelKind::PerFrame { aligned.object_names.len() } else { 0 };
@@ -1091,12 +1182,16 @@ impl TaskModel {
             let (lo, hi) = (-params.rest_padding, 1.0 + params.rest_padding);
             let wrap = |source| TaskError::Gmm { frame: name.clone(), source };
             let fit = |samples: &Samples, k: usize| {
-                fit_frame(samples, k, &params.gmm, lo, hi, params.kmeans_starts, params.seed)
+                fit_frame(samples, k, &params.gmm, (lo, hi), params.kmeans_starts, params.seed, keep_going)
             };
             let (gmm, choice) = match params.components {
-                Components::Fixed(k) => (fit(&samples, k).map_err(wrap)?, None),
+                Components::Fixed(k) => (fit(&samples, k).map_err(wrap).map_err(stopped)?, None),
                 Components::Bic { min, max } | Components::CrossValidated { min, max } => {
-                    let choice = choose_k(&aligned, params.frame_kind, o, params.rest_padding, min, max, &fit);
+                    let choice =
+                        choose_k(&aligned, params.frame_kind, o, params.rest_padding, min, max, &fit, keep_going);
+                    if !keep_going() {
+                        return Err(TaskError::Stopped);
+                    }
                     let k = match params.components {
                         Components::Bic { .. } => choice.bic_k(),
                         _ => {
@@ -1109,7 +1204,7 @@ impl TaskModel {
                         }
                     };
                     let k = k.ok_or_else(|| wrap(GmmError::ZeroComponents))?;
-                    (fit(&samples, k).map_err(wrap)?, Some(choice))
+                    (fit(&samples, k).map_err(wrap).map_err(stopped)?, Some(choice))
                 }
             };
             let gmr = Gmr::new(&gmm, &[0]).map_err(|source| TaskError::Gmr { frame: name.clone(), source })?;
@@ -1124,6 +1219,7 @@ impl TaskModel {
             key_points,
             frame_kind: params.frame_kind,
             model: params.model,
+            isotropic_prior: params.isotropic_prior,
         })
     }
 
@@ -1200,6 +1296,7 @@ impl TaskModel {
             key_points: self.key_points.clone(),
             frame_kind: self.frame_kind,
             model: self.model,
+            isotropic_prior: self.isotropic_prior,
         }
     }
 
@@ -1260,6 +1357,16 @@ impl TaskModel {
             if key_points.iter().any(|k| !k.is_empty()) {
                 return Err(TaskError::Setting("a tp-gmm model has no key points: remove them or relearn".into()));
             }
+            if record.isotropic_prior {
+                return Err(TaskError::Setting(
+                    "a tp-gmm model has no isotropic prior: remove isotropic_prior or relearn".into(),
+                ));
+            }
+        }
+        if record.isotropic_prior && record.n_demonstrations == 0 {
+            return Err(TaskError::Setting(
+                "the isotropic prior weighs the demonstrations: n_demonstrations must be at least 1".into(),
+            ));
         }
         Ok(TaskModel {
             dims: record.dims,
@@ -1270,6 +1377,7 @@ impl TaskModel {
             key_points,
             frame_kind: record.frame_kind,
             model: record.model,
+            isotropic_prior: record.isotropic_prior,
         })
     }
 
@@ -1373,6 +1481,9 @@ impl TaskModel {
             let o = objects.get(n);
             let pose = self.pose(objects, n);
             self.to_world(pose.as_ref(), o, &out.mean, &out.covariance, &mut world_mean, &mut world_cov);
+            if self.isotropic_prior {
+                isotropic_prior(&mut world_cov[..d * d], d, self.n_demonstrations);
+            }
             if !product.add(&world_mean[..d], &world_cov[..d * d]) {
                 return Err(TaskError::Gmr { frame: frame.object.clone(), source: GmrError::SingularInputBlock(0) });
             }
@@ -1380,6 +1491,9 @@ impl TaskModel {
                 let mut local_cov = [0.0; 9];
                 key.covariance_at(s, &mut local_cov[..d * d]);
                 self.to_world(pose.as_ref(), o, &key.mean, &local_cov[..d * d], &mut world_mean, &mut world_cov);
+                if self.isotropic_prior {
+                    isotropic_prior(&mut world_cov[..d * d], d, self.n_demonstrations);
+                }
                 if !product.add(&world_mean[..d], &world_cov[..d * d]) {
                     return Err(TaskError::Setting(format!(
                         "object frame {:?}: a key point covariance is not positive definite: relearn the model",
@@ -1643,6 +1757,23 @@ impl TaskModel {
                 Ok((s, out.mean.clone(), out.covariance.clone()))
             })
             .collect()
+    }
+}
+
+/// [`LearnParams::isotropic_prior`] on a covariance `S` (row-major `d x d`, in place): the
+/// posterior mean `((D - 1) S + (tr S / d) I) / D` of `D` demonstrations' covariance under an
+/// inverse-Wishart prior of `d + 2` degrees of freedom whose mean is `(tr S / d) I` (the
+/// posterior of `IW(Psi, nu)` after a scatter `(D - 1) S` is `IW(Psi + (D - 1) S, nu + D - 1)`,
+/// whose mean divides by `nu + D - 1 - d - 1 = D`). The trace is unchanged; a positive definite
+/// `S` stays so. Rotation-invariant, so world or object coordinates give the same.
+fn isotropic_prior(covariance: &mut [f64], d: usize, n_demonstrations: usize) {
+    let n = n_demonstrations.max(1) as f64;
+    let mean_variance = (0..d).map(|i| covariance[i * d + i]).sum::<f64>() / d as f64;
+    for v in covariance[..d * d].iter_mut() {
+        *v *= (n - 1.0) / n;
+    }
+    for i in 0..d {
+        covariance[i * d + i] += mean_variance / n;
     }
 }
 
@@ -1963,6 +2094,32 @@ mod tests {
         assert!(bad.check().is_err());
         let bad = LearnParams { components: Components::Fixed(0), ..LearnParams::default() };
         assert!(bad.check().is_err());
+    }
+
+    #[test]
+    fn a_task_models_frames_refuse_restricted_covariances_and_learning_stops_when_asked() {
+        let mut p = LearnParams::default();
+        p.gmm.covariance_type = crate::gmm::CovarianceType::Diag;
+        let err = p.check().unwrap_err().to_string();
+        assert!(err.contains("full covariances") && err.contains("diag"), "{err}");
+        // A hook that says no at once: no model, TaskError::Stopped. One that always says yes
+        // gives the same model as learn.
+        let params = LearnParams::default().check().unwrap();
+        assert_eq!(TaskModel::learn_until(&line_demos(), &params, &|| false), Err(TaskError::Stopped));
+        let asked = std::cell::Cell::new(0usize);
+        let yes = || {
+            asked.set(asked.get() + 1);
+            true
+        };
+        let a = TaskModel::learn_until(&line_demos(), &params, &yes).unwrap();
+        assert_eq!(a, TaskModel::learn(&line_demos(), &params).unwrap());
+        assert!(asked.get() > 1);
+        for model in [ModelKind::TpGmm, ModelKind::PerFrame] {
+            let p = LearnParams { model, ..LearnParams::default() }.check().unwrap();
+            assert_eq!(TaskModel::learn_until(&line_demos(), &p, &|| false), Err(TaskError::Stopped), "{model:?}");
+        }
+        let bic = LearnParams { components: Components::Bic { min: 1, max: 3 }, ..LearnParams::default() };
+        assert_eq!(TaskModel::learn_until(&line_demos(), &bic.check().unwrap(), &|| false), Err(TaskError::Stopped));
     }
 
     #[test]
@@ -2382,5 +2539,162 @@ mod tests {
         }
         let p = LearnParams { key_points: true, ..tp_gmm(3) };
         assert!(matches!(p.check(), Err(TaskError::Setting(e)) if e.contains("key points")));
+        let p = LearnParams { isotropic_prior: true, ..tp_gmm(3) };
+        assert!(matches!(p.check(), Err(TaskError::Setting(e)) if e.contains("isotropic prior")));
+    }
+
+    /// The three layouts (start, File, Bin) of the studio session whose reproduction ran off the
+    /// canvas (help-lab's `three_real_time_drags_...` test replays its log), drawn again as
+    /// the e2e test drags: 17 samples a stroke at 20 Hz, a smoothstep each, no dwell.
+    fn three_studio_drags() -> Demonstrations {
+        let layouts = [
+            ([449.2, 141.7], [327.9, 431.2], [179.1, 170.1]),
+            ([599.4, 219.5], [181.2, 331.6], [41.3, 380.5]),
+            ([106.6, 219.5], [311.0, 210.9], [407.4, 439.0]),
+        ];
+        let demos = layouts
+            .iter()
+            .enumerate()
+            .map(|(i, (start, file, bin))| {
+                let mut positions = vec![];
+                for (a, b) in [(start, file), (file, bin)] {
+                    for k in 0..17 {
+                        let u = k as f64 / 16.0;
+                        let e = u * u * (3.0 - 2.0 * u);
+                        positions.extend([a[0] + e * (b[0] - a[0]), a[1] + e * (b[1] - a[1])]);
+                    }
+                }
+                let n = positions.len() / 2;
+                Demonstration {
+                    id: (i + 1).to_string(),
+                    times: (0..n).map(|k| k as f64 * 0.05).collect(),
+                    positions,
+                    objects: (0..n).flat_map(|_| [file[0], file[1], bin[0], bin[1]]).collect(),
+                }
+            })
+            .collect();
+        Demonstrations::new(2, vec!["file".into(), "bin".into()], demos).unwrap()
+    }
+
+    /// The standard deviations of a 2 x 2 covariance along and across its major axis.
+    fn major_minor_sd(c: &[f64]) -> (f64, f64) {
+        let (m, r) = ((c[0] + c[3]) / 2.0, (((c[0] - c[3]) / 2.0).powi(2) + c[1] * c[1]).sqrt());
+        ((m + r).sqrt(), (m - r).max(0.0).sqrt())
+    }
+
+    #[test]
+    fn three_straight_drags_run_off_the_canvas_unless_the_fusion_has_the_isotropic_prior() {
+        // The studio's failure: the reproduction's new layout (start, File, Bin) and the Bin
+        // dragged 104 px at step 20.
+        let demos = three_studio_drags();
+        let (start, file, bin, moved) = ([305.6, 375.7], [480.7, 389.3], [47.2, 273.8], [119.2, 199.0]);
+        let run = |params: &LearnParams, moved_at: Option<usize>| {
+            let model = TaskModel::learn(&demos, &params.check().unwrap()).unwrap();
+            let rep = model
+                .reproduce_with(&ReproduceParams::for_model(&model), &start, &mut |k| {
+                    let b = if moved_at.is_some_and(|m| k >= m) { moved } else { bin };
+                    model.object_positions_flat(&[file[0], file[1], b[0], b[1]]).unwrap()
+                })
+                .unwrap();
+            let off = rep
+                .positions
+                .iter()
+                .map(|p| (-p[0]).max(p[0] - 640.0).max(-p[1]).max(p[1] - 480.0).max(0.0))
+                .fold(0.0, f64::max);
+            let file_miss =
+                rep.positions.iter().map(|p| (p[0] - file[0]).hypot(p[1] - file[1])).fold(f64::MAX, f64::min);
+            let end = rep.positions.last().unwrap().clone();
+            (model, off, file_miss, end)
+        };
+        let miss = |end: &[f64], b: [f64; 2]| (end[0] - b[0]).hypot(end[1] - b[1]);
+
+        // The thesis's model (the default, unchanged): at the end of the task each frame's GMR
+        // is a thin ellipse (a straight drag is a line in each frame; two of the three carries
+        // lie on one line through the File, at slopes 1.75 and 2.4), the File frame's 3.7 px
+        // across and 125 along at 63 degrees, the Bin frame's 6.2 across and 38 along at 86
+        // degrees, centres 390 px apart: their product is where the two lines cross, 589 px
+        // from the Bin and 316 px above the canvas, and so is the path's end.
+        let (model, off, _, end) = run(&LearnParams::default(), None);
+        let objects = model.object_positions_flat(&[file[0], file[1], bin[0], bin[1]]).unwrap();
+        let widths: Vec<(f64, f64)> = model
+            .frames()
+            .iter()
+            .map(|f| {
+                let mut out = f.gmr.new_output();
+                f.gmr.predict_into_with(&[1.0], model.frame_covariance(), &mut out).unwrap();
+                major_minor_sd(&out.covariance)
+            })
+            .collect();
+        assert!(widths.iter().all(|&(major, minor)| minor < 8.0 && major > 5.0 * minor), "{widths:?}");
+        let (mut target, mut cov) = ([0.0; 2], [0.0; 4]);
+        model.fused_target(1.0, &objects, &mut model.new_buffers(), &mut target, &mut cov).unwrap();
+        assert!(target[1] < -250.0 && miss(&target, bin) > 500.0, "the fused end {target:?}");
+        assert!(off > 250.0 && miss(&end, bin) > 500.0, "off the canvas by {off}, ending at {end:?}");
+
+        // With the prior the frames are 56 and 14 px across at the end: the path stays on the
+        // canvas and ends by the Bin (the File, which no component of these K = 3 mixtures
+        // holds, is still missed: key points meet it).
+        let prior = LearnParams { isotropic_prior: true, ..LearnParams::default() };
+        let (_, off, _, end) = run(&prior, None);
+        assert!(off == 0.0 && miss(&end, bin) < 30.0, "off the canvas by {off}, ending at {end:?}");
+        // The prior and key points (as the studio learns, with a third frame at the start):
+        // through the File to the Bin, and on to the Bin where it was dragged.
+        let studio = LearnParams { key_points: true, ..prior };
+        let (_, off, file_miss, end) = run(&studio, None);
+        assert!(off == 0.0 && file_miss < 2.0 && miss(&end, bin) < 2.0, "{off} {file_miss} {end:?}");
+        let (_, off, _, end) = run(&studio, Some(20));
+        assert!(off == 0.0 && miss(&end, moved) < 2.0, "{off} {end:?}");
+        // Key points alone meet both objects but still run 297 px off the canvas on the way.
+        let (_, off, _, _) = run(&LearnParams { key_points: true, ..LearnParams::default() }, None);
+        assert!(off > 100.0, "{off}");
+    }
+
+    #[test]
+    fn the_isotropic_prior_keeps_the_trace_and_round_covariances_and_weighs_one_demonstration() {
+        // ((D - 1) S + (tr S / d) I) / D: a round S is unchanged, the trace is kept, and a thin
+        // S gets a third of the mean variance across it with three demonstrations.
+        let mut round = [4.0, 0.0, 0.0, 4.0];
+        isotropic_prior(&mut round, 2, 3);
+        assert_eq!(round, [4.0, 0.0, 0.0, 4.0]);
+        let mut thin = [100.0, 0.0, 0.0, 1e-6];
+        isotropic_prior(&mut thin, 2, 3);
+        assert!((thin[0] + thin[3] - (100.0 + 1e-6)).abs() < 1e-9);
+        assert!((thin[3] - 50.0 / 3.0).abs() < 1e-5 && (thin[0] - (200.0 / 3.0 + 50.0 / 3.0)).abs() < 1e-5, "{thin:?}");
+        // One demonstration: nothing says which way, so round; in 3D the same rule.
+        let mut one = [3.0, 1.0, 1.0, 1.0];
+        isotropic_prior(&mut one, 2, 1);
+        assert_eq!(one, [2.0, 0.0, 0.0, 2.0]);
+        let mut c3 = [9.0, 1.0, 0.0, 1.0, 2.0, 0.5, 0.0, 0.5, 1.0];
+        isotropic_prior(&mut c3, 3, 4);
+        assert!((c3[0] + c3[4] + c3[8] - 12.0).abs() < 1e-12 && (c3[1] - 0.75).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_isotropic_prior_survives_json_and_files_without_it_read_as_the_thesis_model() {
+        let demos = three_studio_drags();
+        let model = TaskModel::learn(&demos, &LearnParams::default().check().unwrap()).unwrap();
+        assert!(!model.to_json().contains("isotropic_prior"), "the thesis's model writes what it always wrote");
+        let with =
+            TaskModel::learn(&demos, &LearnParams { isotropic_prior: true, ..LearnParams::default() }.check().unwrap())
+                .unwrap();
+        let json = with.to_json();
+        assert!(json.contains("\"isotropic_prior\": true"));
+        let back = TaskModel::from_json(&json).unwrap();
+        assert!(back.isotropic_prior);
+        let objects = with.object_positions_flat(&[480.7, 389.3, 47.2, 273.8]).unwrap();
+        let params = ReproduceParams::for_model(&with);
+        assert_eq!(
+            back.reproduce(&params, &[305.6, 375.7], &objects).unwrap(),
+            with.reproduce(&params, &[305.6, 375.7], &objects).unwrap()
+        );
+        assert_ne!(
+            model.reproduce(&params, &[305.6, 375.7], &objects).unwrap().positions,
+            with.reproduce(&params, &[305.6, 375.7], &objects).unwrap().positions
+        );
+        let mut record = with.to_record();
+        record.n_demonstrations = 0;
+        assert!(
+            matches!(TaskModel::from_record(&record), Err(TaskError::Setting(e)) if e.contains("n_demonstrations"))
+        );
     }
 }

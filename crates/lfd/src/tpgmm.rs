@@ -73,6 +73,7 @@ pub(crate) fn fit(
     starts: &[Vec<usize>],
     k: usize,
     params: &GmmParams,
+    keep_going: &dyn Fn() -> bool,
 ) -> Result<Vec<GaussianMixture>, GmmError> {
     let n = frames.first().map_or(0, Samples::n_samples);
     if let Some(f) = frames.iter().find(|f| f.n_samples() != n || f.n_dims() != frames[0].n_dims()) {
@@ -90,13 +91,14 @@ pub(crate) fn fit(
             .iter()
             .map(|f| GaussianMixture::from_labels(f, labels, k, params.reg_covar))
             .collect::<Result<Vec<_>, _>>()
-            .and_then(|init| run_em(init, frames, k, params));
+            .and_then(|init| run_em(init, frames, k, params, keep_going));
         match fitted {
             Ok((m, ll)) => {
                 if best.as_ref().is_none_or(|(_, b)| ll > *b) {
                     best = Some((m, ll));
                 }
             }
+            Err(GmmError::Stopped) => return Err(GmmError::Stopped),
             Err(e) => {
                 first_err.get_or_insert(e);
             }
@@ -111,9 +113,13 @@ fn run_em(
     frames: &[Samples],
     k: usize,
     params: &GmmParams,
+    keep_going: &dyn Fn() -> bool,
 ) -> Result<(Vec<GaussianMixture>, f64), GmmError> {
     let (mut previous, mut converged, mut n_iter) = (f64::NEG_INFINITY, false, 0);
     for _ in 0..params.max_iter {
+        if !keep_going() {
+            return Err(GmmError::Stopped);
+        }
         n_iter += 1;
         let (h, ll) = responsibilities(&model, frames);
         if !ll.is_finite() {
@@ -224,7 +230,7 @@ mod tests {
         let reg = 1e-3;
         let frames = [samples(&[[0.0, 1.0], [1.0, 3.0]]), samples(&[[0.0, -1.0], [1.0, -1.0]])];
         let params = GmmParams::new(1).max_iter(100).tol(1e-12).reg_covar(reg);
-        let m = fit(&frames, &[vec![0, 0]], 1, &params).unwrap();
+        let m = fit(&frames, &[vec![0, 0]], 1, &params, &|| true).unwrap();
         assert_eq!(m[0].weights(), &[1.0]);
         assert_eq!(m[1].weights(), &[1.0]);
         let expect = [([0.5, 2.0], [0.25 + reg, 0.5, 0.5, 1.0 + reg]), ([0.5, -1.0], [0.25 + reg, 0.0, 0.0, reg])];

@@ -2,6 +2,19 @@
 //!
 //! Every message says what was wrong and what to try; the library never panics on bad input.
 
+/// Why sweeps run out, and what to do, at discount `gamma`.
+fn not_converged_advice(gamma: f64) -> String {
+    if gamma >= 1.0 {
+        return "with gamma = 1 some policy never reaches a terminal state: use gamma < 1 or raise max_sweeps".into();
+    }
+    // Each sweep shrinks the error by a factor gamma at worst, so the sweeps needed grow as
+    // 1 / (1 - gamma).
+    format!(
+        "with gamma = {gamma} each sweep shrinks the error only by a factor gamma, so it needs on the order of 1/(1 - gamma) = {:.3e} sweeps or more: use a smaller gamma or raise max_sweeps",
+        1.0 / (1.0 - gamma)
+    )
+}
+
 /// What can go wrong when building, solving or running an MDP.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MdpError {
@@ -14,7 +27,7 @@ pub enum MdpError {
         n_actions: usize,
     },
     /// A state index is outside `0..n_states`.
-    #[error("state {state} is out of range: the MDP has {n_states} states (indices 0..{n_states})")]
+    #[error("state {state} is out of range: the MDP has {n_states} states; valid states are 0 to {}", .n_states.saturating_sub(1))]
     StateOutOfRange {
         /// The offending index.
         state: usize,
@@ -22,7 +35,7 @@ pub enum MdpError {
         n_states: usize,
     },
     /// An action index is outside `0..n_actions`.
-    #[error("action {action} is out of range: the MDP has {n_actions} actions (indices 0..{n_actions})")]
+    #[error("action {action} is out of range: the MDP has {n_actions} actions; valid actions are 0 to {}", .n_actions.saturating_sub(1))]
     ActionOutOfRange {
         /// The offending index.
         action: usize,
@@ -89,7 +102,7 @@ pub enum MdpError {
         expected: &'static str,
     },
     /// Value iteration or policy evaluation did not converge.
-    #[error("{what} did not converge in {sweeps} sweeps (last change {residual:e}); with gamma = 1 some policy never reaches a terminal state: use gamma < 1 or raise max_sweeps")]
+    #[error("{what} did not converge in {sweeps} sweeps (last change {residual:e}); {}", not_converged_advice(*.gamma))]
     NotConverged {
         /// Which computation.
         what: &'static str,
@@ -97,6 +110,16 @@ pub enum MdpError {
         sweeps: usize,
         /// Largest value change in the last sweep.
         residual: f64,
+        /// The discount it ran with.
+        gamma: f64,
+    },
+    /// The caller asked a long computation to stop.
+    #[error("{what} was interrupted after {sweeps} sweeps")]
+    Interrupted {
+        /// Which computation.
+        what: &'static str,
+        /// Sweeps done.
+        sweeps: usize,
     },
     /// A policy, value table or evaluation set does not match the MDP's size.
     #[error("{what} has length {got} but the MDP has {expected}")]
@@ -108,4 +131,18 @@ pub enum MdpError {
         /// Length expected.
         expected: usize,
     },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::MdpError;
+
+    #[test]
+    fn out_of_range_messages_name_the_last_valid_index() {
+        let state = MdpError::StateOutOfRange { state: 500, n_states: 500 }.to_string();
+        assert_eq!(state, "state 500 is out of range: the MDP has 500 states; valid states are 0 to 499");
+        let action = MdpError::ActionOutOfRange { action: 6, n_actions: 6 }.to_string();
+        assert_eq!(action, "action 6 is out of range: the MDP has 6 actions; valid actions are 0 to 5");
+        assert!(!state.contains("0..") && !action.contains("0.."), "no range that reads as inclusive");
+    }
 }

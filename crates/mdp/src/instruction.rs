@@ -575,7 +575,7 @@ impl Judge {
                 return Ok(Judged::of(evaluator, &self.values));
             }
         }
-        Err(MdpError::NotConverged { what: "policy evaluation", sweeps: MAX_SWEEPS, residual })
+        Err(MdpError::NotConverged { what: "policy evaluation", sweeps: MAX_SWEEPS, residual, gamma })
     }
 
     /// Walks the states `new` reaches from the evaluation set into `order`; with `last`, stops at

@@ -20,6 +20,7 @@ mod evaluation;
 mod factored_view;
 mod feature_view;
 pub mod instruction;
+mod journal;
 mod object_view;
 mod policy;
 mod solve;
@@ -36,11 +37,12 @@ pub use instruction::{
     ClusterId, Initiative, InstructedLearner, InstructedStep, InstructionView, Instructor, Intervention,
     InterventionKind, NoInstructor, Question,
 };
+pub use journal::{JournalError, JournaledAgent};
 pub use object_view::ObjectView;
 pub use policy::{evaluate_policy, evaluate_policy_from, improper_states, Policy};
 pub use solve::{
-    argmax_lowest, greedy_policy, q_values, value_iteration, Discount, ValueIterationConfig, ValueSweeper, Values,
-    TIE_TOLERANCE,
+    argmax_lowest, greedy_policy, q_values, value_iteration, value_iteration_until, Discount, ValueIterationConfig,
+    ValueSweeper, Values, TIE_TOLERANCE,
 };
 pub use tabular::{Outcome, TabularMdp, TabularMdpBuilder};
 

@@ -234,7 +234,7 @@ fn evaluate_stochastic(
                 break;
             }
             if residual.is_nan() {
-                return Err(MdpError::NotConverged { what: "policy evaluation", sweeps: 1, residual });
+                return Err(MdpError::NotConverged { what: "policy evaluation", sweeps: 1, residual, gamma });
             }
         }
     }

@@ -86,16 +86,34 @@ pub(crate) fn backup(mdp: &TabularMdp, values: &[f64], gamma: f64, state: usize,
 
 /// Solves the Bellman optimality equation by synchronous value iteration from V = 0.
 pub fn value_iteration(mdp: &TabularMdp, config: &ValueIterationConfig) -> Result<Values, MdpError> {
+    value_iteration_until(mdp, config, &mut || true)
+}
+
+/// [`value_iteration`], asking `keep_going` before each sweep: a long solve can be stopped (from
+/// Python, by Ctrl-C), with [`MdpError::Interrupted`].
+pub fn value_iteration_until(
+    mdp: &TabularMdp,
+    config: &ValueIterationConfig,
+    keep_going: &mut dyn FnMut() -> bool,
+) -> Result<Values, MdpError> {
     config.check()?;
     let mut sweeper = ValueSweeper::new(mdp, config.gamma)?;
     let mut residual = f64::INFINITY;
     for sweep in 1..=config.max_sweeps {
+        if !keep_going() {
+            return Err(MdpError::Interrupted { what: "value iteration", sweeps: sweep - 1 });
+        }
         residual = sweeper.sweep();
         if residual <= config.tolerance {
             return Ok(Values { values: sweeper.values().to_vec(), sweeps: sweep, residual });
         }
     }
-    Err(MdpError::NotConverged { what: "value iteration", sweeps: config.max_sweeps, residual })
+    Err(MdpError::NotConverged {
+        what: "value iteration",
+        sweeps: config.max_sweeps,
+        residual,
+        gamma: config.gamma.get(),
+    })
 }
 
 /// Synchronous Bellman optimality sweeps over an MDP compiled for them: what
@@ -459,6 +477,21 @@ mod tests {
     }
 
     #[test]
+    fn value_iteration_stops_when_asked() {
+        let mut asked = 0;
+        let error =
+            value_iteration_until(&chain(), &ValueIterationConfig::new(Discount::new(1.0).unwrap()), &mut || {
+                asked += 1;
+                asked <= 2
+            })
+            .unwrap_err();
+        assert_eq!(error, MdpError::Interrupted { what: "value iteration", sweeps: 2 });
+        let solved =
+            value_iteration_until(&chain(), &ValueIterationConfig::new(Discount::new(1.0).unwrap()), &mut || true);
+        assert_eq!(solved.unwrap().values, vec![8.0, 9.0, 10.0]);
+    }
+
+    #[test]
     fn gamma_one_without_termination_reports_non_convergence() {
         let mut b = TabularMdpBuilder::new(1, 1);
         b.outcome(0, 0, 1.0, 0, 1.0, false).unwrap();
@@ -466,7 +499,26 @@ mod tests {
         let mdp = b.build().unwrap();
         let mut config = ValueIterationConfig::new(Discount::new(1.0).unwrap());
         config.max_sweeps = 50;
-        assert!(matches!(value_iteration(&mdp, &config).unwrap_err(), MdpError::NotConverged { sweeps: 50, .. }));
+        let error = value_iteration(&mdp, &config).unwrap_err();
+        assert!(matches!(error, MdpError::NotConverged { sweeps: 50, .. }));
+        assert!(error.to_string().contains("with gamma = 1 some policy never reaches a terminal state"), "{error}");
+    }
+
+    #[test]
+    fn a_discount_just_below_one_is_blamed_for_the_slow_convergence_not_gamma_one() {
+        let mut b = TabularMdpBuilder::new(1, 1);
+        b.outcome(0, 0, 1.0, 0, 1.0, false).unwrap();
+        b.start(0, 1.0);
+        let mdp = b.build().unwrap();
+        let mut config = ValueIterationConfig::new(Discount::new(0.999_999_999).unwrap());
+        config.max_sweeps = 50;
+        let message = value_iteration(&mdp, &config).unwrap_err().to_string();
+        assert!(!message.contains("gamma = 1 "), "{message}");
+        assert!(
+            message.contains("with gamma = 0.999999999 each sweep shrinks the error only by a factor gamma"),
+            "{message}"
+        );
+        assert!(message.contains("1/(1 - gamma) = 1.000e9 sweeps"), "{message}");
     }
 
     /// The backup written out over `Outcome`s, as value iteration ran it before `ValueSweeper`.

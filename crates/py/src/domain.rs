@@ -3,16 +3,21 @@
 //! call, the vectorised environment).
 
 use crate::{value_error, Np2, Np3};
-use help_domains::registry::{self, ParamValue};
+use help_domains::registry::{self, ParamValue, World};
+use help_domains::robot_taxi::{self, RobotPassenger};
+use help_domains::taxi::Passenger;
 use help_mdp::instruction::CollisionTest;
 use help_mdp::{
-    rng_from_seed, Environment, FactoredView, FeatureTable, ObjectView, Rng, TabularEnvironment, TabularMdp,
+    rng_from_seed, Environment, FactoredView, FeatureTable, ObjectView, Outcome, Rng, TabularEnvironment, TabularMdp,
     TabularMdpBuilder,
 };
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1, PyArrayLike2, PyArrayLike3, PyReadonlyArray1};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayLike3, PyReadonlyArray1,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyTuple};
-use std::sync::Arc;
+use rand::Rng as _;
+use std::sync::{Arc, OnceLock};
 
 /// A domain: its world, its true MDP, and what learners and protocols need to know of it.
 pub(crate) struct DomainInner {
@@ -26,6 +31,12 @@ pub(crate) struct DomainInner {
     pub default_gamma: f64,
     pub features: Option<FeatureTable>,
     pub collision: Option<CollisionTest>,
+    /// Whether Gymnasium gives this domain's rewards as Python ints (Taxi: -1, -10, 20), so that
+    /// `P` and a step's reward are ints as there.
+    pub integer_rewards: bool,
+    /// `masks[state * n_actions + action]`: 1 where the action can change the state (built on
+    /// first use; the environments' `action_mask`).
+    masks: OnceLock<Vec<i8>>,
 }
 
 impl DomainInner {
@@ -74,11 +85,141 @@ impl DomainInner {
         Ok(if text.ends_with('\n') { text } else { text + "\n" })
     }
 
-    /// 1 where an action changes the state (for Taxi: exactly Gymnasium's `action_mask`).
-    fn action_mask(&self, state: usize) -> Vec<i8> {
-        (0..self.mdp.n_actions())
-            .map(|a| i8::from(self.mdp.outcomes(state, a).iter().any(|o| o.next_state != state)))
-            .collect()
+    /// Every state's action mask, row-major: 1 where an action changes the state (for Taxi:
+    /// exactly Gymnasium's `action_mask`).
+    fn masks(&self) -> &[i8] {
+        self.masks.get_or_init(|| {
+            let mdp = &self.mdp;
+            (0..mdp.n_states())
+                .flat_map(|s| {
+                    (0..mdp.n_actions()).map(move |a| i8::from(mdp.outcomes(s, a).iter().any(|o| o.next_state != s)))
+                })
+                .collect()
+        })
+    }
+
+    /// The action mask of one state (in range).
+    fn action_mask(&self, state: usize) -> &[i8] {
+        let m = self.mdp.n_actions();
+        &self.masks()[state * m..(state + 1) * m]
+    }
+
+    /// A reward as Python gives it: an int where Gymnasium's counterpart gives ints.
+    fn reward_object<'py>(&self, py: Python<'py>, reward: f64) -> PyResult<Bound<'py, PyAny>> {
+        if self.integer_rewards && reward.fract() == 0.0 && reward.abs() <= 9.0e15 {
+            Ok((reward as i64).into_pyobject(py)?.into_any())
+        } else {
+            Ok(reward.into_pyobject(py)?.into_any())
+        }
+    }
+
+    /// The outcome of `(state, action)` that `u` in [0, 1) chooses, as Gymnasium's toy-text
+    /// environments choose it (`categorical_sample`: the first outcome whose cumulative
+    /// probability exceeds `u`; the last one if rounding leaves none).
+    fn choose(&self, state: usize, action: usize, u: f64) -> Outcome {
+        let outcomes = self.mdp.outcomes(state, action);
+        let mut cumulative = 0.0;
+        for o in outcomes {
+            cumulative += o.probability;
+            if cumulative > u {
+                return *o;
+            }
+        }
+        outcomes[outcomes.len() - 1]
+    }
+
+    /// What a picture of the domain needs that no state changes (see `Domain.layout`).
+    fn layout<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        match &self.world {
+            Some(World::Taxi(taxi)) => {
+                let map = taxi.map();
+                let frame = format!("+{}+", "-".repeat(2 * map.n_cols() - 1));
+                let mut rows = vec![frame.clone()];
+                rows.extend(map.rows().iter().cloned());
+                rows.push(frame);
+                let stands: Vec<(String, usize, usize)> =
+                    map.stands().iter().map(|s| (s.name.to_string(), s.row, s.col)).collect();
+                d.set_item("kind", "taxi")?;
+                d.set_item("n_rows", map.n_rows())?;
+                d.set_item("n_cols", map.n_cols())?;
+                d.set_item("rows", rows)?;
+                d.set_item("stands", stands)?;
+            }
+            Some(World::Lock(lock)) => {
+                d.set_item("kind", "lock")?;
+                d.set_item("n_tumblers", lock.n_tumblers())?;
+                d.set_item("combination", lock.combination())?;
+            }
+            Some(World::RobotTaxi(_)) => {
+                let stands: Vec<(String, usize, usize)> =
+                    robot_taxi::STANDS.iter().map(|&(name, x, y)| (name.to_string(), x, y)).collect();
+                d.set_item("kind", "robot-taxi")?;
+                d.set_item("grid_size", robot_taxi::GRID_SIZE)?;
+                d.set_item("n_headings", robot_taxi::N_HEADINGS)?;
+                d.set_item("stands", stands)?;
+            }
+            Some(World::Highway(highway)) => {
+                d.set_item("kind", "highway")?;
+                d.set_item("n_rows", highway.n_rows())?;
+                d.set_item("n_columns", help_domains::highway::N_COLUMNS)?;
+                d.set_item("n_cars", highway.n_cars())?;
+            }
+            None => {
+                d.set_item("kind", "tabular")?;
+                d.set_item("n_states", self.mdp.n_states())?;
+            }
+        }
+        Ok(d)
+    }
+
+    /// A state in its parts (see `Domain.state_parts`).
+    fn state_parts<'py>(&self, py: Python<'py>, state: usize) -> PyResult<Bound<'py, PyDict>> {
+        self.check(state, 0)?;
+        let d = PyDict::new(py);
+        match &self.world {
+            Some(World::Taxi(taxi)) => {
+                let s = taxi.decode(state).map_err(value_error)?;
+                d.set_item("row", s.row)?;
+                d.set_item("col", s.col)?;
+                d.set_item(
+                    "passenger",
+                    match s.passenger {
+                        Passenger::AtStand(i) => i,
+                        Passenger::InTaxi => taxi.n_stands(),
+                    },
+                )?;
+                d.set_item("destination", s.destination)?;
+            }
+            Some(World::Lock(lock)) => {
+                let tumblers: Vec<bool> = (0..lock.n_tumblers()).map(|i| state & (1 << i) != 0).collect();
+                d.set_item("tumblers", tumblers)?;
+                d.set_item("open", lock.is_open(state))?;
+            }
+            Some(World::RobotTaxi(robot)) => {
+                let s = robot.decode(state).map_err(value_error)?;
+                d.set_item("x", s.x)?;
+                d.set_item("y", s.y)?;
+                d.set_item("heading", s.heading)?;
+                d.set_item(
+                    "passenger",
+                    match s.passenger {
+                        RobotPassenger::AtStand(i) => i,
+                        RobotPassenger::InRobot => robot_taxi::N_STANDS,
+                    },
+                )?;
+                d.set_item("destination", s.destination)?;
+            }
+            Some(World::Highway(highway)) => {
+                let s = highway.decode(state).map_err(value_error)?;
+                let cars: Vec<(usize, usize)> = s.cars.iter().map(|c| (c.row, c.lane)).collect();
+                d.set_item("column", s.column)?;
+                d.set_item("cars", cars)?;
+                d.set_item("collision", highway.is_collision_state(state))?;
+            }
+            None => d.set_item("state", state)?,
+        }
+        Ok(d)
     }
 }
 
@@ -112,6 +253,8 @@ fn build(name: &str, params: &Option<Bound<'_, PyDict>>) -> PyResult<DomainInner
     }
     let named = registry::build(name, &given).map_err(value_error)?;
     Ok(DomainInner {
+        integer_rewards: matches!(named.world, World::Taxi(_)),
+        masks: OnceLock::new(),
         name: named.name,
         env: named.world.env(),
         view: named.world.view(),
@@ -232,6 +375,8 @@ impl Domain {
                 default_gamma: gamma,
                 features: None,
                 collision: None,
+                integer_rewards: false,
+                masks: OnceLock::new(),
             }),
         })
     }
@@ -276,7 +421,8 @@ impl Domain {
         p.into_pyarray(py)
     }
 
-    /// The true MDP in Gymnasium's format: `P[s][a] = [(probability, next_state, reward, terminated), ...]`.
+    /// The true MDP in Gymnasium's format: `P[s][a] = [(probability, next_state, reward, terminated), ...]`
+    /// (Taxi's rewards are ints, as in Gymnasium).
     #[allow(non_snake_case)]
     fn gym_P<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let mdp = &self.inner.mdp;
@@ -291,7 +437,7 @@ impl Domain {
                         [
                             o.probability.into_pyobject(py)?.into_any(),
                             o.next_state.into_pyobject(py)?.into_any(),
-                            o.reward.into_pyobject(py)?.into_any(),
+                            self.inner.reward_object(py, o.reward)?,
                             pyo3::types::PyBool::new(py, o.terminal).to_owned().into_any(),
                         ],
                     )?)?;
@@ -327,21 +473,37 @@ impl Domain {
 
     /// One step of the true MDP, the outcome chosen by `u` in [0, 1) as Gymnasium's toy-text
     /// environments choose it (`categorical_sample`: the first outcome whose cumulative
-    /// probability exceeds `u`): `(next_state, reward, terminated, probability)`.
+    /// probability exceeds `u`): `(next_state, reward, terminated, probability)`; the reward is an
+    /// int where Gymnasium gives ints (Taxi).
     #[pyo3(signature = (state, action, u=0.0))]
-    fn step(&self, state: usize, action: usize, u: f64) -> PyResult<(usize, f64, bool, f64)> {
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        state: usize,
+        action: usize,
+        u: f64,
+    ) -> PyResult<(usize, Bound<'py, PyAny>, bool, f64)> {
         self.inner.check(state, action)?;
-        let outcomes = self.inner.mdp.outcomes(state, action);
-        let mut cumulative = 0.0;
-        let mut chosen = outcomes[outcomes.len() - 1];
-        for o in outcomes {
-            cumulative += o.probability;
-            if cumulative > u {
-                chosen = *o;
-                break;
-            }
-        }
-        Ok((chosen.next_state, chosen.reward, chosen.terminal, chosen.probability))
+        let chosen = self.inner.choose(state, action, u);
+        Ok((chosen.next_state, self.inner.reward_object(py, chosen.reward)?, chosen.terminal, chosen.probability))
+    }
+
+    /// What a picture of the domain needs that no state changes, as a dict with its `kind`:
+    /// `"taxi"` (`n_rows`, `n_cols`, `rows`: the map's text lines with the `+---+` frame, as
+    /// Gymnasium's `MAP`; `stands`: `(letter, row, col)` in index order), `"lock"` (`n_tumblers`,
+    /// `combination`: `(tumbler, value)` pairs), `"robot-taxi"` (`grid_size`, `n_headings`,
+    /// `stands`: `(letter, x, y)`), `"highway"` (`n_rows`, `n_columns`, `n_cars`) or `"tabular"`.
+    fn layout<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.inner.layout(py)
+    }
+
+    /// A state in its parts, as a dict: Taxi `row`, `col`, `passenger` (a stand's index, or the
+    /// number of stands while it rides) and `destination`; the lock `tumblers` (tumbler 0 first)
+    /// and `open`; the robot taxi `x`, `y` (0 = south), `heading` (bins of 30 degrees
+    /// counter-clockwise from east), `passenger` (4 while carried) and `destination`; the highway
+    /// `column` (0-4), `cars` as `(row, lane)` and `collision`; a user's MDP `state`.
+    fn state_parts<'py>(&self, py: Python<'py>, state: usize) -> PyResult<Bound<'py, PyDict>> {
+        self.inner.state_parts(py, state)
     }
 
     /// The state as text (what `render_mode="ansi"` returns).
@@ -352,7 +514,7 @@ impl Domain {
     /// 1 where the action changes the state (Taxi: Gymnasium's `action_mask`).
     fn action_mask<'py>(&self, py: Python<'py>, state: usize) -> PyResult<Bound<'py, PyArray1<i8>>> {
         self.inner.check(state, 0)?;
-        Ok(self.inner.action_mask(state).into_pyarray(py))
+        Ok(PyArray1::from_slice(py, self.inner.action_mask(state)))
     }
 
     /// Pickling and copying: the domain is rebuilt by its constructor call.
@@ -417,17 +579,16 @@ impl VectorStepper {
         &self,
         py: Python<'py>,
     ) -> PyResult<(Bound<'py, PyAny>, (Py<Domain>, usize, Option<usize>), Bound<'py, PyTuple>)> {
-        let rng = (self.rng.get_seed().to_vec(), self.rng.get_stream(), self.rng.get_word_pos());
-        let state = (rng, self.states.clone(), self.elapsed.clone(), self.ended.clone()).into_pyobject(py)?;
+        let state = (crate::rng_state(&self.rng), self.states.clone(), self.elapsed.clone(), self.ended.clone())
+            .into_pyobject(py)?;
         let args = (self.domain_object.clone_ref(py), self.states.len(), self.max_episode_steps);
         Ok((py.get_type::<Self>().into_any(), args, state))
     }
 
-    #[allow(clippy::type_complexity)]
-    fn __setstate__(&mut self, state: ((Vec<u8>, u64, u128), Vec<usize>, Vec<usize>, Vec<bool>)) -> PyResult<()> {
-        let ((seed, stream, word_pos), states, elapsed, ended) = state;
+    fn __setstate__(&mut self, state: (crate::RngState, Vec<usize>, Vec<usize>, Vec<bool>)) -> PyResult<()> {
+        let (rng, states, elapsed, ended) = state;
         let n = self.states.len();
-        let seed: [u8; 32] = seed.try_into().map_err(|_| value_error("a VectorStepper state has a 32-byte seed"))?;
+        let rng = crate::rng_from_state(rng)?;
         if states.len() != n || elapsed.len() != n || ended.len() != n {
             return Err(value_error(format!("a VectorStepper state for {n} environments has {} states", states.len())));
         }
@@ -437,9 +598,7 @@ impl VectorStepper {
                 n_states: self.domain.mdp.n_states(),
             }));
         }
-        self.rng = <Rng as rand::SeedableRng>::from_seed(seed);
-        self.rng.set_stream(stream);
-        self.rng.set_word_pos(word_pos);
+        self.rng = rng;
         (self.states, self.elapsed, self.ended) = (states, elapsed, ended);
         Ok(())
     }
@@ -459,7 +618,10 @@ impl VectorStepper {
         self.states.iter().map(|&s| s as i64).collect::<Vec<_>>().into_pyarray(py)
     }
 
-    /// Steps every copy: `(states, rewards, terminated, truncated)` as numpy arrays.
+    /// Steps every copy: `(states, rewards, terminated, truncated, probabilities)` as numpy
+    /// arrays. Each copy's outcome is drawn from the true MDP as `Domain.step` draws it (one
+    /// uniform number, only where a pair has more than one outcome), and its probability is that
+    /// outcome's in `P` (1 for a copy reset by this step, as Gymnasium's reset info says).
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
@@ -470,6 +632,7 @@ impl VectorStepper {
         Bound<'py, PyArray1<f64>>,
         Bound<'py, PyArray1<bool>>,
         Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<f64>>,
     )> {
         let n = self.states.len();
         let actions = actions.as_array();
@@ -484,7 +647,9 @@ impl VectorStepper {
         let mut rewards = vec![0.0; n];
         let mut terminated = vec![false; n];
         let mut truncated = vec![false; n];
-        let env = self.domain.env();
+        let mut probabilities = vec![1.0; n];
+        let domain = &self.domain;
+        let env = domain.env();
         let limit = self.max_episode_steps.unwrap_or(usize::MAX);
         for i in 0..n {
             if self.ended[i] {
@@ -492,17 +657,41 @@ impl VectorStepper {
                 self.elapsed[i] = 0;
                 self.ended[i] = false;
             } else {
-                let t = env.step(self.states[i], actions[i] as usize, &mut self.rng);
-                self.states[i] = t.next_state;
+                let (state, action) = (self.states[i], actions[i] as usize);
+                let o = if domain.mdp.outcomes(state, action).len() == 1 {
+                    domain.mdp.outcomes(state, action)[0]
+                } else {
+                    domain.choose(state, action, self.rng.gen::<f64>())
+                };
+                self.states[i] = o.next_state;
                 self.elapsed[i] += 1;
-                rewards[i] = t.reward;
-                terminated[i] = t.terminal;
-                truncated[i] = !t.terminal && self.elapsed[i] >= limit;
+                rewards[i] = o.reward;
+                probabilities[i] = o.probability;
+                terminated[i] = o.terminal;
+                truncated[i] = !o.terminal && self.elapsed[i] >= limit;
                 self.ended[i] = terminated[i] || truncated[i];
             }
             obs[i] = self.states[i] as i64;
         }
-        Ok((obs.into_pyarray(py), rewards.into_pyarray(py), terminated.into_pyarray(py), truncated.into_pyarray(py)))
+        Ok((
+            obs.into_pyarray(py),
+            rewards.into_pyarray(py),
+            terminated.into_pyarray(py),
+            truncated.into_pyarray(py),
+            probabilities.into_pyarray(py),
+        ))
+    }
+
+    /// The action mask of every copy's current state, shape `(num_envs, n_actions)`, int8: 1
+    /// where the action can change the state (for Taxi, Gymnasium's `info["action_mask"]`).
+    fn action_masks<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i8>>> {
+        let m = self.domain.mdp.n_actions();
+        let mut flat = Vec::with_capacity(self.states.len() * m);
+        for &s in &self.states {
+            flat.extend_from_slice(self.domain.action_mask(s));
+        }
+        let masks = numpy::ndarray::Array2::from_shape_vec((self.states.len(), m), flat).map_err(value_error)?;
+        Ok(masks.into_pyarray(py))
     }
 }
 

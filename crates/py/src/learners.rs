@@ -4,7 +4,7 @@
 
 use crate::domain::{Domain, DomainInner};
 use crate::value_error;
-use help_mdp::{rng_from_seed, Agent, Rng, Transition};
+use help_mdp::{rng_from_seed, Agent, JournalError, JournaledAgent, Rng, Transition};
 use help_rl::{
     DoormaxAgent, DoormaxParams, EffectCondition, FactoredRmaxAgent, FactoredRmaxParams, LockDynamics, MbpAgent,
     MbpConditions, MbpParams, NamedEffects, QLearningParams, RMax, RMaxParams, StochasticEffects, ValidQLearningParams,
@@ -12,8 +12,7 @@ use help_rl::{
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
-use std::sync::atomic::{AtomicBool, Ordering};
+use pyo3::types::{PyBytes, PyTuple};
 use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
 
 /// `mutex` locked, or a RuntimeError naming `what` when it is in use (a run holds it, or a call
@@ -62,29 +61,27 @@ pub(crate) fn domain_of(env: &Bound<'_, PyAny>) -> PyResult<Arc<DomainInner>> {
 /// `observe(state, action, reward, next_state, terminated)` learns from one step.
 #[pyclass(subclass, module = "helplab._core", name = "Agent")]
 pub struct PyAgent {
-    pub(crate) agent: Mutex<Box<dyn Agent + Send>>,
+    /// The learner with every call that changed it (what a pickle replays).
+    pub(crate) agent: Mutex<JournaledAgent>,
     rng: Mutex<Rng>,
     n_states: usize,
     n_actions: usize,
-    /// The constructor call (see [`crate::recipe`]): an agent not used yet is pickled as it.
+    /// The constructor call (see [`crate::recipe`]): a pickle rebuilds the agent with it, then
+    /// replays the journal.
     recipe: Py<PyAny>,
-    /// Whether the agent has acted or learned (then it cannot be pickled).
-    used: AtomicBool,
 }
 
 impl PyAgent {
     fn new(agent: Box<dyn Agent + Send>, n_states: usize, n_actions: usize, seed: u64, recipe: Py<PyAny>) -> Self {
-        let (agent, rng, used) = (Mutex::new(agent), Mutex::new(rng_from_seed(seed)), AtomicBool::new(false));
-        Self { agent, rng, n_states, n_actions, recipe, used }
+        let (agent, rng) = (Mutex::new(JournaledAgent::new(agent)), Mutex::new(rng_from_seed(seed)));
+        Self { agent, rng, n_states, n_actions, recipe }
     }
 
     /// The learner, locked for one call or one run; a RuntimeError if a run (or a call from
     /// another thread) has it, never a wait: a wait with the interpreter held would deadlock
     /// against a run that calls back into Python.
-    pub(crate) fn lock(&self) -> PyResult<MutexGuard<'_, Box<dyn Agent + Send>>> {
-        let guard = try_lock(&self.agent, "agent")?;
-        self.used.store(true, Ordering::Relaxed);
-        Ok(guard)
+    pub(crate) fn lock(&self) -> PyResult<MutexGuard<'_, JournaledAgent>> {
+        try_lock(&self.agent, "agent")
     }
 
     fn check(&self, state: usize, action: Option<usize>) -> PyResult<()> {
@@ -134,7 +131,6 @@ impl PyAgent {
     /// Restarts the learner's generator from `seed`.
     fn seed(&self, seed: u64) -> PyResult<()> {
         *try_lock(&self.rng, "agent")? = rng_from_seed(seed);
-        self.used.store(true, Ordering::Relaxed);
         Ok(())
     }
 
@@ -144,14 +140,32 @@ impl PyAgent {
         self.n_states
     }
 
-    /// Pickling and copying: an agent that has not acted or learned yet is rebuilt from its
-    /// constructor's arguments; a used one raises TypeError (help-rl's learners have no
-    /// serialized form).
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Py<PyAny>, Bound<'py, PyTuple>)> {
-        if self.used.load(Ordering::Relaxed) {
-            return Err(crate::not_picklable("agent"));
+    /// Pickling and copying: the agent is rebuilt from its constructor's arguments, then given
+    /// again every call that changed it (`act`, `observe`, `end_episode`, the steps and traces of
+    /// a run), in order, and its generator is put where it was. The copy is the same learner and
+    /// acts as the original would; unpickling takes about as long as the learning did.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Py<PyAny>, Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
+        let journal = PyBytes::new(py, &self.lock()?.to_bytes());
+        let rng = crate::rng_state(&*try_lock(&self.rng, "agent")?);
+        let state = (journal, rng).into_pyobject(py)?;
+        Ok((self.recipe.clone_ref(py), PyTuple::empty(py), state))
+    }
+
+    /// Replays a pickled journal into this agent, which must not have been used.
+    fn __setstate__(&self, py: Python<'_>, state: (Vec<u8>, crate::RngState)) -> PyResult<()> {
+        let (journal, rng) = state;
+        let rng = crate::rng_from_state(rng)?;
+        let mut guard = self.lock()?;
+        let agent: &mut JournaledAgent = &mut guard;
+        if !agent.is_fresh() {
+            return Err(value_error("__setstate__ replays into a new agent: this one has been used"));
         }
-        Ok((self.recipe.clone_ref(py), PyTuple::empty(py)))
+        let (n, m) = (self.n_states, self.n_actions);
+        let interrupts = crate::Interrupts::new();
+        let replayed = py.detach(|| agent.replay(&journal, n, m, &mut || interrupts.keep_going()));
+        interrupts.finish(replayed.map_err(|e: JournalError| format!("cannot unpickle the agent: {e}")))?;
+        *try_lock(&self.rng, "agent")? = rng;
+        Ok(())
     }
 
     /// Number of actions.
@@ -219,22 +233,27 @@ pub struct PyQLearning;
 #[pymethods]
 impl PyQLearning {
     #[new]
-    #[pyo3(signature = (env, n_actions=None, *, gamma=None, alpha=None, epsilon=None, q_init=None, seed=0))]
+    // The defaults are help-rl's; the text signature shows their values (test_protocols.py checks
+    // that the two agree).
+    #[pyo3(signature = (env, n_actions=None, *, gamma=None, alpha=QLearningParams::DEFAULT_ALPHA,
+        epsilon=QLearningParams::DEFAULT_EPSILON, q_init=QLearningParams::DEFAULT_Q_INIT, seed=0),
+        text_signature = "(env, n_actions=None, *, gamma=None, alpha=0.1, epsilon=0.1, q_init=0.0, seed=0)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         env: &Bound<'_, PyAny>,
         n_actions: Option<usize>,
         gamma: Option<f64>,
-        alpha: Option<f64>,
-        epsilon: Option<f64>,
-        q_init: Option<f64>,
+        alpha: f64,
+        epsilon: f64,
+        q_init: f64,
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let recipe = crate::recipe!(env.py(), Self, (env), {n_actions, gamma, alpha, epsilon, q_init, seed});
         let (n, m, domain) = sizes(env, n_actions)?;
         // A value and a visit count per pair.
         crate::check_allocation(n.saturating_mul(m), 16, &format!("QLearning({n}, {m})"))?;
-        let agent = help_rl::QLearning::new(q_learning_params(n, m, gamma_of(gamma, &domain), alpha, epsilon, q_init)?);
+        let params = q_learning_params(n, m, gamma_of(gamma, &domain), Some(alpha), Some(epsilon), Some(q_init))?;
+        let agent = help_rl::QLearning::new(params);
         Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, m, seed, recipe)).add_subclass(Self))
     }
 }
@@ -246,13 +265,14 @@ pub struct PyRMax;
 #[pymethods]
 impl PyRMax {
     #[new]
-    #[pyo3(signature = (env, n_actions=None, *, gamma=None, rmax=None, m=None, seed=0))]
+    #[pyo3(signature = (env, n_actions=None, *, gamma=None, rmax=None, m=RMaxParams::DEFAULT_M, seed=0),
+        text_signature = "(env, n_actions=None, *, gamma=None, rmax=None, m=1, seed=0)")]
     fn new(
         env: &Bound<'_, PyAny>,
         n_actions: Option<usize>,
         gamma: Option<f64>,
         rmax: Option<f64>,
-        m: Option<usize>,
+        m: usize,
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let recipe = crate::recipe!(env.py(), Self, (env), {n_actions, gamma, rmax, m, seed});
@@ -264,10 +284,7 @@ impl PyRMax {
             (None, Some(d)) => max_reward(d),
             (None, None) => return Err(value_error("give rmax, the largest reward, when no domain is given")),
         };
-        let mut params = RMaxParams::new(n, actions, gamma_of(gamma, &domain), rmax);
-        if let Some(m) = m {
-            params = params.m(m);
-        }
+        let params = RMaxParams::new(n, actions, gamma_of(gamma, &domain), rmax).m(m);
         let agent = RMax::new(params.check().map_err(value_error)?);
         Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, actions, seed, recipe)).add_subclass(Self))
     }
@@ -280,12 +297,13 @@ pub struct PyFactoredRMax;
 #[pymethods]
 impl PyFactoredRMax {
     #[new]
-    #[pyo3(signature = (env, *, gamma=None, rmax=None, m=None, seed=0))]
+    #[pyo3(signature = (env, *, gamma=None, rmax=None, m=FactoredRmaxParams::DEFAULT_M, seed=0),
+        text_signature = "(env, *, gamma=None, rmax=None, m=1, seed=0)")]
     fn new(
         env: &Bound<'_, PyAny>,
         gamma: Option<f64>,
         rmax: Option<f64>,
-        m: Option<usize>,
+        m: usize,
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let recipe = crate::recipe!(env.py(), Self, (env), {gamma, rmax, m, seed});
@@ -293,12 +311,10 @@ impl PyFactoredRMax {
         let factored = d
             .factored()
             .ok_or_else(|| value_error(format!("domain {} has no factored (DBN) view for factored-rmax", d.name)))?;
-        let mut params =
-            FactoredRmaxParams::new(gamma_of(gamma, &Some(d.clone())), rmax.unwrap_or_else(|| max_reward(&d)));
-        if let Some(m) = m {
-            params = params.m(m);
-        }
-        let params = params.check().map_err(value_error)?;
+        let params = FactoredRmaxParams::new(gamma_of(gamma, &Some(d.clone())), rmax.unwrap_or_else(|| max_reward(&d)))
+            .m(m)
+            .check()
+            .map_err(value_error)?;
         let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
         let agent = FactoredRmaxAgent::factored_rmax(factored, n, a, &params).map_err(value_error)?;
         Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed, recipe)).add_subclass(Self))
@@ -316,22 +332,22 @@ pub struct PyDoormax;
 #[pymethods]
 impl PyDoormax {
     #[new]
-    #[pyo3(signature = (env, *, gamma=None, rmax=None, k=None, seed=0))]
+    #[pyo3(signature = (env, *, gamma=None, rmax=None, k=DoormaxParams::DEFAULT_K, seed=0),
+        text_signature = "(env, *, gamma=None, rmax=None, k=3, seed=0)")]
     fn new(
         env: &Bound<'_, PyAny>,
         gamma: Option<f64>,
         rmax: Option<f64>,
-        k: Option<usize>,
+        k: usize,
         seed: u64,
     ) -> PyResult<PyClassInitializer<Self>> {
         let recipe = crate::recipe!(env.py(), Self, (env), {gamma, rmax, k, seed});
         let d = domain_of(env)?;
         let view = view_of(&d)?;
-        let mut params = DoormaxParams::new(gamma_of(gamma, &Some(d.clone())), rmax.unwrap_or_else(|| max_reward(&d)));
-        if let Some(k) = k {
-            params = params.k(k);
-        }
-        let params = params.check().map_err(value_error)?;
+        let params = DoormaxParams::new(gamma_of(gamma, &Some(d.clone())), rmax.unwrap_or_else(|| max_reward(&d)))
+            .k(k)
+            .check()
+            .map_err(value_error)?;
         let (n, a) = (d.mdp.n_states(), d.mdp.n_actions());
         let agent = DoormaxAgent::new(view, n, a, &params).map_err(value_error)?;
         Ok(PyClassInitializer::from(PyAgent::new(Box::new(agent), n, a, seed, recipe)).add_subclass(Self))

@@ -7,12 +7,14 @@
 //!
 //! Long computations (a GMM fit, a protocol run, value iteration, a batch of environment steps)
 //! run with the interpreter released (`Python::detach`); a Python teacher called from inside
-//! one re-attaches for its own call.
+//! one re-attaches for its own call. Those that can run for long (protocol runs, GMM fits, GMR
+//! queries, task learning) look for Ctrl-C through one `Interrupts`.
 
-use pyo3::exceptions::PyTypeError;
 use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 mod domain;
 mod learners;
@@ -29,6 +31,61 @@ pub(crate) type Np3<'py, T> = Bound<'py, numpy::PyArray3<T>>;
 /// A Python `ValueError` carrying a Rust error's message.
 pub(crate) fn value_error(error: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(error.to_string())
+}
+
+/// What stops a computation run with the interpreter released: the first error of a Python
+/// callback (a teacher's exception), or the `KeyboardInterrupt` of a Ctrl-C, kept until the
+/// computation returns and then raised in place of its result.
+pub(crate) struct Interrupts {
+    first: Mutex<Option<PyErr>>,
+    last_look: Mutex<Instant>,
+}
+
+impl Interrupts {
+    /// How often [`Interrupts::keep_going`] re-attaches to the interpreter to look for signals.
+    const EVERY: Duration = Duration::from_millis(20);
+
+    pub(crate) fn new() -> Self {
+        Self { first: Mutex::new(None), last_look: Mutex::new(Instant::now()) }
+    }
+
+    /// Keeps `error` unless an earlier one is kept.
+    pub(crate) fn keep(&self, error: PyErr) {
+        let mut slot = self.first.lock().unwrap_or_else(|e| e.into_inner());
+        if slot.is_none() {
+            *slot = Some(error);
+        }
+    }
+
+    /// What the libraries' hooks ask between steps (help-mdp's `run_until`, help-lfd's
+    /// `fit_*_until` and `learn_until`): false once an error is kept. Every 20 ms it
+    /// re-attaches to the interpreter for a moment to look for signals, so Ctrl-C stops a long
+    /// computation with `KeyboardInterrupt` (the look costs a clock read otherwise).
+    pub(crate) fn keep_going(&self) -> bool {
+        let look = {
+            let mut last = self.last_look.lock().unwrap_or_else(|e| e.into_inner());
+            let due = last.elapsed() >= Self::EVERY;
+            if due {
+                *last = Instant::now();
+            }
+            due
+        };
+        if look {
+            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                self.keep(e);
+            }
+        }
+        self.first.lock().unwrap_or_else(|e| e.into_inner()).is_none()
+    }
+
+    /// The computation's result, or the kept error in its place; the library's own error
+    /// becomes a `ValueError` with its words.
+    pub(crate) fn finish<T, E: std::fmt::Display>(self, result: Result<T, E>) -> PyResult<T> {
+        match self.first.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            Some(error) => Err(error),
+            None => result.map_err(value_error),
+        }
+    }
 }
 
 /// A `MemoryError` unless `count` items of `bytes_each` bytes (what a constructor is about to
@@ -72,11 +129,21 @@ macro_rules! recipe {
 }
 pub(crate) use recipe;
 
-/// The TypeError of pickling or copying an object whose learned state has no serialized form.
-pub(crate) fn not_picklable(what: &str) -> PyErr {
-    PyTypeError::new_err(format!(
-        "this {what} has been used, and what it learned or remembers has no serialized form: pickle or copy it before its first use (it is then rebuilt from its constructor's arguments)"
-    ))
+/// A generator's position as Python pickles it: `(seed, stream, word position)`.
+pub(crate) type RngState = (Vec<u8>, u64, u128);
+
+/// Where `rng` is, to pickle.
+pub(crate) fn rng_state(rng: &help_mdp::Rng) -> RngState {
+    (rng.get_seed().to_vec(), rng.get_stream(), rng.get_word_pos())
+}
+
+/// A generator put back where [`rng_state`] found it.
+pub(crate) fn rng_from_state((seed, stream, word_pos): RngState) -> PyResult<help_mdp::Rng> {
+    let seed: [u8; 32] = seed.try_into().map_err(|_| value_error("a pickled generator has a 32-byte seed"))?;
+    let mut rng = <help_mdp::Rng as rand::SeedableRng>::from_seed(seed);
+    rng.set_stream(stream);
+    rng.set_word_pos(word_pos);
+    Ok(rng)
 }
 
 /// The native module.

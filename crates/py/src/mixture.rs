@@ -2,16 +2,16 @@
 //! starts), [`PyGmr`] (conditioning on input dimensions) and [`PyTaskModel`] (learn a task from
 //! demonstrations, reproduce it for new object positions).
 
-use crate::{value_error, Np1, Np2};
+use crate::{value_error, Interrupts, Np1, Np2};
 use help_lfd::gmm::GmmInit;
 use help_lfd::{
-    Alignment, Components, Demonstrations, GaussianMixture, GmmParams, Gmr, GmrCovariance, LearnParams,
+    Alignment, Components, CovarianceType, Demonstrations, GaussianMixture, GmmParams, Gmr, GmrCovariance, LearnParams,
     ReproduceParams, Samples, SamplesView, TaskModel,
 };
 use nalgebra::{DMatrix, DVector};
-use numpy::ndarray::{Array2, Array3};
+use numpy::ndarray::{Array2, Array3, ArrayD, IxDyn};
 use numpy::{
-    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayLike3,
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayLikeDyn,
     PyUntypedArrayMethods,
 };
 use pyo3::exceptions::PyAttributeError;
@@ -62,11 +62,130 @@ fn not_fitted() -> PyErr {
     PyAttributeError::new_err("this GaussianMixture is not fitted yet: call fit(X) first")
 }
 
-/// A Gaussian mixture with full covariances, with scikit-learn's constructor, methods and fitted
-/// attributes (`weights_`, `means_`, `covariances_`, `precisions_`, `converged_`, `n_iter_`,
-/// `lower_bound_`). EM is help-lfd's (k-means++ then Lloyd starts, log space, Cholesky factors);
-/// `random_state` seeds the same generator as `helplab gmm fit --seed`, so equal settings give
-/// the same model. `lower_bound_` is the mean log-likelihood of the final parameters.
+/// scikit-learn's shape of a covariance-like attribute of a `kind` mixture of `k` components in
+/// `d` dimensions: `(k, d, d)` full, `(d, d)` tied, `(k, d)` diag, `(k,)` spherical.
+fn shape_of(kind: CovarianceType, k: usize, d: usize) -> Vec<usize> {
+    match kind {
+        CovarianceType::Full => vec![k, d, d],
+        CovarianceType::Tied => vec![d, d],
+        CovarianceType::Diag => vec![k, d],
+        CovarianceType::Spherical => vec![k],
+    }
+}
+
+/// An array of scikit-learn's shape for the type ([`shape_of`]) whose entries are read from
+/// per-component `d x d` row-major matrices `matrix(c)`: all of them full, the first tied, the
+/// diagonals diag, the first diagonal value spherical.
+fn typed_array<'py>(
+    py: Python<'py>,
+    model: &GaussianMixture,
+    matrix: impl Fn(usize) -> Vec<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (kind, k, d) = (model.covariance_type(), model.n_components(), model.n_dims());
+    let values: Vec<f64> = match kind {
+        CovarianceType::Full => (0..k).flat_map(matrix).collect(),
+        CovarianceType::Tied => matrix(0),
+        CovarianceType::Diag => (0..k).flat_map(|c| matrix(c).into_iter().step_by(d + 1)).collect(),
+        CovarianceType::Spherical => (0..k).map(|c| matrix(c)[0]).collect(),
+    };
+    let array = ArrayD::from_shape_vec(IxDyn(&shape_of(kind, k, d)), values).map_err(value_error)?;
+    Ok(array.into_pyarray(py).into_any())
+}
+
+/// A shape as numpy prints it: `(2, 3)`, `(4,)`.
+fn python_shape(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!("({})", shape.iter().map(usize::to_string).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+/// `value` as a float64 array of scikit-learn's shape for a `kind` mixture, flattened in C
+/// order; `name` says which parameter it is in the ValueError of a wrong shape.
+fn typed_values(value: &Bound<'_, PyAny>, kind: CovarianceType, k: usize, d: usize, name: &str) -> PyResult<Vec<f64>> {
+    let array: PyArrayLikeDyn<'_, f64, AllowTypeChange> = value.extract()?;
+    let array = array.as_array();
+    let expected = shape_of(kind, k, d);
+    if array.shape() != expected.as_slice() {
+        return Err(value_error(format!(
+            "{name} has shape {}: a {kind} mixture of {k} components and {d} features takes shape {}",
+            python_shape(array.shape()),
+            python_shape(&expected)
+        )));
+    }
+    Ok(array.iter().copied().collect())
+}
+
+/// Covariances (compact, [`GaussianMixture::compact_covariances`]'s layout) of the precisions
+/// `values` (the same layout): full and tied matrices inverted (and symmetrised against
+/// rounding), diag and spherical values `1 / p`; a singular or non-positive one is refused.
+fn covariances_of_precisions(kind: CovarianceType, d: usize, values: &[f64], name: &str) -> PyResult<Vec<f64>> {
+    let refused = |c: usize| value_error(format!("{name}: precision {c} is not symmetric positive definite"));
+    match kind {
+        CovarianceType::Full | CovarianceType::Tied => {
+            let mut out = Vec::with_capacity(values.len());
+            for (c, p) in values.chunks_exact(d * d).enumerate() {
+                let precision = DMatrix::from_row_slice(d, d, p);
+                let covariance = precision.try_inverse().ok_or_else(|| refused(c))?;
+                let covariance = (&covariance + covariance.transpose()) * 0.5;
+                out.extend((0..d * d).map(|i| covariance[(i / d, i % d)]));
+            }
+            Ok(out)
+        }
+        CovarianceType::Diag | CovarianceType::Spherical => values
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                if p.is_finite() && p > 0.0 {
+                    Ok(1.0 / p)
+                } else {
+                    Err(refused(if kind == CovarianceType::Diag { i / d } else { i }))
+                }
+            })
+            .collect(),
+    }
+}
+
+/// Precisions (compact layout) of precision Cholesky factors in scikit-learn's convention
+/// (`precision = P P^T` for full and tied, `P^2` for diag and spherical, whose `P` must be
+/// positive).
+fn precisions_of_cholesky(kind: CovarianceType, d: usize, values: &[f64]) -> PyResult<Vec<f64>> {
+    match kind {
+        CovarianceType::Full | CovarianceType::Tied => Ok(values
+            .chunks_exact(d * d)
+            .flat_map(|p| (0..d * d).map(move |i| (0..d).map(|m| p[(i / d) * d + m] * p[(i % d) * d + m]).sum::<f64>()))
+            .collect()),
+        CovarianceType::Diag | CovarianceType::Spherical => {
+            if let Some(bad) = values.iter().find(|p| !(p.is_finite() && **p > 0.0)) {
+                return Err(value_error(format!(
+                    "precisions_cholesky_ of a {kind} mixture holds 1 / standard deviations, which are positive: got {bad}"
+                )));
+            }
+            Ok(values.iter().map(|p| p * p).collect())
+        }
+    }
+}
+
+/// A Gaussian mixture with scikit-learn's constructor, methods and fitted attributes
+/// (`weights_`, `means_`, `covariances_`, `precisions_`, `precisions_cholesky_`, `converged_`,
+/// `n_iter_`, `lower_bound_`). EM is help-lfd's (k-means++ then Lloyd starts, log space, Cholesky
+/// factors); `random_state` seeds the same generator as `helplab gmm fit --seed`, so equal
+/// settings give the same model. `lower_bound_` is the mean log-likelihood of the final
+/// parameters.
+///
+/// `covariance_type` is scikit-learn's: "full" (each component its own covariance), "tied" (one
+/// shared by all), "diag" (each its own diagonal) or "spherical" (each a single variance), and
+/// `covariances_`, `precisions_` and `precisions_cholesky_` take scikit-learn's shapes for it:
+/// (K, D, D), (D, D), (K, D) or (K,). `precisions_cholesky_` is scikit-learn's too: upper
+/// triangular with `precision = P P^T` (full, tied), `1 / sqrt(variance)` (diag, spherical).
+///
+/// The fitted attributes are writable, as scikit-learn users set them: `weights_`, `means_`,
+/// `covariances_`, `precisions_` and `precisions_cholesky_` take a value of the fitted shape
+/// (weights positive and summing to 1, covariances symmetric positive definite, or a
+/// `ValueError`), and every other attribute, `predict`, `score_samples` and `sample` follow at
+/// once: setting `covariances_` recomputes the precisions and setting either precision
+/// recomputes the covariances (scikit-learn's predictions read `precisions_cholesky_` only).
+/// `converged_`, `n_iter_` and `lower_bound_` still describe the fit.
 ///
 /// Inputs: a C-contiguous float64 array (numpy's default) is read in place, without a copy; a
 /// Fortran-ordered or strided array is copied once into row-major order, and another dtype is
@@ -79,7 +198,7 @@ pub struct PyGaussianMixture {
     /// Number of components K (default 1).
     #[pyo3(get, set)]
     n_components: Py<PyAny>,
-    /// Only "full".
+    /// "full" (default), "tied", "diag" or "spherical".
     #[pyo3(get, set)]
     covariance_type: Py<PyAny>,
     /// Stop when the mean log-likelihood changes by less than this (default 1e-3).
@@ -118,7 +237,8 @@ pub struct PyGaussianMixture {
     /// Initial means (K, D), or None.
     #[pyo3(get, set)]
     means_init: Py<PyAny>,
-    /// Initial precisions (K, D, D), or None.
+    /// Initial precisions of scikit-learn's shape for the covariance type ((K, D, D) full,
+    /// (D, D) tied, (K, D) diag, (K,) spherical), or None.
     #[pyo3(get, set)]
     precisions_init: Py<PyAny>,
     /// The fitted model, shared with the calls using it (a fit replaces it, never changes it).
@@ -176,12 +296,18 @@ impl PyGaussianMixture {
             Some(model) => Some((*model).clone()),
             None => slf.try_borrow()?.initial(py, data, &params, init, seed)?,
         };
-        let model = py
-            .detach(|| match &initial {
-                Some(start) => valid.fit_from(data, start),
-                None => valid.fit_init(data, init, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed)),
-            })
-            .map_err(value_error)?;
+        // Ctrl-C is looked for between EM iterations and restarts.
+        let interrupts = Interrupts::new();
+        let result = py.detach(|| {
+            let keep_going = || interrupts.keep_going();
+            match &initial {
+                Some(start) => valid.fit_from_until(data, start, &keep_going),
+                None => {
+                    valid.fit_init_until(data, init, &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed), &keep_going)
+                }
+            }
+        });
+        let model = interrupts.finish(result)?;
         let info = model.fit_info();
         slf.try_borrow_mut()?.model = Some(Arc::new(model));
         let converged = info.is_some_and(|f| f.converged);
@@ -217,9 +343,7 @@ impl PyGaussianMixture {
 
     fn params(&self, py: Python<'_>) -> PyResult<(GmmParams, GmmInit)> {
         let covariance_type: String = parameter(py, "covariance_type", &self.covariance_type)?;
-        if covariance_type != "full" {
-            return Err(value_error(format!("covariance_type {covariance_type:?} is not supported: use \"full\"")));
-        }
+        let covariance_type: CovarianceType = covariance_type.parse().map_err(value_error)?;
         let init_params: String = parameter(py, "init_params", &self.init_params)?;
         let init = match init_params.as_str() {
             "kmeans" => GmmInit::KMeans,
@@ -236,7 +360,8 @@ impl PyGaussianMixture {
             .tol(parameter(py, "tol", &self.tol)?)
             .reg_covar(parameter(py, "reg_covar", &self.reg_covar)?)
             .max_iter(parameter(py, "max_iter", &self.max_iter)?)
-            .n_init(parameter(py, "n_init", &self.n_init)?);
+            .n_init(parameter(py, "n_init", &self.n_init)?)
+            .covariance_type(covariance_type);
         params.check().map_err(value_error)?;
         Ok((params, init))
     }
@@ -276,7 +401,9 @@ impl PyGaussianMixture {
     }
 
     /// The start the user gave, if any of weights_init, means_init and precisions_init is: as
-    /// scikit-learn does, a partition by `init` gives the rest, and the given ones replace theirs.
+    /// scikit-learn does, a partition by `init` gives the rest (with covariances of the fit's
+    /// type), and the given ones replace theirs. `precisions_init` has scikit-learn's shape for
+    /// the type.
     fn initial(
         &self,
         py: Python<'_>,
@@ -290,12 +417,12 @@ impl PyGaussianMixture {
         if w.is_none() && m.is_none() && p.is_none() {
             return Ok(None);
         }
-        let (k, d) = (params.n_components, data.n_dims());
+        let (k, d, kind) = (params.n_components, data.n_dims(), params.covariance_type);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let start = py
             .detach(|| {
                 let labels = init.labels(data, k, &mut rng)?;
-                GaussianMixture::from_labels(data, &labels, k, params.reg_covar)
+                GaussianMixture::from_labels_as(data, &labels, k, params.reg_covar, kind)
             })
             .map_err(value_error)?;
         let weights = match w {
@@ -319,34 +446,71 @@ impl PyGaussianMixture {
                         m.dim()
                     )));
                 }
-                (0..k).map(|c| DVector::from_iterator(d, m.row(c).iter().copied())).collect()
+                m.iter().copied().collect()
             }
-            None => start.means(),
+            None => (0..k).flat_map(|c| start.mean(c).to_vec()).collect(),
         };
         let covariances = match p {
             Some(p) => {
-                let p: PyArrayLike3<'_, f64, AllowTypeChange> = p.extract()?;
-                let p = p.as_array();
-                if p.dim() != (k, d, d) {
+                let precisions = typed_values(&p, kind, k, d, "precisions_init")?;
+                covariances_of_precisions(kind, d, &precisions, "precisions_init")?
+            }
+            None => start.compact_covariances(),
+        };
+        GaussianMixture::with_covariance_type(d, kind, weights, means, &covariances).map(Some).map_err(value_error)
+    }
+
+    /// The fitted model with one part replaced, checked as a new mixture (its fit record kept:
+    /// `converged_`, `n_iter_` and `lower_bound_` describe the fit). `name` is the attribute set.
+    fn replace(&mut self, name: &str, part: Part) -> PyResult<()> {
+        let model = self.model.as_deref().ok_or_else(|| {
+            PyAttributeError::new_err(format!(
+                "this GaussianMixture is not fitted yet: call fit(X) first, then set {name} (the number of \
+                 components and features come from the fit)"
+            ))
+        })?;
+        let (k, d, kind) = (model.n_components(), model.n_dims(), model.covariance_type());
+        let mut weights = model.weights().to_vec();
+        let mut means: Vec<f64> = (0..k).flat_map(|c| model.mean(c).to_vec()).collect();
+        let mut covariances = model.compact_covariances();
+        match part {
+            Part::Weights(w) => {
+                if w.len() != k {
                     return Err(value_error(format!(
-                        "precisions_init has shape {:?}: give (n_components, n_features, n_features) = ({k}, {d}, {d})",
-                        p.dim()
+                        "{name} has {} values for a mixture of {k} components: give {k} (refit to change the number \
+                         of components)",
+                        w.len()
                     )));
                 }
-                let mut covariances = Vec::with_capacity(k);
-                for c in 0..k {
-                    let precision = DMatrix::from_fn(d, d, |i, j| p[[c, i, j]]);
-                    let covariance = precision
-                        .try_inverse()
-                        .ok_or_else(|| value_error(help_lfd::GmmError::NotPositiveDefinite { component: c }))?;
-                    covariances.push((&covariance + covariance.transpose()) * 0.5);
-                }
-                covariances
+                weights = w;
             }
-            None => start.covariances(),
-        };
-        GaussianMixture::new(weights, means, covariances).map(Some).map_err(value_error)
+            Part::Means(m, shape) => {
+                if shape != (k, d) {
+                    return Err(value_error(format!(
+                        "{name} has shape {shape:?}: a mixture of {k} components and {d} features takes ({k}, {d})"
+                    )));
+                }
+                means = m;
+            }
+            Part::Covariances(c) => covariances = c,
+        }
+        let mut next =
+            GaussianMixture::with_covariance_type(d, kind, weights, means, &covariances).map_err(value_error)?;
+        if let Some(fit) = model.fit_info() {
+            next = next.with_fit(fit);
+        }
+        self.model = Some(Arc::new(next));
+        Ok(())
     }
+}
+
+/// What a fitted attribute's setter replaces.
+enum Part {
+    Weights(Vec<f64>),
+    /// The values, row-major, and the shape given.
+    Means(Vec<f64>, (usize, usize)),
+    /// In the compact layout of the model's type.
+    Covariances(Vec<f64>),
 }
 
 #[pymethods]
@@ -483,7 +647,7 @@ impl PyGaussianMixture {
         let py = slf.py();
         let model = Self::fitted(slf)?;
         let ll = py.detach(|| model.log_likelihood(data.view())).map_err(value_error)?;
-        Ok(help_lfd::bic::bic(ll, data.view().n_samples() as f64, model.n_components(), model.n_dims()))
+        Ok(help_lfd::bic::mixture_bic(&model, ll, data.view().n_samples() as f64))
     }
 
     /// Akaike information criterion on `x` (lower is better), scikit-learn's definition.
@@ -492,8 +656,7 @@ impl PyGaussianMixture {
         let py = slf.py();
         let model = Self::fitted(slf)?;
         let ll = py.detach(|| model.log_likelihood(data.view())).map_err(value_error)?;
-        let p = help_lfd::bic::n_parameters(model.n_components(), model.n_dims()) as f64;
-        Ok(-2.0 * ll * data.view().n_samples() as f64 + 2.0 * p)
+        Ok(help_lfd::bic::mixture_aic(&model, ll, data.view().n_samples() as f64))
     }
 
     /// `(X, y)`: `n_samples` draws and their components, grouped by component as scikit-learn
@@ -544,36 +707,87 @@ impl PyGaussianMixture {
         Ok((x.into_pyarray(py), labels.into_pyarray(py)))
     }
 
-    /// Mixture weights (n_components,).
+    /// Mixture weights (n_components,); settable (positive, summing to 1).
     #[getter]
     fn weights_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(self.model()?.weights().to_vec().into_pyarray(py))
     }
 
-    /// Means (n_components, n_features).
+    #[setter]
+    fn set_weights_(&mut self, value: PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<()> {
+        self.replace("weights_", Part::Weights(value.as_array().to_vec()))
+    }
+
+    /// Means (n_components, n_features); settable.
     #[getter]
     fn means_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let m = self.model()?;
         Ok(Array2::from_shape_fn((m.n_components(), m.n_dims()), |(c, i)| m.mean(c)[i]).into_pyarray(py))
     }
 
-    /// Covariances (n_components, n_features, n_features).
-    #[getter]
-    fn covariances_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let m = self.model()?;
-        let d = m.n_dims();
-        Ok(Array3::from_shape_fn((m.n_components(), d, d), |(c, i, j)| m.covariance_slice(c)[i * d + j])
-            .into_pyarray(py))
+    #[setter]
+    fn set_means_(&mut self, value: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<()> {
+        let array = value.as_array();
+        self.replace("means_", Part::Means(array.iter().copied().collect(), array.dim()))
     }
 
-    /// Precisions, the inverse covariances (n_components, n_features, n_features).
+    /// Covariances in scikit-learn's shape for the covariance type: (n_components, n_features,
+    /// n_features) full, (n_features, n_features) tied, (n_components, n_features) diag,
+    /// (n_components,) spherical. Settable (symmetric positive definite); setting them
+    /// recomputes the precisions.
     #[getter]
-    fn precisions_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    fn covariances_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let m = self.model()?;
+        typed_array(py, m, |c| m.covariance_slice(c).to_vec())
+    }
+
+    #[setter]
+    fn set_covariances_(&mut self, value: Bound<'_, PyAny>) -> PyResult<()> {
+        let m = self.model()?;
+        let (kind, k, d) = (m.covariance_type(), m.n_components(), m.n_dims());
+        let values = typed_values(&value, kind, k, d, "covariances_")?;
+        self.replace("covariances_", Part::Covariances(values))
+    }
+
+    /// Precisions, the inverse covariances, in the shape of `covariances_`. Settable; setting
+    /// them recomputes the covariances.
+    #[getter]
+    fn precisions_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let m = self.model()?;
+        typed_array(py, m, |c| m.precision(c))
+    }
+
+    #[setter]
+    fn set_precisions_(&mut self, value: Bound<'_, PyAny>) -> PyResult<()> {
+        let m = self.model()?;
+        let (kind, k, d) = (m.covariance_type(), m.n_components(), m.n_dims());
+        let precisions = typed_values(&value, kind, k, d, "precisions_")?;
+        let covariances = covariances_of_precisions(kind, d, &precisions, "precisions_")?;
+        self.replace("precisions_", Part::Covariances(covariances))
+    }
+
+    /// Cholesky factors of the precisions, scikit-learn's: in the shape of `covariances_`, upper
+    /// triangular with `precision = P P^T` (full, tied), `1 / sqrt(variance)` (diag,
+    /// spherical). Settable; setting them recomputes the covariances.
+    #[getter]
+    fn precisions_cholesky_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let m = self.model()?;
         let d = m.n_dims();
-        let inverses: Vec<DMatrix<f64>> =
-            m.covariances().into_iter().map(|c| c.try_inverse().unwrap_or_else(|| DMatrix::zeros(d, d))).collect();
-        Ok(Array3::from_shape_fn((m.n_components(), d, d), |(c, i, j)| inverses[c][(i, j)]).into_pyarray(py))
+        // help-lfd keeps L^-1 (lower, S = L L^T); scikit-learn's factor is its transpose.
+        typed_array(py, m, |c| {
+            let lower = m.precision_cholesky_slice(c);
+            (0..d * d).map(|i| lower[(i % d) * d + i / d]).collect()
+        })
+    }
+
+    #[setter]
+    fn set_precisions_cholesky_(&mut self, value: Bound<'_, PyAny>) -> PyResult<()> {
+        let m = self.model()?;
+        let (kind, k, d) = (m.covariance_type(), m.n_components(), m.n_dims());
+        let factors = typed_values(&value, kind, k, d, "precisions_cholesky_")?;
+        let precisions = precisions_of_cholesky(kind, d, &factors)?;
+        let covariances = covariances_of_precisions(kind, d, &precisions, "precisions_cholesky_")?;
+        self.replace("precisions_cholesky_", Part::Covariances(covariances))
     }
 
     /// Whether EM converged.
@@ -746,12 +960,16 @@ impl PyGmr {
         }
         let rows: Vec<f64> = view.iter().copied().collect();
         let d_out = gmr.output_dims().len();
-        let (means, covs) = py
-            .detach(|| {
+        let interrupts = Interrupts::new();
+        let result = py.detach(|| {
                 let mut out = gmr.new_output();
                 let mut means = Vec::with_capacity(n * d_out);
                 let mut covs = Vec::with_capacity(n * d_out * d_out);
                 for (i, row) in rows.chunks(d_in.max(1)).take(n).enumerate() {
+                    // Ctrl-C is looked for every 1024 rows.
+                    if i % 1024 == 1023 && !interrupts.keep_going() {
+                        return Err("stopped".to_string());
+                    }
                     gmr.predict_into_with(row, rule, &mut out).map_err(|e| e.to_string())?;
                     if out.mean.iter().chain(&out.covariance).any(|v| !v.is_finite()) {
                         return Err(format!(
@@ -762,8 +980,8 @@ impl PyGmr {
                     covs.extend_from_slice(&out.covariance);
                 }
                 Ok((means, covs))
-            })
-            .map_err(value_error)?;
+            });
+        let (means, covs) = interrupts.finish(result)?;
         let means = Array2::from_shape_vec((n, d_out), means).map_err(value_error)?;
         let covs = Array3::from_shape_vec((n, d_out, d_out), covs).map_err(value_error)?;
         Ok((means.into_pyarray(py), covs.into_pyarray(py)))
@@ -831,7 +1049,9 @@ impl PyTaskModel {
             None => {}
         }
         let params = params.check().map_err(value_error)?;
-        let model = py.detach(|| TaskModel::learn(&demos, &params)).map_err(value_error)?;
+        let interrupts = Interrupts::new();
+        let result = py.detach(|| TaskModel::learn_until(&demos, &params, &|| interrupts.keep_going()));
+        let model = interrupts.finish(result)?;
         Ok(Self { model })
     }
 

@@ -4,51 +4,23 @@
 
 use crate::domain::DomainInner;
 use crate::learners::{domain_of, try_lock, PyAgent};
-use crate::{value_error, Np1};
+use crate::{value_error, Interrupts, Np1};
 use help_mdp::apprenticeship::{self, ProtocolConfig};
 use help_mdp::instruction::{self, InstructionConfig, RewardSource};
 use help_mdp::{
-    greedy_policy, rng_from_seed, value_iteration, Discount, Environment, Episode, EvaluationSet, Evaluator,
+    greedy_policy, rng_from_seed, value_iteration_until, Discount, Environment, Episode, EvaluationSet, Evaluator,
     InstructedLearner, Instructor, NoInstructor, NoTeacher, Rng, Teacher, Trace, Transition, ValueIterationConfig,
 };
 use help_rl::{InstructedQLearning, InstructedRMax, InstructionOptions, RMaxParams};
 use help_teach::{
-    AssociativeInstructor, AssociativeParams, DirectiveInstructor, DirectiveParams, HumanLike, MotivationalInstructor,
-    MotivationalParams, OptimalQ, SimulatedTeacher, Timing, TraceWhen,
+    AssociativeInstructor, AssociativeParams, DirectiveInstructor, DirectiveParams, HumanLike, InstructorMemory,
+    MotivationalInstructor, MotivationalParams, OptimalQ, SimulatedInstructor, SimulatedTeacher, TeacherMemory, Timing,
+    TraceWhen,
 };
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyTuple};
-use std::sync::atomic::{AtomicBool, Ordering};
+use pyo3::types::{PyBytes, PyDict, PyList, PyTuple};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
-
-/// The first error of a run (a Python teacher's exception, or the `KeyboardInterrupt` of a
-/// Ctrl-C), kept until the run returns and then raised.
-type FirstError = Mutex<Option<PyErr>>;
-
-fn keep_first(first: &FirstError, error: PyErr) {
-    let mut slot = first.lock().unwrap_or_else(|e| e.into_inner());
-    if slot.is_none() {
-        *slot = Some(error);
-    }
-}
-
-/// What a run asks between episodes or steps (help-mdp's `run_until`): false once `first` holds
-/// an error. Every 20 ms it re-attaches to the interpreter for a moment to look for signals, so
-/// Ctrl-C stops a long run with `KeyboardInterrupt`.
-fn keep_going(first: &FirstError) -> impl FnMut() -> bool + Send + '_ {
-    let mut last = Instant::now();
-    move || {
-        if last.elapsed() >= Duration::from_millis(20) {
-            last = Instant::now();
-            if let Err(e) = Python::attach(|py| py.check_signals()) {
-                keep_first(first, e);
-            }
-        }
-        first.lock().unwrap_or_else(|e| e.into_inner()).is_none()
-    }
-}
 
 fn discount(gamma: Option<f64>, domain: &DomainInner) -> PyResult<Discount> {
     Discount::new(gamma.unwrap_or(domain.default_gamma)).map_err(value_error)
@@ -64,13 +36,14 @@ fn solve<'py>(
 ) -> PyResult<(Np1<'py, f64>, Np1<'py, i64>)> {
     let domain = domain_of(env)?;
     let gamma = discount(gamma, &domain)?;
-    let (values, policy) = py
-        .detach(|| {
-            let values = value_iteration(&domain.mdp, &ValueIterationConfig::new(gamma))?;
-            let policy = greedy_policy(&domain.mdp, &values.values, gamma)?;
-            Ok::<_, help_mdp::MdpError>((values.values, policy))
-        })
-        .map_err(value_error)?;
+    let interrupts = Interrupts::new();
+    let solved = py.detach(|| {
+        let values =
+            value_iteration_until(&domain.mdp, &ValueIterationConfig::new(gamma), &mut || interrupts.keep_going())?;
+        let policy = greedy_policy(&domain.mdp, &values.values, gamma)?;
+        Ok::<_, help_mdp::MdpError>((values.values, policy))
+    });
+    let (values, policy) = interrupts.finish(solved)?;
     let actions: Vec<i64> = policy.actions().iter().map(|&a| a as i64).collect();
     Ok((values.into_pyarray(py), actions.into_pyarray(py)))
 }
@@ -82,10 +55,8 @@ fn solve<'py>(
 pub struct PySimulatedTeacher {
     teacher: Mutex<SimulatedTeacher>,
     domain: Arc<DomainInner>,
-    /// The constructor call: a teacher not used yet is pickled as it.
+    /// The constructor call: a pickle rebuilds the teacher with it, then restores its memory.
     recipe: Py<PyAny>,
-    /// Whether the teacher has reviewed an episode (then it cannot be pickled).
-    used: AtomicBool,
 }
 
 #[pymethods]
@@ -115,16 +86,29 @@ impl PySimulatedTeacher {
             .with_traces(when);
         config.check().map_err(value_error)?;
         let teacher = py.detach(|| SimulatedTeacher::new(&domain.mdp, &config)).map_err(value_error)?;
-        Ok(Self { teacher: Mutex::new(teacher), domain, recipe, used: AtomicBool::new(false) })
+        Ok(Self { teacher: Mutex::new(teacher), domain, recipe })
     }
 
-    /// Pickling and copying: a teacher that has not reviewed an episode yet is rebuilt from its
-    /// constructor's arguments; a used one raises TypeError.
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Py<PyAny>, Bound<'py, PyTuple>)> {
-        if self.used.load(Ordering::Relaxed) {
-            return Err(crate::not_picklable("teacher"));
+    /// Pickling and copying: the teacher is rebuilt from its constructor's arguments, then given
+    /// back what it remembers (episodes reviewed, traces given, successes in a row, questions
+    /// answered, the pairs it has seen taken), so that it carries on as the original would.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Py<PyAny>, Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
+        let m = try_lock(&self.teacher, "teacher")?.memory();
+        let seen: Vec<u8> = m.seen.iter().map(|&s| u8::from(s)).collect();
+        let counts = (m.episodes_reviewed, m.traces_given, m.successes_in_a_row, m.questions_answered);
+        let state = (counts, PyBytes::new(py, &seen)).into_pyobject(py)?;
+        Ok((self.recipe.clone_ref(py), PyTuple::empty(py), state))
+    }
+
+    /// Restores a pickled teacher's memory.
+    fn __setstate__(&self, state: ((usize, usize, usize, usize), Vec<u8>)) -> PyResult<()> {
+        let ((episodes_reviewed, traces_given, successes_in_a_row, questions_answered), seen) = state;
+        if let Some(bad) = seen.iter().find(|&&b| b > 1) {
+            return Err(value_error(format!("cannot unpickle the teacher: a seen flag is {bad}, neither 0 nor 1")));
         }
-        Ok((self.recipe.clone_ref(py), PyTuple::empty(py)))
+        let seen = seen.iter().map(|&b| b == 1).collect();
+        let memory = TeacherMemory { episodes_reviewed, traces_given, successes_in_a_row, questions_answered, seen };
+        try_lock(&self.teacher, "teacher")?.resume(memory).map_err(value_error)
     }
 
     /// What the teacher does after `episode` (see `review` of a Python teacher): a trace as a
@@ -133,7 +117,6 @@ impl PySimulatedTeacher {
     fn review<'py>(&self, py: Python<'py>, episode: &Bound<'py, PyAny>, seed: u64) -> PyResult<Bound<'py, PyAny>> {
         let episode = episode_from_py(episode, &self.domain, &mut rng_from_seed(seed))?;
         let mut teacher = try_lock(&self.teacher, "teacher")?;
-        self.used.store(true, Ordering::Relaxed);
         match teacher.review(&episode, self.domain.env(), &mut rng_from_seed(seed)) {
             Some(trace) => Ok(episode_to_py(py, &trace)?.into_any()),
             None => Ok(py.None().into_bound(py)),
@@ -213,7 +196,7 @@ fn episode_from_py(value: &Bound<'_, PyAny>, domain: &DomainInner, rng: &mut Rng
 /// when it returns.
 struct PythonTeacher<'a> {
     object: Py<PyAny>,
-    error: &'a FirstError,
+    error: &'a Interrupts,
 }
 
 impl Teacher for PythonTeacher<'_> {
@@ -226,7 +209,7 @@ impl Teacher for PythonTeacher<'_> {
             match result {
                 Ok(trace) => trace,
                 Err(e) => {
-                    keep_first(self.error, e);
+                    self.error.keep(e);
                     None
                 }
             }
@@ -273,10 +256,7 @@ fn run_apprenticeship<'py>(
         t.get().domain.check_same(&domain, "teacher")?;
     }
     let mut simulated_guard = simulated.as_ref().map(|t| try_lock(&t.get().teacher, "teacher")).transpose()?;
-    if let Some(t) = &simulated {
-        t.get().used.store(true, Ordering::Relaxed);
-    }
-    let first_error = FirstError::default();
+    let interrupts = Interrupts::new();
     let mut teacher_arg = match (teacher, simulated_guard.as_deref_mut()) {
         (None, _) => TeacherArg::None,
         (Some(_), Some(t)) => TeacherArg::Simulated(t),
@@ -288,12 +268,12 @@ fn run_apprenticeship<'py>(
                     t.repr()?
                 )));
             }
-            TeacherArg::Python(PythonTeacher { object: t.clone().unbind(), error: &first_error })
+            TeacherArg::Python(PythonTeacher { object: t.clone().unbind(), error: &interrupts })
         }
     };
     let protocol = ProtocolConfig { horizon, max_agent_steps, max_episodes };
     let mut guard = agent.lock()?;
-    let agent_box: &mut Box<dyn help_mdp::Agent + Send> = &mut guard;
+    let journaled: &mut help_mdp::JournaledAgent = &mut guard;
     let result = py.detach(|| {
         let evaluator = Evaluator::new(domain.mdp.clone(), gamma, EvaluationSet::StartStates, epsilon)?;
         let mut no_teacher = NoTeacher;
@@ -303,10 +283,10 @@ fn run_apprenticeship<'py>(
             TeacherArg::Python(t) => t,
         };
         let mut rng = rng_from_seed(seed);
-        let mut keep_going = keep_going(&first_error);
+        let mut keep_going = || interrupts.keep_going();
         let outcome = apprenticeship::run_until(
             domain.env(),
-            agent_box.as_mut(),
+            journaled,
             teacher,
             &evaluator,
             &protocol,
@@ -314,7 +294,7 @@ fn run_apprenticeship<'py>(
             &mut keep_going,
         )?;
         let starts = evaluator.states().to_vec();
-        let agent_values = evaluator.policy_values(&agent_box.greedy_policy())?;
+        let agent_values = evaluator.policy_values(&help_mdp::Agent::greedy_policy(journaled))?;
         let mean = |f: &dyn Fn(usize) -> f64| starts.iter().map(|&s| f(s)).sum::<f64>() / starts.len() as f64;
         let final_value = mean(&|s| agent_values[s]);
         let optimal_value = mean(&|s| evaluator.optimal_values()[s]);
@@ -324,10 +304,7 @@ fn run_apprenticeship<'py>(
             .then(|| mean(&|s| teacher.policy_value(s).unwrap_or(f64::NAN)));
         Ok::<_, help_mdp::MdpError>((outcome, final_value, optimal_value, teacher_value))
     });
-    if let Some(e) = first_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
-        return Err(e);
-    }
-    let (outcome, final_value, optimal_value, teacher_value) = result.map_err(value_error)?;
+    let (outcome, final_value, optimal_value, teacher_value) = interrupts.finish(result)?;
     let d = PyDict::new(py);
     put(&d, "steps_to_optimal", outcome.steps_to_optimal)?;
     put(&d, "episodes_to_optimal", outcome.episodes_to_optimal)?;
@@ -390,13 +367,11 @@ fn human(attention: f64, timing: &str, error: f64, fatigue: f64, max_error: f64)
 /// a bad proposal (0, the default: before it).
 #[pyclass(frozen, module = "helplab._core", name = "Instructor")]
 pub struct PyInstructor {
-    instructor: Mutex<Box<dyn Instructor + Send>>,
+    instructor: Mutex<Box<dyn SimulatedInstructor + Send>>,
     motivational: bool,
     domain: Arc<DomainInner>,
-    /// The constructor call: an instructor not used yet is pickled as it.
+    /// The constructor call: a pickle rebuilds the instructor with it, then restores its memory.
     recipe: Py<PyAny>,
-    /// Whether the instructor has taken part in a run (then it cannot be pickled).
-    used: AtomicBool,
 }
 
 #[pymethods]
@@ -435,7 +410,7 @@ impl PyInstructor {
         }
         // The instructors judge with a strict margin: 0 stands for the smallest one.
         let epsilon = epsilon.max(1e-9);
-        let instructor: Box<dyn Instructor + Send> = match kind {
+        let instructor: Box<dyn SimulatedInstructor + Send> = match kind {
             "motivational" => Box::new(
                 MotivationalInstructor::new(
                     optimal,
@@ -457,16 +432,41 @@ impl PyInstructor {
             }
         };
         let motivational = kind == "motivational";
-        Ok(Self { instructor: Mutex::new(instructor), motivational, domain, recipe, used: AtomicBool::new(false) })
+        Ok(Self { instructor: Mutex::new(instructor), motivational, domain, recipe })
     }
 
-    /// Pickling and copying: an instructor that has not taken part in a run yet is rebuilt from
-    /// its constructor's arguments; a used one raises TypeError.
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Py<PyAny>, Bound<'py, PyTuple>)> {
-        if self.used.load(Ordering::Relaxed) {
-            return Err(crate::not_picklable("instructor"));
-        }
-        Ok((self.recipe.clone_ref(py), PyTuple::empty(py)))
+    /// Pickling and copying: the instructor is rebuilt from its constructor's arguments, then
+    /// given back what it remembers of its runs (interactions given, which its fatigue and
+    /// budget count; negatives shown and a pending click for a directive one; the transition a
+    /// late motivational one judges next).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Py<PyAny>, Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
+        let m = try_lock(&self.instructor, "instructor")?.memory();
+        let before = m.before_previous.map(|t| (t.state, t.action, t.reward, t.next_state, t.terminal));
+        let state = (m.given, m.negatives_shown, m.pending, before).into_pyobject(py)?;
+        Ok((self.recipe.clone_ref(py), PyTuple::empty(py), state))
+    }
+
+    /// Restores a pickled instructor's memory.
+    #[allow(clippy::type_complexity)]
+    fn __setstate__(
+        &self,
+        state: (usize, usize, Option<usize>, Option<(usize, usize, f64, usize, bool)>),
+    ) -> PyResult<()> {
+        let (given, negatives_shown, pending, before) = state;
+        let n = self.domain.mdp.n_states();
+        let before_previous = match before {
+            Some((s, a, r, s2, terminal)) => {
+                if s >= n || s2 >= n || a >= self.domain.mdp.n_actions() || !r.is_finite() {
+                    return Err(value_error(format!(
+                        "cannot unpickle the instructor: its remembered transition ({s}, {a}, {r}, {s2}) does not fit the domain"
+                    )));
+                }
+                Some(Transition { state: s, action: a, reward: r, next_state: s2, terminal })
+            }
+            None => None,
+        };
+        let memory = InstructorMemory { given, negatives_shown, pending, before_previous };
+        try_lock(&self.instructor, "instructor")?.resume(memory).map_err(value_error)
     }
 }
 
@@ -535,11 +535,8 @@ fn run_instruction<'py>(
         i.domain.check_same(&domain, "instructor")?;
     }
     let mut guard = instructor.as_ref().map(|i| try_lock(&i.instructor, "instructor")).transpose()?;
-    if let Some(i) = &instructor {
-        i.used.store(true, Ordering::Relaxed);
-    }
-    let first_error = FirstError::default();
-    let mut instructor_box: Option<&mut Box<dyn Instructor + Send>> = guard.as_deref_mut();
+    let interrupts = Interrupts::new();
+    let mut instructor_box: Option<&mut Box<dyn SimulatedInstructor + Send>> = guard.as_deref_mut();
     let outcome = py.detach(|| {
         let evaluator = Evaluator::new(domain.mdp.clone(), discount, EvaluationSet::StartStates, epsilon)?;
         let mut none = NoInstructor;
@@ -548,7 +545,7 @@ fn run_instruction<'py>(
             None => &mut none,
         };
         let mut rng = rng_from_seed(seed);
-        let mut keep_going = keep_going(&first_error);
+        let mut keep_going = || interrupts.keep_going();
         instruction::run_until(
             domain.env(),
             learner.as_mut(),
@@ -559,10 +556,7 @@ fn run_instruction<'py>(
             &mut keep_going,
         )
     });
-    if let Some(e) = first_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
-        return Err(e);
-    }
-    let outcome = outcome.map_err(value_error)?;
+    let outcome = interrupts.finish(outcome)?;
     let d = PyDict::new(py);
     put(&d, "steps_to_optimal", outcome.steps_to_optimal)?;
     put(&d, "collisions_to_optimal", outcome.collisions_to_optimal)?;

@@ -18,7 +18,7 @@ rng = np.random.default_rng(1)
 X = np.vstack([rng.normal(0, 1, (300, 2)), rng.normal(6, 1, (300, 2))])
 
 
-@parametrize_with_checks([helplab.GaussianMixture()])
+@parametrize_with_checks([helplab.GaussianMixture(covariance_type=t) for t in ["full", "tied", "diag", "spherical"]])
 def test_scikit_learn_estimator_checks(estimator, check):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)

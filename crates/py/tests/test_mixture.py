@@ -2,6 +2,7 @@
 log-likelihood from the same start, scikit-learn's API names, and the command line's refusals."""
 
 import json
+import pickle
 import warnings
 
 import numpy as np
@@ -39,30 +40,118 @@ def test_a_fit_from_python_equals_helplab_gmm_fit(helplab_cli, tmp_path):
     assert json.loads(gm.to_json()) == cli
 
 
-def test_em_matches_scikit_learn_from_the_same_initial_parameters():
+def initial_precisions(covariance_type, k, d):
+    """Precisions of scikit-learn's shape for the type, different per component."""
+    scale = 1.0 + 0.2 * np.arange(k)
+    return {
+        "full": np.stack([np.eye(d) * s for s in scale]),
+        "tied": np.eye(d) * 1.3 + 0.1,
+        "diag": np.outer(scale, np.linspace(0.8, 1.2, d)),
+        "spherical": scale,
+    }[covariance_type]
+
+
+COVARIANCE_SHAPES = {"full": (4, 3, 3), "tied": (3, 3), "diag": (4, 3), "spherical": (4,)}
+
+
+@pytest.mark.parametrize("covariance_type", ["full", "tied", "diag", "spherical"])
+def test_em_matches_scikit_learn_from_the_same_initial_parameters(covariance_type):
     sklearn_mixture = pytest.importorskip("sklearn.mixture")
     x = blobs(n=2000, seed=4)
     rng = np.random.default_rng(1)
     k, d = 4, x.shape[1]
     weights = np.full(k, 1.0 / k)
     means = x[rng.choice(len(x), size=k, replace=False)]
-    precisions = np.stack([np.eye(d) * (1.0 + 0.2 * c) for c in range(k)])
-    common = dict(weights_init=weights, means_init=means, precisions_init=precisions, tol=0.0, reg_covar=1e-6)
+    precisions = initial_precisions(covariance_type, k, d)
+    common = dict(weights_init=weights, means_init=means, precisions_init=precisions, tol=0.0, reg_covar=1e-6,
+                  covariance_type=covariance_type)
     for iterations in [1, 5, 40]:
-        ours = helplab.GaussianMixture(k, max_iter=iterations, **common).fit(x)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            theirs = sklearn_mixture.GaussianMixture(k, covariance_type="full", max_iter=iterations, **common).fit(x)
+            ours = helplab.GaussianMixture(k, max_iter=iterations, **common).fit(x)
+            theirs = sklearn_mixture.GaussianMixture(k, max_iter=iterations, **common).fit(x)
         assert ours.n_iter_ == theirs.n_iter_ == iterations
         assert ours.score(x) == pytest.approx(theirs.score(x), rel=1e-9, abs=1e-9)
         np.testing.assert_allclose(ours.score_samples(x), theirs.score_samples(x), rtol=1e-8, atol=1e-8)
         np.testing.assert_allclose(ours.weights_, theirs.weights_, rtol=1e-8, atol=1e-10)
         np.testing.assert_allclose(ours.means_, theirs.means_, rtol=1e-8, atol=1e-8)
-        np.testing.assert_allclose(ours.covariances_, theirs.covariances_, rtol=1e-7, atol=1e-9)
+        for name in ["covariances_", "precisions_", "precisions_cholesky_"]:
+            assert getattr(ours, name).shape == getattr(theirs, name).shape == COVARIANCE_SHAPES[covariance_type]
+            np.testing.assert_allclose(getattr(ours, name), getattr(theirs, name), rtol=1e-7, atol=1e-9, err_msg=name)
         np.testing.assert_allclose(ours.predict_proba(x), theirs.predict_proba(x), atol=1e-8)
         np.testing.assert_array_equal(ours.predict(x), theirs.predict(x))
         assert ours.bic(x) == pytest.approx(theirs.bic(x), rel=1e-9)
         assert ours.aic(x) == pytest.approx(theirs.aic(x), rel=1e-9)
+        # BIC's penalty counts scikit-learn's _n_parameters of the type.
+        penalty = (ours.bic(x) + 2 * ours.score(x) * len(x)) / np.log(len(x))
+        assert penalty == pytest.approx(theirs._n_parameters(), rel=1e-9)
+
+
+@pytest.mark.parametrize("covariance_type", ["tied", "diag", "spherical"])
+def test_a_covariance_type_from_python_equals_helplab_gmm_fit(helplab_cli, tmp_path, covariance_type):
+    # The same fit from `helplab gmm fit --covariance-type TYPE` and from Python, bit for bit;
+    # the JSON holds K full matrices with the type's structure and names the type.
+    x = blobs()
+    write_csv(tmp_path / "x.csv", x)
+    cli = json.loads(helplab_cli(
+        "gmm", "fit", tmp_path / "x.csv", "--k", 3, "--seed", 11, "--restarts", 2, "--max-iter", 150,
+        "--tol", 1e-5, "--covariance-type", covariance_type, "--json",
+    ).stdout)
+    assert cli["covariance_type"] == covariance_type
+    gm = helplab.GaussianMixture(3, tol=1e-5, max_iter=150, n_init=2, random_state=11,
+                                 covariance_type=covariance_type).fit(x)
+    full = np.array(cli["covariances"])
+    compact = {"tied": full[0], "diag": np.diagonal(full, axis1=1, axis2=2), "spherical": full[:, 0, 0]}
+    np.testing.assert_array_equal(gm.covariances_, compact[covariance_type])
+    np.testing.assert_array_equal(gm.weights_, np.array(cli["weights"]))
+    np.testing.assert_array_equal(gm.means_, np.array(cli["means"]))
+    assert gm.lower_bound_ == cli["log_likelihood"] and gm.n_iter_ == cli["n_iter"]
+    assert gm.bic(x) == pytest.approx(cli["bic"], rel=1e-12)
+    assert json.loads(gm.to_json()) == cli
+
+
+def test_an_unknown_covariance_type_is_refused_with_the_command_lines_words(helplab_cli, tmp_path):
+    x = blobs(n=100)
+    write_csv(tmp_path / "x.csv", x)
+    cli = helplab_cli("gmm", "fit", tmp_path / "x.csv", "--k", 2, "--covariance-type", "diagonal", check=False)
+    assert cli.returncode == 2
+    with pytest.raises(ValueError) as error:
+        helplab.GaussianMixture(2, covariance_type="diagonal").fit(x)
+    assert "use full, tied, diag or spherical" in str(error.value)
+    assert str(error.value) in cli.stderr, (str(error.value), cli.stderr)
+
+
+@pytest.mark.parametrize("covariance_type", ["tied", "diag", "spherical"])
+def test_gmr_of_a_restricted_mixture_conditions_its_full_covariances(covariance_type):
+    # GMR converts the type's covariances to full ones: the conditional mean written out in
+    # numpy from covariances expanded by hand.
+    rng = np.random.default_rng(5)
+    t = rng.uniform(0, 1, size=800)
+    x = np.column_stack([t, 2 * t + rng.normal(scale=0.1, size=800), np.sin(3 * t)])
+    gm = helplab.GaussianMixture(4, covariance_type=covariance_type, random_state=0).fit(x)
+    k, d = 4, 3
+    c = gm.covariances_
+    if covariance_type == "tied":
+        full = np.broadcast_to(c, (k, d, d))
+    elif covariance_type == "diag":
+        full = np.stack([np.diag(v) for v in c])
+    else:
+        full = np.stack([np.eye(d) * v for v in c])
+    queries = np.array([[0.1], [0.5], [0.9]])
+    means, covariances = helplab.GMR(gm).predict(queries, in_dims=[0])
+    for q, mean in zip(queries[:, 0], means):
+        s_ii = full[:, 0, 0]
+        h = gm.weights_ * np.exp(-0.5 * (q - gm.means_[:, 0]) ** 2 / s_ii) / np.sqrt(2 * np.pi * s_ii)
+        h /= h.sum()
+        gains = full[:, 1:, 0] / s_ii[:, None]
+        conditional = gm.means_[:, 1:] + gains * (q - gm.means_[:, :1])
+        np.testing.assert_allclose(mean, h @ conditional, rtol=1e-9, atol=1e-12)
+    assert covariances.shape == (3, 2, 2) and np.all(np.linalg.eigvalsh(covariances) > 0)
+    # A pickled (JSON) copy keeps the type and every value.
+    again = pickle.loads(pickle.dumps(gm))
+    assert again.covariance_type == covariance_type
+    np.testing.assert_array_equal(again.covariances_, gm.covariances_)
+    np.testing.assert_array_equal(again.score_samples(x), gm.score_samples(x))
 
 
 def test_scikit_learn_names_and_shapes():
@@ -258,3 +347,95 @@ def test_gmr_far_from_every_component_raises_instead_of_returning_nan():
     gmr.predict(np.array([[0.5]]), [0])
     with pytest.raises(ValueError, match="too far from every component"):
         gmr.predict(np.array([[0.5], [1e300]]), [0])
+
+
+@pytest.mark.parametrize("covariance_type", ["full", "tied", "diag", "spherical"])
+def test_fitted_attributes_are_writable_and_predictions_follow(covariance_type):
+    # Set weights_, means_ and covariances_ as scikit-learn users do: precisions_ and
+    # precisions_cholesky_ are recomputed, and score_samples, predict_proba and predict equal
+    # scikit-learn's on the same parameters (whose predictions read precisions_cholesky_).
+    sklearn_mixture = pytest.importorskip("sklearn.mixture")
+    x = blobs(n=600, seed=9)
+    gm = helplab.GaussianMixture(3, covariance_type=covariance_type, random_state=0).fit(x)
+    before = gm.score_samples(x)
+    weights = np.array([0.5, 0.3, 0.2])
+    means = gm.means_ + 0.5
+    covariances = gm.covariances_ * 1.5
+    gm.weights_ = weights
+    gm.means_ = means
+    gm.covariances_ = covariances
+    np.testing.assert_array_equal(gm.weights_, weights)
+    np.testing.assert_array_equal(gm.means_, means)
+    np.testing.assert_array_equal(gm.covariances_, covariances)
+    if covariance_type in ("full", "tied"):
+        np.testing.assert_allclose(gm.precisions_, np.linalg.inv(covariances), rtol=1e-10, atol=1e-12)
+        p = gm.precisions_cholesky_
+        np.testing.assert_allclose(p @ np.swapaxes(p, -1, -2), gm.precisions_, rtol=1e-10, atol=1e-12)
+    else:
+        np.testing.assert_allclose(gm.precisions_, 1 / covariances, rtol=1e-12)
+        np.testing.assert_allclose(gm.precisions_cholesky_, 1 / np.sqrt(covariances), rtol=1e-12)
+    assert not np.allclose(gm.score_samples(x), before)
+    theirs = sklearn_mixture.GaussianMixture(3, covariance_type=covariance_type)
+    theirs.weights_, theirs.means_, theirs.covariances_ = weights, means, covariances
+    theirs.precisions_cholesky_ = gm.precisions_cholesky_
+    np.testing.assert_allclose(gm.score_samples(x), theirs.score_samples(x), rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(gm.predict_proba(x), theirs.predict_proba(x), atol=1e-10)
+    np.testing.assert_array_equal(gm.predict(x), theirs.predict(x))
+    # Draws follow the new means; a pickled copy keeps what was set.
+    samples, labels = gm.sample(3000)
+    for c in range(3):
+        np.testing.assert_allclose(samples[labels == c].mean(axis=0), means[c], atol=0.25)
+    copy = pickle.loads(pickle.dumps(gm))
+    np.testing.assert_array_equal(copy.covariances_, covariances)
+    np.testing.assert_array_equal(copy.score_samples(x), gm.score_samples(x))
+
+
+@pytest.mark.parametrize("covariance_type", ["full", "tied", "diag", "spherical"])
+def test_setting_a_precision_recomputes_the_covariances(covariance_type):
+    x = blobs(n=600, seed=10)
+    gm = helplab.GaussianMixture(3, covariance_type=covariance_type, random_state=0).fit(x)
+    other = helplab.GaussianMixture(3, covariance_type=covariance_type, random_state=1).fit(x + 1.0)
+    gm.precisions_cholesky_ = other.precisions_cholesky_
+    np.testing.assert_allclose(gm.covariances_, other.covariances_, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(gm.precisions_, other.precisions_, rtol=1e-10, atol=1e-12)
+    fitted = helplab.GaussianMixture(3, covariance_type=covariance_type, random_state=0).fit(x)
+    gm.precisions_ = fitted.precisions_
+    np.testing.assert_allclose(gm.covariances_, fitted.covariances_, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(gm.score_samples(x), fitted.score_samples(x), rtol=1e-10)
+
+
+def test_writable_attributes_are_checked():
+    x = blobs(n=300, seed=11)
+    with pytest.raises(AttributeError, match="not fitted"):
+        helplab.GaussianMixture(2).means_ = np.zeros((2, 3))
+    gm = helplab.GaussianMixture(2, random_state=0).fit(x)
+    kept = gm.score_samples(x)
+    with pytest.raises(ValueError, match="sum to 1"):
+        gm.weights_ = [0.5, 0.6]
+    with pytest.raises(ValueError, match="positive"):
+        gm.weights_ = [1.5, -0.5]
+    with pytest.raises(ValueError, match="3 values for a mixture of 2 components"):
+        gm.weights_ = [0.2, 0.3, 0.5]
+    with pytest.raises(ValueError, match=r"shape \(2, 2\)"):
+        gm.means_ = np.zeros((2, 2))
+    with pytest.raises(ValueError, match="not finite"):
+        gm.means_ = np.full((2, 3), np.nan)
+    with pytest.raises(ValueError, match=r"covariances_ has shape \(2, 3\)"):
+        gm.covariances_ = np.ones((2, 3))
+    with pytest.raises(ValueError, match="not symmetric positive definite"):
+        gm.covariances_ = -np.stack([np.eye(3)] * 2)
+    with pytest.raises(ValueError, match="not symmetric positive definite"):
+        gm.covariances_ = np.stack([np.eye(3) + np.triu(np.ones((3, 3)), 1)] * 2)
+    with pytest.raises(ValueError, match="precision 1 is not symmetric positive definite"):
+        gm.precisions_ = np.stack([np.eye(3), np.zeros((3, 3))])
+    diag = helplab.GaussianMixture(2, covariance_type="diag", random_state=0).fit(x)
+    with pytest.raises(ValueError, match="not symmetric positive definite"):
+        diag.covariances_ = np.array([[1.0, 1.0, -1.0], [1.0, 1.0, 1.0]])
+    with pytest.raises(ValueError, match="positive"):
+        diag.precisions_cholesky_ = np.array([[1.0, 0.0, 1.0], [1.0, 1.0, 1.0]])
+    with pytest.raises(ValueError, match=r"shape \(2, 3, 3\): a diag mixture of 2 components and 3 features takes shape \(2, 3\)"):
+        diag.covariances_ = np.stack([np.eye(3)] * 2)
+    with pytest.raises(AttributeError):
+        del gm.means_
+    # A refused value changes nothing.
+    np.testing.assert_array_equal(gm.score_samples(x), kept)

@@ -1,7 +1,8 @@
 """Everything a user keeps or sends to a worker pickles and deep-copies: the mixtures (exactly, by
 help-lfd's JSON records), the domains and environments (by their constructor calls and, for the
-vector environment, the generator's position), and the agents, teachers and instructors before
-their first use; `GridSearchCV(n_jobs=2)` and `joblib.dump`/`load` work."""
+vector environment, the generator's position), the agents (by their constructor calls and the
+journal of every call that changed them), and the teachers and instructors (by their constructor
+calls and what they remember); `GridSearchCV(n_jobs=2)` and `joblib.dump`/`load` work."""
 
 import copy
 import pickle
@@ -82,36 +83,88 @@ def test_domains_and_environments_round_trip():
                 np.testing.assert_array_equal(a, b)
 
 
-def test_agents_teachers_and_instructors_round_trip_before_use_and_refuse_after():
-    taxi, highway = helplab.Domain("taxi"), helplab.Domain("highway")
-    made = [
+def agents(taxi):
+    return [
         helplab.QLearning(taxi, alpha=0.2, seed=4),
-        helplab.QLearning(10, 3),
         helplab.RMax(taxi, m=3),
         helplab.FactoredRMax(taxi),
         helplab.DoormaxAgent(taxi),
         helplab.MBPAgent(taxi, default_reward=-1.0, conditions="thesis"),
     ]
-    for agent in made:
+
+
+def test_agents_round_trip_before_use():
+    taxi = helplab.Domain("taxi")
+    for agent in [*agents(taxi), helplab.QLearning(10, 3)]:
         copies = round_trips(agent)
         assert {type(other) for other in copies} == {type(agent)}
         # Each copy acts as the original: the same seeded generator.
         acts = [[other.act(s % agent.n_states) for s in range(40)] for other in [*copies, agent]]
         assert all(a == acts[-1] for a in acts)
-        with pytest.raises(TypeError, match="has been used"):
-            pickle.dumps(agent)
-    teacher = helplab.SimulatedTeacher(taxi, horizon=40)
-    instructor = helplab.Instructor(highway, "directive", attention=0.5)
-    for other in round_trips(teacher):
-        agent = helplab.MBPAgent(taxi)
-        assert helplab.run_apprenticeship(taxi, agent, other, max_agent_steps=300)["traces"] > 0
-    for other in round_trips(instructor):
-        assert helplab.run_instruction(highway, "q-learning", other, max_steps=300)["interactions"] > 0
-    helplab.run_apprenticeship(taxi, helplab.MBPAgent(taxi), teacher, max_agent_steps=100)
-    helplab.run_instruction(highway, "q-learning", instructor, max_steps=100)
-    for used in [teacher, instructor]:
-        with pytest.raises(TypeError, match="has been used"):
-            copy.deepcopy(used)
+
+
+def test_a_used_agent_round_trips_to_the_same_learner_that_carries_on_as_the_original():
+    taxi = helplab.Domain("taxi")
+    for agent in agents(taxi):
+        # Learned from a run with a teacher, and from calls made by hand.
+        helplab.run_apprenticeship(taxi, agent, helplab.SimulatedTeacher(taxi), max_agent_steps=400, seed=1)
+        for s in range(0, 500, 37):
+            a = agent.act(s)
+            agent.observe(s, a, -1.0, (s + 100) % 500)
+        agent.end_episode()
+        before = agent.greedy_policy()
+        copies = round_trips(agent)
+        fresh = type(agent)(taxi)
+        assert not np.array_equal(fresh.greedy_policy(), before), f"{type(agent).__name__} learned nothing"
+        for other in copies:
+            assert type(other) is type(agent)
+            np.testing.assert_array_equal(other.greedy_policy(), before)
+        # The copies and the original go on alike: the same actions, then the same run.
+        acts = [[other.act(s) for s in range(0, 500, 7)] for other in [*copies, agent]]
+        assert all(a == acts[-1] for a in acts)
+        runs = [
+            helplab.run_apprenticeship(taxi, other, helplab.SimulatedTeacher(taxi), max_agent_steps=300, seed=2)
+            for other in [*copies, agent]
+        ]
+        assert all(r == runs[-1] for r in runs), type(agent).__name__
+        np.testing.assert_array_equal(copies[0].greedy_policy(), agent.greedy_policy())
+
+
+def test_a_corrupt_agent_pickle_is_refused():
+    taxi = helplab.Domain("taxi")
+    agent = helplab.QLearning(taxi)
+    agent.observe(3, 1, -1.0, 4)
+    recipe, args, (journal, rng_state) = agent.__reduce__()
+    with pytest.raises(ValueError, match="ends inside a call"):
+        recipe(*args).__setstate__((journal[:-2], rng_state))
+    with pytest.raises(ValueError, match="state 3 at byte 1 is out of range .valid: 0 to 1"):
+        helplab.QLearning(2, 6).__setstate__((journal, rng_state))
+    used = recipe(*args)
+    used.observe(0, 0, 0.0, 1)
+    with pytest.raises(ValueError, match="new agent"):
+        used.__setstate__((journal, rng_state))
+
+
+def test_used_teachers_and_instructors_round_trip_with_what_they_remember():
+    taxi, highway = helplab.Domain("taxi"), helplab.Domain("highway")
+    # Until two successes in a row: after a long run it gives no more traces, a new one does.
+    teacher = helplab.SimulatedTeacher(taxi, horizon=40, traces="until-two-successes")
+    helplab.run_apprenticeship(taxi, helplab.MBPAgent(taxi), teacher, max_agent_steps=3000, seed=1)
+    after = [
+        helplab.run_apprenticeship(taxi, helplab.MBPAgent(taxi), other, max_agent_steps=300, seed=2)["traces"]
+        for other in [*round_trips(teacher), teacher, helplab.SimulatedTeacher(taxi, horizon=40, traces="until-two-successes")]
+    ]
+    assert after[:4] == [0, 0, 0, 0] and after[4] > 0, after
+    # A tired instructor: its errors grow with the interactions it has given.
+    instructor = helplab.Instructor(highway, "directive", fatigue=0.01, max_error=0.9)
+    helplab.run_instruction(highway, "q-learning", instructor, max_steps=2000, seed=1)
+    runs = [
+        helplab.run_instruction(highway, "q-learning", other, max_steps=500, seed=3)
+        for other in [*round_trips(instructor), instructor]
+    ]
+    assert all(r == runs[-1] for r in runs)
+    fresh = helplab.run_instruction(highway, "q-learning", helplab.Instructor(highway, "directive", fatigue=0.01, max_error=0.9), max_steps=500, seed=3)
+    assert fresh != runs[-1], "what the instructor remembers changes nothing"
 
 
 def test_grid_search_with_two_workers_and_joblib(tmp_path):

@@ -245,3 +245,41 @@ def test_the_readmes_teacher_example_shows_learning(capsys):
     steps, traces = capsys.readouterr().out.split()[:2]
     assert steps != "None" and int(steps) <= 5000 and int(traces) >= 1
     assert f"{steps} {traces}: optimal after {steps} steps and {traces} traces" in example
+
+
+def probe(agent, n_states, n_actions):
+    """What an agent does and prefers after a fixed stream of steps: sensitive to its learning
+    rate, exploration, initial values and the visits it waits for."""
+    acts = []
+    for i in range(60):
+        s, a = i % n_states, (i * 7) % n_actions
+        acts.append(agent.act(s))
+        agent.observe(s, a, float((i * 13) % 5) - 2.0, (s + 1) % n_states, terminated=i % 9 == 8)
+    return acts, agent.greedy_policy().tolist()
+
+
+def test_the_shown_defaults_are_the_defaults_used():
+    import inspect
+
+    taxi = helplab.Domain("taxi")
+    cases = [
+        (lambda **kw: helplab.QLearning(4, 3, seed=1, **kw), ["alpha", "epsilon", "q_init"], (4, 3)),
+        (lambda **kw: helplab.RMax(4, 3, rmax=2.0, seed=1, **kw), ["m"], (4, 3)),
+        (lambda **kw: helplab.FactoredRMax(taxi, seed=1, **kw), ["m"], (500, 6)),
+        (lambda **kw: helplab.DoormaxAgent(taxi, seed=1, **kw), ["k"], (500, 6)),
+    ]
+    classes = [helplab.QLearning, helplab.RMax, helplab.FactoredRMax, helplab.DoormaxAgent]
+    for cls, (make, names, sizes) in zip(classes, cases):
+        shown = inspect.signature(cls).parameters
+        defaults = {name: shown[name].default for name in names}
+        assert all(type(v) in (int, float) for v in defaults.values()), f"{cls.__name__} shows {defaults}"
+        assert probe(make(), *sizes) == probe(make(**defaults), *sizes), f"{cls.__name__}: {defaults} are not its defaults"
+    # The probe tells those values from others, so the comparison above could fail.
+    q = lambda **kw: probe(helplab.QLearning(4, 3, seed=1, **kw), 4, 3)
+    for changed in [{"alpha": 0.5}, {"epsilon": 0.5}, {"q_init": 3.0}]:
+        assert q(**changed) != q(), changed
+    r = lambda **kw: probe(helplab.RMax(4, 3, rmax=2.0, seed=1, **kw), 4, 3)
+    assert r(m=3) != r()
+    assert str(inspect.signature(helplab.QLearning)) == (
+        "(env, n_actions=None, *, gamma=None, alpha=0.1, epsilon=0.1, q_init=0.0, seed=0)"
+    )

@@ -119,8 +119,10 @@ def test_another_thread_using_a_busy_agent_teacher_or_instructor_gets_a_runtime_
         "helplab.run_apprenticeship(taxi, helplab.QLearning(taxi), None, max_agent_steps=10**9, max_episodes=10**9)",
         "helplab.run_apprenticeship(taxi, helplab.QLearning(taxi), Teacher(), max_agent_steps=10**9, max_episodes=10**9)",
         "helplab.run_instruction(helplab.Domain('highway'), 'q-learning', None, max_steps=10**9)",
+        # 1000 states, 2 actions, 80 outcomes each: 100,000 sweeps (gamma needs ~1e9) take 20 s.
+        "helplab.solve(slow_mdp(), gamma=0.999999999)",
     ],
-    ids=["apprenticeship", "python-teacher", "instruction"],
+    ids=["apprenticeship", "python-teacher", "instruction", "solve"],
 )
 def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt(run):
     out = run_child(
@@ -132,6 +134,15 @@ def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt(run):
         class Teacher:
             def review(self, episode):
                 return None
+
+        def slow_mdp():
+            import numpy as np
+            rng = np.random.default_rng(0)
+            p = np.zeros((1000, 2, 1000))
+            for s in range(1000):
+                for a in range(2):
+                    p[s, a, rng.choice(1000, 80, replace=False)] = 1 / 80
+            return helplab.Domain.from_arrays(p, rng.normal(size=(1000, 2)))
 
         threading.Timer(0.5, _thread.interrupt_main).start()
         start = time.monotonic()
@@ -145,6 +156,58 @@ def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt(run):
     )
     assert out.startswith("interrupted after")
     assert float(out.split()[-1]) < 10
+
+
+FIT = """
+x = rng.normal(size=(20000, 3))
+run = lambda: helplab.GaussianMixture(8, n_init=1000, tol=0.0, max_iter=10**6, random_state=0).fit(x)
+"""
+
+# 1000 components queried at a million times: about a minute uninterrupted.
+GMR = """
+gm = helplab.GaussianMixture(1000, init_params="random_from_data", max_iter=1, reg_covar=1e-2, random_state=0)
+gm.fit(rng.normal(size=(5000, 3)))
+t = rng.normal(size=(10**6, 1))
+run = lambda: helplab.GMR(gm).predict(t, [0])
+"""
+
+# 300 noisy demonstrations with K chosen by leave-one-demonstration-out likelihood: minutes.
+LEARN = """
+rows = ["demo,t,x,y,goal_x,goal_y"]
+for demo in range(300):
+    gx, gy = rng.normal(10, 1), rng.normal(5, 1)
+    for i in range(40):
+        s = i / 39
+        rows.append(f"d{demo},{s},{gx * s + rng.normal(0, 0.3)},{gy * s + rng.normal(0, 0.3)},{gx},{gy}")
+text = "\\n".join(rows) + "\\n"
+run = lambda: helplab.TaskModel.learn(text, components="auto", alignment="resample")
+"""
+
+
+@pytest.mark.parametrize("setup", [FIT, GMR, LEARN], ids=["gaussian-mixture-fit", "gmr-predict", "task-model-learn"])
+def test_ctrl_c_stops_a_long_fit_with_keyboard_interrupt(setup):
+    # Each runs for a minute or more uninterrupted; Ctrl-C half a second in must stop it at
+    # once (EM iterations, restarts, GMR rows and learning's fits look for signals).
+    out = run_child(
+        """
+        import _thread, textwrap, threading, time, warnings
+        import numpy as np
+        import helplab
+        warnings.simplefilter("ignore")
+        rng = np.random.default_rng(0)
+        exec(textwrap.dedent(SETUP))
+        threading.Timer(0.5, _thread.interrupt_main).start()
+        start = time.monotonic()
+        try:
+            run()
+            print("finished")
+        except KeyboardInterrupt:
+            print("interrupted after", round(time.monotonic() - start, 1))
+        """.replace("SETUP", repr(setup)),
+        timeout=60,
+    )
+    assert out.startswith("interrupted after"), out
+    assert float(out.split()[-1]) < 5
 
 
 def test_every_public_method_from_two_threads_at_once_never_panics():
@@ -170,6 +233,9 @@ def test_every_public_method_from_two_threads_at_once_never_panics():
             lambda: gm.score(x), lambda: gm.bic(x), lambda: gm.aic(x), lambda: gm.sample(100),
             lambda: gm.fit_predict(x), lambda: gm.means_, lambda: gm.weights_, lambda: gm.covariances_,
             lambda: gm.precisions_, lambda: gm.converged_, lambda: gm.n_iter_, lambda: gm.lower_bound_,
+            lambda: gm.precisions_cholesky_, lambda: setattr(gm, "means_", gm.means_),
+            lambda: setattr(gm, "weights_", gm.weights_), lambda: setattr(gm, "covariances_", gm.covariances_),
+            lambda: setattr(gm, "precisions_cholesky_", gm.precisions_cholesky_),
             lambda: gm.get_params(), lambda: gm.set_params(tol=1e-3), lambda: repr(gm), lambda: gm.to_json(),
             lambda: setattr(gm, "max_iter", 100),
             lambda: gmr.predict(x[:50, :1], [0]),
@@ -180,7 +246,9 @@ def test_every_public_method_from_two_threads_at_once_never_panics():
             lambda: helplab.run_instruction(highway, "q-learning", instructor, max_steps=300),
             lambda: helplab.solve(taxi), lambda: taxi.gym_P(), lambda: taxi.to_arrays(), lambda: taxi.step(0, 1),
             lambda: taxi.render(0), lambda: taxi.action_mask(0), lambda: taxi.start_distribution(),
+            lambda: taxi.layout(), lambda: taxi.state_parts(0),
             lambda: stepper.step(np.zeros(64, dtype=np.int64)), lambda: stepper.reset(1),
+            lambda: stepper.action_masks(),
         ]
         failures = []
 
@@ -245,3 +313,10 @@ def test_a_teacher_or_instructor_made_for_another_domain_is_refused():
     # The same domain built twice is the same domain.
     helplab.run_apprenticeship(taxi, helplab.MBPAgent(taxi), helplab.SimulatedTeacher(helplab.Domain("taxi")),
                                max_agent_steps=200)
+
+
+def test_every_test_has_a_time_limit(request):
+    # pytest-timeout is loaded and pyproject.toml gives each test a limit, so a hang fails its
+    # test instead of stopping the suite.
+    assert request.config.pluginmanager.hasplugin("timeout")
+    assert float(request.config.getini("timeout")) == 300

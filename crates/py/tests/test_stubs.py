@@ -34,6 +34,19 @@ def runtime_parameters(obj):
     return [n for n in names if n != "self"]
 
 
+def stub_defaults(node):
+    """The stub's default of each parameter that has one, as a Python value."""
+    args = node.args
+    positional = [*args.posonlyargs, *args.args]
+    pairs = list(zip(positional[len(positional) - len(args.defaults):], args.defaults))
+    pairs += [(a, d) for a, d in zip(args.kwonlyargs, args.kw_defaults) if d is not None]
+    return {a.arg: ast.literal_eval(d) for a, d in pairs}
+
+
+def runtime_defaults(obj):
+    return {p.name: p.default for p in inspect.signature(obj).parameters.values() if p.default is not p.empty}
+
+
 def public(name):
     return not name.startswith("__") or name in {"__reduce__", "__getstate__", "__setstate__", "__sklearn_is_fitted__"}
 
@@ -57,6 +70,9 @@ def test_the_stubs_name_every_public_function_class_and_method_with_its_paramete
             fields = {n.target.id for n in classes[name].body if isinstance(n, ast.AnnAssign)}
             if obj.__text_signature__ is not None:
                 assert parameters(body["__init__"]) == runtime_parameters(obj), name
+                # The defaults shown at runtime (help() and inspect) and in the stubs agree, and no
+                # default is left unrendered.
+                assert stub_defaults(body["__init__"]) == runtime_defaults(obj), name
             for member, value in vars(obj).items():
                 if not public(member):
                     continue
@@ -66,6 +82,7 @@ def test_the_stubs_name_every_public_function_class_and_method_with_its_paramete
         else:
             assert name in functions, f"function {name} is missing from _core.pyi"
             assert parameters(functions[name]) == runtime_parameters(obj), name
+            assert stub_defaults(functions[name]) == runtime_defaults(obj), name
     # Nothing in the stubs that the module lacks.
     for name in [*functions, *classes]:
         assert hasattr(_core, name), f"_core.pyi names {name}, which helplab._core does not have"

@@ -548,9 +548,19 @@ impl ValidDoormaxParams {
 pub struct DoormaxParams(ValidDoormaxParams);
 
 impl DoormaxParams {
+    /// The default bound on hypotheses per (action, attribute, effect type).
+    pub const DEFAULT_K: usize = 3;
+
     /// Parameters with discount `gamma` and reward bound `rmax`.
     pub fn new(gamma: f64, rmax: f64) -> Self {
-        Self(ValidDoormaxParams { gamma, rmax, k: 3, reward_m: 1, generalize_rewards: false, tolerance: 1e-6 })
+        Self(ValidDoormaxParams {
+            gamma,
+            rmax,
+            k: Self::DEFAULT_K,
+            reward_m: 1,
+            generalize_rewards: false,
+            tolerance: 1e-6,
+        })
     }
 
     /// Sets the bound on hypotheses (>= 1; default 3).

@@ -20,7 +20,7 @@ pub enum RlError {
         expected: &'static str,
     },
     /// A state index outside `0..n_states`.
-    #[error("state {state} is out of range: the learner was built for {n_states} states (indices 0..{n_states}); build it with the environment's n_states")]
+    #[error("state {state} is out of range: the learner was built for {n_states} states (valid states are 0 to {}); build it with the environment's n_states", .n_states.saturating_sub(1))]
     StateOutOfRange {
         /// The offending index.
         state: usize,
@@ -28,7 +28,7 @@ pub enum RlError {
         n_states: usize,
     },
     /// An action index outside `0..n_actions`.
-    #[error("action {action} is out of range: the learner was built for {n_actions} actions (indices 0..{n_actions}); build it with the environment's n_actions")]
+    #[error("action {action} is out of range: the learner was built for {n_actions} actions (valid actions are 0 to {}); build it with the environment's n_actions", .n_actions.saturating_sub(1))]
     ActionOutOfRange {
         /// The offending index.
         action: usize,

@@ -258,9 +258,12 @@ pub struct ValidFactoredRmaxParams {
 pub struct FactoredRmaxParams(ValidFactoredRmaxParams);
 
 impl FactoredRmaxParams {
+    /// The default samples after which an entry is known.
+    pub const DEFAULT_M: usize = 1;
+
     /// Parameters with discount `gamma` and reward bound `rmax`.
     pub fn new(gamma: f64, rmax: f64) -> Self {
-        Self(ValidFactoredRmaxParams { gamma, rmax, m: 1, tolerance: 1e-6 })
+        Self(ValidFactoredRmaxParams { gamma, rmax, m: Self::DEFAULT_M, tolerance: 1e-6 })
     }
 
     /// Sets the samples after which an entry is known (>= 1; default 1).

@@ -99,17 +99,24 @@ impl ValidQLearningParams {
 pub struct QLearningParams(ValidQLearningParams);
 
 impl QLearningParams {
+    /// The default learning rate.
+    pub const DEFAULT_ALPHA: f64 = 0.1;
+    /// The default exploration rate.
+    pub const DEFAULT_EPSILON: f64 = 0.1;
+    /// The default initial Q-value.
+    pub const DEFAULT_Q_INIT: f64 = 0.0;
+
     /// Parameters for `n_states` x `n_actions` with discount `gamma`, the rest at their defaults.
     pub fn new(n_states: usize, n_actions: usize, gamma: f64) -> Self {
         Self(ValidQLearningParams {
             n_states,
             n_actions,
             gamma,
-            alpha: 0.1,
+            alpha: Self::DEFAULT_ALPHA,
             alpha_power: 0.0,
-            epsilon: 0.1,
+            epsilon: Self::DEFAULT_EPSILON,
             epsilon_decay: 1.0,
-            q_init: 0.0,
+            q_init: Self::DEFAULT_Q_INIT,
         })
     }
 
@@ -442,6 +449,11 @@ mod tests {
         assert_eq!(q.update(2, 0, 0.0, 0, false).unwrap_err(), RlError::StateOutOfRange { state: 2, n_states: 2 });
         assert_eq!(q.update(0, 0, 0.0, 5, false).unwrap_err(), RlError::StateOutOfRange { state: 5, n_states: 2 });
         assert_eq!(q.update(0, 2, 0.0, 0, false).unwrap_err(), RlError::ActionOutOfRange { action: 2, n_actions: 2 });
+        // The valid range is named by its last index, never as a half-open range read as inclusive.
+        let message = q.update(2, 0, 0.0, 0, false).unwrap_err().to_string();
+        assert!(message.contains("built for 2 states (valid states are 0 to 1)"), "{message}");
+        let message = q.update(0, 2, 0.0, 0, false).unwrap_err().to_string();
+        assert!(message.contains("built for 2 actions (valid actions are 0 to 1)"), "{message}");
         assert!(matches!(q.update(0, 0, f64::NAN, 0, false).unwrap_err(), RlError::NonFiniteReward { .. }));
         assert!(q.q_table().iter().all(|&v| v == 0.0));
         assert_eq!(q.n_updates(), 0);

@@ -63,9 +63,12 @@ impl ValidRMaxParams {
 pub struct RMaxParams(ValidRMaxParams);
 
 impl RMaxParams {
+    /// The default visits after which a pair is known.
+    pub const DEFAULT_M: usize = 1;
+
     /// Parameters for `n_states` x `n_actions` with discount `gamma` and reward bound `rmax`.
     pub fn new(n_states: usize, n_actions: usize, gamma: f64, rmax: f64) -> Self {
-        Self(ValidRMaxParams { n_states, n_actions, gamma, rmax, m: 1, tolerance: 1e-6 })
+        Self(ValidRMaxParams { n_states, n_actions, gamma, rmax, m: Self::DEFAULT_M, tolerance: 1e-6 })
     }
 
     /// Sets the visits after which a pair is known (>= 1; default 1).

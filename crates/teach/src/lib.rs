@@ -11,9 +11,9 @@ pub mod teacher;
 
 pub use instructor::{
     AssociativeInstructor, AssociativeParams, DirectiveInstructor, DirectiveParams, HumanLike, InstructorError,
-    MotivationalInstructor, MotivationalParams, OptimalQ, Timing,
+    InstructorMemory, MotivationalInstructor, MotivationalParams, OptimalQ, SimulatedInstructor, Timing,
 };
 pub use teacher::{
-    evaluate_mixed_policy, EvaluationLimits, PolicyTeacher, SimulatedTeacher, TeacherConfig, TeacherError, TraceRule,
-    TraceWhen,
+    evaluate_mixed_policy, EvaluationLimits, PolicyTeacher, SimulatedTeacher, TeacherConfig, TeacherError,
+    TeacherMemory, TraceRule, TraceWhen,
 };

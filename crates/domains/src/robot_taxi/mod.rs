@@ -158,7 +158,7 @@ pub enum RobotTaxiError {
         expected: &'static str,
     },
     /// A state index outside `0..6000`.
-    #[error("state {state} is out of range: the robot taxi has {N_STATES} states (indices 0..{N_STATES})")]
+    #[error("state {state} is out of range: the robot taxi has {N_STATES} states; valid states are 0 to {}", N_STATES - 1)]
     StateOutOfRange {
         /// The index given.
         state: usize,

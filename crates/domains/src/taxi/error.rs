@@ -87,7 +87,7 @@ pub enum TaxiError {
         max: usize,
     },
     /// A state index is outside `0..n_states`.
-    #[error("state {state} is out of range: this taxi has {n_states} states (indices 0..{n_states})")]
+    #[error("state {state} is out of range: this taxi has {n_states} states; valid states are 0 to {}", .n_states.saturating_sub(1))]
     StateOutOfRange {
         /// The offending index.
         state: usize,

@@ -91,6 +91,8 @@ pub struct GmmFitOptions {
     pub restarts: usize,
     /// Added to every covariance's diagonal.
     pub reg_covar: f64,
+    /// The covariances' structure.
+    pub covariance_type: help_lfd::CovarianceType,
     /// Seed of the k-means++ initialisation.
     pub seed: u64,
 }
@@ -149,7 +151,8 @@ pub fn gmm_fit(data: &Path, options: &GmmFitOptions, out: Option<&Path>, as_json
     .max_iter(options.max_iter)
     .tol(options.tol)
     .reg_covar(options.reg_covar)
-    .n_init(options.restarts);
+    .n_init(options.restarts)
+    .covariance_type(options.covariance_type);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(options.seed);
     let (model, scores) = match options.k {
         ComponentChoice::Fixed(_) => {
@@ -173,8 +176,9 @@ pub fn gmm_fit(data: &Path, options: &GmmFitOptions, out: Option<&Path>, as_json
         println!("{}", serde_json::to_string(&record)?);
     } else {
         println!(
-            "{} components on {} samples x {} dimensions: mean log-likelihood {:.6}, BIC {:.3}, {} iterations{}",
+            "{} components ({} covariances) on {} samples x {} dimensions: mean log-likelihood {:.6}, BIC {:.3}, {} iterations{}",
             record.weights.len(),
+            record.covariance_type,
             samples.n_samples(),
             samples.n_dims(),
             record.log_likelihood.unwrap_or(f64::NAN),
@@ -211,13 +215,14 @@ pub fn lfd_learn(
     components: Option<ComponentChoice>,
     alignment: Option<AlignmentChoice>,
     key_points: bool,
+    isotropic_prior: bool,
     model: ModelChoice,
 ) -> anyhow::Result<()> {
     let demos = read_demonstrations(demos_path)?;
     // Demonstrations that give objects' orientations (`<object>_angle` columns) learn frames
     // that turn with the objects; without, the thesis's translation-only frames.
     let frame_kind = if demos.has_angles() { FrameKind::Oriented } else { FrameKind::Translation };
-    let mut params = LearnParams { key_points, frame_kind, model: model.0, ..LearnParams::default() };
+    let mut params = LearnParams { key_points, isotropic_prior, frame_kind, model: model.0, ..LearnParams::default() };
     let n_points = params.alignment.n_points();
     match components {
         Some(ComponentChoice::Fixed(k)) => params.components = Components::Fixed(k),
@@ -530,7 +535,7 @@ mod tests {
         let (csv, model, path) = (dir.path().join("d.csv"), dir.path().join("m.json"), dir.path().join("p.csv"));
         std::fs::write(&csv, demos.to_csv_string()).unwrap();
         assert!(demos.to_csv_string().starts_with("demo,t,x,y,start_x,start_y,start_angle,dock_x,dock_y,dock_angle\n"));
-        lfd_learn(&csv, &model, Some(ComponentChoice::Fixed(5)), None, false, ModelChoice::default()).unwrap();
+        lfd_learn(&csv, &model, Some(ComponentChoice::Fixed(5)), None, false, false, ModelChoice::default()).unwrap();
         let text = std::fs::read_to_string(&model).unwrap();
         assert_eq!(TaskModel::from_json(&text).unwrap().frame_kind(), FrameKind::Oriented);
         let objects = ["start=20,20".to_string(), "dock=50,50@1.25".to_string()];

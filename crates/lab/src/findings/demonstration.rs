@@ -233,22 +233,33 @@ pub fn claims() -> Vec<Claim> {
             at("mouse-task", "3 demonstrations, TP-GMM K=4", "model_parameters"),
         ]),
     );
+    // Both oriented arms succeed on (nearly) every placement at every angle, so a row on the
+    // success rate could not hold whatever the models did (the notes say so, and it is shown
+    // beside); the gate error is not at a ceiling and can go either way.
     claims.push(
         Claim::new(
             Chapter::Demonstration,
             "our comparison (issue 22): pbdlib's TP-GMM, Calinon 2016",
-            "With about the same number of parameters (K = 5: 94 against 98), the joint TP-GMM on oriented frames succeeds more often than the per-frame oriented model at its worst rotation of the dock",
-            Test::Between {
-                left: rotated(JOINT, "success_rate_worst_angle"),
-                cmp: Cmp::Greater,
-                right: rotated(ORIENTED, "success_rate_worst_angle"),
-            },
+            "With about the same number of parameters (K = 5: 94 against 98), the joint TP-GMM on oriented frames passes closer to the gate than the per-frame oriented model at every rotation of the dock tried, 0 to 180 degrees",
+            Test::All(
+                [
+                    "gate_distance_mean_at_000deg",
+                    "gate_distance_mean_at_030deg",
+                    "gate_distance_mean_at_060deg",
+                    "gate_distance_mean_at_090deg",
+                    "gate_distance_mean_at_135deg",
+                    "gate_distance_mean_at_180deg",
+                ]
+                .into_iter()
+                .map(|m| Test::Between { left: rotated(JOINT, m), cmp: Cmp::Less, right: rotated(ORIENTED, m) })
+                .collect(),
+            ),
         )
         .with_beside(vec![
             rotated(JOINT, "model_parameters"),
             rotated(ORIENTED, "model_parameters"),
-            rotated(JOINT, "gate_distance_mean_at_090deg"),
-            rotated(ORIENTED, "gate_distance_mean_at_090deg"),
+            rotated(JOINT, "success_rate_worst_angle"),
+            rotated(ORIENTED, "success_rate_worst_angle"),
         ]),
     );
     claims

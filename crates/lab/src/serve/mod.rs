@@ -335,8 +335,10 @@ impl App {
         let study_id = store.upsert_study(&options.study.name, &definition)?;
         let mut conditions = Vec::new();
         for c in &options.study.conditions {
-            let id = store.upsert_condition(study_id, &c.name, &serde_json::to_string(&c.config)?)?;
-            conditions.push(ConditionEntry { id, name: c.name.clone(), config: c.config.clone() });
+            // Each session is stored with every choice written out, so it replays as it ran.
+            let config = c.config.clone().pinned();
+            let id = store.upsert_condition(study_id, &c.name, &serde_json::to_string(&config)?)?;
+            conditions.push(ConditionEntry { id, name: c.name.clone(), config });
         }
         let token = match (&options.researcher_token, store.setting(RESEARCHER_TOKEN_KEY)?) {
             (Some(given), _) => Some(given.clone()),

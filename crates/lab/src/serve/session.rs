@@ -249,10 +249,37 @@ pub enum SessionConfig {
         /// study" ends it and the session starts afresh).
         #[serde(default)]
         practice: bool,
+        /// The task model learned from the person's demonstrations. A study file may leave it
+        /// out: the server then writes the current one (`studio`) into every session it opens
+        /// ([`SessionConfig::pinned`]), so a stored session replays with the learner it ran
+        /// with; a stored session without it ran before the choice existed, with `thesis`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        model: Option<DemonstrationModel>,
     },
 }
 
+/// The task model of a demonstration session.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DemonstrationModel {
+    /// help-lfd's defaults (the thesis's model) with frames at the File and the Bin: the
+    /// studio's learner until 2026-12-25, which sessions stored without a model replay with.
+    Thesis,
+    /// Frames at the File, the Bin and the cursor's start, key points and the fusion's
+    /// isotropic prior: what hand-made drags need (see the studio's `LfdLearner`).
+    Studio,
+}
+
 impl SessionConfig {
+    /// The configuration a new session is stored with: every choice a later version could
+    /// make otherwise is written out (the demonstration model).
+    pub fn pinned(mut self) -> Self {
+        if let Self::Demonstration { model: model @ None, .. } = &mut self {
+            *model = Some(DemonstrationModel::Studio);
+        }
+        self
+    }
+
     /// The case study's name.
     pub fn kind(&self) -> &'static str {
         match self {
@@ -502,33 +529,66 @@ impl std::fmt::Debug for LiveSession {
     }
 }
 
-/// help-lfd's task model as the demonstration session's learner.
-struct LfdLearner;
+/// help-lfd's task model as the demonstration session's learner. With
+/// [`DemonstrationModel::Studio`] its frames are the File, the Bin and the cursor's start: each
+/// layout draws all three at random, so the start is as much a reference as the objects (without
+/// its frame the path first heads for where the starts were on average relative to the objects,
+/// up to a few hundred pixels off the canvas). [`DemonstrationModel::Thesis`] has the File and
+/// the Bin only.
+struct LfdLearner(DemonstrationModel);
 
 struct LfdReproducer {
     model: TaskModel,
     params: ReproduceParams,
+    with_start: bool,
+}
+
+/// The positions the studio's task model reads, in its frames' order: the File, the Bin, and the
+/// start when it is a frame.
+fn frame_positions(objects: [[f64; 2]; 2], start: [f64; 2], with_start: bool) -> Vec<f64> {
+    let mut p = vec![objects[0][0], objects[0][1], objects[1][0], objects[1][1]];
+    if with_start {
+        p.extend(start);
+    }
+    p
 }
 
 impl DemonstrationLearner for LfdLearner {
     fn learn(&self, demos: &[RecordedDemonstration], seed: u64) -> Result<Box<dyn Reproducer>, String> {
+        let studio = self.0 == DemonstrationModel::Studio;
         let mut list = Vec::with_capacity(demos.len());
         for (i, d) in demos.iter().enumerate() {
             let n = d.samples.len();
-            let objects =
-                [d.layout.objects[0][0], d.layout.objects[0][1], d.layout.objects[1][0], d.layout.objects[1][1]];
+            let objects = frame_positions(d.layout.objects, d.layout.start, studio);
             list.push(Demonstration {
                 id: format!("demo{}", i + 1),
                 times: (0..n).map(|k| k as f64 * d.sample_dt).collect(),
                 positions: d.samples.iter().flatten().copied().collect(),
-                objects: (0..n).flat_map(|_| objects).collect(),
+                objects: (0..n).flat_map(|_| objects.iter().copied()).collect(),
             });
         }
-        let demos = Demonstrations::new(2, vec!["file".into(), "bin".into()], list).map_err(|e| e.to_string())?;
-        let params = LearnParams { seed, ..LearnParams::default() }.check().map_err(|e| e.to_string())?;
+        let mut names = vec!["file".into(), "bin".into()];
+        if studio {
+            names.push("start".into());
+        }
+        let demos = Demonstrations::new(2, names, list).map_err(|e| e.to_string())?;
+        // Demonstrations drawn by hand (three drags are typical), not the thesis's simulated
+        // person: the fusion's isotropic prior keeps the product of the frames from running
+        // off to where two nearly parallel, spuriously thin ellipses cross (a drag is a
+        // straight line in each frame, and two of three often lie on one line through an
+        // object), and key points meet the File and the Bin every demonstration met, where
+        // K = 3 mixtures of dwell-free drags often fit the drags one by one and none holds
+        // the grasp (help-lfd `LearnParams::isotropic_prior`, `LearnParams::key_points`).
+        let params = match self.0 {
+            DemonstrationModel::Studio => {
+                LearnParams { seed, key_points: true, isotropic_prior: true, ..LearnParams::default() }
+            }
+            DemonstrationModel::Thesis => LearnParams { seed, ..LearnParams::default() },
+        };
+        let params = params.check().map_err(|e| e.to_string())?;
         let model = TaskModel::learn(&demos, &params).map_err(|e| e.to_string())?;
         let params = ReproduceParams::for_model(&model);
-        Ok(Box::new(LfdReproducer { model, params }))
+        Ok(Box::new(LfdReproducer { model, params, with_start: studio }))
     }
 }
 
@@ -539,21 +599,22 @@ impl Reproducer for LfdReproducer {
         objects: &mut dyn FnMut(usize) -> [[f64; 2]; 2],
     ) -> Result<Vec<[f64; 2]>, String> {
         let mut failure = None;
-        let first = objects(0);
+        let with_start = self.with_start;
         let fallback = self
             .model
-            .object_positions_flat(&[first[0][0], first[0][1], first[1][0], first[1][1]])
+            .object_positions_flat(&frame_positions(objects(0), start, with_start))
             .map_err(|e| e.to_string())?;
         let rep = self
             .model
-            .reproduce_with(&self.params, &start, &mut |k| {
-                let o = objects(k);
-                match self.model.object_positions_flat(&[o[0][0], o[0][1], o[1][0], o[1][1]]) {
-                    Ok(p) => p,
-                    Err(e) => {
-                        failure = Some(e.to_string());
-                        fallback.clone()
-                    }
+            .reproduce_with(&self.params, &start, &mut |k| match self.model.object_positions_flat(&frame_positions(
+                objects(k),
+                start,
+                with_start,
+            )) {
+                Ok(p) => p,
+                Err(e) => {
+                    failure = Some(e.to_string());
+                    fallback.clone()
                 }
             })
             .map_err(|e| e.to_string())?;
@@ -692,10 +753,12 @@ impl LiveSession {
                         .map_err(session_error)?,
                 ))
             }
-            SessionConfig::Demonstration { min_demos, max_demos, practice: _ } => {
+            SessionConfig::Demonstration { min_demos, max_demos, practice: _, model } => {
                 let config = DemonstrationConfig { min_demos, max_demos, ..DemonstrationConfig::default() };
+                // A stored session without a model ran with the thesis's (see `DemonstrationModel`).
+                let learner = LfdLearner(model.unwrap_or(DemonstrationModel::Thesis));
                 Machine::Demonstration(Box::new(
-                    DemonstrationSession::new(Box::new(LfdLearner), config, seed).map_err(session_error)?,
+                    DemonstrationSession::new(Box::new(learner), config, seed).map_err(session_error)?,
                 ))
             }
         };
@@ -1492,7 +1555,12 @@ mod tests {
 
     #[test]
     fn a_demonstration_session_learns_with_help_lfd_and_replays_exactly() {
-        let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5, practice: false };
+        let config = SessionConfig::Demonstration {
+            min_demos: 2,
+            max_demos: 5,
+            practice: false,
+            model: Some(DemonstrationModel::Studio),
+        };
         let mut live = LiveSession::build(&config, 4).unwrap();
         let mut list: Vec<String> = Vec::new();
         for _ in 0..3 {
@@ -1527,9 +1595,98 @@ mod tests {
         assert!(view["world"]["reproduction"].as_array().unwrap().len() > 100);
     }
 
+    /// The log of a studio session whose reproduction ran off the canvas (e2e run of the
+    /// demonstration test, three drags in real time on a loaded machine): its seed, and what
+    /// the page sent (the samples, three `end_demo`, `learn`, then the Bin dragged at step 20).
+    const RUN_OFF_SEED: u64 = 4_602_213_624_684_396_280;
+    const RUN_OFF_LOG: &str =
+        include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/three-drags-run-off.jsonl"));
+
+    /// How far a path leaves the `width x height` canvas (0 when it stays on it).
+    fn off_canvas(path: &[Value], width: f64, height: f64) -> f64 {
+        path.iter()
+            .map(|p| {
+                let (x, y) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+                (-x).max(x - width).max(-y).max(y - height).max(0.0)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn three_real_time_drags_reproduce_on_the_canvas_through_the_file_to_the_bin_and_follow_the_moved_bin() {
+        // With the thesis's model as learned (help-lfd's defaults), this session's path ended at
+        // (42, -276), 551 px from the Bin and 277 px above the canvas, missing the File by 118 px,
+        // and moving the Bin 104 px moved the end the other way ((117, -156), -0.33 of the
+        // Bin's displacement): the File and Bin frames at the end were two thin ellipses (4.3 and
+        // 6.8 px across, 137 and 32 px along, at 63 and 80 degrees, centres 390 px apart) and
+        // their product lay where their lines cross. The studio's learner (a start frame, key
+        // points, the isotropic prior) stays on the canvas, meets both and follows the Bin.
+        let config = SessionConfig::Demonstration {
+            min_demos: 2,
+            max_demos: 20,
+            practice: false,
+            model: Some(DemonstrationModel::Studio),
+        };
+        let events: Vec<String> = RUN_OFF_LOG.lines().map(str::to_string).collect();
+        assert_eq!(events.len(), 361);
+        let (learned, moved) = events.split_at(events.len() - 1);
+        let mut live = replay(&serde_json::to_string(&config).unwrap(), RUN_OFF_SEED, learned).unwrap();
+        assert_eq!(live.n_refused, 0);
+        let check = |live: &LiveSession, what: &str| {
+            let view = live.view();
+            let world = &view["world"];
+            let (w, h, reach) = (
+                world["width"].as_f64().unwrap(),
+                world["height"].as_f64().unwrap(),
+                world["reach_radius"].as_f64().unwrap(),
+            );
+            let path = world["reproduction"].as_array().unwrap();
+            let last = view["curve"].as_array().unwrap().last().unwrap().clone();
+            let (file, bin) = (last["file_distance"].as_f64().unwrap(), last["bin_distance"].as_f64().unwrap());
+            let off = off_canvas(path, w, h);
+            assert!(off <= reach, "{what}: the path leaves the canvas by {off:.0} px");
+            assert!(last["success"] == true, "{what}: File missed by {file:.1}, Bin by {bin:.1}");
+            assert!(file < 2.0 && bin < 2.0, "{what}: File missed by {file:.1}, Bin by {bin:.1}");
+            path.last().unwrap().clone()
+        };
+        let end_before = check(&live, "the reproduction");
+        live.apply(&parse_message(&moved[0]).unwrap()).unwrap();
+        assert_eq!(live.metrics()["moves"], 1);
+        let end_after = check(&live, "with the Bin moved");
+        let shift = end_after[0].as_f64().unwrap() - end_before[0].as_f64().unwrap();
+        assert!(shift > 60.0, "the end follows the Bin 72 px to the right: it moved {shift:.1}");
+    }
+
+    #[test]
+    fn a_session_stored_without_a_model_replays_with_the_learner_it_ran_with_and_new_ones_are_pinned() {
+        // The run-off session as the studio stored it before the model was a choice: its config
+        // has no model, and it replays as it ran then, with the thesis's model (the path ended
+        // 277 px above the canvas).
+        let stored = r#"{"study":"demonstration","min_demos":2,"max_demos":20,"practice":false}"#;
+        let events: Vec<String> = RUN_OFF_LOG.lines().map(str::to_string).collect();
+        let live = replay(stored, RUN_OFF_SEED, &events[..events.len() - 1]).unwrap();
+        let view = live.view();
+        let world = &view["world"];
+        let (w, h) = (world["width"].as_f64().unwrap(), world["height"].as_f64().unwrap());
+        let off = off_canvas(world["reproduction"].as_array().unwrap(), w, h);
+        assert!(off > 250.0, "replayed with another learner than it ran with: off the canvas by {off:.0} px");
+        // A study file's condition without a model is stored with the current one written out.
+        let from_file: SessionConfig = serde_json::from_str(stored).unwrap();
+        let pinned = serde_json::to_value(from_file.clone().pinned()).unwrap();
+        assert_eq!(pinned["model"], "studio");
+        assert_eq!(serde_json::to_value(&from_file).unwrap().get("model"), None);
+        let chosen: SessionConfig = serde_json::from_str(&stored.replace('}', r#","model":"thesis"}"#)).unwrap();
+        assert_eq!(serde_json::to_value(chosen.pinned()).unwrap()["model"], "thesis", "a choice is kept");
+    }
+
     #[test]
     fn an_event_of_another_study_is_refused() {
-        let config = SessionConfig::Demonstration { min_demos: 2, max_demos: 5, practice: false };
+        let config = SessionConfig::Demonstration {
+            min_demos: 2,
+            max_demos: 5,
+            practice: false,
+            model: Some(DemonstrationModel::Studio),
+        };
         let mut live = LiveSession::build(&config, 1).unwrap();
         let before = live.fingerprint();
         assert!(live.apply(&WireEvent::Advance { steps: 1, at: None }).unwrap_err().contains("not an input"));

@@ -487,7 +487,7 @@ mod tests {
         assert_eq!(s.consent.as_deref(), Some("ok?"));
         assert_eq!(
             s.conditions[0].config,
-            SessionConfig::Demonstration { min_demos: 2, max_demos: 4, practice: false }
+            SessionConfig::Demonstration { min_demos: 2, max_demos: 4, practice: false, model: None }
         );
     }
 }

@@ -5,7 +5,8 @@ The environments, learners, protocols and mixtures of the HELP workspace, compil
 * ``helplab.envs``: Gymnasium environments (``helplab/Taxi-v4`` and its alias ``helplab/Taxi-v3``,
   ``helplab/Taxi10x10-v0``,
   ``helplab/CombinationLock-v0``, ``helplab/RobotTaxi-v0``, ``helplab/Highway-v0``), registered
-  when ``helplab`` is imported, each with a vectorised form (``gymnasium.make_vec``).
+  when ``helplab`` is imported, each with a vectorised form (``gymnasium.make_vec``) and the
+  render modes ``"ansi"``, ``"rgb_array"`` (``helplab.pictures``) and ``"human"`` (``helplab.window``).
 * Learners: ``QLearning``, ``RMax``, ``FactoredRMax``, ``DoormaxAgent``, ``MBPAgent`` with
   ``act`` and ``observe``; ``solve`` for V* and the optimal policy.
 * Protocols: ``run_apprenticeship`` (thesis Algorithm 1, with a ``SimulatedTeacher`` or any object

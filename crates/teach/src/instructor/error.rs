@@ -18,6 +18,9 @@ pub enum InstructorError {
         /// What is allowed, and what to try.
         expected: &'static str,
     },
+    /// A remembered state this instructor cannot be in (see [`crate::SimulatedInstructor::resume`]).
+    #[error("cannot resume the instructor: {0}")]
+    BadMemory(String),
     /// Solving the true MDP failed.
     #[error("cannot compute Q* of the true MDP: {0}")]
     Mdp(#[from] MdpError),

@@ -277,6 +277,117 @@ impl Person {
     }
 }
 
+/// What a simulated instructor remembers of a run beyond its settings: with it, an instructor
+/// rebuilt from the same settings carries on exactly where the first left off (Python's pickling
+/// of a used `Instructor`). A field an instructor does not have is 0 or `None`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InstructorMemory {
+    /// Interactions given so far (what fatigue and the budget count).
+    pub given: usize,
+    /// Negative examples shown so far (directive).
+    pub negatives_shown: usize,
+    /// Pauses left until a noticed mistake's click stops the world (directive watcher).
+    pub pending: Option<usize>,
+    /// The previous pause's previous transition, what a late instructor judges (motivational).
+    pub before_previous: Option<Transition>,
+}
+
+/// A simulated instructor whose run can be saved and resumed.
+pub trait SimulatedInstructor: Instructor {
+    /// What it remembers now.
+    fn memory(&self) -> InstructorMemory;
+
+    /// Carries on from `memory` (taken from an instructor with the same settings).
+    ///
+    /// # Errors
+    /// [`InstructorError::BadMemory`] for a state this instructor cannot be in: a field it does
+    /// not have set, more interactions than its budget, more negatives than `show_negative`, a
+    /// pending click later than its reaction.
+    fn resume(&mut self, memory: InstructorMemory) -> Result<(), InstructorError>;
+}
+
+impl Person {
+    /// Takes `given` from a memory, within the budget.
+    fn resume(&mut self, given: usize) -> Result<(), InstructorError> {
+        if let Some(budget) = self.human.budget.filter(|&b| given > b) {
+            return Err(InstructorError::BadMemory(format!(
+                "{given} interactions given, more than the budget of {budget}"
+            )));
+        }
+        self.given = given;
+        Ok(())
+    }
+}
+
+/// A memory field an instructor of `kind` does not have.
+fn foreign(kind: &str, field: &str) -> InstructorError {
+    InstructorError::BadMemory(format!("a {kind} instructor has no {field}: the memory is another kind's"))
+}
+
+impl SimulatedInstructor for MotivationalInstructor {
+    fn memory(&self) -> InstructorMemory {
+        InstructorMemory { given: self.person.given, before_previous: self.before_previous, ..Default::default() }
+    }
+
+    fn resume(&mut self, memory: InstructorMemory) -> Result<(), InstructorError> {
+        if memory.negatives_shown != 0 {
+            return Err(foreign("motivational", "negatives shown"));
+        }
+        if memory.pending.is_some() {
+            return Err(foreign("motivational", "pending click"));
+        }
+        self.person.resume(memory.given)?;
+        self.before_previous = memory.before_previous;
+        Ok(())
+    }
+}
+
+impl SimulatedInstructor for DirectiveInstructor {
+    fn memory(&self) -> InstructorMemory {
+        InstructorMemory {
+            given: self.person.given,
+            negatives_shown: self.shown,
+            pending: self.pending,
+            before_previous: None,
+        }
+    }
+
+    fn resume(&mut self, memory: InstructorMemory) -> Result<(), InstructorError> {
+        if memory.before_previous.is_some() {
+            return Err(foreign("directive", "remembered transition"));
+        }
+        if memory.negatives_shown > self.params.show_negative {
+            return Err(InstructorError::BadMemory(format!(
+                "{} negatives shown, more than show_negative = {}",
+                memory.negatives_shown, self.params.show_negative
+            )));
+        }
+        if let Some(left) = memory.pending.filter(|&left| left > self.params.reaction) {
+            return Err(InstructorError::BadMemory(format!(
+                "a click {left} pauses away, later than the reaction of {}",
+                self.params.reaction
+            )));
+        }
+        self.person.resume(memory.given)?;
+        self.shown = memory.negatives_shown;
+        self.pending = memory.pending;
+        Ok(())
+    }
+}
+
+impl SimulatedInstructor for AssociativeInstructor {
+    fn memory(&self) -> InstructorMemory {
+        InstructorMemory { given: self.person.given, ..Default::default() }
+    }
+
+    fn resume(&mut self, memory: InstructorMemory) -> Result<(), InstructorError> {
+        if memory.negatives_shown != 0 || memory.pending.is_some() || memory.before_previous.is_some() {
+            return Err(foreign("associative", "memory but its interactions"));
+        }
+        self.person.resume(memory.given)
+    }
+}
+
 /// A random action other than `right` (or `right` itself with a single action).
 fn wrong_action(right: usize, n_actions: usize, rng: &mut Rng) -> usize {
     if n_actions < 2 {

@@ -387,3 +387,88 @@ fn the_watched_learner_meets_bad_actions_and_learns_the_environments_reward_for_
         steps.iter().filter(|s| q.is_bad(s.transition.state, s.proposed_action, 1e-6)).count()
     );
 }
+
+/// Runs `instructor` over `pauses` of calm and dangerous states with STAY proposed, after a
+/// step that crashed or dodged.
+fn interventions(
+    instructor: &mut dyn Instructor,
+    h: &Highway,
+    pauses: usize,
+    rng: &mut Rng,
+) -> Vec<Option<Intervention>> {
+    (0..pauses)
+        .map(|i| {
+            let state = if i % 3 == 0 { calm(h) } else { danger(h) };
+            let previous = transition(h, danger(h), if i % 2 == 0 { STAY } else { LEFT });
+            instructor.intervene(&view(state, STAY, Some(previous)), rng)
+        })
+        .collect()
+}
+
+#[test]
+fn a_resumed_instructor_carries_on_exactly_where_the_first_left_off() {
+    let h = highway();
+    let human =
+        HumanLike { fatigue: 0.02, max_error: 0.9, budget: Some(40), timing: Timing::Late, ..HumanLike::default() };
+    let kinds: Vec<Box<dyn Fn() -> Box<dyn SimulatedInstructor>>> = vec![
+        Box::new(|| {
+            let params = MotivationalParams { human, praise_probability: 0.5, ..Default::default() };
+            Box::new(MotivationalInstructor::new(optimal(&highway()), params).unwrap())
+        }),
+        Box::new(|| {
+            let human = HumanLike { timing: Timing::OnTime, ..human };
+            let params = DirectiveParams { human, show_negative: 3, reaction: 2, ..Default::default() };
+            Box::new(DirectiveInstructor::new(optimal(&highway()), params).unwrap())
+        }),
+        Box::new(|| {
+            let human = HumanLike { timing: Timing::OnTime, ..human };
+            Box::new(
+                AssociativeInstructor::new(optimal(&highway()), AssociativeParams { human, ..Default::default() })
+                    .unwrap(),
+            )
+        }),
+    ];
+    for (kind, make) in kinds.iter().enumerate() {
+        let mut first = make();
+        let mut rng = rng_from_seed(7);
+        let _ = interventions(first.as_mut(), &h, 25, &mut rng);
+        let memory = first.memory();
+        assert!(memory.given > 0, "kind {kind}: the first half gave nothing, so it tests nothing");
+        let mut resumed = make();
+        resumed.resume(memory).unwrap();
+        let mut fresh = make();
+        let (mut r1, mut r2, mut r3) = (rng.clone(), rng.clone(), rng);
+        let expected = interventions(first.as_mut(), &h, 40, &mut r1);
+        assert_eq!(interventions(resumed.as_mut(), &h, 40, &mut r2), expected, "kind {kind}");
+        assert_eq!(resumed.memory(), first.memory(), "kind {kind}");
+        // Without the memory the same pauses go otherwise (the budget and fatigue count on).
+        assert_ne!(interventions(fresh.as_mut(), &h, 40, &mut r3), expected, "kind {kind}: the memory changes nothing");
+    }
+}
+
+#[test]
+fn a_memory_the_instructor_cannot_have_is_refused() {
+    let h = highway();
+    let budget = HumanLike { budget: Some(5), ..HumanLike::default() };
+    let mut d = DirectiveInstructor::new(
+        optimal(&h),
+        DirectiveParams { human: budget, show_negative: 1, reaction: 2, ..Default::default() },
+    )
+    .unwrap();
+    let refused = |m: InstructorMemory, d: &mut DirectiveInstructor| d.resume(m).unwrap_err().to_string();
+    assert!(refused(InstructorMemory { given: 6, ..Default::default() }, &mut d).contains("budget of 5"));
+    assert!(
+        refused(InstructorMemory { negatives_shown: 2, ..Default::default() }, &mut d).contains("show_negative = 1")
+    );
+    assert!(refused(InstructorMemory { pending: Some(3), ..Default::default() }, &mut d).contains("reaction of 2"));
+    let previous = Some(transition(&h, danger(&h), STAY));
+    assert!(
+        refused(InstructorMemory { before_previous: previous, ..Default::default() }, &mut d).contains("another kind")
+    );
+    let mut a = AssociativeInstructor::new(optimal(&h), AssociativeParams::default()).unwrap();
+    assert!(a.resume(InstructorMemory { pending: Some(0), ..Default::default() }).is_err());
+    let mut m = MotivationalInstructor::new(optimal(&h), MotivationalParams::default()).unwrap();
+    assert!(m.resume(InstructorMemory { negatives_shown: 1, ..Default::default() }).is_err());
+    assert!(m.resume(InstructorMemory { given: 3, before_previous: previous, ..Default::default() }).is_ok());
+    assert_eq!(m.interactions(), 3);
+}

@@ -39,7 +39,7 @@ pub enum TeacherError {
         expected: usize,
     },
     /// The policy names an action the MDP does not have.
-    #[error("the teacher's policy takes action {action} in state {state} but the MDP has {n_actions} actions (0..{n_actions})")]
+    #[error("the teacher's policy takes action {action} in state {state} but the MDP has {n_actions} actions (valid actions are 0 to {})", .n_actions.saturating_sub(1))]
     PolicyAction {
         /// The state.
         state: usize,
@@ -48,6 +48,9 @@ pub enum TeacherError {
         /// Number of actions of the MDP.
         n_actions: usize,
     },
+    /// A remembered state this teacher cannot be in (see [`crate::SimulatedTeacher::resume`]).
+    #[error("cannot resume the teacher: {0}")]
+    BadMemory(String),
     /// Solving or evaluating the MDP failed (e.g. value iteration did not converge).
     #[error(transparent)]
     Mdp(#[from] MdpError),

@@ -106,7 +106,8 @@ pub fn evaluate_mixed_policy(
             return Ok(values);
         }
     }
-    Err(MdpError::NotConverged { what: "mixed-policy evaluation", sweeps: limits.max_sweeps, residual }.into())
+    Err(MdpError::NotConverged { what: "mixed-policy evaluation", sweeps: limits.max_sweeps, residual, gamma: g }
+        .into())
 }
 
 #[cfg(test)]

@@ -126,6 +126,22 @@ pub struct SimulatedTeacher {
     seen: Vec<bool>,
 }
 
+/// What a [`SimulatedTeacher`] remembers of a run beyond its settings; see
+/// [`SimulatedTeacher::memory`] and [`SimulatedTeacher::resume`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TeacherMemory {
+    /// Episodes reviewed so far.
+    pub episodes_reviewed: usize,
+    /// Traces given so far.
+    pub traces_given: usize,
+    /// Episodes in a row that ended in a terminal state.
+    pub successes_in_a_row: usize,
+    /// The agent's questions answered so far.
+    pub questions_answered: usize,
+    /// Whether it has seen each (state, action) pair taken, at `s * n_actions + a`.
+    pub seen: Vec<bool>,
+}
+
 impl SimulatedTeacher {
     /// The optimal teacher of `mdp` (noisy if `config.noise > 0`): piT is greedy in V*, found by
     /// value iteration, with the lowest action index winning ties.
@@ -232,6 +248,55 @@ impl SimulatedTeacher {
     /// How many traces it has given.
     pub fn traces_given(&self) -> usize {
         self.traces_given
+    }
+
+    /// What it remembers of the run so far: its counts, and the pairs it has seen taken.
+    pub fn memory(&self) -> TeacherMemory {
+        TeacherMemory {
+            episodes_reviewed: self.episodes_reviewed,
+            traces_given: self.traces_given,
+            successes_in_a_row: self.successes_in_a_row,
+            questions_answered: self.questions_answered,
+            seen: self.seen.clone(),
+        }
+    }
+
+    /// Carries on from `memory`, taken from a teacher with the same settings: it then reviews,
+    /// answers and counts exactly as that one would have (Python's pickling of a used teacher).
+    ///
+    /// # Errors
+    /// [`TeacherError::BadMemory`] if `seen` is not one flag per (state, action) pair, or the
+    /// counts contradict each other (more successes in a row than episodes, more traces than
+    /// episodes and questions).
+    pub fn resume(&mut self, memory: TeacherMemory) -> Result<(), TeacherError> {
+        let pairs = self.n_states * self.n_actions;
+        if memory.seen.len() != pairs {
+            return Err(TeacherError::BadMemory(format!(
+                "{} seen flags for an MDP of {} states x {} actions ({pairs} pairs)",
+                memory.seen.len(),
+                self.n_states,
+                self.n_actions
+            )));
+        }
+        if memory.successes_in_a_row > memory.episodes_reviewed {
+            return Err(TeacherError::BadMemory(format!(
+                "{} successes in a row out of {} episodes reviewed",
+                memory.successes_in_a_row, memory.episodes_reviewed
+            )));
+        }
+        if memory.traces_given > memory.episodes_reviewed + memory.questions_answered {
+            return Err(TeacherError::BadMemory(format!(
+                "{} traces given for {} episodes reviewed and {} questions answered",
+                memory.traces_given, memory.episodes_reviewed, memory.questions_answered
+            )));
+        }
+        let TeacherMemory { episodes_reviewed, traces_given, successes_in_a_row, questions_answered, seen } = memory;
+        self.episodes_reviewed = episodes_reviewed;
+        self.traces_given = traces_given;
+        self.successes_in_a_row = successes_in_a_row;
+        self.questions_answered = questions_answered;
+        self.seen = seen;
+        Ok(())
     }
 
     /// The first step of `episode` whose action the teacher judges a mistake:

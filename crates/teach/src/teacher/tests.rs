@@ -416,3 +416,55 @@ fn a_teacher_that_chooses_starts_judges_by_what_it_has_seen_not_by_the_learner()
     // Having seen the longest start's pairs, it chooses another.
     assert_ne!(ask(&mut shown, &taxi, asked, &stuck, true, &knows_all).unwrap().start, first.start);
 }
+
+#[test]
+fn a_resumed_teacher_carries_on_exactly_where_the_first_left_off() {
+    let taxi = Taxi::classic();
+    let config = TeacherConfig::new(gamma_one(), 1e-6, 200).with_traces(TraceWhen::UntilTwoSuccesses);
+    let mut first = SimulatedTeacher::new(&taxi.tabular_mdp(), &config).unwrap();
+    let start = start_away_from_passenger(&taxi);
+    let policy = first.policy().clone();
+    let perfect = episode(&taxi, start, &[], &policy);
+    let mut rng = rng_from_seed(1);
+    assert!(first.review(&perfect, &taxi, &mut rng).is_some());
+    let memory = first.memory();
+    assert_eq!((memory.episodes_reviewed, memory.traces_given, memory.successes_in_a_row), (1, 1, 1));
+    let mut resumed = SimulatedTeacher::new(&taxi.tabular_mdp(), &config).unwrap();
+    resumed.resume(memory.clone()).unwrap();
+    assert_eq!(resumed.memory(), memory);
+    let (a, b) = (perfect.transitions[0].state, perfect.transitions[0].action);
+    assert!(resumed.has_seen(a, b));
+    // One more success is the second in a row: the first teacher and the resumed one stop
+    // giving traces, a fresh one does not.
+    let mut fresh = SimulatedTeacher::new(&taxi.tabular_mdp(), &config).unwrap();
+    assert!(first.review(&perfect, &taxi, &mut rng.clone()).is_none());
+    assert!(resumed.review(&perfect, &taxi, &mut rng.clone()).is_none());
+    assert!(fresh.review(&perfect, &taxi, &mut rng).is_some());
+    assert_eq!(resumed.memory(), first.memory());
+}
+
+#[test]
+fn a_memory_the_teacher_cannot_have_is_refused() {
+    let taxi = Taxi::classic();
+    let mut teacher = optimal_teacher(&taxi);
+    let pairs = taxi.n_states() * taxi.n_actions();
+    let refused = |m: TeacherMemory, t: &mut SimulatedTeacher| t.resume(m).unwrap_err().to_string();
+    let short = TeacherMemory { seen: vec![false; 3], ..Default::default() };
+    assert!(refused(short, &mut teacher).contains("3 seen flags for an MDP of 500 states x 6 actions (3000 pairs)"));
+    let streak =
+        TeacherMemory { successes_in_a_row: 2, episodes_reviewed: 1, seen: vec![false; pairs], ..Default::default() };
+    assert!(refused(streak, &mut teacher).contains("2 successes in a row out of 1 episodes"));
+    let traces = TeacherMemory {
+        traces_given: 4,
+        episodes_reviewed: 2,
+        questions_answered: 1,
+        seen: vec![false; pairs],
+        ..Default::default()
+    };
+    assert!(refused(traces, &mut teacher).contains("4 traces given"));
+    assert_eq!(
+        teacher.memory(),
+        TeacherMemory { seen: vec![false; pairs], ..Default::default() },
+        "a refusal changes nothing"
+    );
+}
