@@ -998,9 +998,11 @@ pub struct PyTaskModel {
 impl PyTaskModel {
     /// Learns from demonstrations as text (the CSV or JSON of `helplab lfd learn`);
     /// `components`: a number, or "auto"; `alignment`: "resample", "dtw" or "landmarks";
-    /// `model`: "per-frame" (the thesis's) or "tp-gmm" (the joint TP-GMM, a fixed K).
+    /// `model`: "per-frame" (the thesis's) or "tp-gmm" (the joint TP-GMM, a fixed K);
+    /// `isotropic_prior`: the per-frame fusion's prior against thin ellipses (what the studio and
+    /// `helplab lfd learn --isotropic-prior` use; for few straight, hand-drawn demonstrations).
     #[staticmethod]
-    #[pyo3(signature = (demonstrations, format="csv", components=None, alignment=None, key_points=false, model="per-frame"))]
+    #[pyo3(signature = (demonstrations, format="csv", components=None, alignment=None, key_points=false, model="per-frame", isotropic_prior=false))]
     fn learn(
         py: Python<'_>,
         demonstrations: &str,
@@ -1009,6 +1011,7 @@ impl PyTaskModel {
         alignment: Option<&str>,
         key_points: bool,
         model: &str,
+        isotropic_prior: bool,
     ) -> PyResult<Self> {
         let demos = match format {
             "csv" => Demonstrations::from_csv_str(demonstrations),
@@ -1021,7 +1024,7 @@ impl PyTaskModel {
             "tp-gmm" => help_lfd::ModelKind::TpGmm,
             other => return Err(value_error(format!("model {other:?}: use \"per-frame\" or \"tp-gmm\""))),
         };
-        let mut params = LearnParams { key_points, model, ..LearnParams::default() };
+        let mut params = LearnParams { key_points, model, isotropic_prior, ..LearnParams::default() };
         let n_points = params.alignment.n_points();
         if let Some(c) = components {
             if let Ok(k) = c.extract::<usize>() {

@@ -285,6 +285,29 @@ def test_the_joint_tp_gmm_is_learned_from_python_and_matches_the_command_line(tm
         helplab.TaskModel.learn(text, model="joint")
 
 
+def test_the_isotropic_prior_is_learned_from_python_as_on_the_command_line(tmp_path, helplab_cli):
+    # isotropic_prior=True is the studio's fusion: stated in the JSON (absent without it), the same model as
+    # `helplab lfd learn --isotropic-prior`, a different reproduction from the same data than
+    # without it, and refused for the TP-GMM (which has no per-frame fusion).
+    text = reaching_demonstrations()
+    prior = helplab.TaskModel.learn(text, components=2, alignment="resample", isotropic_prior=True)
+    record = json.loads(prior.to_json())
+    assert record["isotropic_prior"] is True
+    plain = helplab.TaskModel.learn(text, components=2, alignment="resample")
+    assert "isotropic_prior" not in json.loads(plain.to_json())  # written only when true
+    (tmp_path / "demos.csv").write_text(text)
+    helplab_cli("lfd", "learn", tmp_path / "demos.csv", "--components", "2", "--alignment", "resample",
+                "--isotropic-prior", "--out", tmp_path / "cli.json")
+    assert json.loads((tmp_path / "cli.json").read_text()) == record
+    new_goal = [("goal", [12.0, 8.0])]
+    with_prior = prior.reproduce(new_goal)["positions"]
+    without = plain.reproduce(new_goal)["positions"]
+    assert np.linalg.norm(with_prior[-1] - np.array([12.0, 8.0])) < 1.0
+    assert with_prior.shape != without.shape or not np.allclose(with_prior, without)
+    with pytest.raises(ValueError, match="isotropic prior"):
+        helplab.TaskModel.learn(text, components=2, model="tp-gmm", isotropic_prior=True)
+
+
 def test_a_c_contiguous_float64_array_is_fitted_in_place_and_other_layouts_are_copied():
     # The address help-lfd reads is numpy's own buffer for a C-contiguous float64 array; a
     # Fortran-ordered, strided or float32 array is copied (once) and fits the same model.

@@ -292,6 +292,7 @@ class TaskModel:
         alignment: Literal["resample", "dtw", "landmarks"] | None = None,
         key_points: bool = False,
         model: Literal["per-frame", "tp-gmm"] = "per-frame",
+        isotropic_prior: bool = False,
     ) -> TaskModel: ...
     @staticmethod
     def from_json(text: str) -> TaskModel: ...
