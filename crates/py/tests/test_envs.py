@@ -190,10 +190,15 @@ def test_the_vector_environment_keeps_gymnasiums_conventions():
     ]
     assert len(set(starts)) > 1
     venv.reset(seed=0)
-    for bad in [np.array([-1, 0, 0]), np.array([0.0, 1.0, 2.7]), ["1", "0", "0"], np.array([6, 0, 0])]:
-        with pytest.raises(ValueError, match="invalid"):
+    for bad in [np.array([-1, 0, 0]), np.array([0.0, 1.0, 2.7]), ["1", "0", "0"], np.array([6, 0, 0]),
+                np.array([0, 1, 6], dtype=np.int64), np.array([0, 1, 2**40], dtype=np.uint64)]:
+        with pytest.raises(ValueError, match=r"invalid: the actions must be in MultiDiscrete\(\[6 6 6\]\)"):
             venv.step(bad)
-    venv.step([0, 1, 2])
+    # A refused batch moves no copy: the next steps are those of a twin that never saw it.
+    twin = gym.make_vec("helplab/Taxi-v3", num_envs=3, vectorization_mode="vector_entry_point")
+    twin.reset(seed=0)
+    for actions in [[0, 1, 2], np.array([3, 4, 5]), np.array([1, 1, 1], dtype=np.int32)]:
+        np.testing.assert_array_equal(venv.step(actions)[0], twin.step(np.asarray(actions, dtype=np.int64))[0])
     with pytest.raises(ValueError, match="max_episode_steps must be at least 1"):
         gym.make_vec("helplab/Taxi-v3", num_envs=2, vectorization_mode="vector_entry_point", max_episode_steps=0)
 
@@ -201,10 +206,15 @@ def test_the_vector_environment_keeps_gymnasiums_conventions():
 def test_a_single_environment_refuses_actions_outside_its_space():
     env = gym.make("helplab/Taxi-v3").unwrapped
     env.reset(seed=0)
-    for bad in [-1, 2.7, "1", 6]:
+    for bad in [-1, 2.7, "1", 6, np.int64(6), np.int8(-1), np.uint64(2**63), np.array([1]), 10**30]:
         with pytest.raises(ValueError, match="invalid"):
             env.step(bad)
-    env.step(np.int64(1))
+    # What Discrete(6) contains is taken, and steps as its int would.
+    for good in [np.int64(1), np.uint8(1), np.int32(1), True, np.array(1)]:
+        env.reset(seed=3)
+        state = env.step(good)[0]
+        env.reset(seed=3)
+        assert state == env.step(1)[0]
 
 
 def test_contradictory_or_out_of_range_arguments_are_refused():

@@ -32,6 +32,18 @@ from helplab import pictures
 from helplab._core import Domain, VectorStepper
 from helplab.window import Window, human_rendering_problem
 
+# The action types a step takes without `Discrete.contains` (2 us, most of a step): Python's int
+# and numpy's integer scalars (what `np.argmax` returns), for which `contains` is a range test.
+_PLAIN_INTS = frozenset({int, np.int64, np.int32, np.int16, np.int8, np.uint64, np.uint32, np.uint16, np.uint8})
+
+
+def _valid_action(space: spaces.Discrete, action) -> bool:
+    """``space.contains(action)``, quicker for the usual ints."""
+    if type(action) in _PLAIN_INTS:
+        return 0 <= action < space.n
+    return space.contains(action)
+
+
 __all__ = [
     "HelpEnv",
     "HelpVectorEnv",
@@ -109,7 +121,7 @@ class HelpEnv(gym.Env):
         return self.s, self._info(1.0)
 
     def step(self, action):
-        if not self.action_space.contains(action):
+        if not _valid_action(self.action_space, action):
             raise ValueError(f"{action!r} ({type(action)}) invalid: the action must be in {self.action_space}")
         s, reward, terminated, prob = self.domain.step(self.s, int(action), self.np_random.random())
         self.s = s
@@ -315,7 +327,7 @@ class TaxiEnv(_TaxiGrid):
     def step(self, action):
         if not (self.is_rainy or self.fickle_passenger):
             return super().step(action)
-        if not self.action_space.contains(action):
+        if not _valid_action(self.action_space, action):
             raise ValueError(f"{action!r} ({type(action)}) invalid: the action must be in {self.action_space}")
         outcomes = self.P[self.s][int(action)]
         prob, s, reward, terminated = outcomes[categorical_sample([o[0] for o in outcomes], self.np_random)]
@@ -413,6 +425,9 @@ class HelpVectorEnv(VectorEnv):
         self._with_mask = action_mask
         self._was_reset = False
 
+    def _invalid(self, actions) -> ValueError:
+        return ValueError(f"{actions!r} ({type(actions)}) invalid: the actions must be in {self.action_space}")
+
     def _info(self, prob: np.ndarray) -> dict[str, Any]:
         everyone = np.ones(self.num_envs, dtype=np.bool_)
         info: dict[str, Any] = {"prob": prob, "_prob": everyone}
@@ -435,9 +450,17 @@ class HelpVectorEnv(VectorEnv):
     def step(self, actions):
         if not self._was_reset:
             raise gym.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
-        if not self.action_space.contains(actions):
-            raise ValueError(f"{actions!r} ({type(actions)}) invalid: the actions must be in {self.action_space}")
-        obs, rewards, terminated, truncated, prob = self._core.step(np.asarray(actions, dtype=np.int64))
+        if type(actions) is np.ndarray and actions.dtype == np.int64 and actions.shape == (self.num_envs,):
+            # The usual batch: the stepper checks the range itself before it moves any copy
+            # (a quarter of the time `MultiDiscrete.contains` takes).
+            try:
+                obs, rewards, terminated, truncated, prob = self._core.step(actions)
+            except ValueError:
+                raise self._invalid(actions) from None
+        else:
+            if not self.action_space.contains(actions):
+                raise self._invalid(actions)
+            obs, rewards, terminated, truncated, prob = self._core.step(np.asarray(actions, dtype=np.int64))
         return obs, rewards, terminated, truncated, self._info(prob)
 
 
