@@ -151,7 +151,8 @@ pub enum SessionsCommand {
         /// The SQLite database.
         #[arg(long, default_value = "helplab.db")]
         db: PathBuf,
-        /// Write DIR/aggregate.csv, DIR/aggregate.json and one DIR/aggregate-STUDY-KIND.svg per chart.
+        /// Write DIR/aggregate.csv, DIR/aggregate.json, DIR/questionnaires.csv, DIR/by_position.csv
+        /// and one DIR/aggregate-STUDY-KIND.svg per chart.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -376,7 +377,8 @@ pub enum LfdCommand {
         /// The task model: `per-frame` (default, the thesis's: one GMM per object frame, the
         /// frames' GMR outputs multiplied) or `tp-gmm` (pbdlib's task-parameterised GMM: one
         /// mixture fitted jointly over every frame, multiplied per component for the objects'
-        /// poses before GMR; needs a fixed `--components`, default 3; no `--key-points`).
+        /// poses before GMR; `--components K` (default 3) or `auto`, BIC on the joint
+        /// likelihood under the same cap; no `--key-points` or `--isotropic-prior`).
         #[arg(long, value_name = "per-frame|tp-gmm")]
         model: Option<crate::commands::lfd::ModelChoice>,
     },

@@ -772,8 +772,8 @@ fn lfd_learn_model_tp_gmm_states_its_type_and_reproduces_the_mouse_task() {
     // `--model tp-gmm --components 4` writes a model whose JSON says "model": "tp-gmm", with the
     // same weights in both frames (one joint mixture); `lfd reproduce` runs it through the same
     // reproduction: within 2 units of the File, then of the Bin. The default stays the thesis's
-    // model ("per-frame"); a bad model name, a K rule or key points with the TP-GMM are refused
-    // as bad input.
+    // model ("per-frame"); a bad model name or key points with the TP-GMM are refused as bad
+    // input.
     let dir = tempfile::tempdir().unwrap();
     let (csv, c) = mouse_demonstrations(4, 0);
     std::fs::write(dir.path().join("demos.csv"), csv).unwrap();
@@ -801,11 +801,25 @@ fn lfd_learn_model_tp_gmm_states_its_type_and_reproduces_the_mouse_task() {
     assert_eq!(plain["model"], "per-frame");
     let refused = helplab(dir.path(), &["lfd", "learn", "demos.csv", "--model", "pbd", "--out", "x.json"]);
     assert_refused(&refused, "is not a task model");
-    let refused = helplab(
+    // `--components auto`: BIC on the joint likelihood, said once for the joint mixture, and the
+    // model is the fixed-K model of the K it chose.
+    let auto = helplab(
         dir.path(),
-        &["lfd", "learn", "demos.csv", "--model", "tp-gmm", "--components", "auto", "--out", "x.json"],
+        &["lfd", "learn", "demos.csv", "--model", "tp-gmm", "--components", "auto", "--out", "auto.json"],
     );
-    assert_refused(&refused, "fixed number of components");
+    assert!(auto.status.success(), "{}", stderr(&auto));
+    let err = stderr(&auto);
+    let said: Vec<_> = err.lines().filter(|l| l.contains("by BIC over K = 1..10")).collect();
+    assert_eq!(said.len(), 1, "{err}");
+    assert!(said[0].starts_with("the joint TP-GMM: K = ") && said[0].contains("on 400 aligned samples"), "{err}");
+    let chosen: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("auto.json")).unwrap()).unwrap();
+    let k = chosen["frames"][0]["weights"].as_array().unwrap().len();
+    assert!(said[0].starts_with(&format!("the joint TP-GMM: K = {k} by BIC")), "{err}");
+    let k_text = k.to_string();
+    let args = ["lfd", "learn", "demos.csv", "--model", "tp-gmm", "--components", &k_text, "--out", "fixed.json"];
+    assert!(helplab(dir.path(), &args).status.success());
+    let fixed: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("fixed.json")).unwrap()).unwrap();
+    assert_eq!(chosen, fixed, "K by BIC is the fixed-K model of the K chosen");
     let refused =
         helplab(dir.path(), &["lfd", "learn", "demos.csv", "--model", "tp-gmm", "--key-points", "--out", "x.json"]);
     assert_refused(&refused, "key points");

@@ -229,7 +229,7 @@ pub enum ModelKind {
     /// pbdlib's task-parameterised GMM (Calinon 2016; [`crate::tpgmm`]): one mixture whose
     /// components have a Gaussian in every frame, fitted by one EM over all frames' data; for
     /// new object poses each component's frames are multiplied into a global Gaussian, then GMR
-    /// on time. Needs a fixed K and no key points.
+    /// on time. K is fixed or chosen by BIC on the joint likelihood; no key points.
     TpGmm,
 }
 
@@ -377,10 +377,10 @@ impl LearnParams {
             )));
         }
         if self.model == ModelKind::TpGmm {
-            if !matches!(self.components, Components::Fixed(_)) {
+            if matches!(self.components, Components::CrossValidated { .. }) {
                 return Err(TaskError::Setting(
-                    "the TP-GMM takes a fixed number of components (e.g. 3): BIC and cross-validation choose K per frame, \
-                     which a joint mixture does not have"
+                    "the TP-GMM takes a fixed number of components (e.g. 3) or K by BIC: cross-validated K is an \
+                     option of the per-frame model only"
                         .into(),
                 ));
             }
@@ -1058,38 +1058,97 @@ fn choose_k(
     choice
 }
 
-/// Learns the joint TP-GMM of K components ([`ModelKind::TpGmm`], [`crate::tpgmm`]) on every
+/// Every frame's samples side by side, `(s, c_1, .., c_J)` (time once): what the joint
+/// mixture's k-means starts and effective sample count are computed on.
+fn stacked(frames: &[Samples], dims: usize) -> Samples {
+    let values: Vec<f64> = (0..frames[0].n_samples())
+        .flat_map(|i| {
+            std::iter::once(frames[0].row(i)[0]).chain(frames.iter().flat_map(move |f| f.row(i)[1..].iter().copied()))
+        })
+        .collect();
+    Samples::new(1 + dims * frames.len(), values).expect("aligned demonstrations are finite")
+}
+
+/// Fits the joint TP-GMM of K components ([`ModelKind::TpGmm`], [`crate::tpgmm`]) on every
 /// frame's padded `(s, c_j)` samples, from the same start partitions the per-frame mixtures
-/// use (time slices, and `kmeans_starts` k-means++ partitions of the stacked samples
-/// `(s, c_1, .., c_J)`), and returns one frame per object holding its share of the mixture.
-fn learn_joint(
+/// use (time slices, and `kmeans_starts` k-means++ partitions of the [`stacked`] samples):
+/// one mixture per object, sharing the weights.
+fn fit_joint(
     aligned: &AlignedDemonstrations,
     params: &LearnParams,
     k: usize,
     keep_going: &dyn Fn() -> bool,
-) -> Result<Vec<Frame>, TaskError> {
-    let wrap = |source| TaskError::Gmm { frame: "(joint TP-GMM)".into(), source };
+) -> Result<Vec<GaussianMixture>, GmmError> {
     let samples: Vec<Samples> = (0..aligned.object_names.len())
         .map(|o| frame_samples(aligned, params.frame_kind, o, params.rest_padding))
         .collect();
-    let d = aligned.dims;
-    let stacked: Vec<f64> = (0..samples[0].n_samples())
-        .flat_map(|i| {
-            let row = samples[0].row(i);
-            std::iter::once(row[0]).chain(samples.iter().flat_map(move |f| f.row(i)[1..].iter().copied()))
+    let all = stacked(&samples, aligned.dims);
+    let (lo, hi) = (-params.rest_padding, 1.0 + params.rest_padding);
+    let starts = start_partitions(&all, k, lo, hi, params.kmeans_starts, params.seed)?;
+    crate::tpgmm::fit(&samples, &starts, k, &params.gmm, keep_going)
+}
+
+/// Scores every K in `min..=max` of the joint TP-GMM by BIC: the mean joint log-likelihood
+/// (`ln sum_k pi_k prod_j N(..)`, [`crate::tpgmm`]) of the aligned samples in `[0, 1]`, on
+/// [`crate::tpgmm::n_parameters`] free parameters, the fits on the padded samples. The cap is
+/// the per-frame model's, counted on the joint mixture: no more parameters than `N_eff x
+/// J (D + 1)` numbers, `N_eff` the effective samples of the [`stacked`] demonstrations (with
+/// one object, the cap and the scores are the per-frame model's). Returns the scores and each
+/// K's fitted mixtures; a K whose fit fails is left out, and once `keep_going` says no, the
+/// scores so far are returned.
+fn choose_joint_k(
+    aligned: &AlignedDemonstrations,
+    params: &LearnParams,
+    min: usize,
+    max: usize,
+    keep_going: &dyn Fn() -> bool,
+) -> (KChoice, Vec<(usize, Vec<GaussianMixture>)>) {
+    let (n_frames, d, kind) = (aligned.object_names.len(), aligned.dims, params.frame_kind);
+    let sequences: Vec<Samples> = (0..aligned.positions.len())
+        .map(|i| {
+            let frames: Vec<Samples> = (0..n_frames).map(|o| frame_samples_of(aligned, kind, o, 0.0, &[i])).collect();
+            stacked(&frames, d)
         })
         .collect();
-    let stacked = Samples::new(1 + d * samples.len(), stacked).expect("aligned demonstrations are finite");
-    let (lo, hi) = (-params.rest_padding, 1.0 + params.rest_padding);
-    let starts = start_partitions(&stacked, k, lo, hi, params.kmeans_starts, params.seed).map_err(wrap)?;
-    let mixtures = crate::tpgmm::fit(&samples, &starts, k, &params.gmm, keep_going).map_err(wrap)?;
+    let n_effective = crate::bic::effective_sample_count(&sequences);
+    let n_columns = n_frames * (d + 1);
+    let mut max_k = 1;
+    while crate::tpgmm::n_parameters(max_k + 1, n_frames, d + 1) as f64 <= n_effective * n_columns as f64 {
+        max_k += 1;
+    }
+    let unpadded: Vec<Samples> = (0..n_frames).map(|o| frame_samples(aligned, kind, o, 0.0)).collect();
+    let n_samples = unpadded[0].n_samples();
+    let mut choice = KChoice { n_samples, n_effective, max_k, n_columns, bic: vec![], cross_validated: vec![] };
+    let mut fits = Vec::new();
+    for k in min..=max.min(n_samples) {
+        if !keep_going() {
+            break;
+        }
+        if let Ok(mixtures) = fit_joint(aligned, params, k, keep_going) {
+            let (_, ll) = crate::tpgmm::responsibilities(&mixtures, &unpadded);
+            if ll.is_finite() {
+                let p = crate::tpgmm::n_parameters(k, n_frames, d + 1);
+                choice.bic.push((k, crate::bic::bic_of(ll, n_samples as f64, p)));
+                fits.push((k, mixtures));
+            }
+        }
+    }
+    (choice, fits)
+}
+
+/// The frames of a joint TP-GMM: one per object holding its share of the mixture.
+fn joint_frames(
+    aligned: &AlignedDemonstrations,
+    mixtures: Vec<GaussianMixture>,
+    choice: Option<KChoice>,
+) -> Result<Vec<Frame>, TaskError> {
     aligned
         .object_names
         .iter()
         .zip(mixtures)
         .map(|(name, gmm)| {
             let gmr = Gmr::new(&gmm, &[0]).map_err(|source| TaskError::Gmr { frame: name.clone(), source })?;
-            Ok(Frame { object: name.clone(), gmm, gmr, choice: None })
+            Ok(Frame { object: name.clone(), gmm, gmr, choice: choice.clone() })
         })
         .collect()
 }
@@ -1172,8 +1231,26 @@ impl TaskModel {
             }
         }
         let mut frames = Vec::new();
-        if let (ModelKind::TpGmm, Components::Fixed(k)) = (params.model, params.components) {
-            frames = learn_joint(&aligned, params, k, keep_going).map_err(stopped)?;
+        if params.model == ModelKind::TpGmm {
+            let joint = |source| TaskError::Gmm { frame: "(joint TP-GMM)".into(), source };
+            frames = match params.components {
+                Components::Fixed(k) => joint_frames(
+                    &aligned,
+                    fit_joint(&aligned, params, k, keep_going).map_err(joint).map_err(stopped)?,
+                    None,
+                )?,
+                Components::Bic { min, max } => {
+                    let (choice, fits) = choose_joint_k(&aligned, params, min, max, keep_going);
+                    if !keep_going() {
+                        return Err(TaskError::Stopped);
+                    }
+                    let k = choice.bic_k().ok_or_else(|| joint(GmmError::ZeroComponents))?;
+                    let mixtures =
+                        fits.into_iter().find(|(j, _)| *j == k).map(|(_, m)| m).expect("a scored K was fitted");
+                    joint_frames(&aligned, mixtures, Some(choice))?
+                }
+                Components::CrossValidated { .. } => unreachable!("refused by LearnParams::check"),
+            };
         }
         // The thesis's model: each frame's mixture on its own.
         let per_frame = if params.model == ModelKind::PerFrame { aligned.object_names.len() } else { 0 };
@@ -2531,16 +2608,83 @@ mod tests {
     }
 
     #[test]
-    fn the_tp_gmm_refuses_a_k_rule_and_key_points() {
-        // A joint mixture has one K: BIC per frame and key points are the per-frame model's.
-        for components in [Components::Bic { min: 1, max: 8 }, Components::CrossValidated { min: 1, max: 8 }] {
-            let p = LearnParams { components, ..tp_gmm(3) };
-            assert!(matches!(p.check(), Err(TaskError::Setting(e)) if e.contains("fixed number of components")));
-        }
+    fn the_tp_gmm_refuses_cross_validation_and_key_points() {
+        // A joint mixture has one K: cross-validation per frame, key points and the isotropic
+        // prior are the per-frame model's; BIC on the joint likelihood is the TP-GMM's too.
+        let p = LearnParams { components: Components::CrossValidated { min: 1, max: 8 }, ..tp_gmm(3) };
+        assert!(matches!(p.check(), Err(TaskError::Setting(e)) if e.contains("cross-validated K")));
+        assert!(LearnParams { components: Components::Bic { min: 1, max: 8 }, ..tp_gmm(3) }.check().is_ok());
         let p = LearnParams { key_points: true, ..tp_gmm(3) };
         assert!(matches!(p.check(), Err(TaskError::Setting(e)) if e.contains("key points")));
         let p = LearnParams { isotropic_prior: true, ..tp_gmm(3) };
         assert!(matches!(p.check(), Err(TaskError::Setting(e)) if e.contains("isotropic prior")));
+    }
+
+    /// `line_demos` seen from the goal alone: one object frame.
+    fn goal_only_demos() -> Demonstrations {
+        let demos = line_demos();
+        let one: Vec<Demonstration> = demos
+            .demos()
+            .iter()
+            .map(|d| Demonstration {
+                objects: d.objects.chunks_exact(4).flat_map(|o| [o[2], o[3]]).collect(),
+                ..d.clone()
+            })
+            .collect();
+        Demonstrations::new(2, vec!["goal".into()], one).unwrap()
+    }
+
+    #[test]
+    fn with_one_object_the_tp_gmms_bic_is_the_per_frame_models() {
+        // One frame: the joint likelihood is that frame's mixture's, so the joint BIC must
+        // count the same samples, effective samples, cap and parameters as the per-frame BIC,
+        // and score every K the same (the two EMs sum in different orders: 1e-9 relative).
+        let demos = goal_only_demos();
+        let aligned = align(&demos, LearnParams::default().alignment).unwrap();
+        let params = LearnParams { components: Components::Bic { min: 1, max: 5 }, ..tp_gmm(1) };
+        let (joint, fits) = choose_joint_k(&aligned, &params, 1, 5, &|| true);
+        let (lo, hi) = (-params.rest_padding, 1.0 + params.rest_padding);
+        let fit = |samples: &Samples, k: usize| {
+            fit_frame(samples, k, &params.gmm, (lo, hi), params.kmeans_starts, params.seed, &|| true)
+        };
+        let per_frame = choose_k(&aligned, params.frame_kind, 0, params.rest_padding, 1, 5, &fit, &|| true);
+        assert_eq!(
+            (joint.n_samples, joint.n_effective, joint.max_k, joint.n_columns),
+            (per_frame.n_samples, per_frame.n_effective, per_frame.max_k, per_frame.n_columns)
+        );
+        assert_eq!(joint.bic.len(), 5);
+        assert_eq!(
+            joint.bic.iter().map(|b| b.0).collect::<Vec<_>>(),
+            per_frame.bic.iter().map(|b| b.0).collect::<Vec<_>>()
+        );
+        for ((k, a), (_, b)) in joint.bic.iter().zip(&per_frame.bic) {
+            assert!((a - b).abs() <= 1e-9 * b.abs(), "K = {k}: joint BIC {a}, per-frame BIC {b}");
+        }
+        assert_eq!(joint.bic_k(), per_frame.bic_k());
+        assert_eq!(fits.iter().map(|f| f.0).collect::<Vec<_>>(), vec![1, 2, 3, 4, 5]);
+    }
+
+    #[test]
+    fn the_tp_gmm_with_k_by_bic_is_the_fixed_k_model_of_the_k_bic_picks() {
+        // Two frames: BIC scores each K on the joint likelihood with J (D + 1) = 6 columns, picks
+        // the smallest score under the cap, and the model is the fixed-K model of that K; both
+        // frames carry the choice. A stop before the first fit stops the learning.
+        let demos = line_demos();
+        let bic = LearnParams { components: Components::Bic { min: 1, max: 6 }, ..tp_gmm(1) }.check().unwrap();
+        let model = TaskModel::learn(&demos, &bic).unwrap();
+        let choice = model.frames()[0].choice.clone().expect("BIC's choice is kept");
+        assert_eq!(model.frames()[1].choice.as_ref(), Some(&choice));
+        assert_eq!(choice.n_columns, 6);
+        let k = choice.bic_k().unwrap();
+        let best = choice.bic.iter().filter(|(j, _)| *j <= choice.max_k).min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+        assert_eq!(best.0, k);
+        assert!(crate::tpgmm::n_parameters(choice.max_k, 2, 3) as f64 <= choice.n_effective * 6.0);
+        assert!(crate::tpgmm::n_parameters(choice.max_k + 1, 2, 3) as f64 > choice.n_effective * 6.0);
+        let fixed = TaskModel::learn(&demos, &tp_gmm(k).check().unwrap()).unwrap();
+        assert_eq!(model.to_json(), fixed.to_json());
+        assert!(model.frames().iter().all(|f| f.gmm.n_components() == k));
+        let stopped = TaskModel::learn_until(&demos, &bic, &|| false);
+        assert!(matches!(stopped, Err(TaskError::Stopped)), "{stopped:?}");
     }
 
     /// The three layouts (start, File, Bin) of the studio session whose reproduction ran off the

@@ -997,12 +997,14 @@ pub struct PyTaskModel {
 #[pymethods]
 impl PyTaskModel {
     /// Learns from demonstrations as text (the CSV or JSON of `helplab lfd learn`);
-    /// `components`: a number, or "auto"; `alignment`: "resample", "dtw" or "landmarks";
-    /// `model`: "per-frame" (the thesis's) or "tp-gmm" (the joint TP-GMM, a fixed K);
+    /// `components`: a number, or "auto" (K = 1..10 by BIC under the effective-sample cap, as
+    /// `lfd learn --components auto`); `alignment`: "resample", "dtw" or "landmarks";
+    /// `model`: "per-frame" (the thesis's) or "tp-gmm" (the joint TP-GMM);
     /// `isotropic_prior`: the per-frame fusion's prior against thin ellipses (what the studio and
     /// `helplab lfd learn --isotropic-prior` use; for few straight, hand-drawn demonstrations).
     #[staticmethod]
     #[pyo3(signature = (demonstrations, format="csv", components=None, alignment=None, key_points=false, model="per-frame", isotropic_prior=false))]
+    #[allow(clippy::too_many_arguments)] // Python's keyword arguments
     fn learn(
         py: Python<'_>,
         demonstrations: &str,
@@ -1033,11 +1035,9 @@ impl PyTaskModel {
                 }
                 params.components = Components::Fixed(k);
             } else if c.extract::<String>().is_ok_and(|s| s == "auto") {
-                params.components = if demos.len() >= 2 {
-                    Components::CrossValidated { min: 1, max: 10 }
-                } else {
-                    Components::Bic { min: 1, max: 10 }
-                };
+                // `lfd learn --components auto`: BIC over K = 1..10 under the effective-sample cap,
+                // per frame or on the joint TP-GMM.
+                params.components = Components::Bic { min: 1, max: 10 };
             } else {
                 return Err(value_error(format!("{c} is neither a number of components nor auto")));
             }

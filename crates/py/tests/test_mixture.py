@@ -266,7 +266,7 @@ def test_task_model_learns_and_reproduces():
 
 def test_the_joint_tp_gmm_is_learned_from_python_and_matches_the_command_line(tmp_path, helplab_cli):
     # model="tp-gmm" gives pbdlib's joint mixture, stated in its JSON, and the same model as
-    # `helplab lfd learn --model tp-gmm` on the same file; a K rule is refused for it.
+    # `helplab lfd learn --model tp-gmm` on the same file; key points are refused for it.
     text = reaching_demonstrations()
     joint = helplab.TaskModel.learn(text, components=2, alignment="resample", model="tp-gmm")
     record = json.loads(joint.to_json())
@@ -279,10 +279,22 @@ def test_the_joint_tp_gmm_is_learned_from_python_and_matches_the_command_line(tm
     assert json.loads((tmp_path / "cli.json").read_text()) == record
     end = joint.reproduce([("goal", [12.0, 8.0])])["positions"][-1]
     assert np.linalg.norm(end - np.array([12.0, 8.0])) < 1.0
-    with pytest.raises(ValueError):
-        helplab.TaskModel.learn(text, components="auto", model="tp-gmm")
+    with pytest.raises(ValueError, match="key points"):
+        helplab.TaskModel.learn(text, components=2, model="tp-gmm", key_points=True)
     with pytest.raises(ValueError):
         helplab.TaskModel.learn(text, model="joint")
+
+
+@pytest.mark.parametrize("model", ["per-frame", "tp-gmm"])
+def test_components_auto_is_the_command_lines_bic(tmp_path, helplab_cli, model):
+    # components="auto" is `lfd learn --components auto` (BIC over 1..10 under the cap), for the
+    # per-frame model and for the joint TP-GMM: the same model, byte for byte.
+    text = reaching_demonstrations()
+    ours = helplab.TaskModel.learn(text, components="auto", alignment="resample", model=model)
+    (tmp_path / "demos.csv").write_text(text)
+    helplab_cli("lfd", "learn", tmp_path / "demos.csv", "--components", "auto", "--alignment", "resample",
+                "--model", model, "--out", tmp_path / "cli.json")
+    assert json.loads((tmp_path / "cli.json").read_text()) == json.loads(ours.to_json())
 
 
 def test_the_isotropic_prior_is_learned_from_python_as_on_the_command_line(tmp_path, helplab_cli):

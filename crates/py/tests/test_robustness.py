@@ -171,7 +171,7 @@ t = rng.normal(size=(10**6, 1))
 run = lambda: helplab.GMR(gm).predict(t, [0])
 """
 
-# 300 noisy demonstrations with K chosen by leave-one-demonstration-out likelihood: minutes.
+# 300 noisy demonstrations with K chosen by BIC over 1..10: over a minute uninterrupted.
 LEARN = """
 rows = ["demo,t,x,y,goal_x,goal_y"]
 for demo in range(300):

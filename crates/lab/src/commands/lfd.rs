@@ -241,14 +241,16 @@ pub fn lfd_learn(
     let params = params.check().map_err(|e| bad_input(e.to_string()))?;
     let model = TaskModel::learn(&demos, &params).map_err(|e| bad_input(e.to_string()))?;
     write_atomic(out, model.to_json().as_bytes())?;
-    for frame in model.frames() {
+    // The joint TP-GMM has one K for all frames: its choice is said once.
+    let joint = model.model_kind() == ModelKind::TpGmm;
+    for frame in model.frames().iter().take(if joint { 1 } else { usize::MAX }) {
         if let Some(choice) = &frame.choice {
-            eprintln!("{}", describe_k_choice(&frame.object, frame.gmm.n_components(), choice));
+            let what = if joint { "the joint TP-GMM".to_string() } else { format!("frame {}", frame.object) };
+            eprintln!("{}", describe_k_choice(&what, frame.gmm.n_components(), choice));
             if choice.cap_decided() {
                 eprintln!(
-                    "warning: frame {}: the cap, not the data, decided K = {}: BIC's best K over the range is {} \
+                    "warning: {what}: the cap, not the data, decided K = {}: BIC's best K over the range is {} \
                      (samples along a demonstration are correlated; more demonstrations raise the cap)",
-                    frame.object,
                     frame.gmm.n_components(),
                     choice.bic_k_uncapped().unwrap_or(0)
                 );
@@ -277,15 +279,16 @@ pub fn lfd_learn(
     Ok(())
 }
 
-/// One line on what `--components auto` chose for a frame: K, the samples BIC counted, the
-/// effective samples and the cap they allow, and the range BIC scored.
-fn describe_k_choice(frame: &str, k: usize, choice: &help_lfd::KChoice) -> String {
+/// One line on what `--components auto` chose for a frame (`what`: "frame NAME", or the joint
+/// TP-GMM): K, the samples BIC counted, the effective samples and the cap they allow, and the
+/// range BIC scored.
+fn describe_k_choice(what: &str, k: usize, choice: &help_lfd::KChoice) -> String {
     let range = match (choice.bic.first(), choice.bic.last()) {
         (Some(lo), Some(hi)) => format!("{}..{}", lo.0, hi.0),
         _ => "nothing".into(),
     };
     format!(
-        "frame {frame}: K = {k} by BIC over K = {range} on {} aligned samples; N_eff = {:.1} effective samples \
+        "{what}: K = {k} by BIC over K = {range} on {} aligned samples; N_eff = {:.1} effective samples \
          cap K at {} (no more parameters than N_eff x {} numbers)",
         choice.n_samples, choice.n_effective, choice.max_k, choice.n_columns,
     )

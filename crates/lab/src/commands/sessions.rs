@@ -424,7 +424,8 @@ pub fn rotate_token(db: &Path) -> anyhow::Result<()> {
 
 /// `sessions aggregate`: replays every session and writes performance against interactions by
 /// kind and condition (`serve::aggregate`): CSV on stdout, or with `--out DIR` the CSV, the JSON
-/// (with the questionnaires' summary), questionnaires.csv and one SVG figure per chart.
+/// (with the questionnaires' summary), questionnaires.csv, by_position.csv (within subjects: each
+/// condition's final performance by where it came in the order) and one SVG figure per chart.
 pub fn aggregate(db: &Path, out_dir: Option<&Path>) -> anyhow::Result<()> {
     use crate::serve::aggregate;
     let store = open(db)?;
@@ -436,16 +437,23 @@ pub fn aggregate(db: &Path, out_dir: Option<&Path>) -> anyhow::Result<()> {
         return Ok(());
     };
     std::fs::create_dir_all(dir).map_err(|e| bad_input(format!("cannot create {}: {e}", dir.display())))?;
-    let mut written = vec![dir.join("aggregate.csv"), dir.join("aggregate.json"), dir.join("questionnaires.csv")];
+    let mut written = vec![
+        dir.join("aggregate.csv"),
+        dir.join("aggregate.json"),
+        dir.join("questionnaires.csv"),
+        dir.join("by_position.csv"),
+    ];
     crate::files::write_atomic(&written[0], aggregate::to_csv(&charts).as_bytes())?;
     let orders: Vec<_> = sessions
         .iter()
         .filter(|s| s.position.is_some())
         .map(|s| json!({"session": s.session, "condition": s.condition, "order": s.order, "position": s.position}))
         .collect();
-    let doc = json!({"charts": charts, "questionnaires": answers, "by_position": aggregate::by_position(&sessions), "orders": orders});
+    let by_position = aggregate::by_position(&sessions);
+    let doc = json!({"charts": charts, "questionnaires": answers, "by_position": by_position, "orders": orders});
     crate::files::write_atomic(&written[1], serde_json::to_string_pretty(&doc)?.as_bytes())?;
     crate::files::write_atomic(&written[2], crate::serve::questionnaire::to_csv(&answers).as_bytes())?;
+    crate::files::write_atomic(&written[3], aggregate::by_position_csv(&by_position)?.as_bytes())?;
     for c in &charts {
         let path = dir.join(format!("aggregate-{}-{}.svg", c.study, c.kind));
         crate::files::write_atomic(&path, aggregate::to_svg(c)?.as_bytes())?;
@@ -499,6 +507,8 @@ mod tests {
         assert_eq!(doc["charts"].as_array().unwrap().len(), 2, "all interactions, and actions");
         let svg = std::fs::read_to_string(out.join("aggregate-instruction-actions.svg")).unwrap();
         assert!(svg.contains("directive (n = 1)"));
+        let by_position = std::fs::read_to_string(out.join("by_position.csv")).unwrap();
+        assert_eq!(by_position, "condition,position,sessions,median,p25,p75\n", "between subjects: no positions");
         assert!(aggregate(&dir.path().join("missing.db"), None).unwrap_err().to_string().contains("no database"));
     }
 }

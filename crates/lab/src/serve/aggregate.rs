@@ -74,10 +74,29 @@ impl SessionProgress {
     }
 }
 
+/// A condition at one position of the participants' orders (within subjects): its sessions'
+/// final performance.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PositionSummary {
+    /// The condition.
+    pub condition: String,
+    /// Where it came in the order, from 1.
+    pub position: usize,
+    /// Its sessions there that used at least one interaction.
+    pub sessions: usize,
+    /// Median final performance (null when no session counts).
+    pub median: Option<f64>,
+    /// 25th percentile.
+    pub p25: Option<f64>,
+    /// 75th percentile.
+    pub p75: Option<f64>,
+}
+
 /// For a within-subject design, per condition and position in the order: the sessions there
 /// and the median and quartiles of their final performance (carry-over shows as a difference
-/// between positions). Sessions without a position are left out.
-pub fn by_position(sessions: &[SessionProgress]) -> Vec<serde_json::Value> {
+/// between positions). Sessions without a position, and sessions that used no interaction, are
+/// left out. Sorted by condition, then position.
+pub fn by_position(sessions: &[SessionProgress]) -> Vec<PositionSummary> {
     let mut groups: std::collections::BTreeMap<(String, usize), Vec<f64>> = std::collections::BTreeMap::new();
     for s in sessions.iter().filter(|s| !s.points.is_empty()) {
         if let Some(position) = s.position {
@@ -88,10 +107,34 @@ pub fn by_position(sessions: &[SessionProgress]) -> Vec<serde_json::Value> {
         .into_iter()
         .map(|((condition, position), values)| {
             let s = Summary::of(&values);
-            serde_json::json!({"condition": condition, "position": position, "sessions": values.len(),
-                "median": s.map(|s| s.median), "p25": s.map(|s| s.p25), "p75": s.map(|s| s.p75)})
+            PositionSummary {
+                condition,
+                position,
+                sessions: values.len(),
+                median: s.map(|s| s.median),
+                p25: s.map(|s| s.p25),
+                p75: s.map(|s| s.p75),
+            }
         })
         .collect()
+}
+
+/// [`by_position`] as CSV: `condition,position,sessions,median,p25,p75`.
+pub fn by_position_csv(rows: &[PositionSummary]) -> anyhow::Result<String> {
+    let mut out = csv::Writer::from_writer(Vec::new());
+    out.write_record(["condition", "position", "sessions", "median", "p25", "p75"])?;
+    let cell = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+    for r in rows {
+        out.write_record([
+            r.condition.clone(),
+            r.position.to_string(),
+            r.sessions.to_string(),
+            cell(r.median),
+            cell(r.p25),
+            cell(r.p75),
+        ])?;
+    }
+    Ok(String::from_utf8(out.into_inner()?)?)
 }
 
 /// One condition's band on a chart.
@@ -436,5 +479,37 @@ mod tests {
         let charts = aggregate(&[session("taxi-mbp", true, &[(0, 0.0), (2, 1.0)])]);
         let svg = to_svg(&charts[0]).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("taxi-mbp (n = 1)"));
+    }
+
+    #[test]
+    fn by_position_summarises_each_condition_where_it_came_in_the_order() {
+        let placed = |condition: &str, position: Option<usize>, final_performance: f64| SessionProgress {
+            order: vec!["a".into(), "b".into()],
+            position,
+            ..session(condition, true, &[(0, 0.0), (1, final_performance)])
+        };
+        let sessions = [
+            placed("a", Some(1), 0.2),
+            placed("a", Some(1), 0.4),
+            placed("a", Some(2), 0.9),
+            placed("b", Some(2), 1.0),
+            placed("b", None, 0.0),
+            SessionProgress { position: Some(1), ..session("b", false, &[]) },
+        ];
+        let rows = by_position(&sessions);
+        let keyed: Vec<_> = rows.iter().map(|r| (r.condition.as_str(), r.position, r.sessions, r.median)).collect();
+        // Condition a learned more when it came second (carry-over); b has one placed session
+        // with interactions: the one without a position and the one that used none are left out.
+        assert_eq!(keyed, vec![("a", 1, 2, Some(0.30000000000000004)), ("a", 2, 1, Some(0.9)), ("b", 2, 1, Some(1.0))]);
+        let csv = by_position_csv(&rows).unwrap();
+        let mut lines = csv.lines();
+        assert_eq!(lines.next(), Some("condition,position,sessions,median,p25,p75"));
+        assert_eq!(lines.nth(1), Some("a,2,1,0.9,0.9,0.9"));
+        let quoted = by_position_csv(&by_position(&[placed("x, \"y\"", Some(1), 0.5)])).unwrap();
+        assert_eq!(
+            quoted.lines().nth(1),
+            Some("\"x, \"\"y\"\"\",1,1,0.5,0.5,0.5"),
+            "a condition's name is quoted as CSV"
+        );
     }
 }
