@@ -119,7 +119,10 @@ def gmm(n, d, k, cli, repeats):
     init = dict(weights_init=model.weights_, means_init=model.means_, precisions_init=model.precisions_, tol=0.0)
 
     def ours_em():
-        return helplab.GaussianMixture(k, max_iter=20, **init).fit(x)
+        # Exactly 20 iterations with tol = 0 never converges: its ConvergenceWarning is expected.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return helplab.GaussianMixture(k, max_iter=20, **init).fit(x)
 
     e_ours = best_of(repeats, ours_em)
     e_default = best_of(1, sklearn_fit(None, max_iter=20, **init))

@@ -12,7 +12,8 @@ if [ ! -x "$venv/bin/python" ]; then
   PIP_CONSTRAINT="$PWD/crates/py/requirements-ci.txt" "$venv/bin/pip" install -q -r crates/py/requirements-ci.txt
 fi
 cargo build --release -q -p helplab
+bin="${CARGO_TARGET_DIR:-target}/release/helplab"
 PIP_CONSTRAINT="$PWD/crates/py/requirements-ci.txt" "$venv/bin/pip" install -q ./crates/py
 # OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE work around old OpenBLAS builds on some processors and slow
 # a current numpy down: unset them for this run only, so scikit-learn runs at its normal speed.
-env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$venv/bin/python" bench/python/compare.py --helplab target/release/helplab "$@"
+env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$venv/bin/python" bench/python/compare.py --helplab "$bin" "$@"
