@@ -46,13 +46,13 @@ def taxi(n_steps, num_envs, vector_steps):
         ("unwrapped", lambda i: gym.make(i).unwrapped),
     ]:
         theirs = best_of(3, step_loop(make(gym_id), actions)) / n_steps
-        ours = best_of(3, step_loop(make("helplab/Taxi-v3"), actions)) / n_steps
+        ours = best_of(3, step_loop(make("helplab/Taxi-v4"), actions)) / n_steps
         rows.append((label, theirs, ours))
     print(f"Taxi step from Python ({n_steps:,} steps, best of 3), Gymnasium {gym.__version__} {gym_id}:")
     for label, theirs, ours in rows:
         print(f"  {label:<22} Gymnasium {theirs * 1e6:7.3f} us   helplab {ours * 1e6:7.3f} us   speed-up {theirs / ours:6.2f}x")
 
-    venv = gym.make_vec("helplab/Taxi-v3", num_envs=num_envs, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec("helplab/Taxi-v4", num_envs=num_envs, vectorization_mode="vector_entry_point")
     batch = np.random.default_rng(1).integers(0, 6, size=(vector_steps, num_envs))
 
     def vector_run():

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The helplab wheel against Gymnasium and scikit-learn, measured in one run (a few minutes):
-#   * a Taxi step from Python: helplab/Taxi-v3 against Gymnasium's Taxi, and the vectorised form;
+#   * a Taxi step from Python: helplab/Taxi-v4 against Gymnasium's Taxi, and the vectorised form;
 #   * a GMM fit on N = 200,000, D = 4, K = 8 against scikit-learn;
 #   * the Python call's overhead against the same fit by `helplab gmm fit`.
 # Uses the virtualenv of crates/py/ci.sh (made here if missing). Usage: bench/python/compare.sh
