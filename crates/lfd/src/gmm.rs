@@ -1290,10 +1290,26 @@ impl GmmInit {
         n_components: usize,
         rng: &mut impl Rng,
     ) -> Result<Vec<usize>, GmmError> {
+        self.labels_until(samples, n_components, rng, &|| true)
+    }
+
+    /// [`Self::labels`], asking `keep_going` before every k-means iteration
+    /// ([`crate::kmeans::KMeansValidParams::fit_until`]): false ends it with [`GmmError::Stopped`].
+    pub fn labels_until<'a>(
+        self,
+        samples: impl Into<SamplesView<'a>>,
+        n_components: usize,
+        rng: &mut impl Rng,
+        keep_going: &dyn Fn() -> bool,
+    ) -> Result<Vec<usize>, GmmError> {
         let samples = samples.into();
         let kmeans = KMeansParams::new(n_components).check()?;
         Ok(match self {
-            GmmInit::KMeans => kmeans.fit(samples, rng)?.labels,
+            GmmInit::KMeans => match kmeans.fit_until(samples, rng, keep_going) {
+                Ok(fitted) => fitted.labels,
+                Err(KMeansError::Stopped) => return Err(GmmError::Stopped),
+                Err(e) => return Err(e.into()),
+            },
             GmmInit::KMeansPlusPlus => crate::kmeans::nearest(samples, &kmeans.seed_centroids(samples, rng)?),
             GmmInit::Random => (0..samples.n_samples()).map(|_| rng.gen_range(0..n_components)).collect(),
             GmmInit::RandomFromData => {
@@ -1362,7 +1378,7 @@ impl GmmValidParams {
                 return Err(GmmError::Stopped);
             }
             let mut init_rng: ChaCha8Rng = rand::SeedableRng::seed_from_u64(rng.gen());
-            let labels = init.labels(samples, self.0.n_components, &mut init_rng)?;
+            let labels = init.labels_until(samples, self.0.n_components, &mut init_rng, keep_going)?;
             let kind = self.0.covariance_type;
             let result = GaussianMixture::from_labels_as(samples, &labels, self.0.n_components, self.0.reg_covar, kind)
                 .and_then(|init| self.fit_from_until(samples, &init, keep_going));
@@ -1940,6 +1956,16 @@ mod tests {
         let stopped = params.fit_init_until(&s, GmmInit::KMeans, &mut ChaCha8Rng::seed_from_u64(1), &stop_soon);
         assert_eq!(stopped, Err(GmmError::Stopped));
         assert_eq!(calls.get(), 5, "nothing runs after the hook says no");
+        // The k-means start asks too: a no on the second call (the first Lloyd iteration of the
+        // first start) stops the fit inside k-means, as Stopped, not as a k-means error.
+        let calls = std::cell::Cell::new(0usize);
+        let stop_in_kmeans = || {
+            calls.set(calls.get() + 1);
+            calls.get() < 2
+        };
+        let stopped = params.fit_init_until(&s, GmmInit::KMeans, &mut ChaCha8Rng::seed_from_u64(1), &stop_in_kmeans);
+        assert_eq!(stopped, Err(GmmError::Stopped));
+        assert_eq!(calls.get(), 2);
     }
 
     proptest! {

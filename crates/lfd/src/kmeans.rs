@@ -48,6 +48,9 @@ pub enum KMeansError {
     /// `tol` was negative or not finite.
     #[error("tol must be finite and >= 0, got {0}: 1e-4 is the usual choice")]
     InvalidTolerance(f64),
+    /// The `keep_going` hook of [`KMeansValidParams::fit_until`] said no (a Ctrl-C, a deadline).
+    #[error("k-means stopped before it converged: keep_going answered false")]
+    Stopped,
 }
 
 /// Hyperparameters of k-means; check them with [`KMeansParams::check`].
@@ -178,6 +181,17 @@ impl KMeansValidParams {
     /// Seeds with k-means++ and runs Lloyd iterations until the centroids stop moving.
     /// An empty cluster is moved to the sample farthest from its centroid.
     pub fn fit<'a>(&self, samples: impl Into<SamplesView<'a>>, rng: &mut impl Rng) -> Result<KMeans, KMeansError> {
+        self.fit_until(samples, rng, &|| true)
+    }
+
+    /// [`Self::fit`], asking `keep_going` before every Lloyd iteration: once it answers false
+    /// the fit ends with [`KMeansError::Stopped`]. Asking it changes no result.
+    pub fn fit_until<'a>(
+        &self,
+        samples: impl Into<SamplesView<'a>>,
+        rng: &mut impl Rng,
+        keep_going: &dyn Fn() -> bool,
+    ) -> Result<KMeans, KMeansError> {
         let samples = samples.into();
         let mut centroids = self.seed_centroids(samples, rng)?;
         let k = self.0.n_clusters;
@@ -191,6 +205,9 @@ impl KMeansValidParams {
         let mut counts = vec![0usize; k];
         let mut n_iter = 0;
         for _ in 0..self.0.max_iter {
+            if !keep_going() {
+                return Err(KMeansError::Stopped);
+            }
             n_iter += 1;
             assign(samples, &centroids, k, &mut labels, &mut dist);
             sums.iter_mut().for_each(|s| *s = 0.0);
@@ -297,6 +314,29 @@ mod tests {
             }
         }
         Samples::from_rows(&rows).unwrap()
+    }
+
+    #[test]
+    fn keep_going_is_asked_before_every_lloyd_iteration_and_stops_the_fit() {
+        // A hook that always says yes is asked once per iteration and changes nothing; one
+        // that says no on its second call ends the fit there, with Stopped.
+        let s = blobs(4);
+        let p = KMeansParams::new(3).check().unwrap();
+        let asked = std::cell::Cell::new(0usize);
+        let counting = || {
+            asked.set(asked.get() + 1);
+            true
+        };
+        let a = p.fit_until(&s, &mut ChaCha8Rng::seed_from_u64(2), &counting).unwrap();
+        assert_eq!(a, p.fit(&s, &mut ChaCha8Rng::seed_from_u64(2)).unwrap());
+        assert_eq!(asked.get(), a.n_iter);
+        let calls = std::cell::Cell::new(0usize);
+        let stop_second = || {
+            calls.set(calls.get() + 1);
+            calls.get() < 2
+        };
+        assert_eq!(p.fit_until(&s, &mut ChaCha8Rng::seed_from_u64(2), &stop_second), Err(KMeansError::Stopped));
+        assert_eq!(calls.get(), 2, "nothing runs after the hook says no");
     }
 
     #[test]

@@ -296,7 +296,7 @@ impl PyGaussianMixture {
             Some(model) => Some((*model).clone()),
             None => slf.try_borrow()?.initial(py, data, &params, init, seed)?,
         };
-        // Ctrl-C is looked for between EM iterations and restarts.
+        // Ctrl-C is looked for between EM iterations, restarts and k-means iterations.
         let interrupts = Interrupts::new();
         let result = py.detach(|| {
             let keep_going = || interrupts.keep_going();

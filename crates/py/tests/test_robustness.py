@@ -163,6 +163,13 @@ x = rng.normal(size=(20000, 3))
 run = lambda: helplab.GaussianMixture(8, n_init=1000, tol=0.0, max_iter=10**6, random_state=0).fit(x)
 """
 
+# One k-means start of 64 clusters on a million rows: about 25 s uninterrupted, nearly all of it
+# in k-means's Lloyd iterations (EM runs once).
+KMEANS = """
+x = rng.normal(size=(10**6, 3))
+run = lambda: helplab.GaussianMixture(64, n_init=1, max_iter=1, random_state=0).fit(x)
+"""
+
 # 1000 components queried at a million times: about a minute uninterrupted.
 GMR = """
 gm = helplab.GaussianMixture(1000, init_params="random_from_data", max_iter=1, reg_covar=1e-2, random_state=0)
@@ -184,10 +191,13 @@ run = lambda: helplab.TaskModel.learn(text, components="auto", alignment="resamp
 """
 
 
-@pytest.mark.parametrize("setup", [FIT, GMR, LEARN], ids=["gaussian-mixture-fit", "gmr-predict", "task-model-learn"])
+@pytest.mark.parametrize(
+    "setup", [FIT, KMEANS, GMR, LEARN], ids=["gaussian-mixture-fit", "k-means-start", "gmr-predict", "task-model-learn"]
+)
 def test_ctrl_c_stops_a_long_fit_with_keyboard_interrupt(setup):
     # Each runs for a minute or more uninterrupted; Ctrl-C half a second in must stop it at
-    # once (EM iterations, restarts, GMR rows and learning's fits look for signals).
+    # once (EM iterations, restarts, k-means iterations, GMR rows and learning's fits look for
+    # signals).
     out = run_child(
         """
         import _thread, textwrap, threading, time, warnings
