@@ -114,9 +114,15 @@ pub fn max_components(n_effective: f64, n_dims: usize) -> usize {
 /// [`max_components`] for mixtures of covariance type `kind` (a restricted type has fewer
 /// parameters per component, so its cap is higher).
 pub fn max_components_of(kind: CovarianceType, n_effective: f64, n_dims: usize) -> usize {
-    let numbers = n_effective * n_dims as f64;
+    max_components_by(n_effective * n_dims as f64, |k| kind.n_parameters(k, n_dims))
+}
+
+/// The largest K (at least 1) whose model has no more free parameters, `n_parameters(K)`
+/// (increasing in K), than `numbers`: the cap of [`max_components_of`] for any model family
+/// (the joint TP-GMM counts its own parameters).
+pub fn max_components_by(numbers: f64, n_parameters: impl Fn(usize) -> usize) -> usize {
     let mut k = 1;
-    while kind.n_parameters(k + 1, n_dims) as f64 <= numbers {
+    while n_parameters(k + 1) as f64 <= numbers {
         k += 1;
     }
     k

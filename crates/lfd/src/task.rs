@@ -1112,10 +1112,9 @@ fn choose_joint_k(
         .collect();
     let n_effective = crate::bic::effective_sample_count(&sequences);
     let n_columns = n_frames * (d + 1);
-    let mut max_k = 1;
-    while crate::tpgmm::n_parameters(max_k + 1, n_frames, d + 1) as f64 <= n_effective * n_columns as f64 {
-        max_k += 1;
-    }
+    let max_k = crate::bic::max_components_by(n_effective * n_columns as f64, |k| {
+        crate::tpgmm::n_parameters(k, n_frames, d + 1)
+    });
     let unpadded: Vec<Samples> = (0..n_frames).map(|o| frame_samples(aligned, kind, o, 0.0)).collect();
     let n_samples = unpadded[0].n_samples();
     let mut choice = KChoice { n_samples, n_effective, max_k, n_columns, bic: vec![], cross_validated: vec![] };

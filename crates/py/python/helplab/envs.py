@@ -37,11 +37,16 @@ from helplab.window import Window, human_rendering_problem
 _PLAIN_INTS = frozenset({int, np.int64, np.int32, np.int16, np.int8, np.uint64, np.uint32, np.uint16, np.uint8})
 
 
-def _valid_action(space: spaces.Discrete, action) -> bool:
-    """``space.contains(action)``, quicker for the usual ints."""
+def _action_index(space: spaces.Discrete, action) -> int:
+    """``int(action)`` when ``space.contains(action)`` (checked quicker for the usual ints), else
+    the ValueError every step raises."""
     if type(action) in _PLAIN_INTS:
-        return 0 <= action < space.n
-    return space.contains(action)
+        valid = 0 <= action < space.n
+    else:
+        valid = space.contains(action)
+    if not valid:
+        raise ValueError(f"{action!r} ({type(action)}) invalid: the action must be in {space}")
+    return int(action)
 
 
 __all__ = [
@@ -121,11 +126,10 @@ class HelpEnv(gym.Env):
         return self.s, self._info(1.0)
 
     def step(self, action):
-        if not _valid_action(self.action_space, action):
-            raise ValueError(f"{action!r} ({type(action)}) invalid: the action must be in {self.action_space}")
-        s, reward, terminated, prob = self.domain.step(self.s, int(action), self.np_random.random())
+        action = _action_index(self.action_space, action)
+        s, reward, terminated, prob = self.domain.step(self.s, action, self.np_random.random())
         self.s = s
-        self.lastaction = int(action)
+        self.lastaction = action
         if self.render_mode == "human":
             self.render()
         return s, reward, terminated, False, self._info(prob)
@@ -327,9 +331,8 @@ class TaxiEnv(_TaxiGrid):
     def step(self, action):
         if not (self.is_rainy or self.fickle_passenger):
             return super().step(action)
-        if not _valid_action(self.action_space, action):
-            raise ValueError(f"{action!r} ({type(action)}) invalid: the action must be in {self.action_space}")
-        outcomes = self.P[self.s][int(action)]
+        action = _action_index(self.action_space, action)
+        outcomes = self.P[self.s][action]
         prob, s, reward, terminated = outcomes[categorical_sample([o[0] for o in outcomes], self.np_random)]
         before = self.decode(self.s)
         row, col, passenger, _ = self.decode(s)
@@ -339,7 +342,7 @@ class TaxiEnv(_TaxiGrid):
             others = [d for d in range(len(self.locs)) if d != before[3]]
             s = self.encode(row, col, passenger, int(self.np_random.choice(others)))
         self.s = int(s)
-        self.lastaction = int(action)
+        self.lastaction = action
         if self.render_mode == "human":
             self.render()
         return self.s, reward, terminated, False, self._info(prob)
